@@ -1,0 +1,1 @@
+"""Subcommands of the ``tracked-env`` CLI (see tracked_env/cli.py)."""
