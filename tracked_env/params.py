@@ -50,6 +50,7 @@ class Vehicle:
             positive to the vehicle's left, |c_x| < tread_m / 2.
         cg_offset_longitudinal_m: longitudinal CG offset c_y [m], positive forward,
             |c_y| < track_length_m / 2.
+        description: optional human-readable label (source, notes).
     """
 
     name: str
@@ -61,6 +62,7 @@ class Vehicle:
     sprocket_radius_m: float
     cg_offset_lateral_m: float = 0.0
     cg_offset_longitudinal_m: float = 0.0
+    description: str = ""
 
     def __post_init__(self) -> None:
         ranges = {
@@ -81,6 +83,7 @@ class Vehicle:
             "cg_offset_longitudinal_m", self.cg_offset_longitudinal_m, "m", -half_l, half_l))
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name must be a non-empty string, got {self.name!r}")
+        _check_description(self.description)
 
     @property
     def weight_n(self) -> float:
@@ -112,6 +115,7 @@ class Soil:
         cone_index_pa: cone index CI [Pa], in (0, 1e8), or None.
         motion_resistance: "auto" (Bekker when its three parameters are given,
             else cone index), "bekker" or "cone_index".
+        description: optional human-readable label (source, notes).
 
     The Bekker set is all-or-nothing; at least one of the Bekker set and the cone
     index must be given, and k_c/b + k_phi must be positive.
@@ -126,6 +130,7 @@ class Soil:
     bekker_kphi: float | None = None
     cone_index_pa: float | None = None
     motion_resistance: str = "auto"
+    description: str = ""
 
     def __post_init__(self) -> None:
         checks = {
@@ -163,6 +168,7 @@ class Soil:
             raise ValueError("motion_resistance 'cone_index' needs cone_index_pa [Pa]")
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name must be a non-empty string, got {self.name!r}")
+        _check_description(self.description)
 
     @property
     def has_bekker(self) -> bool:
@@ -181,6 +187,11 @@ class Soil:
     def as_dict(self) -> dict:
         """Field name -> value, the keys of the YAML form (plus ``name``)."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _check_description(value) -> None:
+    if not isinstance(value, str):
+        raise ValueError(f"description must be a string, got {value!r}")
 
 
 def _is_num(x) -> bool:

@@ -1,0 +1,12 @@
+# Lean clay, 32 % moisture (WES): Wong, Theory of Ground Vehicles, Table 2.3, via MODEL.md section 6.
+# Wong's units converted to SI (x 1000): k_c kN/m^(n+1) -> N/m^(n+1), k_phi kN/m^(n+2) -> N/m^(n+2),
+# c kPa -> Pa. No cone index: motion resistance from the Bekker set.
+# K is not in Wong's table (MODEL.md section 6 lists typical values); chosen 0.025 m:
+# wet clay, typical 2.5-3 cm; lower value (phi > 10 deg).
+description: "Lean clay, 32 % moisture (WES), Wong Table 2.3"
+bekker_n: 0.15                      # n, Wong Table 2.3
+bekker_kc: 1520.0                   # k_c = 1.52 kN/m^(n+1), Wong Table 2.3
+bekker_kphi: 119610.0               # k_phi = 119.61 kN/m^(n+2), Wong Table 2.3
+cohesion_pa: 13790.0                # c = 13.79 kPa, Wong Table 2.3
+friction_angle_deg: 11.0            # phi, Wong Table 2.3
+shear_deformation_modulus_m: 0.025  # K, typical value (see above)
