@@ -1,0 +1,364 @@
+"""Independent reference implementation of MODEL.md sections 2-5 (test oracle).
+
+Written for clarity and accuracy, not speed: composite tensor Gauss-Legendre
+quadrature over each track's contact patch (split at every line where the sliding
+velocity changes sign), ``scipy.optimize.brentq`` for every root. It shares nothing
+with the production solver except the parameter records of ``tracked_env.params``.
+
+Conventions (MODEL.md plus the lead's choices, see the module's tests):
+- mu_r: Bekker (eqs 1, 9) when the soil has the Bekker set and
+  ``motion_resistance`` is "auto" or "bekker"; cone index (eq 10) otherwise.
+- A track is *driving* when its thrust has the sign of its ground speed
+  V_track = Omega (R +- B/2); its slip is then positive. For R < B/2 the inner
+  track runs backwards (V_track < 0, omega < 0).
+- While iterating for mu_t a demand beyond capacity uses a saturated slip
+  (driving: i = 1, i.e. 1/(r omega) = 0; braking: i = -100); the verdict is taken
+  at the fixed point.
+- A right turn is the mirror image of a left turn: c_x -> -c_x.
+
+All quantities SI (N, m, s, rad, Pa).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from tracked_env.params import G, Soil, Vehicle
+
+BRAKING_SATURATED_SLIP = -100.0
+"""Slip [-] used for a braking track whose demand exceeds F_max (lead's convention)."""
+
+RESULT_KEYS = (
+    "traversable", "reason", "mu_t", "mu_r", "turn_centre_shift_m",
+    "thrust_outer_n", "thrust_inner_n", "fmax_outer_n", "fmax_inner_n",
+    "utilisation_outer", "utilisation_inner", "margin", "slip_outer", "slip_inner",
+    "sprocket_speed_outer_rad_s", "sprocket_speed_inner_rad_s",
+    "torque_outer_nm", "torque_inner_nm",
+)
+
+
+# ----------------------------------------------------------------------------------
+# Section 2: soil relations for one track
+# ----------------------------------------------------------------------------------
+
+def motion_resistance_coefficient(vehicle: Vehicle, soil: Soil) -> float:
+    """Motion resistance coefficient mu_r [-] (eq 9 with eq 1, or eq 10)."""
+    half_w = vehicle.weight_n / 2
+    b, l = vehicle.track_width_m, vehicle.track_length_m
+    if soil.has_bekker and soil.motion_resistance in ("auto", "bekker"):
+        n = soil.bekker_n
+        k_eq = soil.bekker_kc / b + soil.bekker_kphi            # [N/m^(n+2)]
+        p = half_w / (b * l)                                    # ground pressure [Pa]
+        z0 = (p / k_eq) ** (1 / n)                              # sinkage [m]
+        r_c = b * k_eq * z0 ** (n + 1) / (n + 1)                # compaction resistance [N] (eq 1)
+        return r_c / half_w                                     # eq 9
+    c_n = soil.cone_index_pa * b * l / half_w                   # track numeric (eq 10)
+    return 0.45 / c_n + 0.045
+
+
+def shear_capacity(vehicle: Vehicle, soil: Soil, normal_load_n: float) -> float:
+    """F_max = b l c + N tan(phi) [N] (eq 2) for a track carrying ``normal_load_n``."""
+    return (vehicle.track_width_m * vehicle.track_length_m * soil.cohesion_pa
+            + normal_load_n * soil.tan_phi)
+
+
+def _shear_fraction(x: float) -> float:
+    """phi(x) = 1 - (1 - exp(-x))/x for x = |i| l / K >= 0 (series near 0)."""
+    if x < 1e-4:
+        return x / 2 - x * x / 6 + x ** 3 / 24
+    return 1.0 + math.expm1(-x) / x
+
+
+def thrust_from_slip(slip: float, fmax_n: float, k_m: float, l_m: float) -> float:
+    """Janosi-Hanamoto thrust F(i) [N] (eq 13), odd in the slip i [-]."""
+    return math.copysign(fmax_n * _shear_fraction(abs(slip) * l_m / k_m), slip)
+
+
+def driving_capacity(fmax_n: float, k_m: float, l_m: float) -> float:
+    """F(1) = F_max [1 - (K/l)(1 - exp(-l/K))] [N]: the most a driving track can give."""
+    return thrust_from_slip(1.0, fmax_n, k_m, l_m)
+
+
+def slip_from_demand(demand_n: float, v_track_m_s: float, fmax_n: float,
+                     k_m: float, l_m: float) -> tuple[float, bool]:
+    """Slip i [-] that gives the thrust ``demand_n`` [N]; and whether it is feasible.
+
+    Driving (demand with the sign of the track's ground speed): i in (0, 1]; a demand
+    above F(1) is infeasible and returns the saturated i = 1. Braking: i < 0; a demand
+    of F_max or more is infeasible and returns i = BRAKING_SATURATED_SLIP.
+    """
+    if demand_n == 0.0:
+        return 0.0, True
+    target = abs(demand_n) / fmax_n                     # wanted phi(x), phi in [0, 1)
+    driving = demand_n * v_track_m_s > 0
+    if driving:
+        x_max = l_m / k_m                               # i = 1
+        if target > _shear_fraction(x_max):
+            return 1.0, False
+        x = brentq(lambda s: _shear_fraction(s) - target, 0.0, x_max, xtol=1e-15, rtol=1e-14)
+        return x * k_m / l_m, True
+    if target >= 1.0:
+        return BRAKING_SATURATED_SLIP, False
+    x_max = 1.0
+    while _shear_fraction(x_max) < target:
+        x_max *= 2.0
+    x = brentq(lambda s: _shear_fraction(s) - target, 0.0, x_max, xtol=1e-15, rtol=1e-14)
+    return -x * k_m / l_m, True
+
+
+# ----------------------------------------------------------------------------------
+# Section 4: moment of turning resistance of one track (eqs 14-29)
+# ----------------------------------------------------------------------------------
+
+def _gauss_panels(breaks, n_nodes: int, n_sub: int):
+    """Composite Gauss-Legendre nodes and weights on the intervals between ``breaks``."""
+    t, w = np.polynomial.legendre.leggauss(n_nodes)
+    nodes, weights = [], []
+    for a, b in zip(breaks[:-1], breaks[1:]):
+        edges = np.linspace(a, b, n_sub + 1)
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            half = (hi - lo) / 2
+            nodes.append(lo + half * (t + 1))
+            weights.append(half * w)
+    return np.concatenate(nodes), np.concatenate(weights)
+
+
+def track_turning_moment(x_centre_m: float, y_lo_m: float, y_hi_m: float, b_m: float,
+                         yaw_rate_rad_s: float, inv_r_omega_s_m: float, omega_sign: float,
+                         tau_max_pa: float, k_m: float, n_nodes: int = 40,
+                         n_sub: int = 4) -> float:
+    """M_r,track = -iint y tau cos(delta) dA [N m] (eq 27) for one track.
+
+    Args:
+        x_centre_m: X_c, the track centre line's distance from the turn centre [m].
+        y_lo_m, y_hi_m: the patch's rear and front y [m].
+        b_m: track width [m].
+        yaw_rate_rad_s: Omega [rad/s] (> 0).
+        inv_r_omega_s_m: 1/(r omega) [s/m], 0 for a track at 100 % slip.
+        omega_sign: sign of omega (+1 or -1), needed when 1/(r omega) = 0.
+        tau_max_pa: c + sigma tan(phi) [Pa] (eq 22).
+        k_m: shear deformation modulus K [m].
+    """
+    om, u = yaw_rate_rad_s, inv_r_omega_s_m
+    y_entry = y_hi_m if omega_sign > 0 else y_lo_m
+    y_breaks = [y_lo_m, y_hi_m]
+    if y_lo_m < 0.0 < y_hi_m:                       # cos(delta) changes sign at y = 0
+        y_breaks = [y_lo_m, 0.0, y_hi_m]
+    x_breaks = [-b_m / 2, b_m / 2]
+    if u != 0.0:                                    # sin(delta) changes sign at X Omega = r omega
+        x_star = 1.0 / (om * u) - x_centre_m
+        if -b_m / 2 < x_star < b_m / 2:
+            x_breaks = [-b_m / 2, x_star, b_m / 2]
+    ys, wy = _gauss_panels(y_breaks, n_nodes, n_sub)
+    xs, wx = _gauss_panels(x_breaks, n_nodes, n_sub)
+    y = ys[:, None]
+    big_x = x_centre_m + xs[None, :]
+    theta = om * (y_entry - y) * u                  # Omega t, t = (y_e - y)/(r omega)
+    jx = big_x * (np.cos(theta) - 1) - y * np.sin(theta)          # eq 14 / 17
+    jy = big_x * np.sin(theta) + y * np.cos(theta) - y_entry      # eq 15 / 18
+    j = np.hypot(jx, jy)                                          # eq 16 / 19
+    tau = tau_max_pa * -np.expm1(-j / k_m)                        # eq 22
+    # sliding velocity v = (-y Omega, X Omega - r omega) = r omega * (wx_, wy_)
+    wx_ = -y * om * u
+    wy_ = big_x * om * u - 1.0
+    cos_delta = omega_sign * wx_ / np.hypot(wx_, wy_)             # eq 29
+    integrand = -y * tau * cos_delta
+    return float(wy @ integrand @ wx)
+
+
+# ----------------------------------------------------------------------------------
+# Sections 3-5: the steady-state turn and the verdict
+# ----------------------------------------------------------------------------------
+
+def _empty_result() -> dict:
+    return {key: None for key in RESULT_KEYS}
+
+
+def _state_for_mu_t(mu_t: float, ctx: dict) -> dict:
+    """Everything of section 3 for one value of mu_t, plus the map mu_t -> mu_t' (eq 30)."""
+    a_g, w, l = ctx["a_g"], ctx["w"], ctx["l"]
+    big_r, big_b = ctx["R"], ctx["B"]
+    s0 = l * a_g / (2 * mu_t)                                         # eq 7
+    m_r = mu_t * w * l / 4 * (1 - (a_g / mu_t) ** 2)                  # eq 8
+    centrifugal_part = w * a_g * s0 / (2 * big_r)
+    f_o = ctx["w_o"] * ctx["mu_r"] + centrifugal_part + m_r / big_b   # eq 5
+    f_i = ctx["w_i"] * ctx["mu_r"] + centrifugal_part - m_r / big_b   # eq 6
+    r2 = math.sqrt(max(big_r ** 2 - s0 ** 2, 0.0))                    # R''
+    y_lo = -l / 2 + ctx["c_y"] - s0
+    y_hi = l / 2 + ctx["c_y"] - s0
+    state = {"s0": s0, "F_o": f_o, "F_i": f_i}
+    m_sum = 0.0
+    for key, force, sign in (("o", f_o, +1.0), ("i", f_i, -1.0)):
+        v_track = ctx["Omega"] * (big_r + sign * big_b / 2)
+        slip, ok = slip_from_demand(force, v_track, ctx["fmax_" + key], ctx["K"], l)
+        inv_r_omega = (1 - slip) / v_track                            # r omega (1 - i) = V_track
+        x_centre = r2 + sign * big_b / 2 + ctx["c_x"]
+        m_sum += track_turning_moment(
+            x_centre, y_lo, y_hi, ctx["b"], ctx["Omega"], inv_r_omega, math.copysign(1.0, v_track),
+            ctx["tau_max_" + key], ctx["K"], ctx["n_nodes"], ctx["n_sub"])
+        state.update({"slip_" + key: slip, "ok_" + key: ok, "v_track_" + key: v_track,
+                      "driving_" + key: force * v_track > 0})
+    m = 4 * m_sum / (w * l)
+    state["mu_t_next"] = (m + math.sqrt(m * m + 4 * a_g * a_g)) / 2   # eq 30
+    return state
+
+
+def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
+                    turn: str = "left", n_nodes: int = 40, n_sub: int = 4,
+                    mu_xtol: float = 1e-12) -> dict:
+    """Steady-state turn of MODEL.md sections 2-5; returns the result dict (SI).
+
+    Args:
+        vehicle, soil: parameter records.
+        speed: CG speed V [m/s], > 0.
+        radius: turning radius R (turn centre to CG) [m], > 0; math.inf = straight.
+        turn: "left" or "right".
+        n_nodes, n_sub: Gauss-Legendre nodes per sub-panel and sub-panels per split
+            interval, in each direction of each track's contact patch.
+        mu_xtol: absolute tolerance on mu_t of the fixed point [-].
+    """
+    if turn not in ("left", "right"):
+        raise ValueError(f"turn must be 'left' or 'right', got {turn!r}")
+    if not (speed > 0 and math.isfinite(speed)):
+        raise ValueError(f"speed [m/s] must be in (0, inf), got {speed!r}")
+    if not radius > 0:
+        raise ValueError(f"radius [m] must be in (0, inf], got {radius!r}")
+    w, h, big_b = vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m
+    l, b, r = vehicle.track_length_m, vehicle.track_width_m, vehicle.sprocket_radius_m
+    c, tan_phi, k = soil.cohesion_pa, soil.tan_phi, soil.shear_deformation_modulus_m
+    mu_r = motion_resistance_coefficient(vehicle, soil)
+    out = _empty_result()
+    out["mu_r"] = mu_r
+
+    if math.isinf(radius):                                            # straight running
+        force = mu_r * w / 2
+        fmax = shear_capacity(vehicle, soil, w / 2)
+        slip, ok = slip_from_demand(force, speed, fmax, k, l)
+        out.update(mu_t=0.0, turn_centre_shift_m=0.0, thrust_outer_n=force, thrust_inner_n=force,
+                   fmax_outer_n=fmax, fmax_inner_n=fmax, utilisation_outer=force / fmax,
+                   utilisation_inner=force / fmax, torque_outer_nm=force * r,
+                   torque_inner_nm=force * r)
+        if not ok:
+            out.update(traversable=False, reason="immobilised")
+            return out
+        omega = speed / (r * (1 - slip))
+        out.update(traversable=True, slip_outer=slip, slip_inner=slip,
+                   sprocket_speed_outer_rad_s=omega, sprocket_speed_inner_rad_s=omega,
+                   margin=1 - force / fmax)
+        return out
+
+    a = speed ** 2 / radius
+    a_g = a / G
+    transfer = h * w * a / (big_b * G)
+    w_o, w_i = w / 2 + transfer, w / 2 - transfer
+    fmax_o = shear_capacity(vehicle, soil, w_o)
+    fmax_i = shear_capacity(vehicle, soil, max(w_i, 0.0))
+    out.update(fmax_outer_n=fmax_o, fmax_inner_n=fmax_i)
+    if a_g > tan_phi + 2 * b * l * c / w:                             # section 5, rule 1
+        out.update(traversable=False, reason="lateral_skid")
+        return out
+    if w_i <= 0:                                                      # section 5, rule 2
+        out.update(traversable=False, reason="rollover")
+        return out
+
+    c_x = vehicle.cg_offset_lateral_m if turn == "left" else -vehicle.cg_offset_lateral_m
+    ctx = {"a_g": a_g, "w": w, "l": l, "b": b, "R": radius, "B": big_b, "K": k,
+           "Omega": speed / radius, "mu_r": mu_r, "w_o": w_o, "w_i": w_i,
+           "fmax_o": fmax_o, "fmax_i": fmax_i, "c_x": c_x,
+           "c_y": vehicle.cg_offset_longitudinal_m,
+           "tau_max_o": c + w_o / (b * l) * tan_phi, "tau_max_i": c + w_i / (b * l) * tan_phi,
+           "n_nodes": n_nodes, "n_sub": n_sub}
+
+    def residual(mu_t: float) -> float:
+        return _state_for_mu_t(mu_t, ctx)["mu_t_next"] - mu_t
+
+    # Bracket (section 4): mu_t > a/g (s0 < l/2) and mu_t >= l a/(2 g R) (s0 <= R).
+    mu_lo = max(a_g, l * a_g / (2 * radius))
+    # |M_r,track| <= F_max,track * max|y| <= F_max,track (l + |c_y|), so eq 30 maps every
+    # mu_t below mu_hi: the residual is <= 0 there. mu_hi grows with cohesion.
+    m_max = 4 * (fmax_o + fmax_i) * (l + abs(ctx["c_y"])) / (w * l)
+    mu_hi = (m_max + math.sqrt(m_max ** 2 + 4 * a_g ** 2)) / 2
+    res_lo = residual(mu_lo)
+    if res_lo > 0:
+        mu_t = brentq(residual, mu_lo, mu_hi, xtol=mu_xtol, rtol=4 * np.finfo(float).eps,
+                      maxiter=200)
+    elif mu_lo > a_g:          # the root would need s0 >= R
+        out.update(traversable=False, reason="lateral_skid")
+        return out
+    else:
+        # Eq 30 maps mu_t into [a/g, inf) with equality only when M_r,o + M_r,i = 0, i.e.
+        # both tracks slide purely longitudinally (both saturated at 100 % slip): then
+        # mu_t = a/g (s0 = l/2) is the fixed point.
+        mu_t = a_g
+    st = _state_for_mu_t(mu_t, ctx)
+
+    f_o, f_i = st["F_o"], st["F_i"]
+    out.update(mu_t=mu_t, turn_centre_shift_m=st["s0"], thrust_outer_n=f_o, thrust_inner_n=f_i,
+               utilisation_outer=abs(f_o) / fmax_o, utilisation_inner=abs(f_i) / fmax_i,
+               torque_outer_nm=f_o * r, torque_inner_nm=f_i * r)
+    for key, name in (("o", "outer"), ("i", "inner")):
+        if st["ok_" + key]:
+            out["slip_" + name] = st["slip_" + key]
+            out[f"sprocket_speed_{name}_rad_s"] = st["v_track_" + key] / (r * (1 - st["slip_" + key]))
+    failed = [key for key in ("o", "i") if not st["ok_" + key]]
+    if any(st["driving_" + key] for key in failed):                  # section 5, rule 3
+        out.update(traversable=False, reason="immobilised")
+    elif failed:                                                      # section 5, rule 4
+        out.update(traversable=False, reason="inner_track_skid")
+    else:
+        out.update(traversable=True,
+                   margin=1 - max(out["utilisation_outer"], out["utilisation_inner"]))
+    return out
+
+
+# ----------------------------------------------------------------------------------
+# MODEL.md section 6: reference vehicles and soils, typed in from the spec
+# ----------------------------------------------------------------------------------
+
+KAR = Vehicle("kar", mass_kg=178e3 / G, cg_height_m=1.270, tread_m=2.3495,
+              track_length_m=3.4544, track_width_m=0.4445, sprocket_radius_m=0.254)
+CHIANG = Vehicle("chiang", mass_kg=25_500.0, cg_height_m=1.3, tread_m=2.54,
+                 track_length_m=3.8, track_width_m=0.45, sprocket_radius_m=0.32)
+KING = Vehicle("king", mass_kg=2.5, cg_height_m=0.0762, tread_m=0.2286, track_length_m=0.19,
+               track_width_m=0.0508, sprocket_radius_m=0.0349, cg_offset_lateral_m=0.0,
+               cg_offset_longitudinal_m=0.02)
+
+KAR_SAND = Soil("kar_dry_sand", cohesion_pa=1040.0, friction_angle_deg=28.0,
+                shear_deformation_modulus_m=0.025, cone_index_pa=828e3)
+EHLERT_LOAM = Soil("ehlert_dry_sandy_loam", cohesion_pa=0.0, friction_angle_deg=25.0,
+                   shear_deformation_modulus_m=0.025, cone_index_pa=814e3)
+KING_SAND = Soil("king_sand", cohesion_pa=0.0, friction_angle_deg=25.0,
+                 shear_deformation_modulus_m=0.0175, bekker_n=0.6397, bekker_kc=6033.43,
+                 bekker_kphi=441627.05)
+
+WONG_TABLE = {  # name: (n, k_c [kN/m^(n+1)], k_phi [kN/m^(n+2)], c [kPa], phi [deg])
+    "dry_sand_lll": (1.1, 0.99, 1528.43, 1.04, 28.0),
+    "sandy_loam_15_lll": (0.7, 5.27, 1515.04, 1.72, 29.0),
+    "sandy_loam_22_lll": (0.2, 2.56, 43.12, 1.38, 38.0),
+    "sandy_loam_11_michigan": (0.9, 52.53, 1127.97, 4.83, 20.0),
+    "sandy_loam_23_michigan": (0.4, 11.42, 808.96, 9.65, 35.0),
+    "clayey_soil_38_thailand": (0.5, 13.19, 692.15, 4.14, 13.0),
+    "clayey_soil_55_thailand": (0.7, 16.03, 1262.53, 2.07, 10.0),
+    "heavy_clay_25_wes": (0.13, 12.70, 1555.95, 68.95, 34.0),
+    "heavy_clay_40_wes": (0.11, 1.84, 103.27, 20.69, 6.0),
+    "lean_clay_22_wes": (0.2, 16.43, 1724.69, 68.95, 20.0),
+    "lean_clay_32_wes": (0.15, 1.52, 119.61, 13.79, 11.0),
+    "lete_sand": (0.79, 102.0, 5301.0, 1.3, 31.1),
+    "upland_sandy_loam_51": (1.10, 74.6, 2080.0, 3.3, 33.7),
+    "rubicon_sandy_loam_43": (0.66, 6.9, 752.0, 3.7, 29.8),
+    "north_gower_clayey_loam_46": (0.73, 41.6, 2471.0, 6.1, 26.6),
+    "grenville_loam_24": (1.01, 0.06, 5880.0, 3.1, 29.8),
+    "snow_us": (1.6, 4.37, 196.72, 1.03, 19.7),
+    "snow_sweden": (1.44, 10.55, 66.08, 6.0, 20.7),
+}
+
+
+def wong_soil(name: str, k_m: float) -> Soil:
+    """A soil of Wong's Table 2.3 (MODEL.md section 6) with shear modulus ``k_m`` [m]."""
+    n, k_c, k_phi, c, phi = WONG_TABLE[name]
+    return Soil(name, cohesion_pa=c * 1e3, friction_angle_deg=phi,
+                shear_deformation_modulus_m=k_m, bekker_n=n, bekker_kc=k_c * 1e3,
+                bekker_kphi=k_phi * 1e3)
