@@ -226,6 +226,9 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
         raise ValueError(f"speed [m/s] must be in (0, inf), got {speed!r}")
     if not radius > 0:
         raise ValueError(f"radius [m] must be in (0, inf], got {radius!r}")
+    if radius == vehicle.tread_m / 2:
+        # the inner track's ground speed is 0: its slip i = 1 - V_track/(r omega) is undefined
+        raise ValueError(f"radius [m] must differ from tread_m/2 = {radius!r}")
     w, h, big_b = vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m
     l, b, r = vehicle.track_length_m, vehicle.track_width_m, vehicle.sprocket_radius_m
     c, tan_phi, k = soil.cohesion_pa, soil.tan_phi, soil.shear_deformation_modulus_m
