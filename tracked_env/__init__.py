@@ -1,9 +1,33 @@
 """tracked-env: skid-steered tracked vehicles on soft soil (SI units).
 
-Public API: the parameter records and the vehicle/soil catalogue.
+Public API: the parameter records, the vehicle/soil catalogue and the
+steady-state turn solver (MODEL.md). Importing the package registers the
+Gymnasium environment ``TrackedSoftSoil-v0`` when Gymnasium is installed; the
+physics itself never imports Gymnasium.
 """
 
 from tracked_env.catalogue import load_soil, load_vehicle, soil_names, vehicle_names
 from tracked_env.params import Soil, Vehicle
+from tracked_env.solver import (
+    DEFAULT_QUADRATURE,
+    FINE_QUADRATURE,
+    OUTPUT_KEYS,
+    REASONS,
+    ConstantMuT,
+    GeneralTheory,
+    Quadrature,
+    TurnBatch,
+    TurnResult,
+    WongEmpirical,
+    solve_turn,
+    solve_turns,
+)
 
-__all__ = ["Vehicle", "Soil", "load_vehicle", "load_soil", "vehicle_names", "soil_names"]
+__version__ = "0.1.0"
+
+__all__ = [
+    "Vehicle", "Soil", "load_vehicle", "load_soil", "vehicle_names", "soil_names",
+    "solve_turn", "solve_turns", "TurnResult", "TurnBatch", "OUTPUT_KEYS", "REASONS",
+    "GeneralTheory", "ConstantMuT", "WongEmpirical", "Quadrature",
+    "DEFAULT_QUADRATURE", "FINE_QUADRATURE", "__version__",
+]

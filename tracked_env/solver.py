@@ -1,0 +1,290 @@
+"""Public steady-state turn solver (MODEL.md sections 3-5), SI units.
+
+``solve_turn`` answers one manoeuvre (speed V [m/s], turning radius R [m] of the
+CG, ``math.inf`` for straight running, ``turn`` "left" or "right") with a
+``TurnResult``: track thrusts, slips, sprocket speeds and torques, the lateral
+resistance coefficient mu_t and the go/no-go verdict with its reason.
+``solve_turns`` does the same over broadcast arrays and returns a ``TurnBatch``.
+
+The lateral resistance coefficient comes from one of three models:
+``GeneralTheory()`` (the paper's soft-soil extension of Wong's general theory,
+eq 30, the default), ``ConstantMuT(mu_t)`` (paper Fig 2) or
+``WongEmpirical(mu_max)`` (Wong's mu_t = mu_max / (0.925 + 0.15 R/B)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from functools import lru_cache
+
+import numpy as np
+
+from tracked_env import _kernel as K
+from tracked_env.params import Soil, Vehicle, check_range
+from tracked_env.terramechanics import motion_resistance_coefficient
+
+REASONS = ("lateral_skid", "rollover", "immobilised", "inner_track_skid")
+"""Failure reasons, in the order they are checked (MODEL.md section 5)."""
+_REASON_OF_CODE = (None,) + REASONS
+TURNS = ("left", "right")
+MAX_SPEED_M_S = 1000.0
+
+
+@dataclass(frozen=True)
+class Quadrature:
+    """Accuracy settings of the general-theory integrals and fixed point.
+
+    Attributes:
+        n_y: Gauss-Legendre nodes along the track in each of the six graded pieces, in [2, 512].
+        n_x: Gauss-Legendre nodes across the track width in each of the two graded pieces, in [1, 512].
+        tol: relative tolerance on mu_t of the fixed point, in (0, 1e-2].
+    """
+
+    n_y: int = 5
+    n_x: int = 3
+    tol: float = 1e-5
+
+    def __post_init__(self) -> None:
+        for name, lo in (("n_y", 2), ("n_x", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= 512:
+                raise ValueError(f"{name} [nodes] must be an integer in [{lo}, 512], got {value!r}")
+        check_range("tol", self.tol, "-", 0.0, 1e-2, high_open=False)
+
+    def nodes(self):
+        """(y nodes, y weights, x nodes, x weights): graded rules on [0, 1]."""
+        return _nodes(self.n_y, self.n_x)
+
+
+DEFAULT_QUADRATURE = Quadrature()
+FINE_QUADRATURE = Quadrature(n_y=64, n_x=32, tol=1e-12)
+
+
+GRADING = 2
+"""Exponent of the node grading towards the stagnation point of the sliding velocity."""
+
+
+@lru_cache(maxsize=None)
+def _graded(n: int):
+    """Gauss-Legendre on [0, 1] mapped by t -> t^GRADING: (nodes, weights)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    t = 0.5 * (x + 1.0)
+    return t ** GRADING, 0.5 * w * GRADING * t ** (GRADING - 1)
+
+
+def _nodes(n_y: int, n_x: int):
+    return (*_graded(n_y), *_graded(n_x))
+
+
+@dataclass(frozen=True)
+class GeneralTheory:
+    """mu_t as the fixed point of the soft-soil general theory (eqs 14-30)."""
+
+
+@dataclass(frozen=True)
+class ConstantMuT:
+    """A constant lateral resistance coefficient mu_t [-] in (0, 10) (paper Fig 2)."""
+
+    mu_t: float
+
+    def __post_init__(self) -> None:
+        check_range("mu_t", self.mu_t, "-", 0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class WongEmpirical:
+    """Wong's empirical mu_t = mu_max / (0.925 + 0.15 R/B).
+
+    Attributes:
+        mu_max: lateral resistance coefficient [-] at a pivot turn (R = B/2), in
+            (0, 10); None takes the soil's lateral shear-strength coefficient
+            tan(phi) + 2 b l c / W.
+    """
+
+    mu_max: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.mu_max is not None:
+            check_range("mu_max", self.mu_max, "-", 0.0, 10.0)
+
+
+LateralModel = GeneralTheory | ConstantMuT | WongEmpirical
+
+
+@dataclass(frozen=True)
+class TurnResult:
+    """One steady-state manoeuvre (MODEL.md sections 3-5). SI units; None = no value.
+
+    Attributes:
+        traversable: True when no failure rule holds.
+        reason: None, or "lateral_skid", "rollover", "immobilised", "inner_track_skid".
+        mu_t: lateral resistance coefficient [-] (0 for straight running).
+        mu_r: motion resistance coefficient [-].
+        turn_centre_shift_m: longitudinal shift s0 of the turn centre ahead of the CG [m].
+        thrust_outer_n, thrust_inner_n: track thrusts F_o, F_i [N], positive forward.
+        fmax_outer_n, fmax_inner_n: track shear strengths F_max [N].
+        utilisation_outer, utilisation_inner: |F| / F_max [-].
+        margin: 1 - max(utilisations) [-] (traversable only).
+        slip_outer, slip_inner: track slips i [-] (positive when driving).
+        sprocket_speed_outer_rad_s, sprocket_speed_inner_rad_s: omega [rad/s].
+        torque_outer_nm, torque_inner_nm: sprocket torques F r [N m].
+        speed_m_s, radius_m, turn: the manoeuvre asked for.
+        evaluations: map evaluations of the mu_t fixed point (diagnostic).
+        residual: |mu_t - map(mu_t)| at the solution [-] (diagnostic).
+
+    For "lateral_skid" and "rollover" only mu_r and the F_max values are given;
+    for "immobilised" and "inner_track_skid" the slip and sprocket speed of a
+    track beyond its capacity, and the margin, are None. For a left turn the
+    outer track is the right one.
+    """
+
+    traversable: bool
+    reason: str | None
+    mu_t: float | None
+    mu_r: float
+    turn_centre_shift_m: float | None
+    thrust_outer_n: float | None
+    thrust_inner_n: float | None
+    fmax_outer_n: float
+    fmax_inner_n: float
+    utilisation_outer: float | None
+    utilisation_inner: float | None
+    margin: float | None
+    slip_outer: float | None
+    slip_inner: float | None
+    sprocket_speed_outer_rad_s: float | None
+    sprocket_speed_inner_rad_s: float | None
+    torque_outer_nm: float | None
+    torque_inner_nm: float | None
+    speed_m_s: float
+    radius_m: float
+    turn: str
+    evaluations: int
+    residual: float
+
+    def to_dict(self) -> dict:
+        """The JSON form: exactly the keys of ``OUTPUT_KEYS`` (None for no value)."""
+        return {key: getattr(self, key) for key in OUTPUT_KEYS}
+
+
+OUTPUT_KEYS = tuple(f.name for f in fields(TurnResult))[:18]
+"""Keys of ``TurnResult.to_dict()`` and of ``tracked-env predict --json``."""
+
+# output slot of each float field (the first 18 fields minus traversable/reason)
+_SLOTS = (K.O_MU_T, K.O_MU_R, K.O_S0, K.O_FO, K.O_FI, K.O_FMAX_O, K.O_FMAX_I, K.O_U_O, K.O_U_I,
+          K.O_MARGIN, K.O_I_O, K.O_I_I, K.O_W_O, K.O_W_I, K.O_T_O, K.O_T_I)
+_FLOAT_KEYS = OUTPUT_KEYS[2:]
+
+
+@lru_cache(maxsize=4096)
+def _params(vehicle: Vehicle, soil: Soil, turn: str) -> np.ndarray:
+    return K.pack(vehicle, soil, motion_resistance_coefficient(vehicle, soil), turn)
+
+
+def _model(vehicle: Vehicle, soil: Soil, lateral: LateralModel) -> tuple[int, float]:
+    if isinstance(lateral, GeneralTheory):
+        return K.GENERAL, 0.0
+    if isinstance(lateral, ConstantMuT):
+        return K.CONSTANT, lateral.mu_t
+    if isinstance(lateral, WongEmpirical):
+        mu_max = lateral.mu_max
+        if mu_max is None:
+            mu_max = soil.tan_phi + (2 * vehicle.track_width_m * vehicle.track_length_m
+                                     * soil.cohesion_pa / vehicle.weight_n)
+        return K.WONG, mu_max
+    raise ValueError(f"lateral must be GeneralTheory(), ConstantMuT(mu_t) or WongEmpirical(), got {lateral!r}")
+
+
+def _check_common(vehicle, soil, turn, quadrature) -> None:
+    if not isinstance(vehicle, Vehicle):
+        raise ValueError(f"vehicle must be a Vehicle (see load_vehicle), got {type(vehicle).__name__}")
+    if not isinstance(soil, Soil):
+        raise ValueError(f"soil must be a Soil (see load_soil), got {type(soil).__name__}")
+    if turn not in TURNS:
+        raise ValueError(f"turn must be 'left' or 'right', got {turn!r}")
+    if not isinstance(quadrature, Quadrature):
+        raise ValueError(f"quadrature must be a Quadrature, got {quadrature!r}")
+
+
+def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, turn: str = "left",
+               lateral: LateralModel = GeneralTheory(),
+               quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnResult:
+    """Steady-state turn of ``vehicle`` on ``soil`` at CG speed ``speed`` [m/s], in (0, 1000],
+    and CG turning radius ``radius`` [m], in (0, inf] (inf = straight running).
+
+    Returns a ``TurnResult``; raises ``ValueError`` naming the bad argument.
+    """
+    _check_common(vehicle, soil, turn, quadrature)
+    speed = check_range("speed", speed, "m/s", 0.0, MAX_SPEED_M_S, high_open=False)
+    radius = check_range("radius", radius, "m", 0.0, math.inf, high_open=False)
+    model, param = _model(vehicle, soil, lateral)
+    out = np.empty(K.N_OUT)
+    yn, yw, xn, xw = quadrature.nodes()
+    K.solve_into(_params(vehicle, soil, turn), speed, radius, model, param,
+                 yn, yw, xn, xw, quadrature.tol, out)
+    values = out.tolist()
+    code = int(values[K.O_REASON])
+    floats = {key: (None if math.isnan(values[slot]) else values[slot])
+              for key, slot in zip(_FLOAT_KEYS, _SLOTS)}
+    return TurnResult(traversable=code == K.TRAVERSABLE, reason=_REASON_OF_CODE[code], **floats,
+                      speed_m_s=speed, radius_m=radius, turn=turn,
+                      evaluations=int(values[K.O_EVALS]), residual=abs(values[K.O_RESIDUAL]))
+
+
+@dataclass(frozen=True)
+class TurnBatch:
+    """``solve_turns`` results over the broadcast shape of speeds and radii.
+
+    Attributes:
+        speed_m_s, radius_m: the broadcast inputs [m/s], [m].
+        traversable: bool array.
+        reason: object array of None or a reason string.
+        values: float field name (as in ``TurnResult``) -> ``numpy.ma.MaskedArray``,
+            masked where ``TurnResult`` would hold None; also reachable as
+            attributes, e.g. ``batch.margin``.
+        turn: "left" or "right".
+    """
+
+    speed_m_s: np.ndarray
+    radius_m: np.ndarray
+    traversable: np.ndarray
+    reason: np.ndarray
+    values: dict
+    turn: str
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__["values"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    @property
+    def shape(self) -> tuple:
+        return self.traversable.shape
+
+
+def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left",
+                lateral: LateralModel = GeneralTheory(),
+                quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnBatch:
+    """``solve_turn`` over broadcast arrays of speeds [m/s] and radii [m] (inf = straight)."""
+    _check_common(vehicle, soil, turn, quadrature)
+    speeds, radii = np.broadcast_arrays(np.asarray(speeds, dtype=float), np.asarray(radii, dtype=float))
+    bad = ~((speeds > 0) & (speeds <= MAX_SPEED_M_S))
+    if bad.any():
+        raise ValueError(f"speeds [m/s] must be in (0, {MAX_SPEED_M_S:g}], got {speeds[bad].flat[0]!r}")
+    bad = ~(radii > 0)
+    if bad.any():
+        raise ValueError(f"radii [m] must be in (0, inf], got {radii[bad].flat[0]!r}")
+    model, param = _model(vehicle, soil, lateral)
+    flat_v, flat_r = speeds.ravel(), radii.ravel()
+    out = np.empty((flat_v.size, K.N_OUT))
+    yn, yw, xn, xw = quadrature.nodes()
+    K.solve_many(_params(vehicle, soil, turn), np.ascontiguousarray(flat_v), np.ascontiguousarray(flat_r),
+                 model, param, yn, yw, xn, xw, quadrature.tol, out)
+    codes = out[:, K.O_REASON].astype(int).reshape(speeds.shape)
+    reasons = np.array(_REASON_OF_CODE, dtype=object)[codes]
+    values = {key: np.ma.masked_invalid(out[:, slot].reshape(speeds.shape))
+              for key, slot in zip(_FLOAT_KEYS, _SLOTS)}
+    return TurnBatch(speed_m_s=speeds, radius_m=radii, traversable=codes == K.TRAVERSABLE,
+                     reason=reasons, values=values, turn=turn)
