@@ -1,0 +1,95 @@
+"""The PPO training config: an RL-Zoo-style YAML file, every key validated.
+
+One flat mapping, like an RL Zoo hyperparameter entry (``env_id``, ``env_kwargs``,
+``n_envs``, ``n_timesteps``, ``policy``, ``policy_kwargs``, ``normalize``, the PPO
+hyperparameters) plus the run's bookkeeping (``seed``, evaluation and checkpoint
+frequencies, ``vec_env``, ``torch_threads``). :func:`load_ppo_config` returns the
+fully resolved config (defaults filled in), which is what a run stores. Unknown keys,
+wrong types and out-of-range values raise :class:`tracked_env.config.ConfigError`
+naming the file and key, before anything is trained. ``env_kwargs`` are checked by
+the environment itself (:func:`agents.train.train` builds one env before training).
+
+Units: timesteps are environment steps summed over all parallel envs; ``[1/step]``
+is per optimiser step.
+"""
+
+from __future__ import annotations
+
+import copy
+
+from tracked_env.config import ConfigError, Key, load_yaml, validate
+
+MAX_TRAIN_SEED = 999_999
+"""Training seeds are in [0, MAX_TRAIN_SEED]; held-out evaluation seeds lie above it."""
+
+SCHEMA = {
+    "env_id": Key(str, default="TrackedSoftSoil-v0"),
+    "env_kwargs": Key(dict, default={}),
+    "n_envs": Key(int, "envs", "[1, 64]", default=2),
+    "n_timesteps": Key(int, "steps", "[1, 1e9]"),
+    "seed": Key(int, "-", f"[0, {MAX_TRAIN_SEED}]", default=0),
+    "policy": Key(str, default="MlpPolicy", choices=("MlpPolicy",)),
+    "policy_kwargs": Key(dict, default={}),
+    "normalize": Key(dict, default={}),
+    # PPO hyperparameters (stable_baselines3.PPO arguments, same names)
+    "learning_rate": Key(float, "1/step", "(0, 1)", default=3e-4),
+    "n_steps": Key(int, "steps per env", "[2, 1e6]", default=1024),
+    "batch_size": Key(int, "steps", "[2, 1e7]", default=64),
+    "n_epochs": Key(int, "epochs", "[1, 1000]", default=10),
+    "gamma": Key(float, "-", "(0, 1]", default=0.99),
+    "gae_lambda": Key(float, "-", "[0, 1]", default=0.95),
+    "clip_range": Key(float, "-", "(0, 10]", default=0.2),
+    "ent_coef": Key(float, "-", "[0, 10]", default=0.0),
+    "vf_coef": Key(float, "-", "[0, 100]", default=0.5),
+    "max_grad_norm": Key(float, "-", "(0, 1e6]", default=0.5),
+    "target_kl": Key(float, "-", "(0, 10]", default=None),
+    # evaluation during training (EvalCallback) and checkpoints (CheckpointCallback)
+    "eval_freq": Key(int, "steps", "[1, 1e9]", default=20_000),
+    "n_eval_episodes": Key(int, "episodes", "[1, 10000]", default=20),
+    "save_freq": Key(int, "steps", "[1, 1e9]", default=100_000),
+    # execution
+    "vec_env": Key(str, default="subproc", choices=("subproc", "dummy")),
+    "torch_threads": Key(int, "threads", "[1, 256]", default=1),
+}
+
+POLICY_KWARGS_SCHEMA = {
+    "net_arch": Key(list, default=[64, 64]),
+    "activation_fn": Key(str, default="tanh", choices=("tanh", "relu", "elu")),
+    "ortho_init": Key(bool, default=True),
+    "log_std_init": Key(float, "-", "[-20, 5]", default=0.0),
+}
+
+NORMALIZE_SCHEMA = {
+    "norm_obs": Key(bool, default=True),
+    "norm_reward": Key(bool, default=True),
+    "clip_obs": Key(float, "-", "(0, 1e6]", default=10.0),
+    "clip_reward": Key(float, "-", "(0, 1e6]", default=10.0),
+}
+
+
+def validate_ppo_config(data: dict, where: str) -> dict:
+    """Validate a raw config mapping; return the fully resolved config (a new dict).
+
+    ``normalize`` may be ``true``/``false`` (RL Zoo style) or a mapping of
+    VecNormalize options; it resolves to the mapping (``false``: nothing normalised).
+    """
+    if isinstance(data, dict) and isinstance(data.get("normalize"), bool):
+        on = data["normalize"]
+        data = {**data, "normalize": {"norm_obs": on, "norm_reward": on}}
+    cfg = copy.deepcopy(validate(data, SCHEMA, where))  # no shared mutable defaults
+    cfg["policy_kwargs"] = validate(cfg["policy_kwargs"], POLICY_KWARGS_SCHEMA, f"{where}: policy_kwargs")
+    cfg["normalize"] = validate(cfg["normalize"], NORMALIZE_SCHEMA, f"{where}: normalize")
+    arch = cfg["policy_kwargs"]["net_arch"]
+    if not arch or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in arch):
+        raise ConfigError(f"{where}: policy_kwargs: net_arch [units] must be a non-empty list of "
+                          f"layer widths, integers in [1, 4096], got {arch!r}")
+    rollout = cfg["n_steps"] * cfg["n_envs"]
+    if cfg["batch_size"] > rollout or rollout % cfg["batch_size"]:
+        raise ConfigError(f"{where}: batch_size [steps] must divide n_steps * n_envs = {rollout} "
+                          f"(the rollout size), got {cfg['batch_size']}")
+    return cfg
+
+
+def load_ppo_config(path) -> dict:
+    """Read and validate a PPO YAML config; errors name the file and the key."""
+    return validate_ppo_config(load_yaml(path), str(path))
