@@ -1,0 +1,122 @@
+"""Solver benchmark: one default-accuracy solve against a Pendulum-v1 step, batch throughput,
+and the default accuracy against the fine grid.
+
+Run: python benchmarks/bench_solver.py [--repeats N]
+
+Prints (all measured in this run, on this machine):
+- the median wall time of one ``solve_turn`` over a spread of cases [us], and its ratio to
+  the median time of one ``gymnasium.make("Pendulum-v1")`` step (pre-drawn random actions);
+- batched throughput of ``solve_turns`` [solves/s] and the time of a 10,000-case batch [s];
+- the worst relative error of the default accuracy against ``FINE_QUADRATURE`` over the
+  traversable cases (mu_t, s0, sprocket speeds relative; thrusts relative to the larger
+  thrust of the pair; slips relative, with a floor of 1e-3).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import tracked_env as te
+
+CASES = [(v, s) for v, s in (("kar", "kar-dry-sand"), ("chiang", "ehlert-sandy-loam"),
+                             ("kar", "dry-sand"), ("chiang", "clayey-soil-38"), ("kar", "snow-us"))]
+
+
+def spread(rng: np.random.Generator, n: int):
+    speeds = rng.uniform(0.3, 5.0, n)
+    radii = np.exp(rng.uniform(np.log(1.5), np.log(200.0), n))
+    return speeds, radii
+
+
+def time_per_call(fn, calls: int, repeats: int) -> float:
+    """Median over ``repeats`` of the mean time of ``calls`` calls [s]."""
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        samples.append((time.perf_counter() - t0) / calls)
+    return statistics.median(samples)
+
+
+def pendulum_step(repeats: int) -> float:
+    env = gym.make("Pendulum-v1")
+    env.reset(seed=0)
+    actions = [env.action_space.sample() for _ in range(2000)]
+    it = iter(actions * 1000)
+    return time_per_call(lambda: env.step(next(it)), 2000, repeats)
+
+
+def single_solve(repeats: int) -> float:
+    rng = np.random.default_rng(0)
+    pairs = [(te.load_vehicle(v), te.load_soil(s)) for v, s in CASES]
+    speeds, radii = spread(rng, 400)
+    args = [(*pairs[k % len(pairs)], float(speeds[k]), float(radii[k])) for k in range(400)]
+    for a in args:  # warm-up (compilation is cached on disk, parameter vectors in memory)
+        te.solve_turn(*a)
+    per_case = []
+    for a in args:
+        per_case.append(time_per_call(lambda: te.solve_turn(*a), 20, repeats))
+    return statistics.median(per_case)
+
+
+def batch_throughput(repeats: int) -> tuple[float, float]:
+    vehicle, soil = te.load_vehicle("kar"), te.load_soil("kar-dry-sand")
+    speeds, radii = spread(np.random.default_rng(1), 10_000)
+    te.solve_turns(vehicle, soil, speeds[:10], radii[:10])
+    t = time_per_call(lambda: te.solve_turns(vehicle, soil, speeds, radii), 1, repeats)
+    return t, speeds.size / t
+
+
+def worst_error() -> tuple[float, str]:
+    rng = np.random.default_rng(2)
+    worst, where = 0.0, ""
+    for v, s in CASES:
+        vehicle, soil = te.load_vehicle(v), te.load_soil(s)
+        speeds, radii = spread(rng, 60)
+        a = te.solve_turns(vehicle, soil, speeds, radii)
+        b = te.solve_turns(vehicle, soil, speeds, radii, quadrature=te.FINE_QUADRATURE)
+        ok = b.traversable & a.traversable
+        scale = np.maximum(abs(b.thrust_outer_n), abs(b.thrust_inner_n))[ok]
+        errors = {
+            "mu_t": abs(a.mu_t - b.mu_t)[ok] / b.mu_t[ok],
+            "turn_centre_shift_m": abs(a.turn_centre_shift_m - b.turn_centre_shift_m)[ok] / b.turn_centre_shift_m[ok],
+            "thrust_outer_n": abs(a.thrust_outer_n - b.thrust_outer_n)[ok] / scale,
+            "thrust_inner_n": abs(a.thrust_inner_n - b.thrust_inner_n)[ok] / scale,
+            "slip_outer": abs(a.slip_outer - b.slip_outer)[ok] / np.maximum(abs(b.slip_outer[ok]), 1e-3),
+            "slip_inner": abs(a.slip_inner - b.slip_inner)[ok] / np.maximum(abs(b.slip_inner[ok]), 1e-3),
+            "sprocket_speed_outer_rad_s": abs(a.sprocket_speed_outer_rad_s - b.sprocket_speed_outer_rad_s)[ok]
+            / abs(b.sprocket_speed_outer_rad_s[ok]),
+        }
+        mismatched = int((a.reason != b.reason).sum())
+        if mismatched:
+            print(f"  note: {mismatched} verdict(s) differ between default and fine on {v}/{s}")
+        for key, err in errors.items():
+            e = float(np.max(err))
+            if e > worst:
+                worst, where = e, f"{key} ({v} on {s})"
+    return worst, where
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="timing repeats (median taken)")
+    args = parser.parse_args()
+    pend = pendulum_step(args.repeats)
+    solve = single_solve(args.repeats)
+    batch_t, rate = batch_throughput(args.repeats)
+    worst, where = worst_error()
+    print(f"Pendulum-v1 step (gymnasium.make, random actions): {pend * 1e6:8.1f} us")
+    print(f"solve_turn, default accuracy (median over 400 cases): {solve * 1e6:8.1f} us"
+          f"  = {solve / pend:.2f} x Pendulum step")
+    print(f"solve_turns, 10,000 cases: {batch_t:.3f} s  = {rate:,.0f} solves/s")
+    print(f"worst relative error, default vs fine grid: {worst:.3%}  [{where}]")
+
+
+if __name__ == "__main__":
+    main()
