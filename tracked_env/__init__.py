@@ -31,3 +31,12 @@ __all__ = [
     "GeneralTheory", "ConstantMuT", "WongEmpirical", "Quadrature",
     "DEFAULT_QUADRATURE", "FINE_QUADRATURE", "__version__",
 ]
+
+# Gymnasium registration (idempotent; the env module is imported only by gymnasium.make).
+try:
+    import gymnasium as _gym
+except ImportError:  # the physics works without Gymnasium
+    _gym = None
+if _gym is not None and "TrackedSoftSoil-v0" not in _gym.registry:
+    _gym.register(id="TrackedSoftSoil-v0", entry_point="tracked_env.env:TrackedSoftSoilEnv",
+                  max_episode_steps=100)

@@ -1,0 +1,196 @@
+"""Reference policies for ``TrackedSoftSoil-v0``: random, naive and an oracle planner.
+
+``make_policy(name, env, seed=None)`` returns an object with Stable-Baselines3's
+``predict(observation, state=None, episode_start=None, deterministic=True)``, returning
+``(action, state)`` with a float32 action of shape (2,). The naive and oracle policies are
+privileged: they read ``env.unwrapped`` (pose, goal, soil, vehicle) instead of the
+observation, and notice a new episode (a new soil) by themselves.
+
+- ``random``: uniform actions in [-1, 1]^2 from its own seeded generator.
+- ``naive``: full speed, the tightest turn towards the goal, straight when the goal lies
+  within ``NAIVE_AHEAD_RAD`` of the heading. It ignores the soil.
+- ``oracle``: knows the soil. Once per soil it tabulates the solver's go/no-go verdict
+  over a speed x curvature grid (the verdict depends only on the soil, V and R, not on the
+  pose; left and right turns are mirror images). Each step it considers every grid
+  manoeuvre whose margin is at least the required safety margin and picks the one that
+  minimises the time to the goal: one segment of it, then the best "turn, then drive
+  straight" path (a circle of the fastest safe speed for that curvature until the goal
+  is ahead, then straight at the fastest safe straight speed), in closed form.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tracked_env.solver import solve_turns
+
+POLICIES = ("random", "naive", "oracle")
+NAIVE_AHEAD_RAD = math.radians(15.0)
+"""The naive policy drives straight when the goal bearing is within this angle [rad]."""
+
+
+class RandomPolicy:
+    """Uniform random actions from its own ``numpy`` generator (seeded by ``seed``)."""
+
+    def __init__(self, env, seed=None):
+        self.rng = np.random.default_rng(seed)
+        self.shape = env.action_space.shape
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.rng.uniform(-1.0, 1.0, self.shape).astype(np.float32), state
+
+
+class NaivePolicy:
+    """Full speed and the tightest turn towards the goal; straight when nearly ahead."""
+
+    def __init__(self, env, seed=None):
+        self.env = env.unwrapped
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        env = self.env
+        x, y, psi = env.pose
+        bearing = math.remainder(math.atan2(env.goal[1] - y, env.goal[0] - x) - psi, math.tau)
+        turn = 0.0 if abs(bearing) <= NAIVE_AHEAD_RAD else math.copysign(1.0, bearing)
+        return np.array((1.0, turn), np.float32), state
+
+
+class OraclePolicy:
+    """Knows the soil; the fastest manoeuvre with a safety margin towards the goal.
+
+    Args:
+        env: the environment (``env.unwrapped`` is read).
+        margin: required verdict margin 1 - max utilisation [-]. On a soil whose turns up
+            to ``4 R_min`` never reach it, half the best margin those turns have is used.
+        n_speeds: speeds of the grid, evenly spaced over [V_min, V_max].
+        n_curvatures: positive curvatures of the grid: turning radii spaced geometrically
+            over [R_min, 25 R_min].
+    """
+
+    def __init__(self, env, seed=None, margin=0.2, n_speeds=9, n_curvatures=16):
+        self.env = env.unwrapped
+        self.margin = margin
+        e = self.env
+        self.speeds = np.linspace(e.speed_min_m_s, e.speed_max_m_s, n_speeds)
+        self.curvatures = 1.0 / np.geomspace(e.radius_min_m, 25.0 * e.radius_min_m, n_curvatures)
+        self._soil = None
+        self._vehicle = None
+
+    # ------------------------------------------------------------------ per soil
+    def _tabulate(self, vehicle, soil):
+        """Safe manoeuvres of this soil: first-step candidates and the plans' turns."""
+        e = self.env
+        speeds, kappas = self.speeds, self.curvatures
+        turns = solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :])
+        straight = solve_turns(vehicle, soil, speeds, np.inf)
+        t_margin = np.where(turns.traversable, turns.margin.filled(-1.0), -1.0)
+        s_margin = np.where(straight.traversable, straight.margin.filled(-1.0), -1.0)
+        s0 = turns.turn_centre_shift_m.filled(0.0)
+        tight = 1.0 / kappas <= 4.0 * e.radius_min_m
+        best = t_margin[:, tight].max()
+        need = self.margin if best >= self.margin else max(0.5 * best, 0.0)
+        ok_t = t_margin >= need if best > 0 else t_margin > 0
+        ok_s = s_margin >= min(need, s_margin.max())
+        if not ok_s.any():
+            ok_s = s_margin > 0
+        self.v_straight = float(speeds[ok_s].max()) if ok_s.any() else float(speeds[0])
+        iv, ik = np.nonzero(ok_t)
+        # first-step candidates: straight at each safe speed, each safe turn both ways
+        sv = speeds[ok_s]
+        self.c_speed = np.concatenate([sv, speeds[iv], speeds[iv]])
+        self.c_kappa = np.concatenate([np.zeros(sv.size), kappas[ik], -kappas[ik]])
+        self.c_s0 = np.concatenate([np.zeros(sv.size), s0[iv, ik], s0[iv, ik]])
+        self.c_margin = np.concatenate([s_margin[ok_s], t_margin[iv, ik], t_margin[iv, ik]])
+        # plans: for each safe curvature the fastest safe speed (the quickest turn)
+        p_speed, p_kappa, p_s0 = [], [], []
+        for k in range(kappas.size):
+            rows = np.nonzero(ok_t[:, k])[0]
+            if rows.size:
+                j = rows.max()
+                p_speed.append(speeds[j])
+                p_kappa.append(kappas[k])
+                p_s0.append(s0[j, k])
+        self.p_speed, self.p_kappa, self.p_s0 = (np.array(a) for a in (p_speed, p_kappa, p_s0))
+        self.p_r2 = np.sqrt(np.maximum(1.0 / self.p_kappa ** 2 - self.p_s0 ** 2, 0.0)) \
+            if self.p_kappa.size else self.p_kappa
+        self._soil, self._vehicle = soil, vehicle
+
+    # ------------------------------------------------------------------ geometry
+    def _time_to_goal(self, gx, gy):
+        """Least time [s] of "turn, then straight" from poses whose goal is at (gx, gy) [m]
+        in the vehicle frame (arrays of the same shape); inf where no plan reaches it."""
+        e = self.env
+        rg, vs = e.goal_radius_m, self.v_straight
+        d = np.hypot(gx, gy)
+        inside = d <= rg
+        # straight on: the line along the heading passes through the goal circle
+        reach = np.sqrt(np.maximum(rg * rg - gy * gy, 0.0))
+        direct = np.where((np.abs(gy) < rg) & (gx + reach > 0),
+                          np.maximum(gx - reach, 0.0) / vs, np.inf)
+        best = np.where(inside, 0.0, direct)
+        if self.p_kappa.size == 0:
+            return best
+        gx_, gy_ = gx[..., None], gy[..., None]
+        s0, r2 = self.p_s0, self.p_r2
+        omega = self.p_speed * self.p_kappa
+        for sign in (1.0, -1.0):
+            # left turn about O = (s0, R''); a right turn is the mirror image (y -> -y)
+            qx, qy = gx_ - s0, sign * gy_ - r2
+            dq = np.hypot(qx, qy)
+            lam = np.sqrt(np.maximum(dq * dq - r2 * r2, 0.0))
+            # the straight leaves tangentially to the circle of radius R'' about O
+            arc = (np.arctan2(qy, qx) - np.arctan2(lam, r2) + 0.5 * math.pi) % math.tau
+            t = arc / omega + np.maximum(lam + s0 - rg, 0.0) / vs
+            t = np.where(dq > r2, t, np.inf)
+            best = np.minimum(best, t.min(axis=-1))
+        return best
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        e = self.env
+        if e.soil is not self._soil or e.vehicle is not self._vehicle:
+            self._tabulate(e.vehicle, e.soil)
+        x, y, psi = e.pose
+        gxw, gyw = e.goal
+        dt = e.dt_s
+        v, kap, s0 = self.c_speed, self.c_kappa, self.c_s0
+        if v.size == 0:  # nothing is traversable with a margin: creep straight on
+            return e.manoeuvre_to_action(e.speed_min_m_s, 0.0), state
+        # pose after one segment of each candidate, in the current vehicle frame
+        turn = np.abs(kap) > 0
+        ang = v * kap * dt
+        k_safe = np.where(turn, kap, 1.0)
+        r2 = np.sqrt(np.maximum(1.0 / k_safe ** 2 - s0 ** 2, 0.0))
+        sign = np.sign(kap)
+        ox, oy = s0, sign * r2
+        c, s = np.cos(ang), np.sin(ang)
+        nx = np.where(turn, ox + c * (-ox) - s * (-oy), v * dt)
+        ny = np.where(turn, oy + s * (-ox) + c * (-oy), 0.0)
+        # goal in the vehicle frame now and after the segment
+        cp, sp = math.cos(psi), math.sin(psi)
+        dx, dy = gxw - x, gyw - y
+        g0x, g0y = cp * dx + sp * dy, -sp * dx + cp * dy
+        rx, ry = g0x - nx, g0y - ny
+        gx, gy = c * rx + s * ry, -s * rx + c * ry
+        # closest approach during the segment (straight: projection; turn: the arc about O)
+        t_proj = np.clip(g0x, 0.0, v * dt)
+        d_straight = np.hypot(g0x - t_proj, g0y)
+        qx, qy = g0x - ox, g0y - oy
+        swept = (sign * (np.arctan2(qy, qx) - np.arctan2(-oy, -ox))) % math.tau
+        d_arc = np.where(swept <= np.abs(ang), np.abs(np.hypot(qx, qy) - 1.0 / k_safe),
+                         np.hypot(gx, gy))
+        reached = np.where(turn, d_arc, d_straight) <= e.goal_radius_m
+        cost = dt + self._time_to_goal(gx, gy)
+        cost = np.where(reached, -v - 1e-3 * self.c_margin, cost)
+        j = int(np.argmin(cost))
+        if not np.isfinite(cost[j]):  # goal inside every safe circle: drive straight on
+            return e.manoeuvre_to_action(self.v_straight, 0.0), state
+        return e.manoeuvre_to_action(float(v[j]), float(kap[j])), state
+
+
+def make_policy(name: str, env, seed=None):
+    """A policy by name ("random", "naive" or "oracle") for ``env`` (see module doc)."""
+    classes = {"random": RandomPolicy, "naive": NaivePolicy, "oracle": OraclePolicy}
+    if name not in classes:
+        raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
+    return classes[name](env, seed=seed)

@@ -1,0 +1,137 @@
+"""Matplotlib rendering of ``TrackedSoftSoilEnv`` (imported only when an env renders).
+
+One frame shows the trajectory (arcs about each segment's turn centre), the vehicle
+footprint with both tracks, the goal and its radius, the last segment's turn centre O,
+and one bar per track: thrust demand as a signed fraction of that track's F_max, coloured
+by the verdict margin (green safe, red failing). The title names the soil.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+_ARC_STEP_RAD = 0.05  # angular resolution of drawn arcs [rad]
+
+
+def _margin_colour(margin: float):
+    from matplotlib import colormaps
+    return colormaps["RdYlGn"](0.5 + 0.5 * max(-1.0, min(1.0, margin)))
+
+
+def trajectory_points(trajectory, pose) -> np.ndarray:
+    """CG path [m] as an (n, 2) array: each segment's arc about its turn centre, then the pose."""
+    pts = []
+    for x0, y0, _psi0, ox, oy, angle in trajectory:
+        n = max(2, int(abs(angle) / _ARC_STEP_RAD) + 2)
+        if angle == 0.0:
+            pts.append((x0, y0))
+            continue
+        t = np.linspace(0.0, angle, n)[:-1]
+        rx, ry = x0 - ox, y0 - oy
+        pts.extend(zip(ox + np.cos(t) * rx - np.sin(t) * ry, oy + np.sin(t) * rx + np.cos(t) * ry))
+    pts.append(pose[:2])
+    return np.asarray(pts, dtype=float)
+
+
+class EnvRenderer:
+    """Draws an env's state on a matplotlib figure; ``draw(env)`` returns an RGB frame."""
+
+    def __init__(self, human: bool = False, size_in=(6.4, 6.4), dpi: int = 100):
+        self.human = human
+        if human:
+            import matplotlib.pyplot as plt
+            plt.ion()
+            self.fig = plt.figure(figsize=size_in, dpi=dpi)
+        else:
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+            self.fig = Figure(figsize=size_in, dpi=dpi)
+            FigureCanvasAgg(self.fig)
+        grid = self.fig.add_gridspec(1, 2, width_ratios=(5, 1), wspace=0.25,
+                                     left=0.09, right=0.97, bottom=0.08, top=0.9)
+        self.ax = self.fig.add_subplot(grid[0])
+        self.bars = self.fig.add_subplot(grid[1])
+
+    def draw(self, env) -> np.ndarray:
+        from matplotlib.patches import Circle, Polygon
+        ax, bars = self.ax, self.bars
+        ax.cla()
+        bars.cla()
+        x, y, psi = env.pose
+        gx, gy = env.goal
+        veh = env.vehicle
+
+        path = trajectory_points(env.trajectory, env.pose)
+        ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.2, label="CG path")
+        ax.plot(0.0, 0.0, "o", color="grey", ms=4)
+        ax.add_patch(Circle((gx, gy), env.goal_radius_m, fc="gold", ec="darkgoldenrod", alpha=0.5))
+        ax.plot(gx, gy, "*", color="darkgoldenrod", ms=12, label="goal")
+
+        # footprint: two tracks (length l, width b) at +-B/2 about the hull centre line
+        c, s = math.cos(psi), math.sin(psi)
+        half_l, half_b = veh.track_length_m / 2, veh.track_width_m / 2
+        cy, cx = veh.cg_offset_longitudinal_m, veh.cg_offset_lateral_m
+        verdict = env.last_verdict
+        margin = -1.0 if verdict is not None and not verdict["traversable"] else (
+            verdict["margin"] if verdict is not None else 1.0)
+        for side in (1.0, -1.0):
+            lat = side * veh.tread_m / 2 - cx
+            corners = [(-half_l - cy, lat - half_b), (half_l - cy, lat - half_b),
+                       (half_l - cy, lat + half_b), (-half_l - cy, lat + half_b)]
+            xy = [(x + c * u - s * v, y + s * u + c * v) for u, v in corners]
+            ax.add_patch(Polygon(xy, closed=True, fc="dimgrey", ec="black", lw=0.8))
+        ax.annotate("", xy=(x + c * half_l * 1.6, y + s * half_l * 1.6), xytext=(x, y),
+                    arrowprops=dict(arrowstyle="->", color="black"))
+
+        # turn centre O of the last segment (fixed in the vehicle frame during a steady turn)
+        speed, kappa = env.last_manoeuvre
+        if verdict is not None and verdict["traversable"] and abs(kappa) > env._kappa_straight:
+            radius = 1.0 / abs(kappa)
+            s0 = verdict["turn_centre_shift_m"]
+            sigma = 1.0 if kappa > 0 else -1.0
+            r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))
+            ox, oy = x + s0 * c - sigma * r2 * s, y + s0 * s + sigma * r2 * c
+            ax.plot([x, ox], [y, oy], ":", color="tab:red", lw=0.8)
+            ax.plot(ox, oy, "x", color="tab:red", ms=8, label="turn centre O")
+
+        pts = np.vstack([path, [(gx, gy)]])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        centre, span = (lo + hi) / 2, max(float((hi - lo).max()), 4 * veh.track_length_m) * 0.6 + 5
+        ax.set_xlim(centre[0] - span, centre[0] + span)
+        ax.set_ylim(centre[1] - span, centre[1] + span)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.legend(loc="upper left", fontsize=7)
+        status = ""
+        if verdict is not None:
+            status = "  traversable" if verdict["traversable"] else f"  {verdict['reason']}"
+        ax.set_title(f"soil: {env.soil_name}   step {env.steps}   V {speed:.2f} m/s   "
+                     f"kappa {kappa:+.3f} 1/m{status}", fontsize=8)
+
+        # thrust demand / F_max per track, coloured by margin
+        fl, fr = env._track_obs[0], env._track_obs[1]
+        colour = _margin_colour(margin)
+        bars.bar([0, 1], [fl, fr], color=[colour, colour], edgecolor="black")
+        for level in (1.0, -1.0):
+            bars.axhline(level, color="black", ls="--", lw=0.8)
+        bars.axhline(0.0, color="grey", lw=0.5)
+        bars.set_xticks([0, 1], ["left", "right"])
+        bars.set_ylim(-1.3, 1.3)
+        bars.set_ylabel("thrust demand / F_max [-]")
+        bars.set_title(f"margin {margin:+.2f}", fontsize=8)
+        self.fig.suptitle(f"TrackedSoftSoil-v0: {veh.name} on {env.soil_name}", fontsize=10)
+
+        self.fig.canvas.draw()
+        if self.human:
+            import matplotlib.pyplot as plt
+            plt.pause(1.0 / env.metadata["render_fps"])
+        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def close(self) -> None:
+        if self.human:
+            import matplotlib.pyplot as plt
+            plt.close(self.fig)
+        self.fig = None
