@@ -194,3 +194,49 @@ def make_policy(name: str, env, seed=None):
     if name not in classes:
         raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
     return classes[name](env, seed=seed)
+
+
+def run_episodes(name: str, n_episodes: int, seed: int = 0, env_kwargs: dict | None = None,
+                 progress: bool = False) -> dict:
+    """Run ``n_episodes`` of a baseline on ``TrackedSoftSoilEnv(**env_kwargs)``.
+
+    Episode k is reset with seed ``seed + k``; the policy is seeded with ``seed``. Returns
+    ``{"counts": {outcome: n}, "rates": {...}, "mean_steps": float, "mean_return": float,
+    "mean_cost": float (per step), "per_soil": {soil: {outcome: n}}}`` where an outcome is
+    "success", a failure reason, "time_limit" or "left_arena"; the rates also carry
+    "physical_failure" (any failure reason).
+    """
+    from tqdm import tqdm
+
+    from tracked_env.env import FAILURE_REASONS, TrackedSoftSoilEnv
+
+    env = TrackedSoftSoilEnv(**(env_kwargs or {}))
+    policy = make_policy(name, env, seed=seed)
+    counts, per_soil = {}, {}
+    steps = ret = cost = 0.0
+    for k in tqdm(range(n_episodes), desc=name, unit="episode", disable=not progress):
+        obs, info = env.reset(seed=seed + k)
+        while True:
+            action, _ = policy.predict(obs)
+            obs, reward, terminated, truncated, info = env.step(action)
+            ret += reward
+            cost += info["cost"]
+            if terminated or truncated:
+                break
+        steps += env.steps
+        if info["is_success"]:
+            outcome = "success"
+        elif info["failure"] is not None:
+            outcome = info["failure"]
+        else:
+            outcome = "time_limit" if env.steps >= env.max_steps else "left_arena"
+        counts[outcome] = counts.get(outcome, 0) + 1
+        soil = per_soil.setdefault(info["soil"], {})
+        soil[outcome] = soil.get(outcome, 0) + 1
+    env.close()
+    rates = {key: n / n_episodes for key, n in counts.items()}
+    rates.setdefault("success", 0.0)
+    rates["physical_failure"] = sum(counts.get(r, 0) for r in FAILURE_REASONS) / n_episodes
+    return {"counts": counts, "rates": rates, "mean_steps": steps / n_episodes,
+            "mean_return": ret / n_episodes, "mean_cost": cost / max(steps, 1.0),
+            "per_soil": per_soil}

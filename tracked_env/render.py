@@ -50,7 +50,7 @@ class EnvRenderer:
             self.fig = Figure(figsize=size_in, dpi=dpi)
             FigureCanvasAgg(self.fig)
         grid = self.fig.add_gridspec(1, 2, width_ratios=(5, 1), wspace=0.25,
-                                     left=0.09, right=0.97, bottom=0.08, top=0.9)
+                                     left=0.09, right=0.9, bottom=0.08, top=0.9)
         self.ax = self.fig.add_subplot(grid[0])
         self.bars = self.fig.add_subplot(grid[1])
 
@@ -120,6 +120,8 @@ class EnvRenderer:
         bars.axhline(0.0, color="grey", lw=0.5)
         bars.set_xticks([0, 1], ["left", "right"])
         bars.set_ylim(-1.3, 1.3)
+        bars.yaxis.tick_right()
+        bars.yaxis.set_label_position("right")
         bars.set_ylabel("thrust demand / F_max [-]")
         bars.set_title(f"margin {margin:+.2f}", fontsize=8)
         self.fig.suptitle(f"TrackedSoftSoil-v0: {veh.name} on {env.soil_name}", fontsize=10)
