@@ -116,12 +116,12 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     config_path = Path(config_path)
     cfg = load_ppo_config(config_path)
     run_dir = Path(runs_dir) / (name or config_path.stem)
-    if run_dir.exists():
-        if not overwrite:
-            raise FileExistsError(f"run folder {run_dir} exists; pass --overwrite to replace it "
-                                  f"or --name to choose another")
-        shutil.rmtree(run_dir)
+    if run_dir.exists() and not overwrite:
+        raise FileExistsError(f"run folder {run_dir} exists; pass --overwrite to replace it "
+                              f"or --name to choose another")
     _check_env(cfg, str(config_path))
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
 
     import torch as th
     from stable_baselines3 import PPO

@@ -1,0 +1,168 @@
+"""Pictures of an evaluation (matplotlib; the caller selects the Agg backend).
+
+Every function writes one PNG and returns its file name (relative to the report).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+_COLOURS = {"ppo": "tab:blue", "ppo-pretrained": "tab:blue", "random": "tab:gray",
+            "naive": "tab:red", "oracle": "tab:orange"}
+STRAIGHT_R = 300.0
+"""Turning radius [m] at which the maps draw straight running (their right edge)."""
+_FAIL_MARK = {"immobilised": "X", "rollover": "v", "lateral_skid": ">", "inner_track_skid": "<"}
+
+
+def _colour(name: str) -> str:
+    return _COLOURS.get(name, "tab:purple")
+
+
+def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_maps.png") -> list[str]:
+    """One panel per evaluation soil: its go/no-go map over turning radius x speed
+    (MODEL.md style: :func:`tracked_env.design.solve_grid`, coloured by verdict with
+    ``tracked_env.design.CATEGORY_COLOURS``) with the manoeuvres ``main`` chose on that
+    soil overlaid (dot: go, cross: no-go on the episode's own soil).
+
+    A soil drawn from the training distribution is perturbed per episode: its panel
+    maps the first episode's instance, the markers come from all its episodes.
+    Straight running and radii beyond ``STRAIGHT_R`` are drawn at the right edge.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    from tracked_env import design
+
+    u = env.unwrapped
+    v_min, _ = u.action_to_manoeuvre(np.array([-1.0, 0.0]))
+    v_max, k_max = u.action_to_manoeuvre(np.array([1.0, 1.0]))
+    speeds = np.linspace(v_min, v_max, 30)
+    radii = np.geomspace(1.0 / k_max, STRAIGHT_R, 36)
+    mine = [r for r in runs if r.policy == main]
+    soils = sorted({r.soil_name for r in mine})
+    cols = min(4, len(soils))
+    rows = math.ceil(len(soils) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.3 * rows + 0.8), squeeze=False,
+                             constrained_layout=True)
+    cmap = ListedColormap(design.CATEGORY_COLOURS)
+    norm = BoundaryNorm(np.arange(len(design.CATEGORIES) + 1) - 0.5, cmap.N)
+    for ax, name in zip(axes.flat, soils):
+        on_soil = [r for r in mine if r.soil_name == name]
+        grid = design.solve_grid(u.vehicle, on_soil[0].soil, speeds, radii)
+        ax.pcolormesh(radii, speeds, design.category_codes(grid), cmap=cmap, norm=norm,
+                      shading="nearest")
+        ax.set_xscale("log")
+        ax.set_xlim(radii[0] / 1.1, STRAIGHT_R * 1.1)
+        steps = [s for r in on_soil for s in r.step_rows]
+        speed = np.array([s["speed_m_s"] for s in steps])
+        kappa = np.abs([s["curvature_1_m"] for s in steps])
+        radius = np.minimum(1.0 / np.maximum(kappa, 1e-300), STRAIGHT_R)
+        go = np.array([s["traversable"] for s in steps], dtype=bool)
+        ax.scatter(radius[go], speed[go], s=8, c="k", alpha=0.4, lw=0)
+        ax.scatter(radius[~go], speed[~go], s=28, c="red", marker="x")
+        drawn = on_soil[0].episode.soil is None
+        ax.set_title(f"{name}: {len(on_soil)} ep{', drawn' if drawn else ''}, "
+                     f"{int((~go).sum())}/{go.size} no-go", fontsize=8)
+        ax.set_xlabel("R [m]", fontsize=8)
+        ax.set_ylabel("V [m/s]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(soils):]:
+        ax.set_visible(False)
+    handles = [Patch(facecolor=c, label=n.replace("_", " "))
+               for n, c in zip(design.CATEGORIES, design.CATEGORY_COLOURS)]
+    handles += [plt.Line2D([], [], ls="", marker="o", color="k", alpha=0.5, label=f"{main}: go"),
+                plt.Line2D([], [], ls="", marker="x", color="red", label=f"{main}: no-go")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
+    fig.suptitle(f"Go/no-go maps (left turns; right turns are mirror images) with the manoeuvres "
+                 f"of {main}; straight running and R > {STRAIGHT_R:g} m at the right edge", fontsize=10)
+    fig.savefig(out / path_name, dpi=90)
+    plt.close(fig)
+    return [path_name]
+
+
+def trajectories(path: Path, runs, main: str, reference: str, n: int = 6) -> str:
+    """Paths of ``main`` and ``reference`` on the same episodes (half drawn, half forced soils)."""
+    import matplotlib.pyplot as plt
+
+    by = {(r.policy, r.episode.index): r for r in runs}
+    indices = sorted({r.episode.index for r in runs if r.policy == main})
+    drawn = [k for k in indices if by[(main, k)].episode.soil is None]
+    forced = [k for k in indices if by[(main, k)].episode.soil is not None]
+    pick = (drawn[: n // 2] + forced[: n - n // 2]) if drawn and forced else indices[:n]
+    cols = min(3, len(pick))
+    rows = math.ceil(len(pick) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False,
+                             constrained_layout=True)
+    for ax, k in zip(axes.flat, pick):
+        for name in (reference, main):
+            r = by.get((name, k))
+            if r is None:
+                continue
+            xy = np.array([p[:2] for p in r.poses])
+            ax.plot(xy[:, 0], xy[:, 1], "-", color=_colour(name), lw=1.5,
+                    label=f"{name}: {r.outcome} ({r.steps} steps)")
+            ax.plot(xy[-1, 0], xy[-1, 1], _FAIL_MARK.get(r.outcome, "o"), color=_colour(name), ms=7)
+        r = by[(main, k)]
+        radius = r.goal_radius_m
+        ax.add_patch(plt.Circle(r.goal, radius, color="green", alpha=0.3))
+        ax.plot(0, 0, "ks", ms=5)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"episode {k} ({r.episode.split}): {r.soil_name}", fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.legend(fontsize=7)
+    for ax in axes.flat[len(pick):]:
+        ax.set_visible(False)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path.name
+
+
+def margins(path: Path, runs) -> str:
+    """Histogram of the verdict margin of every go action, per policy."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.8), constrained_layout=True)
+    bins = np.linspace(0.0, 1.0, 41)
+    for name in dict.fromkeys(r.policy for r in runs):
+        m = np.array([s["margin"] for r in runs if r.policy == name for s in r.step_rows
+                      if s["traversable"]])
+        nogo = sum(not s["traversable"] for r in runs if r.policy == name for s in r.step_rows)
+        total = sum(r.steps for r in runs if r.policy == name)
+        if m.size:
+            ax.hist(m, bins=bins, density=True, histtype="step", lw=1.6, color=_colour(name),
+                    label=f"{name} (no-go {100 * nogo / total:.1f} % of {total} actions)")
+    ax.set_xlabel("margin 1 - max track utilisation [-] (go actions)")
+    ax.set_ylabel("density")
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path.name
+
+
+def training_curve(path: Path, evaluations_npz) -> str:
+    """EvalCallback's log: mean episode return and success rate against timesteps."""
+    import matplotlib.pyplot as plt
+
+    log = np.load(evaluations_npz)
+    steps = log["timesteps"]
+    results = log["results"]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
+    mean, std = results.mean(axis=1), results.std(axis=1)
+    a1.plot(steps, mean, color="tab:blue")
+    a1.fill_between(steps, mean - std, mean + std, color="tab:blue", alpha=0.2)
+    a1.set_xlabel("timesteps")
+    a1.set_ylabel("evaluation return (mean +- std)")
+    if "successes" in log.files and log["successes"].size:
+        a2.plot(steps, 100 * log["successes"].mean(axis=1), color="tab:green")
+    a2.set_ylim(0, 100)
+    a2.set_xlabel("timesteps")
+    a2.set_ylabel("evaluation success [%]")
+    fig.suptitle(f"training curve ({results.shape[1]} validation episodes per point)", fontsize=10)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path.name

@@ -1,0 +1,176 @@
+"""Training end to end: smoke run, run folder, TensorBoard scalars, reproducibility, Ctrl-C,
+loading, evaluation report, and the shipped policy."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from agents.config import load_ppo_config
+from agents.evaluate import evaluate, evaluation_episodes
+from agents.policy import PRETRAINED_DIR, PPOPolicy
+from agents.train import EXIT_INTERRUPTED, train
+
+SMOKE = """\
+n_envs: 2
+n_timesteps: {steps}
+seed: {seed}
+n_steps: 128
+batch_size: 64
+n_epochs: 2
+eval_freq: 512
+n_eval_episodes: 2
+save_freq: 512
+policy_kwargs: {{net_arch: [16, 16]}}
+"""
+
+
+def _config(tmp_path, name="smoke", steps=1024, seed=3):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(SMOKE.format(steps=steps, seed=seed))
+    return path
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("train")
+    run_dir, status = train(_config(tmp), runs_dir=tmp / "runs", progress_bar=False, verbose=0)
+    return run_dir, status
+
+
+def test_smoke_run_writes_the_run_folder(smoke_run, tmp_path):
+    run_dir, status = smoke_run
+    assert status == "completed"
+    for name in ("model.zip", "vecnormalize.pkl", "config.yaml", "meta.json",
+                 "eval/evaluations.npz", "checkpoints/ppo_1024_steps.zip",
+                 "checkpoints/ppo_vecnormalize_1024_steps.pkl", "best/best_model.zip"):
+        assert (run_dir / name).is_file(), name
+    meta = json.loads((run_dir / "meta.json").read_text())
+    assert meta["seed"] == 3 and meta["status"] == "completed" and meta["timesteps"] == 1024
+    assert meta["versions"]["tracked-env"] and meta["versions"]["stable-baselines3"]
+    assert meta["git_commit"] is None or len(meta["git_commit"].split("-")[0]) == 40
+    # the stored config is the fully resolved one and loads as a config again
+    stored = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert stored == load_ppo_config(run_dir / "config.yaml")
+    assert stored["n_steps"] == 128 and stored["gamma"] == 0.99  # given and default
+    log = np.load(run_dir / "eval" / "evaluations.npz")
+    assert list(log["timesteps"]) == [512, 1024] and log["successes"].shape == (2, 2)
+
+
+def test_tensorboard_has_safety_and_failure_scalars(smoke_run):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run_dir, _ = smoke_run
+    (events,) = (run_dir / "tb").glob("ppo_*")
+    acc = EventAccumulator(str(events))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"safety/episode_cost", "safety/cost_rate", "safety/success_rate",
+            "failures/immobilised", "failures/rollover", "failures/lateral_skid",
+            "failures/inner_track_skid", "eval/success_rate"} <= tags
+    shares = [acc.Scalars(f"failures/{r}")[-1].value for r in
+              ("immobilised", "rollover", "lateral_skid", "inner_track_skid")]
+    assert all(0.0 <= s <= 1.0 for s in shares) and sum(shares) <= 1.0 + 1e-6
+
+
+def test_load_and_evaluate_produces_a_report(smoke_run, tmp_path):
+    run_dir, _ = smoke_run
+    policy = PPOPolicy.from_dir(run_dir)
+    import gymnasium
+    env = gymnasium.make("TrackedSoftSoil-v0")
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+    assert action.shape == (2,) and np.all(np.abs(action) <= 1.0) and state is None
+    # the stored statistics are applied: the normalised observation differs from the raw one
+    assert not np.allclose(policy.normalize(obs), obs)
+    env.close()
+
+    out = tmp_path / "report"
+    report = evaluate(policy, {}, out, episodes=evaluation_episodes(4),
+                      training_log=run_dir / "eval" / "evaluations.npz", progress=False)
+    text = report.read_text()
+    for name in ("| ppo |", "| random |", "| naive |", "| oracle |", "## Agreement",
+                 "Success by split", "gonogo_maps.png", "trajectories.png", "training_curve.png"):
+        assert name in text, name
+    for name in ("gonogo_maps.png", "trajectories.png", "margins.png", "training_curve.png"):
+        assert (out / name).stat().st_size > 10_000, name
+    with open(out / "episodes.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4 * 4
+    assert {r["policy"] for r in rows} == {"ppo", "random", "naive", "oracle"}
+    with open(out / "steps.csv", newline="") as fh:
+        steps = list(csv.DictReader(fh))
+    assert len(steps) == sum(int(r["steps"]) for r in rows)
+
+
+def test_same_config_and_seed_give_the_same_parameters(smoke_run, tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    run_dir, _ = smoke_run
+    again, _ = train(_config(tmp_path), runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
+    other, _ = train(_config(tmp_path, "other", seed=4), runs_dir=tmp_path / "runs",
+                     progress_bar=False, verbose=0)
+    a, b, c = (PPO.load(d / "model.zip").policy.state_dict() for d in (run_dir, again, other))
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert not all(torch.equal(a[k], c[k]) for k in a)
+    la, lb = (np.load(d / "eval" / "evaluations.npz") for d in (run_dir, again))
+    assert np.array_equal(la["results"], lb["results"])
+
+
+def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
+    cfg = _config(tmp_path, "long", steps=10_000_000)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "agents.train", "--config", str(cfg), "--runs-dir",
+         str(tmp_path / "runs"), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True, start_new_session=True, cwd=tmp_path)
+    first = tmp_path / "runs" / "long" / "checkpoints" / "ppo_512_steps.zip"
+    deadline = time.monotonic() + 120
+    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert first.exists(), proc.communicate()[1] if proc.poll() is not None else "no checkpoint"
+    os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole group
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == EXIT_INTERRUPTED, err
+    assert "Traceback" not in err
+    meta = json.loads((tmp_path / "runs" / "long" / "meta.json").read_text())
+    assert meta["status"] == "interrupted" and 512 <= meta["timesteps"] < 10_000_000
+    saved = list((tmp_path / "runs" / "long" / "checkpoints").glob("ppo_interrupted_*_steps.zip"))
+    assert len(saved) == 1 and f"_{meta['timesteps']}_" in saved[0].name
+    assert PPOPolicy.from_dir(tmp_path / "runs" / "long").predict(np.zeros(12, np.float32))[0].shape == (2,)
+
+
+def test_cli_reports_config_errors_before_training(tmp_path, capsys):
+    from tracked_env.cli import main
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("n_timesteps: 100\nlearning_rte: 0.1\n")
+    assert main(["train", "--config", str(bad), "--runs-dir", str(tmp_path / "runs")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.yaml: unknown key(s) learning_rte" in err and "Traceback" not in err
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.skipif(not (PRETRAINED_DIR / "model.zip").is_file(), reason="no shipped policy yet")
+def test_evaluate_pretrained_on_a_few_episodes(tmp_path, capsys):
+    from tracked_env.cli import main
+
+    files = sorted(p.name for p in PRETRAINED_DIR.iterdir() if not p.name.startswith("."))
+    assert files == ["model.zip", "vecnormalize.pkl"]
+    assert sum((PRETRAINED_DIR / f).stat().st_size for f in files) < 500_000
+    out = tmp_path / "pre"
+    assert main(["evaluate", "--pretrained", "--episodes", "4", "--out", str(out),
+                 "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "ppo-pretrained: success" in printed and "oracle: success" in printed
+    with open(out / "summary.csv", newline="") as fh:
+        rows = {r["policy"]: r for r in csv.DictReader(fh)}
+    assert float(rows["ppo-pretrained"]["success_rate"]) >= 0.75  # 3 of 4 at least
