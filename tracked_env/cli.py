@@ -18,8 +18,6 @@ _COMMANDS = {
     "figures": ("tracked_env.commands.figures", "the paper's Figs 2, 6, 7, 8 and 12 as PNGs"),
     "train": ("tracked_env.commands.train", "train PPO on TrackedSoftSoil-v0 from a YAML config (runs/<name>/)"),
     "evaluate": ("tracked_env.commands.evaluate", "evaluate a trained or the shipped policy against the baselines (report.md)"),
-    "train": ("tracked_env.commands.train", "train PPO on TrackedSoftSoil-v0 from a YAML config (runs/<name>/)"),
-    "evaluate": ("tracked_env.commands.evaluate", "evaluate a trained or the shipped policy against the baselines (report.md)"),
     "rollout": ("tracked_env.commands.rollout", "one TrackedSoftSoil-v0 episode with a baseline policy (PNG or GIF)"),
 }
 
