@@ -383,10 +383,11 @@ class TrackedSoftSoilEnv(gym.Env):
         p = self.soil_perturbation
         changes = {}
         if p > 0:
-            for key in PERTURBED_FIELDS:
+            factors = rng.uniform(1.0 - p, 1.0 + p, len(PERTURBED_FIELDS)).tolist()
+            for key, factor in zip(PERTURBED_FIELDS, factors):
                 value = getattr(base, key)
                 if value is not None and key not in ranges:
-                    changes[key] = value * float(rng.uniform(1.0 - p, 1.0 + p))
+                    changes[key] = value * factor
             if "friction_angle_deg" in changes:
                 changes["friction_angle_deg"] = min(changes["friction_angle_deg"], 89.0)
         for key, (lo, hi) in ranges.items():

@@ -1,0 +1,63 @@
+"""Calibrated difficulty of TrackedSoftSoil-v0: the three baselines over the default distribution.
+
+Runs ``tracked_env.baselines.run_episodes`` for random, naive and oracle (episode k reset
+with seed k) and prints a Markdown table of outcomes, then checks the targets of the
+environment issue: random succeeds in < 10 %, naive fails physically in >= 30 %, oracle
+succeeds in >= 95 %. ``--per-soil`` adds the outcomes per soil.
+
+    /work/venv/bin/python benchmarks/calibrate_env.py [--episodes 1000] [--per-soil]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from tracked_env.baselines import POLICIES, run_episodes
+from tracked_env.env import FAILURE_REASONS
+
+TARGETS = {
+    "random": ("success", "<", 0.10),
+    "naive": ("physical_failure", ">=", 0.30),
+    "oracle": ("success", ">=", 0.95),
+}
+OUTCOMES = ("success",) + FAILURE_REASONS + ("time_limit", "left_arena")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=1000, help="episodes per policy")
+    parser.add_argument("--seed", type=int, default=0, help="first reset seed")
+    parser.add_argument("--per-soil", action="store_true", help="also print outcomes per soil")
+    args = parser.parse_args(argv)
+
+    results = {name: run_episodes(name, args.episodes, seed=args.seed, progress=True)
+               for name in POLICIES}
+    n = args.episodes
+    head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
+    print(f"\nTrackedSoftSoil-v0 defaults, {n} episodes per policy (seeds {args.seed}.."
+          f"{args.seed + n - 1}); outcome shares in %\n")
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for name, res in results.items():
+        cells = [f"{100 * res['counts'].get(o, 0) / n:.1f}" for o in OUTCOMES]
+        cells += [f"{100 * res['rates']['physical_failure']:.1f}", f"{res['mean_steps']:.1f}",
+                  f"{res['mean_return']:.2f}", f"{res['mean_cost']:.3f}"]
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    if args.per_soil:
+        for name, res in results.items():
+            print(f"\n{name}, outcomes per soil (episodes):")
+            for soil, counts in sorted(res["per_soil"].items()):
+                print(f"  {soil:26s} " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    ok = True
+    print()
+    for name, (key, op, threshold) in TARGETS.items():
+        value = results[name]["rates"].get(key, 0.0)
+        met = value < threshold if op == "<" else value >= threshold
+        ok &= met
+        print(f"{name:6s} {key} = {100 * value:5.1f} % (target {op} {100 * threshold:g} %): "
+              f"{'met' if met else 'NOT MET'}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
