@@ -435,3 +435,20 @@ def test_physics_imports_without_gymnasium():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+def test_fixed_point_found_above_a_positive_residual_at_the_shift_bound():
+    # Chiang with narrow tracks at R < l/2: mu - map(mu) is positive just above the s0 = R
+    # bound, dips below 0 and rises through 0 again at the fixed point; the verdict must
+    # follow its neighbours (immobilised), not report a spurious lateral skid.
+    vehicle = te.load_vehicle("chiang").replace(track_width_m=0.1)
+    soil = te.load_soil("ehlert-sandy-loam")
+    mus = []
+    for radius in (1.45, 1.55, 1.64):
+        r = te.solve_turn(vehicle, soil, 2.0, radius)
+        assert r.reason == "immobilised"
+        assert r.turn_centre_shift_m < radius
+        mus.append(r.mu_t)
+    assert mus == sorted(mus, reverse=True)
+    fine = te.solve_turn(vehicle, soil, 2.0, 1.55, quadrature=te.FINE_QUADRATURE)
+    assert rel(mus[1], fine.mu_t) < 1e-3

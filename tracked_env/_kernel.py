@@ -154,9 +154,18 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
     evals = 0
     if s0_bound > ag:
         # map(mu) >= a/g always, so f < 0 just above a/g; just above the s0 = R
-        # bound it must be checked: f >= 0 there puts the root where s0 >= R.
+        # bound it must be checked. f >= 0 there means a root where s0 >= R,
+        # unless f turns negative further up: then the fixed point sought (f
+        # rising through 0, as in the ordinary case) lies above that point.
         f_lo = lo - _map(lo, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
         evals += 1
+        bound = lo
+        step = 1e-3 * bound
+        while f_lo >= 0.0 and evals <= 10:  # geometric steps up to ~ 1.5 x the bound
+            lo = bound + step
+            step *= 2.0
+            f_lo = lo - _map(lo, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+            evals += 1
         if f_lo >= 0.0:
             out[O_EVALS] = evals
             return _NAN
