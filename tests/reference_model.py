@@ -152,21 +152,27 @@ def track_turning_moment(x_centre_m: float, y_lo_m: float, y_hi_m: float, b_m: f
         x_star = 1.0 / (om * u) - x_centre_m
         if -b_m / 2 < x_star < b_m / 2:
             x_breaks = [-b_m / 2, x_star, b_m / 2]
-    ys, wy = _gauss_panels(y_breaks, n_nodes, n_sub)
+    # An element stays in contact for theta_max = Omega l / |r omega| rad of yaw: near
+    # R = B/2 the inner track hardly moves, theta_max is tens of rad and the integrand
+    # oscillates along y, so the y panels are refined to <= 6 rad of theta each.
+    theta_max = om * abs(u) * (y_hi_m - y_lo_m)
+    ys, wy = _gauss_panels(y_breaks, n_nodes, max(n_sub, math.ceil(theta_max / 6)))
     xs, wx = _gauss_panels(x_breaks, n_nodes, n_sub)
-    y = ys[:, None]
     big_x = x_centre_m + xs[None, :]
-    theta = om * (y_entry - y) * u                  # Omega t, t = (y_e - y)/(r omega)
-    jx = big_x * (np.cos(theta) - 1) - y * np.sin(theta)          # eq 14 / 17
-    jy = big_x * np.sin(theta) + y * np.cos(theta) - y_entry      # eq 15 / 18
-    j = np.hypot(jx, jy)                                          # eq 16 / 19
-    tau = tau_max_pa * -np.expm1(-j / k_m)                        # eq 22
-    # sliding velocity v = (-y Omega, X Omega - r omega) = r omega * (wx_, wy_)
-    wx_ = -y * om * u
-    wy_ = big_x * om * u - 1.0
-    cos_delta = omega_sign * wx_ / np.hypot(wx_, wy_)             # eq 29
-    integrand = -y * tau * cos_delta
-    return float(wy @ integrand @ wx)
+    total = 0.0
+    for rows in np.array_split(np.arange(ys.size), max(1, ys.size // 1000)):  # bounded memory
+        y = ys[rows, None]
+        theta = om * (y_entry - y) * u                  # Omega t, t = (y_e - y)/(r omega)
+        jx = big_x * (np.cos(theta) - 1) - y * np.sin(theta)          # eq 14 / 17
+        jy = big_x * np.sin(theta) + y * np.cos(theta) - y_entry      # eq 15 / 18
+        j = np.hypot(jx, jy)                                          # eq 16 / 19
+        tau = tau_max_pa * -np.expm1(-j / k_m)                        # eq 22
+        # sliding velocity v = (-y Omega, X Omega - r omega) = r omega * (wx_, wy_)
+        wx_ = -y * om * u
+        wy_ = big_x * om * u - 1.0
+        cos_delta = omega_sign * wx_ / np.hypot(wx_, wy_)             # eq 29
+        total += float(wy[rows] @ (-y * tau * cos_delta) @ wx)        # eq 27
+    return total
 
 
 # ----------------------------------------------------------------------------------

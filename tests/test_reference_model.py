@@ -243,3 +243,16 @@ def test_lateral_skid_when_the_turn_centre_shift_would_reach_the_radius():
     res = reference_solve(CHIANG, EHLERT_LOAM, 0.5, 0.3)
     assert 0.5 ** 2 / 0.3 / G < EHLERT_LOAM.tan_phi
     assert res["reason"] == "lateral_skid" and res["mu_t"] is None
+
+
+def test_turning_moment_converges_when_the_track_hardly_moves():
+    # R just above B/2: the inner track's elements stay in contact for theta_max = 80 rad
+    # of yaw and the shear displacement winds round the turn centre; the automatic
+    # refinement along y must still give the converged moment.
+    l, b, om = 0.19, 0.0508, 0.09
+    inv_r_omega = 80.0 / (om * l)                    # theta_max = Omega l/(r omega) = 80 rad
+    args = (0.003, -l / 2, l / 2, b, om, inv_r_omega, 1.0, 2000.0, 0.03)
+    default = track_turning_moment(*args)
+    fine = track_turning_moment(*args, n_nodes=64, n_sub=8)
+    assert default == pytest.approx(fine, rel=1e-6)
+    assert default > 0
