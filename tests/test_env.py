@@ -420,7 +420,8 @@ def test_make_with_module_prefix_in_a_fresh_interpreter():
     assert out.stdout.split() == ["TrackedSoftSoilEnv", f"({len(OBS_NAMES)},)", str(DEFAULT_MAX_STEPS)]
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"observe_soil": True, "noise_std": 0.1}])
+@pytest.mark.parametrize("kwargs", [{}, {"observe_soil": True, "noise_std": 0.1},
+                                    {"render_mode": "rgb_array"}])
 def test_gymnasium_env_checker_passes_without_warnings(kwargs):
     from gymnasium.utils.env_checker import check_env
     env = gym.make(ENV_ID, **kwargs)
