@@ -62,12 +62,15 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
     x_disp = y_entry / half_turn if half_turn != 0.0 else x_hi
     y_vel = min(max(0.0, y_lo), y_hi)
     y_disp = min(max(-y_entry, y_lo), y_hi)
-    cuts = np.empty(4)
-    cuts[0], cuts[1], cuts[2], cuts[3] = y_lo, y_disp, y_vel, y_hi
-    cuts.sort()
+    y_low_cut, y_high_cut = min(y_disp, y_vel), max(y_disp, y_vel)
     total = 0.0
     for piece in range(6):
-        a, b = cuts[piece // 2], cuts[piece // 2 + 1]
+        if piece < 2:
+            a, b = y_lo, y_low_cut
+        elif piece < 4:
+            a, b = y_low_cut, y_high_cut
+        else:
+            a, b = y_high_cut, y_hi
         y_from = a if piece % 2 == 0 else b
         y_span = 0.5 * (a + b) - y_from
         if y_span == 0.0:
