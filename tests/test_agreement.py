@@ -56,6 +56,25 @@ CASES = {  # name: (vehicle, soil, speed [m/s], radius [m], turn, expected reaso
 }
 
 
+# Cases where the solver (at the time of writing) departs from the conventions; strict
+# xfail, so a fix shows up as XPASS and the marker must then go.
+KNOWN_DISCREPANCIES = {
+    # a/g = 1.1 >= B/(2h) = 0.977 (W_i < 0) but below tan(phi) + 2blc/W = 1.62: the agreed
+    # order is closed-form lateral skid, rollover, then the fixed point (s0 >= R there).
+    # The solver answers lateral_skid whenever a bound proves s0 >= R (R <~ 0.9 m here),
+    # before the rollover test.
+    "rollover_before_shift_bound": (
+        (CHIANG, HEAVY_CLAY, math.sqrt(1.1 * 9.81 * 0.5), 0.5, "left", "rollover"),
+        "solver checks the s0 >= R bound before rollover"),
+    # R = 0.1166 m is 2.3 mm above B/2: the inner track hardly moves, its elements wind
+    # ~80 rad round the turn centre, and the solver's default quadrature gives mu_t 1.9 %
+    # low (MODEL.md asks for 0.5 %); slips and thrusts follow.
+    "king_R_just_above_half_tread": (
+        (KING, wong_soil("snow_us", 0.03), 0.0104, 0.1166, "left", None),
+        "solver's default quadrature is 1.9 % off when R is near B/2"),
+}
+
+
 def _floors(vehicle, speed):
     """Absolute tolerance per key for values near 0 (SI)."""
     w, r = vehicle.weight_n, vehicle.sprocket_radius_m
@@ -105,4 +124,15 @@ def test_solver_with_fine_quadrature_matches_reference_closely(name):
                      quadrature=Quadrature(n_y=20, n_x=12, tol=1e-9)).to_dict()
     floors = {key: tol * 1e-1 for key, tol in _floors(vehicle, speed).items()}
     bad = _compare(got, want, 1e-4, floors)
+    assert not bad, "; ".join(bad)
+
+
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.xfail(
+    strict=True, reason=why)) for name, (_, why) in KNOWN_DISCREPANCIES.items()])
+def test_known_discrepancies(name):
+    vehicle, soil, speed, radius, turn, reason = KNOWN_DISCREPANCIES[name][0]
+    want = reference_solve(vehicle, soil, speed, radius, turn=turn)
+    assert want["reason"] == reason
+    got = solve_turn(vehicle, soil, speed, radius, turn=turn).to_dict()
+    bad = _compare(got, want, 0.01, _floors(vehicle, speed))
     assert not bad, "; ".join(bad)
