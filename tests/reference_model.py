@@ -214,7 +214,7 @@ def _state_for_mu_t(mu_t: float, ctx: dict) -> dict:
 
 def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
                     turn: str = "left", n_nodes: int = 40, n_sub: int = 4,
-                    mu_xtol: float = 1e-12) -> dict:
+                    mu_xtol: float = 1e-12, n_scan: int = 40) -> dict:
     """Steady-state turn of MODEL.md sections 2-5; returns the result dict (SI).
 
     Args:
@@ -225,6 +225,8 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
         n_nodes, n_sub: Gauss-Legendre nodes per sub-panel and sub-panels per split
             interval, in each direction of each track's contact patch.
         mu_xtol: absolute tolerance on mu_t of the fixed point [-].
+        n_scan: cells of the downward scan of (max(a/g, l a/(2 g R)), mu_hi] for the
+            largest root of eq 30.
     """
     if turn not in ("left", "right"):
         raise ValueError(f"turn must be 'left' or 'right', got {turn!r}")
@@ -286,18 +288,25 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
 
     # Bracket (section 4): mu_t > a/g (s0 < l/2) and mu_t >= l a/(2 g R) (s0 <= R).
     mu_lo = max(a_g, l * a_g / (2 * radius))
-    # |M_r,track| <= F_max,track * max|y| <= F_max,track (l + |c_y|), so eq 30 maps every
-    # mu_t below mu_hi: the residual is <= 0 there. mu_hi grows with cohesion.
-    m_max = 4 * (fmax_o + fmax_i) * (l + abs(ctx["c_y"])) / (w * l)
+    # |M_r,track| <= tau_max b int|y| dy <= F_max,track (l/2 + |c_y|) since the patch's
+    # centre is at c_y - s0 with 0 < s0 < l/2; so eq 30 maps every mu_t to at most mu_hi
+    # and the residual is <= 0 there. mu_hi grows with cohesion.
+    m_max = 4 * (fmax_o + fmax_i) * (l / 2 + abs(ctx["c_y"])) / (w * l)
     mu_hi = (m_max + math.sqrt(m_max ** 2 + 4 * a_g ** 2)) / 2
-    res_lo = residual(mu_lo)
-    if res_lo > 0:
-        mu_t = brentq(residual, mu_lo, mu_hi, xtol=mu_xtol, rtol=4 * np.finfo(float).eps,
-                      maxiter=200)
-    elif mu_lo > a_g:          # the root would need s0 >= R
-        out.update(traversable=False, reason="lateral_skid")
-        return out
-    else:
+    # The residual can change sign more than once (e.g. a track saturating at tight radii
+    # makes it dip below 0 just above the s0 = R bound): take the LARGEST root, the stable
+    # one of the iteration mu_t <- mu_t', found by scanning down from mu_hi.
+    grid = np.linspace(mu_lo, mu_hi, n_scan + 1)
+    mu_t = None
+    for below, above in zip(grid[-2::-1], grid[:0:-1]):
+        if residual(below) > 0:
+            mu_t = brentq(residual, below, above, xtol=mu_xtol,
+                          rtol=4 * np.finfo(float).eps, maxiter=200)
+            break
+    if mu_t is None:
+        if mu_lo > a_g:        # the root would need s0 >= R
+            out.update(traversable=False, reason="lateral_skid")
+            return out
         # Eq 30 maps mu_t into [a/g, inf) with equality only when M_r,o + M_r,i = 0, i.e.
         # both tracks slide purely longitudinally (both saturated at 100 % slip): then
         # mu_t = a/g (s0 = l/2) is the fixed point.

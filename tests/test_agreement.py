@@ -8,6 +8,7 @@ for every verdict reason. Floats must agree to 1 % (relative, with a small absol
 floor per quantity for values near 0); None must match None; reasons must match.
 """
 
+import functools
 import math
 
 import pytest
@@ -43,6 +44,8 @@ CASES = {  # name: (vehicle, soil, speed [m/s], radius [m], turn, expected reaso
                                         2.0, 6.0, "right", None),
     "chiang_cone_index_choice": (CHIANG, CONE_INDEX_CHOICE, 1.5, 12.0, "left", None),
     "chiang_heavy_clay_R_below_half_tread": (CHIANG, HEAVY_CLAY, 0.3, 0.5, "left", None),
+    "immobilised_above_a_second_root": (CHIANG.replace(track_width_m=0.1), EHLERT_LOAM,
+                                        2.0, 1.6, "left", "immobilised"),
     "immobilised_outer_track": (CHIANG, wong_soil("clayey_soil_38_thailand", 0.025),
                                 2.0, 1.5, "left", "immobilised"),
     "immobilised_both_tracks": (CHIANG, SANDY_LOAM_22, 1.0, 6.0, "left", "immobilised"),
@@ -102,10 +105,16 @@ def _compare(got, want, rel, floors):
     return bad
 
 
+@functools.lru_cache(maxsize=None)
+def _reference(name):
+    vehicle, soil, speed, radius, turn, _ = CASES[name]
+    return reference_solve(vehicle, soil, speed, radius, turn=turn)
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_solver_agrees_with_reference(name):
     vehicle, soil, speed, radius, turn, reason = CASES[name]
-    want = reference_solve(vehicle, soil, speed, radius, turn=turn)
+    want = _reference(name)
     got = solve_turn(vehicle, soil, speed, radius, turn=turn).to_dict()
     assert want["reason"] == reason                     # the case tests what it says
     assert set(got) == set(RESULT_KEYS)
@@ -119,7 +128,7 @@ def test_solver_with_fine_quadrature_matches_reference_closely(name):
     # track saturates at i = -100 and its elements wind hundreds of rad round the turn
     # centre): a difference at the default settings is quadrature error, not another model.
     vehicle, soil, speed, radius, turn, _ = CASES[name]
-    want = reference_solve(vehicle, soil, speed, radius, turn=turn)
+    want = _reference(name)
     got = solve_turn(vehicle, soil, speed, radius, turn=turn,
                      quadrature=Quadrature(n_y=20, n_x=12, tol=1e-9)).to_dict()
     floors = {key: tol * 1e-1 for key, tol in _floors(vehicle, speed).items()}

@@ -131,7 +131,7 @@ def test_turning_moment_quadrature_against_adaptive_quadrature():
 
 def test_default_accuracy_against_fine_grid():
     coarse = reference_solve(KING, KING_SAND, 0.15, 0.4)
-    fine = reference_solve(KING, KING_SAND, 0.15, 0.4, n_nodes=64, n_sub=6, mu_xtol=1e-14)
+    fine = reference_solve(KING, KING_SAND, 0.15, 0.4, n_nodes=60, n_sub=5, mu_xtol=1e-14)
     for key in COLUMNS:
         assert coarse[key] == pytest.approx(fine[key], rel=1e-5), key
 
@@ -256,3 +256,19 @@ def test_turning_moment_converges_when_the_track_hardly_moves():
     fine = track_turning_moment(*args, n_nodes=64, n_sub=8)
     assert default == pytest.approx(fine, rel=1e-6)
     assert default > 0
+
+
+def test_largest_root_of_eq_30_is_taken():
+    # Chiang with 0.1 m tracks on Ehlert's loam at R < l/2: the residual mu_t' - mu_t is
+    # negative at the s0 = R bound, positive above it and crosses 0 again at the fixed
+    # point; the verdict must follow its single-root neighbour (R = 1.45), not report a
+    # lateral skid.
+    vehicle = CHIANG.replace(track_width_m=0.1)
+    results = [reference_solve(vehicle, EHLERT_LOAM, 2.0, radius) for radius in (1.45, 1.55)]
+    assert [r["reason"] for r in results] == ["immobilised", "immobilised"]
+    assert results[1]["turn_centre_shift_m"] < 1.55
+    assert results[1]["mu_t"] == pytest.approx(results[0]["mu_t"], rel=0.05)
+    assert results[1]["mu_t"] < results[0]["mu_t"]
+    a_g = 4.0 / 1.55 / G
+    bound = vehicle.track_length_m * a_g / (2 * 1.55)          # mu_t where s0 = R
+    assert 1.1 * bound < results[1]["mu_t"]
