@@ -34,6 +34,10 @@ CASES = {  # name: (vehicle, soil, speed [m/s], radius [m], turn, expected reaso
     "king_R_below_half_tread": (KING, KING_SAND, 0.1, 0.05, "left", None),
     "king_offset_R_below_half_tread_right": (KING_OFFSET, KING_SAND, 0.1, 0.05, "right", None),
     "king_straight": (KING, KING_SAND, 0.2, math.inf, "left", None),
+    # R 2.3 mm above B/2: the inner track hardly moves and its elements wind ~80 rad
+    # round the turn centre (the solver's default quadrature was 1.9 % off here once)
+    "king_R_just_above_half_tread": (KING, wong_soil("snow_us", 0.03), 0.0104, 0.1166,
+                                     "left", None),
     "chiang_dry_sand": (CHIANG, DRY_SAND, 2.0, 10.0, "left", None),
     "chiang_sandy_loam_23_michigan": (CHIANG, wong_soil("sandy_loam_23_michigan", 0.02),
                                       3.0, 15.0, "left", None),
@@ -59,8 +63,8 @@ CASES = {  # name: (vehicle, soil, speed [m/s], radius [m], turn, expected reaso
 }
 
 
-# Cases where the solver (at the time of writing) departs from the conventions; strict
-# xfail, so a fix shows up as XPASS and the marker must then go.
+# Cases where the solver (at the time of writing) departs from the agreed conventions;
+# strict xfail, so a fix shows up as XPASS and the case must then move to CASES.
 KNOWN_DISCREPANCIES = {
     # a/g = 1.1 >= B/(2h) = 0.977 (W_i < 0) but below tan(phi) + 2blc/W = 1.62: the agreed
     # order is closed-form lateral skid, rollover, then the fixed point (s0 >= R there).
@@ -69,12 +73,6 @@ KNOWN_DISCREPANCIES = {
     "rollover_before_shift_bound": (
         (CHIANG, HEAVY_CLAY, math.sqrt(1.1 * 9.81 * 0.5), 0.5, "left", "rollover"),
         "solver checks the s0 >= R bound before rollover"),
-    # R = 0.1166 m is 2.3 mm above B/2: the inner track hardly moves, its elements wind
-    # ~80 rad round the turn centre, and the solver's default quadrature gives mu_t 1.9 %
-    # low (MODEL.md asks for 0.5 %); slips and thrusts follow.
-    "king_R_just_above_half_tread": (
-        (KING, wong_soil("snow_us", 0.03), 0.0104, 0.1166, "left", None),
-        "solver's default quadrature is 1.9 % off when R is near B/2"),
 }
 
 
