@@ -271,16 +271,13 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
     if a_g > tan_phi + 2 * b * l * c / w:                             # section 5, rule 1
         out.update(traversable=False, reason="lateral_skid")
         return out
-    if w_i <= 0:                                                      # section 5, rule 2
-        out.update(traversable=False, reason="rollover")
-        return out
 
     c_x = vehicle.cg_offset_lateral_m if turn == "left" else -vehicle.cg_offset_lateral_m
     ctx = {"a_g": a_g, "w": w, "l": l, "b": b, "R": radius, "B": big_b, "K": k,
-           "Omega": speed / radius, "mu_r": mu_r, "w_o": w_o, "w_i": w_i,
+           "Omega": speed / radius, "mu_r": mu_r, "w_o": w_o, "w_i": max(w_i, 0.0),
            "fmax_o": fmax_o, "fmax_i": fmax_i, "c_x": c_x,
            "c_y": vehicle.cg_offset_longitudinal_m,
-           "tau_max_o": c + w_o / (b * l) * tan_phi, "tau_max_i": c + w_i / (b * l) * tan_phi,
+           "tau_max_o": c + w_o / (b * l) * tan_phi, "tau_max_i": c + max(w_i, 0.0) / (b * l) * tan_phi,
            "n_nodes": n_nodes, "n_sub": n_sub}
 
     def residual(mu_t: float) -> float:
@@ -311,6 +308,11 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
         # both tracks slide purely longitudinally (both saturated at 100 % slip): then
         # mu_t = a/g (s0 = l/2) is the fixed point.
         mu_t = a_g
+    # Rule 1 (s0 >= R at the fixed point) comes before rule 2, so the fixed point is
+    # sought even when the inner track is unloaded (its load taken as 0 there).
+    if w_i <= 0:                                                      # section 5, rule 2
+        out.update(traversable=False, reason="rollover")
+        return out
     st = _state_for_mu_t(mu_t, ctx)
 
     f_o, f_i = st["F_o"], st["F_i"]

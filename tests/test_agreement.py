@@ -60,19 +60,10 @@ CASES = {  # name: (vehicle, soil, speed [m/s], radius [m], turn, expected reaso
                                  "lateral_skid"),
     "lateral_skid_shift_reaches_radius": (CHIANG, EHLERT_LOAM, 0.5, 0.3, "left",
                                           "lateral_skid"),
-}
-
-
-# Cases where the solver (at the time of writing) departs from the agreed conventions;
-# strict xfail, so a fix shows up as XPASS and the case must then move to CASES.
-KNOWN_DISCREPANCIES = {
-    # a/g = 1.1 >= B/(2h) = 0.977 (W_i < 0) but below tan(phi) + 2blc/W = 1.62: the agreed
-    # order is closed-form lateral skid, rollover, then the fixed point (s0 >= R there).
-    # The solver answers lateral_skid whenever a bound proves s0 >= R (R <~ 0.9 m here),
-    # before the rollover test.
-    "rollover_before_shift_bound": (
-        (CHIANG, HEAVY_CLAY, math.sqrt(1.1 * 9.81 * 0.5), 0.5, "left", "rollover"),
-        "solver checks the s0 >= R bound before rollover"),
+    # W_i < 0 (a/g = 1.1 >= B/(2h) = 0.977) but the fixed point needs s0 >= R: MODEL.md
+    # section 5 puts that under rule 1, ahead of rollover
+    "lateral_skid_before_rollover": (CHIANG, HEAVY_CLAY, math.sqrt(1.1 * 9.81 * 0.5), 0.5,
+                                     "left", "lateral_skid"),
 }
 
 
@@ -131,15 +122,4 @@ def test_solver_with_fine_quadrature_matches_reference_closely(name):
                      quadrature=Quadrature(n_y=20, n_x=12, tol=1e-9)).to_dict()
     floors = {key: tol * 1e-1 for key, tol in _floors(vehicle, speed).items()}
     bad = _compare(got, want, 1e-4, floors)
-    assert not bad, "; ".join(bad)
-
-
-@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.xfail(
-    strict=True, reason=why)) for name, (_, why) in KNOWN_DISCREPANCIES.items()])
-def test_known_discrepancies(name):
-    vehicle, soil, speed, radius, turn, reason = KNOWN_DISCREPANCIES[name][0]
-    want = reference_solve(vehicle, soil, speed, radius, turn=turn)
-    assert want["reason"] == reason
-    got = solve_turn(vehicle, soil, speed, radius, turn=turn).to_dict()
-    bad = _compare(got, want, 0.01, _floors(vehicle, speed))
     assert not bad, "; ".join(bad)

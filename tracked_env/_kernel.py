@@ -77,8 +77,13 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
             continue
         x_stop = x_disp if y_from == y_disp and y_from != y_vel else x_vel
         x_stop = min(max(x_stop, x_lo), x_hi)
-        for iy in range(yn.size):
-            y = y_from + y_span * yn[iy]
+        # a nearly stationary track (R close to B/2) winds its elements many radians
+        # round O: sub-pieces of at most ~1 rad of theta keep cos/sin resolved
+        n_sub = min(64, 1 + int(abs(omega * q * y_span)))
+        sub_span = y_span / n_sub
+        for iy in range(n_sub * yn.size):
+            y = y_from + sub_span * (iy // yn.size + yn[iy % yn.size])
+            wy = abs(sub_span) * yw[iy % yn.size]
             theta = omega * (y_entry - y) * q  # Omega t, t = (y_e - y)/(r omega)
             ct, st = math.cos(theta), math.sin(theta)
             vx = -y * omega * aq  # sliding velocity scaled by |q| > 0 (direction only)
@@ -97,7 +102,7 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
                     vn = math.sqrt(vx * vx + vy * vy)
                     if vn > 0.0:
                         acc += abs(x_span) * xw[ix] * tau * vx / vn  # tau cos(delta)
-            total += abs(y_span) * yw[iy] * y * acc
+            total += wy * y * acc
     return -total  # eq 27: M_r = -∬ y tau cos(delta) dA
 
 
@@ -182,6 +187,10 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
     evals += 2
     while (fa > 0.0) == (fb > 0.0) and fb != 0.0 and evals < 8:
         step = -fb * (b - a) / (fb - fa) if fb != fa else -fb
+        if abs(step) <= tol * b:  # the secant puts the root within tol of b: done
+            out[O_EVALS] = evals
+            out[O_RESIDUAL] = fb
+            return b
         a, fa = b, fb
         b = max(a + 1.01 * step + (tol * a if step > 0.0 else -tol * a), lo)
         fb = b - _map(b, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
@@ -213,6 +222,8 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
         xm = 0.5 * (c - b)
         if abs(xm) <= tol1 or fb == 0.0:
             break
+        if fa != fb and abs(fb * (b - a) / (fb - fa)) <= 0.1 * tol1:
+            break  # the secant through the last two points puts the root within tol/20 of b
         if abs(e) >= tol1 and abs(fa) > abs(fb):
             s = fb / fa
             if a == c:
