@@ -4,14 +4,19 @@
 
 Every policy (the PPO policy, then the ``random``, ``naive`` and ``oracle`` baselines
 of :mod:`tracked_env.baselines`) drives the same episodes: same reset seed, same
-soil, hence the same goal. The default evaluation set (:func:`evaluation_episodes`)
-uses seeds from ``EVAL_SEED_BASE`` on, above every training seed, and splits the
-episodes between
+soil, hence the same goal. The evaluation set is the same for every run: seeds from
+``EVAL_SEED_BASE`` on (above every training seed), and the env's default soil
+distribution, whatever soils the run trained on. Its episodes (:func:`evaluation_episodes`)
+are split into
 
-- ``train-dist``: the soil is drawn by the env from the training distribution
-  (catalogue soils with random perturbations), and
+- ``drawn``: the soil is drawn (and perturbed) by the env from its default
+  distribution, and
 - ``held-out``: the soil is forced to one of ``HELD_OUT_SOILS``, catalogue soils
-  outside the training distribution (checked against the run's ``soils``).
+  outside the default distribution (the report flags any the run trained on).
+
+The evaluation env takes the run's env_kwargs except ``TRAINING_ONLY_KWARGS``
+(training soils and reward weights): the observation, the dynamics and the episode
+rules stay those the policy was trained with.
 
 Written into ``--out`` (default: the run folder's ``eval-report/``):
 
@@ -55,8 +60,13 @@ EVAL_SEED_BASE = 2_000_000
 """Episode k of the evaluation set resets with seed EVAL_SEED_BASE + k (training seeds
 are at most agents.config.MAX_TRAIN_SEED plus the callback's offset)."""
 
+TRAINING_ONLY_KWARGS = ("soils", "soil_perturbation", "progress_weight_per_m", "time_penalty_per_s",
+                        "success_bonus", "failure_penalty")
+"""Env kwargs of a run that the evaluation leaves at their defaults: the training soil
+distribution and the reward weights (the evaluation's metrics do not use the reward)."""
+
 HELD_OUT_SOILS = ("sandy-loam-22", "heavy-clay-40", "lete-sand", "upland-sandy-loam-51")
-"""Catalogue soils outside the default training distribution (evaluation only)."""
+"""Catalogue soils outside the env's default soil distribution (evaluation only)."""
 
 DEFAULT_EPISODES = 200
 HELD_OUT_SHARE = 0.25
@@ -77,14 +87,14 @@ class EvalEpisode:
     index: int
     seed: int
     soil: str | None
-    split: str  # "train-dist", "held-out" or "given"
+    split: str  # "drawn", "held-out" or "given"
 
 
 def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None) -> list[EvalEpisode]:
     """The fixed evaluation set: ``n`` episodes with seeds ``EVAL_SEED_BASE + k``.
 
     Without ``soils``: the first ``n - round(HELD_OUT_SHARE n)`` episodes draw their
-    soil from the env's distribution, the rest cycle through ``HELD_OUT_SOILS``.
+    soil from the env's default distribution, the rest cycle through ``HELD_OUT_SOILS``.
     With ``soils`` (names or YAML paths): every episode forces one, cycling.
     """
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -94,7 +104,7 @@ def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None) -> list[EvalEpiso
                 for k in range(n)]
     n_held = round(HELD_OUT_SHARE * n) if n > 1 else 0
     n_train = n - n_held
-    return ([EvalEpisode(k, EVAL_SEED_BASE + k, None, "train-dist") for k in range(n_train)]
+    return ([EvalEpisode(k, EVAL_SEED_BASE + k, None, "drawn") for k in range(n_train)]
             + [EvalEpisode(k, EVAL_SEED_BASE + k, HELD_OUT_SOILS[(k - n_train) % len(HELD_OUT_SOILS)],
                            "held-out") for k in range(n_train, n)])
 
@@ -325,22 +335,29 @@ def _num(x: float, digits: int = 1) -> str:
 
 
 def write_report(out: Path, title: str, source: str, env_id: str, env_kwargs: dict,
-                 episodes: list[EvalEpisode], runs: list[EpisodeRun], summary: list[dict],
-                 agree: list[dict], pictures: list[str], seconds: float) -> Path:
+                 eval_kwargs: dict, trained_on: set, episodes: list[EvalEpisode],
+                 runs: list[EpisodeRun], summary: list[dict], agree: list[dict],
+                 pictures: list[str], seconds: float) -> Path:
     """``report.md``: the tables and links to the pictures."""
-    splits = {}
-    for ep in episodes:
-        splits.setdefault(ep.split, set()).add(ep.soil or "drawn from the training distribution")
     lines = [f"# Evaluation: {title}", "",
              f"- policy: {source}",
-             f"- environment: `{env_id}` with env_kwargs `{json.dumps(env_kwargs)}`",
+             f"- environment: `{env_id}`, evaluation env_kwargs `{json.dumps(eval_kwargs)}` "
+             f"(trained with `{json.dumps(env_kwargs)}`)",
              f"- episodes: {len(episodes)} per policy, reset seeds {episodes[0].seed}..{episodes[-1].seed} "
              f"(never used in training); every policy drives the same episodes",
              ]
-    for split, soils in splits.items():
-        count = sum(ep.split == split for ep in episodes)
-        lines.append(f"- {split}: {count} episodes, soils: {', '.join(sorted(soils))}")
-    lines += [f"- wall time: {seconds:.0f} s", "",
+    for split in dict.fromkeys(ep.split for ep in episodes):
+        mine = [r for r in runs if r.policy == runs[0].policy and r.episode.split == split]
+        soils = sorted({r.soil_name for r in mine})
+        new = [s for s in soils if s not in trained_on]
+        what = {"drawn": "soil drawn from the env's default distribution",
+                "held-out": "soil forced to one of HELD_OUT_SOILS",
+                "given": "soil forced by --soils"}[split]
+        lines.append(f"- {split}: {len(mine)} episodes, {what}: {', '.join(soils)}; "
+                     f"never seen in training: {', '.join(new) if new else 'none'}")
+    from agents.train import git_commit, versions
+    lines += [f"- code: tracked-env {versions()['tracked-env']}, git {git_commit()}; "
+              f"wall time {seconds:.0f} s", "",
               "## Outcomes", "",
               "Success with its 95 % Wilson interval; failure shares by reason; time to goal and "
               "energy (sum of |thrust x sprocket speed x r| x dt) are means over successful "
@@ -372,8 +389,8 @@ def write_report(out: Path, title: str, source: str, env_id: str, env_kwargs: di
     soils = list(dict.fromkeys(r.soil_name for r in runs))
     names = list(dict.fromkeys(r.policy for r in runs))
     lines += ["", "## Success by soil", "",
-              "| soil | split | episodes | " + " | ".join(names) + " |",
-              "|---|---|---|" + "---|" * len(names)]
+              "| soil | split | seen in training | episodes | " + " | ".join(names) + " |",
+              "|---|---|---|---|" + "---|" * len(names)]
     for soil in sorted(soils):
         first = [r for r in runs if r.soil_name == soil and r.policy == names[0]]
         split = "/".join(sorted({r.episode.split for r in first}))
@@ -381,7 +398,8 @@ def write_report(out: Path, title: str, source: str, env_id: str, env_kwargs: di
         for name in names:
             mine = [r for r in runs if r.soil_name == soil and r.policy == name]
             cells.append(_pct(sum(r.outcome == "success" for r in mine) / len(mine)))
-        lines.append(f"| {soil} | {split} | {len(first)} | " + " | ".join(cells) + " |")
+        seen = "yes" if soil in trained_on else "no"
+        lines.append(f"| {soil} | {split} | {seen} | {len(first)} | " + " | ".join(cells) + " |")
     lines += ["", "## Agreement with the analytic go/no-go model", "",
               "At every visited state, the solver's verdict for the chosen manoeuvre on the "
               "episode's soil. No-go share: actions the model calls no-go; of those, how many "
@@ -408,14 +426,20 @@ def write_report(out: Path, title: str, source: str, env_id: str, env_kwargs: di
 
 
 # ------------------------------------------------------------------ the whole evaluation
+def evaluation_env_kwargs(env_kwargs: dict) -> dict:
+    """The run's env_kwargs without ``TRAINING_ONLY_KWARGS``."""
+    return {k: v for k, v in env_kwargs.items() if k not in TRAINING_ONLY_KWARGS}
+
+
 def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | None = None,
              env_id: str = "TrackedSoftSoil-v0", title: str = "ppo", source: str = "",
              training_log=None, baselines=BASELINES, progress: bool = True) -> Path:
     """Run ``policy`` and ``baselines`` on ``episodes``; write the report into ``out``.
 
-    ``policy``: anything with SB3's ``predict`` (None: baselines only). ``training_log``:
-    an EvalCallback ``evaluations.npz`` for the training curve (None: no curve).
-    Returns the path of ``report.md``.
+    ``policy``: anything with SB3's ``predict`` (None: baselines only); ``env_kwargs``:
+    those it was trained with (the evaluation env drops ``TRAINING_ONLY_KWARGS``).
+    ``training_log``: an EvalCallback ``evaluations.npz`` for the training curve (None:
+    no curve). Returns the path of ``report.md``.
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -429,17 +453,21 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = episodes or evaluation_episodes()
-    probe = gymnasium.make(env_id, **env_kwargs)
-    training_soils = training_soil_names(env_kwargs)
-    episodes = [EvalEpisode(e.index, e.seed, e.soil, "train-dist" if e.split == "held-out"
-                            and e.soil in training_soils else e.split) for e in episodes]
+    eval_kwargs = evaluation_env_kwargs(env_kwargs)
+    probe = gymnasium.make(env_id, **eval_kwargs)
+    model = getattr(policy, "model", None)
+    if model is not None and model.observation_space.shape != probe.observation_space.shape:
+        raise ValueError(f"the policy expects observations of shape {model.observation_space.shape}, "
+                         f"the env {env_id} with env_kwargs {eval_kwargs} gives "
+                         f"{probe.observation_space.shape}")
+    trained_on = training_soil_names(env_kwargs)
 
     policies = {}
     if policy is not None:
         policies[title] = lambda env: policy
     for b in baselines:
         policies[b] = lambda env, b=b: make_policy(b, env, seed=EVAL_SEED_BASE)
-    runs = run_policies(policies, env_kwargs, episodes, env_id=env_id, progress=progress)
+    runs = run_policies(policies, eval_kwargs, episodes, env_id=env_id, progress=progress)
 
     summary = summarise(runs)
     agree = agreement(runs, probe)
@@ -447,8 +475,9 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     _write_csv(out / "agreement.csv", agree)
     _write_csv(out / "episodes.csv", [
         {"policy": r.policy, "episode": r.episode.index, "seed": r.episode.seed, "split": r.episode.split,
-         "soil": r.soil_name, "goal_x_m": r.goal[0], "goal_y_m": r.goal[1], "outcome": r.outcome,
-         "steps": r.steps, "time_s": r.time_s, "energy_j": r.energy_j, "cost": r.cost, "return": r.ret}
+         "soil": r.soil_name, "soil_in_training": r.soil_name in trained_on, "goal_x_m": r.goal[0],
+         "goal_y_m": r.goal[1], "outcome": r.outcome, "steps": r.steps, "time_s": r.time_s,
+         "energy_j": r.energy_j, "cost": r.cost, "return": r.ret}
         for r in runs])
     _write_csv(out / "steps.csv", [s for r in runs for s in r.step_rows])
 
@@ -459,8 +488,8 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     if training_log is not None and Path(training_log).is_file():
         pictures.append(plots.training_curve(out / "training_curve.png", training_log))
     probe.close()
-    return write_report(out, title, source, env_id, env_kwargs, episodes, runs, summary, agree,
-                        pictures, time.perf_counter() - start)
+    return write_report(out, title, source, env_id, env_kwargs, eval_kwargs, trained_on, episodes,
+                        runs, summary, agree, pictures, time.perf_counter() - start)
 
 
 def training_soil_names(env_kwargs: dict) -> set[str]:
@@ -487,7 +516,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"episodes per policy (default {DEFAULT_EPISODES})")
     parser.add_argument("--soils", nargs="+", metavar="SOIL",
                         help="force these soils (catalogue names or YAML paths), cycling; "
-                             "default: the held-out set (training distribution + HELD_OUT_SOILS)")
+                             "default: the held-out set (the env's default distribution + HELD_OUT_SOILS)")
     parser.add_argument("--out", help="output folder (default: <run>/eval-report, or "
                                       "eval-pretrained with --pretrained)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -497,12 +526,12 @@ def run(args: argparse.Namespace) -> int:
     """CLI entry: evaluate, print the outcome table and where the report is."""
     import yaml
 
-    from agents.config import validate_ppo_config
+    from agents.config import SCHEMA, validate_ppo_config
     from agents.policy import PPOPolicy
 
     if args.pretrained:
         policy = PPOPolicy.pretrained()
-        cfg = validate_ppo_config({"n_timesteps": 1}, "pretrained")  # default env settings
+        cfg = {"env_id": SCHEMA["env_id"].default, "env_kwargs": {}}  # the default env
         out = Path(args.out or "eval-pretrained")
         source, training_log, title = "agents/pretrained (shipped)", None, "ppo-pretrained"
     else:

@@ -159,7 +159,7 @@ def training_curve(path: Path, evaluations_npz) -> str:
     a1.set_ylabel("evaluation return (mean +- std)")
     if "successes" in log.files and log["successes"].size:
         a2.plot(steps, 100 * log["successes"].mean(axis=1), color="tab:green")
-    a2.set_ylim(0, 100)
+    a2.set_ylim(-2, 102)
     a2.set_xlabel("timesteps")
     a2.set_ylabel("evaluation success [%]")
     fig.suptitle(f"training curve ({results.shape[1]} validation episodes per point)", fontsize=10)

@@ -59,8 +59,8 @@ def make_env(env_id: str, **env_kwargs):
     return gymnasium.make(env_id, **env_kwargs)
 
 
-def _git_commit() -> str | None:
-    """The checkout's commit (with ``-dirty`` if it has local changes), or None."""
+def git_commit() -> str | None:
+    """The source checkout's commit (with ``-dirty`` if it has local changes), or None."""
     src = Path(__file__).resolve().parent
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True,
@@ -72,7 +72,8 @@ def _git_commit() -> str | None:
     return commit + ("-dirty" if dirty else "")
 
 
-def _versions() -> dict:
+def versions() -> dict:
+    """Python and library versions (package name -> version, None if not installed)."""
     out = {"python": platform.python_version()}
     for pkg in ("tracked-env", "stable-baselines3", "torch", "gymnasium", "numpy"):
         try:
@@ -134,8 +135,8 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     run_dir.mkdir(parents=True)
     (run_dir / "config.yaml").write_text(
         f"# resolved from {config_path}\n" + yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
-    meta = {"config": str(config_path), "seed": cfg["seed"], "git_commit": _git_commit(),
-            "versions": _versions(), "status": "running"}
+    meta = {"config": str(config_path), "seed": cfg["seed"], "git_commit": git_commit(),
+            "versions": versions(), "status": "running"}
     _write_meta(run_dir, meta)
 
     th.set_num_threads(cfg["torch_threads"])

@@ -36,7 +36,7 @@ def test_wilson_bounds_solve_the_score_equation(k, n):
 def test_evaluation_set_is_fixed_and_held_out():
     eps = evaluation_episodes(8)
     assert [e.seed for e in eps] == [EVAL_SEED_BASE + k for k in range(8)]
-    assert [e.split for e in eps] == ["train-dist"] * 6 + ["held-out"] * 2
+    assert [e.split for e in eps] == ["drawn"] * 6 + ["held-out"] * 2
     assert [e.soil for e in eps[6:]] == list(HELD_OUT_SOILS[:2])
     assert eps == evaluation_episodes(8)  # fixed
     # the held-out soils are outside the default training distribution
