@@ -49,6 +49,8 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
     y_hi = 0.5 * length + cy - s0
     y_entry = y_hi if sense > 0.0 else y_lo  # elements enter at the front when omega > 0
     aq = abs(q)
+    inv_k = 1.0 / k
+    xs, wxs, vys = np.empty(2 * xn.size), np.empty(2 * xn.size), np.empty(2 * xn.size)
     # The integrand has two cone points: at y = 0 the sliding velocity vanishes
     # (at X = r omega / Omega), at y = -y_e the shear displacement does (at
     # X = y_e / tan(Omega y_e / (r omega))); and the stress builds up in a thin
@@ -77,6 +79,16 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
             continue
         x_stop = x_disp if y_from == y_disp and y_from != y_vel else x_vel
         x_stop = min(max(x_stop, x_lo), x_hi)
+        n_x = 0
+        for x_end in (x_lo, x_hi):
+            x_span = x_end - x_stop
+            if x_span == 0.0:
+                continue
+            for ix in range(xn.size):
+                xs[n_x] = x_stop + x_span * xn[ix]
+                wxs[n_x] = abs(x_span) * xw[ix]
+                vys[n_x] = xs[n_x] * omega * aq - sense  # (X Omega - r omega) |q|
+                n_x += 1
         # a nearly stationary track (R close to B/2) winds its elements many radians
         # round O: sub-pieces of at most ~1 rad of theta keep cos/sin resolved
         n_sub = min(64, 1 + int(abs(omega * q * y_span)))
@@ -85,24 +97,20 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
             y = y_from + sub_span * (iy // yn.size + yn[iy % yn.size])
             wy = abs(sub_span) * yw[iy % yn.size]
             theta = omega * (y_entry - y) * q  # Omega t, t = (y_e - y)/(r omega)
-            ct, st = math.cos(theta), math.sin(theta)
+            ct1, st = math.cos(theta) - 1.0, math.sin(theta)
+            ys, yc = y * st, y * (ct1 + 1.0) - y_entry
             vx = -y * omega * aq  # sliding velocity scaled by |q| > 0 (direction only)
+            vx2 = vx * vx
             acc = 0.0
-            for x_end in (x_lo, x_hi):
-                x_span = x_end - x_stop
-                if x_span == 0.0:
-                    continue
-                for ix in range(xn.size):
-                    x_abs = x_stop + x_span * xn[ix]
-                    jx = x_abs * (ct - 1.0) - y * st  # eq 18
-                    jy = x_abs * st + y * ct - y_entry  # eq 19
-                    j = math.sqrt(jx * jx + jy * jy)
-                    tau = -tau_max * math.expm1(-j / k)  # eq 22
-                    vy = x_abs * omega * aq - sense  # (X Omega - r omega) |q|
-                    vn = math.sqrt(vx * vx + vy * vy)
-                    if vn > 0.0:
-                        acc += abs(x_span) * xw[ix] * tau * vx / vn  # tau cos(delta)
-            total += wy * y * acc
+            for ix in range(n_x):
+                jx = xs[ix] * ct1 - ys  # eq 18
+                jy = xs[ix] * st + yc  # eq 19
+                shear = -math.expm1(-math.sqrt(jx * jx + jy * jy) * inv_k)  # eq 22: tau / tau_max
+                vn2 = vx2 + vys[ix] * vys[ix]
+                if vn2 > 0.0:
+                    acc += wxs[ix] * shear / math.sqrt(vn2)  # tau cos(delta) / (tau_max vx)
+            total += wy * y * vx * acc
+    total *= tau_max
     return -total  # eq 27: M_r = -∬ y tau cos(delta) dA
 
 
