@@ -25,6 +25,7 @@ MAX_TRAIN_SEED = 999_999
 SCHEMA = {
     "env_id": Key(str, default="TrackedSoftSoil-v0"),
     "env_kwargs": Key(dict, default={}),
+    "cost_penalty": Key(float, "reward per unit cost", "[0, 1000]", default=0.0),
     "n_envs": Key(int, "envs", "[1, 64]", default=2),
     "n_timesteps": Key(int, "steps", "[1, 1e9]"),
     "seed": Key(int, "-", f"[0, {MAX_TRAIN_SEED}]", default=0),

@@ -45,18 +45,22 @@ EVAL_SEED_OFFSET = 1_000
 stream of the training distribution; the held-out test set is agents.evaluate's)."""
 
 
-def make_env(env_id: str, **env_kwargs):
-    """Build one env; used as make_vec_env's factory, so it runs in each worker.
+def make_env(env_id: str, cost_penalty: float = 0.0, **env_kwargs):
+    """Build one training env; make_vec_env's factory, so it runs in each worker.
 
-    Workers ignore SIGINT: Ctrl-C reaches the whole process group, and only the
-    main process should react (see StopOnSignalCallback).
+    ``cost_penalty`` > 0 wraps it in :class:`agents.wrappers.CostPenalty`. Workers ignore SIGINT:
+    Ctrl-C reaches the whole process group, and only the main process should react
+    (see StopOnSignalCallback).
     """
     import gymnasium
 
     import tracked_env  # noqa: F401  (registers TrackedSoftSoil-v0)
 
+    from agents.wrappers import CostPenalty
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    return gymnasium.make(env_id, **env_kwargs)
+    env = gymnasium.make(env_id, **env_kwargs)
+    return CostPenalty(env, cost_penalty) if cost_penalty > 0 else env
 
 
 def git_commit() -> str | None:
@@ -88,7 +92,7 @@ def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    factory = functools.partial(make_env, cfg["env_id"])
+    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"])
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"],
                         vec_env_cls=cls)
@@ -98,7 +102,7 @@ def _check_env(cfg: dict, where: str) -> None:
     """Build one env in this process so bad env_kwargs fail before training."""
     previous = signal.getsignal(signal.SIGINT)
     try:
-        env = make_env(cfg["env_id"], **cfg["env_kwargs"])
+        env = make_env(cfg["env_id"], cfg["cost_penalty"], **cfg["env_kwargs"])
     except Exception as exc:  # the env's own ValueError, gymnasium's unknown-id error, ...
         raise ConfigError(f"{where}: env_id/env_kwargs rejected by the environment: {exc}") from None
     finally:

@@ -4,9 +4,10 @@
 #   tracked-env evaluate --run runs/ppo
 # Keys and units: agents/config.py (timesteps are env steps summed over all envs).
 env_id: TrackedSoftSoil-v0
-env_kwargs: {}            # default env settings (the evaluation uses the same)
+env_kwargs: {}            # default env settings
+cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
-n_timesteps: 3000000      # [steps]
+n_timesteps: 5000000      # [steps] about 35 min at 2600 steps/s (50 min at 1800)
 seed: 0
 policy: MlpPolicy
 policy_kwargs:

@@ -3,7 +3,8 @@
 #   tracked-env evaluate --run runs/ppo_quick
 # Keys and units: agents/config.py (timesteps are env steps summed over all envs).
 env_id: TrackedSoftSoil-v0
-env_kwargs: {}            # default env settings (the evaluation uses the same)
+env_kwargs: {}            # default env settings
+cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
 n_timesteps: 300000       # [steps]
 seed: 0

@@ -82,3 +82,32 @@ def test_existing_run_folder_is_not_replaced_silently(tmp_path):
     with pytest.raises(FileExistsError, match="--overwrite"):
         train(cfg, runs_dir=tmp_path / "runs")
     assert (tmp_path / "runs" / "c" / "keep.txt").read_text() == "precious"
+
+
+def test_cost_penalty_wrapper_terms_sum_to_the_reward():
+    import gymnasium
+    import numpy as np
+
+    import tracked_env  # noqa: F401
+    from agents.wrappers import CostPenalty
+
+    plain, shaped = gymnasium.make("TrackedSoftSoil-v0"), CostPenalty(gymnasium.make("TrackedSoftSoil-v0"), 0.5)
+    rng = np.random.default_rng(1)
+    for env in (plain, shaped):
+        env.reset(seed=11, options={"soil": "kar-dry-sand"})
+    costs = 0
+    for _ in range(30):
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        _, r0, t0, u0, i0 = plain.step(action)
+        _, r1, t1, u1, i1 = shaped.step(action)
+        assert (t0, u0) == (t1, u1)
+        assert r1 == pytest.approx(r0 - 0.5 * i0["cost"])
+        assert r1 == pytest.approx(sum(i1["reward_terms"].values()))
+        assert i1["reward_terms"]["cost_penalty"] == -0.5 * i0["cost"]
+        costs += i0["cost"]
+        if t0 or u0:
+            for env in (plain, shaped):
+                env.reset(seed=12)
+    assert costs > 0  # the penalty was exercised
+    with pytest.raises(ValueError, match="penalty"):
+        CostPenalty(plain, -1.0)
