@@ -132,7 +132,19 @@ def test_reset_observation_and_goal_distribution():
     for seed in range(200):
         obs, info = env.reset(seed=seed)
         assert obs.dtype == np.float32 and env.observation_space.contains(obs)
-        assert np.all(obs[3:11] == 0.0) and obs[I["time_left"]] == 1.0
+        assert obs[I["time_left"]] == 1.0
+        # the vehicle starts rolling straight at V_min: the observation carries that run
+        roll_in = solve_turn(env.vehicle, env.soil, env.speed_min_m_s, math.inf)
+        assert obs[I["speed"]] == pytest.approx(env.speed_min_m_s / env.speed_max_m_s, rel=1e-6)
+        assert obs[I["curvature"]] == 0.0 and obs[I["mu_t"]] == 0.0
+        frac = roll_in.thrust_outer_n / roll_in.fmax_outer_n
+        assert obs[I["thrust_fraction_left"]] == obs[I["thrust_fraction_right"]] == pytest.approx(
+            min(frac, 2.0), rel=1e-5)
+        if roll_in.traversable:
+            assert obs[I["slip_left"]] == pytest.approx(roll_in.slip_outer, rel=1e-5)
+            assert obs[I["margin"]] == pytest.approx(roll_in.margin, rel=1e-5)
+        else:
+            assert obs[I["margin"]] == -1.0
         dists.append(math.hypot(*env.goal))
         bearings.append(math.atan2(env.goal[1], env.goal[0]))
     lo, hi = env.goal_distance_m

@@ -136,7 +136,8 @@ class TrackedSoftSoilEnv(gym.Env):
     ## Observation Space
 
     ``Box(low, high, (12,), float32)`` (16 with ``observe_soil=True``), each entry clipped
-    to its bounds. Track quantities are those of the last segment (zero after reset).
+    to its bounds. Track quantities are those of the last segment (after reset: of the
+    straight roll-in at V_min, see Starting State).
 
     | index | observation | scaling | bounds | unit of the raw value |
     |---|---|---|---|---|
@@ -179,7 +180,9 @@ class TrackedSoftSoilEnv(gym.Env):
     and a bearing uniform in [-pi, pi); soil drawn from the soil distribution (see
     Arguments); all through ``self.np_random``. ``reset(options={"soil": s})`` forces the
     soil ``s`` (catalogue name, YAML path or ``Soil``) unperturbed, ``options={"goal":
-    (x, y)}`` the goal [m].
+    (x, y)}`` the goal [m]. The vehicle is rolling straight at V_min when the episode
+    starts: the first observation carries that straight run's speed, thrust demand
+    against F_max, slips and margin, as a real vehicle's drive would measure them.
 
     ## Episode End
 
@@ -231,7 +234,7 @@ class TrackedSoftSoilEnv(gym.Env):
 
     ## Version History
 
-    - v0: initial version.
+    - v0: initial version (the first observation carries the straight roll-in at V_min).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
@@ -431,9 +434,12 @@ class TrackedSoftSoilEnv(gym.Env):
             self.goal = (d * math.cos(bearing), d * math.sin(bearing))
         self.pose = (0.0, 0.0, 0.0)
         self.steps = 0
-        self.last_verdict = None
-        self.last_manoeuvre = (0.0, 0.0)
-        self._track_obs = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        # the vehicle starts rolling straight at V_min: the first observation carries that
+        # straight run's track measurements (thrust demand against F_max, slips)
+        roll_in = solve_turn(self.vehicle, self.soil, self.speed_min_m_s, math.inf)
+        self.last_verdict = roll_in.to_dict()
+        self.last_manoeuvre = (self.speed_min_m_s, 0.0)
+        self._track_obs = self._measure(roll_in, left=False)
         self.trajectory = []
         if self.render_mode == "human":
             self.render()
@@ -494,20 +500,8 @@ class TrackedSoftSoilEnv(gym.Env):
         self.steps += 1
         self.last_manoeuvre = (speed, kappa)
 
-        # per-track measurements, left/right (a left turn's outer track is the right one)
+        self._track_obs = self._measure(res, left)
         f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
-        fm_o, fm_i = res.fmax_outer_n, res.fmax_inner_n
-        i_o, i_i = res.slip_outer, res.slip_inner
-        frac_o = f_o / fm_o if f_o is not None else 0.0
-        frac_i = f_i / fm_i if f_i is not None else 0.0
-        slip_o = i_o if i_o is not None else (1.0 if frac_o > 0 else -1.0 if frac_o < 0 else 0.0)
-        slip_i = i_i if i_i is not None else (1.0 if frac_i > 0 else -1.0 if frac_i < 0 else 0.0)
-        mu_t = res.mu_t if res.mu_t is not None else 0.0
-        margin = res.margin if ok else -1.0
-        if left:
-            self._track_obs = (frac_i, frac_o, slip_i, slip_o, mu_t, margin)
-        else:
-            self._track_obs = (frac_o, frac_i, slip_o, slip_i, mu_t, margin)
 
         # energy over the segment: sum over tracks |F r omega| dt [J]
         r_s = vehicle.sprocket_radius_m
@@ -545,6 +539,23 @@ class TrackedSoftSoilEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, truncated, info
+
+    @staticmethod
+    def _measure(res, left: bool) -> tuple:
+        """Per-track measurements of a segment, left then right (a left turn's outer
+        track is the right one): thrust fractions F/F_max, slips (+-1 for a track beyond
+        capacity), mu_t and margin (-1 on a failed verdict)."""
+        f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
+        frac_o = f_o / res.fmax_outer_n if f_o is not None else 0.0
+        frac_i = f_i / res.fmax_inner_n if f_i is not None else 0.0
+        i_o, i_i = res.slip_outer, res.slip_inner
+        slip_o = i_o if i_o is not None else (1.0 if frac_o > 0 else -1.0 if frac_o < 0 else 0.0)
+        slip_i = i_i if i_i is not None else (1.0 if frac_i > 0 else -1.0 if frac_i < 0 else 0.0)
+        mu_t = res.mu_t if res.mu_t is not None else 0.0
+        margin = res.margin if res.traversable else -1.0
+        if left:
+            return frac_i, frac_o, slip_i, slip_o, mu_t, margin
+        return frac_o, frac_i, slip_o, slip_i, mu_t, margin
 
     def _observation(self) -> np.ndarray:
         x, y, psi = self.pose
