@@ -4,10 +4,25 @@
 #   tracked-env evaluate --run runs/ppo
 # Keys and units: agents/config.py (timesteps are env steps summed over all envs).
 env_id: TrackedSoftSoil-v0
-env_kwargs: {}            # default env settings
+env_kwargs:               # default env settings; training soils = the env's DEFAULT_SOILS
+  soils:                  # plus a wetter state of Kar's sand (cone index 65-90 kPa, mu_r
+    - dry-sand            # 0.33-0.45) where slow tight turns immobilise: it teaches the
+    - sandy-loam-15       # policy to probe with a gentle first segment and read its thrust
+    - sandy-loam-11-michigan  # fraction before turning hard (evaluation keeps the env's defaults)
+    - sandy-loam-23-michigan
+    - clayey-soil-38
+    - clayey-soil-55
+    - lean-clay-32
+    - snow-us
+    - snow-sweden
+    - kar-dry-sand
+    - ehlert-sandy-loam
+    - {soil: kar-dry-sand, name: kar-dry-sand-soft, ranges: {cone_index_pa: [90.0e3, 150.0e3]}}
+    - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-soft, ranges: {cone_index_pa: [110.0e3, 170.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [65.0e3, 90.0e3]}}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
-n_timesteps: 5000000      # [steps] about 35 min at 2600 steps/s (50 min at 1800)
+n_timesteps: 3000000      # [steps] about 20 min at 2600 steps/s (28 min at 1800)
 seed: 0
 policy: MlpPolicy
 policy_kwargs:
