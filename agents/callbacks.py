@@ -17,7 +17,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 
-FAILURE_REASONS = ("immobilised", "rollover", "lateral_skid", "inner_track_skid")
+from tracked_env import REASONS as FAILURE_REASONS
 """The environment's ``info["failure"]`` values (MODEL.md section 5)."""
 
 

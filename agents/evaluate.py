@@ -52,7 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
-FAILURE_REASONS = ("immobilised", "rollover", "lateral_skid", "inner_track_skid")
+from tracked_env import REASONS as FAILURE_REASONS
+
 OUTCOMES = ("success",) + FAILURE_REASONS + ("timeout", "left_arena")
 BASELINES = ("random", "naive", "oracle")
 
@@ -362,9 +363,10 @@ def write_report(out: Path, title: str, source: str, env_id: str, env_kwargs: di
               "Success with its 95 % Wilson interval; failure shares by reason; time to goal and "
               "energy (sum of |thrust x sprocket speed x r| x dt) are means over successful "
               "episodes; cost rate is info['cost'] per step.", "",
-              "| policy | success [95 % CI] | immobilised | rollover | lateral skid | inner-track skid "
-              "| timeout | left arena | time to goal [s] | energy [kJ] | cost rate [1/step] |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| policy | success [95 % CI] | "
+              + " | ".join(o.replace("_", " ") for o in OUTCOMES[1:])
+              + " | time to goal [s] | energy [kJ] | cost rate [1/step] |",
+              "|---|" + "---|" * (len(OUTCOMES) + 3)]
     for s in summary:
         lines.append(
             f"| {s['policy']} | {_pct(s['success_rate'])} [{_pct(s['success_ci_low'])}, "

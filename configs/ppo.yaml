@@ -5,10 +5,10 @@
 # Keys and units: agents/config.py (timesteps are env steps summed over all envs).
 env_id: TrackedSoftSoil-v0
 env_kwargs:               # default env settings; training soils = the env's DEFAULT_SOILS
-  soils:                  # plus a wetter state of Kar's sand (cone index 65-90 kPa, mu_r
-    - dry-sand            # 0.33-0.45) where slow tight turns immobilise: it teaches the
-    - sandy-loam-15       # policy to probe with a gentle first segment and read its thrust
-    - sandy-loam-11-michigan  # fraction before turning hard (evaluation keeps the env's defaults)
+  soils:                  # plus wetter states of Kar's sand (cone index 75-95 kPa, twice) and
+    - dry-sand            # Ehlert's loam (85-110 kPa), where tight turns immobilise: the
+    - sandy-loam-15       # policy must read the roll-in's thrust fraction before turning
+    - sandy-loam-11-michigan  # hard (the evaluation keeps the env's default soils)
     - sandy-loam-23-michigan
     - clayey-soil-38
     - clayey-soil-55
@@ -19,7 +19,9 @@ env_kwargs:               # default env settings; training soils = the env's DEF
     - ehlert-sandy-loam
     - {soil: kar-dry-sand, name: kar-dry-sand-soft, ranges: {cone_index_pa: [90.0e3, 150.0e3]}}
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-soft, ranges: {cone_index_pa: [110.0e3, 170.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [65.0e3, 90.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [75.0e3, 95.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [75.0e3, 95.0e3]}}
+    - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
 n_timesteps: 3000000      # [steps] about 20 min at 2600 steps/s (28 min at 1800)

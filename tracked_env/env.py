@@ -18,9 +18,9 @@ from gymnasium import spaces
 from tracked_env.catalogue import SOIL_SCHEMA, load_soil, load_vehicle
 from tracked_env.config import ConfigError, Key, validate
 from tracked_env.params import Soil, Vehicle
-from tracked_env.solver import solve_turn
+from tracked_env.solver import REASONS, solve_turn
 
-FAILURE_REASONS = ("lateral_skid", "rollover", "immobilised", "inner_track_skid")
+FAILURE_REASONS = REASONS
 """Every non-traversable verdict of the solver (MODEL.md section 5)."""
 
 DEFAULT_SOILS = (
