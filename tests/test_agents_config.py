@@ -21,7 +21,9 @@ def test_shipped_configs_are_valid_and_complete(name):
     assert set(SCHEMA) - raw_keys <= {"target_kl"}
     assert cfg["env_id"] == "TrackedSoftSoil-v0"
     assert cfg["vec_env"] == "subproc"
-    assert cfg["env_kwargs"] == {}  # --pretrained evaluates with the default env
+    # --pretrained evaluates with the default env: training may only change the soil draw,
+    # never the spaces (observe_soil) or the task
+    assert set(cfg["env_kwargs"]) <= {"soils"}
 
 
 def test_defaults_filled_and_normalize_bool():
