@@ -5,7 +5,7 @@
 # Keys and units: agents/config.py (timesteps are env steps summed over all envs).
 env_id: TrackedSoftSoil-v0
 env_kwargs:               # default env settings; training soils = the env's DEFAULT_SOILS
-  soils:                  # plus wetter states of Kar's sand (cone index 75-95 kPa, twice) and
+  soils:                  # plus wetter states of Kar's sand (cone index 70-95 kPa, 3 times) and
     - dry-sand            # Ehlert's loam (85-110 kPa), where tight turns immobilise: the
     - sandy-loam-15       # policy must read the roll-in's thrust fraction before turning
     - sandy-loam-11-michigan  # hard (the evaluation keeps the env's default soils)
@@ -19,12 +19,13 @@ env_kwargs:               # default env settings; training soils = the env's DEF
     - ehlert-sandy-loam
     - {soil: kar-dry-sand, name: kar-dry-sand-soft, ranges: {cone_index_pa: [90.0e3, 150.0e3]}}
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-soft, ranges: {cone_index_pa: [110.0e3, 170.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [75.0e3, 95.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [75.0e3, 95.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
-n_timesteps: 3000000      # [steps] about 20 min at 2600 steps/s (28 min at 1800)
+n_timesteps: 4000000      # [steps] about 26 min at 2550 steps/s (37 min at 1800)
 seed: 0
 policy: MlpPolicy
 policy_kwargs:
