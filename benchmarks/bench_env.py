@@ -15,7 +15,6 @@ import statistics
 import time
 
 import gymnasium as gym
-import numpy as np
 
 import tracked_env  # noqa: F401  (registers TrackedSoftSoil-v0)
 

@@ -269,7 +269,7 @@ def solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out):
     for k in range(N_OUT):
         out[k] = _NAN
     w, h, tread, length, width, r = p[0], p[1], p[2], p[3], p[4], p[5]
-    k_mod, mu_r = p[10], p[11]
+    mu_r = p[11]
     out[O_MU_R] = mu_r
     out[O_EVALS] = 0.0
     out[O_RESIDUAL] = 0.0
