@@ -4,9 +4,12 @@
 #   tracked-env evaluate --run runs/ppo
 # Keys and units: agents/config.py (timesteps are env steps summed over all envs).
 env_id: TrackedSoftSoil-v0
-env_kwargs:               # default env settings; training soils = the env's DEFAULT_SOILS
-  soils:                  # plus wetter states of Kar's sand (cone index 70-95 kPa, 3 times) and
-    - dry-sand            # Ehlert's loam (85-110 kPa), where tight turns immobilise: the
+env_kwargs:               # default env settings except these (training only; the evaluation
+  failure_penalty: 30.0   # drops reward weights and soils): [-] reward on a failed segment,
+                          # -30 instead of -10, to keep the policy away from the cliff;
+                          # training soils = the env's DEFAULT_SOILS
+  soils:                  # plus wetter states of Kar's sand (cone index 70-95 kPa, 6 times) and
+    - dry-sand            # Ehlert's loam (85-110 kPa, twice), where tight turns immobilise: the
     - sandy-loam-15       # policy must read the roll-in's thrust fraction before turning
     - sandy-loam-11-michigan  # hard (the evaluation keeps the env's default soils)
     - sandy-loam-23-michigan
@@ -23,14 +26,21 @@ env_kwargs:               # default env settings; training soils = the env's DEF
     - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
     - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
+    - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
-n_timesteps: 4000000      # [steps] about 26 min at 2550 steps/s (37 min at 1800)
+n_timesteps: 1000000      # [steps] about 7 min at 2550 steps/s (a 3M-step run without the
+                          # entropy bonus drifted back to tight turns: docs/results.md)
 seed: 0
 policy: MlpPolicy
 policy_kwargs:
   net_arch: [64, 64]
   activation_fn: tanh
+  log_std_init: -2.3      # initial action std exp(-2.3) = 0.10: start near the initial mean
+                          # (straight at mid speed) and learn to turn harder where it is safe
 normalize:
   norm_obs: true
   norm_reward: true
@@ -41,11 +51,12 @@ n_epochs: 10
 gamma: 0.99
 gae_lambda: 0.95
 clip_range: 0.2
-ent_coef: 0.0
+ent_coef: 0.01            # entropy bonus: keeps the action spread (and so a gradient) near
+                          # the go/no-go boundary
 vf_coef: 0.5
 max_grad_norm: 0.5
 eval_freq: 100000         # [steps]
 n_eval_episodes: 50
-save_freq: 500000         # [steps]
+save_freq: 250000         # [steps]
 vec_env: subproc
 torch_threads: 1
