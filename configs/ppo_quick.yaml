@@ -3,7 +3,8 @@
 #   tracked-env evaluate --run runs/ppo_quick
 # Keys and units: agents/config.py (timesteps are env steps summed over all envs).
 env_id: TrackedSoftSoil-v0
-env_kwargs: {}            # default env settings
+env_kwargs:               # default env settings (soils included) except, in training only:
+  failure_penalty: 30.0   # [-] reward on a failed segment (-10 by default); as configs/ppo.yaml
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
 n_timesteps: 300000       # [steps]
@@ -12,6 +13,7 @@ policy: MlpPolicy
 policy_kwargs:
   net_arch: [64, 64]
   activation_fn: tanh
+  log_std_init: -2.3      # initial action std 0.10, as configs/ppo.yaml (docs/results.md)
 normalize:
   norm_obs: true
   norm_reward: true
@@ -22,7 +24,7 @@ n_epochs: 10
 gamma: 0.99
 gae_lambda: 0.95
 clip_range: 0.2
-ent_coef: 0.0
+ent_coef: 0.01            # as configs/ppo.yaml
 vf_coef: 0.5
 max_grad_norm: 0.5
 eval_freq: 25000          # [steps]

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from agents.config import MAX_TRAIN_SEED, SCHEMA, load_ppo_config, validate_ppo_config
-from agents.evaluate import EVAL_SEED_BASE
+from agents.evaluate import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, evaluation_env_kwargs
 from agents.train import EVAL_SEED_OFFSET, train
 from tracked_env.config import ConfigError
 
@@ -21,9 +21,10 @@ def test_shipped_configs_are_valid_and_complete(name):
     assert set(SCHEMA) - raw_keys <= {"target_kl"}
     assert cfg["env_id"] == "TrackedSoftSoil-v0"
     assert cfg["vec_env"] == "subproc"
-    # --pretrained evaluates with the default env: training may only change the soil draw,
-    # never the spaces (observe_soil) or the task
-    assert set(cfg["env_kwargs"]) <= {"soils"}
+    # --pretrained evaluates with the default env: training may only change the soil draw
+    # and the reward weights, never the spaces (observe_soil) or the task
+    assert set(cfg["env_kwargs"]) <= set(TRAINING_ONLY_KWARGS)
+    assert evaluation_env_kwargs(cfg["env_kwargs"]) == {}
 
 
 def test_defaults_filled_and_normalize_bool():
