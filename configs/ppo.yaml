@@ -6,8 +6,7 @@
 env_id: TrackedSoftSoil-v0
 env_kwargs:               # default env settings except these (training only; the evaluation
   failure_penalty: 30.0   # drops reward weights and soils): [-] reward on a failed segment,
-                          # -30 instead of -10, to keep the policy away from the cliff;
-                          # training soils = the env's DEFAULT_SOILS
+                          # -30 instead of -10; training soils = the env's DEFAULT_SOILS
   soils:                  # plus wetter states of Kar's sand (cone index 70-95 kPa, 6 times) and
     - dry-sand            # Ehlert's loam (85-110 kPa, twice), where tight turns immobilise: the
     - sandy-loam-15       # policy must read the roll-in's thrust fraction before turning
@@ -32,7 +31,7 @@ env_kwargs:               # default env settings except these (training only; th
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
-n_timesteps: 1000000      # [steps] about 7 min at 2550 steps/s (a 3M-step run without the
+n_timesteps: 1000000      # [steps] about 6 min at 2700 steps/s (a 3M-step run without the
                           # entropy bonus drifted back to tight turns: docs/results.md)
 seed: 0
 policy: MlpPolicy
