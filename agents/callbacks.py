@@ -17,8 +17,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 
-from tracked_env import REASONS as FAILURE_REASONS
-"""The environment's ``info["failure"]`` values (MODEL.md section 5)."""
+from tracked_env import REASONS as FAILURE_REASONS  # the env's info["failure"] values (MODEL.md 5)
 
 
 class SafetyLogCallback(BaseCallback):
