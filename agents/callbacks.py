@@ -80,7 +80,7 @@ class StopOnSignalCallback(BaseCallback):
     False so SB3 leaves ``learn()`` normally and the caller saves a checkpoint. A
     second Ctrl-C raises KeyboardInterrupt as usual. The previous handler is
     restored when training ends. (The env worker processes ignore SIGINT, see
-    :func:`agents.train.make_env`, so they survive to be closed properly.)
+    :func:`tracked_env.agents.train.make_env`, so they survive to be closed properly.)
     """
 
     def __init__(self):

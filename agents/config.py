@@ -7,7 +7,7 @@ frequencies, ``vec_env``, ``torch_threads``). :func:`load_ppo_config` returns th
 fully resolved config (defaults filled in), which is what a run stores. Unknown keys,
 wrong types and out-of-range values raise :class:`tracked_env.config.ConfigError`
 naming the file and key, before anything is trained. ``env_kwargs`` are checked by
-the environment itself (:func:`agents.train.train` builds one env before training).
+the environment itself (:func:`tracked_env.agents.train.train` builds one env before training).
 
 Units: timesteps are environment steps summed over all parallel envs; ``[1/step]``
 is per optimiser step.

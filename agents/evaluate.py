@@ -239,7 +239,7 @@ def fastest_traversable_speed(vehicle, soil, curvatures, speed_min: float, speed
     A grid of SPEED_GRID speeds finds the fastest traversable grid speed; 6 bisections
     between it and the next (no-go) grid speed refine it (to grid step / 64).
     """
-    from tracked_env.solver import solve_turns
+    from tracked_env.physics.solver import solve_turns
 
     kappa = np.asarray(curvatures, dtype=float)
     radius = np.where(np.abs(kappa) <= straight, np.inf, 1.0 / np.maximum(np.abs(kappa), 1e-300))
@@ -356,7 +356,7 @@ def write_report(out: Path, title: str, source: str, env_id: str, env_kwargs: di
                 "given": "soil forced by --soils"}[split]
         lines.append(f"- {split}: {len(mine)} episodes, {what}: {', '.join(soils)}; "
                      f"never seen in training: {', '.join(new) if new else 'none'}")
-    from agents.train import git_commit, versions
+    from tracked_env.agents.train import git_commit, versions
     lines += [f"- code: tracked-env {versions()['tracked-env']}, git {git_commit()}; "
               f"wall time {seconds:.0f} s", "",
               "## Outcomes", "",
@@ -448,7 +448,7 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     import gymnasium
 
     import tracked_env  # noqa: F401
-    from agents import plots
+    from tracked_env.agents import plots
     from tracked_env.baselines import make_policy
 
     start = time.perf_counter()
@@ -497,7 +497,7 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
 def training_soil_names(env_kwargs: dict) -> set[str]:
     """Names of the soils the env draws from with ``env_kwargs`` (catalogue bases included)."""
     from tracked_env import load_soil
-    from tracked_env.env import DEFAULT_SOILS
+    from tracked_env.envs.soft_soil import DEFAULT_SOILS
 
     names = set()
     for entry in env_kwargs.get("soils") or DEFAULT_SOILS:
@@ -528,8 +528,8 @@ def run(args: argparse.Namespace) -> int:
     """CLI entry: evaluate, print the outcome table and where the report is."""
     import yaml
 
-    from agents.config import SCHEMA, validate_ppo_config
-    from agents.policy import PPOPolicy
+    from tracked_env.agents.config import SCHEMA, validate_ppo_config
+    from tracked_env.agents.policy import PPOPolicy
 
     if args.pretrained:
         policy = PPOPolicy.pretrained()

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import yaml
 
-from agents.config import load_ppo_config
+from tracked_env.agents.config import load_ppo_config
 from tracked_env.config import ConfigError
 
 EXIT_INTERRUPTED = 130
@@ -56,7 +56,7 @@ def make_env(env_id: str, cost_penalty: float = 0.0, **env_kwargs):
 
     import tracked_env  # noqa: F401  (registers TrackedSoftSoil-v0)
 
-    from agents.wrappers import CostPenalty
+    from tracked_env.agents.wrappers import CostPenalty
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     env = gymnasium.make(env_id, **env_kwargs)
@@ -134,7 +134,7 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
                                                     EvalCallback, ProgressBarCallback)
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.callbacks import SafetyLogCallback, SaveVecNormalizeCallback, StopOnSignalCallback
+    from tracked_env.agents.callbacks import SafetyLogCallback, SaveVecNormalizeCallback, StopOnSignalCallback
 
     run_dir.mkdir(parents=True)
     (run_dir / "config.yaml").write_text(

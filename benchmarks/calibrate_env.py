@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 
 from tracked_env.baselines import POLICIES, run_episodes
-from tracked_env.env import FAILURE_REASONS
+from tracked_env.envs.soft_soil import FAILURE_REASONS
 
 TARGETS = {
     "random": ("success", "<", 0.10),

@@ -3,7 +3,7 @@
 Written for clarity and accuracy, not speed: composite tensor Gauss-Legendre
 quadrature over each track's contact patch (split at every line where the sliding
 velocity changes sign), ``scipy.optimize.brentq`` for every root. It shares nothing
-with the production solver except the parameter records of ``tracked_env.params``.
+with the production solver except the parameter records of ``tracked_env.physics.params``.
 
 Conventions (MODEL.md plus the lead's choices, see the module's tests):
 - mu_r: Bekker (eqs 1, 9) when the soil has the Bekker set and
@@ -26,7 +26,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from tracked_env.params import G, Soil, Vehicle
+from tracked_env.physics.params import G, Soil, Vehicle
 
 BRAKING_SATURATED_SLIP = -100.0
 """Slip [-] used for a braking track whose demand exceeds F_max (lead's convention)."""

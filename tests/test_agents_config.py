@@ -4,9 +4,9 @@ from pathlib import Path
 
 import pytest
 
-from agents.config import MAX_TRAIN_SEED, SCHEMA, load_ppo_config, validate_ppo_config
-from agents.evaluate import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, evaluation_env_kwargs
-from agents.train import EVAL_SEED_OFFSET, train
+from tracked_env.agents.config import MAX_TRAIN_SEED, SCHEMA, load_ppo_config, validate_ppo_config
+from tracked_env.agents.evaluate import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, evaluation_env_kwargs
+from tracked_env.agents.train import EVAL_SEED_OFFSET, train
 from tracked_env.config import ConfigError
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -92,7 +92,7 @@ def test_cost_penalty_wrapper_terms_sum_to_the_reward():
     import numpy as np
 
     import tracked_env  # noqa: F401
-    from agents.wrappers import CostPenalty
+    from tracked_env.agents.wrappers import CostPenalty
 
     plain, shaped = gymnasium.make("TrackedSoftSoil-v0"), CostPenalty(gymnasium.make("TrackedSoftSoil-v0"), 0.5)
     rng = np.random.default_rng(1)

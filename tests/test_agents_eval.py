@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import tracked_env  # noqa: F401  (registers the env)
-from agents.evaluate import (EVAL_SEED_BASE, HELD_OUT_SOILS, EvalEpisode, agreement,
+from tracked_env.agents.evaluate import (EVAL_SEED_BASE, HELD_OUT_SOILS, EvalEpisode, agreement,
                              evaluation_episodes, fastest_traversable_speed, run_episode,
                              run_policies, summarise, training_soil_names, wilson_interval)
 from tracked_env import load_soil, solve_turns

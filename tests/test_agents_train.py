@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.config import load_ppo_config
-from agents.evaluate import evaluate, evaluation_episodes
-from agents.policy import PRETRAINED_DIR, PPOPolicy
-from agents.train import EXIT_INTERRUPTED, train
+from tracked_env.agents.config import load_ppo_config
+from tracked_env.agents.evaluate import evaluate, evaluation_episodes
+from tracked_env.agents.policy import PRETRAINED_DIR, PPOPolicy
+from tracked_env.agents.train import EXIT_INTERRUPTED, train
 
 SMOKE = """\
 n_envs: 2
@@ -128,7 +128,7 @@ def test_same_config_and_seed_give_the_same_parameters(smoke_run, tmp_path):
 def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
     cfg = _config(tmp_path, "long", steps=10_000_000)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "agents.train", "--config", str(cfg), "--runs-dir",
+        [sys.executable, "-m", "tracked_env.cli", "train", "--config", str(cfg), "--runs-dir",
          str(tmp_path / "runs"), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True, start_new_session=True, cwd=tmp_path)
     first = tmp_path / "runs" / "long" / "checkpoints" / "ppo_512_steps.zip"

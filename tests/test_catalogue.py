@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 import tracked_env
-from tracked_env.catalogue import (CATALOGUE_DIR, SOIL_SCHEMA, VEHICLE_SCHEMA, load_soil,
+from tracked_env.physics.catalogue import (CATALOGUE_DIR, SOIL_SCHEMA, VEHICLE_SCHEMA, load_soil,
                                    load_vehicle, soil_from_dict, soil_names, vehicle_names)
 from tracked_env.config import ConfigError, Key, load_config, load_yaml, validate
-from tracked_env.params import Soil, Vehicle
+from tracked_env.physics.params import Soil, Vehicle
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -91,8 +91,8 @@ def edit(text: str, key: str, value: str | None) -> str:
 def test_names_are_the_catalogue_files():
     assert vehicle_names() == sorted(VEHICLES)
     assert soil_names() == sorted({*PAPER_SOILS, *WONG})
-    assert (REPO / "configs" / "vehicles").resolve() == (CATALOGUE_DIR / "vehicles").resolve()
-    assert (REPO / "configs" / "soils").resolve() == (CATALOGUE_DIR / "soils").resolve()
+    assert sorted(p.stem for p in (CATALOGUE_DIR / "vehicles").glob("*.yaml")) == sorted(VEHICLES)
+    assert CATALOGUE_DIR == REPO / "tracked_env" / "physics" / "data"
 
 
 @pytest.mark.parametrize("name", sorted(VEHICLES))

@@ -17,7 +17,7 @@ import pytest
 
 import tracked_env as te
 from tracked_env import cli, design
-from tracked_env.params import G
+from tracked_env.physics.params import G
 
 KAR, KAR_SOIL = te.load_vehicle("kar"), te.load_soil("kar-dry-sand")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -19,7 +19,7 @@ import tracked_env  # noqa: E402,F401
 from tracked_env import load_soil, load_vehicle, solve_turn  # noqa: E402
 from tracked_env.baselines import make_policy  # noqa: E402
 from tracked_env.config import ConfigError  # noqa: E402
-from tracked_env.env import (  # noqa: E402
+from tracked_env.envs.soft_soil import (  # noqa: E402
     DEFAULT_MAX_STEPS,
     FAILURE_REASONS,
     OBS_NAMES,
@@ -415,7 +415,7 @@ def test_registration_is_idempotent_and_matches_the_default_time_limit():
     importlib.reload(tracked_env)
     importlib.reload(tracked_env)
     spec = gym.spec(ENV_ID)
-    assert spec.entry_point == "tracked_env.env:TrackedSoftSoilEnv"
+    assert spec.entry_point == "tracked_env.envs.soft_soil:TrackedSoftSoilEnv"
     assert spec.max_episode_steps == DEFAULT_MAX_STEPS
     assert sum(1 for k in gym.registry if k == ENV_ID) == 1
 

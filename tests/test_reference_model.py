@@ -14,7 +14,7 @@ from reference_model import (CHIANG, EHLERT_LOAM, KAR, KAR_SAND, KING, KING_SAND
                              BRAKING_SATURATED_SLIP, RESULT_KEYS, driving_capacity,
                              motion_resistance_coefficient, reference_solve, shear_capacity,
                              slip_from_demand, thrust_from_slip, track_turning_moment, wong_soil)
-from tracked_env.params import G, Soil
+from tracked_env.physics.params import G, Soil
 
 # MODEL.md section 7. Columns: mu_t, s0 [m], F_o [N], F_i [N], i_o, i_i,
 # omega_o [rad/s], omega_i [rad/s].

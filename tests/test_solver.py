@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import tracked_env as te
-from tracked_env.params import G
-from tracked_env.terramechanics import (
+from tracked_env.physics.params import G
+from tracked_env.physics.terramechanics import (
     janosi,
     motion_resistance_coefficient,
     shear_strength,

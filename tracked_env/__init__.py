@@ -6,9 +6,9 @@ Gymnasium environment ``TrackedSoftSoil-v0`` when Gymnasium is installed; the
 physics itself never imports Gymnasium.
 """
 
-from tracked_env.catalogue import load_soil, load_vehicle, soil_names, vehicle_names
-from tracked_env.params import Soil, Vehicle
-from tracked_env.solver import (
+from tracked_env.physics.catalogue import load_soil, load_vehicle, soil_names, vehicle_names
+from tracked_env.physics.params import Soil, Vehicle
+from tracked_env.physics.solver import (
     DEFAULT_QUADRATURE,
     FINE_QUADRATURE,
     OUTPUT_KEYS,
@@ -38,5 +38,5 @@ try:
 except ImportError:  # the physics works without Gymnasium
     _gym = None
 if _gym is not None and "TrackedSoftSoil-v0" not in _gym.registry:
-    _gym.register(id="TrackedSoftSoil-v0", entry_point="tracked_env.env:TrackedSoftSoilEnv",
+    _gym.register(id="TrackedSoftSoil-v0", entry_point="tracked_env.envs.soft_soil:TrackedSoftSoilEnv",
                   max_episode_steps=100)

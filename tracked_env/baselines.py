@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from tracked_env.solver import solve_turns
+from tracked_env.physics.solver import solve_turns
 
 POLICIES = ("random", "naive", "oracle")
 NAIVE_AHEAD_RAD = math.radians(15.0)
@@ -208,7 +208,7 @@ def run_episodes(name: str, n_episodes: int, seed: int = 0, env_kwargs: dict | N
     """
     from tqdm import tqdm
 
-    from tracked_env.env import FAILURE_REASONS, TrackedSoftSoilEnv
+    from tracked_env.envs.soft_soil import FAILURE_REASONS, TrackedSoftSoilEnv
 
     env = TrackedSoftSoilEnv(**(env_kwargs or {}))
     policy = make_policy(name, env, seed=seed)

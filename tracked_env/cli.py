@@ -3,6 +3,10 @@
 Each subcommand lives in its own module, which provides ``HELP`` (one line),
 ``add_arguments(parser)`` and ``run(args) -> int``. Modules are imported only
 when their command runs, so ``tracked-env predict`` never imports torch.
+
+The core's own commands are listed here; commands of other layers (``train`` and
+``evaluate`` of ``tracked_env.agents``) are found through the entry-point group
+``tracked_env.commands`` (see pyproject.toml), so the core never imports them.
 """
 
 from __future__ import annotations
@@ -10,16 +14,30 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from importlib.metadata import entry_points
 
-# command name -> (module, one-line help)
-_COMMANDS = {
+ENTRY_POINT_GROUP = "tracked_env.commands"
+
+# the core's commands: name -> (module, one-line help)
+_CORE_COMMANDS = {
     "predict": ("tracked_env.commands.predict", "go/no-go verdict and track forces for one steady turn"),
     "map": ("tracked_env.commands.gonogo_map", "go/no-go map over speed x turning radius (PNG + CSV)"),
     "figures": ("tracked_env.commands.figures", "the paper's Figs 2, 6, 7, 8 and 12 as PNGs"),
-    "train": ("tracked_env.commands.train", "train PPO on TrackedSoftSoil-v0 from a YAML config (runs/<name>/)"),
-    "evaluate": ("tracked_env.commands.evaluate", "evaluate a trained or the shipped policy against the baselines (report.md)"),
     "rollout": ("tracked_env.commands.rollout", "one TrackedSoftSoil-v0 episode with a baseline policy (PNG or GIF)"),
 }
+
+
+
+def commands() -> dict[str, tuple[str, str]]:
+    """Every command: name -> (module, one-line help); the core's, then the plug-ins'.
+
+    A plug-in's command module must stay light to import (its ``HELP`` is read here; the
+    heavy imports go inside ``run``)."""
+    found = dict(_CORE_COMMANDS)
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        if ep.name not in found:
+            found[ep.name] = (ep.value, importlib.import_module(ep.value).HELP)
+    return found
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -29,7 +47,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         description="Skid-steered tracked vehicles on soft soil: turn solver, "
                     "Gymnasium environment and agents (SI units).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name, (module, help_text) in _COMMANDS.items():
+    for name, (module, help_text) in commands().items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
         if name == command:

@@ -28,7 +28,7 @@ from typing import Any
 
 import yaml
 
-from tracked_env.params import check_range
+from tracked_env.physics.params import check_range
 
 __all__ = ["ConfigError", "Key", "REQUIRED", "load_yaml", "validate", "load_config"]
 

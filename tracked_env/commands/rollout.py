@@ -23,7 +23,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from tracked_env.baselines import make_policy
-    from tracked_env.env import TrackedSoftSoilEnv
+    from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 
     out = Path(args.out)
     if out.suffix.lower() not in (".png", ".gif"):

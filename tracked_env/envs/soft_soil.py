@@ -15,10 +15,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from tracked_env.catalogue import SOIL_SCHEMA, load_soil, load_vehicle
+from tracked_env.physics.catalogue import SOIL_SCHEMA, load_soil, load_vehicle
 from tracked_env.config import ConfigError, Key, validate
-from tracked_env.params import Soil, Vehicle
-from tracked_env.solver import REASONS, solve_turn
+from tracked_env.physics.params import Soil, Vehicle
+from tracked_env.physics.solver import REASONS, solve_turn
 
 FAILURE_REASONS = REASONS
 """Every non-traversable verdict of the solver (MODEL.md section 5)."""
@@ -586,7 +586,7 @@ class TrackedSoftSoilEnv(gym.Env):
                             "'rgb_array' or 'human' to the constructor.")
             return None
         if self._renderer is None:
-            from tracked_env.render import EnvRenderer
+            from tracked_env.envs.render import EnvRenderer
             self._renderer = EnvRenderer(human=self.render_mode == "human")
         frame = self._renderer.draw(self)
         return frame if self.render_mode == "rgb_array" else None

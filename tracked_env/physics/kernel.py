@@ -2,7 +2,7 @@
 
 ``solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out)``
 fills ``out`` (length ``N_OUT``) for one case; ``solve_many`` loops over a batch.
-Missing values are NaN here; the public layer (tracked_env.solver) turns them
+Missing values are NaN here; the public layer (tracked_env.physics.solver) turns them
 into None or masks, so no NaN leaves the package unannounced.
 
 Parameter vector ``p`` (see ``pack``): W [N], h [m], B [m], l [m], b [m],
@@ -17,8 +17,8 @@ import math
 import numba as nb
 import numpy as np
 
-from tracked_env.params import G
-from tracked_env.terramechanics import slip_from_thrust
+from tracked_env.physics.params import G
+from tracked_env.physics.terramechanics import slip_from_thrust
 
 # reason codes
 TRAVERSABLE, LATERAL_SKID, ROLLOVER, IMMOBILISED, INNER_TRACK_SKID = 0, 1, 2, 3, 4

@@ -2,8 +2,8 @@
 
 ``load_vehicle("kar")`` reads ``tracked_env/catalogue/vehicles/kar.yaml``;
 ``load_soil("path/to/my-soil.yaml")`` reads any file of the same form. The YAML
-keys are the dataclass fields of :class:`~tracked_env.params.Vehicle` and
-:class:`~tracked_env.params.Soil` (SI units, unit in the key name); ``name``
+keys are the dataclass fields of :class:`~tracked_env.physics.params.Vehicle` and
+:class:`~tracked_env.physics.params.Soil` (SI units, unit in the key name); ``name``
 defaults to the file stem. Key set and types are checked by
 :func:`tracked_env.config.validate`, value ranges by the dataclasses; every error
 is a :class:`~tracked_env.config.ConfigError` naming the file and the key.
@@ -15,13 +15,13 @@ import os
 from pathlib import Path
 
 from tracked_env.config import ConfigError, Key, load_yaml, validate
-from tracked_env.params import MOTION_RESISTANCE_MODELS, Soil, Vehicle
+from tracked_env.physics.params import MOTION_RESISTANCE_MODELS, Soil, Vehicle
 
 __all__ = ["load_vehicle", "load_soil", "vehicle_names", "soil_names",
            "vehicle_from_dict", "soil_from_dict", "CATALOGUE_DIR",
            "VEHICLE_SCHEMA", "SOIL_SCHEMA"]
 
-CATALOGUE_DIR = Path(__file__).parent / "catalogue"
+CATALOGUE_DIR = Path(__file__).parent / "data"
 """Folder holding ``vehicles/*.yaml`` and ``soils/*.yaml`` (package data)."""
 
 # Ranges are left to the dataclasses (range=None): they own them, including the

@@ -12,7 +12,7 @@ import math
 
 import numba as nb
 
-from tracked_env.params import Soil, Vehicle
+from tracked_env.physics.params import Soil, Vehicle
 
 SKID_SLIP = -100.0
 """Slip [-] used for a braking track whose demand exceeds F_max while the

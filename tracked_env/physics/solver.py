@@ -20,9 +20,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from tracked_env import _kernel as K
-from tracked_env.params import Soil, Vehicle, check_range
-from tracked_env.terramechanics import motion_resistance_coefficient
+from tracked_env.physics import kernel as K
+from tracked_env.physics.params import Soil, Vehicle, check_range
+from tracked_env.physics.terramechanics import motion_resistance_coefficient
 
 REASONS = ("lateral_skid", "rollover", "immobilised", "inner_track_skid")
 """Failure reasons, in the order they are checked (MODEL.md section 5)."""

@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from tracked_env.catalogue import load_soil, load_vehicle
-from tracked_env.params import G, Soil, Vehicle
-from tracked_env.solver import (DEFAULT_QUADRATURE, OUTPUT_KEYS, REASONS, ConstantMuT,
+from tracked_env.physics.catalogue import load_soil, load_vehicle
+from tracked_env.physics.params import G, Soil, Vehicle
+from tracked_env.physics.solver import (DEFAULT_QUADRATURE, OUTPUT_KEYS, REASONS, ConstantMuT,
                                 GeneralTheory, Quadrature, TurnBatch, WongEmpirical, solve_turn,
                                 solve_turns)
-from tracked_env.terramechanics import thrust_at_full_slip
+from tracked_env.physics.terramechanics import thrust_at_full_slip
 
 CATEGORIES = ("traversable",) + REASONS
 """Map categories: index k is the colour code of a grid point (0 = traversable)."""
