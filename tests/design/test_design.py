@@ -10,7 +10,6 @@ import math
 
 import matplotlib
 
-matplotlib.use("Agg")
 
 import numpy as np
 import pytest

@@ -14,7 +14,7 @@ from tracked_env.physics.catalogue import (CATALOGUE_DIR, SOIL_SCHEMA, VEHICLE_S
 from tracked_env.config import ConfigError, Key, load_config, load_yaml, validate
 from tracked_env.physics.params import Soil, Vehicle
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 # MODEL.md section 6, paper Tables 1-3: name -> (m, h, B, l, b, r, c_x, c_y)
 VEHICLES = {

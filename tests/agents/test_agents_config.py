@@ -9,7 +9,7 @@ from tracked_env.agents.evaluate import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, ev
 from tracked_env.agents.train import EVAL_SEED_OFFSET, train
 from tracked_env.config import ConfigError
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 
 @pytest.mark.parametrize("name", ["ppo.yaml", "ppo_quick.yaml"])

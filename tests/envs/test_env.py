@@ -9,7 +9,6 @@ import warnings
 
 import matplotlib
 
-matplotlib.use("Agg")
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
