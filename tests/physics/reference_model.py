@@ -1,11 +1,11 @@
-"""Independent reference implementation of MODEL.md sections 2-5 (test oracle).
+"""Independent reference implementation of docs/model.md §§2-5 and §9 (test oracle).
 
 Written for clarity and accuracy, not speed: composite tensor Gauss-Legendre
 quadrature over each track's contact patch (split at every line where the sliding
 velocity changes sign), ``scipy.optimize.brentq`` for every root. It shares nothing
 with the production solver except the parameter records of ``tracked_env.physics.params``.
 
-Conventions (MODEL.md plus the lead's choices, see the module's tests):
+Conventions (docs/model.md plus the lead's choices, see the module's tests):
 - mu_r: Bekker (eqs 1, 9) when the soil has the Bekker set and
   ``motion_resistance`` is "auto" or "bekker"; cone index (eq 10) otherwise.
 - A track is *driving* when its thrust has the sign of its ground speed
@@ -14,7 +14,16 @@ Conventions (MODEL.md plus the lead's choices, see the module's tests):
 - While iterating for mu_t a demand beyond capacity uses a saturated slip
   (driving: i = 1, i.e. 1/(r omega) = 0; braking: i = -100); the verdict is taken
   at the fixed point.
-- A right turn is the mirror image of a left turn: c_x -> -c_x.
+- A right turn is the mirror image of a left turn: c_x -> -c_x, and (§9) the
+  side slope beta -> -beta (beta_out = beta for a left turn, -beta for a right one;
+  straight running takes the left-turn convention, the outer track is the right one).
+- Section 9: grade theta > 0 nose up, side slope beta > 0 left side up [rad],
+  acceleration a_x > 0 speeding up [m/s^2]. The loads N, Q, L replace W, W a/g, 0 of
+  §§2-3; a track is *braking* when its thrust opposes its ground speed; a braking
+  outer track beyond F_max (running straight: either track) is a longitudinal skid, a
+  braking inner track beyond F_max an inner-track skid. The normal loads W_o, W_i are
+  reported as computed (W_j <= 0 is the sideways rollover); F_max and tau_max use
+  max(W_j, 0).
 
 All quantities SI (N, m, s, rad, Pa).
 """
@@ -36,17 +45,24 @@ RESULT_KEYS = (
     "thrust_outer_n", "thrust_inner_n", "fmax_outer_n", "fmax_inner_n",
     "utilisation_outer", "utilisation_inner", "margin", "slip_outer", "slip_inner",
     "sprocket_speed_outer_rad_s", "sprocket_speed_inner_rad_s",
-    "torque_outer_nm", "torque_inner_nm",
+    "torque_outer_nm", "torque_inner_nm", "normal_load_outer_n", "normal_load_inner_n",
 )
+REASONS = ("lateral_skid", "rollover", "immobilised", "longitudinal_skid", "inner_track_skid")
+"""Failure reasons in the order they are checked (docs/model.md §9)."""
 
 
 # ----------------------------------------------------------------------------------
 # Section 2: soil relations for one track
 # ----------------------------------------------------------------------------------
 
-def motion_resistance_coefficient(vehicle: Vehicle, soil: Soil) -> float:
-    """Motion resistance coefficient mu_r [-] (eq 9 with eq 1, or eq 10)."""
-    half_w = vehicle.weight_n / 2
+def motion_resistance_coefficient(vehicle: Vehicle, soil: Soil,
+                                  track_load_n: float | None = None) -> float:
+    """Motion resistance coefficient mu_r [-] (eq 9 with eq 1, or eq 10).
+
+    ``track_load_n`` [N] is the mean track load: W/2 on level ground (the default), N/2
+    on a slope (§9).
+    """
+    half_w = vehicle.weight_n / 2 if track_load_n is None else track_load_n
     b, l = vehicle.track_width_m, vehicle.track_length_m
     if soil.has_bekker and soil.motion_resistance in ("auto", "bekker"):
         n = soil.bekker_n
@@ -184,14 +200,14 @@ def _empty_result() -> dict:
 
 
 def _state_for_mu_t(mu_t: float, ctx: dict) -> dict:
-    """Everything of section 3 for one value of mu_t, plus the map mu_t -> mu_t' (eq 30)."""
-    a_g, w, l = ctx["a_g"], ctx["w"], ctx["l"]
+    """Everything of §3 (§9 form) for one mu_t, plus the map mu_t -> mu_t'."""
+    q, n_load, l = ctx["q"], ctx["N"], ctx["l"]                       # q = Q/N
     big_r, big_b = ctx["R"], ctx["B"]
-    s0 = l * a_g / (2 * mu_t)                                         # eq 7
-    m_r = mu_t * w * l / 4 * (1 - (a_g / mu_t) ** 2)                  # eq 8
-    centrifugal_part = w * a_g * s0 / (2 * big_r)
-    f_o = ctx["w_o"] * ctx["mu_r"] + centrifugal_part + m_r / big_b   # eq 5
-    f_i = ctx["w_i"] * ctx["mu_r"] + centrifugal_part - m_r / big_b   # eq 6
+    s0 = l * q / (2 * mu_t)                                           # eq 7; §9
+    m_r = mu_t * n_load * l / 4 * (1 - (q / mu_t) ** 2)               # eq 8; §9
+    centrifugal_part = ctx["w"] * ctx["a_g"] * s0 / (2 * big_r)
+    f_o = ctx["w_o"] * ctx["mu_r"] + ctx["L"] / 2 + centrifugal_part + m_r / big_b   # eq 5
+    f_i = ctx["w_i"] * ctx["mu_r"] + ctx["L"] / 2 + centrifugal_part - m_r / big_b   # eq 6
     r2 = math.sqrt(max(big_r ** 2 - s0 ** 2, 0.0))                    # R''
     y_lo = -l / 2 + ctx["c_y"] - s0
     y_hi = l / 2 + ctx["c_y"] - s0
@@ -207,25 +223,54 @@ def _state_for_mu_t(mu_t: float, ctx: dict) -> dict:
             ctx["tau_max_" + key], ctx["K"], ctx["n_nodes"], ctx["n_sub"])
         state.update({"slip_" + key: slip, "ok_" + key: ok, "v_track_" + key: v_track,
                       "driving_" + key: force * v_track > 0})
-    m = 4 * m_sum / (w * l)
-    state["mu_t_next"] = (m + math.sqrt(m * m + 4 * a_g * a_g)) / 2   # eq 30
+    m = 4 * m_sum / (n_load * l)
+    state["mu_t_next"] = (m + math.sqrt(m * m + 4 * q * q)) / 2       # eq 30; §9
     return state
 
 
+def slope_loads(vehicle: Vehicle, speed: float, radius: float, turn: str = "left",
+                grade: float = 0.0, side_slope: float = 0.0, acceleration: float = 0.0) -> dict:
+    """The loads of §9 [N]: N, Q, L and the track loads W_o, W_i (keys of those names).
+
+    ``grade`` theta and ``side_slope`` beta [rad], ``acceleration`` a_x [m/s^2]; radius
+    math.inf is straight running (a = 0, and the left-turn convention whatever ``turn``).
+    """
+    w, h, big_b = vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m
+    straight = math.isinf(radius)
+    a_g = 0.0 if straight else speed ** 2 / radius / G
+    beta_out = side_slope if turn == "left" or straight else -side_slope
+    n_load = w * math.cos(grade) * math.cos(beta_out)                  # normal load
+    q_load = w * a_g + w * math.cos(grade) * math.sin(beta_out)        # outward lateral load
+    l_load = w * math.sin(grade) + w * acceleration / G                # longitudinal load
+    return {"N": n_load, "Q": q_load, "L": l_load,
+            "W_o": n_load / 2 + h * q_load / big_b, "W_i": n_load / 2 - h * q_load / big_b}
+
+
+def _braking_failure_reason(failed: list[str], straight: bool) -> str:
+    """Section 9 rules 4-5 for tracks whose braking demand exceeds F_max ("o", "i")."""
+    if straight or "o" in failed:
+        return "longitudinal_skid"
+    return "inner_track_skid"
+
+
 def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
-                    turn: str = "left", n_nodes: int = 40, n_sub: int = 4,
+                    turn: str = "left", *, grade: float = 0.0, side_slope: float = 0.0,
+                    acceleration: float = 0.0, n_nodes: int = 40, n_sub: int = 4,
                     mu_xtol: float = 1e-12, n_scan: int = 40) -> dict:
-    """Steady-state turn of MODEL.md sections 2-5; returns the result dict (SI).
+    """Steady-state turn of docs/model.md §§2-5 and §9; returns the result dict (SI).
 
     Args:
         vehicle, soil: parameter records.
         speed: CG speed V [m/s], > 0.
         radius: turning radius R (turn centre to CG) [m], > 0; math.inf = straight.
         turn: "left" or "right".
+        grade: theta [rad] in (-pi/2, pi/2), > 0 nose uphill (§9).
+        side_slope: beta [rad] in (-pi/2, pi/2), > 0 left side higher (§9).
+        acceleration: a_x [m/s^2] of the CG along the heading, > 0 speeding up.
         n_nodes, n_sub: Gauss-Legendre nodes per sub-panel and sub-panels per split
             interval, in each direction of each track's contact patch.
         mu_xtol: absolute tolerance on mu_t of the fixed point [-].
-        n_scan: cells of the downward scan of (max(a/g, l a/(2 g R)), mu_hi] for the
+        n_scan: cells of the downward scan of (max(|Q|/N, l |Q|/(2 N R)), mu_hi] for the
             largest root of eq 30.
     """
     if turn not in ("left", "right"):
@@ -237,61 +282,81 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
     if radius == vehicle.tread_m / 2:
         # the inner track's ground speed is 0: its slip i = 1 - V_track/(r omega) is undefined
         raise ValueError(f"radius [m] must differ from tread_m/2 = {radius!r}")
+    for name, angle in (("grade", grade), ("side_slope", side_slope)):
+        if not abs(angle) < math.pi / 2:
+            raise ValueError(f"{name} [rad] must be in (-pi/2, pi/2), got {angle!r}")
+    if not math.isfinite(acceleration):
+        raise ValueError(f"acceleration [m/s^2] must be finite, got {acceleration!r}")
     w, h, big_b = vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m
     l, b, r = vehicle.track_length_m, vehicle.track_width_m, vehicle.sprocket_radius_m
     c, tan_phi, k = soil.cohesion_pa, soil.tan_phi, soil.shear_deformation_modulus_m
-    mu_r = motion_resistance_coefficient(vehicle, soil)
+    loads = slope_loads(vehicle, speed, radius, turn, grade, side_slope, acceleration)
+    n_load, q_load, l_load, w_o, w_i = (loads[key] for key in ("N", "Q", "L", "W_o", "W_i"))
+    mu_r = motion_resistance_coefficient(vehicle, soil, n_load / 2)
+    fmax_o = shear_capacity(vehicle, soil, max(w_o, 0.0))
+    fmax_i = shear_capacity(vehicle, soil, max(w_i, 0.0))
     out = _empty_result()
-    out["mu_r"] = mu_r
+    out.update(mu_r=mu_r, fmax_outer_n=fmax_o, fmax_inner_n=fmax_i,
+               normal_load_outer_n=w_o, normal_load_inner_n=w_i)
+    # rule 1 (closed form) and rule 2 as far as they need no fixed point
+    lateral_skid = abs(q_load) > n_load * tan_phi + 2 * b * l * c
+    rollover = min(w_o, w_i) <= 0 or h * abs(l_load) >= n_load * l / 2
 
     if math.isinf(radius):                                            # straight running
-        force = mu_r * w / 2
-        fmax = shear_capacity(vehicle, soil, w / 2)
-        slip, ok = slip_from_demand(force, speed, fmax, k, l)
-        out.update(mu_t=0.0, turn_centre_shift_m=0.0, thrust_outer_n=force, thrust_inner_n=force,
-                   fmax_outer_n=fmax, fmax_inner_n=fmax, utilisation_outer=force / fmax,
-                   utilisation_inner=force / fmax, torque_outer_nm=force * r,
-                   torque_inner_nm=force * r)
-        if not ok:
-            out.update(traversable=False, reason="immobilised")
+        if lateral_skid or rollover:
+            out.update(traversable=False, reason="lateral_skid" if lateral_skid else "rollover")
             return out
-        omega = speed / (r * (1 - slip))
-        out.update(traversable=True, slip_outer=slip, slip_inner=slip,
-                   sprocket_speed_outer_rad_s=omega, sprocket_speed_inner_rad_s=omega,
-                   margin=1 - force / fmax)
+        f_o, f_i = w_o * mu_r + l_load / 2, w_i * mu_r + l_load / 2
+        out.update(mu_t=0.0, turn_centre_shift_m=0.0, thrust_outer_n=f_o, thrust_inner_n=f_i,
+                   utilisation_outer=abs(f_o) / fmax_o, utilisation_inner=abs(f_i) / fmax_i,
+                   torque_outer_nm=f_o * r, torque_inner_nm=f_i * r)
+        failed, immobilised = [], False
+        for key, name, force, fmax in (("o", "outer", f_o, fmax_o), ("i", "inner", f_i, fmax_i)):
+            slip, ok = slip_from_demand(force, speed, fmax, k, l)
+            if ok:
+                out["slip_" + name] = slip
+                out[f"sprocket_speed_{name}_rad_s"] = speed / (r * (1 - slip))
+            else:
+                failed.append(key)
+                immobilised |= force > 0
+        if immobilised:                                               # §9, rule 3
+            out.update(traversable=False, reason="immobilised")
+        elif failed:                                                  # §9, rule 4
+            out.update(traversable=False, reason=_braking_failure_reason(failed, True))
+        else:
+            out.update(traversable=True,
+                       margin=1 - max(out["utilisation_outer"], out["utilisation_inner"]))
         return out
 
-    a = speed ** 2 / radius
-    a_g = a / G
-    transfer = h * w * a / (big_b * G)
-    w_o, w_i = w / 2 + transfer, w / 2 - transfer
-    fmax_o = shear_capacity(vehicle, soil, w_o)
-    fmax_i = shear_capacity(vehicle, soil, max(w_i, 0.0))
-    out.update(fmax_outer_n=fmax_o, fmax_inner_n=fmax_i)
-    if a_g > tan_phi + 2 * b * l * c / w:                             # section 5, rule 1
+    if lateral_skid:                                                  # §9, rule 1
         out.update(traversable=False, reason="lateral_skid")
         return out
-
+    a_g = speed ** 2 / radius / G
+    q = q_load / n_load
     c_x = vehicle.cg_offset_lateral_m if turn == "left" else -vehicle.cg_offset_lateral_m
-    ctx = {"a_g": a_g, "w": w, "l": l, "b": b, "R": radius, "B": big_b, "K": k,
-           "Omega": speed / radius, "mu_r": mu_r, "w_o": w_o, "w_i": max(w_i, 0.0),
-           "fmax_o": fmax_o, "fmax_i": fmax_i, "c_x": c_x,
-           "c_y": vehicle.cg_offset_longitudinal_m,
-           "tau_max_o": c + w_o / (b * l) * tan_phi, "tau_max_i": c + max(w_i, 0.0) / (b * l) * tan_phi,
+    ctx = {"a_g": a_g, "q": q, "N": n_load, "L": l_load, "w": w, "l": l, "b": b, "R": radius,
+           "B": big_b, "K": k, "Omega": speed / radius, "mu_r": mu_r,
+           "w_o": max(w_o, 0.0), "w_i": max(w_i, 0.0), "fmax_o": fmax_o, "fmax_i": fmax_i,
+           "c_x": c_x, "c_y": vehicle.cg_offset_longitudinal_m,
+           "tau_max_o": c + max(w_o, 0.0) / (b * l) * tan_phi,
+           "tau_max_i": c + max(w_i, 0.0) / (b * l) * tan_phi,
            "n_nodes": n_nodes, "n_sub": n_sub}
 
     def residual(mu_t: float) -> float:
         return _state_for_mu_t(mu_t, ctx)["mu_t_next"] - mu_t
 
-    # Bracket (section 4): mu_t > a/g (s0 < l/2) and mu_t >= l a/(2 g R) (s0 <= R).
-    mu_lo = max(a_g, l * a_g / (2 * radius))
+    # Bracket (sections 4, 9): mu_t > |Q|/N (|s0| < l/2) and mu_t >= l |Q|/(2 N R) (|s0| <= R).
+    mu_floor = max(abs(q), l * abs(q) / (2 * radius))
     # |M_r,track| <= tau_max b int|y| dy <= F_max,track (l/2 + |c_y|) since the patch's
-    # centre is at c_y - s0 with 0 < s0 < l/2; so eq 30 maps every mu_t to at most mu_hi
+    # centre is at c_y - s0 with |s0| < l/2; so eq 30 maps every mu_t to at most mu_hi
     # and the residual is <= 0 there. mu_hi grows with cohesion.
-    m_max = 4 * (fmax_o + fmax_i) * (l / 2 + abs(ctx["c_y"])) / (w * l)
-    mu_hi = (m_max + math.sqrt(m_max ** 2 + 4 * a_g ** 2)) / 2
+    m_max = 4 * (fmax_o + fmax_i) * (l / 2 + abs(ctx["c_y"])) / (n_load * l)
+    mu_hi = (m_max + math.sqrt(m_max ** 2 + 4 * q ** 2)) / 2
+    # Q = 0 (the slope exactly balancing the centrifugal load) makes the floor 0, where
+    # s0 = l q/(2 mu_t) is 0/0: start the scan just above it.
+    mu_lo = max(mu_floor, 1e-12 * mu_hi)
     # The residual can change sign more than once (e.g. a track saturating at tight radii
-    # makes it dip below 0 just above the s0 = R bound): take the LARGEST root, the stable
+    # makes it dip below 0 just above the |s0| = R bound): take the LARGEST root, the stable
     # one of the iteration mu_t <- mu_t', found by scanning down from mu_hi.
     grid = np.linspace(mu_lo, mu_hi, n_scan + 1)
     mu_t = None
@@ -301,16 +366,16 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
                           rtol=4 * np.finfo(float).eps, maxiter=200)
             break
     if mu_t is None:
-        if mu_lo > a_g:        # the root would need s0 >= R
+        if mu_floor > abs(q):    # the root would need |s0| >= R
             out.update(traversable=False, reason="lateral_skid")
             return out
-        # Eq 30 maps mu_t into [a/g, inf) with equality only when M_r,o + M_r,i = 0, i.e.
+        # Eq 30 maps mu_t into [|Q|/N, inf) with equality only when M_r,o + M_r,i = 0, i.e.
         # both tracks slide purely longitudinally (both saturated at 100 % slip): then
-        # mu_t = a/g (s0 = l/2) is the fixed point.
-        mu_t = a_g
-    # Rule 1 (s0 >= R at the fixed point) comes before rule 2, so the fixed point is
-    # sought even when the inner track is unloaded (its load taken as 0 there).
-    if w_i <= 0:                                                      # section 5, rule 2
+        # mu_t = |Q|/N (|s0| = l/2) is the fixed point.
+        mu_t = mu_lo
+    # Rule 1 (|s0| >= R at the fixed point) comes before rule 2, so the fixed point is
+    # sought even when a track is unloaded (its load taken as 0 there).
+    if rollover:                                                      # §9, rule 2
         out.update(traversable=False, reason="rollover")
         return out
     st = _state_for_mu_t(mu_t, ctx)
@@ -324,10 +389,10 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
             out["slip_" + name] = st["slip_" + key]
             out[f"sprocket_speed_{name}_rad_s"] = st["v_track_" + key] / (r * (1 - st["slip_" + key]))
     failed = [key for key in ("o", "i") if not st["ok_" + key]]
-    if any(st["driving_" + key] for key in failed):                  # section 5, rule 3
+    if any(st["driving_" + key] for key in failed):                  # §9, rule 3
         out.update(traversable=False, reason="immobilised")
-    elif failed:                                                      # section 5, rule 4
-        out.update(traversable=False, reason="inner_track_skid")
+    elif failed:                                                      # §9, rules 4-5
+        out.update(traversable=False, reason=_braking_failure_reason(failed, False))
     else:
         out.update(traversable=True,
                    margin=1 - max(out["utilisation_outer"], out["utilisation_inner"]))
@@ -335,7 +400,7 @@ def reference_solve(vehicle: Vehicle, soil: Soil, speed: float, radius: float,
 
 
 # ----------------------------------------------------------------------------------
-# MODEL.md section 6: reference vehicles and soils, typed in from the spec
+# docs/model.md §6: reference vehicles and soils, typed in from the spec
 # ----------------------------------------------------------------------------------
 
 KAR = Vehicle("kar", mass_kg=178e3 / G, cg_height_m=1.270, tread_m=2.3495,
@@ -377,7 +442,7 @@ WONG_TABLE = {  # name: (n, k_c [kN/m^(n+1)], k_phi [kN/m^(n+2)], c [kPa], phi [
 
 
 def wong_soil(name: str, k_m: float) -> Soil:
-    """A soil of Wong's Table 2.3 (MODEL.md section 6) with shear modulus ``k_m`` [m]."""
+    """A soil of Wong's Table 2.3 (docs/model.md §6) with shear modulus ``k_m`` [m]."""
     n, k_c, k_phi, c, phi = WONG_TABLE[name]
     return Soil(name, cohesion_pa=c * 1e3, friction_angle_deg=phi,
                 shear_deformation_modulus_m=k_m, bekker_n=n, bekker_kc=k_c * 1e3,

@@ -1,22 +1,29 @@
-"""Checks of the independent reference model (tests/reference_model.py).
+"""Checks of the independent reference model (tests/physics/reference_model.py).
 
 The reference is the oracle for the production solver, so it is checked here against
-MODEL.md's own numbers (section 7 worked examples, the mu_r = 0.0765 check), closed
-forms, an adaptive quadrature and the model's symmetries.
+docs/model.md's own numbers (§7 worked examples, the mu_r = 0.0765 check, the §9
+limits and worked case), closed forms, an adaptive quadrature, the level-ground reference
+it extends and the model's symmetries.
 """
 
+import functools
 import math
+import pathlib
+import subprocess
+import types
 
 import pytest
 from scipy.integrate import nquad
+from scipy.optimize import brentq
 
 from reference_model import (CHIANG, EHLERT_LOAM, KAR, KAR_SAND, KING, KING_SAND,
-                             BRAKING_SATURATED_SLIP, RESULT_KEYS, driving_capacity,
+                             BRAKING_SATURATED_SLIP, REASONS, RESULT_KEYS, driving_capacity,
                              motion_resistance_coefficient, reference_solve, shear_capacity,
-                             slip_from_demand, thrust_from_slip, track_turning_moment, wong_soil)
+                             slip_from_demand, slope_loads, thrust_from_slip,
+                             track_turning_moment, wong_soil)
 from tracked_env.physics.params import G, Soil
 
-# MODEL.md section 7. Columns: mu_t, s0 [m], F_o [N], F_i [N], i_o, i_i,
+# docs/model.md §7. Columns: mu_t, s0 [m], F_o [N], F_i [N], i_o, i_i,
 # omega_o [rad/s], omega_i [rad/s].
 SECTION_7 = {
     "kar_R10": ((KAR, KAR_SAND, 2.235, 10.0),
@@ -31,7 +38,7 @@ COLUMNS = ("mu_t", "turn_centre_shift_m", "thrust_outer_n", "thrust_inner_n", "s
 
 
 def test_kar_motion_resistance_from_cone_index():
-    # MODEL.md section 2: C_n = CI b l/(W/2) = 14.285, mu_r = 0.45/C_n + 0.045 = 0.0765.
+    # docs/model.md §2: C_n = CI b l/(W/2) = 14.285, mu_r = 0.45/C_n + 0.045 = 0.0765.
     mu_r = motion_resistance_coefficient(KAR, KAR_SAND)
     assert mu_r == pytest.approx(0.0765, abs=5e-5)
     assert mu_r == pytest.approx(0.076, rel=0.01)          # the paper's value
@@ -57,7 +64,7 @@ def test_section_7_worked_examples(case):
     assert set(result) == set(RESULT_KEYS)
     assert result["traversable"] is True and result["reason"] is None
     for key, value in zip(COLUMNS, expected):
-        # MODEL.md asks for 0.5 %; the table is printed to 5-6 digits and we match it to
+        # docs/model.md asks for 0.5 %; the table is printed to 5-6 digits and we match it to
         # 1e-4 relative (half a unit of the last printed digit for the slips).
         assert result[key] == pytest.approx(value, rel=1e-4, abs=5e-6), key
 
@@ -66,7 +73,8 @@ def test_section_7_lateral_skid_example():
     result = reference_solve(KAR, KAR_SAND, 6.0, 2.0)
     assert result["traversable"] is False and result["reason"] == "lateral_skid"
     given = {k for k, v in result.items() if v is not None}
-    assert given == {"traversable", "reason", "mu_r", "fmax_outer_n", "fmax_inner_n"}
+    assert given == {"traversable", "reason", "mu_r", "fmax_outer_n", "fmax_inner_n",
+                     "normal_load_outer_n", "normal_load_inner_n"}
     w, a = KAR.weight_n, 36.0 / 2.0
     w_i = w / 2 - KAR.cg_height_m * w * a / (KAR.tread_m * G)
     assert w_i < 0        # would also roll over: lateral skid is checked first
@@ -101,7 +109,7 @@ def test_thrust_slip_relation():
 
 
 def test_turning_moment_quadrature_against_adaptive_quadrature():
-    # Kar's inner track at the section 7 fixed point: the line where the sliding velocity
+    # Kar's inner track at the §7 fixed point: the line where the sliding velocity
     # changes sign crosses the patch, the hardest case for the tensor rule.
     w, l, b, big_b, big_r, v, k = 178e3, 3.4544, 0.4445, 2.3495, 10.0, 2.235, 0.025
     a_g = v * v / big_r / G
@@ -174,7 +182,7 @@ def test_kinematics_and_signs_when_the_inner_track_runs_backwards():
         omega, slip = res[f"sprocket_speed_{side}_rad_s"], res[f"slip_{side}"]
         assert r * omega * (1 - slip) == pytest.approx(track_speed, rel=1e-12)  # eqs 11-12
         assert res[f"torque_{side}_nm"] == pytest.approx(res[f"thrust_{side}_n"] * r, rel=1e-12)
-    assert res["mu_t"] > 1              # light vehicle on heavy clay (MODEL.md section 4)
+    assert res["mu_t"] > 1              # light vehicle on heavy clay (docs/model.md §4)
     # the fixed point satisfies eqs 5-8 with its own mu_t
     w, a_g = CHIANG.weight_n, v * v / big_r / G
     mu, l, s0 = res["mu_t"], CHIANG.track_length_m, res["turn_centre_shift_m"]
@@ -194,7 +202,9 @@ def test_rollover():
     res = reference_solve(CHIANG, soil, v, big_r)
     assert res["reason"] == "rollover" and res["traversable"] is False
     assert {k for k, v in res.items() if v is not None} == {
-        "traversable", "reason", "mu_r", "fmax_outer_n", "fmax_inner_n"}
+        "traversable", "reason", "mu_r", "fmax_outer_n", "fmax_inner_n",
+        "normal_load_outer_n", "normal_load_inner_n"}
+    assert res["normal_load_inner_n"] < 0
     assert res["fmax_inner_n"] == pytest.approx(shear_capacity(CHIANG, soil, 0.0), rel=1e-12)
 
 
@@ -272,3 +282,333 @@ def test_largest_root_of_eq_30_is_taken():
     a_g = 4.0 / 1.55 / G
     bound = vehicle.track_length_m * a_g / (2 * 1.55)          # mu_t where s0 = R
     assert 1.1 * bound < results[1]["mu_t"]
+
+
+# ----------------------------------------------------------------------------------
+# docs/model.md §9: slopes and longitudinal acceleration
+# ----------------------------------------------------------------------------------
+
+HEAVY_CLAY_25 = wong_soil("heavy_clay_25_wes", 0.006)     # K as in the catalogue's heavy-clay-25
+DEG = math.pi / 180
+
+
+def _straight(vehicle=KAR, soil=KAR_SAND, speed=1.0, **slopes):
+    return reference_solve(vehicle, soil, speed, math.inf, **slopes)
+
+
+def _straight_limit_closed_forms(vehicle, soil):
+    """Section 9 straight-running limits from the track balances written out by hand.
+
+    Running straight on a grade theta (no side slope) each track carries N/2 = W cos(theta)/2
+    and pulls F = (N/2) mu_r(N/2) + L/2 with L = W sin(theta) + W a_x/g; the vehicle is
+    immobilised when F > F(1) = (b l c + (N/2) tan phi)(1 - (K/l)(1 - e^(-l/K))) and skids
+    when -F > F_max = b l c + (N/2) tan phi. On a side slope beta it slides when
+    W sin(beta) > W cos(beta) tan(phi) + 2 b l c and tips when tan(beta) >= B/(2h).
+    Returns grade_up, grade_down, side_skid, side_roll [rad] (None when no angle below
+    1.5 rad reaches it), accel, braking [m/s^2].
+    """
+    w, b, l = vehicle.weight_n, vehicle.track_width_m, vehicle.track_length_m
+    c, tan_phi, k = soil.cohesion_pa, soil.tan_phi, soil.shear_deformation_modulus_m
+    shape = 1 - k / l * -math.expm1(-l / k)
+
+    def track(theta):
+        half_n = w * math.cos(theta) / 2
+        return half_n * motion_resistance_coefficient(vehicle, soil, half_n), b * l * c + half_n * tan_phi
+
+    def climb(theta):
+        resist, fmax = track(theta)
+        return resist + w * math.sin(theta) / 2 - fmax * shape
+
+    def descend(theta):
+        resist, fmax = track(theta)
+        return resist + w * math.sin(theta) / 2 + fmax
+
+    def root(f, lo, hi):         # None when the balance holds all the way (no such limit)
+        return brentq(f, lo, hi, xtol=1e-14) if f(lo) * f(hi) < 0 else None
+
+    resist, fmax = track(0.0)
+    return {
+        "grade_up": root(climb, 0.0, 1.5),
+        "grade_down": root(descend, -1.5, 0.0),
+        "side_skid": root(lambda beta: w * math.sin(beta) - w * math.cos(beta) * tan_phi
+                          - 2 * b * l * c, 0.0, 1.5),
+        "side_roll": math.atan(vehicle.tread_m / (2 * vehicle.cg_height_m)),
+        "accel": 2 * G * (fmax * shape - resist) / w,
+        "braking": -2 * G * (fmax + resist) / w,
+    }
+
+
+def test_section_9_limits_of_kar_on_kar_sand():
+    # docs/model.md §9: V = 1 m/s, straight, a_x = 0 unless varied.
+    assert _straight(grade=24 * DEG)["traversable"] is True
+    assert _straight(grade=26 * DEG)["reason"] == "immobilised"
+    assert _straight(grade=-33 * DEG)["reason"] == "longitudinal_skid"
+    assert _straight(side_slope=30 * DEG)["reason"] == "lateral_skid"
+    assert _straight(side_slope=-30 * DEG)["reason"] == "lateral_skid"
+    assert _straight(acceleration=3.0)["traversable"] is True
+    assert _straight(acceleration=-5.5)["traversable"] is True
+    assert _straight(acceleration=-6.5)["reason"] == "longitudinal_skid"
+
+
+def test_section_9_rollover_on_heavy_clay():
+    # docs/model.md §9: tan(beta) = B/(2h), 42.8 deg; the lateral strength is far higher.
+    limit = math.atan(KAR.tread_m / (2 * KAR.cg_height_m))
+    assert math.degrees(limit) == pytest.approx(42.8, abs=0.05)
+    for sign in (+1, -1):
+        assert _straight(soil=HEAVY_CLAY_25, side_slope=sign * (limit - 1e-9))["traversable"] is True
+        res = _straight(soil=HEAVY_CLAY_25, side_slope=sign * (limit + 1e-9))
+        assert res["reason"] == "rollover"
+        # the upper track is unloaded: the right one for beta > 0 (left side higher)
+        upper = "inner" if sign > 0 else "outer"
+        assert res[f"normal_load_{upper}_n"] < 0
+
+
+@pytest.mark.parametrize("vehicle, soil", [(KAR, KAR_SAND), (CHIANG, EHLERT_LOAM),
+                                           (KAR, HEAVY_CLAY_25)],
+                         ids=["kar-kar_sand", "chiang-ehlert", "kar-heavy_clay"])
+def test_straight_limits_match_the_closed_forms(vehicle, soil):
+    limits = _straight_limit_closed_forms(vehicle, soil)
+    skid = limits["side_skid"] or math.inf
+    side = min(skid, limits["side_roll"])
+    side_reason = "lateral_skid" if skid < limits["side_roll"] else "rollover"
+    pitch = math.atan(vehicle.track_length_m / (2 * vehicle.cg_height_m))   # h |L| = N l/2
+    up, down = limits["grade_up"] or math.inf, limits["grade_down"] or -math.inf
+    cases = [("grade", min(up, pitch), "immobilised" if up < pitch else "rollover"),
+             ("grade", max(down, -pitch), "longitudinal_skid" if down > -pitch else "rollover"),
+             ("side_slope", side, side_reason), ("side_slope", -side, side_reason),
+             ("acceleration", min(limits["accel"], G * math.tan(pitch)),
+              "immobilised" if limits["accel"] < G * math.tan(pitch) else "rollover"),
+             ("acceleration", max(limits["braking"], -G * math.tan(pitch)),
+              "longitudinal_skid" if limits["braking"] > -G * math.tan(pitch) else "rollover")]
+    for key, limit, reason in cases:
+        inside = _straight(vehicle, soil, **{key: limit * (1 - 1e-9)})
+        beyond = _straight(vehicle, soil, **{key: limit * (1 + 1e-9)})
+        assert inside["traversable"] is True, (key, limit)
+        assert beyond["reason"] == reason, (key, limit)
+
+
+def test_kar_section_9_limits_in_degrees():
+    # the closed forms against docs/model.md's stated brackets (24 < up < 26, down < 33, side < 30)
+    limits = _straight_limit_closed_forms(KAR, KAR_SAND)
+    assert 24 < math.degrees(limits["grade_up"]) < 26
+    assert -33 < math.degrees(limits["grade_down"]) < -30
+    assert 25 < math.degrees(limits["side_skid"]) < 30
+    assert 3.0 < limits["accel"] and -6.5 < limits["braking"] < -5.5
+
+
+def test_pitch_over_before_immobilised_and_skid():
+    # Chiang on heavy clay: h |L| >= N l/2 at tan(theta) = l/(2h) (55.6 deg) and at a braking
+    # deceleration of g l/(2h) (14.3 m/s^2), both below the traction and skid limits.
+    pitch = math.atan(CHIANG.track_length_m / (2 * CHIANG.cg_height_m))
+    limits = _straight_limit_closed_forms(CHIANG, HEAVY_CLAY_25)
+    assert pitch < limits["grade_up"] and pitch < -limits["grade_down"]
+    assert _straight(CHIANG, HEAVY_CLAY_25, grade=pitch - 1e-9)["traversable"] is True
+    assert _straight(CHIANG, HEAVY_CLAY_25, grade=pitch + 1e-9)["reason"] == "rollover"
+    assert _straight(CHIANG, HEAVY_CLAY_25, grade=-pitch - 1e-9)["reason"] == "rollover"
+    decel = G * CHIANG.track_length_m / (2 * CHIANG.cg_height_m)
+    assert decel < -limits["braking"]
+    assert _straight(CHIANG, HEAVY_CLAY_25, acceleration=-decel * (1 - 1e-9))["traversable"]
+    assert _straight(CHIANG, HEAVY_CLAY_25, acceleration=-decel * (1 + 1e-9))["reason"] == "rollover"
+    # in a turn too, where the fixed point is sought first (rule 1 before rule 2)
+    res = reference_solve(CHIANG, HEAVY_CLAY_25, 1.0, 10.0, grade=pitch + 1e-6)
+    assert res["reason"] == "rollover" and res["mu_t"] is None
+
+
+def test_verdict_order_rollover_before_immobilised():
+    # Kar's sand at 55 deg: the pitch-over rule holds (h sin > l cos/2) and the tracks could
+    # not climb either; rollover is reported.
+    theta = 55 * DEG
+    limits = _straight_limit_closed_forms(KAR, KAR_SAND)
+    assert theta > limits["grade_up"]
+    assert KAR.cg_height_m * math.sin(theta) >= math.cos(theta) * KAR.track_length_m / 2
+    assert _straight(grade=theta)["reason"] == "rollover"
+    assert REASONS == ("lateral_skid", "rollover", "immobilised", "longitudinal_skid",
+                       "inner_track_skid")
+
+
+def test_section_9_worked_example():
+    # docs/model.md §9: Kar, Kar's sand, V 2.235, R 10 left, beta = +10 deg (outer side lower).
+    res = reference_solve(KAR, KAR_SAND, 2.235, 10.0, side_slope=10 * DEG)
+    assert res["traversable"] is True
+    assert res["mu_t"] == pytest.approx(0.6159, abs=5e-5)
+    assert res["turn_centre_shift_m"] == pytest.approx(0.6395, abs=5e-5)
+    assert res["thrust_outer_n"] == pytest.approx(42_839, abs=0.5)
+    assert res["thrust_inner_n"] == pytest.approx(-28_933, abs=0.5)
+    # the fixed point satisfies §9's s0 and eq 30 with Q/N in place of a/g
+    loads = slope_loads(KAR, 2.235, 10.0, side_slope=10 * DEG)
+    q = loads["Q"] / loads["N"]
+    assert res["turn_centre_shift_m"] == pytest.approx(
+        KAR.track_length_m * q / (2 * res["mu_t"]), rel=1e-12)
+    assert (res["normal_load_outer_n"], res["normal_load_inner_n"]) == (loads["W_o"], loads["W_i"])
+
+
+def test_section_9_loads():
+    # N, Q, L and the track loads for a left and a right turn and straight running.
+    theta, beta, a_x, v, big_r = 0.2, 0.15, -1.5, 3.0, 12.0
+    w, h, big_b = CHIANG.weight_n, CHIANG.cg_height_m, CHIANG.tread_m
+    a_g = v * v / big_r / G
+    for turn, beta_out in (("left", beta), ("right", -beta)):
+        loads = slope_loads(CHIANG, v, big_r, turn, theta, beta, a_x)
+        assert loads["N"] == pytest.approx(w * math.cos(theta) * math.cos(beta), rel=1e-15)
+        assert loads["Q"] == pytest.approx(w * a_g + w * math.cos(theta) * math.sin(beta_out),
+                                           rel=1e-15)
+        assert loads["L"] == pytest.approx(w * math.sin(theta) + w * a_x / G, rel=1e-15)
+        assert loads["W_o"] + loads["W_i"] == pytest.approx(loads["N"], rel=1e-15)
+        assert loads["W_o"] - loads["W_i"] == pytest.approx(2 * h * loads["Q"] / big_b, rel=1e-14)
+    straight = slope_loads(CHIANG, v, math.inf, "right", theta, beta, a_x)
+    assert straight == slope_loads(CHIANG, v, math.inf, "left", theta, beta, a_x)
+    assert straight["Q"] == w * math.cos(theta) * math.sin(beta)        # left-turn convention
+    # level ground at constant speed: §2's loads
+    level = slope_loads(CHIANG, v, big_r)
+    transfer = h * w * v * v / big_r / (big_b * G)
+    assert (level["N"], level["L"]) == (w, 0.0)
+    assert level["W_o"] == pytest.approx(w / 2 + transfer, rel=1e-15)
+    assert level["W_i"] == pytest.approx(w / 2 - transfer, rel=1e-15)
+
+
+def test_straight_running_on_a_slope_closed_form():
+    # F_j = W_j mu_r + L/2, mu_r from N/2; the slips invert eq 13 with each track's F_max.
+    theta, beta, a_x = 8 * DEG, -6 * DEG, 0.7
+    res = _straight(CHIANG, EHLERT_LOAM, 2.0, grade=theta, side_slope=beta, acceleration=a_x)
+    loads = slope_loads(CHIANG, 2.0, math.inf, "left", theta, beta, a_x)
+    mu_r = motion_resistance_coefficient(CHIANG, EHLERT_LOAM, loads["N"] / 2)
+    assert res["mu_r"] == mu_r and mu_r < motion_resistance_coefficient(CHIANG, EHLERT_LOAM)
+    assert res["traversable"] is True and res["mu_t"] == 0 and res["turn_centre_shift_m"] == 0
+    k, l, r = EHLERT_LOAM.shear_deformation_modulus_m, CHIANG.track_length_m, CHIANG.sprocket_radius_m
+    for side, load in (("outer", loads["W_o"]), ("inner", loads["W_i"])):
+        force = load * mu_r + loads["L"] / 2
+        fmax = shear_capacity(CHIANG, EHLERT_LOAM, load)
+        assert res[f"thrust_{side}_n"] == pytest.approx(force, rel=1e-15)
+        assert res[f"fmax_{side}_n"] == pytest.approx(fmax, rel=1e-15)
+        assert thrust_from_slip(res[f"slip_{side}"], fmax, k, l) == pytest.approx(force, rel=1e-10)
+        assert r * res[f"sprocket_speed_{side}_rad_s"] * (1 - res[f"slip_{side}"]) == pytest.approx(
+            2.0, rel=1e-14)
+    # beta < 0: the left (inner) side is lower and carries more
+    assert res["normal_load_inner_n"] > res["normal_load_outer_n"]
+    assert res["margin"] == pytest.approx(1 - max(res["utilisation_outer"], res["utilisation_inner"]))
+
+
+def test_turns_on_slopes_reach_the_braking_reasons():
+    # Downhill in a turn the inner track (F_i = F_o - 2 M_r/B) skids first (rule 5); steeper,
+    # the outer one too and rule 4 (longitudinal_skid) comes first.
+    inner = reference_solve(KAR, KAR_SAND, 2.0, 30.0, grade=-34 * DEG)
+    assert inner["reason"] == "inner_track_skid"
+    assert inner["thrust_inner_n"] < -inner["fmax_inner_n"]
+    assert -inner["fmax_outer_n"] < inner["thrust_outer_n"] < 0 and inner["slip_outer"] < 0
+    both = reference_solve(KAR, KAR_SAND, 2.0, 30.0, grade=-38 * DEG)
+    assert both["reason"] == "longitudinal_skid"
+    assert both["thrust_outer_n"] < -both["fmax_outer_n"]
+    assert both["slip_outer"] is None and both["sprocket_speed_outer_rad_s"] is None
+    # uphill the outer track runs out of thrust
+    up = reference_solve(KAR, KAR_SAND, 2.0, 10.0, grade=20 * DEG)
+    assert up["reason"] == "immobilised"
+    assert up["thrust_outer_n"] > driving_capacity(up["fmax_outer_n"], KAR_SAND.shear_deformation_modulus_m,
+                                                   KAR.track_length_m)
+
+
+def test_slope_pulling_inward_gives_a_negative_shift():
+    # beta_out < 0 (the inner side lower): Q < 0 and s0 = l Q/(2 mu_t N) < 0; |s0| >= R is a
+    # lateral skid like s0 >= R on level ground.
+    res = reference_solve(CHIANG, EHLERT_LOAM, 0.5, 0.5, side_slope=-10 * DEG)
+    loads = slope_loads(CHIANG, 0.5, 0.5, "left", 0.0, -10 * DEG)
+    assert loads["Q"] < 0 and loads["W_i"] > loads["W_o"]
+    assert res["traversable"] is True and -0.5 < res["turn_centre_shift_m"] < 0
+    assert res["turn_centre_shift_m"] == pytest.approx(
+        CHIANG.track_length_m * loads["Q"] / (2 * res["mu_t"] * loads["N"]), rel=1e-12)
+    assert res["mu_t"] > abs(loads["Q"]) / loads["N"]
+    steeper = reference_solve(CHIANG, EHLERT_LOAM, 0.5, 0.5, side_slope=-14 * DEG)
+    assert steeper["reason"] == "lateral_skid" and steeper["mu_t"] is None
+    assert abs(slope_loads(CHIANG, 0.5, 0.5, "left", 0.0, -14 * DEG)["Q"]) < (
+        CHIANG.weight_n * math.cos(14 * DEG) * EHLERT_LOAM.tan_phi)      # not the closed form
+
+
+def test_slope_balancing_the_centrifugal_load():
+    # sin(beta_out) = -a/(g cos theta): Q = 0, no lateral demand, s0 = 0, and eq 30 gives
+    # mu_t = m, i.e. mu_t = 4 (M_r,o + M_r,i)/(N l) with M_r = mu_t N l/4.
+    v, big_r = 2.0, 10.0
+    beta = -math.asin(v * v / big_r / G)
+    loads = slope_loads(CHIANG, v, big_r, "left", 0.0, beta)
+    assert abs(loads["Q"]) < 1e-9 * CHIANG.weight_n
+    res = reference_solve(CHIANG, EHLERT_LOAM, v, big_r, side_slope=beta)
+    assert res["traversable"] is True
+    assert abs(res["turn_centre_shift_m"]) < 1e-9
+    assert res["thrust_outer_n"] - res["thrust_inner_n"] == pytest.approx(
+        2 * res["mu_t"] * loads["N"] * CHIANG.track_length_m / 4 / CHIANG.tread_m, rel=1e-9)
+
+
+def test_slopes_mirror_symmetry():
+    # a right turn with -beta and -c_x is the left turn with beta and c_x, number for number
+    offset = KING.replace(cg_offset_lateral_m=0.01)
+    mirrored = KING.replace(cg_offset_lateral_m=-0.01)
+    slopes = {"grade": 6 * DEG, "acceleration": 0.3}
+    right = reference_solve(offset, KING_SAND, 0.1, 0.3, turn="right", side_slope=-7 * DEG, **slopes)
+    left = reference_solve(mirrored, KING_SAND, 0.1, 0.3, turn="left", side_slope=7 * DEG, **slopes)
+    assert right == left and right["traversable"] is True
+    # straight running: beta -> -beta swaps the right (outer) and left (inner) tracks
+    plus = _straight(CHIANG, EHLERT_LOAM, 2.0, side_slope=9 * DEG, **slopes)
+    minus = _straight(CHIANG, EHLERT_LOAM, 2.0, side_slope=-9 * DEG, **slopes)
+    assert plus["normal_load_outer_n"] > plus["normal_load_inner_n"]
+    for key in RESULT_KEYS:
+        swapped = key.replace("outer", "@").replace("inner", "outer").replace("@", "inner")
+        if isinstance(plus[key], float):
+            assert plus[key] == pytest.approx(minus[swapped], rel=1e-14), key
+        else:
+            assert plus[key] == minus[swapped], key
+
+
+def test_slope_inputs_are_checked():
+    for bad in ({"grade": math.pi / 2}, {"side_slope": -2.0}, {"grade": math.nan},
+                {"acceleration": math.inf}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            reference_solve(KAR, KAR_SAND, 1.0, 10.0, **bad)
+
+
+# The level-ground reference this module extends, as it was before §9 (commit
+# 5fb867b): with zero grade, side slope and acceleration the extended reference must give
+# its numbers to round-off (docs/model.md §9).
+LEVEL_REFERENCE_COMMIT = "5fb867b2e5eb3f5911e88a826659cd8d40babdf0"
+LEVEL_CASES = {
+    "kar_R10": (KAR, KAR_SAND, 2.235, 10.0, "left"),
+    "chiang_R20_right": (CHIANG, EHLERT_LOAM, 2.0, 20.0, "right"),
+    "kar_straight": (KAR, KAR_SAND, 2.0, math.inf, "left"),
+    "king_offset_R_below_half_tread": (KING.replace(cg_offset_lateral_m=0.01), KING_SAND, 0.1,
+                                       0.05, "right"),
+    "lateral_skid": (KAR, KAR_SAND, 6.0, 2.0, "left"),
+    "lateral_skid_shift": (CHIANG, EHLERT_LOAM, 0.5, 0.3, "left"),
+    "rollover": (CHIANG, HEAVY_CLAY_25, 4.0, 1.5, "left"),
+    "immobilised": (CHIANG, wong_soil("clayey_soil_38_thailand", 0.025), 2.0, 1.5, "left"),
+    "immobilised_straight": (CHIANG, wong_soil("sandy_loam_22_lll", 0.025), 2.0, math.inf, "left"),
+    "inner_track_skid": (CHIANG, wong_soil("dry_sand_lll", 0.025), 4.0, 3.0, "left"),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def _level_reference():
+    """The pre-section-9 reference module, read from the git history (skip without it)."""
+    root = pathlib.Path(__file__).resolve().parents[2]
+    try:
+        source = subprocess.run(
+            ["git", "-C", str(root), "show", f"{LEVEL_REFERENCE_COMMIT}:tests/physics/reference_model.py"],
+            capture_output=True, text=True, check=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        pytest.skip("the git history holding the level-ground reference is not available")
+    module = types.ModuleType("level_reference_model")
+    exec(compile(source, "level_reference_model.py", "exec"), module.__dict__)
+    return module
+
+
+@pytest.mark.parametrize("name", list(LEVEL_CASES))
+def test_zero_slopes_reduce_to_the_level_ground_reference(name):
+    vehicle, soil, speed, radius, turn = LEVEL_CASES[name]
+    quadrature = {"n_nodes": 16, "n_sub": 2}          # the same (coarse) rule for both: speed
+    old = _level_reference().reference_solve(vehicle, soil, speed, radius, turn=turn, **quadrature)
+    new = reference_solve(vehicle, soil, speed, radius, turn=turn, grade=0.0, side_slope=0.0,
+                          acceleration=0.0, **quadrature)
+    assert set(new) == set(old) | {"normal_load_outer_n", "normal_load_inner_n"}
+    for key, value in old.items():
+        if isinstance(value, float):
+            assert new[key] == pytest.approx(value, rel=1e-10, abs=1e-12), key
+        else:
+            assert new[key] == value, key
+    loads = slope_loads(vehicle, speed, radius, turn)
+    assert (new["normal_load_outer_n"], new["normal_load_inner_n"]) == (loads["W_o"], loads["W_i"])
