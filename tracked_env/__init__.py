@@ -1,7 +1,7 @@
 """tracked-env: skid-steered tracked vehicles on soft soil (SI units).
 
 Public API: the parameter records, the vehicle/soil catalogue and the
-steady-state turn solver (MODEL.md). Importing the package registers the
+steady-state turn solver (docs/model.md §§2-5). Importing the package registers the
 Gymnasium environment ``TrackedSoftSoil-v0`` when Gymnasium is installed; the
 physics itself never imports Gymnasium.
 """

@@ -1,7 +1,7 @@
 """Agreement of the production solver with the independent reference model.
 
 ``tracked_env.solve_turn`` is compared with ``reference_model.reference_solve`` on
-cases that are *not* MODEL.md's section 7 examples: King's rig (c_y = 0.02 m) on
+cases that are *not* docs/model.md §7's examples: King's rig (c_y = 0.02 m) on
 King's sand (Bekker), the Chiang vehicle on Wong-table soils, right turns and CG
 offsets, R < B/2 (inner track running backwards), the cone-index choice, and a case
 for every verdict reason. Floats must agree to 1 % (relative, with a small absolute
@@ -19,7 +19,7 @@ from tracked_env import Quadrature, solve_turn
 
 KING_OFFSET = KING.replace(cg_offset_lateral_m=0.01)
 CHIANG_OFFSET = CHIANG.replace(cg_offset_lateral_m=0.15, cg_offset_longitudinal_m=-0.2)
-# K from MODEL.md section 6's typical values: 1 cm firm sand, 2-2.5 cm loose sand and
+# K from docs/model.md §6's typical values: 1 cm firm sand, 2-2.5 cm loose sand and
 # loams, 0.6 cm compact clay, 2.5-3 cm wet clay and snow.
 DRY_SAND = wong_soil("dry_sand_lll", 0.025)
 HEAVY_CLAY = wong_soil("heavy_clay_25_wes", 0.006)
@@ -60,8 +60,8 @@ CASES = {  # name: (vehicle, soil, speed [m/s], radius [m], turn, expected reaso
                                  "lateral_skid"),
     "lateral_skid_shift_reaches_radius": (CHIANG, EHLERT_LOAM, 0.5, 0.3, "left",
                                           "lateral_skid"),
-    # W_i < 0 (a/g = 1.1 >= B/(2h) = 0.977) but the fixed point needs s0 >= R: MODEL.md
-    # section 5 puts that under rule 1, ahead of rollover
+    # W_i < 0 (a/g = 1.1 >= B/(2h) = 0.977) but the fixed point needs s0 >= R: docs/model.md
+    # §5 puts that under rule 1, ahead of rollover
     "lateral_skid_before_rollover": (CHIANG, HEAVY_CLAY, math.sqrt(1.1 * 9.81 * 0.5), 0.5,
                                      "left", "lateral_skid"),
 }

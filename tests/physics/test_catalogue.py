@@ -1,4 +1,4 @@
-"""The vehicle/soil catalogue against MODEL.md section 6, and the YAML config layer."""
+"""The vehicle/soil catalogue against docs/model.md §6, and the YAML config layer."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from tracked_env.physics.params import Soil, Vehicle
 
 REPO = Path(__file__).resolve().parents[2]
 
-# MODEL.md section 6, paper Tables 1-3: name -> (m, h, B, l, b, r, c_x, c_y)
+# docs/model.md §6, paper Tables 1-3: name -> (m, h, B, l, b, r, c_x, c_y)
 VEHICLES = {
     "kar": (178000 / 9.81, 1.270, 2.3495, 3.4544, 0.4445, 0.254, 0.0, 0.0),
     "chiang": (25500, 1.3, 2.54, 3.8, 0.45, 0.32, 0.0, 0.0),
@@ -25,14 +25,14 @@ VEHICLES = {
 VEHICLE_KEYS = ("mass_kg", "cg_height_m", "tread_m", "track_length_m", "track_width_m",
                 "sprocket_radius_m", "cg_offset_lateral_m", "cg_offset_longitudinal_m")
 
-# MODEL.md section 6, paper Tables 4-6: name -> (CI Pa, c Pa, phi deg, K m, n, k_c, k_phi)
+# docs/model.md §6, paper Tables 4-6: name -> (CI Pa, c Pa, phi deg, K m, n, k_c, k_phi)
 PAPER_SOILS = {
     "kar-dry-sand": (828e3, 1040, 28, 0.025, None, None, None),
     "ehlert-sandy-loam": (814e3, 0, 25, 0.025, None, None, None),
     "kings-sand": (None, 0, 25, 0.0175, 0.6397, 6033.43, 441627.05),
 }
 
-# Wong's Table 2.3 as printed in MODEL.md section 6, in Wong's units:
+# Wong's Table 2.3 as printed in docs/model.md §6, in Wong's units:
 # name -> (n, k_c kN/m^(n+1), k_phi kN/m^(n+2), c kPa, phi deg)
 WONG = {
     "dry-sand": (1.1, 0.99, 1528.43, 1.04, 28),
@@ -54,7 +54,7 @@ WONG = {
     "snow-us": (1.6, 4.37, 196.72, 1.03, 19.7),
     "snow-sweden": (1.44, 10.55, 66.08, 6.0, 20.7),
 }
-# K chosen from the typical values of MODEL.md section 6 (see each file's comment)
+# K chosen from the typical values of docs/model.md §6 (see each file's comment)
 WONG_K = {"heavy-clay-25": 0.006, "lean-clay-22": 0.006, "lete-sand": 0.01,
           "clayey-soil-55": 0.03, "heavy-clay-40": 0.03}
 

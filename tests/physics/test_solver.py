@@ -1,4 +1,4 @@
-"""Tests of the steady-state turn solver against closed forms, limits and MODEL.md section 7."""
+"""Tests of the steady-state turn solver against closed forms, limits and docs/model.md §7."""
 
 import json
 import math
@@ -34,10 +34,10 @@ def rel(a, b):
     return abs(a - b) / abs(b)
 
 
-# ---- soil relations (MODEL.md section 2) -------------------------------------------------
+# ---- soil relations (docs/model.md §2) -------------------------------------------------
 
 def test_mu_r_kar_cone_index(kar, kar_soil):
-    # MODEL.md: Kar's vehicle on Kar's soil (CI 828 kPa) gives mu_r = 0.0765
+    # docs/model.md §2: Kar's vehicle on Kar's soil (CI 828 kPa) gives mu_r = 0.0765
     assert motion_resistance_coefficient(kar, kar_soil) == pytest.approx(0.0765, abs=5e-5)
 
 
@@ -107,7 +107,7 @@ def test_capacity_limits():
     assert slip_from_thrust(-fmax * 0.9999, fmax, l, k, 1.0)[1] is True
 
 
-# ---- worked examples (MODEL.md section 7) ------------------------------------------------
+# ---- worked examples (docs/model.md §7) ------------------------------------------------
 
 WORKED = [
     ("kar", "kar-dry-sand", 2.235, 10.0,
@@ -130,7 +130,7 @@ WORKED = [
 def test_worked_examples(vehicle, soil, speed, radius, expected, quadrature):
     r = te.solve_turn(te.load_vehicle(vehicle), te.load_soil(soil), speed, radius, quadrature=quadrature)
     assert r.traversable and r.reason is None
-    tol = 5e-3 if quadrature is te.DEFAULT_QUADRATURE else 5e-4  # MODEL.md gives 4-6 digits
+    tol = 5e-3 if quadrature is te.DEFAULT_QUADRATURE else 5e-4  # docs/model.md §7 gives 4-6 digits
     for key, value in expected.items():
         got = getattr(r, key)
         if value == 0.0:
@@ -260,7 +260,7 @@ def test_pivot_region_inner_track_backwards(kar):
     assert r.thrust_inner_n < 0 and r.slip_inner > 0  # driving backwards
 
 
-# ---- verdicts (MODEL.md section 5) -------------------------------------------------------
+# ---- verdicts (docs/model.md §5) -------------------------------------------------------
 
 def test_lateral_skid_closed_form_threshold(kar, kar_soil):
     strength = kar_soil.tan_phi + 2 * kar.track_width_m * kar.track_length_m * kar_soil.cohesion_pa / kar.weight_n

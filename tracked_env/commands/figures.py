@@ -1,4 +1,4 @@
-"""``tracked-env figures``: the paper's Figs 2, 6, 7, 8 and 12 (MODEL.md section 8) as PNGs."""
+"""``tracked-env figures``: the paper's Figs 2, 6, 7, 8 and 12 (docs/model.md §8) as PNGs."""
 
 from __future__ import annotations
 

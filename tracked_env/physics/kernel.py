@@ -1,13 +1,12 @@
-"""Compiled steady-state turn kernel (MODEL.md sections 3-5). Internal.
+"""Compiled steady-state turn kernel (docs/model.md §§3-5). Internal.
 
 ``solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out)``
 fills ``out`` (length ``N_OUT``) for one case; ``solve_many`` loops over a batch.
 Missing values are NaN here; the public layer (tracked_env.physics.solver) turns them
 into None or masks, so no NaN leaves the package unannounced.
 
-Parameter vector ``p`` (see ``pack``): W [N], h [m], B [m], l [m], b [m],
-r [m], c_x [m] (already mirrored for a right turn), c_y [m], c [Pa], tan(phi),
-K [m], mu_r [-].
+Parameter vector ``p`` (length ``N_PARAM``, see ``pack``), read through the named
+slots ``P_*`` (module-level ints, compile-time constants to numba).
 """
 
 from __future__ import annotations
@@ -25,12 +24,42 @@ TRAVERSABLE, LATERAL_SKID, ROLLOVER, IMMOBILISED, INNER_TRACK_SKID = 0, 1, 2, 3,
 # lateral-resistance models
 GENERAL, CONSTANT, WONG = 0, 1, 2
 
+# parameter slots (inputs)
+P_WEIGHT = 0  # W [N]
+P_CG_HEIGHT = 1  # h [m]
+P_TREAD = 2  # B [m]
+P_LENGTH = 3  # l, track contact length [m]
+P_WIDTH = 4  # b, track width [m]
+P_SPROCKET = 5  # r, sprocket radius [m]
+P_CG_LATERAL = 6  # c_x [m], already mirrored for a right turn
+P_CG_LONGITUDINAL = 7  # c_y [m]
+P_COHESION = 8  # c [Pa]
+P_TAN_PHI = 9  # tan(phi) [-]
+P_SHEAR_K = 10  # K, shear deformation modulus [m]
+P_MU_R = 11  # mu_r, motion resistance coefficient [-]
+N_PARAM = 12
+
 # output slots
 (O_REASON, O_MU_T, O_MU_R, O_S0, O_FO, O_FI, O_FMAX_O, O_FMAX_I, O_U_O, O_U_I,
  O_MARGIN, O_I_O, O_I_I, O_W_O, O_W_I, O_T_O, O_T_I, O_EVALS, O_RESIDUAL) = range(19)
 N_OUT = 19
 
 _NAN = math.nan
+
+# constants of the hand-written root finder (_fixed_point)
+MACHINE_EPS = 2.2e-16
+"""Double-precision machine epsilon (2^-52 = 2.22e-16, rounded down): the absolute floor of
+Brent's step tolerance, as in Brent's zeroin (2 eps |b| + tol/2)."""
+GUESS_STRENGTH_SHARE = 0.7
+"""First guess of mu_t: a/g plus this share of the soil's lateral strength tan(phi) + 2 b l c / W.
+The root lies between a/g and a/g + strength (over the catalogue's vehicles and soils at
+0-0.98 of the strength above a/g, median 0.34); the map is flat near its fixed point, so the
+fixed-point step that follows the guess lands close to the root from anywhere in that range.
+A tuned value, not a derived one."""
+MAX_SECANT_EVALS = 8
+"""Map evaluations (all so far, the guess's two included) after which the stretched secant
+gives up and widening steps from the lower bound look for the bracket. Each evaluation costs
+two patch integrals; over the catalogue a whole solve takes 4-7 evaluations in 95 % of cases."""
 
 
 @nb.njit(cache=True, fastmath=True)
@@ -42,9 +71,9 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
     with graded tensor Gauss-Legendre rules (see below). ``q`` = 1/(r omega) [s/m] (0 for a track
     spinning at 100 % slip), ``sense`` = sign of omega.
     """
-    length, width, cy = p[3], p[4], p[7]
-    tau_max = p[8] + sigma * p[9]  # c + sigma tan(phi) [Pa]
-    k = p[10]
+    length, width, cy = p[P_LENGTH], p[P_WIDTH], p[P_CG_LONGITUDINAL]
+    tau_max = p[P_COHESION] + sigma * p[P_TAN_PHI]  # c + sigma tan(phi) [Pa]
+    k = p[P_SHEAR_K]
     y_lo = -0.5 * length + cy - s0
     y_hi = 0.5 * length + cy - s0
     y_entry = y_hi if sense > 0.0 else y_lo  # elements enter at the front when omega > 0
@@ -117,7 +146,7 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
 @nb.njit(cache=True)
 def _forces(mu, p, speed, radius, loads):
     """Eqs 5-8 for a given mu_t: (s0 [m], M_r [N m], F_o [N], F_i [N])."""
-    w, tread, length, mu_r = p[0], p[2], p[3], p[11]
+    w, tread, length, mu_r = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH], p[P_MU_R]
     acc = speed * speed / radius
     s0 = length * acc / (2.0 * mu * G)  # eq 7
     moment = mu * w * length / 4.0 * (1.0 - (acc / (G * mu)) ** 2)  # eq 8
@@ -131,7 +160,7 @@ def _forces(mu, p, speed, radius, loads):
 def _track_state(thrust, fmax, v_track, p):
     """Slip, within-capacity flag and q = 1/(r omega) [s/m] of one track (eqs 11-13)."""
     sense = 1.0 if v_track >= 0.0 else -1.0
-    slip, ok = slip_from_thrust(thrust, fmax, p[3], p[10], sense)
+    slip, ok = slip_from_thrust(thrust, fmax, p[P_LENGTH], p[P_SHEAR_K], sense)
     v = v_track if abs(v_track) > 1e-12 else 1e-12 * sense
     return slip, ok, (1.0 - slip) / v, sense
 
@@ -139,14 +168,14 @@ def _track_state(thrust, fmax, v_track, p):
 @nb.njit(cache=True)
 def _map(mu, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw):
     """The general-theory map mu_t -> mu_t' (eq 30) with saturated slips."""
-    w, tread, length, cx = p[0], p[2], p[3], p[6]
+    w, tread, length, cx = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH], p[P_CG_LATERAL]
     acc = speed * speed / radius
     omega = speed / radius
     s0, _, f_o, f_i = _forces(mu, p, speed, radius, loads)
     _, _, q_o, sense_o = _track_state(f_o, fmax_o, omega * (radius + 0.5 * tread), p)
     _, _, q_i, sense_i = _track_state(f_i, fmax_i, omega * (radius - 0.5 * tread), p)
     r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))  # R''
-    bl = p[4] * length
+    bl = p[P_WIDTH] * length
     m_o = _track_moment(r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw)
     m_i = _track_moment(r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw)
     m = 4.0 * (m_o + m_i) / (w * length)
@@ -163,8 +192,8 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
     """
     acc = speed * speed / radius
     ag = acc / G
-    length = p[3]
-    strength = p[9] + 2.0 * p[4] * length * p[8] / p[0]  # tan(phi) + 2 b l c / W
+    length = p[P_LENGTH]
+    strength = p[P_TAN_PHI] + 2.0 * p[P_WIDTH] * length * p[P_COHESION] / p[P_WEIGHT]  # tan(phi) + 2 b l c / W
     s0_bound = length * acc / (2.0 * G * radius)  # mu at which s0 = R
     lo = max(ag, s0_bound) * (1.0 + 1e-12) + 1e-15
     evals = 0
@@ -188,12 +217,12 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
     # The map is flat near its fixed point: two fixed-point steps from a guess
     # inside the soil's lateral strength, then secant steps stretched by 1 %
     # until the root is bracketed; widening steps from lo if that fails.
-    a = max(ag + 0.7 * strength, lo * 1.01)
+    a = max(ag + GUESS_STRENGTH_SHARE * strength, lo * 1.01)
     fa = a - _map(a, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
     b = max(a - fa, lo)
     fb = b - _map(b, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
     evals += 2
-    while (fa > 0.0) == (fb > 0.0) and fb != 0.0 and evals < 8:
+    while (fa > 0.0) == (fb > 0.0) and fb != 0.0 and evals < MAX_SECANT_EVALS:
         step = -fb * (b - a) / (fb - fa) if fb != fa else -fb
         if abs(step) <= tol * b:  # the secant puts the root within tol of b: done
             out[O_EVALS] = evals
@@ -226,7 +255,7 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
         if abs(fc) < abs(fb):
             a, b, c = b, c, b
             fa, fb, fc = fb, fc, fb
-        tol1 = 2.0 * 2.2e-16 * abs(b) + 0.5 * tol * abs(b)
+        tol1 = 2.0 * MACHINE_EPS * abs(b) + 0.5 * tol * abs(b)
         xm = 0.5 * (c - b)
         if abs(xm) <= tol1 or fb == 0.0:
             break
@@ -268,15 +297,16 @@ def solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out):
     """Solve one steady-state turn (or straight run, radius = inf) into ``out``."""
     for k in range(N_OUT):
         out[k] = _NAN
-    w, h, tread, length, width, r = p[0], p[1], p[2], p[3], p[4], p[5]
-    mu_r = p[11]
+    w, h, tread, length, width, r = (p[P_WEIGHT], p[P_CG_HEIGHT], p[P_TREAD], p[P_LENGTH],
+                                      p[P_WIDTH], p[P_SPROCKET])
+    mu_r = p[P_MU_R]
     out[O_MU_R] = mu_r
     out[O_EVALS] = 0.0
     out[O_RESIDUAL] = 0.0
-    cohesive = width * length * p[8]  # b l c [N]
+    cohesive = width * length * p[P_COHESION]  # b l c [N]
     if math.isinf(radius):
-        # straight running (MODEL.md section 5): F_o = F_i = mu_r W/2, only rule 3 can fail
-        fmax = cohesive + 0.5 * w * p[9]
+        # straight running (docs/model.md §5): F_o = F_i = mu_r W/2, only rule 3 can fail
+        fmax = cohesive + 0.5 * w * p[P_TAN_PHI]
         thrust = 0.5 * w * mu_r
         slip, ok, _, _ = _track_state(thrust, fmax, speed, p)
         out[O_MU_T] = 0.0
@@ -295,13 +325,13 @@ def solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out):
         return
     acc = speed * speed / radius
     transfer = h * w * acc / (tread * G)
-    w_o, w_i = 0.5 * w + transfer, 0.5 * w - transfer  # load transfer (MODEL.md section 2)
+    w_o, w_i = 0.5 * w + transfer, 0.5 * w - transfer  # load transfer (docs/model.md §2)
     loads = np.empty(2)
     loads[0], loads[1] = w_o, max(w_i, 0.0)
-    fmax_o = cohesive + loads[0] * p[9]  # eq 2
-    fmax_i = cohesive + loads[1] * p[9]
+    fmax_o = cohesive + loads[0] * p[P_TAN_PHI]  # eq 2
+    fmax_i = cohesive + loads[1] * p[P_TAN_PHI]
     out[O_FMAX_O], out[O_FMAX_I] = fmax_o, fmax_i
-    if acc / G > p[9] + 2.0 * cohesive / w:  # rule 1: lateral shear strength exceeded
+    if acc / G > p[P_TAN_PHI] + 2.0 * cohesive / w:  # rule 1: lateral shear strength exceeded
         out[O_REASON] = LATERAL_SKID
         return
     if model == GENERAL:
@@ -351,8 +381,11 @@ def solve_many(p, speeds, radii, model, model_param, yn, yw, xn, xw, tol, out):
 def pack(vehicle, soil, mu_r: float, turn: str) -> np.ndarray:
     """The kernel's parameter vector; a right turn mirrors the lateral CG offset."""
     cx = vehicle.cg_offset_lateral_m if turn == "left" else -vehicle.cg_offset_lateral_m
-    return np.array([
-        vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m, vehicle.track_length_m,
-        vehicle.track_width_m, vehicle.sprocket_radius_m, cx, vehicle.cg_offset_longitudinal_m,
-        soil.cohesion_pa, soil.tan_phi, soil.shear_deformation_modulus_m, mu_r,
-    ])
+    p = np.empty(N_PARAM)
+    p[P_WEIGHT], p[P_CG_HEIGHT], p[P_TREAD] = vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m
+    p[P_LENGTH], p[P_WIDTH] = vehicle.track_length_m, vehicle.track_width_m
+    p[P_SPROCKET], p[P_CG_LATERAL] = vehicle.sprocket_radius_m, cx
+    p[P_CG_LONGITUDINAL] = vehicle.cg_offset_longitudinal_m
+    p[P_COHESION], p[P_TAN_PHI] = soil.cohesion_pa, soil.tan_phi
+    p[P_SHEAR_K], p[P_MU_R] = soil.shear_deformation_modulus_m, mu_r
+    return p

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, fields
 
 G = 9.81
-"""Gravitational acceleration [m/s^2] (MODEL.md section 1)."""
+"""Gravitational acceleration [m/s^2] (docs/model.md §1)."""
 
 MOTION_RESISTANCE_MODELS = ("auto", "bekker", "cone_index")
 
@@ -36,7 +36,7 @@ def check_range(name: str, value, unit: str, low: float, high: float,
 
 @dataclass(frozen=True)
 class Vehicle:
-    """A skid-steered tracked vehicle (MODEL.md section 1, paper Tables 1-3).
+    """A skid-steered tracked vehicle (docs/model.md §1, paper Tables 1-3).
 
     Attributes:
         name: label used in outputs.
@@ -101,7 +101,7 @@ class Vehicle:
 
 @dataclass(frozen=True)
 class Soil:
-    """A soft soil (MODEL.md section 1, paper Tables 4-6, Wong Table 2.3).
+    """A soft soil (docs/model.md §1, paper Tables 4-6, Wong Table 2.3).
 
     Attributes:
         name: label used in outputs.

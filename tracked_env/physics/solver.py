@@ -1,4 +1,4 @@
-"""Public steady-state turn solver (MODEL.md sections 3-5), SI units.
+"""Public steady-state turn solver (docs/model.md §§3-5), SI units.
 
 ``solve_turn`` answers one manoeuvre (speed V [m/s], turning radius R [m] of the
 CG, ``math.inf`` for straight running, ``turn`` "left" or "right") with a
@@ -25,7 +25,7 @@ from tracked_env.physics.params import Soil, Vehicle, check_range
 from tracked_env.physics.terramechanics import motion_resistance_coefficient
 
 REASONS = ("lateral_skid", "rollover", "immobilised", "inner_track_skid")
-"""Failure reasons, in the order they are checked (MODEL.md section 5)."""
+"""Failure reasons, in the order they are checked (docs/model.md §5)."""
 _REASON_OF_CODE = (None,) + REASONS
 TURNS = ("left", "right")
 MAX_SPEED_M_S = 1000.0
@@ -114,7 +114,7 @@ LateralModel = GeneralTheory | ConstantMuT | WongEmpirical
 
 @dataclass(frozen=True)
 class TurnResult:
-    """One steady-state manoeuvre (MODEL.md sections 3-5). SI units; None = no value.
+    """One steady-state manoeuvre (docs/model.md §§3-5). SI units; None = no value.
 
     Attributes:
         traversable: True when no failure rule holds.

@@ -1,4 +1,4 @@
-"""Soil relations for one track (MODEL.md section 2), SI units.
+"""Soil relations for one track (docs/model.md §2), SI units.
 
 Motion resistance (eqs 1, 9, 10), shear strength (eq 2) and the Janosi-Hanamoto
 thrust-slip relation (eq 13) with its inverse. The scalar kernels are compiled
@@ -16,14 +16,14 @@ from tracked_env.physics.params import Soil, Vehicle
 
 SKID_SLIP = -100.0
 """Slip [-] used for a braking track whose demand exceeds F_max while the
-mu_t fixed point is iterated (MODEL.md section 4: 'a large negative skid')."""
+mu_t fixed point is iterated (docs/model.md §4: 'a large negative skid')."""
 
 
 @nb.njit(cache=True)
 def janosi(u: float) -> float:
     """g(u) = 1 - (1 - e^-u)/u for u = |i| l / K >= 0: the thrust fraction F/F_max (eq 13).
 
-    Uses a series below u = 1e-3, where the closed form cancels (MODEL.md section 2).
+    Uses a series below u = 1e-3, where the closed form cancels (docs/model.md §2).
     """
     if u < 1e-3:
         return u * (0.5 - u * (1.0 / 6.0 - u * (1.0 / 24.0 - u / 120.0)))
@@ -83,7 +83,7 @@ def slip_from_thrust(thrust: float, fmax: float, length: float, k: float, sense:
 def motion_resistance_coefficient(vehicle: Vehicle, soil: Soil) -> float:
     """Motion resistance coefficient mu_r [-] of one track carrying W/2.
 
-    Bekker (eqs 1, 9; MODEL.md section 2): p = (W/2)/(b l), sinkage
+    Bekker (eqs 1, 9; docs/model.md §2): p = (W/2)/(b l), sinkage
     z0 = (p / (k_c/b + k_phi))^(1/n), compaction resistance
     R_c = b (k_c/b + k_phi) z0^(n+1) / (n+1), mu_r = R_c / (W/2).
     Cone index (eq 10): C_n = CI b l / (W/2), mu_r = 0.45 / C_n + 0.045.

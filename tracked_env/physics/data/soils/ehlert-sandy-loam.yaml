@@ -1,4 +1,4 @@
-# Al-Milli et al. (2010), Table 5 (soil properties for dry sandy loam according to Ehlert); MODEL.md section 6.
+# Al-Milli et al. (2010), Table 5 (soil properties for dry sandy loam according to Ehlert); docs/model.md §6.
 # No Bekker set: motion resistance from the cone index.
 description: "Dry sandy loam (Al-Milli et al. 2010, Table 5, after Ehlert)"
 cone_index_pa: 814000.0             # CI = 814 kPa, Table 5

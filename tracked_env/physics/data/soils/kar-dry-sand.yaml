@@ -1,4 +1,4 @@
-# Al-Milli et al. (2010), Table 4 (soil properties for dry sand according to Kar); MODEL.md section 6.
+# Al-Milli et al. (2010), Table 4 (soil properties for dry sand according to Kar); docs/model.md §6.
 # No Bekker set: motion resistance from the cone index.
 description: "Dry sand (Al-Milli et al. 2010, Table 4, after Kar)"
 cone_index_pa: 828000.0             # CI = 828 kPa, Table 4

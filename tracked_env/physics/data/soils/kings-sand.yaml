@@ -1,4 +1,4 @@
-# Al-Milli et al. (2010), Table 6 (soil properties of the sand used for King's test rig); MODEL.md section 6.
+# Al-Milli et al. (2010), Table 6 (soil properties of the sand used for King's test rig); docs/model.md §6.
 # The Bekker moduli are given in SI in Table 6. No cone index: motion resistance from the Bekker set.
 description: "Sand of King's test rig (Al-Milli et al. 2010, Table 6)"
 bekker_n: 0.6397                     # n, Table 6

@@ -1,7 +1,7 @@
-# Lean clay, 32 % moisture (WES): Wong, Theory of Ground Vehicles, Table 2.3, via MODEL.md section 6.
+# Lean clay, 32 % moisture (WES): Wong, Theory of Ground Vehicles, Table 2.3, via docs/model.md §6.
 # Wong's units converted to SI (x 1000): k_c kN/m^(n+1) -> N/m^(n+1), k_phi kN/m^(n+2) -> N/m^(n+2),
 # c kPa -> Pa. No cone index: motion resistance from the Bekker set.
-# K is not in Wong's table (MODEL.md section 6 lists typical values); chosen 0.025 m:
+# K is not in Wong's table (docs/model.md §6 lists typical values); chosen 0.025 m:
 # wet clay, typical 2.5-3 cm; lower value (phi > 10 deg).
 description: "Lean clay, 32 % moisture (WES), Wong Table 2.3"
 bekker_n: 0.15                      # n, Wong Table 2.3

@@ -1,4 +1,4 @@
-# Al-Milli et al. (2010), Table 2 (vehicle specifications taken from Chiang); MODEL.md section 6.
+# Al-Milli et al. (2010), Table 2 (vehicle specifications taken from Chiang); docs/model.md §6.
 # No CG offsets given: cg_offset_lateral_m and cg_offset_longitudinal_m default to 0.
 description: "Chiang's tracked vehicle (Al-Milli et al. 2010, Table 2, after Chiang)"
 mass_kg: 25500.0         # m, Table 2

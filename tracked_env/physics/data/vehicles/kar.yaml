@@ -1,4 +1,4 @@
-# Al-Milli et al. (2010), Table 1 (vehicle specifications taken from Kar); MODEL.md section 6.
+# Al-Milli et al. (2010), Table 1 (vehicle specifications taken from Kar); docs/model.md §6.
 # No CG offsets given: cg_offset_lateral_m and cg_offset_longitudinal_m default to 0.
 description: "Kar's tracked vehicle (Al-Milli et al. 2010, Table 1, after Kar)"
 mass_kg: 18144.750254841998  # m = W / g = 178000 N / 9.81 m/s^2; Table 1 gives the weight W = 178 kN

@@ -1,4 +1,4 @@
-# Al-Milli et al. (2010), Table 3 (King's test vehicle, cm converted to m); MODEL.md section 6.
+# Al-Milli et al. (2010), Table 3 (King's test vehicle, cm converted to m); docs/model.md §6.
 description: "King's College test rig (Al-Milli et al. 2010, Table 3)"
 mass_kg: 2.5                    # m, Table 3
 cg_height_m: 0.0762             # h = 7.62 cm, Table 3
