@@ -2,7 +2,7 @@
 
 The go/no-go grid must agree with solve_turn point by point; the CSV must hold
 one row per grid point with unit-named columns and empty cells for no value;
-the paper's qualitative claims (MODEL.md section 8) are checked as numbers.
+the paper's qualitative claims (docs/model.md §8) are checked as numbers.
 """
 
 import csv
@@ -144,10 +144,10 @@ def test_parameter_sweep_varies_one_field():
 
 def test_plotted_curves_have_gaps_where_the_verdict_failed():
     grid = design.solve_grid(KAR, KAR_SOIL, [4.47], np.geomspace(3.0, 6.0, 12))
-    row = design._row(grid, 0)
+    row = design.figures._row(grid, 0)
     assert "inner_track_skid" in set(row.reason)  # the solver reports thrusts there ...
     assert row.thrust_inner_n.count() > row.traversable.sum()
-    shown = design._shown(row, "thrust_inner_n", 1e3)  # ... but the figures leave a gap
+    shown = design.figures._shown(row, "thrust_inner_n", 1e3)  # ... but the figures leave a gap
     assert np.array_equal(~np.ma.getmaskarray(shown), row.traversable)
 
 

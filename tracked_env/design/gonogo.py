@@ -1,0 +1,185 @@
+"""The go/no-go grid over speed V [m/s] x turning radius R [m]: axes, solve, CSV and map.
+
+:func:`grid_axes` and :func:`solve_grid` give a :class:`~tracked_env.TurnBatch` of shape
+(n_speed, n_radius) with masked arrays where a failed verdict has no value;
+:func:`write_grid_csv` writes it as one CSV row per grid point and
+:func:`plot_gonogo_map` draws it (the ``tracked-env map`` plot), coloured by
+``CATEGORY_COLOURS``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from tracked_env.design.plotting import add_caption, cell_edges, describe, new_figure, save
+from tracked_env.physics.params import G, Soil, Vehicle
+from tracked_env.physics.solver import (DEFAULT_QUADRATURE, OUTPUT_KEYS, REASONS, GeneralTheory,
+                                        Quadrature, TurnBatch, solve_turns)
+
+CATEGORIES = ("traversable",) + REASONS
+"""Map categories: index k is the colour code of a grid point (0 = traversable)."""
+
+CATEGORY_COLOURS = ("#b8e186", "#fdb863", "#d7191c", "#8073ac", "#92c5de")
+"""Fill colour of each of ``CATEGORIES``."""
+
+FROUDE_MAX = 1.6
+"""Default top speed of a map as a Froude number V / sqrt(g B) [-]: about 8 m/s for
+the Kar and Chiang vehicles (B 2.35, 2.54 m), 2.4 m/s for the King's rig (B 0.23 m)."""
+
+CSV_COLUMNS = ("speed_m_s", "radius_m", "turn") + OUTPUT_KEYS
+"""Columns of :func:`write_grid_csv` (units in the names; ``reason`` empty when traversable)."""
+
+
+def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: float | None = None,
+              radius_min: float | None = None, radius_max: float | None = None,
+              n_speed: int = 100, n_radius: int = 120) -> tuple[np.ndarray, np.ndarray]:
+    """Speeds [m/s] (evenly spaced) and radii [m] (log-spaced) of a go/no-go grid.
+
+    Defaults scale with the tread B [m]: radii from 0.4 B (just inside the pivot
+    radius B/2, where the inner track stands still) to 100 B; speeds up to
+    ``FROUDE_MAX * sqrt(g B)`` from 1/50 of that. Raises ``ValueError`` naming a
+    bad argument.
+    """
+    for name, value, unit in (("speed_min", speed_min, "m/s"), ("speed_max", speed_max, "m/s"),
+                              ("radius_min", radius_min, "m"), ("radius_max", radius_max, "m")):
+        if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                      and math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} [{unit}] must be a finite number > 0, got {value!r}")
+    tread = vehicle.tread_m
+    speed_max = FROUDE_MAX * math.sqrt(G * tread) if speed_max is None else speed_max
+    speed_min = speed_max / 50.0 if speed_min is None else speed_min
+    radius_min = 0.4 * tread if radius_min is None else radius_min
+    radius_max = 100.0 * tread if radius_max is None else radius_max
+    if not speed_min < speed_max:
+        raise ValueError(f"speed_min [m/s] must be below speed_max = {speed_max:g} m/s, got {speed_min!r}")
+    if not radius_min < radius_max:
+        raise ValueError(f"radius_min [m] must be below radius_max = {radius_max:g} m, got {radius_min!r}")
+    for name, value in (("n_speed", n_speed), ("n_radius", n_radius)):
+        if isinstance(value, bool) or not isinstance(value, int) or not 2 <= value <= 10_000:
+            raise ValueError(f"{name} [points] must be an integer in [2, 10000], got {value!r}")
+    return np.linspace(speed_min, speed_max, n_speed), np.geomspace(radius_min, radius_max, n_radius)
+
+
+def solve_grid(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left",
+               lateral=GeneralTheory(), quadrature: Quadrature = DEFAULT_QUADRATURE,
+               progress: bool = False) -> TurnBatch:
+    """The go/no-go grid: ``solve_turns`` at every (speeds[i] [m/s], radii[j] [m]).
+
+    Returns a ``TurnBatch`` of shape (len(speeds), len(radii)); row i is the
+    curve against R at speed i. Solved in chunks of speed rows; with
+    ``progress`` a tqdm bar appears on stderr once the work has taken 1 s.
+    """
+    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    radii = np.atleast_1d(np.asarray(radii, dtype=float))
+    if speeds.ndim != 1 or radii.ndim != 1:
+        raise ValueError("speeds [m/s] and radii [m] must be 1-D sequences")
+    chunks = np.array_split(np.arange(speeds.size), min(speeds.size, 20))
+    if progress:
+        from tqdm import tqdm
+        chunks = tqdm(chunks, desc="go/no-go grid", unit="chunk", delay=1.0)
+    parts = [solve_turns(vehicle, soil, speeds[rows, None], radii[None, :], turn=turn,
+                         lateral=lateral, quadrature=quadrature) for rows in chunks]
+    return TurnBatch(
+        speed_m_s=np.concatenate([p.speed_m_s for p in parts]),
+        radius_m=np.concatenate([p.radius_m for p in parts]),
+        traversable=np.concatenate([p.traversable for p in parts]),
+        reason=np.concatenate([p.reason for p in parts]),
+        values={key: np.ma.concatenate([p.values[key] for p in parts]) for key in parts[0].values},
+        turn=turn)
+
+
+def category_codes(batch: TurnBatch) -> np.ndarray:
+    """Integer index into ``CATEGORIES`` of every point (0 traversable, 1 + index in REASONS)."""
+    codes = np.zeros(batch.shape, dtype=int)
+    for k, reason in enumerate(REASONS, start=1):
+        codes[batch.reason == reason] = k
+    return codes
+
+
+def max_utilisation(batch: TurnBatch) -> np.ma.MaskedArray:
+    """max(|F_o|/F_max,o, |F_i|/F_max,i) [-] where traversable, masked elsewhere."""
+    util = np.ma.maximum(batch.utilisation_outer, batch.utilisation_inner)
+    return np.ma.masked_where(~batch.traversable, util)
+
+
+def write_grid_csv(batch: TurnBatch, path) -> Path:
+    """One row per grid point, columns ``CSV_COLUMNS``; empty cells where there is no value.
+
+    Floats are written with full precision (Python ``repr``); ``traversable`` is
+    True/False; ``reason`` is the failure reason or empty when traversable.
+    """
+    path = Path(path)
+    floats = OUTPUT_KEYS[2:]
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(CSV_COLUMNS)
+        flat = {key: (np.ma.getdata(batch.values[key]).ravel(),
+                      np.ma.getmaskarray(batch.values[key]).ravel()) for key in floats}
+        for k, (v, r, ok, why) in enumerate(zip(batch.speed_m_s.ravel(), batch.radius_m.ravel(),
+                                                 batch.traversable.ravel(), batch.reason.ravel())):
+            cells = ["" if flat[key][1][k] else repr(float(flat[key][0][k])) for key in floats]
+            writer.writerow([repr(float(v)), repr(float(r)), batch.turn, bool(ok), why or "", *cells])
+    return path
+
+
+def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Path:
+    """The go/no-go map of a ``solve_grid`` result as a PNG at ``path``.
+
+    Radius [m] on a log x axis, speed [m/s] on y; cells coloured by verdict
+    (traversable or the failure reason), contours of the larger track
+    utilisation |F|/F_max inside the traversable region, the traversability
+    boundary as a thick line, and R = B/2 (inner track at rest) dotted.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    speeds, radii = batch.speed_m_s[:, 0], batch.radius_m[0, :]
+    codes = category_codes(batch)
+    fig = new_figure(10.5, 6.4)
+    ax = fig.add_subplot()
+    cmap = ListedColormap(CATEGORY_COLOURS)
+    norm = BoundaryNorm(np.arange(len(CATEGORIES) + 1) - 0.5, cmap.N)
+    ax.pcolormesh(cell_edges(radii, log=True), cell_edges(speeds, log=False), codes, cmap=cmap, norm=norm)
+    ax.set_xscale("log")
+    handles = [Patch(facecolor=colour, edgecolor="0.5",
+                     label=f"{name.replace('_', ' ')} ({_share(codes == k)})")
+               for k, (name, colour) in enumerate(zip(CATEGORIES, CATEGORY_COLOURS))]
+    util = max_utilisation(batch)
+    if util.count() > 3:
+        cs = ax.contour(radii, speeds, util, levels=[0.25, 0.5, 0.75, 0.9, 0.95], colors="0.15",
+                        linewidths=0.8, linestyles="--")
+        ax.clabel(cs, fmt="%.2f", fontsize=7)
+        handles.append(Line2D([], [], color="0.15", lw=0.8, ls="--",
+                              label="max track utilisation $|F|/F_{\\max}$"))
+    if 0 < batch.traversable.sum() < batch.traversable.size:
+        ax.contour(radii, speeds, batch.traversable.astype(float), levels=[0.5], colors="k",
+                   linewidths=2.2)
+        handles.append(Line2D([], [], color="k", lw=2.2, label="traversability boundary"))
+    half_tread = vehicle.tread_m / 2
+    if radii[0] < half_tread < radii[-1]:
+        ax.axvline(half_tread, color="k", lw=0.8, ls=":")
+        handles.append(Line2D([], [], color="k", lw=0.8, ls=":", label="$R = B/2$ (inner track at rest)"))
+    ax.set_xlabel("turning radius of the CG, $R$ [m]")
+    ax.set_ylabel("CG speed, $V$ [m/s]")
+    ax.set_title(f"Go/no-go map: vehicle '{vehicle.name}' on soil '{soil.name}', {batch.turn} turn",
+                 fontsize=11)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              title="verdict (share of grid)", title_fontsize=8, frameon=False)
+    mu_r = float(batch.mu_r.compressed()[0])
+    add_caption(fig, f"{describe(vehicle, soil, mu_r)}. Steady-state turn with the general-theory "
+                  "$\\mu_t$ (Al-Milli et al. 2010). Verdict rules, first match wins: lateral skid "
+                  "($a/g$ beyond the soil's lateral strength $\\tan\\varphi + 2blc/W$, or turn-centre "
+                  "shift $s_0 \\geq R$), rollover (inner track unloaded), immobilised (a driving track "
+                  "asks more than $F$ at 100 % slip), inner-track skid (a braking track asks more than "
+                  "$F_{\\max}$).")
+    return save(fig, path)
+
+
+def _share(selected: np.ndarray) -> str:
+    share = 100.0 * selected.mean()
+    return "none" if share == 0 else ("< 1 %" if share < 1 else f"{share:.0f} %")
