@@ -17,7 +17,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 
-from tracked_env import REASONS as FAILURE_REASONS  # the env's info["failure"] values (MODEL.md 5)
+from tracked_env import REASONS as FAILURE_REASONS  # the env's info["failure"] values (docs/model.md §5)
 
 
 class SafetyLogCallback(BaseCallback):
@@ -80,7 +80,7 @@ class StopOnSignalCallback(BaseCallback):
     False so SB3 leaves ``learn()`` normally and the caller saves a checkpoint. A
     second Ctrl-C raises KeyboardInterrupt as usual. The previous handler is
     restored when training ends. (The env worker processes ignore SIGINT, see
-    :func:`tracked_env.agents.train.make_env`, so they survive to be closed properly.)
+    :func:`tracked_env.agents.envs.make_env`, so they survive to be closed properly.)
     """
 
     def __init__(self):

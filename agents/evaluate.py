@@ -356,7 +356,7 @@ def write_report(out: Path, title: str, source: str, env_id: str, env_kwargs: di
                 "given": "soil forced by --soils"}[split]
         lines.append(f"- {split}: {len(mine)} episodes, {what}: {', '.join(soils)}; "
                      f"never seen in training: {', '.join(new) if new else 'none'}")
-    from tracked_env.agents.train import git_commit, versions
+    from tracked_env.agents.provenance import git_commit, versions
     lines += [f"- code: tracked-env {versions()['tracked-env']}, git {git_commit()}; "
               f"wall time {seconds:.0f} s", "",
               "## Outcomes", "",

@@ -1,7 +1,6 @@
 """Train PPO (Stable-Baselines3) on TrackedSoftSoil-v0 from a YAML config.
 
     tracked-env train --config configs/ppo.yaml [--name NAME] [--runs-dir runs] [--overwrite]
-    python -m agents.train --config configs/ppo.yaml
 
 A run writes ``<runs-dir>/<name>/`` (name defaults to the config file's stem):
 
@@ -15,6 +14,9 @@ A run writes ``<runs-dir>/<name>/`` (name defaults to the config file's stem):
 - ``checkpoints/``: CheckpointCallback's periodic model + VecNormalize snapshots;
 - ``tb/``: TensorBoard logs (SB3's scalars plus ``safety/*`` and ``failures/*``).
 
+:func:`train` runs the phases of RL Baselines3 Zoo's ExperimentManager in order:
+:func:`read_hyperparameters`, :func:`prepare_run_dir`, :func:`create_envs`,
+:func:`create_model`, :func:`create_callbacks`, :func:`learn`, :func:`save_trained_model`.
 The same config and seed give the same parameters (CPU, same torch thread count).
 The first Ctrl-C stops training after the current step, saves a checkpoint and
 exits with status 130; a config error fails before any env or model is built.
@@ -22,92 +24,27 @@ exits with status 130; a config error fails before any env or model is built.
 
 from __future__ import annotations
 
-import argparse
-import functools
 import json
-import platform
 import shutil
-import signal
-import subprocess
 import sys
 import time
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import yaml
 
 from tracked_env.agents.config import load_ppo_config
-from tracked_env.config import ConfigError
+from tracked_env.agents.envs import build_vec_env, check_env
+from tracked_env.agents.provenance import git_commit, versions
 
 EXIT_INTERRUPTED = 130
 EVAL_SEED_OFFSET = 1_000
 """The EvalCallback's env is seeded with ``seed + EVAL_SEED_OFFSET`` (a validation
-stream of the training distribution; the held-out test set is agents.evaluate's)."""
+stream of the training distribution; the held-out test set is
+tracked_env.agents.evaluation's)."""
 
-
-def make_env(env_id: str, cost_penalty: float = 0.0, **env_kwargs):
-    """Build one training env; make_vec_env's factory, so it runs in each worker.
-
-    ``cost_penalty`` > 0 wraps it in :class:`agents.wrappers.CostPenalty`. Workers ignore SIGINT:
-    Ctrl-C reaches the whole process group, and only the main process should react
-    (see StopOnSignalCallback).
-    """
-    import gymnasium
-
-    import tracked_env  # noqa: F401  (registers TrackedSoftSoil-v0)
-
-    from tracked_env.agents.wrappers import CostPenalty
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    env = gymnasium.make(env_id, **env_kwargs)
-    return CostPenalty(env, cost_penalty) if cost_penalty > 0 else env
-
-
-def git_commit() -> str | None:
-    """The source checkout's commit (with ``-dirty`` if it has local changes), or None."""
-    src = Path(__file__).resolve().parent
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True,
-                                text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=src,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return commit + ("-dirty" if dirty else "")
-
-
-def versions() -> dict:
-    """Python and library versions (package name -> version, None if not installed)."""
-    out = {"python": platform.python_version()}
-    for pkg in ("tracked-env", "stable-baselines3", "torch", "gymnasium", "numpy"):
-        try:
-            out[pkg] = version(pkg)
-        except PackageNotFoundError:
-            out[pkg] = None
-    return out
-
-
-def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
-    """make_vec_env over :func:`make_env` with the config's env id and kwargs."""
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
-
-    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"])
-    cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
-    return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"],
-                        vec_env_cls=cls)
-
-
-def _check_env(cfg: dict, where: str) -> None:
-    """Build one env in this process so bad env_kwargs fail before training."""
-    previous = signal.getsignal(signal.SIGINT)
-    try:
-        env = make_env(cfg["env_id"], cfg["cost_penalty"], **cfg["env_kwargs"])
-    except Exception as exc:  # the env's own ValueError, gymnasium's unknown-id error, ...
-        raise ConfigError(f"{where}: env_id/env_kwargs rejected by the environment: {exc}") from None
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    env.close()
+PPO_ARGUMENTS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
+                 "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl")
+"""Config keys passed to ``stable_baselines3.PPO`` under the same name."""
 
 
 def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool = False,
@@ -115,57 +52,97 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     """Train from ``config_path``; return ``(run_dir, status)``.
 
     ``status`` is ``"completed"`` or ``"interrupted"`` (Ctrl-C; a checkpoint is saved).
-    Raises ConfigError for a bad config or env_kwargs and FileExistsError if the run
-    folder exists and ``overwrite`` is false; both before anything is trained.
+    ``progress_bar``: show SB3's progress bar when stdout and stderr are terminals (never
+    in a log file). Raises ConfigError for a bad config or env_kwargs and FileExistsError
+    if the run folder exists and ``overwrite`` is false; both before anything is trained.
     """
     config_path = Path(config_path)
-    cfg = load_ppo_config(config_path)
-    run_dir = Path(runs_dir) / (name or config_path.stem)
-    if run_dir.exists() and not overwrite:
-        raise FileExistsError(f"run folder {run_dir} exists; pass --overwrite to replace it "
-                              f"or --name to choose another")
-    _check_env(cfg, str(config_path))
-    if run_dir.exists():
-        shutil.rmtree(run_dir)
-
-    import torch as th
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import (CallbackList, CheckpointCallback,
-                                                    EvalCallback, ProgressBarCallback)
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from tracked_env.agents.callbacks import SafetyLogCallback, SaveVecNormalizeCallback, StopOnSignalCallback
-
-    run_dir.mkdir(parents=True)
-    (run_dir / "config.yaml").write_text(
-        f"# resolved from {config_path}\n" + yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+    cfg = read_hyperparameters(config_path)
+    run_dir = prepare_run_dir(cfg, config_path, Path(runs_dir) / (name or config_path.stem), overwrite)
     meta = {"config": str(config_path), "seed": cfg["seed"], "git_commit": git_commit(),
             "versions": versions(), "status": "running"}
     _write_meta(run_dir, meta)
 
+    import torch as th
+
     th.set_num_threads(cfg["torch_threads"])
-    seed = cfg["seed"]
-    norm = cfg["normalize"]
+    venv, eval_env = create_envs(cfg)
+    model = create_model(cfg, venv, run_dir, verbose)
+    callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose)
+    status, wall = learn(model, cfg, callbacks)
+    save_trained_model(model, venv, run_dir, status)
+    venv.close()
+    eval_env.close()
+    meta.update(status=status, timesteps=int(model.num_timesteps), wall_time_s=round(wall, 1),
+                steps_per_s=round(model.num_timesteps / wall, 1) if wall > 0 else None)
+    _write_meta(run_dir, meta)
+    return run_dir, status
+
+
+def read_hyperparameters(config_path: Path) -> dict:
+    """The resolved, validated config (ConfigError naming the file and key)."""
+    return load_ppo_config(config_path)
+
+
+def prepare_run_dir(cfg: dict, config_path: Path, run_dir: Path, overwrite: bool) -> Path:
+    """Check the env settings, then create ``run_dir`` with the resolved ``config.yaml``.
+
+    FileExistsError if ``run_dir`` exists and ``overwrite`` is false (nothing touched);
+    ConfigError if the env rejects the config's env_kwargs (nothing written).
+    """
+    if run_dir.exists() and not overwrite:
+        raise FileExistsError(f"run folder {run_dir} exists; pass --overwrite to replace it "
+                              f"or --name to choose another")
+    check_env(cfg, str(config_path))
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+    (run_dir / "config.yaml").write_text(
+        f"# resolved from {config_path}\n" + yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+    return run_dir
+
+
+def create_envs(cfg: dict):
+    """``(training VecNormalize, evaluation VecNormalize)``: ``n_envs`` training envs seeded
+    from ``seed``, one evaluation env seeded from ``seed + EVAL_SEED_OFFSET`` that
+    normalises observations with the training statistics (EvalCallback syncs them) and
+    leaves rewards raw."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    seed, norm = cfg["seed"], cfg["normalize"]
     venv = VecNormalize(build_vec_env(cfg, cfg["n_envs"], seed, cfg["vec_env"]),
                         gamma=cfg["gamma"], **norm)
     eval_env = VecNormalize(build_vec_env(cfg, 1, seed + EVAL_SEED_OFFSET, "dummy"),
                             training=False, norm_obs=norm["norm_obs"], norm_reward=False,
                             clip_obs=norm["clip_obs"])
+    return venv, eval_env
+
+
+def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
+    """The PPO model on ``venv`` (CPU, the config's seed, TensorBoard logs in ``run_dir/tb``)."""
+    import torch as th
+    from stable_baselines3 import PPO
+
     pk = cfg["policy_kwargs"]
     policy_kwargs = {"net_arch": list(pk["net_arch"]), "ortho_init": pk["ortho_init"],
                      "log_std_init": pk["log_std_init"],
                      "activation_fn": {"tanh": th.nn.Tanh, "relu": th.nn.ReLU, "elu": th.nn.ELU}[
                          pk["activation_fn"]]}
-    hyper = {k: cfg[k] for k in ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma",
-                                 "gae_lambda", "clip_range", "ent_coef", "vf_coef",
-                                 "max_grad_norm", "target_kl")}
-    model = PPO(cfg["policy"], venv, policy_kwargs=policy_kwargs, seed=seed, device="cpu",
-                tensorboard_log=str(run_dir / "tb"), verbose=verbose, **hyper)
+    return PPO(cfg["policy"], venv, policy_kwargs=policy_kwargs, seed=cfg["seed"], device="cpu",
+               tensorboard_log=str(run_dir / "tb"), verbose=verbose,
+               **{k: cfg[k] for k in PPO_ARGUMENTS})
+
+
+def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int) -> list:
+    """Ctrl-C handling (first), safety scalars, checkpoints, evaluation with the best model
+    and its VecNormalize statistics, and (``progress_bar``) SB3's progress bar."""
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback, ProgressBarCallback
+
+    from tracked_env.agents.callbacks import SafetyLogCallback, SaveVecNormalizeCallback, StopOnSignalCallback
 
     n_envs = cfg["n_envs"]
-    stop = StopOnSignalCallback()
     callbacks = [
-        stop,
+        StopOnSignalCallback(),
         SafetyLogCallback(),
         CheckpointCallback(save_freq=max(cfg["save_freq"] // n_envs, 1),
                            save_path=str(run_dir / "checkpoints"), name_prefix="ppo",
@@ -178,7 +155,18 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     ]
     if progress_bar:
         callbacks.append(ProgressBarCallback())
+    return callbacks
 
+
+def learn(model, cfg: dict, callbacks: list) -> tuple[str, float]:
+    """``model.learn`` for the config's ``n_timesteps``; ``(status, wall time [s])``.
+
+    ``callbacks[0]`` is the StopOnSignalCallback: after its Ctrl-C the status is
+    ``"interrupted"``; a second Ctrl-C (KeyboardInterrupt) is caught the same way.
+    """
+    from stable_baselines3.common.callbacks import CallbackList
+
+    stop = callbacks[0]
     start = time.perf_counter()
     status = "completed"
     try:
@@ -188,7 +176,12 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
             status = "interrupted"
     except KeyboardInterrupt:  # second Ctrl-C: save what there is anyway
         status = "interrupted"
-    wall = time.perf_counter() - start
+    return status, time.perf_counter() - start
+
+
+def save_trained_model(model, venv, run_dir: Path, status: str) -> None:
+    """``model.zip`` and ``vecnormalize.pkl`` in ``run_dir``; after an interruption also a
+    ``checkpoints/ppo_interrupted_<steps>_steps.zip`` with its statistics."""
     model.save(run_dir / "model.zip")
     venv.save(str(run_dir / "vecnormalize.pkl"))
     if status == "interrupted":
@@ -196,52 +189,13 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
         ckpt.mkdir(exist_ok=True)
         model.save(ckpt / f"ppo_interrupted_{model.num_timesteps}_steps.zip")
         venv.save(str(ckpt / f"ppo_vecnormalize_interrupted_{model.num_timesteps}_steps.pkl"))
-    venv.close()
-    eval_env.close()
-    meta.update(status=status, timesteps=int(model.num_timesteps), wall_time_s=round(wall, 1),
-                steps_per_s=round(model.num_timesteps / wall, 1) if wall > 0 else None)
-    _write_meta(run_dir, meta)
-    return run_dir, status
+
+
+def _on_terminal() -> bool:
+    """Both output streams are terminals (the progress bar draws on stdout, warnings on
+    stderr): a log file gets no carriage-return frames."""
+    return sys.stdout.isatty() and sys.stderr.isatty()
 
 
 def _write_meta(run_dir: Path, meta: dict) -> None:
     (run_dir / "meta.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--config", required=True, help="PPO YAML config, e.g. configs/ppo.yaml")
-    parser.add_argument("--name", help="run name (default: the config file's stem)")
-    parser.add_argument("--runs-dir", default="runs", help="parent folder of runs (default: runs)")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def run(args: argparse.Namespace) -> int:
-    """CLI entry: train, print where the run is; 0 done, 130 interrupted, 2 bad input."""
-    try:
-        run_dir, status = train(args.config, name=args.name, runs_dir=args.runs_dir,
-                                overwrite=args.overwrite, progress_bar=not args.no_progress)
-    except FileExistsError as exc:
-        raise ValueError(str(exc)) from None
-    meta = json.loads((run_dir / "meta.json").read_text())
-    print(f"{status}: {meta['timesteps']} steps in {meta['wall_time_s']} s "
-          f"({meta['steps_per_s']} steps/s) -> {run_dir}")
-    if status == "interrupted":
-        return EXIT_INTERRUPTED
-    print(f"next: tracked-env evaluate --run {run_dir}")
-    return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except ValueError as exc:  # ConfigError is a ValueError
-        print(f"agents.train: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,17 +1,35 @@
-"""``tracked-env train``: PPO training from a YAML config (delegates to tracked_env.agents.train)."""
+"""``tracked-env train``: PPO training from a YAML config (:func:`tracked_env.agents.train.train`)."""
 
 from __future__ import annotations
+
+import json
 
 HELP = "train PPO on TrackedSoftSoil-v0 from a YAML config (runs/<name>/)"
 
 
 def add_arguments(parser) -> None:
-    from tracked_env.agents.train import add_arguments as agents_arguments  # light: no torch/sb3 import
-
-    agents_arguments(parser)
+    """The command's flags (light: no torch or SB3 import)."""
+    parser.add_argument("--config", required=True, help="PPO YAML config, e.g. configs/ppo.yaml")
+    parser.add_argument("--name", help="run name (default: the config file's stem)")
+    parser.add_argument("--runs-dir", default="runs", help="parent folder of runs (default: runs)")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (there is none anyway when the output is not a terminal)")
 
 
 def run(args) -> int:
-    from tracked_env.agents.train import run as agents_run
+    """Train, print where the run is; 0 done, 130 interrupted (ValueError: bad input)."""
+    from tracked_env.agents.train import EXIT_INTERRUPTED, train
 
-    return agents_run(args)
+    try:
+        run_dir, status = train(args.config, name=args.name, runs_dir=args.runs_dir,
+                                overwrite=args.overwrite, progress_bar=not args.no_progress)
+    except FileExistsError as exc:
+        raise ValueError(str(exc)) from None
+    meta = json.loads((run_dir / "meta.json").read_text())
+    print(f"{status}: {meta['timesteps']} steps in {meta['wall_time_s']} s "
+          f"({meta['steps_per_s']} steps/s) -> {run_dir}")
+    if status == "interrupted":
+        return EXIT_INTERRUPTED
+    print(f"next: tracked-env evaluate --run {run_dir}")
+    return 0

@@ -1,0 +1,52 @@
+"""Training envs: one env per worker (with the training-only cost penalty), the vectorised
+env, and a one-env check of a config's env settings before anything is trained."""
+
+from __future__ import annotations
+
+import functools
+import signal
+
+from tracked_env.config import ConfigError
+
+
+def make_env(env_id: str, cost_penalty: float = 0.0, **env_kwargs):
+    """Build one training env; make_vec_env's factory, so it runs in each worker.
+
+    ``cost_penalty`` [reward per unit cost] > 0 wraps it in
+    :class:`tracked_env.agents.wrappers.CostPenalty`. Workers ignore SIGINT: Ctrl-C reaches
+    the whole process group, and only the main process should react (see
+    :class:`tracked_env.agents.callbacks.StopOnSignalCallback`).
+    """
+    import gymnasium
+
+    import tracked_env  # noqa: F401  (registers TrackedSoftSoil-v0)
+    from tracked_env.agents.wrappers import CostPenalty
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    env = gymnasium.make(env_id, **env_kwargs)
+    return CostPenalty(env, cost_penalty) if cost_penalty > 0 else env
+
+
+def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
+    """make_vec_env over :func:`make_env` with the config's env id, kwargs and cost penalty;
+    ``vec_env``: "subproc" (SubprocVecEnv when ``n_envs`` > 1) or "dummy"."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"])
+    cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
+    return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"],
+                        vec_env_cls=cls)
+
+
+def check_env(cfg: dict, where: str) -> None:
+    """Build one env in this process so bad env_kwargs fail (ConfigError naming ``where``)
+    before training; the process's SIGINT handler is left as it was."""
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        env = make_env(cfg["env_id"], cfg["cost_penalty"], **cfg["env_kwargs"])
+    except Exception as exc:  # the env's own ValueError, gymnasium's unknown-id error, ...
+        raise ConfigError(f"{where}: env_id/env_kwargs rejected by the environment: {exc}") from None
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    env.close()
