@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from tracked_env.agents.config import MAX_TRAIN_SEED, SCHEMA, load_ppo_config, validate_ppo_config
-from tracked_env.agents.evaluate import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, evaluation_env_kwargs
+from tracked_env.agents.evaluation import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, evaluation_env_kwargs
 from tracked_env.agents.train import EVAL_SEED_OFFSET, train
 from tracked_env.config import ConfigError
 

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import tracked_env  # noqa: F401  (registers the env)
-from tracked_env.agents.evaluate import (EVAL_SEED_BASE, HELD_OUT_SOILS, EvalEpisode, agreement,
-                             evaluation_episodes, fastest_traversable_speed, run_episode,
-                             run_policies, summarise, training_soil_names, wilson_interval)
+from tracked_env.agents.evaluation import (EVAL_SEED_BASE, HELD_OUT_SOILS, EvalEpisode, evaluation_episodes,
+                                           run_policies, training_soil_names)
+from tracked_env.agents.evaluation.metrics import (agreement, fastest_speeds, fastest_traversable_speed,
+                                                   summarise, wilson_interval)
 from tracked_env import load_soil, solve_turns
 from tracked_env.baselines import make_policy
 
@@ -57,7 +58,7 @@ def test_fastest_traversable_speed_matches_a_fine_scan(soil_name):
     soil = load_soil(soil_name)
     kappas = np.array([0.0, 0.02, -0.05, 0.1, 0.2, -1.0 / 3.0, 1.0 / 3.0])
     vstar = fastest_traversable_speed(u.vehicle, soil, kappas, u.speed_min_m_s, u.speed_max_m_s,
-                                      straight=1e-4 / u.radius_min_m)
+                                      straight=u.straight_curvature_1_m)
     fine = np.linspace(u.speed_min_m_s, u.speed_max_m_s, 801)  # 5 mm/s steps
     step = fine[1] - fine[0]
     for kappa, vs in zip(kappas, vstar):
@@ -109,18 +110,21 @@ def test_baselines_on_a_small_fixed_set():
     assert rows["random"]["success_rate"] <= 1 / 12
     assert rows["naive"]["physical_failure_rate"] >= 0.5
     for row in rows.values():  # outcome shares add up
-        total = row["success_rate"] + row["timeout_rate"] + row["left_arena_rate"] \
+        total = row["success_rate"] + row["time_limit_rate"] + row["left_arena_rate"] \
             + row["physical_failure_rate"]
         assert total == pytest.approx(1.0)
         assert row["success_ci_low"] <= row["success_rate"] <= row["success_ci_high"]
     # same episodes: same soils and goals for every policy
     by = {}
     for r in runs:
-        by.setdefault(r.episode.index, set()).add((r.soil_name, r.goal))
+        by.setdefault(r.episode.index, set()).add((r.run.soil_name, r.run.goal))
     assert all(len(v) == 1 for v in by.values())
     env = gymnasium.make("TrackedSoftSoil-v0")
-    agree = {a["policy"]: a for a in agreement(runs, env)}
+    vstar = fastest_speeds(runs, env)
     env.close()
+    # the sample: every step (fewer than CONSERVATIVENESS_SAMPLE per policy), keyed by step
+    assert set(vstar) == {(r.policy, r.episode.index, k) for r in runs for k in range(r.run.length)}
+    agree = {a["policy"]: a for a in agreement(runs, vstar)}
     assert agree["oracle"]["nogo_actions"] == 0
     # every no-go action ends the episode with the default terminal_failures
     for a in agree.values():
@@ -134,13 +138,15 @@ def test_baselines_on_a_small_fixed_set():
 
 
 def test_episode_record_is_consistent():
-    env = gymnasium.make("TrackedSoftSoil-v0")
-    run = run_episode(env, make_policy("oracle", env), "oracle",
-                      EvalEpisode(0, EVAL_SEED_BASE, "dry-sand", "given"))
-    env.close()
+    ep = EvalEpisode(0, EVAL_SEED_BASE, "dry-sand", "given")
+    (pe,) = run_policies({"oracle": lambda env: make_policy("oracle", env)}, {}, [ep], progress=False)
+    run = pe.run
+    assert pe.policy == "oracle" and pe.episode == ep and run.seed == EVAL_SEED_BASE
     assert run.outcome == "success" and run.soil_name == "dry-sand"
-    assert len(run.poses) == run.steps + 1 == len(run.step_rows) + 1
-    assert run.energy_j == pytest.approx(sum(s["energy_j"] for s in run.step_rows))
-    assert run.time_s == pytest.approx(run.steps * env.unwrapped.dt_s)
+    assert len(run.steps) == run.length and run.steps[0].pose == (0.0, 0.0, 0.0)
+    assert run.energy_j == pytest.approx(sum(s.info["energy_j"] for s in run.steps))
+    assert run.duration_s == pytest.approx(run.length * 1.0)  # default dt_s
+    assert all(s.info["outcome"] is None for s in run.steps[:-1])
+    assert run.steps[-1].info["outcome"] == "success"
     gx, gy = run.goal
-    assert math.hypot(run.poses[-1][0] - gx, run.poses[-1][1] - gy) < 3.0 + 4.5  # within reach
+    assert math.hypot(run.final_pose[0] - gx, run.final_pose[1] - gy) < 3.0 + 4.5  # within reach

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from tracked_env.agents.config import load_ppo_config
-from tracked_env.agents.evaluate import evaluate, evaluation_episodes
+from tracked_env.agents.evaluation import evaluate, evaluation_episodes
 from tracked_env.agents.policy import PRETRAINED_DIR, PPOPolicy
 from tracked_env.agents.train import EXIT_INTERRUPTED, train
 
@@ -145,6 +145,21 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
     saved = list((tmp_path / "runs" / "long" / "checkpoints").glob("ppo_interrupted_*_steps.zip"))
     assert len(saved) == 1 and f"_{meta['timesteps']}_" in saved[0].name
     assert PPOPolicy.from_dir(tmp_path / "runs" / "long").predict(np.zeros(12, np.float32))[0].shape == (2,)
+
+
+def test_a_log_file_gets_no_progress_frames(tmp_path):
+    # the README's commands with their output sent to a file: no progress bar frames
+    cfg = _config(tmp_path, "logged", steps=256)
+    with open(tmp_path / "log", "w") as log:
+        subprocess.run([sys.executable, "-m", "tracked_env.cli", "train", "--config", str(cfg),
+                        "--runs-dir", str(tmp_path / "runs")], stdout=log, stderr=subprocess.STDOUT,
+                       cwd=tmp_path, check=True, timeout=300)
+        subprocess.run([sys.executable, "-m", "tracked_env.cli", "evaluate", "--run",
+                        str(tmp_path / "runs" / "logged"), "--episodes", "2"], stdout=log,
+                       stderr=subprocess.STDOUT, cwd=tmp_path, check=True, timeout=300)
+    text = (tmp_path / "log").read_text()
+    assert "completed: 256 steps" in text and "ppo: success" in text
+    assert "\r" not in text and "\x1b[" not in text  # no carriage-return frames, no cursor codes
 
 
 def test_cli_reports_config_errors_before_training(tmp_path, capsys):

@@ -1,6 +1,8 @@
 """Pictures of an evaluation (matplotlib; the caller selects the Agg backend).
 
-Every function writes one PNG and returns its file name (relative to the report).
+Every function takes the evaluation's PolicyEpisodes
+(:class:`tracked_env.agents.evaluation.episodes.PolicyEpisode`), writes one PNG and
+returns its file name (relative to the report).
 """
 
 from __future__ import annotations
@@ -9,6 +11,8 @@ import math
 from pathlib import Path
 
 import numpy as np
+
+from tracked_env.agents.evaluation.metrics import is_go
 
 _COLOURS = {"ppo": "tab:blue", "ppo-pretrained": "tab:blue", "random": "tab:gray",
             "naive": "tab:red", "oracle": "tab:orange"}
@@ -23,7 +27,7 @@ def _colour(name: str) -> str:
 
 def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_maps.png") -> list[str]:
     """One panel per evaluation soil: its go/no-go map over turning radius x speed
-    (MODEL.md style: :func:`tracked_env.design.solve_grid`, coloured by verdict with
+    (as docs/model.md §8's maps: :func:`tracked_env.design.solve_grid`, coloured by verdict with
     ``tracked_env.design.CATEGORY_COLOURS``) with the manoeuvres ``main`` chose on that
     soil overlaid (dot: go, cross: no-go on the episode's own soil).
 
@@ -38,12 +42,10 @@ def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_ma
     from tracked_env import design
 
     u = env.unwrapped
-    v_min, _ = u.action_to_manoeuvre(np.array([-1.0, 0.0]))
-    v_max, k_max = u.action_to_manoeuvre(np.array([1.0, 1.0]))
-    speeds = np.linspace(v_min, v_max, 30)
-    radii = np.geomspace(1.0 / k_max, STRAIGHT_R, 36)
+    speeds = np.linspace(u.speed_min_m_s, u.speed_max_m_s, 30)
+    radii = np.geomspace(1.0 / u.curvature_max_1_m, STRAIGHT_R, 36)
     mine = [r for r in runs if r.policy == main]
-    soils = sorted({r.soil_name for r in mine})
+    soils = sorted({r.run.soil_name for r in mine})
     cols = min(4, len(soils))
     rows = math.ceil(len(soils) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.3 * rows + 0.8), squeeze=False,
@@ -51,17 +53,17 @@ def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_ma
     cmap = ListedColormap(design.CATEGORY_COLOURS)
     norm = BoundaryNorm(np.arange(len(design.CATEGORIES) + 1) - 0.5, cmap.N)
     for ax, name in zip(axes.flat, soils):
-        on_soil = [r for r in mine if r.soil_name == name]
-        grid = design.solve_grid(u.vehicle, on_soil[0].soil, speeds, radii)
+        on_soil = [r for r in mine if r.run.soil_name == name]
+        grid = design.solve_grid(u.vehicle, on_soil[0].run.soil, speeds, radii)
         ax.pcolormesh(radii, speeds, design.category_codes(grid), cmap=cmap, norm=norm,
                       shading="nearest")
         ax.set_xscale("log")
         ax.set_xlim(radii[0] / 1.1, STRAIGHT_R * 1.1)
-        steps = [s for r in on_soil for s in r.step_rows]
-        speed = np.array([s["speed_m_s"] for s in steps])
-        kappa = np.abs([s["curvature_1_m"] for s in steps])
+        steps = [s for r in on_soil for s in r.run.steps]
+        speed = np.array([s.info["speed_m_s"] for s in steps])
+        kappa = np.abs([s.info["curvature_1_m"] for s in steps])
         radius = np.minimum(1.0 / np.maximum(kappa, 1e-300), STRAIGHT_R)
-        go = np.array([s["traversable"] for s in steps], dtype=bool)
+        go = np.array([is_go(s) for s in steps], dtype=bool)
         ax.scatter(radius[go], speed[go], s=8, c="k", alpha=0.4, lw=0)
         ax.scatter(radius[~go], speed[~go], s=28, c="red", marker="x")
         drawn = on_soil[0].episode.soil is None
@@ -84,8 +86,9 @@ def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_ma
     return [path_name]
 
 
-def trajectories(path: Path, runs, main: str, reference: str, n: int = 6) -> str:
-    """Paths of ``main`` and ``reference`` on the same episodes (half drawn, half forced soils)."""
+def trajectories(path: Path, runs, main: str, reference: str, goal_radius_m: float, n: int = 6) -> str:
+    """Paths of ``main`` and ``reference`` on the same episodes (half drawn, half forced
+    soils), with the goal circle of radius ``goal_radius_m`` [m]."""
     import matplotlib.pyplot as plt
 
     by = {(r.policy, r.episode.index): r for r in runs}
@@ -102,16 +105,15 @@ def trajectories(path: Path, runs, main: str, reference: str, n: int = 6) -> str
             r = by.get((name, k))
             if r is None:
                 continue
-            xy = np.array([p[:2] for p in r.poses])
+            xy = np.array([s.pose[:2] for s in r.run.steps] + [r.run.final_pose[:2]])
             ax.plot(xy[:, 0], xy[:, 1], "-", color=_colour(name), lw=1.5,
-                    label=f"{name}: {r.outcome} ({r.steps} steps)")
-            ax.plot(xy[-1, 0], xy[-1, 1], _FAIL_MARK.get(r.outcome, "o"), color=_colour(name), ms=7)
+                    label=f"{name}: {r.run.outcome} ({r.run.length} steps)")
+            ax.plot(xy[-1, 0], xy[-1, 1], _FAIL_MARK.get(r.run.outcome, "o"), color=_colour(name), ms=7)
         r = by[(main, k)]
-        radius = r.goal_radius_m
-        ax.add_patch(plt.Circle(r.goal, radius, color="green", alpha=0.3))
+        ax.add_patch(plt.Circle(r.run.goal, goal_radius_m, color="green", alpha=0.3))
         ax.plot(0, 0, "ks", ms=5)
         ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"episode {k} ({r.episode.split}): {r.soil_name}", fontsize=9)
+        ax.set_title(f"episode {k} ({r.episode.split}): {r.run.soil_name}", fontsize=9)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.legend(fontsize=7)
@@ -129,10 +131,10 @@ def margins(path: Path, runs) -> str:
     fig, ax = plt.subplots(figsize=(6.5, 3.8), constrained_layout=True)
     bins = np.linspace(0.0, 1.0, 41)
     for name in dict.fromkeys(r.policy for r in runs):
-        m = np.array([s["margin"] for r in runs if r.policy == name for s in r.step_rows
-                      if s["traversable"]])
-        nogo = sum(not s["traversable"] for r in runs if r.policy == name for s in r.step_rows)
-        total = sum(r.steps for r in runs if r.policy == name)
+        steps = [s for r in runs if r.policy == name for s in r.run.steps]
+        m = np.array([s.info["verdict"]["margin"] for s in steps if is_go(s)])
+        nogo = sum(not is_go(s) for s in steps)
+        total = len(steps)
         if m.size:
             ax.hist(m, bins=bins, density=True, histtype="step", lw=1.6, color=_colour(name),
                     label=f"{name} (no-go {100 * nogo / total:.1f} % of {total} actions)")

@@ -1,0 +1,188 @@
+"""The evaluation's files: ``episodes.csv``, ``steps.csv``, ``summary.csv``,
+``agreement.csv`` (one row per policy and episode, per step, per policy, per policy) and
+``report.md`` (the tables, with links to the pictures)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+from tracked_env.agents.evaluation.episodes import SPLIT_DESCRIPTIONS
+from tracked_env.agents.evaluation.metrics import (CONSERVATIVENESS_SAMPLE, by_policy, ended_in_failure,
+                                                   is_go, success_share, wilson_interval)
+from tracked_env.envs.episodes import OUTCOMES
+
+CSV_FILES = ("episodes.csv", "steps.csv", "summary.csv", "agreement.csv")
+
+
+# ------------------------------------------------------------------ CSV
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """``rows`` as CSV (columns: every key, in first-seen order; floats to 6 digits, NaN empty)."""
+    keys = list(dict.fromkeys(k for row in rows for k in row))
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=keys)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _fmt(row.get(k, "")) for k in keys})
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return "" if math.isnan(v) else f"{v:.6g}"
+    return v
+
+
+def episode_rows(runs, trained_on: set) -> list[dict]:
+    """One row per policy and episode (SI units)."""
+    return [{"policy": r.policy, "episode": r.episode.index, "seed": r.episode.seed,
+             "split": r.episode.split, "soil": r.run.soil_name,
+             "soil_in_training": r.run.soil_name in trained_on, "goal_x_m": r.run.goal[0],
+             "goal_y_m": r.run.goal[1], "outcome": r.run.outcome, "steps": r.run.length,
+             "time_s": r.run.duration_s, "energy_j": r.run.energy_j, "cost": r.run.cost,
+             "return": r.run.episode_return}
+            for r in runs]
+
+
+def step_rows(runs, vstar: dict) -> list[dict]:
+    """One row per step: pose before it, the chosen manoeuvre, its verdict, cost, energy,
+    and V* where sampled (:func:`tracked_env.agents.evaluation.metrics.fastest_speeds`)."""
+    rows = []
+    for r in runs:
+        for k, s in enumerate(r.run.steps):
+            v, go = s.info["verdict"], is_go(s)
+            rows.append({
+                "policy": r.policy, "episode": r.episode.index, "step": k, "x_m": s.pose[0],
+                "y_m": s.pose[1], "heading_rad": s.pose[2], "speed_m_s": s.info["speed_m_s"],
+                "curvature_1_m": s.info["curvature_1_m"], "traversable": go,
+                "reason": v["reason"] or "", "margin": v["margin"] if go else float("nan"),
+                "utilisation": max(v["utilisation_outer"] or 0.0, v["utilisation_inner"] or 0.0)
+                if go else float("nan"),
+                "cost": s.info["cost"], "energy_j": s.info["energy_j"],
+                "ended_in_failure": ended_in_failure(s),
+                "fastest_traversable_speed_m_s": vstar.get((r.policy, r.episode.index, k), float("nan"))})
+    return rows
+
+
+def write_csvs(out: Path, runs, summary: list[dict], agree: list[dict], vstar: dict,
+               trained_on: set) -> None:
+    """The four CSV files of ``CSV_FILES`` in ``out``."""
+    write_csv(out / "summary.csv", summary)
+    write_csv(out / "agreement.csv", agree)
+    write_csv(out / "episodes.csv", episode_rows(runs, trained_on))
+    write_csv(out / "steps.csv", step_rows(runs, vstar))
+
+
+# ------------------------------------------------------------------ report.md
+def _pct(x: float) -> str:
+    return "-" if x != x else f"{100 * x:.1f} %"
+
+
+def _num(x: float, digits: int = 1) -> str:
+    return "-" if x != x else f"{x:.{digits}f}"
+
+
+def _share_cell(runs) -> str:
+    k, n = success_share(runs)
+    lo, hi = wilson_interval(k, n)
+    return f"{_pct(k / n)} [{_pct(lo)}, {_pct(hi)}] (n = {n})"
+
+
+def header(title: str, source: str, env_id: str, env_kwargs: dict, eval_kwargs: dict,
+           trained_on: set, episodes, runs, code: str) -> list[str]:
+    """Title, the policy, env settings, the evaluation set split by split, the code version."""
+    lines = [f"# Evaluation: {title}", "",
+             f"- policy: {source}",
+             f"- environment: `{env_id}`, evaluation env_kwargs `{json.dumps(eval_kwargs)}` "
+             f"(trained with `{json.dumps(env_kwargs)}`)",
+             f"- episodes: {len(episodes)} per policy, reset seeds {episodes[0].seed}..{episodes[-1].seed} "
+             f"(never used in training); every policy drives the same episodes"]
+    first = next(iter(by_policy(runs).values()))
+    for split in dict.fromkeys(ep.split for ep in episodes):
+        mine = [r for r in first if r.episode.split == split]
+        soils = sorted({r.run.soil_name for r in mine})
+        new = [s for s in soils if s not in trained_on]
+        lines.append(f"- {split}: {len(mine)} episodes, {SPLIT_DESCRIPTIONS[split]}: {', '.join(soils)}; "
+                     f"never seen in training: {', '.join(new) if new else 'none'}")
+    return lines + [f"- code: {code}", ""]
+
+
+def outcome_tables(summary: list[dict], runs, episodes) -> list[str]:
+    """Outcomes per policy; success per split when there is more than one split."""
+    lines = ["## Outcomes", "",
+             "Success with its 95 % Wilson interval; failure shares by reason; time to goal and "
+             "energy (sum of |thrust x sprocket speed x r| x dt) are means over successful "
+             "episodes; cost rate is info['cost'] per step.", "",
+             "| policy | success [95 % CI] | "
+             + " | ".join(o.replace("_", " ") for o in OUTCOMES[1:])
+             + " | time to goal [s] | energy [kJ] | cost rate [1/step] |",
+             "|---|" + "---|" * (len(OUTCOMES) + 3)]
+    for s in summary:
+        lines.append(
+            f"| {s['policy']} | {_pct(s['success_rate'])} [{_pct(s['success_ci_low'])}, "
+            f"{_pct(s['success_ci_high'])}] | " + " | ".join(_pct(s[f"{o}_rate"]) for o in OUTCOMES[1:])
+            + f" | {_num(s['time_to_goal_s'])} | {_num(s['energy_to_goal_kj'])} | "
+              f"{_num(s['cost_rate_per_step'], 3)} |")
+    splits = list(dict.fromkeys(ep.split for ep in episodes))
+    if len(splits) > 1:
+        lines += ["", "Success by split:", "",
+                  "| policy | " + " | ".join(f"{sp} [95 % CI]" for sp in splits) + " |",
+                  "|---|" + "---|" * len(splits)]
+        for name, mine in by_policy(runs).items():
+            cells = [_share_cell([r for r in mine if r.episode.split == sp]) for sp in splits]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def soil_table(runs, trained_on: set) -> list[str]:
+    """Success per soil and policy."""
+    groups = by_policy(runs)
+    names = list(groups)
+    lines = ["", "## Success by soil", "",
+             "| soil | split | seen in training | episodes | " + " | ".join(names) + " |",
+             "|---|---|---|---|" + "---|" * len(names)]
+    for soil in sorted({r.run.soil_name for r in runs}):
+        first = [r for r in groups[names[0]] if r.run.soil_name == soil]
+        split = "/".join(sorted({r.episode.split for r in first}))
+        cells = []
+        for name in names:
+            k, n = success_share([r for r in groups[name] if r.run.soil_name == soil])
+            cells.append(_pct(k / n))
+        seen = "yes" if soil in trained_on else "no"
+        lines.append(f"| {soil} | {split} | {seen} | {len(first)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def agreement_table(agree: list[dict]) -> list[str]:
+    """Agreement of each policy's actions with the analytic go/no-go model."""
+    lines = ["", "## Agreement with the analytic go/no-go model", "",
+             "At every visited state, the solver's verdict for the chosen manoeuvre on the "
+             "episode's soil. No-go share: actions the model calls no-go; of those, how many "
+             "ended the episode in a failure (the env's terminal_failures). Margin: 1 - max "
+             "track utilisation of the go actions. Speed ratio: chosen speed / fastest "
+             f"traversable speed at the chosen curvature (sample of up to "
+             f"{CONSERVATIVENESS_SAMPLE} steps per policy; 1 = as fast as the soil allows).", "",
+             "| policy | actions | no-go share | no-go -> failure | margin p5 / p50 / p95 "
+             "| speed ratio p10 / p50 / p90 |",
+             "|---|---|---|---|---|---|"]
+    for a in agree:
+        lines.append(
+            f"| {a['policy']} | {a['actions']} | {_pct(a['nogo_share'])} | "
+            f"{a['nogo_ended_in_failure']} / {a['nogo_actions']} | "
+            f"{_num(a['margin_p5'], 2)} / {_num(a['margin_p50'], 2)} / {_num(a['margin_p95'], 2)} | "
+            f"{_num(a['speed_ratio_p10'], 2)} / {_num(a['speed_ratio_p50'], 2)} / "
+            f"{_num(a['speed_ratio_p90'], 2)} |")
+    return lines
+
+
+def write_report(out: Path, header_lines: list[str], summary: list[dict], agree: list[dict],
+                 runs, episodes, trained_on: set, pictures: list[str]) -> Path:
+    """``report.md`` in ``out``: :func:`header`'s lines, the tables and the pictures."""
+    lines = (header_lines + outcome_tables(summary, runs, episodes) + soil_table(runs, trained_on)
+             + agreement_table(agree)
+             + ["", "## Pictures", ""] + [f"![{p}]({p})" for p in pictures]
+             + ["", "CSV: " + ", ".join(f"`{f}`" for f in CSV_FILES) + ".", ""])
+    path = out / "report.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
