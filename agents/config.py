@@ -9,6 +9,12 @@ wrong types and out-of-range values raise :class:`tracked_env.config.ConfigError
 naming the file and key, before anything is trained. ``env_kwargs`` are checked by
 the environment itself (:func:`tracked_env.agents.train.train` builds one env before training).
 
+A config may derive from another: ``base: ppo.yaml`` (a path relative to the deriving
+file) loads that file first (itself possibly derived) and deep-merges this one over it:
+mappings merge key by key, any other value replaces the base's, and ``null`` removes the
+base's key (back to its default). A missing base file or a cycle of bases is a
+ConfigError naming the file and the ``base`` key.
+
 Units: timesteps are environment steps summed over all parallel envs; ``[1/step]``
 is per optimiser step.
 """
@@ -16,6 +22,7 @@ is per optimiser step.
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 from tracked_env.config import ConfigError, Key, load_yaml, validate
 
@@ -91,6 +98,49 @@ def validate_ppo_config(data: dict, where: str) -> dict:
     return cfg
 
 
+BASE = Key(str, "path relative to the config file")
+"""The ``base`` key of a derived config (resolved before validation, not stored)."""
+
+
 def load_ppo_config(path) -> dict:
-    """Read and validate a PPO YAML config; errors name the file and the key."""
-    return validate_ppo_config(load_yaml(path), str(path))
+    """Read (with its ``base`` chain merged in) and validate a PPO YAML config; errors name
+    the file and the key."""
+    return validate_ppo_config(load_raw_config(path), str(path))
+
+
+def load_raw_config(path) -> dict:
+    """The config file's mapping with its ``base`` chain deep-merged in (not yet validated)."""
+    return _load_derived(Path(path), ())
+
+
+def _load_derived(path: Path, chain: tuple) -> dict:
+    data = load_yaml(path)
+    if "base" not in data:
+        return data
+    try:
+        base = BASE.check("base", data["base"])
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    base_path = path.parent / base
+    if not base_path.is_file():
+        raise ConfigError(f"{path}: base [{BASE.unit}]: {base_path} not found")
+    chain = (*chain, path.resolve())
+    if base_path.resolve() in chain:
+        cycle = " -> ".join(str(p) for p in (*chain, base_path.resolve()))
+        raise ConfigError(f"{path}: base [{BASE.unit}]: cycle of bases {cycle}")
+    overrides = {k: v for k, v in data.items() if k != "base"}
+    return deep_merge(_load_derived(base_path, chain), overrides)
+
+
+def deep_merge(base: dict, overrides: dict) -> dict:
+    """``base`` with ``overrides`` merged in (a new dict; the inputs are not changed):
+    mappings merge recursively, other values replace, ``None`` removes the key."""
+    out = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if value is None:
+            out.pop(key, None)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out

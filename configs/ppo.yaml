@@ -7,9 +7,9 @@ env_id: TrackedSoftSoil-v0
 env_kwargs:               # default env settings except these (training only; the evaluation
   failure_penalty: 30.0   # drops reward weights and soils): [-] reward on a failed segment,
                           # -30 instead of -10; training soils = the env's DEFAULT_SOILS
-  soils:                  # plus wetter states of Kar's sand (cone index 70-95 kPa, 6 times) and
-    - dry-sand            # Ehlert's loam (85-110 kPa, twice), where tight turns immobilise: the
-    - sandy-loam-15       # policy must read the roll-in's thrust fraction before turning
+  soils:                  # plus wetter states of Kar's sand (cone index 70-95 kPa, weight 6) and
+    - dry-sand            # Ehlert's loam (85-110 kPa, weight 2), where tight turns immobilise:
+    - sandy-loam-15       # the policy must read the roll-in's thrust fraction before turning
     - sandy-loam-11-michigan  # hard (the evaluation keeps the env's default soils)
     - sandy-loam-23-michigan
     - clayey-soil-38
@@ -21,14 +21,12 @@ env_kwargs:               # default env settings except these (training only; th
     - ehlert-sandy-loam
     - {soil: kar-dry-sand, name: kar-dry-sand-soft, ranges: {cone_index_pa: [90.0e3, 150.0e3]}}
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-soft, ranges: {cone_index_pa: [110.0e3, 170.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
-    - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
-    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}}
-    - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}}
+    # weight k draws an entry with the probability of k repeated entries (21 in all). The
+    # shipped policy (agents/pretrained, commit 32f93db) was trained with the repeats
+    # interleaved: same distribution, but not the same sequence of draws, so training this
+    # file is no longer bit-identical to that run.
+    - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}, weight: 6}
+    - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}, weight: 2}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
 n_envs: 8                 # SubprocVecEnv workers
 n_timesteps: 1000000      # [steps] about 6 min at 2700 steps/s (a 3M-step run without the

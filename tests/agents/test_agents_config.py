@@ -4,7 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from tracked_env.agents.config import MAX_TRAIN_SEED, SCHEMA, load_ppo_config, validate_ppo_config
+from tracked_env.agents.config import (MAX_TRAIN_SEED, SCHEMA, deep_merge, load_ppo_config, load_raw_config,
+                                       validate_ppo_config)
 from tracked_env.agents.evaluation import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, evaluation_env_kwargs
 from tracked_env.agents.train import EVAL_SEED_OFFSET, train
 from tracked_env.config import ConfigError
@@ -14,7 +15,7 @@ CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 @pytest.mark.parametrize("name", ["ppo.yaml", "ppo_quick.yaml"])
 def test_shipped_configs_are_valid_and_complete(name):
-    raw_keys = set(__import__("yaml").safe_load((CONFIGS / name).read_text()))
+    raw_keys = set(load_raw_config(CONFIGS / name))  # with the base merged in
     cfg = load_ppo_config(CONFIGS / name)
     assert set(cfg) == set(SCHEMA)
     # the shipped configs spell out every hyperparameter (nothing left to a default)
@@ -114,3 +115,124 @@ def test_cost_penalty_wrapper_terms_sum_to_the_reward():
     assert costs > 0  # the penalty was exercised
     with pytest.raises(ValueError, match="penalty"):
         CostPenalty(plain, -1.0)
+
+
+# ---- derived configs (base: ...) ------------------------------------------------------------
+def _write(path, text):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+def test_quick_config_is_the_main_one_with_a_few_keys_changed():
+    main, quick = load_ppo_config(CONFIGS / "ppo.yaml"), load_ppo_config(CONFIGS / "ppo_quick.yaml")
+    changed = {k for k in SCHEMA if main[k] != quick[k]}
+    assert changed == {"env_kwargs", "n_timesteps", "eval_freq", "n_eval_episodes", "save_freq"}
+    assert quick["n_timesteps"] < main["n_timesteps"]
+    # the quick run trains on the env's default soils with the main run's failure penalty
+    assert quick["env_kwargs"] == {"failure_penalty": main["env_kwargs"]["failure_penalty"]}
+
+
+def test_base_overrides_and_deep_merges(tmp_path):
+    _write(tmp_path / "base.yaml", "n_timesteps: 1000\nseed: 5\ngamma: 0.9\n"
+           "env_kwargs: {failure_penalty: 30.0, max_steps: 50}\n"
+           "policy_kwargs: {net_arch: [32, 32], log_std_init: -1.0}\n")
+    derived = _write(tmp_path / "sub" / "derived.yaml", "base: ../base.yaml\nseed: 7\n"
+                     "env_kwargs: {max_steps: 80, noise_std: 0.1}\npolicy_kwargs: {net_arch: [8]}\n")
+    cfg = load_ppo_config(derived)
+    assert cfg["seed"] == 7 and cfg["n_timesteps"] == 1000 and cfg["gamma"] == 0.9  # override, kept
+    assert cfg["env_kwargs"] == {"failure_penalty": 30.0, "max_steps": 80, "noise_std": 0.1}
+    assert cfg["policy_kwargs"]["net_arch"] == [8]  # a list replaces, it does not merge
+    assert cfg["policy_kwargs"]["log_std_init"] == -1.0
+    assert "base" not in load_raw_config(derived)
+    # a chain of bases, and null removing a base's key (back to its default)
+    chained = _write(tmp_path / "chained.yaml", "base: sub/derived.yaml\ngamma: null\n"
+                     "env_kwargs: {failure_penalty: null}\n")
+    cfg = load_ppo_config(chained)
+    assert cfg["seed"] == 7 and cfg["gamma"] == SCHEMA["gamma"].default
+    assert cfg["env_kwargs"] == {"max_steps": 80, "noise_std": 0.1}
+
+
+def test_deep_merge_leaves_its_inputs_alone():
+    base = {"a": {"b": [1, 2], "c": 1}, "d": 2}
+    over = {"a": {"c": 3, "e": {"f": 4}}, "d": None}
+    assert deep_merge(base, over) == {"a": {"b": [1, 2], "c": 3, "e": {"f": 4}}}
+    assert base == {"a": {"b": [1, 2], "c": 1}, "d": 2}
+    assert over == {"a": {"c": 3, "e": {"f": 4}}, "d": None}
+
+
+def test_a_derived_config_is_validated_like_any_other(tmp_path):
+    _write(tmp_path / "base.yaml", "n_timesteps: 1000\n")
+    bad = _write(tmp_path / "bad.yaml", "base: base.yaml\nlearning_rat: 0.1\n")
+    with pytest.raises(ConfigError, match="bad.yaml: unknown key.s. learning_rat"):
+        load_ppo_config(bad)
+    with pytest.raises(ConfigError, match=r"bad.yaml: base \[path relative to the config file\] "
+                                          r"must be a string, got 3"):
+        load_ppo_config(_write(tmp_path / "bad.yaml", "base: 3\n"))
+
+
+def test_missing_base_names_the_file_and_the_key(tmp_path):
+    cfg = _write(tmp_path / "c.yaml", "base: nowhere.yaml\nn_timesteps: 10\n")
+    with pytest.raises(ConfigError) as err:
+        load_ppo_config(cfg)
+    assert str(err.value).startswith(f"{cfg}: base [path relative to the config file]: ")
+    assert str(tmp_path / "nowhere.yaml") in str(err.value) and "not found" in str(err.value)
+
+
+def test_a_cycle_of_bases_is_an_error(tmp_path):
+    _write(tmp_path / "a.yaml", "base: b.yaml\nn_timesteps: 10\n")
+    _write(tmp_path / "b.yaml", "base: a.yaml\nseed: 1\n")
+    with pytest.raises(ConfigError, match=r"a.yaml -> .*b.yaml -> .*a.yaml") as err:
+        load_ppo_config(tmp_path / "a.yaml")
+    assert "b.yaml: base [path relative to the config file]: cycle of bases" in str(err.value)
+    with pytest.raises(ConfigError, match="cycle of bases"):
+        load_ppo_config(_write(tmp_path / "self.yaml", "base: self.yaml\n"))
+
+
+# ---- weighted training soils ------------------------------------------------------------------
+WEIGHTED = """\
+n_timesteps: 100
+env_kwargs:
+  soils:
+    - dry-sand
+    - {{soil: kar-dry-sand, name: kar-wet, ranges: {{cone_index_pa: [70.0e3, 95.0e3]}}{weight}}}
+"""
+
+
+def test_a_soil_weight_in_a_training_config_draws_like_repeated_entries(tmp_path):
+    from tracked_env.agents.envs import check_env, make_env
+
+    weighted = load_ppo_config(_write(tmp_path / "w.yaml", WEIGHTED.format(weight=", weight: 3")))
+    check_env(weighted, "w.yaml")  # the env accepts it
+    repeated = weighted["env_kwargs"]["soils"][:1] + 3 * [
+        {k: v for k, v in weighted["env_kwargs"]["soils"][1].items() if k != "weight"}]
+    envs = [make_env(weighted["env_id"], **weighted["env_kwargs"]), make_env("TrackedSoftSoil-v0", soils=repeated)]
+    draws = [[(env.reset(seed=s)[1]["soil"], env.unwrapped.soil) for s in range(60)] for env in envs]
+    assert draws[0] == draws[1]  # same entry, same perturbed soil, seed by seed
+    names = [name for name, _ in draws[0]]
+    assert 0.55 < names.count("kar-wet") / len(names) < 0.95  # 3 of 4 in expectation
+    for env in envs:
+        env.close()
+
+
+def test_a_bad_soil_weight_fails_before_training(tmp_path):
+    cfg = _write(tmp_path / "w0.yaml", WEIGHTED.format(weight=", weight: 0"))
+    with pytest.raises(ConfigError, match=r"w0.yaml: env_id/env_kwargs rejected.*weight of 'kar-wet'"):
+        train(cfg, runs_dir=tmp_path / "runs")
+    assert not (tmp_path / "runs").exists()
+
+
+# ---- layers ------------------------------------------------------------------------------------
+def test_the_core_and_the_agents_command_flags_do_not_import_training(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import sys\nimport tracked_env\nfrom tracked_env import cli\n"
+            "for c in ('predict', 'train', 'evaluate'):\n    cli.build_parser(c)\n"
+            "print('\\n'.join(sys.modules))")
+    loaded = set(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                                text=True, cwd=tmp_path).stdout.split())
+    assert "tracked_env.cli" in loaded and "tracked_env.agents.commands.train" in loaded
+    heavy = {"tracked_env.agents.train", "tracked_env.agents.envs", "tracked_env.agents.policy",
+             "tracked_env.agents.callbacks", "torch", "stable_baselines3", "matplotlib"}
+    assert not heavy & loaded, heavy & loaded
