@@ -447,3 +447,77 @@ def wong_soil(name: str, k_m: float) -> Soil:
     return Soil(name, cohesion_pa=c * 1e3, friction_angle_deg=phi,
                 shear_deformation_modulus_m=k_m, bekker_n=n, bekker_kc=k_c * 1e3,
                 bekker_kphi=k_phi * 1e3)
+
+
+# ----------------------------------------------------------------------------------
+# §9 straight-running limits in closed form (the track balances written out by hand)
+# ----------------------------------------------------------------------------------
+
+def straight_limits(vehicle: Vehicle, soil: Soil, max_angle: float = 1.5) -> dict:
+    """The limits of straight running with one §9 input varied, from closed forms.
+
+    On a grade theta each track carries N/2 = W cos(theta)/2 and pulls
+    F = (N/2) mu_r(N/2) + L/2, L = W sin(theta) + W a_x/g: immobilised when F exceeds
+    F(1) = (b l c + (N/2) tan phi)(1 - (K/l)(1 - e^(-l/K))), a longitudinal skid when -F
+    exceeds F_max = b l c + (N/2) tan phi, pitch-over when h |L| >= N l/2. On a side slope
+    beta the soil holds W sin(beta) <= W cos(beta) tan(phi) + 2 b l c, the vehicle tips at
+    tan(beta) = B/(2h), and the lower track (W_o = N/2 + h W sin(beta)/B) may run out of
+    thrust. The first limit reached wins; a limit beyond ``max_angle`` [rad] is not sought.
+
+    Returns name -> (limit, reason) for "grade_up" [rad] (> 0), "grade_down" [rad] (< 0),
+    "side" [rad] (> 0; the same for -beta), "accel" [m/s^2] (> 0) and "braking" [m/s^2]
+    (< 0); (None, None) when no angle below ``max_angle`` fails. Assumes the vehicle runs
+    straight on level ground (check that first).
+    """
+    w, h, big_b = vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m
+    b, l = vehicle.track_width_m, vehicle.track_length_m
+    c, tan_phi, k = soil.cohesion_pa, soil.tan_phi, soil.shear_deformation_modulus_m
+    shape = 1 - k / l * -math.expm1(-l / k)             # F(1)/F_max
+
+    def mu_r(half_n):
+        return motion_resistance_coefficient(vehicle, soil, half_n)
+
+    def grade_balance(theta, sign):
+        """Thrust demand minus capacity of each track, sign +1 driving, -1 braking [N]."""
+        half_n = w * math.cos(theta) / 2
+        demand = half_n * mu_r(half_n) + w * math.sin(theta) / 2
+        fmax = b * l * c + half_n * tan_phi
+        return demand - fmax * shape if sign > 0 else -demand - fmax
+
+    def lower_track(beta):
+        half_n = w * math.cos(beta) / 2
+        load = half_n + h * w * math.sin(beta) / big_b
+        return load * mu_r(half_n) - (b * l * c + load * tan_phi) * shape
+
+    def root(f, lo, hi):
+        """The first crossing of f from < 0 to >= 0 going away from 0 (scan, then brentq)."""
+        grid = np.linspace(0.0, lo if abs(lo) > abs(hi) else hi, 1501)
+        values = [f(x) for x in grid]
+        for k in range(1, grid.size):
+            if values[k - 1] < 0 <= values[k]:
+                return brentq(f, grid[k - 1], grid[k], xtol=1e-15)
+        return None
+
+    def first(*candidates):
+        """The candidate (limit, reason) of smallest |limit| (None limits ignored)."""
+        given = [cand for cand in candidates if cand[0] is not None]
+        return min(given, key=lambda cand: abs(cand[0])) if given else (None, None)
+
+    pitch = math.atan(l / (2 * h)) if h > 0 else None
+    half_w = w / 2
+    fmax0 = b * l * c + half_w * tan_phi
+    resist0 = half_w * mu_r(half_w)
+    return {
+        "grade_up": first((root(lambda t: grade_balance(t, +1), 0.0, max_angle), "immobilised"),
+                          (pitch if pitch is not None and pitch < max_angle else None, "rollover")),
+        "grade_down": first((root(lambda t: grade_balance(t, -1), -max_angle, 0.0), "longitudinal_skid"),
+                            (-pitch if pitch is not None and pitch < max_angle else None, "rollover")),
+        "side": first((root(lambda beta: math.sin(beta) - math.cos(beta) * tan_phi - 2 * b * l * c / w,
+                            0.0, max_angle), "lateral_skid"),
+                      (math.atan(big_b / (2 * h)) if h > 0 else None, "rollover"),
+                      (root(lower_track, 0.0, max_angle), "immobilised")),
+        "accel": first((2 * G * (fmax0 * shape - resist0) / w, "immobilised"),
+                       (G * l / (2 * h) if h > 0 else None, "rollover")),
+        "braking": first((-2 * G * (fmax0 + resist0) / w, "longitudinal_skid"),
+                         (-G * l / (2 * h) if h > 0 else None, "rollover")),
+    }

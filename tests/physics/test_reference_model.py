@@ -14,12 +14,11 @@ import types
 
 import pytest
 from scipy.integrate import nquad
-from scipy.optimize import brentq
 
 from reference_model import (CHIANG, EHLERT_LOAM, KAR, KAR_SAND, KING, KING_SAND,
                              BRAKING_SATURATED_SLIP, REASONS, RESULT_KEYS, driving_capacity,
                              motion_resistance_coefficient, reference_solve, shear_capacity,
-                             slip_from_demand, slope_loads, thrust_from_slip,
+                             slip_from_demand, slope_loads, straight_limits, thrust_from_slip,
                              track_turning_moment, wong_soil)
 from tracked_env.physics.params import G, Soil
 
@@ -296,48 +295,6 @@ def _straight(vehicle=KAR, soil=KAR_SAND, speed=1.0, **slopes):
     return reference_solve(vehicle, soil, speed, math.inf, **slopes)
 
 
-def _straight_limit_closed_forms(vehicle, soil):
-    """Section 9 straight-running limits from the track balances written out by hand.
-
-    Running straight on a grade theta (no side slope) each track carries N/2 = W cos(theta)/2
-    and pulls F = (N/2) mu_r(N/2) + L/2 with L = W sin(theta) + W a_x/g; the vehicle is
-    immobilised when F > F(1) = (b l c + (N/2) tan phi)(1 - (K/l)(1 - e^(-l/K))) and skids
-    when -F > F_max = b l c + (N/2) tan phi. On a side slope beta it slides when
-    W sin(beta) > W cos(beta) tan(phi) + 2 b l c and tips when tan(beta) >= B/(2h).
-    Returns grade_up, grade_down, side_skid, side_roll [rad] (None when no angle below
-    1.5 rad reaches it), accel, braking [m/s^2].
-    """
-    w, b, l = vehicle.weight_n, vehicle.track_width_m, vehicle.track_length_m
-    c, tan_phi, k = soil.cohesion_pa, soil.tan_phi, soil.shear_deformation_modulus_m
-    shape = 1 - k / l * -math.expm1(-l / k)
-
-    def track(theta):
-        half_n = w * math.cos(theta) / 2
-        return half_n * motion_resistance_coefficient(vehicle, soil, half_n), b * l * c + half_n * tan_phi
-
-    def climb(theta):
-        resist, fmax = track(theta)
-        return resist + w * math.sin(theta) / 2 - fmax * shape
-
-    def descend(theta):
-        resist, fmax = track(theta)
-        return resist + w * math.sin(theta) / 2 + fmax
-
-    def root(f, lo, hi):         # None when the balance holds all the way (no such limit)
-        return brentq(f, lo, hi, xtol=1e-14) if f(lo) * f(hi) < 0 else None
-
-    resist, fmax = track(0.0)
-    return {
-        "grade_up": root(climb, 0.0, 1.5),
-        "grade_down": root(descend, -1.5, 0.0),
-        "side_skid": root(lambda beta: w * math.sin(beta) - w * math.cos(beta) * tan_phi
-                          - 2 * b * l * c, 0.0, 1.5),
-        "side_roll": math.atan(vehicle.tread_m / (2 * vehicle.cg_height_m)),
-        "accel": 2 * G * (fmax * shape - resist) / w,
-        "braking": -2 * G * (fmax + resist) / w,
-    }
-
-
 def test_section_9_limits_of_kar_on_kar_sand():
     # docs/model.md §9: V = 1 m/s, straight, a_x = 0 unless varied.
     assert _straight(grade=24 * DEG)["traversable"] is True
@@ -363,52 +320,58 @@ def test_section_9_rollover_on_heavy_clay():
         assert res[f"normal_load_{upper}_n"] < 0
 
 
-@pytest.mark.parametrize("vehicle, soil", [(KAR, KAR_SAND), (CHIANG, EHLERT_LOAM),
-                                           (KAR, HEAVY_CLAY_25)],
-                         ids=["kar-kar_sand", "chiang-ehlert", "kar-heavy_clay"])
-def test_straight_limits_match_the_closed_forms(vehicle, soil):
-    limits = _straight_limit_closed_forms(vehicle, soil)
-    skid = limits["side_skid"] or math.inf
-    side = min(skid, limits["side_roll"])
-    side_reason = "lateral_skid" if skid < limits["side_roll"] else "rollover"
-    pitch = math.atan(vehicle.track_length_m / (2 * vehicle.cg_height_m))   # h |L| = N l/2
-    up, down = limits["grade_up"] or math.inf, limits["grade_down"] or -math.inf
-    cases = [("grade", min(up, pitch), "immobilised" if up < pitch else "rollover"),
-             ("grade", max(down, -pitch), "longitudinal_skid" if down > -pitch else "rollover"),
-             ("side_slope", side, side_reason), ("side_slope", -side, side_reason),
-             ("acceleration", min(limits["accel"], G * math.tan(pitch)),
-              "immobilised" if limits["accel"] < G * math.tan(pitch) else "rollover"),
-             ("acceleration", max(limits["braking"], -G * math.tan(pitch)),
-              "longitudinal_skid" if limits["braking"] > -G * math.tan(pitch) else "rollover")]
-    for key, limit, reason in cases:
-        inside = _straight(vehicle, soil, **{key: limit * (1 - 1e-9)})
-        beyond = _straight(vehicle, soil, **{key: limit * (1 + 1e-9)})
-        assert inside["traversable"] is True, (key, limit)
-        assert beyond["reason"] == reason, (key, limit)
+# a vehicle, soil pair for each kind of limit: traction and skid (Kar's sand), cohesionless
+# loam, tipping and pitch-over before the strong clay gives (heavy clay), and a soft
+# cohesive soil (mu_r 0.34 > tan phi) where the lower track runs out of thrust on a side
+# slope before the soil gives laterally
+LIMIT_PAIRS = {
+    "kar-kar_sand": (KAR, KAR_SAND),
+    "chiang-ehlert": (CHIANG, EHLERT_LOAM),
+    "kar-heavy_clay": (KAR, HEAVY_CLAY_25),
+    "chiang-heavy_clay": (CHIANG, HEAVY_CLAY_25),
+    "chiang-snow_sweden": (CHIANG, wong_soil("snow_sweden", 0.03)),
+    "chiang-weak_cohesive": (CHIANG, Soil("weak_cohesive", cohesion_pa=20e3, friction_angle_deg=5.0,
+                                          shear_deformation_modulus_m=0.02, cone_index_pa=120e3)),
+}
+LIMIT_INPUTS = {"grade_up": "grade", "grade_down": "grade", "side": "side_slope",
+                "accel": "acceleration", "braking": "acceleration"}
+
+
+@pytest.mark.parametrize("pair", list(LIMIT_PAIRS))
+def test_straight_limits_match_the_closed_forms(pair):
+    vehicle, soil = LIMIT_PAIRS[pair]
+    assert _straight(vehicle, soil)["traversable"] is True
+    for name, (limit, reason) in straight_limits(vehicle, soil).items():
+        key = LIMIT_INPUTS[name]
+        for sign in ((+1, -1) if name == "side" else (+1,)):
+            inside = _straight(vehicle, soil, **{key: sign * limit * (1 - 1e-9)})
+            beyond = _straight(vehicle, soil, **{key: sign * limit * (1 + 1e-9)})
+            assert inside["traversable"] is True, (name, sign, limit)
+            assert beyond["reason"] == reason, (name, sign, limit)
 
 
 def test_kar_section_9_limits_in_degrees():
-    # the closed forms against docs/model.md's stated brackets (24 < up < 26, down < 33, side < 30)
-    limits = _straight_limit_closed_forms(KAR, KAR_SAND)
-    assert 24 < math.degrees(limits["grade_up"]) < 26
-    assert -33 < math.degrees(limits["grade_down"]) < -30
-    assert 25 < math.degrees(limits["side_skid"]) < 30
-    assert 3.0 < limits["accel"] and -6.5 < limits["braking"] < -5.5
+    # the closed forms against docs/model.md §9's brackets (24 < up < 26, down < 33, side < 30)
+    limits = straight_limits(KAR, KAR_SAND)
+    assert 24 < math.degrees(limits["grade_up"][0]) < 26
+    assert -33 < math.degrees(limits["grade_down"][0]) < -30
+    assert 25 < math.degrees(limits["side"][0]) < 30
+    assert 3.0 < limits["accel"][0] and -6.5 < limits["braking"][0] < -5.5
+    assert [reason for _, reason in limits.values()] == [
+        "immobilised", "longitudinal_skid", "lateral_skid", "immobilised", "longitudinal_skid"]
+    clay = straight_limits(KAR, HEAVY_CLAY_25)["side"]
+    assert clay == (math.atan(KAR.tread_m / (2 * KAR.cg_height_m)), "rollover")
 
 
 def test_pitch_over_before_immobilised_and_skid():
     # Chiang on heavy clay: h |L| >= N l/2 at tan(theta) = l/(2h) (55.6 deg) and at a braking
     # deceleration of g l/(2h) (14.3 m/s^2), both below the traction and skid limits.
     pitch = math.atan(CHIANG.track_length_m / (2 * CHIANG.cg_height_m))
-    limits = _straight_limit_closed_forms(CHIANG, HEAVY_CLAY_25)
-    assert pitch < limits["grade_up"] and pitch < -limits["grade_down"]
-    assert _straight(CHIANG, HEAVY_CLAY_25, grade=pitch - 1e-9)["traversable"] is True
-    assert _straight(CHIANG, HEAVY_CLAY_25, grade=pitch + 1e-9)["reason"] == "rollover"
-    assert _straight(CHIANG, HEAVY_CLAY_25, grade=-pitch - 1e-9)["reason"] == "rollover"
+    limits = straight_limits(CHIANG, HEAVY_CLAY_25)
+    assert limits["grade_up"] == (pitch, "rollover") and limits["grade_down"] == (-pitch, "rollover")
     decel = G * CHIANG.track_length_m / (2 * CHIANG.cg_height_m)
-    assert decel < -limits["braking"]
-    assert _straight(CHIANG, HEAVY_CLAY_25, acceleration=-decel * (1 - 1e-9))["traversable"]
-    assert _straight(CHIANG, HEAVY_CLAY_25, acceleration=-decel * (1 + 1e-9))["reason"] == "rollover"
+    assert limits["braking"] == (-decel, "rollover")
+    assert _straight(CHIANG, HEAVY_CLAY_25, grade=-pitch - 1e-9)["reason"] == "rollover"
     # in a turn too, where the fixed point is sought first (rule 1 before rule 2)
     res = reference_solve(CHIANG, HEAVY_CLAY_25, 1.0, 10.0, grade=pitch + 1e-6)
     assert res["reason"] == "rollover" and res["mu_t"] is None
@@ -418,8 +381,7 @@ def test_verdict_order_rollover_before_immobilised():
     # Kar's sand at 55 deg: the pitch-over rule holds (h sin > l cos/2) and the tracks could
     # not climb either; rollover is reported.
     theta = 55 * DEG
-    limits = _straight_limit_closed_forms(KAR, KAR_SAND)
-    assert theta > limits["grade_up"]
+    assert theta > straight_limits(KAR, KAR_SAND)["grade_up"][0]
     assert KAR.cg_height_m * math.sin(theta) >= math.cos(theta) * KAR.track_length_m / 2
     assert _straight(grade=theta)["reason"] == "rollover"
     assert REASONS == ("lateral_skid", "rollover", "immobilised", "longitudinal_skid",
