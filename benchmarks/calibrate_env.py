@@ -1,7 +1,8 @@
 """Calibrated difficulty of TrackedSoftSoil-v0: the three baselines over the default distribution.
 
-Runs ``tracked_env.baselines.run_episodes`` for random, naive and oracle (episode k reset
-with seed k) and prints a Markdown table of outcomes, then checks the targets of the
+Runs random, naive and oracle (``tracked_env.baselines``) through
+``tracked_env.envs.episodes.run_episodes`` (episode k reset with seed k, the policy seeded
+with the first seed) and prints a Markdown table of outcomes, then checks the targets of the
 environment issue: random succeeds in < 10 %, naive fails physically in >= 30 %, oracle
 succeeds in >= 95 %. ``--per-soil`` adds the outcomes per soil.
 
@@ -12,15 +13,15 @@ from __future__ import annotations
 
 import argparse
 
-from tracked_env.baselines import POLICIES, run_episodes
-from tracked_env.envs.soft_soil import FAILURE_REASONS
+from tracked_env.baselines import POLICIES, make_policy
+from tracked_env.envs.episodes import OUTCOMES, run_episodes, tally
+from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 
 TARGETS = {
     "random": ("success", "<", 0.10),
     "naive": ("physical_failure", ">=", 0.30),
     "oracle": ("success", ">=", 0.95),
 }
-OUTCOMES = ("success",) + FAILURE_REASONS + ("time_limit", "left_arena")
 
 
 def main(argv=None) -> int:
@@ -30,8 +31,13 @@ def main(argv=None) -> int:
     parser.add_argument("--per-soil", action="store_true", help="also print outcomes per soil")
     args = parser.parse_args(argv)
 
-    results = {name: run_episodes(name, args.episodes, seed=args.seed, progress=True)
-               for name in POLICIES}
+    results = {}
+    for name in POLICIES:
+        env = TrackedSoftSoilEnv()
+        policy = make_policy(name, env, seed=args.seed)
+        seeds = range(args.seed, args.seed + args.episodes)
+        results[name] = tally(run_episodes(env, policy, seeds, progress=True, desc=name))
+        env.close()
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
     print(f"\nTrackedSoftSoil-v0 defaults, {n} episodes per policy (seeds {args.seed}.."
@@ -39,7 +45,7 @@ def main(argv=None) -> int:
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for name, res in results.items():
-        cells = [f"{100 * res['counts'].get(o, 0) / n:.1f}" for o in OUTCOMES]
+        cells = [f"{100 * res['counts'][o] / n:.1f}" for o in OUTCOMES]
         cells += [f"{100 * res['rates']['physical_failure']:.1f}", f"{res['mean_steps']:.1f}",
                   f"{res['mean_return']:.2f}", f"{res['mean_cost']:.3f}"]
         print(f"| {name} | " + " | ".join(cells) + " |")
@@ -51,7 +57,7 @@ def main(argv=None) -> int:
     ok = True
     print()
     for name, (key, op, threshold) in TARGETS.items():
-        value = results[name]["rates"].get(key, 0.0)
+        value = results[name]["rates"][key]
         met = value < threshold if op == "<" else value >= threshold
         ok &= met
         print(f"{name:6s} {key} = {100 * value:5.1f} % (target {op} {100 * threshold:g} %): "

@@ -24,6 +24,8 @@ import math
 
 import numpy as np
 
+from tracked_env.physics.kinematics import (ARRAY, closest_on_arc, closest_on_straight,
+                                            rotate_about, turn_angle, turn_centre)
 from tracked_env.physics.solver import solve_turns
 
 POLICIES = ("random", "naive", "oracle")
@@ -112,8 +114,8 @@ class OraclePolicy:
                 p_kappa.append(kappas[k])
                 p_s0.append(s0[j, k])
         self.p_speed, self.p_kappa, self.p_s0 = (np.array(a) for a in (p_speed, p_kappa, p_s0))
-        self.p_r2 = np.sqrt(np.maximum(1.0 / self.p_kappa ** 2 - self.p_s0 ** 2, 0.0)) \
-            if self.p_kappa.size else self.p_kappa
+        # each plan's left-turn centre O = (s0, R'') in the vehicle frame (pose at the origin)
+        self.p_centre = turn_centre(0.0, 0.0, 0.0, 1.0 / self.p_kappa, self.p_s0, 1.0, ARRAY)
         self._soil, self._vehicle = soil, vehicle
 
     # ------------------------------------------------------------------ geometry
@@ -132,7 +134,7 @@ class OraclePolicy:
         if self.p_kappa.size == 0:
             return best
         gx_, gy_ = gx[..., None], gy[..., None]
-        s0, r2 = self.p_s0, self.p_r2
+        s0, r2 = self.p_centre
         omega = self.p_speed * self.p_kappa
         for sign in (1.0, -1.0):
             # left turn about O = (s0, R''); a right turn is the mirror image (y -> -y)
@@ -156,30 +158,26 @@ class OraclePolicy:
         v, kap, s0 = self.c_speed, self.c_kappa, self.c_s0
         if v.size == 0:  # nothing is traversable with a margin: creep straight on
             return e.manoeuvre_to_action(e.speed_min_m_s, 0.0), state
-        # pose after one segment of each candidate, in the current vehicle frame
+        # pose after one segment of each candidate, in the current vehicle frame (the pose
+        # at the origin, heading 0); a straight candidate has sigma 0 and a dummy radius 1 m
         turn = np.abs(kap) > 0
-        ang = v * kap * dt
-        k_safe = np.where(turn, kap, 1.0)
-        r2 = np.sqrt(np.maximum(1.0 / k_safe ** 2 - s0 ** 2, 0.0))
         sign = np.sign(kap)
-        ox, oy = s0, sign * r2
-        c, s = np.cos(ang), np.sin(ang)
-        nx = np.where(turn, ox + c * (-ox) - s * (-oy), v * dt)
-        ny = np.where(turn, oy + s * (-ox) + c * (-oy), 0.0)
+        radius = 1.0 / np.abs(np.where(turn, kap, 1.0))
+        ox, oy = turn_centre(0.0, 0.0, 0.0, radius, s0, sign, ARRAY)
+        ang = turn_angle(v, radius, sign, dt)
+        tx, ty = rotate_about(0.0, 0.0, ox, oy, ang, ARRAY)
+        nx, ny = np.where(turn, tx, v * dt), np.where(turn, ty, 0.0)
         # goal in the vehicle frame now and after the segment
         cp, sp = math.cos(psi), math.sin(psi)
         dx, dy = gxw - x, gyw - y
         g0x, g0y = cp * dx + sp * dy, -sp * dx + cp * dy
         rx, ry = g0x - nx, g0y - ny
+        c, s = np.cos(ang), np.sin(ang)
         gx, gy = c * rx + s * ry, -s * rx + c * ry
         # closest approach during the segment (straight: projection; turn: the arc about O)
-        t_proj = np.clip(g0x, 0.0, v * dt)
-        d_straight = np.hypot(g0x - t_proj, g0y)
-        qx, qy = g0x - ox, g0y - oy
-        swept = (sign * (np.arctan2(qy, qx) - np.arctan2(-oy, -ox))) % math.tau
-        d_arc = np.where(swept <= np.abs(ang), np.abs(np.hypot(qx, qy) - 1.0 / k_safe),
-                         np.hypot(gx, gy))
-        reached = np.where(turn, d_arc, d_straight) <= e.goal_radius_m
+        closest = np.where(turn, closest_on_arc(0.0, 0.0, ox, oy, radius, sign, ang, g0x, g0y, ARRAY),
+                           closest_on_straight(0.0, 0.0, 0.0, v * dt, g0x, g0y, ARRAY))
+        reached = closest <= e.goal_radius_m
         cost = dt + self._time_to_goal(gx, gy)
         cost = np.where(reached, -v - 1e-3 * self.c_margin, cost)
         j = int(np.argmin(cost))
@@ -194,49 +192,3 @@ def make_policy(name: str, env, seed=None):
     if name not in classes:
         raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
     return classes[name](env, seed=seed)
-
-
-def run_episodes(name: str, n_episodes: int, seed: int = 0, env_kwargs: dict | None = None,
-                 progress: bool = False) -> dict:
-    """Run ``n_episodes`` of a baseline on ``TrackedSoftSoilEnv(**env_kwargs)``.
-
-    Episode k is reset with seed ``seed + k``; the policy is seeded with ``seed``. Returns
-    ``{"counts": {outcome: n}, "rates": {...}, "mean_steps": float, "mean_return": float,
-    "mean_cost": float (per step), "per_soil": {soil: {outcome: n}}}`` where an outcome is
-    "success", a failure reason, "time_limit" or "left_arena"; the rates also carry
-    "physical_failure" (any failure reason).
-    """
-    from tqdm import tqdm
-
-    from tracked_env.envs.soft_soil import FAILURE_REASONS, TrackedSoftSoilEnv
-
-    env = TrackedSoftSoilEnv(**(env_kwargs or {}))
-    policy = make_policy(name, env, seed=seed)
-    counts, per_soil = {}, {}
-    steps = ret = cost = 0.0
-    for k in tqdm(range(n_episodes), desc=name, unit="episode", disable=not progress):
-        obs, info = env.reset(seed=seed + k)
-        while True:
-            action, _ = policy.predict(obs)
-            obs, reward, terminated, truncated, info = env.step(action)
-            ret += reward
-            cost += info["cost"]
-            if terminated or truncated:
-                break
-        steps += env.steps
-        if info["is_success"]:
-            outcome = "success"
-        elif info["failure"] is not None:
-            outcome = info["failure"]
-        else:
-            outcome = "time_limit" if env.steps >= env.max_steps else "left_arena"
-        counts[outcome] = counts.get(outcome, 0) + 1
-        soil = per_soil.setdefault(info["soil"], {})
-        soil[outcome] = soil.get(outcome, 0) + 1
-    env.close()
-    rates = {key: n / n_episodes for key, n in counts.items()}
-    rates.setdefault("success", 0.0)
-    rates["physical_failure"] = sum(counts.get(r, 0) for r in FAILURE_REASONS) / n_episodes
-    return {"counts": counts, "rates": rates, "mean_steps": steps / n_episodes,
-            "mean_return": ret / n_episodes, "mean_cost": cost / max(steps, 1.0),
-            "per_soil": per_soil}

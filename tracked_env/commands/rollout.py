@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from tracked_env.baselines import POLICIES
+
 HELP = "one TrackedSoftSoil-v0 episode with a baseline policy (last frame PNG, or GIF)"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--policy", choices=("random", "naive", "oracle"), default="oracle",
+    parser.add_argument("--policy", choices=POLICIES, default="oracle",
                         help="baseline policy (tracked_env.baselines)")
     parser.add_argument("--out", required=True, help=".png (last frame) or .gif (every step)")
     parser.add_argument("--seed", type=int, default=0, help="reset seed (soil and goal)")
@@ -20,9 +22,9 @@ def run(args) -> int:
     from pathlib import Path
 
     from PIL import Image
-    from tqdm import tqdm
 
     from tracked_env.baselines import make_policy
+    from tracked_env.envs.episodes import run_episode
     from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 
     out = Path(args.out)
@@ -33,18 +35,12 @@ def run(args) -> int:
     gif = out.suffix.lower() == ".gif"
     env = TrackedSoftSoilEnv(vehicle=args.vehicle, render_mode="rgb_array")
     policy = make_policy(args.policy, env, seed=args.seed)
-    obs, info = env.reset(seed=args.seed, options={"soil": args.soil} if args.soil else None)
-    frames = [env.render()] if gif else []
-    terminated = truncated = False
-    with tqdm(total=env.max_steps, desc=f"rollout {args.policy}", unit="step") as bar:
-        while not (terminated or truncated):
-            action, _ = policy.predict(obs)
-            obs, reward, terminated, truncated, info = env.step(action)
-            if gif:
-                frames.append(env.render())
-            bar.update()
-    if not gif:
-        frames = [env.render()]
+    frames = []
+    if gif:  # a frame after the reset and after every step
+        policy = _Filmed(policy, env, frames)
+    episode = run_episode(env, policy, seed=args.seed,
+                          options={"soil": args.soil} if args.soil else None)
+    frames.append(env.render())
     env.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     images = [Image.fromarray(f) for f in frames]
@@ -53,7 +49,17 @@ def run(args) -> int:
                        duration=int(1000 / args.fps), loop=0)
     else:
         images[0].save(out)
-    outcome = ("success" if info["is_success"] else info["failure"] or
-               ("time limit" if env.steps >= env.max_steps else "left the arena"))
-    print(f"{args.policy} on {info['soil']}: {outcome} after {env.steps} steps -> {out}")
+    print(f"{args.policy} on {episode.soil_name}: {episode.outcome} after {episode.length} "
+          f"steps -> {out}")
     return 0
+
+
+class _Filmed:
+    """A policy that renders the env before each of its decisions (the frames of a GIF)."""
+
+    def __init__(self, policy, env, frames: list):
+        self.policy, self.env, self.frames = policy, env, frames
+
+    def predict(self, observation, **kwargs):
+        self.frames.append(self.env.render())
+        return self.policy.predict(observation, **kwargs)

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from tracked_env.physics.kinematics import ARRAY, rotate_about, turn_centre
+
 _ARC_STEP_RAD = 0.05  # angular resolution of drawn arcs [rad]
 
 
@@ -28,9 +30,7 @@ def trajectory_points(trajectory, pose) -> np.ndarray:
         if angle == 0.0:
             pts.append((x0, y0))
             continue
-        t = np.linspace(0.0, angle, n)[:-1]
-        rx, ry = x0 - ox, y0 - oy
-        pts.extend(zip(ox + np.cos(t) * rx - np.sin(t) * ry, oy + np.sin(t) * rx + np.cos(t) * ry))
+        pts.extend(zip(*rotate_about(x0, y0, ox, oy, np.linspace(0.0, angle, n)[:-1], ARRAY)))
     pts.append(pose[:2])
     return np.asarray(pts, dtype=float)
 
@@ -87,12 +87,9 @@ class EnvRenderer:
 
         # turn centre O of the last segment (fixed in the vehicle frame during a steady turn)
         speed, kappa = env.last_manoeuvre
-        if verdict is not None and verdict["traversable"] and abs(kappa) > env._kappa_straight:
-            radius = 1.0 / abs(kappa)
-            s0 = verdict["turn_centre_shift_m"]
-            sigma = 1.0 if kappa > 0 else -1.0
-            r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))
-            ox, oy = x + s0 * c - sigma * r2 * s, y + s0 * s + sigma * r2 * c
+        if verdict is not None and verdict["traversable"] and abs(kappa) > env.straight_curvature_1_m:
+            ox, oy = turn_centre(x, y, psi, 1.0 / abs(kappa), verdict["turn_centre_shift_m"],
+                                 1.0 if kappa > 0 else -1.0)
             ax.plot([x, ox], [y, oy], ":", color="tab:red", lw=0.8)
             ax.plot(ox, oy, "x", color="tab:red", ms=8, label="turn centre O")
 
@@ -112,7 +109,8 @@ class EnvRenderer:
                      f"kappa {kappa:+.3f} 1/m{status}", fontsize=8)
 
         # thrust demand / F_max per track, coloured by margin
-        fl, fr = env._track_obs[0], env._track_obs[1]
+        track = env.track_measurements
+        fl, fr = track.thrust_fraction_left, track.thrust_fraction_right
         colour = _margin_colour(margin)
         bars.bar([0, 1], [fl, fr], color=[colour, colour], edgecolor="black")
         for level in (1.0, -1.0):

@@ -1,10 +1,12 @@
 """``TrackedSoftSoil-v0``: drive a skid-steered tracked vehicle to a goal over a random soft soil.
 
 A thin Gymnasium adapter over the steady-state turn solver (``tracked_env.solve_turn``,
-MODEL.md): each step commands one steady manoeuvre (speed, signed curvature) held for
+docs/model.md): each step commands one steady manoeuvre (speed, signed curvature) held for
 ``dt_s`` seconds; the solver's verdict decides whether the soil can carry it, and the pose
-advances exactly along the steady-state motion (a rigid rotation about the turn centre O).
-SI units throughout; see docs/environment.md for the full description.
+advances exactly along the steady-state motion (``tracked_env.physics.kinematics``: a rigid
+rotation about the turn centre O). The configuration lives in ``envs/config.py``, the soil
+distribution in ``envs/soils.py``, the observation in ``envs/observation.py``, the episode
+loop and outcomes in ``envs/episodes.py``. SI units throughout; see docs/environment.md.
 """
 
 from __future__ import annotations
@@ -15,91 +17,18 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from tracked_env.physics.catalogue import SOIL_SCHEMA, load_soil, load_vehicle
-from tracked_env.config import ConfigError, Key, validate
+from tracked_env.config import ConfigError
+from tracked_env.envs.config import DEFAULT_MAX_STEPS, ENV_SCHEMA, EnvConfig  # noqa: F401
+from tracked_env.envs.observation import (OBS_NAMES, SOIL_OBS_NAMES,  # noqa: F401
+                                          TrackMeasurements, bounds, observe, soil_features)
+from tracked_env.envs.soils import DEFAULT_SOILS, WHERE, SoilDistribution  # noqa: F401
+from tracked_env.physics.catalogue import load_soil
+from tracked_env.physics.kinematics import steady_segment
 from tracked_env.physics.params import Soil, Vehicle
 from tracked_env.physics.solver import REASONS, solve_turn
 
 FAILURE_REASONS = REASONS
-"""Every non-traversable verdict of the solver (MODEL.md section 5)."""
-
-DEFAULT_SOILS = (
-    "dry-sand",
-    "sandy-loam-15",
-    "sandy-loam-11-michigan",
-    "sandy-loam-23-michigan",
-    "clayey-soil-38",
-    "clayey-soil-55",
-    "lean-clay-32",
-    "snow-us",
-    "snow-sweden",
-    "kar-dry-sand",
-    "ehlert-sandy-loam",
-    {"soil": "kar-dry-sand", "name": "kar-dry-sand-soft", "ranges": {"cone_index_pa": [90e3, 150e3]}},
-    {"soil": "ehlert-sandy-loam", "name": "ehlert-sandy-loam-soft",
-     "ranges": {"cone_index_pa": [110e3, 170e3]}},
-)
-"""The default soil distribution, each entry drawn with equal probability, then perturbed
-by ``soil_perturbation``. The last two are soft (low cone index, wet) states of the two
-cone-index soils: their high motion resistance makes tight turns immobilise the vehicle."""
-
-PERTURBED_FIELDS = ("cohesion_pa", "friction_angle_deg", "shear_deformation_modulus_m",
-                    "bekker_kc", "bekker_kphi", "cone_index_pa")
-"""Soil fields scaled by ``soil_perturbation`` (the sinkage exponent n is left alone)."""
-
-RANGE_FIELDS = PERTURBED_FIELDS + ("bekker_n",)
-"""Soil fields that a soils entry's ``ranges`` may draw uniformly."""
-
-OBS_NAMES = (
-    "goal_distance", "goal_bearing_sin", "goal_bearing_cos", "speed", "curvature",
-    "thrust_fraction_left", "thrust_fraction_right", "slip_left", "slip_right",
-    "mu_t", "margin", "time_left",
-)
-"""Observation entries in order; ``observe_soil=True`` appends ``SOIL_OBS_NAMES``."""
-
-SOIL_OBS_NAMES = ("soil_cohesion", "soil_friction_angle", "soil_shear_modulus", "soil_mu_r")
-
-_OBS_LOW = (0.0, -1.0, -1.0, 0.0, -1.0, -2.0, -2.0, -1.0, -1.0, 0.0, -1.0, 0.0)
-_OBS_HIGH = (3.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 1.0, 1.0, 2.0, 1.0, 1.0)
-_SOIL_LOW = (0.0, 0.0, 0.0, 0.0)
-_SOIL_HIGH = (1.0, 1.0, 2.0, 1.0)
-_NOISY = (0, 1, 2, 5, 6, 7, 8, 9, 10)  # measured entries that get measurement noise
-
-_WHERE = "TrackedSoftSoil-v0"
-
-DEFAULT_MAX_STEPS = 100
-"""Default time limit [segments]; also the registration's ``max_episode_steps``."""
-
-ENV_SCHEMA = {
-    "vehicle": Key(str, default="kar"),
-    "soils": Key(list, default=None),
-    "soil_perturbation": Key(float, "-", "[0, 0.9]", default=0.2),
-    "dt_s": Key(float, "s", "(0, 3600]", default=1.0),
-    "speed_min_m_s": Key(float, "m/s", "(0, 1000)", default=0.5),
-    "speed_max_m_s": Key(float, "m/s", "(0, 1000)", default=4.5),
-    "radius_min_m": Key(float, "m", "(0, 1e6)", default=3.0),
-    "goal_distance_m": Key(list, "m", default=[20.0, 50.0]),
-    "goal_radius_m": Key(float, "m", "(0, 1e6)", default=3.0),
-    "arena_half_size_m": Key(float, "m", "(0, 1e7)", default=100.0),
-    "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
-    "observe_soil": Key(bool, default=False),
-    "noise_std": Key(float, "scaled observation units", "[0, 10]", default=0.0),
-    "progress_weight_per_m": Key(float, "1/m", "[0, 1e6)", default=0.1),
-    "time_penalty_per_s": Key(float, "1/s", "[0, 1e6)", default=0.01),
-    "success_bonus": Key(float, "-", "[0, 1e6)", default=10.0),
-    "failure_penalty": Key(float, "-", "[0, 1e6)", default=10.0),
-    "terminal_failures": Key(list, default=list(FAILURE_REASONS)),
-    "cost_threshold": Key(float, "-", "(0, 1]", default=0.8),
-}
-"""Constructor keywords (besides ``render_mode``): type, unit, valid range, default.
-``vehicle`` may also be a ``Vehicle``; ``soils`` may hold ``Soil`` objects; tuples are
-accepted where a list is expected."""
-
-_STRAIGHT_FRACTION = 1e-4  # |curvature| <= this x max curvature is driven straight
-
-
-def _clip(v: float, lo: float, hi: float) -> float:
-    return lo if v < lo else hi if v > hi else v
+"""Every non-traversable verdict of the solver (docs/model.md §5)."""
 
 
 class TrackedSoftSoilEnv(gym.Env):
@@ -131,7 +60,8 @@ class TrackedSoftSoilEnv(gym.Env):
     | 1 | curvature command | kappa = a / R_min (left positive; 0 = straight) | 1/m |
 
     ``action_to_manoeuvre(action)`` and ``manoeuvre_to_action(speed, curvature)`` convert.
-    ``|kappa| <= 1e-4 / R_min`` is driven as straight running (R = inf).
+    ``|kappa| <= straight_curvature_1_m`` (= 1e-4 / R_min) is driven as straight running
+    (R = inf); ``curvature_max_1_m`` = 1 / R_min.
 
     ## Observation Space
 
@@ -194,9 +124,12 @@ class TrackedSoftSoilEnv(gym.Env):
     - truncated: ``max_steps`` segments (the registration's ``max_episode_steps`` is the
       same default), or the CG leaves the square arena ``|x|, |y| <= arena_half_size_m``.
 
+    ``info["outcome"]`` is None while the episode goes on, else why it ended: "success", the
+    failure reason, "time_limit" or "left_arena" (``tracked_env.envs.episodes.OUTCOMES``).
     ``info`` also carries ``verdict`` (the solver's ``to_dict()`` for the step), ``soil``
-    (the soil's name) and ``energy_j`` (sum over tracks of |thrust x r x omega| x dt [J],
-    over the tracks for which the solver gives both on a failing step).
+    (the soil's name), ``speed_m_s`` and ``curvature_1_m`` (the manoeuvre commanded, after
+    clipping) and ``energy_j`` (sum over tracks of |thrust x r x omega| x dt [J], over the
+    tracks for which the solver gives both on a failing step).
 
     ## Arguments
 
@@ -223,12 +156,14 @@ class TrackedSoftSoilEnv(gym.Env):
     | render_mode | None | "human" or "rgb_array" |
 
     A soils entry is a catalogue name, a YAML path, a ``Soil``, or a mapping
-    ``{"soil": <one of those>, "name": label, "ranges": {field: [low, high]}}`` (name and
-    ranges optional) whose listed fields (any of ``RANGE_FIELDS``, in the field's unit) are
-    drawn uniformly instead of perturbed. Each episode draws one entry with equal
-    probability; ``info["soil"]`` is the entry's name.
+    ``{"soil": <one of those>, "name": label, "ranges": {field: [low, high]}, "weight": n}``
+    (name, ranges and weight optional) whose listed fields (any of ``RANGE_FIELDS``, in the
+    field's unit) are drawn uniformly instead of perturbed. Each episode draws one entry,
+    with probability proportional to its weight (an integer >= 1, default 1);
+    ``info["soil"]`` is the entry's name (``tracked_env.envs.soils``).
 
-    All keywords are checked against ``ENV_SCHEMA``: a bad value raises
+    All keywords are checked against ``ENV_SCHEMA`` (``tracked_env.envs.config``; the env
+    keeps the result as ``self.config``, an ``EnvConfig``): a bad value raises
     ``tracked_env.config.ConfigError`` (a ``ValueError``) naming the argument, its unit and
     the valid range; an unknown argument raises it too, naming it and listing the valid ones.
 
@@ -241,64 +176,40 @@ class TrackedSoftSoilEnv(gym.Env):
 
     def __init__(self, render_mode: str | None = None, **config):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(f"{_WHERE}: render_mode must be None or one of "
+            raise ConfigError(f"{WHERE}: render_mode must be None or one of "
                               f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
-        vehicle = config.get("vehicle")
-        if isinstance(vehicle, Vehicle):
-            config = {**config, "vehicle": vehicle.name}
-        for key in ("soils", "goal_distance_m", "terminal_failures"):
-            if isinstance(config.get(key), tuple):
-                config = {**config, key: list(config[key])}
-        cfg = validate(config, ENV_SCHEMA, _WHERE)
-        self.config = cfg
+        cfg = EnvConfig.from_kwargs(**config)
+        self.config: EnvConfig = cfg
         """The validated configuration (every ENV_SCHEMA key, defaults filled in)."""
-        self.vehicle: Vehicle = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(cfg["vehicle"])
-        soils = DEFAULT_SOILS if cfg["soils"] is None else cfg["soils"]
-        if not soils:
-            raise ConfigError(f"{_WHERE}: soils must be a non-empty list of soil entries")
-        self._soil_pool = tuple(self._soil_entry(entry) for entry in soils)
-        """(base Soil, {field: (low, high)}) per entry of the soil distribution."""
-        self.soil_perturbation = cfg["soil_perturbation"]
-        self.dt_s = cfg["dt_s"]
-        self.speed_min_m_s, self.speed_max_m_s = cfg["speed_min_m_s"], cfg["speed_max_m_s"]
-        if self.speed_max_m_s < self.speed_min_m_s:
-            raise ConfigError(f"{_WHERE}: speed_max_m_s [m/s] must be >= speed_min_m_s "
-                              f"({self.speed_min_m_s:g}), got {self.speed_max_m_s:g}")
-        self.radius_min_m = cfg["radius_min_m"]
-        self.goal_distance_m = self._check_pair("goal_distance_m", cfg["goal_distance_m"], "m",
-                                                "(0, 1e6)")
-        self.goal_radius_m = cfg["goal_radius_m"]
-        if self.goal_radius_m >= self.goal_distance_m[0]:
-            raise ConfigError(f"{_WHERE}: goal_radius_m [m] must be below the smallest goal "
-                              f"distance {self.goal_distance_m[0]:g} m, got {self.goal_radius_m:g}")
-        self.arena_half_size_m = cfg["arena_half_size_m"]
-        if self.arena_half_size_m <= self.goal_distance_m[1]:
-            raise ConfigError(f"{_WHERE}: arena_half_size_m [m] must exceed the largest goal "
-                              f"distance {self.goal_distance_m[1]:g} m, got {self.arena_half_size_m:g}")
-        self.max_steps = cfg["max_steps"]
-        self.observe_soil = cfg["observe_soil"]
-        self.noise_std = cfg["noise_std"]
-        self.progress_weight_per_m = cfg["progress_weight_per_m"]
-        self.time_penalty_per_s = cfg["time_penalty_per_s"]
-        self.success_bonus = cfg["success_bonus"]
-        self.failure_penalty = cfg["failure_penalty"]
-        bad = [r for r in cfg["terminal_failures"] if r not in FAILURE_REASONS]
-        if bad:
-            raise ConfigError(f"{_WHERE}: terminal_failures: unknown reason(s) {bad}; "
-                              f"valid: {', '.join(FAILURE_REASONS)}")
-        self.terminal_failures = frozenset(cfg["terminal_failures"])
-        self.cost_threshold = cfg["cost_threshold"]
+        self.vehicle: Vehicle = cfg.vehicle
+        self.soils: SoilDistribution = cfg.soils
+        """The soil distribution the episodes draw from."""
+        self.soil_perturbation = cfg.soil_perturbation
+        self.dt_s = cfg.dt_s
+        self.speed_min_m_s, self.speed_max_m_s = cfg.speed_min_m_s, cfg.speed_max_m_s
+        self.radius_min_m = cfg.radius_min_m
+        self.curvature_max_1_m = cfg.curvature_max_1_m
+        """Largest commandable |curvature| 1 / R_min [1/m] (action 1 = +this)."""
+        self.straight_curvature_1_m = cfg.straight_curvature_1_m
+        """|curvature| [1/m] at or below which a command is driven straight (1e-4 / R_min)."""
+        self.goal_distance_m = cfg.goal_distance_m
+        self.goal_radius_m = cfg.goal_radius_m
+        self.arena_half_size_m = cfg.arena_half_size_m
+        self.max_steps = cfg.max_steps
+        self.observe_soil = cfg.observe_soil
+        self.noise_std = cfg.noise_std
+        self.progress_weight_per_m = cfg.progress_weight_per_m
+        self.time_penalty_per_s = cfg.time_penalty_per_s
+        self.success_bonus = cfg.success_bonus
+        self.failure_penalty = cfg.failure_penalty
+        self.terminal_failures = frozenset(cfg.terminal_failures)
+        self.cost_threshold = cfg.cost_threshold
 
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        low, high = _OBS_LOW, _OBS_HIGH
-        if self.observe_soil:
-            low, high = low + _SOIL_LOW, high + _SOIL_HIGH
-        self._obs_low, self._obs_high = low, high
-        self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
-                                            dtype=np.float32)
-        self._kappa_max = 1.0 / self.radius_min_m
-        self._kappa_straight = _STRAIGHT_FRACTION * self._kappa_max
+        self._obs_low, self._obs_high = bounds(self.observe_soil)
+        self.observation_space = spaces.Box(np.array(self._obs_low, np.float32),
+                                            np.array(self._obs_high, np.float32), dtype=np.float32)
         self._speed_half_span = 0.5 * (self.speed_max_m_s - self.speed_min_m_s)
 
         # episode state (set by reset)
@@ -309,58 +220,13 @@ class TrackedSoftSoilEnv(gym.Env):
         self.steps = 0
         self.last_verdict: dict | None = None
         self.last_manoeuvre = (0.0, 0.0)
-        self.trajectory: list = []  # per segment (x0, y0, heading0, ox, oy, turn angle)
+        """(speed [m/s], curvature [1/m]) of the last segment (after reset: the roll-in)."""
+        self.track_measurements = TrackMeasurements(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        """Per-track measurements of the last segment (observation entries 5-10)."""
+        self.trajectory: list = []
+        """Per segment when rendering: (x0, y0, heading0, ox, oy, turn angle) [m, rad]."""
         self._soil_obs = ()
-        self._track_obs = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self._renderer = None
-
-    # ----------------------------------------------------------------- configuration
-    @staticmethod
-    def _check_pair(name, value, unit, interval):
-        if not isinstance(value, (list, tuple)) or len(value) != 2:
-            raise ConfigError(f"{_WHERE}: {name} [{unit}] must be a (low, high) pair, got {value!r}")
-        key = Key(float, unit, interval)
-        try:
-            lo, hi = (key.check(name, v) for v in value)
-        except ValueError as exc:
-            raise ConfigError(f"{_WHERE}: {exc}") from None
-        if lo > hi:
-            raise ConfigError(f"{_WHERE}: {name} [{unit}] must have low <= high, got {value!r}")
-        return (lo, hi)
-
-    def _soil_entry(self, entry):
-        if isinstance(entry, dict):
-            unknown = set(entry) - {"soil", "name", "ranges"}
-            if unknown or "soil" not in entry:
-                raise ConfigError(f"{_WHERE}: a soils mapping needs 'soil' and may have 'name' "
-                                  f"and 'ranges', got keys {sorted(entry)}")
-            base, ranges = self._soil_entry(entry["soil"])[0], entry.get("ranges") or {}
-            if entry.get("name") is not None:
-                try:
-                    base = base.replace(name=entry["name"])
-                except ValueError as exc:
-                    raise ConfigError(f"{_WHERE}: soils: {exc}") from None
-            if not isinstance(ranges, dict):
-                raise ConfigError(f"{_WHERE}: soils: ranges of {base.name!r} must be a mapping "
-                                  f"field -> [low, high], got {ranges!r}")
-            checked = {}
-            for key, pair in ranges.items():
-                if key not in RANGE_FIELDS:
-                    raise ConfigError(f"{_WHERE}: soils: ranges of {base.name!r}: unknown soil "
-                                      f"field {key!r}; valid: {', '.join(RANGE_FIELDS)}")
-                if getattr(base, key) is None:
-                    raise ConfigError(f"{_WHERE}: soils: soil {base.name!r} has no {key}")
-                lo, hi = self._check_pair(f"soils: ranges of {base.name!r}: {key}", pair,
-                                          SOIL_SCHEMA[key].unit, "(-inf, inf)")
-                try:
-                    base.replace(**{key: lo}), base.replace(**{key: hi})  # both ends valid
-                except ValueError as exc:
-                    raise ConfigError(f"{_WHERE}: soils: ranges of {base.name!r}: {exc}") from None
-                checked[key] = (lo, hi)
-            return base, checked
-        if isinstance(entry, Soil):
-            return entry, {}
-        return load_soil(entry), {}
 
     # ----------------------------------------------------------------- public helpers
     def action_to_manoeuvre(self, action) -> tuple[float, float]:
@@ -370,44 +236,15 @@ class TrackedSoftSoilEnv(gym.Env):
             raise ValueError(f"action must be finite, got {action!r}")
         a0 = -1.0 if a0 < -1.0 else 1.0 if a0 > 1.0 else a0
         a1 = -1.0 if a1 < -1.0 else 1.0 if a1 > 1.0 else a1
-        return (self.speed_min_m_s + (a0 + 1.0) * self._speed_half_span, a1 * self._kappa_max)
+        return (self.speed_min_m_s + (a0 + 1.0) * self._speed_half_span,
+                a1 * self.curvature_max_1_m)
 
     def manoeuvre_to_action(self, speed: float, curvature: float) -> np.ndarray:
         """Map (speed [m/s], signed curvature [1/m]) to a float32 action (clipped to [-1, 1])."""
         span = self._speed_half_span
         a0 = (speed - self.speed_min_m_s) / span - 1.0 if span > 0 else 0.0
-        a1 = curvature / self._kappa_max
+        a1 = curvature / self.curvature_max_1_m
         return np.clip(np.array((a0, a1), np.float32), -1.0, 1.0)
-
-    # ----------------------------------------------------------------- soils
-    def _draw_soil(self) -> Soil:
-        rng = self.np_random
-        base, ranges = self._soil_pool[int(rng.integers(len(self._soil_pool)))]
-        p = self.soil_perturbation
-        changes = {}
-        if p > 0:
-            factors = rng.uniform(1.0 - p, 1.0 + p, len(PERTURBED_FIELDS)).tolist()
-            for key, factor in zip(PERTURBED_FIELDS, factors):
-                value = getattr(base, key)
-                if value is not None and key not in ranges:
-                    changes[key] = value * factor
-            if "friction_angle_deg" in changes:
-                changes["friction_angle_deg"] = min(changes["friction_angle_deg"], 89.0)
-        for key, (lo, hi) in ranges.items():
-            changes[key] = float(rng.uniform(lo, hi))
-        return base.replace(**changes) if changes else base
-
-    def _set_soil(self, soil: Soil) -> None:
-        self.soil = soil
-        self.soil_name = soil.name
-        if self.observe_soil:
-            mu_r = solve_turn(self.vehicle, soil, self.speed_min_m_s, math.inf).mu_r
-            self._soil_obs = (
-                _clip(math.log10(1.0 + soil.cohesion_pa / 1000.0) / 3.1, 0.0, 1.0),
-                soil.friction_angle_deg / 90.0,
-                _clip(soil.shear_deformation_modulus_m / 0.05, 0.0, 2.0),
-                _clip(mu_r, 0.0, 1.0),
-            )
 
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed=None, options=None):
@@ -421,7 +258,7 @@ class TrackedSoftSoilEnv(gym.Env):
             s = options["soil"]
             self._set_soil(s if isinstance(s, Soil) else load_soil(s))
         else:
-            self._set_soil(self._draw_soil())
+            self._set_soil(self.soils.draw(rng, self.soil_perturbation))
         if options.get("goal") is not None:
             gx, gy = (float(v) for v in options["goal"])
             if not (abs(gx) <= self.arena_half_size_m and abs(gy) <= self.arena_half_size_m):
@@ -439,7 +276,7 @@ class TrackedSoftSoilEnv(gym.Env):
         roll_in = solve_turn(self.vehicle, self.soil, self.speed_min_m_s, math.inf)
         self.last_verdict = roll_in.to_dict()
         self.last_manoeuvre = (self.speed_min_m_s, 0.0)
-        self._track_obs = self._measure(roll_in, left=False)
+        self.track_measurements = TrackMeasurements.measure(roll_in, left=False)
         self.trajectory = []
         if self.render_mode == "human":
             self.render()
@@ -447,137 +284,112 @@ class TrackedSoftSoilEnv(gym.Env):
 
     def step(self, action):
         speed, kappa = self.action_to_manoeuvre(action)
-        vehicle, soil, dt = self.vehicle, self.soil, self.dt_s
-        straight = -self._kappa_straight <= kappa <= self._kappa_straight
+        res, d_before, closest = self._simulate(speed, kappa)
+        success = res.traversable and closest <= self.goal_radius_m
+        terms = self._reward(res, success, d_before)
+        reward = terms["progress"] + terms["time"] + terms["success"] + terms["failure"]
+        outcome = self._outcome(res, success)
+        terminated = outcome is not None
+        if not terminated:
+            outcome = self._truncation()
+        info = self._info(res, terms, success, outcome, speed, kappa)
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), reward, terminated, outcome is not None and not terminated, info
+
+    # ----------------------------------------------------------------- step phases
+    def _set_soil(self, soil: Soil) -> None:
+        self.soil = soil
+        self.soil_name = soil.name
+        if self.observe_soil:
+            self._soil_obs = soil_features(self.vehicle, soil, self.speed_min_m_s)
+
+    def _simulate(self, speed: float, kappa: float):
+        """Solve the commanded steady manoeuvre and, if the soil carries it, move along it.
+        Returns (the solver's TurnResult, distance to the goal before [m], closest approach
+        to the goal during the segment [m])."""
         left = kappa > 0.0
-        if straight:
+        if -self.straight_curvature_1_m <= kappa <= self.straight_curvature_1_m:
             radius = math.inf
-            res = solve_turn(vehicle, soil, speed, radius)
+            res = solve_turn(self.vehicle, self.soil, speed, radius)
         else:
             radius = 1.0 / abs(kappa)
-            res = solve_turn(vehicle, soil, speed, radius, turn="left" if left else "right")
+            res = solve_turn(self.vehicle, self.soil, speed, radius, turn="left" if left else "right")
         x, y, psi = self.pose
-        psi0 = psi
         gx, gy = self.goal
-        d_before = math.hypot(gx - x, gy - y)
-        ok = res.traversable
-        turn_angle, ox, oy = 0.0, x, y
-        closest = d_before
-        if ok:
-            if straight:
-                step_len = speed * dt
-                c, s = math.cos(psi), math.sin(psi)
-                nx, ny = x + step_len * c, y + step_len * s
-                t = _clip((gx - x) * c + (gy - y) * s, 0.0, step_len)  # closest approach
-                closest = math.hypot(gx - x - t * c, gy - y - t * s)
-            else:
-                # rigid rotation about O (MODEL.md section 4): O lies s0 ahead of the CG
-                # along the hull and R'' = sqrt(R^2 - s0^2) to the inside of the turn
-                s0 = res.turn_centre_shift_m
-                sigma = 1.0 if left else -1.0
-                r2 = math.sqrt(radius * radius - s0 * s0)
-                c, s = math.cos(psi), math.sin(psi)
-                ox = x + s0 * c - sigma * r2 * s
-                oy = y + s0 * s + sigma * r2 * c
-                turn_angle = sigma * speed / radius * dt
-                cr, sr = math.cos(turn_angle), math.sin(turn_angle)
-                rx, ry = x - ox, y - oy
-                nx, ny = ox + cr * rx - sr * ry, oy + sr * rx + cr * ry
-                psi = math.remainder(psi + turn_angle, math.tau)
-                # closest approach to the goal along the swept arc of radius R about O
-                qx, qy = gx - ox, gy - oy
-                swept = sigma * (math.atan2(qy, qx) - math.atan2(ry, rx)) % math.tau
-                if swept <= abs(turn_angle):
-                    closest = abs(math.hypot(qx, qy) - radius)
-                else:
-                    closest = math.hypot(gx - nx, gy - ny)
-            self.pose = (nx, ny, psi)
-            d_after = math.hypot(gx - nx, gy - ny)
-        else:
-            nx, ny, d_after = x, y, d_before
+        d_before = closest = math.hypot(gx - x, gy - y)
+        centre, angle = (x, y), 0.0
+        if res.traversable:
+            self.pose, centre, angle, closest = steady_segment(
+                x, y, psi, speed, radius, res.turn_centre_shift_m, 1.0 if left else -1.0,
+                self.dt_s, gx, gy)
         if self.render_mode is not None:
-            self.trajectory.append((x, y, psi0, ox, oy, turn_angle))
+            self.trajectory.append((x, y, psi, *centre, angle))
         self.steps += 1
         self.last_manoeuvre = (speed, kappa)
+        self.last_verdict = res.to_dict()
+        self.track_measurements = TrackMeasurements.measure(res, left)
+        return res, d_before, closest
 
-        self._track_obs = self._measure(res, left)
+    def _reward(self, res, success: bool, d_before: float) -> dict:
+        """The reward terms of the step (their sum is the reward)."""
+        x, y, _ = self.pose
+        d_after = math.hypot(self.goal[0] - x, self.goal[1] - y)
+        return {
+            "progress": self.progress_weight_per_m * (d_before - d_after),
+            "time": -self.time_penalty_per_s * self.dt_s,
+            "success": self.success_bonus if success else 0.0,
+            "failure": 0.0 if res.traversable else -self.failure_penalty,
+        }
+
+    def _cost(self, res) -> float:
+        """1.0 on a failing step or one whose larger track utilisation exceeds the threshold."""
+        if not res.traversable:
+            return 1.0
+        u = res.utilisation_outer if res.utilisation_outer > res.utilisation_inner \
+            else res.utilisation_inner
+        return 1.0 if u > self.cost_threshold else 0.0
+
+    def _energy(self, res) -> float:
+        """Sum over tracks of |F r omega| dt [J] (over the tracks the solver gives both for)."""
+        r_s = self.vehicle.sprocket_radius_m
         f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
-
-        # energy over the segment: sum over tracks |F r omega| dt [J]
-        r_s = vehicle.sprocket_radius_m
-        energy = 0.0
         w_o, w_i = res.sprocket_speed_outer_rad_s, res.sprocket_speed_inner_rad_s
+        energy = 0.0
         if f_o is not None and w_o is not None:
             energy += abs(f_o * r_s * w_o)
         if f_i is not None and w_i is not None:
             energy += abs(f_i * r_s * w_i)
-        energy *= dt
+        return energy * self.dt_s
 
-        success = ok and closest <= self.goal_radius_m
-        failure = None if ok else res.reason
-        terms = {
-            "progress": self.progress_weight_per_m * (d_before - d_after),
-            "time": -self.time_penalty_per_s * dt,
-            "success": self.success_bonus if success else 0.0,
-            "failure": 0.0 if ok else -self.failure_penalty,
-        }
-        reward = terms["progress"] + terms["time"] + terms["success"] + terms["failure"]
-        if ok:
-            u = res.utilisation_outer if res.utilisation_outer > res.utilisation_inner \
-                else res.utilisation_inner
-            cost = 1.0 if u > self.cost_threshold else 0.0
-        else:
-            cost = 1.0
-        terminated = success or (failure is not None and failure in self.terminal_failures)
+    def _outcome(self, res, success: bool) -> str | None:
+        """Why the episode terminates here ("success" or a terminal failure reason), or None."""
+        if success:
+            return "success"
+        if not res.traversable and res.reason in self.terminal_failures:
+            return res.reason
+        return None
+
+    def _truncation(self) -> str | None:
+        """Why the episode is truncated here ("time_limit", "left_arena"), or None."""
+        if self.steps >= self.max_steps:
+            return "time_limit"
+        x, y, _ = self.pose
         half = self.arena_half_size_m
-        truncated = (not terminated) and (self.steps >= self.max_steps
-                                          or not (-half <= nx <= half and -half <= ny <= half))
-        verdict = res.to_dict()
-        self.last_verdict = verdict
-        info = {"reward_terms": terms, "cost": cost, "is_success": success, "failure": failure,
-                "verdict": verdict, "soil": self.soil_name, "energy_j": energy}
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), reward, terminated, truncated, info
+        if not (-half <= x <= half and -half <= y <= half):
+            return "left_arena"
+        return None
 
-    @staticmethod
-    def _measure(res, left: bool) -> tuple:
-        """Per-track measurements of a segment, left then right (a left turn's outer
-        track is the right one): thrust fractions F/F_max, slips (+-1 for a track beyond
-        capacity), mu_t and margin (-1 on a failed verdict)."""
-        f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
-        frac_o = f_o / res.fmax_outer_n if f_o is not None else 0.0
-        frac_i = f_i / res.fmax_inner_n if f_i is not None else 0.0
-        i_o, i_i = res.slip_outer, res.slip_inner
-        slip_o = i_o if i_o is not None else (1.0 if frac_o > 0 else -1.0 if frac_o < 0 else 0.0)
-        slip_i = i_i if i_i is not None else (1.0 if frac_i > 0 else -1.0 if frac_i < 0 else 0.0)
-        mu_t = res.mu_t if res.mu_t is not None else 0.0
-        margin = res.margin if res.traversable else -1.0
-        if left:
-            return frac_i, frac_o, slip_i, slip_o, mu_t, margin
-        return frac_o, frac_i, slip_o, slip_i, mu_t, margin
+    def _info(self, res, terms, success, outcome, speed, kappa) -> dict:
+        return {"reward_terms": terms, "cost": self._cost(res), "is_success": success,
+                "failure": None if res.traversable else res.reason, "outcome": outcome,
+                "verdict": self.last_verdict, "soil": self.soil_name, "energy_j": self._energy(res),
+                "speed_m_s": speed, "curvature_1_m": kappa}
 
     def _observation(self) -> np.ndarray:
-        x, y, psi = self.pose
-        dx, dy = self.goal[0] - x, self.goal[1] - y
-        d = math.hypot(dx, dy)
-        c, s = math.cos(psi), math.sin(psi)
-        if d > 0.0:
-            b_cos, b_sin = (c * dx + s * dy) / d, (c * dy - s * dx) / d
-        else:
-            b_cos, b_sin = 1.0, 0.0
-        speed, kappa = self.last_manoeuvre
-        fl, fr, il, ir, mu_t, margin = self._track_obs
-        obs = [d / self.goal_distance_m[1], b_sin, b_cos, speed / self.speed_max_m_s,
-               kappa * self.radius_min_m, fl, fr, il, ir, mu_t, margin,
-               1.0 - self.steps / self.max_steps, *self._soil_obs]
-        if self.noise_std > 0.0:
-            noise = self.np_random.normal(0.0, self.noise_std, len(_NOISY))
-            for k, j in enumerate(_NOISY):
-                obs[j] += float(noise[k])
-        lo, hi = self._obs_low, self._obs_high
-        return np.array([lo[j] if v < lo[j] else hi[j] if v > hi[j] else v
-                         for j, v in enumerate(obs)], np.float32)
+        return observe(self.pose, self.goal, self.last_manoeuvre, self.track_measurements,
+                       1.0 - self.steps / self.max_steps, self._soil_obs, self.config,
+                       self.np_random, self._obs_low, self._obs_high)
 
     # ----------------------------------------------------------------- rendering
     def render(self):

@@ -1,7 +1,7 @@
 """Motion along one steady segment: straight running, or a steady turn about the turn centre O.
 
-In a steady turn (docs/model.md §4) the vehicle rotates rigidly about the turn centre O
-with yaw rate Omega = V / R. O lies s0 (the turn-centre shift) ahead of the CG along the
+In a steady turn (docs/model.md §3-4) the vehicle rotates rigidly about the turn centre O
+with yaw rate Omega = V / R. O lies s0 (the turn-centre shift, §3 eq 7) ahead of the CG along the
 hull and R'' = sqrt(R^2 - s0^2) to the inside of the turn, so the CG runs on its circle of
 radius R about O. ``sigma`` is +1 for a left (counter-clockwise) turn, -1 for a right one.
 Poses are (x [m], y [m], heading [rad]) in the world frame, heading from +x,
