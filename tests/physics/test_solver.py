@@ -404,8 +404,12 @@ def test_cli_predict_json_schema():
                          capture_output=True, text=True, check=True).stdout
     data = json.loads(out)
     assert list(data) == list(te.OUTPUT_KEYS)
-    assert len(data) == 18
+    assert len(data) == 20  # the 18 keys of docs/model.md §§2-5 and the two normal loads of §9
     assert data["traversable"] is True and data["reason"] is None
+    kar = te.load_vehicle("kar")
+    transfer = kar.cg_height_m * kar.weight_n * 2.235 ** 2 / 10 / (kar.tread_m * 9.81)  # h W a / (B g)
+    assert data["normal_load_outer_n"] == pytest.approx(kar.weight_n / 2 + transfer, rel=1e-12)
+    assert data["normal_load_inner_n"] == pytest.approx(kar.weight_n / 2 - transfer, rel=1e-12)
     assert rel(data["mu_t"], 0.46699) < 5e-3 and rel(data["thrust_outer_n"], 37459.2) < 5e-3
     failed = subprocess.run([sys.executable, "-m", "tracked_env.cli", "predict", "--vehicle", "kar",
                              "--soil", "kar-dry-sand", "--speed", "6", "--radius", "2", "--json"],

@@ -25,6 +25,8 @@ _ROWS = (
     ("sprocket_speed_inner_rad_s", "sprocket speed, inner", "rad/s"),
     ("torque_outer_nm", "sprocket torque, outer", "N m"),
     ("torque_inner_nm", "sprocket torque, inner", "N m"),
+    ("normal_load_outer_n", "normal load W_o, outer track", "N"),
+    ("normal_load_inner_n", "normal load W_i, inner track", "N"),
 )
 
 

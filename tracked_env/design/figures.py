@@ -49,6 +49,8 @@ def _shown(batch: TurnBatch, key: str, scale: float = 1.0) -> np.ma.MaskedArray:
 def _row(grid: TurnBatch, i: int) -> TurnBatch:
     """Row i (speed i) of a ``solve_grid`` result as a 1-D ``TurnBatch`` over the radii."""
     return TurnBatch(speed_m_s=grid.speed_m_s[i], radius_m=grid.radius_m[i],
+                     grade_rad=grid.grade_rad[i], side_slope_rad=grid.side_slope_rad[i],
+                     acceleration_m_s2=grid.acceleration_m_s2[i],
                      traversable=grid.traversable[i], reason=grid.reason[i],
                      values={k: v[i] for k, v in grid.values.items()}, turn=grid.turn)
 

@@ -23,8 +23,8 @@ from tracked_env.physics.solver import (DEFAULT_QUADRATURE, OUTPUT_KEYS, REASONS
 CATEGORIES = ("traversable",) + REASONS
 """Map categories: index k is the colour code of a grid point (0 = traversable)."""
 
-CATEGORY_COLOURS = ("#b8e186", "#fdb863", "#d7191c", "#8073ac", "#92c5de")
-"""Fill colour of each of ``CATEGORIES``."""
+CATEGORY_COLOURS = ("#b8e186", "#fdb863", "#d7191c", "#8073ac", "#f1b6da", "#92c5de")
+"""Fill colour of each of ``CATEGORIES`` (traversable, then ``REASONS`` in order)."""
 
 FROUDE_MAX = 1.6
 """Default top speed of a map as a Froude number V / sqrt(g B) [-]: about 8 m/s for
@@ -65,9 +65,12 @@ def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: fl
 
 
 def solve_grid(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left",
+               grade: float = 0.0, side_slope: float = 0.0, acceleration: float = 0.0,
                lateral=GeneralTheory(), quadrature: Quadrature = DEFAULT_QUADRATURE,
                progress: bool = False) -> TurnBatch:
-    """The go/no-go grid: ``solve_turns`` at every (speeds[i] [m/s], radii[j] [m]).
+    """The go/no-go grid: ``solve_turns`` at every (speeds[i] [m/s], radii[j] [m]), on one
+    ``grade`` and ``side_slope`` [rad] at one longitudinal ``acceleration`` [m/s^2] (as in
+    ``solve_turn``; 0 = level ground at constant speed).
 
     Returns a ``TurnBatch`` of shape (len(speeds), len(radii)); row i is the
     curve against R at speed i. Solved in chunks of speed rows; with
@@ -81,13 +84,13 @@ def solve_grid(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left
     if progress:
         from tqdm import tqdm
         chunks = tqdm(chunks, desc="go/no-go grid", unit="chunk", delay=1.0)
-    parts = [solve_turns(vehicle, soil, speeds[rows, None], radii[None, :], turn=turn,
-                         lateral=lateral, quadrature=quadrature) for rows in chunks]
+    parts = [solve_turns(vehicle, soil, speeds[rows, None], radii[None, :], turn=turn, grade=grade,
+                         side_slope=side_slope, acceleration=acceleration, lateral=lateral,
+                         quadrature=quadrature) for rows in chunks]
+    arrays = ("speed_m_s", "radius_m", "grade_rad", "side_slope_rad", "acceleration_m_s2",
+              "traversable", "reason")
     return TurnBatch(
-        speed_m_s=np.concatenate([p.speed_m_s for p in parts]),
-        radius_m=np.concatenate([p.radius_m for p in parts]),
-        traversable=np.concatenate([p.traversable for p in parts]),
-        reason=np.concatenate([p.reason for p in parts]),
+        **{name: np.concatenate([getattr(p, name) for p in parts]) for name in arrays},
         values={key: np.ma.concatenate([p.values[key] for p in parts]) for key in parts[0].values},
         turn=turn)
 
@@ -173,11 +176,25 @@ def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Pat
     mu_r = float(batch.mu_r.compressed()[0])
     add_caption(fig, f"{describe(vehicle, soil, mu_r)}. Steady-state turn with the general-theory "
                   "$\\mu_t$ (Al-Milli et al. 2010). Verdict rules, first match wins: lateral skid "
-                  "($a/g$ beyond the soil's lateral strength $\\tan\\varphi + 2blc/W$, or turn-centre "
-                  "shift $s_0 \\geq R$), rollover (inner track unloaded), immobilised (a driving track "
-                  "asks more than $F$ at 100 % slip), inner-track skid (a braking track asks more than "
-                  "$F_{\\max}$).")
+                  "(outward load $|Q|$ beyond the soil's lateral strength $N\\tan\\varphi + 2blc$, "
+                  "or turn-centre shift $|s_0| \\geq R$), rollover (a track unloaded, or pitch-over), "
+                  "immobilised (a driving track asks more than $F$ at 100 % slip), longitudinal skid "
+                  "(the outer track must brake harder than $F_{\\max}$), inner-track skid (the inner "
+                  "track must brake harder than $F_{\\max}$)." + _slope_words(batch))
     return save(fig, path)
+
+
+def _slope_words(batch: TurnBatch) -> str:
+    """The grid's grade, side slope and acceleration (one value each, as ``solve_grid`` takes
+    them) as a caption sentence, e.g. " On grade 5°."; "" on level ground at constant speed."""
+    parts = []
+    for name, values, unit in (("grade", batch.grade_rad, "°"), ("side slope", batch.side_slope_rad, "°"),
+                               ("longitudinal acceleration", batch.acceleration_m_s2, " m/s²")):
+        value = float(np.ravel(values)[0])
+        if value != 0.0:
+            shown = math.degrees(value) if unit == "°" else value
+            parts.append(f"{name} {shown:g}{unit}")
+    return f" On {', '.join(parts)}." if parts else ""
 
 
 def _share(selected: np.ndarray) -> str:

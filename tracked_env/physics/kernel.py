@@ -1,7 +1,8 @@
-"""Compiled steady-state turn kernel (docs/model.md §§3-5). Internal.
+"""Compiled steady-state turn kernel (docs/model.md §§3-5, slopes and acceleration §9). Internal.
 
-``solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out)``
-fills ``out`` (length ``N_OUT``) for one case; ``solve_many`` loops over a batch.
+``solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_param,
+yn, yw, xn, xw, tol, out)`` fills ``out`` (length ``N_OUT``) for one case;
+``solve_many`` loops over a batch.
 Missing values are NaN here; the public layer (tracked_env.physics.solver) turns them
 into None or masks, so no NaN leaves the package unannounced.
 
@@ -17,10 +18,11 @@ import numba as nb
 import numpy as np
 
 from tracked_env.physics.params import G
-from tracked_env.physics.terramechanics import slip_from_thrust
+from tracked_env.physics.terramechanics import (motion_resistance_at, motion_resistance_params,
+                                               slip_from_thrust)
 
-# reason codes
-TRAVERSABLE, LATERAL_SKID, ROLLOVER, IMMOBILISED, INNER_TRACK_SKID = 0, 1, 2, 3, 4
+# reason codes, in the order of solver.REASONS (docs/model.md §9)
+TRAVERSABLE, LATERAL_SKID, ROLLOVER, IMMOBILISED, LONGITUDINAL_SKID, INNER_TRACK_SKID = range(6)
 # lateral-resistance models
 GENERAL, CONSTANT, WONG = 0, 1, 2
 
@@ -36,13 +38,17 @@ P_CG_LONGITUDINAL = 7  # c_y [m]
 P_COHESION = 8  # c [Pa]
 P_TAN_PHI = 9  # tan(phi) [-]
 P_SHEAR_K = 10  # K, shear deformation modulus [m]
-P_MU_R = 11  # mu_r, motion resistance coefficient [-]
-N_PARAM = 12
+P_MIRROR = 11  # +1 for a left turn, -1 for a right turn (beta_out = P_MIRROR * beta when turning)
+P_BEKKER = 12  # 1: mu_r from Bekker's sinkage, 0: from the cone index (motion_resistance_at)
+P_BEKKER_N = 13  # n [-] (NaN when unused)
+P_BEKKER_K = 14  # k_c/b + k_phi [N/m^(n+2)] (NaN when unused)
+P_CONE_INDEX = 15  # CI [Pa] (NaN when unused)
+N_PARAM = 16
 
 # output slots
 (O_REASON, O_MU_T, O_MU_R, O_S0, O_FO, O_FI, O_FMAX_O, O_FMAX_I, O_U_O, O_U_I,
- O_MARGIN, O_I_O, O_I_I, O_W_O, O_W_I, O_T_O, O_T_I, O_EVALS, O_RESIDUAL) = range(19)
-N_OUT = 19
+ O_MARGIN, O_I_O, O_I_I, O_W_O, O_W_I, O_T_O, O_T_I, O_N_O, O_N_I, O_EVALS, O_RESIDUAL) = range(21)
+N_OUT = 21
 
 _NAN = math.nan
 
@@ -51,9 +57,10 @@ MACHINE_EPS = 2.2e-16
 """Double-precision machine epsilon (2^-52 = 2.22e-16, rounded down): the absolute floor of
 Brent's step tolerance, as in Brent's zeroin (2 eps |b| + tol/2)."""
 GUESS_STRENGTH_SHARE = 0.7
-"""First guess of mu_t: a/g plus this share of the soil's lateral strength tan(phi) + 2 b l c / W.
-The root lies between a/g and a/g + strength (over the catalogue's vehicles and soils at
-0-0.98 of the strength above a/g, median 0.34); the map is flat near its fixed point, so the
+"""First guess of mu_t: |Q|/N (a/g on level ground) plus this share of the soil's lateral
+strength tan(phi) + 2 b l c / N. On level ground the root lies between a/g and a/g + strength
+(over the catalogue's vehicles and soils at 0-0.98 of the strength above a/g, median 0.34);
+the map is flat near its fixed point, so the
 fixed-point step that follows the guess lands close to the root from anywhere in that range.
 A tuned value, not a derived one."""
 MAX_SECANT_EVALS = 8
@@ -144,15 +151,17 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
 
 
 @nb.njit(cache=True)
-def _forces(mu, p, speed, radius, loads):
-    """Eqs 5-8 for a given mu_t: (s0 [m], M_r [N m], F_o [N], F_i [N])."""
-    w, tread, length, mu_r = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH], p[P_MU_R]
+def _forces(mu, p, speed, radius, slope, loads):
+    """Eqs 5-8 with the loads of docs/model.md §9 for a given mu_t: (s0 [m], M_r [N m], F_o [N],
+    F_i [N]). ``slope`` = (Q g/W [m/s^2], N/W [-], L/2 [N], mu_r [-]), see ``solve_into``."""
+    w, tread, length = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH]
+    q_acc, n_ratio, half_long, mu_r = slope
     acc = speed * speed / radius
-    s0 = length * acc / (2.0 * mu * G)  # eq 7
-    moment = mu * w * length / 4.0 * (1.0 - (acc / (G * mu)) ** 2)  # eq 8
+    s0 = length * q_acc / (2.0 * mu * G * n_ratio)  # eq 7: l Q / (2 mu_t N), negative when Q < 0
+    moment = mu * (w * n_ratio) * length / 4.0 * (1.0 - (q_acc / (G * mu * n_ratio)) ** 2)  # eq 8
     shift = w * acc * s0 / (2.0 * G * radius)
-    f_o = loads[0] * mu_r + shift + moment / tread  # eq 5
-    f_i = loads[1] * mu_r + shift - moment / tread  # eq 6
+    f_o = loads[0] * mu_r + half_long + shift + moment / tread  # eq 5
+    f_i = loads[1] * mu_r + half_long + shift - moment / tread  # eq 6
     return s0, moment, f_o, f_i
 
 
@@ -166,50 +175,53 @@ def _track_state(thrust, fmax, v_track, p):
 
 
 @nb.njit(cache=True)
-def _map(mu, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw):
-    """The general-theory map mu_t -> mu_t' (eq 30) with saturated slips."""
+def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw):
+    """The general-theory map mu_t -> mu_t' (eq 30, with N and Q of docs/model.md §9) with
+    saturated slips."""
     w, tread, length, cx = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH], p[P_CG_LATERAL]
-    acc = speed * speed / radius
+    q_acc, n_ratio = slope[0], slope[1]
     omega = speed / radius
-    s0, _, f_o, f_i = _forces(mu, p, speed, radius, loads)
+    s0, _, f_o, f_i = _forces(mu, p, speed, radius, slope, loads)
     _, _, q_o, sense_o = _track_state(f_o, fmax_o, omega * (radius + 0.5 * tread), p)
     _, _, q_i, sense_i = _track_state(f_i, fmax_i, omega * (radius - 0.5 * tread), p)
-    r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))  # R''
+    r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))  # R'' (either sign of s0)
     bl = p[P_WIDTH] * length
     m_o = _track_moment(r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw)
     m_i = _track_moment(r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw)
-    m = 4.0 * (m_o + m_i) / (w * length)
-    ag = acc / G
-    return 0.5 * (m + math.sqrt(m * m + 4.0 * ag * ag))  # eq 30
+    m = 4.0 * (m_o + m_i) / ((w * n_ratio) * length)  # 4 (M_r,o + M_r,i) / (N l)
+    qn = q_acc / (G * n_ratio)  # Q/N
+    return 0.5 * (m + math.sqrt(m * m + 4.0 * qn * qn))  # eq 30
 
 
 @nb.njit(cache=True)
-def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, out):
-    """Root of f(mu) = mu - map(mu) by Brent's method on a bracket in (a/g, mu_hi].
+def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, out):
+    """Root of f(mu) = mu - map(mu) by Brent's method on a bracket in (|Q|/N, mu_hi]
+    (|Q|/N = a/g on level ground).
 
-    Returns mu_t, or NaN when the root would need s0 >= R (lateral skid).
+    Returns mu_t, or NaN when the root would need |s0| >= R (lateral skid).
     Stores the number of map evaluations and the final residual in ``out``.
     """
-    acc = speed * speed / radius
-    ag = acc / G
+    q_acc, n_ratio = abs(slope[0]), slope[1]
+    ag = q_acc / (G * n_ratio)  # |Q|/N
     length = p[P_LENGTH]
-    strength = p[P_TAN_PHI] + 2.0 * p[P_WIDTH] * length * p[P_COHESION] / p[P_WEIGHT]  # tan(phi) + 2 b l c / W
-    s0_bound = length * acc / (2.0 * G * radius)  # mu at which s0 = R
+    # tan(phi) + 2 b l c / N
+    strength = p[P_TAN_PHI] + 2.0 * p[P_WIDTH] * length * p[P_COHESION] / (p[P_WEIGHT] * n_ratio)
+    s0_bound = length * q_acc / (2.0 * G * n_ratio * radius)  # mu at which |s0| = R
     lo = max(ag, s0_bound) * (1.0 + 1e-12) + 1e-15
     evals = 0
     if s0_bound > ag:
-        # map(mu) >= a/g always, so f < 0 just above a/g; just above the s0 = R
-        # bound it must be checked. f >= 0 there means a root where s0 >= R,
+        # map(mu) >= |Q|/N always, so f < 0 just above |Q|/N; just above the |s0| = R
+        # bound it must be checked. f >= 0 there means a root where |s0| >= R,
         # unless f turns negative further up: then the fixed point sought (f
         # rising through 0, as in the ordinary case) lies above that point.
-        f_lo = lo - _map(lo, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        f_lo = lo - _map(lo, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
         evals += 1
         bound = lo
         step = 1e-3 * bound
         while f_lo >= 0.0 and evals <= 10:  # geometric steps up to ~ 1.5 x the bound
             lo = bound + step
             step *= 2.0
-            f_lo = lo - _map(lo, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+            f_lo = lo - _map(lo, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
             evals += 1
         if f_lo >= 0.0:
             out[O_EVALS] = evals
@@ -218,9 +230,9 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
     # inside the soil's lateral strength, then secant steps stretched by 1 %
     # until the root is bracketed; widening steps from lo if that fails.
     a = max(ag + GUESS_STRENGTH_SHARE * strength, lo * 1.01)
-    fa = a - _map(a, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+    fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
     b = max(a - fa, lo)
-    fb = b - _map(b, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+    fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
     evals += 2
     while (fa > 0.0) == (fb > 0.0) and fb != 0.0 and evals < MAX_SECANT_EVALS:
         step = -fb * (b - a) / (fb - fa) if fb != fa else -fb
@@ -230,20 +242,20 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
             return b
         a, fa = b, fb
         b = max(a + 1.01 * step + (tol * a if step > 0.0 else -tol * a), lo)
-        fb = b - _map(b, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
         evals += 1
     if (fa > 0.0) == (fb > 0.0) and fb != 0.0:
         a = lo
-        fa = a - _map(a, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
         span = 1.5 * strength + 0.05
         b = lo + span
-        fb = b - _map(b, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
         evals += 2
         while fb < 0.0 and evals < 60:
             a, fa = b, fb
             span *= 2.0
             b = a + span
-            fb = b - _map(b, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+            fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
             evals += 1
     # Brent's method (zeroin) on the bracket [a, b]
     c, fc = a, fa
@@ -285,7 +297,7 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
             e = d
         a, fa = b, fb
         b += d if abs(d) > tol1 else (tol1 if xm > 0.0 else -tol1)
-        fb = b - _map(b, p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
         evals += 1
     out[O_EVALS] = evals
     out[O_RESIDUAL] = fb
@@ -293,63 +305,76 @@ def _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, o
 
 
 @nb.njit(cache=True)
-def solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out):
-    """Solve one steady-state turn (or straight run, radius = inf) into ``out``."""
+def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_param,
+               yn, yw, xn, xw, tol, out):
+    """Solve one steady-state turn (or straight run, radius = inf) into ``out``.
+
+    ``grade`` theta [rad] (> 0 nose up), ``side_slope`` beta [rad] (> 0 left side higher),
+    ``acceleration`` a_x [m/s^2] (> 0 speeding up): docs/model.md §9; all zero is §§2-5.
+    """
     for k in range(N_OUT):
         out[k] = _NAN
     w, h, tread, length, width, r = (p[P_WEIGHT], p[P_CG_HEIGHT], p[P_TREAD], p[P_LENGTH],
                                       p[P_WIDTH], p[P_SPROCKET])
-    mu_r = p[P_MU_R]
-    out[O_MU_R] = mu_r
+    tan_phi = p[P_TAN_PHI]
     out[O_EVALS] = 0.0
     out[O_RESIDUAL] = 0.0
-    cohesive = width * length * p[P_COHESION]  # b l c [N]
-    if math.isinf(radius):
-        # straight running (docs/model.md §5): F_o = F_i = mu_r W/2, only rule 3 can fail
-        fmax = cohesive + 0.5 * w * p[P_TAN_PHI]
-        thrust = 0.5 * w * mu_r
-        slip, ok, _, _ = _track_state(thrust, fmax, speed, p)
-        out[O_MU_T] = 0.0
-        out[O_S0] = 0.0
-        out[O_FO] = out[O_FI] = thrust
-        out[O_FMAX_O] = out[O_FMAX_I] = fmax
-        out[O_U_O] = out[O_U_I] = thrust / fmax
-        out[O_T_O] = out[O_T_I] = thrust * r
-        if not ok:
-            out[O_REASON] = IMMOBILISED
-            return
-        out[O_REASON] = TRAVERSABLE
-        out[O_I_O] = out[O_I_I] = slip
-        out[O_W_O] = out[O_W_I] = speed / (r * (1.0 - slip))
-        out[O_MARGIN] = 1.0 - thrust / fmax
-        return
-    acc = speed * speed / radius
-    transfer = h * w * acc / (tread * G)
-    w_o, w_i = 0.5 * w + transfer, 0.5 * w - transfer  # load transfer (docs/model.md §2)
+    straight = math.isinf(radius)
+    # Loads (docs/model.md §9). beta_out > 0: the outer side is lower; straight running
+    # takes the left-turn convention (outer = right track) whatever the turn direction.
+    beta_out = side_slope if straight else p[P_MIRROR] * side_slope
+    cos_grade = math.cos(grade)
+    n_ratio = cos_grade * math.cos(beta_out)  # N / W
+    normal = w * n_ratio  # N [N]
+    acc = 0.0 if straight else speed * speed / radius  # centripetal a [m/s^2]
+    q_acc = acc + G * cos_grade * math.sin(beta_out)  # Q g / W [m/s^2], Q outward [N]
+    longitudinal = w * math.sin(grade) + w * acceleration / G  # L [N]
+    transfer = h * w * q_acc / (tread * G)  # h Q / B [N]
+    w_o, w_i = 0.5 * normal + transfer, 0.5 * normal - transfer  # W_o, W_i
+    mu_r = motion_resistance_at(0.5 * normal, width, length, p[P_BEKKER] != 0.0, p[P_BEKKER_N],
+                                p[P_BEKKER_K], p[P_CONE_INDEX])  # from the mean track load N/2
+    slope = (q_acc, n_ratio, 0.5 * longitudinal, mu_r)
+    out[O_MU_R] = mu_r
+    out[O_N_O], out[O_N_I] = w_o, w_i
     loads = np.empty(2)
-    loads[0], loads[1] = w_o, max(w_i, 0.0)
-    fmax_o = cohesive + loads[0] * p[P_TAN_PHI]  # eq 2
-    fmax_i = cohesive + loads[1] * p[P_TAN_PHI]
+    loads[0], loads[1] = max(w_o, 0.0), max(w_i, 0.0)
+    cohesive = width * length * p[P_COHESION]  # b l c [N]
+    fmax_o = cohesive + loads[0] * tan_phi  # eq 2
+    fmax_i = cohesive + loads[1] * tan_phi
     out[O_FMAX_O], out[O_FMAX_I] = fmax_o, fmax_i
-    if acc / G > p[P_TAN_PHI] + 2.0 * cohesive / w:  # rule 1: lateral shear strength exceeded
+    # rule 1: |Q| > N tan(phi) + 2 b l c, the soil's whole lateral shear strength
+    if abs(q_acc) / G > n_ratio * tan_phi + 2.0 * cohesive / w:
         out[O_REASON] = LATERAL_SKID
         return
-    if model == GENERAL:
-        mu = _fixed_point(p, speed, radius, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, out)
-    elif model == CONSTANT:
-        mu = model_param
-    else:  # WONG: mu_t = mu_max / (0.925 + 0.15 R/B)
-        mu = model_param / (0.925 + 0.15 * radius / tread)
-    if math.isnan(mu) or mu <= acc / G or length * acc / (2.0 * mu * G) >= radius:
-        out[O_REASON] = LATERAL_SKID  # rule 1: s0 >= R (or no lateral capacity left)
-        return
-    if w_i <= 0.0:  # rule 2
-        out[O_REASON] = ROLLOVER
-        return
-    loads[1] = w_i
-    s0, _, f_o, f_i = _forces(mu, p, speed, radius, loads)
-    omega = speed / radius
-    v_o, v_i = omega * (radius + 0.5 * tread), omega * (radius - 0.5 * tread)  # eqs 11-12
+    # rule 2: sideways (a track unloaded) or pitch-over (h |L| >= N l / 2)
+    rollover = min(w_o, w_i) <= 0.0 or h * abs(longitudinal) >= 0.5 * normal * length
+    if straight:
+        if rollover:
+            out[O_REASON] = ROLLOVER
+            return
+        mu, s0 = 0.0, 0.0  # mu_t reported as 0
+        f_o = w_o * mu_r + slope[2]  # F_j = W_j mu_r + L/2
+        f_i = w_i * mu_r + slope[2]
+        v_o = v_i = speed
+    else:
+        if model == GENERAL:
+            mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, out)
+        elif model == CONSTANT:
+            mu = model_param
+        else:  # WONG: mu_t = mu_max / (0.925 + 0.15 R/B)
+            mu = model_param / (0.925 + 0.15 * radius / tread)
+        q_abs = abs(q_acc)
+        if (math.isnan(mu) or mu <= q_abs / (G * n_ratio)
+                or length * q_abs / (2.0 * mu * G * n_ratio) >= radius):
+            out[O_REASON] = LATERAL_SKID  # rule 1: |s0| >= R (or no lateral capacity left)
+            return
+        if rollover:
+            out[O_REASON] = ROLLOVER
+            return
+        loads[0], loads[1] = w_o, w_i
+        s0, _, f_o, f_i = _forces(mu, p, speed, radius, slope, loads)
+        omega = speed / radius
+        v_o, v_i = omega * (radius + 0.5 * tread), omega * (radius - 0.5 * tread)  # eqs 11-12
     slip_o, ok_o, _, sense_o = _track_state(f_o, fmax_o, v_o, p)
     slip_i, ok_i, _, sense_i = _track_state(f_i, fmax_i, v_i, p)
     out[O_MU_T], out[O_S0] = mu, s0
@@ -364,28 +389,35 @@ def solve_into(p, speed, radius, model, model_param, yn, yw, xn, xw, tol, out):
     drive_o, drive_i = f_o * sense_o > 0.0, f_i * sense_i > 0.0
     if (drive_o and not ok_o) or (drive_i and not ok_i):
         out[O_REASON] = IMMOBILISED  # rule 3
-    elif not (ok_o and ok_i):
-        out[O_REASON] = INNER_TRACK_SKID  # rule 4
+    elif not ok_o or (straight and not ok_i):
+        out[O_REASON] = LONGITUDINAL_SKID  # rule 4: the outer track (straight: either) skids braking
+    elif not ok_i:
+        out[O_REASON] = INNER_TRACK_SKID  # rule 5
     else:
         out[O_REASON] = TRAVERSABLE
         out[O_MARGIN] = 1.0 - max(u_o, u_i)
 
 
 @nb.njit(cache=True, parallel=True)
-def solve_many(p, speeds, radii, model, model_param, yn, yw, xn, xw, tol, out):
-    """``solve_into`` for each (speeds[k], radii[k]) into out[k], in parallel threads."""
+def solve_many(p, speeds, radii, grades, side_slopes, accelerations, model, model_param,
+               yn, yw, xn, xw, tol, out):
+    """``solve_into`` for each case k (speeds[k], radii[k], grades[k], side_slopes[k],
+    accelerations[k]) into out[k], in parallel threads."""
     for k in nb.prange(speeds.size):
-        solve_into(p, speeds[k], radii[k], model, model_param, yn, yw, xn, xw, tol, out[k])
+        solve_into(p, speeds[k], radii[k], grades[k], side_slopes[k], accelerations[k], model,
+                   model_param, yn, yw, xn, xw, tol, out[k])
 
 
-def pack(vehicle, soil, mu_r: float, turn: str) -> np.ndarray:
+def pack(vehicle, soil, turn: str) -> np.ndarray:
     """The kernel's parameter vector; a right turn mirrors the lateral CG offset."""
-    cx = vehicle.cg_offset_lateral_m if turn == "left" else -vehicle.cg_offset_lateral_m
+    mirror = 1.0 if turn == "left" else -1.0
     p = np.empty(N_PARAM)
     p[P_WEIGHT], p[P_CG_HEIGHT], p[P_TREAD] = vehicle.weight_n, vehicle.cg_height_m, vehicle.tread_m
     p[P_LENGTH], p[P_WIDTH] = vehicle.track_length_m, vehicle.track_width_m
-    p[P_SPROCKET], p[P_CG_LATERAL] = vehicle.sprocket_radius_m, cx
+    p[P_SPROCKET], p[P_CG_LATERAL] = vehicle.sprocket_radius_m, mirror * vehicle.cg_offset_lateral_m
     p[P_CG_LONGITUDINAL] = vehicle.cg_offset_longitudinal_m
     p[P_COHESION], p[P_TAN_PHI] = soil.cohesion_pa, soil.tan_phi
-    p[P_SHEAR_K], p[P_MU_R] = soil.shear_deformation_modulus_m, mu_r
+    p[P_SHEAR_K], p[P_MIRROR] = soil.shear_deformation_modulus_m, mirror
+    bekker, n, k_eq, cone_index = motion_resistance_params(vehicle, soil)
+    p[P_BEKKER], p[P_BEKKER_N], p[P_BEKKER_K], p[P_CONE_INDEX] = float(bekker), n, k_eq, cone_index
     return p

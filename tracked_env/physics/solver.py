@@ -1,8 +1,9 @@
-"""Public steady-state turn solver (docs/model.md §§3-5), SI units.
+"""Public steady-state turn solver (docs/model.md §§3-5, slopes and acceleration §9), SI units.
 
 ``solve_turn`` answers one manoeuvre (speed V [m/s], turning radius R [m] of the
-CG, ``math.inf`` for straight running, ``turn`` "left" or "right") with a
-``TurnResult``: track thrusts, slips, sprocket speeds and torques, the lateral
+CG, ``math.inf`` for straight running, ``turn`` "left" or "right"; optionally on a
+grade and a side slope [rad] while speeding up or slowing down [m/s^2]) with a
+``TurnResult``: track loads and thrusts, slips, sprocket speeds and torques, the lateral
 resistance coefficient mu_t and the go/no-go verdict with its reason.
 ``solve_turns`` does the same over broadcast arrays and returns a ``TurnBatch``.
 
@@ -22,10 +23,10 @@ import numpy as np
 
 from tracked_env.physics import kernel as K
 from tracked_env.physics.params import Soil, Vehicle, check_range
-from tracked_env.physics.terramechanics import motion_resistance_coefficient
 
-REASONS = ("lateral_skid", "rollover", "immobilised", "inner_track_skid")
-"""Failure reasons, in the order they are checked (docs/model.md §5)."""
+REASONS = ("lateral_skid", "rollover", "immobilised", "longitudinal_skid", "inner_track_skid")
+"""Failure reasons, in the order they are checked (docs/model.md §9; §5 on level ground at
+constant speed, where longitudinal_skid cannot occur)."""
 _REASON_OF_CODE = (None,) + REASONS
 TURNS = ("left", "right")
 MAX_SPEED_M_S = 1000.0
@@ -114,11 +115,12 @@ LateralModel = GeneralTheory | ConstantMuT | WongEmpirical
 
 @dataclass(frozen=True)
 class TurnResult:
-    """One steady-state manoeuvre (docs/model.md §§3-5). SI units; None = no value.
+    """One steady-state manoeuvre (docs/model.md §§3-5, §9). SI units; None = no value.
 
     Attributes:
         traversable: True when no failure rule holds.
-        reason: None, or "lateral_skid", "rollover", "immobilised", "inner_track_skid".
+        reason: None, or one of ``REASONS``: "lateral_skid", "rollover", "immobilised",
+            "longitudinal_skid", "inner_track_skid".
         mu_t: lateral resistance coefficient [-] (0 for straight running).
         mu_r: motion resistance coefficient [-].
         turn_centre_shift_m: longitudinal shift s0 of the turn centre ahead of the CG [m].
@@ -129,14 +131,19 @@ class TurnResult:
         slip_outer, slip_inner: track slips i [-] (positive when driving).
         sprocket_speed_outer_rad_s, sprocket_speed_inner_rad_s: omega [rad/s].
         torque_outer_nm, torque_inner_nm: sprocket torques F r [N m].
+        normal_load_outer_n, normal_load_inner_n: track normal loads W_o, W_i [N]
+            (N/2 +- h Q/B, docs/model.md §9; <= 0 for an unloaded track, rollover).
         speed_m_s, radius_m, turn: the manoeuvre asked for.
+        grade_rad, side_slope_rad, acceleration_m_s2: the slope and longitudinal
+            acceleration asked for [rad], [rad], [m/s^2].
         evaluations: map evaluations of the mu_t fixed point (diagnostic).
         residual: |mu_t - map(mu_t)| at the solution [-] (diagnostic).
 
-    For "lateral_skid" and "rollover" only mu_r and the F_max values are given;
-    for "immobilised" and "inner_track_skid" the slip and sprocket speed of a
-    track beyond its capacity, and the margin, are None. For a left turn the
-    outer track is the right one.
+    For "lateral_skid" and "rollover" only mu_r, the normal loads and the F_max
+    values are given; for "immobilised", "longitudinal_skid" and "inner_track_skid"
+    the slip and sprocket speed of a track beyond its capacity, and the margin, are
+    None. For a left turn, and for straight running whatever ``turn``, the outer
+    track is the right one.
     """
 
     traversable: bool
@@ -157,9 +164,14 @@ class TurnResult:
     sprocket_speed_inner_rad_s: float | None
     torque_outer_nm: float | None
     torque_inner_nm: float | None
+    normal_load_outer_n: float
+    normal_load_inner_n: float
     speed_m_s: float
     radius_m: float
     turn: str
+    grade_rad: float
+    side_slope_rad: float
+    acceleration_m_s2: float
     evaluations: int
     residual: float
 
@@ -168,18 +180,18 @@ class TurnResult:
         return {key: getattr(self, key) for key in OUTPUT_KEYS}
 
 
-OUTPUT_KEYS = tuple(f.name for f in fields(TurnResult))[:18]
+OUTPUT_KEYS = tuple(f.name for f in fields(TurnResult))[:20]
 """Keys of ``TurnResult.to_dict()`` and of ``tracked-env predict --json``."""
 
-# output slot of each float field (the first 18 fields minus traversable/reason)
+# output slot of each float field (the first 20 fields minus traversable/reason)
 _SLOTS = (K.O_MU_T, K.O_MU_R, K.O_S0, K.O_FO, K.O_FI, K.O_FMAX_O, K.O_FMAX_I, K.O_U_O, K.O_U_I,
-          K.O_MARGIN, K.O_I_O, K.O_I_I, K.O_W_O, K.O_W_I, K.O_T_O, K.O_T_I)
+          K.O_MARGIN, K.O_I_O, K.O_I_I, K.O_W_O, K.O_W_I, K.O_T_O, K.O_T_I, K.O_N_O, K.O_N_I)
 _FLOAT_KEYS = OUTPUT_KEYS[2:]
 
 
 @lru_cache(maxsize=4096)
 def _params(vehicle: Vehicle, soil: Soil, turn: str) -> np.ndarray:
-    return K.pack(vehicle, soil, motion_resistance_coefficient(vehicle, soil), turn)
+    return K.pack(vehicle, soil, turn)
 
 
 def _model(vehicle: Vehicle, soil: Soil, lateral: LateralModel) -> tuple[int, float]:
@@ -207,37 +219,63 @@ def _check_common(vehicle, soil, turn, quadrature) -> None:
         raise ValueError(f"quadrature must be a Quadrature, got {quadrature!r}")
 
 
+def _angle(name: str, value) -> float:
+    """``value`` [rad] as a float if finite and inside (-pi/2, pi/2), else ``ValueError``."""
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not abs(float(value)) < math.pi / 2):
+        raise ValueError(f"{name} [rad] must be finite and in (-pi/2, pi/2), got {value!r}")
+    return float(value)
+
+
+def _acceleration(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"acceleration [m/s^2] must be finite, got {value!r}")
+    return float(value)
+
+
 def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, turn: str = "left",
+               grade: float = 0.0, side_slope: float = 0.0, acceleration: float = 0.0,
                lateral: LateralModel = GeneralTheory(),
                quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnResult:
     """Steady-state turn of ``vehicle`` on ``soil`` at CG speed ``speed`` [m/s], in (0, 1000],
     and CG turning radius ``radius`` [m], in (0, inf] (inf = straight running).
+
+    On a slope and while speeding up or slowing down (docs/model.md §9): ``grade`` theta [rad],
+    > 0 when the nose points uphill, and ``side_slope`` beta [rad], > 0 when the vehicle's
+    left side is higher, both in (-pi/2, pi/2) and taken at the vehicle's heading (pitch
+    first, then roll); ``acceleration`` a_x [m/s^2] of the CG along the heading, finite,
+    > 0 speeding up. All three 0 (the default) is level ground at constant speed.
 
     Returns a ``TurnResult``; raises ``ValueError`` naming the bad argument.
     """
     _check_common(vehicle, soil, turn, quadrature)
     speed = check_range("speed", speed, "m/s", 0.0, MAX_SPEED_M_S, high_open=False)
     radius = check_range("radius", radius, "m", 0.0, math.inf, high_open=False)
+    grade, side_slope = _angle("grade", grade), _angle("side_slope", side_slope)
+    acceleration = _acceleration(acceleration)
     model, param = _model(vehicle, soil, lateral)
     out = np.empty(K.N_OUT)
     yn, yw, xn, xw = quadrature.nodes()
-    K.solve_into(_params(vehicle, soil, turn), speed, radius, model, param,
-                 yn, yw, xn, xw, quadrature.tol, out)
+    K.solve_into(_params(vehicle, soil, turn), speed, radius, grade, side_slope, acceleration,
+                 model, param, yn, yw, xn, xw, quadrature.tol, out)
     values = out.tolist()
     code = int(values[K.O_REASON])
     floats = {key: (None if math.isnan(values[slot]) else values[slot])
               for key, slot in zip(_FLOAT_KEYS, _SLOTS)}
     return TurnResult(traversable=code == K.TRAVERSABLE, reason=_REASON_OF_CODE[code], **floats,
-                      speed_m_s=speed, radius_m=radius, turn=turn,
+                      speed_m_s=speed, radius_m=radius, turn=turn, grade_rad=grade,
+                      side_slope_rad=side_slope, acceleration_m_s2=acceleration,
                       evaluations=int(values[K.O_EVALS]), residual=abs(values[K.O_RESIDUAL]))
 
 
 @dataclass(frozen=True)
 class TurnBatch:
-    """``solve_turns`` results over the broadcast shape of speeds and radii.
+    """``solve_turns`` results over the broadcast shape of its inputs.
 
     Attributes:
-        speed_m_s, radius_m: the broadcast inputs [m/s], [m].
+        speed_m_s, radius_m: the broadcast speeds [m/s] and radii [m].
+        grade_rad, side_slope_rad, acceleration_m_s2: the broadcast grades [rad], side
+            slopes [rad] and longitudinal accelerations [m/s^2].
         traversable: bool array.
         reason: object array of None or a reason string.
         values: float field name (as in ``TurnResult``) -> ``numpy.ma.MaskedArray``,
@@ -248,6 +286,9 @@ class TurnBatch:
 
     speed_m_s: np.ndarray
     radius_m: np.ndarray
+    grade_rad: np.ndarray
+    side_slope_rad: np.ndarray
+    acceleration_m_s2: np.ndarray
     traversable: np.ndarray
     reason: np.ndarray
     values: dict
@@ -265,26 +306,37 @@ class TurnBatch:
 
 
 def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left",
+                grade=0.0, side_slope=0.0, acceleration=0.0,
                 lateral: LateralModel = GeneralTheory(),
                 quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnBatch:
-    """``solve_turn`` over broadcast arrays of speeds [m/s] and radii [m] (inf = straight)."""
+    """``solve_turn`` over broadcast arrays of speeds [m/s], radii [m] (inf = straight) and,
+    optionally, grades [rad], side slopes [rad] and longitudinal accelerations [m/s^2]
+    (keywords ``grade``, ``side_slope``, ``acceleration``, as in ``solve_turn``)."""
     _check_common(vehicle, soil, turn, quadrature)
-    speeds, radii = np.broadcast_arrays(np.asarray(speeds, dtype=float), np.asarray(radii, dtype=float))
+    speeds, radii, grades, sides, accels = np.broadcast_arrays(*(
+        np.asarray(x, dtype=float) for x in (speeds, radii, grade, side_slope, acceleration)))
     bad = ~((speeds > 0) & (speeds <= MAX_SPEED_M_S))
     if bad.any():
         raise ValueError(f"speeds [m/s] must be in (0, {MAX_SPEED_M_S:g}], got {speeds[bad].flat[0]!r}")
     bad = ~(radii > 0)
     if bad.any():
         raise ValueError(f"radii [m] must be in (0, inf], got {radii[bad].flat[0]!r}")
+    for name, angles in (("grade", grades), ("side_slope", sides)):
+        bad = ~(np.abs(angles) < math.pi / 2)
+        if bad.any():
+            raise ValueError(f"{name} [rad] must be finite and in (-pi/2, pi/2), got {angles[bad].flat[0]!r}")
+    bad = ~np.isfinite(accels)
+    if bad.any():
+        raise ValueError(f"acceleration [m/s^2] must be finite, got {accels[bad].flat[0]!r}")
     model, param = _model(vehicle, soil, lateral)
-    flat_v, flat_r = speeds.ravel(), radii.ravel()
-    out = np.empty((flat_v.size, K.N_OUT))
+    flat = [np.ascontiguousarray(x.ravel()) for x in (speeds, radii, grades, sides, accels)]
+    out = np.empty((flat[0].size, K.N_OUT))
     yn, yw, xn, xw = quadrature.nodes()
-    K.solve_many(_params(vehicle, soil, turn), np.ascontiguousarray(flat_v), np.ascontiguousarray(flat_r),
-                 model, param, yn, yw, xn, xw, quadrature.tol, out)
+    K.solve_many(_params(vehicle, soil, turn), *flat, model, param, yn, yw, xn, xw, quadrature.tol, out)
     codes = out[:, K.O_REASON].astype(int).reshape(speeds.shape)
     reasons = np.array(_REASON_OF_CODE, dtype=object)[codes]
     values = {key: np.ma.masked_invalid(out[:, slot].reshape(speeds.shape))
               for key, slot in zip(_FLOAT_KEYS, _SLOTS)}
-    return TurnBatch(speed_m_s=speeds, radius_m=radii, traversable=codes == K.TRAVERSABLE,
+    return TurnBatch(speed_m_s=speeds, radius_m=radii, grade_rad=grades, side_slope_rad=sides,
+                     acceleration_m_s2=accels, traversable=codes == K.TRAVERSABLE,
                      reason=reasons, values=values, turn=turn)

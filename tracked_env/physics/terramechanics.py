@@ -12,7 +12,7 @@ import math
 
 import numba as nb
 
-from tracked_env.physics.params import Soil, Vehicle
+from tracked_env.physics.params import Soil, Vehicle, check_range
 
 SKID_SLIP = -100.0
 """Slip [-] used for a braking track whose demand exceeds F_max while the
@@ -80,27 +80,52 @@ def slip_from_thrust(thrust: float, fmax: float, length: float, k: float, sense:
     return -janosi_inverse(phi) * k / length, True
 
 
-def motion_resistance_coefficient(vehicle: Vehicle, soil: Soil) -> float:
-    """Motion resistance coefficient mu_r [-] of one track carrying W/2.
+@nb.njit(cache=True)
+def motion_resistance_at(track_load: float, width: float, length: float, bekker: bool,
+                         n: float, k_eq: float, cone_index: float) -> float:
+    """Motion resistance coefficient mu_r [-] of one track carrying ``track_load`` [N].
 
-    Bekker (eqs 1, 9; docs/model.md §2): p = (W/2)/(b l), sinkage
-    z0 = (p / (k_c/b + k_phi))^(1/n), compaction resistance
-    R_c = b (k_c/b + k_phi) z0^(n+1) / (n+1), mu_r = R_c / (W/2).
-    Cone index (eq 10): C_n = CI b l / (W/2), mu_r = 0.45 / C_n + 0.045.
+    Bekker (eqs 1, 9): p = load/(b l), sinkage z0 = (p / k_eq)^(1/n) with
+    k_eq = k_c/b + k_phi [N/m^(n+2)], compaction resistance R_c = b k_eq z0^(n+1) / (n+1),
+    mu_r = R_c / load. Cone index CI [Pa] (eq 10): C_n = CI b l / load,
+    mu_r = 0.45 / C_n + 0.045. ``width`` b and ``length`` l [m].
+    """
+    if bekker:
+        z0 = (track_load / (width * length) / k_eq) ** (1.0 / n)  # sinkage [m]
+        compaction = width * k_eq * z0 ** (n + 1.0) / (n + 1.0)  # R_c [N], eq 1
+        return compaction / track_load  # eq 9
+    numeric = cone_index * width * length / track_load  # C_n [-]
+    return 0.45 / numeric + 0.045  # eq 10
+
+
+def motion_resistance_params(vehicle: Vehicle, soil: Soil) -> tuple[bool, float, float, float]:
+    """(bekker, n [-], k_eq = k_c/b + k_phi [N/m^(n+2)], CI [Pa]) for ``motion_resistance_at``.
+
+    Bekker is used when the soil has it, unless ``soil.motion_resistance`` says
+    ``"cone_index"``; the values the chosen relation does not use are NaN.
+    """
+    if soil.has_bekker and soil.motion_resistance != "cone_index":
+        return True, soil.bekker_n, soil.bekker_kc / vehicle.track_width_m + soil.bekker_kphi, math.nan
+    return False, math.nan, math.nan, soil.cone_index_pa
+
+
+def motion_resistance_coefficient(vehicle: Vehicle, soil: Soil, track_load_n: float | None = None) -> float:
+    """Motion resistance coefficient mu_r [-] of one track carrying ``track_load_n`` [N], in
+    (0, inf); by default W/2 (level ground, docs/model.md §2; on a slope the mean track load
+    N/2, §9).
+
+    Bekker (eqs 1, 9): p = load/(b l), sinkage z0 = (p / (k_c/b + k_phi))^(1/n),
+    compaction resistance R_c = b (k_c/b + k_phi) z0^(n+1) / (n+1), mu_r = R_c / load.
+    Cone index (eq 10): C_n = CI b l / load, mu_r = 0.45 / C_n + 0.045.
     Bekker is used when the soil has it, unless ``soil.motion_resistance`` says
     ``"cone_index"``.
     """
-    half_w = vehicle.weight_n / 2.0
-    b, l = vehicle.track_width_m, vehicle.track_length_m
-    use_bekker = soil.has_bekker and soil.motion_resistance != "cone_index"
-    if use_bekker:
-        n = soil.bekker_n
-        k_eq = soil.bekker_kc / b + soil.bekker_kphi  # [N/m^(n+2)]
-        z0 = (half_w / (b * l) / k_eq) ** (1.0 / n)  # sinkage [m]
-        compaction = b * k_eq * z0 ** (n + 1.0) / (n + 1.0)  # R_c [N], eq 1
-        return compaction / half_w  # eq 9
-    numeric = soil.cone_index_pa * b * l / half_w  # C_n [-]
-    return 0.45 / numeric + 0.045  # eq 10
+    if track_load_n is None:
+        load = vehicle.weight_n / 2.0
+    else:
+        load = check_range("track_load_n", track_load_n, "N", 0.0, math.inf)
+    return motion_resistance_at(load, vehicle.track_width_m, vehicle.track_length_m,
+                                *motion_resistance_params(vehicle, soil))
 
 
 def shear_strength(vehicle: Vehicle, soil: Soil, normal_load_n: float) -> float:
