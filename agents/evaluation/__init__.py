@@ -73,14 +73,7 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     agree = metrics.agreement(runs, vstar)
     report.write_csvs(out, runs, summary, agree, vstar, trained_on)
 
-    main = title if policy is not None else "oracle"
-    pictures = plots.gonogo_overlays(out, runs, probe, main=main)
-    if policy is not None:
-        pictures.append(plots.trajectories(out / "trajectories.png", runs, title, "oracle",
-                                           probe.unwrapped.goal_radius_m))
-    pictures.append(plots.margins(out / "margins.png", runs))
-    if training_log is not None and Path(training_log).is_file():
-        pictures.append(plots.training_curve(out / "training_curve.png", training_log))
+    pictures = plots.draw_all(out, runs, probe, title if policy is not None else None, training_log)
     probe.close()
     seconds = time.perf_counter() - start
     code = f"tracked-env {versions()['tracked-env']}, git {git_commit()}; wall time {seconds:.0f} s"

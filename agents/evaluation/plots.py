@@ -25,6 +25,21 @@ def _colour(name: str) -> str:
     return _COLOURS.get(name, "tab:purple")
 
 
+def draw_all(out: Path, runs, env, main: str | None, training_log=None) -> list[str]:
+    """Every picture of the report into ``out``; their file names. ``main``: the evaluated
+    policy (None: baselines only; the maps then show the oracle's manoeuvres, and there
+    are no trajectories); ``training_log``: EvalCallback's ``evaluations.npz`` (drawn when
+    the file exists)."""
+    pictures = gonogo_overlays(out, runs, env, main=main or "oracle")
+    if main is not None:
+        pictures.append(trajectories(out / "trajectories.png", runs, main, "oracle",
+                                     env.unwrapped.goal_radius_m))
+    pictures.append(margins(out / "margins.png", runs))
+    if training_log is not None and Path(training_log).is_file():
+        pictures.append(training_curve(out / "training_curve.png", training_log))
+    return pictures
+
+
 def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_maps.png") -> list[str]:
     """One panel per evaluation soil: its go/no-go map over turning radius x speed
     (as docs/model.md §8's maps: :func:`tracked_env.design.solve_grid`, coloured by verdict with
