@@ -93,7 +93,7 @@ def fastest_traversable_speed(vehicle, soil, curvatures, speed_min: float, speed
     A grid of SPEED_GRID speeds finds the fastest traversable grid speed; 6 bisections
     between it and the next (no-go) grid speed refine it (to grid step / 64).
     """
-    from tracked_env.physics.solver import solve_turns
+    from tracked_env import solve_turns
 
     kappa = np.asarray(curvatures, dtype=float)
     radius = np.where(np.abs(kappa) <= straight, np.inf, 1.0 / np.maximum(np.abs(kappa), 1e-300))

@@ -6,7 +6,7 @@ import gymnasium
 import numpy as np
 import pytest
 
-import tracked_env  # noqa: F401  (registers the env)
+import tracked_env  # registers the env; REASONS
 from tracked_env.agents.evaluation import (EVAL_SEED_BASE, HELD_OUT_SOILS, EvalEpisode, evaluation_episodes,
                                            run_policies, training_soil_names)
 from tracked_env.agents.evaluation.metrics import (agreement, fastest_speeds, fastest_traversable_speed,
@@ -129,8 +129,7 @@ def test_baselines_on_a_small_fixed_set():
     # every no-go action ends the episode with the default terminal_failures
     for a in agree.values():
         assert a["nogo_ended_in_failure"] == a["nogo_actions"]
-        assert a["nogo_actions"] == sum(a[f"nogo_{r}"] for r in
-                                        ("immobilised", "rollover", "lateral_skid", "inner_track_skid"))
+        assert a["nogo_actions"] == sum(a[f"nogo_{r}"] for r in tracked_env.REASONS)
     assert agree["naive"]["nogo_share"] > 0.3
     assert agree["naive"]["speed_ratio_p50"] >= 1.0  # always full speed
     assert 0.0 < agree["oracle"]["speed_ratio_p50"] <= 1.0
