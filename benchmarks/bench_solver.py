@@ -1,5 +1,5 @@
 """Solver benchmark: one default-accuracy solve against a Pendulum-v1 step, batch throughput,
-and the default accuracy against the fine grid.
+the cost of slopes (docs/model.md §9), and the default accuracy against the fine grid.
 
 Run: python benchmarks/bench_solver.py [--repeats N]
 
@@ -7,6 +7,9 @@ Prints (all measured in this run, on this machine):
 - the median wall time of one ``solve_turn`` over a spread of cases [us], and its ratio to
   the median time of one ``gymnasium.make("Pendulum-v1")`` step (pre-drawn random actions);
 - batched throughput of ``solve_turns`` [solves/s] and the time of a 10,000-case batch [s];
+- the same two on slopes (grade and side slope within +-3 deg, acceleration within
+  +-0.5 m/s^2, drawn per case), timed interleaved with level ground, and their ratios to it
+  (with the mean fixed-point evaluations of each, as the problems themselves differ);
 - the worst relative error of the default accuracy against ``FINE_QUADRATURE`` over the
   traversable cases (mu_t, s0, sprocket speeds relative; thrusts relative to the larger
   thrust of the pair; slips relative, with a floor of 1e-3).
@@ -33,6 +36,17 @@ def spread(rng: np.random.Generator, n: int):
     return speeds, radii
 
 
+SLOPE_MAX_RAD = np.radians(3.0)
+ACCELERATION_MAX_M_S2 = 0.5
+
+
+def slopes(rng: np.random.Generator, n: int) -> dict:
+    """Keyword arrays (grade, side_slope [rad], acceleration [m/s^2]) of n sloped cases."""
+    return {"grade": rng.uniform(-SLOPE_MAX_RAD, SLOPE_MAX_RAD, n),
+            "side_slope": rng.uniform(-SLOPE_MAX_RAD, SLOPE_MAX_RAD, n),
+            "acceleration": rng.uniform(-ACCELERATION_MAX_M_S2, ACCELERATION_MAX_M_S2, n)}
+
+
 def time_per_call(fn, calls: int, repeats: int) -> float:
     """Median over ``repeats`` of the mean time of ``calls`` calls [s]."""
     samples = []
@@ -52,25 +66,39 @@ def pendulum_step(repeats: int) -> float:
     return time_per_call(lambda: env.step(next(it)), 2000, repeats)
 
 
-def single_solve(repeats: int) -> float:
+def single_solve(repeats: int) -> tuple[float, float, float, float]:
+    """Median time of one solve_turn [s] on level ground and on slopes (interleaved, case by
+    case), and the mean fixed-point evaluations of each."""
     rng = np.random.default_rng(0)
     pairs = [(te.load_vehicle(v), te.load_soil(s)) for v, s in CASES]
     speeds, radii = spread(rng, 400)
+    tilt = slopes(rng, 400)
     args = [(*pairs[k % len(pairs)], float(speeds[k]), float(radii[k])) for k in range(400)]
-    for a in args:  # warm-up (compilation is cached on disk, parameter vectors in memory)
-        te.solve_turn(*a)
-    per_case = []
-    for a in args:
-        per_case.append(time_per_call(lambda: te.solve_turn(*a), 20, repeats))
-    return statistics.median(per_case)
+    kwargs = [{key: float(v[k]) for key, v in tilt.items()} for k in range(400)]
+    evals = {"level": [], "slope": []}
+    for a, kw in zip(args, kwargs):  # warm-up (compilation is cached on disk, parameter vectors in memory)
+        evals["level"].append(te.solve_turn(*a).evaluations)
+        evals["slope"].append(te.solve_turn(*a, **kw).evaluations)
+    level, sloped = [], []
+    for a, kw in zip(args, kwargs):
+        level.append(time_per_call(lambda: te.solve_turn(*a), 20, repeats))
+        sloped.append(time_per_call(lambda: te.solve_turn(*a, **kw), 20, repeats))
+    return (statistics.median(level), statistics.median(sloped),
+            statistics.mean(evals["level"]), statistics.mean(evals["slope"]))
 
 
 def batch_throughput(repeats: int) -> tuple[float, float]:
+    """Time of a 10,000-case solve_turns [s] on level ground and on slopes (interleaved)."""
     vehicle, soil = te.load_vehicle("kar"), te.load_soil("kar-dry-sand")
-    speeds, radii = spread(np.random.default_rng(1), 10_000)
+    rng = np.random.default_rng(1)
+    speeds, radii = spread(rng, 10_000)
+    tilt = slopes(rng, 10_000)
     te.solve_turns(vehicle, soil, speeds[:10], radii[:10])
-    t = time_per_call(lambda: te.solve_turns(vehicle, soil, speeds, radii), 1, repeats)
-    return t, speeds.size / t
+    level, sloped = [], []
+    for _ in range(repeats):
+        level.append(time_per_call(lambda: te.solve_turns(vehicle, soil, speeds, radii), 1, 1))
+        sloped.append(time_per_call(lambda: te.solve_turns(vehicle, soil, speeds, radii, **tilt), 1, 1))
+    return statistics.median(level), statistics.median(sloped)
 
 
 def worst_error() -> tuple[float, str]:
@@ -108,13 +136,18 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="timing repeats (median taken)")
     args = parser.parse_args()
     pend = pendulum_step(args.repeats)
-    solve = single_solve(args.repeats)
-    batch_t, rate = batch_throughput(args.repeats)
+    solve, solve_slope, evals, evals_slope = single_solve(args.repeats)
+    batch_t, batch_slope = batch_throughput(args.repeats)
     worst, where = worst_error()
     print(f"Pendulum-v1 step (gymnasium.make, random actions): {pend * 1e6:8.1f} us")
     print(f"solve_turn, default accuracy (median over 400 cases): {solve * 1e6:8.1f} us"
           f"  = {solve / pend:.2f} x Pendulum step")
-    print(f"solve_turns, 10,000 cases: {batch_t:.3f} s  = {rate:,.0f} solves/s")
+    print(f"solve_turns, 10,000 cases: {batch_t:.3f} s  = {10_000 / batch_t:,.0f} solves/s")
+    print(f"on slopes (grade, side slope within +-{np.degrees(SLOPE_MAX_RAD):g} deg, acceleration "
+          f"within +-{ACCELERATION_MAX_M_S2:g} m/s^2): solve_turn {solve_slope * 1e6:.1f} us = "
+          f"{solve_slope / solve:.3f} x level; 10,000-case batch {batch_slope:.3f} s = "
+          f"{batch_slope / batch_t:.3f} x level; mean fixed-point evaluations {evals_slope:.2f} "
+          f"(level {evals:.2f})")
     print(f"worst relative error, default vs fine grid: {worst:.3%}  [{where}]")
 
 
