@@ -1,7 +1,9 @@
 """tracked-env: skid-steered tracked vehicles on soft soil (SI units).
 
-Public API: the parameter records, the vehicle/soil catalogue and the
-steady-state turn solver (docs/model.md §§2-5). Importing the package registers the
+Public API: the parameter records, the vehicle/soil catalogue, the
+steady-state turn solver (docs/model.md §§2-5, slopes and acceleration §9), and two
+design tools on it: the straight-running slope limits (``slope_limits``) and the go
+probability under soil uncertainty (``go_probability``). Importing the package registers the
 Gymnasium environment ``TrackedSoftSoil-v0`` when Gymnasium is installed; the
 physics itself never imports Gymnasium.
 """
@@ -22,6 +24,8 @@ from tracked_env.physics.solver import (
     solve_turn,
     solve_turns,
 )
+from tracked_env.design.limits import SlopeLimits, slope_limits
+from tracked_env.design.uncertainty import GoProbability, go_probability
 
 __version__ = "0.1.0"
 
@@ -29,7 +33,8 @@ __all__ = [
     "Vehicle", "Soil", "load_vehicle", "load_soil", "vehicle_names", "soil_names",
     "solve_turn", "solve_turns", "TurnResult", "TurnBatch", "OUTPUT_KEYS", "REASONS",
     "GeneralTheory", "ConstantMuT", "WongEmpirical", "Quadrature",
-    "DEFAULT_QUADRATURE", "FINE_QUADRATURE", "__version__",
+    "DEFAULT_QUADRATURE", "FINE_QUADRATURE", "slope_limits", "SlopeLimits", "go_probability",
+    "GoProbability", "__version__",
 ]
 
 # Gymnasium registration (idempotent; the env module is imported only by gymnasium.make).

@@ -24,6 +24,8 @@ _CORE_COMMANDS = {
     "map": ("tracked_env.commands.gonogo_map", "go/no-go map over speed x turning radius (PNG + CSV)"),
     "figures": ("tracked_env.commands.figures", "the paper's Figs 2, 6, 7, 8 and 12 as PNGs"),
     "rollout": ("tracked_env.commands.rollout", "one TrackedSoftSoil-v0 episode with a baseline policy (PNG or GIF)"),
+    "limits": ("tracked_env.commands.limits",
+               "steepest grades and side slope, hardest acceleration and braking, running straight"),
 }
 
 

@@ -1,0 +1,94 @@
+"""Straight-running slope and acceleration limits (tracked_env.slope_limits, `tracked-env limits`).
+
+The limits are checked against docs/model.md §9's numbers and against the independent
+reference model's closed forms (tests/physics/reference_model.py, straight_limits): each
+reported limit must be traversable and lie within one bisection step below the exact
+limit, with the reason the reference gives just past it.
+"""
+
+import json
+import math
+
+import pytest
+
+import tracked_env as te
+from reference_model import straight_limits
+from tracked_env import cli
+from tracked_env.design.limits import ACCEL_STEP_M_S2, ANGLE_STEP_DEG, LIMIT_KEYS
+
+KAR, CHIANG = te.load_vehicle("kar"), te.load_vehicle("chiang")
+BRIEF_KEYS = ["max_grade_up_deg", "up_reason", "max_grade_down_deg", "down_reason",
+              "max_side_slope_deg", "side_reason", "max_acceleration_m_s2", "accel_reason",
+              "max_braking_m_s2", "braking_reason"]
+
+
+def test_kar_on_kar_sand_matches_section_9():
+    # docs/model.md §9 (V = 1 m/s, straight): climbs 24 deg not 26 (immobilised), skids down
+    # 33 deg, slides on a 30 deg side slope, accelerates at 3 and brakes at 5.5 but not 6.5 m/s^2
+    limits = te.slope_limits(KAR, te.load_soil("kar-dry-sand"), 1.0)
+    assert 24 <= limits.max_grade_up_deg < 26 and limits.up_reason == "immobilised"
+    assert limits.max_grade_down_deg < 33 and limits.down_reason == "longitudinal_skid"
+    assert limits.max_side_slope_deg < 30 and limits.side_reason == "lateral_skid"
+    assert limits.max_acceleration_m_s2 >= 3 and limits.accel_reason == "immobilised"
+    assert 5.5 <= limits.max_braking_m_s2 < 6.5 and limits.braking_reason == "longitudinal_skid"
+
+
+def test_heavy_clay_tips_over_sideways():
+    # docs/model.md §9: tan(beta) = B/(2h), 42.8 deg (rollover) on heavy clay (WES 25 %)
+    limits = te.slope_limits(KAR, te.load_soil("heavy-clay-25"))
+    tip = math.degrees(math.atan(KAR.tread_m / (2 * KAR.cg_height_m)))
+    assert tip - ANGLE_STEP_DEG < limits.max_side_slope_deg <= tip
+    assert limits.max_side_slope_deg == pytest.approx(42.8, abs=ANGLE_STEP_DEG)
+    assert limits.side_reason == "rollover"
+
+
+@pytest.mark.parametrize("vehicle, soil_name", [(KAR, "kar-dry-sand"), (KAR, "heavy-clay-25"),
+                                                (CHIANG, "ehlert-sandy-loam"),
+                                                (CHIANG, "heavy-clay-25"), (CHIANG, "snow-us")])
+def test_limits_match_the_reference_closed_forms(vehicle, soil_name):
+    soil = te.load_soil(soil_name)
+    got = te.slope_limits(vehicle, soil, 2.0)
+    want = straight_limits(vehicle, soil)
+    checks = (("grade_up", got.max_grade_up_deg, got.up_reason, math.degrees, ANGLE_STEP_DEG),
+              ("grade_down", got.max_grade_down_deg, got.down_reason, lambda x: -math.degrees(x),
+               ANGLE_STEP_DEG),
+              ("side", got.max_side_slope_deg, got.side_reason, math.degrees, ANGLE_STEP_DEG),
+              ("accel", got.max_acceleration_m_s2, got.accel_reason, float, ACCEL_STEP_M_S2),
+              ("braking", got.max_braking_m_s2, got.braking_reason, lambda x: -x, ACCEL_STEP_M_S2))
+    for name, value, reason, convert, step in checks:
+        exact, exact_reason = want[name]
+        exact = convert(exact)
+        # the largest traversable multiple of the step: within one step below the exact limit
+        # (1e-6 relative slack for the solver's own tolerance at the boundary)
+        assert exact - step * (1 + 1e-6) < value <= exact * (1 + 1e-6), name
+        assert reason == exact_reason, name
+
+
+def test_limits_that_cannot_run_on_level_ground():
+    # sandy loam 22 % (n = 0.2): mu_r = 1.66 > tan(phi), the vehicle is immobilised on the flat
+    limits = te.slope_limits(CHIANG, te.load_soil("sandy-loam-22"))
+    data = limits.to_dict()
+    assert all(data[key] is None for key in BRIEF_KEYS if not key.endswith("_reason"))
+    assert all(data[key] == "immobilised" for key in BRIEF_KEYS if key.endswith("_reason"))
+
+
+def test_to_dict_keys_and_bad_input():
+    limits = te.slope_limits(KAR, te.load_soil("kar-dry-sand"))
+    assert list(limits.to_dict()) == BRIEF_KEYS == list(LIMIT_KEYS)
+    with pytest.raises(ValueError, match=r"speed \[m/s\]"):
+        te.slope_limits(KAR, te.load_soil("kar-dry-sand"), -1.0)
+    with pytest.raises(ValueError, match="soil must be a Soil"):
+        te.slope_limits(KAR, "kar-dry-sand")
+
+
+def test_limits_command_json_and_table(capsys):
+    args = ["limits", "--vehicle", "kar", "--soil", "kar-dry-sand"]
+    assert cli.main(args + ["--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert list(data) == BRIEF_KEYS
+    assert data == te.slope_limits(KAR, te.load_soil("kar-dry-sand"), 1.0).to_dict()
+    assert cli.main(args + ["--speed", "3.0"]) == 0
+    table = capsys.readouterr().out
+    assert "V = 3 m/s" in table and "longitudinal skid" in table and "deg" in table
+    assert cli.main(args + ["--speed", "0"]) == 2
+    assert "speed [m/s]" in capsys.readouterr().err
