@@ -314,6 +314,19 @@ def test_bad_acceleration_is_rejected(value):
             te.solve_turns(KAR, KAR_SAND, 1.0, [10.0, 20.0], acceleration=value)
 
 
+def test_mu_r_of_a_track_load():
+    # the default load is W/2 exactly; the cone-index numeric falls with the load, so mu_r rises
+    half = KAR.weight_n / 2
+    assert motion_resistance_coefficient(KAR, KAR_SAND, half) == motion_resistance_coefficient(KAR, KAR_SAND)
+    ci, b, l = KAR_SAND.cone_index_pa, KAR.track_width_m, KAR.track_length_m
+    load = half * math.cos(20 * DEG)
+    assert motion_resistance_coefficient(KAR, KAR_SAND, load) == pytest.approx(
+        0.45 / (ci * b * l / load) + 0.045, rel=1e-14)
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match=r"track_load_n \[N\] must be in"):
+            motion_resistance_coefficient(KAR, KAR_SAND, bad)
+
+
 def test_slopes_broadcast_with_speeds_and_radii():
     grades = np.array([-4, 0, 4]) * DEG
     batch = te.solve_turns(KAR, KAR_SAND, [[1.0], [2.0]], 10.0, grade=grades[None, :], side_slope=0.05)
