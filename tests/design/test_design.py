@@ -87,6 +87,27 @@ def test_grid_reasons_agree_with_solve_turn(soil_name, turn, expected):
                     assert float(value) == pytest.approx(expected_value, rel=1e-12, abs=1e-9)
 
 
+def test_grid_on_a_slope_agrees_with_solve_turn_and_colours_every_reason(tmp_path):
+    assert len(design.CATEGORY_COLOURS) == len(design.CATEGORIES) == len(te.REASONS) + 1
+    speeds, radii = np.linspace(0.5, 3.0, 4), np.geomspace(5.0, 100.0, 5)
+    downhill = dict(grade=-math.radians(33), side_slope=math.radians(4), acceleration=-0.2)
+    grid = design.solve_grid(KAR, KAR_SOIL, speeds, radii, turn="right", **downhill)
+    assert {"longitudinal_skid", "inner_track_skid"} <= set(grid.reason.ravel())
+    assert np.all(grid.grade_rad == downhill["grade"]) and grid.side_slope_rad.shape == grid.shape
+    codes = design.category_codes(grid)
+    for i, speed in enumerate(speeds):
+        for j, radius in enumerate(radii):
+            one = te.solve_turn(KAR, KAR_SOIL, speed, radius, turn="right", **downhill)
+            assert grid.reason[i, j] == one.reason
+            assert design.CATEGORIES[codes[i, j]] == (one.reason or "traversable")
+            assert float(grid.normal_load_outer_n[i, j]) == one.normal_load_outer_n
+    png = design.plot_gonogo_map(grid, KAR, KAR_SOIL, tmp_path / "slope.png")
+    assert png.read_bytes().startswith(PNG_MAGIC)
+    assert design.gonogo._slope_words(grid) == " On grade -33°, side slope 4°, longitudinal acceleration -0.2 m/s²."
+    level = design.solve_grid(KAR, KAR_SOIL, speeds[:2], radii[:2])
+    assert design.gonogo._slope_words(level) == ""
+
+
 def test_max_utilisation_only_where_traversable():
     grid = design.solve_grid(KAR, KAR_SOIL, np.linspace(0.5, 7.5, 9), np.geomspace(1.0, 60.0, 11))
     util = design.max_utilisation(grid)
