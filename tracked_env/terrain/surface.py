@@ -1,0 +1,293 @@
+"""The terrain world model: a heightfield and a soil map on one regular grid (SI units).
+
+World frame: x, y horizontal [m], z up [m]; a heading psi [rad] is measured from +x,
+counter-clockwise (as in ``tracked_env.physics.kinematics``). Node (row j, column i) of
+every grid sits at ``(x0 + i * cell, y0 + j * cell)``: row 0 holds the smallest y. The map
+covers the rectangle spanned by the node centres; every query outside it raises (check
+:meth:`Terrain.inside` first).
+
+- Heights: bilinear interpolation of ``heights_m``.
+- Gradient: bilinear interpolation of the node gradients, central differences of
+  ``heights_m`` inside and second-order one-sided differences at the edges
+  (``numpy.gradient(..., edge_order=2)``). The gradient is thus continuous (the slope
+  does not jump when the vehicle crosses a cell edge), exact on planes and quadratics, and
+  differs from the derivative of the bilinear height by O(cell * |h''|).
+- Inclination at a heading (docs/terrain.md, docs/model.md §9): tan(grade) = g.e,
+  tan(side slope) = (g.n) / sqrt(1 + (g.e)^2), with g the gradient, e = (cos psi, sin psi)
+  the heading and n = (-sin psi, cos psi) the vehicle's left.
+- Soil: the palette index of the nearest node.
+
+Scalar queries (Python or numpy floats) take a fast path in ``math`` (they run in every
+env sub-step); arrays broadcast and take the numpy path. Both share the arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from tracked_env.physics.kinematics import ARRAY, SCALAR
+from tracked_env.physics.params import Soil, check_range
+
+__all__ = ["Terrain", "Contact", "EgocentricGrid", "inclination_from_gradient",
+           "MAX_CELL_SIZE_M"]
+
+MAX_CELL_SIZE_M = 1e4
+"""Largest accepted cell size [m]."""
+
+_SCALARS = (int, float)   # numpy float64 is a float; other numpy scalars take the array path
+
+
+def inclination_from_gradient(gx, gy, heading, xp=SCALAR):
+    """(grade theta [rad], side slope beta [rad]) of the surface with gradient (gx, gy) [-]
+    for a vehicle heading ``heading`` [rad] (docs/model.md §9: theta > 0 nose uphill, beta > 0
+    left side higher; pitch first, then roll). ``xp``: ``SCALAR`` for floats, ``ARRAY`` for
+    arrays (``tracked_env.physics.kinematics``). Derivation: docs/terrain.md."""
+    c, s = xp.cos(heading), xp.sin(heading)
+    along = gx * c + gy * s                   # g.e, dh per metre along the heading
+    left = gy * c - gx * s                    # g.n, dh per metre to the vehicle's left
+    return xp.atan2(along, 1.0), xp.atan2(left, xp.sqrt(1.0 + along * along))
+
+
+def _bilerp(h00, h10, h01, h11, tx, ty):
+    """Bilinear blend of the four corners (h_ij at x offset i, y offset j) at fractions
+    (tx, ty) in [0, 1] of the cell."""
+    return (h00 * (1.0 - tx) + h10 * tx) * (1.0 - ty) + (h01 * (1.0 - tx) + h11 * tx) * ty
+
+
+class Contact(NamedTuple):
+    """The terrain under the vehicle's CG (:meth:`Terrain.under`)."""
+
+    height_m: float
+    """Ground height [m]."""
+    grade_rad: float
+    """Grade theta at the heading [rad], > 0 nose uphill."""
+    side_slope_rad: float
+    """Side slope beta at the heading [rad], > 0 left side higher."""
+    soil_index: int
+    """Palette index of the soil [-]."""
+    soil: Soil
+    """The soil (name and parameters)."""
+
+
+class EgocentricGrid(NamedTuple):
+    """A vehicle-frame view of the terrain (:meth:`Terrain.egocentric_grid`).
+
+    Element [a, b] lies ``forward_m[a]`` ahead of the CG and ``left_m[b]`` to its left.
+    """
+
+    forward_m: np.ndarray
+    """Forward offsets of the rows [m], ascending, (n,)."""
+    left_m: np.ndarray
+    """Leftward offsets of the columns [m], ascending, (n,)."""
+    relative_height_m: np.ndarray
+    """Ground height minus the height under the CG [m], (n, n); 0 where outside."""
+    soil_index: np.ndarray
+    """Palette index of the nearest node [-], (n, n) int; -1 where outside."""
+    inside: np.ndarray
+    """True where the point lies on the map, (n, n) bool."""
+
+
+def _check_grid(name, values, unit, dtype_kind, shape=None):
+    arr = np.asarray(values)
+    if arr.ndim != 2:
+        raise ValueError(f"{name} [{unit}] must be a 2-D grid (ny, nx), got shape {arr.shape}")
+    if shape is not None and arr.shape != shape:
+        raise ValueError(f"{name} [{unit}] must have the shape of heights_m (ny, nx) = {shape}, "
+                         f"got {arr.shape}")
+    if arr.dtype.kind not in dtype_kind:
+        raise ValueError(f"{name} [{unit}] must hold {'integers' if dtype_kind == 'iu' else 'numbers'}, "
+                         f"got dtype {arr.dtype}")
+    return arr
+
+
+def _first_bad(mask) -> str:
+    j, i = (int(v[0]) for v in np.nonzero(mask))
+    return f"{int(mask.sum())} cell(s), the first at row {j}, column {i}"
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """A heightfield and a soil map on one regular square grid.
+
+    Attributes:
+        heights_m: ground heights [m], (ny, nx) float64, ny, nx >= 2, finite; row j,
+            column i at (x0 + i cell, y0 + j cell).
+        soil_index: palette index of each node [-], (ny, nx) int, in [0, len(palette)).
+        palette: the soils, a non-empty tuple of ``Soil``.
+        cell_size_m: grid spacing [m], in (0, 1e4).
+        origin_m: (x0, y0) [m], the centre of node [0, 0] (finite).
+
+    The arrays are copied and made read-only. Every field is validated on construction
+    (ValueError naming the field, its unit and the valid range).
+    """
+
+    heights_m: np.ndarray
+    soil_index: np.ndarray
+    palette: tuple
+    cell_size_m: float = 1.0
+    origin_m: tuple = (0.0, 0.0)
+    _gx: np.ndarray = field(init=False, repr=False)
+    _gy: np.ndarray = field(init=False, repr=False)
+    _geom: tuple = field(init=False, repr=False)      # (x0, y0, cell, nx, ny), for _cell
+
+    def __post_init__(self) -> None:
+        heights = _check_grid("heights_m", self.heights_m, "m", "iuf")
+        if min(heights.shape) < 2:
+            raise ValueError(f"heights_m [m] needs at least 2 x 2 nodes, got shape {heights.shape}")
+        heights = heights.astype(np.float64)
+        if not np.isfinite(heights).all():
+            raise ValueError(f"heights_m [m] must be finite, got NaN or inf at "
+                             f"{_first_bad(~np.isfinite(heights))}")
+        palette = tuple(self.palette) if isinstance(self.palette, (list, tuple)) else None
+        if not palette or not all(isinstance(s, Soil) for s in palette):
+            raise ValueError(f"palette must be a non-empty tuple of Soil, got {self.palette!r}")
+        soil = _check_grid("soil_index", self.soil_index, "-", "iu", heights.shape).astype(np.int64)
+        bad = (soil < 0) | (soil >= len(palette))
+        if bad.any():
+            raise ValueError(f"soil_index [-] must be in [0, {len(palette) - 1}] (the palette has "
+                             f"{len(palette)} entries), got {int(soil[bad][0])} at {_first_bad(bad)}")
+        cell = check_range("cell_size_m", self.cell_size_m, "m", 0.0, MAX_CELL_SIZE_M)
+        origin = self.origin_m
+        if (not isinstance(origin, (list, tuple, np.ndarray)) or len(origin) != 2
+                or not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
+                           and math.isfinite(v) for v in origin)):
+            raise ValueError(f"origin_m [m] must be a pair (x0, y0) of finite numbers, got {origin!r}")
+        gy, gx = np.gradient(heights, cell, edge_order=2 if min(heights.shape) > 2 else 1)
+        for name, value in (("heights_m", heights), ("soil_index", soil), ("_gx", gx), ("_gy", gy)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "palette", palette)
+        object.__setattr__(self, "cell_size_m", cell)
+        object.__setattr__(self, "origin_m", (float(origin[0]), float(origin[1])))
+        object.__setattr__(self, "_geom", (*self.origin_m, cell, heights.shape[1], heights.shape[0]))
+
+    # ---- geometry of the grid -------------------------------------------------------------
+    @property
+    def shape(self) -> tuple:
+        """(ny, nx) [-]."""
+        return self.heights_m.shape
+
+    @property
+    def extent_m(self) -> tuple:
+        """(x_min, x_max, y_min, y_max) [m] of the map (the node centres' rectangle)."""
+        ny, nx = self.shape
+        x0, y0 = self.origin_m
+        return (x0, x0 + (nx - 1) * self.cell_size_m, y0, y0 + (ny - 1) * self.cell_size_m)
+
+    def inside(self, x, y):
+        """True where (x, y) [m] lies on the map (bool, or a bool array for arrays)."""
+        x_min, x_max, y_min, y_max = self.extent_m
+        if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
+            return x_min <= x <= x_max and y_min <= y <= y_max
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        return (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
+
+    def _outside_error(self, x, y) -> ValueError:
+        x_min, x_max, y_min, y_max = self.extent_m
+        return ValueError(f"point (x, y) = ({x!r}, {y!r}) [m] lies outside the map: x must be in "
+                          f"[{x_min:g}, {x_max:g}] and y in [{y_min:g}, {y_max:g}]")
+
+    def _cell(self, x, y):
+        """Scalar (i, j, tx, ty): the cell's lower-left node and the fractions in it."""
+        x0, y0, cell, nx, ny = self._geom
+        fx, fy = (x - x0) / cell, (y - y0) / cell
+        if not (0.0 <= fx <= nx - 1 and 0.0 <= fy <= ny - 1):
+            raise self._outside_error(x, y)
+        i, j = int(fx), int(fy)
+        if i == nx - 1:
+            i -= 1
+        if j == ny - 1:
+            j -= 1
+        return i, j, fx - i, fy - j
+
+    def _cells(self, x, y):
+        """Array form of :meth:`_cell` (broadcast x, y); raises if any point is outside."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        inside = self.inside(x, y)
+        if not inside.all():
+            k = np.flatnonzero(~inside)[0]
+            raise self._outside_error(float(x.flat[k]), float(y.flat[k]))
+        return self._cells_clipped(x, y)
+
+    def _cells_clipped(self, x, y):
+        ny, nx = self.heights_m.shape
+        fx = np.clip((x - self.origin_m[0]) / self.cell_size_m, 0.0, nx - 1)
+        fy = np.clip((y - self.origin_m[1]) / self.cell_size_m, 0.0, ny - 1)
+        i = np.minimum(fx.astype(np.intp), nx - 2)
+        j = np.minimum(fy.astype(np.intp), ny - 2)
+        return i, j, fx - i, fy - j
+
+    def _blend(self, grid, cell, scalar):
+        i, j, tx, ty = cell
+        if scalar:
+            item = grid.item
+            return _bilerp(item(j, i), item(j, i + 1), item(j + 1, i), item(j + 1, i + 1), tx, ty)
+        return _bilerp(grid[j, i], grid[j, i + 1], grid[j + 1, i], grid[j + 1, i + 1], tx, ty)
+
+    def _locate(self, x, y):
+        """(scalar?, cell) for a query at (x, y)."""
+        if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
+            return True, self._cell(x, y)
+        return False, self._cells(x, y)
+
+    # ---- queries --------------------------------------------------------------------------
+    def height(self, x, y):
+        """Ground height [m] at (x, y) [m], bilinear in the heights."""
+        scalar, cell = self._locate(x, y)
+        return self._blend(self.heights_m, cell, scalar)
+
+    def gradient(self, x, y):
+        """(dh/dx, dh/dy) [-] at (x, y) [m]: the node gradients interpolated bilinearly."""
+        scalar, cell = self._locate(x, y)
+        return self._blend(self._gx, cell, scalar), self._blend(self._gy, cell, scalar)
+
+    def inclination(self, x, y, heading):
+        """(grade theta [rad], side slope beta [rad]) at (x, y) [m] for ``heading`` [rad]
+        (docs/model.md §9 conventions; see :func:`inclination_from_gradient`)."""
+        scalar, cell = self._locate(x, y)
+        gx, gy = self._blend(self._gx, cell, scalar), self._blend(self._gy, cell, scalar)
+        if scalar and isinstance(heading, _SCALARS):
+            return inclination_from_gradient(gx, gy, heading)
+        return inclination_from_gradient(gx, gy, np.asarray(heading, dtype=float), ARRAY)
+
+    def soil_at(self, x, y):
+        """Palette index [-] of the node nearest to (x, y) [m] (int, or an int array)."""
+        scalar, (i, j, tx, ty) = self._locate(x, y)
+        if scalar:
+            return self.soil_index.item(j + (ty >= 0.5), i + (tx >= 0.5))
+        return self.soil_index[j + (ty >= 0.5), i + (tx >= 0.5)]
+
+    def under(self, x: float, y: float, heading: float) -> Contact:
+        """The terrain under a vehicle whose CG is at (x, y) [m], heading ``heading`` [rad]:
+        height, grade and side slope (docs/model.md §9) and soil. Scalars only."""
+        cell = self._cell(x, y)
+        i, j, tx, ty = cell
+        grade, side = inclination_from_gradient(self._blend(self._gx, cell, True),
+                                                self._blend(self._gy, cell, True), heading)
+        k = self.soil_index.item(j + (ty >= 0.5), i + (tx >= 0.5))
+        return Contact(self._blend(self.heights_m, cell, True), grade, side, k, self.palette[k])
+
+    def egocentric_grid(self, x: float, y: float, heading: float, radius_m: float,
+                        resolution_m: float) -> EgocentricGrid:
+        """The terrain around a vehicle at (x, y) [m] heading ``heading`` [rad], on a square
+        vehicle-frame grid of offsets k * resolution_m, |k| <= floor(radius_m / resolution_m),
+        forward and left (radius_m [m] in (0, 1e4), resolution_m [m] in (0, radius_m]).
+        Heights are relative to the height under the CG, which must lie on the map; points
+        off the map are flagged (``inside`` False, height 0, soil -1)."""
+        radius = check_range("radius_m", radius_m, "m", 0.0, MAX_CELL_SIZE_M)
+        res = check_range("resolution_m", resolution_m, "m", 0.0, radius, high_open=False)
+        k = math.floor(radius / res * (1 + 1e-12))
+        offsets = np.arange(-k, k + 1) * res
+        forward, left = offsets[:, None], offsets[None, :]
+        c, s = math.cos(heading), math.sin(heading)
+        px, py = x + forward * c - left * s, y + forward * s + left * c
+        centre = self.height(x, y)
+        inside = self.inside(px, py)
+        i, j, tx, ty = self._cells_clipped(px, py)
+        rel = np.where(inside, self._blend(self.heights_m, (i, j, tx, ty), False) - centre, 0.0)
+        soil = np.where(inside, self.soil_index[j + (ty >= 0.5), i + (tx >= 0.5)], -1)
+        return EgocentricGrid(offsets, offsets.copy(), rel, soil, inside)
