@@ -12,6 +12,10 @@ format.
     view = terrain.egocentric_grid(30.0, 60.0, 0.0, radius_m=10.0, resolution_m=1.0)
 """
 
+from tracked_env.terrain.mapfile import MAP_SCHEMA, load_terrain, save_terrain, soil_from_spec
 from tracked_env.terrain.surface import Contact, EgocentricGrid, Terrain, inclination_from_gradient
 
-__all__ = ["Terrain", "Contact", "EgocentricGrid", "inclination_from_gradient"]
+__all__ = [
+    "Terrain", "Contact", "EgocentricGrid", "inclination_from_gradient",
+    "load_terrain", "save_terrain", "soil_from_spec", "MAP_SCHEMA",
+]
