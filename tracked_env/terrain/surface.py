@@ -99,8 +99,8 @@ def _check_grid(name, values, unit, dtype_kind, shape=None):
         raise ValueError(f"{name} [{unit}] must have the shape of heights_m (ny, nx) = {shape}, "
                          f"got {arr.shape}")
     if arr.dtype.kind not in dtype_kind:
-        raise ValueError(f"{name} [{unit}] must hold {'integers' if dtype_kind == 'iu' else 'numbers'}, "
-                         f"got dtype {arr.dtype}")
+        what = "integers" if dtype_kind == "iu" else "numbers"
+        raise ValueError(f"{name} [{unit}] must hold {what}, got dtype {arr.dtype}")
     return arr
 
 
@@ -155,7 +155,8 @@ class Terrain:
         if (not isinstance(origin, (list, tuple, np.ndarray)) or len(origin) != 2
                 or not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
                            and math.isfinite(v) for v in origin)):
-            raise ValueError(f"origin_m [m] must be a pair (x0, y0) of finite numbers, got {origin!r}")
+            raise ValueError(f"origin_m [m] must be a pair (x0, y0) of finite numbers, "
+                             f"got {origin!r}")
         gy, gx = np.gradient(heights, cell, edge_order=2 if min(heights.shape) > 2 else 1)
         for name, value in (("heights_m", heights), ("soil_index", soil), ("_gx", gx), ("_gy", gy)):
             value.setflags(write=False)
