@@ -175,7 +175,8 @@ class OraclePolicy:
         c, s = np.cos(ang), np.sin(ang)
         gx, gy = c * rx + s * ry, -s * rx + c * ry
         # closest approach during the segment (straight: projection; turn: the arc about O)
-        closest = np.where(turn, closest_on_arc(0.0, 0.0, ox, oy, radius, sign, ang, g0x, g0y, ARRAY),
+        closest = np.where(turn, closest_on_arc(0.0, 0.0, tx, ty, ox, oy, radius, sign, ang, g0x, g0y,
+                                                ARRAY),
                            closest_on_straight(0.0, 0.0, 0.0, v * dt, g0x, g0y, ARRAY))
         reached = closest <= e.goal_radius_m
         cost = dt + self._time_to_goal(gx, gy)

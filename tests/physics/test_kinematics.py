@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tracked_env.physics.kinematics import (ARRAY, closest_on_arc, closest_on_straight,
-                                            inner_offset, rotate_about, steady_segment,
+                                            rotate_about, steady_segment,
                                             straight_end, turn_angle, turn_centre)
 
 TIGHT = dict(rel=1e-12, abs=1e-12)
@@ -35,7 +35,6 @@ def test_a_full_circle_returns_to_the_start(sigma):
 def test_quarter_left_turn_about_the_shifted_turn_centre():
     radius, s0 = 10.0, 3.0
     r2 = math.sqrt(radius ** 2 - s0 ** 2)
-    assert inner_offset(radius, s0) == pytest.approx(r2, **TIGHT)
     # O lies s0 ahead of the CG and R'' to the left of it
     assert turn_centre(0.0, 0.0, 0.0, radius, s0, 1.0) == pytest.approx((s0, r2), **TIGHT)
     speed = 2.0
@@ -79,9 +78,12 @@ def test_motion_is_frame_invariant():
     assert -math.pi <= world[2] <= math.pi and angle_w == angle
 
 
-def test_inner_offset_is_zero_when_the_shift_reaches_the_radius():
-    assert inner_offset(2.0, 2.0) == 0.0 and inner_offset(2.0, 3.0) == 0.0
-    assert np.array_equal(inner_offset(np.array([5.0, 1.0]), np.array([3.0, 2.0]), ARRAY), [4.0, 0.0])
+def test_the_turn_centre_lies_abeam_at_s0_when_the_shift_reaches_the_radius():
+    # R'' = 0 for s0 >= R: O is s0 straight ahead of the CG
+    assert turn_centre(0.0, 0.0, 0.0, 2.0, 2.0, 1.0) == (2.0, 0.0)
+    assert turn_centre(0.0, 0.0, 0.0, 2.0, 3.0, -1.0) == (3.0, 0.0)
+    ox, oy = turn_centre(0.0, 0.0, 0.0, np.array([5.0, 1.0]), np.array([3.0, 2.0]), 1.0, ARRAY)
+    assert np.array_equal(ox, [3.0, 2.0]) and np.array_equal(oy, [4.0, 0.0])
 
 
 def _arc_samples(x, y, ox, oy, angle, n=20001):
@@ -99,12 +101,15 @@ def test_closest_approach_on_an_arc_matches_brute_force_sampling():
         angle = sigma * rng.uniform(0.05, 7.0)  # up to more than a full circle
         gx, gy = rng.uniform(-50, 50, 2)
         ox, oy = turn_centre(x, y, psi, radius, s0, sigma)
-        got = closest_on_arc(x, y, ox, oy, radius, sigma, angle, gx, gy)
         px, py = _arc_samples(x, y, ox, oy, angle)
+        ex, ey = rotate_about(x, y, ox, oy, angle)
+        assert (ex, ey) == pytest.approx((px[-1], py[-1]), rel=1e-12, abs=1e-12)
+        got = closest_on_arc(x, y, ex, ey, ox, oy, radius, sigma, angle, gx, gy)
         brute = np.hypot(px - gx, py - gy).min()
         step = radius * abs(angle) / 20000  # sampling resolution along the arc [m]
         assert brute - step <= got <= brute + 1e-9
-        assert got == pytest.approx(closest_on_arc(x, y, ox, oy, radius, sigma, angle, gx, gy, ARRAY),
+        assert got == pytest.approx(closest_on_arc(x, y, ex, ey, ox, oy, radius, sigma, angle, gx, gy,
+                                                   ARRAY),
                                     rel=1e-12, abs=1e-12)
         if got < min(math.hypot(gx - x, gy - y), math.hypot(gx - px[-1], gy - py[-1])) - 1e-9:
             inside += 1
@@ -116,7 +121,8 @@ def test_closest_approach_on_an_arc_matches_brute_force_sampling():
 def test_closest_approach_includes_the_start_of_the_arc():
     # the goal lies just behind the start: the arc moves away from it
     ox, oy = turn_centre(0.0, 0.0, 0.0, 10.0, 2.0, 1.0)
-    d = closest_on_arc(0.0, 0.0, ox, oy, 10.0, 1.0, 0.5, -1.0, 0.0)
+    ex, ey = rotate_about(0.0, 0.0, ox, oy, 0.5)
+    d = closest_on_arc(0.0, 0.0, ex, ey, ox, oy, 10.0, 1.0, 0.5, -1.0, 0.0)
     assert d == pytest.approx(1.0, **TIGHT)
 
 

@@ -58,20 +58,21 @@ class TrackMeasurements(NamedTuple):
     margin: float
     """Verdict margin 1 - max utilisation [-], -1 on a failed verdict."""
 
-    @classmethod
-    def measure(cls, res, left: bool) -> "TrackMeasurements":
-        """From a ``TurnResult``; ``left``: a left turn, whose outer track is the right one."""
-        f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
-        frac_o = f_o / res.fmax_outer_n if f_o is not None else 0.0
-        frac_i = f_i / res.fmax_inner_n if f_i is not None else 0.0
-        i_o, i_i = res.slip_outer, res.slip_inner
-        slip_o = i_o if i_o is not None else (1.0 if frac_o > 0 else -1.0 if frac_o < 0 else 0.0)
-        slip_i = i_i if i_i is not None else (1.0 if frac_i > 0 else -1.0 if frac_i < 0 else 0.0)
-        mu_t = res.mu_t if res.mu_t is not None else 0.0
-        margin = res.margin if res.traversable else -1.0
-        if left:
-            return cls(frac_i, frac_o, slip_i, slip_o, mu_t, margin)
-        return cls(frac_o, frac_i, slip_o, slip_i, mu_t, margin)
+
+def measure(res, left: bool) -> tuple:
+    """The ``TrackMeasurements`` values of a ``TurnResult`` as a plain tuple (fast to build
+    each step); ``left``: a left turn, whose outer track is the right one."""
+    f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
+    frac_o = f_o / res.fmax_outer_n if f_o is not None else 0.0
+    frac_i = f_i / res.fmax_inner_n if f_i is not None else 0.0
+    i_o, i_i = res.slip_outer, res.slip_inner
+    slip_o = i_o if i_o is not None else (1.0 if frac_o > 0 else -1.0 if frac_o < 0 else 0.0)
+    slip_i = i_i if i_i is not None else (1.0 if frac_i > 0 else -1.0 if frac_i < 0 else 0.0)
+    mu_t = res.mu_t if res.mu_t is not None else 0.0
+    margin = res.margin if res.traversable else -1.0
+    if left:
+        return frac_i, frac_o, slip_i, slip_o, mu_t, margin
+    return frac_o, frac_i, slip_o, slip_i, mu_t, margin
 
 
 def soil_features(vehicle, soil, speed_m_s: float) -> tuple:
@@ -92,9 +93,10 @@ def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, hi
     Args:
         pose: (x [m], y [m], heading [rad]); goal: (x, y) [m].
         manoeuvre: (speed [m/s], curvature [1/m]) of the last segment.
-        track: its ``TrackMeasurements``; time_left: 1 - steps / max_steps [-].
+        track: its ``measure`` tuple; time_left: 1 - steps / max_steps [-].
         soil_obs: ``soil_features`` of the soil, or () without ``observe_soil``.
-        cfg: the ``EnvConfig`` (scales and noise); rng: the env's ``np_random``.
+        cfg: the ``EnvConfig`` (scales and noise); rng: the env's ``np_random`` (used
+            only with ``noise_std`` > 0).
         low, high: the ``bounds``.
     """
     x, y, psi = pose

@@ -20,7 +20,8 @@ from gymnasium import spaces
 from tracked_env.config import ConfigError
 from tracked_env.envs.config import DEFAULT_MAX_STEPS, ENV_SCHEMA, EnvConfig  # noqa: F401
 from tracked_env.envs.observation import (OBS_NAMES, SOIL_OBS_NAMES,  # noqa: F401
-                                          TrackMeasurements, bounds, observe, soil_features)
+                                          TrackMeasurements, bounds, measure, observe,
+                                          soil_features)
 from tracked_env.envs.soils import DEFAULT_SOILS, WHERE, SoilDistribution  # noqa: F401
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import steady_segment
@@ -151,7 +152,7 @@ class TrackedSoftSoilEnv(gym.Env):
     | time_penalty_per_s | 0.01 | reward lost per second [1/s] |
     | success_bonus | 10.0 | reward on success |
     | failure_penalty | 10.0 | reward lost on a failing step |
-    | terminal_failures | all four | verdict reasons that end the episode |
+    | terminal_failures | all REASONS | verdict reasons that end the episode |
     | cost_threshold | 0.8 | utilisation above which ``cost`` is 1 [-] |
     | render_mode | None | "human" or "rgb_array" |
 
@@ -221,14 +222,19 @@ class TrackedSoftSoilEnv(gym.Env):
         self.last_verdict: dict | None = None
         self.last_manoeuvre = (0.0, 0.0)
         """(speed [m/s], curvature [1/m]) of the last segment (after reset: the roll-in)."""
-        self.track_measurements = TrackMeasurements(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        """Per-track measurements of the last segment (observation entries 5-10)."""
+        self._track = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # measure() of the last segment
         self.trajectory: list = []
         """Per segment when rendering: (x0, y0, heading0, ox, oy, turn angle) [m, rad]."""
         self._soil_obs = ()
         self._renderer = None
 
     # ----------------------------------------------------------------- public helpers
+    @property
+    def track_measurements(self) -> TrackMeasurements:
+        """Per-track measurements of the last segment (observation entries 5-10, unscaled,
+        without noise; after reset: of the straight roll-in)."""
+        return TrackMeasurements(*self._track)
+
     def action_to_manoeuvre(self, action) -> tuple[float, float]:
         """Map an action in [-1, 1]^2 to (speed [m/s], signed curvature [1/m]); clips."""
         a0, a1 = float(action[0]), float(action[1])
@@ -276,7 +282,7 @@ class TrackedSoftSoilEnv(gym.Env):
         roll_in = solve_turn(self.vehicle, self.soil, self.speed_min_m_s, math.inf)
         self.last_verdict = roll_in.to_dict()
         self.last_manoeuvre = (self.speed_min_m_s, 0.0)
-        self.track_measurements = TrackMeasurements.measure(roll_in, left=False)
+        self._track = measure(roll_in, left=False)
         self.trajectory = []
         if self.render_mode == "human":
             self.render()
@@ -309,7 +315,7 @@ class TrackedSoftSoilEnv(gym.Env):
         Returns (the solver's TurnResult, distance to the goal before [m], closest approach
         to the goal during the segment [m])."""
         left = kappa > 0.0
-        if -self.straight_curvature_1_m <= kappa <= self.straight_curvature_1_m:
+        if abs(kappa) <= self.straight_curvature_1_m:
             radius = math.inf
             res = solve_turn(self.vehicle, self.soil, speed, radius)
         else:
@@ -328,7 +334,7 @@ class TrackedSoftSoilEnv(gym.Env):
         self.steps += 1
         self.last_manoeuvre = (speed, kappa)
         self.last_verdict = res.to_dict()
-        self.track_measurements = TrackMeasurements.measure(res, left)
+        self._track = measure(res, left)
         return res, d_before, closest
 
     def _reward(self, res, success: bool, d_before: float) -> dict:
@@ -387,9 +393,10 @@ class TrackedSoftSoilEnv(gym.Env):
                 "speed_m_s": speed, "curvature_1_m": kappa}
 
     def _observation(self) -> np.ndarray:
-        return observe(self.pose, self.goal, self.last_manoeuvre, self.track_measurements,
+        return observe(self.pose, self.goal, self.last_manoeuvre, self._track,
                        1.0 - self.steps / self.max_steps, self._soil_obs, self.config,
-                       self.np_random, self._obs_low, self._obs_high)
+                       self.np_random if self.noise_std > 0.0 else None,
+                       self._obs_low, self._obs_high)
 
     # ----------------------------------------------------------------- rendering
     def render(self):

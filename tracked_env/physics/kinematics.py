@@ -40,16 +40,11 @@ ARRAY = SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, hypot=np.hypot,
 """Elementary functions for numpy arrays (elementwise, broadcasting)."""
 
 
-def inner_offset(radius, s0, xp=SCALAR):
-    """R'' = sqrt(R^2 - s0^2) [m]: how far O lies to the inside of the turn, for a CG turning
-    radius ``radius`` [m] and turn-centre shift ``s0`` [m] (0 if |s0| >= R)."""
-    return xp.sqrt(xp.maximum(radius * radius - s0 * s0, 0.0))
-
-
 def turn_centre(x, y, heading, radius, s0, sigma, xp=SCALAR):
-    """Turn centre O (ox, oy) [m] of a steady turn from the pose (x, y, heading): s0 ahead of
-    the CG along the hull, R'' to the inside (left for sigma = +1, right for -1)."""
-    r2 = inner_offset(radius, s0, xp)
+    """Turn centre O (ox, oy) [m] of a steady turn on the CG radius ``radius`` [m] from the
+    pose (x, y, heading): s0 [m] ahead of the CG along the hull and R'' = sqrt(R^2 - s0^2)
+    (0 if |s0| >= R) to the inside of the turn (left for sigma = +1, right for -1)."""
+    r2 = xp.sqrt(xp.maximum(radius * radius - s0 * s0, 0.0))
     c, s = xp.cos(heading), xp.sin(heading)
     return x + s0 * c - sigma * r2 * s, y + s0 * s + sigma * r2 * c
 
@@ -80,14 +75,14 @@ def closest_on_straight(x, y, heading, length, gx, gy, xp=SCALAR):
     return xp.hypot(gx - x - t * c, gy - y - t * s)
 
 
-def closest_on_arc(x, y, ox, oy, radius, sigma, angle, gx, gy, xp=SCALAR):
-    """Least distance [m] from the point (gx, gy) to the arc the CG sweeps from (x, y) on its
-    circle of radius ``radius`` [m] about O = (ox, oy), turning by ``angle`` [rad] (sign
-    sigma): |OG| - R where G's direction from O lies within the sweep, else the nearer end."""
+def closest_on_arc(x, y, ex, ey, ox, oy, radius, sigma, angle, gx, gy, xp=SCALAR):
+    """Least distance [m] from the point (gx, gy) to the arc the CG sweeps from (x, y) to
+    (ex, ey) on its circle of radius ``radius`` [m] about O = (ox, oy), turning by ``angle``
+    [rad] (sign sigma): ||OG| - R| where G's direction from O lies within the sweep, else
+    the distance to the nearer end."""
     qx, qy = gx - ox, gy - oy
     rx, ry = x - ox, y - oy
     swept = sigma * (xp.atan2(qy, qx) - xp.atan2(ry, rx)) % math.tau
-    ex, ey = rotate_about(x, y, ox, oy, angle, xp)
     ends = xp.minimum(xp.hypot(gx - x, gy - y), xp.hypot(gx - ex, gy - ey))
     return xp.where(swept <= abs(angle), abs(xp.hypot(qx, qy) - radius), ends)
 
@@ -106,5 +101,5 @@ def steady_segment(x, y, heading, speed, radius, s0, sigma, dt, gx, gy):
     ox, oy = turn_centre(x, y, heading, radius, s0, sigma)
     angle = turn_angle(speed, radius, sigma, dt)
     nx, ny = rotate_about(x, y, ox, oy, angle)
-    closest = closest_on_arc(x, y, ox, oy, radius, sigma, angle, gx, gy)
+    closest = closest_on_arc(x, y, nx, ny, ox, oy, radius, sigma, angle, gx, gy)
     return (nx, ny, math.remainder(heading + angle, math.tau)), (ox, oy), angle, closest
