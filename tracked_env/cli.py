@@ -21,8 +21,10 @@ ENTRY_POINT_GROUP = "tracked_env.commands"
 # the core's commands: name -> (module, one-line help)
 _CORE_COMMANDS = {
     "predict": ("tracked_env.commands.predict", "go/no-go verdict and track forces for one steady turn"),
-    "map": ("tracked_env.commands.gonogo_map", "go/no-go map over speed x turning radius (PNG + CSV)"),
-    "figures": ("tracked_env.commands.figures", "the paper's Figs 2, 6, 7, 8 and 12 as PNGs"),
+    "map": ("tracked_env.commands.gonogo_map",
+            "go/no-go map over speed x turning radius or grade x side slope, or P(go) (PNG + CSV)"),
+    "figures": ("tracked_env.commands.figures",
+                "the paper's Figs 2, 6, 7, 8 and 12 and the slope limits per soil as PNGs"),
     "rollout": ("tracked_env.commands.rollout", "one TrackedSoftSoil-v0 episode with a baseline policy (PNG or GIF)"),
     "limits": ("tracked_env.commands.limits",
                "steepest grades and side slope, hardest acceleration and braking, running straight"),

@@ -1,22 +1,27 @@
-"""Straight-running slope and acceleration limits (tracked_env.slope_limits, `tracked-env limits`).
+"""The slope tools (docs/model.md §9): straight-running limits (tracked_env.slope_limits,
+`tracked-env limits`), the slope flags of `predict` and `map`, the slope map and figure.
 
 The limits are checked against docs/model.md §9's numbers and against the independent
 reference model's closed forms (tests/physics/reference_model.py, straight_limits): each
 reported limit must be traversable and lie within one bisection step below the exact
-limit, with the reason the reference gives just past it.
+limit, with the reason the reference gives just past it. The command-line flags must reach
+the solver as radians.
 """
 
+import csv
 import json
 import math
 
+import numpy as np
 import pytest
 
 import tracked_env as te
 from reference_model import straight_limits
-from tracked_env import cli
+from tracked_env import cli, design
 from tracked_env.design.limits import ACCEL_STEP_M_S2, ANGLE_STEP_DEG, LIMIT_KEYS
 
 KAR, CHIANG = te.load_vehicle("kar"), te.load_vehicle("chiang")
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 BRIEF_KEYS = ["max_grade_up_deg", "up_reason", "max_grade_down_deg", "down_reason",
               "max_side_slope_deg", "side_reason", "max_acceleration_m_s2", "accel_reason",
               "max_braking_m_s2", "braking_reason"]
@@ -92,3 +97,81 @@ def test_limits_command_json_and_table(capsys):
     assert "V = 3 m/s" in table and "longitudinal skid" in table and "deg" in table
     assert cli.main(args + ["--speed", "0"]) == 2
     assert "speed [m/s]" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ slope flags and slope map
+
+def test_predict_slope_flags_reach_the_solver(capsys):
+    # degrees on the command line, radians in solve_turn: the JSON is the solver's to_dict()
+    args = ["predict", "--vehicle", "kar", "--soil", "kar-dry-sand", "--speed", "2.235",
+            "--radius", "10", "--turn", "right", "--grade-deg", "5", "--side-slope-deg", "-10",
+            "--acceleration", "0.4", "--json"]
+    assert cli.main(args) == 0
+    got = json.loads(capsys.readouterr().out)
+    want = te.solve_turn(KAR, te.load_soil("kar-dry-sand"), 2.235, 10.0, turn="right",
+                         grade=math.radians(5.0), side_slope=math.radians(-10.0),
+                         acceleration=0.4).to_dict()
+    assert got == want and got["traversable"] is True
+    level = te.solve_turn(KAR, te.load_soil("kar-dry-sand"), 2.235, 10.0, turn="right").to_dict()
+    assert got["normal_load_outer_n"] != level["normal_load_outer_n"]
+    assert cli.main(args[:-1]) == 0
+    assert "grade 5 deg, side slope -10 deg, acceleration 0.4 m/s^2" in capsys.readouterr().out
+    assert cli.main(args[:11] + ["--grade-deg", "90"]) == 2
+    assert "--grade-deg [deg] must be in (-90, 90)" in capsys.readouterr().err
+
+
+def test_map_slope_flags_reach_the_grid(tmp_path, capsys):
+    out = tmp_path / "uphill.png"
+    assert cli.main(["map", "--vehicle", "kar", "--soil", "kar-dry-sand", "--out", str(out),
+                     "--n-speed", "5", "--n-radius", "6", "--grade-deg", "12",
+                     "--acceleration", "-0.5"]) == 0
+    with out.with_suffix(".csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    speeds, radii = design.grid_axes(KAR, n_speed=5, n_radius=6)
+    grid = design.solve_grid(KAR, te.load_soil("kar-dry-sand"), speeds, radii,
+                             grade=math.radians(12.0), acceleration=-0.5)
+    assert [r["reason"] for r in rows] == [r or "" for r in grid.reason.ravel()]
+    assert [r["thrust_outer_n"] for r in rows] == [
+        "" if np.ma.is_masked(v) else repr(float(v)) for v in grid.thrust_outer_n.ravel()]
+    assert "traversable" in capsys.readouterr().out
+
+
+def test_slope_map_command_and_grid(tmp_path, capsys):
+    out = tmp_path / "slopes.png"
+    code = cli.main(["map", "--vehicle", "kar", "--soil", "kar-dry-sand", "--out", str(out),
+                     "--kind", "slope", "--speed", "1", "--radius", "inf", "--n-grade", "13",
+                     "--n-side", "9", "--grade-max-deg", "36", "--side-slope-max-deg", "40"])
+    assert code == 0
+    assert out.read_bytes().startswith(PNG_MAGIC)
+    with out.with_suffix(".csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 13 * 9 and tuple(rows[0]) == design.SLOPE_CSV_COLUMNS
+    grades, sides = design.slope_axes(grade_max_deg=36.0, side_slope_max_deg=40.0, n_grade=13, n_side=9)
+    assert grades[6] == 0.0 and sides[4] == 0.0 and math.degrees(grades[-1]) == pytest.approx(36.0)
+    for k, row in enumerate(rows):       # grade-major order; each cell is the single solve
+        i, j = divmod(k, 9)
+        assert float(row["grade_rad"]) == grades[i] and float(row["side_slope_rad"]) == sides[j]
+        single = te.solve_turn(KAR, te.load_soil("kar-dry-sand"), 1.0, math.inf,
+                               grade=float(grades[i]), side_slope=float(sides[j]))
+        assert row["reason"] == (single.reason or "")
+    reasons = {row["reason"] for row in rows}
+    # Kar on its sand (§9): 36 deg up is immobilised, 36 deg down skids, 40 deg sideways slides
+    assert {"", "immobilised", "longitudinal_skid", "lateral_skid"} <= reasons
+    assert "traversable" in capsys.readouterr().out
+    base = ["map", "--vehicle", "kar", "--soil", "kar-dry-sand", "--out", str(out)]
+    assert cli.main(base + ["--kind", "slope", "--speed", "1"]) == 2
+    assert "--radius" in capsys.readouterr().err
+    assert cli.main(base + ["--kind", "slope", "--speed", "1", "--radius", "10", "--grade-deg", "3"]) == 2
+    assert "--grade-max-deg" in capsys.readouterr().err
+    assert cli.main(base + ["--kind", "slope", "--speed", "1", "--radius", "10",
+                            "--grade-max-deg", "95"]) == 2
+    assert "grade_max_deg [deg]" in capsys.readouterr().err
+    assert cli.main(base + ["--speed", "1"]) == 2
+    assert "--kind slope" in capsys.readouterr().err
+
+
+def test_slope_limits_figure_is_registered_and_drawn(tmp_path):
+    assert design.FIGURES["slope_limits_kar.png"] is design.figure_slope_limits
+    path = design.figure_slope_limits(tmp_path / "chiang.png", "chiang", 2.0)
+    data = path.read_bytes()
+    assert data.startswith(PNG_MAGIC) and len(data) > 30_000

@@ -1,5 +1,6 @@
-"""The paper's figures (docs/model.md §8) as PNGs: ``FIGURES`` maps a file name to the
-function drawing it. Captions and titles are built from the data shown."""
+"""The paper's figures (docs/model.md §8), and the slope limits across the catalogue soils
+(§9), as PNGs: ``FIGURES`` maps a file name to the function drawing it. Captions and
+titles are built from the data shown."""
 
 from __future__ import annotations
 
@@ -8,10 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
-from tracked_env.design.gonogo import solve_grid
+from tracked_env.design.gonogo import CATEGORIES, CATEGORY_COLOURS, solve_grid
+from tracked_env.design.limits import ACCEL_STEP_M_S2, ANGLE_STEP_DEG, slope_limits
 from tracked_env.design.plotting import cell_edges, describe, finish, new_figure, reason_words
 from tracked_env.design.sweeps import parameter_sweep
-from tracked_env.physics.catalogue import load_soil, load_vehicle
+from tracked_env.physics.catalogue import load_soil, load_vehicle, soil_names
+from tracked_env.physics.params import G
 from tracked_env.physics.solver import (REASONS, ConstantMuT, GeneralTheory, TurnBatch,
                                         WongEmpirical, solve_turn, solve_turns)
 from tracked_env.physics.terramechanics import thrust_at_full_slip
@@ -288,11 +291,94 @@ def _fig12_failures(variants) -> str:
     return "; ".join(parts) or "none for the variants"
 
 
+SLOPE_LIMITS_VEHICLE = "kar"
+"""Catalogue vehicle of the slope-limits figure."""
+SLOPE_LIMITS_SPEED = 1.0
+"""CG speed [m/s] of the slope-limits figure (docs/model.md §9's limits are at 1 m/s)."""
+_SLOPE_PANELS = (
+    ("max_grade_up_deg", "up_reason", "(a) steepest grade climbed", "grade [deg]"),
+    ("max_grade_down_deg", "down_reason", "(b) steepest grade descended", "grade [deg]"),
+    ("max_side_slope_deg", "side_reason", "(c) steepest side slope", "side slope [deg]"),
+    ("max_acceleration_m_s2", "accel_reason", "(d) hardest acceleration", "acceleration [m/s²]"),
+    ("max_braking_m_s2", "braking_reason", "(e) hardest braking", "deceleration [m/s²]"),
+)
+
+
+def figure_slope_limits(path, vehicle_name: str = SLOPE_LIMITS_VEHICLE,
+                        speed: float = SLOPE_LIMITS_SPEED) -> Path:
+    """Straight-running limits (``slope_limits``) of one vehicle on every catalogue soil:
+    grade up and down, side slope [deg], acceleration and braking [m/s^2], each bar
+    coloured by the failure reason just past the limit (docs/model.md §9)."""
+    from matplotlib.patches import Patch
+
+    vehicle = load_vehicle(vehicle_name)
+    names = soil_names()
+    limits = [slope_limits(vehicle, load_soil(name), speed) for name in names]
+    fig = new_figure(15.0, 0.32 * len(names) + 3.2)
+    axes = fig.subplots(1, len(_SLOPE_PANELS), sharey=True)
+    rows = np.arange(len(names))
+    seen = set()
+    for ax, (key, reason_key, title, label) in zip(axes, _SLOPE_PANELS):
+        values = [getattr(lim, key) for lim in limits]
+        top = max(v for v in values if v is not None) if any(v is not None for v in values) else 1.0
+        for k, (value, lim) in enumerate(zip(values, limits)):
+            reason = getattr(lim, reason_key)
+            seen.add(reason)
+            colour = CATEGORY_COLOURS[CATEGORIES.index(reason)] if reason else "0.85"
+            if value is None:          # cannot run straight on level ground
+                ax.text(0.01 * top, k, "no-go on level ground", va="center", fontsize=6.5,
+                        color=CATEGORY_COLOURS[CATEGORIES.index(reason)], style="italic")
+                continue
+            ax.barh(k, value, color=colour, edgecolor="0.35", lw=0.5, height=0.75)
+            ax.text(value + 0.01 * top, k, f"{value:.3g}", va="center", fontsize=6.5)
+        ax.set_xlim(0, 1.18 * top)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel(label, fontsize=8)
+        ax.grid(True, axis="x", lw=0.3, color="0.85")
+        ax.tick_params(labelsize=7)
+    axes[0].set_yticks(rows, names)
+    axes[0].invert_yaxis()
+    shown = [r for r in REASONS if r in seen] + ([None] if None in seen else [])
+    fig.legend(handles=[Patch(facecolor=CATEGORY_COLOURS[CATEGORIES.index(r)] if r else "0.85",
+                              edgecolor="0.35",
+                              label=r.replace("_", " ") if r else "search bound reached")
+                        for r in shown],
+               loc="outside right upper", fontsize=8, frameon=False)
+    ok = [(name, lim) for name, lim in zip(names, limits) if lim.max_grade_up_deg is not None]
+    level_fail = [name for name, lim in zip(names, limits) if lim.max_grade_up_deg is None]
+    tip = math.degrees(math.atan2(vehicle.tread_m, 2 * vehicle.cg_height_m))
+    pitch = math.degrees(math.atan2(vehicle.track_length_m, 2 * vehicle.cg_height_m))
+
+    def extreme(key, pick, unit):
+        name, lim = pick(ok, key=lambda item: getattr(item[1], key))
+        return f"{name} ({getattr(lim, key):.3g}{unit})"
+
+    summary = (f"Steepest climb on {extreme('max_grade_up_deg', max, '°')}, least on "
+               f"{extreme('max_grade_up_deg', min, '°')}; hardest braking on "
+               f"{extreme('max_braking_m_s2', max, ' m/s²')}. " if ok else "")
+    caption = (
+        f"Vehicle '{vehicle.name}': $W$ = {vehicle.weight_n / 1e3:.4g} kN, $h$ = "
+        f"{vehicle.cg_height_m:g} m, $B$ = {vehicle.tread_m:g} m, $l$ = {vehicle.track_length_m:g} m, "
+        f"$b$ = {vehicle.track_width_m:g} m; running straight at $V$ = {speed:g} m/s, one input "
+        f"varied at a time (the others level ground at constant speed), each limit the largest "
+        f"traversable multiple of {ANGLE_STEP_DEG:g}° or {ACCEL_STEP_M_S2:g} m/s² found by "
+        f"bisection on the verdict (quasi-static, docs/model.md §9); a bar's colour is the verdict "
+        f"one step past its limit. {summary}The vehicle tips "
+        f"sideways at $\\tan\\beta = B/2h$ ({tip:.1f}°) and pitches over at "
+        f"$\\tan\\theta = l/2h$ ({pitch:.1f}°) or a deceleration of $g\\,l/2h$ "
+        f"({G * vehicle.track_length_m / (2 * vehicle.cg_height_m):.3g} m/s²) wherever the soil "
+        f"holds that long. "
+        + (f"No-go on level ground: {', '.join(level_fail)}." if level_fail else ""))
+    return finish(fig, path, f"Slope and acceleration limits of vehicle '{vehicle.name}' on the "
+                             f"{len(names)} catalogue soils", caption)
+
+
 FIGURES = {
     "fig02_thrusts_constant_mu_t.png": figure_2,
     "fig06_mu_t.png": figure_6,
     "fig07_thrusts_general_theory.png": figure_7,
     "fig08_sprocket_torques_chiang.png": figure_8,
     "fig12_design_parameters.png": figure_12,
+    "slope_limits_kar.png": figure_slope_limits,
 }
 """PNG file name -> function drawing it (``function(path) -> Path``)."""

@@ -16,9 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from tracked_env.design.plotting import add_caption, cell_edges, describe, new_figure, save
-from tracked_env.physics.params import G, Soil, Vehicle
+from tracked_env.physics.params import G, Soil, Vehicle, check_range
 from tracked_env.physics.solver import (DEFAULT_QUADRATURE, OUTPUT_KEYS, REASONS, GeneralTheory,
                                         Quadrature, TurnBatch, solve_turns)
+from tracked_env.physics.terramechanics import motion_resistance_coefficient
 
 CATEGORIES = ("traversable",) + REASONS
 """Map categories: index k is the colour code of a grid point (0 = traversable)."""
@@ -32,6 +33,13 @@ the Kar and Chiang vehicles (B 2.35, 2.54 m), 2.4 m/s for the King's rig (B 0.23
 
 CSV_COLUMNS = ("speed_m_s", "radius_m", "turn") + OUTPUT_KEYS
 """Columns of :func:`write_grid_csv` (units in the names; ``reason`` empty when traversable)."""
+
+SLOPE_CSV_INPUTS = ("grade_rad", "side_slope_rad", "speed_m_s", "radius_m", "acceleration_m_s2")
+"""Leading columns of the slope map's CSV (``write_grid_csv(..., inputs=SLOPE_CSV_INPUTS)``)."""
+SLOPE_CSV_COLUMNS = SLOPE_CSV_INPUTS + ("turn",) + OUTPUT_KEYS
+"""Columns of the slope map's CSV."""
+MAX_SLOPE_DEG = 89.9
+"""Steepest grade or side slope [deg] of a slope map (the loads of §9 need |angle| < 90 deg)."""
 
 
 def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: float | None = None,
@@ -109,24 +117,49 @@ def max_utilisation(batch: TurnBatch) -> np.ma.MaskedArray:
     return np.ma.masked_where(~batch.traversable, util)
 
 
-def write_grid_csv(batch: TurnBatch, path) -> Path:
+def write_grid_csv(batch: TurnBatch, path, *, inputs: tuple = ("speed_m_s", "radius_m")) -> Path:
     """One row per grid point, columns ``CSV_COLUMNS``; empty cells where there is no value.
 
     Floats are written with full precision (Python ``repr``); ``traversable`` is
-    True/False; ``reason`` is the failure reason or empty when traversable.
+    True/False; ``reason`` is the failure reason or empty when traversable. ``inputs``
+    names the ``TurnBatch`` input arrays of the leading columns: ``SLOPE_CSV_INPUTS`` for a
+    :func:`solve_slope_grid` result (columns ``SLOPE_CSV_COLUMNS``).
     """
     path = Path(path)
     floats = OUTPUT_KEYS[2:]
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(CSV_COLUMNS)
+        writer.writerow(tuple(inputs) + ("turn",) + OUTPUT_KEYS)
         flat = {key: (np.ma.getdata(batch.values[key]).ravel(),
                       np.ma.getmaskarray(batch.values[key]).ravel()) for key in floats}
-        for k, (v, r, ok, why) in enumerate(zip(batch.speed_m_s.ravel(), batch.radius_m.ravel(),
-                                                 batch.traversable.ravel(), batch.reason.ravel())):
+        leading = [np.ravel(getattr(batch, name)) for name in inputs]
+        for k, (ok, why) in enumerate(zip(batch.traversable.ravel(), batch.reason.ravel())):
             cells = ["" if flat[key][1][k] else repr(float(flat[key][0][k])) for key in floats]
-            writer.writerow([repr(float(v)), repr(float(r)), batch.turn, bool(ok), why or "", *cells])
+            writer.writerow([*(repr(float(x[k])) for x in leading), batch.turn, bool(ok), why or "",
+                             *cells])
     return path
+
+
+def _verdict_mesh(ax, x: np.ndarray, y: np.ndarray, codes: np.ndarray, x_log: bool) -> list:
+    """Cells at the grid centres ``x`` (columns), ``y`` (rows) coloured by verdict code;
+    returns the legend handles, each category with its share of the grid."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    cmap = ListedColormap(CATEGORY_COLOURS)
+    norm = BoundaryNorm(np.arange(len(CATEGORIES) + 1) - 0.5, cmap.N)
+    ax.pcolormesh(cell_edges(x, log=x_log), cell_edges(y, log=False), codes, cmap=cmap, norm=norm)
+    return [Patch(facecolor=colour, edgecolor="0.5",
+                  label=f"{name.replace('_', ' ')} ({_share(codes == k)})")
+            for k, (name, colour) in enumerate(zip(CATEGORIES, CATEGORY_COLOURS))]
+
+
+_RULES = ("Verdict rules, first match wins: lateral skid "
+          "(outward load $|Q|$ beyond the soil's lateral strength $N\\tan\\varphi + 2blc$, "
+          "or turn-centre shift $|s_0| \\geq R$), rollover (a track unloaded, or pitch-over), "
+          "immobilised (a driving track asks more than $F$ at 100 % slip), longitudinal skid "
+          "(the outer track must brake harder than $F_{\\max}$), inner-track skid (the inner "
+          "track must brake harder than $F_{\\max}$).")
 
 
 def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Path:
@@ -137,21 +170,14 @@ def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Pat
     utilisation |F|/F_max inside the traversable region, the traversability
     boundary as a thick line, and R = B/2 (inner track at rest) dotted.
     """
-    from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
     speeds, radii = batch.speed_m_s[:, 0], batch.radius_m[0, :]
     codes = category_codes(batch)
     fig = new_figure(10.5, 6.4)
     ax = fig.add_subplot()
-    cmap = ListedColormap(CATEGORY_COLOURS)
-    norm = BoundaryNorm(np.arange(len(CATEGORIES) + 1) - 0.5, cmap.N)
-    ax.pcolormesh(cell_edges(radii, log=True), cell_edges(speeds, log=False), codes, cmap=cmap, norm=norm)
+    handles = _verdict_mesh(ax, radii, speeds, codes, x_log=True)
     ax.set_xscale("log")
-    handles = [Patch(facecolor=colour, edgecolor="0.5",
-                     label=f"{name.replace('_', ' ')} ({_share(codes == k)})")
-               for k, (name, colour) in enumerate(zip(CATEGORIES, CATEGORY_COLOURS))]
     util = max_utilisation(batch)
     if util.count() > 3:
         cs = ax.contour(radii, speeds, util, levels=[0.25, 0.5, 0.75, 0.9, 0.95], colors="0.15",
@@ -175,12 +201,7 @@ def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Pat
               title="verdict (share of grid)", title_fontsize=8, frameon=False)
     mu_r = float(batch.mu_r.compressed()[0])
     add_caption(fig, f"{describe(vehicle, soil, mu_r)}. Steady-state turn with the general-theory "
-                  "$\\mu_t$ (Al-Milli et al. 2010). Verdict rules, first match wins: lateral skid "
-                  "(outward load $|Q|$ beyond the soil's lateral strength $N\\tan\\varphi + 2blc$, "
-                  "or turn-centre shift $|s_0| \\geq R$), rollover (a track unloaded, or pitch-over), "
-                  "immobilised (a driving track asks more than $F$ at 100 % slip), longitudinal skid "
-                  "(the outer track must brake harder than $F_{\\max}$), inner-track skid (the inner "
-                  "track must brake harder than $F_{\\max}$)." + _slope_words(batch))
+                  "$\\mu_t$ (Al-Milli et al. 2010). " + _RULES + _slope_words(batch))
     return save(fig, path)
 
 
@@ -200,3 +221,82 @@ def _slope_words(batch: TurnBatch) -> str:
 def _share(selected: np.ndarray) -> str:
     share = 100.0 * selected.mean()
     return "none" if share == 0 else ("< 1 %" if share < 1 else f"{share:.0f} %")
+
+
+def slope_axes(*, grade_max_deg: float = 45.0, side_slope_max_deg: float = 45.0,
+               n_grade: int = 61, n_side: int = 61) -> tuple[np.ndarray, np.ndarray]:
+    """Grades and side slopes [rad] of a slope map, evenly spaced over [-max, max].
+
+    The bounds are in degrees, in (0, ``MAX_SLOPE_DEG``]; an odd count puts 0 on the axis.
+    Raises ``ValueError`` naming a bad argument.
+    """
+    for name, value in (("grade_max_deg", grade_max_deg), ("side_slope_max_deg", side_slope_max_deg)):
+        check_range(name, value, "deg", 0.0, MAX_SLOPE_DEG, high_open=False)
+    for name, value in (("n_grade", n_grade), ("n_side", n_side)):
+        if isinstance(value, bool) or not isinstance(value, int) or not 2 <= value <= 10_000:
+            raise ValueError(f"{name} [points] must be an integer in [2, 10000], got {value!r}")
+    return (np.radians(np.linspace(-grade_max_deg, grade_max_deg, n_grade)),
+            np.radians(np.linspace(-side_slope_max_deg, side_slope_max_deg, n_side)))
+
+
+def solve_slope_grid(vehicle: Vehicle, soil: Soil, speed: float, radius: float, grades, side_slopes, *,
+                     turn: str = "left", acceleration: float = 0.0, lateral=GeneralTheory(),
+                     quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnBatch:
+    """The slope map: ``solve_turns`` at one CG ``speed`` [m/s] and ``radius`` [m] (inf =
+    straight) over every (grades[i], side_slopes[j]) [rad], at one ``acceleration`` [m/s^2].
+
+    Returns a ``TurnBatch`` of shape (len(grades), len(side_slopes)); row i is grade i.
+    """
+    grades = np.atleast_1d(np.asarray(grades, dtype=float))
+    side_slopes = np.atleast_1d(np.asarray(side_slopes, dtype=float))
+    if grades.ndim != 1 or side_slopes.ndim != 1:
+        raise ValueError("grades [rad] and side_slopes [rad] must be 1-D sequences")
+    return solve_turns(vehicle, soil, speed, radius, turn=turn, grade=grades[:, None],
+                       side_slope=side_slopes[None, :], acceleration=acceleration, lateral=lateral,
+                       quadrature=quadrature)
+
+
+def plot_slope_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Path:
+    """The slope map of a ``solve_slope_grid`` result as a PNG at ``path``.
+
+    Side slope [deg] on x, grade [deg] on y; cells coloured by verdict, the traversability
+    boundary as a thick line, and the sideways tipping angles +-atan(B/2h) dotted.
+    """
+    from matplotlib.lines import Line2D
+
+    grades = np.degrees(batch.grade_rad[:, 0])
+    sides = np.degrees(batch.side_slope_rad[0, :])
+    codes = category_codes(batch)
+    fig = new_figure(10.5, 6.4)
+    ax = fig.add_subplot()
+    handles = _verdict_mesh(ax, sides, grades, codes, x_log=False)
+    if 0 < batch.traversable.sum() < batch.traversable.size:
+        ax.contour(sides, grades, batch.traversable.astype(float), levels=[0.5], colors="k",
+                   linewidths=2.2)
+        handles.append(Line2D([], [], color="k", lw=2.2, label="traversability boundary"))
+    tip = math.degrees(math.atan2(vehicle.tread_m, 2 * vehicle.cg_height_m))
+    if tip < max(abs(sides[0]), abs(sides[-1])):
+        for sign in (-1, 1):
+            ax.axvline(sign * tip, color="k", lw=0.8, ls=":")
+        handles.append(Line2D([], [], color="k", lw=0.8, ls=":",
+                              label=f"$\\tan\\beta = B/2h$ ({tip:.1f}°, static tipping)"))
+    speed, radius = float(np.ravel(batch.speed_m_s)[0]), float(np.ravel(batch.radius_m)[0])
+    accel = float(np.ravel(batch.acceleration_m_s2)[0])
+    manoeuvre = ("straight" if math.isinf(radius) else f"{batch.turn} turn, $R$ = {radius:g} m")
+    ax.set_xlabel("side slope $\\beta$ [deg] (> 0: left side higher)")
+    ax.set_ylabel("grade $\\theta$ [deg] (> 0: nose uphill)")
+    ax.set_title(f"Slope map: vehicle '{vehicle.name}' on soil '{soil.name}', $V$ = {speed:g} m/s, "
+                 f"{manoeuvre}", fontsize=11)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              title="verdict (share of grid)", title_fontsize=8, frameon=False)
+    mu_r = motion_resistance_coefficient(vehicle, soil)
+    convention = ("Straight running takes the left-turn convention: $\\beta$ > 0 loads the right "
+                  "(outer) track." if math.isinf(radius) else
+                  f"In a {batch.turn} turn $\\beta$ {'>' if batch.turn == 'left' else '<'} 0 puts the "
+                  "outer side lower.")
+    add_caption(fig, f"{describe(vehicle, soil, mu_r)} ($\\mu_r$ on level ground; on a slope it is "
+                  "taken from the mean track load $N/2$). Quasi-static steady state on a grade "
+                  "and side slope (docs/model.md §9)"
+                  + (f", longitudinal acceleration {accel:g} m/s²" if accel else "") + ". "
+                  + convention + " " + _RULES)
+    return save(fig, path)
