@@ -40,7 +40,7 @@ def run(args) -> int:
     print(f"  {'limit':<32} {'value':>8}  {'unit':<6} fails beyond by")
     for key, reason_key, label, unit in _ROWS:
         value, reason = data[key], data[reason_key]
-        shown = "-" if value is None else f"{value:.2f}"
+        shown = "-" if value is None else f"{value:.{1 if unit == 'deg' else 2}f}"
         why = "(search bound reached)" if reason is None else reason.replace("_", " ")
         print(f"  {label:<32} {shown:>8}  {unit:<6} {why}")
     return 0
