@@ -11,7 +11,6 @@ from tracked_env import REASONS
 from tracked_env.baselines import make_policy
 from tracked_env.envs.episodes import (OUTCOMES, TRUNCATIONS, Episode, run_episode, run_episodes,
                                        tally)
-from tracked_env.envs.soft_soil import FAILURE_REASONS
 from tracked_env.physics.kinematics import steady_segment
 
 
@@ -43,7 +42,7 @@ def _outcome_of(env, action, **options):
 
 def test_outcome_vocabulary():
     assert OUTCOMES == ("success", *REASONS, "time_limit", "left_arena")
-    assert TRUNCATIONS == OUTCOMES[-2:] and FAILURE_REASONS == REASONS
+    assert TRUNCATIONS == OUTCOMES[-2:]
 
 
 def test_the_env_reports_why_an_episode_ends():
@@ -155,7 +154,7 @@ def test_naive_policy_turns_at_full_speed_and_fails_where_the_oracle_succeeds():
     obs, _ = env.reset(seed=0, options=options)
     assert np.array_equal(naive.predict(obs)[0], np.array([1.0, 1.0], np.float32))  # goal left
     info, _ = _episode(env, naive, 0, options)
-    assert info["failure"] in FAILURE_REASONS
+    assert info["failure"] in REASONS
     info, _ = _episode(env, oracle, 0, options)
     assert info["is_success"]
     obs, _ = env.reset(seed=0, options={"goal": (40.0, 1.0)})

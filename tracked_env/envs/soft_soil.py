@@ -18,18 +18,13 @@ import numpy as np
 from gymnasium import spaces
 
 from tracked_env.config import ConfigError
-from tracked_env.envs.config import DEFAULT_MAX_STEPS, ENV_SCHEMA, EnvConfig  # noqa: F401
-from tracked_env.envs.observation import (OBS_NAMES, SOIL_OBS_NAMES,  # noqa: F401
-                                          TrackMeasurements, bounds, measure, observe,
-                                          soil_features)
-from tracked_env.envs.soils import DEFAULT_SOILS, WHERE, SoilDistribution  # noqa: F401
+from tracked_env.envs.config import EnvConfig
+from tracked_env.envs.observation import TrackMeasurements, bounds, measure, observe, soil_features
+from tracked_env.envs.soils import WHERE, SoilDistribution
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import steady_segment
 from tracked_env.physics.params import Soil, Vehicle
-from tracked_env.physics.solver import REASONS, solve_turn
-
-FAILURE_REASONS = REASONS
-"""Every non-traversable verdict of the solver (docs/model.md §5)."""
+from tracked_env.physics.solver import solve_turn
 
 
 class TrackedSoftSoilEnv(gym.Env):
@@ -294,7 +289,7 @@ class TrackedSoftSoilEnv(gym.Env):
         success = res.traversable and closest <= self.goal_radius_m
         terms = self._reward(res, success, d_before)
         reward = terms["progress"] + terms["time"] + terms["success"] + terms["failure"]
-        outcome = self._outcome(res, success)
+        outcome = self._termination(res, success)
         terminated = outcome is not None
         if not terminated:
             outcome = self._truncation()
@@ -368,7 +363,7 @@ class TrackedSoftSoilEnv(gym.Env):
             energy += abs(f_i * r_s * w_i)
         return energy * self.dt_s
 
-    def _outcome(self, res, success: bool) -> str | None:
+    def _termination(self, res, success: bool) -> str | None:
         """Why the episode terminates here ("success" or a terminal failure reason), or None."""
         if success:
             return "success"
