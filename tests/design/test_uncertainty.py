@@ -21,9 +21,9 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def test_safe_failed_and_boundary_cells():
-    # Kar on Kar's sand at R = 8 m: crawling is safe on every plausible soil, 6.5 m/s is far
-    # beyond the lateral limit (a/g = 0.54 at 6.5 m/s vs tan(phi) + 2blc/W = 0.55 nominal, so
-    # take 8 m/s: a/g = 0.82); the nominal boundary lies in between.
+    # Kar on Kar's sand at R = 8 m: crawling (0.5 m/s) is safe on every plausible soil; at
+    # 8 m/s a/g = 0.82 is far beyond the lateral strength tan(phi) + 2blc/W = 0.55 of any
+    # soil within a few sd; the nominal boundary lies in between.
     radii = np.array([8.0])
     speeds = np.linspace(0.5, 8.0, 31)
     nominal = te.solve_turns(KAR, KAR_SOIL, speeds[:, None], radii[None, :])
