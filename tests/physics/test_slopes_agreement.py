@@ -18,10 +18,11 @@ Two disagreements are known and marked ``xfail(strict=True)`` (they fail loudly 
   solver's default quadrature is 1.4 % off in slip and margin (0.15 % in mu_t) against its
   own FINE_QUADRATURE, which matches the reference to 1e-9. On level ground the same turn
   is 0.3 % off.
-- ``inner_track_skid_downhill_turn``: eq 30 has three roots here, mu_t = 0.0399 and 0.1288
-  (both stable) and 0.1009; the reference takes the largest (its documented convention, as
-  on level ground), the solver's guess-led search lands on 0.0394 and so reports the outer
-  track skidding too (longitudinal_skid instead of inner_track_skid).
+- ``inner_track_skid_downhill_turn``: eq 30 has three roots here, mu_t = 0.0394 and 0.1288
+  (both stable) and 0.1005; the reference takes the largest (its documented convention, as
+  on level ground), the solver's guess-led search lands on 0.0394 (the same root as the
+  reference's to 1e-6), where both tracks brake beyond F_max, and so reports
+  longitudinal_skid instead of inner_track_skid.
 """
 
 import functools
