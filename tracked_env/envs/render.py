@@ -55,64 +55,91 @@ class EnvRenderer:
         self.bars = self.fig.add_subplot(grid[1])
 
     def draw(self, env) -> np.ndarray:
-        from matplotlib.patches import Circle, Polygon
-        ax, bars = self.ax, self.bars
-        ax.cla()
-        bars.cla()
-        x, y, psi = env.pose
-        gx, gy = env.goal
-        veh = env.vehicle
-
+        """Draw ``env``'s state; returns the frame as an (h, w, 3) uint8 array."""
+        self.ax.cla()
+        self.bars.cla()
+        verdict = env.last_verdict
+        margin = -1.0 if verdict is not None and not verdict["traversable"] else (
+            verdict["margin"] if verdict is not None else 1.0)
         path = trajectory_points(env.trajectory, env.pose)
+        self._scene(env, path)
+        self._footprint(env)
+        self._turn_centre(env)
+        self._axes(env, path)
+        self._thrust_bars(env, margin)
+        self.fig.suptitle(f"TrackedSoftSoil-v0: {env.vehicle.name} on {env.soil_name}", fontsize=10)
+        self.fig.canvas.draw()
+        if self.human:
+            import matplotlib.pyplot as plt
+            plt.pause(1.0 / env.metadata["render_fps"])
+        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def _scene(self, env, path) -> None:
+        """The CG path, the start and the goal with its radius."""
+        from matplotlib.patches import Circle
+        ax = self.ax
+        gx, gy = env.goal
         ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.2, label="CG path")
         ax.plot(0.0, 0.0, "o", color="grey", ms=4)
         ax.add_patch(Circle((gx, gy), env.goal_radius_m, fc="gold", ec="darkgoldenrod", alpha=0.5))
         ax.plot(gx, gy, "*", color="darkgoldenrod", ms=12, label="goal")
 
-        # footprint: two tracks (length l, width b) at +-B/2 about the hull centre line
+    def _footprint(self, env) -> None:
+        """Two tracks (length l, width b) at +-B/2 about the hull centre line, and the heading."""
+        from matplotlib.patches import Polygon
+        x, y, psi = env.pose
+        veh = env.vehicle
         c, s = math.cos(psi), math.sin(psi)
         half_l, half_b = veh.track_length_m / 2, veh.track_width_m / 2
         cy, cx = veh.cg_offset_longitudinal_m, veh.cg_offset_lateral_m
-        verdict = env.last_verdict
-        margin = -1.0 if verdict is not None and not verdict["traversable"] else (
-            verdict["margin"] if verdict is not None else 1.0)
         for side in (1.0, -1.0):
             lat = side * veh.tread_m / 2 - cx
             corners = [(-half_l - cy, lat - half_b), (half_l - cy, lat - half_b),
                        (half_l - cy, lat + half_b), (-half_l - cy, lat + half_b)]
             xy = [(x + c * u - s * v, y + s * u + c * v) for u, v in corners]
-            ax.add_patch(Polygon(xy, closed=True, fc="dimgrey", ec="black", lw=0.8))
-        ax.annotate("", xy=(x + c * half_l * 1.6, y + s * half_l * 1.6), xytext=(x, y),
-                    arrowprops=dict(arrowstyle="->", color="black"))
+            self.ax.add_patch(Polygon(xy, closed=True, fc="dimgrey", ec="black", lw=0.8))
+        self.ax.annotate("", xy=(x + c * half_l * 1.6, y + s * half_l * 1.6), xytext=(x, y),
+                         arrowprops=dict(arrowstyle="->", color="black"))
 
-        # turn centre O of the last segment (fixed in the vehicle frame during a steady turn)
-        speed, kappa = env.last_manoeuvre
+    def _turn_centre(self, env) -> None:
+        """The last segment's turn centre O (fixed in the vehicle frame in a steady turn)."""
+        x, y, psi = env.pose
+        verdict = env.last_verdict
+        kappa = env.last_manoeuvre[1]
         if verdict is not None and verdict["traversable"] and abs(kappa) > env.straight_curvature_1_m:
             ox, oy = turn_centre(x, y, psi, 1.0 / abs(kappa), verdict["turn_centre_shift_m"],
                                  1.0 if kappa > 0 else -1.0)
-            ax.plot([x, ox], [y, oy], ":", color="tab:red", lw=0.8)
-            ax.plot(ox, oy, "x", color="tab:red", ms=8, label="turn centre O")
+            self.ax.plot([x, ox], [y, oy], ":", color="tab:red", lw=0.8)
+            self.ax.plot(ox, oy, "x", color="tab:red", ms=8, label="turn centre O")
 
-        pts = np.vstack([path, [(gx, gy)]])
+    def _axes(self, env, path) -> None:
+        """Limits around the path and the goal, axes, legend and the step's title."""
+        ax = self.ax
+        pts = np.vstack([path, [env.goal]])
         lo, hi = pts.min(axis=0), pts.max(axis=0)
-        centre, span = (lo + hi) / 2, max(float((hi - lo).max()), 4 * veh.track_length_m) * 0.6 + 5
+        span = max(float((hi - lo).max()), 4 * env.vehicle.track_length_m) * 0.6 + 5
+        centre = (lo + hi) / 2
         ax.set_xlim(centre[0] - span, centre[0] + span)
         ax.set_ylim(centre[1] - span, centre[1] + span)
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.legend(loc="upper left", fontsize=7)
+        verdict = env.last_verdict
         status = ""
         if verdict is not None:
             status = "  traversable" if verdict["traversable"] else f"  {verdict['reason']}"
+        speed, kappa = env.last_manoeuvre
         ax.set_title(f"soil: {env.soil_name}   step {env.steps}   V {speed:.2f} m/s   "
                      f"kappa {kappa:+.3f} 1/m{status}", fontsize=8)
 
-        # thrust demand / F_max per track, coloured by margin
+    def _thrust_bars(self, env, margin: float) -> None:
+        """Thrust demand / F_max per track, coloured by the verdict margin."""
+        bars = self.bars
         track = env.track_measurements
-        fl, fr = track.thrust_fraction_left, track.thrust_fraction_right
         colour = _margin_colour(margin)
-        bars.bar([0, 1], [fl, fr], color=[colour, colour], edgecolor="black")
+        bars.bar([0, 1], [track.thrust_fraction_left, track.thrust_fraction_right],
+                 color=[colour, colour], edgecolor="black")
         for level in (1.0, -1.0):
             bars.axhline(level, color="black", ls="--", lw=0.8)
         bars.axhline(0.0, color="grey", lw=0.5)
@@ -122,13 +149,6 @@ class EnvRenderer:
         bars.yaxis.set_label_position("right")
         bars.set_ylabel("thrust demand / F_max [-]")
         bars.set_title(f"margin {margin:+.2f}", fontsize=8)
-        self.fig.suptitle(f"TrackedSoftSoil-v0: {veh.name} on {env.soil_name}", fontsize=10)
-
-        self.fig.canvas.draw()
-        if self.human:
-            import matplotlib.pyplot as plt
-            plt.pause(1.0 / env.metadata["render_fps"])
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
 
     def close(self) -> None:
         if self.human:

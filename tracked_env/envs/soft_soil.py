@@ -30,138 +30,59 @@ from tracked_env.physics.solver import solve_turn
 class TrackedSoftSoilEnv(gym.Env):
     """Drive a tracked vehicle to a goal on a randomly drawn soft soil without getting stuck.
 
+    The full description (tables of the spaces, rewards, arguments, the default soils and
+    the calibrated difficulty) is docs/environment.md; in short:
+
     ## Description
 
     A skid-steered tracked vehicle (default: Kar's, 178 kN, paper Table 1) starts at the
-    origin heading along +x. A goal lies at a random distance and bearing (possibly behind
-    it). The soil is drawn at random each episode and is hidden from the agent. Each step
-    the agent commands a steady manoeuvre, a speed V and a signed path curvature kappa,
-    held for ``dt_s`` seconds. The quasi-static turn solver of Al-Milli et al. (2010)
-    decides whether the soil can carry it: too fast or too tight a turn makes the outer
-    track demand more thrust than the soil can give at 100 % slip (``immobilised``), makes
-    the vehicle slide sideways (``lateral_skid``) or roll over (``rollover``), or makes the
-    braking inner track skid (``inner_track_skid``). A traversable manoeuvre moves the
-    vehicle exactly along its steady-state motion: a rigid rotation about the turn centre
-    O with yaw rate V*kappa, O lying ahead of the CG by the turn-centre shift s0, so the CG
-    slips sideways (towards the outside of the turn) by the angle asin(s0 * kappa).
-    Positive curvature turns left (counter-clockwise).
+    origin heading along +x; a goal lies at a random distance and bearing; the soil is drawn
+    each episode (``soils``, see ``tracked_env.envs.soils``) and hidden from the agent. Each
+    step commands a steady manoeuvre (speed V, signed curvature kappa, left positive) held
+    for ``dt_s``. The turn solver decides whether the soil carries it (else the verdict's
+    reason: ``immobilised``, ``lateral_skid``, ``rollover``, ...); a traversable manoeuvre
+    moves the vehicle along its steady-state motion, a rigid rotation about the turn centre
+    O (``tracked_env.physics.kinematics``).
 
     ## Action Space
 
-    ``Box(-1, 1, (2,), float32)``; out-of-range values are clipped, NaN raises ValueError.
-
-    | index | action | maps to | unit |
-    |---|---|---|---|
-    | 0 | speed command | V = V_min + (a + 1)/2 (V_max - V_min) | m/s |
-    | 1 | curvature command | kappa = a / R_min (left positive; 0 = straight) | 1/m |
-
-    ``action_to_manoeuvre(action)`` and ``manoeuvre_to_action(speed, curvature)`` convert.
-    ``|kappa| <= straight_curvature_1_m`` (= 1e-4 / R_min) is driven as straight running
-    (R = inf); ``curvature_max_1_m`` = 1 / R_min.
+    ``Box(-1, 1, (2,), float32)``, clipped; NaN raises ValueError. V = V_min + (a0 + 1)/2
+    (V_max - V_min) [m/s], kappa = a1 / R_min [1/m] (``action_to_manoeuvre``,
+    ``manoeuvre_to_action``); ``|kappa| <= straight_curvature_1_m`` (1e-4 / R_min) is
+    driven straight.
 
     ## Observation Space
 
-    ``Box(low, high, (12,), float32)`` (16 with ``observe_soil=True``), each entry clipped
-    to its bounds. Track quantities are those of the last segment (after reset: of the
-    straight roll-in at V_min, see Starting State).
-
-    | index | observation | scaling | bounds | unit of the raw value |
-    |---|---|---|---|---|
-    | 0 | distance CG to goal | d / max(goal_distance_m) | [0, 3] | m |
-    | 1 | sin of the goal bearing (vehicle frame, left positive) | - | [-1, 1] | - |
-    | 2 | cos of the goal bearing | - | [-1, 1] | - |
-    | 3 | speed of the last segment | V / V_max | [0, 1] | m/s |
-    | 4 | curvature of the last segment | kappa R_min | [-1, 1] | 1/m |
-    | 5 | left track thrust demand / its F_max (signed) | - | [-2, 2] | - |
-    | 6 | right track thrust demand / its F_max (signed) | - | [-2, 2] | - |
-    | 7 | left track slip i | - | [-1, 1] | - |
-    | 8 | right track slip i | - | [-1, 1] | - |
-    | 9 | lateral resistance coefficient mu_t | - | [0, 2] | - |
-    | 10 | verdict margin 1 - max utilisation (-1 on failure) | - | [-1, 1] | - |
-    | 11 | time left | 1 - steps / max_steps | [0, 1] | - |
-    | 12 | soil cohesion c (``observe_soil``) | log10(1 + c / 1 kPa) / 3.1 | [0, 1] | Pa |
-    | 13 | soil friction angle phi (``observe_soil``) | phi / 90 deg | [0, 1] | deg |
-    | 14 | soil shear deformation modulus K (``observe_soil``) | K / 0.05 m | [0, 2] | m |
-    | 15 | motion resistance coefficient mu_r (``observe_soil``) | - | [0, 1] | - |
-
-    On a failed step the unknown quantities read: thrust fraction 0, slip +1 (driving) or
-    -1 (braking) or 0 (unknown), mu_t 0, margin -1. With ``noise_std > 0``, Gaussian
-    measurement noise of that standard deviation (in the scaled units) is added to
-    entries 0-2 and 5-10 before clipping, drawn from ``self.np_random``.
+    ``Box(low, high, (12,), float32)`` (16 with ``observe_soil``): goal distance and bearing,
+    the last segment's speed, curvature and per-track measurements (thrust / F_max, slips),
+    mu_t, verdict margin and time left; ``tracked_env.envs.observation.OBS_NAMES``. After
+    reset the track entries are those of a straight roll-in at V_min.
 
     ## Rewards
 
-    The reward is the sum of ``info["reward_terms"]``:
-    - ``progress``: ``progress_weight_per_m`` x (distance before - distance after) [1/m x m];
-    - ``time``: ``-time_penalty_per_s`` x ``dt_s``;
-    - ``success``: ``+success_bonus`` on reaching the goal;
-    - ``failure``: ``-failure_penalty`` on a non-traversable step (terminal or not).
-
-    ``info["cost"]`` is 1.0 on a step that fails or whose larger track utilisation
-    |F|/F_max exceeds ``cost_threshold``, else 0.0 (safety-gymnasium convention).
+    The sum of ``info["reward_terms"]``: progress, time, success bonus, failure penalty.
+    ``info["cost"]`` is 1.0 on a failing step or one whose larger track utilisation exceeds
+    ``cost_threshold``.
 
     ## Starting State
 
-    CG at (0, 0) m, heading 0 rad (+x); goal at a distance uniform in ``goal_distance_m``
-    and a bearing uniform in [-pi, pi); soil drawn from the soil distribution (see
-    Arguments); all through ``self.np_random``. ``reset(options={"soil": s})`` forces the
-    soil ``s`` (catalogue name, YAML path or ``Soil``) unperturbed, ``options={"goal":
-    (x, y)}`` the goal [m]. The vehicle is rolling straight at V_min when the episode
-    starts: the first observation carries that straight run's speed, thrust demand
-    against F_max, slips and margin, as a real vehicle's drive would measure them.
+    CG at (0, 0) m heading +x; goal distance uniform in ``goal_distance_m``, bearing in
+    [-pi, pi); ``reset(options={"soil": s, "goal": (x, y)})`` forces either.
 
     ## Episode End
 
-    - terminated, success: the CG passes within ``goal_radius_m`` of the goal during the
-      segment (``info["is_success"]`` True);
-    - terminated, failure: the verdict is a reason listed in ``terminal_failures``
-      (``info["failure"]`` names it). A failing step whose reason is not terminal is
-      penalised and leaves the pose unchanged (the vehicle could not perform it);
-    - truncated: ``max_steps`` segments (the registration's ``max_episode_steps`` is the
-      same default), or the CG leaves the square arena ``|x|, |y| <= arena_half_size_m``.
-
-    ``info["outcome"]`` is None while the episode goes on, else why it ended: "success", the
-    failure reason, "time_limit" or "left_arena" (``tracked_env.envs.episodes.OUTCOMES``).
-    ``info`` also carries ``verdict`` (the solver's ``to_dict()`` for the step), ``soil``
-    (the soil's name), ``speed_m_s`` and ``curvature_1_m`` (the manoeuvre commanded, after
-    clipping) and ``energy_j`` (sum over tracks of |thrust x r x omega| x dt [J], over the
-    tracks for which the solver gives both on a failing step).
+    Terminated on success (the CG passes within ``goal_radius_m``) or a failure listed in
+    ``terminal_failures``; truncated after ``max_steps`` segments or when the CG leaves the
+    arena. ``info["outcome"]`` says why (None while it goes on): "success", the reason,
+    "time_limit" or "left_arena" (``tracked_env.envs.episodes.OUTCOMES``). ``info`` also
+    has ``is_success``, ``failure``, ``verdict``, ``soil``, ``speed_m_s``, ``curvature_1_m``
+    (the commanded manoeuvre after clipping) and ``energy_j``.
 
     ## Arguments
 
-    | argument | default | meaning |
-    |---|---|---|
-    | vehicle | "kar" | catalogue name, YAML path or ``Vehicle`` |
-    | soils | None | list of soil entries; None = ``DEFAULT_SOILS`` (see below) |
-    | soil_perturbation | 0.2 | each of ``PERTURBED_FIELDS`` scaled by U(1 - p, 1 + p) [-], in [0, 0.9] |
-    | dt_s | 1.0 | segment duration [s] |
-    | speed_min_m_s, speed_max_m_s | 0.5, 4.5 | speed limits V_min, V_max [m/s] |
-    | radius_min_m | 3.0 | tightest turning radius R_min [m] (max curvature 1/R_min) |
-    | goal_distance_m | (20.0, 50.0) | range of the initial goal distance [m] |
-    | goal_radius_m | 3.0 | success radius [m] |
-    | arena_half_size_m | 100.0 | half side of the square arena [m] |
-    | max_steps | 100 | segments per episode (time limit) |
-    | observe_soil | False | append the soil entries 12-15 |
-    | noise_std | 0.0 | measurement noise std (scaled units) |
-    | progress_weight_per_m | 0.1 | reward per metre of progress [1/m] |
-    | time_penalty_per_s | 0.01 | reward lost per second [1/s] |
-    | success_bonus | 10.0 | reward on success |
-    | failure_penalty | 10.0 | reward lost on a failing step |
-    | terminal_failures | all REASONS | verdict reasons that end the episode |
-    | cost_threshold | 0.8 | utilisation above which ``cost`` is 1 [-] |
-    | render_mode | None | "human" or "rgb_array" |
-
-    A soils entry is a catalogue name, a YAML path, a ``Soil``, or a mapping
-    ``{"soil": <one of those>, "name": label, "ranges": {field: [low, high]}, "weight": n}``
-    (name, ranges and weight optional) whose listed fields (any of ``RANGE_FIELDS``, in the
-    field's unit) are drawn uniformly instead of perturbed. Each episode draws one entry,
-    with probability proportional to its weight (an integer >= 1, default 1);
-    ``info["soil"]`` is the entry's name (``tracked_env.envs.soils``).
-
-    All keywords are checked against ``ENV_SCHEMA`` (``tracked_env.envs.config``; the env
-    keeps the result as ``self.config``, an ``EnvConfig``): a bad value raises
-    ``tracked_env.config.ConfigError`` (a ``ValueError``) naming the argument, its unit and
-    the valid range; an unknown argument raises it too, naming it and listing the valid ones.
+    ``render_mode`` (None, "human", "rgb_array") and the keywords of ``ENV_SCHEMA``
+    (``tracked_env.envs.config``), validated into ``self.config``, an ``EnvConfig``; a bad
+    or unknown one raises ``tracked_env.config.ConfigError`` naming it, its unit and range.
 
     ## Version History
 
