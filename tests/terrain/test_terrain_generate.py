@@ -9,10 +9,12 @@ import math
 import numpy as np
 import pytest
 from reference_model import straight_limits
+from scipy.stats import norm
 
 from tracked_env import load_soil, load_vehicle
 from tracked_env.config import ConfigError
 from tracked_env.terrain import (
+    EDGE_ROUNDING_M,
     Feature,
     TerrainConfig,
     default_palette,
@@ -127,40 +129,64 @@ def test_one_patch_per_patch_area():
 
 
 # ---- features ------------------------------------------------------------------------------
-def _line_profile(terrain, n=2001):
-    x = np.linspace(START[0], GOAL[0], n)
-    y = np.full_like(x, START[1])
-    grade, side = terrain.inclination(x, y, 0.0)          # heading from start to goal (+x)
-    return x, terrain.height(x, y), np.degrees(grade), terrain.soil_at(x, y)
-
-
 def _pair(*features, seed=3):
+    """(terrain without, terrain with the features, the height change [m] at each node):
+    the same Generator state draws the same hills and patches."""
     cfg = TerrainConfig(features=features)
     plain = generate_terrain(np.random.default_rng(seed), cfg.replace(features=()))
-    return plain, generate_terrain(np.random.default_rng(seed), cfg, START, GOAL)
+    shaped = generate_terrain(np.random.default_rng(seed), cfg, START, GOAL)
+    change = shaped.heights_m - plain.heights_m
+    return plain, shaped, change - change[0, 0]         # the corner: far from every feature
 
 
-def test_a_feature_changes_only_its_surroundings():
-    feat = Feature("ridge")
-    plain, ridged = _pair(feat)
+def _axis_distance(feat):
     xs = np.arange(121.0)
     gx, gy = np.meshgrid(xs, xs)
-    # distance to the axis: x = 60, y in [35, 85]
-    d = np.hypot(gx - 60, gy - np.clip(gy, 35, 85))
-    far = d > feat.footprint_m + feat.blend_m
-    diff = ridged.heights_m - plain.heights_m
-    np.testing.assert_allclose(diff[far], diff[far][0], atol=1e-9)      # only the min shift
-    assert (ridged.soil_index == plain.soil_index).all()                 # a ridge keeps the soil
+    return np.hypot(gx - 60, gy - np.clip(gy, 60 - feat.length_m / 2, 60 + feat.length_m / 2))
+
+
+def _shown(feat, terrain, change):
+    """Along the start-goal line (heading +x) every 5 cm: x [m], grade [deg], the soil of
+    the nearest node, and where the feature's surface shows there (the smooth max or min
+    moved the nearest node by more than it does where both surfaces meet: 0.4 x
+    tan(slope) x EDGE_ROUNDING_M)."""
+    x = np.arange(START[0], GOAL[0], 0.05)
+    y = np.full_like(x, START[1])
+    grade, _ = terrain.inclination(x, y, 0.0)
+    meet = 0.4 * math.tan(math.radians(feat.slope_deg)) * EDGE_ROUNDING_M
+    nearest = np.round(x).astype(int)
+    return x, np.degrees(grade), terrain.soil_at(x, y), np.abs(change[int(START[1]), nearest]) > meet
+
+
+def _crest(feat):
+    """The rounded top's level below height_m [m]: 2 tan(slope) R(-top/2) (docs/terrain.md)."""
+    a, r = feat.top_m / 2, EDGE_ROUNDING_M
+    relu = -a * norm.cdf(-a / r) + r * norm.pdf(a / r)
+    return feat.height_m - 2 * math.tan(math.radians(feat.slope_deg)) * relu
+
+
+def test_a_ridge_only_raises_and_only_where_it_shows():
+    feat = Feature("ridge")
+    plain, ridged, change = _pair(feat)
+    assert change.min() > -1e-9                          # a smooth maximum never lowers
+    # the crest is height_m above the ground at the centre
+    assert change[60, 60] == pytest.approx(_crest(feat), abs=1e-3)
+    # beyond where the flank falls below the lowest hill, nothing changes
+    reach = feat.top_m / 2 + (feat.height_m + np.ptp(plain.heights_m)) / math.tan(
+        math.radians(feat.slope_deg)) + 3
+    assert np.abs(change[_axis_distance(feat) > reach]).max() < 1e-6
+    assert (ridged.soil_index == plain.soil_index).all()         # a ridge keeps the soil
+    # never steeper than the hills or the flank
+    assert node_slopes(ridged).max() <= math.tan(math.radians(feat.slope_deg)) * (1 + 1e-9)
 
 
 def test_the_ridge_blocks_the_line_at_every_heading():
     feat = Feature("ridge")
-    _, terrain = _pair(feat)
-    x, h, grade, _ = _line_profile(terrain)
-    assert grade.max() == pytest.approx(feat.slope_deg, abs=0.5)
-    assert grade.min() == pytest.approx(-feat.slope_deg, abs=0.5)
-    foot = h[np.abs(np.abs(x - 60) - feat.footprint_m - 2.5) < 0.03]     # 2.5 roundings out
-    assert h.max() - foot == pytest.approx(feat.height_m, abs=0.3)
+    for seed in range(4):
+        _, terrain, change = _pair(feat, seed=seed)
+        _, grade, _, shown = _shown(feat, terrain, change)
+        assert grade[shown].max() == pytest.approx(feat.slope_deg, abs=0.5)     # up the front
+        assert grade[shown].min() == pytest.approx(-feat.slope_deg, abs=0.5)    # down the back
     # the default flank beats Kar's climb and slide on every soil of the default palette at
     # any heading: on a plane of slope a, heading phi off the fall line, tan(grade) = tan a
     # cos phi and sin(side slope) = sin a sin phi (docs/terrain.md)
@@ -173,35 +199,37 @@ def test_the_ridge_blocks_the_line_at_every_heading():
 
 def test_the_soft_hollow_is_entered_but_not_left():
     feat = Feature("hollow")
-    _, terrain = _pair(feat)
-    x, h, grade, soil = _line_profile(terrain)
-    soft = terrain.palette.index(soft_kar_sand())
-    inside = np.abs(x - 60) <= feat.footprint_m - 0.5
-    assert (soil[inside] == soft).all()
-    rim = h[np.abs(np.abs(x - 60) - feat.footprint_m - 1) < 0.5].min()
-    assert rim - h[np.abs(x - 60) < feat.top_m / 2].max() > 0.9 * feat.height_m
-    walls = np.abs(grade[inside]).max()
-    assert walls == pytest.approx(feat.slope_deg, abs=0.5)
-    limits = straight_limits(KAR, soft_kar_sand())
-    assert climb_limit_deg(soft_kar_sand()) < walls - 5                  # no way up the wall
-    assert -math.degrees(limits["grade_down"][0]) > walls + 5            # nor a skid going in
+    soft_limits = straight_limits(KAR, soft_kar_sand())
+    for seed in range(4):
+        plain, terrain, change = _pair(feat, seed=seed)
+        assert change.max() < 1e-9                       # a smooth minimum never raises
+        assert change[60, 60] == pytest.approx(-_crest(feat), abs=1e-3)
+        x, grade, soil, shown = _shown(feat, terrain, change)
+        soft = terrain.palette.index(soft_kar_sand())
+        assert (soil[shown] == soft).all()
+        # the wall the vehicle would have to climb out of it, along the line: the full slope
+        exit_wall = grade[shown & (x > 60)].max()
+        assert exit_wall < feat.slope_deg + 0.1
+        assert climb_limit_deg(soft_kar_sand()) < exit_wall - 3             # no way up
+        assert -math.degrees(soft_limits["grade_down"][0]) > feat.slope_deg + 5  # no skid in
+        untouched = np.abs(change) < 1e-3
+        assert (terrain.soil_index[untouched] == plain.soil_index[untouched]).all()
 
 
 def test_the_climb_is_weak_on_the_line_and_firm_beside_it():
     feat = Feature("climb")
-    plain, terrain = _pair(feat)
-    x, h, grade, soil = _line_profile(terrain)
+    plain, terrain, change = _pair(feat)
+    x, grade, soil, shown = _shown(feat, terrain, change)
     soft = terrain.palette.index(soft_kar_sand())
-    flank = (np.abs(x - 60) > feat.top_m / 2 + 1) & (np.abs(x - 60) < feat.footprint_m - 1)
-    assert (soil[flank] == soft).all()
-    assert grade[flank].max() == pytest.approx(feat.slope_deg, abs=0.5)
-    assert climb_limit_deg(soft_kar_sand()) < feat.slope_deg < climb_limit_deg(load_soil("kar-dry-sand"))
+    assert (soil[shown] == soft).all()
+    assert change[60, 60] == pytest.approx(_crest(feat), abs=1e-3)
+    assert grade[shown].max() == pytest.approx(feat.slope_deg, abs=0.5)
+    firm = climb_limit_deg(load_soil("kar-dry-sand"))
+    assert climb_limit_deg(soft_kar_sand()) < feat.slope_deg < firm
     # beyond the soil band the patches are untouched
-    xs = np.arange(121.0)
-    gx, gy = np.meshgrid(xs, xs)
-    beside = np.abs(gy - 60) > feat.soil_band_m
-    assert (terrain.soil_index[beside] == plain.soil_index[beside]).all()
-    assert (terrain.soil_index[~beside] == soft).sum() > 0
+    rows = np.abs(np.arange(121.0) - 60) > feat.soil_band_m
+    assert (terrain.soil_index[rows] == plain.soil_index[rows]).all()
+    assert (terrain.soil_index[~rows] == soft).sum() > 0
 
 
 def test_features_follow_the_start_goal_line():
@@ -219,14 +247,13 @@ def test_features_follow_the_start_goal_line():
 
 
 def test_a_shifted_feature_still_crosses_the_line():
-    feat = Feature("ridge", offset_m=20.0)
+    feat = Feature("ridge", offset_m=16.0)
     crest = []
     for seed in range(8):
-        _, terrain = _pair(feat, seed=seed)
-        x, h, grade, _ = _line_profile(terrain)
-        assert grade.max() > feat.slope_deg - 1
-        column = terrain.heights_m[:, 60]
-        crest.append(np.flatnonzero(column > column.max() - 0.01).mean())
+        _, terrain, change = _pair(feat, seed=seed)
+        _, grade, _, shown = _shown(feat, terrain, change)
+        assert grade[shown].max() > feat.slope_deg - 1
+        crest.append(np.flatnonzero(change[:, 60] > _crest(feat) - 0.1).mean())
     assert np.ptp(crest) > 10          # the axis centre moves along the axis
 
 
@@ -238,7 +265,8 @@ def test_a_shifted_feature_still_crosses_the_line():
     ({"roughness": float("nan")}, r"roughness \[-\]"),
     ({"palette": ()}, r"palette must be a non-empty tuple of Soil"),
     ({"palette": (load_soil("kar-dry-sand"),), "weights": (1.0, 2.0)}, r"one number per palette soil"),
-    ({"palette": (load_soil("kar-dry-sand"),), "weights": (-1.0,)}, r"weights\[0\] \[-\] must be in \[0, inf\)"),
+    ({"palette": (load_soil("kar-dry-sand"),), "weights": (-1.0,)},
+     r"weights\[0\] \[-\] must be in \[0, inf\)"),
     ({"palette": (load_soil("kar-dry-sand"),), "weights": (0,)}, r"weights \[-\] must not all be 0"),
     ({"weights": (1.0,)}, r"weights \[-\] need a palette"),
     ({"features": ("ridge",)}, r"features must be a tuple of Feature"),
@@ -253,7 +281,8 @@ def test_bad_config_is_refused(changes, message):
     ("ridge", {"slope_deg": 90.0}, r"slope_deg \[deg\] must be in \(0, 80\)"),
     ("ridge", {"at": 1.5}, r"at \[-\] must be in \[0, 1\]"),
     ("hollow", {"height_m": 0.0}, r"height_m \[m\] must be in \(0, 1000\)"),
-    ("ridge", {"offset_m": 25.0}, r"offset_m \[m\] must be < length_m / 2 = 25"),
+    ("ridge", {"offset_m": 17.0},
+     r"offset_m \[m\] must be in \[0, length_m / 2 - footprint_m\] = \[0, 16.8"),
     ("climb", {"soil": "snow-us"}, r"soil must be a Soil or None"),
 ])
 def test_bad_feature_is_refused(kind, changes, message):

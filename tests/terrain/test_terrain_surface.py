@@ -177,7 +177,8 @@ def test_scalar_and_array_queries_agree():
         args = (float(x[k]), float(y[k]))
         assert terrain.height(*args) == pytest.approx(heights[k], abs=1e-13)
         assert terrain.gradient(*args) == pytest.approx((gx[k], gy[k]), abs=1e-13)
-        assert terrain.inclination(*args, float(psi[k])) == pytest.approx((theta[k], beta[k]), abs=1e-13)
+        assert terrain.inclination(*args, float(psi[k])) == pytest.approx((theta[k], beta[k]),
+                                                                          abs=1e-13)
         assert terrain.soil_at(*args) == soil[k]
         contact = terrain.under(*args, float(psi[k]))
         assert (contact.height_m, contact.grade_rad, contact.side_slope_rad) == pytest.approx(

@@ -14,6 +14,7 @@ format.
 
 from tracked_env.terrain.generate import (
     CONFIG_SCHEMA,
+    EDGE_ROUNDING_M,
     FEATURE_DEFAULTS,
     FEATURE_KINDS,
     FEATURE_SCHEMA,
@@ -29,6 +30,7 @@ from tracked_env.terrain.surface import Contact, EgocentricGrid, Terrain, inclin
 __all__ = [
     "Terrain", "Contact", "EgocentricGrid", "inclination_from_gradient",
     "TerrainConfig", "Feature", "generate_terrain", "default_palette",
-    "soft_kar_sand", "CONFIG_SCHEMA", "FEATURE_SCHEMA", "FEATURE_KINDS", "FEATURE_DEFAULTS",
+    "soft_kar_sand", "EDGE_ROUNDING_M", "CONFIG_SCHEMA", "FEATURE_SCHEMA", "FEATURE_KINDS",
+    "FEATURE_DEFAULTS",
     "load_terrain", "save_terrain", "soil_from_spec", "MAP_SCHEMA",
 ]

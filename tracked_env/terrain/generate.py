@@ -5,18 +5,18 @@ Generator (the env passes its ``np_random``); the same Generator state gives the
 terrain. The steps, in the order they draw from ``rng`` (docs/terrain.md):
 
 1. Hills: white noise smoothed by a Gaussian of standard deviation
-   ``correlation_length_m`` (``scipy.ndimage.gaussian_filter`` on a grid padded by four
-   standard deviations, then cropped, so the map edges are no different from its middle);
+   ``correlation_length_m`` (an FFT convolution on a grid padded by four standard
+   deviations, then cropped, so the map edges are no different from its middle);
    with ``roughness`` > 0 a second field smoothed over ``roughness_length_m`` is added,
    its RMS slope ``roughness`` times that of the hills. The sum is scaled so that its
    steepest node slope (the gradient of ``Terrain.gradient``, whose magnitude over the map
    peaks at a node) is ``max_slope_deg``.
 2. Soil patches: Voronoi cells of uniformly placed seeds, one per ``patch_size_m``^2 of
    area, each cell a palette soil drawn with probability proportional to its weight.
-3. Features (:class:`Feature`) across the segment from ``start_m`` to ``goal_m``: first,
-   feature by feature, the hills fade around each to their level at its centre (one
-   ``rng.uniform`` per feature with an ``offset_m``), then each feature's profile (ridge,
-   soft hollow or climb) is added and its soil laid, in order.
+3. Features (:class:`Feature`) across the segment from ``start_m`` to ``goal_m``, in order
+   (one ``rng.uniform`` each when it has an ``offset_m``): the ground becomes the smooth
+   maximum (ridge, climb) or minimum (soft hollow) of itself and the feature's surface, and
+   the feature's soil is laid where it shows.
 
 The heights are finally shifted so that the lowest node is at 0 m.
 """
@@ -28,7 +28,7 @@ from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 
 import numpy as np
-from scipy.ndimage import gaussian_filter
+import scipy.fft
 from scipy.spatial import cKDTree
 from scipy.special import ndtr
 
@@ -46,7 +46,8 @@ EDGE_ROUNDING_M = 1.0
 """Standard deviation [m] of the Gaussian that rounds a feature's crest and foot."""
 
 PAD_SIGMAS = 4.0
-"""The noise grid extends this many smoothing lengths beyond the map on every side."""
+"""The noise grid extends at least this many smoothing lengths beyond the map on every side
+(the Gaussian kernel there is exp(-8), 3e-4 of its peak)."""
 
 FEATURE_KINDS = ("ridge", "hollow", "climb")
 
@@ -82,7 +83,6 @@ FEATURE_SCHEMA = {
     "top_m": Key(float, "m", "[0, 1e4)", default=None),
     "soil_band_m": Key(float, "m", "(0, inf]", default=None),
     "offset_m": Key(float, "m", "[0, 1e4)", default=0.0),
-    "blend_m": Key(float, "m", "[0, 1e4)", default=15.0),
 }
 """Feature keys: unit and range (``soil`` is separate: a ``Soil``, or in a mapping a
 catalogue name, a YAML path or a mapping of soil parameters, see ``terrain.mapfile``)."""
@@ -95,8 +95,9 @@ FEATURE_DEFAULTS = {
     "climb": {"length_m": 60.0, "height_m": 4.0, "slope_deg": 20.0, "top_m": 12.0,
               "soil_band_m": 10.0},
 }
-"""Per-kind defaults of the keys whose schema default is None (Kar's vehicle, docs/model.md §9
-limits from the straight-running closed forms):
+"""Per-kind defaults of the keys whose schema default is None, chosen for Kar's vehicle
+(straight-running limits of docs/model.md §9; tests/terrain checks them against the
+reference model):
 
 - ridge: 40 deg flanks exceed both Kar's climb (25 deg on Kar's sand) and, on any diagonal
   crossing, the side-slope slide (29 deg): (tan 25/tan 40)^2 + (sin 29/sin 40)^2 < 1, so
@@ -117,13 +118,16 @@ class Feature:
 
     Its axis is a segment of ``length_m`` [m] perpendicular to the start-goal line, centred
     where the line is at fraction ``at`` [-] (0 start, 1 goal), shifted along the axis by
-    U(-offset_m, offset_m) [m]. At distance d from the axis the ground is raised (ridge,
-    climb) or lowered (hollow) by ``height_m`` [m] for d <= top_m / 2 and falls off at
-    ``slope_deg`` [deg] to 0 at d = top_m / 2 + height_m / tan(slope_deg): a trapezoid in
-    cross-section, rounded over ``EDGE_ROUNDING_M``, a stadium in plan. ``soil`` (a
-    ``Soil``, or None to keep the patches) covers that footprint where it lies within
-    ``soil_band_m`` [m] of the start-goal line. Around the footprint the hills fade over
-    ``blend_m`` [m] to their level at the centre, so that the feature's slopes are its own.
+    U(-offset_m, offset_m) [m]. The feature's own surface, at distance d from the axis, is
+    level for d <= top_m / 2 and falls (ridge, climb) or rises (hollow) at ``slope_deg``
+    [deg] beyond, rounded over ``EDGE_ROUNDING_M``: a stadium in plan. Its level is
+    ``height_m`` [m] above (ridge, climb) or below (hollow) the ground where the axis
+    crosses the line (the node nearest to it). The ground becomes the smooth maximum
+    (ridge, climb) or minimum (hollow) of the terrain and that surface, so wherever the
+    feature shows its flanks have exactly ``slope_deg``, and every slope is a blend of the
+    terrain's and the feature's (never steeper than both).
+    ``soil`` (a ``Soil``, or None to keep the patches) covers the ground the feature shapes
+    where it lies within ``soil_band_m`` [m] of the start-goal line.
 
     Keys left out (None) take the per-kind defaults (``FEATURE_DEFAULTS``), e.g.
     ``Feature("ridge", at=0.4, height_m=8.0)``; ``soil`` left out is soft Kar sand
@@ -138,12 +142,12 @@ class Feature:
     top_m: float = None
     soil_band_m: float = None
     offset_m: float = 0.0
-    blend_m: float = 15.0
     soil: Soil | None = _UNSET
 
     def __post_init__(self) -> None:
         if self.kind not in FEATURE_KINDS:
-            raise ValueError(f"kind must be one of {FEATURE_KINDS}, got {self.kind!r}")
+            raise ConfigError(f"feature: kind must be one of {', '.join(FEATURE_KINDS)}, "
+                              f"got {self.kind!r}")
         for name, value in FEATURE_DEFAULTS[self.kind].items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
@@ -156,20 +160,17 @@ class Feature:
             object.__setattr__(self, name, value)
         if self.soil is not None and not isinstance(self.soil, Soil):
             raise ConfigError(f"{where}: soil must be a Soil or None, got {self.soil!r}")
-        if self.offset_m >= self.length_m / 2 and self.offset_m > 0:
-            raise ConfigError(f"{where}: offset_m [m] must be < length_m / 2 = "
-                              f"{self.length_m / 2:g} "
-                              f"(the feature must still cross the line), got {self.offset_m!r}")
-
-    @property
-    def run_m(self) -> float:
-        """Horizontal run of a flank [m]: height_m / tan(slope_deg)."""
-        return self.height_m / math.tan(math.radians(self.slope_deg))
+        room = self.length_m / 2 - self.footprint_m
+        if self.offset_m > max(room, 0.0):
+            raise ConfigError(f"{where}: offset_m [m] must be in [0, length_m / 2 - footprint_m] = "
+                              f"[0, {max(room, 0.0):g}] (the line must cross the straight flanks), "
+                              f"got {self.offset_m!r}")
 
     @property
     def footprint_m(self) -> float:
-        """Distance from the axis [m] where the feature ends: top_m / 2 + run_m."""
-        return self.top_m / 2 + self.run_m
+        """Where the feature meets level ground, as a distance from its axis [m]:
+        top_m / 2 + height_m / tan(slope_deg)."""
+        return self.top_m / 2 + self.height_m / math.tan(math.radians(self.slope_deg))
 
 
 # ---- the configuration -------------------------------------------------------------------
@@ -301,10 +302,14 @@ class TerrainConfig:
 
 # ---- generation ---------------------------------------------------------------------------
 def _smooth_noise(rng, n: int, sigma_cells: float) -> np.ndarray:
-    """White noise smoothed by a Gaussian of ``sigma_cells``, cropped to (n, n)."""
-    pad = int(math.ceil(PAD_SIGMAS * sigma_cells))
-    noise = rng.standard_normal((n + 2 * pad, n + 2 * pad))
-    return gaussian_filter(noise, sigma_cells, truncate=PAD_SIGMAS)[pad:pad + n, pad:pad + n]
+    """White noise smoothed by a Gaussian of ``sigma_cells`` [cells], (n, n): a periodic
+    convolution (FFT) on a grid at least ``PAD_SIGMAS`` sigma larger on every side, cropped,
+    so that no noise sample reaches a map node from two sides."""
+    m = scipy.fft.next_fast_len(n + 2 * int(math.ceil(PAD_SIGMAS * sigma_cells)), real=True)
+    noise = rng.standard_normal((m, m))
+    k, k_half = scipy.fft.fftfreq(m), scipy.fft.rfftfreq(m)          # [cycles/cell]
+    gain = np.exp(-2.0 * (math.pi * sigma_cells) ** 2 * (k[:, None] ** 2 + k_half[None, :] ** 2))
+    return scipy.fft.irfft2(scipy.fft.rfft2(noise) * gain, s=(m, m))[:n, :n]
 
 
 def _slope_grids(heights, cell):
@@ -342,12 +347,13 @@ def _smooth_relu(x, sigma):
     return x * ndtr(z) + sigma * np.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)
 
 
-def _profile(d, feat: Feature):
-    """The rounded trapezoid of the feature at distance ``d`` [m] from its axis [m]."""
-    a, run, r = feat.top_m / 2, feat.run_m, EDGE_ROUNDING_M
-    tan = math.tan(math.radians(feat.slope_deg))
-    return tan * (_smooth_relu(d + a + run, r) - _smooth_relu(d + a, r)
-                  - _smooth_relu(d - a, r) + _smooth_relu(d - a - run, r))
+def _surface(feat: Feature, d, level):
+    """The feature's own surface [m] at distance ``d`` [m] from its axis: ``level`` [m] on
+    the top (bottom), then the slope; the 1-D trapezoid edge convolved with a Gaussian, even
+    in the signed distance so that the crest is smooth too."""
+    a, r = feat.top_m / 2, EDGE_ROUNDING_M
+    fall = math.tan(math.radians(feat.slope_deg)) * (_smooth_relu(d - a, r) + _smooth_relu(-d - a, r))
+    return level + fall if feat.kind == "hollow" else level - fall
 
 
 def _check_point(name, point, span):
@@ -360,8 +366,8 @@ def _check_point(name, point, span):
 
 
 def _axis_distance(rng, feat: Feature, gx, gy, start, goal):
-    """(distance of every node to the feature's axis segment [m], the axis centre [m],
-    the unit normal w to the start-goal line, pointing left)."""
+    """(distance of every node to the feature's axis segment [m], the unit normal w to the
+    start-goal line, pointing left)."""
     along = goal - start
     u = along / np.hypot(*along)
     w = np.array([-u[1], u[0]])
@@ -369,22 +375,27 @@ def _axis_distance(rng, feat: Feature, gx, gy, start, goal):
     centre = start + feat.at * along + shift * w
     px, py = gx - centre[0], gy - centre[1]
     s = np.clip(px * w[0] + py * w[1], -feat.length_m / 2, feat.length_m / 2)
-    return np.hypot(px - s * w[0], py - s * w[1]), centre, w
+    return np.hypot(px - s * w[0], py - s * w[1]), w
 
 
-def _fade(heights, feat: Feature, d, centre, cell):
-    """Fade ``heights`` in place to their value at the node nearest ``centre``: fully on
-    the footprint, by a smoothstep over ``blend_m`` beyond it."""
-    ny, nx = heights.shape
-    j = min(max(int(round(centre[1] / cell)), 0), ny - 1)
-    i = min(max(int(round(centre[0] / cell)), 0), nx - 1)
-    level = heights[j, i]
-    if feat.blend_m > 0:
-        t = np.clip((d - feat.footprint_m) / feat.blend_m, 0.0, 1.0)
-        keep = t * t * (3.0 - 2.0 * t)
-    else:
-        keep = (d > feat.footprint_m).astype(float)
-    heights[...] = level + (heights - level) * keep
+def _add_feature(rng, feat: Feature, heights, soil, palette, gx, gy, start, goal) -> None:
+    """Shape ``heights`` with ``feat`` and lay its soil, in place (``palette``: a list that
+    may grow by the feature's soil)."""
+    d, w = _axis_distance(rng, feat, gx, gy, start, goal)
+    crossing = start + feat.at * (goal - start)
+    cell = gx[0, 1] - gx[0, 0]
+    j, i = (int(round(v / cell)) for v in (crossing[1], crossing[0]))
+    sign = -1.0 if feat.kind == "hollow" else 1.0
+    surface = _surface(feat, d, heights[j, i] + sign * feat.height_m)
+    sigma = EDGE_ROUNDING_M * math.tan(math.radians(feat.slope_deg))
+    # smooth max (min for a hollow): the gradient is the blend Phi * feature + (1 - Phi) * ground
+    shows = sign * (surface - heights)
+    heights += sign * _smooth_relu(shows, sigma)
+    if feat.soil is not None:
+        if feat.soil not in palette:
+            palette.append(feat.soil)
+        across = (gx - start[0]) * w[0] + (gy - start[1]) * w[1]
+        soil[(shows > 0) & (np.abs(across) <= feat.soil_band_m)] = palette.index(feat.soil)
 
 
 def generate_terrain(rng: np.random.Generator, config: TerrainConfig | None = None,
@@ -413,16 +424,7 @@ def generate_terrain(rng: np.random.Generator, config: TerrainConfig | None = No
     palette = list(cfg.palette)
     if cfg.features:
         gx, gy = np.meshgrid(xs, xs)
-        placed = [(feat, *_axis_distance(rng, feat, gx, gy, start, goal)) for feat in cfg.features]
-        for feat, d, centre, _ in placed:          # all fades first: no feature flattens another
-            _fade(heights, feat, d, centre, cfg.cell_size_m)
-        for feat, d, _, w in placed:
-            heights += (-1.0 if feat.kind == "hollow" else 1.0) * _profile(d, feat)
-            if feat.soil is not None:
-                if feat.soil not in palette:
-                    palette.append(feat.soil)
-                across = (gx - start[0]) * w[0] + (gy - start[1]) * w[1]
-                band = (d <= feat.footprint_m) & (np.abs(across) <= feat.soil_band_m)
-                soil[band] = palette.index(feat.soil)
+        for feat in cfg.features:
+            _add_feature(rng, feat, heights, soil, palette, gx, gy, start, goal)
     heights -= heights.min()
     return Terrain(heights, soil, tuple(palette), cfg.cell_size_m, (0.0, 0.0))
