@@ -1,6 +1,6 @@
 """The installed layout: every package of the tree ships, agents install as
 ``tracked_env.agents`` (no bare top-level ``agents``), and the layers import only
-downwards (physics -> design -> envs -> agents)."""
+downwards (physics and terrain -> design -> envs -> agents)."""
 
 from __future__ import annotations
 
@@ -37,6 +37,8 @@ def test_agents_install_under_the_project_name():
 # layer -> the imports its modules must never make (a prefix match on the module name)
 BANNED = {
     "tracked_env/physics": ("gymnasium", "matplotlib", "torch", "stable_baselines3", "tracked_env.envs",
+                            "tracked_env.design", "tracked_env.baselines", "tracked_env.agents"),
+    "tracked_env/terrain": ("gymnasium", "matplotlib", "torch", "stable_baselines3", "tracked_env.envs",
                             "tracked_env.design", "tracked_env.baselines", "tracked_env.agents"),
     "tracked_env/design": ("gymnasium", "torch", "stable_baselines3", "tracked_env.envs",
                            "tracked_env.baselines", "tracked_env.agents"),
