@@ -114,5 +114,5 @@ def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, hi
         noise = rng.normal(0.0, cfg.noise_std, len(NOISY))
         for k, j in enumerate(NOISY):
             obs[j] += float(noise[k])
-    return np.array([lo if v < lo else hi if v > hi else v for v, lo, hi in zip(obs, low, high)],
-                    np.float32)
+    return np.fromiter([lo if v < lo else hi if v > hi else v for v, lo, hi in zip(obs, low, high)],
+                       np.float32, len(obs))

@@ -22,16 +22,27 @@ from types import SimpleNamespace
 import numpy as np
 
 
+# the scalar counterparts of np.maximum, np.minimum, np.clip and np.where (a NaN first
+# argument propagates, as with numpy; faster than the builtins max and min for two floats)
+def _maximum(a, b):
+    return b if b > a else a
+
+
+def _minimum(a, b):
+    return b if b < a else a
+
+
 def _clip(v, lo, hi):
     return lo if v < lo else hi if v > hi else v
 
 
-def _pick(condition, if_true, if_false):
+def _where(condition, if_true, if_false):
     return if_true if condition else if_false
 
 
 SCALAR = SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, hypot=math.hypot,
-                         atan2=math.atan2, maximum=max, minimum=min, clip=_clip, where=_pick)
+                         atan2=math.atan2, maximum=_maximum, minimum=_minimum, clip=_clip,
+                         where=_where)
 """Elementary functions for Python floats (``math``)."""
 
 ARRAY = SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, hypot=np.hypot,
