@@ -12,6 +12,7 @@ loop and outcomes in ``envs/episodes.py``. SI units throughout; see docs/environ
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import gymnasium as gym
 import numpy as np
@@ -20,10 +21,10 @@ from gymnasium import spaces
 from tracked_env.config import ConfigError
 from tracked_env.envs.config import EnvConfig
 from tracked_env.envs.observation import TrackMeasurements, bounds, measure, observe, soil_features
-from tracked_env.envs.soils import WHERE, SoilDistribution
+from tracked_env.envs.soils import WHERE
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import steady_segment
-from tracked_env.physics.params import Soil, Vehicle
+from tracked_env.physics.params import Soil
 from tracked_env.physics.solver import solve_turn
 
 
@@ -99,29 +100,15 @@ class TrackedSoftSoilEnv(gym.Env):
         cfg = EnvConfig.from_kwargs(**config)
         self.config: EnvConfig = cfg
         """The validated configuration (every ENV_SCHEMA key, defaults filled in)."""
-        self.vehicle: Vehicle = cfg.vehicle
-        self.soils: SoilDistribution = cfg.soils
-        """The soil distribution the episodes draw from."""
-        self.soil_perturbation = cfg.soil_perturbation
-        self.dt_s = cfg.dt_s
-        self.speed_min_m_s, self.speed_max_m_s = cfg.speed_min_m_s, cfg.speed_max_m_s
-        self.radius_min_m = cfg.radius_min_m
+        # every config field is also a public attribute: env.vehicle (a Vehicle), env.soils
+        # (the SoilDistribution the episodes draw from), env.dt_s, env.speed_max_m_s, ...
+        for field in fields(cfg):
+            setattr(self, field.name, getattr(cfg, field.name))
+        self.terminal_failures = frozenset(cfg.terminal_failures)
         self.curvature_max_1_m = cfg.curvature_max_1_m
         """Largest commandable |curvature| 1 / R_min [1/m] (action 1 = +this)."""
         self.straight_curvature_1_m = cfg.straight_curvature_1_m
         """|curvature| [1/m] at or below which a command is driven straight (1e-4 / R_min)."""
-        self.goal_distance_m = cfg.goal_distance_m
-        self.goal_radius_m = cfg.goal_radius_m
-        self.arena_half_size_m = cfg.arena_half_size_m
-        self.max_steps = cfg.max_steps
-        self.observe_soil = cfg.observe_soil
-        self.noise_std = cfg.noise_std
-        self.progress_weight_per_m = cfg.progress_weight_per_m
-        self.time_penalty_per_s = cfg.time_penalty_per_s
-        self.success_bonus = cfg.success_bonus
-        self.failure_penalty = cfg.failure_penalty
-        self.terminal_failures = frozenset(cfg.terminal_failures)
-        self.cost_threshold = cfg.cost_threshold
 
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._obs_low, self._obs_high = bounds(self.observe_soil)
