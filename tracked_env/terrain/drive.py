@@ -1,0 +1,191 @@
+"""One commanded manoeuvre driven over a terrain: the segment model shared by the terrain
+env's step and the planner (layer 1: numpy and the physics only, never Gymnasium).
+
+A segment holds a steady manoeuvre (signed curvature kappa [1/m], left positive) for
+``dt_s`` [s] while the speed ramps linearly from ``speed_from`` to ``speed_to`` [m/s]:
+a_x = (speed_to - speed_from) / dt_s on every sub-step (docs/model.md §9). It is cut into
+``substep_count`` equal sub-steps in time, each at most ``max_step_m`` of path and
+``max_turn_rad`` of heading (``substep_count``). Each sub-step is judged at its start pose on the soil, the
+grade and the side slope under the vehicle at its heading (``Terrain.under``), at its mean
+speed and a_x, then moved as a steady segment at that mean speed
+(``tracked_env.physics.kinematics.steady_segment``: with a linear ramp the path length of
+the sub-step is exactly its mean speed times its duration). The first failing sub-step
+ends the segment at its start; a sub-step whose end leaves the terrain's extent ends the
+segment at its start too, flagged ``left_map`` (not a solver reason).
+
+    seg = drive_segment(vehicle, terrain, (10.0, 60.0, 0.0), 2.0, 3.0, 0.05, 1.0,
+                        straight_curvature=1e-4 / 3.0, goal=(110.0, 60.0))
+    seg.failed, seg.reason, seg.final_pose, seg.verdict
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from tracked_env.physics.kinematics import steady_segment
+from tracked_env.physics.solver import solve_turn
+
+MAX_STEP_M = 1.0
+"""Default cap on the CG path length of one sub-step [m]."""
+
+MAX_TURN_RAD = math.radians(10.0)
+"""Default cap on the heading change of one sub-step [rad]."""
+
+
+@dataclass(frozen=True)
+class SubStep:
+    """One judged sub-step of a segment (SI units)."""
+
+    pose: tuple
+    """(x [m], y [m], heading [rad]) at the sub-step's start."""
+    speed_m_s: float
+    """Mean speed over the sub-step [m/s] (the speed it is judged and moved at)."""
+    acceleration_m_s2: float
+    """a_x [m/s^2] along the heading (> 0 speeding up)."""
+    grade_rad: float
+    """Grade under the vehicle at its heading [rad] (> 0 nose uphill)."""
+    side_slope_rad: float
+    """Side slope under the vehicle [rad] (> 0 left side higher)."""
+    soil_index: int
+    """Palette index of the soil under the CG [-]."""
+    verdict: object
+    """What the judge returned (a ``TurnResult`` for the default judge)."""
+    duration_s: float
+    """Duration of the sub-step [s]."""
+    centre: tuple
+    """Turn centre O (x, y) [m] of the sub-step's motion (its start point when straight or
+    when the sub-step failed)."""
+    angle_rad: float
+    """Heading change over the sub-step [rad] (0 when straight or failed)."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A driven segment: its sub-steps and where it ended (SI units)."""
+
+    substeps: tuple
+    """``SubStep`` records, up to and including the first failing one."""
+    failed: bool
+    """A sub-step's verdict was not traversable."""
+    reason: str | None
+    """The first failing sub-step's reason (None if none failed)."""
+    final_pose: tuple
+    """(x, y, heading) [m, rad] where the vehicle stops: the end of the segment, or the
+    start of the failing (or map-leaving) sub-step."""
+    final_speed_m_s: float
+    """Speed there [m/s]: ``speed_to``, or the speed at that sub-step's start."""
+    closest_m: float | None
+    """Closest approach of the CG to ``goal`` [m] over the traversed sub-steps (the start
+    pose included; None without a goal)."""
+    left_map: bool = False
+    """A sub-step's end left the terrain's extent (the env truncates: "left_arena")."""
+
+    @property
+    def verdict(self):
+        """The verdict of the last judged sub-step."""
+        return self.substeps[-1].verdict
+
+
+def _check_positive(name, value, unit):
+    value = float(value)
+    if not (value > 0.0 and math.isfinite(value)):
+        raise ValueError(f"{name} [{unit}] must be finite and > 0, got {value!r}")
+    return value
+
+
+def substep_count(speed_from, speed_to, curvature, dt_s, max_step_m=MAX_STEP_M,
+                  max_turn_rad=MAX_TURN_RAD) -> int:
+    """Number of equal-time sub-steps of a segment ramping from ``speed_from`` to
+    ``speed_to`` [m/s] over ``dt_s`` [s] at ``curvature`` [1/m] (0: straight): the fewest,
+    at least 1, for which a sub-step at the faster of the two speeds runs at most
+    ``max_step_m`` [m] of path and turns at most ``max_turn_rad`` [rad] of heading (so
+    every sub-step of the ramp obeys both caps)."""
+    max_step_m = _check_positive("max_step_m", max_step_m, "m")
+    max_turn_rad = _check_positive("max_turn_rad", max_turn_rad, "rad")
+    reach = max(speed_from, speed_to) * dt_s
+    if not (reach >= 0.0 and math.isfinite(reach)):
+        raise ValueError(f"the segment's reach max(speed_from, speed_to) * dt_s [m] must be "
+                         f"finite and >= 0, got {reach!r}")
+    by_length = math.ceil(reach / max_step_m - 1e-9)
+    by_turn = math.ceil(abs(curvature) * reach / max_turn_rad - 1e-9)
+    return max(1, by_length, by_turn)
+
+
+def default_judge(vehicle):
+    """The judge of ``drive_segment`` when none is given: ``tracked_env.solve_turn`` on the
+    sub-step's soil, grade, side slope and a_x (curvature 0: straight running)."""
+    def judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration):
+        if curvature == 0.0:
+            return solve_turn(vehicle, soil, speed, math.inf, grade=grade,
+                              side_slope=side_slope, acceleration=acceleration)
+        return solve_turn(vehicle, soil, speed, 1.0 / abs(curvature),
+                          turn="left" if curvature > 0.0 else "right", grade=grade,
+                          side_slope=side_slope, acceleration=acceleration)
+    return judge
+
+
+def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,
+                  straight_curvature, judge=None, goal=None, max_step_m=MAX_STEP_M,
+                  max_turn_rad=MAX_TURN_RAD) -> Segment:
+    """Drive one segment over ``terrain`` from ``pose`` (x [m], y [m], heading [rad]).
+
+    Args:
+        vehicle: the ``Vehicle`` (used by the default judge).
+        terrain: a ``tracked_env.terrain.Terrain``; ``pose`` must lie on it.
+        speed_from, speed_to: speed [m/s] at the start and the end (linear ramp, both > 0).
+        curvature: signed curvature [1/m] (left positive); |curvature| <=
+            ``straight_curvature`` [1/m] is driven straight (and judged with curvature 0).
+        dt_s: duration [s], > 0.
+        judge: ``judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration)``
+            returning a verdict with ``.traversable``, ``.reason``, ``.turn_centre_shift_m``
+            (None when failed) and ``.margin``; None: ``default_judge(vehicle)``.
+        goal: (x, y) [m] whose closest approach is wanted, or None.
+        max_step_m, max_turn_rad: the sub-step caps (``substep_count``).
+    """
+    dt_s = _check_positive("dt_s", dt_s, "s")
+    speed_from = _check_positive("speed_from", speed_from, "m/s")
+    speed_to = _check_positive("speed_to", speed_to, "m/s")
+    curvature = float(curvature)
+    if not math.isfinite(curvature):
+        raise ValueError(f"curvature [1/m] must be finite, got {curvature!r}")
+    if abs(curvature) <= straight_curvature:
+        curvature = 0.0
+    if judge is None:
+        judge = default_judge(vehicle)
+    n = substep_count(speed_from, speed_to, curvature, dt_s, max_step_m, max_turn_rad)
+    h = dt_s / n
+    accel = (speed_to - speed_from) / dt_s
+    radius = math.inf if curvature == 0.0 else 1.0 / abs(curvature)
+    sigma = 1.0 if curvature > 0.0 else -1.0
+    x, y, psi = (float(v) for v in pose)
+    if goal is None:
+        gx = gy = 0.0
+        closest = None
+    else:
+        gx, gy = float(goal[0]), float(goal[1])
+        closest = math.hypot(gx - x, gy - y)
+    subs = []
+    for k in range(n):
+        speed = speed_from + accel * (k + 0.5) * h
+        contact = terrain.under(x, y, psi)
+        verdict = judge(contact.soil, contact.soil_index, speed, curvature, contact.grade_rad,
+                        contact.side_slope_rad, accel)
+        start = (x, y, psi)
+        record = dict(pose=start, speed_m_s=speed, acceleration_m_s2=accel,
+                      grade_rad=contact.grade_rad, side_slope_rad=contact.side_slope_rad,
+                      soil_index=contact.soil_index, verdict=verdict, duration_s=h)
+        if not verdict.traversable:
+            subs.append(SubStep(**record, centre=(x, y), angle_rad=0.0))
+            return Segment(tuple(subs), True, verdict.reason, start,
+                           speed_from + accel * k * h, closest)
+        end, centre, angle, near = steady_segment(x, y, psi, speed, radius,
+                                                  verdict.turn_centre_shift_m, sigma, h, gx, gy)
+        subs.append(SubStep(**record, centre=centre, angle_rad=angle))
+        if closest is not None and near < closest:
+            closest = near
+        if not terrain.inside(end[0], end[1]):
+            return Segment(tuple(subs), False, None, start, speed_from + accel * k * h,
+                           closest, left_map=True)
+        x, y, psi = end
+    return Segment(tuple(subs), False, None, (x, y, psi), speed_to, closest)
