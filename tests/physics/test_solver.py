@@ -456,3 +456,20 @@ def test_fixed_point_found_above_a_positive_residual_at_the_shift_bound():
     assert mus == sorted(mus, reverse=True)
     fine = te.solve_turn(vehicle, soil, 2.0, 1.55, quadrature=te.FINE_QUADRATURE)
     assert rel(mus[1], fine.mu_t) < 1e-3
+
+
+def test_turn_result_fields_are_in_the_order_solve_turn_fills_them():
+    # solve_turn builds TurnResult positionally: traversable, reason, the float outputs in
+    # OUTPUT_KEYS order, then the inputs and the fixed point's diagnostics
+    from dataclasses import fields
+
+    names = tuple(f.name for f in fields(te.TurnResult))
+    assert names[:20] == te.OUTPUT_KEYS
+    assert names[20:] == ("speed_m_s", "radius_m", "turn", "grade_rad", "side_slope_rad",
+                          "acceleration_m_s2", "evaluations", "residual")
+    r = te.solve_turn(te.load_vehicle("kar"), te.load_soil("kar-dry-sand"), 2.235, 10.0,
+                      turn="right", grade=0.01, side_slope=-0.02, acceleration=0.1)
+    assert (r.speed_m_s, r.radius_m, r.turn, r.grade_rad, r.side_slope_rad,
+            r.acceleration_m_s2) == (2.235, 10.0, "right", 0.01, -0.02, 0.1)
+    assert r.evaluations > 0 and 0.0 <= r.residual < 1e-3
+    assert r.to_dict() == {key: getattr(r, key) for key in te.OUTPUT_KEYS}

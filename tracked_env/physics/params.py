@@ -26,11 +26,10 @@ def check_range(name: str, value, unit: str, low: float, high: float,
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"{name} [{unit}] must be a number, got {value!r}")
     v = float(value)
-    lo_br, hi_br = ("(" if low_open else "["), (")" if high_open else "]")
-    rng = f"{lo_br}{low:g}, {high:g}{hi_br}"
     inside = (v > low if low_open else v >= low) and (v < high if high_open else v <= high)
     if math.isnan(v) or (math.isinf(v) and not (v == high and not high_open)) or not inside:
-        raise ValueError(f"{name} [{unit}] must be in {rng}, got {value!r}")
+        lo_br, hi_br = ("(" if low_open else "["), (")" if high_open else "]")
+        raise ValueError(f"{name} [{unit}] must be in {lo_br}{low:g}, {high:g}{hi_br}, got {value!r}")
     return v
 
 

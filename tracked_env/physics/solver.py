@@ -177,7 +177,8 @@ class TurnResult:
 
     def to_dict(self) -> dict:
         """The JSON form: exactly the keys of ``OUTPUT_KEYS`` (None for no value)."""
-        return {key: getattr(self, key) for key in OUTPUT_KEYS}
+        values = self.__dict__
+        return {key: values[key] for key in OUTPUT_KEYS}
 
 
 OUTPUT_KEYS = tuple(f.name for f in fields(TurnResult))[:20]
@@ -219,8 +220,13 @@ def _check_common(vehicle, soil, turn, quadrature) -> None:
         raise ValueError(f"quadrature must be a Quadrature, got {quadrature!r}")
 
 
+_HALF_PI = 0.5 * math.pi
+
+
 def _angle(name: str, value) -> float:
     """``value`` [rad] as a float if finite and inside (-pi/2, pi/2), else ``ValueError``."""
+    if value.__class__ is float and -_HALF_PI < value < _HALF_PI:  # the common case, first
+        return value
     if (isinstance(value, bool) or not isinstance(value, (int, float))
             or not abs(float(value)) < math.pi / 2):
         raise ValueError(f"{name} [rad] must be finite and in (-pi/2, pi/2), got {value!r}")
@@ -228,6 +234,8 @@ def _angle(name: str, value) -> float:
 
 
 def _acceleration(value) -> float:
+    if value.__class__ is float and -math.inf < value < math.inf:  # the common case, first
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"acceleration [m/s^2] must be finite, got {value!r}")
     return float(value)
@@ -260,12 +268,12 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
                  model, param, yn, yw, xn, xw, quadrature.tol, out)
     values = out.tolist()
     code = int(values[K.O_REASON])
-    floats = {key: (None if math.isnan(values[slot]) else values[slot])
-              for key, slot in zip(_FLOAT_KEYS, _SLOTS)}
-    return TurnResult(traversable=code == K.TRAVERSABLE, reason=_REASON_OF_CODE[code], **floats,
-                      speed_m_s=speed, radius_m=radius, turn=turn, grade_rad=grade,
-                      side_slope_rad=side_slope, acceleration_m_s2=acceleration,
-                      evaluations=int(values[K.O_EVALS]), residual=abs(values[K.O_RESIDUAL]))
+    # positional, in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the
+    # inputs, evaluations, residual); NaN (no value) becomes None
+    return TurnResult(code == K.TRAVERSABLE, _REASON_OF_CODE[code],
+                      *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
+                      speed, radius, turn, grade, side_slope, acceleration,
+                      int(values[K.O_EVALS]), abs(values[K.O_RESIDUAL]))
 
 
 @dataclass(frozen=True)
