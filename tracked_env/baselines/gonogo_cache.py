@@ -1,0 +1,232 @@
+"""Cached go/no-go tables: the solver's verdict by soil and inclination bins, for fast look-ups.
+
+A :class:`GoNoGoTable` holds, for one vehicle and one soil, ``tracked_env.solve_turns`` over
+the grid grade bin x side-slope bin x speed x curvature (>= 0, 0 = straight) x longitudinal
+acceleration: the reason code (0 traversable, k: ``REASONS[k - 1]``), the margin
+1 - max utilisation [-] (-1 where not traversable) and the turn-centre shift s0 [m] (0 where
+not traversable). A look-up takes the nearest bin on every axis (values beyond the grid take
+the edge bin); a right turn (curvature < 0) is the mirror image of a left turn on the
+opposite side slope (docs/model.md §9: beta > 0 left side higher), so only left turns are
+solved.
+
+:class:`GoNoGoCache` builds the tables on first use and keeps them keyed by the vehicle,
+the soil's parameters (its name excluded, so a renamed copy reuses the table) and the
+grid, so they survive across episodes of the same palette; its :meth:`GoNoGoCache.judge`
+is a ``judge`` for ``tracked_env.terrain.drive.drive_segment`` (the segment logic keeps one
+owner), and :meth:`GoNoGoCache.margins` looks up arrays at once.
+
+    cache = GoNoGoCache(vehicle, speeds=np.linspace(0.5, 4.5, 5),
+                        curvatures=(0.0, 1 / 6, 1 / 3), accelerations=(-1.0, 0.0, 1.0))
+    judge = cache.judge_with_margin(0.1)       # traversable only with margin >= 0.1
+    seg = drive_segment(vehicle, terrain, pose, 2.5, 3.5, 1 / 6, 1.0,
+                        straight_curvature=1e-4, judge=judge)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from tracked_env.physics.solver import REASONS, solve_turns
+
+__all__ = ["GoNoGoTable", "GoNoGoCache", "CachedVerdict", "LOW_MARGIN", "DEFAULT_GRADE_BINS_RAD"]
+
+LOW_MARGIN = "low_margin"
+"""The reason a judge with a required margin gives for a traversable verdict below it."""
+
+DEFAULT_GRADE_BINS_RAD = np.radians(np.arange(-45.0, 45.0 + 1e-9, 3.0))
+"""Default bin centres of both the grade and the side slope [rad]: -45 to 45 deg by 3 deg."""
+
+_REASON = (None,) + REASONS
+
+
+class CachedVerdict(NamedTuple):
+    """A table look-up in the shape of ``drive_segment``'s judge verdicts."""
+
+    traversable: bool
+    reason: str | None
+    turn_centre_shift_m: float | None
+    """s0 [m]; None when not traversable."""
+    margin: float | None
+    """1 - max utilisation [-]; None when the solver's verdict is not traversable."""
+
+
+def _soil_key(soil) -> tuple:
+    return tuple(getattr(soil, f.name) for f in dataclasses.fields(soil) if f.name != "name")
+
+
+def _nearest(axis: np.ndarray, value):
+    """Index of the nearest bin centre of the evenly spaced ``axis`` (clipped to its ends)."""
+    if axis.size == 1:
+        return 0 if np.isscalar(value) else np.zeros(np.shape(value), np.intp)
+    step = axis[1] - axis[0]
+    if np.isscalar(value):
+        k = int(round((value - axis[0]) / step))
+        return 0 if k < 0 else axis.size - 1 if k >= axis.size else k
+    return np.clip(np.rint((np.asarray(value) - axis[0]) / step), 0, axis.size - 1).astype(np.intp)
+
+
+def _nearest_sorted(axis: np.ndarray, value):
+    """Index of the nearest value of the sorted (not necessarily even) ``axis``."""
+    if np.isscalar(value):
+        k = int(np.searchsorted(axis, value))
+        if k == 0:
+            return 0
+        if k == axis.size:
+            return k - 1
+        return k if axis[k] - value < value - axis[k - 1] else k - 1
+    value = np.asarray(value, dtype=float)
+    k = np.clip(np.searchsorted(axis, value), 1, axis.size - 1)
+    return np.where(axis[k] - value < value - axis[k - 1], k, k - 1)
+
+
+def _even(name, values, unit) -> np.ndarray:
+    axis = np.asarray(values, dtype=float).ravel()
+    if axis.size == 0 or not np.isfinite(axis).all():
+        raise ValueError(f"{name} [{unit}] must be a non-empty array of finite values, got {values!r}")
+    if axis.size > 1:
+        step = np.diff(axis)
+        if not (step > 0).all() or np.ptp(step) > 1e-9 * max(abs(step[0]), 1.0):
+            raise ValueError(f"{name} [{unit}] must be evenly spaced and increasing, got {values!r}")
+    return axis
+
+
+def _sorted(name, values, unit, low=-math.inf) -> np.ndarray:
+    axis = np.asarray(values, dtype=float).ravel()
+    if axis.size == 0 or not np.isfinite(axis).all() or (axis < low).any():
+        raise ValueError(f"{name} [{unit}] must be a non-empty array of finite values >= {low:g}, "
+                         f"got {values!r}")
+    if axis.size > 1 and not (np.diff(axis) > 0).all():
+        raise ValueError(f"{name} [{unit}] must be strictly increasing, got {values!r}")
+    return axis
+
+
+class GoNoGoTable:
+    """The solver's verdicts of one vehicle on one soil over the bin grid (module doc).
+
+    Attributes:
+        grades, sides: bin centres [rad] (evenly spaced); speeds [m/s], curvatures [1/m]
+            (>= 0, 0 straight) and accelerations [m/s^2]: increasing.
+        code: reason codes, shape (grades, sides, speeds, curvatures, accelerations).
+        margin: 1 - max utilisation [-], -1 where not traversable.
+        s0: turn-centre shift [m], 0 where not traversable.
+        build_s: wall time of the build [s].
+    """
+
+    def __init__(self, vehicle, soil, grades, sides, speeds, curvatures, accelerations):
+        self.grades = _even("grades", grades, "rad")
+        self.sides = _even("sides", sides, "rad")
+        self.speeds = _sorted("speeds", speeds, "m/s", 0.0)
+        self.curvatures = _sorted("curvatures", curvatures, "1/m", 0.0)
+        self.accelerations = _sorted("accelerations", accelerations, "m/s^2")
+        t0 = time.perf_counter()
+        radii = np.where(self.curvatures > 0, 1.0 / np.where(self.curvatures > 0, self.curvatures, 1.0),
+                         np.inf)
+        batch = solve_turns(vehicle, soil, self.speeds[None, None, :, None, None],
+                            radii[None, None, None, :, None],
+                            grade=self.grades[:, None, None, None, None],
+                            side_slope=self.sides[None, :, None, None, None],
+                            acceleration=self.accelerations[None, None, None, None, :])
+        self.code = np.zeros(batch.shape, np.int8)
+        for k, reason in enumerate(REASONS, start=1):
+            self.code[batch.reason == reason] = k
+        ok = batch.traversable
+        self.margin = np.where(ok, batch.margin.filled(-1.0), -1.0)
+        self.s0 = np.where(ok, batch.turn_centre_shift_m.filled(0.0), 0.0)
+        self.build_s = time.perf_counter() - t0
+
+    def index(self, speed, curvature, grade, side_slope, acceleration):
+        """Nearest-bin indices (scalars or broadcast arrays) of a query in SI units; a right
+        turn (curvature < 0) looks up the left turn on the side slope -side_slope."""
+        if np.isscalar(curvature):
+            side = -side_slope if curvature < 0 else side_slope
+            kappa = abs(curvature)
+        else:
+            curvature = np.asarray(curvature, dtype=float)
+            side = np.where(curvature < 0, -np.asarray(side_slope), side_slope)
+            kappa = np.abs(curvature)
+        return (_nearest(self.grades, grade), _nearest(self.sides, side),
+                _nearest_sorted(self.speeds, speed), _nearest_sorted(self.curvatures, kappa),
+                _nearest_sorted(self.accelerations, acceleration))
+
+
+class GoNoGoCache:
+    """Tables by soil for one vehicle and one bin grid (module doc).
+
+    Args:
+        vehicle: the ``Vehicle``.
+        speeds [m/s], curvatures [1/m] (>= 0; include 0 for straight running),
+            accelerations [m/s^2]: the manoeuvre axes (sorted increasing).
+        grades, sides: evenly spaced bin centres [rad]; default ``DEFAULT_GRADE_BINS_RAD``.
+    """
+
+    _tables: dict = {}
+    """Built tables shared by every cache of the process: (vehicle, soil parameters, axes)."""
+
+    def __init__(self, vehicle, speeds, curvatures, accelerations, grades=DEFAULT_GRADE_BINS_RAD,
+                 sides=DEFAULT_GRADE_BINS_RAD):
+        self.vehicle = vehicle
+        self.axes = tuple(np.asarray(a, dtype=float) for a in
+                          (grades, sides, speeds, curvatures, accelerations))
+        self._axes_key = tuple(tuple(a.tolist()) for a in self.axes)
+        self._by_soil = {}
+
+    def table(self, soil) -> GoNoGoTable:
+        """The table of ``soil`` (built with ``solve_turns`` on first use)."""
+        found = self._by_soil.get(soil)
+        if found is not None:
+            return found
+        key = (self.vehicle, _soil_key(soil), self._axes_key)
+        found = self._tables.get(key)
+        if found is None:
+            found = self._tables[key] = GoNoGoTable(self.vehicle, soil, *self.axes)
+        self._by_soil[soil] = found
+        return found
+
+    def tables(self, palette) -> tuple:
+        """The tables of every soil of ``palette`` (a sequence of ``Soil``), in order."""
+        return tuple(self.table(soil) for soil in palette)
+
+    def lookup(self, soil, speed, curvature, grade, side_slope, acceleration):
+        """(code, margin [-], s0 [m]) at the nearest bins of a scalar query (SI units);
+        s0 carries the sign of a left turn's shift (it does not change sign for a right turn)."""
+        table = self.table(soil)
+        k = table.index(speed, curvature, grade, side_slope, acceleration)
+        return int(table.code[k]), float(table.margin[k]), float(table.s0[k])
+
+    def judge(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration):
+        """``drive_segment``'s judge: the cached verdict at the nearest bins."""
+        code, margin, s0 = self.lookup(soil, speed, curvature, grade, side_slope, acceleration)
+        if code:
+            return CachedVerdict(False, _REASON[code], None, None)
+        return CachedVerdict(True, None, s0, margin)
+
+    def judge_with_margin(self, required: float):
+        """A judge that also fails a traversable verdict whose margin is below ``required``
+        [-] (reason ``LOW_MARGIN``): the planner's safety margin on every sub-step."""
+        def judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration):
+            code, margin, s0 = self.lookup(soil, speed, curvature, grade, side_slope, acceleration)
+            if code:
+                return CachedVerdict(False, _REASON[code], None, None)
+            if margin < required:
+                return CachedVerdict(False, LOW_MARGIN, None, margin)
+            return CachedVerdict(True, None, s0, margin)
+        return judge
+
+    def margins(self, palette, soil_index, speed, curvature, grade, side_slope, acceleration):
+        """Margins [-] (-1 where not traversable) of broadcast array queries on the soils
+        ``palette[soil_index]``."""
+        tables = self.tables(palette)
+        soil_index, speed, curvature, grade, side_slope, acceleration = np.broadcast_arrays(
+            soil_index, speed, curvature, grade, side_slope, acceleration)
+        out = np.empty(soil_index.shape)
+        for k, table in enumerate(tables):
+            here = soil_index == k
+            if here.any():
+                out[here] = table.margin[table.index(speed[here], curvature[here], grade[here],
+                                                     side_slope[here], acceleration[here])]
+        return out
