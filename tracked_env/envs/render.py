@@ -1,6 +1,11 @@
-"""Matplotlib rendering of ``TrackedSoftSoilEnv`` (imported only when an env renders).
+"""Matplotlib rendering of both envs (imported only when an env renders).
 
-One frame shows the trajectory (arcs about each segment's turn centre), the vehicle
+``EnvRenderer`` draws ``TrackedSoftSoilEnv``; ``TerrainRenderer`` draws
+``TrackedTerrainEnv`` on its map: a hillshade of the heights tinted by the soil colours,
+the start, the goal and the waypoints, the trajectory, the policy's ``planned_path`` and
+the same footprint and thrust bars.
+
+One ``EnvRenderer`` frame shows the trajectory (arcs about each segment's turn centre), the vehicle
 footprint with both tracks, the goal and its radius, the last segment's turn centre O,
 and one bar per track: thrust demand as a signed fraction of that track's F_max, coloured
 by the verdict margin (green safe, red failing). The title names the soil.
@@ -67,12 +72,15 @@ class EnvRenderer:
         self._turn_centre(env)
         self._axes(env, path)
         self._thrust_bars(env, margin)
-        self.fig.suptitle(f"TrackedSoftSoil-v0: {env.vehicle.name} on {env.soil_name}", fontsize=10)
+        self.fig.suptitle(self._title(env), fontsize=10)
         self.fig.canvas.draw()
         if self.human:
             import matplotlib.pyplot as plt
             plt.pause(1.0 / env.metadata["render_fps"])
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def _title(self, env) -> str:
+        return f"TrackedSoftSoil-v0: {env.vehicle.name} on {env.soil_name}"
 
     def _scene(self, env, path) -> None:
         """The CG path, the start and the goal with its radius."""
@@ -155,3 +163,84 @@ class EnvRenderer:
             import matplotlib.pyplot as plt
             plt.close(self.fig)
         self.fig = None
+
+
+SOIL_COLOURS = ("#d9c27a", "#a0785a", "#8fa8c8", "#6b8e5a", "#c98f8f", "#9d8fc9", "#c9c98f",
+                "#7ac9c2", "#c97ab5", "#b0b0b0")
+"""Map colour of palette soil k (cycled when the palette is longer)."""
+
+
+def hillshade(terrain) -> np.ndarray:
+    """An (ny, nx, 3) float RGB image of ``terrain``: the soil colours shaded by the heights
+    (matplotlib's ``LightSource``, light from the north-west at 45 deg, row 0 = smallest y)."""
+    from matplotlib.colors import LightSource, to_rgb
+    colours = np.array([to_rgb(SOIL_COLOURS[k % len(SOIL_COLOURS)])
+                        for k in range(len(terrain.palette))])
+    rgb = colours[terrain.soil_index]
+    # LightSource takes row 0 as the top (north): flip to shade, flip back
+    shaded = LightSource(azdeg=315, altdeg=45).shade_rgb(
+        rgb[::-1], terrain.heights_m[::-1], blend_mode="soft", dx=terrain.cell_size_m,
+        dy=terrain.cell_size_m)
+    return shaded[::-1]
+
+
+class TerrainRenderer(EnvRenderer):
+    """Draws a ``TrackedTerrainEnv`` on its map (``draw(env)`` returns an RGB frame)."""
+
+    def __init__(self, human: bool = False, size_in=(7.2, 6.4), dpi: int = 100):
+        super().__init__(human, size_in, dpi)
+        self._shaded = (None, None)  # (terrain, its hillshade): shaded once per terrain
+
+    def _title(self, env) -> str:
+        c = env.contact
+        return (f"TrackedTerrain-v0: {env.vehicle.name} on {env.soil_name}, grade "
+                f"{math.degrees(c.grade_rad):+.1f} deg, side slope {math.degrees(c.side_slope_rad):+.1f} deg")
+
+    def _scene(self, env, path) -> None:
+        """The shaded map with its soil legend, the start, the targets, the planned path and
+        the CG path."""
+        from matplotlib.patches import Circle, Patch
+        ax, terrain = self.ax, env.terrain
+        if self._shaded[0] is not terrain:
+            self._shaded = (terrain, hillshade(terrain))
+        x_min, x_max, y_min, y_max = terrain.extent_m
+        half = terrain.cell_size_m / 2
+        ax.imshow(self._shaded[1], origin="lower", interpolation="bilinear",
+                  extent=(x_min - half, x_max + half, y_min - half, y_max + half))
+        handles = [Patch(fc=SOIL_COLOURS[k % len(SOIL_COLOURS)], ec="black", lw=0.5, label=s.name)
+                   for k, s in enumerate(terrain.palette)]
+        targets = [env.goal, *env.waypoints]
+        for k, (tx, ty) in enumerate(targets):
+            last = k == len(targets) - 1
+            ax.add_patch(Circle((tx, ty), env.goal_radius_m, fc="gold" if last else "white",
+                                ec="darkgoldenrod", alpha=0.6))
+        gx, gy = targets[-1]
+        handles.append(ax.plot(gx, gy, "*", color="darkgoldenrod", ms=12, label="goal")[0])
+        if len(targets) > 1:
+            wx, wy = zip(*targets[:-1])
+            handles.append(ax.plot(wx, wy, "o", color="white", mec="darkgoldenrod", ms=5,
+                                   label="waypoints")[0])
+        ax.plot(env.start[0], env.start[1], "o", color="black", ms=4)
+        if env.planned_path is not None and len(env.planned_path):
+            plan = np.asarray(env.planned_path, dtype=float)
+            handles.append(ax.plot(plan[:, 0], plan[:, 1], "--", color="tab:purple", lw=1.2,
+                                   label="planned path")[0])
+        handles.append(ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.4,
+                               label="CG path")[0])
+        self._handles = handles
+
+    def _axes(self, env, path) -> None:
+        """The whole map, axes, legend and the step's title."""
+        ax = self.ax
+        x_min, x_max, y_min, y_max = env.terrain.extent_m
+        ax.set_xlim(x_min, x_max)
+        ax.set_ylim(y_min, y_max)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.legend(handles=self._handles, loc="upper left", fontsize=6, framealpha=0.8)
+        verdict = env.last_verdict
+        status = "  traversable" if verdict["traversable"] else f"  {verdict['reason']}"
+        speed, kappa = env.last_manoeuvre
+        ax.set_title(f"step {env.steps}   V {speed:.2f} m/s   kappa {kappa:+.3f} 1/m{status}",
+                     fontsize=8)

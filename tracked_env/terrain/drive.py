@@ -112,17 +112,22 @@ def substep_count(speed_from, speed_to, curvature, dt_s, max_step_m=MAX_STEP_M,
     return max(1, by_length, by_turn)
 
 
-def default_judge(vehicle):
-    """The judge of ``drive_segment`` when none is given: ``tracked_env.solve_turn`` on the
-    sub-step's soil, grade, side slope and a_x (curvature 0: straight running)."""
-    def judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration):
+@dataclass(frozen=True)
+class SolverJudge:
+    """The judge of ``drive_segment`` when none is given: ``tracked_env.solve_turn`` of
+    ``vehicle`` on the sub-step's soil, grade, side slope and a_x (curvature 0: straight
+    running, else the radius 1 / |curvature| turning left for curvature > 0). A frozen
+    dataclass rather than a closure, so that an env holding one pickles."""
+
+    vehicle: object
+
+    def __call__(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration):
         if curvature == 0.0:
-            return solve_turn(vehicle, soil, speed, math.inf, grade=grade,
+            return solve_turn(self.vehicle, soil, speed, math.inf, grade=grade,
                               side_slope=side_slope, acceleration=acceleration)
-        return solve_turn(vehicle, soil, speed, 1.0 / abs(curvature),
+        return solve_turn(self.vehicle, soil, speed, 1.0 / abs(curvature),
                           turn="left" if curvature > 0.0 else "right", grade=grade,
                           side_slope=side_slope, acceleration=acceleration)
-    return judge
 
 
 def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,
@@ -139,7 +144,7 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
         dt_s: duration [s], > 0.
         judge: ``judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration)``
             returning a verdict with ``.traversable``, ``.reason``, ``.turn_centre_shift_m``
-            (None when failed) and ``.margin``; None: ``default_judge(vehicle)``.
+            (None when failed) and ``.margin``; None: ``SolverJudge(vehicle)``.
         goal: (x, y) [m] whose closest approach is wanted, or None.
         max_step_m, max_turn_rad: the sub-step caps (``substep_count``).
     """
@@ -152,7 +157,7 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
     if abs(curvature) <= straight_curvature:
         curvature = 0.0
     if judge is None:
-        judge = default_judge(vehicle)
+        judge = SolverJudge(vehicle)
     n = substep_count(speed_from, speed_to, curvature, dt_s, max_step_m, max_turn_rad)
     h = dt_s / n
     accel = (speed_to - speed_from) / dt_s

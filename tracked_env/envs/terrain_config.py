@@ -1,0 +1,199 @@
+"""The terrain env's configuration: ``TERRAIN_ENV_SCHEMA`` and the validated ``TerrainEnvConfig``.
+
+Built on v0's pattern (``tracked_env.envs.config``): the keys shared with
+``TrackedSoftSoil-v0`` are v0's ``Key`` objects (same units, ranges and defaults unless
+listed in ``_OVERRIDES``), the soils format is ``tracked_env.envs.soils``'s, the terrain
+generator's keys are ``tracked_env.terrain.TerrainConfig``'s. Every error is a
+``tracked_env.config.ConfigError`` naming the key, its unit and the valid range; an unknown
+key is named with the list of the valid ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from tracked_env.config import ConfigError, Key, validate
+from tracked_env.envs.config import ENV_SCHEMA, STRAIGHT_FRACTION
+from tracked_env.envs.soils import SoilDistribution, check_pair
+from tracked_env.physics.catalogue import load_vehicle
+from tracked_env.physics.params import Vehicle
+from tracked_env.physics.solver import REASONS
+from tracked_env.terrain import Feature, Terrain, TerrainConfig, default_palette, load_terrain
+from tracked_env.terrain.drive import MAX_STEP_M, MAX_TURN_RAD
+
+WHERE = "TrackedTerrain-v0"
+"""Prefix of the terrain env's configuration errors."""
+
+DEFAULT_MAX_STEPS = 200
+"""Default time limit [segments]; also the registration's ``max_episode_steps``."""
+
+PERCEPTIONS = ("none", "class", "noisy")
+"""Soil perception modes of the egocentric grid (docs/environment.md)."""
+
+DEFAULT_FEATURES = (
+    {"kind": "ridge", "offset_m": 10.0},
+    {"kind": "hollow"},
+    {"kind": "climb", "offset_m": 8.0},
+)
+"""The features a generated episode draws from (``features_per_episode`` of them, without
+replacement): ``tracked_env.terrain.Feature`` keys, the per-kind defaults otherwise."""
+
+_SHARED = ("vehicle", "dt_s", "speed_min_m_s", "speed_max_m_s", "radius_min_m", "goal_radius_m",
+           "noise_std", "progress_weight_per_m", "time_penalty_per_s", "success_bonus",
+           "failure_penalty", "terminal_failures", "cost_threshold")
+
+TERRAIN_ENV_SCHEMA = {
+    **{key: ENV_SCHEMA[key] for key in _SHARED},
+    "soils": Key(list, default=None),
+    "soil_perturbation": Key(float, "-", "[0, 0.9]", default=0.0),
+    "goal_distance_m": Key(list, "m", default=[50.0, 90.0]),
+    "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
+    "terrain": Key(str, default=None),
+    "terrain_config": Key(dict, default=None),
+    "features": Key(list, default=None),
+    "features_per_episode": Key(int, "-", "[0, 100]", default=1),
+    "edge_margin_m": Key(float, "m", "[0, 1e5)", default=10.0),
+    "max_step_m": Key(float, "m", "(0, 1e4)", default=MAX_STEP_M),
+    "max_turn_deg": Key(float, "deg", "(0, 180]", default=math.degrees(MAX_TURN_RAD)),
+    "perception": Key(str, default="class", choices=PERCEPTIONS),
+    "perception_radius_m": Key(float, "m", "(0, 100]", default=10.0),
+    "perception_resolution_m": Key(float, "m", "(0, 100]", default=2.0),
+    "perception_noise_std": Key(float, "-", "[0, 10]", default=0.2),
+    "height_scale_m": Key(float, "m", "(0, 1e4)", default=5.0),
+}
+"""Constructor keywords (besides ``render_mode``): type, unit, valid range, default
+(docs/environment.md, "TrackedTerrain-v0"). ``vehicle`` may also be a ``Vehicle``,
+``terrain`` a ``Terrain`` (or a map-file path; None: generated per episode), ``soils`` may
+hold ``Soil`` objects; tuples are accepted where a list is expected."""
+
+_LISTS = ("soils", "goal_distance_m", "terminal_failures", "features")
+
+
+def default_soils() -> list:
+    """The default patch palette as soils entries: ``tracked_env.terrain.default_palette()``
+    (Kar's dry sand 4, Ehlert's sandy loam 2 and their soft states 1 each)."""
+    return [{"soil": soil, "weight": int(weight)} for soil, weight in default_palette()]
+
+
+@dataclass(frozen=True)
+class TerrainEnvConfig:
+    """A validated terrain-env configuration (SI units; the fields are the
+    ``TERRAIN_ENV_SCHEMA`` keys). ``vehicle`` is the loaded ``Vehicle``, ``soils`` the
+    parsed ``SoilDistribution`` of the patch palette, ``terrain`` a fixed ``Terrain`` or
+    None, ``terrain_config`` the generator's ``TerrainConfig`` (palette from ``soils``),
+    ``features`` a tuple of ``Feature``, ``goal_distance_m`` a (low, high) tuple."""
+
+    vehicle: Vehicle
+    dt_s: float
+    speed_min_m_s: float
+    speed_max_m_s: float
+    radius_min_m: float
+    goal_radius_m: float
+    noise_std: float
+    progress_weight_per_m: float
+    time_penalty_per_s: float
+    success_bonus: float
+    failure_penalty: float
+    terminal_failures: tuple
+    cost_threshold: float
+    soils: SoilDistribution
+    soil_perturbation: float
+    goal_distance_m: tuple
+    max_steps: int
+    terrain: Terrain | None
+    terrain_config: TerrainConfig
+    features: tuple
+    features_per_episode: int
+    edge_margin_m: float
+    max_step_m: float
+    max_turn_deg: float
+    perception: str
+    perception_radius_m: float
+    perception_resolution_m: float
+    perception_noise_std: float
+    height_scale_m: float
+
+    @property
+    def curvature_max_1_m(self) -> float:
+        """Largest commandable |curvature| 1 / R_min [1/m]."""
+        return 1.0 / self.radius_min_m
+
+    @property
+    def straight_curvature_1_m(self) -> float:
+        """|curvature| [1/m] at or below which the env drives straight: 1e-4 / R_min."""
+        return STRAIGHT_FRACTION * self.curvature_max_1_m
+
+    @property
+    def max_turn_rad(self) -> float:
+        """The sub-step's heading cap [rad]."""
+        return math.radians(self.max_turn_deg)
+
+    @classmethod
+    def from_kwargs(cls, **kwargs) -> "TerrainEnvConfig":
+        """Validate the env's constructor keywords (see ``TERRAIN_ENV_SCHEMA``)."""
+        vehicle, terrain = kwargs.get("vehicle"), kwargs.get("terrain")
+        if isinstance(vehicle, Vehicle):
+            kwargs = {**kwargs, "vehicle": vehicle.name}
+        if isinstance(terrain, Terrain):
+            kwargs = {**kwargs, "terrain": None}
+        elif terrain is not None and not isinstance(terrain, str):
+            kwargs = {**kwargs, "terrain": str(terrain)} if hasattr(terrain, "__fspath__") else kwargs
+        for key in _LISTS:
+            if isinstance(kwargs.get(key), tuple):
+                kwargs = {**kwargs, key: list(kwargs[key])}
+        cfg = validate(kwargs, TERRAIN_ENV_SCHEMA, WHERE)
+        if not isinstance(vehicle, Vehicle):
+            vehicle = load_vehicle(cfg["vehicle"])
+        if cfg["speed_max_m_s"] < cfg["speed_min_m_s"]:
+            raise ConfigError(f"{WHERE}: speed_max_m_s [m/s] must be >= speed_min_m_s "
+                              f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}")
+        goal = check_pair("goal_distance_m", cfg["goal_distance_m"], "m", "(0, 1e6)", WHERE)
+        if cfg["goal_radius_m"] >= goal[0]:
+            raise ConfigError(f"{WHERE}: goal_radius_m [m] must be below the smallest goal "
+                              f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}")
+        if cfg["perception_resolution_m"] > cfg["perception_radius_m"]:
+            raise ConfigError(f"{WHERE}: perception_resolution_m [m] must be <= "
+                              f"perception_radius_m ({cfg['perception_radius_m']:g}), "
+                              f"got {cfg['perception_resolution_m']:g}")
+        bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
+        if bad:
+            raise ConfigError(f"{WHERE}: terminal_failures: unknown reason(s) {bad}; "
+                              f"valid: {', '.join(REASONS)}")
+        soils = SoilDistribution.from_entries(
+            default_soils() if cfg["soils"] is None else cfg["soils"], WHERE)
+        gen = dict(cfg["terrain_config"] or {})
+        for key in ("palette", "weights", "features"):
+            if key in gen:
+                raise ConfigError(f"{WHERE}: terrain_config: {key} is set by the env's "
+                                  f"{'features' if key == 'features' else 'soils'} key, not here")
+        terrain_config = TerrainConfig.from_dict(gen, f"{WHERE}: terrain_config")
+        entries = DEFAULT_FEATURES if cfg["features"] is None else cfg["features"]
+        if not all(isinstance(f, (dict, Feature)) for f in entries):
+            raise ConfigError(f"{WHERE}: features must be a list of Feature or feature mappings "
+                              f"(keys of tracked_env.terrain.FEATURE_SCHEMA), got {entries!r}")
+        mappings = [dict(f) for f in entries if isinstance(f, dict)]
+        built = iter(TerrainConfig.from_dict({"features": mappings}, f"{WHERE}: features").features)
+        features = tuple(f if isinstance(f, Feature) else next(built) for f in entries)
+        if cfg["features_per_episode"] > len(features):
+            raise ConfigError(f"{WHERE}: features_per_episode [-] must be in [0, "
+                              f"{len(features)}] (the number of features), "
+                              f"got {cfg['features_per_episode']}")
+        if isinstance(terrain, Terrain):
+            fixed = terrain
+        elif cfg["terrain"] is not None:
+            fixed = load_terrain(cfg["terrain"])
+        else:
+            fixed = None
+        if fixed is None:
+            span = terrain_config.size_m - 2 * cfg["edge_margin_m"]
+            if span <= 0:
+                raise ConfigError(f"{WHERE}: edge_margin_m [m] must be below half the arena's "
+                                  f"size_m ({terrain_config.size_m:g} m), got {cfg['edge_margin_m']:g}")
+            if goal[1] > span:
+                raise ConfigError(f"{WHERE}: goal_distance_m [m] must not exceed the arena's "
+                                  f"size_m ({terrain_config.size_m:g} m) less twice edge_margin_m "
+                                  f"= {span:g} m, got {list(goal)}")
+        return cls(**{**cfg, "vehicle": vehicle, "soils": soils, "goal_distance_m": goal,
+                      "terminal_failures": tuple(cfg["terminal_failures"]), "terrain": fixed,
+                      "terrain_config": terrain_config, "features": features})

@@ -1,0 +1,370 @@
+"""``TrackedTerrain-v0``: drive a tracked vehicle to a goal over hills and soil patches.
+
+The same vehicle, actions, rewards and conventions as ``TrackedSoftSoil-v0`` (this class
+extends ``TrackedSoftSoilEnv``, whose action mapping, reward terms, cost, termination and
+rendering plumbing it reuses), on a terrain (``tracked_env.terrain``): a heightfield and a
+soil map, generated per episode from ``self.np_random`` (``generate_terrain``, with
+obstacle features across the start-goal line) or fixed (``terrain=``). Each step holds the
+commanded manoeuvre for ``dt_s`` through the segment model ``tracked_env.terrain.drive``:
+the speed ramps from the current one (a_x = dV / dt_s), every sub-step (at most
+``max_step_m`` of path, ``max_turn_deg`` of heading) is judged by the turn solver on the
+soil, grade and side slope under the vehicle (docs/model.md §9), and the first failing
+one ends the episode there. The configuration is ``envs/terrain_config.py``; the
+observation, its table and the defaults are in docs/environment.md ("TrackedTerrain-v0").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from tracked_env.config import ConfigError
+from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure, observe
+from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
+from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
+from tracked_env.physics.solver import solve_turn
+from tracked_env.terrain import generate_terrain
+from tracked_env.terrain.drive import SolverJudge, drive_segment
+
+INCLINATION_NAMES = ("grade", "side_slope")
+"""Observation entries 12-13: grade and side slope under the vehicle, / (pi / 2)."""
+
+STRENGTH_LOW, STRENGTH_HIGH = -1.0, 2.0
+"""Bounds of the "noisy" perceived soil strength [-] (off the map: the low bound)."""
+
+HEIGHT_BOUND = 2.0
+"""The scaled relative heights are clipped to [-this, this]."""
+
+MAX_DRAWS = 100
+"""Attempts at drawing an episode (start, goal, terrain) before reset gives up."""
+
+_OPTIONS = ("start", "goal", "waypoints")
+
+
+def soil_strength(vehicle, soil, speed_m_s: float) -> float:
+    """A soil's strength as the "noisy" perception sees it [-]: the tracks' shear strength
+    per unit normal load less the motion resistance coefficient, (F_max,o + F_max,i) /
+    (W_o + W_i) - mu_r, of straight running on level ground at ``speed_m_s`` [m/s] (the
+    net traction coefficient; < 0: the vehicle cannot move)."""
+    res = solve_turn(vehicle, soil, speed_m_s, math.inf)
+    return ((res.fmax_outer_n + res.fmax_inner_n)
+            / (res.normal_load_outer_n + res.normal_load_inner_n) - res.mu_r)
+
+
+class TrackedTerrainEnv(TrackedSoftSoilEnv):
+    """Drive a tracked vehicle to a goal across hills and soil patches without getting stuck.
+
+    docs/environment.md ("TrackedTerrain-v0") holds the tables (observation, arguments,
+    info); in short:
+
+    ## Description
+
+    An arena (default 120 m x 120 m) of smooth hills and Voronoi soil patches of the
+    ``soils`` palette, with ``features_per_episode`` obstacles (a ridge too steep to climb
+    or cross diagonally, a soft hollow that can be entered but not climbed out of, a
+    steep climb on weak soil) laid across the straight line from the start to the goal, so
+    that driving straight is often unsafe; or a fixed terrain (``terrain=``).
+
+    ## Action Space
+
+    As v0: ``Box(-1, 1, (2,), float32)``, speed command and curvature command. The speed
+    ramps linearly over the segment from the current speed to the commanded one.
+
+    ## Observation Space
+
+    ``Box(low, high, (n,), float32)``: v0's 12 proprioceptive entries (``OBS_NAMES``), the
+    grade and side slope under the vehicle, then the egocentric grid (``grid_shape``,
+    forward x left, flattened row-major): relative heights / ``height_scale_m``, and with
+    ``perception`` "class" or "noisy" the perceived soil strength. ``obs_names`` names
+    every entry.
+
+    ## Rewards, Episode End
+
+    As v0 (``info["reward_terms"]``, ``info["cost"]``); terminated on success or a failure
+    in ``terminal_failures``, truncated at ``max_steps`` or when the CG leaves the map
+    ("left_arena"). ``info`` adds ``grade_rad``, ``side_slope_rad`` (under the vehicle),
+    ``soil`` (the soil under it), ``substeps``, ``left_map`` and ``waypoints_left``.
+
+    ## Starting State
+
+    Start and goal drawn on the map (``edge_margin_m`` from its edges, the goal
+    ``goal_distance_m`` away), heading uniform; a start whose straight roll-in at V_min
+    fails is redrawn, as is an episode ``episode_filter`` rejects. ``reset(options=
+    {"start": (x, y, heading), "goal": (x, y), "waypoints": [(x, y), ...]})`` forces them;
+    waypoints are visited in order before the goal.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
+
+    def __init__(self, render_mode: str | None = None, **config):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"{WHERE}: render_mode must be None or one of "
+                              f"{self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        cfg = TerrainEnvConfig.from_kwargs(**config)
+        self.config: TerrainEnvConfig = cfg
+        """The validated configuration (every TERRAIN_ENV_SCHEMA key, defaults filled in)."""
+        for field in fields(cfg):
+            setattr(self, field.name, getattr(cfg, field.name))
+        self.terminal_failures = frozenset(cfg.terminal_failures)
+        self.curvature_max_1_m = cfg.curvature_max_1_m
+        self.straight_curvature_1_m = cfg.straight_curvature_1_m
+        self.max_turn_rad = cfg.max_turn_rad
+        self._speed_half_span = 0.5 * (self.speed_max_m_s - self.speed_min_m_s)
+        self._judge = SolverJudge(self.vehicle)
+
+        k = math.floor(cfg.perception_radius_m / cfg.perception_resolution_m * (1 + 1e-12))
+        self.grid_shape = (2 * k + 1, 2 * k + 1)
+        """Shape of the egocentric grid (forward x left)."""
+        cells = self.grid_shape[0] * self.grid_shape[1]
+        channels = ["height"] + ([] if cfg.perception == "none" else ["soil"])
+        self.obs_names = (OBS_NAMES + INCLINATION_NAMES
+                          + tuple(f"{c}_{a}_{b}" for c in channels
+                                  for a in range(self.grid_shape[0]) for b in range(self.grid_shape[1])))
+        """Every observation entry's name; grid cells as ``height_a_b`` / ``soil_a_b``."""
+        soil_lo, soil_hi = (0.0, 1.0) if cfg.perception == "class" else (STRENGTH_LOW, STRENGTH_HIGH)
+        low = OBS_LOW + (-1.0, -1.0) + (-HEIGHT_BOUND,) * cells
+        high = OBS_HIGH + (1.0, 1.0) + (HEIGHT_BOUND,) * cells
+        if cfg.perception != "none":
+            low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
+        self._soil_bounds = (soil_lo, soil_hi)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
+                                            dtype=np.float32)
+
+        # episode state (set by reset)
+        self.terrain = cfg.terrain
+        """The episode's ``Terrain`` (the fixed one, or generated per reset)."""
+        self.soil = None
+        self.soil_name = None
+        """The soil under the vehicle (a ``Soil``) and its name."""
+        self.contact = None
+        """``Terrain.under`` the vehicle now: height, grade, side slope, soil."""
+        self.start = (0.0, 0.0, 0.0)
+        self.pose = (0.0, 0.0, 0.0)
+        self.goal = (0.0, 0.0)
+        """The current target (x, y) [m]: the next waypoint, then the goal."""
+        self.waypoints: tuple = ()
+        """Targets still to visit after the current one, the goal last."""
+        self.speed_m_s = self.speed_min_m_s
+        """The vehicle's speed now [m/s] (a segment ramps from it)."""
+        self.steps = 0
+        self.last_verdict = None
+        self.last_manoeuvre = (0.0, 0.0)
+        self.last_segment = None
+        """The last step's ``tracked_env.terrain.drive.Segment``."""
+        self._track = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self.trajectory: list = []
+        """Per sub-step when rendering: (x0, y0, heading0, ox, oy, turn angle) [m, rad]."""
+        self.planned_path = None
+        """None, or an (N, 2) float array of points [m] a policy plans to drive through
+        (the renderer draws it; reset clears it)."""
+        self.episode_filter = None
+        """None, or a callable ``f(env) -> bool`` called after an episode is drawn in
+        reset (``env.terrain``, ``env.start``, ``env.goal`` set); False redraws it."""
+        self._strengths = ()
+        self._renderer = None
+
+    # ----------------------------------------------------------------- gym API
+    def reset(self, *, seed=None, options=None):
+        gym.Env.reset(self, seed=seed)
+        options = options or {}
+        unknown = set(options) - set(_OPTIONS)
+        if unknown:
+            raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; "
+                             f"valid: {', '.join(_OPTIONS)}")
+        for _ in range(MAX_DRAWS):
+            roll_in = self._draw_episode(options)
+            if roll_in.traversable and (self.episode_filter is None or self.episode_filter(self)):
+                break
+            if options.get("start") is not None and self.config.terrain is not None:
+                raise ValueError(f"reset option start {options['start']!r}: the straight roll-in "
+                                 f"at V_min fails there ({roll_in.reason})")
+        else:
+            raise RuntimeError(f"{WHERE}: no acceptable episode in {MAX_DRAWS} draws "
+                               f"(start roll-in or episode_filter)")
+        self.pose = self.start
+        self.steps = 0
+        self.speed_m_s = self.speed_min_m_s
+        self.last_verdict = roll_in.to_dict()
+        self.last_manoeuvre = (self.speed_min_m_s, 0.0)
+        self.last_segment = None
+        self._track = measure(roll_in, left=False)
+        self.trajectory = []
+        self.planned_path = None
+        if self.perception == "noisy":
+            self._strengths = tuple(soil_strength(self.vehicle, s, self.speed_min_m_s)
+                                    for s in self.terrain.palette)
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
+                                     "side_slope_rad": self.contact.side_slope_rad}
+
+    def step(self, action):
+        speed, kappa = self.action_to_manoeuvre(action)
+        x, y, _ = self.pose
+        d_before = math.hypot(self.goal[0] - x, self.goal[1] - y)
+        seg = drive_segment(self.vehicle, self.terrain, self.pose, self.speed_m_s, speed, kappa,
+                            self.dt_s, straight_curvature=self.straight_curvature_1_m,
+                            judge=self._judge, goal=self.goal, max_step_m=self.max_step_m,
+                            max_turn_rad=self.max_turn_rad)
+        res = seg.verdict
+        self.pose = seg.final_pose
+        self.speed_m_s = seg.final_speed_m_s
+        self.steps += 1
+        self.last_segment = seg
+        self.last_manoeuvre = (speed, kappa)
+        self.last_verdict = res.to_dict()
+        self._track = measure(res, kappa > 0.0)
+        if self.render_mode is not None:
+            self.trajectory.extend((*s.pose, *s.centre, s.angle_rad) for s in seg.substeps)
+        self._set_contact()
+        reached = not seg.failed and seg.closest_m <= self.goal_radius_m
+        success = reached and not self.waypoints
+        terms = self._reward(res, success, d_before)
+        reward = terms["progress"] + terms["time"] + terms["success"] + terms["failure"]
+        if reached and self.waypoints:
+            self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
+        outcome = self._termination(res, success)
+        terminated = outcome is not None
+        if not terminated:
+            outcome = "time_limit" if self.steps >= self.max_steps else (
+                "left_arena" if seg.left_map else None)
+        info = self._info(res, terms, success, outcome, speed, kappa)
+        info["cost"] = max(self._cost(s.verdict) for s in seg.substeps)
+        info["energy_j"] = sum(self._energy(s.verdict) * (s.duration_s / self.dt_s)
+                               for s in seg.substeps)
+        info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
+                    substeps=len(seg.substeps), left_map=seg.left_map,
+                    waypoints_left=len(self.waypoints) + (0 if success else 1))
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), reward, terminated, outcome is not None and not terminated, info
+
+    # ----------------------------------------------------------------- episode drawing
+    def _draw_episode(self, options):
+        """Draw (or take from ``options``) the start, goal, waypoints and terrain; returns
+        the verdict of the straight roll-in at V_min at the start."""
+        rng = self.np_random
+        fixed = self.config.terrain
+        if fixed is not None:
+            x_min, x_max, y_min, y_max = fixed.extent_m
+        else:
+            x_min = y_min = 0.0
+            x_max = y_max = (self.terrain_config.nodes - 1) * self.terrain_config.cell_size_m
+        box = (x_min + self.edge_margin_m, x_max - self.edge_margin_m,
+               y_min + self.edge_margin_m, y_max - self.edge_margin_m)
+        start, goal = options.get("start"), options.get("goal")
+        if start is not None:
+            sx, sy, heading = (float(v) for v in start)
+        if goal is not None:
+            gx, gy = (float(v) for v in goal)
+        if start is None or goal is None:
+            if start is None and goal is None:
+                (sx, sy), (gx, gy) = self._draw_line(rng, box)
+            elif start is None:
+                (gx, gy), (sx, sy) = self._draw_line(rng, box, (gx, gy))
+            else:
+                (sx, sy), (gx, gy) = self._draw_line(rng, box, (sx, sy))
+            if start is None:
+                heading = float(rng.uniform(-math.pi, math.pi))
+        waypoints = tuple((float(p[0]), float(p[1])) for p in options.get("waypoints") or ())
+        targets = waypoints + ((gx, gy),)
+        if fixed is None:
+            palette = tuple(entry.draw(rng, self.soil_perturbation) for entry in self.soils.entries)
+            k = self.features_per_episode
+            chosen = sorted(rng.choice(len(self.features), k, replace=False).tolist()) if k else []
+            cfg = self.terrain_config.replace(
+                palette=palette, weights=tuple(float(e.weight) for e in self.soils.entries),
+                features=tuple(self.features[j] for j in chosen))
+            self.terrain = generate_terrain(rng, cfg, start_m=(sx, sy), goal_m=(gx, gy))
+        else:
+            self.terrain = fixed
+        for name, (px, py) in [("start", (sx, sy))] + [("goal", t) for t in targets]:
+            if not self.terrain.inside(px, py):
+                raise ValueError(f"reset option {name} ({px:g}, {py:g}) [m] must lie on the map "
+                                 f"{self.terrain.extent_m}")
+        self.start = (sx, sy, heading)
+        self.goal, self.waypoints = targets[0], targets[1:]
+        self.pose = self.start
+        self._set_contact()
+        return self._judge(self.contact.soil, self.contact.soil_index, self.speed_min_m_s, 0.0,
+                           self.contact.grade_rad, self.contact.side_slope_rad, 0.0)
+
+    def _draw_line(self, rng, box, anchor=None):
+        """A pair of points in ``box`` (x_min, x_max, y_min, y_max) [m] ``goal_distance_m``
+        apart: the first uniform (or ``anchor``), the second at a uniform bearing (bearings
+        that leave the box are redrawn)."""
+        x_min, x_max, y_min, y_max = box
+        if not (x_min < x_max and y_min < y_max):
+            raise ValueError(f"{WHERE}: edge_margin_m {self.edge_margin_m:g} m leaves no room "
+                             f"on the map (inner box {box} [m])")
+        for _ in range(MAX_DRAWS):
+            d = float(rng.uniform(*self.goal_distance_m))
+            bearing = float(rng.uniform(-math.pi, math.pi))
+            dx, dy = d * math.cos(bearing), d * math.sin(bearing)
+            if anchor is not None:
+                ax, ay = anchor
+                if x_min <= ax + dx <= x_max and y_min <= ay + dy <= y_max:
+                    return (ax, ay), (ax + dx, ay + dy)
+                continue
+            lo_x, hi_x = x_min - min(dx, 0.0), x_max - max(dx, 0.0)
+            lo_y, hi_y = y_min - min(dy, 0.0), y_max - max(dy, 0.0)
+            if lo_x <= hi_x and lo_y <= hi_y:
+                ax, ay = float(rng.uniform(lo_x, hi_x)), float(rng.uniform(lo_y, hi_y))
+                return (ax, ay), (ax + dx, ay + dy)
+        raise ValueError(f"{WHERE}: goal_distance_m {list(self.goal_distance_m)} [m] does not fit "
+                         f"the map's {x_max - x_min:g} m x {y_max - y_min:g} m inside edge_margin_m")
+
+    def _set_contact(self) -> None:
+        x, y, psi = self.pose
+        self.contact = self.terrain.under(x, y, psi)
+        self.soil = self.contact.soil
+        self.soil_name = self.soil.name
+
+    # ----------------------------------------------------------------- observation
+    def _observation(self) -> np.ndarray:
+        rng = self.np_random
+        proprio = observe(self.pose, self.goal, self.last_manoeuvre, self._track,
+                          1.0 - self.steps / self.max_steps, (), self.config,
+                          rng if self.noise_std > 0.0 else None, OBS_LOW, OBS_HIGH)
+        half = 0.5 * math.pi
+        incline = np.array((self.contact.grade_rad / half, self.contact.side_slope_rad / half),
+                           np.float32)
+        x, y, psi = self.pose
+        view = self.terrain.egocentric_grid(x, y, psi, self.perception_radius_m,
+                                            self.perception_resolution_m)
+        heights = np.clip(view.relative_height_m / self.height_scale_m, -HEIGHT_BOUND, HEIGHT_BOUND)
+        parts = [proprio, incline, heights.ravel().astype(np.float32)]
+        if self.perception != "none":
+            parts.append(self._perceived_soil(view).ravel().astype(np.float32))
+        return np.concatenate(parts)
+
+    def _perceived_soil(self, view) -> np.ndarray:
+        """The soil channel of the grid: "class": (palette index + 1) / palette size (0 off
+        the map); "noisy": ``soil_strength`` plus N(0, perception_noise_std) noise
+        (``self.np_random``), clipped ([-1, 2]; off the map -1)."""
+        index = view.soil_index
+        if self.perception == "class":
+            return (index + 1) / len(self.terrain.palette)
+        lo, hi = self._soil_bounds
+        strength = np.asarray(self._strengths + (lo,))[index]      # index -1: off the map
+        if self.perception_noise_std > 0.0:
+            strength = strength + self.np_random.normal(0.0, self.perception_noise_std, index.shape)
+        return np.where(view.inside, np.clip(strength, lo, hi), lo)
+
+    # ----------------------------------------------------------------- rendering
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode="
+                            "'rgb_array' or 'human' to the constructor.")
+            return None
+        if self._renderer is None:
+            from tracked_env.envs.render import TerrainRenderer
+            self._renderer = TerrainRenderer(human=self.render_mode == "human")
+        frame = self._renderer.draw(self)
+        return frame if self.render_mode == "rgb_array" else None
