@@ -87,7 +87,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     As v0 (``info["reward_terms"]``, ``info["cost"]``); terminated on success or a failure
     in ``terminal_failures``, truncated at ``max_steps`` or when the CG leaves the map
     ("left_arena"). ``info`` adds ``grade_rad``, ``side_slope_rad`` (under the vehicle),
-    ``soil`` (the soil under it), ``substeps``, ``left_map`` and ``waypoints_left``.
+    ``soil`` (the soil under it), ``acceleration_m_s2`` (the ramp's a_x), ``substeps``,
+    ``left_map`` and ``waypoints_left``.
 
     ## Starting State
 
@@ -239,7 +240,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         info["energy_j"] = sum(self._energy(s.verdict) * (s.duration_s / self.dt_s)
                                for s in seg.substeps)
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
-                    substeps=len(seg.substeps), left_map=seg.left_map,
+                    acceleration_m_s2=seg.substeps[0].acceleration_m_s2, substeps=len(seg.substeps), left_map=seg.left_map,
                     waypoints_left=len(self.waypoints) + (0 if success else 1))
         if self.render_mode == "human":
             self.render()

@@ -1,0 +1,220 @@
+"""TrackedTerrain-v0's step and observation: v0's step on flat uniform ground, the speed
+ramp, a patch entered mid-segment, the map edge, waypoints, the observation's layout and
+values (inclination, egocentric heights, soil perception), the episode tools."""
+
+import math
+
+import numpy as np
+import pytest
+
+from terrainkit import SAND, SOFT, flat_terrain, make_terrain_env
+from tracked_env.envs.episodes import OUTCOMES, run_episode, tally
+from tracked_env.envs.observation import OBS_NAMES
+from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
+from tracked_env.envs.terrain_env import soil_strength
+from tracked_env.terrain.drive import drive_segment
+
+START = (0.0, 0.0, 0.0)
+GOAL = (45.0, 0.0)
+
+
+def forced(env, start=START, goal=GOAL, **options):
+    return env.reset(seed=0, options={"start": start, "goal": goal, **options})
+
+
+@pytest.mark.parametrize("kappa", [0.0, 0.1, -0.25, 1 / 3.0])
+def test_flat_uniform_ground_at_held_speed_is_v0(kappa):
+    """On level Kar sand, at the speed it already has (V_min after reset), the terrain env's
+    step is v0's: pose, reward terms, cost, energy, verdict and outcome."""
+    v0 = TrackedSoftSoilEnv()
+    v0.reset(seed=0, options={"soil": SAND, "goal": GOAL})
+    env = make_terrain_env(terrain=flat_terrain())
+    forced(env)
+    action = v0.manoeuvre_to_action(v0.speed_min_m_s, kappa)
+    _, r0, te0, tr0, i0 = v0.step(action)
+    _, r1, te1, tr1, i1 = env.step(action)
+    assert env.pose == pytest.approx(v0.pose, abs=1e-9)
+    assert r1 == pytest.approx(r0, abs=1e-9) and (te1, tr1) == (te0, tr0)
+    for key in ("cost", "failure", "outcome", "is_success", "verdict", "speed_m_s", "curvature_1_m"):
+        assert i1[key] == i0[key], key
+    assert i1["energy_j"] == pytest.approx(i0["energy_j"], rel=1e-12)
+    assert i1["reward_terms"] == pytest.approx(i0["reward_terms"], abs=1e-9)
+    assert i1["soil"] == "kar-dry-sand" and i1["grade_rad"] == 0.0 and i1["side_slope_rad"] == 0.0
+
+
+def test_step_is_drive_segment_and_speed_ramps():
+    """The step is drive_segment from the pose at the current speed; a_x = dV / dt_s on
+    every sub-step; the next step ramps from the commanded speed."""
+    terrain = flat_terrain()
+    env = make_terrain_env(terrain=terrain)
+    forced(env)
+    plan = [(3.5, 0.05), (1.0, -0.1), (1.0, 0.0)]
+    speed_before = env.speed_min_m_s
+    for speed, kappa in plan:
+        pose = env.pose
+        _, _, term, trunc, info = env.step(env.manoeuvre_to_action(speed, kappa))
+        v, k = info["speed_m_s"], info["curvature_1_m"]
+        seg = drive_segment(env.vehicle, terrain, pose, speed_before, v, k, env.dt_s,
+                            straight_curvature=env.straight_curvature_1_m, goal=env.goal)
+        assert env.pose == seg.final_pose and info["substeps"] == len(seg.substeps)
+        accel = (v - speed_before) / env.dt_s
+        assert all(s.acceleration_m_s2 == accel for s in env.last_segment.substeps)
+        assert info["acceleration_m_s2"] == accel
+        assert not (term or trunc)
+        speed_before = v
+    assert env.speed_m_s == pytest.approx(1.0)
+
+
+def test_hard_acceleration_on_soft_soil_immobilises():
+    """From V_min to V_max in one second on soft sand: the ramp's thrust immobilises the
+    vehicle, which the same speed held (no ramp) does not."""
+    env = make_terrain_env(terrain=flat_terrain(palette=(SOFT,)))
+    forced(env)
+    held = drive_segment(env.vehicle, env.terrain, START, 4.5, 4.5, 0.0, 1.0,
+                         straight_curvature=env.straight_curvature_1_m)
+    assert not held.failed
+    _, reward, term, _, info = env.step(env.manoeuvre_to_action(env.speed_max_m_s, 0.0))
+    assert term and info["outcome"] == info["failure"] == "immobilised"
+    assert info["acceleration_m_s2"] == pytest.approx(4.0)
+    assert info["reward_terms"]["failure"] == -env.failure_penalty and info["cost"] == 1.0
+
+
+def test_patch_entered_mid_segment_ends_the_episode_there():
+    grid = np.zeros((201, 201), dtype=int)
+    grid[:, 106:] = 1                                  # soft sand from x = 5.5 m
+    env = make_terrain_env(terrain=flat_terrain(grid, palette=(SAND, SOFT)), dt_s=4.0)
+    forced(env)
+    env.step(env.manoeuvre_to_action(2.0, 0.0))        # reach 2 m/s on the firm sand
+    x_before = env.pose[0]
+    assert x_before < 5.5
+    _, _, term, trunc, info = env.step(env.manoeuvre_to_action(2.0, 0.3))
+    assert term and not trunc
+    seg = env.last_segment
+    assert seg.failed and info["failure"] == seg.reason == info["outcome"]
+    assert seg.substeps[-1].soil_index == 1 and all(s.soil_index == 0 for s in seg.substeps[:-1])
+    assert len(seg.substeps) > 1 and env.pose == seg.substeps[-1].pose
+    assert info["soil"] == "soft-sand"                 # the soil under the vehicle where it stopped
+
+
+def test_leaving_the_map_truncates_left_arena():
+    env = make_terrain_env(terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
+                           goal_distance_m=[10.0, 20.0], edge_margin_m=2.0)
+    forced(env, start=(35.0, 20.0, 0.0), goal=(5.0, 20.0))
+    outcome = None
+    for _ in range(10):
+        _, _, term, trunc, info = env.step(env.manoeuvre_to_action(4.5, 0.0))
+        if term or trunc:
+            outcome = info["outcome"]
+            break
+    assert trunc and not term and outcome == "left_arena" and info["left_map"]
+    assert env.terrain.inside(*env.pose[:2])
+
+
+def test_waypoints_are_visited_in_order():
+    env = make_terrain_env(terrain=flat_terrain(), goal_radius_m=2.0)
+    forced(env, goal=(20.0, 0.0), waypoints=[(6.0, 0.0), (12.0, 0.0)])
+    assert env.goal == (6.0, 0.0) and env.waypoints == ((12.0, 0.0), (20.0, 0.0))
+    seen, success = [], False
+    for _ in range(30):
+        _, _, term, trunc, info = env.step(env.manoeuvre_to_action(1.0, 0.0))
+        seen.append(env.goal)
+        if term or trunc:
+            success = info["is_success"]
+            break
+    assert success and info["outcome"] == "success" and info["waypoints_left"] == 0
+    assert list(dict.fromkeys(seen)) == [(6.0, 0.0), (12.0, 0.0), (20.0, 0.0)]
+
+
+def test_generated_episode_start_and_goal():
+    env = make_terrain_env()
+    for seed in range(5):
+        obs, info = env.reset(seed=seed)
+        (sx, sy, _), (gx, gy) = env.start, env.goal
+        d = math.hypot(gx - sx, gy - sy)
+        assert env.goal_distance_m[0] <= d <= env.goal_distance_m[1]
+        x_min, x_max, y_min, y_max = env.terrain.extent_m
+        for px, py in ((sx, sy), (gx, gy)):
+            assert x_min + 10 <= px <= x_max - 10 and y_min + 10 <= py <= y_max - 10
+        assert env.last_verdict["traversable"]          # the roll-in at the start is carried
+        assert info["soil"] == env.soil_name
+    # the default draws one feature per episode, whose soil is in the palette
+    names = {s.name for s in env.terrain.palette}
+    assert "kar-dry-sand-soft" in names
+
+
+def test_episode_filter_redraws():
+    env = make_terrain_env()
+    env.reset(seed=3)
+    first = env.goal
+    calls = []
+    env.episode_filter = lambda e: calls.append(e.goal) or len(calls) > 2
+    env.reset(seed=3)
+    assert len(calls) == 3 and calls[0] == first and env.goal == calls[-1] != first
+
+
+# ------------------------------------------------------------------ observation
+
+def test_observation_layout_and_inclination():
+    """A plane rising 0.2 along +x, heading +x: grade atan 0.2, no side slope; the relative
+    heights of the grid are 0.2 x forward offset / height_scale_m."""
+    xs = np.arange(201) - 100.0
+    env = make_terrain_env(terrain=flat_terrain(heights=np.tile(0.2 * xs, (201, 1))),
+                           perception_radius_m=4.0, perception_resolution_m=1.0, height_scale_m=5.0)
+    obs, _ = forced(env)
+    assert env.grid_shape == (9, 9)
+    assert obs.shape == env.observation_space.shape == (len(OBS_NAMES) + 2 + 2 * 81,)
+    assert len(env.obs_names) == obs.shape[0] and env.obs_names[:12] == OBS_NAMES
+    i = {name: k for k, name in enumerate(env.obs_names)}
+    assert obs[i["grade"]] == pytest.approx(math.atan(0.2) / (math.pi / 2), rel=1e-6)
+    assert obs[i["side_slope"]] == pytest.approx(0.0, abs=1e-7)
+    heights = obs[i["height_0_0"]:i["height_0_0"] + 81].reshape(9, 9)
+    forward = np.arange(-4, 5) * 1.0
+    assert heights == pytest.approx(np.tile(0.2 * forward[:, None] / 5.0, (1, 9)), abs=1e-6)
+    soil = obs[i["soil_0_0"]:].reshape(9, 9)
+    assert np.all(soil == 1.0)                       # class: (index 0 + 1) / palette size 1
+
+
+def test_class_and_noisy_soil_perception():
+    grid = np.zeros((201, 201), dtype=int)
+    grid[:, 103:] = 1                                  # soft sand from x = 2.5 m
+    terrain = flat_terrain(grid, palette=(SAND, SOFT))
+    kw = dict(terrain=terrain, perception_radius_m=4.0, perception_resolution_m=1.0)
+    env = make_terrain_env(**kw)
+    obs, _ = forced(env)
+    soil = obs[-81:].reshape(9, 9)
+    forward = np.arange(-4, 5)
+    expected = np.where(forward[:, None] >= 3, 1.0, 0.5) * np.ones((1, 9))
+    assert soil == pytest.approx(expected)
+    noisy = make_terrain_env(perception="noisy", perception_noise_std=0.0, **kw)
+    obs, _ = forced(noisy)
+    soil = obs[-81:].reshape(9, 9)
+    strengths = [soil_strength(noisy.vehicle, s, noisy.speed_min_m_s) for s in (SAND, SOFT)]
+    assert strengths[0] > strengths[1]
+    assert soil == pytest.approx(np.where(forward[:, None] >= 3, *strengths[::-1]) * np.ones((1, 9)),
+                                 rel=1e-6)
+    # with noise: unbiased around the strength
+    noisy = make_terrain_env(perception="noisy", perception_noise_std=0.05, **kw)
+    obs, _ = forced(noisy)
+    assert np.mean(obs[-81:].reshape(9, 9)[:4]) == pytest.approx(strengths[0], abs=0.02)
+    none = make_terrain_env(perception="none", **kw)
+    assert none.observation_space.shape[0] == len(OBS_NAMES) + 2 + 81
+
+
+def test_off_map_cells_and_finite_bounds():
+    env = make_terrain_env(terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
+                           goal_distance_m=[10.0, 20.0], edge_margin_m=0.0,
+                           perception_radius_m=4.0, perception_resolution_m=1.0,
+                           perception="noisy", perception_noise_std=0.0)
+    obs, _ = forced(env, start=(0.0, 20.0, 0.0), goal=(15.0, 20.0))
+    soil = obs[-81:].reshape(9, 9)
+    assert np.all(soil[:4] == -1.0) and np.all(soil[4:] > 0)    # behind the vehicle: off the map
+    assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
+
+
+def test_episode_tools_work_unchanged():
+    from tracked_env.baselines.soft_soil import RandomPolicy
+    env = make_terrain_env()
+    episodes = [run_episode(env, RandomPolicy(env, seed=s), seed=s) for s in range(3)]
+    result = tally(episodes)
+    assert sum(result["counts"].values()) == 3 and set(result["counts"]) == set(OUTCOMES)
+    assert all(ep.outcome in OUTCOMES for ep in episodes)
