@@ -1,19 +1,22 @@
-"""``tracked-env rollout``: one episode of TrackedSoftSoil-v0 with a baseline policy, as PNG or GIF."""
+"""``tracked-env rollout``: one episode of either env with a baseline policy, as PNG or GIF."""
 
 from __future__ import annotations
 
-from tracked_env.baselines import POLICIES
+HELP = "one episode of an env with a baseline policy (last frame PNG, or GIF)"
 
-HELP = "one TrackedSoftSoil-v0 episode with a baseline policy (last frame PNG, or GIF)"
+ENVS = ("TrackedSoftSoil-v0", "TrackedTerrain-v0")
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--policy", choices=POLICIES, default="oracle",
-                        help="baseline policy (tracked_env.baselines)")
+    parser.add_argument("--env", choices=ENVS, default=ENVS[0], help="the environment")
+    parser.add_argument("--policy", default="oracle",
+                        help="baseline policy: any name tracked_env.baselines.make_policy "
+                             "knows for the env (policies_for)")
     parser.add_argument("--out", required=True, help=".png (last frame) or .gif (every step)")
-    parser.add_argument("--seed", type=int, default=0, help="reset seed (soil and goal)")
+    parser.add_argument("--seed", type=int, default=0, help="reset seed (soil/terrain and goal)")
     parser.add_argument("--soil", default=None,
-                        help="force this soil (catalogue name or YAML path); default: drawn")
+                        help="TrackedSoftSoil-v0 only: force this soil (catalogue name or YAML "
+                             "path); default: drawn")
     parser.add_argument("--vehicle", default="kar", help="catalogue name or YAML path")
     parser.add_argument("--fps", type=float, default=4.0, help="GIF frames per second")
 
@@ -21,19 +24,24 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from pathlib import Path
 
+    import gymnasium as gym
     from PIL import Image
 
-    from tracked_env.baselines import make_policy
+    from tracked_env.baselines import make_policy, policies_for
     from tracked_env.envs.episodes import run_episode
-    from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 
     out = Path(args.out)
     if out.suffix.lower() not in (".png", ".gif"):
         raise ValueError(f"--out must end in .png or .gif, got {args.out!r}")
     if not args.fps > 0:
         raise ValueError(f"--fps [1/s] must be > 0, got {args.fps!r}")
+    if args.soil is not None and args.env != "TrackedSoftSoil-v0":
+        raise ValueError(f"--soil applies to TrackedSoftSoil-v0 only, not {args.env}")
     gif = out.suffix.lower() == ".gif"
-    env = TrackedSoftSoilEnv(vehicle=args.vehicle, render_mode="rgb_array")
+    env = gym.make(args.env, vehicle=args.vehicle, render_mode="rgb_array").unwrapped
+    if args.policy not in policies_for(env):
+        raise ValueError(f"--policy must be one of {', '.join(policies_for(env))} for "
+                         f"{args.env}, got {args.policy!r}")
     policy = make_policy(args.policy, env, seed=args.seed)
     frames = []
     if gif:  # a frame after the reset and after every step
@@ -49,8 +57,8 @@ def run(args) -> int:
                        duration=int(1000 / args.fps), loop=0)
     else:
         images[0].save(out)
-    print(f"{args.policy} on {episode.soil_name}: {episode.outcome} after {episode.length} "
-          f"steps -> {out}")
+    print(f"{args.policy} on {args.env} ({episode.soil_name}): {episode.outcome} after "
+          f"{episode.length} steps -> {out}")
     return 0
 
 

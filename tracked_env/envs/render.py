@@ -179,7 +179,7 @@ def hillshade(terrain) -> np.ndarray:
     rgb = colours[terrain.soil_index]
     # LightSource takes row 0 as the top (north): flip to shade, flip back
     shaded = LightSource(azdeg=315, altdeg=45).shade_rgb(
-        rgb[::-1], terrain.heights_m[::-1], blend_mode="soft", dx=terrain.cell_size_m,
+        rgb[::-1], terrain.heights_m[::-1], blend_mode="soft", vert_exag=2.0, dx=terrain.cell_size_m,
         dy=terrain.cell_size_m)
     return shaded[::-1]
 
@@ -187,8 +187,9 @@ def hillshade(terrain) -> np.ndarray:
 class TerrainRenderer(EnvRenderer):
     """Draws a ``TrackedTerrainEnv`` on its map (``draw(env)`` returns an RGB frame)."""
 
-    def __init__(self, human: bool = False, size_in=(7.2, 6.4), dpi: int = 100):
+    def __init__(self, human: bool = False, size_in=(7.2, 7.2), dpi: int = 100):
         super().__init__(human, size_in, dpi)
+        self.fig.subplots_adjust(bottom=0.2)  # room for the legend under the map
         self._shaded = (None, None)  # (terrain, its hillshade): shaded once per terrain
 
     def _title(self, env) -> str:
@@ -238,7 +239,8 @@ class TerrainRenderer(EnvRenderer):
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.legend(handles=self._handles, loc="upper left", fontsize=6, framealpha=0.8)
+        ax.legend(handles=self._handles, loc="upper center", bbox_to_anchor=(0.5, -0.09),
+                  ncol=3, fontsize=7, frameon=False)
         verdict = env.last_verdict
         status = "  traversable" if verdict["traversable"] else f"  {verdict['reason']}"
         speed, kappa = env.last_manoeuvre
