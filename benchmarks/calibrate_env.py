@@ -1,19 +1,33 @@
-"""Calibrated difficulty of TrackedSoftSoil-v0: the three baselines over the default distribution.
+"""Calibrated difficulty of TrackedSoftSoil-v0 and TrackedTerrain-v0: the baselines over the
+default distribution.
 
-Runs random, naive and oracle (``tracked_env.baselines``) through
-``tracked_env.envs.episodes.run_episodes`` (episode k reset with seed k, the policy seeded
-with the first seed) and prints a Markdown table of outcomes, then checks the targets of the
-environment issue: random succeeds in < 10 %, naive fails physically in >= 30 %, oracle
-succeeds in >= 95 %. ``--per-soil`` adds the outcomes per soil.
+Runs the env's baselines (``tracked_env.baselines``: random, naive, oracle; and planner on
+the terrain env) through ``tracked_env.envs.episodes.run_episodes`` (episode k reset with
+seed k, the policy seeded with the first seed) and prints a Markdown table of outcomes, then
+checks the targets of the environment issue:
 
-    /work/venv/bin/python benchmarks/calibrate_env.py [--episodes 1000] [--per-soil]
+- TrackedSoftSoil-v0: random succeeds in < 10 %, naive fails physically in >= 30 %, oracle
+  succeeds in >= 95 %.
+- TrackedTerrain-v0: random succeeds in < 5 %, naive fails physically in >= 50 %, the local
+  oracle succeeds in <= 80 %, the planner succeeds in >= 95 % and fails physically in
+  <= 1 %; rollover and longitudinal_skid are each >= 1 % of the random and of the naive
+  episodes. Unless ``--no-detour-check``, every episode is accepted only if the planner
+  finds a safe route (``env.episode_filter = planner_finds_path``; the env redraws
+  otherwise). Also prints the planner's decision times and the go/no-go tables' build time.
+
+``--per-soil`` adds the outcomes per soil; ``--policies`` runs a subset.
+
+    /work/venv/bin/python benchmarks/calibrate_env.py [--env TrackedSoftSoil-v0] [--episodes 1000]
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 
-from tracked_env.baselines import POLICIES, make_policy
+import numpy as np
+
+from tracked_env.baselines import POLICIES, TERRAIN_POLICIES, make_policy
 from tracked_env.envs.episodes import OUTCOMES, run_episodes, tally
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 
@@ -22,25 +36,70 @@ TARGETS = {
     "naive": ("physical_failure", ">=", 0.30),
     "oracle": ("success", ">=", 0.95),
 }
+"""TrackedSoftSoil-v0's targets: policy -> (rate, comparison, threshold)."""
+
+TERRAIN_TARGETS = (
+    ("random", "success", "<", 0.05),
+    ("naive", "physical_failure", ">=", 0.50),
+    ("oracle", "success", "<=", 0.80),
+    ("planner", "success", ">=", 0.95),
+    ("planner", "physical_failure", "<=", 0.01),
+    ("random", "rollover", ">=", 0.01),
+    ("random", "longitudinal_skid", ">=", 0.01),
+    ("naive", "rollover", ">=", 0.01),
+    ("naive", "longitudinal_skid", ">=", 0.01),
+)
+"""TrackedTerrain-v0's targets: (policy, rate, comparison, threshold)."""
+
+ENVS = ("TrackedSoftSoil-v0", "TrackedTerrain-v0")
+
+_COMPARE = {"<": float.__lt__, "<=": float.__le__, ">=": float.__ge__}
+
+
+def _make_env(name, detour_check):
+    if name == "TrackedSoftSoil-v0":
+        return TrackedSoftSoilEnv()
+    from tracked_env.baselines.planner import planner_finds_path
+    from tracked_env.envs.terrain_env import TrackedTerrainEnv
+
+    env = TrackedTerrainEnv()
+    if detour_check:
+        env.episode_filter = planner_finds_path
+    return env
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", choices=ENVS, default=ENVS[0], help="the environment")
     parser.add_argument("--episodes", type=int, default=1000, help="episodes per policy")
     parser.add_argument("--seed", type=int, default=0, help="first reset seed")
     parser.add_argument("--per-soil", action="store_true", help="also print outcomes per soil")
+    parser.add_argument("--policies", default=None,
+                        help="comma-separated subset of the env's policies (default: all)")
+    parser.add_argument("--no-detour-check", action="store_true",
+                        help="TrackedTerrain-v0: do not redraw episodes the planner cannot solve")
     args = parser.parse_args(argv)
+    terrain = args.env == "TrackedTerrain-v0"
+    names = TERRAIN_POLICIES if terrain else POLICIES
+    if args.policies is not None:
+        chosen = tuple(args.policies.split(","))
+        unknown = sorted(set(chosen) - set(names))
+        if unknown:
+            parser.error(f"--policies: unknown {', '.join(unknown)}; valid: {', '.join(names)}")
+        names = tuple(n for n in names if n in chosen)
 
-    results = {}
-    for name in POLICIES:
-        env = TrackedSoftSoilEnv()
+    results, timing = {}, {}
+    for name in names:
+        env = _make_env(args.env, not args.no_detour_check)
         policy = make_policy(name, env, seed=args.seed)
         seeds = range(args.seed, args.seed + args.episodes)
+        t0 = time.perf_counter()
         results[name] = tally(run_episodes(env, policy, seeds, progress=True, desc=name))
+        timing[name] = (time.perf_counter() - t0, policy)
         env.close()
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
-    print(f"\nTrackedSoftSoil-v0 defaults, {n} episodes per policy (seeds {args.seed}.."
+    print(f"\n{args.env} defaults, {n} episodes per policy (seeds {args.seed}.."
           f"{args.seed + n - 1}); outcome shares in %\n")
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
@@ -54,15 +113,36 @@ def main(argv=None) -> int:
             print(f"\n{name}, outcomes per soil (episodes):")
             for soil, counts in sorted(res["per_soil"].items()):
                 print(f"  {soil:26s} " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    if terrain:
+        _print_times(timing)
+        targets = [t for t in TERRAIN_TARGETS if t[0] in results]
+    else:
+        targets = [(name, *t) for name, t in TARGETS.items()]
     ok = True
     print()
-    for name, (key, op, threshold) in TARGETS.items():
+    for name, key, op, threshold in targets:
         value = results[name]["rates"][key]
-        met = value < threshold if op == "<" else value >= threshold
+        met = _COMPARE[op](float(value), threshold)
         ok &= met
         print(f"{name:6s} {key} = {100 * value:5.1f} % (target {op} {100 * threshold:g} %): "
               f"{'met' if met else 'NOT MET'}")
     return 0 if ok else 1
+
+
+def _print_times(timing) -> None:
+    print()
+    for name, (wall, policy) in timing.items():
+        print(f"{name}: {wall:.1f} s wall")
+    if "planner" in timing:
+        policy = timing["planner"][1]
+        d = 1e3 * np.array(policy.decision_times_s)
+        builds = [t.build_s for t in policy.planner.cache.built()]
+        print(f"planner decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
+              f"90th percentile {np.percentile(d, 90):.1f}, max {d.max():.0f} over {d.size} steps, "
+              f"{policy.plans} searches (a search shared with the generator's check counted "
+              f"in full at the step that uses it)")
+        print(f"go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
+              f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)")
 
 
 if __name__ == "__main__":

@@ -12,11 +12,9 @@ deterministic=True) -> (action, state)``.
   :mod:`tracked_env.baselines.gonogo_cache`).
 """
 
-from tracked_env.baselines import soft_soil
+from tracked_env.baselines import soft_soil, terrain
 from tracked_env.baselines.soft_soil import POLICIES
-
-TERRAIN_POLICIES = ("random", "naive", "oracle", "planner")
-"""The terrain env's policies."""
+from tracked_env.baselines.terrain import POLICIES as TERRAIN_POLICIES
 
 __all__ = ["make_policy", "POLICIES", "TERRAIN_POLICIES", "policies_for"]
 
@@ -34,6 +32,5 @@ def make_policy(name: str, env, seed=None):
     """A policy by name for ``env``: one of ``POLICIES`` for ``TrackedSoftSoil-v0``, of
     ``TERRAIN_POLICIES`` for ``TrackedTerrain-v0`` (see the module doc)."""
     if _is_terrain(env):
-        from tracked_env.baselines import terrain
         return terrain.make_policy(name, env, seed=seed)
     return soft_soil.make_policy(name, env, seed=seed)

@@ -84,6 +84,17 @@ def _nearest_sorted(axis: np.ndarray, value):
     return np.where(axis[k] - value < value - axis[k - 1], k, k - 1)
 
 
+def _even_params(axis: np.ndarray):
+    """(first value, 1 / step, last index) of an evenly spaced axis, (v, 0, 0) for one
+    value, None if it is not evenly spaced."""
+    if axis.size == 1:
+        return float(axis[0]), 0.0, 0
+    step = np.diff(axis)
+    if np.ptp(step) > 1e-9 * abs(step[0]):
+        return None
+    return float(axis[0]), 1.0 / float(step.mean()), axis.size - 1
+
+
 def _even(name, values, unit) -> np.ndarray:
     axis = np.asarray(values, dtype=float).ravel()
     if axis.size == 0 or not np.isfinite(axis).all():
@@ -138,6 +149,33 @@ class GoNoGoTable:
         self.margin = np.where(ok, batch.margin.filled(-1.0), -1.0)
         self.s0 = np.where(ok, batch.turn_centre_shift_m.filled(0.0), 0.0)
         self.build_s = time.perf_counter() - t0
+        # the scalar path: (first centre, 1 / step, last index) of every evenly spaced axis
+        # (None: searchsorted), and flat Python lists of the tables
+        axes = (self.grades, self.sides, self.speeds, self.curvatures, self.accelerations)
+        self._even = tuple(_even_params(a) for a in axes)
+        self._strides = tuple(int(s) // self.margin.itemsize for s in self.margin.strides)
+        self._flat = (self.code.ravel().tolist(), self.margin.ravel().tolist(),
+                      self.s0.ravel().tolist())
+
+    def lookup(self, speed, curvature, grade, side_slope, acceleration):
+        """(code, margin [-], s0 [m]) at the nearest bins of a scalar query (SI units),
+        in Python numbers (the fast path of ``index``)."""
+        if curvature < 0.0:
+            curvature, side_slope = -curvature, -side_slope
+        flat = 0
+        for value, axis, even, stride in zip((grade, side_slope, speed, curvature, acceleration),
+                                             (self.grades, self.sides, self.speeds, self.curvatures,
+                                              self.accelerations), self._even, self._strides):
+            if even is None:
+                k = _nearest_sorted(axis, value)
+            else:
+                lo, inv, last = even
+                k = int((value - lo) * inv + 0.5) if value >= lo else 0
+                if k > last:
+                    k = last
+            flat += k * stride
+        code, margin, s0 = self._flat
+        return code[flat], margin[flat], s0[flat]
 
     def index(self, speed, curvature, grade, side_slope, acceleration):
         """Nearest-bin indices (scalars or broadcast arrays) of a query in SI units; a right
@@ -175,6 +213,16 @@ class GoNoGoCache:
         self._axes_key = tuple(tuple(a.tolist()) for a in self.axes)
         self._by_soil = {}
 
+    @property
+    def shape(self) -> tuple:
+        """Bins per axis: (grades, sides, speeds, curvatures, accelerations)."""
+        return tuple(a.size for a in self.axes)
+
+    def built(self) -> tuple:
+        """Every table of this vehicle and grid built in the process (any cache's)."""
+        return tuple(t for (vehicle, _, axes), t in self._tables.items()
+                     if vehicle == self.vehicle and axes == self._axes_key)
+
     def table(self, soil) -> GoNoGoTable:
         """The table of ``soil`` (built with ``solve_turns`` on first use)."""
         found = self._by_soil.get(soil)
@@ -194,9 +242,7 @@ class GoNoGoCache:
     def lookup(self, soil, speed, curvature, grade, side_slope, acceleration):
         """(code, margin [-], s0 [m]) at the nearest bins of a scalar query (SI units);
         s0 carries the sign of a left turn's shift (it does not change sign for a right turn)."""
-        table = self.table(soil)
-        k = table.index(speed, curvature, grade, side_slope, acceleration)
-        return int(table.code[k]), float(table.margin[k]), float(table.s0[k])
+        return self.table(soil).lookup(speed, curvature, grade, side_slope, acceleration)
 
     def judge(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration):
         """``drive_segment``'s judge: the cached verdict at the nearest bins."""

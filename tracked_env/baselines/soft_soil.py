@@ -80,12 +80,18 @@ class OraclePolicy:
         self._vehicle = None
 
     # ------------------------------------------------------------------ per soil
+    def _solve(self, vehicle, soil):
+        """(turns, straight): the solver over the speed x curvature grid (left turns; a
+        right turn is the mirror image) and straight running at each speed."""
+        speeds, kappas = self.speeds, self.curvatures
+        return (solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :]),
+                solve_turns(vehicle, soil, speeds, np.inf))
+
     def _tabulate(self, vehicle, soil):
         """Safe manoeuvres of this soil: first-step candidates and the plans' turns."""
         e = self.env
         speeds, kappas = self.speeds, self.curvatures
-        turns = solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :])
-        straight = solve_turns(vehicle, soil, speeds, np.inf)
+        turns, straight = self._solve(vehicle, soil)
         t_margin = np.where(turns.traversable, turns.margin.filled(-1.0), -1.0)
         s_margin = np.where(straight.traversable, straight.margin.filled(-1.0), -1.0)
         s0 = turns.turn_centre_shift_m.filled(0.0)
@@ -152,6 +158,11 @@ class OraclePolicy:
         e = self.env
         if e.soil is not self._soil or e.vehicle is not self._vehicle:
             self._tabulate(e.vehicle, e.soil)
+        return self._choose(state)
+
+    def _choose(self, state):
+        """The best candidate of the current tables (``predict``'s return value)."""
+        e = self.env
         x, y, psi = e.pose
         gxw, gyw = e.goal
         dt = e.dt_s

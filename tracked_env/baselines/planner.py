@@ -1,0 +1,368 @@
+"""A privileged lattice planner for ``TrackedTerrain-v0``: hybrid A* over (x, y, heading, speed).
+
+The planner knows the whole map (heights and soils). Its moves are the env's own
+manoeuvres: a discrete set of (speed, curvature) commands, each held for ``dt_s`` with the
+speed ramping from the current one (to the same, the next lower or the next higher speed of
+the set), driven with the env's segment model ``tracked_env.terrain.drive.drive_segment``.
+Every sub-step is judged by a cached go/no-go table (:mod:`tracked_env.baselines.gonogo_cache`)
+and must be traversable with a margin 1 - max utilisation of at least ``margin``.
+
+The search (``LatticePlanner.plan``) is A* with cost = time [s]: a node is a driven pose and
+speed, closed per lattice cell (``cell_m`` in x and y, ``n_headings`` heading bins, the
+speed index). The heuristic is the time at full speed of the shortest 8-connected grid
+route from the node to the goal over moves whose straight running at the lowest speed is
+traversable at both ends (Dijkstra from the goal on a ``cell_m`` grid, once per terrain and
+goal), so the search is drawn around ridges and out of hollows it could not leave, and
+weighted by ``weight`` (>= 1) for speed. It stops at the first segment whose closest
+approach reaches the goal circle, or after ``max_expansions`` (then the path to the node
+nearest to the goal by the heuristic).
+
+``PlannerPolicy`` (``make_policy("planner", env)``) plans at the episode's start and again
+whenever the vehicle is more than ``replan_distance_m`` or ``replan_heading_rad`` off the
+planned pose (the env's sub-steps use the solver's exact turn-centre shift, the plan the
+table's) or the plan runs out, and sets ``env.planned_path`` for the renderer.
+``planner_finds_path`` answers whether a safe route exists (the generator's check).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import heapq
+import math
+import time
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from tracked_env.baselines.gonogo_cache import GoNoGoCache
+from tracked_env.terrain.drive import drive_segment
+
+__all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "planner_finds_path"]
+
+PLAN_CACHE_SIZE = 4096
+"""Plans kept by ``LatticePlanner.plan`` (the oldest is dropped first)."""
+
+_PLANS: dict = {}
+
+
+def terrain_digest(terrain) -> bytes:
+    """A digest of a terrain's content: heights, soil indices, palette, cell size, origin."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(terrain.heights_m.tobytes())
+    h.update(terrain.soil_index.tobytes())
+    h.update(repr((terrain.palette, terrain.cell_size_m, terrain.origin_m)).encode())
+    return h.digest()
+
+
+_MOVES = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
+
+
+class Plan:
+    """A planned route (SI units).
+
+    Attributes:
+        manoeuvres: ((speed_to [m/s], curvature [1/m]), ...) in order.
+        poses: the pose (x, y, heading) [m, rad] expected after each manoeuvre.
+        speeds: the speed [m/s] expected after each manoeuvre.
+        path: (N, 2) CG positions [m] along the route (every sub-step's start, then the end).
+        reached: the route ends in the goal circle.
+        expansions: nodes expanded by the search.
+        time_s: the search's wall time [s].
+    """
+
+    def __init__(self, manoeuvres, poses, speeds, path, reached, expansions, time_s):
+        self.manoeuvres, self.poses, self.speeds = manoeuvres, poses, speeds
+        self.path, self.reached = path, reached
+        self.expansions, self.time_s = expansions, time_s
+
+
+class LatticePlanner:
+    """Hybrid A* over the env's manoeuvres (module doc).
+
+    Args:
+        vehicle: the ``Vehicle``.
+        dt_s: segment duration [s]; speed_min_m_s, speed_max_m_s [m/s]; curvature_max_1_m
+            [1/m]; straight_curvature_1_m [1/m]; goal_radius_m [m]: as the env's.
+        n_speeds: speeds of the set, evenly spaced over [speed_min, speed_max].
+        curvatures: curvature magnitudes as fractions of curvature_max (each turned both
+            ways; straight is always in the set).
+        margin: required margin 1 - max utilisation [-] on every sub-step.
+        cell_m: lattice cell [m] (closing nodes, and the heuristic's grid).
+        n_headings: heading bins of the lattice.
+        weight: heuristic weight (>= 1; 1 is plain A*).
+        max_expansions: search budget [nodes].
+    """
+
+    def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
+                 straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
+                 margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=3000):
+        if n_speeds < 2:
+            raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
+        if not weight >= 1.0:
+            raise ValueError(f"weight [-] must be >= 1, got {weight!r}")
+        self.vehicle = vehicle
+        self.dt_s = float(dt_s)
+        self.speeds = np.linspace(speed_min_m_s, speed_max_m_s, n_speeds)
+        kappas = sorted({float(f) * curvature_max_1_m for f in curvatures})
+        self.curvatures = tuple([0.0] + [s * k for k in kappas for s in (1.0, -1.0)])
+        self.straight_curvature = float(straight_curvature_1_m)
+        self.goal_radius = float(goal_radius_m)
+        self.margin = float(margin)
+        self.cell = float(cell_m)
+        self.n_headings = int(n_headings)
+        self.weight = float(weight)
+        self.max_expansions = int(max_expansions)
+        step = (self.speeds[1] - self.speeds[0]) / self.dt_s
+        self.cache = GoNoGoCache(vehicle, self.speeds, [0.0, *kappas], (-step, 0.0, step))
+        self.judge = self.cache.judge_with_margin(self.margin)
+        self._field_key = None
+        self.last_cached = False
+        """Whether the last ``plan`` came from the plan cache."""
+
+    @classmethod
+    def from_env(cls, env, **kwargs):
+        """A planner with the manoeuvre limits of ``env`` (``env.unwrapped`` is read)."""
+        e = env.unwrapped
+        return cls(e.vehicle, dt_s=e.dt_s, speed_min_m_s=e.speed_min_m_s,
+                   speed_max_m_s=e.speed_max_m_s, curvature_max_1_m=e.curvature_max_1_m,
+                   straight_curvature_1_m=e.straight_curvature_1_m,
+                   goal_radius_m=e.goal_radius_m, **kwargs)
+
+    # ---------------------------------------------------------------- heuristic
+    def _heuristic_field(self, terrain, goal):
+        """Time to the goal [s] at full speed over the coarse grid (inf: no route)."""
+        key = (id(terrain), terrain.heights_m.ctypes.data, float(goal[0]), float(goal[1]))
+        if key == self._field_key:
+            return self._field
+        x_min, x_max, y_min, y_max = terrain.extent_m
+        xs = np.arange(x_min, x_max + 1e-9, self.cell)
+        ys = np.arange(y_min, y_max + 1e-9, self.cell)
+        nx, ny = xs.size, ys.size
+        gx, gy = np.meshgrid(xs, ys)
+        soil = terrain.soil_at(gx, gy)
+        idx = np.arange(nx * ny).reshape(ny, nx)
+        rows, cols, costs = [], [], []
+        v_min, v_max = self.speeds[0], self.speeds[-1]
+        for di, dj in _MOVES:
+            heading = math.atan2(dj, di)
+            grade, side = terrain.inclination(gx, gy, np.full(gx.shape, heading))
+            ok = self.cache.margins(terrain.palette, soil, v_min, 0.0, grade, side, 0.0) >= self.margin
+            a = (slice(max(-dj, 0), ny - max(dj, 0)), slice(max(-di, 0), nx - max(di, 0)))
+            b = (slice(max(dj, 0), ny + min(dj, 0)), slice(max(di, 0), nx + min(di, 0)))
+            both = ok[a] & ok[b]
+            rows.append(idx[a][both])
+            cols.append(idx[b][both])
+            costs.append(np.full(int(both.sum()), math.hypot(di, dj) * self.cell / v_max))
+        n = nx * ny
+        graph = coo_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))),
+                           shape=(n, n)).tocsr()
+        # the goal's grid node and every node within the goal circle are targets
+        near = np.hypot(gx - goal[0], gy - goal[1]) <= max(self.goal_radius, 0.75 * self.cell)
+        targets = idx[near] if near.any() else [int(idx[np.unravel_index(
+            np.argmin(np.hypot(gx - goal[0], gy - goal[1])), gx.shape)])]
+        dist = dijkstra(graph.T, indices=targets, min_only=True)
+        self._field = (x_min, y_min, nx, ny, dist.reshape(ny, nx))
+        self._field_key = key
+        return self._field
+
+    def _h(self, field, x, y, goal):
+        x0, y0, nx, ny, dist = field
+        i = min(max(int(round((x - x0) / self.cell)), 0), nx - 1)
+        j = min(max(int(round((y - y0) / self.cell)), 0), ny - 1)
+        rest = math.hypot(goal[0] - x, goal[1] - y) - self.goal_radius
+        return max(dist[j, i], rest / self.speeds[-1], 0.0)
+
+    def least_bad(self, terrain, pose, speed_m_s) -> tuple:
+        """(speed [m/s], curvature [1/m]) of the move from ``pose`` whose smallest sub-step
+        margin is largest (ignoring ``margin``), among those that stay on the map; for when
+        no move keeps the required margin."""
+        best, choice = -math.inf, (float(self.speeds[0]), 0.0)
+        step = self.speeds[1] - self.speeds[0]
+        for v in self.speeds:
+            if abs(v - speed_m_s) > 1.001 * step:
+                continue
+            for kappa in self.curvatures:
+                seg = drive_segment(self.vehicle, terrain, pose, speed_m_s, float(v), kappa,
+                                    self.dt_s, straight_curvature=self.straight_curvature,
+                                    judge=self.cache.judge)
+                if not seg.left_map and _segment_margin(seg) > best:
+                    best, choice = _segment_margin(seg), (float(v), kappa)
+        return choice
+
+    # ---------------------------------------------------------------- search
+    def _key(self, pose, iv):
+        x, y, psi = pose
+        hb = int(round(psi / (math.tau / self.n_headings))) % self.n_headings
+        return (int(round(x / self.cell)), int(round(y / self.cell)), hb, iv)
+
+    def _config_key(self) -> tuple:
+        return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
+                self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
+                self.max_expansions, self.cache._axes_key)
+
+    def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
+        """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
+        circle about ``goal`` (x, y) [m] on ``terrain``. The last ``PLAN_CACHE_SIZE`` plans
+        are kept by (planner settings, terrain content, pose, speed, goal): the generator's
+        check (``planner_finds_path``) and the policy's first plan of an episode are one
+        search, also across envs and policies of the process."""
+        key = (self._config_key(), terrain_digest(terrain), tuple(map(float, pose)),
+               float(speed_m_s), tuple(map(float, goal)))
+        found = _PLANS.get(key)
+        self.last_cached = found is not None
+        if found is None:
+            found = _PLANS[key] = self._search(terrain, pose, speed_m_s, goal)
+            while len(_PLANS) > PLAN_CACHE_SIZE:
+                del _PLANS[next(iter(_PLANS))]
+        return found
+
+    def _search(self, terrain, pose, speed_m_s, goal) -> Plan:
+        t0 = time.perf_counter()
+        field = self._heuristic_field(terrain, goal)
+        speeds = self.speeds
+        step = speeds[1] - speeds[0]
+        first = [k for k in range(speeds.size) if abs(speeds[k] - speed_m_s) <= 1.001 * step]
+        if not first:
+            first = [int(np.argmin(np.abs(speeds - speed_m_s)))]
+        nodes = [(tuple(pose), float(speed_m_s), -1, None, None, None)]  # pose, v, parent, move, seg
+        h0 = self._h(field, pose[0], pose[1], goal)
+        heap = [(self.weight * h0, 0, 0.0, 0)]
+        closed = set()
+        best, best_h = 0, h0
+        goal_node = None
+        expansions = 0
+        counter = 1
+        while heap and expansions < self.max_expansions:
+            _, _, g, n = heapq.heappop(heap)
+            npose, v, _, _, iv, _ = nodes[n]
+            key = None if n == 0 else self._key(npose, iv)
+            if key is not None:
+                if key in closed:
+                    continue
+                closed.add(key)
+            expansions += 1
+            choices = first if n == 0 else [k for k in (iv - 1, iv, iv + 1) if 0 <= k < speeds.size]
+            for k in choices:
+                for kappa in self.curvatures:
+                    seg = drive_segment(self.vehicle, terrain, npose, v, float(speeds[k]), kappa,
+                                        self.dt_s, straight_curvature=self.straight_curvature,
+                                        judge=self.judge, goal=goal)
+                    if seg.failed or seg.left_map:
+                        continue
+                    nodes.append((seg.final_pose, float(speeds[k]), n, (float(speeds[k]), kappa),
+                                  k, seg))
+                    m = len(nodes) - 1
+                    if seg.closest_m <= self.goal_radius:
+                        goal_node = m
+                        break
+                    if self._key(seg.final_pose, k) in closed:
+                        continue
+                    h = self._h(field, seg.final_pose[0], seg.final_pose[1], goal)
+                    if not math.isfinite(h):
+                        continue
+                    if h < best_h:
+                        best, best_h = m, h
+                    heapq.heappush(heap, (g + self.dt_s + self.weight * h, counter,
+                                          g + self.dt_s, m))
+                    counter += 1
+                if goal_node is not None:
+                    break
+            if goal_node is not None:
+                break
+        end = goal_node if goal_node is not None else best
+        chain = []
+        while end > 0:
+            chain.append(nodes[end])
+            end = nodes[end][2]
+        chain.reverse()
+        path = [(pose[0], pose[1])]
+        for node in chain:
+            path.extend((s.pose[0], s.pose[1]) for s in node[5].substeps[1:])
+            path.append(node[0][:2])
+        return Plan(tuple(node[3] for node in chain), tuple(node[0] for node in chain),
+                    tuple(node[1] for node in chain), np.array(path, dtype=float),
+                    goal_node is not None, expansions, time.perf_counter() - t0)
+
+
+def _segment_margin(seg) -> float:
+    """Smallest margin [-] over a segment's sub-steps (-1 if one fails)."""
+    return min(-1.0 if s.verdict.margin is None or not s.verdict.traversable else s.verdict.margin
+               for s in seg.substeps)
+
+
+def planner_finds_path(env, terrain=None, start=None, goal=None, start_speed_m_s=None,
+                       **planner_kwargs) -> bool:
+    """Whether the planner reaches the goal circle safely (the generator's redraw check).
+
+    ``env``: the terrain env (its vehicle and manoeuvre limits; ``env.unwrapped`` is
+    read). ``terrain``, ``start`` (x, y, heading) [m, rad], ``goal`` (x, y) [m] and
+    ``start_speed_m_s`` [m/s] default to the env's current ones (``speed_min_m_s`` for
+    the speed). ``planner_kwargs`` go to ``LatticePlanner`` (e.g. ``max_expansions``).
+    """
+    e = env.unwrapped
+    planner = LatticePlanner.from_env(e, **planner_kwargs)
+    terrain = e.terrain if terrain is None else terrain
+    start = e.pose if start is None else start
+    goal = e.goal if goal is None else goal
+    speed = e.speed_min_m_s if start_speed_m_s is None else start_speed_m_s
+    return planner.plan(terrain, tuple(start), float(speed), tuple(goal)).reached
+
+
+class PlannerPolicy:
+    """``make_policy("planner", env)``: follow the lattice plan, replanning when off it.
+
+    Args:
+        env: the terrain env (``env.unwrapped`` is read: terrain, pose, speed, goal).
+        replan_distance_m [m], replan_heading_rad [rad]: the tolerance on the planned pose.
+        planner_kwargs: passed to ``LatticePlanner``.
+
+    ``decision_times_s`` lists every ``predict``'s wall time [s], planning included (a plan
+    taken from the plan cache, e.g. the one the generator's check searched, adds its
+    search time), and ``plans`` counts the plans made.
+    """
+
+    def __init__(self, env, seed=None, replan_distance_m=0.5, replan_heading_rad=math.radians(5.0),
+                 **planner_kwargs):
+        self.env = env.unwrapped
+        self.planner = LatticePlanner.from_env(self.env, **planner_kwargs)
+        self.replan_distance = replan_distance_m
+        self.replan_heading = replan_heading_rad
+        self.decision_times_s = []
+        self.plans = 0
+        self._plan = None
+        self._k = 0
+        self._episode = None
+
+    def _off_plan(self, pose) -> bool:
+        if self._plan is None or self._k >= len(self._plan.manoeuvres):
+            return True
+        if self._k == 0:
+            return False
+        ex, ey, epsi = self._plan.poses[self._k - 1]
+        return (math.hypot(pose[0] - ex, pose[1] - ey) > self.replan_distance
+                or abs(math.remainder(pose[2] - epsi, math.tau)) > self.replan_heading)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        t0 = time.perf_counter()
+        e = self.env
+        episode = (id(e.terrain), tuple(e.goal))
+        if episode != self._episode or (episode_start is not None and bool(np.all(episode_start))):
+            self._episode, self._plan = episode, None
+        pose = tuple(e.pose)
+        searched = 0.0
+        if self._off_plan(pose):
+            self._plan = self.planner.plan(e.terrain, pose, float(e.speed_m_s), tuple(e.goal))
+            self._k = 0
+            self.plans += 1
+            searched = self._plan.time_s if self.planner.last_cached else 0.0
+            e.planned_path = self._plan.path
+        if self._plan.manoeuvres:
+            speed, kappa = self._plan.manoeuvres[self._k]
+            self._k += 1
+        else:  # no move keeps the margin from here: the one with the largest margin
+            speed, kappa = self.planner.least_bad(e.terrain, pose, float(e.speed_m_s))
+            self._plan = None
+        action = e.manoeuvre_to_action(speed, kappa)
+        self.decision_times_s.append(time.perf_counter() - t0 + searched)
+        return action, state
