@@ -1,0 +1,136 @@
+"""The TrackedTerrain-v0 baselines: make_policy and the predict interface, the go/no-go cache
+against the solver, and the planner on a ridge the straight line cannot cross."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tracked_env.baselines import TERRAIN_POLICIES, make_policy, policies_for
+from tracked_env.baselines.gonogo_cache import LOW_MARGIN, GoNoGoCache
+from tracked_env.baselines.planner import LatticePlanner, planner_finds_path
+from tracked_env.envs.episodes import run_episode
+from tracked_env.envs.terrain_env import TrackedTerrainEnv
+from tracked_env.physics.catalogue import load_soil, load_vehicle
+from tracked_env.physics.solver import REASONS, solve_turn
+from tracked_env.terrain import Terrain
+
+FLANK_DEG = 40.0
+SIZE_M = 60
+
+
+def ridge_terrain(gap: bool) -> Terrain:
+    """A 60 m x 60 m map of Kar's dry sand, flat but for a ridge along x = 30 m with 40 deg
+    flanks, 6 m high (Kar's vehicle climbs 25 deg there); with ``gap`` it ends at y = 40 m
+    (falling to the ground over 4 m), leaving a way round at y > 44 m."""
+    xs = np.arange(SIZE_M + 1.0)
+    x, y = np.meshgrid(xs, xs)
+    ridge = np.maximum(0.0, 6.0 - math.tan(math.radians(FLANK_DEG)) * np.abs(x - 30.0))
+    if gap:
+        ridge = ridge * np.clip((44.0 - y) / 4.0, 0.0, 1.0)
+    return Terrain(ridge, np.zeros(x.shape, int), (load_soil("kar-dry-sand"),), 1.0)
+
+
+START, GOAL = (10.0, 20.0, 0.0), (50.0, 20.0)
+
+
+@pytest.fixture(scope="module")
+def ridge_env():
+    env = TrackedTerrainEnv(terrain=ridge_terrain(gap=True), edge_margin_m=2.0)
+    yield env
+    env.close()
+
+
+def test_policy_names_for_both_envs():
+    env = TrackedTerrainEnv()
+    assert policies_for(env) == TERRAIN_POLICIES == ("random", "naive", "oracle", "planner")
+    with pytest.raises(ValueError, match="policy must be one of"):
+        make_policy("greedy", env)
+
+
+@pytest.mark.parametrize("name", TERRAIN_POLICIES)
+def test_predict_interface_and_bounds(name, ridge_env):
+    policy = make_policy(name, ridge_env, seed=1)
+    obs, _ = ridge_env.reset(seed=0, options={"start": START, "goal": GOAL})
+    for k in range(3):
+        action, state = policy.predict(obs, state=None, episode_start=np.array([k == 0]),
+                                       deterministic=True)
+        assert state is None and action.dtype == np.float32 and action.shape == (2,)
+        assert ridge_env.action_space.contains(action)
+        obs, _, terminated, truncated, _ = ridge_env.step(action)
+        if terminated or truncated:
+            break
+
+
+def test_planner_goes_round_the_ridge_and_naive_does_not(ridge_env):
+    options = {"start": START, "goal": GOAL}
+    planner = make_policy("planner", ridge_env)
+    episode = run_episode(ridge_env, planner, seed=0, options=options, record=True)
+    assert episode.outcome == "success"
+    ys = [step.pose[1] for step in episode.steps]
+    assert max(ys) > 44.0                       # round the end of the ridge
+    path = ridge_env.planned_path
+    assert path.ndim == 2 and path.shape[1] == 2 and np.isfinite(path).all()
+    assert np.median(planner.decision_times_s) < 0.05
+    naive = run_episode(ridge_env, make_policy("naive", ridge_env), seed=0, options=options)
+    assert naive.outcome in REASONS
+
+
+def test_planner_finds_path_only_with_a_gap(ridge_env):
+    assert planner_finds_path(ridge_env, ridge_terrain(gap=True), START, GOAL)
+    assert not planner_finds_path(ridge_env, ridge_terrain(gap=False), START, GOAL,
+                                  max_expansions=1500)
+
+
+def test_cache_agrees_with_solve_turn_at_bin_centres():
+    vehicle, soil = load_vehicle("kar"), load_soil("ehlert-sandy-loam")
+    grades = np.radians(np.arange(-30.0, 30.1, 6.0))
+    cache = GoNoGoCache(vehicle, speeds=[0.5, 2.5, 4.5], curvatures=[0.0, 1 / 6, 1 / 3],
+                        accelerations=[-2.0, 0.0, 2.0], grades=grades, sides=grades)
+    rng = np.random.default_rng(0)
+    seen = set()
+    for _ in range(150):
+        g, b = rng.choice(grades), rng.choice(grades)
+        v, a = rng.choice([0.5, 2.5, 4.5]), rng.choice([-2.0, 0.0, 2.0])
+        kappa = rng.choice([0.0, 1 / 6, -1 / 6, 1 / 3, -1 / 3])
+        # a hair off the centre must not change the bin
+        verdict = cache.judge(soil, 0, v + 1e-3, kappa, g + 1e-4, b - 1e-4, a)
+        direct = solve_turn(vehicle, soil, v, math.inf if kappa == 0 else 1 / abs(kappa),
+                            turn="left" if kappa >= 0 else "right", grade=g, side_slope=b,
+                            acceleration=a)
+        assert verdict.traversable == direct.traversable and verdict.reason == direct.reason
+        seen.add(direct.reason)
+        if direct.traversable:
+            assert verdict.margin == pytest.approx(direct.margin, abs=1e-9)
+            assert verdict.turn_centre_shift_m == pytest.approx(direct.turn_centre_shift_m, abs=1e-9)
+    assert None in seen and len(seen) >= 3     # the sample reaches several verdicts
+    # the margin judge fails a traversable bin below its margin, and arrays agree with scalars
+    code, margin, _ = cache.lookup(soil, 2.5, 0.0, 0.0, 0.0, 0.0)
+    assert code == 0 and not cache.judge_with_margin(margin + 0.01)(
+        soil, 0, 2.5, 0.0, 0.0, 0.0, 0.0).traversable
+    assert cache.judge_with_margin(margin + 0.01)(soil, 0, 2.5, 0.0, 0.0, 0.0, 0.0).reason == LOW_MARGIN
+    qs = rng.uniform(-0.5, 0.5, (4, 50))
+    arr = cache.margins((soil,), np.zeros(50, int), 2.5, qs[0], qs[1], qs[2], qs[3])
+    assert arr.tolist() == [cache.lookup(soil, 2.5, *q)[1] for q in qs.T]
+
+
+def test_cache_tables_are_shared_by_soil_parameters():
+    vehicle, soil = load_vehicle("kar"), load_soil("kar-dry-sand")
+    axes = dict(speeds=[1.0, 2.0], curvatures=[0.0, 0.2], accelerations=[0.0],
+                grades=[0.0], sides=[0.0])
+    a, b = GoNoGoCache(vehicle, **axes), GoNoGoCache(vehicle, **axes)
+    from dataclasses import replace
+    assert a.table(soil) is b.table(replace(soil, name="renamed"))
+    assert a.table(soil) is not a.table(replace(soil, cohesion_pa=soil.cohesion_pa + 100.0))
+
+
+def test_planner_rejects_bad_settings():
+    vehicle = load_vehicle("kar")
+    kw = dict(dt_s=1.0, speed_min_m_s=0.5, speed_max_m_s=4.5, curvature_max_1_m=1 / 3,
+              straight_curvature_1_m=1e-4 / 3, goal_radius_m=3.0)
+    with pytest.raises(ValueError, match="n_speeds"):
+        LatticePlanner(vehicle, n_speeds=1, **kw)
+    with pytest.raises(ValueError, match="weight"):
+        LatticePlanner(vehicle, weight=0.5, **kw)
