@@ -1,9 +1,17 @@
-"""Time a ``TrackedSoftSoil-v0`` step against a ``Pendulum-v1`` step in the same run.
+"""Time a ``TrackedSoftSoil-v0`` and a ``TrackedTerrain-v0`` step against a ``Pendulum-v1``
+step in the same run.
 
-Both through ``gymnasium.make`` (default settings and wrappers), random actions drawn
-beforehand, resets included when an episode ends. The two are timed in turn, repeat after
-repeat, so that a change of machine load hits both; prints the medians of the mean time per
-step and of the per-repeat ratio (target: at most 6x Pendulum).
+All through ``gymnasium.make`` (default settings and wrappers), random actions drawn
+beforehand. The envs are timed in turn, repeat after repeat, so that a change of machine
+load hits all; prints the medians of the mean time per step and of the per-repeat ratio
+(targets: at most 6x Pendulum for v0, 10x for the terrain env, sub-steps included).
+
+v0's runs include the resets (cheap). A terrain-env reset generates a map (10-30 ms), which
+would swamp the step, so its resets are excluded from the step time (the clock stops
+around them); and since random actions end most terrain episodes within a step or two,
+its actions are drawn from a gentler distribution (speeds in the lower half of the
+range, curvatures within half the maximum) so that the timed steps are mostly traversed
+multi-sub-step segments (the mean sub-step count is printed).
 
     /work/venv/bin/python benchmarks/bench_env.py [--steps 20000] [--repeats 5]
 """
@@ -15,10 +23,12 @@ import statistics
 import time
 
 import gymnasium as gym
+import numpy as np
 
-import tracked_env  # noqa: F401  (registers TrackedSoftSoil-v0)
+import tracked_env  # noqa: F401  (registers both envs)
 
-TARGET_RATIO = 6.0
+TARGETS = {"TrackedSoftSoil-v0": 6.0, "TrackedTerrain-v0": 10.0}
+"""Largest acceptable step time, as a multiple of Pendulum-v1's."""
 
 
 class _Runner:
@@ -28,39 +38,72 @@ class _Runner:
         self.env = gym.make(env_id)
         self.env.action_space.seed(seed)
         self.actions = [self.env.action_space.sample() for _ in range(steps)]
+        self.terrain = env_id == "TrackedTerrain-v0"
+        if self.terrain:  # gentle: speeds in the lower half, curvatures within half the max
+            self.actions = [a * np.float32(0.5) - np.array([0.5, 0.0], np.float32)
+                            for a in self.actions]
         self.seed = seed
-        self.run(self.actions[:500])  # warm up (numba dispatch, caches)
+        self.substeps = []
+        self.run(self.actions[:200])  # warm up (numba dispatch, caches)
 
     def run(self, actions=None) -> float:
-        """Mean wall time of one step [s] over the actions, resets included."""
+        """Mean wall time of one step [s] over the actions (resets included for v0 and
+        Pendulum, excluded for the terrain env)."""
         actions = self.actions if actions is None else actions
         env = self.env
         env.reset(seed=self.seed)
-        start = time.perf_counter()
+        clock = time.perf_counter
+        self.substeps = []
+        if not self.terrain:
+            start = clock()
+            for a in actions:
+                _, _, terminated, truncated, _ = env.step(a)
+                if terminated or truncated:
+                    env.reset()
+            return (clock() - start) / len(actions)
+        elapsed = 0.0
+        self.resets = []
         for a in actions:
-            _, _, terminated, truncated, _ = env.step(a)
+            start = clock()
+            _, _, terminated, truncated, info = env.step(a)
+            elapsed += clock() - start
+            self.substeps.append(info["substeps"])
             if terminated or truncated:
+                start = clock()
                 env.reset()
-        return (time.perf_counter() - start) / len(actions)
+                self.resets.append(clock() - start)
+        return elapsed / len(actions)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="steps per repeat")
+    parser.add_argument("--terrain-steps", type=int, default=2000,
+                        help="TrackedTerrain-v0 steps per repeat")
     parser.add_argument("--repeats", type=int, default=5, help="repeats (median reported)")
     args = parser.parse_args(argv)
-    runners = {env_id: _Runner(env_id, args.steps) for env_id in ("Pendulum-v1", "TrackedSoftSoil-v0")}
+    runners = {"Pendulum-v1": _Runner("Pendulum-v1", args.steps),
+               "TrackedSoftSoil-v0": _Runner("TrackedSoftSoil-v0", args.steps),
+               "TrackedTerrain-v0": _Runner("TrackedTerrain-v0", args.terrain_steps)}
     times = {env_id: [] for env_id in runners}
-    for _ in range(args.repeats):  # interleaved, so that a load change hits both
+    for _ in range(args.repeats):  # interleaved, so that a load change hits all
         for env_id, runner in runners.items():
             times[env_id].append(runner.run())
     pendulum = statistics.median(times["Pendulum-v1"])
-    tracked = statistics.median(times["TrackedSoftSoil-v0"])
-    ratio = statistics.median(t / p for t, p in zip(times["TrackedSoftSoil-v0"], times["Pendulum-v1"]))
     print(f"Pendulum-v1 step:        {pendulum * 1e6:8.1f} us")
-    print(f"TrackedSoftSoil-v0 step: {tracked * 1e6:8.1f} us (random actions, resets included)")
-    print(f"ratio:                   {ratio:8.2f} x Pendulum (target <= {TARGET_RATIO:g} x): "
-          f"{'OK' if ratio <= TARGET_RATIO else 'TOO SLOW'}")
+    for env_id, target in TARGETS.items():
+        step = statistics.median(times[env_id])
+        ratio = statistics.median(t / p for t, p in zip(times[env_id], times["Pendulum-v1"]))
+        note = "random actions, resets included"
+        if env_id == "TrackedTerrain-v0":
+            subs = runners[env_id].substeps
+            resets = runners[env_id].resets
+            note = (f"gentle random actions, resets excluded, {sum(subs) / len(subs):.2f} "
+                    f"sub-steps/step, {len(subs) / max(len(resets), 1):.1f} steps/episode, "
+                    f"reset {statistics.median(resets) * 1e3:.1f} ms median")
+        print(f"{env_id + ' step:':24s} {step * 1e6:8.1f} us ({note})")
+        print(f"  ratio:                 {ratio:8.2f} x Pendulum (target <= {target:g} x): "
+              f"{'OK' if ratio <= target else 'TOO SLOW'}")
     return 0
 
 
