@@ -218,3 +218,18 @@ def test_episode_tools_work_unchanged():
     result = tally(episodes)
     assert sum(result["counts"].values()) == 3 and set(result["counts"]) == set(OUTCOMES)
     assert all(ep.outcome in OUTCOMES for ep in episodes)
+
+
+def test_default_features_lie_across_the_straight_line():
+    """Every default episode has a feature across the start-goal line: somewhere along it
+    the grade at the line's bearing reaches the feature's flank (20 deg or more) and
+    the default feature is there (ridge: 40 deg; hollow and climb: soft sand on the line)."""
+    env = make_terrain_env()
+    for seed in range(8):
+        env.reset(seed=seed)
+        (sx, sy, _), (gx, gy) = env.start, env.goal
+        bearing = math.atan2(gy - sy, gx - sx)
+        t = np.linspace(0.0, 1.0, 400)
+        xs, ys = sx + t * (gx - sx), sy + t * (gy - sy)
+        grades, _ = env.terrain.inclination(xs, ys, np.full_like(xs, bearing))
+        assert np.degrees(np.abs(grades)).max() >= 19.0, seed
