@@ -224,7 +224,7 @@ class TerrainRenderer(EnvRenderer):
         ax.plot(env.start[0], env.start[1], "o", color="black", ms=4)
         if env.planned_path is not None and len(env.planned_path):
             plan = np.asarray(env.planned_path, dtype=float)
-            handles.append(ax.plot(plan[:, 0], plan[:, 1], "--", color="tab:purple", lw=1.2,
+            handles.append(ax.plot(plan[:, 0], plan[:, 1], "--", color="magenta", lw=1.4,
                                    label="planned path")[0])
         handles.append(ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.4,
                                label="CG path")[0])
