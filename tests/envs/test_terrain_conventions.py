@@ -135,7 +135,8 @@ def _finite_numbers(value, where="info"):
 @pytest.mark.parametrize("kwargs", [
     {},
     {"perception": "noisy", "perception_noise_std": 10.0, "noise_std": 10.0},
-    {"dt_s": 3600.0, "speed_max_m_s": 999.0, "radius_min_m": 1e-3},
+    {"dt_s": 60.0, "speed_max_m_s": 20.0, "radius_min_m": 50.0, "max_turn_deg": 180.0},
+    {"radius_min_m": 1e-3, "speed_max_m_s": 0.6, "max_turn_deg": 180.0},
     {"dt_s": 1e-3, "speed_min_m_s": 1e-3, "speed_max_m_s": 1e-3, "max_steps": 3},
     {"terrain_config": {"max_slope_deg": 79.0, "roughness": 5.0, "size_m": 60.0},
      "goal_distance_m": [5.0, 30.0], "features_per_episode": 3, "soil_perturbation": 0.9},
@@ -147,9 +148,12 @@ def test_fuzzing_never_yields_nan(kwargs):
     rng = np.random.default_rng(0)
     for seed in range(4):
         obs, info = env.reset(seed=seed)
-        for _ in range(12):
+        for _ in range(25):
             assert env.observation_space.contains(obs)
-            obs, reward, term, trunc, info = env.step(rng.uniform(-1.5, 1.5, 2).astype(np.float32))
+            action = rng.uniform(-1.5, 1.5, 2)
+            if seed % 2:             # gentle (slow, mild turns): longer episodes
+                action = action * [0.3, 0.2] - [0.7, 0.0]
+            obs, reward, term, trunc, info = env.step(action.astype(np.float32))
             assert math.isfinite(reward)
             _finite_numbers(info)
             assert info["outcome"] in (None, *OUTCOMES)
@@ -181,6 +185,7 @@ def test_unknown_key_is_named():
     ({"height_scale_m": 0.0}, r"height_scale_m \[m\]"),
     ({"max_step_m": 0.0}, r"max_step_m \[m\]"),
     ({"max_turn_deg": 200.0}, r"max_turn_deg \[deg\]"),
+    ({"dt_s": 3600.0, "speed_max_m_s": 999.0}, r"needs \d+ sub-steps.*at most 10000 \[sub-steps\]"),
     ({"features_per_episode": 4}, r"features_per_episode \[-\]"),
     ({"features": [{"kind": "volcano"}]}, "features.*kind"),
     ({"features": [{"kind": "ridge", "slope_deg": 90.0}]}, r"slope_deg \[deg\]"),

@@ -20,13 +20,17 @@ from tracked_env.physics.catalogue import load_vehicle
 from tracked_env.physics.params import Vehicle
 from tracked_env.physics.solver import REASONS
 from tracked_env.terrain import Feature, Terrain, TerrainConfig, default_palette, load_terrain
-from tracked_env.terrain.drive import MAX_STEP_M, MAX_TURN_RAD
+from tracked_env.terrain.drive import MAX_STEP_M, MAX_TURN_RAD, substep_count
 
 WHERE = "TrackedTerrain-v0"
 """Prefix of the terrain env's configuration errors."""
 
 DEFAULT_MAX_STEPS = 200
 """Default time limit [segments]; also the registration's ``max_episode_steps``."""
+
+MAX_SUBSTEPS = 10_000
+"""Most sub-steps a segment may need (at V_max and the tightest turn); a configuration
+that needs more (a long ``dt_s`` with small sub-step caps) is refused, not run for hours."""
 
 PERCEPTIONS = ("none", "class", "noisy")
 """Soil perception modes of the egocentric grid (docs/environment.md)."""
@@ -156,6 +160,14 @@ class TerrainEnvConfig:
             raise ConfigError(f"{WHERE}: perception_resolution_m [m] must be <= "
                               f"perception_radius_m ({cfg['perception_radius_m']:g}), "
                               f"got {cfg['perception_resolution_m']:g}")
+        worst = substep_count(cfg["speed_max_m_s"], cfg["speed_max_m_s"], 1.0 / cfg["radius_min_m"],
+                              cfg["dt_s"], cfg["max_step_m"], math.radians(cfg["max_turn_deg"]))
+        if worst > MAX_SUBSTEPS:
+            raise ConfigError(f"{WHERE}: a segment of dt_s {cfg['dt_s']:g} s at speed_max_m_s "
+                              f"{cfg['speed_max_m_s']:g} m/s on radius_min_m {cfg['radius_min_m']:g} m "
+                              f"needs {worst} sub-steps of max_step_m {cfg['max_step_m']:g} m and "
+                              f"max_turn_deg {cfg['max_turn_deg']:g} deg; at most {MAX_SUBSTEPS} "
+                              f"[sub-steps] are allowed")
         bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
         if bad:
             raise ConfigError(f"{WHERE}: terminal_failures: unknown reason(s) {bad}; "
