@@ -102,10 +102,12 @@ def test_make_vec(mode):
     envs = gym.make_vec(TERRAIN_ID, num_envs=2, vectorization_mode=mode)
     obs, info = envs.reset(seed=[1, 2])
     assert obs.shape == (2, envs.single_observation_space.shape[0]) and obs.dtype == np.float32
+    keys = set()
     for _ in range(15):
         obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
         assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
-    assert "cost" in info and "grade_rad" in info
+        keys |= set(info)   # a step on which both sub-envs autoreset carries the reset's info
+    assert {"cost", "grade_rad", "substeps"} <= keys
     envs.close()
 
 
