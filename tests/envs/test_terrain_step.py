@@ -233,3 +233,17 @@ def test_default_features_lie_across_the_straight_line():
         xs, ys = sx + t * (gx - sx), sy + t * (gy - sy)
         grades, _ = env.terrain.inclination(xs, ys, np.full_like(xs, bearing))
         assert np.degrees(np.abs(grades)).max() >= 19.0, seed
+
+
+def test_fixed_terrain_from_a_map_file(tmp_path):
+    from tracked_env.terrain import save_terrain
+    grid = np.zeros((201, 201), dtype=int)
+    grid[:, 150:] = 1
+    path = tmp_path / "map.npz"
+    save_terrain(flat_terrain(grid, palette=(SAND, SOFT)), path)
+    env = make_terrain_env(terrain=str(path))
+    for seed in range(3):
+        env.reset(seed=seed)
+        assert env.terrain is env.config.terrain         # the same map every episode
+        assert [s.name for s in env.terrain.palette] == ["kar-dry-sand", "soft-sand"]
+    assert make_terrain_env(terrain=path).terrain.shape == (201, 201)   # a Path works too
