@@ -15,7 +15,8 @@ checks the targets of the environment issue:
   finds a safe route (``env.episode_filter = planner_finds_path``; the env redraws
   otherwise). Also prints the planner's decision times and the go/no-go tables' build time.
 
-``--per-soil`` adds the outcomes per soil; ``--policies`` runs a subset.
+``--per-soil`` adds the outcomes per soil; ``--policies`` runs a subset; ``--env-kwargs``
+passes constructor keywords (JSON), e.g. to measure proposed defaults.
 
     /work/venv/bin/python benchmarks/calibrate_env.py [--env TrackedSoftSoil-v0] [--episodes 1000]
 """
@@ -23,6 +24,7 @@ checks the targets of the environment issue:
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 import numpy as np
@@ -56,13 +58,13 @@ ENVS = ("TrackedSoftSoil-v0", "TrackedTerrain-v0")
 _COMPARE = {"<": float.__lt__, "<=": float.__le__, ">=": float.__ge__}
 
 
-def _make_env(name, detour_check):
+def _make_env(name, detour_check, kwargs):
     if name == "TrackedSoftSoil-v0":
-        return TrackedSoftSoilEnv()
+        return TrackedSoftSoilEnv(**kwargs)
     from tracked_env.baselines.planner import planner_finds_path
     from tracked_env.envs.terrain_env import TrackedTerrainEnv
 
-    env = TrackedTerrainEnv()
+    env = TrackedTerrainEnv(**kwargs)
     if detour_check:
         env.episode_filter = planner_finds_path
     return env
@@ -78,6 +80,8 @@ def main(argv=None) -> int:
                         help="comma-separated subset of the env's policies (default: all)")
     parser.add_argument("--no-detour-check", action="store_true",
                         help="TrackedTerrain-v0: do not redraw episodes the planner cannot solve")
+    parser.add_argument("--env-kwargs", type=json.loads, default={},
+                        help="JSON object of env constructor keywords (default: the env's defaults)")
     args = parser.parse_args(argv)
     terrain = args.env == "TrackedTerrain-v0"
     names = TERRAIN_POLICIES if terrain else POLICIES
@@ -90,7 +94,7 @@ def main(argv=None) -> int:
 
     results, timing = {}, {}
     for name in names:
-        env = _make_env(args.env, not args.no_detour_check)
+        env = _make_env(args.env, not args.no_detour_check, args.env_kwargs)
         policy = make_policy(name, env, seed=args.seed)
         seeds = range(args.seed, args.seed + args.episodes)
         t0 = time.perf_counter()
@@ -99,7 +103,8 @@ def main(argv=None) -> int:
         env.close()
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
-    print(f"\n{args.env} defaults, {n} episodes per policy (seeds {args.seed}.."
+    setting = f"with {json.dumps(args.env_kwargs)}" if args.env_kwargs else "defaults"
+    print(f"\n{args.env} {setting}, {n} episodes per policy (seeds {args.seed}.."
           f"{args.seed + n - 1}); outcome shares in %\n")
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))

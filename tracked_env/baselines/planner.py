@@ -20,7 +20,9 @@ nearest to the goal by the heuristic).
 ``PlannerPolicy`` (``make_policy("planner", env)``) plans at the episode's start and again
 whenever the vehicle is more than ``replan_distance_m`` or ``replan_heading_rad`` off the
 planned pose (the env's sub-steps use the solver's exact turn-centre shift, the plan the
-table's) or the plan runs out, and sets ``env.planned_path`` for the renderer.
+table's) or the plan runs out, and sets ``env.planned_path`` for the renderer. Before each
+move it drives the next segment with the solver itself (the tables judge at bin centres);
+if that fails, it takes the move with the solver's largest margin and plans again.
 ``planner_finds_path`` answers whether a safe route exists (the generator's check).
 """
 
@@ -36,7 +38,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from tracked_env.baselines.gonogo_cache import GoNoGoCache
-from tracked_env.terrain.drive import drive_segment
+from tracked_env.terrain.drive import SolverJudge, drive_segment
 
 __all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "planner_finds_path"]
 
@@ -173,10 +175,11 @@ class LatticePlanner:
         rest = math.hypot(goal[0] - x, goal[1] - y) - self.goal_radius
         return max(dist[j, i], rest / self.speeds[-1], 0.0)
 
-    def least_bad(self, terrain, pose, speed_m_s) -> tuple:
+    def least_bad(self, terrain, pose, speed_m_s, judge=None) -> tuple:
         """(speed [m/s], curvature [1/m]) of the move from ``pose`` whose smallest sub-step
-        margin is largest (ignoring ``margin``), among those that stay on the map; for when
-        no move keeps the required margin."""
+        margin is largest (ignoring ``margin``), among those that stay on the map, judged by
+        ``judge`` (None: the cached tables); for when no move keeps the required margin."""
+        judge = self.cache.judge if judge is None else judge
         best, choice = -math.inf, (float(self.speeds[0]), 0.0)
         step = self.speeds[1] - self.speeds[0]
         for v in self.speeds:
@@ -185,7 +188,7 @@ class LatticePlanner:
             for kappa in self.curvatures:
                 seg = drive_segment(self.vehicle, terrain, pose, speed_m_s, float(v), kappa,
                                     self.dt_s, straight_curvature=self.straight_curvature,
-                                    judge=self.cache.judge)
+                                    judge=judge)
                 if not seg.left_map and _segment_margin(seg) > best:
                     best, choice = _segment_margin(seg), (float(v), kappa)
         return choice
@@ -330,6 +333,7 @@ class PlannerPolicy:
         self.replan_heading = replan_heading_rad
         self.decision_times_s = []
         self.plans = 0
+        self._solver = SolverJudge(self.env.vehicle)
         self._plan = None
         self._k = 0
         self._episode = None
@@ -360,8 +364,16 @@ class PlannerPolicy:
         if self._plan.manoeuvres:
             speed, kappa = self._plan.manoeuvres[self._k]
             self._k += 1
+            # the tables judge at bin centres: check the next segment with the solver itself
+            seg = drive_segment(e.vehicle, e.terrain, pose, float(e.speed_m_s), speed, kappa,
+                                self.planner.dt_s, straight_curvature=self.planner.straight_curvature,
+                                judge=self._solver)
+            if seg.failed:  # the move with the solver's largest margin, then a new plan
+                speed, kappa = self.planner.least_bad(e.terrain, pose, float(e.speed_m_s),
+                                                      self._solver)
+                self._plan = None
         else:  # no move keeps the margin from here: the one with the largest margin
-            speed, kappa = self.planner.least_bad(e.terrain, pose, float(e.speed_m_s))
+            speed, kappa = self.planner.least_bad(e.terrain, pose, float(e.speed_m_s), self._solver)
             self._plan = None
         action = e.manoeuvre_to_action(speed, kappa)
         self.decision_times_s.append(time.perf_counter() - t0 + searched)
