@@ -175,13 +175,24 @@ class TurnResult:
     evaluations: int
     residual: float
 
+    @classmethod
+    def _from_fields(cls, values) -> "TurnResult":
+        """The solver's fast path: a result from every field's value in field order, set
+        straight into the instance (a frozen dataclass's __init__ costs about 3 us for
+        these 28 fields, a tenth of a straight-running solve); ``solve_turn`` only."""
+        result = object.__new__(cls)
+        result.__dict__.update(zip(_FIELD_NAMES, values))
+        return result
+
     def to_dict(self) -> dict:
         """The JSON form: exactly the keys of ``OUTPUT_KEYS`` (None for no value)."""
         values = self.__dict__
         return {key: values[key] for key in OUTPUT_KEYS}
 
 
-OUTPUT_KEYS = tuple(f.name for f in fields(TurnResult))[:20]
+_FIELD_NAMES = tuple(f.name for f in fields(TurnResult))
+
+OUTPUT_KEYS = _FIELD_NAMES[:20]
 """Keys of ``TurnResult.to_dict()`` and of ``tracked-env predict --json``."""
 
 # output slot of each float field (the first 20 fields minus traversable/reason)
@@ -268,12 +279,13 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
                  model, param, yn, yw, xn, xw, quadrature.tol, out)
     values = out.tolist()
     code = int(values[K.O_REASON])
-    # positional, in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the
-    # inputs, evaluations, residual); NaN (no value) becomes None
-    return TurnResult(code == K.TRAVERSABLE, _REASON_OF_CODE[code],
-                      *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
-                      speed, radius, turn, grade, side_slope, acceleration,
-                      int(values[K.O_EVALS]), abs(values[K.O_RESIDUAL]))
+    # in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the inputs,
+    # evaluations, residual); NaN (no value) becomes None
+    return TurnResult._from_fields(
+        (code == K.TRAVERSABLE, _REASON_OF_CODE[code],
+         *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
+         speed, radius, turn, grade, side_slope, acceleration,
+         int(values[K.O_EVALS]), abs(values[K.O_RESIDUAL])))
 
 
 @dataclass(frozen=True)
