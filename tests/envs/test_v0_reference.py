@@ -26,6 +26,6 @@ def replay(env):
                                      step["outcome"], step["terminated"], step["truncated"])
 
 
-@pytest.mark.parametrize("kwargs", [{}])
+@pytest.mark.parametrize("kwargs", [{}, {"speed_ramp": False}])
 def test_recorded_v0_episodes_replay_bit_for_bit(kwargs):
     replay(TrackedSoftSoilEnv(noise_std=0.02, **kwargs))

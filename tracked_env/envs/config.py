@@ -44,10 +44,14 @@ ENV_SCHEMA = {
     "failure_penalty": Key(float, "-", "[0, 1e6)", default=10.0),
     "terminal_failures": Key(list, default=list(REASONS)),
     "cost_threshold": Key(float, "-", "(0, 1]", default=0.8),
+    "speed_ramp": Key(bool, default=False),
 }
 """Constructor keywords (besides ``render_mode``): type, unit, valid range, default.
 ``vehicle`` may also be a ``Vehicle``; ``soils`` may hold ``Soil`` objects (see
-``tracked_env.envs.soils``); tuples are accepted where a list is expected."""
+``tracked_env.envs.soils``); tuples are accepted where a list is expected. ``speed_ramp``
+(opt-in, default off: v0's numbers unchanged) makes a speed change cost thrust: the speed
+ramps linearly from the vehicle's to the commanded one over the segment, which is judged
+and moved at the mean speed with a_x = dV / dt_s (docs/model.md §9)."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,7 @@ class EnvConfig:
     failure_penalty: float
     terminal_failures: tuple
     cost_threshold: float
+    speed_ramp: bool
 
     @property
     def curvature_max_1_m(self) -> float:

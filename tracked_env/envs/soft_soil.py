@@ -125,6 +125,9 @@ class TrackedSoftSoilEnv(gym.Env):
         self.last_verdict: dict | None = None
         self.last_manoeuvre = (0.0, 0.0)
         """(speed [m/s], curvature [1/m]) of the last segment (after reset: the roll-in)."""
+        self.speed_m_s = self.speed_min_m_s
+        """The vehicle's speed [m/s]: the last carried segment's commanded speed (V_min after
+        reset; a failed segment leaves it). With ``speed_ramp`` a segment ramps from it."""
         self._track = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # measure() of the last segment
         self.trajectory: list = []
         """Per segment when rendering: (x0, y0, heading0, ox, oy, turn angle) [m, rad]."""
@@ -185,6 +188,7 @@ class TrackedSoftSoilEnv(gym.Env):
         roll_in = solve_turn(self.vehicle, self.soil, self.speed_min_m_s, math.inf)
         self.last_verdict = roll_in.to_dict()
         self.last_manoeuvre = (self.speed_min_m_s, 0.0)
+        self.speed_m_s = self.speed_min_m_s
         self._track = measure(roll_in, left=False)
         self.trajectory = []
         if self.render_mode == "human":
@@ -218,20 +222,25 @@ class TrackedSoftSoilEnv(gym.Env):
         Returns (the solver's TurnResult, distance to the goal before [m], closest approach
         to the goal during the segment [m])."""
         left = kappa > 0.0
+        moved, accel = speed, 0.0
+        if self.speed_ramp:  # a linear ramp from the vehicle's speed: its mean speed and a_x
+            moved, accel = 0.5 * (self.speed_m_s + speed), (speed - self.speed_m_s) / self.dt_s
         if abs(kappa) <= self.straight_curvature_1_m:
             radius = math.inf
-            res = solve_turn(self.vehicle, self.soil, speed, radius)
+            res = solve_turn(self.vehicle, self.soil, moved, radius, acceleration=accel)
         else:
             radius = 1.0 / abs(kappa)
-            res = solve_turn(self.vehicle, self.soil, speed, radius, turn="left" if left else "right")
+            res = solve_turn(self.vehicle, self.soil, moved, radius, turn="left" if left else "right",
+                             acceleration=accel)
         x, y, psi = self.pose
         gx, gy = self.goal
         d_before = closest = math.hypot(gx - x, gy - y)
         centre, angle = (x, y), 0.0
         if res.traversable:
             self.pose, centre, angle, closest = steady_segment(
-                x, y, psi, speed, radius, res.turn_centre_shift_m, 1.0 if left else -1.0,
+                x, y, psi, moved, radius, res.turn_centre_shift_m, 1.0 if left else -1.0,
                 self.dt_s, gx, gy)
+            self.speed_m_s = speed
         if self.render_mode is not None:
             self.trajectory.append((x, y, psi, *centre, angle))
         self.steps += 1
