@@ -4,6 +4,7 @@ against the solver, and the planner on a ridge the straight line cannot cross.""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -121,7 +122,6 @@ def test_cache_tables_are_shared_by_soil_parameters():
     axes = dict(speeds=[1.0, 2.0], curvatures=[0.0, 0.2], accelerations=[0.0],
                 grades=[0.0], sides=[0.0])
     a, b = GoNoGoCache(vehicle, **axes), GoNoGoCache(vehicle, **axes)
-    from dataclasses import replace
     assert a.table(soil) is b.table(replace(soil, name="renamed"))
     assert a.table(soil) is not a.table(replace(soil, cohesion_pa=soil.cohesion_pa + 100.0))
 
