@@ -54,8 +54,24 @@ ramps linearly from the vehicle's to the commanded one over the segment, which i
 and moved at the mean speed with a_x = dV / dt_s (docs/model.md §9)."""
 
 
+class ManoeuvreLimits:
+    """The curvature limits every env config derives from its ``radius_min_m`` [m]."""
+
+    radius_min_m: float
+
+    @property
+    def curvature_max_1_m(self) -> float:
+        """Largest commandable |curvature| 1 / R_min [1/m]."""
+        return 1.0 / self.radius_min_m
+
+    @property
+    def straight_curvature_1_m(self) -> float:
+        """|curvature| [1/m] at or below which the env drives straight: 1e-4 / R_min."""
+        return STRAIGHT_FRACTION * self.curvature_max_1_m
+
+
 @dataclass(frozen=True)
-class EnvConfig:
+class EnvConfig(ManoeuvreLimits):
     """A validated env configuration (SI units; the fields are the ``ENV_SCHEMA`` keys).
 
     ``vehicle`` is the loaded ``Vehicle``, ``soils`` the parsed ``SoilDistribution``,
@@ -82,16 +98,6 @@ class EnvConfig:
     terminal_failures: tuple
     cost_threshold: float
     speed_ramp: bool
-
-    @property
-    def curvature_max_1_m(self) -> float:
-        """Largest commandable |curvature| 1 / R_min [1/m]."""
-        return 1.0 / self.radius_min_m
-
-    @property
-    def straight_curvature_1_m(self) -> float:
-        """|curvature| [1/m] at or below which the env drives straight: 1e-4 / R_min."""
-        return STRAIGHT_FRACTION * self.curvature_max_1_m
 
     @classmethod
     def from_kwargs(cls, **kwargs) -> "EnvConfig":

@@ -93,28 +93,11 @@ class TrackedSoftSoilEnv(gym.Env):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
 
     def __init__(self, render_mode: str | None = None, **config):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(f"{WHERE}: render_mode must be None or one of "
-                              f"{self.metadata['render_modes']}, got {render_mode!r}")
-        self.render_mode = render_mode
-        cfg = EnvConfig.from_kwargs(**config)
-        self.config: EnvConfig = cfg
-        """The validated configuration (every ENV_SCHEMA key, defaults filled in)."""
-        # every config field is also a public attribute: env.vehicle (a Vehicle), env.soils
-        # (the SoilDistribution the episodes draw from), env.dt_s, env.speed_max_m_s, ...
-        for field in fields(cfg):
-            setattr(self, field.name, getattr(cfg, field.name))
-        self.terminal_failures = frozenset(cfg.terminal_failures)
-        self.curvature_max_1_m = cfg.curvature_max_1_m
-        """Largest commandable |curvature| 1 / R_min [1/m] (action 1 = +this)."""
-        self.straight_curvature_1_m = cfg.straight_curvature_1_m
-        """|curvature| [1/m] at or below which a command is driven straight (1e-4 / R_min)."""
-
+        self._apply_config(render_mode, EnvConfig.from_kwargs(**config), WHERE)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._obs_low, self._obs_high = bounds(self.observe_soil)
         self.observation_space = spaces.Box(np.array(self._obs_low, np.float32),
                                             np.array(self._obs_high, np.float32), dtype=np.float32)
-        self._speed_half_span = 0.5 * (self.speed_max_m_s - self.speed_min_m_s)
 
         # episode state (set by reset)
         self.soil: Soil | None = None
@@ -140,6 +123,26 @@ class TrackedSoftSoilEnv(gym.Env):
         """Per-track measurements of the last segment (observation entries 5-10, unscaled,
         without noise; after reset: of the straight roll-in)."""
         return TrackMeasurements(*self._track)
+
+    def _apply_config(self, render_mode: str | None, cfg, where: str) -> None:
+        """Check ``render_mode`` and hold the validated ``cfg``; every config field also
+        becomes a public attribute: env.vehicle (a Vehicle), env.soils (the SoilDistribution
+        the episodes draw from), env.dt_s, env.speed_max_m_s, ... (shared with the terrain
+        env, whose config has these fields too)."""
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"{where}: render_mode must be None or one of "
+                              f"{self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.config = cfg
+        """The validated configuration (every schema key, defaults filled in)."""
+        for field in fields(cfg):
+            setattr(self, field.name, getattr(cfg, field.name))
+        self.terminal_failures = frozenset(cfg.terminal_failures)
+        self.curvature_max_1_m = cfg.curvature_max_1_m
+        """Largest commandable |curvature| 1 / R_min [1/m] (action 1 = +this)."""
+        self.straight_curvature_1_m = cfg.straight_curvature_1_m
+        """|curvature| [1/m] at or below which a command is driven straight (1e-4 / R_min)."""
+        self._speed_half_span = 0.5 * (self.speed_max_m_s - self.speed_min_m_s)
 
     def action_to_manoeuvre(self, action) -> tuple[float, float]:
         """Map an action in [-1, 1]^2 to (speed [m/s], signed curvature [1/m]); clips."""

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from tracked_env.config import ConfigError, Key, validate
-from tracked_env.envs.config import ENV_SCHEMA, STRAIGHT_FRACTION
+from tracked_env.envs.config import ENV_SCHEMA, ManoeuvreLimits
 from tracked_env.envs.soils import SoilDistribution, check_pair
 from tracked_env.physics.catalogue import load_vehicle
 from tracked_env.physics.params import Vehicle
@@ -81,7 +81,7 @@ def default_soils() -> list:
 
 
 @dataclass(frozen=True)
-class TerrainEnvConfig:
+class TerrainEnvConfig(ManoeuvreLimits):
     """A validated terrain-env configuration (SI units; the fields are the
     ``TERRAIN_ENV_SCHEMA`` keys). ``vehicle`` is the loaded ``Vehicle``, ``soils`` the
     parsed ``SoilDistribution`` of the patch palette, ``terrain`` a fixed ``Terrain`` or
@@ -117,16 +117,6 @@ class TerrainEnvConfig:
     perception_resolution_m: float
     perception_noise_std: float
     height_scale_m: float
-
-    @property
-    def curvature_max_1_m(self) -> float:
-        """Largest commandable |curvature| 1 / R_min [1/m]."""
-        return 1.0 / self.radius_min_m
-
-    @property
-    def straight_curvature_1_m(self) -> float:
-        """|curvature| [1/m] at or below which the env drives straight: 1e-4 / R_min."""
-        return STRAIGHT_FRACTION * self.curvature_max_1_m
 
     @property
     def max_turn_rad(self) -> float:

@@ -16,13 +16,11 @@ observation, its table and the defaults are in docs/environment.md ("TrackedTerr
 from __future__ import annotations
 
 import math
-from dataclasses import fields
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from tracked_env.config import ConfigError
 from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure, observe
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
@@ -102,20 +100,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
 
     def __init__(self, render_mode: str | None = None, **config):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(f"{WHERE}: render_mode must be None or one of "
-                              f"{self.metadata['render_modes']}, got {render_mode!r}")
-        self.render_mode = render_mode
         cfg = TerrainEnvConfig.from_kwargs(**config)
-        self.config: TerrainEnvConfig = cfg
-        """The validated configuration (every TERRAIN_ENV_SCHEMA key, defaults filled in)."""
-        for field in fields(cfg):
-            setattr(self, field.name, getattr(cfg, field.name))
-        self.terminal_failures = frozenset(cfg.terminal_failures)
-        self.curvature_max_1_m = cfg.curvature_max_1_m
-        self.straight_curvature_1_m = cfg.straight_curvature_1_m
+        self._apply_config(render_mode, cfg, WHERE)
         self.max_turn_rad = cfg.max_turn_rad
-        self._speed_half_span = 0.5 * (self.speed_max_m_s - self.speed_min_m_s)
         self._judge = SolverJudge(self.vehicle)
 
         k = math.floor(cfg.perception_radius_m / cfg.perception_resolution_m * (1 + 1e-12))
