@@ -54,6 +54,23 @@ ramps linearly from the vehicle's to the commanded one over the segment, which i
 and moved at the mean speed with a_x = dV / dt_s (docs/model.md §9)."""
 
 
+def check_shared_keys(cfg: dict, where: str) -> tuple:
+    """The cross-key checks of the keys every env schema shares (speed limits, goal
+    distance and radius, terminal failures); returns the goal distance pair (low, high) [m]."""
+    if cfg["speed_max_m_s"] < cfg["speed_min_m_s"]:
+        raise ConfigError(f"{where}: speed_max_m_s [m/s] must be >= speed_min_m_s "
+                          f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}")
+    goal = check_pair("goal_distance_m", cfg["goal_distance_m"], "m", "(0, 1e6)", where)
+    if cfg["goal_radius_m"] >= goal[0]:
+        raise ConfigError(f"{where}: goal_radius_m [m] must be below the smallest goal "
+                          f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}")
+    bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
+    if bad:
+        raise ConfigError(f"{where}: terminal_failures: unknown reason(s) {bad}; "
+                          f"valid: {', '.join(REASONS)}")
+    return goal
+
+
 class ManoeuvreLimits:
     """The curvature limits every env config derives from its ``radius_min_m`` [m]."""
 
@@ -111,20 +128,10 @@ class EnvConfig(ManoeuvreLimits):
         cfg = validate(kwargs, ENV_SCHEMA, WHERE)
         if not isinstance(vehicle, Vehicle):
             vehicle = load_vehicle(cfg["vehicle"])
-        if cfg["speed_max_m_s"] < cfg["speed_min_m_s"]:
-            raise ConfigError(f"{WHERE}: speed_max_m_s [m/s] must be >= speed_min_m_s "
-                              f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}")
-        goal_lo, goal_hi = check_pair("goal_distance_m", cfg["goal_distance_m"], "m", "(0, 1e6)")
-        if cfg["goal_radius_m"] >= goal_lo:
-            raise ConfigError(f"{WHERE}: goal_radius_m [m] must be below the smallest goal "
-                              f"distance {goal_lo:g} m, got {cfg['goal_radius_m']:g}")
+        goal_lo, goal_hi = check_shared_keys(cfg, WHERE)
         if cfg["arena_half_size_m"] <= goal_hi:
             raise ConfigError(f"{WHERE}: arena_half_size_m [m] must exceed the largest goal "
                               f"distance {goal_hi:g} m, got {cfg['arena_half_size_m']:g}")
-        bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
-        if bad:
-            raise ConfigError(f"{WHERE}: terminal_failures: unknown reason(s) {bad}; "
-                              f"valid: {', '.join(REASONS)}")
         soils = SoilDistribution.from_entries(cfg["soils"])
         return cls(**{**cfg, "vehicle": vehicle, "soils": soils,
                       "goal_distance_m": (goal_lo, goal_hi),

@@ -320,10 +320,13 @@ class TrackedSoftSoilEnv(gym.Env):
                             "'rgb_array' or 'human' to the constructor.")
             return None
         if self._renderer is None:
-            from tracked_env.envs.render import EnvRenderer
-            self._renderer = EnvRenderer(human=self.render_mode == "human")
+            self._renderer = self._make_renderer()
         frame = self._renderer.draw(self)
         return frame if self.render_mode == "rgb_array" else None
+
+    def _make_renderer(self):
+        from tracked_env.envs.render import EnvRenderer  # matplotlib only when rendering
+        return EnvRenderer(human=self.render_mode == "human")
 
     def close(self):
         if self._renderer is not None:

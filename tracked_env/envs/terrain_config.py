@@ -14,11 +14,10 @@ import math
 from dataclasses import dataclass
 
 from tracked_env.config import ConfigError, Key, validate
-from tracked_env.envs.config import ENV_SCHEMA, ManoeuvreLimits
-from tracked_env.envs.soils import SoilDistribution, check_pair
+from tracked_env.envs.config import ENV_SCHEMA, ManoeuvreLimits, check_shared_keys
+from tracked_env.envs.soils import SoilDistribution
 from tracked_env.physics.catalogue import load_vehicle
 from tracked_env.physics.params import Vehicle
-from tracked_env.physics.solver import REASONS
 from tracked_env.terrain import Feature, Terrain, TerrainConfig, default_palette, load_terrain
 from tracked_env.terrain.drive import MAX_STEP_M, MAX_TURN_RAD, substep_count
 
@@ -139,13 +138,7 @@ class TerrainEnvConfig(ManoeuvreLimits):
         cfg = validate(kwargs, TERRAIN_ENV_SCHEMA, WHERE)
         if not isinstance(vehicle, Vehicle):
             vehicle = load_vehicle(cfg["vehicle"])
-        if cfg["speed_max_m_s"] < cfg["speed_min_m_s"]:
-            raise ConfigError(f"{WHERE}: speed_max_m_s [m/s] must be >= speed_min_m_s "
-                              f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}")
-        goal = check_pair("goal_distance_m", cfg["goal_distance_m"], "m", "(0, 1e6)", WHERE)
-        if cfg["goal_radius_m"] >= goal[0]:
-            raise ConfigError(f"{WHERE}: goal_radius_m [m] must be below the smallest goal "
-                              f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}")
+        goal = check_shared_keys(cfg, WHERE)
         if cfg["perception_resolution_m"] > cfg["perception_radius_m"]:
             raise ConfigError(f"{WHERE}: perception_resolution_m [m] must be <= "
                               f"perception_radius_m ({cfg['perception_radius_m']:g}), "
@@ -158,10 +151,6 @@ class TerrainEnvConfig(ManoeuvreLimits):
                               f"needs {worst} sub-steps of max_step_m {cfg['max_step_m']:g} m and "
                               f"max_turn_deg {cfg['max_turn_deg']:g} deg; at most {MAX_SUBSTEPS} "
                               f"[sub-steps] are allowed")
-        bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
-        if bad:
-            raise ConfigError(f"{WHERE}: terminal_failures: unknown reason(s) {bad}; "
-                              f"valid: {', '.join(REASONS)}")
         soils = SoilDistribution.from_entries(
             default_soils() if cfg["soils"] is None else cfg["soils"], WHERE)
         gen = dict(cfg["terrain_config"] or {})

@@ -346,13 +346,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         return np.where(view.inside, np.clip(strength, lo, hi), lo)
 
     # ----------------------------------------------------------------- rendering
-    def render(self):
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode="
-                            "'rgb_array' or 'human' to the constructor.")
-            return None
-        if self._renderer is None:
-            from tracked_env.envs.render import TerrainRenderer
-            self._renderer = TerrainRenderer(human=self.render_mode == "human")
-        frame = self._renderer.draw(self)
-        return frame if self.render_mode == "rgb_array" else None
+    def _make_renderer(self):
+        from tracked_env.envs.render import TerrainRenderer  # matplotlib only when rendering
+        return TerrainRenderer(human=self.render_mode == "human")
