@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from tracked_env import REASONS as FAILURE_REASONS
-from tracked_env.envs.episodes import OUTCOMES
+from tracked_env.envs.episodes import OUTCOMES, tally
 
 Z_95 = 1.959963984540054
 
@@ -59,16 +59,16 @@ def summarise(runs) -> list[dict]:
     for name, mine in by_policy(runs).items():
         n = len(mine)
         wins = [r.run for r in mine if r.run.outcome == "success"]
+        tallied = tally([r.run for r in mine])
         lo, hi = wilson_interval(len(wins), n)
-        row = {"policy": name, "episodes": n, "success_rate": len(wins) / n,
+        row = {"policy": name, "episodes": n, "success_rate": tallied["rates"]["success"],
                "success_ci_low": lo, "success_ci_high": hi}
         for outcome in OUTCOMES[1:]:
-            row[f"{outcome}_rate"] = sum(r.run.outcome == outcome for r in mine) / n
-        row["physical_failure_rate"] = sum(r.run.outcome in FAILURE_REASONS for r in mine) / n
+            row[f"{outcome}_rate"] = tallied["rates"][outcome]
+        row["physical_failure_rate"] = tallied["rates"]["physical_failure"]
         row["time_to_goal_s"] = float(np.mean([e.duration_s for e in wins])) if wins else float("nan")
         row["energy_to_goal_kj"] = float(np.mean([e.energy_j for e in wins])) / 1e3 if wins else float("nan")
-        steps = sum(r.run.length for r in mine)
-        row["cost_rate_per_step"] = sum(r.run.cost for r in mine) / steps
+        row["cost_rate_per_step"] = tallied["mean_cost"]
         row["episode_cost"] = sum(r.run.cost for r in mine) / n
         row["mean_return"] = float(np.mean([r.run.episode_return for r in mine]))
         rows.append(row)
