@@ -1,5 +1,12 @@
 """Shared helpers of the env tests (importable from tests/envs/test_*.py)."""
 
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
 from tracked_env import load_soil
 from tracked_env.envs.observation import OBS_NAMES
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
@@ -21,3 +28,58 @@ def forced(env, soil="kar-dry-sand", goal=(45.0, 0.0), seed=0):
 
 def act(env, speed, kappa):
     return env.manoeuvre_to_action(speed, kappa)
+
+
+# ------------------------------------------------------------------ checks both envs share
+
+def assert_gymnasium_checker_passes(env_id, kwargs):
+    """gymnasium's env checker (render check included) passes on ``gym.make(env_id, **kwargs)``
+    without a warning."""
+    from gymnasium.utils.env_checker import check_env
+    env = gym.make(env_id, **kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=False)
+    env.close()
+
+
+def assert_sb3_checker_passes(env):
+    """SB3's check_env passes on ``env`` without a warning (skipped without SB3)."""
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_checker.check_env(env, warn=True)
+
+
+def rollout(env, seed, actions):
+    """Reset with ``seed`` and step ``actions`` (resetting after each episode end): the
+    observations of the resets and, per step, (obs, reward, terminated, truncated, cost,
+    failure, energy_j, pose)."""
+    out = [env.reset(seed=seed)[0]]
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        out.append((obs, r, term, trunc, info["cost"], info["failure"], info["energy_j"], env.pose))
+        if term or trunc:
+            out.append(env.reset()[0])
+    return out
+
+
+def assert_same_rollout(a, b):
+    """Two ``rollout`` records are identical, bit for bit."""
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        if isinstance(x, np.ndarray):
+            assert np.array_equal(x, y)
+        else:
+            assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
+
+
+def assert_pickled_clone_continues(env, actions):
+    """A pickled copy of ``env`` (mid-episode, rendered) steps ``actions`` exactly as the
+    original does and renders frames of the same shape; closes ``env``."""
+    clone = pickle.loads(pickle.dumps(env))
+    for a in actions:
+        r1, r2 = env.step(a), clone.step(a)
+        assert np.array_equal(r1[0], r2[0]) and r1[1:4] == r2[1:4]
+    assert clone.render().shape == env.render().shape
+    env.close()

@@ -1,16 +1,15 @@
 """Gymnasium and SB3 conventions: registration, checkers, determinism, pickling, vector envs."""
 
-import pickle
 import subprocess
 import sys
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import tracked_env
-from envkit import ENV_ID, act, make
+from envkit import (ENV_ID, act, assert_gymnasium_checker_passes, assert_pickled_clone_continues,
+                    assert_same_rollout, assert_sb3_checker_passes, make, rollout)
 from tracked_env.envs.config import DEFAULT_MAX_STEPS
 from tracked_env.envs.observation import OBS_NAMES
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
@@ -43,46 +42,19 @@ def test_make_with_module_prefix_in_a_fresh_interpreter():
 @pytest.mark.parametrize("kwargs", [{}, {"observe_soil": True, "noise_std": 0.1},
                                     {"render_mode": "rgb_array"}])
 def test_gymnasium_env_checker_passes_without_warnings(kwargs):
-    from gymnasium.utils.env_checker import check_env
-    env = gym.make(ENV_ID, **kwargs)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env.unwrapped, skip_render_check=False)
-    env.close()
+    assert_gymnasium_checker_passes(ENV_ID, kwargs)
 
 
 def test_sb3_env_checker_passes_without_warnings():
-    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_checker.check_env(TrackedSoftSoilEnv(), warn=True)
-
-
-def _rollout(env, seed, actions):
-    out = [env.reset(seed=seed)[0]]
-    for a in actions:
-        obs, r, term, trunc, info = env.step(a)
-        out.append((obs, r, term, trunc, info["cost"], info["failure"], info["energy_j"], env.pose))
-        if term or trunc:
-            out.append(env.reset()[0])
-    return out
-
-
-def _same(a, b):
-    assert len(a) == len(b)
-    for x, y in zip(a, b):
-        if isinstance(x, np.ndarray):
-            assert np.array_equal(x, y)
-        else:
-            assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
+    assert_sb3_checker_passes(TrackedSoftSoilEnv())
 
 
 def test_same_seed_same_actions_same_trajectory():
     actions = np.random.default_rng(5).uniform(-0.6, 0.6, (150, 2)).astype(np.float32)
-    a = _rollout(make(noise_std=0.02), 11, actions)
-    b = _rollout(make(noise_std=0.02), 11, actions)
-    c = _rollout(make(noise_std=0.02), 12, actions)
-    _same(a, b)
+    a = rollout(make(noise_std=0.02), 11, actions)
+    b = rollout(make(noise_std=0.02), 11, actions)
+    c = rollout(make(noise_std=0.02), 12, actions)
+    assert_same_rollout(a, b)
     assert not np.array_equal(a[0], c[0])
 
 
@@ -91,13 +63,8 @@ def test_env_pickles_and_continues_identically():
     env.reset(seed=4)
     env.step(act(env, 2.0, 0.05))
     env.render()  # a live figure must not stop pickling
-    clone = pickle.loads(pickle.dumps(env))
     actions = np.random.default_rng(2).uniform(-0.5, 0.5, (10, 2)).astype(np.float32)
-    for a in actions:
-        r1, r2 = env.step(a), clone.step(a)
-        assert np.array_equal(r1[0], r2[0]) and r1[1:4] == r2[1:4]
-    assert clone.render().shape == env.render().shape
-    env.close()
+    assert_pickled_clone_continues(env, actions)
 
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
@@ -105,10 +72,12 @@ def test_make_vec(mode):
     envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode=mode)
     obs, info = envs.reset(seed=[1, 2])
     assert obs.shape == (2, len(OBS_NAMES)) and obs.dtype == np.float32
+    keys = set()
     for _ in range(30):
         obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
         assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
-    assert "cost" in info and "is_success" in info
+        keys |= set(info)   # a step on which both sub-envs autoreset carries the reset's info
+    assert {"cost", "is_success"} <= keys
     envs.close()
 
 

@@ -2,15 +2,15 @@
 determinism, pickling, vector envs, fuzzing and the validation of every keyword."""
 
 import math
-import pickle
 import subprocess
 import sys
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
+from envkit import (assert_gymnasium_checker_passes, assert_pickled_clone_continues,
+                    assert_same_rollout, assert_sb3_checker_passes, rollout)
 from terrainkit import SAND, TERRAIN_ID, flat_terrain, make_terrain_env
 from tracked_env.config import ConfigError
 from tracked_env.envs.episodes import OUTCOMES
@@ -38,48 +38,21 @@ def test_make_with_module_prefix_in_a_fresh_interpreter():
 @pytest.mark.parametrize("kwargs", [{}, {"perception": "noisy", "noise_std": 0.1},
                                     {"perception": "none"}, {"render_mode": "rgb_array"}])
 def test_gymnasium_env_checker_passes_without_warnings(kwargs):
-    from gymnasium.utils.env_checker import check_env
-    env = gym.make(TERRAIN_ID, **kwargs)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env.unwrapped, skip_render_check=False)
-    env.close()
+    assert_gymnasium_checker_passes(TERRAIN_ID, kwargs)
 
 
 def test_sb3_env_checker_passes_without_warnings():
-    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_checker.check_env(make_terrain_env(perception="noisy"), warn=True)
-
-
-def _rollout(env, seed, actions):
-    out = [env.reset(seed=seed)[0]]
-    for a in actions:
-        obs, r, term, trunc, info = env.step(a)
-        out.append((obs, r, term, trunc, info["cost"], info["failure"], info["energy_j"], env.pose))
-        if term or trunc:
-            out.append(env.reset()[0])
-    return out
-
-
-def _same(a, b):
-    assert len(a) == len(b)
-    for x, y in zip(a, b):
-        if isinstance(x, np.ndarray):
-            assert np.array_equal(x, y)
-        else:
-            assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
+    assert_sb3_checker_passes(make_terrain_env(perception="noisy"))
 
 
 def test_same_seed_same_actions_same_trajectory():
     # gentle actions, so that episodes last a few steps
     actions = np.random.default_rng(5).uniform(-0.8, -0.3, (40, 2)).astype(np.float32) * [1, 0.2]
     kw = dict(perception="noisy", noise_std=0.02, soil_perturbation=0.1)
-    a = _rollout(make_terrain_env(**kw), 11, actions)
-    b = _rollout(make_terrain_env(**kw), 11, actions)
-    c = _rollout(make_terrain_env(**kw), 12, actions)
-    _same(a, b)
+    a = rollout(make_terrain_env(**kw), 11, actions)
+    b = rollout(make_terrain_env(**kw), 11, actions)
+    c = rollout(make_terrain_env(**kw), 12, actions)
+    assert_same_rollout(a, b)
     assert not np.array_equal(a[0], c[0])
     assert len(a) > len(actions)                 # episodes ended and were reset within the run
 
@@ -89,12 +62,7 @@ def test_env_pickles_and_continues_identically():
     env.reset(seed=4)
     env.step(env.manoeuvre_to_action(0.8, 0.0))
     env.render()  # a live figure must not stop pickling
-    clone = pickle.loads(pickle.dumps(env))
-    for a in [env.manoeuvre_to_action(v, 0.0) for v in (1.0, 1.2, 1.0)]:
-        r1, r2 = env.step(a), clone.step(a)
-        assert np.array_equal(r1[0], r2[0]) and r1[1:4] == r2[1:4]
-    assert clone.render().shape == env.render().shape
-    env.close()
+    assert_pickled_clone_continues(env, [env.manoeuvre_to_action(v, 0.0) for v in (1.0, 1.2, 1.0)])
 
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
