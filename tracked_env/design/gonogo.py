@@ -42,6 +42,14 @@ MAX_SLOPE_DEG = 89.9
 """Steepest grade or side slope [deg] of a slope map (the loads of §9 need |angle| < 90 deg)."""
 
 
+def _check_points(**counts) -> None:
+    """``ValueError`` naming the first count (grid points along an axis) that is not an
+    integer in [2, 10000]."""
+    for name, value in counts.items():
+        if isinstance(value, bool) or not isinstance(value, int) or not 2 <= value <= 10_000:
+            raise ValueError(f"{name} [points] must be an integer in [2, 10000], got {value!r}")
+
+
 def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: float | None = None,
               radius_min: float | None = None, radius_max: float | None = None,
               n_speed: int = 100, n_radius: int = 120) -> tuple[np.ndarray, np.ndarray]:
@@ -66,9 +74,7 @@ def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: fl
         raise ValueError(f"speed_min [m/s] must be below speed_max = {speed_max:g} m/s, got {speed_min!r}")
     if not radius_min < radius_max:
         raise ValueError(f"radius_min [m] must be below radius_max = {radius_max:g} m, got {radius_min!r}")
-    for name, value in (("n_speed", n_speed), ("n_radius", n_radius)):
-        if isinstance(value, bool) or not isinstance(value, int) or not 2 <= value <= 10_000:
-            raise ValueError(f"{name} [points] must be an integer in [2, 10000], got {value!r}")
+    _check_points(n_speed=n_speed, n_radius=n_radius)
     return np.linspace(speed_min, speed_max, n_speed), np.geomspace(radius_min, radius_max, n_radius)
 
 
@@ -232,9 +238,7 @@ def slope_axes(*, grade_max_deg: float = 45.0, side_slope_max_deg: float = 45.0,
     """
     for name, value in (("grade_max_deg", grade_max_deg), ("side_slope_max_deg", side_slope_max_deg)):
         check_range(name, value, "deg", 0.0, MAX_SLOPE_DEG, high_open=False)
-    for name, value in (("n_grade", n_grade), ("n_side", n_side)):
-        if isinstance(value, bool) or not isinstance(value, int) or not 2 <= value <= 10_000:
-            raise ValueError(f"{name} [points] must be an integer in [2, 10000], got {value!r}")
+    _check_points(n_grade=n_grade, n_side=n_side)
     return (np.radians(np.linspace(-grade_max_deg, grade_max_deg, n_grade)),
             np.radians(np.linspace(-side_slope_max_deg, side_slope_max_deg, n_side)))
 
