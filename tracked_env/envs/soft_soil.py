@@ -208,7 +208,8 @@ class TrackedSoftSoilEnv(gym.Env):
         terminated = outcome is not None
         if not terminated:
             outcome = self._truncation()
-        info = self._info(res, terms, success, outcome, speed, kappa)
+        info = self._info(res, terms, success, outcome, speed, kappa, self._cost(res),
+                          self._energy(res))
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, outcome is not None and not terminated, info
@@ -301,10 +302,11 @@ class TrackedSoftSoilEnv(gym.Env):
             return "left_arena"
         return None
 
-    def _info(self, res, terms, success, outcome, speed, kappa) -> dict:
-        return {"reward_terms": terms, "cost": self._cost(res), "is_success": success,
+    def _info(self, res, terms, success, outcome, speed, kappa, cost, energy_j) -> dict:
+        """The step's info; ``cost`` [-] and ``energy_j`` [J] as the env reckons them."""
+        return {"reward_terms": terms, "cost": cost, "is_success": success,
                 "failure": None if res.traversable else res.reason, "outcome": outcome,
-                "verdict": self.last_verdict, "soil": self.soil_name, "energy_j": self._energy(res),
+                "verdict": self.last_verdict, "soil": self.soil_name, "energy_j": energy_j,
                 "speed_m_s": speed, "curvature_1_m": kappa}
 
     def _observation(self) -> np.ndarray:

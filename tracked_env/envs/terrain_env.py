@@ -222,10 +222,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if not terminated:
             outcome = "time_limit" if self.steps >= self.max_steps else (
                 "left_arena" if seg.left_map else None)
-        info = self._info(res, terms, success, outcome, speed, kappa)
-        info["cost"] = max(self._cost(s.verdict) for s in seg.substeps)
-        info["energy_j"] = sum(self._energy(s.verdict) * (s.duration_s / self.dt_s)
-                               for s in seg.substeps)
+        cost = max(self._cost(s.verdict) for s in seg.substeps)
+        energy_j = sum(self._energy(s.verdict) * (s.duration_s / self.dt_s) for s in seg.substeps)
+        info = self._info(res, terms, success, outcome, speed, kappa, cost, energy_j)
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
                     acceleration_m_s2=seg.substeps[0].acceleration_m_s2, substeps=len(seg.substeps), left_map=seg.left_map,
                     waypoints_left=len(self.waypoints) + (0 if success else 1))
