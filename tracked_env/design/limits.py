@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tracked_env.physics.params import Soil, Vehicle, check_range
-from tracked_env.physics.solver import MAX_SPEED_M_S, solve_turn
+from tracked_env.physics.params import Soil, Vehicle
+from tracked_env.physics.solver import solve_turn
 
 ANGLE_STEP_DEG = 0.1
 """Resolution [deg] of the grade and side-slope limits."""
@@ -100,16 +100,11 @@ def slope_limits(vehicle: Vehicle, soil: Soil, speed: float = 1.0) -> SlopeLimit
     bisected on the verdict of :func:`tracked_env.solve_turn` (radius inf) to
     ``ANGLE_STEP_DEG`` or ``ACCEL_STEP_M_S2``. Raises ``ValueError`` naming a bad argument.
     """
-    if not isinstance(vehicle, Vehicle):
-        raise ValueError(f"vehicle must be a Vehicle (see load_vehicle), got {type(vehicle).__name__}")
-    if not isinstance(soil, Soil):
-        raise ValueError(f"soil must be a Soil (see load_soil), got {type(soil).__name__}")
-    speed = check_range("speed", speed, "m/s", 0.0, MAX_SPEED_M_S, high_open=False)
-
     def verdict(**inputs) -> str | None:
         return solve_turn(vehicle, soil, speed, math.inf, **inputs).reason
 
-    level = verdict()
+    level = verdict()  # solve_turn's own checks name a bad vehicle, soil or speed
+    speed = float(speed)
     if level is not None:
         return SlopeLimits(vehicle.name, soil.name, speed, None, level, None, level, None, level,
                            1, None, level, None, level)
