@@ -4,7 +4,6 @@ and ``tracked-env rollout --env TrackedTerrain-v0``."""
 import warnings
 
 import numpy as np
-import pytest
 
 from terrainkit import SAND, SOFT, flat_terrain, make_terrain_env
 
