@@ -19,7 +19,6 @@ def make_env(env_id: str, cost_penalty: float = 0.0, **env_kwargs):
     """
     import gymnasium
 
-    import tracked_env  # noqa: F401  (registers TrackedSoftSoil-v0)
     from tracked_env.agents.wrappers import CostPenalty
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)

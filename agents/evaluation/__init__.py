@@ -49,7 +49,6 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     import matplotlib
 
     matplotlib.use("Agg")
-    import tracked_env  # noqa: F401  (registers the env)
     from tracked_env.agents.evaluation import metrics, plots, report
     from tracked_env.agents.provenance import git_commit, versions
     from tracked_env.baselines import make_policy

@@ -109,8 +109,6 @@ def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
     import gymnasium
     from tqdm import tqdm
 
-    import tracked_env  # noqa: F401  (registers the env)
-
     runs = []
     with tqdm(total=len(policies) * len(episodes), desc="evaluating", unit="ep",
               disable=None if progress else True) as bar:
