@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tracked_env.agents.evaluation.metrics import is_go
+from tracked_env.agents.evaluation.metrics import by_policy, is_go
 
 _COLOURS = {"ppo": "tab:blue", "ppo-pretrained": "tab:blue", "random": "tab:gray",
             "naive": "tab:red", "oracle": "tab:orange"}
@@ -145,8 +145,8 @@ def margins(path: Path, runs) -> str:
 
     fig, ax = plt.subplots(figsize=(6.5, 3.8), constrained_layout=True)
     bins = np.linspace(0.0, 1.0, 41)
-    for name in dict.fromkeys(r.policy for r in runs):
-        steps = [s for r in runs if r.policy == name for s in r.run.steps]
+    for name, mine in by_policy(runs).items():
+        steps = [s for r in mine for s in r.run.steps]
         m = np.array([s.info["verdict"]["margin"] for s in steps if is_go(s)])
         nogo = sum(not is_go(s) for s in steps)
         total = len(steps)
