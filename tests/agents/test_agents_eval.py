@@ -13,6 +13,7 @@ from tracked_env.agents.evaluation.metrics import (agreement, fastest_speeds, fa
                                                    summarise, wilson_interval)
 from tracked_env import load_soil, solve_turns
 from tracked_env.baselines import make_policy
+from tracked_env.envs.episodes import run_episode
 
 
 @pytest.mark.parametrize("k, n, low, high", [
@@ -75,16 +76,12 @@ def test_fastest_traversable_speed_matches_a_fine_scan(soil_name):
 
 
 def _episode(policy_name, soil, goal, seed=7):
+    """The step infos of one recorded episode."""
     env = gymnasium.make("TrackedSoftSoil-v0")
-    policy = make_policy(policy_name, env, seed=0)
-    obs, _ = env.reset(seed=seed, options={"soil": soil, "goal": goal})
-    out = []
-    while True:
-        obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        out.append(info)
-        if terminated or truncated:
-            env.close()
-            return out
+    run = run_episode(env, make_policy(policy_name, env, seed=0), seed=seed,
+                      options={"soil": soil, "goal": goal}, record=True)
+    env.close()
+    return [s.info for s in run.steps]
 
 
 def test_naive_is_immobilised_on_a_weak_soil_with_the_goal_behind_and_the_oracle_is_not():
