@@ -1,8 +1,9 @@
 """Compiled steady-state turn kernel (docs/model.md §§3-5, slopes and acceleration §9). Internal.
 
 ``solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_param,
-yn, yw, xn, xw, tol, out)`` fills ``out`` (length ``N_OUT``) for one case;
-``solve_many`` loops over a batch.
+yn, yw, xn, xw, tol, mu_guess, out)`` fills ``out`` (length ``N_OUT``) for one case;
+``solve_many`` loops over a batch. ``mu_guess`` [-] warm-starts the general theory's mu_t
+fixed point (e.g. from a neighbouring case's mu_t); NaN is a cold start.
 Missing values are NaN here; the public layer (tracked_env.physics.solver) turns them
 into None or masks, so no NaN leaves the package unannounced.
 
@@ -194,7 +195,7 @@ def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw):
 
 
 @nb.njit(cache=True)
-def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, out):
+def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, mu_guess, out):
     """Root of f(mu) = mu - map(mu) by Brent's method on a bracket in (|Q|/N, mu_hi]
     (|Q|/N = a/g on level ground).
 
@@ -306,11 +307,12 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
 
 @nb.njit(cache=True)
 def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_param,
-               yn, yw, xn, xw, tol, out):
+               yn, yw, xn, xw, tol, mu_guess, out):
     """Solve one steady-state turn (or straight run, radius = inf) into ``out``.
 
     ``grade`` theta [rad] (> 0 nose up), ``side_slope`` beta [rad] (> 0 left side higher),
     ``acceleration`` a_x [m/s^2] (> 0 speeding up): docs/model.md §9; all zero is §§2-5.
+    ``mu_guess`` [-]: first guess of the general theory's mu_t fixed point (NaN: cold start).
     """
     for k in range(N_OUT):
         out[k] = _NAN
@@ -358,7 +360,8 @@ def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_p
         v_o = v_i = speed
     else:
         if model == GENERAL:
-            mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, out)
+            mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol,
+                              mu_guess, out)
         elif model == CONSTANT:
             mu = model_param
         else:  # WONG: mu_t = mu_max / (0.925 + 0.15 R/B)
@@ -400,12 +403,13 @@ def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_p
 
 @nb.njit(cache=True, parallel=True)
 def solve_many(p, speeds, radii, grades, side_slopes, accelerations, model, model_param,
-               yn, yw, xn, xw, tol, out):
+               yn, yw, xn, xw, tol, mu_guesses, out):
     """``solve_into`` for each case k (speeds[k], radii[k], grades[k], side_slopes[k],
-    accelerations[k]) into out[k], in parallel threads."""
+    accelerations[k], mu_guesses[k]) into out[k], in parallel threads. ``mu_guesses``: an
+    array of the same length (NaN entries: cold start)."""
     for k in nb.prange(speeds.size):
         solve_into(p, speeds[k], radii[k], grades[k], side_slopes[k], accelerations[k], model,
-                   model_param, yn, yw, xn, xw, tol, out[k])
+                   model_param, yn, yw, xn, xw, tol, mu_guesses[k], out[k])
 
 
 def pack(vehicle, soil, turn: str) -> np.ndarray:

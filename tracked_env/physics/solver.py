@@ -276,7 +276,7 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
     out = np.empty(K.N_OUT)
     yn, yw, xn, xw = quadrature.nodes()
     K.solve_into(_params(vehicle, soil, turn), speed, radius, grade, side_slope, acceleration,
-                 model, param, yn, yw, xn, xw, quadrature.tol, out)
+                 model, param, yn, yw, xn, xw, quadrature.tol, math.nan, out)
     values = out.tolist()
     code = int(values[K.O_REASON])
     # in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the inputs,
@@ -352,7 +352,8 @@ def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "lef
     flat = [np.ascontiguousarray(x.ravel()) for x in (speeds, radii, grades, sides, accels)]
     out = np.empty((flat[0].size, K.N_OUT))
     yn, yw, xn, xw = quadrature.nodes()
-    K.solve_many(_params(vehicle, soil, turn), *flat, model, param, yn, yw, xn, xw, quadrature.tol, out)
+    K.solve_many(_params(vehicle, soil, turn), *flat, model, param, yn, yw, xn, xw, quadrature.tol,
+                 np.full(flat[0].size, math.nan), out)
     codes = out[:, K.O_REASON].astype(int).reshape(speeds.shape)
     reasons = np.array(_REASON_OF_CODE, dtype=object)[codes]
     values = {key: np.ma.masked_invalid(out[:, slot].reshape(speeds.shape))
