@@ -139,3 +139,29 @@ def test_closest_approach_on_a_straight_matches_brute_force_sampling():
     assert closest_on_straight(0.0, 0.0, 0.0, 4.0, 2.0, 3.0) == pytest.approx(3.0, **TIGHT)
     assert closest_on_straight(0.0, 0.0, 0.0, 4.0, -3.0, 4.0) == pytest.approx(5.0, **TIGHT)
     assert closest_on_straight(0.0, 0.0, 0.0, 4.0, 7.0, 4.0) == pytest.approx(5.0, **TIGHT)
+
+
+# ------------------------------------------------------------------ the compiled twins
+
+def test_compiled_hypot_and_remainder_give_math_s_bits():
+    from tracked_env.physics.kinematics import hypot, remainder
+    rng = np.random.default_rng(3)
+    xs = rng.normal(0.0, 50.0, 4000) * 10.0 ** rng.uniform(-8, 8, 4000)
+    ys = rng.normal(0.0, 50.0, 4000)
+    assert [hypot(a, b) for a, b in zip(xs, ys)] == [math.hypot(a, b) for a, b in zip(xs, ys)]
+    assert [remainder(a, math.tau) for a in xs] == [math.remainder(a, math.tau) for a in xs]
+    for a, b in [(0.0, 0.0), (3.0, -4.0), (1e-310, 2e-310), (1e308, 1e308), (-0.0, 5.0)]:
+        assert hypot(a, b) == math.hypot(a, b)
+    assert math.isnan(hypot(math.nan, 1.0)) and hypot(math.inf, math.nan) == math.inf
+
+
+def test_compiled_segment_is_steady_segment_bit_for_bit():
+    from tracked_env.physics.kinematics import COMPILED
+    rng = np.random.default_rng(4)
+    for i in range(2000):
+        x, y, h = rng.normal(0.0, 30.0, 3)
+        radius = math.inf if i % 5 == 0 else float(rng.uniform(3.0, 300.0))
+        args = (x, y, h, float(rng.uniform(0.5, 4.5)), radius, float(rng.normal(0.0, 1.0)),
+                1.0 if i % 2 else -1.0, 1.0, *rng.normal(0.0, 50.0, 2))
+        (nx, ny, nh), (ox, oy), angle, closest = steady_segment(*args)
+        assert COMPILED.segment(*args) == (nx, ny, nh, ox, oy, angle, closest)
