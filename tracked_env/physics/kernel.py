@@ -199,6 +199,10 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     """Root of f(mu) = mu - map(mu) by Brent's method on a bracket in (|Q|/N, mu_hi]
     (|Q|/N = a/g on level ground).
 
+    The search starts from ``mu_guess`` [-] when it is finite and above the lower bound lo
+    of the bracket (a warm start, e.g. from a neighbouring case's mu_t), else from the
+    cold guess |Q|/N + GUESS_STRENGTH_SHARE x strength; either is floored at 1.01 lo. The
+    rest (fixed-point step, secant steps, bracketing, Brent) and its tolerance are the same.
     Returns mu_t, or NaN when the root would need |s0| >= R (lateral skid).
     Stores the number of map evaluations and the final residual in ``out``.
     """
@@ -228,9 +232,10 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
             out[O_EVALS] = evals
             return _NAN
     # The map is flat near its fixed point: two fixed-point steps from a guess
-    # inside the soil's lateral strength, then secant steps stretched by 1 %
-    # until the root is bracketed; widening steps from lo if that fails.
-    a = max(ag + GUESS_STRENGTH_SHARE * strength, lo * 1.01)
+    # (the warm start, else one inside the soil's lateral strength), then secant steps
+    # stretched by 1 % until the root is bracketed; widening steps from lo if that fails.
+    warm = math.isfinite(mu_guess) and mu_guess > lo
+    a = max(mu_guess if warm else ag + GUESS_STRENGTH_SHARE * strength, lo * 1.01)
     fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
     b = max(a - fa, lo)
     fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
@@ -312,8 +317,26 @@ def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_p
 
     ``grade`` theta [rad] (> 0 nose up), ``side_slope`` beta [rad] (> 0 left side higher),
     ``acceleration`` a_x [m/s^2] (> 0 speeding up): docs/model.md §9; all zero is §§2-5.
-    ``mu_guess`` [-]: first guess of the general theory's mu_t fixed point (NaN: cold start).
+    ``mu_guess`` [-]: first guess of the general theory's mu_t fixed point (NaN: cold start;
+    see ``_fixed_point``). Where a track's demand exceeds its capacity the saturated slips
+    can give the map more than one fixed point, and a warm start may then land on another
+    one than the cold start: a warm-started solve whose verdict is a failure is solved
+    again cold (O_EVALS counts both), so every failure verdict is the cold start's.
     """
+    _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param,
+           yn, yw, xn, xw, tol, mu_guess, out)
+    if (out[O_REASON] != TRAVERSABLE and math.isfinite(mu_guess) and model == GENERAL
+            and not math.isinf(radius)):
+        evals = out[O_EVALS]
+        _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param,
+               yn, yw, xn, xw, tol, _NAN, out)
+        out[O_EVALS] += evals
+
+
+@nb.njit(cache=True)
+def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param,
+           yn, yw, xn, xw, tol, mu_guess, out):
+    """``solve_into`` without the cold re-solve of a failing warm start."""
     for k in range(N_OUT):
         out[k] = _NAN
     w, h, tread, length, width, r = (p[P_WEIGHT], p[P_CG_HEIGHT], p[P_TREAD], p[P_LENGTH],

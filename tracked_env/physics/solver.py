@@ -252,10 +252,20 @@ def _acceleration(value) -> float:
     return float(value)
 
 
+def _mu_guess(value) -> float:
+    """``mu_guess`` as the kernel takes it (NaN: none), else ``ValueError``."""
+    if value is None:
+        return math.nan
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not 0.0 < value < math.inf):
+        raise ValueError(f"mu_guess [-] must be None or a finite number > 0, got {value!r}")
+    return float(value)
+
+
 def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, turn: str = "left",
                grade: float = 0.0, side_slope: float = 0.0, acceleration: float = 0.0,
                lateral: LateralModel = GeneralTheory(),
-               quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnResult:
+               quadrature: Quadrature = DEFAULT_QUADRATURE, mu_guess: float | None = None) -> TurnResult:
     """Steady-state turn of ``vehicle`` on ``soil`` at CG speed ``speed`` [m/s], in (0, 1000],
     and CG turning radius ``radius`` [m], in (0, inf] (inf = straight running).
 
@@ -265,6 +275,12 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
     first, then roll); ``acceleration`` a_x [m/s^2] of the CG along the heading, finite,
     > 0 speeding up. All three 0 (the default) is level ground at constant speed.
 
+    ``mu_guess`` [-]: None, or a finite number > 0 to start the general theory's mu_t fixed
+    point from (a warm start, e.g. the mu_t of a neighbouring manoeuvre; a guess at or
+    below the fixed point's lower bound |Q|/N is ignored). The answer is the cold start's
+    to the fixed point's tolerance ``quadrature.tol`` and a failure verdict is exactly the
+    cold start's (docs/model.md §4); a good guess saves map evaluations.
+
     Returns a ``TurnResult``; raises ``ValueError`` naming the bad argument.
     """
     _check_common(vehicle, soil, turn, quadrature)
@@ -272,11 +288,12 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
     radius = check_range("radius", radius, "m", 0.0, math.inf, high_open=False)
     grade, side_slope = _angle("grade", grade), _angle("side_slope", side_slope)
     acceleration = _acceleration(acceleration)
+    guess = _mu_guess(mu_guess)
     model, param = _model(vehicle, soil, lateral)
     out = np.empty(K.N_OUT)
     yn, yw, xn, xw = quadrature.nodes()
     K.solve_into(_params(vehicle, soil, turn), speed, radius, grade, side_slope, acceleration,
-                 model, param, yn, yw, xn, xw, quadrature.tol, math.nan, out)
+                 model, param, yn, yw, xn, xw, quadrature.tol, guess, out)
     values = out.tolist()
     code = int(values[K.O_REASON])
     # in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the inputs,
@@ -328,13 +345,21 @@ class TurnBatch:
 def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left",
                 grade=0.0, side_slope=0.0, acceleration=0.0,
                 lateral: LateralModel = GeneralTheory(),
-                quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnBatch:
+                quadrature: Quadrature = DEFAULT_QUADRATURE, mu_guess=None) -> TurnBatch:
     """``solve_turn`` over broadcast arrays of speeds [m/s], radii [m] (inf = straight) and,
     optionally, grades [rad], side slopes [rad] and longitudinal accelerations [m/s^2]
-    (keywords ``grade``, ``side_slope``, ``acceleration``, as in ``solve_turn``)."""
+    (keywords ``grade``, ``side_slope``, ``acceleration``, as in ``solve_turn``).
+    ``mu_guess`` [-]: None, or warm starts as in ``solve_turn``, broadcast with the others,
+    each finite and > 0 or NaN (no guess for that case)."""
     _check_common(vehicle, soil, turn, quadrature)
-    speeds, radii, grades, sides, accels = np.broadcast_arrays(*(
-        np.asarray(x, dtype=float) for x in (speeds, radii, grade, side_slope, acceleration)))
+    guesses = math.nan if mu_guess is None else mu_guess
+    speeds, radii, grades, sides, accels, guesses = np.broadcast_arrays(*(
+        np.asarray(x, dtype=float)
+        for x in (speeds, radii, grade, side_slope, acceleration, guesses)))
+    bad = ~(np.isnan(guesses) | ((guesses > 0) & (guesses < math.inf)))
+    if bad.any():
+        raise ValueError(f"mu_guess [-] must be NaN (no guess) or finite and > 0, "
+                         f"got {guesses[bad].flat[0]!r}")
     bad = ~((speeds > 0) & (speeds <= MAX_SPEED_M_S))
     if bad.any():
         raise ValueError(f"speeds [m/s] must be in (0, {MAX_SPEED_M_S:g}], got {speeds[bad].flat[0]!r}")
@@ -353,7 +378,7 @@ def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "lef
     out = np.empty((flat[0].size, K.N_OUT))
     yn, yw, xn, xw = quadrature.nodes()
     K.solve_many(_params(vehicle, soil, turn), *flat, model, param, yn, yw, xn, xw, quadrature.tol,
-                 np.full(flat[0].size, math.nan), out)
+                 np.ascontiguousarray(guesses.ravel()), out)
     codes = out[:, K.O_REASON].astype(int).reshape(speeds.shape)
     reasons = np.array(_REASON_OF_CODE, dtype=object)[codes]
     values = {key: np.ma.masked_invalid(out[:, slot].reshape(speeds.shape))
