@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import VecNormalize
@@ -225,6 +226,11 @@ def test_save_and_load_restore_both_critics_the_multiplier_and_the_pid_state(tmp
                         model.policy.get_distribution(t).distribution.probs)
     loaded.learn(100)  # continues with the restored controller
     assert loaded.multiplier.n_updates == model.multiplier.n_updates + 1
+    # a plain PPO.load (as the evaluation's PPOPolicy does) gets the same policy
+    as_ppo = PPO.load(tmp_path / "model.zip", device="cpu")
+    with th.no_grad():
+        assert th.equal(as_ppo.policy.get_distribution(t).distribution.probs,
+                        model.policy.get_distribution(t).distribution.probs)
 
 
 # -- bad parameters ---------------------------------------------------------------------------
