@@ -17,15 +17,17 @@ raw per-step cost; VecNormalize leaves infos alone, so costs stay raw under it),
   (``normalize_advantage``, as PPO) and A_C centred only (OmniSafe's ``standardized_adv_c``),
   so lambda weighs raw cost units;
 - the multiplier lambda >= 0 (:class:`~tracked_env.agents.algos.lagrange.LagrangeMultiplier`,
-  plain or PID update) stepped at the start of each :meth:`PPOLagrangian.train`, before the
-  policy update, from the mean undiscounted cost of the episodes that finished in that
-  rollout; a rollout in which no episode finished leaves lambda (and the PID state) as it is.
+  plain or PID update) stepped once per rollout, at its end, before the policy update, from
+  the mean undiscounted cost of the episodes that finished in that rollout; a rollout in
+  which no episode finished leaves lambda (and the PID state) as it is.
 
 SB3's ``collect_rollouts`` runs unchanged: a callback it calls after every ``env.step``
 (before ``rollout_buffer.add``) records the step's costs and cost values, and at the
-rollout's end (after the reward GAE) the cost GAE (:class:`_CostRecorder`).
-The logger gets ``lagrangian/multiplier``, ``lagrangian/episode_cost``,
-``lagrangian/cost_limit``, ``train/cost_value_loss`` and ``train/cost_explained_variance``.
+rollout's end (after the reward GAE) computes the cost GAE and steps lambda
+(:class:`_CostRecorder`). The logger gets ``lagrangian/multiplier``,
+``lagrangian/episode_cost`` (when an episode finished) and ``lagrangian/cost_limit`` with
+the rollout's ``rollout/*`` values, and ``train/cost_value_loss`` and
+``train/cost_explained_variance`` with the other ``train/*`` values.
 ``PPOLagrangian.load(path)`` restores both critics, lambda and the PID state; ``predict``
 is PPO's.
 """
@@ -147,8 +149,8 @@ class CostRolloutBuffer(RolloutBuffer):
 
 class _CostRecorder(BaseCallback):
     """Feeds the costs of SB3's unchanged rollout loop into the model (always the first
-    callback of :meth:`PPOLagrangian.learn`): after each ``env.step`` the step's infos,
-    at the rollout's end the cost GAE."""
+    callback of :meth:`PPOLagrangian.learn`): after each ``env.step`` the step's infos;
+    at the rollout's end the cost GAE and the multiplier step."""
 
     def _on_rollout_start(self) -> None:
         self.model._rollout_episode_costs = []
@@ -251,15 +253,11 @@ class PPOLagrangian(PPO):
         self.rollout_buffer.add_costs(stored, cost_values)
 
     def _finish_rollout_costs(self) -> None:
-        """The cost GAE, bootstrapped with V_C of the observation after the rollout."""
+        """The cost GAE (bootstrapped with V_C of the observation after the rollout), then
+        lambda's step with the mean cost of the rollout's finished episodes (if any)."""
         with th.no_grad():
             last = self.policy.predict_cost_values(obs_as_tensor(self._last_obs, self.device))
         self.rollout_buffer.compute_cost_returns_and_advantage(last, self._last_episode_starts)
-
-    # -- update ---------------------------------------------------------------------------
-
-    def _update_multiplier(self) -> None:
-        """Step lambda with the mean cost of this rollout's finished episodes (if any)."""
         if self._rollout_episode_costs:
             episode_cost = float(np.mean(self._rollout_episode_costs))
             self.multiplier.update(episode_cost)
@@ -267,10 +265,12 @@ class PPOLagrangian(PPO):
         self.logger.record("lagrangian/multiplier", self.multiplier.value)
         self.logger.record("lagrangian/cost_limit", self.multiplier.cost_limit)
 
+    # -- update ---------------------------------------------------------------------------
+
     def train(self) -> None:
-        """Step lambda, then PPO's epochs over the rollout with the Lagrangian surrogate and
-        the cost critic (PPO.train with the changes of the module docstring)."""
-        self._update_multiplier()
+        """PPO's epochs over the rollout with the Lagrangian surrogate (the lambda of this
+        rollout's step) and the cost critic: PPO.train with the changes of the module
+        docstring."""
         lam = self.multiplier.value
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)

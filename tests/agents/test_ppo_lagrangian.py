@@ -13,6 +13,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import KVWriter, Logger
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -72,7 +73,7 @@ def test_plain_update_rises_while_cost_exceeds_the_limit_and_falls_back_to_zero(
     assert lag.value == 0.0
     # lambda_k = max(0, lambda_{k-1} + 0.5 (J_k - 1)): up while J > 1, down and clipped at 0
     # while J < 1, unchanged at J = 1
-    assert [lag.update(j) for j in (3, 3, 0, 0, 0, 0, 1)] == [1.0, 2.0, 1.5, 1.0, 0.5, 0.0, 0.0]
+    assert [lag.update(j) for j in (3, 3, 0, 0, 0, 0, 0, 1)] == [1.0, 2.0, 1.5, 1.0, 0.5, 0.0, 0.0, 0.0]
     assert LagrangeMultiplier(1.0, {"lr": 0.5, "init": 2.0}).update(0.0) == 1.5
 
 
@@ -179,19 +180,34 @@ def test_the_lagrangian_drives_the_costly_action_down_where_lambda_fixed_at_zero
     assert _p_costly(fixed) > 0.9  # unconstrained: the shortcut almost always
     assert constrained.lagrange_multiplier > 0.0
     assert _p_costly(constrained) < 0.5  # near the optimum 1 / HORIZON = 0.2
-    assert constrained.logger.name_to_value["lagrangian/cost_limit"] == 1.0
+
+
+class _Rows(KVWriter):
+    """An in-memory logger output: one dict per dump."""
+
+    def __init__(self):
+        self.rows = []
+
+    def write(self, key_values, key_excluded, step=0):
+        self.rows.append(dict(key_values))
 
 
 def test_the_multiplier_falls_back_to_zero_when_the_cost_stays_under_the_limit():
     model = _model(_vec(), cost_limit=HORIZON, lagrangian={"lr": 0.5, "init": 2.0})
-    seen = []
-    for k in range(4):
-        model.learn(100, reset_num_timesteps=k == 0)
-        seen.append(model.lagrange_multiplier)
-        assert model.logger.name_to_value["lagrangian/multiplier"] == seen[-1]
-        assert model.logger.name_to_value["lagrangian/episode_cost"] < HORIZON
-    assert seen[0] < 2.0 and seen == sorted(seen, reverse=True) and seen[-1] == 0.0
-    assert math.isfinite(model.logger.name_to_value["train/cost_value_loss"])
+    out = _Rows()
+    model.set_logger(Logger(None, [out]))
+    model.learn(400)  # 4 rollouts of 100 steps, 20 episodes each
+    rows = out.rows
+    assert len(rows) == 4 and all(row["lagrangian/cost_limit"] == HORIZON for row in rows)
+    # the logged multiplier follows the plain rule from init 2 on the logged episode costs,
+    # which stay under the limit (HORIZON is the most an episode can cost): down to 0
+    lam = 2.0
+    for row in rows:
+        assert row["lagrangian/episode_cost"] < HORIZON
+        lam = max(0.0, lam + 0.5 * (row["lagrangian/episode_cost"] - HORIZON))
+        assert row["lagrangian/multiplier"] == lam
+    assert lam == 0.0 == model.lagrange_multiplier
+    assert all(math.isfinite(row["train/cost_value_loss"]) for row in rows[1:])  # train/ of the rollout before
 
 
 def test_with_lambda_fixed_at_zero_the_costs_never_reach_the_actor_or_the_reward_critic():
