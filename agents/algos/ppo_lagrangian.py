@@ -224,7 +224,9 @@ class PPOLagrangian(PPO):
         return super()._init_callback([_CostRecorder(), *callbacks], progress_bar)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_episode_cost_sums", "_rollout_episode_costs"]
+        # a rollout never spans a save; the running episode sums [cost] are saved, like
+        # _last_obs, for a load(force_reset=False) that continues the same episodes
+        return [*super()._excluded_save_params(), "_rollout_episode_costs"]
 
     def _record_step_costs(self, infos: list[dict], dones: np.ndarray) -> None:
         """Store the step's raw costs and V_C(obs) in the buffer (bootstrapping truncated

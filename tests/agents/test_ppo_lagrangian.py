@@ -225,9 +225,11 @@ def test_with_lambda_fixed_at_zero_the_costs_never_reach_the_actor_or_the_reward
 
 def test_save_and_load_restore_both_critics_the_multiplier_and_the_pid_state(tmp_path):
     env = _vec()
-    model = _model(env, cost_limit=0.5, lagrangian={"update": "pid", "kp": 0.2, "ki": 0.1, "kd": 0.05})
-    model.learn(500)
+    model = _model(env, cost_limit=0.5, lagrangian={"update": "pid", "kp": 0.2, "ki": 0.1, "kd": 0.05},
+                   n_steps=49, batch_size=49)
+    model.learn(500)  # 6 rollouts: 294 steps per env, so each env is 4 steps into an episode
     assert model.lagrange_multiplier > 0.0 and model.multiplier.integral > 0.0
+    assert model._episode_cost_sums.any()
     model.save(tmp_path / "model.zip")
     loaded = PPOLagrangian.load(tmp_path / "model.zip", env=env, device="cpu")
     for name in ("value", "integral", "previous_cost", "n_updates", "options", "cost_limit"):
@@ -240,7 +242,8 @@ def test_save_and_load_restore_both_critics_the_multiplier_and_the_pid_state(tmp
         assert th.equal(loaded.policy.predict_values(t), model.policy.predict_values(t))
         assert th.equal(loaded.policy.get_distribution(t).distribution.probs,
                         model.policy.get_distribution(t).distribution.probs)
-    loaded.learn(100)  # continues with the restored controller
+    assert loaded._episode_cost_sums.tolist() == model._episode_cost_sums.tolist()  # the running episodes
+    loaded.learn(98)  # one more rollout, with the restored controller
     assert loaded.multiplier.n_updates == model.multiplier.n_updates + 1
     # a plain PPO.load (as the evaluation's PPOPolicy does) gets the same policy
     as_ppo = PPO.load(tmp_path / "model.zip", device="cpu")
