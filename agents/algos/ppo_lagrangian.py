@@ -11,11 +11,15 @@ raw per-step cost; VecNormalize leaves infos alone, so costs stay raw under it),
   does not shrink the actor's and reward critic's step (which are clipped together, as PPO);
 - cost advantages A_C by GAE with the reward's ``gamma`` and ``gae_lambda``
   (:class:`CostRolloutBuffer`), time-limit truncations bootstrapped with gamma * V_C as SB3
-  does for rewards;
+  does for rewards. There is no separate cost discount: the budget is on the undiscounted
+  episode cost, which the discounted cost-to-go tracks while episodes are short against
+  1 / (1 - gamma) (at gamma 0.99, 100 steps: TrackedSoftSoil-v0's 100-step and
+  TrackedTerrain-v0's 200-step limits are at that edge; a cost_gamma is the knob to add if
+  the budget is missed late in episodes);
 - the policy surrogate of OmniSafe's PPOLag: PPO's clipped surrogate of the combined
-  advantage ``A = (A_R - lambda * A_C) / (1 + lambda)``, A_R standardised per minibatch
-  (``normalize_advantage``, as PPO) and A_C centred only (OmniSafe's ``standardized_adv_c``),
-  so lambda weighs raw cost units;
+  advantage ``A = (A_R - lambda * A_C) / (1 + lambda)``; with ``normalize_advantage`` (the
+  default) A_R is standardised per minibatch, as PPO does, and A_C only centred (OmniSafe's
+  ``standardized_adv_c``), so lambda weighs raw cost units;
 - the multiplier lambda >= 0 (:class:`~tracked_env.agents.algos.lagrange.LagrangeMultiplier`,
   plain or PID update) stepped once per rollout, at its end, before the policy update, from
   the mean undiscounted cost of the episodes that finished in that rollout; a rollout in
