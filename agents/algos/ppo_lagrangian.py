@@ -76,8 +76,10 @@ class CostActorCriticPolicy(ActorCriticPolicy):
 
     def _build(self, lr_schedule) -> None:
         if self.cost_net_arch is None:
-            self.cost_net_arch = list(self.net_arch["vf"] if isinstance(self.net_arch, dict) else self.net_arch)
-        self.cost_value_net = nn.Sequential(*create_mlp(self.features_dim, 1, self.cost_net_arch, self.activation_fn))
+            arch = self.net_arch["vf"] if isinstance(self.net_arch, dict) else self.net_arch
+            self.cost_net_arch = list(arch)
+        self.cost_value_net = nn.Sequential(
+            *create_mlp(self.features_dim, 1, self.cost_net_arch, self.activation_fn))
         if self.ortho_init:
             self.cost_value_net.apply(lambda m: self.init_weights(m, gain=np.sqrt(2)))
             self.init_weights(self.cost_value_net[-1], gain=1.0)
@@ -148,7 +150,8 @@ class CostRolloutBuffer(RolloutBuffer):
     def _get_samples(self, batch_inds: np.ndarray, env=None) -> CostRolloutBufferSamples:
         cost_data = (self.cost_values[batch_inds].flatten(), self.cost_advantages[batch_inds].flatten(),
                      self.cost_returns[batch_inds].flatten())
-        return CostRolloutBufferSamples(*super()._get_samples(batch_inds, env), *map(self.to_torch, cost_data))
+        return CostRolloutBufferSamples(*super()._get_samples(batch_inds, env),
+                                        *map(self.to_torch, cost_data))
 
 
 class _CostRecorder(BaseCallback):
@@ -207,9 +210,10 @@ class PPOLagrangian(PPO):
         if isinstance(self.observation_space, spaces.Dict):
             raise ConfigError("PPOLagrangian: Dict observation spaces are not supported "
                               "(CostRolloutBuffer is a flat RolloutBuffer)")
-        if not (isinstance(self.rollout_buffer_class, type) and issubclass(self.rollout_buffer_class, CostRolloutBuffer)):
+        buffer_class = self.rollout_buffer_class
+        if not (isinstance(buffer_class, type) and issubclass(buffer_class, CostRolloutBuffer)):
             raise ConfigError(f"PPOLagrangian: rollout_buffer_class must be a CostRolloutBuffer "
-                              f"subclass, got {self.rollout_buffer_class!r}")
+                              f"subclass, got {buffer_class!r}")
         if not issubclass(self.policy_class, CostActorCriticPolicy):
             raise ConfigError(f"PPOLagrangian: policy must be 'MlpPolicy' or a CostActorCriticPolicy "
                               f"subclass, got {self.policy_class.__name__}")
@@ -253,7 +257,8 @@ class PPOLagrangian(PPO):
             cost_values = self.policy.predict_cost_values(obs_as_tensor(self._last_obs, self.device))
             stored = costs.copy()
             for i, info in enumerate(infos):  # as OnPolicyAlgorithm.collect_rollouts does for rewards
-                if dones[i] and info.get("terminal_observation") is not None and info.get("TimeLimit.truncated", False):
+                if (dones[i] and info.get("terminal_observation") is not None
+                        and info.get("TimeLimit.truncated", False)):
                     terminal_obs = self.policy.obs_to_tensor(info["terminal_observation"])[0]
                     stored[i] += self.gamma * self.policy.predict_cost_values(terminal_obs)[0].item()
         self.rollout_buffer.add_costs(stored, cost_values)
@@ -314,7 +319,8 @@ class PPOLagrangian(PPO):
                 if self.clip_range_vf is None:
                     values_pred = values
                 else:
-                    values_pred = data.old_values + th.clamp(values - data.old_values, -clip_range_vf, clip_range_vf)
+                    values_pred = data.old_values + th.clamp(values - data.old_values,
+                                                             -clip_range_vf, clip_range_vf)
                 value_loss = F.mse_loss(data.returns, values_pred)
                 value_losses.append(value_loss.item())
                 cost_value_loss = F.mse_loss(data.cost_returns, cost_values)
@@ -323,7 +329,8 @@ class PPOLagrangian(PPO):
                 entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
                 entropy_losses.append(entropy_loss.item())
 
-                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * (value_loss + cost_value_loss)
+                loss = (policy_loss + self.ent_coef * entropy_loss
+                        + self.vf_coef * (value_loss + cost_value_loss))
 
                 with th.no_grad():
                     log_ratio = log_prob - data.old_log_prob

@@ -158,7 +158,8 @@ def test_a_rollout_stores_raw_costs_under_vecnormalize_and_sums_the_episodes():
         v_c_terminal = model.policy.predict_cost_values(th.full((1, 1), OBS)).item()
     assert abs(v_c_terminal) > 1e-3
     # ... the costs are raw, plus gamma V_C(terminal obs) on the time-limit steps
-    np.testing.assert_allclose(buf.costs, actions + truncated * np.float32(0.99 * v_c_terminal), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(buf.costs, actions + truncated * np.float32(0.99 * v_c_terminal),
+                               rtol=0, atol=1e-6)
     # the episode costs are the undiscounted sums over each episode (4 per env here)
     per_episode = actions.reshape(4, HORIZON, 2).sum(axis=1)
     assert sorted(model._rollout_episode_costs) == sorted(per_episode.ravel().tolist())
@@ -207,7 +208,8 @@ def test_the_multiplier_falls_back_to_zero_when_the_cost_stays_under_the_limit()
         lam = max(0.0, lam + 0.5 * (row["lagrangian/episode_cost"] - HORIZON))
         assert row["lagrangian/multiplier"] == lam
     assert lam == 0.0 == model.lagrange_multiplier
-    assert all(math.isfinite(row["train/cost_value_loss"]) for row in rows[1:])  # train/ of the rollout before
+    # each dump carries the train/ values of the rollout before
+    assert all(math.isfinite(row["train/cost_value_loss"]) for row in rows[1:])
 
 
 def test_with_lambda_fixed_at_zero_the_costs_never_reach_the_actor_or_the_reward_critic():
@@ -235,7 +237,8 @@ def test_save_and_load_restore_both_critics_the_multiplier_and_the_pid_state(tmp
     for name in ("value", "integral", "previous_cost", "n_updates", "options", "cost_limit"):
         assert getattr(loaded.multiplier, name) == getattr(model.multiplier, name), name
     obs = np.linspace(-1, 1, 9, dtype=np.float32)[:, None]
-    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0],
+                                  model.predict(obs, deterministic=True)[0])
     with th.no_grad():
         t = th.as_tensor(obs)
         assert th.equal(loaded.policy.predict_cost_values(t), model.policy.predict_cost_values(t))
