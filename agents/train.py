@@ -32,7 +32,7 @@ from pathlib import Path
 
 import yaml
 
-from tracked_env.agents.config import load_ppo_config
+from tracked_env.agents.config import load_ppo_config, validate_ppo_config
 from tracked_env.agents.envs import build_vec_env, check_env
 from tracked_env.agents.provenance import git_commit, versions
 
@@ -48,16 +48,22 @@ PPO_ARGUMENTS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", 
 
 
 def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool = False,
-          progress_bar: bool = True, verbose: int = 1) -> tuple[Path, str]:
+          progress_bar: bool = True, verbose: int = 1, seed: int | None = None,
+          callback_after_eval=None) -> tuple[Path, str]:
     """Train from ``config_path``; return ``(run_dir, status)``.
 
     ``status`` is ``"completed"`` or ``"interrupted"`` (Ctrl-C; a checkpoint is saved).
     ``progress_bar``: show SB3's progress bar when stdout and stderr are terminals (never
     in a log file). Raises ConfigError for a bad config or env_kwargs and FileExistsError
     if the run folder exists and ``overwrite`` is false; both before anything is trained.
+    ``seed``: train with this seed instead of the config's (``tracked-env train --seeds``).
+    ``callback_after_eval``: an SB3 callback the EvalCallback runs after each evaluation
+    (its ``parent`` is the EvalCallback; returning False stops training; ``tracked-env tune``).
     """
     config_path = Path(config_path)
     cfg = read_hyperparameters(config_path)
+    if seed is not None:
+        cfg = validate_ppo_config({**cfg, "seed": seed}, f"{config_path} (seed)")
     run_dir = prepare_run_dir(cfg, config_path, Path(runs_dir) / (name or config_path.stem), overwrite)
     meta = {"config": str(config_path), "seed": cfg["seed"], "git_commit": git_commit(),
             "versions": versions(), "status": "running"}
@@ -68,7 +74,8 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     th.set_num_threads(cfg["torch_threads"])
     venv, eval_env = create_envs(cfg)
     model = create_model(cfg, venv, run_dir, verbose)
-    callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose)
+    callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
+                                 callback_after_eval)
     status, wall = learn(model, cfg, callbacks)
     save_trained_model(model, venv, run_dir, status)
     venv.close()
@@ -133,7 +140,8 @@ def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
                **{k: cfg[k] for k in PPO_ARGUMENTS})
 
 
-def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int) -> list:
+def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int,
+                     callback_after_eval=None) -> list:
     """Ctrl-C handling (first), safety scalars, checkpoints, evaluation with the best model
     and its VecNormalize statistics, and (``progress_bar``) SB3's progress bar."""
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback, ProgressBarCallback
@@ -151,7 +159,7 @@ def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, ver
                      eval_freq=max(cfg["eval_freq"] // n_envs, 1), log_path=str(run_dir / "eval"),
                      best_model_save_path=str(run_dir / "best"), deterministic=True,
                      callback_on_new_best=SaveVecNormalizeCallback(run_dir / "best" / "vecnormalize.pkl"),
-                     verbose=verbose),
+                     callback_after_eval=callback_after_eval, verbose=verbose),
     ]
     if progress_bar:
         callbacks.append(ProgressBarCallback())
