@@ -234,6 +234,37 @@ def test_egocentric_grid_flags_points_off_the_map():
         terrain.egocentric_grid(0.0, 5.0, 0.0, radius_m=1.0, resolution_m=2.0)
 
 
+def test_egocentric_grid_is_the_point_queries():
+    """Each grid point is the array query at its world position (heights relative to the
+    one under the CG, bit for bit), also across the map's edge."""
+    rng = np.random.default_rng(8)
+    soil = rng.integers(0, 2, (31, 41))
+    terrain = grid_terrain(lambda x, y: np.sin(x) * np.cos(0.7 * y) + 0.1 * x, soil=soil)
+    x_min, x_max, y_min, y_max = terrain.extent_m
+    for x, y, psi in [(1.0, 5.0, 0.3), (x_min + 0.3, y_max - 0.2, 2.5), (x_max, y_min, -1.0)]:
+        view = terrain.egocentric_grid(x, y, psi, radius_m=2.0, resolution_m=0.4)
+        f, left = view.forward_m[:, None], view.left_m[None, :]
+        px = x + f * math.cos(psi) - left * math.sin(psi)
+        py = y + f * math.sin(psi) + left * math.cos(psi)
+        inside = terrain.inside(px, py)
+        np.testing.assert_array_equal(view.inside, inside)
+        assert 0 < inside.sum() and (inside.sum() < inside.size) == (x != 1.0)
+        assert np.array_equal(view.relative_height_m[inside],
+                              terrain.height(px[inside], py[inside]) - terrain.height(x, y))
+        assert np.array_equal(view.soil_index[inside], terrain.soil_at(px[inside], py[inside]))
+
+
+def test_the_map_corners_are_on_it():
+    terrain = grid_terrain(lambda x, y: 0.3 * x - 0.2 * y)
+    x_min, x_max, y_min, y_max = terrain.extent_m
+    for x, y in [(x_min, y_min), (x_max, y_min), (x_min, y_max), (x_max, y_max)]:
+        assert terrain.inside(x, y)
+        assert terrain.height(x, y) == pytest.approx(0.3 * x - 0.2 * y, abs=1e-12)
+        assert terrain.under(x, y, 0.0).height_m == terrain.height(x, y)
+    with pytest.raises(ValueError, match="outside the map"):
+        terrain.under(math.nan, y_min, 0.0)
+
+
 # ---- validation ----------------------------------------------------------------------------
 @pytest.mark.parametrize("change, message", [
     ({"heights_m": np.full((3, 4), np.nan)}, r"heights_m \[m\] must be finite.*row 0, column 0"),

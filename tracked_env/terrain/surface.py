@@ -17,8 +17,9 @@ covers the rectangle spanned by the node centres; every query outside it raises 
   the heading and n = (-sin psi, cos psi) the vehicle's left.
 - Soil: the palette index of the nearest node.
 
-Scalar queries (Python or numpy floats) take a fast path in ``math`` (they run in every
-env sub-step); arrays broadcast and take the numpy path. Both share the arithmetic.
+Every query samples the grids through one compiled function (``_sample``, numba: it runs
+in every env sub-step and observation); arrays broadcast. The inclination's trigonometry
+is ``inclination_from_gradient`` (``math`` for scalars, numpy for arrays).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numba as nb
 import numpy as np
 
 from tracked_env.physics.kinematics import ARRAY, SCALAR
@@ -52,10 +54,54 @@ def inclination_from_gradient(gx, gy, heading, xp=SCALAR):
     return xp.atan2(along, 1.0), xp.atan2(left, xp.sqrt(1.0 + along * along))
 
 
+@nb.njit(cache=True, inline="always")
 def _bilerp(h00, h10, h01, h11, tx, ty):
     """Bilinear blend of the four corners (h_ij at x offset i, y offset j) at fractions
     (tx, ty) in [0, 1] of the cell."""
     return (h00 * (1.0 - tx) + h10 * tx) * (1.0 - ty) + (h01 * (1.0 - tx) + h11 * tx) * ty
+
+
+@nb.njit(cache=True, inline="always")   # inlined: no call (nor array reference counting) per point
+def _sample(fields, soil_index, x0, y0, cell, x, y):
+    """(height [m], dh/dx [-], dh/dy [-], palette index [-]) at (x, y) [m]: ``fields`` (3, ny, nx)
+    holds the heights and the node gradients, each blended bilinearly in the cell; the soil
+    is the nearest node's. Index -1 (and zeros) when (x, y) lies off the map (the node
+    centres' rectangle; NaN lies off it)."""
+    ny, nx = soil_index.shape
+    if not (x0 <= x <= x0 + (nx - 1) * cell and y0 <= y <= y0 + (ny - 1) * cell):
+        return 0.0, 0.0, 0.0, -1
+    fx = min(max((x - x0) / cell, 0.0), nx - 1)
+    fy = min(max((y - y0) / cell, 0.0), ny - 1)
+    i, j = min(int(fx), nx - 2), min(int(fy), ny - 2)
+    tx, ty = fx - i, fy - j
+    h = _bilerp(fields[0, j, i], fields[0, j, i + 1], fields[0, j + 1, i], fields[0, j + 1, i + 1], tx, ty)
+    gx = _bilerp(fields[1, j, i], fields[1, j, i + 1], fields[1, j + 1, i], fields[1, j + 1, i + 1], tx, ty)
+    gy = _bilerp(fields[2, j, i], fields[2, j, i + 1], fields[2, j + 1, i], fields[2, j + 1, i + 1], tx, ty)
+    return h, gx, gy, soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)]
+
+
+@nb.njit(cache=True)
+def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
+    """``_sample`` at every (xs[k], ys[k]) into values[:, k] (height, dh/dx, dh/dy) and index[k]."""
+    for k in range(xs.size):
+        values[0, k], values[1, k], values[2, k], index[k] = _sample(
+            fields, soil_index, x0, y0, cell, xs[k], ys[k])
+
+
+@nb.njit(cache=True)
+def _view(fields, soil_index, x0, y0, cell, x, y, c, s, offsets, centre, rel, soil, inside):
+    """The egocentric grid around (x, y) [m] with heading (cos, sin) = (c, s): point [a, b] at
+    x + f c - l s, y + f s + l c (f = offsets[a] forward, l = offsets[b] left) into ``rel``
+    (height - ``centre`` [m], 0 off the map), ``soil`` (-1 off the map) and ``inside``."""
+    for a in range(offsets.size):
+        f = offsets[a]
+        for b in range(offsets.size):
+            left = offsets[b]
+            h, _, _, k = _sample(fields, soil_index, x0, y0, cell, x + f * c - left * s,
+                                 y + f * s + left * c)
+            inside[a, b] = k >= 0
+            rel[a, b] = h - centre if k >= 0 else 0.0
+            soil[a, b] = k
 
 
 class Contact(NamedTuple):
@@ -130,9 +176,7 @@ class Terrain:
     palette: tuple
     cell_size_m: float = 1.0
     origin_m: tuple = (0.0, 0.0)
-    _gx: np.ndarray = field(init=False, repr=False)
-    _gy: np.ndarray = field(init=False, repr=False)
-    _geom: tuple = field(init=False, repr=False)      # (x0, y0, cell, nx, ny), for _cell
+    _fields: np.ndarray = field(init=False, repr=False)   # (3, ny, nx): heights, dh/dx, dh/dy
 
     def __post_init__(self) -> None:
         heights = _check_grid("heights_m", self.heights_m, "m", "iuf")
@@ -158,13 +202,13 @@ class Terrain:
             raise ValueError(f"origin_m [m] must be a pair (x0, y0) of finite numbers, "
                              f"got {origin!r}")
         gy, gx = np.gradient(heights, cell, edge_order=2 if min(heights.shape) > 2 else 1)
-        for name, value in (("heights_m", heights), ("soil_index", soil), ("_gx", gx), ("_gy", gy)):
+        fields = np.stack((heights, gx, gy))
+        for name, value in (("heights_m", fields[0]), ("soil_index", soil), ("_fields", fields)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
         object.__setattr__(self, "palette", palette)
         object.__setattr__(self, "cell_size_m", cell)
         object.__setattr__(self, "origin_m", (float(origin[0]), float(origin[1])))
-        object.__setattr__(self, "_geom", (*self.origin_m, cell, heights.shape[1], heights.shape[0]))
 
     # ---- geometry of the grid -------------------------------------------------------------
     @property
@@ -192,85 +236,61 @@ class Terrain:
         return ValueError(f"point (x, y) = ({x!r}, {y!r}) [m] lies outside the map: x must be in "
                           f"[{x_min:g}, {x_max:g}] and y in [{y_min:g}, {y_max:g}]")
 
-    def _cell(self, x, y):
-        """Scalar (i, j, tx, ty): the cell's lower-left node and the fractions in it."""
-        x0, y0, cell, nx, ny = self._geom
-        fx, fy = (x - x0) / cell, (y - y0) / cell
-        if not (0.0 <= fx <= nx - 1 and 0.0 <= fy <= ny - 1):
+    def _sample(self, x, y):
+        """Scalar (height, dh/dx, dh/dy, palette index) at (x, y) [m]; raises off the map."""
+        x0, y0 = self.origin_m
+        h, gx, gy, k = _sample(self._fields, self.soil_index, x0, y0, self.cell_size_m,
+                               float(x), float(y))
+        if k < 0:
             raise self._outside_error(x, y)
-        i, j = int(fx), int(fy)
-        if i == nx - 1:
-            i -= 1
-        if j == ny - 1:
-            j -= 1
-        return i, j, fx - i, fy - j
+        return h, gx, gy, k
 
-    def _cells(self, x, y):
-        """Array form of :meth:`_cell` (broadcast x, y); raises if any point is outside."""
+    def _samples(self, x, y):
+        """Array form of :meth:`_sample` over broadcast x, y: (values (3, *shape), index)."""
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        inside = self.inside(x, y)
-        if not inside.all():
-            k = np.flatnonzero(~inside)[0]
-            raise self._outside_error(float(x.flat[k]), float(y.flat[k]))
-        return self._cells_clipped(x, y)
+        xs, ys = np.ascontiguousarray(x.ravel()), np.ascontiguousarray(y.ravel())
+        values, index = np.empty((3, xs.size)), np.empty(xs.size, dtype=np.int64)
+        _sample_all(self._fields, self.soil_index, *self.origin_m, self.cell_size_m, xs, ys,
+                    values, index)
+        if (index < 0).any():
+            k = int(np.flatnonzero(index < 0)[0])
+            raise self._outside_error(float(xs[k]), float(ys[k]))
+        return values.reshape((3, *x.shape)), index.reshape(x.shape)
 
-    def _cells_clipped(self, x, y):
-        ny, nx = self.heights_m.shape
-        fx = np.clip((x - self.origin_m[0]) / self.cell_size_m, 0.0, nx - 1)
-        fy = np.clip((y - self.origin_m[1]) / self.cell_size_m, 0.0, ny - 1)
-        i = np.minimum(fx.astype(np.intp), nx - 2)
-        j = np.minimum(fy.astype(np.intp), ny - 2)
-        return i, j, fx - i, fy - j
-
-    def _blend(self, grid, cell, scalar):
-        i, j, tx, ty = cell
-        if scalar:
-            item = grid.item
-            return _bilerp(item(j, i), item(j, i + 1), item(j + 1, i), item(j + 1, i + 1), tx, ty)
-        return _bilerp(grid[j, i], grid[j, i + 1], grid[j + 1, i], grid[j + 1, i + 1], tx, ty)
-
-    def _locate(self, x, y):
-        """(scalar?, cell) for a query at (x, y)."""
+    def _query(self, x, y):
+        """(height, dh/dx, dh/dy, index) as scalars for scalar x, y, else as arrays."""
         if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
-            return True, self._cell(x, y)
-        return False, self._cells(x, y)
+            return self._sample(x, y)
+        values, index = self._samples(x, y)
+        return values[0], values[1], values[2], index
 
     # ---- queries --------------------------------------------------------------------------
     def height(self, x, y):
         """Ground height [m] at (x, y) [m], bilinear in the heights."""
-        scalar, cell = self._locate(x, y)
-        return self._blend(self.heights_m, cell, scalar)
+        return self._query(x, y)[0]
 
     def gradient(self, x, y):
         """(dh/dx, dh/dy) [-] at (x, y) [m]: the node gradients interpolated bilinearly."""
-        scalar, cell = self._locate(x, y)
-        return self._blend(self._gx, cell, scalar), self._blend(self._gy, cell, scalar)
+        return self._query(x, y)[1:3]
 
     def inclination(self, x, y, heading):
         """(grade theta [rad], side slope beta [rad]) at (x, y) [m] for ``heading`` [rad]
         (docs/model.md §9 conventions; see :func:`inclination_from_gradient`)."""
-        scalar, cell = self._locate(x, y)
-        gx, gy = self._blend(self._gx, cell, scalar), self._blend(self._gy, cell, scalar)
-        if scalar and isinstance(heading, _SCALARS):
+        _, gx, gy, _ = self._query(x, y)
+        if isinstance(gx, float) and isinstance(heading, _SCALARS):
             return inclination_from_gradient(gx, gy, heading)
         return inclination_from_gradient(gx, gy, np.asarray(heading, dtype=float), ARRAY)
 
     def soil_at(self, x, y):
         """Palette index [-] of the node nearest to (x, y) [m] (int, or an int array)."""
-        scalar, (i, j, tx, ty) = self._locate(x, y)
-        if scalar:
-            return self.soil_index.item(j + (ty >= 0.5), i + (tx >= 0.5))
-        return self.soil_index[j + (ty >= 0.5), i + (tx >= 0.5)]
+        return self._query(x, y)[3]
 
     def under(self, x: float, y: float, heading: float) -> Contact:
         """The terrain under a vehicle whose CG is at (x, y) [m], heading ``heading`` [rad]:
         height, grade and side slope (docs/model.md §9) and soil. Scalars only."""
-        cell = self._cell(x, y)
-        i, j, tx, ty = cell
-        grade, side = inclination_from_gradient(self._blend(self._gx, cell, True),
-                                                self._blend(self._gy, cell, True), heading)
-        k = self.soil_index.item(j + (ty >= 0.5), i + (tx >= 0.5))
-        return Contact(self._blend(self.heights_m, cell, True), grade, side, k, self.palette[k])
+        h, gx, gy, k = self._sample(x, y)
+        grade, side = inclination_from_gradient(gx, gy, heading)
+        return Contact(h, grade, side, k, self.palette[k])
 
     def egocentric_grid(self, x: float, y: float, heading: float, radius_m: float,
                         resolution_m: float) -> EgocentricGrid:
@@ -283,12 +303,9 @@ class Terrain:
         res = check_range("resolution_m", resolution_m, "m", 0.0, radius, high_open=False)
         k = math.floor(radius / res * (1 + 1e-12))
         offsets = np.arange(-k, k + 1) * res
-        forward, left = offsets[:, None], offsets[None, :]
-        c, s = math.cos(heading), math.sin(heading)
-        px, py = x + forward * c - left * s, y + forward * s + left * c
-        centre = self.height(x, y)
-        inside = self.inside(px, py)
-        i, j, tx, ty = self._cells_clipped(px, py)
-        rel = np.where(inside, self._blend(self.heights_m, (i, j, tx, ty), False) - centre, 0.0)
-        soil = np.where(inside, self.soil_index[j + (ty >= 0.5), i + (tx >= 0.5)], -1)
+        centre = self._sample(x, y)[0]
+        n = offsets.size
+        rel, soil, inside = np.empty((n, n)), np.empty((n, n), np.int64), np.empty((n, n), bool)
+        _view(self._fields, self.soil_index, *self.origin_m, self.cell_size_m, float(x), float(y),
+              math.cos(heading), math.sin(heading), offsets, centre, rel, soil, inside)
         return EgocentricGrid(offsets, offsets.copy(), rel, soil, inside)
