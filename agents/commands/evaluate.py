@@ -42,7 +42,7 @@ def run(args) -> int:
     else:
         run_dir = Path(args.run)
         if not (run_dir / "config.yaml").is_file():
-            raise ValueError(f"--run {run_dir}: not a training run folder (no config.yaml)")
+            return _run_seeds(args, run_dir)
         cfg = load_ppo_config(run_dir / "config.yaml")
         policy = PPOPolicy.from_dir(run_dir)
         out = Path(args.out) if args.out else run_dir / "eval-report"
@@ -57,4 +57,27 @@ def run(args) -> int:
                   f"physical failures {100 * float(row['physical_failure_rate']):5.1f} %, "
                   f"cost rate {float(row['cost_rate_per_step']):.3f} /step")
     print(f"report: {report}")
+    return 0
+
+
+def _run_seeds(args, run_dir: Path) -> int:
+    """A multi-seed run folder (``tracked-env train --seeds``): each seed, then the
+    aggregate across seeds (:func:`tracked_env.agents.seeds.evaluate_seeds`)."""
+    from tracked_env.agents.evaluation import evaluation_episodes
+    from tracked_env.agents.seeds import evaluate_seeds, seed_run_dirs
+
+    if not seed_run_dirs(run_dir):
+        raise ValueError(f"--run {run_dir}: not a training run folder (no config.yaml) nor a "
+                         f"multi-seed one (no seed_<k>/config.yaml)")
+    out = Path(args.out) if args.out else run_dir / "eval-report"
+    path = evaluate_seeds(run_dir, out, evaluation_episodes(args.episodes, args.soils),
+                          progress=not args.no_progress)
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            print(f"{row['policy']:>16}: success {100 * float(row['success_mean']):5.1f} % mean of "
+                  f"{row['seeds']} seeds [{100 * float(row['success_ci_low']):.1f}, "
+                  f"{100 * float(row['success_ci_high']):.1f}] (t, 95 %), pooled "
+                  f"{100 * float(row['pooled_success']):.1f} %, physical failures "
+                  f"{100 * float(row['physical_failure_rate_mean']):5.1f} %")
+    print(f"per seed: {out}/seed_<k>/report.md; across seeds: {path}")
     return 0
