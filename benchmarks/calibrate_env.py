@@ -11,9 +11,11 @@ checks the targets of the environment issue:
 - TrackedTerrain-v0: random succeeds in < 5 %, naive fails physically in >= 50 %, the local
   oracle succeeds in <= 80 %, the planner succeeds in >= 95 % and fails physically in
   <= 1 %; rollover and longitudinal_skid are each >= 1 % of the random and of the naive
-  episodes. Unless ``--no-detour-check``, every episode is accepted only if the planner
-  finds a safe route (``env.episode_filter = planner_finds_path``; the env redraws
-  otherwise). Also prints the planner's decision times and the go/no-go tables' build time.
+  episodes. The env's default detour check (``detour_check="planner"``) redraws episodes
+  without a safe route (``--no-detour-check``: ``detour_check="none"``). Also prints the
+  reset times and draws per reset (the first policy's run pays the checks, the later
+  ones find their searches in the planner's plan cache), the planner's decision times and
+  the go/no-go tables' build time.
 
 ``--per-soil`` adds the outcomes per soil; ``--policies`` runs a subset; ``--env-kwargs``
 passes constructor keywords (JSON), e.g. to measure proposed defaults.
@@ -61,13 +63,25 @@ _COMPARE = {"<": float.__lt__, "<=": float.__le__, ">=": float.__ge__}
 def _make_env(name, detour_check, kwargs):
     if name == "TrackedSoftSoil-v0":
         return TrackedSoftSoilEnv(**kwargs)
-    from tracked_env.baselines.planner import planner_finds_path
     from tracked_env.envs.terrain_env import TrackedTerrainEnv
 
-    env = TrackedTerrainEnv(**kwargs)
-    if detour_check:
-        env.episode_filter = planner_finds_path
-    return env
+    return TrackedTerrainEnv(**({} if detour_check else {"detour_check": "none"}), **kwargs)
+
+
+class _TimedResets:
+    """Records the wall time [s] and the draws (``env.draws``) of each of ``env``'s resets."""
+
+    def __init__(self, env):
+        self.times_s, self.draws = [], []
+        reset = env.reset
+
+        def timed(**kwargs):
+            t0 = time.perf_counter()
+            out = reset(**kwargs)
+            self.times_s.append(time.perf_counter() - t0)
+            self.draws.append(env.draws)
+            return out
+        env.reset = timed
 
 
 def main(argv=None) -> int:
@@ -96,10 +110,11 @@ def main(argv=None) -> int:
     for name in names:
         env = _make_env(args.env, not args.no_detour_check, args.env_kwargs)
         policy = make_policy(name, env, seed=args.seed)
+        resets = _TimedResets(env) if terrain else None
         seeds = range(args.seed, args.seed + args.episodes)
         t0 = time.perf_counter()
         results[name] = tally(run_episodes(env, policy, seeds, progress=True, desc=name))
-        timing[name] = (time.perf_counter() - t0, policy)
+        timing[name] = (time.perf_counter() - t0, policy, resets)
         env.close()
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
@@ -136,16 +151,19 @@ def main(argv=None) -> int:
 
 def _print_times(timing) -> None:
     print()
-    for name, (wall, policy) in timing.items():
-        print(f"{name}: {wall:.1f} s wall")
+    for name, (wall, policy, resets) in timing.items():
+        t = 1e3 * np.array(resets.times_s)
+        draws = np.array(resets.draws)
+        print(f"{name}: {wall:.1f} s wall; reset [ms] median {np.median(t):.0f}, 95th percentile "
+              f"{np.percentile(t, 95):.0f}, max {t.max():.0f}; {draws.mean():.2f} draws per reset "
+              f"({100 * (1 - draws.size / draws.sum()):.1f} % of the draws refused)")
     if "planner" in timing:
         policy = timing["planner"][1]
         d = 1e3 * np.array(policy.decision_times_s)
         builds = [t.build_s for t in policy.planner.cache.built()]
         print(f"planner decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
               f"90th percentile {np.percentile(d, 90):.1f}, max {d.max():.0f} over {d.size} steps, "
-              f"{policy.plans} searches (a search shared with the generator's check counted "
-              f"in full at the step that uses it)")
+              f"{policy.plans} plans (one found in the plan cache counted with its search time)")
         print(f"go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
               f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)")
 

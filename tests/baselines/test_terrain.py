@@ -11,7 +11,7 @@ import pytest
 
 from tracked_env.baselines import TERRAIN_POLICIES, make_policy, policies_for
 from tracked_env.baselines.gonogo_cache import LOW_MARGIN, GoNoGoCache
-from tracked_env.baselines.planner import LatticePlanner, planner_finds_path
+from tracked_env.baselines.planner import LatticePlanner, detour_exists, planner_finds_path
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.physics.catalogue import load_soil, load_vehicle
@@ -35,6 +35,7 @@ def ridge_terrain(gap: bool) -> Terrain:
 
 
 START, GOAL = (10.0, 20.0, 0.0), (50.0, 20.0)
+OPTIONS = {"start": START, "goal": GOAL, "speed": 0.5}
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +55,7 @@ def test_policy_names_for_both_envs():
 @pytest.mark.parametrize("name", TERRAIN_POLICIES)
 def test_predict_interface_and_bounds(name, ridge_env):
     policy = make_policy(name, ridge_env, seed=1)
-    obs, _ = ridge_env.reset(seed=0, options={"start": START, "goal": GOAL})
+    obs, _ = ridge_env.reset(seed=0, options=OPTIONS)
     for k in range(3):
         action, state = policy.predict(obs, state=None, episode_start=np.array([k == 0]),
                                        deterministic=True)
@@ -66,7 +67,7 @@ def test_predict_interface_and_bounds(name, ridge_env):
 
 
 def test_planner_goes_round_the_ridge_and_naive_does_not(ridge_env):
-    options = {"start": START, "goal": GOAL}
+    options = OPTIONS
     planner = make_policy("planner", ridge_env)
     episode = run_episode(ridge_env, planner, seed=0, options=options, record=True)
     assert episode.outcome == "success"
@@ -83,6 +84,33 @@ def test_planner_finds_path_only_with_a_gap(ridge_env):
     assert planner_finds_path(ridge_env, ridge_terrain(gap=True), START, GOAL)
     assert not planner_finds_path(ridge_env, ridge_terrain(gap=False), START, GOAL,
                                   max_expansions=1500)
+
+
+def test_detour_check_on_a_fixed_terrain():
+    """Across a ridge without a gap there is no safe route: a forced start and goal raise,
+    a drawn goal is redrawn until it lies on the start's side (the check agrees with
+    detour_exists); without the check the same reset is accepted."""
+    closed = ridge_terrain(gap=False)
+    env = TrackedTerrainEnv(terrain=closed, edge_margin_m=2.0, goal_distance_m=[10.0, 30.0])
+    with pytest.raises(ValueError, match="no safe route.*detour_check 'planner'"):
+        env.reset(seed=0, options=OPTIONS)
+    redrawn = 0
+    for seed in range(6):
+        env.reset(seed=seed, options={"start": START, "speed": 0.5})
+        assert env.goal[0] < 30.0 and detour_exists(env)
+        redrawn += env.draws > 1
+    assert redrawn >= 1                     # a goal beyond the ridge was drawn and refused
+    unchecked = TrackedTerrainEnv(terrain=closed, edge_margin_m=2.0, detour_check="none")
+    unchecked.reset(seed=0, options=OPTIONS)
+    assert unchecked.goal == GOAL and unchecked.draws == 1
+
+
+def test_detour_check_follows_the_waypoints():
+    """The check plans leg by leg: a waypoint across the closed ridge has no safe route."""
+    env = TrackedTerrainEnv(terrain=ridge_terrain(gap=False), edge_margin_m=2.0)
+    env.reset(seed=0, options={**OPTIONS, "goal": (20.0, 50.0)})
+    with pytest.raises(ValueError, match="no safe route"):
+        env.reset(seed=0, options={**OPTIONS, "goal": (20.0, 50.0), "waypoints": [(50.0, 40.0)]})
 
 
 def test_cache_agrees_with_solve_turn_at_bin_centres():

@@ -102,6 +102,8 @@ def _finite_numbers(value, where="info"):
         assert math.isfinite(value), where
 
 
+# extreme settings, most of which leave no safe route the detour check could find (it
+# would refuse every draw): the step itself is fuzzed, without the check
 @pytest.mark.parametrize("kwargs", [
     {},
     {"perception": "noisy", "perception_noise_std": 10.0, "noise_std": 10.0},
@@ -114,7 +116,7 @@ def _finite_numbers(value, where="info"):
      "max_step_m": 1e-2, "max_turn_deg": 180.0},
 ])
 def test_fuzzing_never_yields_nan(kwargs):
-    env = make_terrain_env(**kwargs)
+    env = make_terrain_env(**{"detour_check": "none", **kwargs})
     rng = np.random.default_rng(0)
     for seed in range(4):
         obs, info = env.reset(seed=seed)
@@ -150,6 +152,10 @@ def test_unknown_key_is_named():
     ({"goal_distance_m": [2.0, 20.0], "goal_radius_m": 3.0}, r"goal_radius_m \[m\]"),
     ({"edge_margin_m": 70.0}, r"edge_margin_m \[m\]"),
     ({"perception": "sonar"}, "perception"),
+    ({"detour_check": "astar"}, "detour_check.*planner.*none"),
+    ({"start_speed_m_s": [0.2, 3.0]}, r"start_speed_m_s \[m/s\]"),
+    ({"start_speed_m_s": [3.0, 2.0]}, r"start_speed_m_s \[m/s\] must have low <= high"),
+    ({"start_speed_m_s": 2.0}, r"start_speed_m_s"),
     ({"perception_radius_m": 2.0, "perception_resolution_m": 3.0}, r"perception_resolution_m \[m\]"),
     ({"perception_noise_std": -1.0}, r"perception_noise_std \[-\]"),
     ({"height_scale_m": 0.0}, r"height_scale_m \[m\]"),

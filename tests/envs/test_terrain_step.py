@@ -18,8 +18,9 @@ START = (0.0, 0.0, 0.0)
 GOAL = (45.0, 0.0)
 
 
-def forced(env, start=START, goal=GOAL, **options):
-    return env.reset(seed=0, options={"start": start, "goal": goal, **options})
+def forced(env, start=START, goal=GOAL, speed=0.5, **options):
+    """Reset at a given start, goal and start speed [m/s] (V_min by default)."""
+    return env.reset(seed=0, options={"start": start, "goal": goal, "speed": speed, **options})
 
 
 @pytest.mark.parametrize("kappa", [0.0, 0.1, -0.25, 1 / 3.0])
@@ -140,6 +141,37 @@ def test_generated_episode_start_and_goal():
     # the default draws one feature per episode, whose soil is in the palette
     names = {s.name for s in env.terrain.palette}
     assert "kar-dry-sand-soft" in names
+
+
+def test_generated_episodes_pass_the_detour_check_deterministically():
+    """The default check (detour_check="planner") redraws episodes without a safe route;
+    the same seed gives the same accepted episode, draw count and start speed."""
+    from tracked_env.baselines.planner import detour_exists, terrain_digest
+
+    def draw(env, seed):
+        env.reset(seed=seed)
+        return (env.start, env.goal, env.speed_m_s, env.draws, terrain_digest(env.terrain))
+
+    a, b = make_terrain_env(), make_terrain_env()
+    assert a.detour_check == "planner"
+    episodes = [draw(a, seed) for seed in range(4)]
+    assert episodes == [draw(b, seed) for seed in range(4)]
+    assert max(e[3] for e in episodes) > 1            # some draws were refused
+    draw(a, 3)
+    assert detour_exists(a)
+    v_min, v_max = a.start_speed_m_s
+    assert (v_min, v_max) == (a.speed_min_m_s, a.speed_max_m_s)
+    assert all(v_min <= e[2] <= v_max for e in episodes) and len({e[2] for e in episodes}) == 4
+
+
+def test_start_speed_option_and_range():
+    env = make_terrain_env(terrain=flat_terrain(), start_speed_m_s=[2.0, 2.0])
+    env.reset(seed=0, options={"start": START, "goal": GOAL})
+    assert env.speed_m_s == 2.0 and env.last_manoeuvre == (2.0, 0.0)
+    forced(env, speed=3.0)
+    assert env.speed_m_s == 3.0
+    with pytest.raises(ValueError, match=r"reset option speed \[m/s\]"):
+        forced(env, speed=9.0)
 
 
 def test_episode_filter_redraws():

@@ -40,7 +40,8 @@ from scipy.sparse.csgraph import dijkstra
 from tracked_env.baselines.gonogo_cache import GoNoGoCache
 from tracked_env.terrain.drive import SolverJudge, drive_segment
 
-__all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "planner_finds_path"]
+__all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "planner_finds_path", "detour_exists",
+           "DETOUR_CHECK"]
 
 PLAN_CACHE_SIZE = 4096
 """Plans kept by ``LatticePlanner.plan`` (the oldest is dropped first)."""
@@ -300,16 +301,39 @@ def planner_finds_path(env, terrain=None, start=None, goal=None, start_speed_m_s
 
     ``env``: the terrain env (its vehicle and manoeuvre limits; ``env.unwrapped`` is
     read). ``terrain``, ``start`` (x, y, heading) [m, rad], ``goal`` (x, y) [m] and
-    ``start_speed_m_s`` [m/s] default to the env's current ones (``speed_min_m_s`` for
-    the speed). ``planner_kwargs`` go to ``LatticePlanner`` (e.g. ``max_expansions``).
+    ``start_speed_m_s`` [m/s] default to the env's current ones (``speed_m_s`` for the
+    speed). ``planner_kwargs`` go to ``LatticePlanner`` (e.g. ``max_expansions``).
     """
     e = env.unwrapped
     planner = LatticePlanner.from_env(e, **planner_kwargs)
     terrain = e.terrain if terrain is None else terrain
     start = e.pose if start is None else start
     goal = e.goal if goal is None else goal
-    speed = e.speed_min_m_s if start_speed_m_s is None else start_speed_m_s
+    speed = e.speed_m_s if start_speed_m_s is None else start_speed_m_s
     return planner.plan(terrain, tuple(start), float(speed), tuple(goal)).reached
+
+
+DETOUR_CHECK = {"weight": 10.0, "max_expansions": 300}
+"""``LatticePlanner`` settings of the generator's detour check (``detour_exists``): the
+policy's moves, segment model and go/no-go margin, searched greedily (a heavier heuristic
+weight) with a smaller budget, since it needs *a* safe route, not the fastest."""
+
+
+def detour_exists(env) -> bool:
+    """The env's detour check (``detour_check="planner"``): whether ``planner_finds_path``
+    with ``DETOUR_CHECK`` reaches every target in turn from the env's start and start speed
+    (``env.unwrapped``: ``start``, ``speed_m_s``, ``goal`` then ``waypoints``), each leg
+    from where the previous one ended."""
+    e = env.unwrapped
+    planner = LatticePlanner.from_env(e, **DETOUR_CHECK)
+    pose, speed = tuple(e.start), float(e.speed_m_s)
+    for target in (tuple(e.goal),) + tuple(e.waypoints):
+        plan = planner.plan(e.terrain, pose, speed, tuple(target))
+        if not plan.reached:
+            return False
+        if plan.manoeuvres:
+            pose, speed = plan.poses[-1], plan.speeds[-1]
+    return True
 
 
 class PlannerPolicy:

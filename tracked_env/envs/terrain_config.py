@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from tracked_env.config import ConfigError, Key, validate
 from tracked_env.envs.config import ENV_SCHEMA, ManoeuvreLimits, check_shared_keys
-from tracked_env.envs.soils import SoilDistribution
+from tracked_env.envs.soils import SoilDistribution, check_pair
 from tracked_env.physics.catalogue import load_vehicle
 from tracked_env.physics.params import Vehicle
 from tracked_env.terrain import Feature, Terrain, TerrainConfig, default_palette, load_terrain
@@ -34,13 +34,32 @@ that needs more (a long ``dt_s`` with small sub-step caps) is refused, not run f
 PERCEPTIONS = ("none", "class", "noisy")
 """Soil perception modes of the egocentric grid (docs/environment.md)."""
 
+DETOUR_CHECKS = ("planner", "none")
+"""``detour_check`` values: a generated episode is kept only if the planner's detour
+check (``tracked_env.baselines.planner.detour_exists``) finds a safe route ("planner"),
+or unchecked ("none")."""
+
 DEFAULT_FEATURES = (
     {"kind": "ridge", "offset_m": 10.0},
     {"kind": "hollow"},
     {"kind": "climb", "offset_m": 8.0},
+    {"kind": "hollow", "soil": "clayey-soil-55"},
 )
 """The features a generated episode draws from (``features_per_episode`` of them, without
-replacement): ``tracked_env.terrain.Feature`` keys, the per-kind defaults otherwise."""
+replacement): ``tracked_env.terrain.Feature`` keys, the per-kind defaults otherwise. The
+last is a mud hollow: its 24 deg walls of wet clay (clayey-soil-55) skid a vehicle driving
+in (the downhill limit is 12 deg) and cannot be climbed (12 deg)."""
+
+DEFAULT_TERRAIN_CONFIG = {"max_slope_deg": 40.0}
+"""The env's generator settings where they differ from ``tracked_env.terrain.CONFIG_SCHEMA``'s
+defaults (``terrain_config`` keys override them): hills whose steepest node is at 40 deg,
+near the side slope at which the cohesive clay rolls over (42.7 deg straight, less in a
+turn)."""
+
+CLAY_SOILS = (("lean-clay-22", 6), ("clayey-soil-55", 4))
+"""Catalogue soils the env's default palette adds to ``tracked_env.terrain.default_palette()``
+(name, patch weight): a cohesive clay, laterally strong enough to roll over before it
+slides, and a wet clay that skids downhill beyond 12 deg or braking beyond 2.1 m/s^2."""
 
 _SHARED = ("vehicle", "dt_s", "speed_min_m_s", "speed_max_m_s", "radius_min_m", "goal_radius_m",
            "noise_std", "progress_weight_per_m", "time_penalty_per_s", "success_bonus",
@@ -51,6 +70,8 @@ TERRAIN_ENV_SCHEMA = {
     "soils": Key(list, default=None),
     "soil_perturbation": Key(float, "-", "[0, 0.9]", default=0.0),
     "goal_distance_m": Key(list, "m", default=[50.0, 90.0]),
+    "start_speed_m_s": Key(list, "m/s", default=None),
+    "detour_check": Key(str, default="planner", choices=DETOUR_CHECKS),
     "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
     "terrain": Key(str, default=None),
     "terrain_config": Key(dict, default=None),
@@ -68,15 +89,18 @@ TERRAIN_ENV_SCHEMA = {
 """Constructor keywords (besides ``render_mode``): type, unit, valid range, default
 (docs/environment.md, "TrackedTerrain-v0"). ``vehicle`` may also be a ``Vehicle``,
 ``terrain`` a ``Terrain`` (or a map-file path; None: generated per episode), ``soils`` may
-hold ``Soil`` objects; tuples are accepted where a list is expected."""
+hold ``Soil`` objects; tuples are accepted where a list is expected; ``start_speed_m_s``
+None is the whole speed range [``speed_min_m_s``, ``speed_max_m_s``]."""
 
-_LISTS = ("soils", "goal_distance_m", "terminal_failures", "features")
+_LISTS = ("soils", "goal_distance_m", "start_speed_m_s", "terminal_failures", "features")
 
 
 def default_soils() -> list:
-    """The default patch palette as soils entries: ``tracked_env.terrain.default_palette()``
-    (Kar's dry sand 4, Ehlert's sandy loam 2 and their soft states 1 each)."""
-    return [{"soil": soil, "weight": int(weight)} for soil, weight in default_palette()]
+    """The env's default patch palette as soils entries: ``tracked_env.terrain.default_palette()``
+    (Kar's dry sand 4, Ehlert's sandy loam 2 and their soft states 1 each), then
+    ``CLAY_SOILS`` (lean clay 6, wet clay 4)."""
+    return ([{"soil": soil, "weight": int(weight)} for soil, weight in default_palette()]
+            + [{"soil": name, "weight": weight} for name, weight in CLAY_SOILS])
 
 
 @dataclass(frozen=True)
@@ -85,7 +109,8 @@ class TerrainEnvConfig(ManoeuvreLimits):
     ``TERRAIN_ENV_SCHEMA`` keys). ``vehicle`` is the loaded ``Vehicle``, ``soils`` the
     parsed ``SoilDistribution`` of the patch palette, ``terrain`` a fixed ``Terrain`` or
     None, ``terrain_config`` the generator's ``TerrainConfig`` (palette from ``soils``),
-    ``features`` a tuple of ``Feature``, ``goal_distance_m`` a (low, high) tuple."""
+    ``features`` a tuple of ``Feature``, ``goal_distance_m`` and ``start_speed_m_s`` (low,
+high) tuples."""
 
     vehicle: Vehicle
     dt_s: float
@@ -103,6 +128,8 @@ class TerrainEnvConfig(ManoeuvreLimits):
     soils: SoilDistribution
     soil_perturbation: float
     goal_distance_m: tuple
+    start_speed_m_s: tuple
+    detour_check: str
     max_steps: int
     terrain: Terrain | None
     terrain_config: TerrainConfig
@@ -139,6 +166,9 @@ class TerrainEnvConfig(ManoeuvreLimits):
         if not isinstance(vehicle, Vehicle):
             vehicle = load_vehicle(cfg["vehicle"])
         goal = check_shared_keys(cfg, WHERE)
+        v_min, v_max = cfg["speed_min_m_s"], cfg["speed_max_m_s"]
+        start_speed = (v_min, v_max) if cfg["start_speed_m_s"] is None else check_pair(
+            "start_speed_m_s", cfg["start_speed_m_s"], "m/s", f"[{v_min:g}, {v_max:g}]", WHERE)
         if cfg["perception_resolution_m"] > cfg["perception_radius_m"]:
             raise ConfigError(f"{WHERE}: perception_resolution_m [m] must be <= "
                               f"perception_radius_m ({cfg['perception_radius_m']:g}), "
@@ -153,7 +183,7 @@ class TerrainEnvConfig(ManoeuvreLimits):
                               f"[sub-steps] are allowed")
         soils = SoilDistribution.from_entries(
             default_soils() if cfg["soils"] is None else cfg["soils"], WHERE)
-        gen = dict(cfg["terrain_config"] or {})
+        gen = {**DEFAULT_TERRAIN_CONFIG, **(cfg["terrain_config"] or {})}
         for key in ("palette", "weights", "features"):
             if key in gen:
                 raise ConfigError(f"{WHERE}: terrain_config: {key} is set by the env's "
@@ -186,5 +216,6 @@ class TerrainEnvConfig(ManoeuvreLimits):
                                   f"size_m ({terrain_config.size_m:g} m) less twice edge_margin_m "
                                   f"= {span:g} m, got {list(goal)}")
         return cls(**{**cfg, "vehicle": vehicle, "soils": soils, "goal_distance_m": goal,
+                      "start_speed_m_s": start_speed,
                       "terminal_failures": tuple(cfg["terminal_failures"]), "terrain": fixed,
                       "terrain_config": terrain_config, "features": features})

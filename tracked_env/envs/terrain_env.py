@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from tracked_env.baselines.planner import detour_exists
 from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure, observe
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
@@ -40,7 +41,7 @@ HEIGHT_BOUND = 2.0
 MAX_DRAWS = 100
 """Attempts at drawing an episode (start, goal, terrain) before reset gives up."""
 
-_OPTIONS = ("start", "goal", "waypoints")
+_OPTIONS = ("start", "goal", "waypoints", "speed")
 
 
 def soil_strength(vehicle, soil, speed_m_s: float) -> float:
@@ -91,10 +92,12 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     ## Starting State
 
     Start and goal drawn on the map (``edge_margin_m`` from its edges, the goal
-    ``goal_distance_m`` away), heading uniform; a start whose straight roll-in at V_min
-    fails is redrawn, as is an episode ``episode_filter`` rejects. ``reset(options=
-    {"start": (x, y, heading), "goal": (x, y), "waypoints": [(x, y), ...]})`` forces them;
-    waypoints are visited in order before the goal.
+    ``goal_distance_m`` away), heading uniform, the start speed uniform in
+    ``start_speed_m_s``; a start whose straight roll-in at the start speed fails is
+    redrawn, as is an episode without a safe route (``detour_check="planner"``: the
+    planner's ``detour_exists``) or one ``episode_filter`` rejects. ``reset(options=
+    {"start": (x, y, heading), "goal": (x, y), "waypoints": [(x, y), ...], "speed": v})``
+    forces them; waypoints are visited in order before the goal.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
@@ -165,21 +168,30 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if unknown:
             raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; "
                              f"valid: {', '.join(_OPTIONS)}")
-        for _ in range(MAX_DRAWS):
+        fixed = self.config.terrain is not None
+        for draws in range(1, MAX_DRAWS + 1):
             roll_in = self._draw_episode(options)
-            if roll_in.traversable and (self.episode_filter is None or self.episode_filter(self)):
+            if not roll_in.traversable:
+                if fixed and options.get("start") is not None:
+                    raise ValueError(f"reset option start {options['start']!r}: the straight "
+                                     f"roll-in at {self.speed_m_s:g} m/s fails there "
+                                     f"({roll_in.reason})")
+            elif self._accept():
                 break
-            if options.get("start") is not None and self.config.terrain is not None:
-                raise ValueError(f"reset option start {options['start']!r}: the straight roll-in "
-                                 f"at V_min fails there ({roll_in.reason})")
+            elif fixed and options.get("start") is not None and options.get("goal") is not None:
+                raise ValueError(f"reset options start {options['start']!r} and goal "
+                                 f"{options['goal']!r}: no safe route between them on this fixed "
+                                 f"terrain (detour_check {self.detour_check!r}, episode_filter)")
         else:
             raise RuntimeError(f"{WHERE}: no acceptable episode in {MAX_DRAWS} draws "
-                               f"(start roll-in or episode_filter)")
+                               f"(start roll-in, detour_check {self.detour_check!r}, "
+                               f"episode_filter)")
+        self.draws = draws
+        """Episodes drawn by the last reset (1 + the redrawn ones)."""
         self.pose = self.start
         self.steps = 0
-        self.speed_m_s = self.speed_min_m_s
         self.last_verdict = roll_in.to_dict()
-        self.last_manoeuvre = (self.speed_min_m_s, 0.0)
+        self.last_manoeuvre = (self.speed_m_s, 0.0)
         self.last_segment = None
         self._track = measure(roll_in, left=False)
         self.trajectory = []
@@ -234,8 +246,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
 
     # ----------------------------------------------------------------- episode drawing
     def _draw_episode(self, options):
-        """Draw (or take from ``options``) the start, goal, waypoints and terrain; returns
-        the verdict of the straight roll-in at V_min at the start."""
+        """Draw (or take from ``options``) the start, goal, waypoints, terrain and start
+        speed; returns the verdict of the straight roll-in at the start speed (held) at the
+        start."""
         rng = self.np_random
         fixed = self.config.terrain
         if fixed is not None:
@@ -271,6 +284,13 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             self.terrain = generate_terrain(rng, cfg, start_m=(sx, sy), goal_m=(gx, gy))
         else:
             self.terrain = fixed
+        speed = options.get("speed")
+        if speed is None:
+            speed = rng.uniform(*self.start_speed_m_s)
+        elif not self.speed_min_m_s <= float(speed) <= self.speed_max_m_s:
+            raise ValueError(f"reset option speed [m/s] must be in [{self.speed_min_m_s:g}, "
+                             f"{self.speed_max_m_s:g}], got {speed!r}")
+        self.speed_m_s = float(speed)
         for name, (px, py) in [("start", (sx, sy))] + [("goal", t) for t in targets]:
             if not self.terrain.inside(px, py):
                 raise ValueError(f"reset option {name} ({px:g}, {py:g}) [m] must lie on the map "
@@ -279,8 +299,16 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.goal, self.waypoints = targets[0], targets[1:]
         self.pose = self.start
         self._set_contact()
-        return self._judge(self.contact.soil, self.contact.soil_index, self.speed_min_m_s, 0.0,
+        return self._judge(self.contact.soil, self.contact.soil_index, self.speed_m_s, 0.0,
                            self.contact.grade_rad, self.contact.side_slope_rad, 0.0)
+
+    def _accept(self) -> bool:
+        """Whether the drawn episode is kept: the detour check (``detour_check``) finds a
+        safe route from the start to the goal through the waypoints, and ``episode_filter``
+        (if set) agrees."""
+        if self.detour_check == "planner" and not detour_exists(self):
+            return False
+        return self.episode_filter is None or self.episode_filter(self)
 
     def _draw_line(self, rng, box, anchor=None):
         """A pair of points in ``box`` (x_min, x_max, y_min, y_max) [m] ``goal_distance_m``
