@@ -96,6 +96,12 @@ class Dimension:
             return trial.suggest_int(self.key, self.low, self.high, log=self.log)
         return trial.suggest_categorical(self.key, list(self.choices))
 
+    def contains(self, value) -> bool:
+        """``value`` is one this dimension can propose."""
+        if self.kind == "categorical":
+            return value in self.choices
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and self.low <= value <= self.high
+
     def ends(self) -> tuple:
         """The values checked when the config is loaded: both ends, or every choice."""
         return self.choices if self.kind == "categorical" else (self.low, self.high)
@@ -176,6 +182,26 @@ def _parse_distribution(key: str, spec, where: str) -> Dimension:
         raise ConfigError(f"{where}: log: true needs low > 0, got {values!r}")
     low, high = (float(v) for v in values) if kind == "float" else values
     return Dimension(key, kind, low, high, log)
+
+
+def value_at(cfg: dict, key: str):
+    """The value of the dotted ``key`` in a resolved config (None where an env_kwargs key
+    is left to the env's default)."""
+    node = cfg
+    for part in key.split("."):
+        node = node.get(part) if isinstance(node, dict) else None
+    return node
+
+
+def baseline_params(cfg: dict, dims, where: str) -> dict:
+    """The config's own values of the searched keys (the hand-picked reference trial);
+    ConfigError if one is unset or outside its distribution."""
+    params = {d.key: value_at(cfg, d.key) for d in dims}
+    bad = {k: v for (k, v), d in zip(params.items(), dims) if not d.contains(v)}
+    if bad:
+        raise ConfigError(f"{where}: --baseline-trial: the config's own value is unset or outside "
+                          f"the search distribution for {bad}")
+    return params
 
 
 def with_value(cfg: dict, key: str, value) -> dict:
@@ -264,12 +290,15 @@ def _callback_class():
 def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: str | None = None,
          n_timesteps: int | None = None, out=None, seed: int | None = None,
          episodes: int = VALIDATION_EPISODES, startup_trials: int = PRUNER_STARTUP_TRIALS,
-         echo=print):
+         baseline_trial: bool = False, echo=print):
     """Run ``trials`` trials of the study (created or joined); return the Optuna study.
 
     ``study_name`` defaults to the config's stem, ``out`` to ``runs/tune/<study_name>``,
-    ``seed`` (the sampler's) to the config's seed. ``echo`` gets one line per finished
-    trial and one for the export. ConfigError for a bad config, before any trial.
+    ``seed`` (the sampler's) to the config's seed. ``baseline_trial``: first queue a trial
+    with the config's own values of the searched keys (once per study: Optuna skips it if
+    the study has it), the hand-picked reference the search is measured against. ``echo``
+    gets one line per finished trial and one for the export. ConfigError for a bad
+    config, before any trial.
     """
     import optuna
 
@@ -293,6 +322,8 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
     pruner = optuna.pruners.MedianPruner(n_startup_trials=startup_trials)
     study = optuna.create_study(storage=open_storage(storage), study_name=study_name, direction="maximize",
                                 sampler=sampler, pruner=pruner, load_if_exists=True)
+    if baseline_trial:
+        study.enqueue_trial(baseline_params(cfg, dims, str(config_path)), skip_if_exists=True)
     report_cls = _callback_class()
 
     def objective(trial):

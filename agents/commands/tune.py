@@ -23,6 +23,9 @@ def add_arguments(parser) -> None:
                                       "(default: runs/tune/<study name>)")
     parser.add_argument("--seed", type=int,
                         help="TPE sampler seed (default: the config's seed); give each worker its own")
+    parser.add_argument("--baseline-trial", action="store_true",
+                        help="first run the config's own values of the searched keys (the "
+                             "hand-picked reference; once per study)")
     parser.add_argument("--episodes", type=int, default=VALIDATION_EPISODES,
                         help=f"validation episodes per trial (reset seeds {VALIDATION_SEED_BASE}..; "
                              f"default {VALIDATION_EPISODES})")
@@ -40,6 +43,7 @@ def run(args) -> int:
     try:
         tune(args.config, args.trials, storage=args.storage, study_name=args.study_name,
              n_timesteps=args.n_timesteps, out=args.out, seed=args.seed, episodes=args.episodes,
+             baseline_trial=args.baseline_trial,
              echo=lambda line: print(line, flush=True))
     except KeyboardInterrupt:
         print("interrupted: the running trial is marked failed in the study", flush=True)

@@ -19,7 +19,7 @@ import yaml
 from tracked_env.agents.config import MAX_TRAIN_SEED, load_ppo_config
 from tracked_env.agents.evaluation import EVAL_SEED_BASE, evaluation_episodes
 from tracked_env.agents.train import EVAL_SEED_OFFSET, train
-from tracked_env.agents.tune import (VALIDATION_SEED_BASE, load_tune_config, trial_config, tune,
+from tracked_env.agents.tune import (VALIDATION_SEED_BASE, baseline_params, load_tune_config, trial_config, tune,
                                      validation_episodes)
 from tracked_env.config import ConfigError
 
@@ -246,3 +246,25 @@ def test_two_workers_share_a_postgresql_study(postgres_url, tmp_path):
     stdouts = _run_workers(config, postgres_url, tmp_path / "out")
     _check_shared_study(postgres_url, tmp_path / "out", stdouts)
     assert "(postgresql+psycopg2://tune@127.0.0.1:" in (tmp_path / "out" / "best.yaml").read_text()
+
+
+@pytest.mark.parametrize("name", ["tune_terrain.yaml", "tune_quick.yaml"])
+def test_shipped_tune_configs_load_with_their_baseline_inside_the_search(name):
+    path = Path(__file__).resolve().parents[2] / "configs" / name
+    cfg, dims = load_tune_config(path)
+    params = baseline_params(cfg, dims, str(path))
+    assert trial_config(cfg, dims, params, None, name) == cfg  # the baseline trial is the config itself
+
+
+def test_baseline_trial_runs_the_configs_own_values_first(tmp_path):
+    config = _write(tmp_path / "t.yaml", TINY.replace("{max_steps: 30}", "{max_steps: 30, failure_penalty: 10.0}")
+                    + SEARCH.replace("[10.0, 30.0]", "[30.0, 10.0]"))
+    storage = f"sqlite:///{tmp_path / 'b.db'}"
+    study = tune(config, 1, storage=storage, out=tmp_path / "out", episodes=2, baseline_trial=True,
+                 echo=lambda line: None)
+    assert study.trials[0].params == {"learning_rate": 3e-4, "n_epochs": 1, "policy_kwargs.log_std_init": 0.0,
+                                      "env_kwargs.failure_penalty": 10.0}
+    bad = _write(tmp_path / "bad.yaml", TINY + SEARCH)  # failure_penalty unset: the env's default
+    cfg, dims = load_tune_config(bad)
+    with pytest.raises(ConfigError, match=r"outside the search distribution for \{'env_kwargs.failure_penalty': None\}"):
+        baseline_params(cfg, dims, str(bad))
