@@ -34,7 +34,7 @@ training-only keys, soils drawn from the env's default distribution; the evaluat
 
 Constrained configs (a ``cost_limit`` [cost per episode] key, PPO-Lagrangian): the mean
 validation episode cost must not exceed it. The constraint ``cost - cost_limit <= 0`` is
-given to Optuna (TPE's ``constraints_func``), so the sampler models feasibility and
+given to Optuna (``trial.set_constraint``), so the TPE sampler models feasibility and
 ``study.best_trial`` is the best *feasible* trial; infeasible trials keep their success
 as value and are marked ``feasible: false``.
 
@@ -316,9 +316,7 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
     cost_limit = cfg.get("cost_limit")
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sampler = optuna.samplers.TPESampler(
-        seed=cfg["seed"] if seed is None else seed,
-        constraints_func=_constraints if cost_limit is not None else None)
+    sampler = optuna.samplers.TPESampler(seed=cfg["seed"] if seed is None else seed)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=startup_trials)
     study = optuna.create_study(storage=open_storage(storage), study_name=study_name, direction="maximize",
                                 sampler=sampler, pruner=pruner, load_if_exists=True)
@@ -349,12 +347,7 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
             raise optuna.TrialPruned(f"success {reporter.last:.3f} below the median at step "
                                      f"{reporter.model.num_timesteps}")
         success, cost = validate_run(run_dir, trial_cfg, val_set)
-        trial.set_user_attr("validation_episodes", len(val_set))
-        trial.set_user_attr("episode_cost", cost)
-        if cost_limit is not None:
-            trial.set_user_attr("constraint", [cost - cost_limit])
-            trial.set_user_attr("feasible", cost <= cost_limit)
-        return success
+        return record_validation(trial, success, cost, len(val_set), cost_limit)
 
     def progress(study, frozen):
         echo(progress_line(study, frozen, cost_limit))
@@ -385,10 +378,16 @@ def open_storage(url: str, attempts: int = 5):
             time.sleep(0.5 * attempt)
 
 
-def _constraints(frozen) -> list[float]:
-    """Optuna's constraint values (<= 0 feasible): mean validation episode cost minus the
-    cost limit; 0 for a trial that was pruned before its validation."""
-    return frozen.user_attrs.get("constraint", [0.0])
+def record_validation(trial, success: float, cost: float, episodes: int, cost_limit: float | None) -> float:
+    """Store a trial's validation result in its user attributes (``validation_episodes``,
+    ``episode_cost``; with a cost limit also ``feasible``, and Optuna's constraint
+    ``cost_limit`` = cost - cost_limit, feasible when <= 0); return its value, the success."""
+    trial.set_user_attr("validation_episodes", episodes)
+    trial.set_user_attr("episode_cost", cost)
+    if cost_limit is not None:
+        trial.set_constraint("cost_limit", cost - cost_limit)
+        trial.set_user_attr("feasible", cost <= cost_limit)
+    return success
 
 
 def progress_line(study, frozen, cost_limit=None) -> str:

@@ -19,7 +19,8 @@ import yaml
 from tracked_env.agents.config import MAX_TRAIN_SEED, load_ppo_config
 from tracked_env.agents.evaluation import EVAL_SEED_BASE, evaluation_episodes
 from tracked_env.agents.train import EVAL_SEED_OFFSET, train
-from tracked_env.agents.tune import (VALIDATION_SEED_BASE, baseline_params, load_tune_config, trial_config, tune,
+from tracked_env.agents.tune import (VALIDATION_SEED_BASE, baseline_params, load_tune_config,
+                                     progress_line, record_validation, trial_config, tune,
                                      validation_episodes)
 from tracked_env.config import ConfigError
 
@@ -268,3 +269,18 @@ def test_baseline_trial_runs_the_configs_own_values_first(tmp_path):
     cfg, dims = load_tune_config(bad)
     with pytest.raises(ConfigError, match=r"outside the search distribution for \{'env_kwargs.failure_penalty': None\}"):
         baseline_params(cfg, dims, str(bad))
+
+
+def test_a_cost_limit_makes_the_best_trial_the_best_feasible_one():
+    """With a cost limit of 2 per episode, the most successful trial (cost 5) is infeasible:
+    the best trial is the feasible one with the higher success, and the lines say which."""
+    results = [(0.9, 5.0), (0.6, 1.0), (0.7, 2.0), (0.5, 0.0)]  # (success, mean episode cost)
+    study = optuna.create_study(direction="maximize",
+                                sampler=optuna.samplers.TPESampler(seed=0))
+    lines = []
+    study.optimize(lambda trial: record_validation(trial, *results[trial.number], 10, 2.0), n_trials=4,
+                   callbacks=[lambda s, t: lines.append(progress_line(s, t, 2.0))])
+    assert study.best_trial.number == 2 and study.best_value == 0.7  # cost 2.0 <= 2.0 is feasible
+    assert [t.user_attrs["feasible"] for t in study.trials] == [False, True, True, True]
+    assert lines[0].startswith("trial 0: success 0.900, episode cost 5 (above cost_limit 2) | no best yet")
+    assert lines[2].startswith("trial 2: success 0.700, episode cost 2 (feasible) | best 0.700 (trial 2)")
