@@ -13,6 +13,7 @@ n_timesteps: 200000       # [steps] per trial
 eval_freq: 40000          # [steps] an evaluation (and a pruning decision) every 40k steps
 n_eval_episodes: 20
 save_freq: 1000000        # [steps] no checkpoints within a trial
+vec_env: subproc          # TrackedTerrain-v0 has no native vector env (yet)
 search:
   learning_rate: {float: [1.0e-4, 1.0e-3], log: true}     # [1/step]
   ent_coef: {float: [1.0e-4, 0.05], log: true}
