@@ -353,7 +353,7 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
         echo(progress_line(study, frozen, cost_limit))
 
     study.optimize(objective, n_trials=trials, catch=(ConfigError,), callbacks=[progress])
-    best = export_best(study, cfg, dims, n_timesteps, out / "best.yaml", storage, val_set)
+    best = export_best(study, cfg, dims, n_timesteps, out / "best.yaml", storage)
     echo(f"best: {best}" if best else "best: no completed (feasible) trial yet, nothing exported")
     return study
 
@@ -419,7 +419,7 @@ def _short(v) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-def export_best(study, cfg: dict, dims, n_timesteps, path: Path, storage: str, val_set) -> Path | None:
+def export_best(study, cfg: dict, dims, n_timesteps, path: Path, storage: str) -> Path | None:
     """Write the study's best (feasible) trial as a ready-to-train config; None if there is
     none yet."""
     try:

@@ -33,10 +33,10 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     """Run the trials, one line each; 0 done, 130 interrupted (ValueError: bad input)."""
-    try:
-        import optuna  # noqa: F401
-    except ImportError:
-        raise ValueError('tracked-env tune needs Optuna: pip install -e ".[train,tune]"') from None
+    from importlib.util import find_spec
+
+    if find_spec("optuna") is None:
+        raise ValueError('tracked-env tune needs Optuna: pip install -e ".[train,tune]"')
     from tracked_env.agents.train import EXIT_INTERRUPTED
     from tracked_env.agents.tune import tune
 
