@@ -56,7 +56,7 @@ SCHEMA = {
     "n_eval_episodes": Key(int, "episodes", "[1, 10000]", default=20),
     "save_freq": Key(int, "steps", "[1, 1e9]", default=100_000),
     # execution
-    "vec_env": Key(str, default="subproc", choices=("subproc", "dummy")),
+    "vec_env": Key(str, default="subproc", choices=("native", "subproc", "dummy")),
     "torch_threads": Key(int, "threads", "[1, 256]", default=1),
 }
 

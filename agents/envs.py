@@ -1,5 +1,7 @@
 """Training envs: one env per worker (with the training-only cost penalty), the vectorised
-env, and a one-env check of a config's env settings before anything is trained."""
+env (SB3's SubprocVecEnv or DummyVecEnv over those, or :class:`NativeVecEnv` over the env's
+native vector env), and a one-env check of a config's env settings before anything is
+trained."""
 
 from __future__ import annotations
 
@@ -27,11 +29,20 @@ def make_env(env_id: str, cost_penalty: float = 0.0, **env_kwargs):
 
 
 def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
-    """make_vec_env over :func:`make_env` with the config's env id, kwargs and cost penalty;
-    ``vec_env``: "subproc" (SubprocVecEnv when ``n_envs`` > 1) or "dummy"."""
+    """The training VecEnv of ``n_envs`` envs with the config's env id, kwargs and cost
+    penalty, env k seeded with ``seed + k`` at its first reset; ``vec_env``: "native"
+    (:class:`tracked_env.agents.native.NativeVecEnv`), or make_vec_env over :func:`make_env` with "subproc"
+    (SubprocVecEnv when ``n_envs`` > 1) or "dummy"."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    if vec_env == "native":
+        from tracked_env.agents.native import NativeVecEnv
+
+        venv = NativeVecEnv(cfg["env_id"], n_envs, cfg["cost_penalty"], **cfg["env_kwargs"])
+        venv.seed(seed)
+        venv.action_space.seed(seed)
+        return venv
     factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"])
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"],
@@ -40,7 +51,18 @@ def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
 
 def check_env(cfg: dict, where: str) -> None:
     """Build one env in this process so bad env_kwargs fail (ConfigError naming ``where``)
-    before training; the process's SIGINT handler is left as it was."""
+    before training, and check that ``vec_env: native`` has a native vector env; the
+    process's SIGINT handler is left as it was."""
+    import gymnasium
+
+    if cfg["vec_env"] == "native":
+        try:
+            spec = gymnasium.spec(cfg["env_id"])
+        except Exception as exc:  # gymnasium's unknown-id error
+            raise ConfigError(f"{where}: env_id rejected by gymnasium: {exc}") from None
+        if spec.vector_entry_point is None:
+            raise ConfigError(f"{where}: vec_env: native needs an env with a native vector env "
+                              f"(a vector_entry_point); {cfg['env_id']} has none: use subproc")
     previous = signal.getsignal(signal.SIGINT)
     try:
         env = make_env(cfg["env_id"], cfg["cost_penalty"], **cfg["env_kwargs"])
@@ -49,3 +71,4 @@ def check_env(cfg: dict, where: str) -> None:
     finally:
         signal.signal(signal.SIGINT, previous)
     env.close()
+

@@ -28,7 +28,7 @@ env_kwargs:               # default env settings except these (training only; th
     - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}, weight: 6}
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}, weight: 2}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
-n_envs: 8                 # SubprocVecEnv workers
+n_envs: 8                 # envs (one native vector env; with vec_env: subproc, 8 workers)
 n_timesteps: 1000000      # [steps] about 6 min at 2700 steps/s (a 3M-step run without the
                           # entropy bonus drifted back to tight turns: docs/results.md)
 seed: 0
@@ -55,5 +55,5 @@ max_grad_norm: 0.5
 eval_freq: 100000         # [steps]
 n_eval_episodes: 50
 save_freq: 250000         # [steps]
-vec_env: subproc
+vec_env: native           # the native vector env (bit-identical training to subproc, faster)
 torch_threads: 1

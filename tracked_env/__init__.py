@@ -44,6 +44,7 @@ except ImportError:  # the physics works without Gymnasium
     _gym = None
 if _gym is not None and "TrackedSoftSoil-v0" not in _gym.registry:
     _gym.register(id="TrackedSoftSoil-v0", entry_point="tracked_env.envs.soft_soil:TrackedSoftSoilEnv",
+                  vector_entry_point="tracked_env.envs.vector:TrackedSoftSoilVectorEnv",
                   max_episode_steps=100)
 if _gym is not None and "TrackedTerrain-v0" not in _gym.registry:
     _gym.register(id="TrackedTerrain-v0", entry_point="tracked_env.envs.terrain_env:TrackedTerrainEnv",

@@ -21,7 +21,7 @@ def test_shipped_configs_are_valid_and_complete(name):
     # the shipped configs spell out every hyperparameter (nothing left to a default)
     assert set(SCHEMA) - raw_keys <= {"target_kl"}
     assert cfg["env_id"] == "TrackedSoftSoil-v0"
-    assert cfg["vec_env"] == "subproc"
+    assert cfg["vec_env"] == "native"
     # --pretrained evaluates with the default env: training may only change the soil draw
     # and the reward weights, never the spaces (observe_soil) or the task
     assert set(cfg["env_kwargs"]) <= set(TRAINING_ONLY_KWARGS)
@@ -46,7 +46,7 @@ def test_defaults_filled_and_normalize_bool():
     ({"n_timesteps": 10, "learning_rate": "fast"}, "learning_rate [1/step] must be a number"),
     ({"n_timesteps": 2.5}, "n_timesteps [steps] must be an integer"),
     ({"n_timesteps": 10, "seed": MAX_TRAIN_SEED + 1}, "seed [-] must be in [0, 999999]"),
-    ({"n_timesteps": 10, "vec_env": "threads"}, "vec_env [-] must be one of 'subproc', 'dummy'"),
+    ({"n_timesteps": 10, "vec_env": "threads"}, "vec_env [-] must be one of 'native', 'subproc', 'dummy'"),
     ({"n_timesteps": 10, "policy_kwargs": {"net_arch": [64, 0]}}, "net_arch [units] must be"),
     ({"n_timesteps": 10, "policy_kwargs": {"activation": "tanh"}},
      "x.yaml: policy_kwargs: unknown key(s) activation"),

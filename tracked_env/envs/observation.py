@@ -10,8 +10,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numba as nb
 import numpy as np
 
+from tracked_env.physics.kinematics import hypot
 from tracked_env.physics.solver import solve_turn
 
 OBS_NAMES = (
@@ -61,18 +63,29 @@ class TrackMeasurements(NamedTuple):
 
 def measure(res, left: bool) -> tuple:
     """The ``TrackMeasurements`` values of a ``TurnResult`` as a plain tuple (fast to build
-    each step); ``left``: a left turn, whose outer track is the right one."""
-    f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
-    frac_o = f_o / res.fmax_outer_n if f_o is not None else 0.0
-    frac_i = f_i / res.fmax_inner_n if f_i is not None else 0.0
-    i_o, i_i = res.slip_outer, res.slip_inner
-    slip_o = i_o if i_o is not None else (1.0 if frac_o > 0 else -1.0 if frac_o < 0 else 0.0)
-    slip_i = i_i if i_i is not None else (1.0 if frac_i > 0 else -1.0 if frac_i < 0 else 0.0)
-    mu_t = res.mu_t if res.mu_t is not None else 0.0
-    margin = res.margin if res.traversable else -1.0
+    each step); ``left``: a left turn, whose outer track is the right one. The arithmetic is
+    ``track_values``'s (the compiled step's)."""
+    nan = math.nan
+    values = [nan if v is None else v for v in (
+        res.thrust_outer_n, res.thrust_inner_n, res.slip_outer, res.slip_inner, res.mu_t,
+        res.margin)]
+    return track_values(values[0], values[1], res.fmax_outer_n, res.fmax_inner_n, values[2],
+                        values[3], values[4], values[5], res.traversable, left)
+
+
+@nb.njit(cache=True)
+def track_values(f_o, f_i, fmax_o, fmax_i, i_o, i_i, mu_t, margin, traversable, left):
+    """The ``TrackMeasurements`` of a verdict from its outer/inner thrusts F [N], strengths
+    F_max [N], slips i [-], mu_t [-] and margin [-] (NaN: no value), as a tuple."""
+    frac_o = f_o / fmax_o if not math.isnan(f_o) else 0.0
+    frac_i = f_i / fmax_i if not math.isnan(f_i) else 0.0
+    slip_o = i_o if not math.isnan(i_o) else (1.0 if frac_o > 0 else -1.0 if frac_o < 0 else 0.0)
+    slip_i = i_i if not math.isnan(i_i) else (1.0 if frac_i > 0 else -1.0 if frac_i < 0 else 0.0)
+    mu = mu_t if not math.isnan(mu_t) else 0.0
+    m = margin if traversable else -1.0
     if left:
-        return frac_i, frac_o, slip_i, slip_o, mu_t, margin
-    return frac_o, frac_i, slip_o, slip_i, mu_t, margin
+        return frac_i, frac_o, slip_i, slip_o, mu, m
+    return frac_o, frac_i, slip_o, slip_i, mu, m
 
 
 def soil_features(vehicle, soil, speed_m_s: float) -> tuple:
@@ -88,7 +101,7 @@ def soil_features(vehicle, soil, speed_m_s: float) -> tuple:
 
 
 def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, high) -> np.ndarray:
-    """The float32 observation vector.
+    """The float32 observation vector (``observe_into``'s arithmetic).
 
     Args:
         pose: (x [m], y [m], heading [rad]); goal: (x, y) [m].
@@ -99,20 +112,49 @@ def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, hi
             only with ``noise_std`` > 0).
         low, high: the ``bounds``.
     """
-    x, y, psi = pose
-    dx, dy = goal[0] - x, goal[1] - y
-    d = math.hypot(dx, dy)
+    out = np.empty(len(low), np.float32)
+    observe_into(*pose, *goal, *manoeuvre, np.array(track, float), time_left,
+                 np.array(soil_obs, float), cfg.goal_distance_m[1], cfg.speed_max_m_s,
+                 cfg.radius_min_m, draw_noise(rng, cfg.noise_std), np.array(low, float),
+                 np.array(high, float), out)
+    return out
+
+
+_NO_NOISE = np.empty(0)
+
+
+def draw_noise(rng, noise_std: float) -> np.ndarray:
+    """The measurement noise of one observation: ``rng.normal(0, noise_std, len(NOISY))``,
+    or an empty array (no draw) when ``noise_std`` is 0."""
+    return rng.normal(0.0, noise_std, len(NOISY)) if noise_std > 0.0 else _NO_NOISE
+
+
+_NOISY = np.array(NOISY)
+
+
+@nb.njit(cache=True)
+def observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, soil_obs, goal_max_m,
+                 speed_max_m_s, radius_min_m, noise, low, high, out):
+    """Write the observation into ``out`` (float32): pose (x, y [m], heading psi [rad]),
+    goal (gx, gy) [m], the last segment's speed [m/s] and curvature [1/m], its ``track``
+    measurements (6), ``time_left`` [-], ``soil_obs`` (0 or 4 entries) scaled by the
+    largest goal distance [m], V_max [m/s] and R_min [m]; ``noise`` (empty, or one value
+    per ``NOISY`` entry) added before clipping to [low, high]."""
+    dx, dy = gx - x, gy - y
+    d = hypot(dx, dy)
     c, s = math.cos(psi), math.sin(psi)
     if d > 0.0:
         b_cos, b_sin = (c * dx + s * dy) / d, (c * dy - s * dx) / d
     else:
         b_cos, b_sin = 1.0, 0.0
-    speed, kappa = manoeuvre
-    obs = [d / cfg.goal_distance_m[1], b_sin, b_cos, speed / cfg.speed_max_m_s,
-           kappa * cfg.radius_min_m, *track, time_left, *soil_obs]
-    if cfg.noise_std > 0.0:
-        noise = rng.normal(0.0, cfg.noise_std, len(NOISY))
-        for k, j in enumerate(NOISY):
-            obs[j] += float(noise[k])
-    return np.fromiter([lo if v < lo else hi if v > hi else v for v, lo, hi in zip(obs, low, high)],
-                       np.float32, len(obs))
+    values = np.empty(out.size)
+    values[0], values[1], values[2] = d / goal_max_m, b_sin, b_cos
+    values[3], values[4] = speed / speed_max_m_s, kappa * radius_min_m
+    values[5:11] = track
+    values[11] = time_left
+    values[12:] = soil_obs
+    for k in range(noise.size):
+        values[_NOISY[k]] += noise[k]
+    for j in range(out.size):
+        v, lo, hi = values[j], low[j], high[j]
+        out[j] = lo if v < lo else hi if v > hi else v

@@ -4,28 +4,30 @@ A thin Gymnasium adapter over the steady-state turn solver (``tracked_env.solve_
 docs/model.md): each step commands one steady manoeuvre (speed, signed curvature) held for
 ``dt_s`` seconds; the solver's verdict decides whether the soil can carry it, and the pose
 advances exactly along the steady-state motion (``tracked_env.physics.kinematics``: a rigid
-rotation about the turn centre O). The configuration lives in ``envs/config.py``, the soil
-distribution in ``envs/soils.py``, the observation in ``envs/observation.py``, the episode
-loop and outcomes in ``envs/episodes.py``. SI units throughout; see docs/environment.md.
+rotation about the turn centre O). The step itself is compiled (``envs/vector_step.py``,
+shared with the native vector env ``envs/vector.py``); the configuration lives in
+``envs/config.py``, the soil distribution in ``envs/soils.py``, the observation in
+``envs/observation.py``, the episode loop and outcomes in ``envs/episodes.py``. SI units
+throughout; see docs/environment.md.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import fields
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from tracked_env.config import ConfigError
+from tracked_env.envs import vector_step as V
 from tracked_env.envs.config import EnvConfig
-from tracked_env.envs.observation import TrackMeasurements, bounds, measure, observe, soil_features
+from tracked_env.envs.observation import TrackMeasurements, bounds
 from tracked_env.envs.soils import WHERE
-from tracked_env.physics.catalogue import load_soil
-from tracked_env.physics.kinematics import steady_segment
 from tracked_env.physics.params import Soil
-from tracked_env.physics.solver import solve_turn
+from tracked_env.physics.solver import REASONS
 
 
 class TrackedSoftSoilEnv(gym.Env):
@@ -95,11 +97,13 @@ class TrackedSoftSoilEnv(gym.Env):
     def __init__(self, render_mode: str | None = None, **config):
         self._apply_config(render_mode, EnvConfig.from_kwargs(**config), WHERE)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self._obs_low, self._obs_high = bounds(self.observe_soil)
-        self.observation_space = spaces.Box(np.array(self._obs_low, np.float32),
-                                            np.array(self._obs_high, np.float32), dtype=np.float32)
+        low, high = bounds(self.observe_soil)
+        self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
+                                            dtype=np.float32)
+        self._batch = V.SoftSoilBatch(self.config, 1)
+        """The compiled step's state of this one env (``tracked_env.envs.vector_step``)."""
 
-        # episode state (set by reset)
+        # episode state (set by reset; a copy of the batch's, as plain Python values)
         self.soil: Soil | None = None
         self.soil_name: str | None = None
         self.pose = (0.0, 0.0, 0.0)
@@ -114,7 +118,6 @@ class TrackedSoftSoilEnv(gym.Env):
         self._track = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # measure() of the last segment
         self.trajectory: list = []
         """Per segment when rendering: (x0, y0, heading0, ox, oy, turn angle) [m, rad]."""
-        self._soil_obs = ()
         self._renderer = None
 
     # ----------------------------------------------------------------- public helpers
@@ -143,16 +146,14 @@ class TrackedSoftSoilEnv(gym.Env):
         self.straight_curvature_1_m = cfg.straight_curvature_1_m
         """|curvature| [1/m] at or below which a command is driven straight (1e-4 / R_min)."""
         self._speed_half_span = 0.5 * (self.speed_max_m_s - self.speed_min_m_s)
+        self._terminal_flags = V.terminal_flags(cfg.terminal_failures)
 
     def action_to_manoeuvre(self, action) -> tuple[float, float]:
         """Map an action in [-1, 1]^2 to (speed [m/s], signed curvature [1/m]); clips."""
         a0, a1 = float(action[0]), float(action[1])
         if a0 != a0 or a1 != a1:
             raise ValueError(f"action must be finite, got {action!r}")
-        a0 = -1.0 if a0 < -1.0 else 1.0 if a0 > 1.0 else a0
-        a1 = -1.0 if a1 < -1.0 else 1.0 if a1 > 1.0 else a1
-        return (self.speed_min_m_s + (a0 + 1.0) * self._speed_half_span,
-                a1 * self.curvature_max_1_m)
+        return V.manoeuvre(a0, a1, self.speed_min_m_s, self._speed_half_span, self.curvature_max_1_m)
 
     def manoeuvre_to_action(self, speed: float, curvature: float) -> np.ndarray:
         """Map (speed [m/s], signed curvature [1/m]) to a float32 action (clipped to [-1, 1])."""
@@ -164,143 +165,79 @@ class TrackedSoftSoilEnv(gym.Env):
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = options or {}
-        unknown = set(options) - {"soil", "goal"}
-        if unknown:
-            raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; valid: soil, goal")
-        rng = self.np_random
-        if options.get("soil") is not None:
-            s = options["soil"]
-            self._set_soil(s if isinstance(s, Soil) else load_soil(s))
-        else:
-            self._set_soil(self.soils.draw(rng, self.soil_perturbation))
-        if options.get("goal") is not None:
-            gx, gy = (float(v) for v in options["goal"])
-            if not (abs(gx) <= self.arena_half_size_m and abs(gy) <= self.arena_half_size_m):
-                raise ValueError(f"reset option goal [m] must lie inside the arena "
-                                 f"|x|, |y| <= {self.arena_half_size_m:g}, got {options['goal']!r}")
-            self.goal = (gx, gy)
-        else:
-            d = float(rng.uniform(*self.goal_distance_m))
-            bearing = float(rng.uniform(-math.pi, math.pi))
-            self.goal = (d * math.cos(bearing), d * math.sin(bearing))
+        batch = self._batch
+        batch.reset_slot(0, self.np_random, options)
+        st = batch.state[0].tolist()
+        self.soil = batch.soils[0]
+        self.soil_name = self.soil.name
+        self.goal = (st[V.S_GX], st[V.S_GY])
         self.pose = (0.0, 0.0, 0.0)
         self.steps = 0
-        # the vehicle starts rolling straight at V_min: the first observation carries that
-        # straight run's track measurements (thrust demand against F_max, slips)
-        roll_in = solve_turn(self.vehicle, self.soil, self.speed_min_m_s, math.inf)
-        self.last_verdict = roll_in.to_dict()
+        self.last_verdict = batch.roll_ins[0].to_dict()
         self.last_manoeuvre = (self.speed_min_m_s, 0.0)
         self.speed_m_s = self.speed_min_m_s
-        self._track = measure(roll_in, left=False)
+        self._track = tuple(st[V.S_TRACK:V.S_TRACK + 6])
         self.trajectory = []
         if self.render_mode == "human":
             self.render()
-        return self._observation(), {"soil": self.soil_name}
+        return batch.obs[0].copy(), {"soil": self.soil_name}
 
     def step(self, action):
-        speed, kappa = self.action_to_manoeuvre(action)
-        res, d_before, closest = self._simulate(speed, kappa)
-        success = res.traversable and closest <= self.goal_radius_m
-        terms = self._reward(res, success, d_before)
-        reward = terms["progress"] + terms["time"] + terms["success"] + terms["failure"]
-        outcome = self._termination(res, success)
-        terminated = outcome is not None
-        if not terminated:
-            outcome = self._truncation()
-        info = self._info(res, terms, success, outcome, speed, kappa, self._cost(res),
-                          self._energy(res))
+        batch = self._batch
+        batch.step(action, (self.np_random,), parallel=False)
+        st, r = batch.state[0].tolist(), batch.results[0].tolist()
+        self.pose = (st[V.S_X], st[V.S_Y], st[V.S_PSI])
+        self.steps += 1
+        speed, kappa = r[V.R_SPEED], r[V.R_KAPPA]
+        self.last_manoeuvre = (speed, kappa)
+        self.speed_m_s = st[V.S_SPEED]
+        self._track = tuple(st[V.S_TRACK:V.S_TRACK + 6])
+        self.last_verdict = verdict = V.verdict_dict(batch.verdicts[0])
+        if self.render_mode is not None:
+            self.trajectory.append((r[V.R_X0], r[V.R_Y0], r[V.R_PSI0], r[V.R_OX], r[V.R_OY],
+                                    r[V.R_ANGLE]))
+        terms = {"progress": r[V.R_PROGRESS], "time": r[V.R_TIME],
+                 "success": r[V.R_SUCCESS_TERM], "failure": r[V.R_FAILURE_TERM]}
+        code = int(r[V.R_OUTCOME])
+        info = self._info(_Verdict(verdict["traversable"], verdict["reason"]), terms,
+                          r[V.R_SUCCESS] == 1.0, V.OUTCOME_CODES[code] if code >= 0 else None,
+                          speed, kappa, r[V.R_COST], r[V.R_ENERGY])
         if self.render_mode == "human":
             self.render()
-        return self._observation(), reward, terminated, outcome is not None and not terminated, info
+        return (batch.obs[0].copy(), r[V.R_REWARD], r[V.R_TERMINATED] == 1.0,
+                r[V.R_TRUNCATED] == 1.0, info)
 
-    # ----------------------------------------------------------------- step phases
-    def _set_soil(self, soil: Soil) -> None:
-        self.soil = soil
-        self.soil_name = soil.name
-        if self.observe_soil:
-            self._soil_obs = soil_features(self.vehicle, soil, self.speed_min_m_s)
-
-    def _simulate(self, speed: float, kappa: float):
-        """Solve the commanded steady manoeuvre and, if the soil carries it, move along it.
-        Returns (the solver's TurnResult, distance to the goal before [m], closest approach
-        to the goal during the segment [m])."""
-        left = kappa > 0.0
-        moved, accel = speed, 0.0
-        if self.speed_ramp:  # a linear ramp from the vehicle's speed: its mean speed and a_x
-            moved, accel = 0.5 * (self.speed_m_s + speed), (speed - self.speed_m_s) / self.dt_s
-        if abs(kappa) <= self.straight_curvature_1_m:
-            radius = math.inf
-            res = solve_turn(self.vehicle, self.soil, moved, radius, acceleration=accel)
-        else:
-            radius = 1.0 / abs(kappa)
-            res = solve_turn(self.vehicle, self.soil, moved, radius, turn="left" if left else "right",
-                             acceleration=accel)
-        x, y, psi = self.pose
-        gx, gy = self.goal
-        d_before = closest = math.hypot(gx - x, gy - y)
-        centre, angle = (x, y), 0.0
-        if res.traversable:
-            self.pose, centre, angle, closest = steady_segment(
-                x, y, psi, moved, radius, res.turn_centre_shift_m, 1.0 if left else -1.0,
-                self.dt_s, gx, gy)
-            self.speed_m_s = speed
-        if self.render_mode is not None:
-            self.trajectory.append((x, y, psi, *centre, angle))
-        self.steps += 1
-        self.last_manoeuvre = (speed, kappa)
-        self.last_verdict = res.to_dict()
-        self._track = measure(res, left)
-        return res, d_before, closest
-
+    # ----------------------------------------------------------------- step phases (the
+    # compiled step's, for a subclass that steps in Python: the terrain env)
     def _reward(self, res, success: bool, d_before: float) -> dict:
         """The reward terms of the step (their sum is the reward)."""
         x, y, _ = self.pose
         d_after = math.hypot(self.goal[0] - x, self.goal[1] - y)
-        return {
-            "progress": self.progress_weight_per_m * (d_before - d_after),
-            "time": -self.time_penalty_per_s * self.dt_s,
-            "success": self.success_bonus if success else 0.0,
-            "failure": 0.0 if res.traversable else -self.failure_penalty,
-        }
+        progress, time_term, success_term, failure_term = V.reward_terms(
+            d_before, d_after, success, res.traversable, self.progress_weight_per_m,
+            self.time_penalty_per_s, self.dt_s, self.success_bonus, self.failure_penalty)
+        return {"progress": progress, "time": time_term, "success": success_term,
+                "failure": failure_term}
 
     def _cost(self, res) -> float:
         """1.0 on a failing step or one whose larger track utilisation exceeds the threshold."""
         if not res.traversable:
             return 1.0
-        u = res.utilisation_outer if res.utilisation_outer > res.utilisation_inner \
-            else res.utilisation_inner
-        return 1.0 if u > self.cost_threshold else 0.0
+        return V.step_cost(True, res.utilisation_outer, res.utilisation_inner, self.cost_threshold)
 
     def _energy(self, res) -> float:
         """Sum over tracks of |F r omega| dt [J] (over the tracks the solver gives both for)."""
-        r_s = self.vehicle.sprocket_radius_m
-        f_o, f_i = res.thrust_outer_n, res.thrust_inner_n
-        w_o, w_i = res.sprocket_speed_outer_rad_s, res.sprocket_speed_inner_rad_s
-        energy = 0.0
-        if f_o is not None and w_o is not None:
-            energy += abs(f_o * r_s * w_o)
-        if f_i is not None and w_i is not None:
-            energy += abs(f_i * r_s * w_i)
-        return energy * self.dt_s
+        nan = math.nan
+        f_o, f_i, w_o, w_i = (nan if v is None else v for v in (
+            res.thrust_outer_n, res.thrust_inner_n, res.sprocket_speed_outer_rad_s,
+            res.sprocket_speed_inner_rad_s))
+        return V.track_energy(f_o, f_i, w_o, w_i, self.vehicle.sprocket_radius_m, self.dt_s)
 
     def _termination(self, res, success: bool) -> str | None:
         """Why the episode terminates here ("success" or a terminal failure reason), or None."""
-        if success:
-            return "success"
-        if not res.traversable and res.reason in self.terminal_failures:
-            return res.reason
-        return None
-
-    def _truncation(self) -> str | None:
-        """Why the episode is truncated here ("time_limit", "left_arena"), or None."""
-        if self.steps >= self.max_steps:
-            return "time_limit"
-        x, y, _ = self.pose
-        half = self.arena_half_size_m
-        if not (-half <= x <= half and -half <= y <= half):
-            return "left_arena"
-        return None
+        code = V.termination_code(success, 0 if res.traversable else REASONS.index(res.reason) + 1,
+                                  self._terminal_flags)
+        return V.OUTCOME_CODES[code] if code >= 0 else None
 
     def _info(self, res, terms, success, outcome, speed, kappa, cost, energy_j) -> dict:
         """The step's info; ``cost`` [-] and ``energy_j`` [J] as the env reckons them."""
@@ -308,12 +245,6 @@ class TrackedSoftSoilEnv(gym.Env):
                 "failure": None if res.traversable else res.reason, "outcome": outcome,
                 "verdict": self.last_verdict, "soil": self.soil_name, "energy_j": energy_j,
                 "speed_m_s": speed, "curvature_1_m": kappa}
-
-    def _observation(self) -> np.ndarray:
-        return observe(self.pose, self.goal, self.last_manoeuvre, self._track,
-                       1.0 - self.steps / self.max_steps, self._soil_obs, self.config,
-                       self.np_random if self.noise_std > 0.0 else None,
-                       self._obs_low, self._obs_high)
 
     # ----------------------------------------------------------------- rendering
     def render(self):
@@ -339,3 +270,10 @@ class TrackedSoftSoilEnv(gym.Env):
         state = self.__dict__.copy()
         state["_renderer"] = None  # a matplotlib figure does not pickle; redrawn on demand
         return state
+
+
+class _Verdict(NamedTuple):
+    """What ``_info`` reads of a verdict."""
+
+    traversable: bool
+    reason: str | None

@@ -1,0 +1,176 @@
+"""Throughput of TrackedSoftSoil-v0's native vector env against a single env and SB3's
+SubprocVecEnv, and of PPO training on configs/ppo.yaml with ``vec_env: native`` against
+``vec_env: subproc``; all in the same run, reported as ratios (targets of issue 11: native at
+N = 256 >= 10x a single env and >= 10x SubprocVecEnv with 8 workers; PPO >= 2x).
+
+- single env: ``gymnasium.make`` (default settings and wrappers), random actions drawn
+  beforehand, resets included;
+- native: ``gymnasium.make_vec(..., num_envs=N, vectorization_mode="vector_entry_point")``,
+  SAME_STEP autoresets included;
+- subproc: SB3's ``make_vec_env`` over ``tracked_env.agents.envs.make_env`` with
+  SubprocVecEnv (its autoresets included);
+- PPO: ``configs/ppo.yaml`` for ``--ppo-steps`` env steps with each ``vec_env`` (no
+  evaluation, no checkpoints), the wall time split into rollout collection (env steps plus
+  the policy's forward passes) and the updates.
+
+Env steps/s are per env step (a vector step of N envs counts N). The env measurements are
+repeated ``--repeats`` times, interleaved, and their medians reported.
+
+    /work/venv/bin/python benchmarks/bench_vector.py [--num-envs 256] [--steps 40]
+        [--single-steps 4000] [--workers 8] [--repeats 3] [--ppo-steps 50000] [--no-ppo]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import tracked_env  # noqa: F401  (registers the env)
+
+ENV_ID = "TrackedSoftSoil-v0"
+CONFIG = Path(__file__).resolve().parents[1] / "configs" / "ppo.yaml"
+
+
+def single_env_rate(steps: int, seed: int = 0) -> float:
+    """Env steps/s of one ``gymnasium.make`` env."""
+    env = gym.make(ENV_ID)
+    env.action_space.seed(seed)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+class _Native:
+    def __init__(self, n: int, steps: int, seed: int = 0):
+        self.envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+        self.actions = np.random.default_rng(seed).uniform(-1, 1, (steps, n, 2)).astype(np.float32)
+        self.envs.reset(seed=seed)
+        for a in self.actions[:3]:  # warm up (numba dispatch)
+            self.envs.step(a)
+
+    def rate(self) -> float:
+        start = time.perf_counter()
+        for a in self.actions:
+            self.envs.step(a)
+        return self.actions.size / 2 / (time.perf_counter() - start)
+
+
+class _Subproc:
+    def __init__(self, workers: int, steps: int, seed: int = 0):
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.vec_env import SubprocVecEnv
+
+        from tracked_env.agents.envs import make_env
+
+        self.venv = make_vec_env(make_env, n_envs=workers, seed=seed, vec_env_cls=SubprocVecEnv,
+                                 env_kwargs={"env_id": ENV_ID})
+        self.actions = np.random.default_rng(seed).uniform(-1, 1, (steps, workers, 2)).astype(np.float32)
+        self.venv.reset()
+        for a in self.actions[:10]:
+            self.venv.step(a)
+
+    def rate(self) -> float:
+        start = time.perf_counter()
+        for a in self.actions:
+            self.venv.step(a)
+        return self.actions.size / 2 / (time.perf_counter() - start)
+
+
+def ppo_throughput(vec_env: str, steps: int) -> dict:
+    """PPO on configs/ppo.yaml with ``vec_env`` for ``steps`` env steps: total, rollout and
+    update wall time [s] and env steps/s."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from tracked_env.agents.config import load_ppo_config
+    from tracked_env.agents.train import create_envs, create_model
+
+    class _Clock(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.rollout_s = 0.0
+
+        def _on_rollout_start(self) -> None:
+            self._start = time.perf_counter()
+
+        def _on_rollout_end(self) -> None:
+            self.rollout_s += time.perf_counter() - self._start
+
+        def _on_step(self) -> bool:
+            return True
+
+    import torch as th
+
+    cfg = load_ppo_config(CONFIG)
+    cfg["vec_env"] = vec_env
+    th.set_num_threads(cfg["torch_threads"])
+    venv, eval_env = create_envs(cfg)
+    with tempfile.TemporaryDirectory() as tmp:
+        model = create_model(cfg, venv, Path(tmp), verbose=0)
+        clock = _Clock()
+        start = time.perf_counter()
+        model.learn(total_timesteps=steps, callback=clock)
+        total = time.perf_counter() - start
+    venv.close()
+    eval_env.close()
+    done = model.num_timesteps
+    return {"total_s": total, "rollout_s": clock.rollout_s, "update_s": total - clock.rollout_s,
+            "steps": done, "rate": done / total}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--num-envs", type=int, default=256, help="native vector env size N")
+    parser.add_argument("--steps", type=int, default=40, help="vector steps per repeat")
+    parser.add_argument("--single-steps", type=int, default=4000, help="single-env steps per repeat")
+    parser.add_argument("--workers", type=int, default=8, help="SubprocVecEnv workers")
+    parser.add_argument("--subproc-steps", type=int, default=500, help="SubprocVecEnv steps per repeat")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats (median reported)")
+    parser.add_argument("--ppo-steps", type=int, default=50_000, help="PPO env steps per vec_env")
+    parser.add_argument("--no-ppo", action="store_true", help="skip the PPO comparison")
+    args = parser.parse_args(argv)
+
+    single_env_rate(300)  # warm up
+    native = _Native(args.num_envs, args.steps)
+    subproc = _Subproc(args.workers, args.subproc_steps)
+    rates = {"single": [], "native": [], "subproc": []}
+    for _ in range(args.repeats):  # interleaved, so that a load change hits all
+        rates["single"].append(single_env_rate(args.single_steps))
+        rates["native"].append(native.rate())
+        rates["subproc"].append(subproc.rate())
+    subproc.venv.close()
+    med = {key: statistics.median(v) for key, v in rates.items()}
+    n = args.num_envs
+    print(f"env steps/s (median of {args.repeats}):")
+    print(f"  single env (gymnasium.make):         {med['single']:10.0f}")
+    print(f"  native vector env, N = {n:<4d}         {med['native']:10.0f}")
+    print(f"  SB3 SubprocVecEnv, {args.workers} workers:       {med['subproc']:10.0f}")
+    vs_single, vs_subproc = med["native"] / med["single"], med["native"] / med["subproc"]
+    print(f"  native / single:  {vs_single:6.2f} x (target >= 10 x, stretch 20 x): "
+          f"{'met' if vs_single >= 10 else 'not met'}")
+    print(f"  native / subproc: {vs_subproc:6.2f} x (target >= 10 x): "
+          f"{'met' if vs_subproc >= 10 else 'not met'}")
+    if args.no_ppo:
+        return 0
+    print(f"PPO, configs/ppo.yaml, {args.ppo_steps} steps:")
+    ppo = {mode: ppo_throughput(mode, args.ppo_steps) for mode in ("native", "subproc")}
+    for mode, r in ppo.items():
+        print(f"  vec_env {mode:8s} {r['rate']:8.0f} steps/s  (wall {r['total_s']:6.1f} s: rollouts "
+              f"{r['rollout_s']:6.1f} s, updates {r['update_s']:6.1f} s)")
+    ratio = ppo["native"]["rate"] / ppo["subproc"]["rate"]
+    print(f"  native / subproc: {ratio:6.2f} x (target >= 2 x): {'met' if ratio >= 2 else 'not met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
