@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from tracked_env.physics.kinematics import steady_segment
 from tracked_env.physics.solver import solve_turn
@@ -33,9 +34,8 @@ MAX_TURN_RAD = math.radians(10.0)
 """Default cap on the heading change of one sub-step [rad]."""
 
 
-@dataclass(frozen=True)
-class SubStep:
-    """One judged sub-step of a segment (SI units)."""
+class SubStep(NamedTuple):
+    """One judged sub-step of a segment (SI units; an immutable record)."""
 
     pose: tuple
     """(x [m], y [m], heading [rad]) at the sub-step's start."""
@@ -60,9 +60,8 @@ class SubStep:
     """Heading change over the sub-step [rad] (0 when straight or failed)."""
 
 
-@dataclass(frozen=True)
-class Segment:
-    """A driven segment: its sub-steps and where it ended (SI units)."""
+class Segment(NamedTuple):
+    """A driven segment: its sub-steps and where it ended (SI units; an immutable record)."""
 
     substeps: tuple
     """``SubStep`` records, up to and including the first failing one."""
@@ -121,18 +120,20 @@ class SolverJudge:
 
     vehicle: object
 
-    def __call__(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration):
+    def __call__(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration,
+                 mu_guess=None):
+        """``mu_guess``: None, or a warm start of the mu_t fixed point (``solve_turn``)."""
         if curvature == 0.0:
             return solve_turn(self.vehicle, soil, speed, math.inf, grade=grade,
                               side_slope=side_slope, acceleration=acceleration)
         return solve_turn(self.vehicle, soil, speed, 1.0 / abs(curvature),
                           turn="left" if curvature > 0.0 else "right", grade=grade,
-                          side_slope=side_slope, acceleration=acceleration)
+                          side_slope=side_slope, acceleration=acceleration, mu_guess=mu_guess)
 
 
 def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,
                   straight_curvature, judge=None, goal=None, max_step_m=MAX_STEP_M,
-                  max_turn_rad=MAX_TURN_RAD) -> Segment:
+                  max_turn_rad=MAX_TURN_RAD, mu_guess=None) -> Segment:
     """Drive one segment over ``terrain`` from ``pose`` (x [m], y [m], heading [rad]).
 
     Args:
@@ -147,6 +148,12 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
             (None when failed) and ``.margin``; None: ``SolverJudge(vehicle)``.
         goal: (x, y) [m] whose closest approach is wanted, or None.
         max_step_m, max_turn_rad: the sub-step caps (``substep_count``).
+        mu_guess: None: the judge is called with the seven arguments above (a cached table
+            needs no more). A number [-] (NaN: none): warm start; the judge (such as
+            ``SolverJudge``) is also passed ``mu_guess=``: this value (None for NaN) on the
+            first sub-step, then the mu_t of the sub-step before (all of a segment's
+            sub-steps share its curvature). The verdicts are the cold start's to the fixed
+            point's tolerance (``solve_turn``).
     """
     dt_s = _check_positive("dt_s", dt_s, "s")
     speed_from = _check_positive("speed_from", speed_from, "m/s")
@@ -170,23 +177,29 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
     else:
         gx, gy = float(goal[0]), float(goal[1])
         closest = math.hypot(gx - x, gy - y)
+    warm = mu_guess is not None
+    guess = float(mu_guess) if warm else math.nan
     subs = []
     for k in range(n):
         speed = speed_from + accel * (k + 0.5) * h
-        contact = terrain.under(x, y, psi)
-        verdict = judge(contact.soil, contact.soil_index, speed, curvature, contact.grade_rad,
-                        contact.side_slope_rad, accel)
+        _, grade, side, soil_index, soil = terrain.under(x, y, psi)
+        if warm:
+            verdict = judge(soil, soil_index, speed, curvature, grade, side, accel,
+                            mu_guess=guess if guess > 0.0 else None)
+            if verdict.mu_t:  # a turn's fixed point (straight running reports 0)
+                guess = verdict.mu_t
+        else:
+            verdict = judge(soil, soil_index, speed, curvature, grade, side, accel)
         start = (x, y, psi)
-        record = dict(pose=start, speed_m_s=speed, acceleration_m_s2=accel,
-                      grade_rad=contact.grade_rad, side_slope_rad=contact.side_slope_rad,
-                      soil_index=contact.soil_index, verdict=verdict, duration_s=h)
         if not verdict.traversable:
-            subs.append(SubStep(**record, centre=(x, y), angle_rad=0.0))
+            subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h,
+                                (x, y), 0.0))
             return Segment(tuple(subs), True, verdict.reason, start,
                            speed_from + accel * k * h, closest)
         end, centre, angle, near = steady_segment(x, y, psi, speed, radius,
                                                   verdict.turn_centre_shift_m, sigma, h, gx, gy)
-        subs.append(SubStep(**record, centre=centre, angle_rad=angle))
+        subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h, centre,
+                            angle))
         if closest is not None and near < closest:
             closest = near
         if not terrain.inside(end[0], end[1]):
