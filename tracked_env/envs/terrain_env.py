@@ -211,7 +211,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         seg = drive_segment(self.vehicle, self.terrain, self.pose, self.speed_m_s, speed, kappa,
                             self.dt_s, straight_curvature=self.straight_curvature_1_m,
                             judge=self._judge, goal=self.goal, max_step_m=self.max_step_m,
-                            max_turn_rad=self.max_turn_rad)
+                            max_turn_rad=self.max_turn_rad, mu_guess=math.nan)
         res = seg.verdict
         self.pose = seg.final_pose
         self.speed_m_s = seg.final_speed_m_s
