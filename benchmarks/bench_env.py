@@ -11,7 +11,9 @@ would swamp the step, so its resets are excluded from the step time (the clock s
 around them); and since random actions end most terrain episodes within a step or two,
 its actions are drawn from a gentler distribution (speeds in the lower half of the
 range, curvatures within half the maximum) so that the timed steps are mostly traversed
-multi-sub-step segments (the mean sub-step count is printed).
+multi-sub-step segments (the mean sub-step count is printed, and the mean mu_t fixed-point
+evaluations per turning sub-step). Its episodes are drawn with ``detour_check="none"``:
+the planner's detour check costs seconds per reset, and the reset is not timed.
 
     /work/venv/bin/python benchmarks/bench_env.py [--steps 20000] [--repeats 5]
 """
@@ -35,15 +37,16 @@ class _Runner:
     """One env made through gymnasium.make with a fixed sequence of random actions."""
 
     def __init__(self, env_id: str, steps: int, seed: int = 0):
-        self.env = gym.make(env_id)
+        self.terrain = env_id == "TrackedTerrain-v0"
+        self.env = gym.make(env_id, **({"detour_check": "none"} if self.terrain else {}))
         self.env.action_space.seed(seed)
         self.actions = [self.env.action_space.sample() for _ in range(steps)]
-        self.terrain = env_id == "TrackedTerrain-v0"
         if self.terrain:  # gentle: speeds in the lower half, curvatures within half the max
             self.actions = [a * np.float32(0.5) - np.array([0.5, 0.0], np.float32)
                             for a in self.actions]
         self.seed = seed
         self.substeps = []
+        self.evaluations = []
         self.run(self.actions[:200])  # warm up (numba dispatch, caches)
 
     def run(self, actions=None) -> float:
@@ -53,7 +56,7 @@ class _Runner:
         env = self.env
         env.reset(seed=self.seed)
         clock = time.perf_counter
-        self.substeps = []
+        self.substeps, self.evaluations = [], []
         if not self.terrain:
             start = clock()
             for a in actions:
@@ -68,6 +71,8 @@ class _Runner:
             _, _, terminated, truncated, info = env.step(a)
             elapsed += clock() - start
             self.substeps.append(info["substeps"])
+            self.evaluations.extend(s.verdict.evaluations
+                                    for s in env.unwrapped.last_segment.substeps if s.verdict.mu_t)
             if terminated or truncated:
                 start = clock()
                 env.reset()
@@ -98,9 +103,11 @@ def main(argv=None) -> int:
         if env_id == "TrackedTerrain-v0":
             subs = runners[env_id].substeps
             resets = runners[env_id].resets
+            evals = runners[env_id].evaluations
             note = (f"gentle random actions, resets excluded, {sum(subs) / len(subs):.2f} "
                     f"sub-steps/step, {len(subs) / max(len(resets), 1):.1f} steps/episode, "
-                    f"reset {statistics.median(resets) * 1e3:.1f} ms median")
+                    f"{statistics.mean(evals):.2f} fixed-point evaluations per turning "
+                    f"sub-step, reset {statistics.median(resets) * 1e3:.1f} ms median")
         print(f"{env_id + ' step:':24s} {step * 1e6:8.1f} us ({note})")
         print(f"  ratio:                 {ratio:8.2f} x Pendulum (target <= {target:g} x): "
               f"{'OK' if ratio <= target else 'TOO SLOW'}")
