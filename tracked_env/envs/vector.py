@@ -103,12 +103,6 @@ class TrackedSoftSoilVectorEnv(VectorEnv):
         """(N, 2) goal positions (x, y) [m] of the envs' episodes."""
         return self._batch.state[:, V.S_GX:V.S_GY + 1].copy()
 
-    @property
-    def env_rngs(self) -> list:
-        """Each env's generator (env k's is the single env's ``np_random`` after
-        ``reset(seed=seed + k)``)."""
-        return self._rngs
-
     def reset(self, *, seed=None, options=None):
         """Reset all envs (or those of ``options["reset_mask"]``, a bool array (N,)).
 

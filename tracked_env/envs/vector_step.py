@@ -203,21 +203,39 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
     _observe(k, state, cfg, noise, low, high, obs)
 
 
-def _step_all(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results,
-              obs):
-    for k in range(actions.shape[0]):  # first: a NaN action steps nothing
+@nb.njit(cache=True)
+def _finite(actions):
+    for k in range(actions.shape[0]):
         if math.isnan(actions[k, 0]) or math.isnan(actions[k, 1]):
             return False
-    for k in nb.prange(actions.shape[0]):
+    return True
+
+
+@nb.njit(cache=True)
+def step_serial(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results,
+                obs):
+    """Step every env in turn (the single env: N = 1); False, with nothing stepped, if an
+    action holds a NaN."""
+    if not _finite(actions):
+        return False
+    for k in range(actions.shape[0]):
         _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts,
                   results, obs)
     return True
 
 
-step_serial = nb.njit(cache=True)(_step_all)
-"""Step every env in turn (the single env: N = 1)."""
-step_parallel = nb.njit(cache=True, parallel=True)(_step_all)
-"""Step the envs in parallel threads (the vector env); the same results as ``step_serial``."""
+@nb.njit(cache=True, parallel=True)
+def step_parallel(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts,
+                  results, obs):
+    """``step_serial`` with the envs in parallel threads (the vector env); the same results
+    (each env's arithmetic is its own). Its own function: a numba cache entry is per
+    function, so one function compiled twice would load the other's build."""
+    if not _finite(actions):
+        return False
+    for k in nb.prange(actions.shape[0]):
+        _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts,
+                  results, obs)
+    return True
 
 
 def config_vector(cfg) -> np.ndarray:
