@@ -6,7 +6,9 @@ Run: python benchmarks/bench_solver.py [--repeats N]
 Prints (all measured in this run, on this machine):
 - the median wall time of one ``solve_turn`` over a spread of cases [us], and its ratio to
   the median time of one ``gymnasium.make("Pendulum-v1")`` step (pre-drawn random actions);
-- batched throughput of ``solve_turns`` [solves/s] and the time of a 10,000-case batch [s];
+- batched throughput of ``solve_turns`` [solves/s] and the time of a 10,000-case batch [s],
+  with the share of it spent in the compiled kernel (``kernel.solve_many`` timed alone on
+  the same cases; the rest is the Python wrapper: checks, broadcasting, masked arrays);
 - the same two on slopes (grade and side slope within +-3 deg, acceleration within
   +-0.5 m/s^2, drawn per case), timed interleaved with level ground, and their ratios to it
   (with the mean fixed-point evaluations of each, as the problems themselves differ);
@@ -25,6 +27,8 @@ import gymnasium as gym
 import numpy as np
 
 import tracked_env as te
+from tracked_env.physics import kernel as K
+from tracked_env.physics import solver as S
 
 CASES = [(v, s) for v, s in (("kar", "kar-dry-sand"), ("chiang", "ehlert-sandy-loam"),
                              ("kar", "dry-sand"), ("chiang", "clayey-soil-38"), ("kar", "snow-us"))]
@@ -87,18 +91,29 @@ def single_solve(repeats: int) -> tuple[float, float, float, float]:
             statistics.mean(evals["level"]), statistics.mean(evals["slope"]))
 
 
-def batch_throughput(repeats: int) -> tuple[float, float]:
-    """Time of a 10,000-case solve_turns [s] on level ground and on slopes (interleaved)."""
+def batch_throughput(repeats: int) -> tuple[float, float, float]:
+    """Time of a 10,000-case solve_turns [s] on level ground and on slopes, and of the
+    compiled kernel alone on the level cases (interleaved)."""
     vehicle, soil = te.load_vehicle("kar"), te.load_soil("kar-dry-sand")
     rng = np.random.default_rng(1)
     speeds, radii = spread(rng, 10_000)
     tilt = slopes(rng, 10_000)
     te.solve_turns(vehicle, soil, speeds[:10], radii[:10])
-    level, sloped = [], []
+    zeros, no_guess = np.zeros(speeds.size), np.full(speeds.size, np.nan)
+    out = np.empty((speeds.size, K.N_OUT))
+    quad = te.DEFAULT_QUADRATURE
+    params = S._params(vehicle, soil, "left")
+
+    def kernel_only():
+        K.solve_many(params, speeds, radii, zeros, zeros, zeros, K.GENERAL, 0.0, *quad.nodes(),
+                     quad.tol, no_guess, out)
+
+    level, sloped, kernel = [], [], []
     for _ in range(repeats):
         level.append(time_per_call(lambda: te.solve_turns(vehicle, soil, speeds, radii), 1, 1))
         sloped.append(time_per_call(lambda: te.solve_turns(vehicle, soil, speeds, radii, **tilt), 1, 1))
-    return statistics.median(level), statistics.median(sloped)
+        kernel.append(time_per_call(kernel_only, 1, 1))
+    return statistics.median(level), statistics.median(sloped), statistics.median(kernel)
 
 
 def worst_error() -> tuple[float, str]:
@@ -137,12 +152,14 @@ def main() -> None:
     args = parser.parse_args()
     pend = pendulum_step(args.repeats)
     solve, solve_slope, evals, evals_slope = single_solve(args.repeats)
-    batch_t, batch_slope = batch_throughput(args.repeats)
+    batch_t, batch_slope, batch_kernel = batch_throughput(args.repeats)
     worst, where = worst_error()
     print(f"Pendulum-v1 step (gymnasium.make, random actions): {pend * 1e6:8.1f} us")
     print(f"solve_turn, default accuracy (median over 400 cases): {solve * 1e6:8.1f} us"
           f"  = {solve / pend:.2f} x Pendulum step")
-    print(f"solve_turns, 10,000 cases: {batch_t:.3f} s  = {10_000 / batch_t:,.0f} solves/s")
+    print(f"solve_turns, 10,000 cases: {batch_t:.3f} s  = {10_000 / batch_t:,.0f} solves/s"
+          f"  = {batch_t / pend:,.0f} x Pendulum step; the kernel alone {batch_kernel:.3f} s "
+          f"({batch_kernel / batch_t:.0%})")
     print(f"on slopes (grade, side slope within +-{np.degrees(SLOPE_MAX_RAD):g} deg, acceleration "
           f"within +-{ACCELERATION_MAX_M_S2:g} m/s^2): solve_turn {solve_slope * 1e6:.1f} us = "
           f"{solve_slope / solve:.3f} x level; 10,000-case batch {batch_slope:.3f} s = "
