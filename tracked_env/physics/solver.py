@@ -284,8 +284,10 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
     Returns a ``TurnResult``; raises ``ValueError`` naming the bad argument.
     """
     _check_common(vehicle, soil, turn, quadrature)
-    speed = check_range("speed", speed, "m/s", 0.0, MAX_SPEED_M_S, high_open=False)
-    radius = check_range("radius", radius, "m", 0.0, math.inf, high_open=False)
+    if not (speed.__class__ is float and 0.0 < speed <= MAX_SPEED_M_S):  # the common case passes
+        speed = check_range("speed", speed, "m/s", 0.0, MAX_SPEED_M_S, high_open=False)
+    if not (radius.__class__ is float and 0.0 < radius <= math.inf):
+        radius = check_range("radius", radius, "m", 0.0, math.inf, high_open=False)
     grade, side_slope = _angle("grade", grade), _angle("side_slope", side_slope)
     acceleration = _acceleration(acceleration)
     guess = _mu_guess(mu_guess)
