@@ -40,7 +40,7 @@ as value and are marked ``feasible: false``.
 
 Storage: any SQLAlchemy URL (default ``sqlite:///runs/tune.db``); workers that run this
 command with the same ``--storage`` and ``--study-name`` (on one machine or many, e.g. a
-``postgresql://`` URL) share one study. ``--trials`` counts this worker's trials. Give
+``postgresql+psycopg://`` URL) share one study. ``--trials`` counts this worker's trials. Give
 each worker its own ``--seed``: equally seeded samplers propose the same values. After its
 trials a worker writes the study's best trial as ``<out>/best.yaml``: the resolved config
 without ``search:``, trained for the trials' ``n_timesteps``, ready for
@@ -365,16 +365,21 @@ SCHEMA_RACE = ("already exists", "duplicate key", "database is locked")
 def open_storage(url: str, attempts: int = 5):
     """Optuna's RDBStorage on ``url``. Workers started at once on a new database race to
     create its tables; the loser's error (one of ``SCHEMA_RACE``) is retried after a
-    pause (0.5, 1, 1.5 ... s), any other error is raised at once."""
+    pause (0.5, 1, 1.5 ... s); any other error is a ValueError naming the URL (password
+    hidden)."""
     import optuna
     from sqlalchemy.exc import SQLAlchemyError
 
     for attempt in range(1, attempts + 1):
         try:
             return optuna.storages.RDBStorage(url)
+        except ImportError:
+            raise ValueError(f"--storage {_shown(url)}: its database driver is not installed (the "
+                             f"tune extra has PostgreSQL's, psycopg: postgresql+psycopg://...)") from None
         except SQLAlchemyError as exc:
             if attempt == attempts or not any(words in str(exc) for words in SCHEMA_RACE):
-                raise
+                raise ValueError(f"--storage {_shown(url)}: cannot open the database: "
+                                 f"{str(exc).splitlines()[0]}") from None
             time.sleep(0.5 * attempt)
 
 
@@ -427,11 +432,9 @@ def export_best(study, cfg: dict, dims, n_timesteps, path: Path, storage: str) -
     except ValueError:
         return None
     best_cfg = trial_config(cfg, dims, best.params, n_timesteps, f"{path} (best trial {best.number})")
-    from sqlalchemy.engine import make_url
-
     cost = best.user_attrs.get("episode_cost")
     notes = [f"best trial {best.number} of study {study.study_name!r} "
-             f"({make_url(storage).render_as_string(hide_password=True)}), "
+             f"({_shown(storage)}), "
              f"{sum(t.state.name == 'COMPLETE' for t in study.trials)} complete trials",
              f"validation success {best.value:.3f} over {best.user_attrs.get('validation_episodes')} "
              f"episodes (reset seeds {VALIDATION_SEED_BASE}..), mean episode cost "
@@ -443,6 +446,13 @@ def export_best(study, cfg: dict, dims, n_timesteps, path: Path, storage: str) -
     return path
 
 
+def _shown(storage: str) -> str:
+    """The storage URL with its password hidden."""
+    from sqlalchemy.engine import make_url
+
+    return make_url(storage).render_as_string(hide_password=True)
+
+
 def _dump(cfg: dict, notes: list[str]) -> str:
     return "".join(f"# {n}\n" for n in notes) + yaml.safe_dump(cfg, sort_keys=False)
 
@@ -450,7 +460,11 @@ def _dump(cfg: dict, notes: list[str]) -> str:
 def _make_sqlite_folder(storage: str) -> None:
     """Create the folder of a file-based SQLite URL (sqlite:///runs/tune.db -> runs/)."""
     from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
 
-    url = make_url(storage)
+    try:
+        url = make_url(storage)
+    except ArgumentError:
+        raise ValueError(f"--storage: not an SQLAlchemy database URL: {storage!r}") from None
     if url.get_backend_name() == "sqlite" and url.database not in (None, "", ":memory:"):
         Path(url.database).parent.mkdir(parents=True, exist_ok=True)

@@ -234,7 +234,7 @@ def postgres_url():
         subprocess.run([*prefix, pg_ctl, "-D", str(data), "-l", str(tmp / "server.log"), "-w", "-o",
                         f"-p {port} -k {tmp} -c listen_addresses=127.0.0.1", "start"],
                        check=True, capture_output=True)
-        yield f"postgresql+psycopg2://tune@127.0.0.1:{port}/postgres"
+        yield f"postgresql+psycopg://tune@127.0.0.1:{port}/postgres"
     finally:
         if (data / "postmaster.pid").exists():
             subprocess.run([*prefix, pg_ctl, "-D", str(data), "-m", "fast", "-w", "stop"],
@@ -246,7 +246,7 @@ def test_two_workers_share_a_postgresql_study(postgres_url, tmp_path):
     config = _write(tmp_path / "tiny.yaml", TINY + SEARCH)
     stdouts = _run_workers(config, postgres_url, tmp_path / "out")
     _check_shared_study(postgres_url, tmp_path / "out", stdouts)
-    assert "(postgresql+psycopg2://tune@127.0.0.1:" in (tmp_path / "out" / "best.yaml").read_text()
+    assert "(postgresql+psycopg://tune@127.0.0.1:" in (tmp_path / "out" / "best.yaml").read_text()
 
 
 @pytest.mark.parametrize("name", ["tune_terrain.yaml", "tune_quick.yaml"])
