@@ -116,6 +116,13 @@ def main(argv=None) -> int:
         results[name] = tally(run_episodes(env, policy, seeds, progress=True, desc=name))
         timing[name] = (time.perf_counter() - t0, policy, resets)
         env.close()
+        print(f"done: {_row(name, results[name], args.episodes)}", flush=True)
+        if terrain:
+            t, draws = 1e3 * np.array(resets.times_s), np.array(resets.draws)
+            print(f"{name}: {timing[name][0]:.1f} s wall; reset [ms] median {np.median(t):.0f}, "
+                  f"95th percentile {np.percentile(t, 95):.0f}, max {t.max():.0f}; "
+                  f"{draws.mean():.2f} draws per reset ({100 * (1 - draws.size / draws.sum()):.1f} % "
+                  f"of the draws refused)", flush=True)
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
     setting = f"with {json.dumps(args.env_kwargs)}" if args.env_kwargs else "defaults"
@@ -124,10 +131,7 @@ def main(argv=None) -> int:
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for name, res in results.items():
-        cells = [f"{100 * res['counts'][o] / n:.1f}" for o in OUTCOMES]
-        cells += [f"{100 * res['rates']['physical_failure']:.1f}", f"{res['mean_steps']:.1f}",
-                  f"{res['mean_return']:.2f}", f"{res['mean_cost']:.3f}"]
-        print(f"| {name} | " + " | ".join(cells) + " |")
+        print(_row(name, res, n))
     if args.per_soil:
         for name, res in results.items():
             print(f"\n{name}, outcomes per soil (episodes):")
@@ -149,20 +153,24 @@ def main(argv=None) -> int:
     return 0 if ok else 1
 
 
+def _row(name, res, n) -> str:
+    """A policy's Markdown table row: outcome shares [%], physical failures [%], mean steps,
+    mean return and cost per step."""
+    cells = [f"{100 * res['counts'][o] / n:.1f}" for o in OUTCOMES]
+    cells += [f"{100 * res['rates']['physical_failure']:.1f}", f"{res['mean_steps']:.1f}",
+              f"{res['mean_return']:.2f}", f"{res['mean_cost']:.3f}"]
+    return f"| {name} | " + " | ".join(cells) + " |"
+
+
 def _print_times(timing) -> None:
     print()
-    for name, (wall, policy, resets) in timing.items():
-        t = 1e3 * np.array(resets.times_s)
-        draws = np.array(resets.draws)
-        print(f"{name}: {wall:.1f} s wall; reset [ms] median {np.median(t):.0f}, 95th percentile "
-              f"{np.percentile(t, 95):.0f}, max {t.max():.0f}; {draws.mean():.2f} draws per reset "
-              f"({100 * (1 - draws.size / draws.sum()):.1f} % of the draws refused)")
     if "planner" in timing:
         policy = timing["planner"][1]
         d = 1e3 * np.array(policy.decision_times_s)
         builds = [t.build_s for t in policy.planner.cache.built()]
         print(f"planner decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
-              f"90th percentile {np.percentile(d, 90):.1f}, max {d.max():.0f} over {d.size} steps, "
+              f"90th percentile {np.percentile(d, 90):.1f}, 95th percentile {np.percentile(d, 95):.1f}, "
+              f"max {d.max():.0f} over {d.size} steps, "
               f"{policy.plans} plans (one found in the plan cache counted with its search time)")
         print(f"go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
               f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)")

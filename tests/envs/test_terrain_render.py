@@ -77,3 +77,19 @@ def test_rollout_command_on_the_terrain_env(tmp_path):
                  "--out", str(tmp_path / "x.png")]) == 2
     assert main(["rollout", "--env", "TrackedTerrain-v0", "--soil", "kar-dry-sand",
                  "--out", str(tmp_path / "x.png")]) == 2
+
+
+def test_rollout_gif_of_the_planner(tmp_path, capsys):
+    """tracked-env rollout --env TrackedTerrain-v0 --policy planner --out x.gif (Agg): a
+    frame after the reset and after every step, the planner's run reported."""
+    from PIL import Image
+
+    from tracked_env.cli import main
+    out = tmp_path / "x.gif"
+    assert main(["rollout", "--env", "TrackedTerrain-v0", "--policy", "planner", "--seed", "4",
+                 "--out", str(out)]) == 0
+    report = capsys.readouterr().out
+    steps = int(report.split(" after ")[1].split(" steps")[0])
+    gif = Image.open(out)
+    assert gif.size == (720, 720) and gif.n_frames == steps + 1
+    assert "planner on TrackedTerrain-v0" in report
