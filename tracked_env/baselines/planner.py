@@ -23,7 +23,8 @@ planned pose (the env's sub-steps use the solver's exact turn-centre shift, the 
 table's) or the plan runs out, and sets ``env.planned_path`` for the renderer. Before each
 move it drives the next segment with the solver itself (the tables judge at bin centres);
 if that fails, it takes the move with the solver's largest margin and plans again.
-``planner_finds_path`` answers whether a safe route exists (the generator's check).
+``planner_finds_path`` answers whether the planner finds a safe route; ``detour_exists`` is
+the env's detour check (the same search with the greedier, smaller ``DETOUR_CHECK``).
 """
 
 from __future__ import annotations
@@ -208,9 +209,8 @@ class LatticePlanner:
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
         circle about ``goal`` (x, y) [m] on ``terrain``. The last ``PLAN_CACHE_SIZE`` plans
-        are kept by (planner settings, terrain content, pose, speed, goal): the generator's
-        check (``planner_finds_path``) and the policy's first plan of an episode are one
-        search, also across envs and policies of the process."""
+        are kept by (planner settings, terrain content, pose, speed, goal), so that the same
+        search is made once per process, across envs and policies."""
         key = (self._config_key(), terrain_digest(terrain), tuple(map(float, pose)),
                float(speed_m_s), tuple(map(float, goal)))
         found = _PLANS.get(key)
@@ -320,8 +320,8 @@ weight) with a smaller budget, since it needs *a* safe route, not the fastest.""
 
 
 def detour_exists(env) -> bool:
-    """The env's detour check (``detour_check="planner"``): whether ``planner_finds_path``
-    with ``DETOUR_CHECK`` reaches every target in turn from the env's start and start speed
+    """The env's detour check (``detour_check="planner"``): whether the ``LatticePlanner``
+    with the settings ``DETOUR_CHECK`` reaches every target's goal circle in turn from the env's start and start speed
     (``env.unwrapped``: ``start``, ``speed_m_s``, ``goal`` then ``waypoints``), each leg
     from where the previous one ended."""
     e = env.unwrapped
@@ -345,8 +345,7 @@ class PlannerPolicy:
         planner_kwargs: passed to ``LatticePlanner``.
 
     ``decision_times_s`` lists every ``predict``'s wall time [s], planning included (a plan
-    taken from the plan cache, e.g. the one the generator's check searched, adds its
-    search time), and ``plans`` counts the plans made.
+    taken from the plan cache adds its search time), and ``plans`` counts the plans made.
     """
 
     def __init__(self, env, seed=None, replan_distance_m=0.5, replan_heading_rad=math.radians(5.0),
