@@ -162,7 +162,7 @@ def test_unknown_key_is_named():
     ({"max_step_m": 0.0}, r"max_step_m \[m\]"),
     ({"max_turn_deg": 200.0}, r"max_turn_deg \[deg\]"),
     ({"dt_s": 3600.0, "speed_max_m_s": 999.0}, r"needs \d+ sub-steps.*at most 10000 \[sub-steps\]"),
-    ({"features_per_episode": 4}, r"features_per_episode \[-\]"),
+    ({"features_per_episode": 5}, r"features_per_episode \[-\]"),
     ({"features": [{"kind": "volcano"}]}, "features.*kind"),
     ({"features": [{"kind": "ridge", "slope_deg": 90.0}]}, r"slope_deg \[deg\]"),
     ({"features": ["ridge"]}, "features must be a list of Feature or feature mappings"),
