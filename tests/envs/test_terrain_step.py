@@ -56,7 +56,8 @@ def test_step_is_drive_segment_and_speed_ramps():
         _, _, term, trunc, info = env.step(env.manoeuvre_to_action(speed, kappa))
         v, k = info["speed_m_s"], info["curvature_1_m"]
         seg = drive_segment(env.vehicle, terrain, pose, speed_before, v, k, env.dt_s,
-                            straight_curvature=env.straight_curvature_1_m, goal=env.goal)
+                            straight_curvature=env.straight_curvature_1_m, goal=env.goal,
+                            mu_guess=math.nan)  # the step warm-starts sub-steps as this does
         assert env.pose == seg.final_pose and info["substeps"] == len(seg.substeps)
         accel = (v - speed_before) / env.dt_s
         assert all(s.acceleration_m_s2 == accel for s in env.last_segment.substeps)

@@ -36,11 +36,12 @@ STRAIGHT = ENV.straight_curvature_1_m
                                           (4.5, 0.15), (0.5, -1 / 3.0), (1.7, 1e-6),
                                           (4.5, 1 / 3.0)])
 def test_flat_constant_speed_is_v0_step(speed, kappa):
-    """Held speed on flat uniform ground: the v0 step's pose and verdict, to round-off."""
+    """Held speed on flat uniform ground: the v0 step's pose and verdict, to round-off
+    (v0 starts at the origin heading +x; its pose is the compiled step's state, read-only)."""
     terrain = flat()
     ENV.reset(seed=0, options={"soil": SAND, "goal": (45.0, 0.0)})
-    start = (1.0, -2.0, 0.4)
-    ENV.pose = start
+    start = ENV.pose
+    assert start == (0.0, 0.0, 0.0)
     ENV.step(ENV.manoeuvre_to_action(speed, kappa))
     v_speed, v_kappa = ENV.last_manoeuvre
     seg = drive_segment(VEHICLE, terrain, start, v_speed, v_speed, v_kappa, ENV.dt_s,
