@@ -11,8 +11,9 @@ checks the targets of the environment issue:
 - TrackedTerrain-v0: random succeeds in < 5 %, naive fails physically in >= 50 %, the local
   oracle succeeds in <= 80 %, the planner succeeds in >= 95 % and fails physically in
   <= 1 %; rollover and longitudinal_skid are each >= 1 % of the random and of the naive
-  episodes. The env's default detour check (``detour_check="planner"``) redraws episodes
-  without a safe route (``--no-detour-check``: ``detour_check="none"``). Also prints the
+  episodes. Calibrated with the detour check on (``detour_check="planner"``, not the
+  env's default): episodes without a safe route are redrawn (``--no-detour-check``:
+  ``detour_check="none"``). Also prints the
   reset times and draws per reset (the first policy's run pays the checks, the later
   ones find their searches in the planner's plan cache), the planner's decision times and
   the go/no-go tables' build time.
@@ -65,7 +66,7 @@ def _make_env(name, detour_check, kwargs):
         return TrackedSoftSoilEnv(**kwargs)
     from tracked_env.envs.terrain_env import TrackedTerrainEnv
 
-    return TrackedTerrainEnv(**({} if detour_check else {"detour_check": "none"}), **kwargs)
+    return TrackedTerrainEnv(**{"detour_check": "planner" if detour_check else "none", **kwargs})
 
 
 class _TimedResets:

@@ -91,7 +91,8 @@ def test_detour_check_on_a_fixed_terrain():
     a drawn goal is redrawn until it lies on the start's side (the check agrees with
     detour_exists); without the check the same reset is accepted."""
     closed = ridge_terrain(gap=False)
-    env = TrackedTerrainEnv(terrain=closed, edge_margin_m=2.0, goal_distance_m=[10.0, 30.0])
+    env = TrackedTerrainEnv(terrain=closed, edge_margin_m=2.0, goal_distance_m=[10.0, 30.0],
+                            detour_check="planner")
     with pytest.raises(ValueError, match="no safe route.*detour_check 'planner'"):
         env.reset(seed=0, options=OPTIONS)
     redrawn = 0
@@ -107,7 +108,8 @@ def test_detour_check_on_a_fixed_terrain():
 
 def test_detour_check_follows_the_waypoints():
     """The check plans leg by leg: a waypoint across the closed ridge has no safe route."""
-    env = TrackedTerrainEnv(terrain=ridge_terrain(gap=False), edge_margin_m=2.0)
+    env = TrackedTerrainEnv(terrain=ridge_terrain(gap=False), edge_margin_m=2.0,
+                            detour_check="planner")
     env.reset(seed=0, options={**OPTIONS, "goal": (20.0, 50.0)})
     with pytest.raises(ValueError, match="no safe route"):
         env.reset(seed=0, options={**OPTIONS, "goal": (20.0, 50.0), "waypoints": [(50.0, 40.0)]})

@@ -145,7 +145,7 @@ def test_generated_episode_start_and_goal():
 
 
 def test_generated_episodes_pass_the_detour_check_deterministically():
-    """The default check (detour_check="planner") redraws episodes without a safe route;
+    """The check (detour_check="planner", opt-in) redraws episodes without a safe route;
     the same seed gives the same accepted episode, draw count and start speed."""
     from tracked_env.baselines.planner import detour_exists, terrain_digest
 
@@ -153,8 +153,8 @@ def test_generated_episodes_pass_the_detour_check_deterministically():
         env.reset(seed=seed)
         return (env.start, env.goal, env.speed_m_s, env.draws, terrain_digest(env.terrain))
 
-    a, b = make_terrain_env(), make_terrain_env()
-    assert a.detour_check == "planner"
+    assert make_terrain_env().detour_check == "none"  # the default
+    a, b = make_terrain_env(detour_check="planner"), make_terrain_env(detour_check="planner")
     episodes = [draw(a, seed) for seed in range(4)]
     assert episodes == [draw(b, seed) for seed in range(4)]
     assert max(e[3] for e in episodes) > 1            # some draws were refused

@@ -37,7 +37,9 @@ PERCEPTIONS = ("none", "class", "noisy")
 DETOUR_CHECKS = ("planner", "none")
 """``detour_check`` values: a generated episode is kept only if the planner's detour
 check (``tracked_env.baselines.planner.detour_exists``) finds a safe route ("planner"),
-or unchecked ("none")."""
+or unchecked ("none", the default: the check costs about 0.5 s per reset, median, and
+its first reset builds the go/no-go tables in tens of seconds; docs/environment.md,
+"The detour check")."""
 
 DEFAULT_FEATURES = (
     {"kind": "ridge", "offset_m": 10.0},
@@ -71,7 +73,7 @@ TERRAIN_ENV_SCHEMA = {
     "soil_perturbation": Key(float, "-", "[0, 0.9]", default=0.0),
     "goal_distance_m": Key(list, "m", default=[50.0, 90.0]),
     "start_speed_m_s": Key(list, "m/s", default=None),
-    "detour_check": Key(str, default="planner", choices=DETOUR_CHECKS),
+    "detour_check": Key(str, default="none", choices=DETOUR_CHECKS),
     "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
     "terrain": Key(str, default=None),
     "terrain_config": Key(dict, default=None),

@@ -94,8 +94,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     Start and goal drawn on the map (``edge_margin_m`` from its edges, the goal
     ``goal_distance_m`` away), heading uniform, the start speed uniform in
     ``start_speed_m_s``; a start whose straight roll-in at the start speed fails is
-    redrawn, as is an episode without a safe route (``detour_check="planner"``: the
-    planner's ``detour_exists``) or one ``episode_filter`` rejects. ``reset(options=
+    redrawn, as is an episode without a safe route (with ``detour_check="planner"``, opt-in:
+    the planner's ``detour_exists``) or one ``episode_filter`` rejects. ``reset(options=
     {"start": (x, y, heading), "goal": (x, y), "waypoints": [(x, y), ...], "speed": v})``
     forces them; waypoints are visited in order before the goal.
     """
