@@ -20,16 +20,6 @@ from tracked_env.physics.terramechanics import (
 )
 
 
-@pytest.fixture(scope="module")
-def kar():
-    return te.load_vehicle("kar")
-
-
-@pytest.fixture(scope="module")
-def kar_soil():
-    return te.load_soil("kar-dry-sand")
-
-
 def rel(a, b):
     return abs(a - b) / abs(b)
 

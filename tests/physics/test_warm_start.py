@@ -156,11 +156,3 @@ def test_bad_batch_mu_guess(kar, kar_soil):
     assert float(both.mu_t[1]) == pytest.approx(float(cold.mu_t[1]), rel=2 * TOL)
 
 
-@pytest.fixture(scope="module")
-def kar():
-    return te.load_vehicle("kar")
-
-
-@pytest.fixture(scope="module")
-def kar_soil():
-    return te.load_soil("kar-dry-sand")
