@@ -358,7 +358,8 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
     return study
 
 
-SCHEMA_RACE = ("already exists", "duplicate key", "database is locked")
+SCHEMA_RACE = ("already exists", "duplicate key", "database is locked",
+               "UNIQUE constraint failed")
 """Errors of two workers creating a new storage's tables at once (SQLite, PostgreSQL)."""
 
 
