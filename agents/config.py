@@ -22,8 +22,10 @@ is per optimiser step.
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 from pathlib import Path
 
+from tracked_env.agents.algos.lagrange import COST_LIMIT, LAGRANGIAN_SCHEMA
 from tracked_env.config import ConfigError, Key, load_yaml, validate
 
 MAX_TRAIN_SEED = 999_999
@@ -37,6 +39,10 @@ SCHEMA = {
     "n_timesteps": Key(int, "steps", "[1, 1e9]"),
     "seed": Key(int, "-", f"[0, {MAX_TRAIN_SEED}]", default=0),
     "policy": Key(str, default="MlpPolicy", choices=("MlpPolicy",)),
+    # the learner: SB3's PPO, or PPO-Lagrangian with a cost budget (agents/algos)
+    "algo": Key(str, default="ppo", choices=("ppo", "ppo_lagrangian")),
+    "cost_limit": replace(COST_LIMIT, default=None),  # ppo_lagrangian only
+    "lagrangian": Key(dict, default={}),  # ppo_lagrangian only: LAGRANGIAN_SCHEMA
     "policy_kwargs": Key(dict, default={}),
     "normalize": Key(dict, default={}),
     # PPO hyperparameters (stable_baselines3.PPO arguments, same names)
@@ -87,6 +93,14 @@ def validate_ppo_config(data: dict, where: str) -> dict:
     cfg = copy.deepcopy(validate(data, SCHEMA, where))  # no shared mutable defaults
     cfg["policy_kwargs"] = validate(cfg["policy_kwargs"], POLICY_KWARGS_SCHEMA, f"{where}: policy_kwargs")
     cfg["normalize"] = validate(cfg["normalize"], NORMALIZE_SCHEMA, f"{where}: normalize")
+    if cfg["algo"] == "ppo_lagrangian":
+        if cfg["cost_limit"] is None:
+            raise ConfigError(f"{where}: algo ppo_lagrangian needs cost_limit [cost per episode], "
+                              f"in [0, 1e9]")
+        cfg["lagrangian"] = validate(cfg["lagrangian"], LAGRANGIAN_SCHEMA, f"{where}: lagrangian")
+    elif cfg["cost_limit"] is not None or cfg["lagrangian"]:
+        raise ConfigError(f"{where}: cost_limit and lagrangian apply to algo: ppo_lagrangian only "
+                          f"(algo is {cfg['algo']!r})")
     arch = cfg["policy_kwargs"]["net_arch"]
     if not arch or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in arch):
         raise ConfigError(f"{where}: policy_kwargs: net_arch [units] must be a non-empty list of "

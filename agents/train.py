@@ -126,18 +126,24 @@ def create_envs(cfg: dict):
 
 
 def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
-    """The PPO model on ``venv`` (CPU, the config's seed, TensorBoard logs in ``run_dir/tb``)."""
+    """The PPO (or, with ``algo: ppo_lagrangian``, PPO-Lagrangian) model on ``venv`` (CPU,
+    the config's seed, TensorBoard logs in ``run_dir/tb``)."""
     import torch as th
     from stable_baselines3 import PPO
+
+    algo, extra = PPO, {}
+    if cfg["algo"] == "ppo_lagrangian":
+        from tracked_env.agents.algos.ppo_lagrangian import PPOLagrangian as algo
+        extra = {"cost_limit": cfg["cost_limit"], "lagrangian": cfg["lagrangian"]}
 
     pk = cfg["policy_kwargs"]
     policy_kwargs = {"net_arch": list(pk["net_arch"]), "ortho_init": pk["ortho_init"],
                      "log_std_init": pk["log_std_init"],
                      "activation_fn": {"tanh": th.nn.Tanh, "relu": th.nn.ReLU, "elu": th.nn.ELU}[
                          pk["activation_fn"]]}
-    return PPO(cfg["policy"], venv, policy_kwargs=policy_kwargs, seed=cfg["seed"], device="cpu",
-               tensorboard_log=str(run_dir / "tb"), verbose=verbose,
-               **{k: cfg[k] for k in PPO_ARGUMENTS})
+    return algo(cfg["policy"], venv, policy_kwargs=policy_kwargs, seed=cfg["seed"], device="cpu",
+                tensorboard_log=str(run_dir / "tb"), verbose=verbose,
+                **{k: cfg[k] for k in PPO_ARGUMENTS}, **extra)
 
 
 def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int,

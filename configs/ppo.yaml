@@ -32,6 +32,7 @@ n_envs: 8                 # envs (one native vector env; with vec_env: subproc, 
 n_timesteps: 1000000      # [steps] about 6 min at 2700 steps/s (a 3M-step run without the
                           # entropy bonus drifted back to tight turns: docs/results.md)
 seed: 0
+algo: ppo                 # or ppo_lagrangian, with cost_limit and lagrangian: (agents/config.py)
 policy: MlpPolicy
 policy_kwargs:
   net_arch: [64, 64]

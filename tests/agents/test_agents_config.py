@@ -18,8 +18,9 @@ def test_shipped_configs_are_valid_and_complete(name):
     raw_keys = set(load_raw_config(CONFIGS / name))  # with the base merged in
     cfg = load_ppo_config(CONFIGS / name)
     assert set(cfg) == set(SCHEMA)
-    # the shipped configs spell out every hyperparameter (nothing left to a default)
-    assert set(SCHEMA) - raw_keys <= {"target_kl"}
+    # the shipped configs spell out every hyperparameter (nothing left to a default; the
+    # budget keys belong to algo: ppo_lagrangian only)
+    assert set(SCHEMA) - raw_keys <= {"target_kl", "cost_limit", "lagrangian"}
     assert cfg["env_id"] == "TrackedSoftSoil-v0"
     assert cfg["vec_env"] == "native"
     # --pretrained evaluates with the default env: training may only change the soil draw

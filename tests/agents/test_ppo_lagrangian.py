@@ -272,3 +272,60 @@ def test_bad_learner_parameters_name_the_parameter(kwargs, words):
 def test_a_policy_without_a_cost_critic_is_refused():
     with pytest.raises(ConfigError, match="policy must be 'MlpPolicy' or a CostActorCriticPolicy"):
         PPOLagrangian(ActorCriticPolicy, _vec(), cost_limit=1.0)
+
+
+# --------------------------------------------------------------------------- configs
+TINY_CONSTRAINED = """\
+env_kwargs: {max_steps: 30}
+algo: ppo_lagrangian
+cost_limit: 2.0
+lagrangian: {update: pid, kp: 0.2}
+n_envs: 2
+vec_env: native
+n_timesteps: 256
+n_steps: 64
+batch_size: 64
+n_epochs: 1
+eval_freq: 128
+n_eval_episodes: 2
+save_freq: 100000
+"""
+
+
+def test_config_selects_ppo_lagrangian_and_trains(tmp_path):
+    """algo: ppo_lagrangian trains a PPOLagrangian with the config's budget and multiplier
+    options (validated, defaults filled in), saved like PPO."""
+    from tracked_env.agents.algos.ppo_lagrangian import PPOLagrangian
+    from tracked_env.agents.config import load_ppo_config
+    from tracked_env.agents.train import train
+
+    path = tmp_path / "constrained.yaml"
+    path.write_text(TINY_CONSTRAINED)
+    cfg = load_ppo_config(path)
+    assert cfg["lagrangian"]["update"] == "pid" and cfg["lagrangian"]["kp"] == 0.2
+    assert cfg["lagrangian"]["ki"] == 0.01                     # a default filled in
+    run_dir, status = train(path, runs_dir=tmp_path, progress_bar=False, verbose=0)
+    assert status == "completed"
+    model = PPOLagrangian.load(run_dir / "model.zip")
+    assert model.cost_limit == 2.0 and model.multiplier.options["update"] == "pid"
+    assert model.multiplier.value >= 0.0
+
+
+@pytest.mark.parametrize("edit, message", [
+    ({"cost_limit": None}, r"ppo_lagrangian needs cost_limit \[cost per episode\]"),
+    ({"algo": "ppo"}, "cost_limit and lagrangian apply to algo: ppo_lagrangian only"),
+    ({"lagrangian": {"lr": -1.0}}, r"lagrangian: lr \[1/cost\] must be in \[0, 1000\]"),
+    ({"algo": "trpo"}, "algo"),
+])
+def test_config_rejects_bad_constrained_keys(tmp_path, edit, message):
+    import yaml
+
+    from tracked_env.agents.config import load_ppo_config
+    from tracked_env.config import ConfigError
+
+    data = {**yaml.safe_load(TINY_CONSTRAINED), "n_timesteps": 256, **edit}
+    data = {k: v for k, v in data.items() if v is not None}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=message):
+        load_ppo_config(path)
