@@ -202,9 +202,8 @@ def test_verdict_dict_is_the_solver_s_to_dict():
     import math
 
     from tracked_env import load_soil, load_vehicle, solve_turn
-    from tracked_env.envs.vector_step import verdict_dict
     from tracked_env.physics import kernel as K
-    from tracked_env.physics.solver import DEFAULT_QUADRATURE
+    from tracked_env.physics.solver import DEFAULT_QUADRATURE, verdict_dict
 
     vehicle, out = load_vehicle("kar"), np.empty(K.N_OUT)
     reasons = set()

@@ -27,7 +27,7 @@ from tracked_env.envs.config import EnvConfig
 from tracked_env.envs.observation import TrackMeasurements, bounds
 from tracked_env.envs.soils import WHERE
 from tracked_env.physics.params import Soil
-from tracked_env.physics.solver import REASONS
+from tracked_env.physics.solver import REASONS, verdict_dict
 
 
 class TrackedSoftSoilEnv(gym.Env):
@@ -192,7 +192,7 @@ class TrackedSoftSoilEnv(gym.Env):
         self.last_manoeuvre = (speed, kappa)
         self.speed_m_s = st[V.S_SPEED]
         self._track = tuple(st[V.S_TRACK:V.S_TRACK + 6])
-        self.last_verdict = verdict = V.verdict_dict(batch.verdicts[0])
+        self.last_verdict = verdict = verdict_dict(batch.verdicts[0])
         if self.render_mode is not None:
             self.trajectory.append((r[V.R_X0], r[V.R_Y0], r[V.R_PSI0], r[V.R_OX], r[V.R_OY],
                                     r[V.R_ANGLE]))

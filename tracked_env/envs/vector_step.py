@@ -34,7 +34,7 @@ from tracked_env.physics import kernel as K
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import COMPILED, hypot
 from tracked_env.physics.params import Soil
-from tracked_env.physics.solver import DEFAULT_QUADRATURE, OUTPUT_KEYS, REASONS, solve_turn
+from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS, solve_turn
 
 if "NUMBA_THREADING_LAYER" not in os.environ:
     # numba's parallel threads sleep between calls with its own work queue; OpenMP's spin,
@@ -259,23 +259,6 @@ def config_vector(cfg) -> np.ndarray:
     c[C_SPROCKET], c[C_TOL] = cfg.vehicle.sprocket_radius_m, DEFAULT_QUADRATURE.tol
     c[C_TERMINAL:] = terminal_flags(cfg.terminal_failures)
     return c
-
-
-_REASON_OF_CODE = (None, *REASONS)
-_VERDICT_SLOTS = np.array((K.O_MU_T, K.O_MU_R, K.O_S0, K.O_FO, K.O_FI, K.O_FMAX_O, K.O_FMAX_I,
-                           K.O_U_O, K.O_U_I, K.O_MARGIN, K.O_I_O, K.O_I_I, K.O_W_O, K.O_W_I,
-                           K.O_T_O, K.O_T_I, K.O_N_O, K.O_N_I))
-"""The kernel output slot of each float key of ``OUTPUT_KEYS`` (after traversable, reason)."""
-
-
-def verdict_dict(out) -> dict:
-    """``TurnResult.to_dict()`` of a kernel output row (NaN: None), keys in ``OUTPUT_KEYS``
-    order."""
-    code = int(out[K.O_REASON])
-    verdict = {"traversable": code == K.TRAVERSABLE, "reason": _REASON_OF_CODE[code]}
-    verdict.update(zip(OUTPUT_KEYS[2:], [None if v != v else v
-                                          for v in out[_VERDICT_SLOTS].tolist()]))
-    return verdict
 
 
 class SoftSoilBatch:

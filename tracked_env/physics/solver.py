@@ -201,6 +201,17 @@ _SLOTS = (K.O_MU_T, K.O_MU_R, K.O_S0, K.O_FO, K.O_FI, K.O_FMAX_O, K.O_FMAX_I, K.
 _FLOAT_KEYS = OUTPUT_KEYS[2:]
 
 
+def verdict_dict(out) -> dict:
+    """``TurnResult.to_dict()`` of a kernel output row ``out`` (length ``N_OUT``; NaN: None),
+    keys in ``OUTPUT_KEYS`` order: for callers that run ``kernel.solve_into`` themselves
+    (the compiled env step)."""
+    values = out.tolist()
+    code = int(values[K.O_REASON])
+    verdict = {"traversable": code == K.TRAVERSABLE, "reason": _REASON_OF_CODE[code]}
+    verdict.update(zip(_FLOAT_KEYS, [None if v != v else v for v in map(values.__getitem__, _SLOTS)]))
+    return verdict
+
+
 @lru_cache(maxsize=4096)
 def _params(vehicle: Vehicle, soil: Soil, turn: str) -> np.ndarray:
     return K.pack(vehicle, soil, turn)
