@@ -13,8 +13,9 @@ that maps dotted config keys to distributions::
       env_kwargs.failure_penalty: {categorical: [10.0, 30.0]}
 
 Keys are top-level config keys or ``policy_kwargs.<key>``, ``normalize.<key>``,
-``env_kwargs.<key>``; not ``seed`` (a lucky seed is not a hyperparameter) nor the
-mappings as a whole. Each distribution's ends (every choice of a categorical) are checked
+``env_kwargs.<key>``, ``lagrangian.<key>`` (PPO-Lagrangian's multiplier update); not
+``seed`` (a lucky seed is not a hyperparameter), nor ``cost_limit`` (the constraint
+itself), nor the mappings as a whole. Each distribution's ends (every choice of a categorical) are checked
 like the key itself when the config is loaded (the env checks env_kwargs); cross-key rules
 such as ``batch_size`` dividing ``n_steps * n_envs`` are checked per trial, and a trial
 that breaks one fails with that message while the search goes on.
@@ -57,6 +58,7 @@ from pathlib import Path
 
 import yaml
 
+from tracked_env.agents.algos.lagrange import LAGRANGIAN_SCHEMA
 from tracked_env.agents.config import (NORMALIZE_SCHEMA, POLICY_KWARGS_SCHEMA, SCHEMA, load_raw_config,
                                        validate_ppo_config)
 from tracked_env.agents.evaluation.episodes import EVAL_SEED_BASE, EvalEpisode
@@ -70,9 +72,13 @@ VALIDATION_EPISODES = 100
 PRUNER_STARTUP_TRIALS = 5
 """The median pruner prunes nothing before this many trials have finished."""
 
-NESTED = {"policy_kwargs": POLICY_KWARGS_SCHEMA, "normalize": NORMALIZE_SCHEMA, "env_kwargs": None}
+NESTED = {"policy_kwargs": POLICY_KWARGS_SCHEMA, "normalize": NORMALIZE_SCHEMA, "env_kwargs": None,
+          "lagrangian": LAGRANGIAN_SCHEMA}
 """Mappings whose keys may be searched as ``<mapping>.<key>`` (env_kwargs: the env checks)."""
-NOT_SEARCHABLE = ("seed",)
+NOT_SEARCHABLE = {"seed": "a lucky seed is not a hyperparameter: train several seeds with "
+                          "tracked-env train --seeds",
+                  "cost_limit": "it is the constraint the search must meet, not a hyperparameter"}
+"""Keys that cannot be searched, and why."""
 KINDS = ("float", "int", "categorical")
 
 
@@ -126,8 +132,7 @@ def _dimension(cfg: dict, key, spec, where: str) -> Dimension:
     parts = key.split(".")
     top = parts[0]
     if top in NOT_SEARCHABLE:
-        raise ConfigError(f"{where}: {top} cannot be searched (train several seeds with "
-                          f"tracked-env train --seeds)")
+        raise ConfigError(f"{where}: {top} cannot be searched ({NOT_SEARCHABLE[top]})")
     if top not in SCHEMA:
         raise ConfigError(f"{where}: unknown config key {top!r}; searchable: "
                           f"{', '.join(k for k in SCHEMA if k not in NOT_SEARCHABLE)}")

@@ -69,10 +69,28 @@ def test_search_block_is_parsed_and_applied(tmp_path):
     assert cfg["learning_rate"] == 3e-4 and cfg["env_kwargs"] == {"max_steps": 30}  # not changed
 
 
+def test_lagrangian_options_are_searchable_in_a_constrained_config(tmp_path):
+    text = TINY + ("algo: ppo_lagrangian\ncost_limit: 2.0\nlagrangian: {update: pid}\n"
+                   "search:\n  lagrangian.kp: {float: [0.01, 1.0], log: true}\n"
+                   "  lagrangian.ki: {float: [0.001, 0.1], log: true}\n")
+    cfg, dims = load_tune_config(_write(tmp_path / "c.yaml", text))
+    out = trial_config(cfg, dims, {"lagrangian.kp": 0.5, "lagrangian.ki": 0.002}, None, "c")
+    assert (out["lagrangian"]["kp"], out["lagrangian"]["ki"], out["lagrangian"]["update"]) == (0.5, 0.002, "pid")
+    assert out["cost_limit"] == 2.0 and cfg["lagrangian"]["kp"] == 0.1  # the default, unchanged
+    bad = _write(tmp_path / "bad.yaml", text.replace("lagrangian.ki:", "lagrangian.kq:"))
+    with pytest.raises(ConfigError, match="searchable in lagrangian: lagrangian.update, lagrangian.lr"):
+        load_tune_config(bad)
+    bad = _write(tmp_path / "bad2.yaml", text.replace("[0.01, 1.0]", "[0.01, 2000.0]"))
+    with pytest.raises(ConfigError, match=r"lagrangian.kp = 2000.0: .*kp \[1/cost\]"):
+        load_tune_config(bad)
+
+
 @pytest.mark.parametrize("search, words", [
     ("search: {}", "search: expected a non-empty mapping"),
     ("search: {lerning_rate: {float: [0.1, 0.2]}}", "unknown config key 'lerning_rate'"),
     ("search: {seed: {int: [0, 9]}}", "search: seed: seed cannot be searched"),
+    ("search: {cost_limit: {float: [1.0, 2.0]}}", "cost_limit cannot be searched (it is the constraint"),
+    ("search: {lagrangian.kp: {float: [0.01, 1.0]}}", "cost_limit and lagrangian apply to algo: ppo_lagrangian only"),
     ("search: {policy_kwargs.width: {int: [1, 2]}}", "searchable in policy_kwargs: policy_kwargs.net_arch"),
     ("search: {policy_kwargs: {categorical: [{}]}}", "search: policy_kwargs: not a searchable key"),
     ("search: {gamma.x: {float: [0.9, 0.99]}}", "gamma is not a mapping"),
