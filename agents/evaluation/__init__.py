@@ -1,18 +1,23 @@
 """Evaluate a policy and the baselines on a fixed held-out set of episodes.
 
-    tracked-env evaluate (--run runs/<name> | --pretrained) [--episodes N] [--soils ...] [--out DIR]
+    tracked-env evaluate (--run runs/<name> | --pretrained [NAME]) [--env ENV_ID] [--episodes N]
+                         [--seed-base N] [--soils ...] [--out DIR]
 
 Every policy (the PPO policy, then the ``random``, ``naive`` and ``oracle`` baselines
-of :mod:`tracked_env.baselines`) drives the same episodes: same reset seed, same soil,
-hence the same goal (:mod:`.episodes`: the evaluation set and the runs). :mod:`.metrics`
+of :mod:`tracked_env.baselines`, and on TrackedTerrain-v0 the ``planner``) drives the
+same episodes: same reset seed, same soil (or patch palette), hence the same goal
+(:mod:`.episodes`: the evaluation set and the runs). :mod:`.metrics`
 computes the statistics and the agreement with the analytic go/no-go model,
 :mod:`.report` and :mod:`.plots` write them into ``out``:
 
 - ``report.md``: outcome table per policy (success with a 95 % Wilson interval,
   failures by reason, time limit, left arena, time to goal [s], energy [kJ], cost rate
-  [1/step]), the same per soil, and the agreement with the analytic go/no-go model;
+  [1/step]), the same per soil, the agreement with the analytic go/no-go model, and for
+  a policy trained with a cost budget (``cost_limit``, algo ppo_lagrangian) its mean
+  episode cost with a 95 % Student t interval against that limit (met / violated);
 - ``episodes.csv`` (one row per policy and episode), ``steps.csv`` (one row per
-  step), ``summary.csv`` and ``agreement.csv`` (one row per policy);
+  step), ``summary.csv`` and ``agreement.csv`` (one row per policy; summary's last
+  column ``cost_limit`` [cost per episode] is the policy's budget, empty without one);
 - pictures: ``gonogo_maps.png`` (each soil's speed x radius go/no-go map with the
   chosen manoeuvres overlaid), ``trajectories.png`` (policy vs oracle on the same
   episodes), ``margins.png`` (margin distributions), ``training_curve.png``.
@@ -23,27 +28,39 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, EVAL_SEED_BASE, HELD_OUT_SOILS,
-                                                    TRAINING_ONLY_KWARGS, EvalEpisode, PolicyEpisode,
-                                                    evaluation_env_kwargs, evaluation_episodes,
-                                                    run_policies, training_soil_names)
+from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE, HELD_OUT_SOILS,
+                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TRAINING_ONLY_KWARGS,
+                                                    EvalEpisode, PolicyEpisode, evaluation_env_kwargs,
+                                                    evaluation_episodes, run_policies, training_soil_names)
 
-__all__ = ["BASELINES", "DEFAULT_EPISODES", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "TRAINING_ONLY_KWARGS",
-           "EvalEpisode", "PolicyEpisode", "evaluate", "evaluation_env_kwargs", "evaluation_episodes",
-           "run_policies", "training_soil_names"]
+__all__ = ["BASELINES", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
+           "TERRAIN_ENV", "TERRAIN_BASELINES", "TRAINING_ONLY_KWARGS", "EvalEpisode", "PolicyEpisode",
+           "baselines_for", "evaluate", "evaluation_env_kwargs", "evaluation_episodes", "run_policies",
+           "training_soil_names"]
 
 BASELINES = ("random", "naive", "oracle")
+TERRAIN_BASELINES = BASELINES + ("planner",)
+"""TrackedTerrain-v0's baselines (tracked_env.baselines.terrain): the three, and the planner."""
+
+
+def baselines_for(env_id: str) -> tuple:
+    """The baselines evaluated beside a policy on ``env_id``."""
+    return TERRAIN_BASELINES if env_id == TERRAIN_ENV else BASELINES
 
 
 def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | None = None,
-             env_id: str = "TrackedSoftSoil-v0", title: str = "ppo", source: str = "",
-             training_log=None, baselines=BASELINES, progress: bool = True) -> Path:
+             env_id: str = SOFT_SOIL_ENV, title: str = "ppo", source: str = "",
+             training_log=None, baselines=None, progress: bool = True) -> Path:
     """Run ``policy`` and ``baselines`` on ``episodes``; write the report into ``out``.
 
-    ``policy``: anything with SB3's ``predict`` (None: baselines only); ``env_kwargs``:
-    those it was trained with (the evaluation env drops ``TRAINING_ONLY_KWARGS``).
-    ``training_log``: an EvalCallback ``evaluations.npz`` for the training curve (None:
-    no curve). ``progress``: a progress bar on a terminal. Returns the path of ``report.md``.
+    ``policy``: anything with SB3's ``predict`` (None: baselines only), with its cost
+    budget as ``policy.cost_limit`` [cost per episode] if it has one (PPOPolicy: the run's
+    ``cost_limit``); ``env_kwargs``: those it was trained with (the evaluation env drops
+    ``TRAINING_ONLY_KWARGS``). ``episodes``: default ``evaluation_episodes(env_id=env_id)``;
+    ``baselines``: default :func:`baselines_for` ``env_id``, seeded with the first
+    episode's seed. ``training_log``: an EvalCallback ``evaluations.npz`` for the training
+    curve (None: no curve). ``progress``: a progress bar on a terminal. Returns the path of
+    ``report.md``.
     """
     import gymnasium
     import matplotlib
@@ -56,18 +73,24 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    episodes = episodes or evaluation_episodes()
+    episodes = episodes or evaluation_episodes(env_id=env_id)
+    baselines = baselines_for(env_id) if baselines is None else baselines
     eval_kwargs = evaluation_env_kwargs(env_kwargs)
     probe = gymnasium.make(env_id, **eval_kwargs)
     _check_observation_shape(policy, probe, env_id, eval_kwargs)
-    trained_on = training_soil_names(env_kwargs)
+    trained_on = training_soil_names(env_kwargs, env_id)
 
     policies = {} if policy is None else {title: lambda env: policy}
     for b in baselines:
-        policies[b] = lambda env, b=b: make_policy(b, env, seed=EVAL_SEED_BASE)
+        policies[b] = lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)
     runs = run_policies(policies, eval_kwargs, episodes, env_id=env_id, progress=progress)
 
+    limit = getattr(policy, "cost_limit", None)
     summary = metrics.summarise(runs)
+    for row in summary:  # the policy's budget; none for the baselines
+        row["cost_limit"] = float(limit) if limit is not None and row["policy"] == title else float("nan")
+    budget = None if limit is None else {
+        "policy": title, **metrics.cost_against_limit([r for r in runs if r.policy == title], float(limit))}
     vstar = metrics.fastest_speeds(runs, probe)
     agree = metrics.agreement(runs, vstar)
     report.write_csvs(out, runs, summary, agree, vstar, trained_on)
@@ -78,7 +101,8 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     code = f"tracked-env {versions()['tracked-env']}, git {git_commit()}; wall time {seconds:.0f} s"
     header = report.header(title, source, env_id, env_kwargs, eval_kwargs, trained_on, episodes,
                            runs, code)
-    return report.write_report(out, header, summary, agree, runs, episodes, trained_on, pictures)
+    return report.write_report(out, header, summary, agree, runs, episodes, trained_on, pictures,
+                               budget=budget)
 
 
 def _check_observation_shape(policy, env, env_id: str, eval_kwargs: dict) -> None:

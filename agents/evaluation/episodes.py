@@ -1,13 +1,18 @@
 """The held-out evaluation set, and every policy driven through it.
 
 The evaluation set is the same for every run: seeds from ``EVAL_SEED_BASE`` on (above
-every training seed), and the env's default soil distribution, whatever soils the run
-trained on. Its episodes (:func:`evaluation_episodes`) are split into
+every training seed; ``seed_base`` moves it), and the env's default soil distribution,
+whatever soils the run trained on. Its episodes (:func:`evaluation_episodes`) are split into
 
 - ``drawn``: the soil is drawn (and perturbed) by the env from its default
   distribution, and
 - ``held-out``: the soil is forced to one of ``HELD_OUT_SOILS``, catalogue soils
   outside the default distribution (the report flags any the run trained on).
+
+On ``TrackedTerrain-v0`` the soil changes along the path, so a split forces a patch
+palette instead (the env's ``soils=``, an :attr:`EvalEpisode.palette`): ``drawn`` episodes
+generate their terrain from the env's default palette, ``held-out`` ones from a palette of
+``HELD_OUT_SOILS`` (equal weights), and ``--soils`` gives the palette of every episode.
 
 The evaluation env takes the run's env_kwargs except ``TRAINING_ONLY_KWARGS``
 (training soils and reward weights): the observation, the dynamics and the episode
@@ -37,20 +42,30 @@ DEFAULT_EPISODES = 200
 HELD_OUT_SHARE = 0.25
 """Share of the default evaluation episodes on HELD_OUT_SOILS."""
 
+SOFT_SOIL_ENV, TERRAIN_ENV = "TrackedSoftSoil-v0", "TrackedTerrain-v0"
+ENV_IDS = (SOFT_SOIL_ENV, TERRAIN_ENV)
+"""The envs the evaluation runs on."""
+
 SPLIT_DESCRIPTIONS = {"drawn": "soil drawn from the env's default distribution",
                       "held-out": "soil forced to one of HELD_OUT_SOILS",
                       "given": "soil forced by --soils"}
+PALETTE_SPLIT_DESCRIPTIONS = {"drawn": "terrain drawn with the env's default patch palette",
+                              "held-out": "terrain drawn with the patch palette HELD_OUT_SOILS",
+                              "given": "terrain drawn with the patch palette given by --soils"}
+"""The splits on TrackedTerrain-v0, where an episode forces a palette, not a soil."""
 
 
 @dataclass(frozen=True)
 class EvalEpisode:
-    """One evaluation episode: index, reset seed, forced soil (None: drawn by the env) and
-    split (a key of ``SPLIT_DESCRIPTIONS``)."""
+    """One evaluation episode: index, reset seed, forced soil (None: drawn by the env),
+    split (a key of ``SPLIT_DESCRIPTIONS``) and, on TrackedTerrain-v0, the forced patch
+    palette (the env's ``soils=``: soil names or YAML paths; None: the env's default)."""
 
     index: int
     seed: int
     soil: str | None
     split: str
+    palette: tuple | None = None
 
     @property
     def options(self) -> dict | None:
@@ -67,23 +82,42 @@ class PolicyEpisode:
     run: Episode
 
 
-def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None) -> list[EvalEpisode]:
-    """The fixed evaluation set: ``n`` episodes with seeds ``EVAL_SEED_BASE + k``.
+def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int = EVAL_SEED_BASE,
+                        env_id: str = SOFT_SOIL_ENV) -> list[EvalEpisode]:
+    """The fixed evaluation set: ``n`` episodes with seeds ``seed_base + k``.
 
     Without ``soils``: the first ``n - round(HELD_OUT_SHARE n)`` episodes draw their
     soil from the env's default distribution, the rest cycle through ``HELD_OUT_SOILS``.
     With ``soils`` (names or YAML paths): every episode forces one, cycling.
+    On TrackedTerrain-v0 the same splits force patch palettes: none (the env's default),
+    ``HELD_OUT_SOILS``, or ``soils`` in every episode.
     """
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"episodes [-] must be an integer >= 1, got {n!r}")
+    if isinstance(seed_base, bool) or not isinstance(seed_base, int) or seed_base < 0:
+        raise ValueError(f"seed_base [-] (the first reset seed) must be an integer >= 0, got {seed_base!r}")
+    if env_id not in ENV_IDS:
+        raise ValueError(f"env_id must be one of {', '.join(ENV_IDS)}, got {env_id!r}")
+    if env_id == TERRAIN_ENV:
+        if soils:
+            return [EvalEpisode(k, seed_base + k, None, "given", tuple(str(s) for s in soils))
+                    for k in range(n)]
+        n_train = n - (round(HELD_OUT_SHARE * n) if n > 1 else 0)
+        return [EvalEpisode(k, seed_base + k, None, "drawn" if k < n_train else "held-out",
+                            None if k < n_train else HELD_OUT_SOILS) for k in range(n)]
     if soils:
-        return [EvalEpisode(k, EVAL_SEED_BASE + k, str(soils[k % len(soils)]), "given")
+        return [EvalEpisode(k, seed_base + k, str(soils[k % len(soils)]), "given")
                 for k in range(n)]
     n_held = round(HELD_OUT_SHARE * n) if n > 1 else 0
     n_train = n - n_held
-    return ([EvalEpisode(k, EVAL_SEED_BASE + k, None, "drawn") for k in range(n_train)]
-            + [EvalEpisode(k, EVAL_SEED_BASE + k, HELD_OUT_SOILS[(k - n_train) % len(HELD_OUT_SOILS)],
+    return ([EvalEpisode(k, seed_base + k, None, "drawn") for k in range(n_train)]
+            + [EvalEpisode(k, seed_base + k, HELD_OUT_SOILS[(k - n_train) % len(HELD_OUT_SOILS)],
                            "held-out") for k in range(n_train, n)])
+
+
+def split_description(split: str, env_id: str = SOFT_SOIL_ENV) -> str:
+    """What ``split`` forces on ``env_id``: a soil, or on TrackedTerrain-v0 a patch palette."""
+    return (PALETTE_SPLIT_DESCRIPTIONS if env_id == TERRAIN_ENV else SPLIT_DESCRIPTIONS)[split]
 
 
 def evaluation_env_kwargs(env_kwargs: dict) -> dict:
@@ -91,18 +125,24 @@ def evaluation_env_kwargs(env_kwargs: dict) -> dict:
     return {k: v for k, v in env_kwargs.items() if k not in TRAINING_ONLY_KWARGS}
 
 
-def training_soil_names(env_kwargs: dict) -> set[str]:
+def training_soil_names(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> set[str]:
     """Names of the soils the env draws from with ``env_kwargs`` (entry names and the
-    catalogue soils they are based on)."""
+    catalogue soils they are based on; on TrackedTerrain-v0 its patch palette)."""
     from tracked_env.envs.soils import soil_entry_names
 
-    return soil_entry_names(env_kwargs.get("soils"))
+    soils = env_kwargs.get("soils")
+    if soils is None and env_id == TERRAIN_ENV:
+        from tracked_env.envs.terrain_config import default_soils
+
+        soils = default_soils()
+    return soil_entry_names(soils)
 
 
 def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
-                 env_id: str = "TrackedSoftSoil-v0", progress: bool = True) -> list[PolicyEpisode]:
+                 env_id: str = SOFT_SOIL_ENV, progress: bool = True) -> list[PolicyEpisode]:
     """Run each ``name -> policy factory(env)`` deterministically on all ``episodes``, each
-    policy in its own env (made with ``env_kwargs``), in order.
+    policy in its own env (made with ``env_kwargs``, plus ``soils=`` the episode's palette
+    where it has one: an env and a policy per palette), in order.
 
     ``progress``: a progress bar on a terminal (tqdm disables itself otherwise).
     """
@@ -113,13 +153,18 @@ def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
     with tqdm(total=len(policies) * len(episodes), desc="evaluating", unit="ep",
               disable=None if progress else True) as bar:
         for name, factory in policies.items():
-            env = gymnasium.make(env_id, **env_kwargs)
-            policy = factory(env)
+            made = {}  # palette -> (env, policy), made when first needed
             bar.set_postfix_str(name)
             for ep in episodes:
+                if ep.palette not in made:
+                    kwargs = env_kwargs if ep.palette is None else {**env_kwargs, "soils": list(ep.palette)}
+                    env = gymnasium.make(env_id, **kwargs)
+                    made[ep.palette] = env, factory(env)
+                env, policy = made[ep.palette]
                 run = run_episode(env, policy, seed=ep.seed, options=ep.options, deterministic=True,
                                   record=True)
                 runs.append(PolicyEpisode(name, ep, run))
                 bar.update()
-            env.close()
+            for env, _ in made.values():
+                env.close()
     return runs

@@ -1,5 +1,6 @@
-"""Statistics of an evaluation: success with its Wilson interval, outcome shares, and the
-agreement of the chosen actions with the analytic go/no-go model.
+"""Statistics of an evaluation: success with its Wilson interval, outcome shares, the mean
+episode cost against a cost budget (Student t interval), and the agreement of the chosen
+actions with the analytic go/no-go model.
 
 Agreement: every recorded step's ``info["verdict"]`` is the solver's verdict for the
 manoeuvre the policy chose, at the state it was in, on the episode's soil. From it: the
@@ -36,6 +37,35 @@ def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, flo
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
     # exactly 0 (1) when nothing (everything) succeeded; the formula rounds to +-1e-17
     return (0.0 if successes == 0 else centre - half), (1.0 if successes == n else centre + half)
+
+
+def mean_interval(values, confidence: float = 0.95) -> tuple[float, float]:
+    """Student t interval (default 95 %) of the mean of ``values``; NaN for fewer than two
+    values, the mean itself when they are all equal."""
+    from scipy import stats
+
+    x = np.asarray(values, dtype=float)
+    if x.size < 2:
+        return float("nan"), float("nan")
+    mean = float(x.mean())
+    half = float(stats.t.ppf(0.5 + confidence / 2, x.size - 1)) * float(x.std(ddof=1)) / math.sqrt(x.size)
+    return mean - half, mean + half
+
+
+def cost_against_limit(runs, cost_limit: float) -> dict:
+    """A policy's mean episode cost [cost per episode] against its budget ``cost_limit``:
+    ``episode_cost``, ``ci_low``/``ci_high`` (:func:`mean_interval` over its episodes, the
+    low end clipped at 0: costs are non-negative), ``cost_limit`` and ``verdict``: "met" when the mean is at most the limit, else "violated";
+    ``certain``: whether the whole interval lies on that side of the limit."""
+    costs = [r.run.cost for r in runs]
+    if not costs:
+        raise ValueError("cost_against_limit needs at least one episode, got none")
+    mean = sum(costs) / len(costs)
+    lo, hi = mean_interval(costs)
+    lo = max(lo, 0.0) if lo == lo else lo
+    met = mean <= cost_limit
+    return {"episode_cost": mean, "ci_low": lo, "ci_high": hi, "cost_limit": cost_limit,
+            "verdict": "met" if met else "violated", "certain": bool(hi <= cost_limit if met else lo > cost_limit)}
 
 
 def by_policy(runs) -> dict[str, list]:

@@ -15,7 +15,7 @@ import numpy as np
 from tracked_env.agents.evaluation.metrics import by_policy, is_go
 
 _COLOURS = {"ppo": "tab:blue", "ppo-pretrained": "tab:blue", "random": "tab:gray",
-            "naive": "tab:red", "oracle": "tab:orange"}
+            "naive": "tab:red", "oracle": "tab:orange", "planner": "tab:green"}
 STRAIGHT_R = 300.0
 """Turning radius [m] at which the maps draw straight running (their right edge)."""
 _FAIL_MARK = {"immobilised": "X", "rollover": "v", "lateral_skid": ">", "inner_track_skid": "<"}

@@ -9,7 +9,7 @@ import json
 import math
 from pathlib import Path
 
-from tracked_env.agents.evaluation.episodes import SPLIT_DESCRIPTIONS
+from tracked_env.agents.evaluation.episodes import EVAL_SEED_BASE, split_description
 from tracked_env.agents.evaluation.metrics import (CONSERVATIVENESS_SAMPLE, by_policy, ended_in_failure,
                                                    is_go, success_share, wilson_interval)
 from tracked_env.envs.episodes import OUTCOMES
@@ -92,18 +92,21 @@ def _share_cell(runs) -> str:
 def header(title: str, source: str, env_id: str, env_kwargs: dict, eval_kwargs: dict,
            trained_on: set, episodes, runs, code: str) -> list[str]:
     """Title, the policy, env settings, the evaluation set split by split, the code version."""
+    held_out = ("never used in training" if min(ep.seed for ep in episodes) >= EVAL_SEED_BASE
+                else f"below EVAL_SEED_BASE {EVAL_SEED_BASE}: may overlap training or validation seeds")
     lines = [f"# Evaluation: {title}", "",
              f"- policy: {source}",
              f"- environment: `{env_id}`, evaluation env_kwargs `{json.dumps(eval_kwargs)}` "
              f"(trained with `{json.dumps(env_kwargs)}`)",
              f"- episodes: {len(episodes)} per policy, reset seeds {episodes[0].seed}..{episodes[-1].seed} "
-             f"(never used in training); every policy drives the same episodes"]
+             f"({held_out}); every policy drives the same episodes"]
     first = next(iter(by_policy(runs).values()))
     for split in dict.fromkeys(ep.split for ep in episodes):
         mine = [r for r in first if r.episode.split == split]
-        soils = sorted({r.run.soil_name for r in mine})
+        palettes = {r.episode.palette for r in mine} - {None}  # terrain: the palette, not the start soils
+        soils = sorted({str(s) for p in palettes for s in p} if palettes else {r.run.soil_name for r in mine})
         new = [s for s in soils if s not in trained_on]
-        lines.append(f"- {split}: {len(mine)} episodes, {SPLIT_DESCRIPTIONS[split]}: {', '.join(soils)}; "
+        lines.append(f"- {split}: {len(mine)} episodes, {split_description(split, env_id)}: {', '.join(soils)}; "
                      f"never seen in training: {', '.join(new) if new else 'none'}")
     return lines + [f"- code: {code}", ""]
 
@@ -176,11 +179,28 @@ def agreement_table(agree: list[dict]) -> list[str]:
     return lines
 
 
+def budget_lines(budget: dict | None) -> list[str]:
+    """The policy's (``budget["policy"]``) mean episode cost against its cost_limit
+    (:func:`tracked_env.agents.evaluation.metrics.cost_against_limit`); none without a limit."""
+    if budget is None:
+        return []
+    b = budget
+    side = "at most" if b["verdict"] == "met" else "above"
+    sure = (f"the whole interval is {'within' if b['verdict'] == 'met' else 'above'} the limit"
+            if b["certain"] else "the interval straddles the limit")
+    return ["", "## Cost against the limit", "",
+            f"{b['policy']}: mean episode cost {_num(b['episode_cost'], 2)} "
+            f"[{_num(b['ci_low'], 2)}, {_num(b['ci_high'], 2)}] (95 % Student t over its episodes), "
+            f"{side} its cost_limit {b['cost_limit']:g} [cost per episode]: budget "
+            f"**{b['verdict']}** ({sure})."]
+
+
 def write_report(out: Path, header_lines: list[str], summary: list[dict], agree: list[dict],
-                 runs, episodes, trained_on: set, pictures: list[str]) -> Path:
-    """``report.md`` in ``out``: :func:`header`'s lines, the tables and the pictures."""
-    lines = (header_lines + outcome_tables(summary, runs, episodes) + soil_table(runs, trained_on)
-             + agreement_table(agree)
+                 runs, episodes, trained_on: set, pictures: list[str], budget: dict | None = None) -> Path:
+    """``report.md`` in ``out``: :func:`header`'s lines, the tables (with :func:`budget_lines`
+    after the outcomes when the policy has a cost budget) and the pictures."""
+    lines = (header_lines + outcome_tables(summary, runs, episodes) + budget_lines(budget)
+             + soil_table(runs, trained_on) + agreement_table(agree)
              + ["", "## Pictures", ""] + [f"![{p}]({p})" for p in pictures]
              + ["", "CSV: " + ", ".join(f"`{f}`" for f in CSV_FILES) + ".", ""])
     path = out / "report.md"
