@@ -1,6 +1,7 @@
 """Train PPO (Stable-Baselines3) on TrackedSoftSoil-v0 from a YAML config.
 
     tracked-env train --config configs/ppo.yaml [--name NAME] [--runs-dir runs] [--overwrite]
+    tracked-env train --resume runs/NAME      # continue from the last checkpoint
 
 A run writes ``<runs-dir>/<name>/`` (name defaults to the config file's stem):
 
@@ -8,23 +9,35 @@ A run writes ``<runs-dir>/<name>/`` (name defaults to the config file's stem):
 - ``vecnormalize.pkl``: the VecNormalize statistics that go with it;
 - ``config.yaml``: the fully resolved config (every default filled in);
 - ``meta.json``: seed, package version, git commit, library versions, timesteps
-  done, wall time [s], status (``completed`` or ``interrupted``);
+  done, wall time [s] (of the last session), status (``completed`` or ``interrupted``;
+  ``running`` while training or after a kill), ``resumed_from`` (the checkpoint steps of
+  each resume, if any);
 - ``eval/evaluations.npz``: EvalCallback's log (timesteps, returns, successes);
 - ``best/``: EvalCallback's best model and its VecNormalize statistics;
-- ``checkpoints/``: CheckpointCallback's periodic model + VecNormalize snapshots;
+- ``checkpoints/``: resumable checkpoints (model, VecNormalize statistics and the rest of
+  the training state) every ``save_freq`` steps at a rollout boundary, and at the rollout
+  boundary where a Ctrl-C stops
+  (:class:`~tracked_env.agents.callbacks.RolloutCheckpointCallback`);
 - ``tb/``: TensorBoard logs (SB3's scalars plus ``safety/*`` and ``failures/*``).
 
 :func:`train` runs the phases of RL Baselines3 Zoo's ExperimentManager in order:
 :func:`read_hyperparameters`, :func:`prepare_run_dir`, :func:`create_envs`,
 :func:`create_model`, :func:`create_callbacks`, :func:`learn`, :func:`save_trained_model`.
 The same config and seed give the same parameters (CPU, same torch thread count).
-The first Ctrl-C stops training after the current step, saves a checkpoint and
-exits with status 130; a config error fails before any env or model is built.
+The first Ctrl-C stops training at the end of the current rollout (after its policy
+update), saves a checkpoint and exits with status 130; a second one aborts at once (the
+model is saved, no checkpoint). A config error fails before any env or model is built.
+
+:func:`resume` continues a run folder from its latest checkpoint (periodic, after a kill,
+or interrupted) to the config's ``n_timesteps``; the final parameters, evaluations and
+checkpoints are bit-identical to those of the run trained without a break (vec_env
+native or dummy; a SubprocVecEnv's worker envs cannot be saved).
 """
 
 from __future__ import annotations
 
 import json
+import pickle
 import shutil
 import sys
 import time
@@ -37,6 +50,8 @@ from tracked_env.agents.envs import build_vec_env, check_env
 from tracked_env.agents.provenance import git_commit, versions
 
 EXIT_INTERRUPTED = 130
+ALREADY_COMPLETED = "already completed"
+""":func:`resume`'s status for a run that has finished (nothing is done)."""
 EVAL_SEED_OFFSET = 1_000
 """The EvalCallback's env is seeded with ``seed + EVAL_SEED_OFFSET`` (a validation
 stream of the training distribution; the held-out test set is
@@ -76,12 +91,68 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     model = create_model(cfg, venv, run_dir, verbose)
     callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
                                  callback_after_eval)
-    status, wall = learn(model, cfg, callbacks)
-    save_trained_model(model, venv, run_dir, status)
+    return _train_and_save(model, venv, eval_env, cfg, callbacks, run_dir, meta, resumed=False)
+
+
+def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
+           callback_after_eval=None) -> tuple[Path, str]:
+    """Continue the run in ``run_dir`` from its latest checkpoint to its config's
+    ``n_timesteps``; return ``(run_dir, status)`` as :func:`train` does.
+
+    Reads ``run_dir/config.yaml`` (the resolved config the run stored), restores the
+    checkpoint (``PPO.load(..., force_reset=False)``, ``VecNormalize.load`` and the
+    checkpoint's state: see :class:`~tracked_env.agents.callbacks.RolloutCheckpointCallback`)
+    and trains on with ``learn(reset_num_timesteps=False)``, writing the final model,
+    evaluations and checkpoints as the uninterrupted run would, bit for bit. ``meta.json``
+    gets the checkpoint's steps appended to ``resumed_from``. A run whose meta says
+    ``completed`` is left alone (status :data:`ALREADY_COMPLETED`). FileNotFoundError: no
+    run folder or no complete checkpoint; ValueError: a vec_env: subproc checkpoint.
+    """
+    import torch as th
+
+    from tracked_env.agents.callbacks import latest_checkpoint, restore_checkpoint_state
+
+    run_dir = Path(run_dir)
+    config_path = run_dir / "config.yaml"
+    if not config_path.is_file():
+        raise FileNotFoundError(f"--resume {run_dir}: no config.yaml there: not a run folder")
+    cfg = read_hyperparameters(config_path)
+    meta_path = run_dir / "meta.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {"config": str(config_path)}
+    if meta.get("status") == "completed":
+        return run_dir, ALREADY_COMPLETED
+    found = latest_checkpoint(run_dir / "checkpoints")
+    if found is None:
+        raise FileNotFoundError(f"--resume {run_dir}: no checkpoint in {run_dir / 'checkpoints'} (one "
+                                f"is written every save_freq = {cfg['save_freq']} steps and at a Ctrl-C); "
+                                f"train it again with --overwrite")
+    steps, files = found
+    with open(files["state"], "rb") as fh:
+        state = pickle.load(fh)
+    if state["vec_env"] is None:
+        raise ValueError(f"--resume {run_dir}: the run used vec_env: subproc, whose worker envs are not "
+                         f"in its checkpoints; only vec_env: native or dummy runs can be resumed")
+    meta.update(status="running", resumed_from=[*meta.get("resumed_from", []), steps])
+    _write_meta(run_dir, meta)
+
+    th.set_num_threads(cfg["torch_threads"])
+    venv, eval_env = create_envs(cfg, (state, files["vecnormalize"]))
+    model = _algo(cfg)[0].load(files["model"], env=venv, device="cpu", force_reset=False,
+                               tensorboard_log=str(run_dir / "tb"), verbose=verbose)
+    callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
+                                 callback_after_eval)
+    restore_checkpoint_state(state, callbacks)  # after load(), which reseeds the global RNGs
+    return _train_and_save(model, venv, eval_env, cfg, callbacks, run_dir, meta, resumed=True)
+
+
+def _train_and_save(model, venv, eval_env, cfg, callbacks, run_dir, meta, resumed: bool):
+    start = model.num_timesteps
+    status, wall = learn(model, cfg, callbacks, resumed)
+    steps = save_trained_model(model, venv, run_dir, status, _checkpointer(callbacks).interrupted_at)
     venv.close()
     eval_env.close()
-    meta.update(status=status, timesteps=int(model.num_timesteps), wall_time_s=round(wall, 1),
-                steps_per_s=round(model.num_timesteps / wall, 1) if wall > 0 else None)
+    meta.update(status=status, timesteps=int(steps), wall_time_s=round(wall, 1),
+                steps_per_s=round((steps - start) / wall, 1) if wall > 0 else None)
     _write_meta(run_dir, meta)
     return run_dir, status
 
@@ -109,33 +180,47 @@ def prepare_run_dir(cfg: dict, config_path: Path, run_dir: Path, overwrite: bool
     return run_dir
 
 
-def create_envs(cfg: dict):
+def create_envs(cfg: dict, checkpoint=None):
     """``(training VecNormalize, evaluation VecNormalize)``: ``n_envs`` training envs seeded
     from ``seed``, one evaluation env seeded from ``seed + EVAL_SEED_OFFSET`` that
     normalises observations with the training statistics (EvalCallback syncs them) and
-    leaves rewards raw."""
+    leaves rewards raw. ``checkpoint``: ``(state, vecnormalize path)`` of a checkpoint to
+    continue instead: its pickled envs, under ``VecNormalize.load`` of its statistics with
+    the running returns put back."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     seed, norm = cfg["seed"], cfg["normalize"]
-    venv = VecNormalize(build_vec_env(cfg, cfg["n_envs"], seed, cfg["vec_env"]),
-                        gamma=cfg["gamma"], **norm)
-    eval_env = VecNormalize(build_vec_env(cfg, 1, seed + EVAL_SEED_OFFSET, "dummy"),
-                            training=False, norm_obs=norm["norm_obs"], norm_reward=False,
+    if checkpoint is None:
+        venv = VecNormalize(build_vec_env(cfg, cfg["n_envs"], seed, cfg["vec_env"]),
+                            gamma=cfg["gamma"], **norm)
+        eval_venv = build_vec_env(cfg, 1, seed + EVAL_SEED_OFFSET, "dummy")
+    else:
+        state, vecnormalize_path = checkpoint
+        venv = VecNormalize.load(str(vecnormalize_path), state["vec_env"])
+        venv.returns = state["vec_normalize_returns"]  # VecNormalize.save leaves them out
+        eval_venv = state["eval_vec_env"]
+    eval_env = VecNormalize(eval_venv, training=False, norm_obs=norm["norm_obs"], norm_reward=False,
                             clip_obs=norm["clip_obs"])
     return venv, eval_env
+
+
+def _algo(cfg: dict):
+    """``(model class, its extra arguments)`` of the config's ``algo``."""
+    from stable_baselines3 import PPO
+
+    if cfg["algo"] == "ppo_lagrangian":
+        from tracked_env.agents.algos.ppo_lagrangian import PPOLagrangian
+
+        return PPOLagrangian, {"cost_limit": cfg["cost_limit"], "lagrangian": cfg["lagrangian"]}
+    return PPO, {}
 
 
 def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
     """The PPO (or, with ``algo: ppo_lagrangian``, PPO-Lagrangian) model on ``venv`` (CPU,
     the config's seed, TensorBoard logs in ``run_dir/tb``)."""
     import torch as th
-    from stable_baselines3 import PPO
 
-    algo, extra = PPO, {}
-    if cfg["algo"] == "ppo_lagrangian":
-        from tracked_env.agents.algos.ppo_lagrangian import PPOLagrangian as algo
-        extra = {"cost_limit": cfg["cost_limit"], "lagrangian": cfg["lagrangian"]}
-
+    algo, extra = _algo(cfg)
     pk = cfg["policy_kwargs"]
     policy_kwargs = {"net_arch": list(pk["net_arch"]), "ortho_init": pk["ortho_init"],
                      "log_std_init": pk["log_std_init"],
@@ -148,35 +233,39 @@ def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
 
 def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int,
                      callback_after_eval=None) -> list:
-    """Ctrl-C handling (first), safety scalars, checkpoints, evaluation with the best model
-    and its VecNormalize statistics, and (``progress_bar``) SB3's progress bar."""
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback, ProgressBarCallback
+    """Ctrl-C handling (first), safety scalars, resumable checkpoints at rollout boundaries,
+    evaluation with the best model and its VecNormalize statistics, and (``progress_bar``)
+    SB3's progress bar."""
+    from stable_baselines3.common.callbacks import EvalCallback, ProgressBarCallback
 
-    from tracked_env.agents.callbacks import SafetyLogCallback, SaveVecNormalizeCallback, StopOnSignalCallback
+    from tracked_env.agents.callbacks import (RolloutCheckpointCallback, SafetyLogCallback,
+                                              SaveVecNormalizeCallback, StopOnSignalCallback)
 
-    n_envs = cfg["n_envs"]
+    stop, safety = StopOnSignalCallback(), SafetyLogCallback()
+    evaluation = EvalCallback(
+        eval_env, n_eval_episodes=cfg["n_eval_episodes"], eval_freq=max(cfg["eval_freq"] // cfg["n_envs"], 1),
+        log_path=str(run_dir / "eval"), best_model_save_path=str(run_dir / "best"), deterministic=True,
+        callback_on_new_best=SaveVecNormalizeCallback(run_dir / "best" / "vecnormalize.pkl"),
+        callback_after_eval=callback_after_eval, verbose=verbose)
     callbacks = [
-        StopOnSignalCallback(),
-        SafetyLogCallback(),
-        CheckpointCallback(save_freq=max(cfg["save_freq"] // n_envs, 1),
-                           save_path=str(run_dir / "checkpoints"), name_prefix="ppo",
-                           save_vecnormalize=True),
-        EvalCallback(eval_env, n_eval_episodes=cfg["n_eval_episodes"],
-                     eval_freq=max(cfg["eval_freq"] // n_envs, 1), log_path=str(run_dir / "eval"),
-                     best_model_save_path=str(run_dir / "best"), deterministic=True,
-                     callback_on_new_best=SaveVecNormalizeCallback(run_dir / "best" / "vecnormalize.pkl"),
-                     callback_after_eval=callback_after_eval, verbose=verbose),
+        stop,
+        safety,
+        RolloutCheckpointCallback(cfg["save_freq"], run_dir / "checkpoints", stop, eval_env,
+                                  stateful=(safety, evaluation)),
+        evaluation,
     ]
     if progress_bar:
         callbacks.append(ProgressBarCallback())
     return callbacks
 
 
-def learn(model, cfg: dict, callbacks: list) -> tuple[str, float]:
-    """``model.learn`` for the config's ``n_timesteps``; ``(status, wall time [s])``.
+def learn(model, cfg: dict, callbacks: list, resumed: bool = False) -> tuple[str, float]:
+    """``model.learn`` up to the config's ``n_timesteps`` (``resumed``: on from the model's
+    ``num_timesteps``, ``reset_num_timesteps=False``); ``(status, wall time [s])``.
 
-    ``callbacks[0]`` is the StopOnSignalCallback: after its Ctrl-C the status is
-    ``"interrupted"``; a second Ctrl-C (KeyboardInterrupt) is caught the same way.
+    ``callbacks[0]`` is the StopOnSignalCallback: when it stopped training after a Ctrl-C
+    the status is ``"interrupted"``; a second Ctrl-C (KeyboardInterrupt) is caught the same
+    way.
     """
     from stable_baselines3.common.callbacks import CallbackList
 
@@ -184,25 +273,38 @@ def learn(model, cfg: dict, callbacks: list) -> tuple[str, float]:
     start = time.perf_counter()
     status = "completed"
     try:
-        model.learn(total_timesteps=cfg["n_timesteps"], callback=CallbackList(callbacks),
-                    tb_log_name="ppo")
-        if stop.interrupted:
+        model.learn(total_timesteps=cfg["n_timesteps"] - model.num_timesteps, callback=CallbackList(callbacks),
+                    tb_log_name="ppo", reset_num_timesteps=not resumed)
+        if stop.stopping:
             status = "interrupted"
     except KeyboardInterrupt:  # second Ctrl-C: save what there is anyway
         status = "interrupted"
     return status, time.perf_counter() - start
 
 
-def save_trained_model(model, venv, run_dir: Path, status: str) -> None:
-    """``model.zip`` and ``vecnormalize.pkl`` in ``run_dir``; after an interruption also a
-    ``checkpoints/ppo_interrupted_<steps>_steps.zip`` with its statistics."""
+def save_trained_model(model, venv, run_dir: Path, status: str, interrupted_at: int | None = None) -> int:
+    """``model.zip`` and ``vecnormalize.pkl`` in ``run_dir``; return the steps they hold.
+
+    After a Ctrl-C stop at a rollout boundary (``interrupted_at`` [steps], where the
+    interrupted checkpoint was written) they are copies of that checkpoint's (training
+    stopped one env step later, a step that is discarded).
+    """
+    if status == "interrupted" and interrupted_at is not None:
+        from tracked_env.agents.callbacks import checkpoint_files
+
+        files = checkpoint_files(run_dir / "checkpoints", interrupted_at, interrupted=True)
+        shutil.copyfile(files["model"], run_dir / "model.zip")
+        shutil.copyfile(files["vecnormalize"], run_dir / "vecnormalize.pkl")
+        return interrupted_at
     model.save(run_dir / "model.zip")
     venv.save(str(run_dir / "vecnormalize.pkl"))
-    if status == "interrupted":
-        ckpt = run_dir / "checkpoints"
-        ckpt.mkdir(exist_ok=True)
-        model.save(ckpt / f"ppo_interrupted_{model.num_timesteps}_steps.zip")
-        venv.save(str(ckpt / f"ppo_vecnormalize_interrupted_{model.num_timesteps}_steps.pkl"))
+    return model.num_timesteps
+
+
+def _checkpointer(callbacks: list):
+    from tracked_env.agents.callbacks import RolloutCheckpointCallback
+
+    return next(c for c in callbacks if isinstance(c, RolloutCheckpointCallback))
 
 
 def _on_terminal() -> bool:

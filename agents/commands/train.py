@@ -1,5 +1,8 @@
 """``tracked-env train``: PPO training from a YAML config (:func:`tracked_env.agents.train.train`),
-or one run per seed in parallel (``--seeds``, :func:`tracked_env.agents.seeds.train_seeds`)."""
+or one run per seed in parallel (``--seeds``, :func:`tracked_env.agents.seeds.train_seeds`), or
+a run continued from its last checkpoint (``--resume runs/<name>``,
+:func:`tracked_env.agents.train.resume`; a multi-seed folder resumes its unfinished seeds one
+after the other)."""
 
 from __future__ import annotations
 
@@ -10,9 +13,13 @@ HELP = "train PPO on TrackedSoftSoil-v0 from a YAML config (runs/<name>/)"
 
 def add_arguments(parser) -> None:
     """The command's flags (light: no torch or SB3 import)."""
-    parser.add_argument("--config", required=True, help="PPO YAML config, e.g. configs/ppo.yaml")
+    parser.add_argument("--config", help="PPO YAML config, e.g. configs/ppo.yaml")
+    parser.add_argument("--resume", metavar="RUN_DIR",
+                        help="continue runs/<name> (or each unfinished runs/<name>/seed_<k>) from its "
+                             "last checkpoint to its config's n_timesteps, with the config it stored "
+                             "(no --config); same result as an uninterrupted run")
     parser.add_argument("--name", help="run name (default: the config file's stem)")
-    parser.add_argument("--runs-dir", default="runs", help="parent folder of runs (default: runs)")
+    parser.add_argument("--runs-dir", help="parent folder of runs (default: runs)")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (there is none anyway when the output is not a terminal)")
@@ -27,8 +34,18 @@ def run(args) -> int:
     """Train, print where the run is; 0 done, 130 interrupted (ValueError: bad input)."""
     from tracked_env.agents.train import EXIT_INTERRUPTED, train
 
+    if args.resume is not None:
+        given = [flag for flag, value in (("--config", args.config), ("--name", args.name),
+                                          ("--runs-dir", args.runs_dir), ("--overwrite", args.overwrite),
+                                          ("--seeds", args.seeds), ("--jobs", args.jobs)) if value]
+        if given:
+            raise ValueError(f"--resume uses the run folder's own config.yaml and name: drop {', '.join(given)}")
+        return _resume(args.resume, progress_bar=not args.no_progress)
+    if args.config is None:
+        raise ValueError("give --config (a new run) or --resume RUN_DIR (continue one)")
     if args.jobs is not None and not args.seeds:
         raise ValueError("--jobs needs --seeds")
+    args.runs_dir = args.runs_dir or "runs"
     try:
         if args.seeds:
             from tracked_env.agents.seeds import train_seeds
@@ -46,10 +63,48 @@ def run(args) -> int:
                                 overwrite=args.overwrite, progress_bar=not args.no_progress)
     except FileExistsError as exc:
         raise ValueError(str(exc)) from None
-    meta = json.loads((run_dir / "meta.json").read_text())
-    print(f"{status}: {meta['timesteps']} steps in {meta['wall_time_s']} s "
-          f"({meta['steps_per_s']} steps/s) -> {run_dir}")
+    _report(run_dir, status)
     if status == "interrupted":
         return EXIT_INTERRUPTED
     print(f"next: tracked-env evaluate --run {run_dir}")
     return 0
+
+
+def _resume(path, progress_bar: bool) -> int:
+    """Resume a run folder, or each seed folder of a multi-seed folder in turn; 0 when all
+    are completed, 130 interrupted, 1 when a seed could not be resumed (its error printed,
+    the other seeds resumed); ValueError for a single run folder that cannot be resumed."""
+    from pathlib import Path
+
+    from tracked_env.agents.seeds import seed_run_dirs
+    from tracked_env.agents.train import ALREADY_COMPLETED, EXIT_INTERRUPTED, resume
+
+    path = Path(path)
+    seeds = {} if (path / "config.yaml").is_file() else seed_run_dirs(path)
+    failed = False
+    for run_dir in seeds.values() or [path]:
+        try:
+            run_dir, status = resume(run_dir, progress_bar=progress_bar)
+        except (FileNotFoundError, ValueError) as exc:
+            if not seeds:
+                raise ValueError(str(exc)) from None
+            print(f"not resumed: {exc}", flush=True)
+            failed = True
+            continue
+        if status == ALREADY_COMPLETED:
+            print(f"{run_dir}: already completed, nothing to do", flush=True)
+        else:
+            _report(run_dir, status)
+        if status == "interrupted":
+            return EXIT_INTERRUPTED
+    if failed:
+        return 1
+    print(f"next: tracked-env evaluate --run {path}")
+    return 0
+
+
+def _report(run_dir, status: str) -> None:
+    meta = json.loads((run_dir / "meta.json").read_text())
+    resumed = f" (resumed from step {meta['resumed_from'][-1]})" if meta.get("resumed_from") else ""
+    print(f"{status}: {meta['timesteps']} steps{resumed} in {meta['wall_time_s']} s "
+          f"({meta['steps_per_s']} steps/s) -> {run_dir}", flush=True)
