@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import pickle
 import random
@@ -177,14 +178,12 @@ class RolloutCheckpointCallback(BaseCallback):
     ``_last_obs``, ``_last_original_obs``, ``_last_episode_starts``, the episode info
     buffers, ``num_timesteps``, ``_n_updates``, PPO-Lagrangian's multiplier and running
     episode costs), the VecNormalize statistics (``VecNormalize.save``), and a state
-    pickle: the training VecEnv under VecNormalize, pickled whole (the native vector env's
-    arrays and per-env Generators, or DummyVecEnv's envs), VecNormalize's running
-    discounted returns (which ``VecNormalize.save`` leaves out), the evaluation env, the
-    torch, numpy and ``random`` global RNG states, the callbacks' call count and the
-    state of ``stateful`` callbacks (SB3's EvalCallback: :data:`EVAL_CALLBACK_STATE`;
-    others: their ``STATE`` attributes). A SubprocVecEnv's envs live in its worker
-    processes and cannot be pickled: its checkpoints hold ``vec_env: None`` and cannot be
-    resumed.
+    pickle: the training VecEnv under VecNormalize (:func:`snapshot_vec_env`: the native
+    vector env's arrays and per-env Generators, DummyVecEnv's or SubprocVecEnv's envs with
+    their wrappers), VecNormalize's running discounted returns (which
+    ``VecNormalize.save`` leaves out), the evaluation env, the torch, numpy and ``random``
+    global RNG states, the callbacks' call count and the state of ``stateful`` callbacks
+    (SB3's EvalCallback: :data:`EVAL_CALLBACK_STATE`; others: their ``STATE`` attributes).
     """
 
     def __init__(self, save_freq: int, save_path, stop: StopOnSignalCallback, eval_env=None,
@@ -224,7 +223,7 @@ class RolloutCheckpointCallback(BaseCallback):
     def save(self, interrupted: bool = False) -> dict[str, Path]:
         """Write the checkpoint of the current boundary; return its files."""
         import torch as th
-        from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+        from stable_baselines3.common.vec_env import VecNormalize
 
         steps = self.num_timesteps
         files = checkpoint_files(self.save_path, steps, interrupted)
@@ -232,7 +231,6 @@ class RolloutCheckpointCallback(BaseCallback):
         self.model.save(files["model"])
         vec_normalize = self.model.get_vec_normalize_env()
         vec_normalize.save(str(files["vecnormalize"]))
-        inner = vec_normalize.venv
         eval_inner = self.eval_env.venv if isinstance(self.eval_env, VecNormalize) else self.eval_env
         states = {}
         for callback in self.stateful:
@@ -240,7 +238,7 @@ class RolloutCheckpointCallback(BaseCallback):
             states[type(callback).__name__] = {k: getattr(callback, k) for k in keys}
         state = {
             "timesteps": steps,
-            "vec_env": None if isinstance(inner, SubprocVecEnv) else inner,
+            "vec_env": snapshot_vec_env(vec_normalize.venv),
             "vec_normalize_returns": vec_normalize.returns,
             "eval_vec_env": eval_inner,
             "rng": {"torch": th.get_rng_state(), "numpy": np.random.get_state(),
@@ -256,6 +254,39 @@ class RolloutCheckpointCallback(BaseCallback):
         if self.verbose >= 1:
             print(f"Saving checkpoint to {files['model']}")
         return files
+
+
+def snapshot_vec_env(venv):
+    """A picklable snapshot of ``venv`` for :func:`restore_vec_env`: the VecEnv itself, or,
+    for a SubprocVecEnv (whose envs live in its worker processes), each worker env's class
+    and instance dict, fetched with SB3's ``get_attr("__class__")`` and
+    ``env_method("__getstate__")`` (the worker pickles its whole env, wrappers included,
+    into the pipe)."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    if isinstance(venv, SubprocVecEnv):
+        return ("subproc", list(zip(venv.get_attr("__class__"), venv.env_method("__getstate__"))))
+    return ("pickled", venv)
+
+
+def restore_vec_env(snapshot):
+    """The VecEnv of a :func:`snapshot_vec_env` snapshot, in the state it was taken in (a
+    SubprocVecEnv gets new workers holding the snapshot's envs)."""
+    kind, data = snapshot
+    if kind == "pickled":
+        return data
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    return SubprocVecEnv([functools.partial(_rebuilt_env, cls, state) for cls, state in data])
+
+
+def _rebuilt_env(cls, state: dict):
+    """A worker's env from its class and instance dict; the worker ignores SIGINT, as
+    :func:`tracked_env.agents.envs.make_env`'s do."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    env = cls.__new__(cls)
+    env.__dict__.update(state)
+    return env
 
 
 def restore_checkpoint_state(state: dict, callbacks: list) -> None:

@@ -30,8 +30,7 @@ model is saved, no checkpoint). A config error fails before any env or model is 
 
 :func:`resume` continues a run folder from its latest checkpoint (periodic, after a kill,
 or interrupted) to the config's ``n_timesteps``; the final parameters, evaluations and
-checkpoints are bit-identical to those of the run trained without a break (vec_env
-native or dummy; a SubprocVecEnv's worker envs cannot be saved).
+checkpoints are bit-identical to those of the run trained without a break.
 """
 
 from __future__ import annotations
@@ -106,7 +105,7 @@ def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
     evaluations and checkpoints as the uninterrupted run would, bit for bit. ``meta.json``
     gets the checkpoint's steps appended to ``resumed_from``. A run whose meta says
     ``completed`` is left alone (status :data:`ALREADY_COMPLETED`). FileNotFoundError: no
-    run folder or no complete checkpoint; ValueError: a vec_env: subproc checkpoint.
+    run folder or no complete checkpoint.
     """
     import torch as th
 
@@ -129,9 +128,6 @@ def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
     steps, files = found
     with open(files["state"], "rb") as fh:
         state = pickle.load(fh)
-    if state["vec_env"] is None:
-        raise ValueError(f"--resume {run_dir}: the run used vec_env: subproc, whose worker envs are not "
-                         f"in its checkpoints; only vec_env: native or dummy runs can be resumed")
     meta.update(status="running", resumed_from=[*meta.get("resumed_from", []), steps])
     _write_meta(run_dir, meta)
 
@@ -185,9 +181,11 @@ def create_envs(cfg: dict, checkpoint=None):
     from ``seed``, one evaluation env seeded from ``seed + EVAL_SEED_OFFSET`` that
     normalises observations with the training statistics (EvalCallback syncs them) and
     leaves rewards raw. ``checkpoint``: ``(state, vecnormalize path)`` of a checkpoint to
-    continue instead: its pickled envs, under ``VecNormalize.load`` of its statistics with
-    the running returns put back."""
+    continue instead: its envs, under ``VecNormalize.load`` of its statistics with the
+    running returns put back."""
     from stable_baselines3.common.vec_env import VecNormalize
+
+    from tracked_env.agents.callbacks import restore_vec_env
 
     seed, norm = cfg["seed"], cfg["normalize"]
     if checkpoint is None:
@@ -196,7 +194,7 @@ def create_envs(cfg: dict, checkpoint=None):
         eval_venv = build_vec_env(cfg, 1, seed + EVAL_SEED_OFFSET, "dummy")
     else:
         state, vecnormalize_path = checkpoint
-        venv = VecNormalize.load(str(vecnormalize_path), state["vec_env"])
+        venv = VecNormalize.load(str(vecnormalize_path), restore_vec_env(state["vec_env"]))
         venv.returns = state["vec_normalize_returns"]  # VecNormalize.save leaves them out
         eval_venv = state["eval_vec_env"]
     eval_env = VecNormalize(eval_venv, training=False, norm_obs=norm["norm_obs"], norm_reward=False,

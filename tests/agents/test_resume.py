@@ -1,8 +1,8 @@
 """``tracked-env train --resume``: a run killed (SIGKILL), stopped by Ctrl-C or cut at a
 periodic checkpoint and resumed ends with the same final model, VecNormalize statistics,
 evaluations and best model, bit for bit, as the run trained without a break; for PPO and
-PPO-Lagrangian (multiplier and PID state included) on the native vector env and on
-DummyVecEnv."""
+PPO-Lagrangian (multiplier and PID state included) on the native vector env, DummyVecEnv
+and SubprocVecEnv."""
 
 import json
 import os
@@ -222,9 +222,10 @@ def test_completed_run_no_checkpoint_and_bad_flags(reference, tmp_path, capsys):
     assert "no config.yaml there: not a run folder" in capsys.readouterr().err
 
 
-def test_a_subproc_run_cannot_be_resumed(tmp_path):
-    run_dir, _ = train(_config(tmp_path, "sub", steps=512, vec_env="subproc"), runs_dir=tmp_path / "runs",
-                       progress_bar=False, verbose=0)
-    cut_dir = _cut_at(run_dir, tmp_path / "cut", 512)
-    with pytest.raises(ValueError, match="vec_env: subproc.*native or dummy"):
-        resume(cut_dir, progress_bar=False, verbose=0)
+def test_resume_a_subproc_run(tmp_path):
+    # the worker envs (wrappers, Monitor and the env's Generator) come back in new workers
+    ref, _ = train(_config(tmp_path, "sub", steps=1024, vec_env="subproc"), runs_dir=tmp_path / "runs",
+                   progress_bar=False, verbose=0)
+    cut_dir = _cut_at(ref, tmp_path / "cut", 512)
+    assert resume(cut_dir, progress_bar=False, verbose=0) == (cut_dir, "completed")
+    assert_same_run(ref, cut_dir)
