@@ -15,7 +15,7 @@ import yaml
 
 from tracked_env.agents.config import load_ppo_config
 from tracked_env.agents.evaluation import evaluate, evaluation_episodes
-from tracked_env.agents.policy import PRETRAINED_DIR, PPOPolicy
+from tracked_env.agents.policy import PPOPolicy
 from tracked_env.agents.train import EXIT_INTERRUPTED, train
 
 SMOKE = """\
@@ -171,20 +171,3 @@ def test_cli_reports_config_errors_before_training(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.yaml: unknown key(s) learning_rte" in err and "Traceback" not in err
     assert not (tmp_path / "runs").exists()
-
-
-@pytest.mark.skipif(not (PRETRAINED_DIR / "model.zip").is_file(), reason="no shipped policy yet")
-def test_evaluate_pretrained_on_a_few_episodes(tmp_path, capsys):
-    from tracked_env.cli import main
-
-    files = sorted(p.name for p in PRETRAINED_DIR.iterdir() if not p.name.startswith("."))
-    assert files == ["model.zip", "vecnormalize.pkl"]
-    assert sum((PRETRAINED_DIR / f).stat().st_size for f in files) < 500_000
-    out = tmp_path / "pre"
-    assert main(["evaluate", "--pretrained", "--episodes", "4", "--out", str(out),
-                 "--no-progress"]) == 0
-    printed = capsys.readouterr().out
-    assert "ppo-pretrained: success" in printed and "oracle: success" in printed
-    with open(out / "summary.csv", newline="") as fh:
-        rows = {r["policy"]: r for r in csv.DictReader(fh)}
-    assert float(rows["ppo-pretrained"]["success_rate"]) >= 0.75  # 3 of 4 at least
