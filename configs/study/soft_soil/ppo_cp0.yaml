@@ -1,0 +1,4 @@
+# Return-cost study: PPO with a fixed reward penalty of 0 per unit cost (base.yaml).
+base: base.yaml
+algo: ppo
+cost_penalty: 0          # [reward per unit cost] reward -= 0 * info['cost'] (training only)
