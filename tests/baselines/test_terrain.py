@@ -164,3 +164,69 @@ def test_planner_rejects_bad_settings():
         LatticePlanner(vehicle, n_speeds=1, **kw)
     with pytest.raises(ValueError, match="weight"):
         LatticePlanner(vehicle, weight=0.5, **kw)
+
+
+def test_bracketing_table_takes_the_worse_centre_around_a_query():
+    vehicle, soil = load_vehicle("kar"), load_soil("clayey-soil-55")
+    grades = np.radians(np.arange(-24.0, 24.1, 6.0))
+    axes = dict(speeds=[0.5, 2.5, 4.5], curvatures=[0.0, 1 / 6, 1 / 3], accelerations=[-1.0, 0.0, 1.0],
+                grades=grades, sides=grades)
+    nearest, bracket = GoNoGoCache(vehicle, **axes), GoNoGoCache(vehicle, **axes, bracket=True)
+    assert nearest.table(soil) is not bracket.table(soil)
+    rng = np.random.default_rng(1)
+    verdicts = set()
+    for _ in range(300):
+        g, b = rng.uniform(-0.45, 0.45, 2)
+        v, a, kappa = rng.uniform(0.3, 4.7), rng.choice([-1.0, 0.0, 1.0]), rng.choice([0.0, 1 / 6, -1 / 3])
+        # the centres around (g, b, v) on each axis: below the first, the first two; above
+        # the last, the last
+        around = [list(centres[:2]) if x < centres[0] else [c for c in centres if abs(c - x) < step]
+                  for x, centres, step in ((g, grades, grades[1] - grades[0]),
+                                           (b if kappa >= 0 else -b, grades, grades[1] - grades[0]),
+                                           (v, (0.5, 2.5, 4.5), 2.0))]
+        corners = [nearest.lookup(soil, vc, kappa, gc, bc if kappa >= 0 else -bc, a)
+                   for gc in around[0] for bc in around[1] for vc in around[2]]
+        code, margin, _ = bracket.lookup(soil, v, kappa, g, b, a)
+        worst = min(m for _, m, _ in corners)
+        assert margin == worst  # the worse centre's margin (-1: one of them fails)
+        assert (code == 0) == all(c == 0 for c, _, _ in corners)
+        if code:
+            assert code == max(c for c, _, _ in corners)
+        verdicts.add(code == 0)
+        # arrays agree with scalars
+        assert bracket.margins((soil,), 0, v, kappa, g, b, a) == margin
+    assert verdicts == {True, False}
+
+
+def test_planner_least_bad_avoids_a_dead_end():
+    """Flat sand with a wall: a segment ending beyond x = WALL fails. From x = 10 m at full
+    speed heading +x the move with the largest margin (straight on) ends where every move
+    runs into the wall; least_bad takes one after which some move is safe."""
+    wall = 16.8  # [m] the continuations of straight on stop at 16.91 m or more, a turn at 16.67 m
+    terrain = Terrain(np.zeros((41, 41)), np.zeros((41, 41), int), (load_soil("kar-dry-sand"),), 1.0)
+    env = TrackedTerrainEnv(terrain=terrain, edge_margin_m=2.0)
+    planner = LatticePlanner.from_env(env)
+    judge = planner.cache.judge  # flat ground: the tables are exact at grade 0
+    real_drive = planner.drive
+
+    def drive(terrain_, pose_, speed_, move, judge_, goal=None):
+        seg = real_drive(terrain_, pose_, speed_, move, judge_, goal)
+        return seg._replace(failed=True) if seg.final_pose[0] > wall else seg
+
+    planner.drive = drive
+    pose, speed = (10.0, 20.0, 0.0), 4.5
+    moves = planner.moves(speed)
+    assert sorted({m[0] for m in moves}) == [3.5, 4.5] and len(moves) == 2 * len(planner.curvatures)
+    segs = {m: drive(terrain, pose, speed, m, judge) for m in moves}
+    best = max(moves, key=lambda m: _margin(segs[m]))
+    assert not segs[best].failed and not planner.escapes(terrain, segs[best], judge)  # a dead end
+    choice = planner.least_bad(terrain, pose, speed, judge)
+    assert choice != best and not segs[choice].failed
+    assert planner.escapes(terrain, segs[choice], judge)
+    assert _margin(segs[choice]) == max(_margin(segs[m]) for m in moves
+                                        if not segs[m].failed and planner.escapes(terrain, segs[m], judge))
+    env.close()
+
+
+def _margin(seg) -> float:
+    return min(-1.0 if not s.verdict.traversable else s.verdict.margin for s in seg.substeps)

@@ -5,7 +5,12 @@ the grid grade bin x side-slope bin x speed x curvature (>= 0, 0 = straight) x l
 acceleration: the reason code (0 traversable, k: ``REASONS[k - 1]``), the margin
 1 - max utilisation [-] (-1 where not traversable) and the turn-centre shift s0 [m] (0 where
 not traversable). A look-up takes the nearest bin on every axis (values beyond the grid take
-the edge bin); a right turn (curvature < 0) is the mirror image of a left turn on the
+the edge bin), or, in a *bracketing* table, on the grade, side-slope and speed axes the
+worse of the two bin centres on either side of the value (the table then holds, at bin
+k, the worst verdict over the centres k and k + 1 of those axes: a query between centres
+is never judged better than either of them, where the nearest bin can be up to half a bin
+optimistic; below the first centre a value counts with the first two, above the last with
+the last); a right turn (curvature < 0) is the mirror image of a left turn on the
 opposite side slope (docs/model.md §9: beta > 0 left side higher), so only left turns are
 solved.
 
@@ -84,6 +89,33 @@ def _nearest_sorted(axis: np.ndarray, value):
     return np.where(axis[k] - value < value - axis[k - 1], k, k - 1)
 
 
+def _floor(axis: np.ndarray, value):
+    """Index of the last bin centre of the sorted ``axis`` at or below ``value`` (clipped to
+    its ends): the lower end of the bracket around ``value``."""
+    if np.isscalar(value):
+        k = int(np.searchsorted(axis, value, side="right")) - 1
+        return 0 if k < 0 else axis.size - 1 if k >= axis.size else k
+    return np.clip(np.searchsorted(axis, np.asarray(value, dtype=float), side="right") - 1,
+                   0, axis.size - 1)
+
+
+BRACKETED_AXES = (0, 1, 2)
+"""The axes (grade, side slope, speed) a bracketing table takes the worse of two centres on:
+the ones a query falls between (the planner's curvatures and accelerations are its moves')."""
+
+
+def _worst_of_brackets(key: np.ndarray) -> np.ndarray:
+    """``key`` with, at index k of each bracketed axis, the minimum over k and k + 1 (the last
+    index keeps its own value)."""
+    out = key.copy()
+    for axis in BRACKETED_AXES:
+        lower = [slice(None)] * out.ndim
+        upper = [slice(None)] * out.ndim
+        lower[axis], upper[axis] = slice(0, -1), slice(1, None)
+        out[tuple(lower)] = np.minimum(out[tuple(lower)], out[tuple(upper)])
+    return out
+
+
 def _even_params(axis: np.ndarray):
     """(first value, 1 / step, last index) of an evenly spaced axis, (v, 0, 0) for one
     value, None if it is not evenly spaced."""
@@ -125,10 +157,15 @@ class GoNoGoTable:
         code: reason codes, shape (grades, sides, speeds, curvatures, accelerations).
         margin: 1 - max utilisation [-], -1 where not traversable.
         s0: turn-centre shift [m], 0 where not traversable.
+        bracket: a bracketing table (module doc): ``code`` and ``margin`` at bin k hold the
+            worst verdict over the centres k and k + 1 of the grade, side-slope and speed
+            axes (the largest failing reason code, else the smallest margin); ``s0`` is
+            centre k's.
         build_s: wall time of the build [s].
     """
 
-    def __init__(self, vehicle, soil, grades, sides, speeds, curvatures, accelerations):
+    def __init__(self, vehicle, soil, grades, sides, speeds, curvatures, accelerations,
+                 bracket=False):
         self.grades = _even("grades", grades, "rad")
         self.sides = _even("sides", sides, "rad")
         self.speeds = _sorted("speeds", speeds, "m/s", 0.0)
@@ -148,6 +185,11 @@ class GoNoGoTable:
         ok = batch.traversable
         self.margin = np.where(ok, batch.margin.filled(-1.0), -1.0)
         self.s0 = np.where(ok, batch.turn_centre_shift_m.filled(0.0), 0.0)
+        self.bracket = bool(bracket)
+        if self.bracket:  # one key orders every verdict: margins >= 0, failures -1 - code
+            key = _worst_of_brackets(np.where(self.code == 0, self.margin, -1.0 - self.code))
+            self.code = np.where(key >= 0.0, 0, -1.0 - key).astype(np.int8)
+            self.margin = np.where(key >= 0.0, key, -1.0)
         self.build_s = time.perf_counter() - t0
         # the scalar path: (first centre, 1 / step, last index) of every evenly spaced axis
         # (None: searchsorted), and flat Python lists of the tables
@@ -158,19 +200,22 @@ class GoNoGoTable:
                       self.s0.ravel().tolist())
 
     def lookup(self, speed, curvature, grade, side_slope, acceleration):
-        """(code, margin [-], s0 [m]) at the nearest bins of a scalar query (SI units),
-        in Python numbers (the fast path of ``index``)."""
+        """(code, margin [-], s0 [m]) at the bins of a scalar query (SI units; the nearest,
+        or the bracket's lower end on a bracketed axis), in Python numbers (the fast path of
+        ``index``)."""
         if curvature < 0.0:
             curvature, side_slope = -curvature, -side_slope
         flat = 0
-        for value, axis, even, stride in zip((grade, side_slope, speed, curvature, acceleration),
-                                             (self.grades, self.sides, self.speeds, self.curvatures,
-                                              self.accelerations), self._even, self._strides):
+        for axis_k, (value, axis, even, stride) in enumerate(zip(
+                (grade, side_slope, speed, curvature, acceleration),
+                (self.grades, self.sides, self.speeds, self.curvatures, self.accelerations),
+                self._even, self._strides)):
+            floor = self.bracket and axis_k in BRACKETED_AXES
             if even is None:
-                k = _nearest_sorted(axis, value)
+                k = _floor(axis, value) if floor else _nearest_sorted(axis, value)
             else:
                 lo, inv, last = even
-                k = int((value - lo) * inv + 0.5) if value >= lo else 0
+                k = int((value - lo) * inv + (0.0 if floor else 0.5)) if value >= lo else 0
                 if k > last:
                     k = last
             flat += k * stride
@@ -178,8 +223,9 @@ class GoNoGoTable:
         return code[flat], margin[flat], s0[flat]
 
     def index(self, speed, curvature, grade, side_slope, acceleration):
-        """Nearest-bin indices (scalars or broadcast arrays) of a query in SI units; a right
-        turn (curvature < 0) looks up the left turn on the side slope -side_slope."""
+        """Bin indices (scalars or broadcast arrays; the nearest, or the bracket's lower end
+        on a bracketed axis) of a query in SI units; a right turn (curvature < 0) looks up
+        the left turn on the side slope -side_slope."""
         if np.isscalar(curvature):
             side = -side_slope if curvature < 0 else side_slope
             kappa = abs(curvature)
@@ -187,8 +233,12 @@ class GoNoGoTable:
             curvature = np.asarray(curvature, dtype=float)
             side = np.where(curvature < 0, -np.asarray(side_slope), side_slope)
             kappa = np.abs(curvature)
-        return (_nearest(self.grades, grade), _nearest(self.sides, side),
-                _nearest_sorted(self.speeds, speed), _nearest_sorted(self.curvatures, kappa),
+        if self.bracket:
+            bins = (_floor(self.grades, grade), _floor(self.sides, side), _floor(self.speeds, speed))
+        else:
+            bins = (_nearest(self.grades, grade), _nearest(self.sides, side),
+                    _nearest_sorted(self.speeds, speed))
+        return (*bins, _nearest_sorted(self.curvatures, kappa),
                 _nearest_sorted(self.accelerations, acceleration))
 
 
@@ -200,17 +250,19 @@ class GoNoGoCache:
         speeds [m/s], curvatures [1/m] (>= 0; include 0 for straight running),
             accelerations [m/s^2]: the manoeuvre axes (sorted increasing).
         grades, sides: evenly spaced bin centres [rad]; default ``DEFAULT_GRADE_BINS_RAD``.
+        bracket: bracketing tables (module doc) instead of nearest-bin ones.
     """
 
     _tables: dict = {}
     """Built tables shared by every cache of the process: (vehicle, soil parameters, axes)."""
 
     def __init__(self, vehicle, speeds, curvatures, accelerations, grades=DEFAULT_GRADE_BINS_RAD,
-                 sides=DEFAULT_GRADE_BINS_RAD):
+                 sides=DEFAULT_GRADE_BINS_RAD, bracket=False):
         self.vehicle = vehicle
         self.axes = tuple(np.asarray(a, dtype=float) for a in
                           (grades, sides, speeds, curvatures, accelerations))
-        self._axes_key = tuple(tuple(a.tolist()) for a in self.axes)
+        self.bracket = bool(bracket)
+        self._axes_key = (tuple(tuple(a.tolist()) for a in self.axes), self.bracket)
         self._by_soil = {}
 
     @property
@@ -231,7 +283,8 @@ class GoNoGoCache:
         key = (self.vehicle, _soil_key(soil), self._axes_key)
         found = self._tables.get(key)
         if found is None:
-            found = self._tables[key] = GoNoGoTable(self.vehicle, soil, *self.axes)
+            found = self._tables[key] = GoNoGoTable(self.vehicle, soil, *self.axes,
+                                                    bracket=self.bracket)
         self._by_soil[soil] = found
         return found
 

@@ -4,8 +4,10 @@ The planner knows the whole map (heights and soils). Its moves are the env's own
 manoeuvres: a discrete set of (speed, curvature) commands, each held for ``dt_s`` with the
 speed ramping from the current one (to the same, the next lower or the next higher speed of
 the set), driven with the env's segment model ``tracked_env.terrain.drive.drive_segment``.
-Every sub-step is judged by a cached go/no-go table (:mod:`tracked_env.baselines.gonogo_cache`)
-and must be traversable with a margin 1 - max utilisation of at least ``margin``.
+Every sub-step is judged by a cached go/no-go table (:mod:`tracked_env.baselines.gonogo_cache`),
+bracketing by default (a sub-step between bin centres of grade, side slope or speed counts
+with the worse of the centres around it), and must be traversable with a margin
+1 - max utilisation of at least ``margin``.
 
 The search (``LatticePlanner.plan``) is A* with cost = time [s]: a node is a driven pose and
 speed, closed per lattice cell (``cell_m`` in x and y, ``n_headings`` heading bins, the
@@ -21,8 +23,11 @@ nearest to the goal by the heuristic).
 whenever the vehicle is more than ``replan_distance_m`` or ``replan_heading_rad`` off the
 planned pose (the env's sub-steps use the solver's exact turn-centre shift, the plan the
 table's) or the plan runs out, and sets ``env.planned_path`` for the renderer. Before each
-move it drives the next segment with the solver itself (the tables judge at bin centres);
-if that fails, it takes the move with the solver's largest margin and plans again.
+move it drives the next segment, and the plan's move after it, with the solver itself (the
+tables judge at bin centres); if either fails, it searches again with every sub-step
+judged by the solver itself (``RESCUE``: short and greedy) and follows that plan, or, if
+that finds no move, takes the solver's best move that is no dead end
+(``LatticePlanner.least_bad``: some move from its end is traversable) and plans again.
 ``planner_finds_path`` answers whether the planner finds a safe route; ``detour_exists`` is
 the env's detour check (the same search with the greedier, smaller ``DETOUR_CHECK``).
 """
@@ -38,7 +43,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from tracked_env.baselines.gonogo_cache import GoNoGoCache
+from tracked_env.baselines.gonogo_cache import LOW_MARGIN, CachedVerdict, GoNoGoCache
 from tracked_env.terrain.drive import SolverJudge, drive_segment
 
 __all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "planner_finds_path", "detour_exists",
@@ -96,11 +101,17 @@ class LatticePlanner:
         n_headings: heading bins of the lattice.
         weight: heuristic weight (>= 1; 1 is plain A*).
         max_expansions: search budget [nodes].
+        bracket: judge by bracketing go/no-go tables (the worse of the bin centres around a
+            sub-step's grade, side slope and speed; ``GoNoGoCache``), else the nearest bin.
+        exact: judge every sub-step with the solver itself (``SolverJudge``, with the same
+            required margin) instead of the tables: exact but about 100x slower, for short
+            searches (``PlannerPolicy``'s rescue); the heuristic still uses the tables.
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
                  straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
-                 margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=3000):
+                 margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=3000,
+                 bracket=True, exact=False):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -118,8 +129,11 @@ class LatticePlanner:
         self.weight = float(weight)
         self.max_expansions = int(max_expansions)
         step = (self.speeds[1] - self.speeds[0]) / self.dt_s
-        self.cache = GoNoGoCache(vehicle, self.speeds, [0.0, *kappas], (-step, 0.0, step))
-        self.judge = self.cache.judge_with_margin(self.margin)
+        self.cache = GoNoGoCache(vehicle, self.speeds, [0.0, *kappas], (-step, 0.0, step),
+                                 bracket=bracket)
+        self.exact = bool(exact)
+        self.judge = (_with_margin(SolverJudge(vehicle), self.margin) if self.exact
+                      else self.cache.judge_with_margin(self.margin))
         self._field_key = None
         self.last_cached = False
         """Whether the last ``plan`` came from the plan cache."""
@@ -177,25 +191,46 @@ class LatticePlanner:
         rest = math.hypot(goal[0] - x, goal[1] - y) - self.goal_radius
         return max(dist[j, i], rest / self.speeds[-1], 0.0)
 
-    def least_bad(self, terrain, pose, speed_m_s, judge=None) -> tuple:
-        """(speed [m/s], curvature [1/m]) of the move from ``pose`` whose smallest sub-step
-        margin is largest (ignoring ``margin``), among those that stay on the map, judged by
-        ``judge`` (None: the cached tables); for when no move keeps the required margin."""
-        judge = self.cache.judge if judge is None else judge
-        best, choice = -math.inf, (float(self.speeds[0]), 0.0)
+    def moves(self, speed_m_s) -> list:
+        """Every move (speed [m/s], curvature [1/m]) from ``speed_m_s``: the set's speeds within
+        one step of it, each with every curvature."""
         step = self.speeds[1] - self.speeds[0]
-        for v in self.speeds:
-            if abs(v - speed_m_s) > 1.001 * step:
-                continue
-            for kappa in self.curvatures:
-                seg = drive_segment(self.vehicle, terrain, pose, speed_m_s, float(v), kappa,
-                                    self.dt_s, straight_curvature=self.straight_curvature,
-                                    judge=judge)
-                if not seg.left_map and _segment_margin(seg) > best:
-                    best, choice = _segment_margin(seg), (float(v), kappa)
-        return choice
+        return [(float(v), kappa) for v in self.speeds if abs(v - speed_m_s) <= 1.001 * step
+                for kappa in self.curvatures]
 
-    # ---------------------------------------------------------------- search
+    def drive(self, terrain, pose, speed_m_s, move, judge, goal=None):
+        """``drive_segment`` of ``move`` (speed [m/s], curvature [1/m]) from ``pose`` at
+        ``speed_m_s`` with the planner's settings, judged by ``judge``."""
+        return drive_segment(self.vehicle, terrain, pose, speed_m_s, move[0], move[1], self.dt_s,
+                             straight_curvature=self.straight_curvature, judge=judge, goal=goal)
+
+    def escapes(self, terrain, seg, judge, goal=None) -> bool:
+        """Whether the traversable segment ``seg`` is no dead end by ``judge``: it reaches the
+        goal circle about ``goal``, or some move from its end is traversable."""
+        if goal is not None and seg.closest_m is not None and seg.closest_m <= self.goal_radius:
+            return True
+        return any(not s.failed and not s.left_map
+                   for s in (self.drive(terrain, seg.final_pose, seg.final_speed_m_s, m, judge)
+                             for m in self.moves(seg.final_speed_m_s)))
+
+    def least_bad(self, terrain, pose, speed_m_s, judge=None, goal=None) -> tuple:
+        """(speed [m/s], curvature [1/m]) of the best move from ``pose`` by ``judge`` (None:
+        the cached tables), ignoring ``margin``, for when the plan's move will not do: among
+        the moves that stay on the map, the traversable move with the largest smallest
+        sub-step margin that is no dead end (``escapes``, one segment further), else the
+        move with the largest smallest sub-step margin."""
+        judge = self.cache.judge if judge is None else judge
+        ranked = []
+        for move in self.moves(speed_m_s):
+            seg = self.drive(terrain, pose, speed_m_s, move, judge, goal)
+            if not seg.left_map:
+                ranked.append((_segment_margin(seg), move, seg))
+        ranked.sort(key=lambda r: -r[0])
+        for margin, move, seg in ranked:
+            if margin >= 0.0 and self.escapes(terrain, seg, judge, goal):
+                return move
+        return ranked[0][1] if ranked else (float(self.speeds[0]), 0.0)
+
     def _key(self, pose, iv):
         x, y, psi = pose
         hb = int(round(psi / (math.tau / self.n_headings))) % self.n_headings
@@ -204,7 +239,7 @@ class LatticePlanner:
     def _config_key(self) -> tuple:
         return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
                 self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
-                self.max_expansions, self.cache._axes_key)
+                self.max_expansions, self.cache._axes_key, self.exact)
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
@@ -249,9 +284,7 @@ class LatticePlanner:
             choices = first if n == 0 else [k for k in (iv - 1, iv, iv + 1) if 0 <= k < speeds.size]
             for k in choices:
                 for kappa in self.curvatures:
-                    seg = drive_segment(self.vehicle, terrain, npose, v, float(speeds[k]), kappa,
-                                        self.dt_s, straight_curvature=self.straight_curvature,
-                                        judge=self.judge, goal=goal)
+                    seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), self.judge, goal)
                     if seg.failed or seg.left_map:
                         continue
                     nodes.append((seg.final_pose, float(speeds[k]), n, (float(speeds[k]), kappa),
@@ -287,6 +320,17 @@ class LatticePlanner:
         return Plan(tuple(node[3] for node in chain), tuple(node[0] for node in chain),
                     tuple(node[1] for node in chain), np.array(path, dtype=float),
                     goal_node is not None, expansions, time.perf_counter() - t0)
+
+
+def _with_margin(judge, required: float):
+    """``judge`` failing, in addition, a traversable verdict whose margin is below
+    ``required`` [-] (reason ``LOW_MARGIN``, as ``GoNoGoCache.judge_with_margin``)."""
+    def judged(soil, soil_index, speed, curvature, grade, side_slope, acceleration, mu_guess=None):
+        verdict = judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration, mu_guess)
+        if verdict.traversable and verdict.margin < required:
+            return CachedVerdict(False, LOW_MARGIN, None, verdict.margin)
+        return verdict
+    return judged
 
 
 def _segment_margin(seg) -> float:
@@ -336,6 +380,12 @@ def detour_exists(env) -> bool:
     return True
 
 
+RESCUE = {"exact": True, "weight": 10.0, "max_expansions": 200}
+"""``LatticePlanner`` settings of ``PlannerPolicy``'s rescue search, made when the plan's
+next move, or the one after it, fails by the solver: every sub-step judged by the solver
+itself, greedily (weight 10) and within 200 expansions (about 0.3 ms per judged segment)."""
+
+
 class PlannerPolicy:
     """``make_policy("planner", env)``: follow the lattice plan, replanning when off it.
 
@@ -345,7 +395,8 @@ class PlannerPolicy:
         planner_kwargs: passed to ``LatticePlanner``.
 
     ``decision_times_s`` lists every ``predict``'s wall time [s], planning included (a plan
-    taken from the plan cache adds its search time), and ``plans`` counts the plans made.
+    taken from the plan cache adds its search time), ``plans`` counts the plans made and
+    ``rescues`` the rescue searches (``RESCUE``).
     """
 
     def __init__(self, env, seed=None, replan_distance_m=0.5, replan_heading_rad=math.radians(5.0),
@@ -355,7 +406,9 @@ class PlannerPolicy:
         self.replan_distance = replan_distance_m
         self.replan_heading = replan_heading_rad
         self.decision_times_s = []
-        self.plans = 0
+        self.plans = self.rescues = 0
+        self._rescuer = LatticePlanner.from_env(self.env, **{**planner_kwargs, **RESCUE})
+        self._searched = 0.0
         self._solver = SolverJudge(self.env.vehicle)
         self._plan = None
         self._k = 0
@@ -370,34 +423,56 @@ class PlannerPolicy:
         return (math.hypot(pose[0] - ex, pose[1] - ey) > self.replan_distance
                 or abs(math.remainder(pose[2] - epsi, math.tau)) > self.replan_heading)
 
+    def _rescue(self, pose, goal) -> tuple:
+        """The move to take when the plan will not do: the first of a short search judged by
+        the solver itself (``RESCUE``), whose plan is then followed; if it finds no move, the
+        solver's best move that is no dead end (``least_bad``) and a new plan next step."""
+        e = self.env
+        plan = self._rescuer.plan(e.terrain, pose, float(e.speed_m_s), goal)
+        self.rescues += 1
+        self._searched += plan.time_s if self._rescuer.last_cached else 0.0
+        if plan.manoeuvres:
+            self._plan, self._k = plan, 1
+            e.planned_path = plan.path
+            return plan.manoeuvres[0]
+        self._plan = None
+        return self.planner.least_bad(e.terrain, pose, float(e.speed_m_s), self._solver, goal)
+
+    def _next_is_safe(self, seg, goal) -> bool:
+        """Whether the plan's move after ``seg`` (if any, and unless ``seg`` reaches the goal)
+        is traversable by the solver from ``seg``'s end."""
+        if self._k >= len(self._plan.manoeuvres) or seg.closest_m <= self.planner.goal_radius:
+            return True
+        nxt = self.planner.drive(self.env.terrain, seg.final_pose, seg.final_speed_m_s,
+                                 self._plan.manoeuvres[self._k], self._solver)
+        return not nxt.failed
+
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         t0 = time.perf_counter()
         e = self.env
+        goal = tuple(e.goal)
         episode = (id(e.terrain), tuple(e.goal))
         if episode != self._episode or (episode_start is not None and bool(np.all(episode_start))):
             self._episode, self._plan = episode, None
         pose = tuple(e.pose)
-        searched = 0.0
+        self._searched = 0.0
         if self._off_plan(pose):
-            self._plan = self.planner.plan(e.terrain, pose, float(e.speed_m_s), tuple(e.goal))
+            self._plan = self.planner.plan(e.terrain, pose, float(e.speed_m_s), goal)
             self._k = 0
             self.plans += 1
-            searched = self._plan.time_s if self.planner.last_cached else 0.0
+            self._searched = self._plan.time_s if self.planner.last_cached else 0.0
             e.planned_path = self._plan.path
         if self._plan.manoeuvres:
             speed, kappa = self._plan.manoeuvres[self._k]
             self._k += 1
-            # the tables judge at bin centres: check the next segment with the solver itself
-            seg = drive_segment(e.vehicle, e.terrain, pose, float(e.speed_m_s), speed, kappa,
-                                self.planner.dt_s, straight_curvature=self.planner.straight_curvature,
-                                judge=self._solver)
-            if seg.failed:  # the move with the solver's largest margin, then a new plan
-                speed, kappa = self.planner.least_bad(e.terrain, pose, float(e.speed_m_s),
-                                                      self._solver)
-                self._plan = None
-        else:  # no move keeps the margin from here: the one with the largest margin
-            speed, kappa = self.planner.least_bad(e.terrain, pose, float(e.speed_m_s), self._solver)
-            self._plan = None
+            # the tables judge at bin centres: check the next segment, and the plan's move
+            # after it, with the solver itself
+            seg = self.planner.drive(e.terrain, pose, float(e.speed_m_s), (speed, kappa), self._solver,
+                                     goal)
+            if seg.failed or not self._next_is_safe(seg, goal):
+                speed, kappa = self._rescue(pose, goal)
+        else:  # no move keeps the margin by the tables from here
+            speed, kappa = self._rescue(pose, goal)
         action = e.manoeuvre_to_action(speed, kappa)
-        self.decision_times_s.append(time.perf_counter() - t0 + searched)
+        self.decision_times_s.append(time.perf_counter() - t0 + self._searched)
         return action, state
