@@ -203,11 +203,11 @@ class RolloutCheckpointCallback(BaseCallback):
 
     def _on_rollout_start(self) -> None:
         self._in_rollout = True
+        if self.num_timesteps // self.save_freq > self.last_saved // self.save_freq:
+            self.save()
         if self.stop.stopping:
             self.save(interrupted=True)
             self.interrupted_at = self.num_timesteps
-        elif self.num_timesteps // self.save_freq > self.last_saved // self.save_freq:
-            self.save()
 
     def _on_rollout_end(self) -> None:
         self._in_rollout = False
