@@ -40,6 +40,7 @@ import pickle
 import shutil
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import yaml
@@ -128,6 +129,9 @@ def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
     steps, files = found
     with open(files["state"], "rb") as fh:
         state = pickle.load(fh)
+    if meta.get("versions", versions()) != versions():
+        warnings.warn(f"--resume {run_dir}: library versions {versions()} differ from the run's "
+                      f"{meta['versions']}: the result may differ from an uninterrupted run", stacklevel=2)
     meta.update(status="running", resumed_from=[*meta.get("resumed_from", []), steps])
     _write_meta(run_dir, meta)
 

@@ -229,3 +229,14 @@ def test_resume_a_subproc_run(tmp_path):
     cut_dir = _cut_at(ref, tmp_path / "cut", 512)
     assert resume(cut_dir, progress_bar=False, verbose=0) == (cut_dir, "completed")
     assert_same_run(ref, cut_dir)
+
+
+def test_resume_warns_when_the_library_versions_changed(reference, tmp_path):
+    _, ref = reference
+    cut_dir = _cut_at(ref, tmp_path / "cut", 1536)
+    meta = json.loads((cut_dir / "meta.json").read_text())
+    meta["versions"]["torch"] = "0.0"
+    (cut_dir / "meta.json").write_text(json.dumps(meta))
+    with pytest.warns(UserWarning, match="library versions .* differ from the run's"):
+        resume(cut_dir, progress_bar=False, verbose=0)
+    assert_same_run(ref, cut_dir)  # the same libraries after all
