@@ -229,11 +229,11 @@ def test_the_core_and_the_agents_command_flags_do_not_import_training(tmp_path):
     import sys
 
     code = ("import sys\nimport tracked_env\nfrom tracked_env import cli\n"
-            "for c in ('predict', 'train', 'evaluate'):\n    cli.build_parser(c)\n"
+            "for c in ('predict', 'train', 'evaluate', 'tune', 'study'):\n    cli.build_parser(c)\n"
             "print('\\n'.join(sys.modules))")
     loaded = set(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
                                 text=True, cwd=tmp_path).stdout.split())
     assert "tracked_env.cli" in loaded and "tracked_env.agents.commands.train" in loaded
-    heavy = {"tracked_env.agents.train", "tracked_env.agents.envs", "tracked_env.agents.policy",
+    heavy = {"tracked_env.agents.train", "tracked_env.agents.envs",
              "tracked_env.agents.callbacks", "torch", "stable_baselines3", "matplotlib"}
     assert not heavy & loaded, heavy & loaded

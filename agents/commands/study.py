@@ -1,0 +1,35 @@
+"""``tracked-env study``: a return-cost study across evaluated multi-seed runs
+(:mod:`tracked_env.agents.evaluation.study`): the Markdown table and the Pareto figure."""
+
+from __future__ import annotations
+
+HELP = "return-cost study of evaluated multi-seed runs: table + Pareto figure of success and return against cost"
+
+
+def add_arguments(parser) -> None:
+    """The command's flags (light: no matplotlib import)."""
+    parser.add_argument("runs", nargs="+", metavar="LABEL=RUN",
+                        help="a label and a run folder trained with --seeds and evaluated "
+                             "(tracked-env evaluate --run RUN), e.g. 'penalty 0.3=runs/ppo_cp03'")
+    parser.add_argument("--out", default="return_cost.png", help="the figure (PNG; default return_cost.png)")
+
+
+def run(args) -> int:
+    """Print the table, write the figure (ValueError: a bad LABEL=RUN or an unevaluated run)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from tracked_env.agents.evaluation.study import study_figure, study_points, study_table
+
+    runs = {}
+    for item in args.runs:
+        label, sep, run = item.rpartition("=")
+        if not sep or not label or not run:
+            raise ValueError(f"runs: expected LABEL=RUN, got {item!r}")
+        if label in runs:
+            raise ValueError(f"runs: the label {label!r} is given twice")
+        runs[label] = run
+    points = study_points(runs)
+    print(study_table(points))
+    print(f"figure: {study_figure(points, args.out)}")
+    return 0

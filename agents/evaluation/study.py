@@ -1,0 +1,126 @@
+"""A return-cost study across evaluated multi-seed runs: ``tracked-env study``.
+
+Each run is a folder trained with ``tracked-env train --seeds ...`` and evaluated with
+``tracked-env evaluate --run <folder>`` (its ``eval-report/seeds.csv``: one summary row per
+seed and policy). :func:`study_points` reduces each run's PPO rows to the mean over its
+seeds of the held-out success, mean episode return and mean episode cost [cost per
+episode], each with a Student t 95 % interval across seeds
+(:func:`tracked_env.agents.evaluation.metrics.mean_interval`), and its physical failure
+rate; :func:`pareto_front` marks the runs no other run beats on both cost (lower) and
+success (higher); :func:`study_figure` draws success and return against cost, with the
+intervals as error bars and each constrained run's cost limit; :func:`study_table` is the
+Markdown table of docs/results.md.
+
+    tracked-env study --out docs/return_cost.png "PPO, penalty 0=runs/ppo_cp0" ...
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from tracked_env.agents.evaluation.metrics import mean_interval
+
+HELD_OUT_POLICY = "ppo"
+"""The policy column of a trained run's rows in seeds.csv (the others are baselines)."""
+METRICS = ("success_rate", "mean_return", "episode_cost", "physical_failure_rate")
+
+
+def study_points(runs: dict) -> list[dict]:
+    """One point per run (``label -> run folder``), in order: ``label``, ``seeds`` and, per
+    metric of ``METRICS``, its mean over the seeds and ``<metric>_low``/``_high`` (t 95 %
+    across seeds, NaN with one seed), and ``cost_limit`` (None for an unconstrained run).
+    ValueError naming the folder if it has no evaluated seeds."""
+    points = []
+    for label, run in runs.items():
+        path = Path(run) / "eval-report" / "seeds.csv"
+        if not path.is_file():
+            raise ValueError(f"run {run}: no {path} (train with --seeds, then tracked-env evaluate "
+                             f"--run {run})")
+        with open(path, newline="") as fh:
+            rows = [r for r in csv.DictReader(fh) if r["policy"] == HELD_OUT_POLICY]
+        if not rows:
+            raise ValueError(f"run {run}: {path} has no {HELD_OUT_POLICY!r} rows")
+        point = {"label": label, "seeds": len(rows)}
+        for metric in METRICS:
+            values = [float(r[metric]) for r in rows]
+            point[metric] = sum(values) / len(values)
+            point[f"{metric}_low"], point[f"{metric}_high"] = mean_interval(values)
+        limits = {r.get("cost_limit") or "" for r in rows}
+        if len(limits) != 1:
+            raise ValueError(f"run {run}: its seeds disagree on cost_limit: {sorted(limits)}")
+        limit = limits.pop()
+        point["cost_limit"] = float(limit) if limit else None
+        points.append(point)
+    return points
+
+
+def pareto_front(points) -> list[bool]:
+    """Per point: True if no other point has a lower or equal mean episode cost and a higher
+    or equal success, one of them strictly."""
+    def beats(q, p):
+        return (q["episode_cost"] <= p["episode_cost"] and q["success_rate"] >= p["success_rate"]
+                and (q["episode_cost"] < p["episode_cost"] or q["success_rate"] > p["success_rate"]))
+    return [not any(beats(q, p) for q in points if q is not p) for p in points]
+
+
+def _err(point, metric, scale=1.0):
+    low, high = point[f"{metric}_low"], point[f"{metric}_high"]
+    if math.isnan(low):
+        return [[0.0], [0.0]]
+    return [[scale * (point[metric] - low)], [scale * (high - point[metric])]]
+
+
+def study_figure(points, out) -> Path:
+    """Held-out success [%] and mean episode return against mean episode cost, one marker per
+    run with t 95 % error bars across seeds (filled: on the Pareto front), dotted lines at
+    the constrained runs' cost limits; a PNG at ``out``."""
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    front = pareto_front(points)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (p, on_front) in enumerate(zip(points, front)):
+        colour = colours[k % len(colours)]
+        marker = "s" if p["cost_limit"] is not None else "o"
+        for ax, metric, scale in ((axes[0], "success_rate", 100.0), (axes[1], "mean_return", 1.0)):
+            ax.errorbar(p["episode_cost"], scale * p[metric], xerr=_err(p, "episode_cost"),
+                        yerr=_err(p, metric, scale), fmt=marker, color=colour, capsize=3,
+                        markerfacecolor=colour if on_front else "white", label=p["label"])
+            if p["cost_limit"] is not None:
+                ax.axvline(p["cost_limit"], color=colour, linestyle=":", linewidth=1)
+    axes[0].set_ylabel("held-out success [%]")
+    axes[1].set_ylabel("mean episode return [-]")
+    for ax in axes:
+        ax.set_xlabel("mean episode cost [cost per episode]")
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=8, loc="best")
+    fig.suptitle("Return against cost: mean of the seeds, t 95 % bars; filled = Pareto front, "
+                 "squares = PPO-Lagrangian (dotted: its cost limit)", fontsize=9)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def study_table(points) -> str:
+    """The Markdown table of the points (means, [t 95 %] across seeds)."""
+    def cell(p, metric, scale=1.0, digits=1):
+        low, high = p[f"{metric}_low"], p[f"{metric}_high"]
+        mean = f"{scale * p[metric]:.{digits}f}"
+        return mean if math.isnan(low) else f"{mean} [{scale * low:.{digits}f}, {scale * high:.{digits}f}]"
+
+    lines = ["| run | seeds | cost limit | held-out success [%] | mean return | mean episode cost "
+             "| physical failures [%] | Pareto front | budget |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for p, on_front in zip(points, pareto_front(points)):
+        limit = p["cost_limit"]
+        budget = "" if limit is None else ("met" if p["episode_cost"] <= limit else "violated")
+        lines.append(f"| {p['label']} | {p['seeds']} | {'' if limit is None else f'{limit:g}'} "
+                     f"| {cell(p, 'success_rate', 100.0)} | {cell(p, 'mean_return', 1.0, 2)} "
+                     f"| {cell(p, 'episode_cost', 1.0, 2)} | {100.0 * p['physical_failure_rate']:.1f} "
+                     f"| {'yes' if on_front else ''} | {budget} |")
+    return "\n".join(lines)

@@ -1,0 +1,67 @@
+"""tracked-env study: per-run means and t intervals across seeds from seeds.csv, the Pareto
+front, the table and the figure."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import pytest
+from scipy import stats
+
+from tracked_env.agents.evaluation.study import pareto_front, study_figure, study_points, study_table
+
+FIELDS = ("seed", "policy", "success_rate", "mean_return", "episode_cost", "physical_failure_rate",
+          "cost_limit")
+
+
+def _run(tmp_path, name, rows, limit=""):
+    folder = tmp_path / name / "eval-report"
+    folder.mkdir(parents=True)
+    with open(folder / "seeds.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, FIELDS)
+        w.writeheader()
+        for seed, (success, ret, cost, fail) in enumerate(rows):
+            w.writerow(dict(seed=seed, policy="ppo", success_rate=success, mean_return=ret,
+                            episode_cost=cost, physical_failure_rate=fail, cost_limit=limit))
+            w.writerow(dict(seed=seed, policy="oracle", success_rate=1.0, mean_return=13.0,
+                            episode_cost=1.1, physical_failure_rate=0.0, cost_limit=""))
+    return tmp_path / name
+
+
+def test_points_are_seed_means_with_t_intervals(tmp_path):
+    a = _run(tmp_path, "a", [(0.90, 10.0, 2.0, 0.05), (0.96, 12.0, 3.0, 0.01), (0.93, 11.0, 2.5, 0.03)])
+    b = _run(tmp_path, "b", [(0.95, 11.5, 0.8, 0.02)], limit="1")
+    pa, pb = study_points({"A": a, "B": b})
+    assert (pa["label"], pa["seeds"], pa["cost_limit"]) == ("A", 3, None)
+    assert pa["success_rate"] == pytest.approx(0.93) and pa["episode_cost"] == pytest.approx(2.5)
+    half = stats.t.ppf(0.975, 2) * 0.5 / math.sqrt(3)  # sd of 2, 3, 2.5 is 0.5
+    assert (pa["episode_cost_low"], pa["episode_cost_high"]) == pytest.approx((2.5 - half, 2.5 + half))
+    assert pb["cost_limit"] == 1.0 and math.isnan(pb["success_rate_low"])  # one seed: no interval
+    table = study_table([pa, pb])
+    assert "| A | 3 |  | 93.0 [" in table and "| B | 1 | 1 | 95.0 | 11.50 | 0.80 | 2.0 | yes | met |" in table
+
+
+def test_pareto_front():
+    def p(cost, success):
+        return {"episode_cost": cost, "success_rate": success}
+    points = [p(1.0, 0.9), p(2.0, 0.95), p(2.0, 0.9), p(0.5, 0.5), p(1.0, 0.9)]
+    # (2.0, 0.9) is beaten by (1.0, 0.9); the two equal points do not beat each other
+    assert pareto_front(points) == [True, True, False, True, True]
+
+
+def test_figure_and_command(tmp_path, capsys):
+    from tracked_env.cli import main
+
+    a = _run(tmp_path, "a", [(0.9, 10.0, 2.0, 0.05), (0.96, 12.0, 3.0, 0.01)])
+    b = _run(tmp_path, "b", [(0.95, 11.5, 0.8, 0.02), (0.97, 11.0, 0.9, 0.0)], limit="1")
+    out = study_figure(study_points({"A": a, "B": b}), tmp_path / "fig" / "s.png")
+    assert out.is_file() and out.stat().st_size > 10_000
+    assert main(["study", f"penalty 0.3={a}", f"budget 1={b}", "--out", str(tmp_path / "c.png")]) == 0
+    printed = capsys.readouterr().out
+    assert "| penalty 0.3 | 2 |" in printed and (tmp_path / "c.png").is_file()
+    assert main(["study", str(a)]) == 2
+    assert "expected LABEL=RUN" in capsys.readouterr().err
+    assert main(["study", f"x={tmp_path / 'missing'}"]) == 2
+    err = capsys.readouterr().err
+    assert "missing: no " in err and "seeds.csv (train with --seeds" in err
