@@ -57,7 +57,7 @@ SCHEMA = {
     "vf_coef": Key(float, "-", "[0, 100]", default=0.5),
     "max_grad_norm": Key(float, "-", "(0, 1e6]", default=0.5),
     "target_kl": Key(float, "-", "(0, 10]", default=None),
-    # evaluation during training (EvalCallback) and checkpoints (CheckpointCallback)
+    # evaluation during training (EvalCallback) and checkpoints at rollout boundaries (callbacks.RolloutCheckpointCallback)
     "eval_freq": Key(int, "steps", "[1, 1e9]", default=20_000),
     "n_eval_episodes": Key(int, "episodes", "[1, 10000]", default=20),
     "save_freq": Key(int, "steps", "[1, 1e9]", default=100_000),
