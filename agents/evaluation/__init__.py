@@ -14,13 +14,21 @@ computes the statistics and the agreement with the analytic go/no-go model,
   failures by reason, time limit, left arena, time to goal [s], energy [kJ], cost rate
   [1/step]), the same per soil, the agreement with the analytic go/no-go model, and for
   a policy trained with a cost budget (``cost_limit``, algo ppo_lagrangian) its mean
-  episode cost with a 95 % Student t interval against that limit (met / violated);
+  episode cost with a 95 % Student t interval against that limit (met / violated); on
+  TrackedTerrain-v0 also the failures by terrain feature (soil, grade, side slope and the
+  soil-change, soft-patch and steep events at each physical failure) and the go/no-go
+  along the path by the ground under the vehicle (steep, weak soil, other);
 - ``episodes.csv`` (one row per policy and episode), ``steps.csv`` (one row per
   step), ``summary.csv`` and ``agreement.csv`` (one row per policy; summary's last
   column ``cost_limit`` [cost per episode] is the policy's budget, empty without one);
+  on TrackedTerrain-v0 ``failures.csv`` (one row per physically failed episode), and
+  steps.csv and agreement.csv gain the terrain columns;
 - pictures: ``gonogo_maps.png`` (each soil's speed x radius go/no-go map with the
   chosen manoeuvres overlaid), ``trajectories.png`` (policy vs oracle on the same
-  episodes), ``margins.png`` (margin distributions), ``training_curve.png``.
+  episodes), ``margins.png`` (margin distributions), ``training_curve.png``; on
+  TrackedTerrain-v0 ``terrain_map_<k>.png``: the map of episode k with the policy's and
+  the planner's paths (the first ``plots.MAP_EPISODES`` episodes where the policy fails
+  physically, topped up with its first other episodes).
 """
 
 from __future__ import annotations
@@ -30,12 +38,13 @@ from pathlib import Path
 
 from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE, HELD_OUT_SOILS,
                                                     SOFT_SOIL_ENV, TERRAIN_ENV, TRAINING_ONLY_KWARGS,
-                                                    EvalEpisode, PolicyEpisode, evaluation_env_kwargs,
-                                                    evaluation_episodes, run_policies, training_soil_names)
+                                                    EvalEpisode, PolicyEpisode, episode_terrains,
+                                                    evaluation_env_kwargs, evaluation_episodes, run_policies,
+                                                    training_soil_names)
 
 __all__ = ["BASELINES", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
            "TERRAIN_ENV", "TERRAIN_BASELINES", "TRAINING_ONLY_KWARGS", "EvalEpisode", "PolicyEpisode",
-           "baselines_for", "evaluate", "evaluation_env_kwargs", "evaluation_episodes", "run_policies",
+           "baselines_for", "episode_terrains", "evaluate", "evaluation_env_kwargs", "evaluation_episodes", "run_policies",
            "training_soil_names"]
 
 BASELINES = ("random", "naive", "oracle")
@@ -93,16 +102,26 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
         "policy": title, **metrics.cost_against_limit([r for r in runs if r.policy == title], float(limit))}
     vstar = metrics.fastest_speeds(runs, probe)
     agree = metrics.agreement(runs, vstar)
-    report.write_csvs(out, runs, summary, agree, vstar, trained_on)
+    failures = terrains = None
+    if env_id == TERRAIN_ENV:
+        weak = metrics.WeakSoils(probe.unwrapped.vehicle)
+        failures = metrics.failure_rows(runs, weak)
+        for row, along in zip(agree, metrics.path_agreement(runs, weak)):
+            row.update({k: v for k, v in along.items() if k != "policy"})
+        if policy is not None:
+            drawn = set(plots.map_episodes(runs, title))
+            terrains = episode_terrains(eval_kwargs, [ep for ep in episodes if ep.index in drawn], env_id)
+    report.write_csvs(out, runs, summary, agree, vstar, trained_on, failures)
 
-    pictures = plots.draw_all(out, runs, probe, title if policy is not None else None, training_log)
+    pictures = plots.draw_all(out, runs, probe, title if policy is not None else None, training_log,
+                              terrains)
     probe.close()
     seconds = time.perf_counter() - start
     code = f"tracked-env {versions()['tracked-env']}, git {git_commit()}; wall time {seconds:.0f} s"
     header = report.header(title, source, env_id, env_kwargs, eval_kwargs, trained_on, episodes,
                            runs, code)
     return report.write_report(out, header, summary, agree, runs, episodes, trained_on, pictures,
-                               budget=budget)
+                               budget=budget, failures=failures)
 
 
 def _check_observation_shape(policy, env, env_id: str, eval_kwargs: dict) -> None:

@@ -80,6 +80,9 @@ class PolicyEpisode:
     policy: str
     episode: EvalEpisode
     run: Episode
+    terrain_palette: tuple = ()
+    """On TrackedTerrain-v0 the palette (``Soil`` records) of the episode's terrain; empty
+    on TrackedSoftSoil-v0."""
 
 
 def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int = EVAL_SEED_BASE,
@@ -163,8 +166,26 @@ def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
                 env, policy = made[ep.palette]
                 run = run_episode(env, policy, seed=ep.seed, options=ep.options, deterministic=True,
                                   record=True)
-                runs.append(PolicyEpisode(name, ep, run))
+                terrain = getattr(env.unwrapped, "terrain", None)
+                runs.append(PolicyEpisode(name, ep, run, () if terrain is None else terrain.palette))
                 bar.update()
             for env, _ in made.values():
                 env.close()
     return runs
+
+
+def episode_terrains(env_kwargs: dict, episodes: list[EvalEpisode], env_id: str = TERRAIN_ENV) -> dict:
+    """``episode index -> (terrain, start pose)`` of each of ``episodes`` on TrackedTerrain-v0:
+    a fresh env (``env_kwargs`` plus the episode's palette, as :func:`run_policies` makes
+    it) reset with the episode's seed and options draws the same terrain and start (x [m],
+    y [m], heading [rad]) as every policy's run of it."""
+    import gymnasium
+
+    out = {}
+    for ep in episodes:
+        kwargs = env_kwargs if ep.palette is None else {**env_kwargs, "soils": list(ep.palette)}
+        env = gymnasium.make(env_id, **kwargs)
+        env.reset(seed=ep.seed, options=ep.options)
+        out[ep.index] = env.unwrapped.terrain, tuple(env.unwrapped.start)
+        env.close()
+    return out

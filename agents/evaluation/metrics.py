@@ -9,6 +9,11 @@ distribution of the go actions, and the conservativeness V / V*(kappa), V* the f
 traversable speed in [V_min, V_max] at the chosen curvature (:func:`fastest_speeds`:
 found on a speed grid and refined by bisection at the go/no-go boundary; at most
 ``CONSERVATIVENESS_SAMPLE`` steps per policy, drawn with a fixed seed).
+
+On TrackedTerrain-v0 also: the terrain at every physical failure (:func:`failure_rows`:
+soil, grade, side slope; soil-change, soft-patch and steep events, :class:`WeakSoils`,
+``STEEP_DEG``) and the agreement along the path by the ground under the vehicle
+(:func:`path_agreement`).
 """
 
 from __future__ import annotations
@@ -199,4 +204,145 @@ def agreement(runs, vstar: dict) -> list[dict]:
             row[f"speed_ratio_p{q}"] = float(np.percentile(ratios, q)) if ratios.size else float("nan")
         row["speed_ratio_mean"] = float(ratios.mean()) if ratios.size else float("nan")
         rows.append(row)
+    return rows
+
+
+# ------------------------------------------------------------------ TrackedTerrain-v0
+STEEP_DEG = 15.0
+"""|grade| or |side slope| [deg] from which the ground under the vehicle counts as steep: at or
+beyond the straight-running climb of the weak soils of the env's default palette on Kar's
+vehicle (clayey-soil-55 11.8 deg, ehlert-sandy-loam-soft 13.3, kar-dry-sand-soft 16.3 deg),
+so on such a slope the slope alone may defeat a weak soil."""
+
+LIMIT_SPEED_M_S = 1.0
+"""Speed [m/s] of the straight run whose climb (:func:`tracked_env.slope_limits`,
+``max_grade_up_deg``) ranks the palette soils (:class:`WeakSoils`)."""
+
+GROUNDS = ("steep", "weak", "other")
+"""The ground under the vehicle at a step's end: steep (:data:`STEEP_DEG`), else a weak soil
+(:class:`WeakSoils`), else other (neither)."""
+
+
+class WeakSoils:
+    """Which soils of a terrain palette are weak: those whose straight-running climb at
+    ``LIMIT_SPEED_M_S`` on level ground (``tracked_env.slope_limits(vehicle, soil).
+    max_grade_up_deg``; 0 deg when the vehicle cannot run straight on it at all) lies
+    strictly below the median climb of the palette's soils (each soil counted once,
+    whatever its patch weight). A one-soil palette has none; the env's default palette's are
+    kar-dry-sand-soft, ehlert-sandy-loam-soft and clayey-soil-55 (below 18.75 deg). The
+    climbs are computed once per soil."""
+
+    def __init__(self, vehicle):
+        self.vehicle = vehicle
+        self._climb: dict = {}
+
+    def climb_rad(self, soil) -> float:
+        """The soil's straight-running climb [rad]."""
+        if soil not in self._climb:
+            from tracked_env import slope_limits
+
+            deg = slope_limits(self.vehicle, soil, LIMIT_SPEED_M_S).max_grade_up_deg
+            self._climb[soil] = math.radians(deg or 0.0)
+        return self._climb[soil]
+
+    def median_climb_rad(self, palette) -> float:
+        """The median climb [rad] of the palette's distinct soils."""
+        return float(np.median([self.climb_rad(s) for s in dict.fromkeys(palette)]))
+
+    def names(self, palette) -> set[str]:
+        """Names of the palette's weak soils (the evaluation env does not perturb soils,
+        ``soil_perturbation`` being training-only, so a name is one soil)."""
+        median = self.median_climb_rad(palette)
+        return {s.name for s in palette if self.climb_rad(s) < median}
+
+    def by_name(self, palette) -> dict:
+        """``soil name -> Soil`` of the palette."""
+        return {s.name: s for s in palette}
+
+
+def is_steep(grade_rad: float, side_slope_rad: float) -> bool:
+    """|grade| or |side slope| [rad] at least ``STEEP_DEG``."""
+    limit = math.radians(STEEP_DEG)
+    return abs(grade_rad) >= limit or abs(side_slope_rad) >= limit
+
+
+def ground(step, weak_names: set) -> str:
+    """The step's ground (a ``GROUNDS`` entry) from its info: the grade, side slope and soil
+    under the vehicle at the step's end (for a failing step, at the failure)."""
+    info = step.info
+    if is_steep(info["grade_rad"], info["side_slope_rad"]):
+        return "steep"
+    return "weak" if info["soil"] in weak_names else "other"
+
+
+FAILURE_EVENTS = ("soil_change", "soft_patch", "steep")
+"""The events of a :func:`failure_rows` row, in the report's order."""
+FAILURE_COLUMNS = ("policy", "episode", "seed", "reason", "step", "x_m", "y_m", "heading_rad", "speed_m_s",
+                   "curvature_1_m", "acceleration_m_s2", "soil", "soil_before", "grade_rad", "side_slope_rad",
+                   "soil_climb_rad", "palette_median_climb_rad") + FAILURE_EVENTS
+"""The columns of :func:`failure_rows` (failures.csv), SI units."""
+
+
+def failure_rows(runs, weak: WeakSoils) -> list[dict]:
+    """One row per physically failed episode (TrackedTerrain-v0): the terrain at the failure,
+    read from the failing (last) step's info: soil, grade and side slope under the vehicle
+    there [rad] (the failing sub-step is judged at its start, where the vehicle stops), the
+    failing soil's climb and the palette's median climb [rad] (:class:`WeakSoils`), and the
+    events
+
+    - ``soil_change``: the soil name under the vehicle differs between the start of the
+      step before the failing one (the reset soil when the first step fails), the start of
+      the failing step and the failure (the soils at step boundaries: a patch entered and
+      left within a step is not seen);
+    - ``soft_patch``: the failing soil is one of the palette's weak soils;
+    - ``steep``: |grade| or |side slope| at the failure is at least ``STEEP_DEG``.
+    """
+    rows = []
+    for r in runs:
+        if r.run.outcome not in FAILURE_REASONS:
+            continue
+        steps = r.run.steps
+        k = len(steps) - 1
+        soils = [r.run.soil_name] + [s.info["soil"] for s in steps]
+        window = soils[max(0, k - 1): k + 2]
+        info = steps[k].info
+        soil = weak.by_name(r.terrain_palette)[info["soil"]]
+        climb, median = weak.climb_rad(soil), weak.median_climb_rad(r.terrain_palette)
+        x, y, heading = r.run.final_pose
+        rows.append({
+            "policy": r.policy, "episode": r.episode.index, "seed": r.episode.seed,
+            "reason": r.run.outcome, "step": k, "x_m": x, "y_m": y, "heading_rad": heading,
+            "speed_m_s": info["speed_m_s"], "curvature_1_m": info["curvature_1_m"],
+            "acceleration_m_s2": info["acceleration_m_s2"], "soil": info["soil"],
+            "soil_before": window[0], "grade_rad": info["grade_rad"],
+            "side_slope_rad": info["side_slope_rad"], "soil_climb_rad": climb,
+            "palette_median_climb_rad": median, "soil_change": len(set(window)) > 1,
+            "soft_patch": climb < median, "steep": is_steep(info["grade_rad"], info["side_slope_rad"])})
+    return rows
+
+
+
+
+def path_agreement(runs, weak: WeakSoils) -> list[dict]:
+    """Per policy (TrackedTerrain-v0), the agreement with the analytic go/no-go along the path,
+    from the recorded infos (no solver call): ``substeps`` judged in all; per ``GROUNDS``
+    entry g the ``g_steps`` ending on it, the share of them no-go (``g_nogo_share``: a step is
+    no-go when one of its sub-steps is, info['verdict'] being the first failing sub-step's
+    verdict, else the last one's) and the go steps' margin percentiles ``g_margin_p5`` /
+    ``_p50`` / ``_p95``."""
+    rows = []
+    for name, mine in by_policy(runs).items():
+        row = {"substeps": sum(s.info["substeps"] for r in mine for s in r.run.steps)}
+        labelled = []
+        for r in mine:
+            names = weak.names(r.terrain_palette)
+            labelled += [(ground(s, names), s) for s in r.run.steps]
+        for g in GROUNDS:
+            steps = [s for lab, s in labelled if lab == g]
+            margins = np.array([s.info["verdict"]["margin"] for s in steps if is_go(s)])
+            row[f"{g}_steps"] = len(steps)
+            row[f"{g}_nogo_share"] = (sum(not is_go(s) for s in steps) / len(steps)) if steps else float("nan")
+            for q in (5, 50, 95):
+                row[f"{g}_margin_p{q}"] = float(np.percentile(margins, q)) if margins.size else float("nan")
+        rows.append({"policy": name, **row})
     return rows

@@ -12,29 +12,34 @@ from pathlib import Path
 
 import numpy as np
 
-from tracked_env.agents.evaluation.metrics import by_policy, is_go
+from tracked_env.agents.evaluation.metrics import FAILURE_REASONS, by_policy, is_go
 
 _COLOURS = {"ppo": "tab:blue", "ppo-pretrained": "tab:blue", "random": "tab:gray",
             "naive": "tab:red", "oracle": "tab:orange", "planner": "tab:green"}
 STRAIGHT_R = 300.0
 """Turning radius [m] at which the maps draw straight running (their right edge)."""
-_FAIL_MARK = {"immobilised": "X", "rollover": "v", "lateral_skid": ">", "inner_track_skid": "<"}
+_FAIL_MARK = {"immobilised": "X", "rollover": "v", "lateral_skid": ">", "inner_track_skid": "<",
+              "longitudinal_skid": "^"}
 
 
 def _colour(name: str) -> str:
     return _COLOURS.get(name, "tab:purple")
 
 
-def draw_all(out: Path, runs, env, main: str | None, training_log=None) -> list[str]:
+def draw_all(out: Path, runs, env, main: str | None, training_log=None, terrains=None) -> list[str]:
     """Every picture of the report into ``out``; their file names. ``main``: the evaluated
     policy (None: baselines only; the maps then show the oracle's manoeuvres, and there
-    are no trajectories); ``training_log``: EvalCallback's ``evaluations.npz`` (drawn when
-    the file exists)."""
+    are no trajectories nor terrain maps); ``training_log``: EvalCallback's
+    ``evaluations.npz`` (drawn when the file exists); ``terrains``: on TrackedTerrain-v0 the
+    episodes to draw as terrain maps with ``main``'s and the planner's paths
+    (:func:`terrain_maps`)."""
     pictures = gonogo_overlays(out, runs, env, main=main or "oracle")
     if main is not None:
         pictures.append(trajectories(out / "trajectories.png", runs, main, "oracle",
                                      env.unwrapped.goal_radius_m))
     pictures.append(margins(out / "margins.png", runs))
+    if main is not None and terrains:
+        pictures += terrain_maps(out, runs, terrains, main, "planner", env.unwrapped.goal_radius_m)
     if training_log is not None and Path(training_log).is_file():
         pictures.append(training_curve(out / "training_curve.png", training_log))
     return pictures
@@ -137,6 +142,74 @@ def trajectories(path: Path, runs, main: str, reference: str, goal_radius_m: flo
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path.name
+
+
+MAP_EPISODES = 4
+"""Episodes drawn as terrain maps (:func:`map_episodes`)."""
+
+
+def map_episodes(runs, main: str, n: int = MAP_EPISODES) -> list[int]:
+    """Indices of the episodes drawn as terrain maps: the first ``n`` where ``main``
+    failed physically, topped up with its first other episodes (all in index order)."""
+    mine = sorted((r for r in runs if r.policy == main), key=lambda r: r.episode.index)
+    failed = [r.episode.index for r in mine if r.run.outcome in FAILURE_REASONS]
+    rest = [r.episode.index for r in mine if r.episode.index not in failed]
+    return sorted(failed[:n] + rest[: max(0, n - len(failed))])
+
+
+def terrain_maps(out: Path, runs, terrains: dict, main: str, reference: str, goal_radius_m: float) -> list[str]:
+    """TrackedTerrain-v0: one PNG ``terrain_map_<episode>.png`` per episode of ``terrains``
+    (``episode index -> (terrain, start pose)``, :func:`tracked_env.agents.evaluation.episodes.
+    episode_terrains`): the map (the renderer's hillshade tinted by the soil colours,
+    :func:`tracked_env.envs.render.hillshade`), the paths of ``main`` and ``reference`` on it
+    (the poses at the step starts and the final pose), the start, the goal circle of radius
+    ``goal_radius_m`` [m] and each path's end (marker by failure reason; a dot otherwise).
+    RuntimeError when a recorded run did not start at the terrain's start."""
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    from tracked_env.envs.render import SOIL_COLOURS, hillshade
+
+    by = {(r.policy, r.episode.index): r for r in runs}
+    names = []
+    for k, (terrain, start) in sorted(terrains.items()):
+        fig, ax = plt.subplots(figsize=(6.4, 6.8), constrained_layout=True)
+        x_min, x_max, y_min, y_max = terrain.extent_m
+        half = terrain.cell_size_m / 2
+        ax.imshow(hillshade(terrain), origin="lower", interpolation="bilinear",
+                  extent=(x_min - half, x_max + half, y_min - half, y_max + half))
+        handles = [Patch(fc=SOIL_COLOURS[j % len(SOIL_COLOURS)], ec="black", lw=0.5, label=s.name)
+                   for j, s in enumerate(terrain.palette)]
+        for name in (reference, main):
+            r = by.get((name, k))
+            if r is None:
+                continue
+            if tuple(r.run.steps[0].pose) != tuple(start):
+                raise RuntimeError(f"episode {k}: {name}'s run started at {r.run.steps[0].pose}, the "
+                                   f"terrain drawn again at {start}: the episode did not reproduce")
+            xy = np.array([s.pose[:2] for s in r.run.steps] + [r.run.final_pose[:2]])
+            handles.append(ax.plot(xy[:, 0], xy[:, 1], "-", color=_colour(name), lw=1.6,
+                                   label=f"{name}: {r.run.outcome} ({r.run.length} steps)")[0])
+            ax.plot(xy[-1, 0], xy[-1, 1], _FAIL_MARK.get(r.run.outcome, "o"), color=_colour(name), ms=9,
+                    mec="black")
+        r = by[(main, k)]
+        ax.add_patch(plt.Circle(r.run.goal, goal_radius_m, fc="gold", ec="darkgoldenrod", alpha=0.6))
+        handles.append(ax.plot(*r.run.goal, "*", color="darkgoldenrod", ms=12, label="goal")[0])
+        handles.append(ax.plot(start[0], start[1], "ks", ms=6, label="start")[0])
+        ax.set_xlim(x_min, x_max)
+        ax.set_ylim(y_min, y_max)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(f"episode {k} ({r.episode.split}, seed {r.episode.seed}): {main} vs {reference}; "
+                     f"end markers: {', '.join(f'{m} {o}' for o, m in _FAIL_MARK.items())}", fontsize=8)
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=7,
+                  frameon=False)
+        name = f"terrain_map_{k}.png"
+        fig.savefig(out / name, dpi=90)
+        plt.close(fig)
+        names.append(name)
+    return names
 
 
 def margins(path: Path, runs) -> str:

@@ -1,5 +1,6 @@
 """The evaluation's files: ``episodes.csv``, ``steps.csv``, ``summary.csv``,
-``agreement.csv`` (one row per policy and episode, per step, per policy, per policy) and
+``agreement.csv`` (one row per policy and episode, per step, per policy, per policy),
+on TrackedTerrain-v0 ``failures.csv`` (one row per physically failed episode) and
 ``report.md`` (the tables, with links to the pictures)."""
 
 from __future__ import annotations
@@ -9,18 +10,26 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
+
 from tracked_env.agents.evaluation.episodes import EVAL_SEED_BASE, split_description
-from tracked_env.agents.evaluation.metrics import (CONSERVATIVENESS_SAMPLE, by_policy, ended_in_failure,
-                                                   is_go, success_share, wilson_interval)
+from tracked_env.agents.evaluation.metrics import (CONSERVATIVENESS_SAMPLE, FAILURE_COLUMNS, FAILURE_EVENTS,
+                                                   FAILURE_REASONS, GROUNDS, LIMIT_SPEED_M_S, STEEP_DEG,
+                                                   by_policy, ended_in_failure, is_go, success_share,
+                                                   wilson_interval)
 from tracked_env.envs.episodes import OUTCOMES
 
 CSV_FILES = ("episodes.csv", "steps.csv", "summary.csv", "agreement.csv")
+TERRAIN_CSV_FILES = CSV_FILES + ("failures.csv",)
+TERRAIN_STEP_KEYS = ("soil", "grade_rad", "side_slope_rad", "acceleration_m_s2", "substeps")
+"""The info entries of TrackedTerrain-v0 that steps.csv adds (at the step's end)."""
 
 
 # ------------------------------------------------------------------ CSV
-def write_csv(path: Path, rows: list[dict]) -> None:
-    """``rows`` as CSV (columns: every key, in first-seen order; floats to 6 digits, NaN empty)."""
-    keys = list(dict.fromkeys(k for row in rows for k in row))
+def write_csv(path: Path, rows: list[dict], columns=None) -> None:
+    """``rows`` as CSV (columns: ``columns``, default every key in first-seen order; floats
+    to 6 digits, NaN empty)."""
+    keys = list(columns) if columns is not None else list(dict.fromkeys(k for row in rows for k in row))
     with open(path, "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()
@@ -61,17 +70,22 @@ def step_rows(runs, vstar: dict) -> list[dict]:
                 if go else float("nan"),
                 "cost": s.info["cost"], "energy_j": s.info["energy_j"],
                 "ended_in_failure": ended_in_failure(s),
-                "fastest_traversable_speed_m_s": vstar.get((r.policy, r.episode.index, k), float("nan"))})
+                "fastest_traversable_speed_m_s": vstar.get((r.policy, r.episode.index, k), float("nan")),
+                **{key: s.info[key] for key in TERRAIN_STEP_KEYS if "grade_rad" in s.info}})
     return rows
 
 
 def write_csvs(out: Path, runs, summary: list[dict], agree: list[dict], vstar: dict,
-               trained_on: set) -> None:
-    """The four CSV files of ``CSV_FILES`` in ``out``."""
+               trained_on: set, failures: list[dict] | None = None) -> None:
+    """The four CSV files of ``CSV_FILES`` in ``out``, and ``failures.csv`` when ``failures``
+    (:func:`tracked_env.agents.evaluation.metrics.failure_rows`) is given (TrackedTerrain-v0;
+    only a header when nothing failed)."""
     write_csv(out / "summary.csv", summary)
     write_csv(out / "agreement.csv", agree)
     write_csv(out / "episodes.csv", episode_rows(runs, trained_on))
     write_csv(out / "steps.csv", step_rows(runs, vstar))
+    if failures is not None:
+        write_csv(out / "failures.csv", failures, FAILURE_COLUMNS)
 
 
 # ------------------------------------------------------------------ report.md
@@ -195,14 +209,76 @@ def budget_lines(budget: dict | None) -> list[str]:
             f"**{b['verdict']}** ({sure})."]
 
 
+def failure_table(failures: list[dict], policies) -> list[str]:
+    """TrackedTerrain-v0: each policy's physical failures by reason, with the terrain events at
+    the failure (:func:`tracked_env.agents.evaluation.metrics.failure_rows`)."""
+    lines = ["", "## Failures by terrain feature", "",
+             "Every physically failed episode, at the failure (the failing sub-step's start, "
+             "where the vehicle stops): soil change: the soil under the vehicle differs between "
+             "the start of the step before the failing one, the start of the failing step and the "
+             "failure; soft patch: the failing soil is a weak soil of the episode's palette (its "
+             f"straight-running climb at {LIMIT_SPEED_M_S:g} m/s on level ground, "
+             "tracked_env.slope_limits, below the median of the palette's soils); steep: |grade| "
+             f"or |side slope| >= {STEEP_DEG:g} deg. An episode may have several events; none: "
+             "no event. Grade > 0 nose uphill, side slope > 0 left side higher; medians over the "
+             "failures. One row per failure in failures.csv.", "",
+             "| policy | reason | failures | soil change | soft patch | steep | none | median grade "
+             "[deg] | median abs side slope [deg] |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name in policies:
+        mine = [f for f in failures if f["policy"] == name]
+        if not mine:
+            lines.append(f"| {name} | none | 0 | - | - | - | - | - | - |")
+        for reason in FAILURE_REASONS:
+            rows = [f for f in mine if f["reason"] == reason]
+            if not rows:
+                continue
+            counts = [sum(f[e] for f in rows) for e in FAILURE_EVENTS]
+            plain = sum(not any(f[e] for e in FAILURE_EVENTS) for f in rows)
+            grade = float(np.median([math.degrees(f["grade_rad"]) for f in rows]))
+            side = float(np.median([abs(math.degrees(f["side_slope_rad"])) for f in rows]))
+            lines.append(f"| {name} | {reason.replace('_', ' ')} | {len(rows)} | "
+                         + " | ".join(str(c) for c in counts) + f" | {plain} | {_num(grade)} | {_num(side)} |")
+    return lines
+
+
+def path_table(agree: list[dict]) -> list[str]:
+    """TrackedTerrain-v0: the agreement with the analytic go/no-go along the path, by the
+    ground under the vehicle (:func:`tracked_env.agents.evaluation.metrics.path_agreement`)."""
+    lines = ["", "## Go/no-go along the path", "",
+             "On TrackedTerrain-v0 every step is driven as sub-steps, each judged by the solver "
+             "on the soil, grade and side slope under the vehicle (docs/model.md §9); a step is "
+             "no-go when a sub-step is (the first failing one ends it), and its verdict "
+             "(info['verdict'], the margin above) is that sub-step's, else the last one's. The "
+             "speed ratio above compares with V* on level ground and the episode's start soil. "
+             "Here the steps by the ground at their end: steep (|grade| or |side slope| >= "
+             f"{STEEP_DEG:g} deg), else weak soil (as in the failures table), else other; per "
+             "ground the steps, their no-go share and the go steps' margin p5 / p50 / p95.", "",
+             "| policy | sub-steps judged | " + " | ".join(
+                 f"{g}: steps, no-go, margin p5 / p50 / p95" for g in GROUNDS) + " |",
+             "|---|---|" + "---|" * len(GROUNDS)]
+    for a in agree:
+        cells = [f"{a[f'{g}_steps']}, {_pct(a[f'{g}_nogo_share'])}, {_num(a[f'{g}_margin_p5'], 2)} / "
+                 f"{_num(a[f'{g}_margin_p50'], 2)} / {_num(a[f'{g}_margin_p95'], 2)}" for g in GROUNDS]
+        lines.append(f"| {a['policy']} | {a['substeps']} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def write_report(out: Path, header_lines: list[str], summary: list[dict], agree: list[dict],
-                 runs, episodes, trained_on: set, pictures: list[str], budget: dict | None = None) -> Path:
+                 runs, episodes, trained_on: set, pictures: list[str], budget: dict | None = None,
+                 failures: list[dict] | None = None) -> Path:
     """``report.md`` in ``out``: :func:`header`'s lines, the tables (with :func:`budget_lines`
-    after the outcomes when the policy has a cost budget) and the pictures."""
+    after the outcomes when the policy has a cost budget; on TrackedTerrain-v0, with
+    ``failures`` given, :func:`failure_table` after the soils and :func:`path_table` after the
+    agreement) and the pictures."""
+    terrain = failures is not None
     lines = (header_lines + outcome_tables(summary, runs, episodes) + budget_lines(budget)
-             + soil_table(runs, trained_on) + agreement_table(agree)
+             + soil_table(runs, trained_on)
+             + (failure_table(failures, list(by_policy(runs))) if terrain else [])
+             + agreement_table(agree) + (path_table(agree) if terrain else [])
              + ["", "## Pictures", ""] + [f"![{p}]({p})" for p in pictures]
-             + ["", "CSV: " + ", ".join(f"`{f}`" for f in CSV_FILES) + ".", ""])
+             + ["", "CSV: " + ", ".join(f"`{f}`" for f in (TERRAIN_CSV_FILES if terrain else CSV_FILES))
+                + ".", ""])
     path = out / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
