@@ -103,15 +103,21 @@ class LatticePlanner:
         max_expansions: search budget [nodes].
         bracket: judge by bracketing go/no-go tables (the worse of the bin centres around a
             sub-step's grade, side slope and speed; ``GoNoGoCache``), else the nearest bin.
-        exact: judge every sub-step with the solver itself (``SolverJudge``, with the same
-            required margin) instead of the tables: exact but about 100x slower, for short
-            searches (``PlannerPolicy``'s rescue); the heuristic still uses the tables.
+        exact_depth: the segments of the first ``exact_depth`` moves of every route are
+            judged by the solver itself (``SolverJudge``, with the same required margin), the
+            rest by the tables: a plan's next moves are then exactly safe, and the tables
+            (about 100x faster) judge the route beyond. ``math.inf``: every segment (for
+            short searches: ``PlannerPolicy``'s rescue); 0: the tables only. The heuristic
+            uses the tables.
+        edge_m: keep this far [m] from the map's edge: a move with a sub-step pose or its end
+            closer is not taken (the vehicle follows a plan to within the policy's replanning
+            tolerance, 0.5 m, and a plan grazing the edge would leave the arena).
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
                  straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
-                 margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=3000,
-                 bracket=True, exact=False):
+                 margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=6000,
+                 bracket=True, exact_depth=2, edge_m=1.0):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -131,9 +137,12 @@ class LatticePlanner:
         step = (self.speeds[1] - self.speeds[0]) / self.dt_s
         self.cache = GoNoGoCache(vehicle, self.speeds, [0.0, *kappas], (-step, 0.0, step),
                                  bracket=bracket)
-        self.exact = bool(exact)
-        self.judge = (_with_margin(SolverJudge(vehicle), self.margin) if self.exact
-                      else self.cache.judge_with_margin(self.margin))
+        if not exact_depth >= 0:
+            raise ValueError(f"exact_depth [moves] must be >= 0 (or inf), got {exact_depth!r}")
+        self.exact_depth = exact_depth
+        self.edge = float(edge_m)
+        self.judge = self.cache.judge_with_margin(self.margin)
+        self.exact_judge = _with_margin(SolverJudge(vehicle), self.margin)
         self._field_key = None
         self.last_cached = False
         """Whether the last ``plan`` came from the plan cache."""
@@ -231,6 +240,13 @@ class LatticePlanner:
                 return move
         return ranked[0][1] if ranked else (float(self.speeds[0]), 0.0)
 
+    def _near_edge(self, terrain, seg) -> bool:
+        """Whether a sub-step pose or the end of ``seg`` lies within ``edge_m`` of the map's edge."""
+        x_min, x_max, y_min, y_max = terrain.extent_m
+        e = self.edge
+        return any(not (x_min + e <= x <= x_max - e and y_min + e <= y <= y_max - e)
+                   for x, y, _ in (*(s.pose for s in seg.substeps), seg.final_pose))
+
     def _key(self, pose, iv):
         x, y, psi = pose
         hb = int(round(psi / (math.tau / self.n_headings))) % self.n_headings
@@ -239,7 +255,7 @@ class LatticePlanner:
     def _config_key(self) -> tuple:
         return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
                 self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
-                self.max_expansions, self.cache._axes_key, self.exact)
+                self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge)
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
@@ -265,6 +281,7 @@ class LatticePlanner:
         if not first:
             first = [int(np.argmin(np.abs(speeds - speed_m_s)))]
         nodes = [(tuple(pose), float(speed_m_s), -1, None, None, None)]  # pose, v, parent, move, seg
+        depth = [0]  # moves from the start
         h0 = self._h(field, pose[0], pose[1], goal)
         heap = [(self.weight * h0, 0, 0.0, 0)]
         closed = set()
@@ -282,13 +299,15 @@ class LatticePlanner:
                 closed.add(key)
             expansions += 1
             choices = first if n == 0 else [k for k in (iv - 1, iv, iv + 1) if 0 <= k < speeds.size]
+            judge = self.exact_judge if depth[n] < self.exact_depth else self.judge
             for k in choices:
                 for kappa in self.curvatures:
-                    seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), self.judge, goal)
-                    if seg.failed or seg.left_map:
+                    seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), judge, goal)
+                    if seg.failed or seg.left_map or self._near_edge(terrain, seg):
                         continue
                     nodes.append((seg.final_pose, float(speeds[k]), n, (float(speeds[k]), kappa),
                                   k, seg))
+                    depth.append(depth[n] + 1)
                     m = len(nodes) - 1
                     if seg.closest_m <= self.goal_radius:
                         goal_node = m
@@ -357,10 +376,11 @@ def planner_finds_path(env, terrain=None, start=None, goal=None, start_speed_m_s
     return planner.plan(terrain, tuple(start), float(speed), tuple(goal)).reached
 
 
-DETOUR_CHECK = {"weight": 10.0, "max_expansions": 300}
+DETOUR_CHECK = {"weight": 10.0, "max_expansions": 300, "exact_depth": 0}
 """``LatticePlanner`` settings of the generator's detour check (``detour_exists``): the
 policy's moves, segment model and go/no-go margin, searched greedily (a heavier heuristic
-weight) with a smaller budget, since it needs *a* safe route, not the fastest."""
+weight) with a smaller budget, since it needs *a* safe route, not the fastest; by the tables
+only (``exact_depth`` 0: a reset draws about eight terrains, each checked)."""
 
 
 def detour_exists(env) -> bool:
@@ -380,9 +400,9 @@ def detour_exists(env) -> bool:
     return True
 
 
-RESCUE = {"exact": True, "weight": 10.0, "max_expansions": 200}
-"""``LatticePlanner`` settings of ``PlannerPolicy``'s rescue search, made when the plan's
-next move, or the one after it, fails by the solver: every sub-step judged by the solver
+RESCUE = {"exact_depth": math.inf, "weight": 10.0, "max_expansions": 200}
+"""``LatticePlanner`` settings of ``PlannerPolicy``'s rescue search, made when the plan has
+no move or its next move, or the one after it, fails by the solver from the actual pose: every sub-step judged by the solver
 itself, greedily (weight 10) and within 200 expansions (about 0.3 ms per judged segment)."""
 
 
