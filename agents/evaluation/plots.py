@@ -201,8 +201,9 @@ def terrain_maps(out: Path, runs, terrains: dict, main: str, reference: str, goa
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"episode {k} ({r.episode.split}, seed {r.episode.seed}): {main} vs {reference}; "
-                     f"end markers: {', '.join(f'{m} {o}' for o, m in _FAIL_MARK.items())}", fontsize=8)
+        ax.set_title(f"episode {k} ({r.episode.split}, seed {r.episode.seed}): {main} vs {reference}\n"
+                     f"path ends: {', '.join(f'{m} {o}' for o, m in _FAIL_MARK.items())}, o otherwise",
+                     fontsize=7)
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=7,
                   frameon=False)
         name = f"terrain_map_{k}.png"
