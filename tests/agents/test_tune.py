@@ -267,7 +267,7 @@ def test_two_workers_share_a_postgresql_study(postgres_url, tmp_path):
     assert "(postgresql+psycopg://tune@127.0.0.1:" in (tmp_path / "out" / "best.yaml").read_text()
 
 
-@pytest.mark.parametrize("name", ["tune_terrain.yaml", "tune_quick.yaml"])
+@pytest.mark.parametrize("name", ["tune_terrain.yaml", "tune_quick.yaml", "tune_lagrangian.yaml"])
 def test_shipped_tune_configs_load_with_their_baseline_inside_the_search(name):
     path = Path(__file__).resolve().parents[2] / "configs" / name
     cfg, dims = load_tune_config(path)
