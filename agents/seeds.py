@@ -18,7 +18,6 @@ the physical-failure rate, cost rate [1/step] and episode cost.
 from __future__ import annotations
 
 import csv
-import math
 import os
 import re
 from pathlib import Path
@@ -121,9 +120,8 @@ def aggregate(summaries: dict[int, list[dict]]) -> list[dict]:
     one seed), ``pooled_success`` with ``pooled_ci_low/high`` (Wilson, over all episodes),
     and the means of ``physical_failure_rate``, ``cost_rate_per_step`` and ``episode_cost``."""
     import numpy as np
-    from scipy import stats
 
-    from tracked_env.agents.evaluation.metrics import wilson_interval
+    from tracked_env.agents.evaluation.metrics import mean_interval, wilson_interval
 
     by_policy: dict[str, list[dict]] = {}
     for rows in summaries.values():
@@ -135,12 +133,8 @@ def aggregate(summaries: dict[int, list[dict]]) -> list[dict]:
         n_ep = [int(r["episodes"]) for r in rows]
         wins = sum(round(float(r["success_rate"]) * n) for r, n in zip(rows, n_ep))
         mean = float(rate.mean())
-        if len(rows) > 1:
-            sd = float(rate.std(ddof=1))
-            half = float(stats.t.ppf(0.975, len(rows) - 1)) * sd / math.sqrt(len(rows))
-            lo, hi = mean - half, mean + half
-        else:
-            sd = lo = hi = float("nan")
+        sd = float(rate.std(ddof=1)) if len(rows) > 1 else float("nan")
+        lo, hi = mean_interval(rate)
         pooled_lo, pooled_hi = wilson_interval(wins, sum(n_ep))
         row = {"policy": policy, "seeds": len(rows), "success_mean": mean, "success_sd": sd,
                "success_ci_low": lo, "success_ci_high": hi, "pooled_success": wins / sum(n_ep),
