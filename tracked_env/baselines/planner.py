@@ -458,13 +458,29 @@ class PlannerPolicy:
         self._plan = None
         return self.planner.least_bad(e.terrain, pose, float(e.speed_m_s), self._solver, goal)
 
+    def _replan(self, pose, goal) -> None:
+        e = self.env
+        self._plan = self.planner.plan(e.terrain, pose, float(e.speed_m_s), goal)
+        self._k = 0
+        self.plans += 1
+        self._searched += self._plan.time_s if self.planner.last_cached else 0.0
+        e.planned_path = self._plan.path
+
+    def _plan_is_safe(self, pose, goal) -> bool:
+        """Whether the plan's next move, and the one after it, are traversable by the solver
+        from the actual ``pose`` (the tables judge at bin centres)."""
+        e = self.env
+        seg = self.planner.drive(e.terrain, pose, float(e.speed_m_s), self._plan.manoeuvres[self._k],
+                                 self._solver, goal)
+        return not seg.failed and self._next_is_safe(seg, goal)
+
     def _next_is_safe(self, seg, goal) -> bool:
-        """Whether the plan's move after ``seg`` (if any, and unless ``seg`` reaches the goal)
-        is traversable by the solver from ``seg``'s end."""
-        if self._k >= len(self._plan.manoeuvres) or seg.closest_m <= self.planner.goal_radius:
+        """Whether the plan's move after ``seg`` (the plan's next; if any, and unless ``seg``
+        reaches the goal) is traversable by the solver from ``seg``'s end."""
+        if self._k + 1 >= len(self._plan.manoeuvres) or seg.closest_m <= self.planner.goal_radius:
             return True
         nxt = self.planner.drive(self.env.terrain, seg.final_pose, seg.final_speed_m_s,
-                                 self._plan.manoeuvres[self._k], self._solver)
+                                 self._plan.manoeuvres[self._k + 1], self._solver)
         return not nxt.failed
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
@@ -476,22 +492,14 @@ class PlannerPolicy:
             self._episode, self._plan = episode, None
         pose = tuple(e.pose)
         self._searched = 0.0
-        if self._off_plan(pose):
-            self._plan = self.planner.plan(e.terrain, pose, float(e.speed_m_s), goal)
-            self._k = 0
-            self.plans += 1
-            self._searched = self._plan.time_s if self.planner.last_cached else 0.0
-            e.planned_path = self._plan.path
+        # a plan of earlier steps has its later moves judged by the tables: check the next
+        # two with the solver, and plan afresh (its first two moves the solver's) if one fails
+        if self._off_plan(pose) or not self._plan_is_safe(pose, goal):
+            self._replan(pose, goal)
         if self._plan.manoeuvres:
             speed, kappa = self._plan.manoeuvres[self._k]
             self._k += 1
-            # the tables judge at bin centres: check the next segment, and the plan's move
-            # after it, with the solver itself
-            seg = self.planner.drive(e.terrain, pose, float(e.speed_m_s), (speed, kappa), self._solver,
-                                     goal)
-            if seg.failed or not self._next_is_safe(seg, goal):
-                speed, kappa = self._rescue(pose, goal)
-        else:  # no move keeps the margin by the tables from here
+        else:  # no move keeps the margin from here
             speed, kappa = self._rescue(pose, goal)
         action = e.manoeuvre_to_action(speed, kappa)
         self.decision_times_s.append(time.perf_counter() - t0 + self._searched)
