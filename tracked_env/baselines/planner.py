@@ -24,10 +24,11 @@ whenever the vehicle is more than ``replan_distance_m`` or ``replan_heading_rad`
 planned pose (the env's sub-steps use the solver's exact turn-centre shift, the plan the
 table's) or the plan runs out, and sets ``env.planned_path`` for the renderer. Before each
 move it drives the next segment, and the plan's move after it, with the solver itself (the
-tables judge at bin centres); if either fails, it searches again with every sub-step
-judged by the solver itself (``RESCUE``: short and greedy) and follows that plan, or, if
-that finds no move, takes the solver's best move that is no dead end
-(``LatticePlanner.least_bad``: some move from its end is traversable) and plans again.
+tables judge at bin centres); if either fails, it plans afresh from the actual pose (every
+route's first two moves are judged by the solver: ``exact_depth``). If no plan has a move,
+it searches with every sub-step judged by the solver (``RESCUE``: short and greedy) and
+follows that plan, or, if that finds no move either, takes the solver's best move that is
+no dead end (``LatticePlanner.least_bad``: some move from its end is traversable).
 ``planner_finds_path`` answers whether the planner finds a safe route; ``detour_exists`` is
 the env's detour check (the same search with the greedier, smaller ``DETOUR_CHECK``).
 """
