@@ -73,5 +73,6 @@ def test_the_core_cli_never_imports_the_agents():
     # only the light command modules are imported, for their one-line help
     assert {m for m in loaded if m.startswith("tracked_env.agents")} <= {
         "tracked_env.agents", "tracked_env.agents.commands", "tracked_env.agents.commands.train",
-        "tracked_env.agents.commands.evaluate", "tracked_env.agents.commands.tune"}
+        "tracked_env.agents.commands.evaluate", "tracked_env.agents.commands.tune",
+        "tracked_env.agents.commands.study"}
     assert "torch" not in loaded and "stable_baselines3" not in loaded
