@@ -38,7 +38,8 @@ import numpy as np
 
 from tracked_env.physics.solver import REASONS, solve_turns
 
-__all__ = ["GoNoGoTable", "GoNoGoCache", "CachedVerdict", "LOW_MARGIN", "DEFAULT_GRADE_BINS_RAD"]
+__all__ = ["GoNoGoTable", "GoNoGoCache", "CachedVerdict", "LOW_MARGIN", "DEFAULT_GRADE_BINS_RAD",
+           "with_margin"]
 
 LOW_MARGIN = "low_margin"
 """The reason a judge with a required margin gives for a traversable verdict below it."""
@@ -195,6 +196,8 @@ class GoNoGoTable:
         # (None: searchsorted), and flat Python lists of the tables
         axes = (self.grades, self.sides, self.speeds, self.curvatures, self.accelerations)
         self._even = tuple(_even_params(a) for a in axes)
+        self._floors = tuple(self.bracket and k in BRACKETED_AXES for k in range(len(axes)))
+        """Per axis: look up the bracket's lower end (else the nearest centre)."""
         self._strides = tuple(int(s) // self.margin.itemsize for s in self.margin.strides)
         self._flat = (self.code.ravel().tolist(), self.margin.ravel().tolist(),
                       self.s0.ravel().tolist())
@@ -206,11 +209,10 @@ class GoNoGoTable:
         if curvature < 0.0:
             curvature, side_slope = -curvature, -side_slope
         flat = 0
-        for axis_k, (value, axis, even, stride) in enumerate(zip(
+        for value, axis, even, stride, floor in zip(
                 (grade, side_slope, speed, curvature, acceleration),
                 (self.grades, self.sides, self.speeds, self.curvatures, self.accelerations),
-                self._even, self._strides)):
-            floor = self.bracket and axis_k in BRACKETED_AXES
+                self._even, self._strides, self._floors):
             if even is None:
                 k = _floor(axis, value) if floor else _nearest_sorted(axis, value)
             else:
@@ -240,6 +242,18 @@ class GoNoGoTable:
                     _nearest_sorted(self.speeds, speed))
         return (*bins, _nearest_sorted(self.curvatures, kappa),
                 _nearest_sorted(self.accelerations, acceleration))
+
+
+def with_margin(judge, required: float):
+    """``judge`` (a ``drive_segment`` judge: a table's, or ``drive.SolverJudge``) failing, in
+    addition, a traversable verdict whose margin is below ``required`` [-] (reason
+    ``LOW_MARGIN``); keyword arguments (``mu_guess``) pass through."""
+    def judged(soil, soil_index, speed, curvature, grade, side_slope, acceleration, **kwargs):
+        verdict = judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration, **kwargs)
+        if verdict.traversable and verdict.margin < required:
+            return CachedVerdict(False, LOW_MARGIN, None, verdict.margin)
+        return verdict
+    return judged
 
 
 class GoNoGoCache:
@@ -307,14 +321,7 @@ class GoNoGoCache:
     def judge_with_margin(self, required: float):
         """A judge that also fails a traversable verdict whose margin is below ``required``
         [-] (reason ``LOW_MARGIN``): the planner's safety margin on every sub-step."""
-        def judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration):
-            code, margin, s0 = self.lookup(soil, speed, curvature, grade, side_slope, acceleration)
-            if code:
-                return CachedVerdict(False, _REASON[code], None, None)
-            if margin < required:
-                return CachedVerdict(False, LOW_MARGIN, None, margin)
-            return CachedVerdict(True, None, s0, margin)
-        return judge
+        return with_margin(self.judge, required)
 
     def margins(self, palette, soil_index, speed, curvature, grade, side_slope, acceleration):
         """Margins [-] (-1 where not traversable) of broadcast array queries on the soils

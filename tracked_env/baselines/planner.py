@@ -44,7 +44,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from tracked_env.baselines.gonogo_cache import LOW_MARGIN, CachedVerdict, GoNoGoCache
+from tracked_env.baselines.gonogo_cache import GoNoGoCache, with_margin
 from tracked_env.terrain.drive import SolverJudge, drive_segment
 
 __all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "planner_finds_path", "detour_exists",
@@ -143,7 +143,7 @@ class LatticePlanner:
         self.exact_depth = exact_depth
         self.edge = float(edge_m)
         self.judge = self.cache.judge_with_margin(self.margin)
-        self.exact_judge = _with_margin(SolverJudge(vehicle), self.margin)
+        self.exact_judge = with_margin(SolverJudge(vehicle), self.margin)
         self._field_key = None
         self.last_cached = False
         """Whether the last ``plan`` came from the plan cache."""
@@ -342,17 +342,6 @@ class LatticePlanner:
                     goal_node is not None, expansions, time.perf_counter() - t0)
 
 
-def _with_margin(judge, required: float):
-    """``judge`` failing, in addition, a traversable verdict whose margin is below
-    ``required`` [-] (reason ``LOW_MARGIN``, as ``GoNoGoCache.judge_with_margin``)."""
-    def judged(soil, soil_index, speed, curvature, grade, side_slope, acceleration, mu_guess=None):
-        verdict = judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration, mu_guess)
-        if verdict.traversable and verdict.margin < required:
-            return CachedVerdict(False, LOW_MARGIN, None, verdict.margin)
-        return verdict
-    return judged
-
-
 def _segment_margin(seg) -> float:
     """Smallest margin [-] over a segment's sub-steps (-1 if one fails)."""
     return min(-1.0 if s.verdict.margin is None or not s.verdict.traversable else s.verdict.margin
@@ -386,7 +375,8 @@ only (``exact_depth`` 0: a reset draws about eight terrains, each checked)."""
 
 def detour_exists(env) -> bool:
     """The env's detour check (``detour_check="planner"``): whether the ``LatticePlanner``
-    with the settings ``DETOUR_CHECK`` reaches every target's goal circle in turn from the env's start and start speed
+    with the settings ``DETOUR_CHECK`` reaches every target's goal circle in turn from the
+    env's start and start speed
     (``env.unwrapped``: ``start``, ``speed_m_s``, ``goal`` then ``waypoints``), each leg
     from where the previous one ended."""
     e = env.unwrapped
@@ -402,9 +392,9 @@ def detour_exists(env) -> bool:
 
 
 RESCUE = {"exact_depth": math.inf, "weight": 10.0, "max_expansions": 200}
-"""``LatticePlanner`` settings of ``PlannerPolicy``'s rescue search, made when the plan has
-no move or its next move, or the one after it, fails by the solver from the actual pose: every sub-step judged by the solver
-itself, greedily (weight 10) and within 200 expansions (about 0.3 ms per judged segment)."""
+"""``LatticePlanner`` settings of ``PlannerPolicy``'s rescue search, made when a fresh plan
+from the actual pose has no move: every sub-step judged by the solver itself, greedily
+(weight 10) and within 200 expansions (about 0.3 ms per judged segment)."""
 
 
 class PlannerPolicy:
@@ -468,27 +458,23 @@ class PlannerPolicy:
         e.planned_path = self._plan.path
 
     def _plan_is_safe(self, pose, goal) -> bool:
-        """Whether the plan's next move, and the one after it, are traversable by the solver
-        from the actual ``pose`` (the tables judge at bin centres)."""
-        e = self.env
-        seg = self.planner.drive(e.terrain, pose, float(e.speed_m_s), self._plan.manoeuvres[self._k],
-                                 self._solver, goal)
-        return not seg.failed and self._next_is_safe(seg, goal)
-
-    def _next_is_safe(self, seg, goal) -> bool:
-        """Whether the plan's move after ``seg`` (the plan's next; if any, and unless ``seg``
-        reaches the goal) is traversable by the solver from ``seg``'s end."""
-        if self._k + 1 >= len(self._plan.manoeuvres) or seg.closest_m <= self.planner.goal_radius:
+        """Whether the plan's next move, and the one after it (if any, and unless the next
+        reaches the goal), are traversable by the solver from the actual ``pose`` (the
+        tables judge at bin centres)."""
+        e, moves = self.env, self._plan.manoeuvres
+        seg = self.planner.drive(e.terrain, pose, float(e.speed_m_s), moves[self._k], self._solver, goal)
+        if seg.failed:
+            return False
+        if self._k + 1 >= len(moves) or seg.closest_m <= self.planner.goal_radius:
             return True
-        nxt = self.planner.drive(self.env.terrain, seg.final_pose, seg.final_speed_m_s,
-                                 self._plan.manoeuvres[self._k + 1], self._solver)
-        return not nxt.failed
+        return not self.planner.drive(e.terrain, seg.final_pose, seg.final_speed_m_s,
+                                      moves[self._k + 1], self._solver).failed
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         t0 = time.perf_counter()
         e = self.env
         goal = tuple(e.goal)
-        episode = (id(e.terrain), tuple(e.goal))
+        episode = (id(e.terrain), goal)
         if episode != self._episode or (episode_start is not None and bool(np.all(episode_start))):
             self._episode, self._plan = episode, None
         pose = tuple(e.pose)
