@@ -51,7 +51,17 @@ def single_env_rate(steps: int, seed: int = 0) -> float:
     return steps / (time.perf_counter() - start)
 
 
-class _Native:
+class _Timed:
+    """``rate``: env steps/s of stepping ``self.envs`` through ``self.actions`` (steps, N, 2)."""
+
+    def rate(self) -> float:
+        start = time.perf_counter()
+        for a in self.actions:
+            self.envs.step(a)
+        return self.actions.size / 2 / (time.perf_counter() - start)
+
+
+class _Native(_Timed):
     def __init__(self, n: int, steps: int, seed: int = 0):
         self.envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
         self.actions = np.random.default_rng(seed).uniform(-1, 1, (steps, n, 2)).astype(np.float32)
@@ -59,32 +69,20 @@ class _Native:
         for a in self.actions[:3]:  # warm up (numba dispatch)
             self.envs.step(a)
 
-    def rate(self) -> float:
-        start = time.perf_counter()
-        for a in self.actions:
-            self.envs.step(a)
-        return self.actions.size / 2 / (time.perf_counter() - start)
 
-
-class _Subproc:
+class _Subproc(_Timed):
     def __init__(self, workers: int, steps: int, seed: int = 0):
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import SubprocVecEnv
 
         from tracked_env.agents.envs import make_env
 
-        self.venv = make_vec_env(make_env, n_envs=workers, seed=seed, vec_env_cls=SubprocVecEnv,
+        self.envs = make_vec_env(make_env, n_envs=workers, seed=seed, vec_env_cls=SubprocVecEnv,
                                  env_kwargs={"env_id": ENV_ID})
         self.actions = np.random.default_rng(seed).uniform(-1, 1, (steps, workers, 2)).astype(np.float32)
-        self.venv.reset()
+        self.envs.reset()
         for a in self.actions[:10]:
-            self.venv.step(a)
-
-    def rate(self) -> float:
-        start = time.perf_counter()
-        for a in self.actions:
-            self.venv.step(a)
-        return self.actions.size / 2 / (time.perf_counter() - start)
+            self.envs.step(a)
 
 
 def ppo_throughput(vec_env: str, steps: int) -> dict:
@@ -148,7 +146,7 @@ def main(argv=None) -> int:
         rates["single"].append(single_env_rate(args.single_steps))
         rates["native"].append(native.rate())
         rates["subproc"].append(subproc.rate())
-    subproc.venv.close()
+    subproc.envs.close()
     med = {key: statistics.median(v) for key, v in rates.items()}
     n = args.num_envs
     print(f"env steps/s (median of {args.repeats}):")

@@ -105,18 +105,25 @@ def test_checkpoints_are_at_rollout_boundaries(reference):
     assert steps == [512, 1024, 1536, 2048] and all(s % ROLLOUT == 0 for s in steps)
 
 
-def test_resume_after_sigkill_gives_the_uninterrupted_run(reference):
-    tmp, ref = reference
+def _train_until_first_checkpoint(tmp, name, stdout):
+    """Start the reference's config as run ``name`` in its own process group and wait (at
+    most 120 s) until its first checkpoint (step 512) is written: (process, run folder,
+    that checkpoint's state file)."""
     cfg = _config(tmp, "tiny")  # the same config, under another run name
     proc = subprocess.Popen([sys.executable, "-m", "tracked_env.cli", "train", "--config", str(cfg),
-                             "--name", "killed", "--runs-dir", str(tmp / "runs"), "--no-progress"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    killed = tmp / "runs" / "killed"
-    first = killed / "checkpoints" / "ppo_state_512_steps.pkl"
+                             "--name", name, "--runs-dir", str(tmp / "runs"), "--no-progress"],
+                            stdout=stdout, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    run_dir = tmp / "runs" / name
+    first = run_dir / "checkpoints" / "ppo_state_512_steps.pkl"
     deadline = time.monotonic() + 120
     while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
+    return proc, run_dir, first
+
+
+def test_resume_after_sigkill_gives_the_uninterrupted_run(reference):
+    tmp, ref = reference
+    proc, killed, first = _train_until_first_checkpoint(tmp, "killed", subprocess.DEVNULL)
     os.killpg(proc.pid, signal.SIGKILL)  # the end of a session: no handler runs
     proc.wait(timeout=30)
     assert first.exists(), proc.stderr.read()
@@ -136,16 +143,7 @@ def test_resume_after_sigkill_gives_the_uninterrupted_run(reference):
 
 def test_resume_after_ctrl_c_gives_the_uninterrupted_run(reference):
     tmp, ref = reference
-    cfg = _config(tmp, "tiny")
-    proc = subprocess.Popen([sys.executable, "-m", "tracked_env.cli", "train", "--config", str(cfg),
-                             "--name", "stopped", "--runs-dir", str(tmp / "runs"), "--no-progress"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    stopped = tmp / "runs" / "stopped"
-    first = stopped / "checkpoints" / "ppo_state_512_steps.pkl"
-    deadline = time.monotonic() + 120
-    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.02)
+    proc, stopped, _ = _train_until_first_checkpoint(tmp, "stopped", subprocess.PIPE)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == EXIT_INTERRUPTED, err
