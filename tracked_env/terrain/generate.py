@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 
+import numba as nb
 import numpy as np
 import scipy.fft
 from scipy.spatial import cKDTree
@@ -307,9 +308,17 @@ def _smooth_noise(rng, n: int, sigma_cells: float) -> np.ndarray:
     so that no noise sample reaches a map node from two sides."""
     m = scipy.fft.next_fast_len(n + 2 * int(math.ceil(PAD_SIGMAS * sigma_cells)), real=True)
     noise = rng.standard_normal((m, m))
+    return scipy.fft.irfft2(scipy.fft.rfft2(noise) * _gain(m, sigma_cells), s=(m, m))[:n, :n]
+
+
+@lru_cache(maxsize=64)
+def _gain(m: int, sigma_cells: float) -> np.ndarray:
+    """The Gaussian's transfer function on the (m, m // 2 + 1) half spectrum of an (m, m)
+    grid (read-only; the same few grids recur every reset)."""
     k, k_half = scipy.fft.fftfreq(m), scipy.fft.rfftfreq(m)          # [cycles/cell]
     gain = np.exp(-2.0 * (math.pi * sigma_cells) ** 2 * (k[:, None] ** 2 + k_half[None, :] ** 2))
-    return scipy.fft.irfft2(scipy.fft.rfft2(noise) * gain, s=(m, m))[:n, :n]
+    gain.setflags(write=False)
+    return gain
 
 
 def _slope_grids(heights, cell):
@@ -336,9 +345,43 @@ def _patches(rng, cfg: TerrainConfig, xs: np.ndarray) -> np.ndarray:
     seeds = rng.uniform(0.0, span, size=(count, 2))
     p = np.asarray(cfg.weights) / sum(cfg.weights)
     labels = rng.choice(len(cfg.palette), size=count, p=p)
-    gx, gy = np.meshgrid(xs, xs)
-    nearest = cKDTree(seeds).query(np.column_stack([gx.ravel(), gy.ravel()]))[1]
+    nearest = np.empty((n, n), np.int64)
+    if _nearest_seed(xs, seeds, nearest):   # a (near) tie: the k-d tree decides, as it always did
+        gx, gy = np.meshgrid(xs, xs)
+        nearest = cKDTree(seeds).query(np.column_stack([gx.ravel(), gy.ravel()]))[1]
     return labels[nearest].reshape(n, n)
+
+
+_TIE_TOLERANCE = 1e-9
+"""Relative gap [-] between the nearest and the second-nearest seed's squared distance below
+which ``_nearest_seed`` calls a node a tie (rounding errors are about 1e-16)."""
+
+
+@nb.njit(cache=True)
+def _nearest_seed(xs, seeds, nearest):
+    """Index of the seed (x, y) [m] nearest to each grid node (row j, column i at
+    (xs[i], xs[j])) into ``nearest``, by brute force over squared distances (a few dozen
+    seeds); True if some node's two nearest seeds are within ``_TIE_TOLERANCE`` (then the
+    caller asks the k-d tree, so that such a node gets the same seed as it always did)."""
+    n, count = xs.size, seeds.shape[0]
+    dx2, dy2 = np.empty((count, n)), np.empty((count, n))
+    for k in range(count):
+        for i in range(n):
+            dx, dy = xs[i] - seeds[k, 0], xs[i] - seeds[k, 1]
+            dx2[k, i], dy2[k, i] = dx * dx, dy * dy
+    for j in range(n):
+        for i in range(n):
+            best, second, kb = np.inf, np.inf, 0
+            for k in range(count):
+                d = dx2[k, i] + dy2[k, j]
+                if d < best:
+                    best, second, kb = d, best, k
+                elif d < second:
+                    second = d
+            if second - best <= _TIE_TOLERANCE * (best + 1.0):
+                return True
+            nearest[j, i] = kb
+    return False
 
 
 def _smooth_relu(x, sigma):
