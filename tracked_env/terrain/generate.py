@@ -37,7 +37,7 @@ from tracked_env.config import ConfigError, Key, validate
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.params import Soil, check_range
 from tracked_env.terrain.mapfile import soil_from_spec
-from tracked_env.terrain.surface import Terrain
+from tracked_env.terrain.surface import Terrain, slope_magnitude
 
 __all__ = ["TerrainConfig", "Feature", "generate_terrain", "default_palette", "soft_kar_sand",
            "CONFIG_SCHEMA", "FEATURE_SCHEMA", "FEATURE_KINDS", "FEATURE_DEFAULTS",
@@ -321,21 +321,16 @@ def _gain(m: int, sigma_cells: float) -> np.ndarray:
     return gain
 
 
-def _slope_grids(heights, cell):
-    gy, gx = np.gradient(heights, cell, edge_order=2)
-    return np.hypot(gx, gy)
-
-
 def _hills(rng, cfg: TerrainConfig) -> np.ndarray:
     n, cell = cfg.nodes, cfg.cell_size_m
     hills = _smooth_noise(rng, n, cfg.correlation_length_m / cell)
-    hills /= np.sqrt(np.mean(_slope_grids(hills, cell) ** 2))
+    hills /= np.sqrt(np.mean(slope_magnitude(hills, cell) ** 2))
     if cfg.roughness > 0:
         fine = _smooth_noise(rng, n, cfg.roughness_length_m / cell)
-        hills += cfg.roughness / np.sqrt(np.mean(_slope_grids(fine, cell) ** 2)) * fine
+        hills += cfg.roughness / np.sqrt(np.mean(slope_magnitude(fine, cell) ** 2)) * fine
     if cfg.max_slope_deg == 0:
         return np.zeros((n, n))
-    return hills * (math.tan(math.radians(cfg.max_slope_deg)) / _slope_grids(hills, cell).max())
+    return hills * (math.tan(math.radians(cfg.max_slope_deg)) / slope_magnitude(hills, cell).max())
 
 
 def _patches(rng, cfg: TerrainConfig, xs: np.ndarray) -> np.ndarray:
@@ -384,10 +379,22 @@ def _nearest_seed(xs, seeds, nearest):
     return False
 
 
+_RELU_ZERO_Z, _RELU_LINEAR_Z = -40.0, 10.0
+"""Where ``_smooth_relu``'s formula is exactly 0 (z = x/s < -40: Phi and phi underflow to
+0, so x * 0 + s * 0 = +0.0) or exactly x (z > 10: Phi(z) rounds to 1.0 and s phi(z) <
+1e-22 s is below half an ulp of x >= 10 s); it is evaluated only between."""
+
+
 def _smooth_relu(x, sigma):
-    """ReLU convolved with a Gaussian of ``sigma``: x Phi(x/s) + s phi(x/s)."""
+    """ReLU convolved with a Gaussian of ``sigma``: x Phi(x/s) + s phi(x/s), elementwise
+    over the array ``x`` (the formula itself only where it is neither 0 nor x in floating
+    point, ``_RELU_ZERO_Z``; NaN stays NaN)."""
     z = x / sigma
-    return x * ndtr(z) + sigma * np.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)
+    out = np.where(z > _RELU_LINEAR_Z, x, 0.0)
+    mid = ~((z < _RELU_ZERO_Z) | (z > _RELU_LINEAR_Z))
+    zm = z[mid]
+    out[mid] = x[mid] * ndtr(zm) + sigma * np.exp(-0.5 * zm * zm) / math.sqrt(2 * math.pi)
+    return out
 
 
 def _surface(feat: Feature, d, level):
@@ -395,7 +402,14 @@ def _surface(feat: Feature, d, level):
     the top (bottom), then the slope; the 1-D trapezoid edge convolved with a Gaussian, even
     in the signed distance so that the crest is smooth too."""
     a, r = feat.top_m / 2, EDGE_ROUNDING_M
-    fall = math.tan(math.radians(feat.slope_deg)) * (_smooth_relu(d - a, r) + _smooth_relu(-d - a, r))
+    # relu(d - a) + relu(-d - a); where (d - a) / r > _RELU_LINEAR_Z the first term is
+    # exactly d - a and the second (z < -10, below 1e-21 r) less than half an ulp of it,
+    # so the sum is d - a: both terms are evaluated only nearer to the axis
+    edges = d - a
+    near = ~(edges / r > _RELU_LINEAR_Z)
+    dn = d[near]
+    edges[near] = _smooth_relu(edges[near], r) + _smooth_relu(-dn - a, r)
+    fall = math.tan(math.radians(feat.slope_deg)) * edges
     return level + fall if feat.kind == "hollow" else level - fall
 
 

@@ -104,6 +104,45 @@ def _view(fields, soil_index, x0, y0, cell, x, y, c, s, offsets, centre, rel, so
             soil[a, b] = k
 
 
+@nb.njit(cache=True)
+def _node_gradient(h, cell, gx, gy):
+    """``numpy.gradient(h, cell, edge_order=2)`` (h at least 3 x 3) into (gy along the rows,
+    gx along the columns) [-], with numpy's arithmetic: central differences
+    (f[k+1] - f[k-1]) / (2 cell) inside, (-1.5 f0 + 2 f1 - 0.5 f2) / cell at the first node and
+    (0.5 f[-3] - 2 f[-2] + 1.5 f[-1]) / cell at the last, the coefficients divided first."""
+    ny, nx = h.shape
+    two = 2.0 * cell
+    a0, b0, c0 = -1.5 / cell, 2.0 / cell, -0.5 / cell
+    a1, b1, c1 = 0.5 / cell, -2.0 / cell, 1.5 / cell
+    for j in range(ny):
+        for i in range(nx):
+            if i == 0:
+                gx[j, i] = a0 * h[j, 0] + b0 * h[j, 1] + c0 * h[j, 2]
+            elif i == nx - 1:
+                gx[j, i] = a1 * h[j, nx - 3] + b1 * h[j, nx - 2] + c1 * h[j, nx - 1]
+            else:
+                gx[j, i] = (h[j, i + 1] - h[j, i - 1]) / two
+            if j == 0:
+                gy[j, i] = a0 * h[0, i] + b0 * h[1, i] + c0 * h[2, i]
+            elif j == ny - 1:
+                gy[j, i] = a1 * h[ny - 3, i] + b1 * h[ny - 2, i] + c1 * h[ny - 1, i]
+            else:
+                gy[j, i] = (h[j + 1, i] - h[j - 1, i]) / two
+
+
+@nb.njit(cache=True)
+def slope_magnitude(h, cell):
+    """|grad h| [-] at every node of ``h`` (at least 3 x 3), ``cell`` [m] apart: the hypot of
+    the node gradient (``_node_gradient``)."""
+    gx, gy = np.empty(h.shape), np.empty(h.shape)
+    _node_gradient(h, cell, gx, gy)
+    out = np.empty(h.shape)
+    for j in range(h.shape[0]):
+        for i in range(h.shape[1]):
+            out[j, i] = math.hypot(gx[j, i], gy[j, i])
+    return out
+
+
 class Contact(NamedTuple):
     """The terrain under the vehicle's CG (:meth:`Terrain.under`)."""
 
@@ -201,8 +240,13 @@ class Terrain:
                            and math.isfinite(v) for v in origin)):
             raise ValueError(f"origin_m [m] must be a pair (x0, y0) of finite numbers, "
                              f"got {origin!r}")
-        gy, gx = np.gradient(heights, cell, edge_order=2 if min(heights.shape) > 2 else 1)
-        fields = np.stack((heights, gx, gy))
+        if min(heights.shape) > 2:
+            fields = np.empty((3, *heights.shape))
+            fields[0] = heights
+            _node_gradient(heights, cell, fields[1], fields[2])
+        else:
+            gy, gx = np.gradient(heights, cell, edge_order=1)
+            fields = np.stack((heights, gx, gy))
         for name, value in (("heights_m", fields[0]), ("soil_index", soil), ("_fields", fields)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
