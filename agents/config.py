@@ -64,6 +64,9 @@ SCHEMA = {
     # execution
     "vec_env": Key(str, default="subproc", choices=("native", "subproc", "dummy")),
     "torch_threads": Key(int, "threads", "[1, 256]", default=1),
+    # expert-guided pretraining before PPO (agents/imitation.py): PRETRAIN_SCHEMA;
+    # {} or null: none; any key given turns it on with the others at their defaults
+    "pretrain": Key(dict, default=None),
 }
 
 POLICY_KWARGS_SCHEMA = {
@@ -79,6 +82,22 @@ NORMALIZE_SCHEMA = {
     "clip_obs": Key(float, "-", "(0, 1e6]", default=10.0),
     "clip_reward": Key(float, "-", "(0, 1e6]", default=10.0),
 }
+
+
+PRETRAIN_SCHEMA = {
+    "expert": Key(str, default="planner"),  # a policy name of tracked_env.baselines for the env
+    "episodes": Key(int, "episodes", "[1, 1e5]", default=600),  # expert demonstrations
+    "dagger_rounds": Key(int, "rounds", "[0, 100]", default=2),
+    "dagger_episodes": Key(int, "episodes per round", "[1, 1e5]", default=200),
+    # probability of the expert's action in the first DAgger round (0 in the later ones)
+    "dagger_beta": Key(float, "-", "[0, 1]", default=0.5),
+    "epochs": Key(int, "epochs per fit", "[1, 10000]", default=30),  # a fit after each round
+    "batch_size": Key(int, "samples", "[1, 1e7]", default=512),
+    "learning_rate": Key(float, "1/step", "(0, 1)", default=1e-3),
+    "jobs": Key(int, "processes", "[1, 64]", default=2),
+}
+MAX_PRETRAIN_EPISODES = 100_000
+"""At most this many pretraining episodes in all (their reset seeds are distinct training seeds)."""
 
 
 def validate_ppo_config(data: dict, where: str) -> dict:
@@ -101,6 +120,7 @@ def validate_ppo_config(data: dict, where: str) -> dict:
     elif cfg["cost_limit"] is not None or cfg["lagrangian"]:
         raise ConfigError(f"{where}: cost_limit and lagrangian apply to algo: ppo_lagrangian only "
                           f"(algo is {cfg['algo']!r})")
+    cfg["pretrain"] = _validate_pretrain(cfg["pretrain"], f"{where}: pretrain") if cfg["pretrain"] else {}
     arch = cfg["policy_kwargs"]["net_arch"]
     if not arch or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in arch):
         raise ConfigError(f"{where}: policy_kwargs: net_arch [units] must be a non-empty list of "
@@ -110,6 +130,23 @@ def validate_ppo_config(data: dict, where: str) -> dict:
         raise ConfigError(f"{where}: batch_size [steps] must divide n_steps * n_envs = {rollout} "
                           f"(the rollout size), got {cfg['batch_size']}")
     return cfg
+
+
+def _validate_pretrain(data: dict, where: str) -> dict:
+    """The resolved ``pretrain`` block (a non-empty mapping of PRETRAIN_SCHEMA keys); the
+    expert's name is checked against the env's policies when pretraining starts."""
+    from tracked_env.baselines import POLICIES, TERRAIN_POLICIES
+
+    pre = validate(data, PRETRAIN_SCHEMA, where)
+    names = tuple(dict.fromkeys((*POLICIES, *TERRAIN_POLICIES)))
+    if pre["expert"] not in names:
+        raise ConfigError(f"{where}: expert must be a policy name of tracked_env.baselines, one of "
+                          f"{', '.join(names)}; got {pre['expert']!r}")
+    total = pre["episodes"] + pre["dagger_rounds"] * pre["dagger_episodes"]
+    if total > MAX_PRETRAIN_EPISODES:
+        raise ConfigError(f"{where}: episodes + dagger_rounds * dagger_episodes [episodes] must be at "
+                          f"most {MAX_PRETRAIN_EPISODES}, got {total}")
+    return pre
 
 
 BASE = Key(str, "path relative to the config file")

@@ -89,6 +89,12 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     th.set_num_threads(cfg["torch_threads"])
     venv, eval_env = create_envs(cfg)
     model = create_model(cfg, venv, run_dir, verbose)
+    if cfg["pretrain"]:  # behaviour cloning and DAgger from an expert (not on --resume)
+        from tracked_env.agents.imitation import check_expert, pretrain
+
+        check_expert(cfg, str(config_path))
+        meta["pretrain"] = pretrain(model, cfg, run_dir, verbose, progress_bar and _on_terminal())
+        _write_meta(run_dir, meta)
     callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
                                  callback_after_eval)
     return _train_and_save(model, venv, eval_env, cfg, callbacks, run_dir, meta, resumed=False)
