@@ -280,3 +280,22 @@ def test_fixed_terrain_from_a_map_file(tmp_path):
         assert env.terrain is env.config.terrain         # the same map every episode
         assert [s.name for s in env.terrain.palette] == ["kar-dry-sand", "soft-sand"]
     assert make_terrain_env(terrain=path).terrain.shape == (201, 201)   # a Path works too
+
+
+def test_the_grid_channels_are_the_egocentric_grid():
+    """The observation's grid (written in place each step) is ``Terrain.egocentric_grid``'s
+    view scaled and clipped, bit for bit, on generated maps, off-map cells included."""
+    env = make_terrain_env(perception_radius_m=6.0, perception_resolution_m=1.5, edge_margin_m=2.0)
+    env.action_space.seed(3)
+    obs, _ = env.reset(seed=3)
+    cells = env.grid_shape[0] * env.grid_shape[1]
+    for _ in range(40):
+        x, y, psi = env.pose
+        view = env.terrain.egocentric_grid(x, y, psi, 6.0, 1.5)
+        heights = np.clip(view.relative_height_m / env.height_scale_m, -2.0, 2.0)
+        np.testing.assert_array_equal(obs[14:14 + cells], heights.ravel().astype(np.float32))
+        soil = ((view.soil_index + 1) / len(env.terrain.palette)).ravel().astype(np.float32)
+        np.testing.assert_array_equal(obs[14 + cells:], soil)
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            obs, _ = env.reset()

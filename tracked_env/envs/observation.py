@@ -100,7 +100,8 @@ def soil_features(vehicle, soil, speed_m_s: float) -> tuple:
     )
 
 
-def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, high) -> np.ndarray:
+def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, high,
+            out=None) -> np.ndarray:
     """The float32 observation vector (``observe_into``'s arithmetic).
 
     Args:
@@ -111,8 +112,11 @@ def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, hi
         cfg: the ``EnvConfig`` (scales and noise); rng: the env's ``np_random`` (used
             only with ``noise_std`` > 0).
         low, high: the ``bounds``.
+        out: None, or a float32 array of ``len(low)`` entries to write into (e.g. the head
+            of a longer observation); it is returned.
     """
-    out = np.empty(len(low), np.float32)
+    if out is None:
+        out = np.empty(len(low), np.float32)
     observe_into(*pose, *goal, *manoeuvre, np.array(track, float), time_left,
                  np.array(soil_obs, float), cfg.goal_distance_m[1], cfg.speed_max_m_s,
                  cfg.radius_min_m, draw_noise(rng, cfg.noise_std), np.array(low, float),

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
+import numba as nb
 import numpy as np
 from gymnasium import spaces
 
@@ -42,6 +43,20 @@ MAX_DRAWS = 100
 """Attempts at drawing an episode (start, goal, terrain) before reset gives up."""
 
 _OPTIONS = ("start", "goal", "waypoints", "speed")
+
+
+@nb.njit(cache=True)
+def _grid_channels(rel, index, height_scale_m, bound, palette_size, heights, soil):
+    """The grid's observation channels, flattened row-major into float32 ``heights`` and
+    ``soil``: rel / height_scale_m clipped to [-bound, bound], and with ``palette_size`` > 0
+    the "class" soil (index + 1) / palette_size (0 off the map, index -1)."""
+    cols = rel.shape[1]
+    for a in range(rel.shape[0]):
+        for b in range(cols):
+            v = rel[a, b] / height_scale_m
+            heights[a * cols + b] = -bound if v < -bound else bound if v > bound else v
+            if palette_size > 0:
+                soil[a * cols + b] = (index[a, b] + 1) / palette_size
 
 
 def soil_strength(vehicle, soil, speed_m_s: float) -> float:
@@ -123,6 +138,11 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if cfg.perception != "none":
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
         self._soil_bounds = (soil_lo, soil_hi)
+        self._offsets = np.arange(-k, k + 1) * cfg.perception_resolution_m
+        """The grid's forward and left offsets [m] (``Terrain.egocentric_grid``'s)."""
+        self._view = (np.empty(self.grid_shape), np.empty(self.grid_shape, np.int64),
+                      np.empty(self.grid_shape, bool))
+        """Buffers of the grid's relative heights [m], palette indices and on-map flags."""
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
                                             dtype=np.float32)
@@ -343,34 +363,37 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
 
     # ----------------------------------------------------------------- observation
     def _observation(self) -> np.ndarray:
+        """The observation vector, written in place: ``observe``'s entries, the inclination,
+        then the grid (``Terrain.egocentric_into`` into the env's buffers, ``_grid_channels``)."""
         rng = self.np_random
-        proprio = observe(self.pose, self.goal, self.last_manoeuvre, self._track,
-                          1.0 - self.steps / self.max_steps, (), self.config,
-                          rng if self.noise_std > 0.0 else None, OBS_LOW, OBS_HIGH)
+        out = np.empty(self.observation_space.shape, np.float32)
+        head, cells = len(OBS_LOW), self.grid_shape[0] * self.grid_shape[1]
+        observe(self.pose, self.goal, self.last_manoeuvre, self._track,
+                1.0 - self.steps / self.max_steps, (), self.config,
+                rng if self.noise_std > 0.0 else None, OBS_LOW, OBS_HIGH, out=out[:head])
         half = 0.5 * math.pi
-        incline = np.array((self.contact.grade_rad / half, self.contact.side_slope_rad / half),
-                           np.float32)
+        out[head] = self.contact.grade_rad / half
+        out[head + 1] = self.contact.side_slope_rad / half
         x, y, psi = self.pose
-        view = self.terrain.egocentric_grid(x, y, psi, self.perception_radius_m,
-                                            self.perception_resolution_m)
-        heights = np.clip(view.relative_height_m / self.height_scale_m, -HEIGHT_BOUND, HEIGHT_BOUND)
-        parts = [proprio, incline, heights.ravel().astype(np.float32)]
-        if self.perception != "none":
-            parts.append(self._perceived_soil(view).ravel().astype(np.float32))
-        return np.concatenate(parts)
+        rel, index, inside = self._view
+        self.terrain.egocentric_into(x, y, psi, self._offsets, rel, index, inside)
+        heights, soil = out[head + 2:head + 2 + cells], out[head + 2 + cells:]
+        _grid_channels(rel, index, self.height_scale_m, HEIGHT_BOUND,
+                       len(self.terrain.palette) if self.perception == "class" else 0,
+                       heights, soil)
+        if self.perception == "noisy":
+            soil[:] = self._perceived_soil(index, inside).ravel()
+        return out
 
-    def _perceived_soil(self, view) -> np.ndarray:
-        """The soil channel of the grid: "class": (palette index + 1) / palette size (0 off
-        the map); "noisy": ``soil_strength`` plus N(0, perception_noise_std) noise
-        (``self.np_random``), clipped ([-1, 2]; off the map -1)."""
-        index = view.soil_index
-        if self.perception == "class":
-            return (index + 1) / len(self.terrain.palette)
+    def _perceived_soil(self, index, inside) -> np.ndarray:
+        """The "noisy" soil channel of the grid (palette ``index`` and ``inside`` grids):
+        ``soil_strength`` plus N(0, perception_noise_std) noise (``self.np_random``),
+        clipped ([-1, 2]; off the map -1). ("class": ``_grid_channels``.)"""
         lo, hi = self._soil_bounds
         strength = np.asarray(self._strengths + (lo,))[index]      # index -1: off the map
         if self.perception_noise_std > 0.0:
             strength = strength + self.np_random.normal(0.0, self.perception_noise_std, index.shape)
-        return np.where(view.inside, np.clip(strength, lo, hi), lo)
+        return np.where(inside, np.clip(strength, lo, hi), lo)
 
     # ----------------------------------------------------------------- rendering
     def _make_renderer(self):

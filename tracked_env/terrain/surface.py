@@ -347,9 +347,17 @@ class Terrain:
         res = check_range("resolution_m", resolution_m, "m", 0.0, radius, high_open=False)
         k = math.floor(radius / res * (1 + 1e-12))
         offsets = np.arange(-k, k + 1) * res
-        centre = self._sample(x, y)[0]
         n = offsets.size
         rel, soil, inside = np.empty((n, n)), np.empty((n, n), np.int64), np.empty((n, n), bool)
+        self.egocentric_into(x, y, heading, offsets, rel, soil, inside)
+        return EgocentricGrid(offsets, offsets.copy(), rel, soil, inside)
+
+    def egocentric_into(self, x: float, y: float, heading: float, offsets: np.ndarray,
+                        rel: np.ndarray, soil: np.ndarray, inside: np.ndarray) -> None:
+        """:meth:`egocentric_grid` at the forward and left ``offsets`` [m] (a float array,
+        e.g. an earlier grid's ``forward_m``) into the caller's (n, n) arrays ``rel``
+        (float64, relative heights [m]), ``soil`` (int64) and ``inside`` (bool): for a
+        caller that views the same grid every step (the env). (x, y) must lie on the map."""
+        centre = self._sample(x, y)[0]
         _view(self._fields, self.soil_index, *self.origin_m, self.cell_size_m, float(x), float(y),
               math.cos(heading), math.sin(heading), offsets, centre, rel, soil, inside)
-        return EgocentricGrid(offsets, offsets.copy(), rel, soil, inside)
