@@ -308,7 +308,9 @@ def _smooth_noise(rng, n: int, sigma_cells: float) -> np.ndarray:
     so that no noise sample reaches a map node from two sides."""
     m = scipy.fft.next_fast_len(n + 2 * int(math.ceil(PAD_SIGMAS * sigma_cells)), real=True)
     noise = rng.standard_normal((m, m))
-    return scipy.fft.irfft2(scipy.fft.rfft2(noise) * _gain(m, sigma_cells), s=(m, m))[:n, :n]
+    spectrum = scipy.fft.rfft2(noise)
+    spectrum *= _gain(m, sigma_cells)
+    return scipy.fft.irfft2(spectrum, s=(m, m))[:n, :n]
 
 
 @lru_cache(maxsize=64)
@@ -364,18 +366,23 @@ def _nearest_seed(xs, seeds, nearest):
         for i in range(n):
             dx, dy = xs[i] - seeds[k, 0], xs[i] - seeds[k, 1]
             dx2[k, i], dy2[k, i] = dx * dx, dy * dy
-    for j in range(n):
+    best, second = np.empty(n), np.empty(n)
+    for j in range(n):               # a row at a time, the seeds in turn (vectorised over it)
+        best[:] = np.inf
+        second[:] = np.inf
+        row = nearest[j]
+        row[:] = 0
+        for k in range(count):
+            dyk = dy2[k, j]
+            for i in range(n):
+                d = dx2[k, i] + dyk
+                if d < best[i]:
+                    second[i], best[i], row[i] = best[i], d, k
+                elif d < second[i]:
+                    second[i] = d
         for i in range(n):
-            best, second, kb = np.inf, np.inf, 0
-            for k in range(count):
-                d = dx2[k, i] + dy2[k, j]
-                if d < best:
-                    best, second, kb = d, best, k
-                elif d < second:
-                    second = d
-            if second - best <= _TIE_TOLERANCE * (best + 1.0):
+            if second[i] - best[i] <= _TIE_TOLERANCE * (best[i] + 1.0):
                 return True
-            nearest[j, i] = kb
     return False
 
 
