@@ -13,9 +13,14 @@ its actions are drawn from a gentler distribution (speeds in the lower half of t
 range, curvatures within half the maximum) so that the timed steps are mostly traversed
 multi-sub-step segments (the mean sub-step count is printed, and the mean mu_t fixed-point
 evaluations per turning sub-step). Its episodes are drawn with ``detour_check="none"``:
-the planner's detour check costs seconds per reset, and the reset is not timed.
+the planner's detour check costs seconds per reset, and the reset is not timed there.
 
-    /work/venv/bin/python benchmarks/bench_env.py [--steps 20000] [--repeats 5]
+The terrain env's reset (a generated map, the start roll-in, the first observation) is
+timed on its own row: ``--resets`` seeded resets (seeds 0, 1, ...) of the default env per
+repeat, interleaved with the steps; early training episodes last a few steps, so there
+the reset is most of the env's time.
+
+    /work/venv/bin/python benchmarks/bench_env.py [--steps 20000] [--repeats 5] [--resets 200]
 """
 
 from __future__ import annotations
@@ -80,13 +85,34 @@ class _Runner:
         return elapsed / len(actions)
 
 
+class _Resets:
+    """Seeded resets of the default ``TrackedTerrain-v0`` (``detour_check`` "none")."""
+
+    def __init__(self, count: int):
+        self.env = gym.make("TrackedTerrain-v0", detour_check="none")
+        self.count = count
+        self.env.reset(seed=0)  # warm up
+
+    def run(self) -> float:
+        """Mean wall time of one reset [s] over seeds 0 .. count - 1."""
+        clock = time.perf_counter
+        start = clock()
+        for seed in range(self.count):
+            self.env.reset(seed=seed)
+        return (clock() - start) / self.count
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="steps per repeat")
     parser.add_argument("--terrain-steps", type=int, default=2000,
                         help="TrackedTerrain-v0 steps per repeat")
     parser.add_argument("--repeats", type=int, default=5, help="repeats (median reported)")
+    parser.add_argument("--resets", type=int, default=200,
+                        help="TrackedTerrain-v0 seeded resets per repeat")
     args = parser.parse_args(argv)
+    resets = _Resets(args.resets)
+    reset_times = []
     runners = {"Pendulum-v1": _Runner("Pendulum-v1", args.steps),
                "TrackedSoftSoil-v0": _Runner("TrackedSoftSoil-v0", args.steps),
                "TrackedTerrain-v0": _Runner("TrackedTerrain-v0", args.terrain_steps)}
@@ -94,6 +120,7 @@ def main(argv=None) -> int:
     for _ in range(args.repeats):  # interleaved, so that a load change hits all
         for env_id, runner in runners.items():
             times[env_id].append(runner.run())
+        reset_times.append(resets.run())
     pendulum = statistics.median(times["Pendulum-v1"])
     print(f"Pendulum-v1 step:        {pendulum * 1e6:8.1f} us")
     for env_id, target in TARGETS.items():
@@ -111,6 +138,10 @@ def main(argv=None) -> int:
         print(f"{env_id + ' step:':24s} {step * 1e6:8.1f} us ({note})")
         print(f"  ratio:                 {ratio:8.2f} x Pendulum (target <= {target:g} x): "
               f"{'OK' if ratio <= target else 'TOO SLOW'}")
+    reset = statistics.median(reset_times)
+    reset_ratio = statistics.median(r / p for r, p in zip(reset_times, times["Pendulum-v1"]))
+    print(f"TrackedTerrain-v0 reset: {reset * 1e3:8.2f} ms (mean of {args.resets} seeded resets, "
+          f"default env, detour_check none) = {reset_ratio:.0f} x a Pendulum step")
     return 0
 
 
