@@ -11,7 +11,8 @@ import pytest
 
 from tracked_env.baselines import TERRAIN_POLICIES, make_policy, policies_for
 from tracked_env.baselines.gonogo_cache import LOW_MARGIN, GoNoGoCache
-from tracked_env.baselines.planner import LatticePlanner, detour_exists, planner_finds_path
+from tracked_env.baselines.planner import (CHECK_MOVES, LatticePlanner, Plan, PlannerPolicy,
+                                           detour_exists, planner_finds_path)
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.physics.catalogue import load_soil, load_vehicle
@@ -230,3 +231,47 @@ def test_planner_least_bad_avoids_a_dead_end():
 
 def _margin(seg) -> float:
     return min(-1.0 if not s.verdict.traversable else s.verdict.margin for s in seg.substeps)
+
+
+def flat_env(size=61):
+    terrain = Terrain(np.zeros((size, size)), np.zeros((size, size), int),
+                      (load_soil("kar-dry-sand"),), 1.0)
+    return TrackedTerrainEnv(terrain=terrain, edge_margin_m=2.0)
+
+
+FLAT_OPTIONS = {"start": (10.0, 20.0, 0.0), "goal": (50.0, 50.0), "speed": 0.5}
+
+
+def test_planner_policy_searches_the_fallbacks_when_a_plan_misses_the_goal():
+    """On flat sand 20 expansions leave the route 50 m long unfinished (an 11-move plan), 100
+    reach the goal: the first fallback that reaches it is followed, else the first plan."""
+    env = flat_env()
+    obs, _ = env.reset(seed=0, options=FLAT_OPTIONS)
+    lengths = {}
+    for name, fallbacks in {"none": (), "short": ({"max_expansions": 30},),
+                            "reaching": ({"max_expansions": 30}, {"max_expansions": 100})}.items():
+        policy = PlannerPolicy(env, max_expansions=20, fallbacks=fallbacks)
+        policy.predict(obs, episode_start=np.array([True]))
+        lengths[name] = (policy._plan.reached, len(policy._plan.manoeuvres))
+    assert lengths["none"] == lengths["short"] == (False, 11)
+    assert lengths["reaching"][0] and lengths["reaching"][1] > 11
+    env.close()
+
+
+def test_planner_policy_replans_when_the_last_moves_miss_the_goal_circle():
+    """A plan marked as reaching the goal whose last moves (at most the checked two), driven
+    by the solver, end far from it is checked as unsafe (a new plan is made); the same plan marked as not
+    reaching the goal (a partial route) is followed."""
+    env = flat_env()
+    obs, _ = env.reset(seed=0, options=FLAT_OPTIONS)
+    u = env.unwrapped
+    for reached, plans in ((True, 1), (False, 0)):
+        policy = PlannerPolicy(env)
+        short = policy.planner.plan(u.terrain, tuple(u.pose), float(u.speed_m_s), (13.0, 20.0))
+        assert short.reached and 1 <= len(short.manoeuvres) <= CHECK_MOVES  # a goal 3 m ahead
+        policy._plan = Plan(short.manoeuvres, short.poses, short.speeds, short.path, reached,
+                            short.expansions, short.time_s)
+        policy._episode, policy._k = (id(u.terrain), tuple(u.goal)), 0
+        policy.predict(obs, episode_start=np.array([False]))
+        assert policy.plans == plans
+    env.close()

@@ -19,13 +19,17 @@ weighted by ``weight`` (>= 1) for speed. It stops at the first segment whose clo
 approach reaches the goal circle, or after ``max_expansions`` (then the path to the node
 nearest to the goal by the heuristic).
 
-``PlannerPolicy`` (``make_policy("planner", env)``) plans at the episode's start and again
-whenever the vehicle is more than ``replan_distance_m`` or ``replan_heading_rad`` off the
-planned pose (the env's sub-steps use the solver's exact turn-centre shift, the plan the
-table's) or the plan runs out, and sets ``env.planned_path`` for the renderer. Before each
-move it drives the next segment, and the plan's move after it, with the solver itself (the
-tables judge at bin centres); if either fails, it plans afresh from the actual pose (every
-route's first two moves are judged by the solver: ``exact_depth``). If no plan has a move,
+``PlannerPolicy`` (``make_policy("planner", env)``) plans, with margin ``POLICY_MARGIN``
+(0.15: more than the detour check's 0.1, for the vehicle's deviations from the plan), at
+the episode's start and again whenever the vehicle is more than ``replan_distance_m`` or
+``replan_heading_rad`` off the planned pose (the env's sub-steps use the solver's exact
+turn-centre shift, the plan the table's) or the plan runs out, and sets
+``env.planned_path`` for the renderer; a plan that does not reach the goal is searched
+again with ``FALLBACKS`` (greedily, then greedily at margin 0.1). Before each move it
+drives the next segment, and the plan's move after it, with the solver itself (the tables
+judge at bin centres); if either fails, or if they end the plan without reaching the goal
+circle, it plans afresh from the actual pose (every route's first two moves are judged by
+the solver: ``exact_depth``). If no plan has a move,
 it searches with every sub-step judged by the solver (``RESCUE``: short and greedy) and
 follows that plan, or, if that finds no move either, takes the solver's best move that is
 no dead end (``LatticePlanner.least_bad``: some move from its end is traversable).
@@ -397,13 +401,31 @@ from the actual pose has no move: every sub-step judged by the solver itself, gr
 (weight 10) and within 200 expansions (about 0.3 ms per judged segment)."""
 
 
+CHECK_MOVES = 2
+"""Moves of the plan ``PlannerPolicy`` drives with the solver before each move."""
+
+POLICY_MARGIN = 0.15
+"""``PlannerPolicy``'s required margin [-] (``LatticePlanner``'s default, 0.1, is the detour
+check's): the vehicle follows a plan to within the replanning tolerance, and a route at the
+check's margin leaves too little for that."""
+
+FALLBACKS = ({"weight": 10.0}, {"weight": 10.0, "margin": 0.1})
+"""``LatticePlanner`` settings (over the policy's) searched in turn when a plan does not reach
+the goal: greedily (the budget spent by weight 2 around a trap), then greedily at the detour
+check's margin."""
+
+
 class PlannerPolicy:
     """``make_policy("planner", env)``: follow the lattice plan, replanning when off it.
 
     Args:
         env: the terrain env (``env.unwrapped`` is read: terrain, pose, speed, goal).
         replan_distance_m [m], replan_heading_rad [rad]: the tolerance on the planned pose.
-        planner_kwargs: passed to ``LatticePlanner``.
+        margin: the required margin [-] of its searches (``POLICY_MARGIN``).
+        fallbacks: ``LatticePlanner`` settings searched in turn when a plan does not reach
+            the goal (``FALLBACKS``); the first plan that reaches it is followed, else the
+            first plan.
+        planner_kwargs: passed to ``LatticePlanner`` (every search of the policy's).
 
     ``decision_times_s`` lists every ``predict``'s wall time [s], planning included (a plan
     taken from the plan cache adds its search time), ``plans`` counts the plans made and
@@ -411,7 +433,8 @@ class PlannerPolicy:
     """
 
     def __init__(self, env, seed=None, replan_distance_m=0.5, replan_heading_rad=math.radians(5.0),
-                 **planner_kwargs):
+                 margin=POLICY_MARGIN, fallbacks=FALLBACKS, **planner_kwargs):
+        planner_kwargs = {"margin": margin, **planner_kwargs}
         self.env = env.unwrapped
         self.planner = LatticePlanner.from_env(self.env, **planner_kwargs)
         self.replan_distance = replan_distance_m
@@ -419,6 +442,8 @@ class PlannerPolicy:
         self.decision_times_s = []
         self.plans = self.rescues = 0
         self._rescuer = LatticePlanner.from_env(self.env, **{**planner_kwargs, **RESCUE})
+        self._fallbacks = tuple(LatticePlanner.from_env(self.env, **{**planner_kwargs, **f})
+                                for f in fallbacks)
         self._searched = 0.0
         self._solver = SolverJudge(self.env.vehicle)
         self._plan = None
@@ -455,20 +480,31 @@ class PlannerPolicy:
         self._k = 0
         self.plans += 1
         self._searched += self._plan.time_s if self.planner.last_cached else 0.0
+        for planner in self._fallbacks:
+            if self._plan.reached:
+                break
+            plan = planner.plan(e.terrain, pose, float(e.speed_m_s), goal)
+            self._searched += plan.time_s if planner.last_cached else 0.0
+            if plan.reached:
+                self._plan = plan
         e.planned_path = self._plan.path
 
     def _plan_is_safe(self, pose, goal) -> bool:
-        """Whether the plan's next move, and the one after it (if any, and unless the next
-        reaches the goal), are traversable by the solver from the actual ``pose`` (the
-        tables judge at bin centres)."""
+        """Whether the plan's next ``CHECK_MOVES`` moves (fewer if the plan ends sooner or
+        one reaches the goal) are traversable by the solver from the actual ``pose`` (the
+        tables judge at bin centres), and, if they are the last moves of a plan that
+        reaches the goal, whether they reach the goal circle from there too (the actual
+        path, up to the replanning tolerance off the plan's, can miss it)."""
         e, moves = self.env, self._plan.manoeuvres
-        seg = self.planner.drive(e.terrain, pose, float(e.speed_m_s), moves[self._k], self._solver, goal)
-        if seg.failed:
-            return False
-        if self._k + 1 >= len(moves) or seg.closest_m <= self.planner.goal_radius:
-            return True
-        return not self.planner.drive(e.terrain, seg.final_pose, seg.final_speed_m_s,
-                                      moves[self._k + 1], self._solver).failed
+        speed = float(e.speed_m_s)
+        for move in moves[self._k:self._k + CHECK_MOVES]:
+            seg = self.planner.drive(e.terrain, pose, speed, move, self._solver, goal)
+            if seg.failed:
+                return False
+            if seg.closest_m <= self.planner.goal_radius:
+                return True
+            pose, speed = seg.final_pose, seg.final_speed_m_s
+        return not (self._plan.reached and self._k + CHECK_MOVES >= len(moves))
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         t0 = time.perf_counter()
