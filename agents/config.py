@@ -95,6 +95,9 @@ PRETRAIN_SCHEMA = {
     "batch_size": Key(int, "samples", "[1, 1e7]", default=512),
     "learning_rate": Key(float, "1/step", "(0, 1)", default=1e-3),
     "jobs": Key(int, "processes", "[1, 64]", default=2),
+    # env kwargs over the config's env_kwargs for the demonstration and DAgger episodes only,
+    # e.g. {detour_check: planner}: episodes with a safe route; the observation must not change
+    "env_kwargs": Key(dict, default={}),
 }
 MAX_PRETRAIN_EPISODES = 100_000
 """At most this many pretraining episodes in all (their reset seeds are distinct training seeds)."""

@@ -178,7 +178,7 @@ def collect(cfg: dict, seeds, beta: float = 1.0, learner=None, progress: bool = 
     from tqdm import tqdm
 
     pre = cfg["pretrain"]
-    init = (cfg["env_id"], cfg["cost_penalty"], cfg["env_kwargs"], pre["expert"], learner, cfg["seed"],
+    init = (cfg["env_id"], cfg["cost_penalty"], demo_env_kwargs(cfg), pre["expert"], learner, cfg["seed"],
             cfg["torch_threads"])
     seeds = [int(s) for s in seeds]
     bar = dict(total=len(seeds), desc=desc, unit="episode", disable=None if progress else True)
@@ -282,9 +282,16 @@ def fit(policy, vec_normalize, episodes: list[EpisodeData], *, epochs: int, batc
 
 # -- the whole pretraining ----------------------------------------------------------------
 
+def demo_env_kwargs(cfg: dict) -> dict:
+    """The env kwargs of the demonstration and DAgger episodes: the config's ``env_kwargs``
+    with ``pretrain.env_kwargs`` over them."""
+    return {**cfg["env_kwargs"], **cfg["pretrain"]["env_kwargs"]}
+
+
 def check_expert(cfg: dict, where: str) -> None:
     """ConfigError unless ``pretrain.expert`` is a policy of :mod:`tracked_env.baselines` for
-    the config's env (``policies_for``)."""
+    the config's env (``policies_for``) and ``pretrain.env_kwargs`` (checked by the env)
+    leave the observation space as the training env's."""
     import gymnasium
 
     from tracked_env.baselines import policies_for
@@ -292,6 +299,16 @@ def check_expert(cfg: dict, where: str) -> None:
     env = gymnasium.make(cfg["env_id"], **cfg["env_kwargs"])
     try:
         names = policies_for(env)
+        if cfg["pretrain"]["env_kwargs"]:
+            try:
+                demo = gymnasium.make(cfg["env_id"], **demo_env_kwargs(cfg))
+            except (ConfigError, TypeError, ValueError) as err:
+                raise ConfigError(f"{where}: pretrain: env_kwargs: {err}") from err
+            same = demo.observation_space == env.observation_space
+            demo.close()
+            if not same:
+                raise ConfigError(f"{where}: pretrain: env_kwargs must leave the observation space as the "
+                                  f"training env's (keys {sorted(cfg['pretrain']['env_kwargs'])} change it)")
     finally:
         env.close()
     if cfg["pretrain"]["expert"] not in names:

@@ -260,7 +260,7 @@ def validate_run(run_dir, cfg: dict, episodes: list[EvalEpisode]) -> tuple[float
     from tracked_env.agents.policy import PPOPolicy
 
     policy = PPOPolicy.from_dir(run_dir)
-    runs = run_policies({"ppo": lambda env: policy}, evaluation_env_kwargs(cfg["env_kwargs"]), episodes,
+    runs = run_policies({"ppo": lambda env: policy}, evaluation_env_kwargs(cfg["env_kwargs"], cfg["env_id"]), episodes,
                         env_id=cfg["env_id"], progress=False)
     wins, n = success_share(runs)
     return wins / n, sum(r.run.cost for r in runs) / n

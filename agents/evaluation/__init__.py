@@ -37,13 +37,13 @@ import time
 from pathlib import Path
 
 from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE, HELD_OUT_SOILS,
-                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TRAINING_ONLY_KWARGS,
+                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TERRAIN_EVAL_KWARGS, TRAINING_ONLY_KWARGS,
                                                     EvalEpisode, PolicyEpisode, episode_terrains,
                                                     evaluation_env_kwargs, evaluation_episodes, run_policies,
                                                     training_soil_names)
 
 __all__ = ["BASELINES", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
-           "TERRAIN_ENV", "TERRAIN_BASELINES", "TRAINING_ONLY_KWARGS", "EvalEpisode", "PolicyEpisode",
+           "TERRAIN_ENV", "TERRAIN_BASELINES", "TERRAIN_EVAL_KWARGS", "TRAINING_ONLY_KWARGS", "EvalEpisode", "PolicyEpisode",
            "baselines_for", "episode_terrains", "evaluate", "evaluation_env_kwargs", "evaluation_episodes", "run_policies",
            "training_soil_names"]
 
@@ -84,7 +84,7 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     out.mkdir(parents=True, exist_ok=True)
     episodes = episodes or evaluation_episodes(env_id=env_id)
     baselines = baselines_for(env_id) if baselines is None else baselines
-    eval_kwargs = evaluation_env_kwargs(env_kwargs)
+    eval_kwargs = evaluation_env_kwargs(env_kwargs, env_id)
     probe = gymnasium.make(env_id, **eval_kwargs)
     _check_observation_shape(policy, probe, env_id, eval_kwargs)
     trained_on = training_soil_names(env_kwargs, env_id)

@@ -16,7 +16,8 @@ generate their terrain from the env's default palette, ``held-out`` ones from a 
 
 The evaluation env takes the run's env_kwargs except ``TRAINING_ONLY_KWARGS``
 (training soils and reward weights): the observation, the dynamics and the episode
-rules stay those the policy was trained with. Episodes run through the env layer's one
+rules stay those the policy was trained with. On TrackedTerrain-v0 the episodes are those
+with a safe route (``TERRAIN_EVAL_KWARGS``: the detour check on). Episodes run through the env layer's one
 episode runner, :func:`tracked_env.envs.episodes.run_episode` (recording every step).
 """
 
@@ -34,6 +35,12 @@ TRAINING_ONLY_KWARGS = ("soils", "soil_perturbation", "progress_weight_per_m", "
                         "success_bonus", "failure_penalty")
 """Env kwargs of a run that the evaluation leaves at their defaults: the training soil
 distribution and the reward weights (the evaluation's metrics do not use the reward)."""
+
+TERRAIN_EVAL_KWARGS = {"detour_check": "planner"}
+"""On TrackedTerrain-v0 the evaluation keeps only episodes with a safe route (the env's
+detour check, docs/environment.md "The detour check"): the distribution of the env's
+calibration, on which the planner's success is the reference. A run trained without the
+check (the env's default, for fast resets) is evaluated with it."""
 
 HELD_OUT_SOILS = ("sandy-loam-22", "heavy-clay-40", "lete-sand", "upland-sandy-loam-51")
 """Catalogue soils outside the env's default soil distribution (evaluation only)."""
@@ -123,9 +130,11 @@ def split_description(split: str, env_id: str = SOFT_SOIL_ENV) -> str:
     return (PALETTE_SPLIT_DESCRIPTIONS if env_id == TERRAIN_ENV else SPLIT_DESCRIPTIONS)[split]
 
 
-def evaluation_env_kwargs(env_kwargs: dict) -> dict:
-    """The run's env_kwargs without ``TRAINING_ONLY_KWARGS``."""
-    return {k: v for k, v in env_kwargs.items() if k not in TRAINING_ONLY_KWARGS}
+def evaluation_env_kwargs(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> dict:
+    """The run's env_kwargs without ``TRAINING_ONLY_KWARGS``; on TrackedTerrain-v0 with
+    ``TERRAIN_EVAL_KWARGS`` over them."""
+    kwargs = {k: v for k, v in env_kwargs.items() if k not in TRAINING_ONLY_KWARGS}
+    return {**kwargs, **TERRAIN_EVAL_KWARGS} if env_id == TERRAIN_ENV else kwargs
 
 
 def training_soil_names(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> set[str]:

@@ -172,3 +172,12 @@ def test_soft_soil_evaluations_have_no_terrain_parts(tmp_path):
     with open(out / "steps.csv", newline="") as fh:
         assert "grade_rad" not in next(csv.reader(fh))
     assert "steep_steps" not in _rows(out / "agreement.csv")[0]
+
+
+def test_terrain_evaluations_keep_only_episodes_with_a_safe_route():
+    from tracked_env.agents.evaluation import SOFT_SOIL_ENV, TERRAIN_EVAL_KWARGS, evaluation_env_kwargs
+
+    assert TERRAIN_EVAL_KWARGS == {"detour_check": "planner"}
+    run = {"detour_check": "none", "soils": ["kar-dry-sand"], "failure_penalty": 30.0, "max_steps": 50}
+    assert evaluation_env_kwargs(run, TERRAIN_ENV) == {"detour_check": "planner", "max_steps": 50}
+    assert evaluation_env_kwargs({"failure_penalty": 30.0}, SOFT_SOIL_ENV) == {}

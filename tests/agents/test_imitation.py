@@ -235,3 +235,21 @@ def test_planner_pretraining_in_two_processes_is_reproducible(tmp_path):
     assert all(th.equal(a[k], b[k]) for k in a)
     trained, fresh = _closer_to_expert(runs[0], config)
     assert trained < fresh
+
+
+def test_demo_env_kwargs_go_over_the_training_env_s_and_keep_the_observation(tmp_path):
+    from tracked_env.agents.imitation import demo_env_kwargs
+
+    cfg = {"env_kwargs": {"max_steps": 6, "detour_check": "none"},
+           "pretrain": {"env_kwargs": {"detour_check": "planner"}}}
+    assert demo_env_kwargs(cfg) == {"max_steps": 6, "detour_check": "planner"}
+    # a demonstration env with another observation (no soil channel) is refused
+    path = tmp_path / "obs.yaml"
+    path.write_text("env_id: TrackedTerrain-v0\nn_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\n"
+                    "pretrain: {expert: naive, env_kwargs: {perception: none}}\n")
+    with pytest.raises(ConfigError, match=r"pretrain: env_kwargs must leave the observation space"):
+        train(path, runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
+    path.write_text("env_id: TrackedTerrain-v0\nn_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\n"
+                    "pretrain: {expert: naive, env_kwargs: {detour_check: sometimes}}\n")
+    with pytest.raises(ConfigError, match=r"pretrain: env_kwargs: .*detour_check"):
+        train(path, runs_dir=tmp_path / "runs", overwrite=True, progress_bar=False, verbose=0)
