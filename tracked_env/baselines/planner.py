@@ -14,7 +14,8 @@ speed, closed per lattice cell (``cell_m`` in x and y, ``n_headings`` heading bi
 speed index). The heuristic is the time at full speed of the shortest 8-connected grid
 route from the node to the goal over moves whose straight running at the lowest speed is
 traversable at both ends (Dijkstra from the goal on a ``cell_m`` grid, once per terrain and
-goal), so the search is drawn around ridges and out of hollows it could not leave, and
+goal: ``LatticePlanner.route_field``, a ``RouteField``, which also gives the terrain env's
+``route_hint``), so the search is drawn around ridges and out of hollows it could not leave, and
 weighted by ``weight`` (>= 1) for speed. It stops at the first segment whose closest
 approach reaches the goal circle, or after ``max_expansions`` (then the path to the node
 nearest to the goal by the heuristic).
@@ -44,6 +45,7 @@ import heapq
 import math
 import time
 
+import numba as nb
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -51,8 +53,8 @@ from scipy.sparse.csgraph import dijkstra
 from tracked_env.baselines.gonogo_cache import GoNoGoCache, with_margin
 from tracked_env.terrain.drive import SolverJudge, drive_segment
 
-__all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "planner_finds_path", "detour_exists",
-           "DETOUR_CHECK"]
+__all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "RouteField", "planner_finds_path",
+           "detour_exists", "DETOUR_CHECK"]
 
 PLAN_CACHE_SIZE = 4096
 """Plans kept by ``LatticePlanner.plan`` (the oldest is dropped first)."""
@@ -89,6 +91,85 @@ class Plan:
         self.manoeuvres, self.poses, self.speeds = manoeuvres, poses, speeds
         self.path, self.reached = path, reached
         self.expansions, self.time_s = expansions, time_s
+
+
+class RouteField:
+    """A coarse route to a goal over a grid (``LatticePlanner.route_field``; SI units).
+
+    Attributes:
+        x0, y0: the grid's first node [m]; cell: its spacing [m] (nodes at x0 + i * cell,
+            y0 + j * cell).
+        time_s: (ny, nx) time to the goal [s] at ``speed_m_s`` along the grid route (inf: no
+            route from that node; 0: a node within the goal circle).
+        edges: (8, ny, nx) whether the move ``_MOVES[m]`` from a node is an edge of the grid.
+        goal: the goal (x, y) [m]; speed_m_s: the speed [m/s] of ``time_s``.
+    """
+
+    def __init__(self, x0, y0, cell, time_s, edges, goal, speed_m_s):
+        self.x0, self.y0, self.cell = x0, y0, cell
+        self.time_s, self.edges, self.goal, self.speed_m_s = time_s, edges, goal, speed_m_s
+
+    def cell_of(self, x, y) -> tuple:
+        """(i, j): the grid node nearest to (x, y) [m], clamped to the grid."""
+        ny, nx = self.time_s.shape
+        i = min(max(int(round((x - self.x0) / self.cell)), 0), nx - 1)
+        j = min(max(int(round((y - self.y0) / self.cell)), 0), ny - 1)
+        return i, j
+
+    def time_to_goal(self, x, y) -> float:
+        """Time to the goal [s] at ``speed_m_s`` from the node nearest to (x, y) [m] (inf: none)."""
+        i, j = self.cell_of(x, y)
+        return float(self.time_s[j, i])
+
+    def lookahead(self, x, y, distance_m):
+        """The point (x, y) [m] ``distance_m`` [m] along the route from the node nearest to
+        (x, y), or None where there is no route. The route steps from node to node down the
+        field, each step to a neighbour on a shortest route (``time_s`` falls by the move's
+        time); of tied neighbours (on open ground the 8-connected shortest routes are many)
+        the one nearest to the straight line from the first node to the goal, so that on
+        open ground the point lies within about a cell of that line. The first node after
+        ``distance_m`` of grid path, or the goal itself if the route reaches the goal's
+        nodes sooner."""
+        i, j = self.cell_of(x, y)
+        if not math.isfinite(self.time_s[j, i]):
+            return None
+        i, j, at_goal = _walk(self.time_s, self.edges, _MOVE_ARRAY, self.cell, self.speed_m_s, i, j,
+                              (self.goal[0] - self.x0) / self.cell, (self.goal[1] - self.y0) / self.cell,
+                              float(distance_m))
+        if at_goal:
+            return self.goal
+        return (self.x0 + i * self.cell, self.y0 + j * self.cell)
+
+
+_MOVE_ARRAY = np.array(_MOVES, dtype=np.int64)
+
+
+@nb.njit(cache=True)
+def _walk(time_s, edges, moves, cell, speed, i, j, gi, gj, distance):
+    """``RouteField.lookahead``'s steps from node (i, j) (goal at grid coordinates gi, gj):
+    (i, j, whether the goal's nodes were reached) after ``distance`` [m] of grid path."""
+    si, sj = i, j
+    ux, uy = gi - si, gj - sj
+    travelled = 0.0
+    while travelled < distance:
+        t = time_s[j, i]
+        if t == 0.0:
+            return i, j, True
+        best, best_off = -1, math.inf
+        for m in range(moves.shape[0]):
+            if not edges[m, j, i]:
+                continue
+            di, dj = moves[m, 0], moves[m, 1]
+            hop = math.hypot(di, dj) * cell / speed
+            if abs(time_s[j + dj, i + di] + hop - t) <= 1e-9 * (t + 1.0):
+                off = abs(ux * (j + dj - sj) - uy * (i + di - si))
+                if off < best_off:
+                    best, best_off = m, off
+        if best < 0:
+            return i, j, False
+        i, j = i + moves[best, 0], j + moves[best, 1]
+        travelled += math.hypot(moves[best, 0], moves[best, 1]) * cell
+    return i, j, time_s[j, i] == 0.0
 
 
 class LatticePlanner:
@@ -162,8 +243,11 @@ class LatticePlanner:
                    goal_radius_m=e.goal_radius_m, **kwargs)
 
     # ---------------------------------------------------------------- heuristic
-    def _heuristic_field(self, terrain, goal):
-        """Time to the goal [s] at full speed over the coarse grid (inf: no route)."""
+    def route_field(self, terrain, goal) -> "RouteField":
+        """The heuristic's ``RouteField`` to ``goal`` (x, y) [m] on ``terrain``: the time to
+        the goal [s] at full speed over the ``cell_m`` grid by 8-connected moves whose straight
+        running at the lowest speed keeps ``margin`` at both ends (inf: no route). The last
+        one is kept (same terrain array and goal)."""
         key = (id(terrain), terrain.heights_m.ctypes.data, float(goal[0]), float(goal[1]))
         if key == self._field_key:
             return self._field
@@ -175,14 +259,15 @@ class LatticePlanner:
         soil = terrain.soil_at(gx, gy)
         idx = np.arange(nx * ny).reshape(ny, nx)
         rows, cols, costs = [], [], []
+        edges = np.zeros((len(_MOVES), ny, nx), dtype=bool)
         v_min, v_max = self.speeds[0], self.speeds[-1]
-        for di, dj in _MOVES:
+        for m, (di, dj) in enumerate(_MOVES):
             heading = math.atan2(dj, di)
             grade, side = terrain.inclination(gx, gy, np.full(gx.shape, heading))
             ok = self.cache.margins(terrain.palette, soil, v_min, 0.0, grade, side, 0.0) >= self.margin
             a = (slice(max(-dj, 0), ny - max(dj, 0)), slice(max(-di, 0), nx - max(di, 0)))
             b = (slice(max(dj, 0), ny + min(dj, 0)), slice(max(di, 0), nx + min(di, 0)))
-            both = ok[a] & ok[b]
+            both = edges[m][a] = ok[a] & ok[b]
             rows.append(idx[a][both])
             cols.append(idx[b][both])
             costs.append(np.full(int(both.sum()), math.hypot(di, dj) * self.cell / v_max))
@@ -194,16 +279,15 @@ class LatticePlanner:
         targets = idx[near] if near.any() else [int(idx[np.unravel_index(
             np.argmin(np.hypot(gx - goal[0], gy - goal[1])), gx.shape)])]
         dist = dijkstra(graph.T, indices=targets, min_only=True)
-        self._field = (x_min, y_min, nx, ny, dist.reshape(ny, nx))
+        self._field = RouteField(x_min, y_min, self.cell, dist.reshape(ny, nx), edges,
+                                 (float(goal[0]), float(goal[1])), float(v_max))
         self._field_key = key
         return self._field
 
     def _h(self, field, x, y, goal):
-        x0, y0, nx, ny, dist = field
-        i = min(max(int(round((x - x0) / self.cell)), 0), nx - 1)
-        j = min(max(int(round((y - y0) / self.cell)), 0), ny - 1)
+        i, j = field.cell_of(x, y)
         rest = math.hypot(goal[0] - x, goal[1] - y) - self.goal_radius
-        return max(dist[j, i], rest / self.speeds[-1], 0.0)
+        return max(field.time_s[j, i], rest / self.speeds[-1], 0.0)
 
     def moves(self, speed_m_s) -> list:
         """Every move (speed [m/s], curvature [1/m]) from ``speed_m_s``: the set's speeds within
@@ -279,7 +363,7 @@ class LatticePlanner:
 
     def _search(self, terrain, pose, speed_m_s, goal) -> Plan:
         t0 = time.perf_counter()
-        field = self._heuristic_field(terrain, goal)
+        field = self.route_field(terrain, goal)
         speeds = self.speeds
         step = speeds[1] - speeds[0]
         first = [k for k in range(speeds.size) if abs(speeds[k] - speed_m_s) <= 1.001 * step]
