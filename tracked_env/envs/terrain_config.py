@@ -87,6 +87,8 @@ TERRAIN_ENV_SCHEMA = {
     "perception_resolution_m": Key(float, "m", "(0, 100]", default=2.0),
     "perception_noise_std": Key(float, "-", "[0, 10]", default=0.2),
     "height_scale_m": Key(float, "m", "(0, 1e4)", default=5.0),
+    "route_hint": Key(bool, default=False),
+    "route_lookahead_m": Key(float, "m", "(0, 100]", default=10.0),
 }
 """Constructor keywords (besides ``render_mode``): type, unit, valid range, default
 (docs/environment.md, "TrackedTerrain-v0"). ``vehicle`` may also be a ``Vehicle``,
@@ -145,6 +147,8 @@ high) tuples."""
     perception_resolution_m: float
     perception_noise_std: float
     height_scale_m: float
+    route_hint: bool
+    route_lookahead_m: float
 
     @property
     def max_turn_rad(self) -> float:

@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 from gymnasium import spaces
 
-from tracked_env.baselines.planner import detour_exists
+from tracked_env.baselines.planner import LatticePlanner, detour_exists
 from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure, observe
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
@@ -32,6 +32,13 @@ from tracked_env.terrain.drive import SolverJudge, drive_segment
 
 INCLINATION_NAMES = ("grade", "side_slope")
 """Observation entries 12-13: grade and side slope under the vehicle, / (pi / 2)."""
+
+ROUTE_NAMES = ("route_bearing_sin", "route_bearing_cos", "route_time")
+"""The ``route_hint`` entries, appended last: the bearing of the route's look-ahead point
+(``route_lookahead_m`` along the coarse route to the current target) relative to the
+heading, as sin (left positive) and cos, and the route's time to the target at V_max over
+the map's diagonal at V_max (route length / diagonal), clipped to [0, 1]. Where the
+vehicle's node has no route: the target's own bearing and 1."""
 
 STRENGTH_LOW, STRENGTH_HIGH = -1.0, 2.0
 """Bounds of the "noisy" perceived soil strength [-] (off the map: the low bound)."""
@@ -93,7 +100,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     ``Box(low, high, (n,), float32)``: v0's 12 proprioceptive entries (``OBS_NAMES``), the
     grade and side slope under the vehicle, then the egocentric grid (``grid_shape``,
     forward x left, flattened row-major): relative heights / ``height_scale_m``, and with
-    ``perception`` "class" or "noisy" the perceived soil strength. ``obs_names`` names
+    ``perception`` "class" or "noisy" the perceived soil strength; with ``route_hint``
+    (opt-in) a coarse route hint from the map last (``ROUTE_NAMES``). ``obs_names`` names
     every entry.
 
     ## Rewards, Episode End
@@ -131,12 +139,17 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.obs_names = (OBS_NAMES + INCLINATION_NAMES
                           + tuple(f"{c}_{a}_{b}" for c in channels
                                   for a in range(self.grid_shape[0]) for b in range(self.grid_shape[1])))
-        """Every observation entry's name; grid cells as ``height_a_b`` / ``soil_a_b``."""
+        """Every observation entry's name; grid cells as ``height_a_b`` / ``soil_a_b``,
+        then ``ROUTE_NAMES`` with ``route_hint``."""
+        if cfg.route_hint:
+            self.obs_names += ROUTE_NAMES
         soil_lo, soil_hi = (0.0, 1.0) if cfg.perception == "class" else (STRENGTH_LOW, STRENGTH_HIGH)
         low = OBS_LOW + (-1.0, -1.0) + (-HEIGHT_BOUND,) * cells
         high = OBS_HIGH + (1.0, 1.0) + (HEIGHT_BOUND,) * cells
         if cfg.perception != "none":
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
+        if cfg.route_hint:
+            low, high = low + (-1.0, -1.0, 0.0), high + (1.0, 1.0, 1.0)
         self._soil_bounds = (soil_lo, soil_hi)
         self._offsets = np.arange(-k, k + 1) * cfg.perception_resolution_m
         """The grid's forward and left offsets [m] (``Terrain.egocentric_grid``'s)."""
@@ -179,6 +192,13 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         reset (``env.terrain``, ``env.start``, ``env.goal`` set); False redraws it."""
         self._strengths = ()
         self._renderer = None
+        self.route = None
+        """With ``route_hint``: the current target's ``RouteField`` (``LatticePlanner.
+        route_field``, at the detour check's margin), set at reset and on a target change."""
+        self._routes = {}
+        """``RouteField`` by target (x, y) [m] on ``self.terrain`` (kept across resets on a
+        fixed terrain)."""
+        self._routes_terrain = None
 
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed=None, options=None):
@@ -216,6 +236,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self._track = measure(roll_in, left=False)
         self.trajectory = []
         self.planned_path = None
+        if self.route_hint:
+            self._set_route()
         if self.perception == "noisy":
             self._strengths = tuple(soil_strength(self.vehicle, s, self.speed_min_m_s)
                                     for s in self.terrain.palette)
@@ -249,6 +271,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         reward = terms["progress"] + terms["time"] + terms["success"] + terms["failure"]
         if reached and self.waypoints:
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
+            if self.route_hint:
+                self._set_route()
         outcome = self._termination(res, success)
         terminated = outcome is not None
         if not terminated:
@@ -361,6 +385,35 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.soil = self.contact.soil
         self.soil_name = self.soil.name
 
+    def _set_route(self) -> None:
+        """``self.route``: the current target's ``RouteField`` (computed once per terrain
+        and target; ``LatticePlanner``'s defaults, margin 0.1 as the detour check's)."""
+        if self._routes_terrain is not self.terrain:
+            self._routes, self._routes_terrain = {}, self.terrain
+        target = tuple(self.goal)
+        route = self._routes.get(target)
+        if route is None:
+            route = self._routes[target] = LatticePlanner.from_env(self).route_field(
+                self.terrain, target)
+        self.route = route
+
+    def _route_hint(self, out) -> None:
+        """Write the ``ROUTE_NAMES`` entries into ``out`` (3 float32)."""
+        x, y, psi = self.pose
+        route = self.route
+        point = route.lookahead(x, y, self.route_lookahead_m)
+        if point is None:
+            point, scaled = self.goal, 1.0
+        else:
+            x_min, x_max, y_min, y_max = self.terrain.extent_m
+            scaled = min(route.time_to_goal(x, y) * route.speed_m_s
+                         / math.hypot(x_max - x_min, y_max - y_min), 1.0)
+        dx, dy = point[0] - x, point[1] - y
+        d = math.hypot(dx, dy)
+        c, s = math.cos(psi), math.sin(psi)
+        out[0], out[1] = ((c * dy - s * dx) / d, (c * dx + s * dy) / d) if d > 0.0 else (0.0, 1.0)
+        out[2] = scaled
+
     # ----------------------------------------------------------------- observation
     def _observation(self) -> np.ndarray:
         """The observation vector, written in place: ``observe``'s entries, the inclination,
@@ -377,12 +430,15 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         x, y, psi = self.pose
         rel, index, inside = self._view
         self.terrain.egocentric_into(x, y, psi, self._offsets, rel, index, inside)
-        heights, soil = out[head + 2:head + 2 + cells], out[head + 2 + cells:]
+        end = out.size - (len(ROUTE_NAMES) if self.route_hint else 0)
+        heights, soil = out[head + 2:head + 2 + cells], out[head + 2 + cells:end]
         _grid_channels(rel, index, self.height_scale_m, HEIGHT_BOUND,
                        len(self.terrain.palette) if self.perception == "class" else 0,
                        heights, soil)
         if self.perception == "noisy":
             soil[:] = self._perceived_soil(index, inside).ravel()
+        if self.route_hint:
+            self._route_hint(out[end:])
         return out
 
     def _perceived_soil(self, index, inside) -> np.ndarray:
