@@ -1,0 +1,8 @@
+# The return-cost study at 1M steps per run (docs/results.md, "Return-cost study"):
+# configs/study/soft_soil/lag_d10.yaml trained for 1M steps instead of 150k.
+#   tracked-env train --config configs/study/soft_soil_1m/lag_d10.yaml --seeds 0 1 2
+#   tracked-env train --resume runs/lag_d10      # continue a stopped run (each unfinished seed)
+base: ../soft_soil/lag_d10.yaml
+n_timesteps: 1000000      # [steps]
+eval_freq: 100000         # [steps]
+save_freq: 100000         # [steps] checkpoints, so that the study spans sessions
