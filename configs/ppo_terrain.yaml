@@ -1,7 +1,11 @@
-# The shipped TrackedTerrain-v0 policy (agents/pretrained/terrain/; docs/results.md, "The terrain
-# policy"): PPO-Lagrangian with a budget of 4 cost per episode (the planner's is about 3.7),
-# started from a clone of the privileged planner (pretrain:) on an observation with the map's
-# route hint (route_hint: the bearing of the coarse route 10 m ahead, and its time to go).
+# A measured TrackedTerrain-v0 recipe that does NOT reach the terrain policy's targets
+# (docs/results.md, "The terrain policy: what was tried"; kept so that the result can be
+# reproduced): PPO-Lagrangian with a budget of 4 cost per episode (the planner's is about
+# 3.7), started from a clone of the privileged planner (pretrain:) on the observation with
+# the map's route hint (route_hint: the bearing of the coarse route 10 m ahead and its time
+# to go). The clone fails within about 10 steps (immobilised: its speed command is off the
+# planner's by 0.9 m/s RMS, which the ramp turns into 0.9 m/s² of acceleration), and PPO does not
+# recover from it within 120k steps.
 #   tracked-env train --config configs/ppo_terrain.yaml
 #   tracked-env evaluate --run runs/ppo_terrain
 base: ppo_lagrangian.yaml
