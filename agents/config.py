@@ -44,6 +44,9 @@ SCHEMA = {
     "cost_limit": replace(COST_LIMIT, default=None),  # ppo_lagrangian only
     "lagrangian": Key(dict, default={}),  # ppo_lagrangian only: LAGRANGIAN_SCHEMA
     "policy_kwargs": Key(dict, default={}),
+    # the agent's actions: the env's Box, or the lattice planner's moves as Discrete
+    # (agents/wrappers.py LatticeActions; not with vec_env: native)
+    "action_space": Key(str, default="continuous", choices=("continuous", "lattice")),
     "normalize": Key(dict, default={}),
     # PPO hyperparameters (stable_baselines3.PPO arguments, same names)
     "learning_rate": Key(float, "1/step", "(0, 1)", default=3e-4),
@@ -123,6 +126,9 @@ def validate_ppo_config(data: dict, where: str) -> dict:
     elif cfg["cost_limit"] is not None or cfg["lagrangian"]:
         raise ConfigError(f"{where}: cost_limit and lagrangian apply to algo: ppo_lagrangian only "
                           f"(algo is {cfg['algo']!r})")
+    if cfg["action_space"] == "lattice" and cfg["vec_env"] == "native":
+        raise ConfigError(f"{where}: action_space: lattice needs vec_env subproc or dummy (the native "
+                          f"vector env takes continuous actions only)")
     cfg["pretrain"] = _validate_pretrain(cfg["pretrain"], f"{where}: pretrain") if cfg["pretrain"] else {}
     arch = cfg["policy_kwargs"]["net_arch"]
     if not arch or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in arch):

@@ -11,26 +11,30 @@ import signal
 from tracked_env.config import ConfigError
 
 
-def make_env(env_id: str, cost_penalty: float = 0.0, **env_kwargs):
+def make_env(env_id: str, cost_penalty: float = 0.0, action_space: str = "continuous", **env_kwargs):
     """Build one training env; make_vec_env's factory, so it runs in each worker.
 
     ``cost_penalty`` [reward per unit cost] > 0 wraps it in
-    :class:`tracked_env.agents.wrappers.CostPenalty`. Workers ignore SIGINT: Ctrl-C reaches
+    :class:`tracked_env.agents.wrappers.CostPenalty`; ``action_space`` "lattice" then in
+    :class:`tracked_env.agents.wrappers.LatticeActions` (outermost). Workers ignore SIGINT: Ctrl-C reaches
     the whole process group, and only the main process should react (see
     :class:`tracked_env.agents.callbacks.StopOnSignalCallback`).
     """
     import gymnasium
 
-    from tracked_env.agents.wrappers import CostPenalty
+    from tracked_env.agents.wrappers import CostPenalty, LatticeActions
 
+    if action_space not in ("continuous", "lattice"):
+        raise ValueError(f"action_space must be 'continuous' or 'lattice', got {action_space!r}")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     env = gymnasium.make(env_id, **env_kwargs)
-    return CostPenalty(env, cost_penalty) if cost_penalty > 0 else env
+    env = CostPenalty(env, cost_penalty) if cost_penalty > 0 else env
+    return LatticeActions(env) if action_space == "lattice" else env
 
 
 def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
-    """The training VecEnv of ``n_envs`` envs with the config's env id, kwargs and cost
-    penalty, env k seeded with ``seed + k`` at its first reset; ``vec_env``: "native"
+    """The training VecEnv of ``n_envs`` envs with the config's env id, kwargs, cost
+    penalty and action space, env k seeded with ``seed + k`` at its first reset; ``vec_env``: "native"
     (:class:`tracked_env.agents.native.NativeVecEnv`), or make_vec_env over :func:`make_env` with "subproc"
     (SubprocVecEnv when ``n_envs`` > 1) or "dummy"."""
     from stable_baselines3.common.env_util import make_vec_env
@@ -39,11 +43,15 @@ def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
     if vec_env == "native":
         from tracked_env.agents.native import NativeVecEnv
 
+        if cfg.get("action_space", "continuous") != "continuous":
+            raise ConfigError("action_space: lattice needs vec_env subproc or dummy (the native vector "
+                              "env takes continuous actions only)")
         venv = NativeVecEnv(cfg["env_id"], n_envs, cfg["cost_penalty"], **cfg["env_kwargs"])
         venv.seed(seed)
         venv.action_space.seed(seed)
         return venv
-    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"])
+    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"],
+                                cfg.get("action_space", "continuous"))
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"],
                         vec_env_cls=cls)
@@ -65,7 +73,8 @@ def check_env(cfg: dict, where: str) -> None:
                               f"(a vector_entry_point); {cfg['env_id']} has none: use subproc")
     previous = signal.getsignal(signal.SIGINT)
     try:
-        env = make_env(cfg["env_id"], cfg["cost_penalty"], **cfg["env_kwargs"])
+        env = make_env(cfg["env_id"], cfg["cost_penalty"], cfg.get("action_space", "continuous"),
+                       **cfg["env_kwargs"])
     except Exception as exc:  # the env's own ValueError, gymnasium's unknown-id error, ...
         raise ConfigError(f"{where}: env_id/env_kwargs rejected by the environment: {exc}") from None
     finally:

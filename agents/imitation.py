@@ -19,7 +19,13 @@ model after ``create_model`` and before ``learn``:
    the Gaussian's mean on the expert's action**, with ``log_std`` left at the config's
    ``log_std_init``: with SB3's state-independent std the log-likelihood's optimum for the
    mean is the same, but maximising it also drives ``log_std`` down to the imitation
-   error, which would leave PPO almost no exploration to fine-tune with. The reward
+   error, which would leave PPO almost no exploration to fine-tune with. With
+   ``action_space: lattice`` (a Discrete space of the lattice planner's moves,
+   agents/wrappers.py ``LatticeMoves``) the labels are the index of the move nearest the
+   expert's action at the observed speed (``LatticeMoves.to_index``; exactly the expert's
+   move when it is the planner) and the actor is fitted by **cross-entropy** (minus the
+   mean ``evaluate_actions`` log-probability of the label); the episodes still run on the
+   continuous env, the learner's index mapped back by ``LatticeMoves.action``. The reward
    critic is fitted (same optimiser step, MSE) on the discounted returns of the
    normalised training reward (``VecNormalize.normalize_reward``: reward minus
    cost_penalty * cost, over sqrt(ret_rms.var)); with ``algo: ppo_lagrangian`` the cost
@@ -49,7 +55,7 @@ only on its seed and the learner, not on which process ran it or what ran there 
 The same config and seed give the same pretrained parameters (CPU, same torch threads).
 
 Logs: one line per fit epoch and per round on stdout (``verbose``), TensorBoard scalars in
-``<run>/tb/pretrain/`` (``pretrain/bc_loss`` [action units^2], ``pretrain/value_loss``,
+``<run>/tb/pretrain/`` (``pretrain/bc_loss`` [action units^2; lattice: nats], ``pretrain/value_loss``,
 ``pretrain/cost_value_loss``, ``pretrain/samples``, ``pretrain/success_rate`` and
 ``pretrain/beta`` per collection round), progress bars only on a terminal. The summary
 :func:`pretrain` returns goes into the run's ``meta.json``. No checkpoint is written at the
@@ -84,7 +90,8 @@ class EpisodeData:
     obs: np.ndarray
     """(T, obs dim) float32, the raw (unnormalised) observations."""
     labels: np.ndarray
-    """(T, action dim) float32, the expert's action at each observation."""
+    """(T, action dim) float32, the expert's action at each observation; with a lattice,
+    (T,) int64, the index of its move."""
     rewards: np.ndarray
     """(T,) the training reward of each step (the env's minus cost_penalty * cost)."""
     costs: np.ndarray
@@ -98,10 +105,14 @@ class Recorder:
     """The policy :func:`run_episode` drives: record (observation, expert's action), return
     the expert's action, or (with a ``learner``, with probability 1 - ``beta``) the
     learner's. ``learner``: ``(policy, vec_normalize)``, an SB3 policy and the VecNormalize
-    whose ``normalize_obs`` it sees observations through."""
+    whose ``normalize_obs`` it sees observations through. ``lattice``: a
+    :class:`tracked_env.agents.wrappers.LatticeMoves` for a learner of lattice indices: the
+    label is the index of the expert's move, and the learner's index is returned as the
+    env's continuous action."""
 
-    def __init__(self, expert, learner=None, beta: float = 1.0, rng=None):
+    def __init__(self, expert, learner=None, beta: float = 1.0, rng=None, lattice=None):
         self.expert, self.learner, self.beta, self.rng = expert, learner, beta, rng
+        self.lattice = lattice
         self.obs, self.labels = [], []
         self.learner_steps = 0
 
@@ -109,10 +120,15 @@ class Recorder:
         action, state = self.expert.predict(observation, state=state, episode_start=episode_start,
                                             deterministic=True)
         self.obs.append(np.array(observation, dtype=np.float32))
-        self.labels.append(np.array(action, dtype=np.float32))
+        lattice = self.lattice
+        speed = None if lattice is None else lattice.speed(observation)
+        self.labels.append(np.array(action, dtype=np.float32) if lattice is None
+                           else np.int64(lattice.to_index(action, speed)))
         if self.learner is not None and self.rng.random() >= self.beta:
             policy, vec_normalize = self.learner
             action, _ = policy.predict(vec_normalize.normalize_obs(observation), deterministic=True)
+            if lattice is not None:
+                action = lattice.action(int(action), speed)
             self.learner_steps += 1
         return action, state
 
@@ -134,11 +150,13 @@ _WORKER: dict = {}
 
 
 def _init_worker(env_id: str, cost_penalty: float, env_kwargs: dict, expert: str, learner,
-                 mix_seed: int, torch_threads: int) -> None:
-    """Build this process's env (make_env ignores SIGINT: restored when run in-process)."""
+                 mix_seed: int, torch_threads: int, action_space: str = "continuous") -> None:
+    """Build this process's env, continuous even for a lattice learner (make_env ignores
+    SIGINT: restored when run in-process)."""
     import torch as th
 
     from tracked_env.agents.envs import make_env
+    from tracked_env.agents.wrappers import LatticeMoves
 
     previous = signal.getsignal(signal.SIGINT)
     env = make_env(env_id, cost_penalty, **env_kwargs)
@@ -152,7 +170,8 @@ def _init_worker(env_id: str, cost_penalty: float, env_kwargs: dict, expert: str
         learner = policy, vec_normalize
     if learner is not None:
         learner[0].set_training_mode(False)
-    _WORKER.update(env=env, expert=expert, learner=learner, mix_seed=mix_seed)
+    _WORKER.update(env=env, expert=expert, learner=learner, mix_seed=mix_seed,
+                   lattice=LatticeMoves(env) if action_space == "lattice" else None)
 
 
 def _collect_episode(seed: int, beta: float) -> EpisodeData:
@@ -162,7 +181,7 @@ def _collect_episode(seed: int, beta: float) -> EpisodeData:
     w = _WORKER
     learner = w["learner"] if beta < 1.0 else None
     recorder = Recorder(make_policy(w["expert"], w["env"]), learner, beta,
-                        np.random.default_rng([w["mix_seed"], int(seed)]))
+                        np.random.default_rng([w["mix_seed"], int(seed)]), w["lattice"])
     ep = run_episode(w["env"], recorder, seed=int(seed), record=True)
     return EpisodeData(int(seed), np.stack(recorder.obs), np.stack(recorder.labels),
                        np.array([s.reward for s in ep.steps]), np.array([float(s.info["cost"]) for s in ep.steps]),
@@ -179,7 +198,7 @@ def collect(cfg: dict, seeds, beta: float = 1.0, learner=None, progress: bool = 
 
     pre = cfg["pretrain"]
     init = (cfg["env_id"], cfg["cost_penalty"], demo_env_kwargs(cfg), pre["expert"], learner, cfg["seed"],
-            cfg["torch_threads"])
+            cfg["torch_threads"], cfg.get("action_space", "continuous"))
     seeds = [int(s) for s in seeds]
     bar = dict(total=len(seeds), desc=desc, unit="episode", disable=None if progress else True)
     if pre["jobs"] == 1:
@@ -241,13 +260,17 @@ def fit(policy, vec_normalize, episodes: list[EpisodeData], *, epochs: int, batc
     """Fit ``policy`` (an SB3 ActorCriticPolicy) to ``episodes`` (module doc, step 2) on
     observations normalised by ``vec_normalize``; one dict of mean losses per epoch
     (``bc_loss`` [action^2], ``value_loss``, ``cost_value_loss`` when the policy has a cost
-    critic), each also passed to ``log(epoch_losses)`` if given."""
+    critic), each also passed to ``log(epoch_losses)`` if given. With a Discrete action
+    space ``bc_loss`` is the cross-entropy [nats] of the labels' move indices."""
     import torch as th
+    from gymnasium import spaces
     from torch.nn import functional as F
 
     obs = th.as_tensor(vec_normalize.normalize_obs(np.concatenate([ep.obs for ep in episodes])),
                        dtype=th.float32)
-    labels = th.as_tensor(np.concatenate([ep.labels for ep in episodes]), dtype=th.float32)
+    discrete = isinstance(policy.action_space, spaces.Discrete)
+    labels = th.as_tensor(np.concatenate([ep.labels for ep in episodes]),
+                          dtype=th.int64 if discrete else th.float32)
     values = th.as_tensor(np.concatenate([discounted_to_go(vec_normalize.normalize_reward(ep.rewards), gamma)
                                           for ep in episodes]), dtype=th.float32)
     has_cost = hasattr(policy, "predict_cost_values")
@@ -264,7 +287,11 @@ def fit(policy, vec_normalize, episodes: list[EpisodeData], *, epochs: int, batc
         for start in range(0, n, batch_size):
             idx = order[start:start + batch_size]
             o = obs[idx]
-            losses = {"bc_loss": F.mse_loss(policy.get_distribution(o).distribution.mean, labels[idx]),
+            if discrete:
+                bc = -policy.get_distribution(o).log_prob(labels[idx]).mean()
+            else:
+                bc = F.mse_loss(policy.get_distribution(o).distribution.mean, labels[idx])
+            losses = {"bc_loss": bc,
                       "value_loss": F.mse_loss(policy.predict_values(o).flatten(), values[idx])}
             if has_cost:
                 losses["cost_value_loss"] = F.mse_loss(policy.predict_cost_values(o).flatten(), costs[idx])

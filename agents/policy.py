@@ -4,12 +4,16 @@
 returns ``(action, state)`` like SB3 and ``tracked_env.baselines.make_policy``; the
 VecNormalize observation normalisation of training is applied inside, so it takes
 the raw observation of a plain (unvectorised) env. ``cost_limit`` is the budget
-[cost per episode] it was trained for (algo ppo_lagrangian), else None.
+[cost per episode] it was trained for (algo ppo_lagrangian), else None. A policy trained
+with ``action_space: lattice`` (a discrete move index, agents/wrappers.py LatticeActions)
+still returns the env's continuous action: the index is mapped back at the speed the
+observation tells (``LatticeMoves``), so it drives the raw env.
 
 The shipped policies live in named folders ``agents/pretrained/<name>/`` laid out like a
 run folder: ``model.zip``, ``vecnormalize.pkl`` and ``config.yaml``, either the run's
 own config.yaml or a short one with just the evaluation's keys (``POLICY_KEYS``: the env
-it drives, ``env_id`` and ``env_kwargs``, and ``algo`` with its ``cost_limit``).
+it drives, ``env_id`` and ``env_kwargs``, ``algo`` with its ``cost_limit``, and
+``action_space``).
 """
 
 from __future__ import annotations
@@ -28,9 +32,10 @@ MODEL_FILE = "model.zip"
 VECNORMALIZE_FILE = "vecnormalize.pkl"
 CONFIG_FILE = "config.yaml"
 
-POLICY_KEYS = ("env_id", "env_kwargs", "algo", "cost_limit")
+POLICY_KEYS = ("env_id", "env_kwargs", "algo", "cost_limit", "action_space")
 """The keys of a training config (agents/config.py's ``SCHEMA``) that a policy's own
-config.yaml must tell: the env it drives and the cost budget it was trained for."""
+config.yaml must tell: the env it drives, the cost budget it was trained for and its
+action space (default continuous)."""
 
 
 def pretrained_names() -> list[str]:
@@ -76,9 +81,13 @@ class PPOPolicy:
         vecnormalize_path: the VecNormalize pickle saved with it, or None when the
             run did not normalise observations.
         cost_limit: the cost budget it was trained for [cost per episode], or None.
+        lattice: the :class:`tracked_env.agents.wrappers.LatticeMoves` of a model trained
+            with ``action_space: lattice`` (its indices are mapped back to the env's
+            continuous action), or None (the model's actions are the env's).
     """
 
-    def __init__(self, model_path, vecnormalize_path=None, cost_limit: float | None = None):
+    def __init__(self, model_path, vecnormalize_path=None, cost_limit: float | None = None,
+                 lattice=None):
         from stable_baselines3 import PPO
 
         model_path = Path(model_path)
@@ -90,15 +99,28 @@ class PPOPolicy:
             with open(vecnormalize_path, "rb") as fh:
                 self.vec_normalize = pickle.load(fh)  # a VecNormalize without its venv
         self.cost_limit = cost_limit
+        self.lattice = lattice
         self.name = "ppo"
 
     @classmethod
     def from_dir(cls, folder) -> "PPOPolicy":
         """Load ``model.zip`` (+ ``vecnormalize.pkl`` if present) from a run folder, with the
-        ``cost_limit`` of its ``config.yaml`` (:func:`policy_config`; none without the file)."""
+        ``cost_limit`` and ``action_space`` of its ``config.yaml`` (:func:`policy_config`; none
+        and continuous without the file; lattice: the moves of an env built from its
+        ``env_id`` and ``env_kwargs``)."""
         folder = Path(folder)
-        limit = policy_config(folder)["cost_limit"] if (folder / CONFIG_FILE).is_file() else None
-        return cls(folder / MODEL_FILE, folder / VECNORMALIZE_FILE, cost_limit=limit)
+        cfg = policy_config(folder) if (folder / CONFIG_FILE).is_file() else None
+        lattice = None
+        if cfg is not None and cfg["action_space"] == "lattice":
+            import gymnasium
+
+            from tracked_env.agents.wrappers import LatticeMoves
+
+            env = gymnasium.make(cfg["env_id"], **cfg["env_kwargs"])
+            lattice = LatticeMoves(env)
+            env.close()
+        return cls(folder / MODEL_FILE, folder / VECNORMALIZE_FILE,
+                   cost_limit=None if cfg is None else cfg["cost_limit"], lattice=lattice)
 
     @classmethod
     def pretrained(cls, name: str = DEFAULT_PRETRAINED) -> "PPOPolicy":
@@ -110,6 +132,15 @@ class PPOPolicy:
         return obs if self.vec_normalize is None else self.vec_normalize.normalize_obs(obs)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        """SB3-style ``(action, state)`` for a raw observation (or a batch of them)."""
-        return self.model.predict(self.normalize(obs), state=state, episode_start=episode_start,
-                                  deterministic=deterministic)
+        """SB3-style ``(action, state)`` for a raw observation (or a batch of them); the env's
+        continuous action also for a lattice policy."""
+        action, state = self.model.predict(self.normalize(obs), state=state, episode_start=episode_start,
+                                           deterministic=deterministic)
+        if self.lattice is None:
+            return action, state
+        import numpy as np
+
+        obs = np.asarray(obs)
+        if obs.ndim == 1:
+            return self.lattice.action(int(action), self.lattice.speed(obs)), state
+        return np.stack([self.lattice.action(int(a), self.lattice.speed(o)) for a, o in zip(action, obs)]), state

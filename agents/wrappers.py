@@ -1,8 +1,10 @@
-"""Training-time wrappers (reward shaping; the evaluation never uses them)."""
+"""Training-time wrappers: reward shaping, and the lattice planner's moves as a discrete
+action space (the evaluation drives raw envs: PPOPolicy maps a lattice index back itself)."""
 
 from __future__ import annotations
 
 import gymnasium
+import numpy as np
 
 
 class CostPenalty(gymnasium.Wrapper):
@@ -25,3 +27,92 @@ class CostPenalty(gymnasium.Wrapper):
         extra = -self.penalty * float(info["cost"])
         info["reward_terms"] = {**info["reward_terms"], "cost_penalty": extra}
         return obs, float(reward) + extra, terminated, truncated, info
+
+
+class LatticeMoves:
+    """The lattice planner's moves as a discrete action set (index <-> the env's action).
+
+    The move set has one owner, :class:`tracked_env.baselines.planner.LatticePlanner`
+    (``from_env``): its speeds V_min..V_max [m/s] and curvatures [1/m]. Index
+    ``3 * k + j`` is curvature ``planner.curvatures[k]`` with speed change ``(-1, 0, +1)[j]``
+    lattice steps from the lattice speed nearest the current speed (clipped at V_min and
+    V_max, so there "down" or "up" is the same move as "hold"); from a lattice speed these
+    are exactly ``LatticePlanner.moves``. The current speed is the observation's ``speed``
+    entry (the last commanded speed / V_max, ``tracked_env.envs.observation``), so a policy
+    on a raw env maps its indices exactly as the training wrapper did. The env's own
+    ``manoeuvre_to_action`` turns a move into the continuous action in [-1, 1]^2.
+    """
+
+    CHANGES = (-1, 0, 1)
+    """Speed changes [lattice steps] of the indices ``3 * k + j``, j = 0, 1, 2."""
+
+    def __init__(self, env):
+        from tracked_env.baselines.planner import LatticePlanner
+        from tracked_env.envs.observation import OBS_NAMES
+
+        planner = LatticePlanner.from_env(env)
+        self.speeds = tuple(float(v) for v in planner.speeds)
+        """The lattice speeds [m/s], increasing."""
+        self.curvatures = tuple(planner.curvatures)
+        """The lattice curvatures [1/m]."""
+        self.n = len(self.CHANGES) * len(self.curvatures)
+        self._to_action = env.unwrapped.manoeuvre_to_action
+        self._speed_index = OBS_NAMES.index("speed")
+        self._speed_scale = float(env.unwrapped.speed_max_m_s)
+
+    def speed(self, observation) -> float:
+        """The current speed [m/s] an observation tells (its ``speed`` entry x V_max)."""
+        return float(observation[self._speed_index]) * self._speed_scale
+
+    def move(self, index: int, speed_m_s: float) -> tuple[float, float]:
+        """(speed [m/s], curvature [1/m]) of move ``index`` at the current speed ``speed_m_s``."""
+        index = int(index)
+        if not 0 <= index < self.n:
+            raise ValueError(f"lattice action index must be in [0, {self.n - 1}], got {index!r}")
+        k, j = divmod(index, len(self.CHANGES))
+        nearest = min(range(len(self.speeds)), key=lambda i: abs(self.speeds[i] - speed_m_s))
+        i = min(max(nearest + self.CHANGES[j], 0), len(self.speeds) - 1)
+        return self.speeds[i], self.curvatures[k]
+
+    def action(self, index: int, speed_m_s: float) -> np.ndarray:
+        """The env's continuous action (float32, [-1, 1]^2) of move ``index`` at ``speed_m_s``."""
+        return self._to_action(*self.move(index, speed_m_s))
+
+    def to_index(self, action, speed_m_s: float) -> int:
+        """The index of the move nearest (Euclidean, in action units) to the continuous
+        ``action`` at the current speed ``speed_m_s``; ties go to the lower |speed change|
+        (so "hold", not a clipped "down", at V_min), then to the lower index."""
+        a = np.asarray(action, dtype=np.float64)
+        order = sorted(range(self.n), key=lambda m: abs(self.CHANGES[m % len(self.CHANGES)]))
+        dist = [float(np.sum((self.action(m, speed_m_s) - a) ** 2)) for m in order]
+        return order[int(np.argmin(dist))]
+
+
+class LatticeActions(gymnasium.ActionWrapper, gymnasium.utils.RecordConstructorArgs):
+    """``Discrete(LatticeMoves.n)`` actions for an env of this package (both envs): index ->
+    the env's continuous action at the current speed (:class:`LatticeMoves`; the speed is
+    the last observation's)."""
+
+    def __init__(self, env):
+        from gymnasium import spaces
+
+        gymnasium.utils.RecordConstructorArgs.__init__(self)
+        gymnasium.ActionWrapper.__init__(self, env)
+        self.moves = LatticeMoves(env)
+        self.action_space = spaces.Discrete(self.moves.n)
+        self._speed_m_s = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._speed_m_s = self.moves.speed(obs)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = super().step(action)
+        self._speed_m_s = self.moves.speed(obs)
+        return obs, reward, terminated, truncated, info
+
+    def action(self, action):
+        if self._speed_m_s is None:
+            raise RuntimeError("LatticeActions: call reset before step")
+        return self.moves.action(action, self._speed_m_s)

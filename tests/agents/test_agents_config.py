@@ -19,8 +19,9 @@ def test_shipped_configs_are_valid_and_complete(name):
     cfg = load_ppo_config(CONFIGS / name)
     assert set(cfg) == set(SCHEMA)
     # the shipped configs spell out every hyperparameter (nothing left to a default; the
-    # budget keys belong to algo: ppo_lagrangian only; pretrain is opt-in, agents/imitation.py)
-    assert set(SCHEMA) - raw_keys <= {"target_kl", "cost_limit", "lagrangian", "pretrain"}
+    # budget keys belong to algo: ppo_lagrangian only; pretrain is opt-in, agents/imitation.py;
+    # so is action_space: lattice, agents/wrappers.py)
+    assert set(SCHEMA) - raw_keys <= {"target_kl", "cost_limit", "lagrangian", "pretrain", "action_space"}
     assert cfg["env_id"] == "TrackedSoftSoil-v0"
     assert cfg["vec_env"] == "native"
     # --pretrained evaluates with the default env: training may only change the soil draw
