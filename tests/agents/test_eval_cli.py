@@ -122,7 +122,7 @@ def test_the_shipped_soft_soil_policy_folder():
     assert files == ["config.yaml", "model.zip", "vecnormalize.pkl"]
     assert sum((folder / f).stat().st_size for f in files) < 500_000
     assert policy_config(folder) == {"env_id": "TrackedSoftSoil-v0", "env_kwargs": {}, "algo": "ppo",
-                                     "cost_limit": None}
+                                     "cost_limit": None, "action_space": "continuous"}
     assert PPOPolicy.pretrained().cost_limit is None
 
 
