@@ -71,13 +71,14 @@ two patch integrals; over the catalogue a whole solve takes 4-7 evaluations in 9
 
 
 @nb.njit(cache=True, fastmath=True)
-def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
+def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
     """M_r of one track about its contact-patch origin [N m] (eqs 22, 27).
 
     Integrates -∬ y tau cos(delta) dA over the patch y in [-l/2 + c_y - s0,
     l/2 + c_y - s0], x in [-b/2, b/2] about the track centre line X = xc + x,
     with graded tensor Gauss-Legendre rules (see below). ``q`` = 1/(r omega) [s/m] (0 for a track
-    spinning at 100 % slip), ``sense`` = sign of omega.
+    spinning at 100 % slip), ``sense`` = sign of omega. ``work``: scratch, shape (3, 2 xn.size)
+    (the x nodes, weights and scaled lateral sliding velocities of a piece).
     """
     length, width, cy = p[P_LENGTH], p[P_WIDTH], p[P_CG_LONGITUDINAL]
     tau_max = p[P_COHESION] + sigma * p[P_TAN_PHI]  # c + sigma tan(phi) [Pa]
@@ -87,7 +88,7 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
     y_entry = y_hi if sense > 0.0 else y_lo  # elements enter at the front when omega > 0
     aq = abs(q)
     inv_k = 1.0 / k
-    xs, wxs, vys = np.empty(2 * xn.size), np.empty(2 * xn.size), np.empty(2 * xn.size)
+    xs, wxs, vys = work[0], work[1], work[2]
     # The integrand has two cone points: at y = 0 the sliding velocity vanishes
     # (at X = r omega / Omega), at y = -y_e the shear displacement does (at
     # X = y_e / tan(Omega y_e / (r omega))); and the stress builds up in a thin
@@ -130,23 +131,25 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw):
         # round O: sub-pieces of at most ~1 rad of theta keep cos/sin resolved
         n_sub = min(64, 1 + int(abs(omega * q * y_span)))
         sub_span = y_span / n_sub
-        for iy in range(n_sub * yn.size):
-            y = y_from + sub_span * (iy // yn.size + yn[iy % yn.size])
-            wy = abs(sub_span) * yw[iy % yn.size]
-            theta = omega * (y_entry - y) * q  # Omega t, t = (y_e - y)/(r omega)
-            ct1, st = math.cos(theta) - 1.0, math.sin(theta)
-            ys, yc = y * st, y * (ct1 + 1.0) - y_entry
-            vx = -y * omega * aq  # sliding velocity scaled by |q| > 0 (direction only)
-            vx2 = vx * vx
-            acc = 0.0
-            for ix in range(n_x):
-                jx = xs[ix] * ct1 - ys  # eq 18
-                jy = xs[ix] * st + yc  # eq 19
-                shear = -math.expm1(-math.sqrt(jx * jx + jy * jy) * inv_k)  # eq 22: tau / tau_max
-                vn2 = vx2 + vys[ix] * vys[ix]
-                if vn2 > 0.0:
-                    acc += wxs[ix] * shear / math.sqrt(vn2)  # tau cos(delta) / (tau_max vx)
-            total += wy * y * vx * acc
+        abs_sub = abs(sub_span)
+        for sub in range(n_sub):
+            for node in range(yn.size):
+                y = y_from + sub_span * (sub + yn[node])
+                wy = abs_sub * yw[node]
+                theta = omega * (y_entry - y) * q  # Omega t, t = (y_e - y)/(r omega)
+                ct1, st = math.cos(theta) - 1.0, math.sin(theta)
+                ys, yc = y * st, y * (ct1 + 1.0) - y_entry
+                vx = -y * omega * aq  # sliding velocity scaled by |q| > 0 (direction only)
+                vx2 = vx * vx
+                acc = 0.0
+                for ix in range(n_x):
+                    jx = xs[ix] * ct1 - ys  # eq 18
+                    jy = xs[ix] * st + yc  # eq 19
+                    shear = -math.expm1(-math.sqrt(jx * jx + jy * jy) * inv_k)  # eq 22: tau / tau_max
+                    vn2 = vx2 + vys[ix] * vys[ix]
+                    if vn2 > 0.0:
+                        acc += wxs[ix] * shear / math.sqrt(vn2)  # tau cos(delta) / (tau_max vx)
+                total += wy * y * vx * acc
     total *= tau_max
     return -total  # eq 27: M_r = -∬ y tau cos(delta) dA
 
@@ -176,7 +179,7 @@ def _track_state(thrust, fmax, v_track, p):
 
 
 @nb.njit(cache=True)
-def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw):
+def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work):
     """The general-theory map mu_t -> mu_t' (eq 30, with N and Q of docs/model.md §9) with
     saturated slips."""
     w, tread, length, cx = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH], p[P_CG_LATERAL]
@@ -187,15 +190,16 @@ def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw):
     _, _, q_i, sense_i = _track_state(f_i, fmax_i, omega * (radius - 0.5 * tread), p)
     r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))  # R'' (either sign of s0)
     bl = p[P_WIDTH] * length
-    m_o = _track_moment(r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw)
-    m_i = _track_moment(r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw)
+    m_o = _track_moment(r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw, work)
+    m_i = _track_moment(r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw, work)
     m = 4.0 * (m_o + m_i) / ((w * n_ratio) * length)  # 4 (M_r,o + M_r,i) / (N l)
     qn = q_acc / (G * n_ratio)  # Q/N
     return 0.5 * (m + math.sqrt(m * m + 4.0 * qn * qn))  # eq 30
 
 
 @nb.njit(cache=True)
-def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol, mu_guess, out):
+def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol, mu_guess,
+                 out):
     """Root of f(mu) = mu - map(mu) by Brent's method on a bracket in (|Q|/N, mu_hi]
     (|Q|/N = a/g on level ground).
 
@@ -219,14 +223,14 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
         # bound it must be checked. f >= 0 there means a root where |s0| >= R,
         # unless f turns negative further up: then the fixed point sought (f
         # rising through 0, as in the ordinary case) lies above that point.
-        f_lo = lo - _map(lo, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        f_lo = lo - _map(lo, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
         evals += 1
         bound = lo
         step = 1e-3 * bound
         while f_lo >= 0.0 and evals <= 10:  # geometric steps up to ~ 1.5 x the bound
             lo = bound + step
             step *= 2.0
-            f_lo = lo - _map(lo, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+            f_lo = lo - _map(lo, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
             evals += 1
         if f_lo >= 0.0:
             out[O_EVALS] = evals
@@ -236,9 +240,9 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     # stretched by 1 % until the root is bracketed; widening steps from lo if that fails.
     warm = math.isfinite(mu_guess) and mu_guess > lo
     a = max(mu_guess if warm else ag + GUESS_STRENGTH_SHARE * strength, lo * 1.01)
-    fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+    fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
     b = max(a - fa, lo)
-    fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+    fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
     evals += 2
     while (fa > 0.0) == (fb > 0.0) and fb != 0.0 and evals < MAX_SECANT_EVALS:
         step = -fb * (b - a) / (fb - fa) if fb != fa else -fb
@@ -248,20 +252,20 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
             return b
         a, fa = b, fb
         b = max(a + 1.01 * step + (tol * a if step > 0.0 else -tol * a), lo)
-        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
         evals += 1
     if (fa > 0.0) == (fb > 0.0) and fb != 0.0:
         a = lo
-        fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
         span = 1.5 * strength + 0.05
         b = lo + span
-        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
         evals += 2
         while fb < 0.0 and evals < 60:
             a, fa = b, fb
             span *= 2.0
             b = a + span
-            fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+            fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
             evals += 1
     # Brent's method (zeroin) on the bracket [a, b]
     c, fc = a, fa
@@ -303,7 +307,7 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
             e = d
         a, fa = b, fb
         b += d if abs(d) > tol1 else (tol1 if xm > 0.0 else -tol1)
-        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw)
+        fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
         evals += 1
     out[O_EVALS] = evals
     out[O_RESIDUAL] = fb
@@ -383,8 +387,9 @@ def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param
         v_o = v_i = speed
     else:
         if model == GENERAL:
-            mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, tol,
-                              mu_guess, out)
+            work = np.empty((3, 2 * xn.size))  # _track_moment's scratch
+            mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
+                              tol, mu_guess, out)
         elif model == CONSTANT:
             mu = model_param
         else:  # WONG: mu_t = mu_max / (0.925 + 0.15 R/B)
