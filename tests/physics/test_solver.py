@@ -206,6 +206,28 @@ def test_fixed_point_residual(kar, kar_soil):
         transfer * mu_r + 2 * moment / kar.tread_m, rel=1e-9)
 
 
+def test_fixed_point_within_its_tolerance_over_a_spread():
+    """The default fixed point's mu_t lies within its relative tolerance (1e-5) of the tightly
+    converged one (tol 1e-12) on the same nodes: level and sloped turns, tight radii included
+    (guards the stopping rules of kernel._fixed_point; a looser acceptance fails here)."""
+    rng = np.random.default_rng(3)
+    tight = te.Quadrature(tol=1e-12)
+    for v, s in (("kar", "kar-dry-sand"), ("chiang", "ehlert-sandy-loam"), ("kings", "kings-sand"),
+                 ("kar", "lete-sand")):
+        vehicle, soil = te.load_vehicle(v), te.load_soil(s)
+        n, scale = 1000, vehicle.tread_m
+        speeds = rng.uniform(0.2, 5.0, n) * math.sqrt(scale / 2.35)
+        radii = scale * np.exp(rng.uniform(math.log(0.3), math.log(80.0), n))
+        tilt = {key: np.where(np.arange(n) % 2 == 1, rng.uniform(-limit, limit, n), 0.0)
+                for key, limit in (("grade", 0.15), ("side_slope", 0.15), ("acceleration", 0.5))}
+        a = te.solve_turns(vehicle, soil, speeds, radii, **tilt)
+        b = te.solve_turns(vehicle, soil, speeds, radii, quadrature=tight, **tilt)
+        ok = a.traversable & b.traversable
+        assert ok.sum() > n // 3
+        errors = np.asarray(abs(a.mu_t - b.mu_t)[ok] / b.mu_t[ok])
+        assert errors.max() <= te.DEFAULT_QUADRATURE.tol, (v, s, errors.max())
+
+
 def test_quadrature_converges(kar, kar_soil):
     chiang, clay = te.load_vehicle("chiang"), te.load_soil("clayey-soil-38")
     for vehicle, soil, speed, radius in ((kar, kar_soil, 1.0, 4.7), (chiang, clay, 2.235, 10.16),
