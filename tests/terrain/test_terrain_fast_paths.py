@@ -1,6 +1,8 @@
-"""The generator's and the terrain's compiled / shortcut paths give bit for bit what the
-plain formulas they replace give: the soil patches' nearest seed (the k-d tree), the smooth
-ReLU outside its evaluated band, the node gradient (numpy.gradient) and its magnitude."""
+"""The generator's, the terrain's and the segment model's compiled / shortcut paths give bit
+for bit what the plain formulas they replace give: the soil patches' nearest seed (the k-d
+tree), the smooth ReLU outside its evaluated band, the node gradient (numpy.gradient) and
+its magnitude, ``Terrain.under`` and the egocentric grid (the Python queries), the default
+judge (``solve_turn``) and a sub-step's motion (``steady_segment``)."""
 
 from __future__ import annotations
 
@@ -11,7 +13,11 @@ import pytest
 from scipy.spatial import cKDTree
 from scipy.special import ndtr
 
+from tracked_env import load_soil, load_vehicle, solve_turn
+from tracked_env.physics.catalogue import soil_names
+from tracked_env.physics.kinematics import steady_segment
 from tracked_env.terrain import Terrain, default_palette
+from tracked_env.terrain.drive import SolverJudge, _move
 from tracked_env.terrain.generate import (
     _RELU_LINEAR_Z,
     _RELU_ZERO_Z,
@@ -84,3 +90,115 @@ def test_two_node_grids_keep_first_order_differences():
     terrain = Terrain(heights, np.zeros((2, 3), np.int64), SOILS, 0.5)
     np.testing.assert_array_equal(terrain._fields[1], gx)
     np.testing.assert_array_equal(terrain._fields[2], gy)
+
+
+def random_terrain(seed, shape=(37, 45), cell=0.7, origin=(-3.0, 2.0)):
+    rng = np.random.default_rng(seed)
+    heights = np.cumsum(rng.normal(0.0, 0.4, shape), axis=0)
+    return Terrain(heights, rng.integers(0, len(SOILS), shape), SOILS, cell, origin), rng
+
+
+def test_under_is_the_python_queries():
+    """``Terrain.under`` (one compiled call) is ``height``, ``inclination`` (the ``math``
+    formulas) and ``soil_at`` bit for bit, at any heading."""
+    terrain, rng = random_terrain(1)
+    x_min, x_max, y_min, y_max = terrain.extent_m
+    for k in range(3000):
+        x, y = float(rng.uniform(x_min, x_max)), float(rng.uniform(y_min, y_max))
+        psi = float(rng.uniform(-math.pi, math.pi) if k % 2 else rng.uniform(-50.0, 50.0))
+        contact = terrain.under(x, y, psi)
+        assert (contact.height_m, (contact.grade_rad, contact.side_slope_rad),
+                contact.soil_index) == (terrain.height(x, y), terrain.inclination(x, y, psi),
+                                        terrain.soil_at(x, y))
+        assert contact.soil is SOILS[contact.soil_index]
+    with pytest.raises(ValueError, match="outside the map"):
+        terrain.under(x_max + 1e-9, y_min, 0.0)
+
+
+def test_egocentric_grid_is_the_python_point_queries():
+    """The compiled egocentric grid (heading trigonometry included) is the point queries at
+    x + f cos - l sin, y + f sin + l cos (``math``) bit for bit, off-map cells flagged."""
+    terrain, rng = random_terrain(2)
+    x_min, x_max, y_min, y_max = terrain.extent_m
+    for _ in range(40):
+        x, y = float(rng.uniform(x_min, x_max)), float(rng.uniform(y_min, y_max))
+        psi = float(rng.uniform(-4.0, 4.0))
+        grid = terrain.egocentric_grid(x, y, psi, 6.0, 1.5)
+        c, s = math.cos(psi), math.sin(psi)
+        for a, f in enumerate(grid.forward_m):
+            for b, left in enumerate(grid.left_m):
+                px, py = x + f * c - left * s, y + f * s + left * c
+                inside = terrain.inside(px, py)
+                assert grid.inside[a, b] == inside
+                if inside:
+                    assert grid.relative_height_m[a, b] == terrain.height(px, py) - terrain.height(x, y)
+                    assert grid.soil_index[a, b] == terrain.soil_at(px, py)
+                else:
+                    assert (grid.relative_height_m[a, b], grid.soil_index[a, b]) == (0.0, -1)
+
+
+def test_solver_judge_is_solve_turn():
+    """``SolverJudge`` (packed parameters, one reused kernel row) returns ``solve_turn``'s
+    TurnResult, every field bit for bit (repr), over the catalogue's soils, straight and
+    turning both ways, on slopes, speeding up and slowing down, cold and warm; verdicts
+    traversable and failing alike."""
+    vehicle = load_vehicle("kar")
+    judge = SolverJudge(vehicle)
+    rng = np.random.default_rng(3)
+    reasons = set()
+    for name in soil_names():
+        for soil in (load_soil(name), load_soil(name)):      # a second, equal Soil object
+            for _ in range(12):
+                speed = float(rng.uniform(0.3, 6.0))
+                kappa = float(rng.choice([0.0, 1.0, -1.0]) * rng.uniform(0.01, 0.5))
+                grade, side = (float(v) for v in rng.uniform(-0.5, 0.5, 2))
+                accel = float(rng.uniform(-3.0, 3.0))
+                guess = None if rng.random() < 0.5 else float(rng.uniform(0.05, 1.0))
+                got = judge(soil, 0, speed, kappa, grade, side, accel, mu_guess=guess)
+                if kappa == 0.0:
+                    want = solve_turn(vehicle, soil, speed, math.inf, grade=grade,
+                                      side_slope=side, acceleration=accel)
+                else:
+                    want = solve_turn(vehicle, soil, speed, 1.0 / abs(kappa),
+                                      turn="left" if kappa > 0.0 else "right", grade=grade,
+                                      side_slope=side, acceleration=accel, mu_guess=guess)
+                assert repr(got) == repr(want)
+                reasons.add(got.reason)
+    assert None in reasons and len(reasons) >= 3
+
+
+@pytest.mark.parametrize("args, kwargs, match", [
+    ((2000.0, 0.1, 0.0, 0.0, 0.0), {}, "speed"),
+    ((2.0, 0.1, math.nan, 0.0, 0.0), {}, "grade"),
+    ((2.0, 0.1, 0.0, 2.0, 0.0), {}, "side_slope"),
+    ((2.0, 0.1, 0.0, 0.0, math.inf), {}, "acceleration"),
+    ((2.0, 0.1, 0.0, 0.0, 0.0), {"mu_guess": -1.0}, "mu_guess"),
+    ((2.0, 0.1, 0.0, 0.0, 0.0), {"mu_guess": math.nan}, "mu_guess"),
+])
+def test_solver_judge_refuses_what_solve_turn_refuses(args, kwargs, match):
+    judge = SolverJudge(load_vehicle("kar"))
+    with pytest.raises(ValueError, match=match):
+        judge(load_soil("kar-dry-sand"), 0, *args, **kwargs)
+    with pytest.raises(ValueError, match="soil must be a Soil"):
+        judge("kar-dry-sand", 0, 2.0, 0.1, 0.0, 0.0, 0.0)
+    # an int speed is solve_turn's business, with the same answer
+    soil = load_soil("kar-dry-sand")
+    assert repr(judge(soil, 0, 2, 0.0, 0.0, 0.0, 0.0)) == repr(
+        solve_turn(load_vehicle("kar"), soil, 2, math.inf))
+
+
+def test_substep_motion_is_steady_segment():
+    """A sub-step's compiled motion is ``steady_segment`` (Python floats) bit for bit,
+    straight and turning both ways, the heading wrapped."""
+    rng = np.random.default_rng(4)
+    for k in range(3000):
+        x, y = (float(v) for v in rng.uniform(-100.0, 100.0, 2))
+        psi = float(rng.uniform(-math.pi, math.pi))
+        speed, h = float(rng.uniform(0.1, 5.0)), float(rng.uniform(0.05, 1.0))
+        radius = math.inf if k % 3 == 0 else float(rng.uniform(1.5, 50.0))
+        s0, sigma = float(rng.uniform(-0.5, 0.5)), float(rng.choice([1.0, -1.0]))
+        gx, gy = (float(v) for v in rng.uniform(-100.0, 100.0, 2))
+        end, centre, angle, closest = steady_segment(x, y, psi, speed, radius, s0, sigma, h,
+                                                     gx, gy)
+        assert _move(x, y, psi, speed, radius, s0, sigma, h, gx, gy) == (*end, *centre, angle,
+                                                                          closest)

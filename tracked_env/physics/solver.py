@@ -212,6 +212,20 @@ def verdict_dict(out) -> dict:
     return verdict
 
 
+def turn_result(out, speed, radius, turn, grade, side_slope, acceleration) -> TurnResult:
+    """``solve_turn``'s ``TurnResult`` of a kernel output row ``out`` (length ``N_OUT``; NaN:
+    None) for the manoeuvre it solved (speed [m/s], radius [m], turn, grade [rad], side slope
+    [rad], acceleration [m/s^2], as floats): for callers that run ``kernel.solve_into``
+    themselves (``tracked_env.terrain.drive.SolverJudge``). ``solve_turn``'s arithmetic."""
+    values = out.tolist()
+    code = int(values[K.O_REASON])
+    return TurnResult._from_fields(
+        (code == K.TRAVERSABLE, _REASON_OF_CODE[code],
+         *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
+         speed, radius, turn, grade, side_slope, acceleration,
+         int(values[K.O_EVALS]), abs(values[K.O_RESIDUAL])))
+
+
 @lru_cache(maxsize=4096)
 def _params(vehicle: Vehicle, soil: Soil, turn: str) -> np.ndarray:
     return K.pack(vehicle, soil, turn)

@@ -21,11 +21,17 @@ segment at its start too, flagged ``left_map`` (not a solver reason).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from tracked_env.physics.kinematics import steady_segment
-from tracked_env.physics.solver import solve_turn
+import numba as nb
+import numpy as np
+
+from tracked_env.physics import kernel as K
+from tracked_env.physics.kinematics import COMPILED
+from tracked_env.physics.params import Soil, Vehicle
+from tracked_env.physics.solver import (DEFAULT_QUADRATURE, MAX_SPEED_M_S, solve_turn,
+                                        turn_result)
 
 MAX_STEP_M = 1.0
 """Default cap on the CG path length of one sub-step [m]."""
@@ -87,6 +93,8 @@ class Segment(NamedTuple):
 
 
 def _check_positive(name, value, unit):
+    if value.__class__ is float and 0.0 < value < math.inf:  # the common case, first
+        return value
     value = float(value)
     if not (value > 0.0 and math.isfinite(value)):
         raise ValueError(f"{name} [{unit}] must be finite and > 0, got {value!r}")
@@ -111,24 +119,74 @@ def substep_count(speed_from, speed_to, curvature, dt_s, max_step_m=MAX_STEP_M,
     return max(1, by_length, by_turn)
 
 
+@nb.njit(cache=True)
+def _move(x, y, psi, speed, radius, s0, sigma, h, gx, gy):
+    """A sub-step's motion: ``tracked_env.physics.kinematics.steady_segment``'s, flat (x', y',
+    heading', ox, oy, angle, closest), through ``COMPILED.segment`` (the same bits, about a
+    quarter of the time from Python); a cached entry point, so that no process compiles it."""
+    return COMPILED.segment(x, y, psi, speed, radius, s0, sigma, h, gx, gy)
+
+
+_HALF_PI = 0.5 * math.pi
+
+MAX_PACKED = 256
+"""Packed kernel parameter vectors a ``SolverJudge`` keeps (then it starts afresh)."""
+
+
 @dataclass(frozen=True)
 class SolverJudge:
     """The judge of ``drive_segment`` when none is given: ``tracked_env.solve_turn`` of
     ``vehicle`` on the sub-step's soil, grade, side slope and a_x (curvature 0: straight
     running, else the radius 1 / |curvature| turning left for curvature > 0). A frozen
-    dataclass rather than a closure, so that an env holding one pickles."""
+    dataclass rather than a closure, so that an env holding one pickles.
+
+    The same ``TurnResult`` as ``solve_turn``'s, for less: the kernel's parameters are packed
+    once per soil (object) and turn, the kernel (``kernel.solve_into``, the default
+    quadrature and lateral model) writes into one reused row, and ``solver.turn_result``
+    makes the verdict of it. Arguments that are not floats inside ``solve_turn``'s ranges
+    (and a vehicle or soil of the wrong type) go to ``solve_turn`` itself, for its errors."""
 
     vehicle: object
+    _packed: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    """(id(soil), turn) -> (soil, its packed parameters)."""
+    _out: np.ndarray = field(default_factory=lambda: np.empty(K.N_OUT), init=False, repr=False,
+                             compare=False)
 
     def __call__(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration,
                  mu_guess=None):
         """``mu_guess``: None, or a warm start of the mu_t fixed point (``solve_turn``)."""
         if curvature == 0.0:
-            return solve_turn(self.vehicle, soil, speed, math.inf, grade=grade,
-                              side_slope=side_slope, acceleration=acceleration)
-        return solve_turn(self.vehicle, soil, speed, 1.0 / abs(curvature),
-                          turn="left" if curvature > 0.0 else "right", grade=grade,
-                          side_slope=side_slope, acceleration=acceleration, mu_guess=mu_guess)
+            radius, turn, mu_guess = math.inf, "left", None   # straight running: no fixed point
+        else:
+            radius, turn = 1.0 / abs(curvature), "left" if curvature > 0.0 else "right"
+        params = self._params(soil, turn)
+        if (params is None or not (speed.__class__ is float and 0.0 < speed <= MAX_SPEED_M_S)
+                or not (grade.__class__ is float and -_HALF_PI < grade < _HALF_PI)
+                or not (side_slope.__class__ is float and -_HALF_PI < side_slope < _HALF_PI)
+                or not (acceleration.__class__ is float and -math.inf < acceleration < math.inf)
+                or not (mu_guess is None
+                        or mu_guess.__class__ is float and 0.0 < mu_guess < math.inf)):
+            return solve_turn(self.vehicle, soil, speed, radius, turn=turn, grade=grade,
+                              side_slope=side_slope, acceleration=acceleration,
+                              mu_guess=mu_guess)   # its checks and errors
+        q = DEFAULT_QUADRATURE
+        yn, yw, xn, xw = q.nodes()
+        K.solve_into(params, speed, radius, grade, side_slope, acceleration, K.GENERAL, 0.0,
+                     yn, yw, xn, xw, q.tol, math.nan if mu_guess is None else mu_guess,
+                     self._out)
+        return turn_result(self._out, speed, radius, turn, grade, side_slope, acceleration)
+
+    def _params(self, soil, turn):
+        """The packed kernel parameters of ``soil`` and ``turn`` (None: not a Vehicle and a
+        Soil, for ``solve_turn`` to refuse)."""
+        entry = self._packed.get((id(soil), turn))
+        if entry is None or entry[0] is not soil:
+            if not (isinstance(self.vehicle, Vehicle) and isinstance(soil, Soil)):
+                return None
+            if len(self._packed) >= MAX_PACKED:
+                self._packed.clear()
+            entry = self._packed[(id(soil), turn)] = (soil, K.pack(self.vehicle, soil, turn))
+        return entry[1]
 
 
 def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,
@@ -170,7 +228,8 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
     accel = (speed_to - speed_from) / dt_s
     radius = math.inf if curvature == 0.0 else 1.0 / abs(curvature)
     sigma = 1.0 if curvature > 0.0 else -1.0
-    x, y, psi = (float(v) for v in pose)
+    x, y, psi = pose
+    x, y, psi = float(x), float(y), float(psi)
     if goal is None:
         gx = gy = 0.0
         closest = None
@@ -196,14 +255,14 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
                                 (x, y), 0.0))
             return Segment(tuple(subs), True, verdict.reason, start,
                            speed_from + accel * k * h, closest)
-        end, centre, angle, near = steady_segment(x, y, psi, speed, radius,
+        nx, ny, npsi, ox, oy, angle, near = _move(x, y, psi, speed, radius,
                                                   verdict.turn_centre_shift_m, sigma, h, gx, gy)
-        subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h, centre,
+        subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h, (ox, oy),
                             angle))
         if closest is not None and near < closest:
             closest = near
-        if not terrain.inside(end[0], end[1]):
+        if not terrain.inside(nx, ny):
             return Segment(tuple(subs), False, None, start, speed_from + accel * k * h,
                            closest, left_map=True)
-        x, y, psi = end
+        x, y, psi = nx, ny, npsi
     return Segment(tuple(subs), False, None, (x, y, psi), speed_to, closest)

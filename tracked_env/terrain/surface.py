@@ -43,15 +43,31 @@ MAX_CELL_SIZE_M = 1e4
 _SCALARS = (int, float)   # numpy float64 is a float; other numpy scalars take the array path
 
 
+def _inclination_formulas(xp):
+    """The inclination's formulas over the elementary functions of ``xp`` (the only copy:
+    ``inclination_from_gradient`` runs them over ``SCALAR`` or ``ARRAY``, ``_under`` over
+    ``math`` compiled by numba, which calls the same C library functions as ``math``)."""
+
+    def inclination(gx, gy, heading):
+        c, s = xp.cos(heading), xp.sin(heading)
+        along = gx * c + gy * s                   # g.e, dh per metre along the heading
+        left = gy * c - gx * s                    # g.n, dh per metre to the vehicle's left
+        return xp.atan2(along, 1.0), xp.atan2(left, xp.sqrt(1.0 + along * along))
+
+    return inclination
+
+
+_INCLINATION = {id(SCALAR): _inclination_formulas(SCALAR), id(ARRAY): _inclination_formulas(ARRAY)}
+_compiled_inclination = nb.njit(inline="always")(_inclination_formulas(math))
+
+
 def inclination_from_gradient(gx, gy, heading, xp=SCALAR):
     """(grade theta [rad], side slope beta [rad]) of the surface with gradient (gx, gy) [-]
     for a vehicle heading ``heading`` [rad] (docs/model.md §9: theta > 0 nose uphill, beta > 0
     left side higher; pitch first, then roll). ``xp``: ``SCALAR`` for floats, ``ARRAY`` for
     arrays (``tracked_env.physics.kinematics``). Derivation: docs/terrain.md."""
-    c, s = xp.cos(heading), xp.sin(heading)
-    along = gx * c + gy * s                   # g.e, dh per metre along the heading
-    left = gy * c - gx * s                    # g.n, dh per metre to the vehicle's left
-    return xp.atan2(along, 1.0), xp.atan2(left, xp.sqrt(1.0 + along * along))
+    form = _INCLINATION.get(id(xp)) or _inclination_formulas(xp)
+    return form(gx, gy, heading)
 
 
 @nb.njit(cache=True, inline="always")
@@ -81,6 +97,15 @@ def _sample(fields, soil_index, x0, y0, cell, x, y):
 
 
 @nb.njit(cache=True)
+def _under(fields, soil_index, x0, y0, cell, x, y, heading):
+    """``_sample`` at (x, y) [m] with the inclination at ``heading`` [rad]: (height [m], grade
+    [rad], side slope [rad], palette index [-]; -1 off the map)."""
+    h, gx, gy, k = _sample(fields, soil_index, x0, y0, cell, x, y)
+    grade, side = _compiled_inclination(gx, gy, heading)
+    return h, grade, side, k
+
+
+@nb.njit(cache=True)
 def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
     """``_sample`` at every (xs[k], ys[k]) into values[:, k] (height, dh/dx, dh/dy) and index[k]."""
     for k in range(xs.size):
@@ -89,10 +114,16 @@ def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
 
 
 @nb.njit(cache=True)
-def _view(fields, soil_index, x0, y0, cell, x, y, c, s, offsets, centre, rel, soil, inside):
-    """The egocentric grid around (x, y) [m] with heading (cos, sin) = (c, s): point [a, b] at
-    x + f c - l s, y + f s + l c (f = offsets[a] forward, l = offsets[b] left) into ``rel``
-    (height - ``centre`` [m], 0 off the map), ``soil`` (-1 off the map) and ``inside``."""
+def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, inside):
+    """The egocentric grid around (x, y) [m] with heading ``heading`` [rad], (c, s) its cos
+    and sin: point [a, b] at x + f c - l s, y + f s + l c (f = offsets[a] forward,
+    l = offsets[b] left) into ``rel`` (height - the height at (x, y) [m], 0 off the map),
+    ``soil`` (-1 off the map) and ``inside``. Returns the palette index at (x, y) (-1: off
+    the map, and the grid is not written)."""
+    centre, _, _, k0 = _sample(fields, soil_index, x0, y0, cell, x, y)
+    if k0 < 0:
+        return k0
+    c, s = math.cos(heading), math.sin(heading)
     for a in range(offsets.size):
         f = offsets[a]
         for b in range(offsets.size):
@@ -102,6 +133,7 @@ def _view(fields, soil_index, x0, y0, cell, x, y, c, s, offsets, centre, rel, so
             inside[a, b] = k >= 0
             rel[a, b] = h - centre if k >= 0 else 0.0
             soil[a, b] = k
+    return k0
 
 
 @nb.njit(cache=True)
@@ -216,6 +248,7 @@ class Terrain:
     cell_size_m: float = 1.0
     origin_m: tuple = (0.0, 0.0)
     _fields: np.ndarray = field(init=False, repr=False)   # (3, ny, nx): heights, dh/dx, dh/dy
+    _extent: tuple = field(init=False, repr=False)        # extent_m, reckoned once
 
     def __post_init__(self) -> None:
         heights = _check_grid("heights_m", self.heights_m, "m", "iuf")
@@ -253,6 +286,8 @@ class Terrain:
         object.__setattr__(self, "palette", palette)
         object.__setattr__(self, "cell_size_m", cell)
         object.__setattr__(self, "origin_m", (float(origin[0]), float(origin[1])))
+        (ny, nx), (x0, y0) = heights.shape, self.origin_m
+        object.__setattr__(self, "_extent", (x0, x0 + (nx - 1) * cell, y0, y0 + (ny - 1) * cell))
 
     # ---- geometry of the grid -------------------------------------------------------------
     @property
@@ -263,13 +298,11 @@ class Terrain:
     @property
     def extent_m(self) -> tuple:
         """(x_min, x_max, y_min, y_max) [m] of the map (the node centres' rectangle)."""
-        ny, nx = self.shape
-        x0, y0 = self.origin_m
-        return (x0, x0 + (nx - 1) * self.cell_size_m, y0, y0 + (ny - 1) * self.cell_size_m)
+        return self._extent
 
     def inside(self, x, y):
         """True where (x, y) [m] lies on the map (bool, or a bool array for arrays)."""
-        x_min, x_max, y_min, y_max = self.extent_m
+        x_min, x_max, y_min, y_max = self._extent
         if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
             return x_min <= x <= x_max and y_min <= y <= y_max
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
@@ -332,8 +365,11 @@ class Terrain:
     def under(self, x: float, y: float, heading: float) -> Contact:
         """The terrain under a vehicle whose CG is at (x, y) [m], heading ``heading`` [rad]:
         height, grade and side slope (docs/model.md §9) and soil. Scalars only."""
-        h, gx, gy, k = self._sample(x, y)
-        grade, side = inclination_from_gradient(gx, gy, heading)
+        x0, y0 = self.origin_m
+        h, grade, side, k = _under(self._fields, self.soil_index, x0, y0, self.cell_size_m,
+                                   float(x), float(y), float(heading))
+        if k < 0:
+            raise self._outside_error(x, y)
         return Contact(h, grade, side, k, self.palette[k])
 
     def egocentric_grid(self, x: float, y: float, heading: float, radius_m: float,
@@ -358,6 +394,7 @@ class Terrain:
         e.g. an earlier grid's ``forward_m``) into the caller's (n, n) arrays ``rel``
         (float64, relative heights [m]), ``soil`` (int64) and ``inside`` (bool): for a
         caller that views the same grid every step (the env). (x, y) must lie on the map."""
-        centre = self._sample(x, y)[0]
-        _view(self._fields, self.soil_index, *self.origin_m, self.cell_size_m, float(x), float(y),
-              math.cos(heading), math.sin(heading), offsets, centre, rel, soil, inside)
+        x0, y0 = self.origin_m
+        if _view(self._fields, self.soil_index, x0, y0, self.cell_size_m, float(x), float(y),
+                 float(heading), offsets, rel, soil, inside) < 0:
+            raise self._outside_error(x, y)
