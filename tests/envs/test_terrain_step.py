@@ -9,7 +9,7 @@ import pytest
 
 from terrainkit import SAND, SOFT, flat_terrain, make_terrain_env
 from tracked_env.envs.episodes import OUTCOMES, run_episode, tally
-from tracked_env.envs.observation import OBS_NAMES
+from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, draw_noise, observe_into
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.envs.terrain_env import soil_strength
 from tracked_env.terrain.drive import drive_segment
@@ -297,5 +297,31 @@ def test_the_grid_channels_are_the_egocentric_grid():
         soil = ((view.soil_index + 1) / len(env.terrain.palette)).ravel().astype(np.float32)
         np.testing.assert_array_equal(obs[14 + cells:], soil)
         obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            obs, _ = env.reset()
+
+
+@pytest.mark.parametrize("noise_std", [0.0, 0.05])
+def test_the_observation_head_is_observe_into(noise_std):
+    """The observation's first entries (written by one compiled call with the grid) are v0's
+    ``observe_into`` of the env's state and the grade and side slope under the vehicle
+    / (pi / 2), bit for bit, measurement noise (``self.np_random``, drawn first) included."""
+    env = make_terrain_env(noise_std=noise_std)
+    env.action_space.seed(5)
+    obs, _ = env.reset(seed=5)
+    for _ in range(60):
+        rng_state = env.np_random.bit_generator.state
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        after = env.np_random.bit_generator.state
+        env.np_random.bit_generator.state = rng_state   # the step's only draw: the noise
+        head = np.empty(len(OBS_NAMES), np.float32)
+        observe_into(*env.pose, *env.goal, *env.last_manoeuvre, np.array(env._track),
+                     1.0 - env.steps / env.max_steps, np.empty(0), env.goal_distance_m[1],
+                     env.speed_max_m_s, env.radius_min_m, draw_noise(env.np_random, noise_std),
+                     np.array(OBS_LOW), np.array(OBS_HIGH), head)
+        assert env.np_random.bit_generator.state == after
+        np.testing.assert_array_equal(obs[:len(OBS_NAMES)], head)
+        incline = np.array([env.contact.grade_rad, env.contact.side_slope_rad]) / (math.pi / 2)
+        np.testing.assert_array_equal(obs[12:14], incline.astype(np.float32))
         if terminated or truncated:
             obs, _ = env.reset()

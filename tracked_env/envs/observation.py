@@ -66,11 +66,11 @@ def measure(res, left: bool) -> tuple:
     each step); ``left``: a left turn, whose outer track is the right one. The arithmetic is
     ``track_values``'s (the compiled step's)."""
     nan = math.nan
-    values = [nan if v is None else v for v in (
+    f_o, f_i, i_o, i_i, mu_t, margin = (nan if v is None else v for v in (
         res.thrust_outer_n, res.thrust_inner_n, res.slip_outer, res.slip_inner, res.mu_t,
-        res.margin)]
-    return track_values(values[0], values[1], res.fmax_outer_n, res.fmax_inner_n, values[2],
-                        values[3], values[4], values[5], res.traversable, left)
+        res.margin))
+    return track_values(f_o, f_i, res.fmax_outer_n, res.fmax_inner_n, i_o, i_i, mu_t, margin,
+                        res.traversable, left)
 
 
 @nb.njit(cache=True)
@@ -98,30 +98,6 @@ def soil_features(vehicle, soil, speed_m_s: float) -> tuple:
         _clip(soil.shear_deformation_modulus_m / 0.05, 0.0, 2.0),
         _clip(mu_r, 0.0, 1.0),
     )
-
-
-def observe(pose, goal, manoeuvre, track, time_left, soil_obs, cfg, rng, low, high,
-            out=None) -> np.ndarray:
-    """The float32 observation vector (``observe_into``'s arithmetic).
-
-    Args:
-        pose: (x [m], y [m], heading [rad]); goal: (x, y) [m].
-        manoeuvre: (speed [m/s], curvature [1/m]) of the last segment.
-        track: its ``measure`` tuple; time_left: 1 - steps / max_steps [-].
-        soil_obs: ``soil_features`` of the soil, or () without ``observe_soil``.
-        cfg: the ``EnvConfig`` (scales and noise); rng: the env's ``np_random`` (used
-            only with ``noise_std`` > 0).
-        low, high: the ``bounds``.
-        out: None, or a float32 array of ``len(low)`` entries to write into (e.g. the head
-            of a longer observation); it is returned.
-    """
-    if out is None:
-        out = np.empty(len(low), np.float32)
-    observe_into(*pose, *goal, *manoeuvre, np.array(track, float), time_left,
-                 np.array(soil_obs, float), cfg.goal_distance_m[1], cfg.speed_max_m_s,
-                 cfg.radius_min_m, draw_noise(rng, cfg.noise_std), np.array(low, float),
-                 np.array(high, float), out)
-    return out
 
 
 _NO_NOISE = np.empty(0)

@@ -23,7 +23,8 @@ import numpy as np
 from gymnasium import spaces
 
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
-from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure, observe
+from tracked_env.envs.observation import (OBS_HIGH, OBS_LOW, OBS_NAMES, draw_noise, measure,
+                                          observe_into)
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
 from tracked_env.physics.solver import solve_turn
@@ -51,19 +52,36 @@ MAX_DRAWS = 100
 
 _OPTIONS = ("start", "goal", "waypoints", "speed")
 
+_LOW, _HIGH = np.array(OBS_LOW), np.array(OBS_HIGH)
+_NO_SOIL_OBS = np.empty(0)
+
 
 @nb.njit(cache=True)
-def _grid_channels(rel, index, height_scale_m, bound, palette_size, heights, soil):
-    """The grid's observation channels, flattened row-major into float32 ``heights`` and
-    ``soil``: rel / height_scale_m clipped to [-bound, bound], and with ``palette_size`` > 0
-    the "class" soil (index + 1) / palette_size (0 off the map, index -1)."""
+def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m, speed_max_m_s,
+                  radius_min_m, noise, low, high, grade, side_slope, rel, index, height_scale_m,
+                  bound, palette_size, out):
+    """Write the observation up to the route hint into the float32 ``out``: ``observe_into``'s
+    entries (``track``: the 6 ``measure`` values), the grade and side slope [rad] / (pi / 2),
+    then the grid channels, flattened row-major: rel / height_scale_m clipped to
+    [-bound, bound], and with ``palette_size`` > 0 the "class" soil (index + 1) /
+    palette_size (0 off the map, index -1; "noisy": written by the caller)."""
+    head = low.size
+    values = np.empty(6)
+    for j in range(6):
+        values[j] = track[j]
+    observe_into(x, y, psi, gx, gy, speed, kappa, values, time_left, _NO_SOIL_OBS, goal_max_m,
+                 speed_max_m_s, radius_min_m, noise, low, high, out[:head])
+    half = 0.5 * math.pi
+    out[head] = grade / half
+    out[head + 1] = side_slope / half
     cols = rel.shape[1]
+    heights, soil = head + 2, head + 2 + rel.size
     for a in range(rel.shape[0]):
         for b in range(cols):
             v = rel[a, b] / height_scale_m
-            heights[a * cols + b] = -bound if v < -bound else bound if v > bound else v
+            out[heights + a * cols + b] = -bound if v < -bound else bound if v > bound else v
             if palette_size > 0:
-                soil[a * cols + b] = (index[a, b] + 1) / palette_size
+                out[soil + a * cols + b] = (index[a, b] + 1) / palette_size
 
 
 def soil_strength(vehicle, soil, speed_m_s: float) -> float:
@@ -278,8 +296,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if not terminated:
             outcome = "time_limit" if self.steps >= self.max_steps else (
                 "left_arena" if seg.left_map else None)
-        cost = max(self._cost(s.verdict) for s in seg.substeps)
-        energy_j = sum(self._energy(s.verdict) * (s.duration_s / self.dt_s) for s in seg.substeps)
+        cost, energy_j = 0.0, 0   # the max and the sum over the sub-steps
+        for s in seg.substeps:
+            cost = max(cost, self._cost(s.verdict))
+            energy_j += self._energy(s.verdict) * (s.duration_s / self.dt_s)
         info = self._info(res, terms, success, outcome, speed, kappa, cost, energy_j)
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
                     acceleration_m_s2=seg.substeps[0].acceleration_m_s2, substeps=len(seg.substeps), left_map=seg.left_map,
@@ -416,27 +436,24 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
 
     # ----------------------------------------------------------------- observation
     def _observation(self) -> np.ndarray:
-        """The observation vector, written in place: ``observe``'s entries, the inclination,
-        then the grid (``Terrain.egocentric_into`` into the env's buffers, ``_grid_channels``)."""
-        rng = self.np_random
+        """The observation vector: the grid (``Terrain.egocentric_into`` into the env's
+        buffers), then ``_observe_into`` (v0's entries, the inclination, the grid channels),
+        the "noisy" soil and the route hint."""
         out = np.empty(self.observation_space.shape, np.float32)
-        head, cells = len(OBS_LOW), self.grid_shape[0] * self.grid_shape[1]
-        observe(self.pose, self.goal, self.last_manoeuvre, self._track,
-                1.0 - self.steps / self.max_steps, (), self.config,
-                rng if self.noise_std > 0.0 else None, OBS_LOW, OBS_HIGH, out=out[:head])
-        half = 0.5 * math.pi
-        out[head] = self.contact.grade_rad / half
-        out[head + 1] = self.contact.side_slope_rad / half
+        noise = draw_noise(self.np_random, self.noise_std)
         x, y, psi = self.pose
         rel, index, inside = self._view
         self.terrain.egocentric_into(x, y, psi, self._offsets, rel, index, inside)
+        (gx, gy), (speed, kappa), contact = self.goal, self.last_manoeuvre, self.contact
+        _observe_into(x, y, psi, gx, gy, speed, kappa, self._track,
+                      1.0 - self.steps / self.max_steps, self.goal_distance_m[1],
+                      self.speed_max_m_s, self.radius_min_m, noise, _LOW, _HIGH,
+                      contact.grade_rad, contact.side_slope_rad, rel, index, self.height_scale_m,
+                      HEIGHT_BOUND, len(self.terrain.palette) if self.perception == "class" else 0,
+                      out)
         end = out.size - (len(ROUTE_NAMES) if self.route_hint else 0)
-        heights, soil = out[head + 2:head + 2 + cells], out[head + 2 + cells:end]
-        _grid_channels(rel, index, self.height_scale_m, HEIGHT_BOUND,
-                       len(self.terrain.palette) if self.perception == "class" else 0,
-                       heights, soil)
         if self.perception == "noisy":
-            soil[:] = self._perceived_soil(index, inside).ravel()
+            out[end - rel.size:end] = self._perceived_soil(index, inside).ravel()
         if self.route_hint:
             self._route_hint(out[end:])
         return out
@@ -444,7 +461,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     def _perceived_soil(self, index, inside) -> np.ndarray:
         """The "noisy" soil channel of the grid (palette ``index`` and ``inside`` grids):
         ``soil_strength`` plus N(0, perception_noise_std) noise (``self.np_random``),
-        clipped ([-1, 2]; off the map -1). ("class": ``_grid_channels``.)"""
+        clipped ([-1, 2]; off the map -1). ("class": ``_observe_into``.)"""
         lo, hi = self._soil_bounds
         strength = np.asarray(self._strengths + (lo,))[index]      # index -1: off the map
         if self.perception_noise_std > 0.0:
