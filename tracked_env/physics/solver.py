@@ -213,12 +213,14 @@ def verdict_dict(out) -> dict:
 
 
 def turn_result(out, speed, radius, turn, grade, side_slope, acceleration) -> TurnResult:
-    """``solve_turn``'s ``TurnResult`` of a kernel output row ``out`` (length ``N_OUT``; NaN:
-    None) for the manoeuvre it solved (speed [m/s], radius [m], turn, grade [rad], side slope
-    [rad], acceleration [m/s^2], as floats): for callers that run ``kernel.solve_into``
-    themselves (``tracked_env.terrain.drive.SolverJudge``). ``solve_turn``'s arithmetic."""
+    """The ``TurnResult`` of a kernel output row ``out`` (length ``N_OUT``; NaN: None) for the
+    manoeuvre it solved (speed [m/s], radius [m], turn, grade [rad], side slope [rad],
+    acceleration [m/s^2], as floats): how ``solve_turn`` ends, and for callers that run
+    ``kernel.solve_into`` themselves (``tracked_env.terrain.drive.SolverJudge``)."""
     values = out.tolist()
     code = int(values[K.O_REASON])
+    # in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the inputs,
+    # evaluations, residual); NaN (no value) becomes None
     return TurnResult._from_fields(
         (code == K.TRAVERSABLE, _REASON_OF_CODE[code],
          *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
@@ -321,15 +323,7 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
     yn, yw, xn, xw = quadrature.nodes()
     K.solve_into(_params(vehicle, soil, turn), speed, radius, grade, side_slope, acceleration,
                  model, param, yn, yw, xn, xw, quadrature.tol, guess, out)
-    values = out.tolist()
-    code = int(values[K.O_REASON])
-    # in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the inputs,
-    # evaluations, residual); NaN (no value) becomes None
-    return TurnResult._from_fields(
-        (code == K.TRAVERSABLE, _REASON_OF_CODE[code],
-         *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
-         speed, radius, turn, grade, side_slope, acceleration,
-         int(values[K.O_EVALS]), abs(values[K.O_RESIDUAL])))
+    return turn_result(out, speed, radius, turn, grade, side_slope, acceleration)
 
 
 @dataclass(frozen=True)
