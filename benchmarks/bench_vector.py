@@ -1,7 +1,7 @@
 """Throughput of TrackedSoftSoil-v0's native vector env against a single env and SB3's
-SubprocVecEnv, and of PPO training on configs/ppo.yaml with ``vec_env: native`` against
-``vec_env: subproc``; all in the same run, reported as ratios (targets of issue 11: native at
-N = 256 >= 10x a single env and >= 10x SubprocVecEnv with 8 workers; PPO >= 2x).
+SubprocVecEnv, and of PPO training on configs/ppo.yaml against the recipe it replaced; all
+in the same run, reported as ratios (targets of issue 11: native at N = 256 >= 10x a single
+env and >= 10x SubprocVecEnv with 8 workers; PPO >= 2x).
 
 - single env: ``gymnasium.make`` (default settings and wrappers), random actions drawn
   beforehand, resets included;
@@ -9,9 +9,12 @@ N = 256 >= 10x a single env and >= 10x SubprocVecEnv with 8 workers; PPO >= 2x).
   SAME_STEP autoresets included;
 - subproc: SB3's ``make_vec_env`` over ``tracked_env.agents.envs.make_env`` with
   SubprocVecEnv (its autoresets included);
-- PPO: ``configs/ppo.yaml`` for ``--ppo-steps`` env steps with each ``vec_env`` (no
-  evaluation, no checkpoints), the wall time split into rollout collection (env steps plus
-  the policy's forward passes) and the updates.
+- PPO: ``configs/ppo.yaml`` (the native vector env, 32 envs x 64 steps per rollout) for
+  ``--ppo-steps`` env steps (no evaluation, no checkpoints) against the recipe it replaced
+  (``BEFORE``: SubprocVecEnv with 8 workers x 256 steps, the same 2048-step rollout), and
+  the same 8 x 256 on the native env, to split the gain between the vector env and the
+  wider rollout; the wall time split into rollout collection (env steps plus the policy's
+  forward passes) and the updates.
 
 Env steps/s are per env step (a vector step of N envs counts N). The env measurements are
 repeated ``--repeats`` times, interleaved, and their medians reported.
@@ -85,9 +88,14 @@ class _Subproc(_Timed):
             self.envs.step(a)
 
 
-def ppo_throughput(vec_env: str, steps: int) -> dict:
-    """PPO on configs/ppo.yaml with ``vec_env`` for ``steps`` env steps: total, rollout and
-    update wall time [s] and env steps/s."""
+BEFORE = {"vec_env": "subproc", "n_envs": 8, "n_steps": 256}
+"""configs/ppo.yaml's rollout before the native vector env (issue 11's "today"): SubprocVecEnv,
+8 workers x 256 steps."""
+
+
+def ppo_throughput(overrides: dict, steps: int) -> dict:
+    """PPO on configs/ppo.yaml with ``overrides`` (config keys) for ``steps`` env steps:
+    total, rollout and update wall time [s] and env steps/s."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     from tracked_env.agents.config import load_ppo_config
@@ -109,8 +117,7 @@ def ppo_throughput(vec_env: str, steps: int) -> dict:
 
     import torch as th
 
-    cfg = load_ppo_config(CONFIG)
-    cfg["vec_env"] = vec_env
+    cfg = {**load_ppo_config(CONFIG), **overrides}
     th.set_num_threads(cfg["torch_threads"])
     venv, eval_env = create_envs(cfg)
     with tempfile.TemporaryDirectory() as tmp:
@@ -160,13 +167,16 @@ def main(argv=None) -> int:
           f"{'met' if vs_subproc >= 10 else 'not met'}")
     if args.no_ppo:
         return 0
-    print(f"PPO, configs/ppo.yaml, {args.ppo_steps} steps:")
-    ppo = {mode: ppo_throughput(mode, args.ppo_steps) for mode in ("native", "subproc")}
-    for mode, r in ppo.items():
-        print(f"  vec_env {mode:8s} {r['rate']:8.0f} steps/s  (wall {r['total_s']:6.1f} s: rollouts "
+    print(f"PPO, {args.ppo_steps} steps:")
+    runs = {"configs/ppo.yaml": {}, "before: subproc, 8 x 256": BEFORE,
+            "native, 8 x 256": {**BEFORE, "vec_env": "native"}}
+    ppo = {label: ppo_throughput(overrides, args.ppo_steps) for label, overrides in runs.items()}
+    for label, r in ppo.items():
+        print(f"  {label:26s} {r['rate']:8.0f} steps/s  (wall {r['total_s']:6.1f} s: rollouts "
               f"{r['rollout_s']:6.1f} s, updates {r['update_s']:6.1f} s)")
-    ratio = ppo["native"]["rate"] / ppo["subproc"]["rate"]
-    print(f"  native / subproc: {ratio:6.2f} x (target >= 2 x): {'met' if ratio >= 2 else 'not met'}")
+    ratio = ppo["configs/ppo.yaml"]["rate"] / ppo["before: subproc, 8 x 256"]["rate"]
+    print(f"  configs/ppo.yaml / before: {ratio:6.2f} x (target >= 2 x): "
+          f"{'met' if ratio >= 2 else 'not met'}")
     return 0
 
 

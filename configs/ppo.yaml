@@ -28,9 +28,11 @@ env_kwargs:               # default env settings except these (training only; th
     - {soil: kar-dry-sand, name: kar-dry-sand-wet, ranges: {cone_index_pa: [70.0e3, 95.0e3]}, weight: 6}
     - {soil: ehlert-sandy-loam, name: ehlert-sandy-loam-wet, ranges: {cone_index_pa: [85.0e3, 110.0e3]}, weight: 2}
 cost_penalty: 0.3         # [reward per unit cost] reward -= 0.3 * info['cost'] (training only)
-n_envs: 8                 # envs (one native vector env; with vec_env: subproc, 8 workers)
-n_timesteps: 1000000      # [steps] about 6 min at 2700 steps/s (a 3M-step run without the
-                          # entropy bonus drifted back to tight turns: docs/results.md)
+n_envs: 32                # envs in the one native vector env (the shipped policy: 8 x 256;
+                          # 32 x 64 is the same 2048-step rollout with a quarter of the policy
+                          # forward passes, ~2x faster training: docs/environment.md)
+n_timesteps: 1000000      # [steps] about 3-6 min (a 3M-step run without the entropy
+                          # bonus drifted back to tight turns: docs/results.md)
 seed: 0
 algo: ppo                 # or ppo_lagrangian, with cost_limit and lagrangian: (agents/config.py)
 policy: MlpPolicy
@@ -43,7 +45,7 @@ normalize:
   norm_obs: true
   norm_reward: true
 learning_rate: 3.0e-4     # [1/step]
-n_steps: 256              # [steps per env] rollout of 8 x 256 = 2048 steps
+n_steps: 64               # [steps per env] rollout of 32 x 64 = 2048 steps
 batch_size: 256           # [steps]
 n_epochs: 10
 gamma: 0.99

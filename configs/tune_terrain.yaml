@@ -14,6 +14,8 @@ eval_freq: 40000          # [steps] an evaluation (and a pruning decision) every
 n_eval_episodes: 20
 save_freq: 1000000        # [steps] no checkpoints within a trial
 vec_env: subproc          # TrackedTerrain-v0 has no native vector env (yet)
+n_envs: 8                 # SubprocVecEnv workers x steps per rollout (ppo.yaml's 32 x 64 is
+n_steps: 256              # for its native vector env)
 search:
   learning_rate: {float: [1.0e-4, 1.0e-3], log: true}     # [1/step]
   ent_coef: {float: [1.0e-4, 0.05], log: true}

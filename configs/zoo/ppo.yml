@@ -1,6 +1,7 @@
 # RL Baselines3 Zoo hyperparameters for PPO on both tracked-env environments, keyed by env
-# id (the Zoo's format). configs/ppo.yaml's values (the shipped policy's recipe) for
-# TrackedSoftSoil-v0, the same PPO settings for TrackedTerrain-v0.
+# id (the Zoo's format). configs/ppo.yaml's values for TrackedSoftSoil-v0 (its 32 envs x 64
+# steps run as 32 single envs here: the Zoo does not take a Gymnasium vector env), the
+# shipped policy's 8 x 256 and the same PPO settings for TrackedTerrain-v0.
 #   pip install -e ".[train,zoo]"
 #   python -m rl_zoo3.train --algo ppo --env TrackedSoftSoil-v0 --gym-packages tracked_env \
 #       --conf-file configs/zoo/ppo.yml
@@ -14,12 +15,12 @@ TrackedSoftSoil-v0:
     failure_penalty: 30.0  # [-] reward on a failed segment; configs/ppo.yaml's training soils
                            # are left out here (the env's default soils)
   normalize: true
-  n_envs: 8
+  n_envs: 32
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   policy_kwargs: "dict(log_std_init=-2.3, net_arch=[64, 64], activation_fn=nn.Tanh)"
   learning_rate: !!float 3e-4
-  n_steps: 256
+  n_steps: 64
   batch_size: 256
   n_epochs: 10
   gamma: 0.99

@@ -129,8 +129,11 @@ def _write(path, text):
 def test_quick_config_is_the_main_one_with_a_few_keys_changed():
     main, quick = load_ppo_config(CONFIGS / "ppo.yaml"), load_ppo_config(CONFIGS / "ppo_quick.yaml")
     changed = {k for k in SCHEMA if main[k] != quick[k]}
-    assert changed == {"env_kwargs", "n_timesteps", "eval_freq", "n_eval_episodes", "save_freq"}
+    assert changed == {"env_kwargs", "n_timesteps", "eval_freq", "n_eval_episodes", "save_freq",
+                       "n_envs", "n_steps"}
     assert quick["n_timesteps"] < main["n_timesteps"]
+    # the same rollout size: ppo.yaml's native 32 x 64, the quick run's published 8 x 256
+    assert quick["n_envs"] * quick["n_steps"] == main["n_envs"] * main["n_steps"] == 2048
     # the quick run trains on the env's default soils with the main run's failure penalty
     assert quick["env_kwargs"] == {"failure_penalty": main["env_kwargs"]["failure_penalty"]}
 
