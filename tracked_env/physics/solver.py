@@ -261,10 +261,20 @@ def _check_common(vehicle, soil, turn, quadrature) -> None:
 _HALF_PI = 0.5 * math.pi
 
 
+def plain_arguments(speed, grade, side_slope, acceleration, mu_guess) -> bool:
+    """True when ``solve_turn``'s ``speed``, ``grade``, ``side_slope``, ``acceleration`` and
+    ``mu_guess`` need neither conversion nor checks: floats inside their ranges (mu_guess
+    None or a float > 0). The common case, tested first; also for callers that run
+    ``kernel.solve_into`` themselves (``tracked_env.terrain.drive.SolverJudge``)."""
+    return (speed.__class__ is float and 0.0 < speed <= MAX_SPEED_M_S
+            and grade.__class__ is float and -_HALF_PI < grade < _HALF_PI
+            and side_slope.__class__ is float and -_HALF_PI < side_slope < _HALF_PI
+            and acceleration.__class__ is float and -math.inf < acceleration < math.inf
+            and (mu_guess is None or mu_guess.__class__ is float and 0.0 < mu_guess < math.inf))
+
+
 def _angle(name: str, value) -> float:
     """``value`` [rad] as a float if finite and inside (-pi/2, pi/2), else ``ValueError``."""
-    if value.__class__ is float and -_HALF_PI < value < _HALF_PI:  # the common case, first
-        return value
     if (isinstance(value, bool) or not isinstance(value, (int, float))
             or not abs(float(value)) < math.pi / 2):
         raise ValueError(f"{name} [rad] must be finite and in (-pi/2, pi/2), got {value!r}")
@@ -272,8 +282,6 @@ def _angle(name: str, value) -> float:
 
 
 def _acceleration(value) -> float:
-    if value.__class__ is float and -math.inf < value < math.inf:  # the common case, first
-        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"acceleration [m/s^2] must be finite, got {value!r}")
     return float(value)
@@ -311,13 +319,15 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
     Returns a ``TurnResult``; raises ``ValueError`` naming the bad argument.
     """
     _check_common(vehicle, soil, turn, quadrature)
-    if not (speed.__class__ is float and 0.0 < speed <= MAX_SPEED_M_S):  # the common case passes
-        speed = check_range("speed", speed, "m/s", 0.0, MAX_SPEED_M_S, high_open=False)
     if not (radius.__class__ is float and 0.0 < radius <= math.inf):
         radius = check_range("radius", radius, "m", 0.0, math.inf, high_open=False)
-    grade, side_slope = _angle("grade", grade), _angle("side_slope", side_slope)
-    acceleration = _acceleration(acceleration)
-    guess = _mu_guess(mu_guess)
+    if plain_arguments(speed, grade, side_slope, acceleration, mu_guess):
+        guess = math.nan if mu_guess is None else mu_guess
+    else:
+        speed = check_range("speed", speed, "m/s", 0.0, MAX_SPEED_M_S, high_open=False)
+        grade, side_slope = _angle("grade", grade), _angle("side_slope", side_slope)
+        acceleration = _acceleration(acceleration)
+        guess = _mu_guess(mu_guess)
     model, param = _model(vehicle, soil, lateral)
     out = np.empty(K.N_OUT)
     yn, yw, xn, xw = quadrature.nodes()

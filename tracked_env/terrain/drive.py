@@ -30,7 +30,7 @@ import numpy as np
 from tracked_env.physics import kernel as K
 from tracked_env.physics.kinematics import COMPILED
 from tracked_env.physics.params import Soil, Vehicle
-from tracked_env.physics.solver import (DEFAULT_QUADRATURE, MAX_SPEED_M_S, solve_turn,
+from tracked_env.physics.solver import (DEFAULT_QUADRATURE, plain_arguments, solve_turn,
                                         turn_result)
 
 MAX_STEP_M = 1.0
@@ -127,8 +127,6 @@ def _move(x, y, psi, speed, radius, s0, sigma, h, gx, gy):
     return COMPILED.segment(x, y, psi, speed, radius, s0, sigma, h, gx, gy)
 
 
-_HALF_PI = 0.5 * math.pi
-
 MAX_PACKED = 256
 """Packed kernel parameter vectors a ``SolverJudge`` keeps (then it starts afresh)."""
 
@@ -143,8 +141,8 @@ class SolverJudge:
     The same ``TurnResult`` as ``solve_turn``'s, for less: the kernel's parameters are packed
     once per soil (object) and turn, the kernel (``kernel.solve_into``, the default
     quadrature and lateral model) writes into one reused row, and ``solver.turn_result``
-    makes the verdict of it. Arguments that are not floats inside ``solve_turn``'s ranges
-    (and a vehicle or soil of the wrong type) go to ``solve_turn`` itself, for its errors."""
+    makes the verdict of it. Arguments ``solver.plain_arguments`` does not pass (and a vehicle
+    or soil of the wrong type) go to ``solve_turn`` itself, for its conversions and errors."""
 
     vehicle: object
     _packed: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -160,12 +158,7 @@ class SolverJudge:
         else:
             radius, turn = 1.0 / abs(curvature), "left" if curvature > 0.0 else "right"
         params = self._params(soil, turn)
-        if (params is None or not (speed.__class__ is float and 0.0 < speed <= MAX_SPEED_M_S)
-                or not (grade.__class__ is float and -_HALF_PI < grade < _HALF_PI)
-                or not (side_slope.__class__ is float and -_HALF_PI < side_slope < _HALF_PI)
-                or not (acceleration.__class__ is float and -math.inf < acceleration < math.inf)
-                or not (mu_guess is None
-                        or mu_guess.__class__ is float and 0.0 < mu_guess < math.inf)):
+        if params is None or not plain_arguments(speed, grade, side_slope, acceleration, mu_guess):
             return solve_turn(self.vehicle, soil, speed, radius, turn=turn, grade=grade,
                               side_slope=side_slope, acceleration=acceleration,
                               mu_guess=mu_guess)   # its checks and errors
