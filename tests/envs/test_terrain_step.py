@@ -67,6 +67,33 @@ def test_step_is_drive_segment_and_speed_ramps():
     assert env.speed_m_s == pytest.approx(1.0)
 
 
+def test_cost_and_energy_are_the_substeps_max_and_time_weighted_sum():
+    """info's cost is the largest sub-step cost (1 for a failing sub-step, else a track
+    utilisation above the threshold) and its energy the sum of the sub-steps' track energy,
+    each weighted by its share of dt_s: reckoned here from the sub-steps' verdicts."""
+    from tracked_env.envs import vector_step as V
+
+    env = make_terrain_env(terrain=flat_terrain(), dt_s=4.0, cost_threshold=0.3)
+    forced(env)
+    seen = set()
+    for speed, kappa in [(2.0, 0.2), (3.0, -1 / 3.0), (1.0, 0.0), (4.5, 1 / 3.0)]:
+        _, _, term, _, info = env.step(env.manoeuvre_to_action(speed, kappa))
+        subs = env.last_segment.substeps
+        costs = [1.0 if not s.verdict.traversable else V.step_cost(
+            True, s.verdict.utilisation_outer, s.verdict.utilisation_inner, 0.3) for s in subs]
+        nan = math.nan
+        energy = sum(V.track_energy(*(nan if v is None else v for v in (
+            s.verdict.thrust_outer_n, s.verdict.thrust_inner_n,
+            s.verdict.sprocket_speed_outer_rad_s, s.verdict.sprocket_speed_inner_rad_s)),
+            env.vehicle.sprocket_radius_m, env.dt_s) * (s.duration_s / env.dt_s) for s in subs)
+        assert len(subs) > 1 and info["cost"] == max(costs)
+        assert info["energy_j"] == pytest.approx(energy, rel=1e-14) and energy > 0.0
+        seen.add(info["cost"])
+        if term:
+            break
+    assert seen == {0.0, 1.0}   # a step under the threshold and one over it
+
+
 def test_hard_acceleration_on_soft_soil_immobilises():
     """From V_min to V_max in one second on soft sand: the ramp's thrust immobilises the
     vehicle, which the same speed held (no ramp) does not."""

@@ -202,3 +202,61 @@ def test_substep_motion_is_steady_segment():
                                                      gx, gy)
         assert _move(x, y, psi, speed, radius, s0, sigma, h, gx, gy) == (*end, *centre, angle,
                                                                           closest)
+
+
+class PythonLoopJudge(SolverJudge):
+    """A ``SolverJudge`` that ``drive_segment`` does not recognise: its Python sub-step loop."""
+
+
+def _exact(value):
+    """``value`` with every float replaced by its hex form (so -0.0 differs from 0.0)."""
+    if isinstance(value, float):
+        return value.hex()
+    if isinstance(value, tuple):
+        return tuple(_exact(v) for v in value)
+    return value
+
+
+def _segment_record(seg):
+    """Every number of a segment, its sub-steps' verdicts included, exactly."""
+    subs = tuple((s.pose, s.speed_m_s, s.acceleration_m_s2, s.grade_rad, s.side_slope_rad,
+                  s.soil_index, tuple(sorted(vars(s.verdict).items())), s.duration_s, s.centre,
+                  s.angle_rad) for s in seg.substeps)
+    return _exact((subs, seg.failed, seg.reason, seg.final_pose, seg.final_speed_m_s,
+                   seg.closest_m, seg.left_map))
+
+
+@pytest.mark.parametrize("warm", [False, True])
+def test_compiled_segment_loop_is_the_python_loop(warm):
+    """``drive_segment`` with a ``SolverJudge`` runs its compiled loop (``_drive_loop``):
+    over 400 random segments on generated terrain (turns both ways, straight runs, ramps,
+    failures, segments leaving the map, with and without a goal, cold and warm-started)
+    every sub-step, verdict and end is the Python loop's, bit for bit."""
+    from tracked_env.terrain import TerrainConfig, generate_terrain
+    from tracked_env.terrain.drive import SubStepTable, drive_segment
+
+    vehicle = load_vehicle("kar")
+    rng = np.random.default_rng(11)
+    ends = {"failed": 0, "left_map": 0, "driven": 0}
+    for t in range(8):
+        terrain = generate_terrain(np.random.default_rng(100 + t), TerrainConfig(),
+                                   (20.0, 20.0), (100.0, 100.0))
+        x_min, x_max, y_min, y_max = terrain.extent_m
+        fast, slow = SolverJudge(vehicle), PythonLoopJudge(vehicle)
+        for _ in range(50):
+            pose = (float(rng.uniform(x_min, x_max)), float(rng.uniform(y_min, y_max)),
+                    float(rng.uniform(-math.pi, math.pi)))
+            v0, v1 = (float(v) for v in rng.uniform(0.3, 6.0, 2))
+            kappa = float(rng.choice([0.0, 1.0]) * rng.uniform(-1 / 3.0, 1 / 3.0))
+            goal = None if rng.uniform() < 0.3 else (float(rng.uniform(x_min, x_max)),
+                                                     float(rng.uniform(y_min, y_max)))
+            dt = float(rng.choice([1.0, 4.0]))
+            kwargs = dict(straight_curvature=1e-4 / 3.0, goal=goal,
+                          mu_guess=math.nan if warm else None)
+            a = drive_segment(vehicle, terrain, pose, v0, v1, kappa, dt, judge=fast, **kwargs)
+            b = drive_segment(vehicle, terrain, pose, v0, v1, kappa, dt, judge=slow, **kwargs)
+            assert isinstance(a.substeps, SubStepTable) and isinstance(b.substeps, tuple)
+            assert _segment_record(a) == _segment_record(b)
+            assert a.verdict == b.verdict and a.substeps == b.substeps
+            ends["failed" if a.failed else "left_map" if a.left_map else "driven"] += 1
+    assert min(ends.values()) >= 10, ends   # every way a segment ends was compared

@@ -219,20 +219,6 @@ class TrackedSoftSoilEnv(gym.Env):
         return {"progress": progress, "time": time_term, "success": success_term,
                 "failure": failure_term}
 
-    def _cost(self, res) -> float:
-        """1.0 on a failing step or one whose larger track utilisation exceeds the threshold."""
-        if not res.traversable:
-            return 1.0
-        return V.step_cost(True, res.utilisation_outer, res.utilisation_inner, self.cost_threshold)
-
-    def _energy(self, res) -> float:
-        """Sum over tracks of |F r omega| dt [J] (over the tracks the solver gives both for)."""
-        nan = math.nan
-        f_o, f_i, w_o, w_i = (nan if v is None else v for v in (
-            res.thrust_outer_n, res.thrust_inner_n, res.sprocket_speed_outer_rad_s,
-            res.sprocket_speed_inner_rad_s))
-        return V.track_energy(f_o, f_i, w_o, w_i, self.vehicle.sprocket_radius_m, self.dt_s)
-
     def _termination(self, res, success: bool) -> str | None:
         """Why the episode terminates here ("success" or a terminal failure reason), or None."""
         code = V.termination_code(success, 0 if res.traversable else REASONS.index(res.reason) + 1,

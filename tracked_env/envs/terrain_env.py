@@ -23,11 +23,12 @@ import numpy as np
 from gymnasium import spaces
 
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
+from tracked_env.envs import vector_step as V
 from tracked_env.envs.observation import (OBS_HIGH, OBS_LOW, OBS_NAMES, draw_noise, measure,
-                                          observe_into)
-from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
+                                          measure_row, observe_into)
+from tracked_env.envs.soft_soil import TrackedSoftSoilEnv, _Verdict
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
-from tracked_env.physics.solver import solve_turn
+from tracked_env.physics.solver import solve_turn, verdict_dict
 from tracked_env.terrain import generate_terrain
 from tracked_env.terrain.drive import SolverJudge, drive_segment
 
@@ -272,14 +273,16 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                             self.dt_s, straight_curvature=self.straight_curvature_1_m,
                             judge=self._judge, goal=self.goal, max_step_m=self.max_step_m,
                             max_turn_rad=self.max_turn_rad, mu_guess=math.nan)
-        res = seg.verdict
+        subs = seg.substeps   # a SubStepTable (the default judge's): its kernel rows
+        row = subs.rows[-1]   # the last judged sub-step's
         self.pose = seg.final_pose
         self.speed_m_s = seg.final_speed_m_s
         self.steps += 1
         self.last_segment = seg
         self.last_manoeuvre = (speed, kappa)
-        self.last_verdict = res.to_dict()
-        self._track = measure(res, kappa > 0.0)
+        self.last_verdict = verdict = verdict_dict(row)
+        res = _Verdict(verdict["traversable"], verdict["reason"])
+        self._track = measure_row(row, kappa > 0.0)
         if self.render_mode is not None:
             self.trajectory.extend((*s.pose, *s.centre, s.angle_rad) for s in seg.substeps)
         self._set_contact()
@@ -296,14 +299,13 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if not terminated:
             outcome = "time_limit" if self.steps >= self.max_steps else (
                 "left_arena" if seg.left_map else None)
-        cost, energy_j = 0.0, 0   # the max and the sum over the sub-steps
-        for s in seg.substeps:
-            cost = max(cost, self._cost(s.verdict))
-            energy_j += self._energy(s.verdict) * (s.duration_s / self.dt_s)
+        cost, energy_j = V.segment_cost_energy(subs.rows, self.cost_threshold,
+                                               self.vehicle.sprocket_radius_m, self.dt_s,
+                                               subs.duration_s)
         info = self._info(res, terms, success, outcome, speed, kappa, cost, energy_j)
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
-                    acceleration_m_s2=seg.substeps[0].acceleration_m_s2, substeps=len(seg.substeps), left_map=seg.left_map,
-                    waypoints_left=len(self.waypoints) + (0 if success else 1))
+                    acceleration_m_s2=subs.acceleration_m_s2, substeps=len(subs),
+                    left_map=seg.left_map, waypoints_left=len(self.waypoints) + (0 if success else 1))
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, outcome is not None and not terminated, info

@@ -113,6 +113,21 @@ def track_energy(f_o, f_i, w_o, w_i, sprocket_m, dt):
 
 
 @nb.njit(cache=True)
+def segment_cost_energy(rows, threshold, sprocket_m, dt, h):
+    """(cost [-], energy [J]) of a terrain step's sub-steps, each of duration ``h`` [s] in a
+    step of ``dt`` [s], from their kernel rows (n, ``kernel.N_OUT``): the largest
+    ``step_cost`` and the sum of ``track_energy`` x h / dt, in sub-step order."""
+    cost, energy = 0.0, 0.0
+    for k in range(rows.shape[0]):
+        out = rows[k]
+        c = step_cost(out[K.O_REASON] == K.TRAVERSABLE, out[K.O_U_O], out[K.O_U_I], threshold)
+        cost = c if c > cost else cost
+        energy += track_energy(out[K.O_FO], out[K.O_FI], out[K.O_W_O], out[K.O_W_I],
+                               sprocket_m, dt) * (h / dt)
+    return cost, energy
+
+
+@nb.njit(cache=True)
 def termination_code(success, reason_code, terminal):
     """The outcome code of a terminating step (success, or a failure whose kernel reason
     code is flagged in ``terminal``, indexed by code), or -1."""

@@ -21,6 +21,7 @@ segment at its start too, flagged ``left_map`` (not a solver reason).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -28,10 +29,11 @@ import numba as nb
 import numpy as np
 
 from tracked_env.physics import kernel as K
-from tracked_env.physics.kinematics import COMPILED
+from tracked_env.physics.kinematics import COMPILED, hypot
 from tracked_env.physics.params import Soil, Vehicle
-from tracked_env.physics.solver import (DEFAULT_QUADRATURE, plain_arguments, solve_turn,
-                                        turn_result)
+from tracked_env.physics.solver import (DEFAULT_QUADRATURE, MAX_SPEED_M_S, REASONS,
+                                        plain_arguments, solve_turn, turn_result)
+from tracked_env.terrain.surface import under_compiled
 
 MAX_STEP_M = 1.0
 """Default cap on the CG path length of one sub-step [m]."""
@@ -92,6 +94,55 @@ class Segment(NamedTuple):
         return self.substeps[-1].verdict
 
 
+# columns of a ``SubStepTable``'s ``table``: a sub-step's start pose (x, y [m], heading
+# [rad]), mean speed [m/s], grade and side slope [rad], palette index [-], turn centre (x, y)
+# [m] and heading change [rad] (``SubStep``'s fields)
+T_X, T_Y, T_PSI, T_SPEED, T_GRADE, T_SIDE, T_SOIL, T_OX, T_OY, T_ANGLE = range(10)
+N_TABLE = 10
+
+# how ``_drive_solver``'s loop ended
+DRIVEN, FAILED, LEFT_MAP, OFF_MAP, UNCHECKED = range(5)
+
+
+class SubStepTable(Sequence):
+    """The sub-steps of a segment judged by a ``SolverJudge``, as the compiled loop wrote
+    them: ``rows`` (n, ``kernel.N_OUT``), each sub-step's kernel output row, and ``table``
+    (n, ``N_TABLE``), the rest of its ``SubStep``. A sequence of ``SubStep`` records, each
+    made (its verdict a ``TurnResult``) when first read; a caller that needs only numbers
+    (the env's cost and energy) reads the rows."""
+
+    def __init__(self, rows, table, acceleration_m_s2, duration_s, radius, turn):
+        self.rows, self.table = rows, table
+        self.acceleration_m_s2 = acceleration_m_s2
+        """a_x of every sub-step [m/s^2]."""
+        self.duration_s = duration_s
+        """Duration of every sub-step [s]."""
+        self._turn = (radius, turn)
+        self._made = [None] * len(table)
+
+    def __len__(self) -> int:
+        return len(self._made)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return tuple(self[i] for i in range(*k.indices(len(self))))
+        made = self._made[k]
+        if made is None:
+            accel, h, (radius, turn) = self.acceleration_m_s2, self.duration_s, self._turn
+            x, y, psi, speed, grade, side, soil, ox, oy, angle = self.table[k].tolist()
+            made = self._made[k] = SubStep(
+                (x, y, psi), speed, accel, grade, side, int(soil),
+                turn_result(self.rows[k], speed, radius, turn, grade, side, accel), h,
+                (ox, oy), angle)
+        return made
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Sequence) and tuple(self) == tuple(other)
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
+
+
 def _check_positive(name, value, unit):
     if value.__class__ is float and 0.0 < value < math.inf:  # the common case, first
         return value
@@ -149,6 +200,8 @@ class SolverJudge:
     """(id(soil), turn) -> (soil, its packed parameters)."""
     _out: np.ndarray = field(default_factory=lambda: np.empty(K.N_OUT), init=False, repr=False,
                              compare=False)
+    _stacks: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    """id(palette) -> (palette, its packed parameters (len(palette), 2, N_PARAM))."""
 
     def __call__(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration,
                  mu_guess=None):
@@ -180,6 +233,98 @@ class SolverJudge:
                 self._packed.clear()
             entry = self._packed[(id(soil), turn)] = (soil, K.pack(self.vehicle, soil, turn))
         return entry[1]
+
+    def palette_params(self, palette):
+        """The packed kernel parameters of every soil of ``palette`` (a terrain's tuple of
+        ``Soil``), left and right turn: (len(palette), 2, ``kernel.N_PARAM``), for
+        ``_drive_solver``; None when the vehicle is not a ``Vehicle``."""
+        entry = self._stacks.get(id(palette))
+        if entry is None or entry[0] is not palette:
+            if not isinstance(self.vehicle, Vehicle):
+                return None
+            if len(self._stacks) >= MAX_PACKED:
+                self._stacks.clear()
+            stack = np.array([[self._params(soil, turn) for turn in ("left", "right")]
+                              for soil in palette])
+            entry = self._stacks[id(palette)] = (palette, stack)
+        return entry[1]
+
+
+@nb.njit(cache=True)
+def _drive_loop(fields, soil_index, x0, y0, cell, params, x, y, psi, speed_from, accel, n, h,
+                radius, sigma, turn, gx, gy, warm, guess, yn, yw, xn, xw, tol, rows, table):
+    """``drive_segment``'s sub-step loop with ``SolverJudge``'s verdicts, compiled: the same
+    arithmetic in the same order, so the same bits. ``params``: ``palette_params``;
+    ``turn``: 0 left (and straight), 1 right; ``warm``: warm-start each sub-step's fixed
+    point from the last mu_t (``guess`` first; NaN or <= 0: cold). Writes sub-step k's
+    kernel row into rows[k] and the rest of its ``SubStep`` into table[k] (``T_*``).
+    Returns (how it ended: ``DRIVEN``, ``FAILED``, ``LEFT_MAP``, ``OFF_MAP`` (the start of
+    sub-step k lies off the map) or ``UNCHECKED`` (sub-step k's speed or inclination is
+    outside ``solve_turn``'s ranges: its error is for the Python loop to raise), the
+    sub-steps judged, the final pose x, y [m], heading [rad], the closest approach to
+    (gx, gy) [m])."""
+    ny, nx = soil_index.shape
+    x_max, y_max = x0 + (nx - 1) * cell, y0 + (ny - 1) * cell
+    closest = hypot(gx - x, gy - y)
+    half_pi = 0.5 * math.pi
+    straight = math.isinf(radius)
+    for k in range(n):
+        speed = speed_from + accel * (k + 0.5) * h
+        _, grade, side, index = under_compiled(fields, soil_index, x0, y0, cell, x, y, psi)
+        row = table[k]
+        row[T_X], row[T_Y], row[T_PSI], row[T_SPEED] = x, y, psi, speed
+        row[T_GRADE], row[T_SIDE], row[T_SOIL] = grade, side, index
+        if index < 0:
+            return OFF_MAP, k, x, y, psi, closest
+        if not (0.0 < speed <= MAX_SPEED_M_S and -half_pi < grade < half_pi
+                and -half_pi < side < half_pi):
+            return UNCHECKED, k, x, y, psi, closest
+        mu = guess if warm and not straight and guess > 0.0 else math.nan
+        out = rows[k]
+        K.solve_into(params[index, turn], speed, radius, grade, side, accel, K.GENERAL, 0.0,
+                     yn, yw, xn, xw, tol, mu, out)
+        if warm and out[K.O_MU_T] == out[K.O_MU_T] and out[K.O_MU_T] != 0.0:
+            guess = out[K.O_MU_T]
+        if out[K.O_REASON] != K.TRAVERSABLE:
+            row[T_OX], row[T_OY], row[T_ANGLE] = x, y, 0.0
+            return FAILED, k + 1, x, y, psi, closest
+        nx_, ny_, npsi, ox, oy, angle, near = COMPILED.segment(x, y, psi, speed, radius,
+                                                               out[K.O_S0], sigma, h, gx, gy)
+        row[T_OX], row[T_OY], row[T_ANGLE] = ox, oy, angle
+        if near < closest:
+            closest = near
+        if not (x0 <= nx_ <= x_max and y0 <= ny_ <= y_max):
+            return LEFT_MAP, k + 1, x, y, psi, closest
+        x, y, psi = nx_, ny_, npsi
+    return DRIVEN, n, x, y, psi, closest
+
+
+def _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h, curvature,
+                  radius, sigma, gx, gy, has_goal, warm, guess):
+    """``drive_segment`` for a ``SolverJudge``, through ``_drive_loop``: the ``Segment``
+    (its sub-steps a ``SubStepTable``), or None for the Python loop (a vehicle that is not
+    a ``Vehicle``; a speed or inclination that ``solve_turn`` must refuse)."""
+    params = judge.palette_params(terrain.palette)
+    if params is None:
+        return None
+    q = DEFAULT_QUADRATURE
+    rows, table = np.empty((n, K.N_OUT)), np.empty((n, N_TABLE))
+    status, count, fx, fy, fpsi, closest = _drive_loop(
+        *terrain.grid, params, x, y, psi, speed_from, accel, n, h, radius, sigma,
+        0 if curvature >= 0.0 else 1, gx, gy, warm, guess, *q.nodes(), q.tol, rows, table)
+    if status == OFF_MAP:
+        raise terrain._outside_error(fx, fy)
+    if status == UNCHECKED:
+        return None
+    subs = SubStepTable(rows[:count], table[:count], accel, h, radius,
+                        "left" if curvature >= 0.0 else "right")
+    closest = closest if has_goal else None
+    if status == DRIVEN:
+        return Segment(subs, False, None, (fx, fy, fpsi), speed_to, closest)
+    k = count - 1   # the failing (or map-leaving) sub-step
+    return Segment(subs, status == FAILED, REASONS[int(rows[k, K.O_REASON]) - 1] if status == FAILED else None,
+                   (fx, fy, fpsi), speed_from + accel * k * h, closest,
+                   left_map=status == LEFT_MAP)
 
 
 def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,
@@ -231,6 +376,11 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
         closest = math.hypot(gx - x, gy - y)
     warm = mu_guess is not None
     guess = float(mu_guess) if warm else math.nan
+    if judge.__class__ is SolverJudge and math.isfinite(accel):
+        seg = _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h,
+                            curvature, radius, sigma, gx, gy, goal is not None, warm, guess)
+        if seg is not None:
+            return seg
     subs = []
     for k in range(n):
         speed = speed_from + accel * (k + 0.5) * h

@@ -45,7 +45,7 @@ _SCALARS = (int, float)   # numpy float64 is a float; other numpy scalars take t
 
 def _inclination_formulas(xp):
     """The inclination's formulas over the elementary functions of ``xp`` (the only copy:
-    ``inclination_from_gradient`` runs them over ``SCALAR`` or ``ARRAY``, ``_under`` over
+    ``inclination_from_gradient`` runs them over ``SCALAR`` or ``ARRAY``, ``under_compiled`` over
     ``math`` compiled by numba, which calls the same C library functions as ``math``)."""
 
     def inclination(gx, gy, heading):
@@ -97,9 +97,10 @@ def _sample(fields, soil_index, x0, y0, cell, x, y):
 
 
 @nb.njit(cache=True)
-def _under(fields, soil_index, x0, y0, cell, x, y, heading):
+def under_compiled(fields, soil_index, x0, y0, cell, x, y, heading):
     """``_sample`` at (x, y) [m] with the inclination at ``heading`` [rad]: (height [m], grade
-    [rad], side slope [rad], palette index [-]; -1 off the map)."""
+    [rad], side slope [rad], palette index [-]; -1 off the map). ``Terrain.under``'s, for
+    numba callers (the grid arguments: ``Terrain.grid``)."""
     h, gx, gy, k = _sample(fields, soil_index, x0, y0, cell, x, y)
     grade, side = _compiled_inclination(gx, gy, heading)
     return h, grade, side, k
@@ -300,6 +301,13 @@ class Terrain:
         """(x_min, x_max, y_min, y_max) [m] of the map (the node centres' rectangle)."""
         return self._extent
 
+    @property
+    def grid(self) -> tuple:
+        """(fields (3, ny, nx): heights [m], dh/dx and dh/dy [-] at the nodes; soil_index
+        (ny, nx) [-]; x0, y0 [m]; cell [m]): the arguments of ``under_compiled``, read-only."""
+        x0, y0 = self.origin_m
+        return self._fields, self.soil_index, x0, y0, self.cell_size_m
+
     def inside(self, x, y):
         """True where (x, y) [m] lies on the map (bool, or a bool array for arrays)."""
         x_min, x_max, y_min, y_max = self._extent
@@ -366,8 +374,8 @@ class Terrain:
         """The terrain under a vehicle whose CG is at (x, y) [m], heading ``heading`` [rad]:
         height, grade and side slope (docs/model.md §9) and soil. Scalars only."""
         x0, y0 = self.origin_m
-        h, grade, side, k = _under(self._fields, self.soil_index, x0, y0, self.cell_size_m,
-                                   float(x), float(y), float(heading))
+        h, grade, side, k = under_compiled(self._fields, self.soil_index, x0, y0,
+                                           self.cell_size_m, float(x), float(y), float(heading))
         if k < 0:
             raise self._outside_error(x, y)
         return Contact(h, grade, side, k, self.palette[k])
