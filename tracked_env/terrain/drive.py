@@ -322,9 +322,9 @@ def _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h, 
     if status == DRIVEN:
         return Segment(subs, False, None, (fx, fy, fpsi), speed_to, closest)
     k = count - 1   # the failing (or map-leaving) sub-step
-    return Segment(subs, status == FAILED, REASONS[int(rows[k, K.O_REASON]) - 1] if status == FAILED else None,
-                   (fx, fy, fpsi), speed_from + accel * k * h, closest,
-                   left_map=status == LEFT_MAP)
+    failed = status == FAILED
+    return Segment(subs, failed, REASONS[int(rows[k, K.O_REASON]) - 1] if failed else None,
+                   (fx, fy, fpsi), speed_from + accel * k * h, closest, left_map=not failed)
 
 
 def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,
@@ -368,12 +368,7 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
     sigma = 1.0 if curvature > 0.0 else -1.0
     x, y, psi = pose
     x, y, psi = float(x), float(y), float(psi)
-    if goal is None:
-        gx = gy = 0.0
-        closest = None
-    else:
-        gx, gy = float(goal[0]), float(goal[1])
-        closest = math.hypot(gx - x, gy - y)
+    gx, gy = (0.0, 0.0) if goal is None else (float(goal[0]), float(goal[1]))
     warm = mu_guess is not None
     guess = float(mu_guess) if warm else math.nan
     if judge.__class__ is SolverJudge and math.isfinite(accel):
@@ -381,6 +376,7 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
                             curvature, radius, sigma, gx, gy, goal is not None, warm, guess)
         if seg is not None:
             return seg
+    closest = None if goal is None else math.hypot(gx - x, gy - y)
     subs = []
     for k in range(n):
         speed = speed_from + accel * (k + 0.5) * h
