@@ -34,24 +34,22 @@ def make_env(env_id: str, cost_penalty: float = 0.0, action_space: str = "contin
 
 def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
     """The training VecEnv of ``n_envs`` envs with the config's env id, kwargs, cost
-    penalty and action space, env k seeded with ``seed + k`` at its first reset; ``vec_env``: "native"
-    (:class:`tracked_env.agents.native.NativeVecEnv`), or make_vec_env over :func:`make_env` with "subproc"
-    (SubprocVecEnv when ``n_envs`` > 1) or "dummy"."""
+    penalty and action space (``cfg``: validated by ``validate_ppo_config``, which refuses
+    a lattice action space on the native env), env k seeded with ``seed + k`` at its first
+    reset; ``vec_env``: "native" (:class:`tracked_env.agents.native.NativeVecEnv`), or
+    make_vec_env over :func:`make_env` with "subproc" (SubprocVecEnv when ``n_envs`` > 1)
+    or "dummy"."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if vec_env == "native":
         from tracked_env.agents.native import NativeVecEnv
 
-        if cfg.get("action_space", "continuous") != "continuous":
-            raise ConfigError("action_space: lattice needs vec_env subproc or dummy (the native vector "
-                              "env takes continuous actions only)")
         venv = NativeVecEnv(cfg["env_id"], n_envs, cfg["cost_penalty"], **cfg["env_kwargs"])
         venv.seed(seed)
         venv.action_space.seed(seed)
         return venv
-    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"],
-                                cfg.get("action_space", "continuous"))
+    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"], cfg["action_space"])
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"],
                         vec_env_cls=cls)
@@ -73,8 +71,7 @@ def check_env(cfg: dict, where: str) -> None:
                               f"(a vector_entry_point); {cfg['env_id']} has none: use subproc")
     previous = signal.getsignal(signal.SIGINT)
     try:
-        env = make_env(cfg["env_id"], cfg["cost_penalty"], cfg.get("action_space", "continuous"),
-                       **cfg["env_kwargs"])
+        env = make_env(cfg["env_id"], cfg["cost_penalty"], cfg["action_space"], **cfg["env_kwargs"])
     except Exception as exc:  # the env's own ValueError, gymnasium's unknown-id error, ...
         raise ConfigError(f"{where}: env_id/env_kwargs rejected by the environment: {exc}") from None
     finally:

@@ -198,7 +198,7 @@ def collect(cfg: dict, seeds, beta: float = 1.0, learner=None, progress: bool = 
 
     pre = cfg["pretrain"]
     init = (cfg["env_id"], cfg["cost_penalty"], demo_env_kwargs(cfg), pre["expert"], learner, cfg["seed"],
-            cfg["torch_threads"], cfg.get("action_space", "continuous"))
+            cfg["torch_threads"], cfg["action_space"])
     seeds = [int(s) for s in seeds]
     bar = dict(total=len(seeds), desc=desc, unit="episode", disable=None if progress else True)
     if pre["jobs"] == 1:

@@ -13,7 +13,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import tracked_env  # noqa: F401  (registers the envs)
 from tracked_env.agents.config import validate_ppo_config
-from tracked_env.agents.envs import build_vec_env, make_env
+from tracked_env.agents.envs import make_env
 from tracked_env.agents.imitation import EpisodeData, Recorder, fit
 from tracked_env.agents.policy import PPOPolicy
 from tracked_env.agents.train import train
@@ -154,9 +154,6 @@ def test_action_space_config_errors_name_the_key():
         validate_ppo_config({**BASE, "action_space": "grid"}, "c.yaml")
     with pytest.raises(ConfigError, match="action_space: lattice.*native"):
         validate_ppo_config({**BASE, "action_space": "lattice", "vec_env": "native"}, "c.yaml")
-    cfg = {"env_id": "TrackedSoftSoil-v0", "env_kwargs": {}, "cost_penalty": 0.0, "action_space": "lattice"}
-    with pytest.raises(ConfigError, match="action_space"):
-        build_vec_env(cfg, 1, 0, "native")
     assert make_env("TrackedSoftSoil-v0", 0.0, "lattice").action_space == spaces.Discrete(15)
 
 

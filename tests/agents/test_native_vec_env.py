@@ -18,7 +18,7 @@ KWARGS = {"failure_penalty": 30.0, "noise_std": 0.01}
 
 def _cfg(vec_env, **extra):
     return {"env_id": "TrackedSoftSoil-v0", "env_kwargs": dict(KWARGS), "cost_penalty": 0.3,
-            "vec_env": vec_env, **extra}
+            "action_space": "continuous", "vec_env": vec_env, **extra}
 
 
 @pytest.mark.parametrize("cost_penalty", [0.0, 0.3])
