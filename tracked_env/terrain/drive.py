@@ -111,21 +111,23 @@ class SubStepTable(Sequence):
     made (its verdict a ``TurnResult``) when first read; a caller that needs only numbers
     (the env's cost and energy) reads the rows."""
 
+    __slots__ = ("rows", "table", "acceleration_m_s2", "duration_s", "_turn", "_made")
+
     def __init__(self, rows, table, acceleration_m_s2, duration_s, radius, turn):
         self.rows, self.table = rows, table
-        self.acceleration_m_s2 = acceleration_m_s2
-        """a_x of every sub-step [m/s^2]."""
-        self.duration_s = duration_s
-        """Duration of every sub-step [s]."""
+        self.acceleration_m_s2 = acceleration_m_s2   # a_x of every sub-step [m/s^2]
+        self.duration_s = duration_s                 # duration of every sub-step [s]
         self._turn = (radius, turn)
-        self._made = [None] * len(table)
+        self._made = None   # the SubStep records made so far (a list, once one is read)
 
     def __len__(self) -> int:
-        return len(self._made)
+        return len(self.table)
 
     def __getitem__(self, k):
         if isinstance(k, slice):
             return tuple(self[i] for i in range(*k.indices(len(self))))
+        if self._made is None:
+            self._made = [None] * len(self.table)
         made = self._made[k]
         if made is None:
             accel, h, (radius, turn) = self.acceleration_m_s2, self.duration_s, self._turn
@@ -316,8 +318,9 @@ def _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h, 
         raise terrain._outside_error(fx, fy)
     if status == UNCHECKED:
         return None
-    subs = SubStepTable(rows[:count], table[:count], accel, h, radius,
-                        "left" if curvature >= 0.0 else "right")
+    if count < n:
+        rows, table = rows[:count], table[:count]
+    subs = SubStepTable(rows, table, accel, h, radius, "left" if curvature >= 0.0 else "right")
     closest = closest if has_goal else None
     if status == DRIVEN:
         return Segment(subs, False, None, (fx, fy, fpsi), speed_to, closest)

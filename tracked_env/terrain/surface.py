@@ -77,23 +77,37 @@ def _bilerp(h00, h10, h01, h11, tx, ty):
     return (h00 * (1.0 - tx) + h10 * tx) * (1.0 - ty) + (h01 * (1.0 - tx) + h11 * tx) * ty
 
 
-@nb.njit(cache=True, inline="always")   # inlined: no call (nor array reference counting) per point
-def _sample(fields, soil_index, x0, y0, cell, x, y):
-    """(height [m], dh/dx [-], dh/dy [-], palette index [-]) at (x, y) [m]: ``fields`` (3, ny, nx)
-    holds the heights and the node gradients, each blended bilinearly in the cell; the soil
-    is the nearest node's. Index -1 (and zeros) when (x, y) lies off the map (the node
+@nb.njit(cache=True, inline="always")
+def _cell(soil_index, x0, y0, cell, x, y):
+    """The cell of (x, y) [m]: its lower node (i, j), the fractions (tx, ty) in [0, 1] across
+    it and the nearest node's palette index; index -1 when (x, y) lies off the map (the node
     centres' rectangle; NaN lies off it)."""
     ny, nx = soil_index.shape
     if not (x0 <= x <= x0 + (nx - 1) * cell and y0 <= y <= y0 + (ny - 1) * cell):
-        return 0.0, 0.0, 0.0, -1
+        return 0, 0, 0.0, 0.0, -1
     fx = min(max((x - x0) / cell, 0.0), nx - 1)
     fy = min(max((y - y0) / cell, 0.0), ny - 1)
     i, j = min(int(fx), nx - 2), min(int(fy), ny - 2)
     tx, ty = fx - i, fy - j
-    h = _bilerp(fields[0, j, i], fields[0, j, i + 1], fields[0, j + 1, i], fields[0, j + 1, i + 1], tx, ty)
-    gx = _bilerp(fields[1, j, i], fields[1, j, i + 1], fields[1, j + 1, i], fields[1, j + 1, i + 1], tx, ty)
-    gy = _bilerp(fields[2, j, i], fields[2, j, i + 1], fields[2, j + 1, i], fields[2, j + 1, i + 1], tx, ty)
-    return h, gx, gy, soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)]
+    return i, j, tx, ty, soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)]
+
+
+@nb.njit(cache=True, inline="always")
+def _blend(field, i, j, tx, ty):
+    """``field`` (ny, nx) blended bilinearly in the cell at node (i, j), fractions (tx, ty)."""
+    return _bilerp(field[j, i], field[j, i + 1], field[j + 1, i], field[j + 1, i + 1], tx, ty)
+
+
+@nb.njit(cache=True, inline="always")   # inlined: no call (nor array reference counting) per point
+def _sample(fields, soil_index, x0, y0, cell, x, y):
+    """(height [m], dh/dx [-], dh/dy [-], palette index [-]) at (x, y) [m]: ``fields`` (3, ny, nx)
+    holds the heights and the node gradients, each blended bilinearly in the cell; the soil
+    is the nearest node's. Index -1 (and zeros) when (x, y) lies off the map (``_cell``)."""
+    i, j, tx, ty, k = _cell(soil_index, x0, y0, cell, x, y)
+    if k < 0:
+        return 0.0, 0.0, 0.0, -1
+    return (_blend(fields[0], i, j, tx, ty), _blend(fields[1], i, j, tx, ty),
+            _blend(fields[2], i, j, tx, ty), k)
 
 
 @nb.njit(cache=True)
@@ -125,14 +139,15 @@ def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, i
     if k0 < 0:
         return k0
     c, s = math.cos(heading), math.sin(heading)
+    heights = fields[0]
     for a in range(offsets.size):
         f = offsets[a]
         for b in range(offsets.size):
             left = offsets[b]
-            h, _, _, k = _sample(fields, soil_index, x0, y0, cell, x + f * c - left * s,
-                                 y + f * s + left * c)
+            i, j, tx, ty, k = _cell(soil_index, x0, y0, cell, x + f * c - left * s,
+                                    y + f * s + left * c)
             inside[a, b] = k >= 0
-            rel[a, b] = h - centre if k >= 0 else 0.0
+            rel[a, b] = _blend(heights, i, j, tx, ty) - centre if k >= 0 else 0.0
             soil[a, b] = k
     return k0
 
