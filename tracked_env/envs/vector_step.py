@@ -23,7 +23,6 @@ Arrays (float64 unless said): ``cfg`` (``N_CFG``, the ``C_*`` slots), per env ``
 from __future__ import annotations
 
 import math
-import os
 
 import numba as nb
 import numpy as np
@@ -35,12 +34,6 @@ from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import COMPILED, hypot
 from tracked_env.physics.params import Soil
 from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS, solve_turn
-
-if "NUMBA_THREADING_LAYER" not in os.environ:
-    # numba's parallel threads sleep between calls with its own work queue; OpenMP's spin,
-    # and beside torch's OpenMP threads in a training process (or on a loaded machine) PPO
-    # ran ~9x slower (benchmarks/bench_vector.py). Set NUMBA_THREADING_LAYER to choose.
-    nb.config.THREADING_LAYER = "workqueue"
 
 # configuration slots
 (C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_RAMP, C_GOAL_RADIUS,

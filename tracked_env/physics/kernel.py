@@ -13,12 +13,41 @@ slots ``P_*`` (module-level ints, compile-time constants to numba).
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import sys
 
 import numba as nb
 import numpy as np
 
 from tracked_env.physics.params import G
+
+
+def _choose_threading_layer() -> None:
+    """numba's threading layer for the package's parallel batches (``solve_many``, the native
+    vector env's step): TBB where it loads (the ``tbb`` dependency), else numba's own
+    workqueue; never OpenMP, whose spinning threads beside torch's made PPO on the native
+    env ~9x slower. TBB's work stealing keeps both cores busy when a worker wakes late: the
+    native vector env at N = 256 steps 1.9x faster than on the workqueue, whose static
+    halves waited for the slower thread (benchmarks/bench_vector.py). NUMBA_THREADING_LAYER,
+    if set, decides instead. pip's tbb wheel puts libtbb in <prefix>/lib, off the dynamic
+    loader's path, so it is loaded here by path for numba's TBB pool to find."""
+    if "NUMBA_THREADING_LAYER" in os.environ:
+        return
+    for name in ("libtbb.so.12", "libtbb.12.dylib"):
+        path = os.path.join(sys.prefix, "lib", name)
+        if os.path.exists(path):
+            try:
+                ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
+            except OSError:   # numba then falls back to the workqueue
+                pass
+            break
+    nb.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]   # workqueue always loads
+    nb.config.THREADING_LAYER = "default"
+
+
+_choose_threading_layer()
 from tracked_env.physics.terramechanics import (motion_resistance_at, motion_resistance_params,
                                                slip_from_thrust)
 

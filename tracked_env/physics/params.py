@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import lru_cache
 
 G = 9.81
 """Gravitational acceleration [m/s^2] (docs/model.md §1)."""
@@ -23,6 +24,9 @@ def check_range(name: str, value, unit: str, low: float, high: float,
     ``speed [m/s] must be in (0, inf), got -1.0``. ``high=math.inf`` with
     ``high_open=False`` admits infinity itself (used for a straight-running radius).
     """
+    if value.__class__ is float and ((value > low) if low_open else (value >= low)) and (
+            (value < high) if high_open else (value <= high)):
+        return value   # the common case, first (NaN fails both tests)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"{name} [{unit}] must be a number, got {value!r}")
     v = float(value)
@@ -31,6 +35,13 @@ def check_range(name: str, value, unit: str, low: float, high: float,
         lo_br, hi_br = ("(" if low_open else "["), (")" if high_open else "]")
         raise ValueError(f"{name} [{unit}] must be in {lo_br}{low:g}, {high:g}{hi_br}, got {value!r}")
     return v
+
+
+@lru_cache(maxsize=None)
+def _field_names(cls) -> tuple:
+    """The field names of the dataclass ``cls``, in order (``fields`` reckons them anew at
+    every call)."""
+    return tuple(f.name for f in fields(cls))
 
 
 @dataclass(frozen=True)
@@ -95,7 +106,7 @@ class Vehicle:
 
     def as_dict(self) -> dict:
         """Field name -> value, the keys of the YAML form (plus ``name``)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {name: getattr(self, name) for name in _field_names(type(self))}
 
 
 @dataclass(frozen=True)
@@ -185,7 +196,7 @@ class Soil:
 
     def as_dict(self) -> dict:
         """Field name -> value, the keys of the YAML form (plus ``name``)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {name: getattr(self, name) for name in _field_names(type(self))}
 
 
 def _check_description(value) -> None:
