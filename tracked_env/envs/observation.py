@@ -13,7 +13,6 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from tracked_env.physics import kernel as K
 from tracked_env.physics.kinematics import hypot
 from tracked_env.physics.solver import solve_turn
 
@@ -72,15 +71,6 @@ def measure(res, left: bool) -> tuple:
         res.margin))
     return track_values(f_o, f_i, res.fmax_outer_n, res.fmax_inner_n, i_o, i_i, mu_t, margin,
                         res.traversable, left)
-
-
-def measure_row(out, left: bool) -> tuple:
-    """``measure`` of a kernel output row ``out`` (``kernel.N_OUT``; NaN: no value) instead
-    of its ``TurnResult``: the same values."""
-    v = out.tolist()
-    return track_values(v[K.O_FO], v[K.O_FI], v[K.O_FMAX_O], v[K.O_FMAX_I], v[K.O_I_O],
-                        v[K.O_I_I], v[K.O_MU_T], v[K.O_MARGIN], v[K.O_REASON] == K.TRAVERSABLE,
-                        left)
 
 
 @nb.njit(cache=True)

@@ -13,7 +13,6 @@ throughout; see docs/environment.md.
 
 from __future__ import annotations
 
-import math
 from dataclasses import fields
 from typing import NamedTuple
 
@@ -27,7 +26,7 @@ from tracked_env.envs.config import EnvConfig
 from tracked_env.envs.observation import TrackMeasurements, bounds
 from tracked_env.envs.soils import WHERE
 from tracked_env.physics.params import Soil
-from tracked_env.physics.solver import REASONS, verdict_dict
+from tracked_env.physics.solver import verdict_dict
 
 
 class TrackedSoftSoilEnv(gym.Env):
@@ -146,7 +145,6 @@ class TrackedSoftSoilEnv(gym.Env):
         self.straight_curvature_1_m = cfg.straight_curvature_1_m
         """|curvature| [1/m] at or below which a command is driven straight (1e-4 / R_min)."""
         self._speed_half_span = 0.5 * (self.speed_max_m_s - self.speed_min_m_s)
-        self._terminal_flags = V.terminal_flags(cfg.terminal_failures)
 
     def action_to_manoeuvre(self, action) -> tuple[float, float]:
         """Map an action in [-1, 1]^2 to (speed [m/s], signed curvature [1/m]); clips."""
@@ -206,24 +204,6 @@ class TrackedSoftSoilEnv(gym.Env):
             self.render()
         return (batch.obs[0].copy(), r[V.R_REWARD], r[V.R_TERMINATED] == 1.0,
                 r[V.R_TRUNCATED] == 1.0, info)
-
-    # ----------------------------------------------------------------- step phases (the
-    # compiled step's, for a subclass that steps in Python: the terrain env)
-    def _reward(self, res, success: bool, d_before: float) -> dict:
-        """The reward terms of the step (their sum is the reward)."""
-        x, y, _ = self.pose
-        d_after = math.hypot(self.goal[0] - x, self.goal[1] - y)
-        progress, time_term, success_term, failure_term = V.reward_terms(
-            d_before, d_after, success, res.traversable, self.progress_weight_per_m,
-            self.time_penalty_per_s, self.dt_s, self.success_bonus, self.failure_penalty)
-        return {"progress": progress, "time": time_term, "success": success_term,
-                "failure": failure_term}
-
-    def _termination(self, res, success: bool) -> str | None:
-        """Why the episode terminates here ("success" or a terminal failure reason), or None."""
-        code = V.termination_code(success, 0 if res.traversable else REASONS.index(res.reason) + 1,
-                                  self._terminal_flags)
-        return V.OUTCOME_CODES[code] if code >= 0 else None
 
     def _info(self, res, terms, success, outcome, speed, kappa, cost, energy_j) -> dict:
         """The step's info; ``cost`` [-] and ``energy_j`` [J] as the env reckons them."""

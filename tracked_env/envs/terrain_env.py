@@ -25,9 +25,11 @@ from gymnasium import spaces
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
 from tracked_env.envs import vector_step as V
 from tracked_env.envs.observation import (OBS_HIGH, OBS_LOW, OBS_NAMES, draw_noise, measure,
-                                          measure_row, observe_into)
+                                          observe_into, track_values)
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv, _Verdict
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
+from tracked_env.physics import kernel as K
+from tracked_env.physics.kinematics import hypot
 from tracked_env.physics.solver import solve_turn, verdict_dict
 from tracked_env.terrain import generate_terrain
 from tracked_env.terrain.drive import SolverJudge, drive_segment
@@ -83,6 +85,29 @@ def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m,
             out[heights + a * cols + b] = -bound if v < -bound else bound if v > bound else v
             if palette_size > 0:
                 out[soil + a * cols + b] = (index[a, b] + 1) / palette_size
+
+
+@nb.njit(cache=True)
+def _step_terms(rows, x, y, gx, gy, d_before, success, progress_weight, time_penalty, dt,
+                success_bonus, failure_penalty, terminal, cost_threshold, sprocket_m, h, left):
+    """What a step reckons from its sub-steps' kernel rows (the last row: the verdict) once
+    the vehicle is at (x, y) [m], the target (gx, gy) [m] at ``d_before`` [m] before: v0's
+    reward terms (``vector_step.reward_terms``), its termination outcome code
+    (``vector_step.termination_code``, -1: none), the step's cost [-] and energy [J]
+    (``vector_step.segment_cost_energy``, sub-steps of ``h`` [s]) and the verdict's track
+    measurements (``observation.track_values``; ``left``: a left turn)."""
+    out = rows[rows.shape[0] - 1]
+    code = int(out[K.O_REASON])
+    traversable = code == K.TRAVERSABLE
+    progress, time_term, success_term, failure_term = V.reward_terms(
+        d_before, hypot(gx - x, gy - y), success, traversable, progress_weight, time_penalty,
+        dt, success_bonus, failure_penalty)
+    cost, energy = V.segment_cost_energy(rows, cost_threshold, sprocket_m, dt, h)
+    track = track_values(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O], out[K.O_FMAX_I],
+                         out[K.O_I_O], out[K.O_I_I], out[K.O_MU_T], out[K.O_MARGIN], traversable,
+                         left)
+    return (progress, time_term, success_term, failure_term,
+            V.termination_code(success, code, terminal), cost, energy, track)
 
 
 def soil_strength(vehicle, soil, speed_m_s: float) -> float:
@@ -149,6 +174,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self._apply_config(render_mode, cfg, WHERE)
         self.max_turn_rad = cfg.max_turn_rad
         self._judge = SolverJudge(self.vehicle)
+        self._terminal_flags = V.terminal_flags(cfg.terminal_failures)
+        """``_step_terms``'s flags: 1.0 at the kernel reason code of each terminal failure."""
 
         k = math.floor(cfg.perception_radius_m / cfg.perception_resolution_m * (1 + 1e-12))
         self.grid_shape = (2 * k + 1, 2 * k + 1)
@@ -274,34 +301,37 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                             judge=self._judge, goal=self.goal, max_step_m=self.max_step_m,
                             max_turn_rad=self.max_turn_rad, mu_guess=math.nan)
         subs = seg.substeps   # a SubStepTable (the default judge's): its kernel rows
-        row = subs.rows[-1]   # the last judged sub-step's
-        self.pose = seg.final_pose
+        x, y, _ = self.pose = seg.final_pose
         self.speed_m_s = seg.final_speed_m_s
         self.steps += 1
         self.last_segment = seg
         self.last_manoeuvre = (speed, kappa)
-        self.last_verdict = verdict = verdict_dict(row)
+        self.last_verdict = verdict = verdict_dict(subs.rows[-1])
         res = _Verdict(verdict["traversable"], verdict["reason"])
-        self._track = measure_row(row, kappa > 0.0)
         if self.render_mode is not None:
             self.trajectory.extend((*s.pose, *s.centre, s.angle_rad) for s in seg.substeps)
         self._set_contact()
         reached = not seg.failed and seg.closest_m <= self.goal_radius_m
         success = reached and not self.waypoints
-        terms = self._reward(res, success, d_before)
-        reward = terms["progress"] + terms["time"] + terms["success"] + terms["failure"]
+        gx, gy = self.goal
+        progress, time_term, success_term, failure_term, code, cost, energy_j, self._track = (
+            _step_terms(subs.rows, x, y, gx, gy, d_before, success, self.progress_weight_per_m,
+                        self.time_penalty_per_s, self.dt_s, self.success_bonus,
+                        self.failure_penalty, self._terminal_flags, self.cost_threshold,
+                        self.vehicle.sprocket_radius_m, subs.duration_s, kappa > 0.0))
+        terms = {"progress": progress, "time": time_term, "success": success_term,
+                 "failure": failure_term}
+        reward = progress + time_term + success_term + failure_term
         if reached and self.waypoints:
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
             if self.route_hint:
                 self._set_route()
-        outcome = self._termination(res, success)
-        terminated = outcome is not None
-        if not terminated:
+        terminated = code >= 0
+        if terminated:
+            outcome = V.OUTCOME_CODES[code]
+        else:
             outcome = "time_limit" if self.steps >= self.max_steps else (
                 "left_arena" if seg.left_map else None)
-        cost, energy_j = V.segment_cost_energy(subs.rows, self.cost_threshold,
-                                               self.vehicle.sprocket_radius_m, self.dt_s,
-                                               subs.duration_s)
         info = self._info(res, terms, success, outcome, speed, kappa, cost, energy_j)
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
                     acceleration_m_s2=subs.acceleration_m_s2, substeps=len(subs),
