@@ -86,13 +86,18 @@ _NAN = math.nan
 MACHINE_EPS = 2.2e-16
 """Double-precision machine epsilon (2^-52 = 2.22e-16, rounded down): the absolute floor of
 Brent's step tolerance, as in Brent's zeroin (2 eps |b| + tol/2)."""
-GUESS_STRENGTH_SHARE = 0.7
-"""First guess of mu_t: |Q|/N (a/g on level ground) plus this share of the soil's lateral
-strength tan(phi) + 2 b l c / N. On level ground the root lies between a/g and a/g + strength
-(over the catalogue's vehicles and soils at 0-0.98 of the strength above a/g, median 0.34);
-the map is flat near its fixed point, so the
-fixed-point step that follows the guess lands close to the root from anywhere in that range.
-A tuned value, not a derived one."""
+GUESS_SHARE_MAX = 0.9
+"""The largest share of the soil's lateral strength in the first guess of mu_t (below)."""
+GUESS_Z_HALF = 11.0
+"""First guess of mu_t: |Q|/N (a/g on level ground) plus the share
+GUESS_SHARE_MAX z / (z + GUESS_Z_HALF) of the soil's lateral strength tan(phi) + 2 b l c / N,
+z = l^2 / (R K): the lateral shear displacement across the patch grows as l^2 / R, and the
+strength it mobilises with it over K. On level ground the root lies between a/g and
+a/g + strength; over the catalogue's vehicles and soils (R from 0.3 B to 100 B) this share
+is within 10 % of the mobilised share in half the cases and within 34 % in 90 % (a constant
+share of 0.7 was off by up to 100 times at large R/K). The map is flat near its fixed point,
+so the fixed-point step that follows the guess lands close to the root. Tuned values (a
+least-squares fit of the share against z), not derived ones."""
 MAX_SECANT_EVALS = 8
 """Map evaluations (all so far, the guess's two included) after which the stretched secant
 gives up and widening steps from the lower bound look for the bracket. Each evaluation costs
@@ -174,7 +179,9 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
                 for ix in range(n_x):
                     jx = xs[ix] * ct1 - ys  # eq 18
                     jy = xs[ix] * st + yc  # eq 19
-                    shear = -math.expm1(-math.sqrt(jx * jx + jy * jy) * inv_k)  # eq 22: tau / tau_max
+                    # eq 22: tau / tau_max; exp rather than expm1 (a third cheaper): the
+                    # cancellation near j = 0 costs an absolute 1e-16 where tau -> 0
+                    shear = 1.0 - math.exp(-math.sqrt(jx * jx + jy * jy) * inv_k)
                     vn2 = vx2 + vys[ix] * vys[ix]
                     if vn2 > 0.0:
                         acc += wxs[ix] * shear / math.sqrt(vn2)  # tau cos(delta) / (tau_max vx)
@@ -234,7 +241,8 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
 
     The search starts from ``mu_guess`` [-] when it is finite and above the lower bound lo
     of the bracket (a warm start, e.g. from a neighbouring case's mu_t), else from the
-    cold guess |Q|/N + GUESS_STRENGTH_SHARE x strength; either is floored at 1.01 lo. The
+    cold guess |Q|/N + GUESS_SHARE_MAX z / (z + GUESS_Z_HALF) x strength, z = l^2 / (R K);
+    either is floored at 1.01 lo. The
     rest (fixed-point step, secant steps, bracketing, Brent) and its tolerance are the same.
     Returns mu_t, or NaN when the root would need |s0| >= R (lateral skid).
     Stores the number of map evaluations and the final residual in ``out``.
@@ -268,7 +276,8 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     # (the warm start, else one inside the soil's lateral strength), then secant steps
     # stretched by 1 % until the root is bracketed; widening steps from lo if that fails.
     warm = math.isfinite(mu_guess) and mu_guess > lo
-    a = max(mu_guess if warm else ag + GUESS_STRENGTH_SHARE * strength, lo * 1.01)
+    z = length * length / (radius * p[P_SHEAR_K])  # l^2 / (R K)
+    a = max(mu_guess if warm else ag + GUESS_SHARE_MAX * z / (z + GUESS_Z_HALF) * strength, lo * 1.01)
     fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
     b = max(a - fa, lo)
     fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
