@@ -11,8 +11,9 @@ generator, the straight roll-in at V_min), and the measurement noise is drawn th
 the compiled call, from each env's generator in the order the single env draws it.
 
 The arithmetic is the single env's of before, operation for operation, so its trajectories
-are bit-identical (tests/envs/test_v0_reference.py); ``hypot`` and ``remainder`` are
-CPython's (``tracked_env.physics.kinematics``).
+are the recorded ones (tests/envs/test_v0_reference.py: bit for bit on one machine, to the
+last bit a CPU's libm may move across machines); ``hypot`` and ``remainder`` are CPython's
+(``tracked_env.physics.kinematics``).
 
 Arrays (float64 unless said): ``cfg`` (``N_CFG``, the ``C_*`` slots), per env ``state``
 (N, ``N_STATE``: ``S_*``), ``params`` (N, 2, ``kernel.N_PARAM``: left and right turn),
