@@ -75,6 +75,12 @@ class SafetyLogCallback(BaseCallback):
                 self._steps[k] = 0
         return True
 
+    def drop_running_episodes(self) -> None:
+        """Forget the episodes under way (their envs were replaced: a curriculum's next stage)."""
+        if self._cost is not None:
+            self._cost[:] = 0.0
+            self._steps[:] = 0
+
     def _on_rollout_end(self) -> None:
         if not self._episodes:
             return
@@ -182,8 +188,10 @@ class RolloutCheckpointCallback(BaseCallback):
     vector env's arrays and per-env Generators, DummyVecEnv's or SubprocVecEnv's envs with
     their wrappers), VecNormalize's running discounted returns (which
     ``VecNormalize.save`` leaves out), the evaluation env, the torch, numpy and ``random``
-    global RNG states, the callbacks' call count and the state of ``stateful`` callbacks
-    (SB3's EvalCallback: :data:`EVAL_CALLBACK_STATE`; others: their ``STATE`` attributes).
+    global RNG states, the callbacks' call count, the state of ``stateful`` callbacks
+    (SB3's EvalCallback: :data:`EVAL_CALLBACK_STATE`; others: their ``STATE`` attributes)
+    and :attr:`stage`, the curriculum stage the training envs are of
+    (:func:`tracked_env.agents.train.enter_stage` sets it; 0 without a curriculum).
     """
 
     def __init__(self, save_freq: int, save_path, stop: StopOnSignalCallback, eval_env=None,
@@ -196,6 +204,7 @@ class RolloutCheckpointCallback(BaseCallback):
         self.stateful = tuple(stateful)
         self.last_saved = 0  # [steps] the boundary of the last checkpoint (or of the start)
         self.interrupted_at: int | None = None
+        self.stage = 0
         self._in_rollout = False
 
     def _on_training_start(self) -> None:
@@ -245,6 +254,7 @@ class RolloutCheckpointCallback(BaseCallback):
                     "random": random.getstate()},
             "n_calls": self.n_calls,
             "callbacks": states,
+            "stage": self.stage,
         }
         partial = files["state"].with_suffix(".partial")
         with open(partial, "wb") as fh:

@@ -70,6 +70,9 @@ SCHEMA = {
     # expert-guided pretraining before PPO (agents/imitation.py): PRETRAIN_SCHEMA;
     # {} or null: none; any key given turns it on with the others at their defaults
     "pretrain": Key(dict, default=None),
+    # training stages before the config's own env (a curriculum): a list of
+    # CURRICULUM_STAGE_SCHEMA mappings, run in order; [] or null: none (curriculum_stages)
+    "curriculum": Key(list, default=None),
 }
 
 POLICY_KWARGS_SCHEMA = {
@@ -102,6 +105,15 @@ PRETRAIN_SCHEMA = {
     # e.g. {detour_check: planner}: episodes with a safe route; the observation must not change
     "env_kwargs": Key(dict, default={}),
 }
+CURRICULUM_STAGE_SCHEMA = {
+    "n_timesteps": Key(int, "steps", "[1, 1e9]"),  # the stage's length
+    # env kwargs deep-merged over the config's env_kwargs for this stage (null removes a key);
+    # the observation and action spaces must stay the config env's
+    "env_kwargs": Key(dict, default={}),
+}
+MAX_STAGES = 8
+"""At most this many curriculum stages (their envs' reset seeds stay below the evaluation
+env's, tracked_env.agents.train.stage_vec_env)."""
 MAX_PRETRAIN_EPISODES = 100_000
 """At most this many pretraining episodes in all (their reset seeds are distinct training seeds)."""
 
@@ -130,6 +142,7 @@ def validate_ppo_config(data: dict, where: str) -> dict:
         raise ConfigError(f"{where}: action_space: lattice needs vec_env subproc or dummy (the native "
                           f"vector env takes continuous actions only)")
     cfg["pretrain"] = _validate_pretrain(cfg["pretrain"], f"{where}: pretrain") if cfg["pretrain"] else {}
+    cfg["curriculum"] = _validate_curriculum(cfg["curriculum"] or [], cfg["n_timesteps"], where)
     arch = cfg["policy_kwargs"]["net_arch"]
     if not arch or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in arch):
         raise ConfigError(f"{where}: policy_kwargs: net_arch [units] must be a non-empty list of "
@@ -156,6 +169,34 @@ def _validate_pretrain(data: dict, where: str) -> dict:
         raise ConfigError(f"{where}: episodes + dagger_rounds * dagger_episodes [episodes] must be at "
                           f"most {MAX_PRETRAIN_EPISODES}, got {total}")
     return pre
+
+
+def _validate_curriculum(stages: list, n_timesteps: int, where: str) -> list:
+    """The resolved ``curriculum`` (a list of CURRICULUM_STAGE_SCHEMA mappings) whose stages
+    leave at least one step of ``n_timesteps`` to the config's own env."""
+    if len(stages) > MAX_STAGES:
+        raise ConfigError(f"{where}: curriculum [stages] must have at most {MAX_STAGES} stages, "
+                          f"got {len(stages)}")
+    out = [validate(stage, CURRICULUM_STAGE_SCHEMA, f"{where}: curriculum[{i}]")
+           for i, stage in enumerate(stages)]
+    total = sum(stage["n_timesteps"] for stage in out)
+    if out and total >= n_timesteps:
+        raise ConfigError(f"{where}: curriculum: the stages' n_timesteps [steps] must sum to less than "
+                          f"n_timesteps = {n_timesteps} (the config's own env trains the rest), "
+                          f"got {total}")
+    return out
+
+
+def curriculum_stages(cfg: dict) -> list[tuple[int, dict]]:
+    """The training stages of a validated config, in order: ``(end [steps], env_kwargs)``
+    per ``curriculum`` stage (its env_kwargs deep-merged over the config's), then the
+    config's own env up to ``n_timesteps``. Stage k trains until the first rollout
+    boundary at or after its end (:func:`tracked_env.agents.train.learn`)."""
+    stages, end = [], 0
+    for stage in cfg["curriculum"]:
+        end += stage["n_timesteps"]
+        stages.append((end, deep_merge(cfg["env_kwargs"], stage["env_kwargs"])))
+    return [*stages, (cfg["n_timesteps"], cfg["env_kwargs"])]
 
 
 BASE = Key(str, "path relative to the config file")

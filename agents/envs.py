@@ -57,9 +57,13 @@ def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
 
 def check_env(cfg: dict, where: str) -> None:
     """Build one env in this process so bad env_kwargs fail (ConfigError naming ``where``)
-    before training, and check that ``vec_env: native`` has a native vector env; the
-    process's SIGINT handler is left as it was."""
+    before training, and check that ``vec_env: native`` has a native vector env; with a
+    ``curriculum``, one env per stage too, whose observation and action spaces must be the
+    config env's (the policy's inputs and outputs). The process's SIGINT handler is left
+    as it was."""
     import gymnasium
+
+    from tracked_env.agents.config import curriculum_stages
 
     if cfg["vec_env"] == "native":
         try:
@@ -69,12 +73,29 @@ def check_env(cfg: dict, where: str) -> None:
         if spec.vector_entry_point is None:
             raise ConfigError(f"{where}: vec_env: native needs an env with a native vector env "
                               f"(a vector_entry_point); {cfg['env_id']} has none: use subproc")
+    stages = curriculum_stages(cfg)
+    target = _spaces(cfg, stages[-1][1], f"{where}: env_id/env_kwargs")
+    for k, (_, env_kwargs) in enumerate(stages[:-1]):
+        spaces = _spaces(cfg, env_kwargs, f"{where}: curriculum[{k}]: env_kwargs")
+        for name, space, want in zip(("observation", "action"), spaces, target):
+            if space != want:
+                shapes = (getattr(space, "shape", None), getattr(want, "shape", None))
+                how = (f"shape {shapes[0]} against the config env's {shapes[1]}" if shapes[0] != shapes[1]
+                       else f"{type(space).__name__} of shape {shapes[0]} with other bounds or dtype "
+                            f"than the config env's")
+                raise ConfigError(f"{where}: curriculum[{k}]: env_kwargs change the {name} space "
+                                  f"({how}); a stage must keep the policy's inputs and outputs")
+
+
+def _spaces(cfg: dict, env_kwargs: dict, where: str) -> tuple:
+    """(observation space, action space) of one training env with ``env_kwargs``
+    (ConfigError naming ``where`` if the env rejects them)."""
     previous = signal.getsignal(signal.SIGINT)
     try:
-        env = make_env(cfg["env_id"], cfg["cost_penalty"], cfg["action_space"], **cfg["env_kwargs"])
+        env = make_env(cfg["env_id"], cfg["cost_penalty"], cfg["action_space"], **env_kwargs)
     except Exception as exc:  # the env's own ValueError, gymnasium's unknown-id error, ...
-        raise ConfigError(f"{where}: env_id/env_kwargs rejected by the environment: {exc}") from None
+        raise ConfigError(f"{where} rejected by the environment: {exc}") from None
     finally:
         signal.signal(signal.SIGINT, previous)
     env.close()
-
+    return env.observation_space, env.action_space

@@ -45,7 +45,7 @@ from pathlib import Path
 
 import yaml
 
-from tracked_env.agents.config import load_ppo_config, validate_ppo_config
+from tracked_env.agents.config import curriculum_stages, load_ppo_config, validate_ppo_config
 from tracked_env.agents.envs import build_vec_env, check_env
 from tracked_env.agents.provenance import git_commit, versions
 
@@ -97,7 +97,7 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
         _write_meta(run_dir, meta)
     callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
                                  callback_after_eval)
-    return _train_and_save(model, venv, eval_env, cfg, callbacks, run_dir, meta, resumed=False)
+    return _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed=False)
 
 
 def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
@@ -148,12 +148,14 @@ def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
     callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
                                  callback_after_eval)
     restore_checkpoint_state(state, callbacks)  # after load(), which reseeds the global RNGs
-    return _train_and_save(model, venv, eval_env, cfg, callbacks, run_dir, meta, resumed=True)
+    stage = _checkpointer(callbacks).stage = state.get("stage", 0)
+    return _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed=True, stage=stage)
 
 
-def _train_and_save(model, venv, eval_env, cfg, callbacks, run_dir, meta, resumed: bool):
+def _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed: bool, stage: int = 0):
     start = model.num_timesteps
-    status, wall = learn(model, cfg, callbacks, resumed)
+    status, wall = learn(model, cfg, callbacks, resumed, stage)
+    venv = model.get_env()  # the last stage's
     steps = save_trained_model(model, venv, run_dir, status, _checkpointer(callbacks).interrupted_at)
     venv.close()
     eval_env.close()
@@ -187,20 +189,20 @@ def prepare_run_dir(cfg: dict, config_path: Path, run_dir: Path, overwrite: bool
 
 
 def create_envs(cfg: dict, checkpoint=None):
-    """``(training VecNormalize, evaluation VecNormalize)``: ``n_envs`` training envs seeded
-    from ``seed``, one evaluation env seeded from ``seed + EVAL_SEED_OFFSET`` that
-    normalises observations with the training statistics (EvalCallback syncs them) and
-    leaves rewards raw. ``checkpoint``: ``(state, vecnormalize path)`` of a checkpoint to
-    continue instead: its envs, under ``VecNormalize.load`` of its statistics with the
-    running returns put back."""
+    """``(training VecNormalize, evaluation VecNormalize)``: the first stage's training envs
+    (:func:`stage_vec_env`; without a curriculum the config's env, env k seeded with
+    ``seed + k``), one evaluation env of the config's own env (the last stage's) seeded
+    from ``seed + EVAL_SEED_OFFSET`` that normalises observations with the training
+    statistics (EvalCallback syncs them) and leaves rewards raw. ``checkpoint``: ``(state,
+    vecnormalize path)`` of a checkpoint to continue instead: its envs, under
+    ``VecNormalize.load`` of its statistics with the running returns put back."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     from tracked_env.agents.callbacks import restore_vec_env
 
     seed, norm = cfg["seed"], cfg["normalize"]
     if checkpoint is None:
-        venv = VecNormalize(build_vec_env(cfg, cfg["n_envs"], seed, cfg["vec_env"]),
-                            gamma=cfg["gamma"], **norm)
+        venv = VecNormalize(stage_vec_env(cfg, 0), gamma=cfg["gamma"], **norm)
         eval_venv = build_vec_env(cfg, 1, seed + EVAL_SEED_OFFSET, "dummy")
     else:
         state, vecnormalize_path = checkpoint
@@ -210,6 +212,40 @@ def create_envs(cfg: dict, checkpoint=None):
     eval_env = VecNormalize(eval_venv, training=False, norm_obs=norm["norm_obs"], norm_reward=False,
                             clip_obs=norm["clip_obs"])
     return venv, eval_env
+
+
+def stage_vec_env(cfg: dict, stage: int):
+    """The training VecEnv (not normalised) of stage ``stage`` of ``curriculum_stages(cfg)``:
+    ``n_envs`` envs with that stage's env_kwargs, env k seeded with ``seed + stage *
+    n_envs + k`` at its first reset (below ``seed + EVAL_SEED_OFFSET``: at most
+    ``MAX_STAGES`` stages of at most 64 envs)."""
+    env_kwargs = curriculum_stages(cfg)[stage][1]
+    return build_vec_env({**cfg, "env_kwargs": env_kwargs}, cfg["n_envs"],
+                         cfg["seed"] + stage * cfg["n_envs"], cfg["vec_env"])
+
+
+def enter_stage(model, cfg: dict, stage: int, callbacks: list) -> None:
+    """Move training on to stage ``stage`` of a curriculum: the model gets that stage's
+    envs (:func:`stage_vec_env`) under a new VecNormalize that carries on the old one's
+    observation and return statistics, and is reset (``set_env(force_reset=True)``: the
+    episodes under way are dropped, and SB3's next ``learn`` resets the new envs); the old
+    envs are closed, the SafetyLogCallback's running episode sums dropped and the
+    checkpointer told the stage its snapshots are of."""
+    import copy
+
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from tracked_env.agents.callbacks import SafetyLogCallback
+
+    old = model.get_env()
+    venv = VecNormalize(stage_vec_env(cfg, stage), gamma=cfg["gamma"], **cfg["normalize"])
+    venv.obs_rms, venv.ret_rms = copy.deepcopy(old.obs_rms), copy.deepcopy(old.ret_rms)
+    old.close()
+    model.set_env(venv, force_reset=True)
+    for callback in callbacks:
+        if isinstance(callback, SafetyLogCallback):
+            callback.drop_running_episodes()
+    _checkpointer(callbacks).stage = stage
 
 
 def _algo(cfg: dict):
@@ -267,9 +303,15 @@ def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, ver
     return callbacks
 
 
-def learn(model, cfg: dict, callbacks: list, resumed: bool = False) -> tuple[str, float]:
+def learn(model, cfg: dict, callbacks: list, resumed: bool = False, stage: int = 0) -> tuple[str, float]:
     """``model.learn`` up to the config's ``n_timesteps`` (``resumed``: on from the model's
     ``num_timesteps``, ``reset_num_timesteps=False``); ``(status, wall time [s])``.
+
+    With a ``curriculum``, one ``model.learn`` per stage of ``curriculum_stages(cfg)`` from
+    ``stage`` (the one the model's envs are of) on: each trains to the first rollout
+    boundary at or after the stage's end, then :func:`enter_stage` moves on to the next
+    (a stage already at its end, as at a checkpoint written there, is only left). The
+    constant learning rate and clip range make this the same update rule as one ``learn``.
 
     ``callbacks[0]`` is the StopOnSignalCallback: when it stopped training after a Ctrl-C
     the status is ``"interrupted"``; a second Ctrl-C (KeyboardInterrupt) is caught the same
@@ -278,13 +320,21 @@ def learn(model, cfg: dict, callbacks: list, resumed: bool = False) -> tuple[str
     from stable_baselines3.common.callbacks import CallbackList
 
     stop = callbacks[0]
+    stages = curriculum_stages(cfg)
     start = time.perf_counter()
-    status = "completed"
+    status, reset = "completed", not resumed
     try:
-        model.learn(total_timesteps=cfg["n_timesteps"] - model.num_timesteps, callback=CallbackList(callbacks),
-                    tb_log_name="ppo", reset_num_timesteps=not resumed)
-        if stop.stopping:
-            status = "interrupted"
+        for k in range(stage, len(stages)):
+            if k > stage:
+                enter_stage(model, cfg, k, callbacks)
+            end = stages[k][0]
+            if model.num_timesteps < end:
+                model.learn(total_timesteps=end - model.num_timesteps, callback=CallbackList(callbacks),
+                            tb_log_name="ppo", reset_num_timesteps=reset)
+                reset = False
+            if stop.stopping:
+                status = "interrupted"
+                break
     except KeyboardInterrupt:  # second Ctrl-C: save what there is anyway
         status = "interrupted"
     return status, time.perf_counter() - start

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from tracked_env.agents.config import (MAX_TRAIN_SEED, SCHEMA, deep_merge, load_ppo_config, load_raw_config,
-                                       validate_ppo_config)
+from tracked_env.agents.config import (MAX_STAGES, MAX_TRAIN_SEED, SCHEMA, curriculum_stages, deep_merge,
+                                       load_ppo_config, load_raw_config, validate_ppo_config)
 from tracked_env.agents.evaluation import EVAL_SEED_BASE, TRAINING_ONLY_KWARGS, evaluation_env_kwargs
 from tracked_env.agents.train import EVAL_SEED_OFFSET, train
 from tracked_env.config import ConfigError
@@ -21,7 +21,8 @@ def test_shipped_configs_are_valid_and_complete(name):
     # the shipped configs spell out every hyperparameter (nothing left to a default; the
     # budget keys belong to algo: ppo_lagrangian only; pretrain is opt-in, agents/imitation.py;
     # so is action_space: lattice, agents/wrappers.py)
-    assert set(SCHEMA) - raw_keys <= {"target_kl", "cost_limit", "lagrangian", "pretrain", "action_space"}
+    assert set(SCHEMA) - raw_keys <= {"target_kl", "cost_limit", "lagrangian", "pretrain", "action_space",
+                                      "curriculum"}
     assert cfg["env_id"] == "TrackedSoftSoil-v0"
     assert cfg["vec_env"] == "native"
     # --pretrained evaluates with the default env: training may only change the soil draw
@@ -56,6 +57,16 @@ def test_defaults_filled_and_normalize_bool():
      "x.yaml: normalize: norm_obs [-] must be true or false"),
     ({"n_timesteps": 10, "n_envs": 2, "n_steps": 100, "batch_size": 64},
      "batch_size [steps] must divide n_steps * n_envs = 200"),
+    ({"n_timesteps": 10, "curriculum": {"n_timesteps": 5}}, "x.yaml: curriculum [-] must be a list"),
+    ({"n_timesteps": 10, "curriculum": [{"n_timesteps": 5, "env": {}}]},
+     "x.yaml: curriculum[0]: unknown key(s) env; allowed keys: n_timesteps, env_kwargs"),
+    ({"n_timesteps": 10, "curriculum": [{"n_timesteps": 5}, {"env_kwargs": {}}]},
+     "x.yaml: curriculum[1]: missing required key(s) n_timesteps [steps]"),
+    ({"n_timesteps": 10, "curriculum": [{"n_timesteps": 4}, {"n_timesteps": 6}]},
+     "x.yaml: curriculum: the stages' n_timesteps [steps] must sum to less than n_timesteps = 10 "
+     "(the config's own env trains the rest), got 10"),
+    ({"n_timesteps": 100, "curriculum": [{"n_timesteps": 1}] * 9},
+     "x.yaml: curriculum [stages] must have at most 8 stages, got 9"),
 ])
 def test_errors_name_file_and_key(data, message):
     with pytest.raises(ConfigError) as err:
@@ -65,6 +76,35 @@ def test_errors_name_file_and_key(data, message):
 
 def test_eval_seeds_are_disjoint_from_training_seeds():
     assert MAX_TRAIN_SEED + EVAL_SEED_OFFSET + 64 < EVAL_SEED_BASE
+    # a curriculum's last stage's envs are seeded below the run's evaluation env
+    assert MAX_STAGES * 64 + 63 < EVAL_SEED_OFFSET
+
+
+def test_curriculum_stages_merge_over_the_config_env():
+    cfg = validate_ppo_config({"n_timesteps": 100, "env_kwargs": {"failure_penalty": 30.0, "noise_std": 0.01},
+                               "curriculum": [{"n_timesteps": 30, "env_kwargs": {"noise_std": None}},
+                                              {"n_timesteps": 20, "env_kwargs": {"dt_s": 2.0}}]}, "x.yaml")
+    assert curriculum_stages(cfg) == [
+        (30, {"failure_penalty": 30.0}),               # null: back to the env's default
+        (50, {"failure_penalty": 30.0, "noise_std": 0.01, "dt_s": 2.0}),
+        (100, {"failure_penalty": 30.0, "noise_std": 0.01})]
+    assert curriculum_stages(validate_ppo_config({"n_timesteps": 100}, "x.yaml")) == [(100, {})]
+
+
+def test_a_stage_must_keep_the_spaces_and_valid_env_kwargs(tmp_path):
+    from tracked_env.agents.envs import check_env
+
+    base = {"n_timesteps": 100, "env_id": "TrackedTerrain-v0", "env_kwargs": {"soils": None}}
+    cfg = validate_ppo_config({**base, "curriculum": [
+        {"n_timesteps": 10, "env_kwargs": {"goal_distance_m": [20, 40]}},
+        {"n_timesteps": 10, "env_kwargs": {"perception": "none"}}]}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"x.yaml: curriculum\[1\]: env_kwargs change the observation space "
+                                          r"\(shape \(135,\) against the config env's \(256,\)\); a stage must keep the policy's inputs"):
+        check_env(cfg, "x.yaml")
+    cfg = validate_ppo_config({**base, "curriculum": [{"n_timesteps": 10, "env_kwargs": {"dt_s": -1.0}}]},
+                              "x.yaml")
+    with pytest.raises(ConfigError, match=r"x.yaml: curriculum\[0\]: env_kwargs rejected by the environment.*dt_s"):
+        check_env(cfg, "x.yaml")
 
 
 def test_bad_yaml_and_bad_env_kwargs_fail_before_training(tmp_path):

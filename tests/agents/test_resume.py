@@ -238,3 +238,50 @@ def test_resume_warns_when_the_library_versions_changed(reference, tmp_path):
     with pytest.warns(UserWarning, match="library versions .* differ from the run's"):
         resume(cut_dir, progress_bar=False, verbose=0)
     assert_same_run(ref, cut_dir)  # the same libraries after all
+
+
+CURRICULUM = "curriculum:\n  - {n_timesteps: 1000, env_kwargs: {failure_penalty: 5.0, soils: [lete-sand]}}\n"
+"""One stage before the config's env: it ends at the first rollout boundary at or after
+step 1000, 1024."""
+
+
+def _stage_state(run_dir, steps):
+    """(stage, the snapshot's first env) of the checkpoint at ``steps`` of a dummy-VecEnv run."""
+    state = pickle.loads((run_dir / "checkpoints" / f"ppo_state_{steps}_steps.pkl").read_bytes())
+    kind, venv = state["vec_env"]
+    return state["stage"], venv.envs[0].unwrapped
+
+
+@pytest.fixture(scope="module")
+def curriculum_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("curriculum")
+    run_dir, status = train(_config(tmp, "stages", vec_env="dummy", extra=CURRICULUM), runs_dir=tmp / "runs",
+                            progress_bar=False, verbose=0)
+    assert status == "completed"
+    return tmp, run_dir
+
+
+def test_a_curriculum_trains_each_stage_on_its_envs(curriculum_run, tmp_path):
+    _, run_dir = curriculum_run
+    # the checkpoint at the stage's end (1024) holds the stage's envs, the later ones the config's
+    for steps, stage, penalty in ((512, 0, 5.0), (1024, 0, 5.0), (1536, 1, 10.0), (2048, 1, 10.0)):
+        got_stage, env = _stage_state(run_dir, steps)
+        assert (got_stage, env.failure_penalty) == (stage, penalty), steps
+        names = {e.soil.name for e in env.soils.entries}
+        assert (names == {"lete-sand"}) == (stage == 0), steps
+    assert json.loads((run_dir / "meta.json").read_text())["timesteps"] == 2048
+    # the normalisation statistics carry on across the stages: all 2048 steps' observations
+    # (2 per vector step) and the resets' are in them
+    assert pickle.loads((run_dir / "vecnormalize.pkl").read_bytes()).obs_rms.count > 2048
+    plain, _ = train(_config(tmp_path, "plain", vec_env="dummy"), runs_dir=tmp_path / "runs",
+                     progress_bar=False, verbose=0)
+    assert _zip_member(plain / "model.zip", "policy.pth") != _zip_member(run_dir / "model.zip", "policy.pth")
+
+
+@pytest.mark.parametrize("cut", [512, 1024, 1536])
+def test_resume_a_curriculum_run(curriculum_run, tmp_path, cut):
+    # mid-stage, at the stage's end (the next stage's envs are built and reset on resume) and after
+    _, ref = curriculum_run
+    cut_dir = _cut_at(ref, tmp_path / "cut", cut)
+    assert resume(cut_dir, progress_bar=False, verbose=0) == (cut_dir, "completed")
+    assert_same_run(ref, cut_dir)
