@@ -239,7 +239,9 @@ def enter_stage(model, cfg: dict, stage: int, callbacks: list) -> None:
 
     old = model.get_env()
     venv = VecNormalize(stage_vec_env(cfg, stage), gamma=cfg["gamma"], **cfg["normalize"])
-    venv.obs_rms, venv.ret_rms = copy.deepcopy(old.obs_rms), copy.deepcopy(old.ret_rms)
+    if old.norm_obs:  # VecNormalize has no obs_rms without it
+        venv.obs_rms = copy.deepcopy(old.obs_rms)
+    venv.ret_rms = copy.deepcopy(old.ret_rms)
     old.close()
     model.set_env(venv, force_reset=True)
     for callback in callbacks:

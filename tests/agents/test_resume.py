@@ -285,3 +285,12 @@ def test_resume_a_curriculum_run(curriculum_run, tmp_path, cut):
     cut_dir = _cut_at(ref, tmp_path / "cut", cut)
     assert resume(cut_dir, progress_bar=False, verbose=0) == (cut_dir, "completed")
     assert_same_run(ref, cut_dir)
+
+
+def test_a_curriculum_without_observation_normalisation(tmp_path):
+    extra = CURRICULUM + "normalize: {norm_obs: false, norm_reward: true}\n"
+    run_dir, status = train(_config(tmp_path, "raw", steps=1280, extra=extra), runs_dir=tmp_path / "runs",
+                            progress_bar=False, verbose=0)
+    assert status == "completed"
+    saved = pickle.loads((run_dir / "vecnormalize.pkl").read_bytes())
+    assert not saved.norm_obs and saved.ret_rms.count > 1000  # the returns' statistics carried on
