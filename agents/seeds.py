@@ -101,12 +101,13 @@ def evaluate_seeds(run_dir, out, episodes, progress: bool = True) -> Path:
     if not dirs:
         raise ValueError(f"--run {run_dir}: no seed_<k>/ run folders")
     out = Path(out)
-    summaries = {}
+    summaries, baseline_runs = {}, {}  # the baselines run once for seeds with the same eval env
     for k, folder in dirs.items():
         cfg = load_ppo_config(folder / "config.yaml")
         report = evaluate(PPOPolicy.from_dir(folder), cfg["env_kwargs"], out / SEED_DIR.format(k),
                           episodes=episodes, env_id=cfg["env_id"], title="ppo", source=str(folder),
-                          training_log=folder / "eval" / "evaluations.npz", progress=progress)
+                          training_log=folder / "eval" / "evaluations.npz", baseline_runs=baseline_runs,
+                          progress=progress)
         with open(report.parent / "summary.csv", newline="") as fh:
             summaries[k] = list(csv.DictReader(fh))
     _write_csv(out / "seeds.csv", [{"seed": k, **row} for k, rows in summaries.items() for row in rows])

@@ -59,7 +59,8 @@ def baselines_for(env_id: str) -> tuple:
 
 def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | None = None,
              env_id: str = SOFT_SOIL_ENV, title: str = "ppo", source: str = "",
-             training_log=None, baselines=None, progress: bool = True) -> Path:
+             training_log=None, baselines=None, baseline_runs: dict | None = None,
+             progress: bool = True) -> Path:
     """Run ``policy`` and ``baselines`` on ``episodes``; write the report into ``out``.
 
     ``policy``: anything with SB3's ``predict`` (None: baselines only), with its cost
@@ -68,8 +69,12 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     ``TRAINING_ONLY_KWARGS``). ``episodes``: default ``evaluation_episodes(env_id=env_id)``;
     ``baselines``: default :func:`baselines_for` ``env_id``, seeded with the first
     episode's seed. ``training_log``: an EvalCallback ``evaluations.npz`` for the training
-    curve (None: no curve). ``progress``: a progress bar on a terminal. Returns the path of
-    ``report.md``.
+    curve (None: no curve). ``baseline_runs``: None, or a dict shared across calls (the
+    seeds of one run folder, :func:`tracked_env.agents.seeds.evaluate_seeds`) in which the
+    baselines' runs are kept by env id, evaluation env kwargs, episodes and baselines: a
+    later call on the same ones reuses them instead of running the baselines again (they
+    do not depend on ``policy``; the same runs, hence the same report). ``progress``: a
+    progress bar on a terminal. Returns the path of ``report.md``.
     """
     import gymnasium
     import matplotlib
@@ -89,10 +94,16 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     _check_observation_shape(policy, probe, env_id, eval_kwargs)
     trained_on = training_soil_names(env_kwargs, env_id)
 
-    policies = {} if policy is None else {title: lambda env: policy}
-    for b in baselines:
-        policies[b] = lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)
-    runs = run_policies(policies, eval_kwargs, episodes, env_id=env_id, progress=progress)
+    runs = [] if policy is None else run_policies({title: lambda env: policy}, eval_kwargs, episodes,
+                                                  env_id=env_id, progress=progress)
+    key = (env_id, repr(sorted(eval_kwargs.items())), tuple(episodes), tuple(baselines))
+    cached = None if baseline_runs is None else baseline_runs.get(key)
+    if cached is None:
+        cached = run_policies({b: lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)
+                               for b in baselines}, eval_kwargs, episodes, env_id=env_id, progress=progress)
+        if baseline_runs is not None:
+            baseline_runs[key] = cached
+    runs += cached
 
     limit = getattr(policy, "cost_limit", None)
     summary = metrics.summarise(runs)

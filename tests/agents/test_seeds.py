@@ -120,3 +120,25 @@ def test_evaluate_aggregates_a_multi_seed_run(two_seeds, capsys):
 def test_evaluate_rejects_a_folder_without_runs(tmp_path, capsys):
     assert main(["evaluate", "--run", str(tmp_path), "--no-progress"]) == 2
     assert "nor a multi-seed one" in capsys.readouterr().err
+
+
+def test_the_baselines_run_once_for_the_seeds_of_a_folder(two_seeds, tmp_path, monkeypatch):
+    import tracked_env.agents.evaluation as evaluation
+    from tracked_env.agents.evaluation import evaluate, evaluation_episodes
+
+    _, _, results, _ = two_seeds
+    episodes = evaluation_episodes(4)
+    calls = []
+    real = evaluation.run_policies
+    monkeypatch.setattr(evaluation, "run_policies",
+                        lambda policies, *a, **k: calls.append(tuple(policies)) or real(policies, *a, **k))
+    shared = {}
+    for k in (3, 5):
+        evaluate(PPOPolicy.from_dir(results[k][0]), {"max_steps": 30}, tmp_path / f"cached_{k}",
+                 episodes=episodes, baseline_runs=shared, progress=False)
+    evaluate(PPOPolicy.from_dir(results[5][0]), {"max_steps": 30}, tmp_path / "fresh", episodes=episodes,
+             progress=False)
+    assert calls == [("ppo",), ("random", "naive", "oracle"), ("ppo",), ("ppo",), ("random", "naive", "oracle")]
+    # the reused baseline runs make the same report as running them again
+    for name in ("episodes.csv", "summary.csv", "steps.csv"):
+        assert (tmp_path / "cached_5" / name).read_text() == (tmp_path / "fresh" / name).read_text(), name
