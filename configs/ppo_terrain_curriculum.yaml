@@ -3,7 +3,8 @@
 # terrain; the route hint (the bearing of the map's coarse route 10 m ahead and its time to go)
 # in the observation, observations left unnormalised (the soil-class channel under
 # VecNormalize slowed learning on the easy terrain: 27.5 % against 87.5 % at 300k steps).
-# Measured: it does NOT reach the terrain policy's targets (docs/results.md).
+# Measured: it does NOT reach the terrain policy's targets: 1-5.5 % held-out success over the
+# terrain return-cost study's variants, against the planner's 100 % (docs/results.md).
 #   tracked-env train --config configs/ppo_terrain_curriculum.yaml
 #   tracked-env evaluate --run runs/ppo_terrain_curriculum
 base: ppo.yaml
