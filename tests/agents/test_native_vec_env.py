@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tracked_env.agents.config import load_ppo_config
+from tracked_env.agents.config import load_ppo_config, validate_ppo_config
 from tracked_env.agents.envs import build_vec_env, check_env
 from tracked_env.agents.native import NativeVecEnv
 from tracked_env.agents.train import train
@@ -17,8 +17,9 @@ KWARGS = {"failure_penalty": 30.0, "noise_std": 0.01}
 
 
 def _cfg(vec_env, **extra):
-    return {"env_id": "TrackedSoftSoil-v0", "env_kwargs": dict(KWARGS), "cost_penalty": 0.3,
-            "action_space": "continuous", "vec_env": vec_env, **extra}
+    """A resolved training config (agents/config.py) with these keys."""
+    return validate_ppo_config({"n_timesteps": 1000, "env_kwargs": dict(KWARGS), "cost_penalty": 0.3,
+                                "vec_env": vec_env, **extra}, "cfg.yaml")
 
 
 @pytest.mark.parametrize("cost_penalty", [0.0, 0.3])
