@@ -148,13 +148,13 @@ def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
     callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
                                  callback_after_eval)
     restore_checkpoint_state(state, callbacks)  # after load(), which reseeds the global RNGs
-    stage = _checkpointer(callbacks).stage = state.get("stage", 0)
-    return _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed=True, stage=stage)
+    _checkpointer(callbacks).stage = state.get("stage", 0)  # the stage the restored envs are of
+    return _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed=True)
 
 
-def _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed: bool, stage: int = 0):
+def _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed: bool):
     start = model.num_timesteps
-    status, wall = learn(model, cfg, callbacks, resumed, stage)
+    status, wall = learn(model, cfg, callbacks, resumed)
     venv = model.get_env()  # the last stage's
     steps = save_trained_model(model, venv, run_dir, status, _checkpointer(callbacks).interrupted_at)
     venv.close()
@@ -305,14 +305,15 @@ def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, ver
     return callbacks
 
 
-def learn(model, cfg: dict, callbacks: list, resumed: bool = False, stage: int = 0) -> tuple[str, float]:
+def learn(model, cfg: dict, callbacks: list, resumed: bool = False) -> tuple[str, float]:
     """``model.learn`` up to the config's ``n_timesteps`` (``resumed``: on from the model's
     ``num_timesteps``, ``reset_num_timesteps=False``); ``(status, wall time [s])``.
 
-    With a ``curriculum``, one ``model.learn`` per stage of ``curriculum_stages(cfg)`` from
-    ``stage`` (the one the model's envs are of) on: each trains to the first rollout
-    boundary at or after the stage's end, then :func:`enter_stage` moves on to the next
-    (a stage already at its end, as at a checkpoint written there, is only left). The
+    With a ``curriculum``, one ``model.learn`` per stage of ``curriculum_stages(cfg)``, from
+    the one the model's envs are of (the RolloutCheckpointCallback's ``stage``) on: each
+    trains to the first rollout boundary at or after the stage's end, then
+    :func:`enter_stage` moves on to the next (a stage already at its end, as at a
+    checkpoint written there, is only left). The
     constant learning rate and clip range make this the same update rule as one ``learn``.
 
     ``callbacks[0]`` is the StopOnSignalCallback: when it stopped training after a Ctrl-C
@@ -321,7 +322,7 @@ def learn(model, cfg: dict, callbacks: list, resumed: bool = False, stage: int =
     """
     from stable_baselines3.common.callbacks import CallbackList
 
-    stop = callbacks[0]
+    stop, stage = callbacks[0], _checkpointer(callbacks).stage
     stages = curriculum_stages(cfg)
     start = time.perf_counter()
     status, reset = "completed", not resumed

@@ -96,14 +96,12 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
 
     runs = [] if policy is None else run_policies({title: lambda env: policy}, eval_kwargs, episodes,
                                                   env_id=env_id, progress=progress)
+    cache = {} if baseline_runs is None else baseline_runs
     key = (env_id, repr(sorted(eval_kwargs.items())), tuple(episodes), tuple(baselines))
-    cached = None if baseline_runs is None else baseline_runs.get(key)
-    if cached is None:
-        cached = run_policies({b: lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)
-                               for b in baselines}, eval_kwargs, episodes, env_id=env_id, progress=progress)
-        if baseline_runs is not None:
-            baseline_runs[key] = cached
-    runs += cached
+    if key not in cache:
+        cache[key] = run_policies({b: lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)
+                                   for b in baselines}, eval_kwargs, episodes, env_id=env_id, progress=progress)
+    runs += cache[key]
 
     limit = getattr(policy, "cost_limit", None)
     summary = metrics.summarise(runs)

@@ -248,7 +248,7 @@ step 1000, 1024."""
 def _stage_state(run_dir, steps):
     """(stage, the snapshot's first env) of the checkpoint at ``steps`` of a dummy-VecEnv run."""
     state = pickle.loads((run_dir / "checkpoints" / f"ppo_state_{steps}_steps.pkl").read_bytes())
-    kind, venv = state["vec_env"]
+    _, venv = state["vec_env"]
     return state["stage"], venv.envs[0].unwrapped
 
 
