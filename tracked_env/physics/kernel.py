@@ -20,6 +20,8 @@ import sys
 
 import numba as nb
 import numpy as np
+from llvmlite import ir as llvm_ir
+from numba.extending import intrinsic
 
 from tracked_env.physics.params import G
 
@@ -104,6 +106,145 @@ gives up and widening steps from the lower bound look for the bracket. Each eval
 two patch integrals; over the catalogue a whole solve takes 4-7 evaluations in 95 % of cases."""
 
 
+# _track_moment's scratch ``work`` (``new_work``): rows of WORK_WIDTH (or 2 xn.size, if more) columns
+W_X, W_WX, W_VY = 0, 6, 12  # rows W_X + piece ...: a piece's x nodes [m], weights [m], lateral velocities
+W_Y, W_THETA, W_WY, W_VX2, W_PIECE, W_CT1, W_ST = range(18, 25)  # per y node (a chunk of them)
+W_JX, W_JY, W_WEIGHT, W_VN2, W_TERM = range(25, 30)  # per (y, x) node (a chunk of them)
+W_NX = 30  # column piece: the piece's number of x nodes
+N_WORK_ROWS = 31
+WORK_WIDTH = 128
+"""Columns of the scratch rows: nodes are buffered and integrated in chunks of this many, so the
+transcendental part runs as SIMD loops (below)."""
+
+EXACT_MATH = {"nnan", "ninf", "nsz", "arcp", "contract", "afn"}
+"""LLVM fast-math flags of the SIMD loops that must keep their operation order: ``fastmath=True``
+without ``reassoc``, which would fold the two-part range reductions below into one product."""
+
+# exp(-t) and sin/cos as polynomials (Cody-Waite range reduction, Taylor series to double
+# precision), so that LLVM vectorises their loops: libm's exp and sincos are calls it cannot
+# vectorise (numba has no SVML since 0.62). Within 2 ulp of libm (tests/physics/test_kernel_math.py).
+LN2_HI, LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10  # ln 2 in two parts
+LOG2E = 1.44269504088896338700e+00
+EXP_ARG_MAX = 40.0
+"""exp(-t) is evaluated at min(t, EXP_ARG_MAX): 1 - exp(-40) = 1 in double precision."""
+ROUND_SHIFT = 6755399441055744.0  # 1.5 x 2^52: x + ROUND_SHIFT rounds x to an integer, in its low bits
+PIO2_1, PIO2_2, PIO2_3 = 1.5707963267341256, 6.077100506506192e-11, 2.0222662487959506e-21  # pi/2
+TWO_OVER_PI = 0.6366197723675814
+
+
+@nb.njit(cache=True)
+def new_work(xn):
+    """Scratch for ``_track_moment`` with the x rule ``xn``."""
+    return np.empty((N_WORK_ROWS, max(WORK_WIDTH, 2 * xn.size)))
+
+
+@intrinsic
+def _bits_of(typingctx, x):
+    """The IEEE 754 bit pattern of a float64 as an int64 (an LLVM bitcast)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], llvm_ir.IntType(64))
+    return nb.types.int64(nb.types.float64), codegen
+
+
+@intrinsic
+def _float_of(typingctx, n):
+    """The float64 whose IEEE 754 bit pattern is the int64 ``n`` (an LLVM bitcast)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], llvm_ir.DoubleType())
+    return nb.types.float64(nb.types.int64), codegen
+
+
+@nb.njit(cache=True, fastmath=EXACT_MATH, error_model="numpy", inline="always")
+def _exp_neg(t):
+    """exp(-t) for t >= 0: exp(-r) 2^-n with t = n ln 2 + r, |r| <= ln 2 / 2. n is rounded by
+    adding ROUND_SHIFT (its low bits then hold n), 2^-n is built from its exponent bits."""
+    t = min(t, EXP_ARG_MAX)
+    shifted = t * LOG2E + ROUND_SHIFT
+    nf = shifted - ROUND_SHIFT
+    r = (t - nf * LN2_HI) - nf * LN2_LO
+    e = 1.0 / 479001600.0
+    for c in (-1.0 / 39916800.0, 1.0 / 3628800.0, -1.0 / 362880.0, 1.0 / 40320.0, -1.0 / 5040.0,
+              1.0 / 720.0, -1.0 / 120.0, 1.0 / 24.0, -1.0 / 6.0, 0.5, -1.0, 1.0):
+        e = e * r + c  # Horner: sum of (-r)^k / k!, k = 0 ... 12
+    n = _bits_of(shifted) - _bits_of(ROUND_SHIFT)
+    return e * _float_of((1023 - n) << 52)
+
+
+@nb.njit(cache=True, fastmath=EXACT_MATH, error_model="numpy")
+def _sincos_rows(work, n):
+    """work[W_CT1, :n] = cos(theta) - 1 and work[W_ST, :n] = sin(theta), theta = work[W_THETA, :n]
+    [rad]: r = theta - m pi/2, |r| <= pi/4, and the quadrant m mod 4."""
+    for j in range(n):
+        theta = work[W_THETA, j]
+        mf = math.floor(theta * TWO_OVER_PI + 0.5)
+        r = ((theta - mf * PIO2_1) - mf * PIO2_2) - mf * PIO2_3
+        r2 = r * r
+        s = 1.0 / 1307674368000.0
+        for c in (-1.0 / 6227020800.0, 1.0 / 39916800.0, -1.0 / 362880.0, 1.0 / 5040.0,
+                  -1.0 / 120.0, 1.0 / 6.0):
+            s = s * r2 + c
+        s = r - r * r2 * s  # sin r, to r^15
+        c = 1.0 / 20922789888000.0
+        for k in (-1.0 / 87178291200.0, 1.0 / 479001600.0, -1.0 / 3628800.0, 1.0 / 40320.0,
+                  -1.0 / 720.0, 1.0 / 24.0, -0.5):
+            c = c * r2 + k
+        c = 1.0 + r2 * c  # cos r, to r^16
+        quadrant = mf - 4.0 * math.floor(0.25 * mf)
+        odd = quadrant == 1.0 or quadrant == 3.0
+        sin_t = c if odd else s
+        cos_t = s if odd else c
+        work[W_ST, j] = -sin_t if quadrant >= 2.0 else sin_t
+        work[W_CT1, j] = (-cos_t if quadrant == 1.0 or quadrant == 2.0 else cos_t) - 1.0
+
+
+@nb.njit(cache=True, fastmath=EXACT_MATH, error_model="numpy")
+def _node_terms(work, n, inv_k):
+    """work[W_TERM, :n]: weight x tau cos(delta) / (tau_max vx) at the chunk's nodes (eq 22,
+    tau / tau_max = 1 - exp(-j / K); the sliding direction's cosine over vx). 1 - exp rather
+    than -expm1: the cancellation near j = 0 costs an absolute 1e-16 where tau -> 0."""
+    for m in range(n):
+        jx, jy, vn2 = work[W_JX, m], work[W_JY, m], work[W_VN2, m]
+        shear = 1.0 - _exp_neg(math.sqrt(jx * jx + jy * jy) * inv_k)
+        work[W_TERM, m] = work[W_WEIGHT, m] * shear / math.sqrt(vn2) if vn2 > 0.0 else 0.0
+
+
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
+def _chunk_sum(work, n, inv_k):
+    """The sum of a chunk's node terms (``_node_terms``)."""
+    _node_terms(work, n, inv_k)
+    total = 0.0
+    for m in range(n):
+        total += work[W_TERM, m]
+    return total
+
+
+@nb.njit(cache=True, fastmath=True)
+def _y_chunk_sum(work, n_y, y_entry, inv_k):
+    """The integral's share of the n_y buffered y nodes: their displacements (eqs 18-19) at
+    each x node of their piece, summed in node chunks."""
+    _sincos_rows(work, n_y)
+    width = work.shape[1]
+    total = 0.0
+    fill = 0
+    for j in range(n_y):
+        piece = int(work[W_PIECE, j])
+        n_x = int(work[W_NX, piece])
+        if fill + n_x > width:
+            total += _chunk_sum(work, fill, inv_k)
+            fill = 0
+        y, ct1, st = work[W_Y, j], work[W_CT1, j], work[W_ST, j]
+        ys, yc = y * st, y * (ct1 + 1.0) - y_entry
+        wy, vx2 = work[W_WY, j], work[W_VX2, j]
+        for ix in range(n_x):
+            x, vy = work[W_X + piece, ix], work[W_VY + piece, ix]
+            work[W_JX, fill] = x * ct1 - ys  # eq 18
+            work[W_JY, fill] = x * st + yc  # eq 19
+            work[W_WEIGHT, fill] = wy * work[W_WX + piece, ix]
+            work[W_VN2, fill] = vx2 + vy * vy
+            fill += 1
+    return total + _chunk_sum(work, fill, inv_k)
+
+
 @nb.njit(cache=True, fastmath=True)
 def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
     """M_r of one track about its contact-patch origin [N m] (eqs 22, 27).
@@ -111,18 +252,17 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
     Integrates -∬ y tau cos(delta) dA over the patch y in [-l/2 + c_y - s0,
     l/2 + c_y - s0], x in [-b/2, b/2] about the track centre line X = xc + x,
     with graded tensor Gauss-Legendre rules (see below). ``q`` = 1/(r omega) [s/m] (0 for a track
-    spinning at 100 % slip), ``sense`` = sign of omega. ``work``: scratch, shape (3, 2 xn.size)
-    (the x nodes, weights and scaled lateral sliding velocities of a piece).
+    spinning at 100 % slip), ``sense`` = sign of omega. ``work``: scratch (``new_work``).
+    The nodes are buffered in ``work`` and integrated in chunks (``_y_chunk_sum``), so that
+    the exp, sin, cos and square roots run as SIMD loops.
     """
     length, width, cy = p[P_LENGTH], p[P_WIDTH], p[P_CG_LONGITUDINAL]
     tau_max = p[P_COHESION] + sigma * p[P_TAN_PHI]  # c + sigma tan(phi) [Pa]
-    k = p[P_SHEAR_K]
     y_lo = -0.5 * length + cy - s0
     y_hi = 0.5 * length + cy - s0
     y_entry = y_hi if sense > 0.0 else y_lo  # elements enter at the front when omega > 0
     aq = abs(q)
-    inv_k = 1.0 / k
-    xs, wxs, vys = work[0], work[1], work[2]
+    inv_k = 1.0 / p[P_SHEAR_K]
     # The integrand has two cone points: at y = 0 the sliding velocity vanishes
     # (at X = r omega / Omega), at y = -y_e the shear displacement does (at
     # X = y_e / tan(Omega y_e / (r omega))); and the stress builds up in a thin
@@ -138,6 +278,7 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
     y_disp = min(max(-y_entry, y_lo), y_hi)
     y_low_cut, y_high_cut = min(y_disp, y_vel), max(y_disp, y_vel)
     total = 0.0
+    n_y = 0
     for piece in range(6):
         if piece < 2:
             a, b = y_lo, y_low_cut
@@ -157,10 +298,12 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
             if x_span == 0.0:
                 continue
             for ix in range(xn.size):
-                xs[n_x] = x_stop + x_span * xn[ix]
-                wxs[n_x] = abs(x_span) * xw[ix]
-                vys[n_x] = xs[n_x] * omega * aq - sense  # (X Omega - r omega) |q|
+                x = x_stop + x_span * xn[ix]
+                work[W_X + piece, n_x] = x
+                work[W_WX + piece, n_x] = abs(x_span) * xw[ix]
+                work[W_VY + piece, n_x] = x * omega * aq - sense  # (X Omega - r omega) |q|
                 n_x += 1
+        work[W_NX, piece] = n_x
         # a nearly stationary track (R close to B/2) winds its elements many radians
         # round O: sub-pieces of at most ~1 rad of theta keep cos/sin resolved
         n_sub = min(64, 1 + int(abs(omega * q * y_span)))
@@ -168,26 +311,19 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
         abs_sub = abs(sub_span)
         for sub in range(n_sub):
             for node in range(yn.size):
+                if n_y == work.shape[1]:
+                    total += _y_chunk_sum(work, n_y, y_entry, inv_k)
+                    n_y = 0
                 y = y_from + sub_span * (sub + yn[node])
-                wy = abs_sub * yw[node]
-                theta = omega * (y_entry - y) * q  # Omega t, t = (y_e - y)/(r omega)
-                ct1, st = math.cos(theta) - 1.0, math.sin(theta)
-                ys, yc = y * st, y * (ct1 + 1.0) - y_entry
                 vx = -y * omega * aq  # sliding velocity scaled by |q| > 0 (direction only)
-                vx2 = vx * vx
-                acc = 0.0
-                for ix in range(n_x):
-                    jx = xs[ix] * ct1 - ys  # eq 18
-                    jy = xs[ix] * st + yc  # eq 19
-                    # eq 22: tau / tau_max; exp rather than expm1 (a third cheaper): the
-                    # cancellation near j = 0 costs an absolute 1e-16 where tau -> 0
-                    shear = 1.0 - math.exp(-math.sqrt(jx * jx + jy * jy) * inv_k)
-                    vn2 = vx2 + vys[ix] * vys[ix]
-                    if vn2 > 0.0:
-                        acc += wxs[ix] * shear / math.sqrt(vn2)  # tau cos(delta) / (tau_max vx)
-                total += wy * y * vx * acc
-    total *= tau_max
-    return -total  # eq 27: M_r = -∬ y tau cos(delta) dA
+                work[W_Y, n_y] = y
+                work[W_THETA, n_y] = omega * (y_entry - y) * q  # Omega t, t = (y_e - y)/(r omega)
+                work[W_WY, n_y] = abs_sub * yw[node] * y * vx
+                work[W_VX2, n_y] = vx * vx
+                work[W_PIECE, n_y] = piece
+                n_y += 1
+    total += _y_chunk_sum(work, n_y, y_entry, inv_k)
+    return -tau_max * total  # eq 27: M_r = -∬ y tau cos(delta) dA
 
 
 @nb.njit(cache=True)
@@ -425,7 +561,7 @@ def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param
         v_o = v_i = speed
     else:
         if model == GENERAL:
-            work = np.empty((3, 2 * xn.size))  # _track_moment's scratch
+            work = new_work(xn)  # _track_moment's scratch
             mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
                               tol, mu_guess, out)
         elif model == CONSTANT:
