@@ -44,7 +44,8 @@ def test_one_minus_exp_neg_is_exact_beyond_the_clip():
 def test_sincos_rows_within_2_ulp_of_libm():
     rng = np.random.default_rng(1)
     theta = np.concatenate([np.linspace(-200.0, 200.0, 400_001), rng.normal(0.0, 1e-5, 10_000),
-                            rng.uniform(-1e5, 1e5, 10_000), np.pi / 4 * np.arange(-64, 65)])
+                            rng.uniform(-1e5, 1e5, 10_000), 10.0 ** rng.uniform(5, 10, 10_000),
+                            np.pi / 4 * np.arange(-64, 65)])
     ct1, st = _sincos(theta)
     sin_ref, cos_ref = np.sin(theta), np.cos(theta)
     # absolute error against values in [-1, 1] (cos - 1 in [-2, 0]): within 2 ulp of 1

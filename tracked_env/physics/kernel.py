@@ -118,7 +118,7 @@ transcendental part runs as SIMD loops (below)."""
 
 EXACT_MATH = {"nnan", "ninf", "nsz", "arcp", "contract", "afn"}
 """LLVM fast-math flags of the SIMD loops that must keep their operation order: ``fastmath=True``
-without ``reassoc``, which would fold the two-part range reductions below into one product."""
+without ``reassoc``, which would fold the multi-part range reductions below into one product."""
 
 # exp(-t) and sin/cos as polynomials (Cody-Waite range reduction, Taylor series to double
 # precision), so that LLVM vectorises their loops: libm's exp and sincos are calls it cannot
@@ -128,7 +128,9 @@ LOG2E = 1.44269504088896338700e+00
 EXP_ARG_MAX = 40.0
 """exp(-t) is evaluated at min(t, EXP_ARG_MAX): 1 - exp(-40) = 1 in double precision."""
 ROUND_SHIFT = 6755399441055744.0  # 1.5 x 2^52: x + ROUND_SHIFT rounds x to an integer, in its low bits
-PIO2_1, PIO2_2, PIO2_3 = 1.5707963267341256, 6.077100506506192e-11, 2.0222662487959506e-21  # pi/2
+PIO2_1, PIO2_2, PIO2_3 = 1.57079632673412561417e+00, 6.07710050630396597660e-11, 2.02226624879595063154e-21
+"""pi/2 in three parts (fdlibm's pio2_1, pio2_2, pio2_2t): the first two of 33 bits, so m x each is
+exact for |m| < 2^20."""
 TWO_OVER_PI = 0.6366197723675814
 
 
