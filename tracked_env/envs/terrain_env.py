@@ -18,21 +18,19 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
-import numba as nb
 import numpy as np
 from gymnasium import spaces
 
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
+from tracked_env.envs import terrain_step as T
 from tracked_env.envs import vector_step as V
-from tracked_env.envs.observation import (OBS_HIGH, OBS_LOW, OBS_NAMES, draw_noise, measure,
-                                          observe_into, track_values)
+from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv, _Verdict
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
-from tracked_env.physics import kernel as K
-from tracked_env.physics.kinematics import hypot
+from tracked_env.envs.terrain_step import HEIGHT_BOUND, STRENGTH_HIGH, STRENGTH_LOW
 from tracked_env.physics.solver import solve_turn, verdict_dict
 from tracked_env.terrain import generate_terrain
-from tracked_env.terrain.drive import SolverJudge, drive_segment
+from tracked_env.terrain.drive import SolverJudge, loop_segment
 
 INCLINATION_NAMES = ("grade", "side_slope")
 """Observation entries 12-13: grade and side slope under the vehicle, / (pi / 2)."""
@@ -44,70 +42,10 @@ heading, as sin (left positive) and cos, and the route's time to the target at V
 the map's diagonal at V_max (route length / diagonal), clipped to [0, 1]. Where the
 vehicle's node has no route: the target's own bearing and 1."""
 
-STRENGTH_LOW, STRENGTH_HIGH = -1.0, 2.0
-"""Bounds of the "noisy" perceived soil strength [-] (off the map: the low bound)."""
-
-HEIGHT_BOUND = 2.0
-"""The scaled relative heights are clipped to [-this, this]."""
-
 MAX_DRAWS = 100
 """Attempts at drawing an episode (start, goal, terrain) before reset gives up."""
 
 _OPTIONS = ("start", "goal", "waypoints", "speed")
-
-_LOW, _HIGH = np.array(OBS_LOW), np.array(OBS_HIGH)
-_NO_SOIL_OBS = np.empty(0)
-
-
-@nb.njit(cache=True)
-def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m, speed_max_m_s,
-                  radius_min_m, noise, low, high, grade, side_slope, rel, index, height_scale_m,
-                  bound, palette_size, out):
-    """Write the observation up to the route hint into the float32 ``out``: ``observe_into``'s
-    entries (``track``: the 6 ``measure`` values), the grade and side slope [rad] / (pi / 2),
-    then the grid channels, flattened row-major: rel / height_scale_m clipped to
-    [-bound, bound], and with ``palette_size`` > 0 the "class" soil (index + 1) /
-    palette_size (0 off the map, index -1; "noisy": written by the caller)."""
-    head = low.size
-    values = np.empty(6)
-    for j in range(6):
-        values[j] = track[j]
-    observe_into(x, y, psi, gx, gy, speed, kappa, values, time_left, _NO_SOIL_OBS, goal_max_m,
-                 speed_max_m_s, radius_min_m, noise, low, high, out[:head])
-    half = 0.5 * math.pi
-    out[head] = grade / half
-    out[head + 1] = side_slope / half
-    cols = rel.shape[1]
-    heights, soil = head + 2, head + 2 + rel.size
-    for a in range(rel.shape[0]):
-        for b in range(cols):
-            v = rel[a, b] / height_scale_m
-            out[heights + a * cols + b] = -bound if v < -bound else bound if v > bound else v
-            if palette_size > 0:
-                out[soil + a * cols + b] = (index[a, b] + 1) / palette_size
-
-
-@nb.njit(cache=True)
-def _step_terms(rows, x, y, gx, gy, d_before, success, progress_weight, time_penalty, dt,
-                success_bonus, failure_penalty, terminal, cost_threshold, sprocket_m, h, left):
-    """What a step reckons from its sub-steps' kernel rows (the last row: the verdict) once
-    the vehicle is at (x, y) [m], the target (gx, gy) [m] at ``d_before`` [m] before: v0's
-    reward terms (``vector_step.reward_terms``), its termination outcome code
-    (``vector_step.termination_code``, -1: none), the step's cost [-] and energy [J]
-    (``vector_step.segment_cost_energy``, sub-steps of ``h`` [s]) and the verdict's track
-    measurements (``observation.track_values``; ``left``: a left turn)."""
-    out = rows[rows.shape[0] - 1]
-    code = int(out[K.O_REASON])
-    traversable = code == K.TRAVERSABLE
-    progress, time_term, success_term, failure_term = V.reward_terms(
-        d_before, hypot(gx - x, gy - y), success, traversable, progress_weight, time_penalty,
-        dt, success_bonus, failure_penalty)
-    cost, energy = V.segment_cost_energy(rows, cost_threshold, sprocket_m, dt, h)
-    track = track_values(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O], out[K.O_FMAX_I],
-                         out[K.O_I_O], out[K.O_I_I], out[K.O_MU_T], out[K.O_MARGIN], traversable,
-                         left)
-    return (progress, time_term, success_term, failure_term,
-            V.termination_code(success, code, terminal), cost, energy, track)
 
 
 def soil_strength(vehicle, soil, speed_m_s: float) -> float:
@@ -196,15 +134,14 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
         if cfg.route_hint:
             low, high = low + (-1.0, -1.0, 0.0), high + (1.0, 1.0, 1.0)
-        self._soil_bounds = (soil_lo, soil_hi)
-        self._offsets = np.arange(-k, k + 1) * cfg.perception_resolution_m
-        """The grid's forward and left offsets [m] (``Terrain.egocentric_grid``'s)."""
-        self._view = (np.empty(self.grid_shape), np.empty(self.grid_shape, np.int64),
-                      np.empty(self.grid_shape, bool))
-        """Buffers of the grid's relative heights [m], palette indices and on-map flags."""
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
                                             dtype=np.float32)
+        fixed = cfg.terrain
+        shape = fixed.shape if fixed is not None else (cfg.terrain_config.nodes,) * 2
+        self._batch = T.TerrainBatch(cfg, 1, shape, np.arange(-k, k + 1) * cfg.perception_resolution_m,
+                                     len(low))
+        """The episode's state and its compiled step (``terrain_step``, N = 1)."""
 
         # episode state (set by reset)
         self.terrain = cfg.terrain
@@ -236,7 +173,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.episode_filter = None
         """None, or a callable ``f(env) -> bool`` called after an episode is drawn in
         reset (``env.terrain``, ``env.start``, ``env.goal`` set); False redraws it."""
-        self._strengths = ()
         self._renderer = None
         self.route = None
         """With ``route_hint``: the current target's ``RouteField`` (``LatticePlanner.
@@ -284,61 +220,56 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.planned_path = None
         if self.route_hint:
             self._set_route()
-        if self.perception == "noisy":
-            self._strengths = tuple(soil_strength(self.vehicle, s, self.speed_min_m_s)
-                                    for s in self.terrain.palette)
+        strengths = ([soil_strength(self.vehicle, s, self.speed_min_m_s)
+                      for s in self.terrain.palette] if self.perception == "noisy" else [])
+        batch = self._batch
+        batch.load(0, self.terrain, self._judge.palette_params(self.terrain.palette), strengths,
+                   self.start, (self.goal, *self.waypoints), self.speed_m_s, self._track)
+        batch.observe(0, self.np_random)
         if self.render_mode == "human":
             self.render()
         return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
                                      "side_slope_rad": self.contact.side_slope_rad}
 
     def step(self, action):
-        speed, kappa = self.action_to_manoeuvre(action)
-        x, y, _ = self.pose
-        d_before = math.hypot(self.goal[0] - x, self.goal[1] - y)
-        seg = drive_segment(self.vehicle, self.terrain, self.pose, self.speed_m_s, speed, kappa,
-                            self.dt_s, straight_curvature=self.straight_curvature_1_m,
-                            judge=self._judge, goal=self.goal, max_step_m=self.max_step_m,
-                            max_turn_rad=self.max_turn_rad, mu_guess=math.nan)
-        subs = seg.substeps   # a SubStepTable (the default judge's): its kernel rows
-        x, y, _ = self.pose = seg.final_pose
-        self.speed_m_s = seg.final_speed_m_s
+        batch = self._batch
+        batch.step(action, (self.np_random,), parallel=False)
+        res = batch.results[0].tolist()
+        st = batch.state[0].tolist()
+        count = int(res[T.R_COUNT])
+        speed, kappa = res[T.R_SPEED], res[T.R_KAPPA]
+        rows = batch.rows[0, :count].copy()
+        seg = loop_segment(int(res[T.R_STATUS]), rows, batch.tables[0, :count].copy(),
+                           res[T.R_ACCEL], res[T.R_H], res[T.R_CURVATURE], res[T.R_SPEED_FROM],
+                           speed, (st[T.S_X], st[T.S_Y], st[T.S_PSI]), res[T.R_CLOSEST])
+        self.pose = seg.final_pose
+        self.speed_m_s = st[T.S_SPEED]
         self.steps += 1
         self.last_segment = seg
         self.last_manoeuvre = (speed, kappa)
-        self.last_verdict = verdict = verdict_dict(subs.rows[-1])
-        res = _Verdict(verdict["traversable"], verdict["reason"])
+        self.last_verdict = verdict = verdict_dict(rows[-1])
+        self._track = tuple(st[T.S_TRACK:T.S_TRACK + 6])
         if self.render_mode is not None:
             self.trajectory.extend((*s.pose, *s.centre, s.angle_rad) for s in seg.substeps)
         self._set_contact()
-        reached = not seg.failed and seg.closest_m <= self.goal_radius_m
-        success = reached and not self.waypoints
-        gx, gy = self.goal
-        progress, time_term, success_term, failure_term, code, cost, energy_j, self._track = (
-            _step_terms(subs.rows, x, y, gx, gy, d_before, success, self.progress_weight_per_m,
-                        self.time_penalty_per_s, self.dt_s, self.success_bonus,
-                        self.failure_penalty, self._terminal_flags, self.cost_threshold,
-                        self.vehicle.sprocket_radius_m, subs.duration_s, kappa > 0.0))
-        terms = {"progress": progress, "time": time_term, "success": success_term,
-                 "failure": failure_term}
-        reward = progress + time_term + success_term + failure_term
-        if reached and self.waypoints:
+        success = res[T.R_SUCCESS] == 1.0
+        if res[T.R_REACHED] == 1.0 and self.waypoints:
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
             if self.route_hint:
                 self._set_route()
-        terminated = code >= 0
-        if terminated:
-            outcome = V.OUTCOME_CODES[code]
-        else:
-            outcome = "time_limit" if self.steps >= self.max_steps else (
-                "left_arena" if seg.left_map else None)
-        info = self._info(res, terms, success, outcome, speed, kappa, cost, energy_j)
+        code = int(res[T.R_OUTCOME])
+        outcome = V.OUTCOME_CODES[code] if code >= 0 else None
+        terms = {"progress": res[T.R_PROGRESS], "time": res[T.R_TIME],
+                 "success": res[T.R_SUCCESS_TERM], "failure": res[T.R_FAILURE_TERM]}
+        info = self._info(_Verdict(verdict["traversable"], verdict["reason"]), terms, success,
+                          outcome, speed, kappa, res[T.R_COST], res[T.R_ENERGY])
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
-                    acceleration_m_s2=subs.acceleration_m_s2, substeps=len(subs),
-                    left_map=seg.left_map, waypoints_left=len(self.waypoints) + (0 if success else 1))
+                    acceleration_m_s2=res[T.R_ACCEL], substeps=count, left_map=seg.left_map,
+                    waypoints_left=len(self.waypoints) + (0 if success else 1))
         if self.render_mode == "human":
             self.render()
-        return self._observation(), reward, terminated, outcome is not None and not terminated, info
+        return (self._observation(), res[T.R_REWARD], res[T.R_TERMINATED] == 1.0,
+                res[T.R_TRUNCATED] == 1.0, info)
 
     # ----------------------------------------------------------------- episode drawing
     def _draw_episode(self, options):
@@ -468,37 +399,12 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
 
     # ----------------------------------------------------------------- observation
     def _observation(self) -> np.ndarray:
-        """The observation vector: the grid (``Terrain.egocentric_into`` into the env's
-        buffers), then ``_observe_into`` (v0's entries, the inclination, the grid channels),
-        the "noisy" soil and the route hint."""
-        out = np.empty(self.observation_space.shape, np.float32)
-        noise = draw_noise(self.np_random, self.noise_std)
-        x, y, psi = self.pose
-        rel, index, inside = self._view
-        self.terrain.egocentric_into(x, y, psi, self._offsets, rel, index, inside)
-        (gx, gy), (speed, kappa), contact = self.goal, self.last_manoeuvre, self.contact
-        _observe_into(x, y, psi, gx, gy, speed, kappa, self._track,
-                      1.0 - self.steps / self.max_steps, self.goal_distance_m[1],
-                      self.speed_max_m_s, self.radius_min_m, noise, _LOW, _HIGH,
-                      contact.grade_rad, contact.side_slope_rad, rel, index, self.height_scale_m,
-                      HEIGHT_BOUND, len(self.terrain.palette) if self.perception == "class" else 0,
-                      out)
-        end = out.size - (len(ROUTE_NAMES) if self.route_hint else 0)
-        if self.perception == "noisy":
-            out[end - rel.size:end] = self._perceived_soil(index, inside).ravel()
+        """The observation vector: the compiled step's (``terrain_step``: v0's entries, the
+        inclination, the grid channels, the "noisy" soil), then the route hint."""
+        out = self._batch.obs[0].copy()
         if self.route_hint:
-            self._route_hint(out[end:])
+            self._route_hint(out[out.size - len(ROUTE_NAMES):])
         return out
-
-    def _perceived_soil(self, index, inside) -> np.ndarray:
-        """The "noisy" soil channel of the grid (palette ``index`` and ``inside`` grids):
-        ``soil_strength`` plus N(0, perception_noise_std) noise (``self.np_random``),
-        clipped ([-1, 2]; off the map -1). ("class": ``_observe_into``.)"""
-        lo, hi = self._soil_bounds
-        strength = np.asarray(self._strengths + (lo,))[index]      # index -1: off the map
-        if self.perception_noise_std > 0.0:
-            strength = strength + self.np_random.normal(0.0, self.perception_noise_std, index.shape)
-        return np.where(inside, np.clip(strength, lo, hi), lo)
 
     # ----------------------------------------------------------------- rendering
     def _make_renderer(self):

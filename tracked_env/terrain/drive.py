@@ -167,6 +167,13 @@ def substep_count(speed_from, speed_to, curvature, dt_s, max_step_m=MAX_STEP_M,
     if not (reach >= 0.0 and math.isfinite(reach)):
         raise ValueError(f"the segment's reach max(speed_from, speed_to) * dt_s [m] must be "
                          f"finite and >= 0, got {reach!r}")
+    return count_substeps(reach, curvature, max_step_m, max_turn_rad)
+
+
+@nb.njit(cache=True)
+def count_substeps(reach, curvature, max_step_m, max_turn_rad):
+    """``substep_count``'s arithmetic for a reach [m] (the faster speed times dt_s), without
+    its checks (numba callers: the compiled env step)."""
     by_length = math.ceil(reach / max_step_m - 1e-9)
     by_turn = math.ceil(abs(curvature) * reach / max_turn_rad - 1e-9)
     return max(1, by_length, by_turn)
@@ -318,16 +325,24 @@ def _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h, 
         raise terrain._outside_error(fx, fy)
     if status == UNCHECKED:
         return None
-    if count < n:
-        rows, table = rows[:count], table[:count]
+    return loop_segment(status, rows[:count], table[:count], accel, h, curvature, speed_from,
+                        speed_to, (fx, fy, fpsi), closest if has_goal else None)
+
+
+def loop_segment(status, rows, table, accel, h, curvature, speed_from, speed_to, final_pose,
+                 closest) -> Segment:
+    """The ``Segment`` of a ``_drive_loop`` that ended ``DRIVEN``, ``FAILED`` or ``LEFT_MAP``
+    with the kernel ``rows`` and ``table`` of the sub-steps it judged (a_x ``accel``
+    [m/s^2], sub-steps of ``h`` [s], ``curvature`` [1/m] as driven, 0: straight), at
+    ``final_pose`` (x, y [m], heading [rad]), ``closest`` [m] (None: no goal)."""
+    radius = math.inf if curvature == 0.0 else 1.0 / abs(curvature)
     subs = SubStepTable(rows, table, accel, h, radius, "left" if curvature >= 0.0 else "right")
-    closest = closest if has_goal else None
     if status == DRIVEN:
-        return Segment(subs, False, None, (fx, fy, fpsi), speed_to, closest)
-    k = count - 1   # the failing (or map-leaving) sub-step
+        return Segment(subs, False, None, final_pose, speed_to, closest)
+    k = len(table) - 1   # the failing (or map-leaving) sub-step
     failed = status == FAILED
     return Segment(subs, failed, REASONS[int(rows[k, K.O_REASON]) - 1] if failed else None,
-                   (fx, fy, fpsi), speed_from + accel * k * h, closest, left_map=not failed)
+                   final_pose, speed_from + accel * k * h, closest, left_map=not failed)
 
 
 def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,

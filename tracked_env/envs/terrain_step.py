@@ -1,0 +1,417 @@
+"""TrackedTerrain-v0's step, compiled: the one owner of the terrain step for the single env
+(N = 1) and the native vector env (N envs in one call, parallel threads over the envs).
+
+A step of env k, all in numba: the action becomes a manoeuvre (``vector_step.manoeuvre``),
+the segment is driven over env k's terrain by the segment model's own compiled loop
+(``tracked_env.terrain.drive._drive_loop``: sub-steps of ``substep_count``, each judged by
+``kernel.solve_into`` on the soil, grade and side slope under the vehicle, docs/model.md
+§9), then come the contact under the final pose, the reward terms, cost, energy,
+termination, the waypoint switch and the observation (the egocentric grid of
+``Terrain.egocentric_into``, ``observation.observe_into``'s head, the inclination, the grid
+channels). Python keeps the resets (the episode draw of ``TrackedTerrainEnv``), the draws
+of the measurement and perception noise (from each env's generator before the compiled
+call, in the order the single env draws them) and the opt-in route hint.
+
+Arrays (float64 unless said): ``cfg`` (``N_CFG``: ``C_*``), per env ``state`` (N,
+``N_STATE``: ``S_*``), ``targets`` (N, T, 2: the waypoints then the goal, (x, y) [m]),
+``fields`` (N, 3, ny, nx: heights [m], dh/dx, dh/dy), ``soil`` (N, ny, nx, int64 palette
+indices), ``params`` (N, P, 2, ``kernel.N_PARAM``: each palette soil, left and right turn),
+``strengths`` (N, P: the "noisy" perception's soil strengths [-]), ``actions`` (N, 2),
+``noise`` (N, len(NOISY)) and ``soil_noise`` (N, g, g), the grid buffers ``rel``,
+``index``, ``inside`` (N, g, g), and the outputs ``rows`` (N, n_max, ``kernel.N_OUT``:
+each sub-step's kernel row), ``tables`` (N, n_max, ``drive.N_TABLE``), ``results`` (N,
+``N_RESULT``: ``R_*``) and ``obs`` (N, obs, float32).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from tracked_env.envs import vector_step as V
+from tracked_env.envs.observation import NOISY, OBS_HIGH, OBS_LOW, observe_into, track_values
+from tracked_env.physics import kernel as K
+from tracked_env.physics.kinematics import hypot
+from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS
+from tracked_env.terrain.drive import (DRIVEN, FAILED, LEFT_MAP, N_TABLE, _drive_loop,
+                                       count_substeps, substep_count)
+from tracked_env.terrain.surface import _view, under_compiled
+
+STRENGTH_LOW, STRENGTH_HIGH = -1.0, 2.0
+"""Bounds of the "noisy" perceived soil strength [-] (off the map: the low bound)."""
+
+HEIGHT_BOUND = 2.0
+"""The scaled relative heights are clipped to [-this, this]."""
+
+# configuration slots
+(C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_GOAL_RADIUS, C_PROGRESS,
+ C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD, C_MAX_STEPS,
+ C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_MAX_STEP, C_MAX_TURN,
+ C_HEIGHT_SCALE, C_CLASS, C_NOISY, C_NOISE_STD, C_TERMINAL) = range(24)
+N_CFG = C_TERMINAL + len(REASONS) + 1
+"""``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates;
+``C_CLASS``, ``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
+perception_noise_std [-]."""
+
+# per-env state slots
+(S_X, S_Y, S_PSI, S_SPEED, S_STEPS, S_LAST_SPEED, S_LAST_KAPPA, S_GRADE, S_SIDE, S_SOIL,
+ S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_TRACK) = range(17)
+N_STATE = S_TRACK + 6
+"""x, y [m], heading [rad], speed [m/s], steps [segments], the last segment's commanded
+speed [m/s] and curvature [1/m], grade and side slope under the vehicle [rad], its palette
+index, the current target's index in ``targets`` and their number, the map's origin (x0,
+y0) [m] and cell [m], its palette's length, the 6 track measurements."""
+
+# per-env step results
+(R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
+ R_OUTCOME, R_TERMINATED, R_TRUNCATED, R_SPEED, R_KAPPA, R_STATUS, R_COUNT, R_ACCEL, R_H,
+ R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED) = range(21)
+N_RESULT = 21
+"""Reward and its 4 terms, cost [-], energy [J], success, outcome code
+(``vector_step.OUTCOME_CODES``, -1: none), terminated, truncated (0/1), the commanded speed
+[m/s] and curvature [1/m], how the sub-step loop ended (``drive.DRIVEN`` ...), the sub-steps
+judged, their a_x [m/s^2] and duration [s], the closest approach to the target [m], the
+speed at the step's start [m/s], the curvature driven [1/m] (0: straight), reached the
+target (0/1)."""
+
+
+@nb.njit(cache=True)
+def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m, speed_max_m_s,
+                  radius_min_m, noise, low, high, grade, side_slope, rel, index, height_scale_m,
+                  bound, palette_size, out):
+    """Write the observation up to the route hint into the float32 ``out``: ``observe_into``'s
+    entries (``track``: the 6 ``measure`` values), the grade and side slope [rad] / (pi / 2),
+    then the grid channels, flattened row-major: rel / height_scale_m clipped to
+    [-bound, bound], and with ``palette_size`` > 0 the "class" soil (index + 1) /
+    palette_size (0 off the map, index -1; "noisy": ``_observe_slot``)."""
+    head = low.size
+    values = np.empty(6)
+    for j in range(6):
+        values[j] = track[j]
+    observe_into(x, y, psi, gx, gy, speed, kappa, values, time_left, _NO_SOIL_OBS, goal_max_m,
+                 speed_max_m_s, radius_min_m, noise, low, high, out[:head])
+    half = 0.5 * math.pi
+    out[head] = grade / half
+    out[head + 1] = side_slope / half
+    cols = rel.shape[1]
+    heights, soil = head + 2, head + 2 + rel.size
+    for a in range(rel.shape[0]):
+        for b in range(cols):
+            v = rel[a, b] / height_scale_m
+            out[heights + a * cols + b] = -bound if v < -bound else bound if v > bound else v
+            if palette_size > 0:
+                out[soil + a * cols + b] = (index[a, b] + 1) / palette_size
+
+
+_NO_SOIL_OBS = np.empty(0)
+
+
+@nb.njit(cache=True)
+def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
+                  rel, index, inside, offsets, obs):
+    """Write env k's observation (all but the route hint) into obs[k]; False if its CG lies
+    off its map (nothing written)."""
+    st = state[k]
+    x, y, psi = st[S_X], st[S_Y], st[S_PSI]
+    t = int(st[S_TARGET])
+    if _view(fields[k], soil[k], st[S_X0], st[S_Y0], st[S_CELL], x, y, psi, offsets, rel[k],
+             index[k], inside[k]) < 0:
+        return False
+    out = obs[k]
+    _observe_into(x, y, psi, targets[k, t, 0], targets[k, t, 1], st[S_LAST_SPEED],
+                  st[S_LAST_KAPPA], st[S_TRACK:S_TRACK + 6], 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS],
+                  cfg[C_GOAL_MAX], cfg[C_SPEED_MAX], cfg[C_RADIUS_MIN], noise[k], low, high,
+                  st[S_GRADE], st[S_SIDE], rel[k], index[k], cfg[C_HEIGHT_SCALE], HEIGHT_BOUND,
+                  int(st[S_PALETTE]) if cfg[C_CLASS] != 0.0 else 0, out)
+    if cfg[C_NOISY] != 0.0:   # the perceived strength + N(0, std), clipped; off the map: low
+        g, cells = rel.shape[2], rel.shape[1] * rel.shape[2]
+        start = low.size + 2 + cells
+        noisy = cfg[C_NOISE_STD] > 0.0
+        for a in range(rel.shape[1]):
+            for b in range(g):
+                v = STRENGTH_LOW
+                if inside[k, a, b]:
+                    v = strengths[k, index[k, a, b]]
+                    if noisy:
+                        v = v + soil_noise[k, a, b]
+                    v = STRENGTH_LOW if v < STRENGTH_LOW else STRENGTH_HIGH if v > STRENGTH_HIGH else v
+                out[start + a * g + b] = v
+    return True
+
+
+@nb.njit(cache=True)
+def observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
+                 rel, index, inside, offsets, obs):
+    """``_observe_slot`` for Python (after a reset)."""
+    return _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low,
+                         high, rel, index, inside, offsets, obs)
+
+
+@nb.njit(cache=True)
+def _step_terms(rows, x, y, gx, gy, d_before, success, progress_weight, time_penalty, dt,
+                success_bonus, failure_penalty, terminal, cost_threshold, sprocket_m, h, left):
+    """What a step reckons from its sub-steps' kernel rows (the last row: the verdict) once
+    the vehicle is at (x, y) [m], the target (gx, gy) [m] at ``d_before`` [m] before: v0's
+    reward terms (``vector_step.reward_terms``), its termination outcome code
+    (``vector_step.termination_code``, -1: none), the step's cost [-] and energy [J]
+    (``vector_step.segment_cost_energy``, sub-steps of ``h`` [s]) and the verdict's track
+    measurements (``observation.track_values``; ``left``: a left turn)."""
+    out = rows[rows.shape[0] - 1]
+    code = int(out[K.O_REASON])
+    traversable = code == K.TRAVERSABLE
+    progress, time_term, success_term, failure_term = V.reward_terms(
+        d_before, hypot(gx - x, gy - y), success, traversable, progress_weight, time_penalty,
+        dt, success_bonus, failure_penalty)
+    cost, energy = V.segment_cost_energy(rows, cost_threshold, sprocket_m, dt, h)
+    track = track_values(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O], out[K.O_FMAX_I],
+                         out[K.O_I_O], out[K.O_I_I], out[K.O_MU_T], out[K.O_MARGIN], traversable,
+                         left)
+    return (progress, time_term, success_term, failure_term,
+            V.termination_code(success, code, terminal), cost, energy, track)
+
+
+@nb.njit(cache=True)
+def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
+              noise, soil_noise, low, high, rows, tables, results, rel, index, inside, offsets,
+              obs):
+    """Step env k (``drive_segment``'s arithmetic with ``SolverJudge``, warm-starting the
+    sub-steps after the first, as the single env has always stepped)."""
+    st, res = state[k], results[k]
+    speed, kappa = V.manoeuvre(actions[k, 0], actions[k, 1], cfg[C_SPEED_MIN], cfg[C_HALF_SPAN],
+                               cfg[C_CURVATURE_MAX])
+    x, y, psi, speed_from = st[S_X], st[S_Y], st[S_PSI], st[S_SPEED]
+    t = int(st[S_TARGET])
+    gx, gy = targets[k, t, 0], targets[k, t, 1]
+    d_before = hypot(gx - x, gy - y)
+    dt = cfg[C_DT]
+    curvature = 0.0 if abs(kappa) <= cfg[C_STRAIGHT] else kappa
+    n = count_substeps(max(speed_from, speed) * dt, curvature, cfg[C_MAX_STEP], cfg[C_MAX_TURN])
+    h = dt / n
+    accel = (speed - speed_from) / dt
+    radius = math.inf if curvature == 0.0 else 1.0 / abs(curvature)
+    sigma = 1.0 if curvature > 0.0 else -1.0
+    res[R_SPEED], res[R_KAPPA], res[R_ACCEL], res[R_H] = speed, kappa, accel, h
+    res[R_SPEED_FROM], res[R_CURVATURE] = speed_from, curvature
+    x0, y0, cell = st[S_X0], st[S_Y0], st[S_CELL]
+    status, count, fx, fy, fpsi, closest = _drive_loop(
+        fields[k], soil[k], x0, y0, cell, params[k], x, y, psi, speed_from, accel, n, h, radius,
+        sigma, 0 if curvature >= 0.0 else 1, gx, gy, True, math.nan, yn, yw, xn, xw, cfg[C_TOL],
+        rows[k], tables[k])
+    res[R_STATUS], res[R_COUNT], res[R_CLOSEST] = status, count, closest
+    if status != DRIVEN and status != FAILED and status != LEFT_MAP:
+        return   # off the map or outside the solver's ranges: Python raises
+    failed = status == FAILED
+    st[S_X], st[S_Y], st[S_PSI] = fx, fy, fpsi
+    st[S_SPEED] = speed if status == DRIVEN else speed_from + accel * (count - 1) * h
+    st[S_STEPS] += 1.0
+    st[S_LAST_SPEED], st[S_LAST_KAPPA] = speed, kappa
+    _, grade, side, where = under_compiled(fields[k], soil[k], x0, y0, cell, fx, fy, fpsi)
+    st[S_GRADE], st[S_SIDE], st[S_SOIL] = grade, side, where
+    reached = not failed and closest <= cfg[C_GOAL_RADIUS]
+    last = t + 1 >= int(st[S_TARGETS])
+    success = reached and last
+    progress, time_term, success_term, failure_term, code, cost, energy, track = _step_terms(
+        rows[k, :count], fx, fy, gx, gy, d_before, success, cfg[C_PROGRESS], cfg[C_TIME_PENALTY],
+        dt, cfg[C_SUCCESS_BONUS], cfg[C_FAILURE_PENALTY], cfg[C_TERMINAL:], cfg[C_COST_THRESHOLD],
+        cfg[C_SPROCKET], h, kappa > 0.0)
+    for j in range(6):
+        st[S_TRACK + j] = track[j]
+    if reached and not last:
+        st[S_TARGET] = t + 1
+    res[R_REWARD] = progress + time_term + success_term + failure_term
+    res[R_PROGRESS], res[R_TIME] = progress, time_term
+    res[R_SUCCESS_TERM], res[R_FAILURE_TERM] = success_term, failure_term
+    res[R_COST], res[R_ENERGY] = cost, energy
+    res[R_SUCCESS], res[R_REACHED] = 1.0 if success else 0.0, 1.0 if reached else 0.0
+    res[R_TERMINATED] = 1.0 if code >= 0 else 0.0
+    if code < 0:
+        code = (V.OUT_TIME_LIMIT if st[S_STEPS] >= cfg[C_MAX_STEPS]
+                else V.OUT_LEFT_ARENA if status == LEFT_MAP else -1)
+    res[R_TRUNCATED] = 1.0 if code >= 0 and res[R_TERMINATED] == 0.0 else 0.0
+    res[R_OUTCOME] = code
+    _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
+                  rel, index, inside, offsets, obs)
+
+
+NAN_ACTION = -2
+"""``step_serial``'s code for an action holding a NaN (no env stepped)."""
+
+
+@nb.njit(cache=True)
+def _checked(results):
+    """-1 if every env's sub-step loop ended ``DRIVEN``, ``FAILED`` or ``LEFT_MAP``, else
+    the first env whose did not (a sub-step's start off the map, or its speed or inclination
+    outside the solver's ranges: that env is not stepped)."""
+    for k in range(results.shape[0]):
+        status = results[k, R_STATUS]
+        if status != DRIVEN and status != FAILED and status != LEFT_MAP:
+            return k
+    return -1
+
+
+@nb.njit(cache=True)
+def step_serial(actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
+                noise, soil_noise, low, high, rows, tables, results, rel, index, inside, offsets,
+                obs):
+    """Step every env in turn (the single env: N = 1); returns ``_checked``'s code."""
+    if not V._finite(actions):
+        return NAN_ACTION
+    for k in range(actions.shape[0]):
+        _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn,
+                  xw, noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
+                  offsets, obs)
+    return _checked(results)
+
+
+@nb.njit(cache=True, parallel=True)
+def step_parallel(actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
+                  noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
+                  offsets, obs):
+    """``step_serial`` with the envs in parallel threads (the vector env); the same results
+    (each env's arithmetic is its own; a numba cache entry is per function, hence two)."""
+    if not V._finite(actions):
+        return NAN_ACTION
+    for k in nb.prange(actions.shape[0]):
+        _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn,
+                  xw, noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
+                  offsets, obs)
+    return _checked(results)
+
+
+
+def config_vector(cfg) -> np.ndarray:
+    """The ``C_*`` slots of a ``TerrainEnvConfig``."""
+    c = np.zeros(N_CFG)
+    c[C_SPEED_MIN], c[C_HALF_SPAN] = cfg.speed_min_m_s, 0.5 * (cfg.speed_max_m_s - cfg.speed_min_m_s)
+    c[C_CURVATURE_MAX], c[C_STRAIGHT] = cfg.curvature_max_1_m, cfg.straight_curvature_1_m
+    c[C_DT], c[C_GOAL_RADIUS] = cfg.dt_s, cfg.goal_radius_m
+    c[C_PROGRESS], c[C_TIME_PENALTY] = cfg.progress_weight_per_m, cfg.time_penalty_per_s
+    c[C_SUCCESS_BONUS], c[C_FAILURE_PENALTY] = cfg.success_bonus, cfg.failure_penalty
+    c[C_COST_THRESHOLD], c[C_MAX_STEPS] = cfg.cost_threshold, cfg.max_steps
+    c[C_GOAL_MAX], c[C_SPEED_MAX] = cfg.goal_distance_m[1], cfg.speed_max_m_s
+    c[C_RADIUS_MIN], c[C_SPROCKET] = cfg.radius_min_m, cfg.vehicle.sprocket_radius_m
+    c[C_TOL], c[C_MAX_STEP], c[C_MAX_TURN] = DEFAULT_QUADRATURE.tol, cfg.max_step_m, cfg.max_turn_rad
+    c[C_HEIGHT_SCALE] = cfg.height_scale_m
+    c[C_CLASS] = float(cfg.perception == "class")
+    c[C_NOISY], c[C_NOISE_STD] = float(cfg.perception == "noisy"), cfg.perception_noise_std
+    c[C_TERMINAL:] = V.terminal_flags(cfg.terminal_failures)
+    return c
+
+
+class TerrainBatch:
+    """The state of N TrackedTerrain-v0 episodes and their step, for the single env (N = 1)
+    and the native vector env. ``cfg``: a validated ``TerrainEnvConfig``; ``shape``: the
+    maps' (ny, nx) nodes; ``offsets``: the
+    egocentric grid's forward and left offsets [m]; ``obs_size``: the observation's length
+    (the route hint's entries last, written by the env)."""
+
+    def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int):
+        self.cfg, self.n = cfg, n
+        self.cfg_vector = config_vector(cfg)
+        self.low, self.high = np.array(OBS_LOW, float), np.array(OBS_HIGH, float)
+        self.nodes = DEFAULT_QUADRATURE.nodes()
+        self.offsets = np.asarray(offsets, float)
+        g = self.offsets.size
+        self.state = np.zeros((n, N_STATE))
+        self.targets = np.zeros((n, 1, 2))
+        self.fields = np.zeros((n, 3, *shape))
+        self.soil = np.zeros((n, *shape), np.int64)
+        self.params = np.zeros((n, 1, 2, K.N_PARAM))
+        self.strengths = np.zeros((n, 1))
+        self.noise = np.zeros((n, len(NOISY) if cfg.noise_std > 0.0 else 0))
+        noisy = cfg.perception == "noisy" and cfg.perception_noise_std > 0.0
+        self.soil_noise = np.zeros((n, g, g) if noisy else (n, 0, 0))
+        self.rel, self.index = np.zeros((n, g, g)), np.zeros((n, g, g), np.int64)
+        self.inside = np.zeros((n, g, g), bool)
+        worst = substep_count(cfg.speed_max_m_s, cfg.speed_max_m_s, cfg.curvature_max_1_m,
+                              cfg.dt_s, cfg.max_step_m, cfg.max_turn_rad)
+        self._draws = bool(self.noise.shape[1] or self.soil_noise.shape[1])
+        self.rows = np.zeros((n, worst, K.N_OUT))
+        self.tables = np.zeros((n, worst, N_TABLE))
+        self.results = np.zeros((n, N_RESULT))
+        self.obs = np.zeros((n, obs_size), np.float32)
+
+    def load(self, k: int, terrain, params, strengths, pose, targets, speed, track) -> None:
+        """Start env k's episode on ``terrain`` (its ``palette_params`` ``params`` and
+        "noisy" ``strengths``) at ``pose`` (x, y [m], heading [rad]) and ``speed`` [m/s],
+        with the ``targets`` (x, y) [m] in order (the goal last) and the roll-in's ``track``
+        measurements."""
+        fields, soil, x0, y0, cell = terrain.grid
+        if fields.shape[1:] != self.fields.shape[2:]:
+            raise ValueError(f"terrain: every episode's map must have {self.fields.shape[2:]} "
+                             f"nodes (ny, nx), got {fields.shape[1:]}")
+        self._fit(len(targets), len(params))
+        self.fields[k], self.soil[k] = fields, soil
+        self.params[k, :len(params)] = params
+        self.strengths[k, :len(strengths)] = strengths
+        self.targets[k, :len(targets)] = targets
+        st = self.state[k]
+        st[S_X], st[S_Y], st[S_PSI] = pose
+        st[S_SPEED] = st[S_LAST_SPEED] = speed
+        st[S_STEPS] = st[S_LAST_KAPPA] = 0.0
+        _, st[S_GRADE], st[S_SIDE], st[S_SOIL] = under_compiled(fields, soil, x0, y0, cell,
+                                                                *(float(v) for v in pose))
+        st[S_TARGET], st[S_TARGETS] = 0.0, len(targets)
+        st[S_X0], st[S_Y0], st[S_CELL], st[S_PALETTE] = x0, y0, cell, len(params)
+        st[S_TRACK:S_TRACK + 6] = track
+
+    def _fit(self, targets: int, palette: int) -> None:
+        """Widen ``targets`` and the palette arrays (``params``, ``strengths``) to hold an
+        episode of that many targets and palette soils (a generated palette holds the
+        features' soils too, so its length varies)."""
+        for name, width in (("targets", targets), ("params", palette), ("strengths", palette)):
+            old = getattr(self, name)
+            if width > old.shape[1]:
+                grown = np.zeros((self.n, width, *old.shape[2:]))
+                grown[:, :old.shape[1]] = old
+                setattr(self, name, grown)
+
+    def copy_slot(self, k: int, other: "TerrainBatch", j: int) -> None:
+        """Make env k a copy of ``other``'s env j (its episode, state and observation)."""
+        self._fit(other.targets.shape[1], other.params.shape[1])
+        for name in ("targets", "params", "strengths"):
+            getattr(self, name)[k, :getattr(other, name).shape[1]] = getattr(other, name)[j]
+        for name in ("state", "fields", "soil", "obs"):
+            getattr(self, name)[k] = getattr(other, name)[j]
+
+    def draw_noise(self, k: int, rng) -> None:
+        """Env k's measurement and perception noise of its next observation, from ``rng``
+        in the single env's order."""
+        if self.noise.shape[1]:
+            self.noise[k] = rng.normal(0.0, self.cfg.noise_std, len(NOISY))
+        if self.soil_noise.shape[1]:
+            self.soil_noise[k] = rng.normal(0.0, self.cfg.perception_noise_std,
+                                            self.soil_noise.shape[1:])
+
+    def observe(self, k: int, rng) -> None:
+        """Write env k's observation (after ``load``), its noise from ``rng``."""
+        self.draw_noise(k, rng)
+        observe_slot(k, self.state, self.targets, self.fields, self.soil, self.strengths,
+                     self.cfg_vector, self.noise, self.soil_noise, self.low, self.high, self.rel,
+                     self.index, self.inside, self.offsets, self.obs)
+
+    def step(self, actions, rngs, parallel: bool) -> None:
+        """Step every env with ``actions`` (N, 2) [-]: each env's noise from ``rngs[k]``,
+        then one compiled call (``parallel``: threads). ValueError, with nothing stepped or
+        drawn, if an action holds a NaN; RuntimeError if a sub-step's speed or inclination
+        lies outside the solver's ranges."""
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
+        if self._draws:
+            if np.isnan(actions).any():  # before any draw
+                raise ValueError(f"action must be finite, got {actions!r}")
+            for k in range(self.n):
+                self.draw_noise(k, rngs[k])
+        yn, yw, xn, xw = self.nodes
+        k = (step_parallel if parallel else step_serial)(
+            actions, self.state, self.targets, self.fields, self.soil, self.params,
+            self.strengths, self.cfg_vector, yn, yw, xn, xw, self.noise, self.soil_noise,
+            self.low, self.high, self.rows, self.tables, self.results, self.rel, self.index,
+            self.inside, self.offsets, self.obs)
+        if k == NAN_ACTION:
+            raise ValueError(f"action must be finite, got {actions!r}")
+        if k >= 0:
+            raise RuntimeError(f"env {k}: a sub-step's start left the map or its speed or "
+                               f"inclination left the solver's ranges (status "
+                               f"{int(self.results[k, R_STATUS])}); its state is not stepped")
