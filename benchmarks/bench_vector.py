@@ -1,7 +1,8 @@
-"""Throughput of TrackedSoftSoil-v0's native vector env against a single env and SB3's
-SubprocVecEnv, and of PPO training on configs/ppo.yaml against the recipe it replaced; all
-in the same run, reported as ratios (targets of issue 11: native at N = 256 >= 10x a single
-env and >= 10x SubprocVecEnv with 8 workers; PPO >= 2x).
+"""Throughput of an env's native vector env (TrackedSoftSoil-v0 by default, ``--env-id
+TrackedTerrain-v0``) against a single env and SB3's SubprocVecEnv, and of PPO training on
+configs/ppo.yaml against the recipe it replaced; all in the same run, reported as ratios
+(targets of issue 11, on TrackedSoftSoil-v0: native at N = 256 >= 10x a single env and >= 10x
+SubprocVecEnv with 8 workers; PPO >= 2x). The PPO comparison is TrackedSoftSoil-v0's only.
 
 - single env: ``gymnasium.make`` (default settings and wrappers), random actions drawn
   beforehand, resets included;
@@ -19,8 +20,9 @@ env and >= 10x SubprocVecEnv with 8 workers; PPO >= 2x).
 Env steps/s are per env step (a vector step of N envs counts N). The env measurements are
 repeated ``--repeats`` times, interleaved, and their medians reported.
 
-    /work/venv/bin/python benchmarks/bench_vector.py [--num-envs 256] [--steps 40]
-        [--single-steps 4000] [--workers 8] [--repeats 3] [--ppo-steps 50000] [--no-ppo]
+    /work/venv/bin/python benchmarks/bench_vector.py [--env-id TrackedSoftSoil-v0]
+        [--num-envs 256] [--steps 40] [--single-steps 4000] [--workers 8] [--repeats 3]
+        [--ppo-steps 50000] [--no-ppo]
 """
 
 from __future__ import annotations
@@ -40,9 +42,9 @@ ENV_ID = "TrackedSoftSoil-v0"
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "ppo.yaml"
 
 
-def single_env_rate(steps: int, seed: int = 0) -> float:
+def single_env_rate(env_id: str, steps: int, seed: int = 0) -> float:
     """Env steps/s of one ``gymnasium.make`` env."""
-    env = gym.make(ENV_ID)
+    env = gym.make(env_id)
     env.action_space.seed(seed)
     actions = [env.action_space.sample() for _ in range(steps)]
     env.reset(seed=seed)
@@ -65,8 +67,8 @@ class _Timed:
 
 
 class _Native(_Timed):
-    def __init__(self, n: int, steps: int, seed: int = 0):
-        self.envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+    def __init__(self, env_id: str, n: int, steps: int, seed: int = 0):
+        self.envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
         self.actions = np.random.default_rng(seed).uniform(-1, 1, (steps, n, 2)).astype(np.float32)
         self.envs.reset(seed=seed)
         for a in self.actions[:3]:  # warm up (numba dispatch)
@@ -74,14 +76,14 @@ class _Native(_Timed):
 
 
 class _Subproc(_Timed):
-    def __init__(self, workers: int, steps: int, seed: int = 0):
+    def __init__(self, env_id: str, workers: int, steps: int, seed: int = 0):
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import SubprocVecEnv
 
         from tracked_env.agents.envs import make_env
 
         self.envs = make_vec_env(make_env, n_envs=workers, seed=seed, vec_env_cls=SubprocVecEnv,
-                                 env_kwargs={"env_id": ENV_ID})
+                                 env_kwargs={"env_id": env_id})
         self.actions = np.random.default_rng(seed).uniform(-1, 1, (steps, workers, 2)).astype(np.float32)
         self.envs.reset()
         for a in self.actions[:10]:
@@ -135,6 +137,8 @@ def ppo_throughput(overrides: dict, steps: int) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env-id", default=ENV_ID, choices=(ENV_ID, "TrackedTerrain-v0"),
+                        help="the env (PPO: TrackedSoftSoil-v0 only)")
     parser.add_argument("--num-envs", type=int, default=256, help="native vector env size N")
     parser.add_argument("--steps", type=int, default=40, help="vector steps per repeat")
     parser.add_argument("--single-steps", type=int, default=4000, help="single-env steps per repeat")
@@ -145,18 +149,19 @@ def main(argv=None) -> int:
     parser.add_argument("--no-ppo", action="store_true", help="skip the PPO comparison")
     args = parser.parse_args(argv)
 
-    single_env_rate(300)  # warm up
-    native = _Native(args.num_envs, args.steps)
-    subproc = _Subproc(args.workers, args.subproc_steps)
+    env_id = args.env_id
+    single_env_rate(env_id, 300)  # warm up
+    native = _Native(env_id, args.num_envs, args.steps)
+    subproc = _Subproc(env_id, args.workers, args.subproc_steps)
     rates = {"single": [], "native": [], "subproc": []}
     for _ in range(args.repeats):  # interleaved, so that a load change hits all
-        rates["single"].append(single_env_rate(args.single_steps))
+        rates["single"].append(single_env_rate(env_id, args.single_steps))
         rates["native"].append(native.rate())
         rates["subproc"].append(subproc.rate())
     subproc.envs.close()
     med = {key: statistics.median(v) for key, v in rates.items()}
     n = args.num_envs
-    print(f"env steps/s (median of {args.repeats}):")
+    print(f"{env_id} env steps/s (median of {args.repeats}):")
     print(f"  single env (gymnasium.make):         {med['single']:10.0f}")
     print(f"  native vector env, N = {n:<4d}         {med['native']:10.0f}")
     print(f"  SB3 SubprocVecEnv, {args.workers} workers:       {med['subproc']:10.0f}")
@@ -165,7 +170,7 @@ def main(argv=None) -> int:
           f"{'met' if vs_single >= 10 else 'not met'}")
     print(f"  native / subproc: {vs_subproc:6.2f} x (target >= 10 x): "
           f"{'met' if vs_subproc >= 10 else 'not met'}")
-    if args.no_ppo:
+    if args.no_ppo or env_id != ENV_ID:
         return 0
     print(f"PPO, {args.ppo_steps} steps:")
     runs = {"configs/ppo.yaml": {}, "before: subproc, 8 x 256": BEFORE,

@@ -48,4 +48,5 @@ if _gym is not None and "TrackedSoftSoil-v0" not in _gym.registry:
                   max_episode_steps=100)
 if _gym is not None and "TrackedTerrain-v0" not in _gym.registry:
     _gym.register(id="TrackedTerrain-v0", entry_point="tracked_env.envs.terrain_env:TrackedTerrainEnv",
+                  vector_entry_point="tracked_env.envs.vector:TrackedTerrainVectorEnv",
                   max_episode_steps=200)

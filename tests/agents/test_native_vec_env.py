@@ -56,10 +56,43 @@ def test_native_steps_like_dummy_vec_env_over_monitored_single_envs(cost_penalty
     dummy.close()
 
 
+def test_native_terrain_env_steps_like_dummy_vec_env():
+    """The same on TrackedTerrain-v0 (short episodes on generated terrain, the cost penalty)."""
+    n, seed = 3, 4
+    kwargs = {"goal_distance_m": [15.0, 30.0], "features_per_episode": 0, "noise_std": 0.01}
+    cfg = validate_ppo_config({"n_timesteps": 1000, "env_id": "TrackedTerrain-v0",
+                               "env_kwargs": kwargs, "cost_penalty": 0.3, "vec_env": "native"},
+                              "cfg.yaml")
+    native = build_vec_env(cfg, n, seed, "native")
+    dummy = build_vec_env({**cfg, "vec_env": "dummy"}, n, seed, "dummy")
+    assert np.array_equal(native.reset(), dummy.reset())
+    rng = np.random.default_rng(1)
+    episodes = 0
+    for _ in range(80):
+        actions = rng.uniform(-1.0, 0.3, (n, 2)).astype(np.float32)
+        obs, rewards, dones, infos = native.step(actions)
+        obs_d, rewards_d, dones_d, infos_d = dummy.step(actions)
+        assert np.array_equal(obs, obs_d) and np.array_equal(dones, dones_d)
+        assert np.array_equal(rewards.astype(np.float32), rewards_d)
+        for got, want in zip(infos, infos_d):
+            for key in ("cost", "is_success", "failure", "outcome", "soil", "substeps",
+                        "waypoints_left", "reward_terms", "TimeLimit.truncated"):
+                assert got[key] == want[key], key
+            if "episode" in want:
+                episodes += 1
+                assert (got["episode"]["r"], got["episode"]["l"]) == (want["episode"]["r"],
+                                                                    want["episode"]["l"])
+                assert np.array_equal(got["terminal_observation"], want["terminal_observation"])
+    assert episodes >= 10
+    native.close()
+    dummy.close()
+
+
 def test_vec_env_native_needs_a_native_vector_env():
     check_env(_cfg("native"), "cfg.yaml")
     with pytest.raises(ConfigError, match="vec_env: native needs"):
-        check_env({**_cfg("native"), "env_id": "TrackedTerrain-v0", "env_kwargs": {}}, "cfg.yaml")
+        check_env({**_cfg("native"), "env_id": "Pendulum-v1", "env_kwargs": {}}, "cfg.yaml")
+    check_env({**_cfg("native"), "env_id": "TrackedTerrain-v0", "env_kwargs": {}}, "cfg.yaml")
 
 
 def test_tiny_ppo_run_on_the_native_vector_env(tmp_path):

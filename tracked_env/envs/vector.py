@@ -1,35 +1,42 @@
-"""The native vector env of ``TrackedSoftSoil-v0``: N episodes stepped in one compiled call.
+"""The native vector envs: N episodes stepped in one compiled call.
 
     envs = gymnasium.make_vec("TrackedSoftSoil-v0", num_envs=256,
                               vectorization_mode="vector_entry_point", noise_std=0.02)
     obs, infos = envs.reset(seed=0)                  # env k: the single env's reset(seed=0 + k)
     obs, rewards, terminated, truncated, infos = envs.step(envs.action_space.sample())
 
-Every keyword of the single env (``tracked_env.envs.config.ENV_SCHEMA``) is validated the
-same way; ``render_mode`` must be None (render a single env instead). The step is the single
-env's own (``tracked_env.envs.vector_step``), run for all envs in parallel threads, so env
-k follows exactly the trajectory of a single env reset with ``seed + k`` under the same
-actions (tests/envs/test_vector_env.py).
+``TrackedSoftSoilVectorEnv`` and ``TrackedTerrainVectorEnv`` (the registered
+``vector_entry_point`` of TrackedSoftSoil-v0 and TrackedTerrain-v0). Every keyword of the
+single env is validated the same way; ``render_mode`` must be None (render a single env
+instead). The step is the single env's own compiled step (``tracked_env.envs.vector_step``,
+``tracked_env.envs.terrain_step``), run for all envs in parallel threads, so env k follows
+exactly the trajectory of a single env reset with ``seed + k`` under the same actions
+(tests/envs/test_vector_env.py, tests/envs/test_terrain_vector_env.py).
 
 Autoreset: ``AutoresetMode.SAME_STEP`` (``metadata["autoreset_mode"]``; what SB3 expects).
 A step that ends env k's episode resets it at once: ``obs[k]`` is the new episode's first
 observation, ``infos["final_obs"][k]`` the last one of the old episode and
 ``infos["final_info"]`` (a dict of arrays, masked by ``infos["_final_info"]``) its last
-step's info; the top-level info of env k then holds only the reset's ``soil``. This is what
+step's info; the top-level info of env k then holds only the reset's info (``soil``; on
+the terrain env also ``grade_rad``, ``side_slope_rad``). This is what
 ``gymnasium.vector.SyncVectorEnv(..., autoreset_mode=AutoresetMode.SAME_STEP)`` over
 single envs gives.
 
-``infos`` of a step, each key with its ``_key`` mask (True where the env has it):
-``reward_terms`` (a dict of arrays: progress, time, success, failure), ``cost``,
-``is_success``, ``failure`` (None or the reason), ``outcome``, ``soil``, ``energy_j`` [J],
-``speed_m_s`` [m/s], ``curvature_1_m`` [1/m]; the single env's ``verdict`` is left out
-(build it per env from a single env if needed). ``max_episode_steps`` (which
-``gymnasium.make_vec`` passes from the registration, as ``gymnasium.make``'s ``TimeLimit``)
-truncates an episode after that many steps.
+``infos`` of a step hold the single env's keys, each with its ``_key`` mask (True where the
+env has it), but the ``verdict`` (build it per env from a single env if needed). On
+TrackedSoftSoil-v0: ``reward_terms`` (a dict of arrays: progress, time, success, failure),
+``cost``, ``is_success``, ``failure`` (None or the reason), ``outcome``, ``soil``,
+``energy_j`` [J], ``speed_m_s`` [m/s], ``curvature_1_m`` [1/m]; the terrain env's adds
+its own (``TrackedTerrainVectorEnv``). ``max_episode_steps`` (which ``gymnasium.make_vec``
+passes from the registration, as ``gymnasium.make``'s ``TimeLimit``) truncates an episode
+after that many steps.
 """
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
+import numba as nb
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -37,78 +44,69 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from tracked_env.config import ConfigError
+from tracked_env.envs import terrain_step as T
 from tracked_env.envs import vector_step as V
 from tracked_env.envs.config import EnvConfig
 from tracked_env.envs.observation import bounds
 from tracked_env.envs.soils import WHERE
+from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import REASONS
+from tracked_env.terrain.drive import LEFT_MAP
 
-_STEP_KEYS = ("cost", "is_success", "failure", "outcome", "soil", "energy_j", "speed_m_s",
-              "curvature_1_m")
 _TERMS = (("progress", V.R_PROGRESS), ("time", V.R_TIME), ("success", V.R_SUCCESS_TERM),
           ("failure", V.R_FAILURE_TERM))
+_TERRAIN_TERMS = (("progress", T.R_PROGRESS), ("time", T.R_TIME), ("success", T.R_SUCCESS_TERM),
+                  ("failure", T.R_FAILURE_TERM))
 _OUTCOMES = np.array((*V.OUTCOME_CODES, None), dtype=object)  # code -1: the last, None
 _FAILURES = np.array((None, *REASONS), dtype=object)  # kernel reason code -> info["failure"]
 
 
-class TrackedSoftSoilVectorEnv(VectorEnv):
-    """``num_envs`` TrackedSoftSoil-v0 episodes stepped together (see the module doc).
+class NativeVectorEnv(VectorEnv):
+    """What the native vector envs share: the arguments, the seeding, the reset masks, the
+    SAME_STEP autoreset and its infos (see the module doc). A subclass sets the spaces and
+    ``_batch`` (its episodes' state) and gives ``_reset_slot`` (start env k's episode),
+    ``_advance`` (step every env: rewards, terminated, truncated, the step's infos),
+    optionally ``_reset_slots`` (start several; by default ``_reset_slot`` in turn),
+    ``_reset_infos`` (every env's reset info, as arrays) and ``_steps`` (every env's steps
+    so far).
 
     Args:
         num_envs: number of envs N, >= 1.
         render_mode: None (rendering is the single env's).
         max_episode_steps: truncate an episode after this many steps [segments] (None: only
             the env's own ``max_steps``), as ``gymnasium.make``'s ``TimeLimit`` does.
-        **config: the single env's keywords (``ENV_SCHEMA``), validated as there.
-
-    ``config`` is the validated ``EnvConfig``; ``soils[k]`` and ``goals[k]`` are env k's
-    episode soil and goal (x, y) [m].
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None,
-                 max_episode_steps: int | None = None, **config):
+    def __init__(self, num_envs: int, render_mode: str | None, max_episode_steps: int | None,
+                 where: str):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
-            raise ConfigError(f"{WHERE}: num_envs [envs] must be an integer >= 1, got {num_envs!r}")
+            raise ConfigError(f"{where}: num_envs [envs] must be an integer >= 1, got {num_envs!r}")
         if render_mode is not None:
-            raise ConfigError(f"{WHERE}: the vector env does not render: render_mode must be "
+            raise ConfigError(f"{where}: the vector env does not render: render_mode must be "
                               f"None, got {render_mode!r} (render a single env instead)")
         if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
                                               or not isinstance(max_episode_steps, int)
                                               or max_episode_steps < 1):
-            raise ConfigError(f"{WHERE}: max_episode_steps [segments] must be None or an "
+            raise ConfigError(f"{where}: max_episode_steps [segments] must be None or an "
                               f"integer >= 1, got {max_episode_steps!r}")
-        self.config = EnvConfig.from_kwargs(**config)
         self.num_envs = num_envs
         self.render_mode = None
         self.max_episode_steps = max_episode_steps
-        low, high = bounds(self.config.observe_soil)
+
+    def _set_spaces(self, single_observation_space) -> None:
         self.single_action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.single_observation_space = spaces.Box(np.array(low, np.float32),
-                                                   np.array(high, np.float32), dtype=np.float32)
-        self.action_space = batch_space(self.single_action_space, num_envs)
-        self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self._batch = V.SoftSoilBatch(self.config, num_envs)
-        self._rngs = [seeding.np_random()[0] for _ in range(num_envs)]
-        self._started = False
-
-    @property
-    def soils(self) -> list:
-        """Each env's episode ``Soil``."""
-        return list(self._batch.soils)
-
-    @property
-    def goals(self) -> np.ndarray:
-        """(N, 2) goal positions (x, y) [m] of the envs' episodes."""
-        return self._batch.state[:, V.S_GX:V.S_GY + 1].copy()
+        self.single_observation_space = single_observation_space
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(single_observation_space, self.num_envs)
 
     def reset(self, *, seed=None, options=None):
         """Reset all envs (or those of ``options["reset_mask"]``, a bool array (N,)).
 
         ``seed``: None, an int s (env k seeded with s + k) or a list of N ints/None.
-        ``options``: the single env's (``soil``, ``goal``) for every env reset, plus
-        ``reset_mask``. Returns (obs (N, obs), infos with ``soil``)."""
+        ``options``: the single env's for every env reset, plus ``reset_mask``. Returns
+        (obs (N, obs), infos: the single env's reset info, masked)."""
         n = self.num_envs
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
@@ -126,66 +124,244 @@ class TrackedSoftSoilVectorEnv(VectorEnv):
                 raise ValueError(f"reset seed: a list needs {n} seeds (one per env), got {len(seeds)}")
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
-        for k in np.flatnonzero(mask):
-            if seeds[k] is not None or not self._started:
-                self._rngs[k] = seeding.np_random(seeds[k])[0]
-            self._batch.reset_slot(int(k), self._rngs[k], options)
-        self._started = True
-        soil = np.array([s.name if s is not None else None for s in self._batch.soils], dtype=object)
-        infos = {"soil": np.where(mask, soil, None), "_soil": mask.copy()}
+        ks = np.flatnonzero(mask).tolist()
+        self._reset_slots(ks, [seeds[k] for k in ks], options)
+        infos = {}
+        for key, values in self._reset_infos().items():
+            infos[key] = _where(mask, values)
+            infos[f"_{key}"] = mask.copy()
         return self._batch.obs.copy(), infos
 
     def step(self, actions):
         """Step every env (see the module doc for the autoreset and the infos)."""
-        batch = self._batch
-        batch.step(actions, self._rngs, parallel=True)
-        res = batch.results
-        rewards = res[:, V.R_REWARD].copy()
-        terminated = res[:, V.R_TERMINATED] == 1.0
-        truncated = res[:, V.R_TRUNCATED] == 1.0
+        rewards, terminated, truncated, infos = self._advance(actions)
         if self.max_episode_steps is not None:
-            truncated |= batch.state[:, V.S_STEPS] >= self.max_episode_steps
-        infos = self._step_infos()
+            truncated |= self._steps() >= self.max_episode_steps
         done = terminated | truncated
         if done.any():
+            obs = self._batch.obs
             final_obs = np.full(self.num_envs, None, dtype=object)
             for k in np.flatnonzero(done):
-                final_obs[k] = batch.obs[k].copy()
+                final_obs[k] = obs[k].copy()
             final_info = _masked(infos, done)
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
             for key in [k for k in infos if not k.startswith(("_", "final"))]:
-                _blank(infos, key, done)  # the top level keeps only the reset's soil
+                _blank(infos, key, done)  # the top level keeps only the reset's info
                 if not infos[f"_{key}"].any():  # no env has it: left out, as gymnasium does
                     del infos[key], infos[f"_{key}"]
-            soil = infos.setdefault("soil", np.full(self.num_envs, None, dtype=object))
-            for k in np.flatnonzero(done):
-                batch.reset_slot(int(k), self._rngs[k])
-                soil[k] = batch.soils[k].name
-            infos["_soil"] = np.ones(self.num_envs, bool)
-        return batch.obs.copy(), rewards, terminated, truncated, infos
+            ks = np.flatnonzero(done).tolist()
+            self._reset_slots(ks, [None] * len(ks), {})
+            for key, values in self._reset_infos().items():
+                if key in infos:
+                    infos[key][done] = values[done]
+                    infos[f"_{key}"] |= done
+                else:
+                    infos[key], infos[f"_{key}"] = _where(done, values), done.copy()
+        return self._batch.obs.copy(), rewards, terminated, truncated, infos
 
-    def _step_infos(self) -> dict:
-        res, n = self._batch.results, self.num_envs
-        everyone = np.ones(n, bool)
-        outcome = res[:, V.R_OUTCOME].astype(int)
-        reason = self._batch.verdicts[:, V.K.O_REASON].astype(int)
-        terms = {}
-        for key, slot in _TERMS:
-            terms[key], terms[f"_{key}"] = res[:, slot].copy(), everyone.copy()
-        infos = {"reward_terms": terms, "cost": res[:, V.R_COST].copy(),
-                 "is_success": res[:, V.R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
-                 "outcome": _OUTCOMES[outcome],
-                 "soil": np.array([s.name for s in self._batch.soils], dtype=object),
-                 "energy_j": res[:, V.R_ENERGY].copy(), "speed_m_s": res[:, V.R_SPEED].copy(),
-                 "curvature_1_m": res[:, V.R_KAPPA].copy()}
-        infos["_reward_terms"] = everyone.copy()
-        for key in _STEP_KEYS:
-            infos[f"_{key}"] = everyone.copy()
-        return infos
+    def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
+        for k, seed in zip(ks, seeds):
+            self._reset_slot(k, seed, options)
 
     def close_extras(self, **kwargs):
         """Nothing to release (no worker processes)."""
+
+
+class TrackedSoftSoilVectorEnv(NativeVectorEnv):
+    """``num_envs`` TrackedSoftSoil-v0 episodes stepped together (see the module doc).
+
+    Args:
+        num_envs, render_mode, max_episode_steps: as ``NativeVectorEnv``.
+        **config: the single env's keywords (``ENV_SCHEMA``), validated as there.
+
+    ``config`` is the validated ``EnvConfig``; ``soils[k]`` and ``goals[k]`` are env k's
+    episode soil and goal (x, y) [m].
+    """
+
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None,
+                 max_episode_steps: int | None = None, **config):
+        super().__init__(num_envs, render_mode, max_episode_steps, WHERE)
+        self.config = EnvConfig.from_kwargs(**config)
+        low, high = bounds(self.config.observe_soil)
+        self._set_spaces(spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
+                                    dtype=np.float32))
+        self._batch = V.SoftSoilBatch(self.config, num_envs)
+        self._rngs = [None] * num_envs
+
+    @property
+    def soils(self) -> list:
+        """Each env's episode ``Soil``."""
+        return list(self._batch.soils)
+
+    @property
+    def goals(self) -> np.ndarray:
+        """(N, 2) goal positions (x, y) [m] of the envs' episodes."""
+        return self._batch.state[:, V.S_GX:V.S_GY + 1].copy()
+
+    def _reset_slot(self, k: int, seed, options: dict) -> None:
+        if seed is not None or self._rngs[k] is None:
+            self._rngs[k] = seeding.np_random(seed)[0]
+        self._batch.reset_slot(k, self._rngs[k], options)
+
+    def _reset_infos(self) -> dict:
+        return {"soil": np.array([s.name if s is not None else None for s in self._batch.soils],
+                                 dtype=object)}
+
+    def _steps(self) -> np.ndarray:
+        return self._batch.state[:, V.S_STEPS]
+
+    def _advance(self, actions):
+        batch = self._batch
+        batch.step(actions, self._rngs, parallel=True)
+        res, n = batch.results, self.num_envs
+        everyone = np.ones(n, bool)
+        outcome = res[:, V.R_OUTCOME].astype(int)
+        reason = batch.verdicts[:, V.K.O_REASON].astype(int)
+        infos = {"reward_terms": _terms(res, _TERMS), "cost": res[:, V.R_COST].copy(),
+                 "is_success": res[:, V.R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
+                 "outcome": _OUTCOMES[outcome], "soil": self._reset_infos()["soil"],
+                 "energy_j": res[:, V.R_ENERGY].copy(), "speed_m_s": res[:, V.R_SPEED].copy(),
+                 "curvature_1_m": res[:, V.R_KAPPA].copy()}
+        for key in [k for k in infos]:
+            infos[f"_{key}"] = everyone.copy()
+        return (res[:, V.R_REWARD].copy(), res[:, V.R_TERMINATED] == 1.0,
+                res[:, V.R_TRUNCATED] == 1.0, infos)
+
+
+class TrackedTerrainVectorEnv(NativeVectorEnv):
+    """``num_envs`` TrackedTerrain-v0 episodes stepped together: the step of
+    ``tracked_env.envs.terrain_step`` for all envs in one compiled call (threads over the
+    envs); each env's resets are a single ``TrackedTerrainEnv``'s own (``envs[k]``: the
+    episode draw, the detour check, the route hint's field), whose episode is then copied
+    into the batch. So env k follows exactly the trajectory of a single env reset with
+    ``seed + k`` (tests/envs/test_terrain_vector_env.py).
+
+    Args:
+        num_envs, render_mode, max_episode_steps: as ``NativeVectorEnv``.
+        **config: the single env's keywords (``TERRAIN_ENV_SCHEMA``), validated as there.
+
+    ``infos`` of a step: the single env's (``reward_terms``, ``cost``, ``is_success``,
+    ``failure``, ``outcome``, ``soil``, ``energy_j``, ``speed_m_s``, ``curvature_1_m``,
+    ``grade_rad``, ``side_slope_rad``, ``acceleration_m_s2``, ``substeps``, ``left_map``,
+    ``waypoints_left``) but ``verdict``; of a reset: ``soil``, ``grade_rad``,
+    ``side_slope_rad``. ``envs[k].episode_filter`` sets env k's episode filter.
+
+    The resets of a step (and of ``reset``) run in ``numba.get_num_threads()`` threads (set
+    by ``NUMBA_NUM_THREADS``, as the step's): the terrain generation's FFTs, random draws,
+    array arithmetic and compiled functions release the GIL, and each env resets only its
+    own single env and generator, so the episodes are the same whatever the thread count.
+    """
+
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None,
+                 max_episode_steps: int | None = None, **config):
+        from tracked_env.envs.terrain_config import WHERE as TERRAIN
+        from tracked_env.envs.terrain_env import ROUTE_NAMES, TrackedTerrainEnv
+
+        super().__init__(num_envs, render_mode, max_episode_steps, TERRAIN)
+        self.envs = [TrackedTerrainEnv(**config) for _ in range(num_envs)]
+        """The single envs whose resets start the episodes (their steps are not used)."""
+        first = self.envs[0]
+        self.config = first.config
+        self.obs_names = first.obs_names
+        self._set_spaces(first.observation_space)
+        single = first._batch
+        self._batch = T.TerrainBatch(self.config, num_envs, single.fields.shape[2:],
+                                     single.offsets, single.obs.shape[1])
+        self._names = [()] * num_envs       # env k's palette names
+        self._targets = np.zeros(num_envs, int)   # env k's target index, as its single env's
+        self._route = len(ROUTE_NAMES) if self.config.route_hint else 0
+        self._pool = None   # the reset threads, made at the first reset of several envs
+
+    def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
+        def reset(k, seed):
+            return self.envs[k].reset(seed=seed, options=options or None)[0]
+
+        threads = min(len(ks), nb.get_num_threads())
+        if threads > 1:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(nb.get_num_threads(), "tracked-env-reset")
+            observations = list(self._pool.map(reset, ks, seeds))
+        else:
+            observations = [reset(k, seed) for k, seed in zip(ks, seeds)]
+        for k, obs in zip(ks, observations):
+            env = self.envs[k]
+            self._batch.copy_slot(k, env._batch, 0)
+            self._batch.obs[k] = obs                 # with the route hint
+            self._names[k] = tuple(s.name for s in env.terrain.palette)
+            self._targets[k] = 0
+
+    def __getstate__(self):
+        return {**self.__dict__, "_pool": None}   # a thread pool does not pickle
+
+    def close_extras(self, **kwargs):
+        """Shut the reset threads down."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def _reset_infos(self) -> dict:
+        st = self._batch.state
+        return {"soil": self._soil_names(), "grade_rad": st[:, T.S_GRADE].copy(),
+                "side_slope_rad": st[:, T.S_SIDE].copy()}
+
+    def _soil_names(self) -> np.ndarray:
+        index = self._batch.state[:, T.S_SOIL].astype(int)
+        return np.array([names[i] if names else None for names, i in zip(self._names, index)],
+                        dtype=object)
+
+    def _steps(self) -> np.ndarray:
+        return self._batch.state[:, T.S_STEPS]
+
+    def _advance(self, actions):
+        batch = self._batch
+        batch.step(actions, [env.np_random for env in self.envs], parallel=True)
+        res, st, n = batch.results, batch.state, self.num_envs
+        if self._route:
+            self._route_hints()
+        count = res[:, T.R_COUNT].astype(int)
+        reason = batch.rows[np.arange(n), count - 1, K.O_REASON].astype(int)
+        success = res[:, T.R_SUCCESS] == 1.0
+        everyone = np.ones(n, bool)
+        infos = {"reward_terms": _terms(res, _TERRAIN_TERMS), "cost": res[:, T.R_COST].copy(),
+                 "is_success": success, "failure": _FAILURES[reason],
+                 "outcome": _OUTCOMES[res[:, T.R_OUTCOME].astype(int)],
+                 "soil": self._soil_names(), "energy_j": res[:, T.R_ENERGY].copy(),
+                 "speed_m_s": res[:, T.R_SPEED].copy(), "curvature_1_m": res[:, T.R_KAPPA].copy(),
+                 "grade_rad": st[:, T.S_GRADE].copy(), "side_slope_rad": st[:, T.S_SIDE].copy(),
+                 "acceleration_m_s2": res[:, T.R_ACCEL].copy(), "substeps": count,
+                 "left_map": res[:, T.R_STATUS] == LEFT_MAP,
+                 "waypoints_left": (st[:, T.S_TARGETS] - st[:, T.S_TARGET]).astype(int) - success}
+        for key in [k for k in infos]:
+            infos[f"_{key}"] = everyone.copy()
+        return (res[:, T.R_REWARD].copy(), res[:, T.R_TERMINATED] == 1.0,
+                res[:, T.R_TRUNCATED] == 1.0, infos)
+
+    def _route_hints(self) -> None:
+        """Write each env's route hint (its single env's ``_route_hint``, at the batch's
+        pose and target) into obs[k]."""
+        st, targets, obs = self._batch.state, self._batch.targets, self._batch.obs
+        for k, env in enumerate(self.envs):
+            t = int(st[k, T.S_TARGET])
+            if t != self._targets[k]:
+                self._targets[k] = t
+                env.goal = tuple(targets[k, t].tolist())
+                env._set_route()
+            env.pose = tuple(st[k, T.S_X:T.S_PSI + 1].tolist())
+            env._route_hint(obs[k, obs.shape[1] - self._route:])
+
+
+def _terms(res: np.ndarray, slots) -> dict:
+    """``info["reward_terms"]`` of every env: each term's column of ``res``, with its mask."""
+    terms = {}
+    for key, slot in slots:
+        terms[key], terms[f"_{key}"] = res[:, slot].copy(), np.ones(len(res), bool)
+    return terms
+
+
+def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``values`` where ``mask`` holds, else None (objects) or 0, as gymnasium's infos."""
+    return np.where(mask, values, None if values.dtype == object else 0).astype(values.dtype)
 
 
 def _masked(infos: dict, mask: np.ndarray) -> dict:
@@ -197,7 +373,7 @@ def _masked(infos: dict, mask: np.ndarray) -> dict:
         if isinstance(value, dict):
             out[key] = _masked(value, mask)
         else:
-            out[key] = np.where(mask, value, None if value.dtype == object else 0).astype(value.dtype)
+            out[key] = _where(mask, value)
         out[f"_{key}"] = mask.copy()
     return out
 

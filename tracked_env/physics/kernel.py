@@ -490,7 +490,7 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     return b
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_param,
                yn, yw, xn, xw, tol, mu_guess, out):
     """Solve one steady-state turn (or straight run, radius = inf) into ``out``.

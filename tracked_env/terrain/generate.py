@@ -354,7 +354,7 @@ _TIE_TOLERANCE = 1e-9
 which ``_nearest_seed`` calls a node a tie (rounding errors are about 1e-16)."""
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _nearest_seed(xs, seeds, nearest):
     """Index of the seed (x, y) [m] nearest to each grid node (row j, column i at
     (xs[i], xs[j])) into ``nearest``, by brute force over squared distances (a few dozen

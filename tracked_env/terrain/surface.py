@@ -110,7 +110,7 @@ def _sample(fields, soil_index, x0, y0, cell, x, y):
             _blend(fields[2], i, j, tx, ty), k)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def under_compiled(fields, soil_index, x0, y0, cell, x, y, heading):
     """``_sample`` at (x, y) [m] with the inclination at ``heading`` [rad]: (height [m], grade
     [rad], side slope [rad], palette index [-]; -1 off the map). ``Terrain.under``'s, for
@@ -120,7 +120,7 @@ def under_compiled(fields, soil_index, x0, y0, cell, x, y, heading):
     return h, grade, side, k
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
     """``_sample`` at every (xs[k], ys[k]) into values[:, k] (height, dh/dx, dh/dy) and index[k]."""
     for k in range(xs.size):
@@ -128,7 +128,7 @@ def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
             fields, soil_index, x0, y0, cell, xs[k], ys[k])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, inside):
     """The egocentric grid around (x, y) [m] with heading ``heading`` [rad], (c, s) its cos
     and sin: point [a, b] at x + f c - l s, y + f s + l c (f = offsets[a] forward,
@@ -152,7 +152,7 @@ def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, i
     return k0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _node_gradient(h, cell, gx, gy):
     """``numpy.gradient(h, cell, edge_order=2)`` (h at least 3 x 3) into (gy along the rows,
     gx along the columns) [-], with numpy's arithmetic: central differences
@@ -178,7 +178,7 @@ def _node_gradient(h, cell, gx, gy):
                 gy[j, i] = (h[j + 1, i] - h[j - 1, i]) / two
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def slope_magnitude(h, cell):
     """|grad h| [-] at every node of ``h`` (at least 3 x 3), ``cell`` [m] apart: the hypot of
     the node gradient (``_node_gradient``)."""
