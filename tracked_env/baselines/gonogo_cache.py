@@ -256,6 +256,10 @@ def with_margin(judge, required: float):
     return judged
 
 
+MAX_STACKS = 64
+"""Stacked margin tables (one per palette) a ``GoNoGoCache`` keeps (then it starts afresh)."""
+
+
 class GoNoGoCache:
     """Tables by soil for one vehicle and one bin grid (module doc).
 
@@ -269,6 +273,8 @@ class GoNoGoCache:
 
     _tables: dict = {}
     """Built tables shared by every cache of the process: (vehicle, soil parameters, axes)."""
+    _stacks: dict = {}
+    """Stacked margin arrays shared by every cache of the process: by the tables' ids."""
 
     def __init__(self, vehicle, speeds, curvatures, accelerations, grades=DEFAULT_GRADE_BINS_RAD,
                  sides=DEFAULT_GRADE_BINS_RAD, bracket=False):
@@ -329,10 +335,17 @@ class GoNoGoCache:
         tables = self.tables(palette)
         soil_index, speed, curvature, grade, side_slope, acceleration = np.broadcast_arrays(
             soil_index, speed, curvature, grade, side_slope, acceleration)
-        out = np.empty(soil_index.shape)
-        for k, table in enumerate(tables):
-            here = soil_index == k
-            if here.any():
-                out[here] = table.margin[table.index(speed[here], curvature[here], grade[here],
-                                                     side_slope[here], acceleration[here])]
-        return out
+        # every table of the cache has its axes, so one lookup serves all soils
+        bins = tables[0].index(speed, curvature, grade, side_slope, acceleration)
+        return self._margin_stack(tables)[(soil_index, *bins)]
+
+    def _margin_stack(self, tables) -> np.ndarray:
+        """The ``margin`` arrays of ``tables`` stacked (len(tables), *shape), kept per tuple
+        of tables (at most ``MAX_STACKS`` in the process)."""
+        key = tuple(id(t) for t in tables)
+        entry = self._stacks.get(key)
+        if entry is None or any(a is not b for a, b in zip(entry[0], tables)):
+            if len(self._stacks) >= MAX_STACKS:
+                self._stacks.clear()
+            entry = self._stacks[key] = (tables, np.stack([t.margin for t in tables]))
+        return entry[1]

@@ -51,7 +51,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from tracked_env.baselines.gonogo_cache import GoNoGoCache, with_margin
+from tracked_env.physics.kinematics import ARRAY
 from tracked_env.terrain.drive import SolverJudge, drive_segment
+from tracked_env.terrain.surface import inclination_from_gradient
 
 __all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "RouteField", "planner_finds_path",
            "detour_exists", "DETOUR_CHECK"]
@@ -261,9 +263,11 @@ class LatticePlanner:
         rows, cols, costs = [], [], []
         edges = np.zeros((len(_MOVES), ny, nx), dtype=bool)
         v_min, v_max = self.speeds[0], self.speeds[-1]
+        slope_x, slope_y = terrain.gradient(gx, gy)   # Terrain.inclination's, for every move
         for m, (di, dj) in enumerate(_MOVES):
             heading = math.atan2(dj, di)
-            grade, side = terrain.inclination(gx, gy, np.full(gx.shape, heading))
+            grade, side = inclination_from_gradient(slope_x, slope_y, np.full(gx.shape, heading),
+                                                    ARRAY)
             ok = self.cache.margins(terrain.palette, soil, v_min, 0.0, grade, side, 0.0) >= self.margin
             a = (slice(max(-dj, 0), ny - max(dj, 0)), slice(max(-di, 0), nx - max(di, 0)))
             b = (slice(max(dj, 0), ny + min(dj, 0)), slice(max(di, 0), nx + min(di, 0)))
