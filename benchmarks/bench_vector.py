@@ -166,10 +166,11 @@ def main(argv=None) -> int:
     print(f"  native vector env, N = {n:<4d}         {med['native']:10.0f}")
     print(f"  SB3 SubprocVecEnv, {args.workers} workers:       {med['subproc']:10.0f}")
     vs_single, vs_subproc = med["native"] / med["single"], med["native"] / med["subproc"]
-    print(f"  native / single:  {vs_single:6.2f} x (target >= 10 x, stretch 20 x): "
-          f"{'met' if vs_single >= 10 else 'not met'}")
-    print(f"  native / subproc: {vs_subproc:6.2f} x (target >= 10 x): "
-          f"{'met' if vs_subproc >= 10 else 'not met'}")
+    targets = env_id == ENV_ID   # issue 11's targets are TrackedSoftSoil-v0's
+    print(f"  native / single:  {vs_single:6.2f} x" + (
+        f" (target >= 10 x, stretch 20 x): {'met' if vs_single >= 10 else 'not met'}" if targets else ""))
+    print(f"  native / subproc: {vs_subproc:6.2f} x" + (
+        f" (target >= 10 x): {'met' if vs_subproc >= 10 else 'not met'}" if targets else ""))
     if args.no_ppo or env_id != ENV_ID:
         return 0
     print(f"PPO, {args.ppo_steps} steps:")

@@ -25,7 +25,7 @@ pretrain:
   epochs: 50
   env_kwargs: {detour_check: planner}   # demonstrations on episodes with a safe route
 n_envs: 8
-vec_env: subproc          # TrackedTerrain-v0 has no native vector env (yet)
+vec_env: native          # the native vector env (trains as the 8 SubprocVecEnv workers it replaced did)
 n_timesteps: 700000       # [steps]
 learning_rate: 1.0e-4     # [1/step] fine-tuning the clone
 policy_kwargs: {net_arch: [128, 128], log_std_init: -2.3}

@@ -21,7 +21,7 @@ curriculum:               # stages before the config's env (agents/config.py CUR
       terrain_config: {max_slope_deg: 10.0}   # [deg] gentle hills
 n_timesteps: 400000       # [steps] in all: 200k easy, then 200k on the default terrain
 n_envs: 8
-vec_env: dummy            # one process: faster than 8 SubprocVecEnv workers here (docs/results.md)
+vec_env: dummy            # the measured runs' (native: 1.26x the steps/s, but float64 rewards move the policy by rounding; docs/environment.md)
 n_steps: 256              # [steps per env] rollout of 8 x 256 = 2048 steps
 policy_kwargs: {net_arch: [128, 128], log_std_init: -1.0}
 normalize: {norm_obs: false, norm_reward: true}

@@ -13,9 +13,9 @@ n_timesteps: 200000       # [steps] per trial
 eval_freq: 40000          # [steps] an evaluation (and a pruning decision) every 40k steps
 n_eval_episodes: 20
 save_freq: 1000000        # [steps] no checkpoints within a trial
-vec_env: subproc          # TrackedTerrain-v0 has no native vector env (yet)
-n_envs: 8                 # SubprocVecEnv workers x steps per rollout (ppo.yaml's 32 x 64 is
-n_steps: 256              # for its native vector env)
+vec_env: native          # the native vector env (trains as the 8 SubprocVecEnv workers it replaced did)
+n_envs: 8                 # envs x steps per rollout (the 8 x 256 of the search's earlier trials;
+n_steps: 256              # ppo.yaml's 32 x 64 is for TrackedSoftSoil-v0)
 search:
   learning_rate: {float: [1.0e-4, 1.0e-3], log: true}     # [1/step]
   ent_coef: {float: [1.0e-4, 0.05], log: true}
