@@ -16,6 +16,35 @@ from tracked_env.config import ConfigError
 KWARGS = {"failure_penalty": 30.0, "noise_std": 0.01}
 
 
+KEYS = ("cost", "is_success", "failure", "outcome", "soil", "reward_terms", "TimeLimit.truncated")
+"""Info keys both VecEnvs must give alike."""
+
+
+def _step_alike(native, dummy, n, steps, rng, bounds, keys, check=lambda got: True) -> int:
+    """Step both VecEnvs with the same random actions (each in ``bounds``): the same
+    observations, dones, rewards (DummyVecEnv keeps float32 rewards; the native adapter
+    float64, as SubprocVecEnv), info ``keys`` and Monitor episodes, ``check(info)`` on every
+    native info; returns the episodes seen."""
+    episodes = 0
+    for _ in range(steps):
+        actions = rng.uniform(*bounds, (n, 2)).astype(np.float32)
+        obs, rewards, dones, infos = native.step(actions)
+        obs_d, rewards_d, dones_d, infos_d = dummy.step(actions)
+        assert np.array_equal(obs, obs_d) and np.array_equal(dones, dones_d)
+        assert rewards.dtype == np.float64 and np.array_equal(rewards.astype(np.float32), rewards_d)
+        for got, want in zip(infos, infos_d):
+            for key in keys:
+                assert got[key] == want[key], key
+            assert check(got)
+            assert ("episode" in got) == ("episode" in want)
+            if "episode" in want:
+                episodes += 1
+                assert (got["episode"]["r"], got["episode"]["l"]) == (want["episode"]["r"],
+                                                                    want["episode"]["l"])
+                assert np.array_equal(got["terminal_observation"], want["terminal_observation"])
+    return episodes
+
+
 def _cfg(vec_env, **extra):
     """A resolved training config (agents/config.py) with these keys."""
     return validate_ppo_config({"n_timesteps": 1000, "env_kwargs": dict(KWARGS), "cost_penalty": 0.3,
@@ -30,26 +59,9 @@ def test_native_steps_like_dummy_vec_env_over_monitored_single_envs(cost_penalty
     assert isinstance(native, NativeVecEnv)
     assert np.array_equal(native.reset(), dummy.reset())
     assert [i["soil"] for i in native.reset_infos] == [i["soil"] for i in dummy.reset_infos]
-    rng = np.random.default_rng(0)
-    episodes = 0
-    for _ in range(250):
-        actions = rng.uniform(-1.0, 1.0, (n, 2)).astype(np.float32)
-        obs, rewards, dones, infos = native.step(actions)
-        obs_d, rewards_d, dones_d, infos_d = dummy.step(actions)
-        assert np.array_equal(obs, obs_d) and np.array_equal(dones, dones_d)
-        # DummyVecEnv keeps float32 rewards; the native adapter float64, as SubprocVecEnv
-        assert rewards.dtype == np.float64 and np.array_equal(rewards.astype(np.float32), rewards_d)
-        for got, want in zip(infos, infos_d):
-            for key in ("cost", "is_success", "failure", "outcome", "soil", "energy_j",
-                        "speed_m_s", "curvature_1_m", "reward_terms", "TimeLimit.truncated"):
-                assert got[key] == want[key], key
-            assert ("cost_penalty" in got["reward_terms"]) == (cost_penalty > 0)
-            assert ("episode" in got) == ("episode" in want)
-            if "episode" in want:
-                episodes += 1
-                assert (got["episode"]["r"], got["episode"]["l"]) == (want["episode"]["r"],
-                                                                    want["episode"]["l"])
-                assert np.array_equal(got["terminal_observation"], want["terminal_observation"])
+    episodes = _step_alike(native, dummy, n, 250, np.random.default_rng(0), (-1.0, 1.0),
+                           KEYS + ("energy_j", "speed_m_s", "curvature_1_m"),
+                           lambda got: ("cost_penalty" in got["reward_terms"]) == (cost_penalty > 0))
     assert episodes >= 20
     assert native.env_is_wrapped(CostPenalty) == [cost_penalty > 0] * n
     native.close()
@@ -66,23 +78,8 @@ def test_native_terrain_env_steps_like_dummy_vec_env():
     native = build_vec_env(cfg, n, seed, "native")
     dummy = build_vec_env({**cfg, "vec_env": "dummy"}, n, seed, "dummy")
     assert np.array_equal(native.reset(), dummy.reset())
-    rng = np.random.default_rng(1)
-    episodes = 0
-    for _ in range(80):
-        actions = rng.uniform(-1.0, 0.3, (n, 2)).astype(np.float32)
-        obs, rewards, dones, infos = native.step(actions)
-        obs_d, rewards_d, dones_d, infos_d = dummy.step(actions)
-        assert np.array_equal(obs, obs_d) and np.array_equal(dones, dones_d)
-        assert np.array_equal(rewards.astype(np.float32), rewards_d)
-        for got, want in zip(infos, infos_d):
-            for key in ("cost", "is_success", "failure", "outcome", "soil", "substeps",
-                        "waypoints_left", "reward_terms", "TimeLimit.truncated"):
-                assert got[key] == want[key], key
-            if "episode" in want:
-                episodes += 1
-                assert (got["episode"]["r"], got["episode"]["l"]) == (want["episode"]["r"],
-                                                                    want["episode"]["l"])
-                assert np.array_equal(got["terminal_observation"], want["terminal_observation"])
+    episodes = _step_alike(native, dummy, n, 80, np.random.default_rng(1), (-1.0, 0.3),
+                           KEYS + ("substeps", "waypoints_left"))
     assert episodes >= 10
     native.close()
     dummy.close()

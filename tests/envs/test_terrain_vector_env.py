@@ -4,17 +4,15 @@ API and spaces, the trajectory identity with gymnasium's SyncVectorEnv over sing
 perception mode, the route hint, waypoints and a fixed terrain, TimeLimit truncation,
 kwargs validation, NaN actions, pickling, fuzzing."""
 
-import pickle
-
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
 
 from terrainkit import TERRAIN_ID, flat_terrain
-from test_vector_env import _assert_same_infos, _without_verdict
+from test_vector_env import (_assert_same_infos, _without_verdict, assert_fuzz_is_finite,
+                             assert_pickle_continues, assert_validated_alike)
 
-from tracked_env.config import ConfigError
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.envs.vector import TrackedTerrainVectorEnv
 
@@ -131,18 +129,9 @@ def test_max_episode_steps_truncates_as_gymnasium_s_time_limit():
 
 
 def test_every_single_env_keyword_is_validated_the_same_way():
-    for bad in ({"dt_s": -1.0}, {"perception": "sonar"}, {"features_per_episode": 9},
-                {"colour": "red"}):
-        with pytest.raises(ConfigError) as single:
-            TrackedTerrainEnv(**bad)
-        with pytest.raises(ConfigError) as vector:
-            make_vec(2, **bad)
-        assert str(vector.value) == str(single.value)
-    for n in (0, 1.5, True):
-        with pytest.raises(ConfigError, match="num_envs"):
-            TrackedTerrainVectorEnv(num_envs=n)
-    with pytest.raises(ConfigError, match="render_mode"):
-        TrackedTerrainVectorEnv(2, render_mode="rgb_array")
+    assert_validated_alike(TrackedTerrainEnv, TrackedTerrainVectorEnv, make_vec,
+                           ({"dt_s": -1.0}, {"perception": "sonar"}, {"features_per_episode": 9},
+                            {"colour": "red"}))
 
 
 def test_a_nan_action_raises_and_steps_no_env():
@@ -161,24 +150,11 @@ def test_a_nan_action_raises_and_steps_no_env():
 def test_a_pickled_vector_env_continues_identically():
     envs = make_vec(2, **EASY, noise_std=0.02, perception="noisy")
     envs.reset(seed=3)
-    acts = np.random.default_rng(4).uniform(-1, 1, (40, 2, 2)).astype(np.float32)
-    for a in acts[:10]:
-        envs.step(a)
-    clone = pickle.loads(pickle.dumps(envs))
-    for a in acts[10:]:
-        got, want = clone.step(a), envs.step(a)
-        for x, y in zip(got[:4], want[:4]):
-            assert np.array_equal(x, y)
+    assert_pickle_continues(envs, np.random.default_rng(4).uniform(-1, 1, (40, 2, 2)).astype(np.float32),
+                            10)
 
 
 def test_fuzzed_actions_give_no_nan_and_stay_in_the_spaces():
     envs = make_vec(4, **EASY, noise_std=0.05, perception="noisy")
-    obs, _ = envs.reset(seed=11)
-    rng = np.random.default_rng(12)
-    for _ in range(60):
-        a = (rng.standard_cauchy((4, 2)) * rng.choice([0.1, 1.0, 1e6], (4, 1))).astype(np.float32)
-        a[rng.random((4, 2)) < 0.05] = np.inf
-        obs, rewards, terminated, truncated, infos = envs.step(a)
-        assert np.isfinite(obs).all() and np.isfinite(rewards).all()
-        assert obs in envs.observation_space
-        assert np.isfinite(infos["cost"]).all() and np.isfinite(infos["energy_j"]).all()
+    envs.reset(seed=11)
+    assert_fuzz_is_finite(envs, 60, 12)

@@ -143,21 +143,28 @@ def test_reset_seeds_masks_and_options():
         envs.reset(seed=[1, 2])
 
 
-def test_every_single_env_keyword_is_validated_the_same_way():
-    for bad in ({"dt_s": -1.0}, {"soils": ["no-such-soil"]}, {"speed_max_m_s": 0.1},
-                {"color": "red"}):
+def assert_validated_alike(single_cls, vector_cls, make, bads):
+    """Each bad keyword set gives the vector env (``make(n, **bad)``) the single env's
+    ConfigError; bad num_envs, render_mode and max_episode_steps are refused."""
+    for bad in bads:
         with pytest.raises(ConfigError) as single:
-            TrackedSoftSoilEnv(**bad)
+            single_cls(**bad)
         with pytest.raises(ConfigError) as vector:
-            make_vec(2, **bad)
+            make(2, **bad)
         assert str(vector.value) == str(single.value)
     for n in (0, 1.5, True):
         with pytest.raises(ConfigError, match="num_envs"):
-            TrackedSoftSoilVectorEnv(num_envs=n)
+            vector_cls(num_envs=n)
     with pytest.raises(ConfigError, match="render_mode"):
-        TrackedSoftSoilVectorEnv(2, render_mode="rgb_array")
+        vector_cls(2, render_mode="rgb_array")
     with pytest.raises(ConfigError, match="max_episode_steps"):
-        TrackedSoftSoilVectorEnv(2, max_episode_steps=0)
+        vector_cls(2, max_episode_steps=0)
+
+
+def test_every_single_env_keyword_is_validated_the_same_way():
+    assert_validated_alike(TrackedSoftSoilEnv, TrackedSoftSoilVectorEnv, make_vec,
+                           ({"dt_s": -1.0}, {"soils": ["no-such-soil"]}, {"speed_max_m_s": 0.1},
+                            {"color": "red"}))
 
 
 @pytest.mark.parametrize("noise_std", [0.0, 0.01])
@@ -172,30 +179,41 @@ def test_a_nan_action_raises_and_steps_no_env(noise_std):
     assert np.array_equal(envs.unwrapped._batch.state, before)
 
 
-def test_a_pickled_vector_env_continues_identically():
-    envs = make_vec(3, noise_std=0.02)
-    envs.reset(seed=2)
-    acts = actions(3, 60, seed=9)
-    for a in acts[:20]:
+def assert_pickle_continues(envs, acts, split):
+    """A pickled copy of ``envs`` after ``acts[:split]`` steps on exactly as ``envs`` does."""
+    for a in acts[:split]:
         envs.step(a)
     clone = pickle.loads(pickle.dumps(envs))
-    for a in acts[20:]:
+    for a in acts[split:]:
         got, want = clone.step(a), envs.step(a)
         for x, y in zip(got[:4], want[:4]):
             assert np.array_equal(x, y)
 
 
-def test_fuzzed_actions_give_no_nan_and_stay_in_the_spaces():
-    envs = make_vec(16, noise_std=0.05, observe_soil=True, speed_ramp=True)
-    obs, _ = envs.reset(seed=11)
-    rng = np.random.default_rng(12)
-    for _ in range(150):
-        a = (rng.standard_cauchy((16, 2)) * rng.choice([0.1, 1.0, 1e6], (16, 1))).astype(np.float32)
-        a[rng.random((16, 2)) < 0.05] = np.inf
+def assert_fuzz_is_finite(envs, steps, seed):
+    """Heavy-tailed, huge and infinite actions give finite observations in the space, and
+    finite rewards, costs and energies."""
+    n = envs.num_envs
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        a = (rng.standard_cauchy((n, 2)) * rng.choice([0.1, 1.0, 1e6], (n, 1))).astype(np.float32)
+        a[rng.random((n, 2)) < 0.05] = np.inf
         obs, rewards, terminated, truncated, infos = envs.step(a)
         assert np.isfinite(obs).all() and np.isfinite(rewards).all()
         assert obs in envs.observation_space
         assert np.isfinite(infos["cost"]).all() and np.isfinite(infos["energy_j"]).all()
+
+
+def test_a_pickled_vector_env_continues_identically():
+    envs = make_vec(3, noise_std=0.02)
+    envs.reset(seed=2)
+    assert_pickle_continues(envs, actions(3, 60, seed=9), 20)
+
+
+def test_fuzzed_actions_give_no_nan_and_stay_in_the_spaces():
+    envs = make_vec(16, noise_std=0.05, observe_soil=True, speed_ramp=True)
+    envs.reset(seed=11)
+    assert_fuzz_is_finite(envs, 150, 12)
 
 
 def test_verdict_dict_is_the_solver_s_to_dict():
