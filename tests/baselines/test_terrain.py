@@ -165,6 +165,26 @@ def test_planner_rejects_bad_settings():
         LatticePlanner(vehicle, n_speeds=1, **kw)
     with pytest.raises(ValueError, match="weight"):
         LatticePlanner(vehicle, weight=0.5, **kw)
+    with pytest.raises(ValueError, match="horizon_m"):
+        LatticePlanner(vehicle, horizon_m=0.0, **kw)
+
+
+def test_a_horizon_plan_ends_at_its_frontier_and_the_policy_still_rounds_the_ridge(ridge_env):
+    """With ``horizon_m`` the search ends at the first node it takes up that far from the
+    start (its parent lies nearer); the policy plans afresh each step and, the route field
+    showing the way round, still goes round the ridge's end."""
+    terrain = ridge_terrain(gap=True)
+    full = LatticePlanner.from_env(ridge_env).plan(terrain, START, 0.5, GOAL)
+    assert full.reached and not full.frontier
+    plan = LatticePlanner.from_env(ridge_env, horizon_m=8.0).plan(terrain, START, 0.5, GOAL)
+    assert plan.frontier and not plan.reached and 1 <= len(plan.manoeuvres) < len(full.manoeuvres)
+    distances = [math.hypot(x - START[0], y - START[1]) for x, y, _ in plan.poses]
+    assert distances[-1] >= 8.0 and all(d < 8.0 for d in distances[:-1])
+    policy = PlannerPolicy(ridge_env, horizon_m=15.0)
+    episode = run_episode(ridge_env, policy, seed=0, options=OPTIONS, record=True)
+    assert episode.outcome == "success"
+    assert max(step.pose[1] for step in episode.steps) > 44.0
+    assert policy.plans >= episode.length - policy.rescues   # a plan from every new pose
 
 
 def test_bracketing_table_takes_the_worse_centre_around_a_query():

@@ -87,12 +87,15 @@ class Plan:
         reached: the route ends in the goal circle.
         expansions: nodes expanded by the search.
         time_s: the search's wall time [s].
+        frontier: the route ends at the search's horizon (``LatticePlanner``'s ``horizon_m``).
     """
 
-    def __init__(self, manoeuvres, poses, speeds, path, reached, expansions, time_s):
+    def __init__(self, manoeuvres, poses, speeds, path, reached, expansions, time_s,
+                 frontier=False):
         self.manoeuvres, self.poses, self.speeds = manoeuvres, poses, speeds
         self.path, self.reached = path, reached
         self.expansions, self.time_s = expansions, time_s
+        self.frontier = frontier
 
 
 class RouteField:
@@ -200,12 +203,17 @@ class LatticePlanner:
         edge_m: keep this far [m] from the map's edge: a move with a sub-step pose or its end
             closer is not taken (the vehicle follows a plan to within the policy's replanning
             tolerance, 0.5 m, and a plan grazing the edge would leave the arena).
+        horizon_m: search only this far [m] from the start (a node at least this far, the
+            first the search takes up, ends the route there: a ``Plan.frontier`` one; the
+            heuristic, the route field, scores the nodes up to it); ``math.inf``: the map.
+            A perception-limited planner: it knows the terrain within its horizon and the
+            route field's time to go (docs/results.md, "The terrain policy").
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
                  straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
                  margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=6000,
-                 bracket=True, exact_depth=2, edge_m=1.0):
+                 bracket=True, exact_depth=2, edge_m=1.0, horizon_m=math.inf):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -229,6 +237,9 @@ class LatticePlanner:
             raise ValueError(f"exact_depth [moves] must be >= 0 (or inf), got {exact_depth!r}")
         self.exact_depth = exact_depth
         self.edge = float(edge_m)
+        if not horizon_m > 0.0:
+            raise ValueError(f"horizon_m [m] must be > 0 (or inf), got {horizon_m!r}")
+        self.horizon = float(horizon_m)
         self.judge = self.cache.judge_with_margin(self.margin)
         self.exact_judge = with_margin(SolverJudge(vehicle), self.margin)
         self._field_key = None
@@ -348,7 +359,7 @@ class LatticePlanner:
     def _config_key(self) -> tuple:
         return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
                 self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
-                self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge)
+                self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge, self.horizon)
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
@@ -379,12 +390,15 @@ class LatticePlanner:
         heap = [(self.weight * h0, 0, 0.0, 0)]
         closed = set()
         best, best_h = 0, h0
-        goal_node = None
+        goal_node = frontier = None
         expansions = 0
         counter = 1
         while heap and expansions < self.max_expansions:
             _, _, g, n = heapq.heappop(heap)
             npose, v, _, _, iv, _ = nodes[n]
+            if n > 0 and math.hypot(npose[0] - pose[0], npose[1] - pose[1]) >= self.horizon:
+                frontier = n
+                break
             key = None if n == 0 else self._key(npose, iv)
             if key is not None:
                 if key in closed:
@@ -419,7 +433,7 @@ class LatticePlanner:
                     break
             if goal_node is not None:
                 break
-        end = goal_node if goal_node is not None else best
+        end = goal_node if goal_node is not None else frontier if frontier is not None else best
         chain = []
         while end > 0:
             chain.append(nodes[end])
@@ -431,7 +445,8 @@ class LatticePlanner:
             path.append(node[0][:2])
         return Plan(tuple(node[3] for node in chain), tuple(node[0] for node in chain),
                     tuple(node[1] for node in chain), np.array(path, dtype=float),
-                    goal_node is not None, expansions, time.perf_counter() - t0)
+                    goal_node is not None, expansions, time.perf_counter() - t0,
+                    frontier=goal_node is None and frontier is not None)
 
 
 def _segment_margin(seg) -> float:
@@ -511,9 +526,10 @@ class PlannerPolicy:
         replan_distance_m [m], replan_heading_rad [rad]: the tolerance on the planned pose.
         margin: the required margin [-] of its searches (``POLICY_MARGIN``).
         fallbacks: ``LatticePlanner`` settings searched in turn when a plan does not reach
-            the goal (``FALLBACKS``); the first plan that reaches it is followed, else the
-            first plan.
-        planner_kwargs: passed to ``LatticePlanner`` (every search of the policy's).
+            the goal (nor, with a ``horizon_m``, its horizon; ``FALLBACKS``); the first plan
+            that does is followed, else the first plan.
+        planner_kwargs: passed to ``LatticePlanner`` (every search of the policy's); with a
+            finite ``horizon_m`` the policy plans afresh at every step (receding horizon).
 
     ``decision_times_s`` lists every ``predict``'s wall time [s], planning included (a plan
     taken from the plan cache adds its search time), ``plans`` counts the plans made and
@@ -541,6 +557,8 @@ class PlannerPolicy:
     def _off_plan(self, pose) -> bool:
         if self._plan is None or self._k >= len(self._plan.manoeuvres):
             return True
+        if self._k > 0 and self.planner.horizon < math.inf:
+            return True   # a receding horizon: plan from each new pose
         if self._k == 0:
             return False
         ex, ey, epsi = self._plan.poses[self._k - 1]
@@ -569,11 +587,11 @@ class PlannerPolicy:
         self.plans += 1
         self._searched += self._plan.time_s if self.planner.last_cached else 0.0
         for planner in self._fallbacks:
-            if self._plan.reached:
+            if self._plan.reached or self._plan.frontier:
                 break
             plan = planner.plan(e.terrain, pose, float(e.speed_m_s), goal)
             self._searched += plan.time_s if planner.last_cached else 0.0
-            if plan.reached:
+            if plan.reached or plan.frontier:
                 self._plan = plan
         e.planned_path = self._plan.path
 
