@@ -112,8 +112,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self._apply_config(render_mode, cfg, WHERE)
         self.max_turn_rad = cfg.max_turn_rad
         self._judge = SolverJudge(self.vehicle)
-        self._terminal_flags = V.terminal_flags(cfg.terminal_failures)
-        """``_step_terms``'s flags: 1.0 at the kernel reason code of each terminal failure."""
 
         k = math.floor(cfg.perception_radius_m / cfg.perception_resolution_m * (1 + 1e-12))
         self.grid_shape = (2 * k + 1, 2 * k + 1)

@@ -77,6 +77,9 @@ speed at the step's start [m/s], the curvature driven [1/m] (0: straight), reach
 target (0/1)."""
 
 
+_NO_SOIL_OBS = np.empty(0)
+
+
 @nb.njit(cache=True)
 def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m, speed_max_m_s,
                   radius_min_m, noise, low, high, grade, side_slope, rel, index, height_scale_m,
@@ -103,9 +106,6 @@ def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m,
             out[heights + a * cols + b] = -bound if v < -bound else bound if v > bound else v
             if palette_size > 0:
                 out[soil + a * cols + b] = (index[a, b] + 1) / palette_size
-
-
-_NO_SOIL_OBS = np.empty(0)
 
 
 @nb.njit(cache=True)
@@ -303,9 +303,9 @@ def config_vector(cfg) -> np.ndarray:
 class TerrainBatch:
     """The state of N TrackedTerrain-v0 episodes and their step, for the single env (N = 1)
     and the native vector env. ``cfg``: a validated ``TerrainEnvConfig``; ``shape``: the
-    maps' (ny, nx) nodes; ``offsets``: the
-    egocentric grid's forward and left offsets [m]; ``obs_size``: the observation's length
-    (the route hint's entries last, written by the env)."""
+    maps' (ny, nx) nodes; ``offsets``: the egocentric grid's forward and left offsets [m];
+    ``obs_size``: the observation's length (the route hint's entries last, written by the
+    env)."""
 
     def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int):
         self.cfg, self.n = cfg, n
@@ -369,11 +369,12 @@ class TerrainBatch:
                 setattr(self, name, grown)
 
     def copy_slot(self, k: int, other: "TerrainBatch", j: int) -> None:
-        """Make env k a copy of ``other``'s env j (its episode, state and observation)."""
+        """Make env k's episode and state a copy of ``other``'s env j (not the observation:
+        the env's, with its route hint, is the caller's to write)."""
         self._fit(other.targets.shape[1], other.params.shape[1])
         for name in ("targets", "params", "strengths"):
             getattr(self, name)[k, :getattr(other, name).shape[1]] = getattr(other, name)[j]
-        for name in ("state", "fields", "soil", "obs"):
+        for name in ("state", "fields", "soil"):
             getattr(self, name)[k] = getattr(other, name)[j]
 
     def draw_noise(self, k: int, rng) -> None:
@@ -386,11 +387,14 @@ class TerrainBatch:
                                             self.soil_noise.shape[1:])
 
     def observe(self, k: int, rng) -> None:
-        """Write env k's observation (after ``load``), its noise from ``rng``."""
+        """Write env k's observation (after ``load``), its noise from ``rng``; ValueError if
+        its CG lies off its map."""
         self.draw_noise(k, rng)
-        observe_slot(k, self.state, self.targets, self.fields, self.soil, self.strengths,
-                     self.cfg_vector, self.noise, self.soil_noise, self.low, self.high, self.rel,
-                     self.index, self.inside, self.offsets, self.obs)
+        if not observe_slot(k, self.state, self.targets, self.fields, self.soil, self.strengths,
+                            self.cfg_vector, self.noise, self.soil_noise, self.low, self.high,
+                            self.rel, self.index, self.inside, self.offsets, self.obs):
+            x, y = self.state[k, S_X], self.state[k, S_Y]
+            raise ValueError(f"env {k}: the pose (x, y) = ({x!r}, {y!r}) [m] lies off its map")
 
     def step(self, actions, rngs, parallel: bool) -> None:
         """Step every env with ``actions`` (N, 2) [-]: each env's noise from ``rngs[k]``,

@@ -53,10 +53,6 @@ from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import REASONS
 from tracked_env.terrain.drive import LEFT_MAP
 
-_TERMS = (("progress", V.R_PROGRESS), ("time", V.R_TIME), ("success", V.R_SUCCESS_TERM),
-          ("failure", V.R_FAILURE_TERM))
-_TERRAIN_TERMS = (("progress", T.R_PROGRESS), ("time", T.R_TIME), ("success", T.R_SUCCESS_TERM),
-                  ("failure", T.R_FAILURE_TERM))
 _OUTCOMES = np.array((*V.OUTCOME_CODES, None), dtype=object)  # code -1: the last, None
 _FAILURES = np.array((None, *REASONS), dtype=object)  # kernel reason code -> info["failure"]
 
@@ -214,19 +210,8 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
     def _advance(self, actions):
         batch = self._batch
         batch.step(actions, self._rngs, parallel=True)
-        res, n = batch.results, self.num_envs
-        everyone = np.ones(n, bool)
-        outcome = res[:, V.R_OUTCOME].astype(int)
-        reason = batch.verdicts[:, V.K.O_REASON].astype(int)
-        infos = {"reward_terms": _terms(res, _TERMS), "cost": res[:, V.R_COST].copy(),
-                 "is_success": res[:, V.R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
-                 "outcome": _OUTCOMES[outcome], "soil": self._reset_infos()["soil"],
-                 "energy_j": res[:, V.R_ENERGY].copy(), "speed_m_s": res[:, V.R_SPEED].copy(),
-                 "curvature_1_m": res[:, V.R_KAPPA].copy()}
-        for key in [k for k in infos]:
-            infos[f"_{key}"] = everyone.copy()
-        return (res[:, V.R_REWARD].copy(), res[:, V.R_TERMINATED] == 1.0,
-                res[:, V.R_TRUNCATED] == 1.0, infos)
+        return _step_results(batch.results, V, batch.verdicts[:, K.O_REASON].astype(int),
+                             self._reset_infos()["soil"])
 
 
 class TrackedTerrainVectorEnv(NativeVectorEnv):
@@ -287,7 +272,7 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         for k, obs in zip(ks, observations):
             env = self.envs[k]
             self._batch.copy_slot(k, env._batch, 0)
-            self._batch.obs[k] = obs                 # with the route hint
+            self._batch.obs[k] = obs                 # the env's, with the route hint
             self._names[k] = tuple(s.name for s in env.terrain.palette)
             self._targets[k] = 0
 
@@ -321,21 +306,12 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
             self._route_hints()
         count = res[:, T.R_COUNT].astype(int)
         reason = batch.rows[np.arange(n), count - 1, K.O_REASON].astype(int)
-        success = res[:, T.R_SUCCESS] == 1.0
-        everyone = np.ones(n, bool)
-        infos = {"reward_terms": _terms(res, _TERRAIN_TERMS), "cost": res[:, T.R_COST].copy(),
-                 "is_success": success, "failure": _FAILURES[reason],
-                 "outcome": _OUTCOMES[res[:, T.R_OUTCOME].astype(int)],
-                 "soil": self._soil_names(), "energy_j": res[:, T.R_ENERGY].copy(),
-                 "speed_m_s": res[:, T.R_SPEED].copy(), "curvature_1_m": res[:, T.R_KAPPA].copy(),
-                 "grade_rad": st[:, T.S_GRADE].copy(), "side_slope_rad": st[:, T.S_SIDE].copy(),
-                 "acceleration_m_s2": res[:, T.R_ACCEL].copy(), "substeps": count,
-                 "left_map": res[:, T.R_STATUS] == LEFT_MAP,
-                 "waypoints_left": (st[:, T.S_TARGETS] - st[:, T.S_TARGET]).astype(int) - success}
-        for key in [k for k in infos]:
-            infos[f"_{key}"] = everyone.copy()
-        return (res[:, T.R_REWARD].copy(), res[:, T.R_TERMINATED] == 1.0,
-                res[:, T.R_TRUNCATED] == 1.0, infos)
+        return _step_results(
+            res, T, reason, self._soil_names(), grade_rad=st[:, T.S_GRADE].copy(),
+            side_slope_rad=st[:, T.S_SIDE].copy(), acceleration_m_s2=res[:, T.R_ACCEL].copy(),
+            substeps=count, left_map=res[:, T.R_STATUS] == LEFT_MAP,
+            waypoints_left=(st[:, T.S_TARGETS] - st[:, T.S_TARGET]).astype(int)
+            - (res[:, T.R_SUCCESS] == 1.0))
 
     def _route_hints(self) -> None:
         """Write each env's route hint (its single env's ``_route_hint``, at the batch's
@@ -351,12 +327,24 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
             env._route_hint(obs[k, obs.shape[1] - self._route:])
 
 
-def _terms(res: np.ndarray, slots) -> dict:
-    """``info["reward_terms"]`` of every env: each term's column of ``res``, with its mask."""
+def _step_results(res: np.ndarray, slots, reason: np.ndarray, soil: np.ndarray, **extra):
+    """(rewards, terminated, truncated, infos) of a step from the batch's ``res`` (its
+    columns: ``slots``' ``R_*``, the module of the env's compiled step), the kernel
+    ``reason`` code of each env's verdict, each env's ``soil`` name and the env's ``extra``
+    info arrays; every info key with its all-True mask."""
     terms = {}
-    for key, slot in slots:
+    for key, slot in (("progress", slots.R_PROGRESS), ("time", slots.R_TIME),
+                      ("success", slots.R_SUCCESS_TERM), ("failure", slots.R_FAILURE_TERM)):
         terms[key], terms[f"_{key}"] = res[:, slot].copy(), np.ones(len(res), bool)
-    return terms
+    infos = {"reward_terms": terms, "cost": res[:, slots.R_COST].copy(),
+             "is_success": res[:, slots.R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
+             "outcome": _OUTCOMES[res[:, slots.R_OUTCOME].astype(int)], "soil": soil,
+             "energy_j": res[:, slots.R_ENERGY].copy(), "speed_m_s": res[:, slots.R_SPEED].copy(),
+             "curvature_1_m": res[:, slots.R_KAPPA].copy(), **extra}
+    for key in list(infos):
+        infos[f"_{key}"] = np.ones(len(res), bool)
+    return (res[:, slots.R_REWARD].copy(), res[:, slots.R_TERMINATED] == 1.0,
+            res[:, slots.R_TRUNCATED] == 1.0, infos)
 
 
 def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:
