@@ -10,8 +10,9 @@ import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
 
 from terrainkit import TERRAIN_ID, flat_terrain
-from test_vector_env import (_assert_same_infos, _without_verdict, assert_fuzz_is_finite,
-                             assert_pickle_continues, assert_validated_alike)
+from test_vector_env import (assert_fuzz_is_finite, assert_pickle_continues,
+                             assert_time_limit_truncates, assert_validated_alike, reset_alike,
+                             step_alike)
 
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.envs.vector import TrackedTerrainVectorEnv
@@ -42,18 +43,11 @@ def compare(kwargs, n=3, steps=150, seed=5, options=None):
     """Step the native env and SyncVectorEnv over single envs with the same actions; returns
     the episode ends and successes seen."""
     native, sync = make_vec(n, **kwargs), make_sync(n, **kwargs)
-    obs, infos = native.reset(seed=seed, options=options)
-    obs_s, infos_s = sync.reset(seed=seed, options=options)
-    assert np.array_equal(obs, obs_s)
-    _assert_same_infos(infos, infos_s)
+    obs = reset_alike(native, sync, seed, options)
     rng = np.random.default_rng(seed)
     ends = successes = 0
     for _ in range(steps):
-        a = pursuit(obs, rng)
-        got, want = native.step(a), sync.step(a)
-        for x, y in zip(got[:4], want[:4]):
-            assert x.dtype == y.dtype and np.array_equal(x, y)
-        _assert_same_infos(got[4], _without_verdict(want[4]))
+        got = step_alike(native, sync, pursuit(obs, rng))
         obs = got[0]
         done = got[2] | got[3]
         ends += int(done.sum())
@@ -100,16 +94,12 @@ def test_the_route_hint_and_a_fixed_terrain_with_waypoints_match_single_envs():
                "speed": 1.0}
     native, sync = make_vec(2, terrain=flat_terrain(), route_hint=True), \
         make_sync(2, terrain=flat_terrain(), route_hint=True)
-    obs, _ = native.reset(seed=1, options=options)
-    assert np.array_equal(obs, sync.reset(seed=1, options=options)[0])
+    obs = reset_alike(native, sync, 1, options)
     targets = set()
     for _ in range(25):
         a = np.tile(np.array([-0.6, 0.0], np.float32), (2, 1))
         a[:, 1] = np.clip(2.0 * obs[:, 1], -1, 1)
-        got, want = native.step(a), sync.step(a)
-        for x, y in zip(got[:4], want[:4]):
-            assert np.array_equal(x, y)
-        _assert_same_infos(got[4], _without_verdict(want[4]))
+        got = step_alike(native, sync, a)
         obs = got[0]
         if (got[2] | got[3]).any():
             assert got[4]["final_info"]["is_success"].all()
@@ -121,11 +111,7 @@ def test_the_route_hint_and_a_fixed_terrain_with_waypoints_match_single_envs():
 def test_max_episode_steps_truncates_as_gymnasium_s_time_limit():
     envs = make_vec(2, terrain=flat_terrain(), max_episode_steps=5)
     envs.reset(seed=0, options={"start": (-50.0, 0.0, 0.0), "goal": (50.0, 0.0), "speed": 0.5})
-    slow = np.tile(np.array([-1.0, 0.0], np.float32), (2, 1))
-    for _ in range(5):
-        _, _, terminated, truncated, infos = envs.step(slow)
-    assert truncated.all() and not terminated.any()
-    assert infos["final_info"]["outcome"].tolist() == [None, None]   # the wrapper's, not the env's
+    assert_time_limit_truncates(envs, 5)
 
 
 def test_every_single_env_keyword_is_validated_the_same_way():

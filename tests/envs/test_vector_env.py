@@ -60,6 +60,35 @@ def _assert_same_infos(a, b):
             assert value.tolist() == b[key].tolist(), key
 
 
+def reset_alike(native, sync, seed, options=None):
+    """Reset both vector envs alike: the same observations and infos; the native's obs."""
+    obs, infos = native.reset(seed=seed, options=options)
+    obs_s, infos_s = sync.reset(seed=seed, options=options)
+    assert np.array_equal(obs, obs_s)
+    _assert_same_infos(infos, infos_s)
+    return obs
+
+
+def step_alike(native, sync, actions):
+    """Step both vector envs with ``actions``: the same observations, rewards, flags (and
+    dtypes) and infos (the native env's have no verdict); the native env's step."""
+    got, want = native.step(actions), sync.step(actions)
+    for x, y in zip(got[:4], want[:4]):
+        assert x.dtype == y.dtype and np.array_equal(x, y)
+    _assert_same_infos(got[4], _without_verdict(want[4]))
+    return got
+
+
+def assert_time_limit_truncates(envs, steps):
+    """Driving slowly straight on for ``steps`` steps, every env is truncated by the
+    TimeLimit (``max_episode_steps``), whose final info has no env outcome."""
+    slow_straight = np.tile(np.array([-1.0, 0.0], np.float32), (envs.num_envs, 1))
+    for _ in range(steps):
+        _, _, terminated, truncated, infos = envs.step(slow_straight)
+    assert truncated.all() and not terminated.any()
+    assert infos["final_info"]["outcome"].tolist() == [None] * envs.num_envs  # the wrapper's
+
+
 @pytest.mark.parametrize("kwargs", [{"noise_std": 0.02}, {"observe_soil": True, "speed_ramp": True},
                                     {"max_steps": 30, "terminal_failures": ["rollover"]}])
 def test_env_k_is_the_single_env_reset_with_seed_plus_k_bit_for_bit(kwargs):
@@ -70,16 +99,10 @@ def test_env_k_is_the_single_env_reset_with_seed_plus_k_bit_for_bit(kwargs):
     native = make_vec(n, **kwargs)
     sync = SyncVectorEnv([lambda: gym.make(ENV_ID, **kwargs) for _ in range(n)],
                          autoreset_mode=AutoresetMode.SAME_STEP)
-    obs, infos = native.reset(seed=7)
-    obs_s, infos_s = sync.reset(seed=7)
-    assert np.array_equal(obs, obs_s)
-    _assert_same_infos(infos, infos_s)
+    reset_alike(native, sync, 7)
     ends = 0
     for a in actions(n, 300):
-        got, want = native.step(a), sync.step(a)
-        for x, y in zip(got[:4], want[:4]):
-            assert x.dtype == y.dtype and np.array_equal(x, y)
-        _assert_same_infos(got[4], _without_verdict(want[4]))
+        got = step_alike(native, sync, a)
         ends += int((got[2] | got[3]).sum())
     assert ends >= 20  # the comparison went through many autoresets
 
@@ -117,11 +140,7 @@ def test_max_episode_steps_truncates_as_gymnasium_s_time_limit():
                     soils=["dry-sand"])
     assert envs.unwrapped.max_episode_steps == 100  # from the registration, as gym.make
     envs.reset(seed=0)
-    slow_straight = np.tile(np.array([-1.0, 0.0], np.float32), (2, 1))
-    for t in range(100):
-        _, _, terminated, truncated, infos = envs.step(slow_straight)
-    assert truncated.all() and not terminated.any()
-    assert infos["final_info"]["outcome"].tolist() == [None, None]  # the wrapper's, not the env's
+    assert_time_limit_truncates(envs, 100)
 
 
 def test_reset_seeds_masks_and_options():
