@@ -26,7 +26,7 @@ import gymnasium as gym
 from tracked_env import REASONS
 from tracked_env.agents.evaluation.metrics import wilson_interval
 from tracked_env.baselines.planner import PlannerPolicy
-from tracked_env.envs.episodes import run_episodes, tally
+from tracked_env.envs.episodes import TRUNCATIONS, run_episodes, tally
 
 
 def main(argv=None) -> int:
@@ -45,7 +45,7 @@ def main(argv=None) -> int:
         result = tally(run_episodes(env, PlannerPolicy(env, horizon_m=horizon), seeds))
         counts, n = result["counts"], args.episodes
         lo, hi = wilson_interval(counts["success"], n)
-        failures = sorted(((counts[r], r) for r in (*REASONS, "left_arena", "time_limit")
+        failures = sorted(((counts[r], r) for r in (*REASONS, *TRUNCATIONS)
                            if counts[r]), reverse=True)
         cost = result["mean_cost"] * result["mean_steps"]
         print(f"| {horizon:g} | {counts['success']}/{n} = {100 * counts['success'] / n:.1f} % "
