@@ -4,8 +4,9 @@ Public API: the parameter records, the vehicle/soil catalogue, the
 steady-state turn solver (docs/model.md §§2-5, slopes and acceleration §9), and two
 design tools on it: the straight-running slope limits (``slope_limits``) and the go
 probability under soil uncertainty (``go_probability``). Importing the package registers the
-Gymnasium environment ``TrackedSoftSoil-v0`` when Gymnasium is installed; the
-physics itself never imports Gymnasium.
+Gymnasium environments of ``tracked_env.registration.ENVS`` (``TrackedSoftSoil-v0``,
+``TrackedSoftSoil-v1``, ``TrackedTerrain-v0``) when Gymnasium is installed; the physics
+itself never imports Gymnasium.
 """
 
 from tracked_env.physics.catalogue import load_soil, load_vehicle, soil_names, vehicle_names
@@ -37,16 +38,13 @@ __all__ = [
     "GoProbability", "__version__",
 ]
 
-# Gymnasium registration (idempotent; the env module is imported only by gymnasium.make).
+# Gymnasium registration from the one table (idempotent; the env modules are imported only
+# by gymnasium.make)
 try:
     import gymnasium as _gym
 except ImportError:  # the physics works without Gymnasium
     _gym = None
-if _gym is not None and "TrackedSoftSoil-v0" not in _gym.registry:
-    _gym.register(id="TrackedSoftSoil-v0", entry_point="tracked_env.envs.soft_soil:TrackedSoftSoilEnv",
-                  vector_entry_point="tracked_env.envs.vector:TrackedSoftSoilVectorEnv",
-                  max_episode_steps=100)
-if _gym is not None and "TrackedTerrain-v0" not in _gym.registry:
-    _gym.register(id="TrackedTerrain-v0", entry_point="tracked_env.envs.terrain_env:TrackedTerrainEnv",
-                  vector_entry_point="tracked_env.envs.vector:TrackedTerrainVectorEnv",
-                  max_episode_steps=200)
+if _gym is not None:
+    from tracked_env.registration import register as _register
+
+    _register(_gym)

@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 
 from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE, HELD_OUT_SOILS,
-                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TERRAIN_EVAL_KWARGS, TRAINING_ONLY_KWARGS,
+                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TERRAIN_EVAL_KWARGS, is_terrain, TRAINING_ONLY_KWARGS,
                                                     EvalEpisode, PolicyEpisode, episode_terrains,
                                                     evaluation_env_kwargs, evaluation_episodes, run_policies,
                                                     training_soil_names)
@@ -54,7 +54,7 @@ TERRAIN_BASELINES = BASELINES + ("planner",)
 
 def baselines_for(env_id: str) -> tuple:
     """The baselines evaluated beside a policy on ``env_id``."""
-    return TERRAIN_BASELINES if env_id == TERRAIN_ENV else BASELINES
+    return TERRAIN_BASELINES if is_terrain(env_id) else BASELINES
 
 
 def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | None = None,
@@ -112,7 +112,7 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     vstar = metrics.fastest_speeds(runs, probe)
     agree = metrics.agreement(runs, vstar)
     failures = terrains = None
-    if env_id == TERRAIN_ENV:
+    if is_terrain(env_id):
         weak = metrics.WeakSoils(probe.unwrapped.vehicle)
         failures = metrics.failure_rows(runs, weak)
         for row, along in zip(agree, metrics.path_agreement(runs, weak)):

@@ -26,6 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from tracked_env.envs.episodes import Episode, run_episode
+from tracked_env.registration import ENV_IDS as REGISTERED_IDS
+from tracked_env.registration import env_family
 
 EVAL_SEED_BASE = 2_000_000
 """Episode k of the evaluation set resets with seed EVAL_SEED_BASE + k (training seeds
@@ -50,8 +52,15 @@ HELD_OUT_SHARE = 0.25
 """Share of the default evaluation episodes on HELD_OUT_SOILS."""
 
 SOFT_SOIL_ENV, TERRAIN_ENV = "TrackedSoftSoil-v0", "TrackedTerrain-v0"
-ENV_IDS = (SOFT_SOIL_ENV, TERRAIN_ENV)
-"""The envs the evaluation runs on."""
+"""The default env ids of the two families (``tracked_env.registration.FAMILIES``)."""
+ENV_IDS = REGISTERED_IDS
+"""The envs the evaluation runs on: every registered id (``tracked_env.registration.ENVS``)."""
+
+
+def is_terrain(env_id: str) -> bool:
+    """True when ``env_id`` is of the terrain family (its episodes force patch palettes, its
+    baselines add the planner); ValueError naming the registered ids for an unknown one."""
+    return env_family(env_id) == "terrain"
 
 SPLIT_DESCRIPTIONS = {"drawn": "soil drawn from the env's default distribution",
                       "held-out": "soil forced to one of HELD_OUT_SOILS",
@@ -106,9 +115,7 @@ def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int = 
         raise ValueError(f"episodes [-] must be an integer >= 1, got {n!r}")
     if isinstance(seed_base, bool) or not isinstance(seed_base, int) or seed_base < 0:
         raise ValueError(f"seed_base [-] (the first reset seed) must be an integer >= 0, got {seed_base!r}")
-    if env_id not in ENV_IDS:
-        raise ValueError(f"env_id must be one of {', '.join(ENV_IDS)}, got {env_id!r}")
-    if env_id == TERRAIN_ENV:
+    if is_terrain(env_id):
         if soils:
             return [EvalEpisode(k, seed_base + k, None, "given", tuple(str(s) for s in soils))
                     for k in range(n)]
@@ -127,14 +134,14 @@ def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int = 
 
 def split_description(split: str, env_id: str = SOFT_SOIL_ENV) -> str:
     """What ``split`` forces on ``env_id``: a soil, or on TrackedTerrain-v0 a patch palette."""
-    return (PALETTE_SPLIT_DESCRIPTIONS if env_id == TERRAIN_ENV else SPLIT_DESCRIPTIONS)[split]
+    return (PALETTE_SPLIT_DESCRIPTIONS if is_terrain(env_id) else SPLIT_DESCRIPTIONS)[split]
 
 
 def evaluation_env_kwargs(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> dict:
     """The run's env_kwargs without ``TRAINING_ONLY_KWARGS``; on TrackedTerrain-v0 with
     ``TERRAIN_EVAL_KWARGS`` over them."""
     kwargs = {k: v for k, v in env_kwargs.items() if k not in TRAINING_ONLY_KWARGS}
-    return {**kwargs, **TERRAIN_EVAL_KWARGS} if env_id == TERRAIN_ENV else kwargs
+    return {**kwargs, **TERRAIN_EVAL_KWARGS} if is_terrain(env_id) else kwargs
 
 
 def training_soil_names(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> set[str]:
@@ -143,7 +150,7 @@ def training_soil_names(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> set[st
     from tracked_env.envs.soils import soil_entry_names
 
     soils = env_kwargs.get("soils")
-    if soils is None and env_id == TERRAIN_ENV:
+    if soils is None and is_terrain(env_id):
         from tracked_env.envs.terrain_config import default_soils
 
         soils = default_soils()

@@ -10,8 +10,11 @@ import pytest
 from tracked_env import load_soil
 from tracked_env.envs.observation import OBS_NAMES
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
+from tracked_env.registration import ENVS
 
 ENV_ID = "TrackedSoftSoil-v0"
+SOFT_SOIL_IDS = tuple(e.id for e in ENVS if e.family == "soft_soil")
+"""The registered ids of the soft-soil family (tracked_env.registration.ENVS)."""
 I = {name: k for k, name in enumerate(OBS_NAMES)}
 """Observation index by entry name."""
 # a soft state of Kar's sand: tight turns immobilise the vehicle (mu_r about 0.37)

@@ -1,5 +1,6 @@
-"""TrackedSoftSoil-v0's opt-in speed ramp (speed_ramp=True): a speed change costs thrust,
-a_x = dV / dt_s, judged and moved at the ramp's mean speed; off by default."""
+"""The speed ramp (speed_ramp=True, v1's default, opt-in on v0): a speed change costs thrust,
+a_x = dV / dt_s, judged and moved at the ramp's mean speed, with |a_x| limited by
+accel_max_m_s2 (the rate-limited set-point ``vector_step.speed_ramp``)."""
 
 import math
 
@@ -49,3 +50,53 @@ def test_hard_acceleration_on_soft_soil_immobilises_only_with_the_ramp():
     info = ramp.step(a)[4]
     assert info["failure"] == info["outcome"] == "immobilised"
     assert ramp.speed_m_s == ramp.speed_min_m_s            # a failed segment leaves the speed
+
+
+# ------------------------------------------------------------------ the rate-limited set-point
+
+def test_speed_ramp_limits_a_x_and_is_the_plain_ramp_within_the_limit():
+    from tracked_env.envs.vector_step import speed_ramp
+    assert speed_ramp(0.5, 4.5, 1.0, 2.0) == (2.5, 2.0)          # speeding up: capped
+    assert speed_ramp(4.5, 0.5, 1.0, 2.0) == (2.5, -2.0)         # braking: capped
+    assert speed_ramp(4.5, 0.5, 0.5, 2.0) == (3.5, -2.0)         # the cap is a_x: dV = a dt
+    assert speed_ramp(1.0, 2.5, 1.0, 2.0) == (2.5, 1.5)          # within it: the command itself
+    v, a = speed_ramp(0.7, 3.1, 2.0, math.inf)                   # no limit: v0's ramp, exactly
+    assert v == 3.1 and a == (3.1 - 0.7) / 2.0
+
+
+def test_a_rate_limited_segment_is_judged_and_moved_at_its_capped_ramp():
+    env = make(speed_ramp=True, accel_max_m_s2=1.5)
+    forced(env, soil="kar-dry-sand", goal=(45.0, 0.0))
+    info = env.step(act(env, 4.5, 0.0))[4]
+    v1 = env.speed_min_m_s + 1.5 * env.dt_s                       # 2.0 m/s reached, not 4.5
+    expected = solve_turn(env.vehicle, env.soil, 0.5 * (env.speed_min_m_s + v1), math.inf,
+                          acceleration=1.5)
+    assert env.last_verdict == expected.to_dict()
+    assert info["acceleration_m_s2"] == 1.5 and info["speed_m_s"] == pytest.approx(4.5)
+    assert env.speed_m_s == pytest.approx(v1)
+    assert env.pose == pytest.approx((0.5 * (env.speed_min_m_s + v1) * env.dt_s, 0.0, 0.0), abs=1e-12)
+    # the observation's speed entry is where the vehicle got, not the command
+    obs = env.step(act(env, 4.5, 0.0))[0]
+    assert env.speed_m_s == pytest.approx(3.5)
+    assert obs[3] == pytest.approx(3.5 / env.speed_max_m_s)
+
+
+def test_the_rate_limit_keeps_a_full_speed_command_on_soft_soil_apart_from_digging_in():
+    # Kar's sand, softened: the unlimited ramp's 4 m/s^2 immobilises at once; a 0.1 m/s^2
+    # limit ramps up gently, and a held speed is v0's
+    unlimited, gentle = make(speed_ramp=True), make(speed_ramp=True, accel_max_m_s2=0.1)
+    forced(unlimited, soil=SOFT)
+    forced(gentle, soil=SOFT)
+    a = act(gentle, gentle.speed_max_m_s, 0.0)
+    assert unlimited.step(a)[4]["failure"] == "immobilised"
+    for k in range(3):
+        assert gentle.step(a)[4]["failure"] is None
+    assert gentle.speed_m_s == pytest.approx(gentle.speed_min_m_s + 0.3)
+
+
+def test_accel_max_needs_the_ramp_and_a_positive_value():
+    from tracked_env.config import ConfigError
+    with pytest.raises(ConfigError, match=r"accel_max_m_s2 \[m/s\^2\] limits the speed ramp"):
+        make(accel_max_m_s2=2.0)
+    with pytest.raises(ConfigError, match=r"accel_max_m_s2 \[m/s\^2\] must be in \(0, inf\]"):
+        make(speed_ramp=True, accel_max_m_s2=0.0)

@@ -90,7 +90,8 @@ def assert_time_limit_truncates(envs, steps):
 
 
 @pytest.mark.parametrize("kwargs", [{"noise_std": 0.02}, {"observe_soil": True, "speed_ramp": True},
-                                    {"max_steps": 30, "terminal_failures": ["rollover"]}])
+                                    {"max_steps": 30, "terminal_failures": ["rollover"]},
+                                    gym.spec("TrackedSoftSoil-v1").kwargs])
 def test_env_k_is_the_single_env_reset_with_seed_plus_k_bit_for_bit(kwargs):
     """Against gymnasium's own SyncVectorEnv (SAME_STEP) over single envs: observations,
     rewards, terminations, truncations, every info key and mask, final_obs and final_info

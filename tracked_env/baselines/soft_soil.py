@@ -26,11 +26,18 @@ import numpy as np
 
 from tracked_env.physics.kinematics import (ARRAY, closest_on_arc, closest_on_straight,
                                             rotate_about, turn_angle, turn_centre)
+from tracked_env.envs.vector_step import speed_ramp
 from tracked_env.physics.solver import solve_turns
 
 POLICIES = ("random", "naive", "oracle")
 NAIVE_AHEAD_RAD = math.radians(15.0)
 """The naive policy drives straight when the goal bearing is within this angle [rad]."""
+RAMP_STEPS = (-1.0, -0.5, -0.25, -0.1, -0.05, 0.05, 0.1, 0.25, 0.5, 1.0)
+"""With the speed ramp, the oracle also considers commanding the current speed plus each of
+these x a x dt [m/s] (a = min(accel_max, ``RAMP_ACCEL_SCALE_M_S2``)): gentle speed changes
+for soils whose thrust reserve carries little acceleration."""
+RAMP_ACCEL_SCALE_M_S2 = 2.0
+"""[m/s^2] the scale of the oracle's ``RAMP_STEPS`` when the ramp has no (or a larger) limit."""
 
 
 class RandomPolicy:
@@ -92,24 +99,14 @@ class OraclePolicy:
         e = self.env
         speeds, kappas = self.speeds, self.curvatures
         turns, straight = self._solve(vehicle, soil)
-        t_margin = np.where(turns.traversable, turns.margin.filled(-1.0), -1.0)
-        s_margin = np.where(straight.traversable, straight.margin.filled(-1.0), -1.0)
-        s0 = turns.turn_centre_shift_m.filled(0.0)
+        t_margin, s_margin, s0 = _margins(turns, straight)
         tight = 1.0 / kappas <= 4.0 * e.radius_min_m
         best = t_margin[:, tight].max()
         need = self.margin if best >= self.margin else max(0.5 * best, 0.0)
-        ok_t = t_margin >= need if best > 0 else t_margin > 0
-        ok_s = s_margin >= min(need, s_margin.max())
-        if not ok_s.any():
-            ok_s = s_margin > 0
+        self._need = (need if best > 0 else None, min(need, s_margin.max()))
+        ok_t, ok_s = self._safe(t_margin, s_margin)
         self.v_straight = float(speeds[ok_s].max()) if ok_s.any() else float(speeds[0])
-        iv, ik = np.nonzero(ok_t)
-        # first-step candidates: straight at each safe speed, each safe turn both ways
-        sv = speeds[ok_s]
-        self.c_speed = np.concatenate([sv, speeds[iv], speeds[iv]])
-        self.c_kappa = np.concatenate([np.zeros(sv.size), kappas[ik], -kappas[ik]])
-        self.c_s0 = np.concatenate([np.zeros(sv.size), s0[iv, ik], s0[iv, ik]])
-        self.c_margin = np.concatenate([s_margin[ok_s], t_margin[iv, ik], t_margin[iv, ik]])
+        self._set_candidates(speeds, speeds, t_margin, s_margin, s0, ok_t, ok_s)
         # plans: for each safe curvature the fastest safe speed (the quickest turn)
         p_speed, p_kappa, p_s0 = [], [], []
         for k in range(kappas.size):
@@ -123,6 +120,58 @@ class OraclePolicy:
         # each plan's left-turn centre O = (s0, R'') in the vehicle frame (pose at the origin)
         self.p_centre = turn_centre(0.0, 0.0, 0.0, 1.0 / self.p_kappa, self.p_s0, 1.0, ARRAY)
         self._soil, self._vehicle = soil, vehicle
+        self._ramps = {}
+
+    def _safe(self, t_margin, s_margin):
+        """(ok_t, ok_s): the turns and straight runs whose margins meet this soil's
+        required margin (``_tabulate``'s; a straight run, where none meets it, any margin
+        > 0)."""
+        need_t, need_s = self._need
+        ok_t = t_margin >= need_t if need_t is not None else t_margin > 0
+        ok_s = s_margin >= need_s
+        if not ok_s.any():
+            ok_s = s_margin > 0
+        return ok_t, ok_s
+
+    def _set_candidates(self, commands, moved, t_margin, s_margin, s0, ok_t, ok_s):
+        """The first-step candidates: straight at each safe speed, each safe turn both
+        ways; ``commands`` [m/s] the speed commanded per row of the margins, ``moved``
+        [m/s] the (mean) speed the segment then drives at."""
+        kappas = self.curvatures
+        iv, ik = np.nonzero(ok_t)
+        n_s = int(ok_s.sum())
+        self.c_speed = np.concatenate([commands[ok_s], commands[iv], commands[iv]])
+        self.c_moved = np.concatenate([moved[ok_s], moved[iv], moved[iv]])
+        self.c_kappa = np.concatenate([np.zeros(n_s), kappas[ik], -kappas[ik]])
+        self.c_s0 = np.concatenate([np.zeros(n_s), s0[iv, ik], s0[iv, ik]])
+        self.c_margin = np.concatenate([s_margin[ok_s], t_margin[iv, ik], t_margin[iv, ik]])
+
+    def _ramp_candidates(self, vehicle, soil, speed_now):
+        """With the env's speed ramp: the first-step candidates from ``speed_now`` [m/s],
+        each (command, curvature) judged at the a_x and the mean speed of the rate-limited
+        ramp it causes (``vector_step.speed_ramp``). Commands: the grid's speeds and
+        ``speed_now`` plus ``RAMP_STEPS`` x accel_max x dt (clipped to the speed range).
+        Kept per speed_now for the soil."""
+        saved = self._ramps.get(speed_now)
+        if saved is None:
+            e = self.env
+            a_max = min(e.accel_max_m_s2, RAMP_ACCEL_SCALE_M_S2)
+            nudges = speed_now + np.array(RAMP_STEPS) * a_max * e.dt_s
+            commands = np.unique(np.concatenate(
+                [self.speeds, np.clip(nudges, e.speed_min_m_s, e.speed_max_m_s)]))
+            ramps = [speed_ramp(speed_now, float(v), e.dt_s, e.accel_max_m_s2) for v in commands]
+            reached = np.array([r[0] for r in ramps])
+            accel = np.array([r[1] for r in ramps])
+            moved = 0.5 * (speed_now + reached)
+            turns = solve_turns(vehicle, soil, moved[:, None], 1.0 / self.curvatures[None, :],
+                                acceleration=accel[:, None])
+            straight = solve_turns(vehicle, soil, moved, np.inf, acceleration=accel)
+            t_margin, s_margin, s0 = _margins(turns, straight)
+            ok_t, ok_s = self._safe(t_margin, s_margin)
+            self._set_candidates(commands, moved, t_margin, s_margin, s0, ok_t, ok_s)
+            saved = self._ramps[speed_now] = (self.c_speed, self.c_moved, self.c_kappa,
+                                              self.c_s0, self.c_margin)
+        self.c_speed, self.c_moved, self.c_kappa, self.c_s0, self.c_margin = saved
 
     # ------------------------------------------------------------------ geometry
     def _time_to_goal(self, gx, gy):
@@ -158,6 +207,8 @@ class OraclePolicy:
         e = self.env
         if e.soil is not self._soil or e.vehicle is not self._vehicle:
             self._tabulate(e.vehicle, e.soil)
+        if e.speed_ramp:
+            self._ramp_candidates(e.vehicle, e.soil, e.speed_m_s)
         return self._choose(state)
 
     def _choose(self, state):
@@ -166,9 +217,11 @@ class OraclePolicy:
         x, y, psi = e.pose
         gxw, gyw = e.goal
         dt = e.dt_s
-        v, kap, s0 = self.c_speed, self.c_kappa, self.c_s0
-        if v.size == 0:  # nothing is traversable with a margin: creep straight on
-            return e.manoeuvre_to_action(e.speed_min_m_s, 0.0), state
+        command, v, kap, s0 = self.c_speed, self.c_moved, self.c_kappa, self.c_s0
+        if v.size == 0:  # nothing is traversable with a margin: creep straight on (ramped:
+            # hold the speed, a_x = 0)
+            creep = e.speed_m_s if e.speed_ramp else e.speed_min_m_s
+            return e.manoeuvre_to_action(creep, 0.0), state
         # pose after one segment of each candidate, in the current vehicle frame (the pose
         # at the origin, heading 0); a straight candidate has sigma 0 and a dummy radius 1 m
         turn = np.abs(kap) > 0
@@ -195,7 +248,15 @@ class OraclePolicy:
         j = int(np.argmin(cost))
         if not np.isfinite(cost[j]):  # goal inside every safe circle: drive straight on
             return e.manoeuvre_to_action(self.v_straight, 0.0), state
-        return e.manoeuvre_to_action(float(v[j]), float(kap[j])), state
+        return e.manoeuvre_to_action(float(command[j]), float(kap[j])), state
+
+
+def _margins(turns, straight):
+    """(turn margins, straight margins, turn-centre shifts s0 [m]) of the solver's batches:
+    margin 1 - max utilisation, -1 where not traversable; s0 0 there."""
+    t_margin = np.where(turns.traversable, turns.margin.filled(-1.0), -1.0)
+    s_margin = np.where(straight.traversable, straight.margin.filled(-1.0), -1.0)
+    return t_margin, s_margin, turns.turn_centre_shift_m.filled(0.0)
 
 
 def make_policy(name: str, env, seed=None):

@@ -24,7 +24,7 @@ from tracked_env.physics.solver import solve_turns
 
 POLICIES = ("random", "naive", "oracle", "planner")
 
-_TABLE_ATTRS = ("v_straight", "c_speed", "c_kappa", "c_s0", "c_margin", "p_speed", "p_kappa",
+_TABLE_ATTRS = ("v_straight", "c_speed", "c_moved", "c_kappa", "c_s0", "c_margin", "p_speed", "p_kappa",
                 "p_s0", "p_centre")
 
 

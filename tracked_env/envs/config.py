@@ -9,6 +9,7 @@ valid range; an unknown key is named with the list of the valid ones.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from tracked_env.config import ConfigError, Key, validate
@@ -45,13 +46,16 @@ ENV_SCHEMA = {
     "terminal_failures": Key(list, default=list(REASONS)),
     "cost_threshold": Key(float, "-", "(0, 1]", default=0.8),
     "speed_ramp": Key(bool, default=False),
+    "accel_max_m_s2": Key(float, "m/s^2", "(0, inf]", default=math.inf),
 }
 """Constructor keywords (besides ``render_mode``): type, unit, valid range, default.
 ``vehicle`` may also be a ``Vehicle``; ``soils`` may hold ``Soil`` objects (see
 ``tracked_env.envs.soils``); tuples are accepted where a list is expected. ``speed_ramp``
 (opt-in, default off: v0's numbers unchanged) makes a speed change cost thrust: the speed
 ramps linearly from the vehicle's to the commanded one over the segment, which is judged
-and moved at the mean speed with a_x = dV / dt_s (docs/model.md §9)."""
+and moved at the mean speed with a_x = dV / dt_s (docs/model.md §9), the rate-limited
+set-point ``vector_step.speed_ramp``: |a_x| <= ``accel_max_m_s2`` (inf: no limit; a finite
+limit needs ``speed_ramp``)."""
 
 
 def check_shared_keys(cfg: dict, where: str) -> tuple:
@@ -64,6 +68,10 @@ def check_shared_keys(cfg: dict, where: str) -> tuple:
     if cfg["goal_radius_m"] >= goal[0]:
         raise ConfigError(f"{where}: goal_radius_m [m] must be below the smallest goal "
                           f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}")
+    if not cfg.get("speed_ramp", True) and cfg.get("accel_max_m_s2", math.inf) != math.inf:
+        raise ConfigError(f"{where}: accel_max_m_s2 [m/s^2] limits the speed ramp: it needs "
+                          f"speed_ramp=True (without it a speed change is free), got "
+                          f"{cfg['accel_max_m_s2']:g} with speed_ramp=False")
     bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
     if bad:
         raise ConfigError(f"{where}: terminal_failures: unknown reason(s) {bad}; "
@@ -115,6 +123,7 @@ class EnvConfig(ManoeuvreLimits):
     terminal_failures: tuple
     cost_threshold: float
     speed_ramp: bool
+    accel_max_m_s2: float
 
     @classmethod
     def from_kwargs(cls, **kwargs) -> "EnvConfig":

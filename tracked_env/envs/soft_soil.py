@@ -1,4 +1,4 @@
-"""``TrackedSoftSoil-v0``: drive a skid-steered tracked vehicle to a goal over a random soft soil.
+"""``TrackedSoftSoil-v0`` and ``-v1``: drive a skid-steered tracked vehicle to a goal over a random soft soil.
 
 A thin Gymnasium adapter over the steady-state turn solver (``tracked_env.solve_turn``,
 docs/model.md): each step commands one steady manoeuvre (speed, signed curvature) held for
@@ -51,14 +51,19 @@ class TrackedSoftSoilEnv(gym.Env):
     ``Box(-1, 1, (2,), float32)``, clipped; NaN raises ValueError. V = V_min + (a0 + 1)/2
     (V_max - V_min) [m/s], kappa = a1 / R_min [1/m] (``action_to_manoeuvre``,
     ``manoeuvre_to_action``); ``|kappa| <= straight_curvature_1_m`` (1e-4 / R_min) is
-    driven straight.
+    driven straight. With ``speed_ramp`` (v1's default) V is a set-point: over the segment
+    the speed ramps from the vehicle's own towards it at a_x = (V - V_now) / dt_s, limited
+    to |a_x| <= ``accel_max_m_s2`` (v1: 2 m/s^2; ``vector_step.speed_ramp``), and the
+    segment is judged at that a_x and driven at the ramp's mean speed (docs/model.md §9).
 
     ## Observation Space
 
     ``Box(low, high, (12,), float32)`` (16 with ``observe_soil``): goal distance and bearing,
     the last segment's speed, curvature and per-track measurements (thrust / F_max, slips),
-    mu_t, verdict margin and time left; ``tracked_env.envs.observation.OBS_NAMES``. After
-    reset the track entries are those of a straight roll-in at V_min.
+    mu_t, verdict margin and time left; ``tracked_env.envs.observation.OBS_NAMES``. The
+    speed entry is the speed the last segment ended at (with the ramp: where the rate
+    limit let it get). After reset the track entries are those of a straight roll-in at
+    V_min.
 
     ## Rewards
 
@@ -78,7 +83,8 @@ class TrackedSoftSoilEnv(gym.Env):
     arena. ``info["outcome"]`` says why (None while it goes on): "success", the reason,
     "time_limit" or "left_arena" (``tracked_env.envs.episodes.OUTCOMES``). ``info`` also
     has ``is_success``, ``failure``, ``verdict``, ``soil``, ``speed_m_s``, ``curvature_1_m``
-    (the commanded manoeuvre after clipping) and ``energy_j``.
+    (the commanded manoeuvre after clipping), ``acceleration_m_s2`` (the ramp's a_x; 0
+    without it) and ``energy_j``.
 
     ## Arguments
 
@@ -88,7 +94,10 @@ class TrackedSoftSoilEnv(gym.Env):
 
     ## Version History
 
-    - v0: initial version (the first observation carries the straight roll-in at V_min).
+    - v1: speed changes cost thrust by default: ``speed_ramp=True`` with the rate-limited
+      set-point ``accel_max_m_s2=2.0`` (``tracked_env.registration.ENVS``); the same class.
+    - v0: initial version (the first observation carries the straight roll-in at V_min);
+      a speed change is free (``speed_ramp=False``).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
@@ -112,8 +121,9 @@ class TrackedSoftSoilEnv(gym.Env):
         self.last_manoeuvre = (0.0, 0.0)
         """(speed [m/s], curvature [1/m]) of the last segment (after reset: the roll-in)."""
         self.speed_m_s = self.speed_min_m_s
-        """The vehicle's speed [m/s]: the last carried segment's commanded speed (V_min after
-        reset; a failed segment leaves it). With ``speed_ramp`` a segment ramps from it."""
+        """The vehicle's speed [m/s]: where the last carried segment ended (the commanded
+        speed, or with ``speed_ramp`` where the rate limit let it get; V_min after reset; a
+        failed segment leaves it). With ``speed_ramp`` a segment ramps from it."""
         self._track = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # measure() of the last segment
         self.trajectory: list = []
         """Per segment when rendering: (x0, y0, heading0, ox, oy, turn angle) [m, rad]."""
@@ -199,18 +209,19 @@ class TrackedSoftSoilEnv(gym.Env):
         code = int(r[V.R_OUTCOME])
         info = self._info(_Verdict(verdict["traversable"], verdict["reason"]), terms,
                           r[V.R_SUCCESS] == 1.0, V.OUTCOME_CODES[code] if code >= 0 else None,
-                          speed, kappa, r[V.R_COST], r[V.R_ENERGY])
+                          speed, kappa, r[V.R_ACCEL], r[V.R_COST], r[V.R_ENERGY])
         if self.render_mode == "human":
             self.render()
         return (batch.obs[0].copy(), r[V.R_REWARD], r[V.R_TERMINATED] == 1.0,
                 r[V.R_TRUNCATED] == 1.0, info)
 
-    def _info(self, res, terms, success, outcome, speed, kappa, cost, energy_j) -> dict:
-        """The step's info; ``cost`` [-] and ``energy_j`` [J] as the env reckons them."""
+    def _info(self, res, terms, success, outcome, speed, kappa, accel, cost, energy_j) -> dict:
+        """The step's info: the commanded ``speed`` [m/s] and ``kappa`` [1/m], the ramp's
+        ``accel`` a_x [m/s^2], ``cost`` [-] and ``energy_j`` [J] as the env reckons them."""
         return {"reward_terms": terms, "cost": cost, "is_success": success,
                 "failure": None if res.traversable else res.reason, "outcome": outcome,
                 "verdict": self.last_verdict, "soil": self.soil_name, "energy_j": energy_j,
-                "speed_m_s": speed, "curvature_1_m": kappa}
+                "speed_m_s": speed, "curvature_1_m": kappa, "acceleration_m_s2": accel}
 
     # ----------------------------------------------------------------- rendering
     def render(self):

@@ -260,9 +260,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         terms = {"progress": res[T.R_PROGRESS], "time": res[T.R_TIME],
                  "success": res[T.R_SUCCESS_TERM], "failure": res[T.R_FAILURE_TERM]}
         info = self._info(_Verdict(verdict["traversable"], verdict["reason"]), terms, success,
-                          outcome, speed, kappa, res[T.R_COST], res[T.R_ENERGY])
+                          outcome, speed, kappa, res[T.R_ACCEL], res[T.R_COST], res[T.R_ENERGY])
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
-                    acceleration_m_s2=res[T.R_ACCEL], substeps=count, left_map=seg.left_map,
+                    substeps=count, left_map=seg.left_map,
                     waypoints_left=len(self.waypoints) + (0 if success else 1))
         if self.render_mode == "human":
             self.render()

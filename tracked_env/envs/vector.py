@@ -26,7 +26,8 @@ single envs gives.
 env has it), but the ``verdict`` (build it per env from a single env if needed). On
 TrackedSoftSoil-v0: ``reward_terms`` (a dict of arrays: progress, time, success, failure),
 ``cost``, ``is_success``, ``failure`` (None or the reason), ``outcome``, ``soil``,
-``energy_j`` [J], ``speed_m_s`` [m/s], ``curvature_1_m`` [1/m]; the terrain env's adds
+``energy_j`` [J], ``speed_m_s`` [m/s], ``curvature_1_m`` [1/m], ``acceleration_m_s2``
+[m/s^2]; the terrain env's adds
 its own (``TrackedTerrainVectorEnv``). ``max_episode_steps`` (which ``gymnasium.make_vec``
 passes from the registration, as ``gymnasium.make``'s ``TimeLimit``) truncates an episode
 after that many steps.
@@ -308,8 +309,7 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         reason = batch.rows[np.arange(n), count - 1, K.O_REASON].astype(int)
         return _step_results(
             res, T, reason, self._soil_names(), grade_rad=st[:, T.S_GRADE].copy(),
-            side_slope_rad=st[:, T.S_SIDE].copy(), acceleration_m_s2=res[:, T.R_ACCEL].copy(),
-            substeps=count, left_map=res[:, T.R_STATUS] == LEFT_MAP,
+            side_slope_rad=st[:, T.S_SIDE].copy(), substeps=count, left_map=res[:, T.R_STATUS] == LEFT_MAP,
             waypoints_left=(st[:, T.S_TARGETS] - st[:, T.S_TARGET]).astype(int)
             - (res[:, T.R_SUCCESS] == 1.0))
 
@@ -340,7 +340,8 @@ def _step_results(res: np.ndarray, slots, reason: np.ndarray, soil: np.ndarray, 
              "is_success": res[:, slots.R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
              "outcome": _OUTCOMES[res[:, slots.R_OUTCOME].astype(int)], "soil": soil,
              "energy_j": res[:, slots.R_ENERGY].copy(), "speed_m_s": res[:, slots.R_SPEED].copy(),
-             "curvature_1_m": res[:, slots.R_KAPPA].copy(), **extra}
+             "curvature_1_m": res[:, slots.R_KAPPA].copy(),
+             "acceleration_m_s2": res[:, slots.R_ACCEL].copy(), **extra}
     for key in list(infos):
         infos[f"_{key}"] = np.ones(len(res), bool)
     return (res[:, slots.R_REWARD].copy(), res[:, slots.R_TERMINATED] == 1.0,

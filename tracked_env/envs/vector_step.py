@@ -1,8 +1,9 @@
-"""TrackedSoftSoil-v0's step, compiled: the one owner of the step logic for the single env
+"""TrackedSoftSoil-v0's and -v1's step, compiled: the one owner of the step logic for the single env
 (N = 1) and the native vector env (N envs in one call, parallel threads over the envs).
 
 A step of env k, all in numba: the action becomes a manoeuvre (clipped; speed V [m/s],
-signed curvature kappa [1/m]), ``kernel.solve_into`` judges it (the same compiled solver as
+signed curvature kappa [1/m]; with ``speed_ramp`` V is the set-point of ``speed_ramp``, the
+rate-limited ramp), ``kernel.solve_into`` judges it (the same compiled solver as
 ``solve_turn``, cold-started), a traversable segment moves the pose
 (``kinematics.COMPILED.segment``), then come the reward terms, cost, energy, termination,
 truncation and the observation (``observation.observe_into``). Only the resets run in
@@ -39,8 +40,8 @@ from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS, solve_turn
 # configuration slots
 (C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_RAMP, C_GOAL_RADIUS,
  C_PROGRESS, C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD,
- C_MAX_STEPS, C_ARENA, C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL,
- C_TERMINAL) = range(20)
+ C_MAX_STEPS, C_ARENA, C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_ACCEL_MAX,
+ C_TERMINAL) = range(21)
 N_CFG = C_TERMINAL + len(REASONS) + 1
 """``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates."""
 
@@ -49,16 +50,17 @@ S_X, S_Y, S_PSI, S_GX, S_GY, S_STEPS, S_SPEED, S_LAST_SPEED, S_LAST_KAPPA, S_TRA
 S_SOIL = S_TRACK + 6
 N_STATE = S_SOIL + 4
 """x, y [m], heading [rad], goal x, y [m], steps [segments], the vehicle's speed [m/s], the
-last segment's speed [m/s] and curvature [1/m], its 6 track measurements, 4 soil features."""
+speed the last segment ended at (commanded; with the ramp, where the rate limit let it
+get) [m/s] and its curvature [1/m], its 6 track measurements, 4 soil features."""
 
 # per-env step results
 (R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
  R_OUTCOME, R_TERMINATED, R_TRUNCATED, R_SPEED, R_KAPPA, R_X0, R_Y0, R_PSI0, R_OX, R_OY,
- R_ANGLE) = range(19)
-N_RESULT = 19
+ R_ANGLE, R_ACCEL) = range(20)
+N_RESULT = 20
 """Reward and its 4 terms, cost [-], energy [J], success, outcome code, terminated,
 truncated (0/1), the commanded speed [m/s] and curvature [1/m], the segment's start pose,
-turn centre and angle (for the renderer)."""
+turn centre and angle (for the renderer), the ramp's a_x [m/s^2] (0 without the ramp)."""
 
 OUTCOME_CODES = ("success", *REASONS, "time_limit", "left_arena")
 """Outcome code -> ``info["outcome"]`` (-1: none); a failure's code is the kernel's reason
@@ -73,6 +75,22 @@ def manoeuvre(a0, a1, speed_min, half_span, curvature_max):
     a0 = -1.0 if a0 < -1.0 else 1.0 if a0 > 1.0 else a0
     a1 = -1.0 if a1 < -1.0 else 1.0 if a1 > 1.0 else a1
     return speed_min + (a0 + 1.0) * half_span, a1 * curvature_max
+
+
+@nb.njit(cache=True)
+def speed_ramp(speed_from, command, dt, accel_max):
+    """The rate-limited speed set-point, the one drive controller of both envs
+    (docs/environment.md, "Speed command"): over a segment of ``dt`` [s] the speed ramps
+    linearly from ``speed_from`` towards ``command`` [m/s] at a_x = (command - speed_from)
+    / dt, limited to |a_x| <= ``accel_max`` [m/s^2] (inf: no limit, the ramp ends at the
+    command). Returns (the speed at the segment's end [m/s], a_x [m/s^2]); unlimited, the
+    end speed is ``command`` itself (bit for bit)."""
+    accel = (command - speed_from) / dt
+    if accel > accel_max:
+        return speed_from + accel_max * dt, accel_max
+    if accel < -accel_max:
+        return speed_from - accel_max * dt, -accel_max
+    return command, accel
 
 
 @nb.njit(cache=True)
@@ -173,9 +191,10 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
     speed, kappa = manoeuvre(actions[k, 0], actions[k, 1], cfg[C_SPEED_MIN], cfg[C_HALF_SPAN],
                              cfg[C_CURVATURE_MAX])
     left = kappa > 0.0
-    moved, accel = speed, 0.0
-    if cfg[C_RAMP] != 0.0:  # a linear ramp from the vehicle's speed: its mean speed and a_x
-        moved, accel = 0.5 * (st[S_SPEED] + speed), (speed - st[S_SPEED]) / cfg[C_DT]
+    reached, moved, accel = speed, speed, 0.0
+    if cfg[C_RAMP] != 0.0:  # a rate-limited ramp from the vehicle's speed: its mean speed, a_x
+        reached, accel = speed_ramp(st[S_SPEED], speed, cfg[C_DT], cfg[C_ACCEL_MAX])
+        moved = 0.5 * (st[S_SPEED] + reached)
     if abs(kappa) <= cfg[C_STRAIGHT]:
         radius, turn = math.inf, 0  # straight running: the left-turn convention
     else:
@@ -191,10 +210,10 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
         nx, ny, npsi, ox, oy, angle, closest = COMPILED.segment(
             x, y, psi, moved, radius, out[K.O_S0], 1.0 if left else -1.0, cfg[C_DT], gx, gy)
         st[S_X], st[S_Y], st[S_PSI] = nx, ny, npsi
-        st[S_SPEED] = speed
+        st[S_SPEED] = reached
     res[R_X0], res[R_Y0], res[R_PSI0], res[R_OX], res[R_OY], res[R_ANGLE] = x, y, psi, ox, oy, angle
     st[S_STEPS] += 1.0
-    st[S_LAST_SPEED], st[S_LAST_KAPPA] = speed, kappa
+    st[S_LAST_SPEED], st[S_LAST_KAPPA] = reached, kappa
     st[S_TRACK:S_TRACK + 6] = track_values(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O],
                                            out[K.O_FMAX_I], out[K.O_I_O], out[K.O_I_I],
                                            out[K.O_MU_T], out[K.O_MARGIN], traversable, left)
@@ -215,7 +234,7 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
         outcome = truncation_code(st[S_STEPS], cfg[C_MAX_STEPS], st[S_X], st[S_Y], cfg[C_ARENA])
     res[R_TRUNCATED] = 1.0 if outcome >= 0 and res[R_TERMINATED] == 0.0 else 0.0
     res[R_OUTCOME] = outcome
-    res[R_SPEED], res[R_KAPPA] = speed, kappa
+    res[R_SPEED], res[R_KAPPA], res[R_ACCEL] = speed, kappa, accel
     _observe(k, state, cfg, noise, low, high, obs)
 
 
@@ -266,6 +285,7 @@ def config_vector(cfg) -> np.ndarray:
     c[C_ARENA], c[C_GOAL_MAX] = cfg.arena_half_size_m, cfg.goal_distance_m[1]
     c[C_SPEED_MAX], c[C_RADIUS_MIN] = cfg.speed_max_m_s, cfg.radius_min_m
     c[C_SPROCKET], c[C_TOL] = cfg.vehicle.sprocket_radius_m, DEFAULT_QUADRATURE.tol
+    c[C_ACCEL_MAX] = cfg.accel_max_m_s2
     c[C_TERMINAL:] = terminal_flags(cfg.terminal_failures)
     return c
 

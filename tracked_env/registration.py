@@ -1,0 +1,81 @@
+"""The registered environments: one table, one loop (as Gymnasium and Safety-Gymnasium
+register their ids).
+
+Each :class:`EnvEntry` holds an id, its family (which env class, vector env and
+baselines it uses), the time limit the registration's ``TimeLimit`` applies and the
+constructor keywords that make this version what it is. A new version or level is a row:
+config over the same class, never a copy of it. ``import tracked_env`` registers every
+row with Gymnasium (when Gymnasium is installed; this module itself never imports it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+FAMILIES = {
+    "soft_soil": ("tracked_env.envs.soft_soil:TrackedSoftSoilEnv",
+                  "tracked_env.envs.vector:TrackedSoftSoilVectorEnv"),
+    "terrain": ("tracked_env.envs.terrain_env:TrackedTerrainEnv",
+                "tracked_env.envs.vector:TrackedTerrainVectorEnv"),
+}
+"""Family -> (entry point, vector entry point)."""
+
+V1_ACCEL_MAX_M_S2 = 2.0
+"""[m/s^2] The v1 drive's rate limit on |a_x| (``accel_max_m_s2``; docs/environment.md,
+"Speed command"): about half of what Kar's vehicle can carry on Kar's dry sand at 1 m/s
+(4.6 m/s^2, ``tracked-env limits``), and more than the default distribution's soft soils
+carry, so that a full-speed command digs the vehicle in there."""
+
+
+@dataclass(frozen=True)
+class EnvEntry:
+    """One registered env id (see the module doc)."""
+
+    id: str
+    family: str
+    """A key of ``FAMILIES``."""
+    max_episode_steps: int
+    """[segments] The registration's time limit (the env's own ``max_steps`` default)."""
+    kwargs: dict = field(default_factory=dict)
+    """Constructor keywords over the class's defaults."""
+
+    @property
+    def entry_point(self) -> str:
+        return FAMILIES[self.family][0]
+
+    @property
+    def vector_entry_point(self) -> str:
+        return FAMILIES[self.family][1]
+
+
+ENVS = (
+    EnvEntry("TrackedSoftSoil-v0", "soft_soil", 100),
+    EnvEntry("TrackedSoftSoil-v1", "soft_soil", 100,
+             {"speed_ramp": True, "accel_max_m_s2": V1_ACCEL_MAX_M_S2}),
+    EnvEntry("TrackedTerrain-v0", "terrain", 200),
+)
+"""Every registered id, in order."""
+
+ENV_IDS = tuple(e.id for e in ENVS)
+
+
+def env_entry(env_id: str) -> EnvEntry:
+    """The table's row of ``env_id`` (ValueError naming the registered ids)."""
+    for entry in ENVS:
+        if entry.id == env_id:
+            return entry
+    raise ValueError(f"env_id must be one of {', '.join(ENV_IDS)}, got {env_id!r}")
+
+
+def env_family(env_id: str) -> str:
+    """The family ("soft_soil" or "terrain") of a registered ``env_id``."""
+    return env_entry(env_id).family
+
+
+def register(gym) -> None:
+    """Register every row of ``ENVS`` with the ``gym`` module (an id already there is left)."""
+    for entry in ENVS:
+        if entry.id not in gym.registry:
+            gym.register(id=entry.id, entry_point=entry.entry_point,
+                         vector_entry_point=entry.vector_entry_point,
+                         max_episode_steps=entry.max_episode_steps, kwargs=dict(entry.kwargs))
