@@ -1,12 +1,13 @@
-"""Time a ``TrackedSoftSoil-v0`` and a ``TrackedTerrain-v0`` step against a ``Pendulum-v1``
-step in the same run.
+"""Time a ``TrackedSoftSoil-v0``, ``-v1`` and a ``TrackedTerrain-v0`` step against a
+``Pendulum-v1`` step in the same run.
 
 All through ``gymnasium.make`` (default settings and wrappers), random actions drawn
 beforehand. The envs are timed in turn, repeat after repeat, so that a change of machine
 load hits all; prints the medians of the mean time per step and of the per-repeat ratio
-(targets: at most 6x Pendulum for v0, 10x for the terrain env, sub-steps included).
+(targets: at most 6x Pendulum for the soft-soil envs, 10x for the terrain env, sub-steps
+included).
 
-v0's runs include the resets (cheap). A terrain-env reset generates a map (10-30 ms), which
+The soft-soil runs include the resets (cheap). A terrain-env reset generates a map (10-30 ms), which
 would swamp the step, so its resets are excluded from the step time (the clock stops
 around them); and since random actions end most terrain episodes within a step or two,
 its actions are drawn from a gentler distribution (speeds in the lower half of the
@@ -20,7 +21,7 @@ timed on its own row: ``--resets`` seeded resets (seeds 0, 1, ...) of the defaul
 repeat, interleaved with the steps; early training episodes last a few steps, so there
 the reset is most of the env's time.
 
-    /work/venv/bin/python benchmarks/bench_env.py [--steps 20000] [--repeats 5] [--resets 200]
+    python benchmarks/bench_env.py [--steps 20000] [--repeats 5] [--resets 200]
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ import numpy as np
 
 import tracked_env  # noqa: F401  (registers both envs)
 
-TARGETS = {"TrackedSoftSoil-v0": 6.0, "TrackedTerrain-v0": 10.0}
+TARGETS = {"TrackedSoftSoil-v0": 6.0, "TrackedSoftSoil-v1": 6.0, "TrackedTerrain-v0": 10.0}
 """Largest acceptable step time, as a multiple of Pendulum-v1's."""
 
 
@@ -115,6 +116,7 @@ def main(argv=None) -> int:
     reset_times = []
     runners = {"Pendulum-v1": _Runner("Pendulum-v1", args.steps),
                "TrackedSoftSoil-v0": _Runner("TrackedSoftSoil-v0", args.steps),
+               "TrackedSoftSoil-v1": _Runner("TrackedSoftSoil-v1", args.steps),
                "TrackedTerrain-v0": _Runner("TrackedTerrain-v0", args.terrain_steps)}
     times = {env_id: [] for env_id in runners}
     for _ in range(args.repeats):  # interleaved, so that a load change hits all

@@ -8,6 +8,9 @@ checks the targets of the environment issue:
 
 - TrackedSoftSoil-v0: random succeeds in < 10 %, naive fails physically in >= 30 %, oracle
   succeeds in >= 95 %.
+- TrackedSoftSoil-v1 (speed changes cost thrust): the same, the ramp-aware oracle succeeds in
+  >= 99 % and fails physically in <= 1 %, and naive is immobilised in >= 10 % (the
+  acceleration hazard).
 - TrackedTerrain-v0: random succeeds in < 5 %, naive fails physically in >= 50 %, the local
   oracle succeeds in <= 80 %, the planner succeeds in >= 95 % and fails physically in
   <= 1 %; rollover and longitudinal_skid are each >= 1 % of the random and of the naive
@@ -21,7 +24,7 @@ checks the targets of the environment issue:
 ``--per-soil`` adds the outcomes per soil; ``--policies`` runs a subset; ``--env-kwargs``
 passes constructor keywords (JSON), e.g. to measure proposed defaults.
 
-    /work/venv/bin/python benchmarks/calibrate_env.py [--env TrackedSoftSoil-v0] [--episodes 1000]
+    python benchmarks/calibrate_env.py [--env TrackedSoftSoil-v1] [--episodes 1000]
 """
 
 from __future__ import annotations
@@ -35,13 +38,23 @@ import numpy as np
 from tracked_env.baselines import POLICIES, TERRAIN_POLICIES, make_policy
 from tracked_env.envs.episodes import OUTCOMES, run_episodes, tally
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
+from tracked_env.registration import ENV_IDS, env_entry
 
-TARGETS = {
-    "random": ("success", "<", 0.10),
-    "naive": ("physical_failure", ">=", 0.30),
-    "oracle": ("success", ">=", 0.95),
-}
-"""TrackedSoftSoil-v0's targets: policy -> (rate, comparison, threshold)."""
+TARGETS = (
+    ("random", "success", "<", 0.10),
+    ("naive", "physical_failure", ">=", 0.30),
+    ("oracle", "success", ">=", 0.95),
+)
+"""TrackedSoftSoil-v0's targets: (policy, rate, comparison, threshold)."""
+
+V1_TARGETS = TARGETS + (
+    ("oracle", "success", ">=", 0.99),
+    ("oracle", "physical_failure", "<=", 0.01),
+    ("naive", "immobilised", ">=", 0.10),
+)
+"""TrackedSoftSoil-v1's targets: v0's, the ramp-aware oracle's and the acceleration hazard."""
+
+SOFT_SOIL_TARGETS = {"TrackedSoftSoil-v0": TARGETS, "TrackedSoftSoil-v1": V1_TARGETS}
 
 TERRAIN_TARGETS = (
     ("random", "success", "<", 0.05),
@@ -56,13 +69,17 @@ TERRAIN_TARGETS = (
 )
 """TrackedTerrain-v0's targets: (policy, rate, comparison, threshold)."""
 
-ENVS = ("TrackedSoftSoil-v0", "TrackedTerrain-v0")
+ENVS = ENV_IDS
 
 _COMPARE = {"<": float.__lt__, "<=": float.__le__, ">=": float.__ge__}
 
 
 def _make_env(name, detour_check, kwargs):
-    if name == "TrackedSoftSoil-v0":
+    """The env ``name``'s class with its registered kwargs and ``kwargs`` over them (no
+    ``TimeLimit``: the env's own max_steps truncates)."""
+    entry = env_entry(name)
+    kwargs = {**entry.kwargs, **kwargs}
+    if entry.family == "soft_soil":
         return TrackedSoftSoilEnv(**kwargs)
     from tracked_env.envs.terrain_env import TrackedTerrainEnv
 
@@ -98,7 +115,7 @@ def main(argv=None) -> int:
     parser.add_argument("--env-kwargs", type=json.loads, default={},
                         help="JSON object of env constructor keywords (default: the env's defaults)")
     args = parser.parse_args(argv)
-    terrain = args.env == "TrackedTerrain-v0"
+    terrain = env_entry(args.env).family == "terrain"
     names = TERRAIN_POLICIES if terrain else POLICIES
     if args.policies is not None:
         chosen = tuple(args.policies.split(","))
@@ -142,7 +159,7 @@ def main(argv=None) -> int:
         _print_times(timing)
         targets = [t for t in TERRAIN_TARGETS if t[0] in results]
     else:
-        targets = [(name, *t) for name, t in TARGETS.items()]
+        targets = [t for t in SOFT_SOIL_TARGETS[args.env] if t[0] in results]
     ok = True
     print()
     for name, key, op, threshold in targets:

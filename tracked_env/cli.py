@@ -25,7 +25,7 @@ _CORE_COMMANDS = {
             "go/no-go map over speed x turning radius or grade x side slope, or P(go) (PNG + CSV)"),
     "figures": ("tracked_env.commands.figures",
                 "the paper's Figs 2, 6, 7, 8 and 12 and the slope limits per soil as PNGs"),
-    "rollout": ("tracked_env.commands.rollout", "one TrackedSoftSoil-v0 episode with a baseline policy (PNG or GIF)"),
+    "rollout": ("tracked_env.commands.rollout", "one episode of a registered env with a baseline policy (PNG or GIF)"),
     "limits": ("tracked_env.commands.limits",
                "steepest grades and side slope, hardest acceleration and braking, running straight"),
 }

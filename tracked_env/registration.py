@@ -51,7 +51,7 @@ class EnvEntry:
 ENVS = (
     EnvEntry("TrackedSoftSoil-v0", "soft_soil", 100),
     EnvEntry("TrackedSoftSoil-v1", "soft_soil", 100,
-             {"speed_ramp": True, "accel_max_m_s2": V1_ACCEL_MAX_M_S2}),
+             {"speed_ramp": True, "accel_max_m_s2": V1_ACCEL_MAX_M_S2, "observe_headroom": True}),
     EnvEntry("TrackedTerrain-v0", "terrain", 200),
 )
 """Every registered id, in order."""

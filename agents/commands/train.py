@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 
-HELP = "train PPO on TrackedSoftSoil-v0 from a YAML config (runs/<name>/)"
+HELP = "train PPO or PPO-Lagrangian on a registered env from a YAML config (runs/<name>/)"
 
 
 def add_arguments(parser) -> None:

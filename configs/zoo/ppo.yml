@@ -1,4 +1,4 @@
-# RL Baselines3 Zoo hyperparameters for PPO on both tracked-env environments, keyed by env
+# RL Baselines3 Zoo hyperparameters for PPO on the tracked-env environments, keyed by env
 # id (the Zoo's format). configs/ppo.yaml's values for TrackedSoftSoil-v0 (its 32 envs x 64
 # steps run as 32 single envs here: the Zoo does not take a Gymnasium vector env), the
 # shipped policy's 8 x 256 and the same PPO settings for TrackedTerrain-v0.
@@ -7,7 +7,7 @@
 #       --conf-file configs/zoo/ppo.yml
 # Units as in agents/config.py: timesteps are env steps summed over all envs, n_steps per env.
 # The Zoo reports mean reward; `tracked-env evaluate --run` does not read its log folder.
-TrackedSoftSoil-v0:
+TrackedSoftSoil-v0: &soft_soil
   env_wrapper:
     - tracked_env.agents.wrappers.CostPenalty:   # reward -= 0.3 * info['cost'] (cost_penalty)
         penalty: 0.3
@@ -29,6 +29,9 @@ TrackedSoftSoil-v0:
   ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
+
+# v1 (speed changes cost thrust) with v0's settings (configs/ppo_v1.yaml is ppo.yaml's recipe too)
+TrackedSoftSoil-v1: *soft_soil
 
 TrackedTerrain-v0:
   env_wrapper:

@@ -41,12 +41,14 @@ def test_every_table_row_is_registered_with_its_kwargs():
         assert (spec.kwargs, spec.max_episode_steps) == (entry.kwargs, limits[entry.family])
 
 
-def test_v1_ramps_speed_changes_with_the_rate_limit_by_default():
+def test_v1_ramps_speed_changes_with_the_rate_limit_and_observes_the_headroom_by_default():
     v0, v1 = gym.make("TrackedSoftSoil-v0").unwrapped, gym.make("TrackedSoftSoil-v1").unwrapped
-    assert (v0.speed_ramp, v0.accel_max_m_s2) == (False, float("inf"))
-    assert (v1.speed_ramp, v1.accel_max_m_s2) == (True, 2.0)
-    # the same class and spaces: v1 is config over v0's class
-    assert type(v0) is type(v1) and v0.observation_space == v1.observation_space
+    assert (v0.speed_ramp, v0.accel_max_m_s2, v0.observe_headroom) == (False, float("inf"), False)
+    assert (v1.speed_ramp, v1.accel_max_m_s2, v1.observe_headroom) == (True, 2.0, True)
+    # the same class: v1 is config over v0's, its observation v0's plus the headroom
+    assert type(v0) is type(v1)
+    assert v1.obs_names == (*v0.obs_names, "accel_headroom") == (*OBS_NAMES, "accel_headroom")
+    assert v1.observation_space.shape == (len(OBS_NAMES) + 1,)
 
 
 def test_make_with_module_prefix_in_a_fresh_interpreter():
@@ -99,7 +101,8 @@ def test_env_pickles_and_continues_identically(env_id):
 def test_make_vec(env_id, mode):
     envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode)
     obs, info = envs.reset(seed=[1, 2])
-    assert obs.shape == (2, len(OBS_NAMES)) and obs.dtype == np.float32
+    assert obs.shape == (2, *gym.spec(env_id).make().observation_space.shape)
+    assert obs.dtype == np.float32
     keys = set()
     for _ in range(30):
         obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
@@ -117,7 +120,7 @@ def test_sb3_make_vec_env_with_subprocesses(env_id):
     # the module prefix makes each (forkserver) worker import tracked_env, which registers it
     venv = make_vec_env("tracked_env:" + env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
     obs = venv.reset()
-    assert obs.shape == (2, len(OBS_NAMES))
+    assert obs.shape == (2, *gym.spec(env_id).make().observation_space.shape)
     for _ in range(30):
         obs, rew, done, infos = venv.step(np.stack([venv.action_space.sample() for _ in range(2)]))
         assert np.all(np.isfinite(obs)) and all("cost" in i for i in infos)

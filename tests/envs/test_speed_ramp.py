@@ -100,3 +100,37 @@ def test_accel_max_needs_the_ramp_and_a_positive_value():
         make(accel_max_m_s2=2.0)
     with pytest.raises(ConfigError, match=r"accel_max_m_s2 \[m/s\^2\] must be in \(0, inf\]"):
         make(speed_ramp=True, accel_max_m_s2=0.0)
+
+
+# ------------------------------------------------------------------ the headroom entry
+
+def test_headroom_is_the_a_x_that_brings_the_tighter_track_to_f_max():
+    """accel_headroom: a_x + 2 min(F_max - F) / m of the last segment (docs/model.md §9: the
+    inertial force m a_x is shared by the tracks); driving at that a_x the solver's tighter
+    track sits at F_max, a little less keeps the vehicle going, a little more digs it in."""
+    from tracked_env.envs.observation import headroom
+    from tracked_env.physics.params import G
+    env = make(speed_ramp=True, observe_headroom=True)
+    obs, _ = forced(env, soil="kar-dry-sand", goal=(45.0, 0.0))
+    roll_in = solve_turn(env.vehicle, env.soil, env.speed_min_m_s, math.inf)
+    a_h = headroom(roll_in, env.vehicle.mass_kg)
+    reserve = min(roll_in.fmax_outer_n - roll_in.thrust_outer_n,
+                  roll_in.fmax_inner_n - roll_in.thrust_inner_n)
+    assert a_h == pytest.approx(2.0 * reserve / env.vehicle.mass_kg, rel=1e-12)
+    assert obs[-1] == pytest.approx(a_h / G, rel=1e-6) and env.obs_names[-1] == "accel_headroom"
+    v = env.speed_min_m_s
+    below = solve_turn(env.vehicle, env.soil, v, math.inf, acceleration=0.9 * a_h)
+    above = solve_turn(env.vehicle, env.soil, v, math.inf, acceleration=1.1 * a_h)
+    assert below.traversable and not above.traversable and above.reason == "immobilised"
+    # a turn after a step: the env's entry is the last segment's own
+    obs = env.step(act(env, 1.0, 0.1))[0]
+    seg = solve_turn(env.vehicle, env.soil, 0.75, 10.0, acceleration=0.5)
+    assert obs[-1] == pytest.approx(headroom(seg, env.vehicle.mass_kg) / G, rel=1e-6)
+
+
+def test_headroom_is_off_on_v0_and_minus_one_after_a_failure():
+    assert make().observation_space.shape == make(observe_headroom=False).observation_space.shape
+    env = make(speed_ramp=True, observe_headroom=True)
+    forced(env, soil=SOFT)
+    obs, _, terminated, _, info = env.step(act(env, env.speed_max_m_s, 0.0))
+    assert terminated and info["failure"] == "immobilised" and obs[-1] == -1.0

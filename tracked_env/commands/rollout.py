@@ -4,7 +4,8 @@ from __future__ import annotations
 
 HELP = "one episode of an env with a baseline policy (last frame PNG, or GIF)"
 
-ENVS = ("TrackedSoftSoil-v0", "TrackedTerrain-v0")
+from tracked_env.registration import ENV_IDS as ENVS
+from tracked_env.registration import env_family
 
 
 def add_arguments(parser) -> None:
@@ -15,7 +16,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help=".png (last frame) or .gif (every step)")
     parser.add_argument("--seed", type=int, default=0, help="reset seed (soil/terrain and goal)")
     parser.add_argument("--soil", default=None,
-                        help="TrackedSoftSoil-v0 only: force this soil (catalogue name or YAML "
+                        help="TrackedSoftSoil-v0/v1 only: force this soil (catalogue name or YAML "
                              "path); default: drawn")
     parser.add_argument("--vehicle", default="kar", help="catalogue name or YAML path")
     parser.add_argument("--fps", type=float, default=4.0, help="GIF frames per second")
@@ -35,8 +36,8 @@ def run(args) -> int:
         raise ValueError(f"--out must end in .png or .gif, got {args.out!r}")
     if not args.fps > 0:
         raise ValueError(f"--fps [1/s] must be > 0, got {args.fps!r}")
-    if args.soil is not None and args.env != "TrackedSoftSoil-v0":
-        raise ValueError(f"--soil applies to TrackedSoftSoil-v0 only, not {args.env}")
+    if args.soil is not None and env_family(args.env) != "soft_soil":
+        raise ValueError(f"--soil applies to the TrackedSoftSoil envs only, not {args.env}")
     gif = out.suffix.lower() == ".gif"
     env = gym.make(args.env, vehicle=args.vehicle, render_mode="rgb_array").unwrapped
     if args.policy not in policies_for(env):

@@ -38,6 +38,7 @@ ENV_SCHEMA = {
     "arena_half_size_m": Key(float, "m", "(0, 1e7)", default=100.0),
     "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
     "observe_soil": Key(bool, default=False),
+    "observe_headroom": Key(bool, default=False),
     "noise_std": Key(float, "scaled observation units", "[0, 10]", default=0.0),
     "progress_weight_per_m": Key(float, "1/m", "[0, 1e6)", default=0.1),
     "time_penalty_per_s": Key(float, "1/s", "[0, 1e6)", default=0.01),
@@ -55,7 +56,8 @@ ENV_SCHEMA = {
 ramps linearly from the vehicle's to the commanded one over the segment, which is judged
 and moved at the mean speed with a_x = dV / dt_s (docs/model.md §9), the rate-limited
 set-point ``vector_step.speed_ramp``: |a_x| <= ``accel_max_m_s2`` (inf: no limit; a finite
-limit needs ``speed_ramp``)."""
+limit needs ``speed_ramp``). ``observe_headroom`` appends the last segment's thrust headroom
+for speeding up (``observation.accel_headroom``) to the observation."""
 
 
 def check_shared_keys(cfg: dict, where: str) -> tuple:
@@ -115,6 +117,7 @@ class EnvConfig(ManoeuvreLimits):
     arena_half_size_m: float
     max_steps: int
     observe_soil: bool
+    observe_headroom: bool
     noise_std: float
     progress_weight_per_m: float
     time_penalty_per_s: float

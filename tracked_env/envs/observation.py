@@ -1,8 +1,9 @@
 """The env's observation: entry names and bounds, per-track measurements, the vector itself.
 
 Entries (scaled, each clipped to its bounds; see docs/environment.md for the table):
-``OBS_NAMES`` in order, then ``SOIL_OBS_NAMES`` with ``observe_soil=True``. Measurement
-noise (``noise_std`` > 0) is added to the entries ``NOISY`` before clipping.
+``OBS_NAMES`` in order, then ``SOIL_OBS_NAMES`` with ``observe_soil=True``, then
+``HEADROOM_OBS_NAMES`` with ``observe_headroom=True`` (v1's default). Measurement noise
+(``noise_std`` > 0) is added to the entries ``NOISY`` before clipping.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numba as nb
 import numpy as np
 
 from tracked_env.physics.kinematics import hypot
+from tracked_env.physics.params import G
 from tracked_env.physics.solver import solve_turn
 
 OBS_NAMES = (
@@ -31,6 +33,10 @@ SOIL_OBS_LOW = (0.0, 0.0, 0.0, 0.0)
 SOIL_OBS_HIGH = (1.0, 1.0, 2.0, 1.0)
 """Bounds of the ``OBS_NAMES`` and ``SOIL_OBS_NAMES`` entries (scaled units)."""
 
+HEADROOM_OBS_NAMES = ("accel_headroom",)
+"""The ``observe_headroom`` entry: ``accel_headroom`` of the last segment / g, in [-1, 1]."""
+HEADROOM_OBS_LOW, HEADROOM_OBS_HIGH = (-1.0,), (1.0,)
+
 NOISY = (0, 1, 2, 5, 6, 7, 8, 9, 10)
 """Indices of the measured entries that get measurement noise (goal, tracks, margin)."""
 
@@ -39,11 +45,33 @@ def _clip(v: float, lo: float, hi: float) -> float:
     return lo if v < lo else hi if v > hi else v
 
 
-def bounds(observe_soil: bool) -> tuple:
+def bounds(observe_soil: bool, observe_headroom: bool = False) -> tuple:
     """(low, high) tuples of the observation vector [scaled units]."""
+    low, high = OBS_LOW, OBS_HIGH
     if observe_soil:
-        return OBS_LOW + SOIL_OBS_LOW, OBS_HIGH + SOIL_OBS_HIGH
-    return OBS_LOW, OBS_HIGH
+        low, high = low + SOIL_OBS_LOW, high + SOIL_OBS_HIGH
+    if observe_headroom:
+        low, high = low + HEADROOM_OBS_LOW, high + HEADROOM_OBS_HIGH
+    return low, high
+
+
+def obs_names(observe_soil: bool, observe_headroom: bool = False) -> tuple:
+    """The names of the observation's entries in order (``bounds``' entries)."""
+    return (OBS_NAMES + (SOIL_OBS_NAMES if observe_soil else ())
+            + (HEADROOM_OBS_NAMES if observe_headroom else ()))
+
+
+@nb.njit(cache=True)
+def accel_headroom(f_o, f_i, fmax_o, fmax_i, accel, mass_kg, traversable):
+    """The thrust headroom for speeding up [m/s^2]: the longitudinal acceleration at which
+    the segment's manoeuvre (thrusts F [N] against strengths F_max [N], outer and inner,
+    driven at ``accel`` a_x [m/s^2]) would bring its tighter track to F_max, with the
+    extra inertial force m da shared equally by the tracks (docs/model.md §9):
+    a_x + 2 min(F_max,o - F_o, F_max,i - F_i) / m. -g (nothing left) on a failed verdict."""
+    if not traversable or math.isnan(f_o) or math.isnan(f_i):
+        return -G
+    reserve = min(fmax_o - f_o, fmax_i - f_i)
+    return accel + 2.0 * reserve / mass_kg
 
 
 class TrackMeasurements(NamedTuple):
@@ -71,6 +99,15 @@ def measure(res, left: bool) -> tuple:
         res.margin))
     return track_values(f_o, f_i, res.fmax_outer_n, res.fmax_inner_n, i_o, i_i, mu_t, margin,
                         res.traversable, left)
+
+
+def headroom(res, mass_kg: float) -> float:
+    """``accel_headroom`` [m/s^2] of a ``TurnResult`` (its a_x, thrusts and strengths) for a
+    vehicle of ``mass_kg`` [kg]."""
+    if not res.traversable:
+        return -G
+    return accel_headroom(res.thrust_outer_n, res.thrust_inner_n, res.fmax_outer_n,
+                          res.fmax_inner_n, res.acceleration_m_s2, mass_kg, True)
 
 
 @nb.njit(cache=True)
@@ -117,9 +154,10 @@ def observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, soil_obs, go
                  speed_max_m_s, radius_min_m, noise, low, high, out):
     """Write the observation into ``out`` (float32): pose (x, y [m], heading psi [rad]),
     goal (gx, gy) [m], the last segment's speed [m/s] and curvature [1/m], its ``track``
-    measurements (6), ``time_left`` [-], ``soil_obs`` (0 or 4 entries) scaled by the
-    largest goal distance [m], V_max [m/s] and R_min [m]; ``noise`` (empty, or one value
-    per ``NOISY`` entry) added before clipping to [low, high]."""
+    measurements (6), ``time_left`` [-], the scaled entries after them (``soil_obs``: the
+    soil's 4 and the headroom, as configured) scaled by the largest goal distance [m],
+    V_max [m/s] and R_min [m]; ``noise`` (empty, or one value per ``NOISY`` entry) added
+    before clipping to [low, high]."""
     dx, dy = gx - x, gy - y
     d = hypot(dx, dy)
     c, s = math.cos(psi), math.sin(psi)

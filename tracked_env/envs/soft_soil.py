@@ -23,7 +23,7 @@ from gymnasium import spaces
 from tracked_env.config import ConfigError
 from tracked_env.envs import vector_step as V
 from tracked_env.envs.config import EnvConfig
-from tracked_env.envs.observation import TrackMeasurements, bounds
+from tracked_env.envs.observation import TrackMeasurements, bounds, obs_names
 from tracked_env.envs.soils import WHERE
 from tracked_env.physics.params import Soil
 from tracked_env.physics.solver import verdict_dict
@@ -58,9 +58,12 @@ class TrackedSoftSoilEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(low, high, (12,), float32)`` (16 with ``observe_soil``): goal distance and bearing,
-    the last segment's speed, curvature and per-track measurements (thrust / F_max, slips),
-    mu_t, verdict margin and time left; ``tracked_env.envs.observation.OBS_NAMES``. The
+    ``Box(low, high, (12,), float32)`` (16 with ``observe_soil``, one more with
+    ``observe_headroom``, v1's default): goal distance and bearing, the last segment's speed,
+    curvature and per-track measurements (thrust / F_max, slips), mu_t, verdict margin and
+    time left (``tracked_env.envs.observation.OBS_NAMES``), the soil's entries, and the thrust
+    headroom for speeding up (``accel_headroom``: the a_x at which the last manoeuvre would
+    bring its tighter track to F_max, / g); ``env.obs_names`` names them. The
     speed entry is the speed the last segment ended at (with the ramp: where the rate
     limit let it get). After reset the track entries are those of a straight roll-in at
     V_min.
@@ -95,7 +98,8 @@ class TrackedSoftSoilEnv(gym.Env):
     ## Version History
 
     - v1: speed changes cost thrust by default: ``speed_ramp=True`` with the rate-limited
-      set-point ``accel_max_m_s2=2.0`` (``tracked_env.registration.ENVS``); the same class.
+      set-point ``accel_max_m_s2=2.0``, and the observation adds the thrust headroom for
+      speeding up (``observe_headroom=True``); the same class (``tracked_env.registration``).
     - v0: initial version (the first observation carries the straight roll-in at V_min);
       a speed change is free (``speed_ramp=False``).
     """
@@ -105,9 +109,11 @@ class TrackedSoftSoilEnv(gym.Env):
     def __init__(self, render_mode: str | None = None, **config):
         self._apply_config(render_mode, EnvConfig.from_kwargs(**config), WHERE)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        low, high = bounds(self.observe_soil)
+        low, high = bounds(self.observe_soil, self.observe_headroom)
         self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
                                             dtype=np.float32)
+        self.obs_names = obs_names(self.observe_soil, self.observe_headroom)
+        """The observation's entry names in order."""
         self._batch = V.SoftSoilBatch(self.config, 1)
         """The compiled step's state of this one env (``tracked_env.envs.vector_step``)."""
 

@@ -166,7 +166,7 @@ class NativeVectorEnv(VectorEnv):
 
 
 class TrackedSoftSoilVectorEnv(NativeVectorEnv):
-    """``num_envs`` TrackedSoftSoil-v0 episodes stepped together (see the module doc).
+    """``num_envs`` TrackedSoftSoil-v0 (or -v1) episodes stepped together (see the module doc).
 
     Args:
         num_envs, render_mode, max_episode_steps: as ``NativeVectorEnv``.
@@ -180,7 +180,7 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
                  max_episode_steps: int | None = None, **config):
         super().__init__(num_envs, render_mode, max_episode_steps, WHERE)
         self.config = EnvConfig.from_kwargs(**config)
-        low, high = bounds(self.config.observe_soil)
+        low, high = bounds(self.config.observe_soil, self.config.observe_headroom)
         self._set_spaces(spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
                                     dtype=np.float32))
         self._batch = V.SoftSoilBatch(self.config, num_envs)

@@ -29,29 +29,33 @@ import math
 import numba as nb
 import numpy as np
 
-from tracked_env.envs.observation import (NOISY, bounds, draw_noise, measure, observe_into,
-                                          soil_features, track_values)
+from tracked_env.envs.observation import (NOISY, accel_headroom, bounds, draw_noise, headroom,
+                                          measure, observe_into, soil_features, track_values)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import COMPILED, hypot
-from tracked_env.physics.params import Soil
+from tracked_env.physics.params import G, Soil
 from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS, solve_turn
 
 # configuration slots
 (C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_RAMP, C_GOAL_RADIUS,
  C_PROGRESS, C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD,
  C_MAX_STEPS, C_ARENA, C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_ACCEL_MAX,
- C_TERMINAL) = range(21)
+ C_MASS, C_N_SOIL_OBS, C_HEADROOM, C_TERMINAL) = range(24)
 N_CFG = C_TERMINAL + len(REASONS) + 1
-"""``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates."""
+"""``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates;
+``C_N_SOIL_OBS``: the soil entries observed (0 or 4), ``C_HEADROOM``: 1.0 when the headroom
+entry is observed."""
 
 # per-env state slots
 S_X, S_Y, S_PSI, S_GX, S_GY, S_STEPS, S_SPEED, S_LAST_SPEED, S_LAST_KAPPA, S_TRACK = range(10)
 S_SOIL = S_TRACK + 6
-N_STATE = S_SOIL + 4
+S_HEADROOM = S_SOIL + 4
+N_STATE = S_HEADROOM + 1
 """x, y [m], heading [rad], goal x, y [m], steps [segments], the vehicle's speed [m/s], the
 speed the last segment ended at (commanded; with the ramp, where the rate limit let it
-get) [m/s] and its curvature [1/m], its 6 track measurements, 4 soil features."""
+get) [m/s] and its curvature [1/m], its 6 track measurements, 4 soil features, its thrust
+headroom for speeding up [m/s^2] (``observation.accel_headroom``)."""
 
 # per-env step results
 (R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
@@ -172,10 +176,15 @@ def terminal_flags(terminal_failures) -> np.ndarray:
 @nb.njit(cache=True)
 def _observe(k, state, cfg, noise, low, high, obs):
     st = state[k]
+    n_soil = int(cfg[C_N_SOIL_OBS])
+    extra = np.empty(obs.shape[1] - 12)  # the soil entries, then the headroom / g
+    extra[:n_soil] = st[S_SOIL:S_SOIL + n_soil]
+    if cfg[C_HEADROOM] != 0.0:
+        extra[n_soil] = st[S_HEADROOM] / G
     observe_into(st[S_X], st[S_Y], st[S_PSI], st[S_GX], st[S_GY], st[S_LAST_SPEED],
-                 st[S_LAST_KAPPA], st[S_TRACK:S_TRACK + 6],
-                 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS], st[S_SOIL:S_SOIL + obs.shape[1] - 12],
-                 cfg[C_GOAL_MAX], cfg[C_SPEED_MAX], cfg[C_RADIUS_MIN], noise[k], low, high, obs[k])
+                 st[S_LAST_KAPPA], st[S_TRACK:S_TRACK + 6], 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS],
+                 extra, cfg[C_GOAL_MAX], cfg[C_SPEED_MAX], cfg[C_RADIUS_MIN], noise[k], low, high,
+                 obs[k])
 
 
 @nb.njit(cache=True)
@@ -217,6 +226,8 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
     st[S_TRACK:S_TRACK + 6] = track_values(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O],
                                            out[K.O_FMAX_I], out[K.O_I_O], out[K.O_I_I],
                                            out[K.O_MU_T], out[K.O_MARGIN], traversable, left)
+    st[S_HEADROOM] = accel_headroom(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O], out[K.O_FMAX_I],
+                                    accel, cfg[C_MASS], traversable)
     success = traversable and closest <= cfg[C_GOAL_RADIUS]
     progress, time_term, success_term, failure_term = reward_terms(
         d_before, hypot(gx - st[S_X], gy - st[S_Y]), success, traversable, cfg[C_PROGRESS],
@@ -285,7 +296,8 @@ def config_vector(cfg) -> np.ndarray:
     c[C_ARENA], c[C_GOAL_MAX] = cfg.arena_half_size_m, cfg.goal_distance_m[1]
     c[C_SPEED_MAX], c[C_RADIUS_MIN] = cfg.speed_max_m_s, cfg.radius_min_m
     c[C_SPROCKET], c[C_TOL] = cfg.vehicle.sprocket_radius_m, DEFAULT_QUADRATURE.tol
-    c[C_ACCEL_MAX] = cfg.accel_max_m_s2
+    c[C_ACCEL_MAX], c[C_MASS] = cfg.accel_max_m_s2, cfg.vehicle.mass_kg
+    c[C_N_SOIL_OBS], c[C_HEADROOM] = 4.0 if cfg.observe_soil else 0.0, float(cfg.observe_headroom)
     c[C_TERMINAL:] = terminal_flags(cfg.terminal_failures)
     return c
 
@@ -297,7 +309,7 @@ class SoftSoilBatch:
     def __init__(self, cfg, n: int):
         self.cfg, self.n = cfg, n
         self.cfg_vector = config_vector(cfg)
-        low, high = bounds(cfg.observe_soil)
+        low, high = bounds(cfg.observe_soil, cfg.observe_headroom)
         self.low, self.high = np.array(low, float), np.array(high, float)
         self.nodes = DEFAULT_QUADRATURE.nodes()
         self.state = np.zeros((n, N_STATE))
@@ -348,6 +360,7 @@ class SoftSoilBatch:
         st[S_GX], st[S_GY] = gx, gy
         st[S_SPEED] = st[S_LAST_SPEED] = cfg.speed_min_m_s
         st[S_TRACK:S_TRACK + 6] = measure(roll_in, left=False)
+        st[S_HEADROOM] = headroom(roll_in, cfg.vehicle.mass_kg)
         if self.noise.shape[1]:
             self.noise[k] = draw_noise(rng, cfg.noise_std)
         observe_slot(k, self.state, self.cfg_vector, self.noise, self.low, self.high, self.obs)
