@@ -90,9 +90,12 @@ def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", ov
     return results
 
 
-def evaluate_seeds(run_dir, out, episodes, progress: bool = True) -> Path:
+def evaluate_seeds(run_dir, out, episodes, progress: bool = True, env_id: str | None = None,
+                   env_kwargs: dict | None = None) -> Path:
     """Evaluate every seed of a multi-seed run folder into ``out/seed_<k>/`` and aggregate
-    them into ``out/seeds.csv`` and ``out/aggregate.csv``; returns the aggregate's path."""
+    them into ``out/seeds.csv`` and ``out/aggregate.csv``; returns the aggregate's path.
+    ``env_id`` (default: each seed's own) and ``env_kwargs`` (over the seed's) as
+    ``tracked-env evaluate --env``, ``--env-kwargs``."""
     from tracked_env.agents.config import load_ppo_config
     from tracked_env.agents.evaluation import evaluate
     from tracked_env.agents.policy import PPOPolicy
@@ -104,8 +107,9 @@ def evaluate_seeds(run_dir, out, episodes, progress: bool = True) -> Path:
     summaries, baseline_runs = {}, {}  # the baselines run once for seeds with the same eval env
     for k, folder in dirs.items():
         cfg = load_ppo_config(folder / "config.yaml")
-        report = evaluate(PPOPolicy.from_dir(folder), cfg["env_kwargs"], out / SEED_DIR.format(k),
-                          episodes=episodes, env_id=cfg["env_id"], title="ppo", source=str(folder),
+        report = evaluate(PPOPolicy.from_dir(folder), {**cfg["env_kwargs"], **(env_kwargs or {})},
+                          out / SEED_DIR.format(k), episodes=episodes,
+                          env_id=env_id or cfg["env_id"], title="ppo", source=str(folder),
                           training_log=folder / "eval" / "evaluations.npz", baseline_runs=baseline_runs,
                           progress=progress)
         with open(report.parent / "summary.csv", newline="") as fh:

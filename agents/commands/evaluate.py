@@ -21,6 +21,18 @@ def _seed_base(text: str) -> int:
     return value
 
 
+def _env_kwargs(text: str) -> dict:
+    """``--env-kwargs``: a JSON object (argparse names the flag in the error)."""
+    import json
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"must be a JSON object of env keywords, got {text!r} ({exc})")
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"must be a JSON object of env keywords, got {text!r}")
+    return value
+
+
 def add_arguments(parser) -> None:
     """The command's flags (no torch or SB3 import)."""
     from tracked_env.agents.evaluation.episodes import DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE
@@ -33,7 +45,12 @@ def add_arguments(parser) -> None:
                           f"the TrackedSoftSoil-v0 policy), on the env its config.yaml names")
     parser.add_argument("--env", choices=ENV_IDS, metavar="ENV_ID",
                         help=f"the env to evaluate on, one of {', '.join(ENV_IDS)} (default: the "
-                             f"run's or the shipped policy's env_id; a different one is an error)")
+                             f"run's or the shipped policy's env_id; another version of the same env "
+                             f"evaluates the policy across versions, another env is an error)")
+    parser.add_argument("--env-kwargs", type=_env_kwargs, default={}, metavar="JSON",
+                        help="env constructor keywords over the policy's, as a JSON object, e.g. "
+                             "'{\"observe_headroom\": false}' to drive a TrackedSoftSoil-v0 policy "
+                             "on TrackedSoftSoil-v1 with the observation it was trained on")
     parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES,
                         help=f"episodes per policy (default {DEFAULT_EPISODES})")
     parser.add_argument("--seed-base", type=_seed_base, default=EVAL_SEED_BASE, metavar="N",
@@ -50,10 +67,13 @@ def add_arguments(parser) -> None:
 
 
 def _env_id(args, env_id: str, what: str) -> str:
-    """The env to evaluate on: ``--env`` if given, which must be ``env_id``, the policy's."""
-    if args.env is not None and args.env != env_id:
+    """The env to evaluate on: ``--env`` if given, which must be ``env_id`` (the policy's) or
+    another version of it (the same family, ``tracked_env.registration``)."""
+    from tracked_env.registration import env_family
+
+    if args.env is not None and env_family(args.env) != env_family(env_id):
         raise ValueError(f"--env {args.env}: {what} was trained on {env_id}, not {args.env}")
-    return env_id
+    return args.env or env_id
 
 
 def run(args) -> int:
@@ -78,8 +98,8 @@ def run(args) -> int:
         source, training_log, title = str(run_dir), run_dir / "eval" / "evaluations.npz", "ppo"
         env_id = _env_id(args, cfg["env_id"], f"--run {run_dir}")
     episodes = evaluation_episodes(args.episodes, args.soils, seed_base=args.seed_base, env_id=env_id)
-    report = evaluate(policy, cfg["env_kwargs"], out, episodes=episodes, env_id=env_id, title=title,
-                      source=source, training_log=training_log, progress=not args.no_progress)
+    report = evaluate(policy, {**cfg["env_kwargs"], **args.env_kwargs}, out, episodes=episodes,
+                      env_id=env_id, title=title, source=source, training_log=training_log, progress=not args.no_progress)
     with open(report.parent / "summary.csv", newline="") as fh:
         for row in csv.DictReader(fh):
             limit = (f", episode cost {float(row['episode_cost']):.2f} (limit {float(row['cost_limit']):g})"
@@ -109,7 +129,8 @@ def _run_seeds(args, run_dir: Path) -> int:
     env_id = _env_id(args, next(iter(env_ids.values())), f"--run {run_dir}")
     out = Path(args.out) if args.out else run_dir / "eval-report"
     episodes = evaluation_episodes(args.episodes, args.soils, seed_base=args.seed_base, env_id=env_id)
-    path = evaluate_seeds(run_dir, out, episodes, progress=not args.no_progress)
+    path = evaluate_seeds(run_dir, out, episodes, progress=not args.no_progress, env_id=env_id,
+                          env_kwargs=args.env_kwargs)
     with open(path, newline="") as fh:
         for row in csv.DictReader(fh):
             print(f"{row['policy']:>16}: success {100 * float(row['success_mean']):5.1f} % mean of "

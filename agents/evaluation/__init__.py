@@ -139,4 +139,5 @@ def _check_observation_shape(policy, env, env_id: str, eval_kwargs: dict) -> Non
     if model is not None and model.observation_space.shape != env.observation_space.shape:
         raise ValueError(f"the policy expects observations of shape {model.observation_space.shape}, "
                          f"the env {env_id} with env_kwargs {eval_kwargs} gives "
-                         f"{env.observation_space.shape}")
+                         f"{env.observation_space.shape} (another version of the env? set the "
+                         f"observation keys the policy was trained with: --env-kwargs)")

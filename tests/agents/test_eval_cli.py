@@ -76,6 +76,8 @@ def _evaluate(capsys, *argv):
     (["--seed-base", "-1"], "argument --seed-base: the first reset seed [-] must be an integer >= 0, got '-1'"),
     (["--seed-base", "1.5"], "argument --seed-base"),
     (["--env", "CartPole-v1"], "argument --env: invalid choice: 'CartPole-v1'"),
+    (["--env-kwargs", "[1]"], "argument --env-kwargs: must be a JSON object of env keywords, got '[1]'"),
+    (["--env-kwargs", "{bad"], "argument --env-kwargs: must be a JSON object of env keywords"),
 ])
 def test_bad_flags_are_named(argv, words, capsys):
     with pytest.raises(SystemExit) as exit_:
@@ -99,7 +101,7 @@ def test_evaluation_episodes_start_at_seed_base_and_check_it():
     for bad in (-1, 1.0, True, None):
         with pytest.raises(ValueError, match=r"seed_base \[-\] \(the first reset seed\) must be an integer >= 0"):
             evaluation_episodes(3, seed_base=bad)
-    with pytest.raises(ValueError, match="env_id must be one of TrackedSoftSoil-v0, TrackedTerrain-v0"):
+    with pytest.raises(ValueError, match="env_id must be one of TrackedSoftSoil-v0, TrackedSoftSoil-v1, TrackedTerrain-v0"):
         evaluation_episodes(3, env_id="Pendulum-v1")
 
 
@@ -113,6 +115,19 @@ def test_env_other_than_the_policy_s_is_an_error_naming_both(capsys, lagrangian_
     assert code == 2 and f"--env {TERRAIN_ENV}: --pretrained soft_soil was trained on TrackedSoftSoil-v0" in err
     code, _, err = _evaluate(capsys, "--run", str(lagrangian_run), "--env", TERRAIN_ENV, "--episodes", "1")
     assert code == 2 and f"--run {lagrangian_run} was trained on TrackedSoftSoil-v0, not {TERRAIN_ENV}" in err
+
+
+def test_another_version_of_the_policy_s_env_is_a_cross_evaluation(capsys, tmp_path):
+    """A v0 policy on v1: its own observation needs --env-kwargs (v1 adds the headroom entry);
+    with it, the report names v1 and the keywords, and the physics is v1's (the ramp)."""
+    code, _, err = _evaluate(capsys, "--pretrained", "--env", "TrackedSoftSoil-v1", "--episodes", "1",
+                             "--out", str(tmp_path / "a"))
+    assert code == 2 and "--env-kwargs" in err and "(12,)" in err and "(13,)" in err
+    code, printed, _ = _evaluate(capsys, "--pretrained", "--env", "TrackedSoftSoil-v1", "--episodes", "2",
+                                 "--env-kwargs", '{"observe_headroom": false}', "--out", str(tmp_path / "b"))
+    assert code == 0, printed
+    text = (tmp_path / "b" / "report.md").read_text()
+    assert "environment: `TrackedSoftSoil-v1`" in text and '"observe_headroom": false' in text
 
 
 # --------------------------------------------------------------------------- shipped policies
