@@ -11,6 +11,7 @@ is a :class:`~tracked_env.config.ConfigError` naming the file and the key.
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from tracked_env.physics.params import MOTION_RESISTANCE_MODELS, Soil, Vehicle
 
 __all__ = ["load_vehicle", "load_soil", "vehicle_names", "soil_names",
            "vehicle_from_dict", "soil_from_dict", "CATALOGUE_DIR",
-           "VEHICLE_SCHEMA", "SOIL_SCHEMA"]
+           "VEHICLE_SCHEMA", "SOIL_SCHEMA", "soil_yaml"]
 
 CATALOGUE_DIR = Path(__file__).parent / "data"
 """Folder holding ``vehicles/*.yaml`` and ``soils/*.yaml`` (package data)."""
@@ -112,3 +113,14 @@ def load_soil(name_or_path) -> Soil:
     """A Soil from a catalogue name (see :func:`soil_names`) or a YAML file path."""
     path = _resolve("soils", name_or_path)
     return soil_from_dict(load_yaml(path), str(path), path.stem)
+
+
+def soil_yaml(soil: Soil, comment: str = "") -> str:
+    """The catalogue YAML text of ``soil`` (the keys of ``SOIL_SCHEMA``, floats at full
+    precision, unset optional keys left out), with ``comment`` as leading ``#`` lines;
+    :func:`load_soil` reads it back to an equal Soil."""
+    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
+    for key, value in soil.as_dict().items():
+        if value is not None and key in SOIL_SCHEMA:
+            lines.append(f"{key}: {json.dumps(value)}")
+    return "\n".join(lines) + "\n"
