@@ -17,10 +17,23 @@ distribution per parameter; parameters it does not name stay at their nominal va
     cone_index_pa: {distribution: uniform, low: 6.0e5, high: 9.0e5}
     bekker_n: {distribution: uniform, rel_half_width: 0.1}       # nominal (1 -+ 0.1)
 
+Correlated parameters, as ``tracked-env fit-soil`` writes them (uncertainty.yaml, from the
+fit's covariance), are one multivariate normal over several parameters::
+
+    multivariate_normal:
+      parameters: [cohesion_pa, friction_angle_deg, shear_deformation_modulus_m]
+      log_parameters: [shear_deformation_modulus_m]    # drawn as ln(K): always K > 0
+      mean: [19407.3, 33.84, -7.093]                  # units of the parameters (ln m for K)
+      covariance: [[...], [...], [...]]               # the same coordinates, symmetric, PSD
+
+Its mean must be the soil's own values (the file describes the fit that made that soil); it
+may sit beside per-parameter entries for other parameters.
+
 A draw outside the soil's valid ranges (those :class:`~tracked_env.Soil` checks, e.g.
-friction angle in (0, 90) deg, K in (0, 1) m) is **resampled**: the whole soil of that
-sample is drawn again (rejection sampling of the joint distribution, so the draws keep
-their shape inside the valid region; nothing piles up on a bound as clipping would).
+friction angle in (0, 90) deg, c >= 0, K in (0, 1) m) is **resampled**: the whole soil of
+that sample is drawn again (rejection sampling of the joint distribution, so the draws keep
+their shape inside the valid region; nothing piles up on a bound as clipping would). A
+log parameter is positive by construction.
 """
 
 from __future__ import annotations
@@ -78,13 +91,95 @@ class ParameterDistribution:
             return nominal * np.exp(rng.normal(0.0, self.scale, size))
         return rng.uniform(self.low, self.high, size)
 
+    @property
+    def parameters(self) -> tuple:
+        """The parameters drawn: (``parameter``,)."""
+        return (self.parameter,)
 
-def parse_uncertainty(spec, soil: Soil) -> tuple[ParameterDistribution, ...]:
-    """The per-parameter distributions of ``spec`` for ``soil``.
+    def draws(self, rng: np.random.Generator, soil: Soil, size: int) -> dict:
+        """parameter -> ``size`` draws about ``soil``'s value."""
+        return {self.parameter: self.draw(rng, getattr(soil, self.parameter), size)}
+
+
+@dataclass(frozen=True)
+class MultivariateNormal:
+    """Correlated soil parameters: a multivariate normal over ``parameters`` (``log_parameters``
+    among them drawn as ln of the value).
+
+    Attributes:
+        parameters: keys of ``UNCERTAIN_PARAMETERS``.
+        log_parameters: those whose coordinate is ln(value) [ln of the unit].
+        mean: (p,) the mean in the coordinates (the soil's values).
+        covariance: (p, p) symmetric positive semi-definite, same coordinates.
+    """
+
+    parameters: tuple
+    log_parameters: tuple
+    mean: np.ndarray
+    covariance: np.ndarray
+    distribution: str = "multivariate_normal"
+
+    def draws(self, rng: np.random.Generator, soil: Soil, size: int) -> dict:
+        """parameter -> ``size`` correlated draws [parameter's unit]."""
+        x = rng.multivariate_normal(self.mean, self.covariance, size, method="cholesky"
+                                    if np.all(np.linalg.eigvalsh(self.covariance) > 0) else "svd")
+        return {name: np.exp(x[:, k]) if name in self.log_parameters else x[:, k]
+                for k, name in enumerate(self.parameters)}
+
+
+def _parse_multivariate(entry, soil: Soil, where: str) -> MultivariateNormal:
+    here = f"{where}: multivariate_normal"
+    schema = {"parameters": Key(list), "log_parameters": Key(list, default=[]),
+              "mean": Key(list), "covariance": Key(list)}
+    cfg = validate(entry, schema, here)
+    names, logs = cfg["parameters"], cfg["log_parameters"]
+    bad = [n for n in names if n not in UNCERTAIN_PARAMETERS]
+    if bad or not names or len(set(names)) != len(names):
+        raise ConfigError(f"{here}: parameters must be distinct soil parameters "
+                          f"({', '.join(UNCERTAIN_PARAMETERS)}), got {names!r}")
+    if any(n not in names for n in logs):
+        raise ConfigError(f"{here}: log_parameters must be among parameters, got {logs!r}")
+    p = len(names)
+    try:
+        mean = np.array(cfg["mean"], dtype=float)
+        cov = np.array(cfg["covariance"], dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{here}: mean and covariance must hold numbers only") from None
+    if mean.shape != (p,) or cov.shape != (p, p):
+        raise ConfigError(f"{here}: mean needs {p} numbers and covariance {p} x {p}, got shapes "
+                          f"{mean.shape} and {cov.shape}")
+    if not (np.isfinite(mean).all() and np.isfinite(cov).all()):
+        raise ConfigError(f"{here}: mean and covariance must be finite")
+    scale = max(float(np.abs(cov).max()), 1e-300)
+    if not np.allclose(cov, cov.T, rtol=1e-9, atol=1e-12 * scale):
+        raise ConfigError(f"{here}: covariance must be symmetric")
+    if np.linalg.eigvalsh(cov).min() < -1e-9 * scale:
+        raise ConfigError(f"{here}: covariance must be positive semi-definite")
+    for k, name in enumerate(names):
+        nominal = getattr(soil, name)
+        unit = UNCERTAIN_PARAMETERS[name]
+        if nominal is None:
+            raise ConfigError(f"{where}: soil '{soil.name}' has no {name}, it cannot be uncertain")
+        if name in logs and nominal <= 0:
+            raise ConfigError(f"{here}: {name} is drawn as its logarithm, it needs a nominal "
+                              f"value > 0, got {nominal!r} {unit}")
+        own = math.log(nominal) if name in logs else nominal
+        if not math.isclose(mean[k], own, rel_tol=1e-9, abs_tol=1e-9 * math.sqrt(cov[k, k])):
+            raise ConfigError(f"{here}: the mean of {name} is {mean[k]!r} "
+                              f"{'ln ' if name in logs else ''}{unit}, soil '{soil.name}' has "
+                              f"{own!r}: the distribution must be about the soil's own values "
+                              "(use the soil.yaml written with it)")
+    return MultivariateNormal(tuple(names), tuple(logs), mean, 0.5 * (cov + cov.T))
+
+
+def parse_uncertainty(spec, soil: Soil) -> tuple:
+    """The distributions of ``spec`` for ``soil``: ParameterDistribution and
+    MultivariateNormal records.
 
     ``spec``: a relative standard deviation [-] in [0, 10) (normal about nominal for
-    every parameter the soil has), a mapping parameter -> {distribution, ...} (see the
-    module's docstring), or the path of a YAML file holding such a mapping. Raises
+    every parameter the soil has), a mapping parameter -> {distribution, ...} and/or
+    ``multivariate_normal`` -> {...} (see the module's docstring), or the path of a YAML
+    file holding such a mapping. Raises
     ``ValueError`` (``ConfigError``) naming the bad entry, its unit and the valid range.
     """
     if isinstance(spec, (int, float)) and not isinstance(spec, bool):
@@ -98,13 +193,20 @@ def parse_uncertainty(spec, soil: Soil) -> tuple[ParameterDistribution, ...]:
         raise ConfigError(f"{where}: expected a relative standard deviation [-] or a non-empty "
                           f"mapping of soil parameters ({', '.join(UNCERTAIN_PARAMETERS)}) to "
                           f"distributions, got {spec!r}")
-    return tuple(_parse_one(name, entry, soil, where) for name, entry in spec.items())
+    parsed = tuple(_parse_multivariate(entry, soil, where) if name == "multivariate_normal"
+                   else _parse_one(name, entry, soil, where) for name, entry in spec.items())
+    named = [n for d in parsed for n in d.parameters]
+    twice = sorted({n for n in named if named.count(n) > 1})
+    if twice:
+        raise ConfigError(f"{where}: {', '.join(twice)} named twice (once alone and once in "
+                          "multivariate_normal)")
+    return parsed
 
 
 def _parse_one(name, entry, soil: Soil, where: str) -> ParameterDistribution:
     if name not in UNCERTAIN_PARAMETERS:
         raise ConfigError(f"{where}: unknown soil parameter {name!r}; allowed: "
-                          f"{', '.join(UNCERTAIN_PARAMETERS)}")
+                          f"{', '.join(UNCERTAIN_PARAMETERS)}, or multivariate_normal")
     nominal = getattr(soil, name)
     if nominal is None:
         raise ConfigError(f"{where}: soil '{soil.name}' has no {name}, it cannot be uncertain")
@@ -151,8 +253,9 @@ def sample_soils(soil: Soil, distributions, samples: int, rng: np.random.Generat
     soils: list[Soil | None] = [None] * samples
     pending = np.arange(samples)
     for _ in range(MAX_REDRAWS):
-        draws = {d.parameter: d.draw(rng, getattr(soil, d.parameter), pending.size)
-                 for d in distributions}
+        draws = {}
+        for d in distributions:
+            draws.update(d.draws(rng, soil, pending.size))
         rejected = []
         for j, k in enumerate(pending):
             try:
@@ -162,7 +265,7 @@ def sample_soils(soil: Soil, distributions, samples: int, rng: np.random.Generat
         pending = np.array(rejected, dtype=int)
         if pending.size == 0:
             return soils
-    names = ", ".join(d.parameter for d in distributions)
+    names = ", ".join(n for d in distributions for n in d.parameters)
     raise ValueError(f"uncertainty: after {MAX_REDRAWS} redraws {pending.size} of {samples} sampled "
                      f"soils still lie outside the valid ranges of {names}; narrow the distributions")
 
@@ -179,7 +282,7 @@ class GoProbability:
             among the samples (ties: the first in ``REASONS``), None where none fails.
         reason_counts: reason -> (n_speed, n_radius) int array of samples failing by it.
         samples, seed: the sample count and generator seed.
-        distributions: the per-parameter distributions drawn from.
+        distributions: the distributions drawn from (ParameterDistribution, MultivariateNormal).
         turn, grade_rad, side_slope_rad, acceleration_m_s2: the manoeuvre's other inputs.
     """
 
@@ -257,6 +360,12 @@ def write_probability_csv(result: GoProbability, path) -> Path:
 def _describe_distributions(result: GoProbability) -> str:
     parts = []
     for d in result.distributions:
+        if d.distribution == "multivariate_normal":
+            sds = np.sqrt(np.diag(d.covariance))
+            parts.append("correlated normal: " + ", ".join(
+                f"{n} sd {s:.3g} {'(ln)' if n in d.log_parameters else UNCERTAIN_PARAMETERS[n]}"
+                for n, s in zip(d.parameters, sds)))
+            continue
         unit = UNCERTAIN_PARAMETERS[d.parameter]
         if d.distribution == "normal":
             parts.append(f"{d.parameter} normal, sd {d.scale:.3g} {unit}")
