@@ -28,6 +28,8 @@ _CORE_COMMANDS = {
     "rollout": ("tracked_env.commands.rollout", "one TrackedSoftSoil-v0 episode with a baseline policy (PNG or GIF)"),
     "limits": ("tracked_env.commands.limits",
                "steepest grades and side slope, hardest acceleration and braking, running straight"),
+    "fit-soil": ("tracked_env.commands.fit_soil",
+                 "fit c, phi, K (and n, k_c, k_phi) to measured soil tests: soil.yaml, uncertainty.yaml"),
 }
 
 
