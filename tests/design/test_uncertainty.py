@@ -168,3 +168,83 @@ def test_map_command_with_uncertainty_writes_csv_and_contours(tmp_path, capsys):
     assert cli.main(["map", "--vehicle", "kar", "--soil", "kar-dry-sand", "--out", str(out),
                      "--uncertainty", "porosity.yaml"]) == 2
     assert "porosity.yaml" in capsys.readouterr().err
+
+
+MVN = {"parameters": ["cohesion_pa", "friction_angle_deg", "shear_deformation_modulus_m"],
+       "log_parameters": ["shear_deformation_modulus_m"],
+       "mean": [1040.0, 28.0, math.log(0.025)],
+       "covariance": [[90.0 ** 2, -0.8 * 90.0 * 1.5, 0.3 * 90.0 * 0.2],
+                      [-0.8 * 90.0 * 1.5, 1.5 ** 2, 0.0],
+                      [0.3 * 90.0 * 0.2, 0.0, 0.2 ** 2]]}
+
+
+def test_a_multivariate_normal_draws_correlated_parameters():
+    # Kar's sand with c, phi, ln K correlated as in MVN: the sample covariance of 20000 draws
+    # of (c, phi, ln K) matches the file's (sd within 3 %, correlation within 0.03); the cone
+    # index, not named, stays nominal; K > 0 by construction
+    dists = U.parse_uncertainty({"multivariate_normal": MVN}, KAR_SOIL)
+    soils = U.sample_soils(KAR_SOIL, dists, 20000, np.random.default_rng(8))
+    x = np.array([[s.cohesion_pa, s.friction_angle_deg, math.log(s.shear_deformation_modulus_m)]
+                  for s in soils])
+    cov = np.array(MVN["covariance"])
+    sample = np.cov(x.T)
+    np.testing.assert_allclose(np.sqrt(np.diag(sample)), np.sqrt(np.diag(cov)), rtol=0.03)
+    sd = np.sqrt(np.diag(cov))
+    np.testing.assert_allclose(sample / np.outer(np.sqrt(np.diag(sample)), np.sqrt(np.diag(sample))),
+                               cov / np.outer(sd, sd), atol=0.03)
+    np.testing.assert_allclose(x.mean(axis=0), MVN["mean"], rtol=2e-3)
+    assert {s.cone_index_pa for s in soils} == {KAR_SOIL.cone_index_pa}
+    # beside a per-parameter entry, and through the map's go_probability
+    spec = {"multivariate_normal": MVN, "cone_index_pa": {"distribution": "normal", "rel_sd": 0.1}}
+    result = te.go_probability(KAR, KAR_SOIL, [2.0, 7.0], [8.0], uncertainty=spec, samples=16, seed=1)
+    assert result.p_go[0, 0] == 1.0 and result.p_go[1, 0] == 0.0
+
+
+def test_a_multivariate_normal_is_truncated_to_valid_soils_by_redrawing():
+    # c ~ N(1040, 1000^2) Pa puts 15 % of the draws below 0: they are drawn again
+    mvn = {"parameters": ["cohesion_pa", "friction_angle_deg"], "mean": [1040.0, 28.0],
+           "covariance": [[1000.0 ** 2, 0.0], [0.0, 1.0]]}
+    soils = U.sample_soils(KAR_SOIL, U.parse_uncertainty({"multivariate_normal": mvn}, KAR_SOIL),
+                           4000, np.random.default_rng(2))
+    c = np.array([s.cohesion_pa for s in soils])
+    assert c.min() >= 0.0 and (c < 50.0).mean() < 0.03
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"mean": [1041.0, 28.0, math.log(0.025)]}, "the mean of cohesion_pa is 1041.0 Pa"),
+    ({"parameters": ["cohesion_pa", "porosity", "shear_deformation_modulus_m"]}, "distinct soil"),
+    ({"log_parameters": ["bekker_n"]}, "log_parameters must be among parameters"),
+    ({"mean": [1040.0, 28.0]}, r"mean needs 3 numbers and covariance 3 x 3"),
+    ({"covariance": [[1.0, 0.5, 0.0], [0.4, 1.0, 0.0], [0.0, 0.0, 1.0]]}, "symmetric"),
+    ({"covariance": [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, "positive semi-definite"),
+    ({"mean": [1040.0, "x", 1.0]}, "numbers only"),
+    ({"sd": 1.0}, "unknown key"),
+])
+def test_bad_multivariate_normals_are_rejected(change, match):
+    with pytest.raises(ValueError, match=match):
+        U.parse_uncertainty({"multivariate_normal": {**MVN, **change}}, KAR_SOIL)
+    with pytest.raises(ValueError, match="named twice"):
+        U.parse_uncertainty({"multivariate_normal": MVN,
+                             "cohesion_pa": {"distribution": "normal", "sd": 1.0}}, KAR_SOIL)
+
+
+# sha256 of the (c, phi, K, CI) draws of 50 soils (seed 4), computed with the code of commit
+# 7abe78f, before the multivariate normal existed: the old forms must draw the same bits
+OLD_DRAWS = {
+    "relative": (0.15, "175ad3ef35b7c55a04a350ab0a8b798b899e42ed822bbdfb895acc41d640400f"),
+    "mixed": ({"shear_deformation_modulus_m": {"distribution": "lognormal", "sigma": 0.3},
+               "cone_index_pa": {"distribution": "uniform", "low": 6e5, "high": 9e5},
+               "friction_angle_deg": {"distribution": "normal", "sd": 30.0}},
+              "78e816fd7ccb5a69195d6202d15b27d29ae764bcacbcded1691aac586d3cab38"),
+}
+
+
+@pytest.mark.parametrize("form", sorted(OLD_DRAWS))
+def test_the_old_forms_draw_the_same_bits_as_before(form):
+    import hashlib
+
+    spec, digest = OLD_DRAWS[form]
+    soils = U.sample_soils(KAR_SOIL, U.parse_uncertainty(spec, KAR_SOIL), 50, np.random.default_rng(4))
+    x = np.array([[s.cohesion_pa, s.friction_angle_deg, s.shear_deformation_modulus_m,
+                   s.cone_index_pa] for s in soils])
+    assert hashlib.sha256(x.tobytes()).hexdigest() == digest

@@ -165,7 +165,7 @@ def _parse_multivariate(entry, soil: Soil, where: str) -> MultivariateNormal:
                               f"value > 0, got {nominal!r} {unit}")
         own = math.log(nominal) if name in logs else nominal
         if not math.isclose(mean[k], own, rel_tol=1e-9, abs_tol=1e-9 * math.sqrt(cov[k, k])):
-            raise ConfigError(f"{here}: the mean of {name} is {mean[k]!r} "
+            raise ConfigError(f"{here}: the mean of {name} is {float(mean[k])!r} "
                               f"{'ln ' if name in logs else ''}{unit}, soil '{soil.name}' has "
                               f"{own!r}: the distribution must be about the soil's own values "
                               "(use the soil.yaml written with it)")

@@ -183,7 +183,7 @@ def _read(paths, kind: str) -> Curves:
             level.append(vals[level_col])
             bound.append(vals.get(next(iter(OPTIONAL_COLUMNS[kind])), math.nan))
             curve.append(len(labels) - 1)
-        for column in (y_col, level_col) if kind == "shear" else (y_col,):
+        for column in (level_col, y_col) if kind == "shear" else (y_col,):
             top = max(y[first:]) if column == y_col else max(level[first:])
             if top < STRESS_FLOOR_PA:
                 raise ConfigError(f"{path}, column {column} [Pa]: the largest value is {top:g} Pa, "
