@@ -27,24 +27,23 @@ WIDTHS = (0.05, 0.1, 0.15)                                    # plate widths [m]
 Z = np.linspace(0.002, 0.05, 12)                              # sinkages [m]
 
 
-def shear_rows(noise=0.0, rng=None):
+def synthetic_rows(law, levels, xs, truth, noise, rng):
+    """(level, x, y) rows of ``law(xs, level, *truth)`` plus normal noise of sd ``noise``."""
     rows = []
-    for s in SIGMAS:
-        tau = F.shear_stress(J, s, *SHEAR_TRUE.values())
+    for level in levels:
+        y = law(xs, level, *truth.values())
         if noise:
-            tau = tau + rng.normal(0.0, noise, J.size)
-        rows += [(s, j, t) for j, t in zip(J, tau)]
+            y = y + rng.normal(0.0, noise, xs.size)
+        rows += [(level, x, v) for x, v in zip(xs, y)]
     return rows
+
+
+def shear_rows(noise=0.0, rng=None):
+    return synthetic_rows(F.shear_stress, SIGMAS, J, SHEAR_TRUE, noise, rng)
 
 
 def sinkage_rows(noise=0.0, rng=None):
-    rows = []
-    for b in WIDTHS:
-        p = F.plate_pressure(Z, b, *SINK_TRUE.values())
-        if noise:
-            p = p + rng.normal(0.0, noise, Z.size)
-        rows += [(b, z, v) for z, v in zip(Z, p)]
-    return rows
+    return synthetic_rows(F.plate_pressure, WIDTHS, Z, SINK_TRUE, noise, rng)
 
 
 def write(path, header, rows):

@@ -75,6 +75,14 @@ def _values_text(fit: ParameterFit) -> str:
     return "; ".join(parts)
 
 
+def _summary(fit: ParameterFit, over: str) -> str:
+    """The caption's first sentences: values, intervals, RMS residual (and reading bound)."""
+    bounds = "" if fit.rms_bound is None else (
+        f" against an RMS reading bound of {fit.rms_bound / 1e3:.3g} kPa")
+    return (f"Fit over all {over}, {int(CONFIDENCE * 100)} % intervals: {_values_text(fit)}. "
+            f"RMS residual {fit.rms_residual / 1e3:.3g} kPa{bounds}.")
+
+
 def plot_shear_fit(fit: SoilFit, path):
     """Shear stress against shear displacement (measured, fitted), residuals, and the peak and
     residual envelopes against normal stress, as a PNG at ``path``."""
@@ -103,15 +111,12 @@ def plot_shear_fit(fit: SoilFit, path):
     ax.set_xlim(left=0.0)
     ax.set_ylim(bottom=0.0)
     ax.legend(fontsize=7, loc="upper left")
-    bounds = "" if shear.rms_bound is None else (
-        f" against an RMS reading bound of {shear.rms_bound / 1e3:.3g} kPa")
     return finish(
         fig, path, "Shear tests: Janosi–Hanamoto fit (docs/model.md §4, eq 22)",
-        f"Fit over all curves, {int(CONFIDENCE * 100)} % intervals: {_values_text(shear)}. Filled "
-        f"points: each curve's rising branch up to its highest reading (fitted); hollow: past the "
-        f"peak (not fitted). RMS residual {shear.rms_residual / 1e3:.3g} kPa{bounds}. Right: "
-        "highest (peak, ▲) and last (residual, ▼) reading of each curve with their Mohr–Coulomb "
-        "lines, and the fit's c + σ tan φ.")
+        f"{_summary(shear, 'curves')} Filled points: each curve's rising branch up to its highest "
+        "reading (fitted); hollow: past the peak (not fitted). Right: highest (peak, ▲) and last "
+        "(residual, ▼) reading of each curve with their Mohr–Coulomb lines, and the fit's "
+        "c + σ tan φ.")
 
 
 def plot_sinkage_fit(fit: SoilFit, path):
@@ -122,14 +127,10 @@ def plot_sinkage_fit(fit: SoilFit, path):
     fig = new_figure(8.5, 6.6)
     _curve_axes(fig, sink, "sinkage $z$ [mm]", "plate pressure $p$ [kPa]", 1e3, 1e-3,
                 lambda b: f"$b$ = {b * 1e3:.4g} mm")
-    bounds = "" if sink.rms_bound is None else (
-        f" against an RMS reading bound of {sink.rms_bound / 1e3:.3g} kPa")
     return finish(
         fig, path, "Plate sinkage tests: Bekker fit $p = (k_c/b + k_\\varphi)\\,z^n$",
-        f"Fit over all plate sizes, {int(CONFIDENCE * 100)} % intervals: {_values_text(sink)}. "
-        f"Filled points: each curve up to its highest pressure (fitted); hollow: past a "
-        f"bearing-capacity peak (not fitted). RMS residual {sink.rms_residual / 1e3:.3g} kPa"
-        f"{bounds}.")
+        f"{_summary(sink, 'plate sizes')} Filled points: each curve up to its highest pressure "
+        "(fitted); hollow: past a bearing-capacity peak (not fitted).")
 
 
 def _fit_section(title: str, fit: ParameterFit) -> list[str]:
