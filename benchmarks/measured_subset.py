@@ -33,10 +33,13 @@ CHECKED = ("agreed", "resolved", "one-sided-verified", "confirmed", "audited")
 """Point statuses the dataset gives points that two readings, a re-read, a verification or
 reviewers checked; ``one-sided`` and ``pending-review`` points are left out."""
 GROUPS = {
+    "b68-ds-fc-2b": ("b68-ds-fc-2b-n734", "b68-ds-fc-2b-n1468", "b68-ds-fc-2b-n2200"),
     "b68-ds-fc-3b": ("b68-ds-fc-3b-n734", "b68-ds-fc-3b-n2934", "b68-ds-fc-3b-n3815"),
     "b68-ds-fc-5b": ("b68-ds-fc-5b-n2934", "b68-ds-fc-5b-n3815", "b68-ds-fc-5b-n4695"),
+    "b68-ds-fc-6b": ("b68-ds-fc-6b-n734", "b68-ds-fc-6b-n3815", "b68-ds-fc-6b-n4695"),
 }
-"""Output file stem -> the record ids it holds (AM-68-1 Vol. II Figs. C-3B and C-5B)."""
+"""Output file stem -> the record ids it holds (AM-68-1 Vol. II Figs. C-2B, C-3B, C-5B, C-6B:
+every record of those figures whose points the dataset's release 1.0.0 has read)."""
 COLUMNS = ("record", "normal_stress_pa", "shear_displacement_m", "shear_stress_pa",
            "shear_stress_bound_pa")
 

@@ -133,11 +133,15 @@ def test_envelopes_are_straight_lines_through_the_curves_stresses(tmp_path):
     assert env.cohesion_sd_pa == pytest.approx(0.0, abs=1e-6)
 
 
-# The validation table of docs/soil_fitting.md (AM-68-1 Vol. II Figs. C-3B and C-5B):
-# group -> (c [Pa], phi [deg], K [m], RMS residual [Pa], phi printed by the report [deg])
+# The validation table of docs/soil_fitting.md (AM-68-1 Vol. II Figs. C-2B, C-3B, C-5B, C-6B):
+# group -> (c [Pa], phi [deg], K [m], RMS residual [Pa], the report's phi [deg]: printed on
+# Figs. C-2A (the 46.7 deg line the dataset matches to these tests), C-3A, C-5A; plotted on
+# Fig. C-21 for C-6B, whose envelope has no angle printed)
 PUBLISHED = {
+    "b68-ds-fc-2b": (11317.6, 47.854, 1.2621e-3, 3952.8, 46.7),
     "b68-ds-fc-3b": (19407.3, 33.842, 8.3106e-4, 8932.4, 38.0),
     "b68-ds-fc-5b": (0.0, 28.105, 1.8376e-4, 8359.2, 29.0),
+    "b68-ds-fc-6b": (30149.3, 37.219, 1.4231e-3, 10875.7, 44.6),
 }
 
 
@@ -150,8 +154,9 @@ def test_the_shipped_bendix_groups_give_the_published_table(group):
     assert fit.value("shear_deformation_modulus_m") == pytest.approx(k, rel=1e-3)
     assert fit.rms_residual == pytest.approx(rms, rel=1e-3)
     assert fit.curves.n_curves == 3
-    # the report's own friction angle lies within 5 deg of the fit (docs/soil_fitting.md)
-    assert abs(fit.value("friction_angle_deg") - printed) < 5.0
+    # the report's own friction angle lies within 3.5 deg of the peak envelope's
+    # (docs/soil_fitting.md: the fit itself is 0.7 to 7.4 deg off, the Janosi-Hanamoto shape)
+    assert abs(fit.peak_envelope.friction_angle_deg - printed) < 3.5
 
 
 def test_fit_soil_keeps_the_base_soil_and_round_trips_through_yaml(tmp_path):
