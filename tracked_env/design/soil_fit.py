@@ -50,7 +50,7 @@ def _curve_axes(fig, fit: ParameterFit, xlabel: str, ylabel: str, x_scale: float
                     color=colour)
     bottom.axhline(0.0, color="0.4", lw=0.8)
     top.set_ylabel(ylabel)
-    top.legend(fontsize=7, loc="lower right")
+    top.legend(fontsize=7, loc="best")
     bottom.set_xlabel(xlabel)
     bottom.set_ylabel("measured − fitted [kPa]")
     return top, bottom
