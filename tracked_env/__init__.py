@@ -3,7 +3,8 @@
 Public API: the parameter records, the vehicle/soil catalogue, the
 steady-state turn solver (docs/model.md §§2-5, slopes and acceleration §9), and two
 design tools on it: the straight-running slope limits (``slope_limits``) and the go
-probability under soil uncertainty (``go_probability``). Importing the package registers the
+probability under soil uncertainty (``go_probability``); and soils fitted to measured shear and
+plate-sinkage tests (``fit_soil``, docs/soil_fitting.md). Importing the package registers the
 Gymnasium environment ``TrackedSoftSoil-v0`` when Gymnasium is installed; the
 physics itself never imports Gymnasium.
 """
@@ -26,6 +27,7 @@ from tracked_env.physics.solver import (
 )
 from tracked_env.design.limits import SlopeLimits, slope_limits
 from tracked_env.design.uncertainty import GoProbability, go_probability
+from tracked_env.physics.soil_fit import SoilFit, fit_soil
 
 __version__ = "0.1.0"
 
@@ -34,7 +36,7 @@ __all__ = [
     "solve_turn", "solve_turns", "TurnResult", "TurnBatch", "OUTPUT_KEYS", "REASONS",
     "GeneralTheory", "ConstantMuT", "WongEmpirical", "Quadrature",
     "DEFAULT_QUADRATURE", "FINE_QUADRATURE", "slope_limits", "SlopeLimits", "go_probability",
-    "GoProbability", "__version__",
+    "GoProbability", "fit_soil", "SoilFit", "__version__",
 ]
 
 # Gymnasium registration (idempotent; the env module is imported only by gymnasium.make).

@@ -13,6 +13,8 @@ Pure functions over :func:`tracked_env.solve_turns` (SI units throughout), by co
   side-slope, acceleration and braking limits (docs/model.md §9, ``tracked-env limits``);
 - :mod:`~tracked_env.design.uncertainty`: :func:`go_probability`, P(go) over speed x
   radius under soil uncertainty, its CSV and contour plot (``tracked-env map --uncertainty``);
+- :mod:`~tracked_env.design.soil_fit`: the figures and report.md of a soil fitted to measured
+  tests (:func:`tracked_env.fit_soil`, ``tracked-env fit-soil``, docs/soil_fitting.md);
 - :mod:`~tracked_env.design.sweeps`: :func:`parameter_sweep`, one vehicle parameter
   varied at a time (paper Fig 12);
 - :mod:`~tracked_env.design.figures`: the paper's figures (docs/model.md §8) as PNGs,

@@ -37,8 +37,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.stats import t as student_t
 
 from tracked_env.config import ConfigError
 from tracked_env.physics.params import Soil
@@ -293,8 +291,10 @@ class ParameterFit:
     def interval(self, name: str, level: float = CONFIDENCE) -> tuple[float, float]:
         """The ``level`` confidence interval of ``name`` in its unit (Student t on the fitted
         coordinate, cut at the bounds of the search, mapped back through exp for a log one)."""
+        from scipy.special import stdtrit   # the Student t quantile; imported here, see below
+
         k = self.parameters.index(name)
-        half = student_t.ppf(0.5 + level / 2, self.dof) * self.sd(name)
+        half = stdtrit(self.dof, 0.5 + level / 2) * self.sd(name)
         lo = max(self.estimate[k] - half, self.lower[k])
         hi = min(self.estimate[k] + half, self.upper[k])
         return (math.exp(lo), math.exp(hi)) if name in self.log_parameters else (float(lo), float(hi))
@@ -358,6 +358,10 @@ def _least_squares(fn, curves: Curves, x0, lower, upper, parameters, log_paramet
                    **extra) -> ParameterFit:
     """Fit ``fn(theta, x, level) -> y`` to the rising branch of ``curves`` from ``x0`` within
     [lower, upper] (scipy.optimize.least_squares, trust-region reflective)."""
+    # imported here, as stdtrit above: ``import tracked_env`` (which exports fit_soil) need not
+    # pay for scipy.optimize and scipy.special (about 1 s together) until a fit runs
+    from scipy.optimize import least_squares
+
     used = curves.rising_branch()
     x, y, level = curves.x[used], curves.y[used], curves.level[used]
     dof = int(used.sum()) - len(parameters)
