@@ -48,7 +48,6 @@ __all__ = ["SHEAR_COLUMNS", "SINKAGE_COLUMNS", "OPTIONAL_COLUMNS", "Curves", "Pa
 CONFIDENCE = 0.95
 """Level of the reported confidence intervals [-]."""
 
-# column -> (unit, low, high, low_open, a hint for a value outside) ; ranges are (low, high)
 SHEAR_COLUMNS = {
     "normal_stress_pa": ("Pa", 0.0, 1e8, True),
     "shear_displacement_m": ("m", 0.0, 1.0, False),
