@@ -141,6 +141,32 @@ def test_the_shipped_soft_soil_policy_folder():
     assert PPOPolicy.pretrained().cost_limit is None
 
 
+def test_the_shipped_soft_soil_v1_policy_folder():
+    folder = PRETRAINED_DIR / "soft_soil_v1"
+    files = sorted(p.name for p in folder.iterdir() if not p.name.startswith("."))
+    assert files == ["config.yaml", "model.zip", "vecnormalize.pkl"]
+    assert sum((folder / f).stat().st_size for f in files) < 500_000
+    assert policy_config(folder) == {"env_id": "TrackedSoftSoil-v1", "env_kwargs": {}, "algo": "ppo",
+                                     "cost_limit": None, "action_space": "continuous"}
+    assert PPOPolicy.from_dir(folder).model.observation_space.shape == (13,)  # v1's, headroom last
+
+
+@pytest.mark.slow
+def test_the_shipped_v1_policy_reproduces_its_published_row(tmp_path, capsys):
+    """docs/results.md, "PPO on TrackedSoftSoil-v1": 99.0 % on the 200 held-out episodes, the
+    2 failures immobilised on sandy-loam-22; the ramp-aware oracle 100 % (its targets: the
+    policy >= 0.97 x the oracle's success, <= 1 % physical failures)."""
+    code, printed, _ = _evaluate(capsys, "--pretrained", "soft_soil_v1", "--out", str(tmp_path))
+    assert code == 0, printed
+    rows = {r["policy"]: r for r in _rows(tmp_path / "summary.csv")}
+    ppo, oracle = rows["ppo-pretrained"], rows["oracle"]
+    assert float(ppo["success_rate"]) == 0.99 and float(oracle["success_rate"]) == 1.0
+    assert float(ppo["physical_failure_rate"]) == 0.01 and float(oracle["physical_failure_rate"]) == 0.0
+    failed = [r for r in _rows(tmp_path / "episodes.csv")
+              if r["policy"] == "ppo-pretrained" and r["outcome"] != "success"]
+    assert [(r["soil"], r["outcome"]) for r in failed] == [("sandy-loam-22", "immobilised")] * 2
+
+
 def test_pretrained_default_is_soft_soil_and_seed_base_moves_the_episodes(tmp_path, capsys):
     outs = {}
     for name, argv in (("default", ["--pretrained"]), ("named", ["--pretrained", "soft_soil"]),
