@@ -281,3 +281,22 @@ def test_the_core_and_the_agents_command_flags_do_not_import_training(tmp_path):
     heavy = {"tracked_env.agents.train", "tracked_env.agents.envs",
              "tracked_env.agents.callbacks", "torch", "stable_baselines3", "matplotlib"}
     assert not heavy & loaded, heavy & loaded
+
+
+def test_every_shipped_config_loads():
+    """Each YAML of configs/ (but the Zoo's file) is a valid training or tune config, with its
+    base chain, env id and every key checked (agents/config.py)."""
+    from pathlib import Path
+
+    from tracked_env.agents.config import load_ppo_config
+    from tracked_env.agents.tune import load_tune_config
+    from tracked_env.config import load_yaml
+
+    root = Path(__file__).resolve().parents[2] / "configs"
+    paths = sorted(p for p in root.rglob("*.yaml"))
+    assert len(paths) >= 20 and root / "ppo_v1.yaml" in paths
+    for path in paths:
+        if "search" in load_yaml(path):
+            load_tune_config(path)
+        else:
+            assert load_ppo_config(path)["env_id"].startswith("Tracked"), path
