@@ -20,7 +20,7 @@ SubprocVecEnv with 8 workers; PPO >= 2x). The PPO comparison is TrackedSoftSoil-
 Env steps/s are per env step (a vector step of N envs counts N). The env measurements are
 repeated ``--repeats`` times, interleaved, and their medians reported.
 
-    /work/venv/bin/python benchmarks/bench_vector.py [--env-id TrackedSoftSoil-v0]
+    python benchmarks/bench_vector.py [--env-id TrackedSoftSoil-v1]
         [--num-envs 256] [--steps 40] [--single-steps 4000] [--workers 8] [--repeats 3]
         [--ppo-steps 50000] [--no-ppo]
 """
@@ -37,8 +37,10 @@ import gymnasium as gym
 import numpy as np
 
 import tracked_env  # noqa: F401  (registers the env)
+from tracked_env.registration import ENVS
 
 ENV_ID = "TrackedSoftSoil-v0"
+ENV_IDS = tuple(e.id for e in ENVS)
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "ppo.yaml"
 
 
@@ -137,7 +139,7 @@ def ppo_throughput(overrides: dict, steps: int) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env-id", default=ENV_ID, choices=(ENV_ID, "TrackedTerrain-v0"),
+    parser.add_argument("--env-id", default=ENV_ID, choices=ENV_IDS,
                         help="the env (PPO: TrackedSoftSoil-v0 only)")
     parser.add_argument("--num-envs", type=int, default=256, help="native vector env size N")
     parser.add_argument("--steps", type=int, default=40, help="vector steps per repeat")
