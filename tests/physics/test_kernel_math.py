@@ -59,8 +59,9 @@ def test_sincos_rows_within_2_ulp_of_libm():
     assert np.max(np.abs(st[small] - sin_ref[small]) / np.spacing(np.abs(sin_ref[small]))) <= 2.0
 
 
-def _moment(work, radius, slip, quadrature, inner=False):
-    """One track's M_r [N m] (kernel._track_moment) for kar on kar-dry-sand at 2 m/s."""
+def _moment(work, radius, slip, quadrature, inner=False, refine=1):
+    """One track's M_r [N m] (kernel._track_moment, refined ``refine`` times) for kar on
+    kar-dry-sand at 2 m/s."""
     vehicle = te.load_vehicle("kar")
     p = solver._params(vehicle, te.load_soil("kar-dry-sand"), "left")
     speed, tread = 2.0, vehicle.tread_m
@@ -70,22 +71,23 @@ def _moment(work, radius, slip, quadrature, inner=False):
     sigma = 0.5 * vehicle.weight_n / (vehicle.track_width_m * vehicle.track_length_m)
     yn, yw, xn, xw = quadrature.nodes()
     return K._track_moment(xc, sigma, q, math.copysign(1.0, xc), 0.05, p, omega, yn, yw, xn, xw,
-                           work)
+                           refine, work)
 
 
 def test_the_chunked_integral_does_not_depend_on_the_chunk_width():
     """_track_moment buffers its nodes and sums them in chunks of the scratch's width: any
-    width (down to the fewest columns it allows, 2 xn.size, where it flushes most often; up
-    to one chunk for everything) gives the same moment, to rounding. Covers the y-node and
-    the (y, x)-node flushes: up to 6 x 64 x n_y y nodes (a track close to R = B/2 winds in
-    64 sub-pieces)."""
+    width (down to the fewest columns it allows, 2 refine xn.size, where it flushes most
+    often; up to one chunk for everything) gives the same moment, to rounding. Covers the
+    y-node and the (y, x)-node flushes: up to 6 x 64 x n_y y nodes (a track close to R = B/2
+    winds in 64 sub-pieces), and PIVOT_REFINE times that where R < B/2."""
     tread = te.load_vehicle("kar").tread_m
     for quad in (solver.DEFAULT_QUADRATURE, solver.FINE_QUADRATURE, solver.Quadrature(n_y=40, n_x=7)):
-        n_x = 2 * quad.nodes()[2].size
-        for radius, slip, inner in ((30.0, 0.1, False), (3.0, 0.3, False), (3.0, 0.05, True),
-                                    (0.5 * tread + 0.02, 0.5, True)):
-            moments = [_moment(np.full((K.N_WORK_ROWS, width), np.nan), radius, slip, quad, inner)
-                       for width in (n_x, max(n_x, 128), 100_000)]
+        for radius, slip, inner, refine in ((30.0, 0.1, False, 1), (3.0, 0.3, False, 1),
+                                            (3.0, 0.05, True, 1), (0.5 * tread + 0.02, 0.5, True, 1),
+                                            (0.5 * tread - 0.02, 0.5, True, K.PIVOT_REFINE)):
+            n_x = 2 * refine * quad.nodes()[2].size
+            moments = [_moment(np.full((K.N_WORK_ROWS, width), np.nan), radius, slip, quad, inner,
+                               refine) for width in (n_x, max(n_x, 128), 100_000)]
             assert all(np.isfinite(moments)), moments
             assert abs(moments[0]) > 0.0
             np.testing.assert_allclose(moments, moments[0], rtol=1e-12, atol=0.0)

@@ -13,11 +13,10 @@ elements wind round the turn centre and the 20 x 12 rule of test_agreement.py is
 while FINE_QUADRATURE agrees to 2e-6), with the normal loads W_o, W_i compared too; the
 solvers must also agree across ``solve_turns`` broadcasting the slope inputs.
 
-Two disagreements are known and marked ``xfail(strict=True)`` (they fail loudly once fixed):
-- ``chiang_inward_shift``: a slope pulling the turn centre inwards to |s0| = 0.98 R; the
-  solver's default quadrature is 1.4 % off in slip and margin (0.15 % in mu_t) against its
-  own FINE_QUADRATURE, which matches the reference to 1e-9. On level ground the same turn
-  is 0.3 % off.
+``chiang_inward_shift`` (R < B/2, a slope pulling the turn centre inwards to |s0| = 0.98 R)
+was 1.4 % off in slip and margin at the default quadrature before the rule was refined where
+R < B/2 (kernel.PIVOT_REFINE). One disagreement is known and marked ``xfail(strict=True)``
+(it fails loudly once fixed):
 - ``inner_track_skid_downhill_turn``: eq 30 has three roots here, mu_t = 0.0394 and 0.1288
   (both stable) and 0.1005; the reference takes the largest (its documented convention, as
   on level ground), the solver's guess-led search lands on 0.0394 (the same root as the
@@ -123,7 +122,6 @@ def test_every_reason_is_covered():
 
 
 KNOWN = {
-    "chiang_inward_shift": "default quadrature 1.4 % off in slip and margin at |s0| = 0.98 R, s0 < 0",
     "inner_track_skid_downhill_turn": "eq 30 has two stable roots; the solver takes the smaller",
 }
 

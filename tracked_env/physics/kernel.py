@@ -106,7 +106,15 @@ gives up and widening steps from the lower bound look for the bracket. Each eval
 two patch integrals; over the catalogue a whole solve takes 4-7 evaluations in 95 % of cases."""
 
 
-# _track_moment's scratch ``work`` (``new_work``): rows of WORK_WIDTH (or 2 xn.size, if more) columns
+PIVOT_REFINE = 3
+"""Where R < B/2 (the inner track running backwards, docs/model.md §4) every piece of the
+patch is cut into PIVOT_REFINE parts across the track and PIVOT_REFINE times as many along it
+(``_track_moment``), for PIVOT_REFINE^2 = 9 times the nodes: the default rule (5 x 3 nodes a
+piece) was up to 2.1 % off the fine grid in a slip or the margin there, against 0.18 % after
+(300 random traversable turns with R < B/2, tests/physics/test_pivot_accuracy.py); refining
+by 2 left 0.54 %. Everywhere else the rule and its bits are unchanged."""
+
+# _track_moment's scratch ``work`` (``new_work``): rows of WORK_WIDTH (or 2 refine xn.size, if more) columns
 W_X, W_WX, W_VY = 0, 6, 12  # rows W_X + piece ...: a piece's x nodes [m], weights [m], lateral velocities
 W_Y, W_THETA, W_WY, W_VX2, W_PIECE, W_CT1, W_ST = range(18, 25)  # per y node (a chunk of them)
 W_JX, W_JY, W_WEIGHT, W_VN2, W_TERM = range(25, 30)  # per (y, x) node (a chunk of them)
@@ -135,9 +143,9 @@ TWO_OVER_PI = 0.6366197723675814
 
 
 @nb.njit(cache=True)
-def new_work(xn):
-    """Scratch for ``_track_moment`` with the x rule ``xn``."""
-    return np.empty((N_WORK_ROWS, max(WORK_WIDTH, 2 * xn.size)))
+def new_work(xn, refine):
+    """Scratch for ``_track_moment`` with the x rule ``xn`` and refinement ``refine``."""
+    return np.empty((N_WORK_ROWS, max(WORK_WIDTH, 2 * refine * xn.size)))
 
 
 @intrinsic
@@ -248,13 +256,15 @@ def _y_chunk_sum(work, n_y, y_entry, inv_k):
 
 
 @nb.njit(cache=True, fastmath=True)
-def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
+def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, refine, work):
     """M_r of one track about its contact-patch origin [N m] (eqs 22, 27).
 
     Integrates -∬ y tau cos(delta) dA over the patch y in [-l/2 + c_y - s0,
     l/2 + c_y - s0], x in [-b/2, b/2] about the track centre line X = xc + x,
-    with graded tensor Gauss-Legendre rules (see below). ``q`` = 1/(r omega) [s/m] (0 for a track
-    spinning at 100 % slip), ``sense`` = sign of omega. ``work``: scratch (``new_work``).
+    with graded tensor Gauss-Legendre rules (see below), each piece cut into ``refine`` parts
+    across the track and ``refine`` times as many along it (PIVOT_REFINE where R < B/2, else
+    1). ``q`` = 1/(r omega) [s/m] (0 for a track spinning at 100 % slip), ``sense`` = sign of
+    omega. ``work``: scratch (``new_work`` with the same ``refine``).
     The nodes are buffered in ``work`` and integrated in chunks (``_y_chunk_sum``), so that
     the exp, sin, cos and square roots run as SIMD loops.
     """
@@ -265,6 +275,7 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
     y_entry = y_hi if sense > 0.0 else y_lo  # elements enter at the front when omega > 0
     aq = abs(q)
     inv_k = 1.0 / p[P_SHEAR_K]
+    inv_refine = 1.0 / refine
     # The integrand has two cone points: at y = 0 the sliding velocity vanishes
     # (at X = r omega / Omega), at y = -y_e the shear displacement does (at
     # X = y_e / tan(Omega y_e / (r omega))); and the stress builds up in a thin
@@ -299,16 +310,17 @@ def _track_moment(xc, sigma, q, sense, s0, p, omega, yn, yw, xn, xw, work):
             x_span = x_end - x_stop
             if x_span == 0.0:
                 continue
-            for ix in range(xn.size):
-                x = x_stop + x_span * xn[ix]
-                work[W_X + piece, n_x] = x
-                work[W_WX + piece, n_x] = abs(x_span) * xw[ix]
-                work[W_VY + piece, n_x] = x * omega * aq - sense  # (X Omega - r omega) |q|
-                n_x += 1
+            for part in range(refine):
+                for ix in range(xn.size):
+                    x = x_stop + x_span * ((part + xn[ix]) * inv_refine)
+                    work[W_X + piece, n_x] = x
+                    work[W_WX + piece, n_x] = abs(x_span) * (xw[ix] * inv_refine)
+                    work[W_VY + piece, n_x] = x * omega * aq - sense  # (X Omega - r omega) |q|
+                    n_x += 1
         work[W_NX, piece] = n_x
         # a nearly stationary track (R close to B/2) winds its elements many radians
         # round O: sub-pieces of at most ~1 rad of theta keep cos/sin resolved
-        n_sub = min(64, 1 + int(abs(omega * q * y_span)))
+        n_sub = refine * min(64, 1 + int(abs(omega * q * y_span)))
         sub_span = y_span / n_sub
         abs_sub = abs(sub_span)
         for sub in range(n_sub):
@@ -364,8 +376,11 @@ def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, wor
     _, _, q_i, sense_i = _track_state(f_i, fmax_i, omega * (radius - 0.5 * tread), p)
     r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))  # R'' (either sign of s0)
     bl = p[P_WIDTH] * length
-    m_o = _track_moment(r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw, work)
-    m_i = _track_moment(r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw, work)
+    refine = PIVOT_REFINE if radius < 0.5 * tread else 1
+    m_o = _track_moment(r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw,
+                        refine, work)
+    m_i = _track_moment(r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw,
+                        refine, work)
     m = 4.0 * (m_o + m_i) / ((w * n_ratio) * length)  # 4 (M_r,o + M_r,i) / (N l)
     qn = q_acc / (G * n_ratio)  # Q/N
     return 0.5 * (m + math.sqrt(m * m + 4.0 * qn * qn))  # eq 30
@@ -563,7 +578,7 @@ def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param
         v_o = v_i = speed
     else:
         if model == GENERAL:
-            work = new_work(xn)  # _track_moment's scratch
+            work = new_work(xn, PIVOT_REFINE if radius < 0.5 * tread else 1)  # _track_moment's scratch
             mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
                               tol, mu_guess, out)
         elif model == CONSTANT:
