@@ -13,15 +13,15 @@ elements wind round the turn centre and the 20 x 12 rule of test_agreement.py is
 while FINE_QUADRATURE agrees to 2e-6), with the normal loads W_o, W_i compared too; the
 solvers must also agree across ``solve_turns`` broadcasting the slope inputs.
 
-``chiang_inward_shift`` (R < B/2, a slope pulling the turn centre inwards to |s0| = 0.98 R)
-was 1.4 % off in slip and margin at the default quadrature before the rule was refined where
-R < B/2 (kernel.PIVOT_REFINE). One disagreement is known and marked ``xfail(strict=True)``
-(it fails loudly once fixed):
+Two cases pin down the rules of docs/model.md §4 that the slopes brought up:
+- ``chiang_inward_shift``: R < B/2 with a slope pulling the turn centre inwards to
+  |s0| = 0.98 R; the default rule without the refinement of R < B/2 (kernel.PIVOT_REFINE)
+  was 1.4 % off in slip and margin against FINE_QUADRATURE.
 - ``inner_track_skid_downhill_turn``: eq 30 has three roots here, mu_t = 0.0394 and 0.1288
-  (both stable) and 0.1005; the reference takes the largest (its documented convention, as
-  on level ground), the solver's guess-led search lands on 0.0394 (the same root as the
-  reference's to 1e-6), where both tracks brake beyond F_max, and so reports
-  longitudinal_skid instead of inner_track_skid.
+  (both stable) and 0.1005; the solution is the largest (the reference scans for it), where
+  the inner track brakes beyond F_max. The solver's guess-led search lands on 0.0394, where
+  both tracks do (longitudinal_skid), and its search from the top of the bracket, run
+  because a track is beyond capacity there, finds 0.1288.
 """
 
 import functools
@@ -121,17 +121,7 @@ def test_every_reason_is_covered():
     assert {CASES[name][-1] for name in CASES} == {None, *REASONS}
 
 
-KNOWN = {
-    "inner_track_skid_downhill_turn": "eq 30 has two stable roots; the solver takes the smaller",
-}
-
-
-def _marked(names, known):
-    return [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=known[n])) if n in known
-            else n for n in names]
-
-
-@pytest.mark.parametrize("name", _marked(CASES, KNOWN))
+@pytest.mark.parametrize("name", list(CASES))
 def test_solver_agrees_with_reference_on_slopes(name):
     args, kwargs = _inputs(name)
     want = _reference(name)
@@ -142,8 +132,7 @@ def test_solver_agrees_with_reference_on_slopes(name):
     assert not bad, "; ".join(bad)
 
 
-@pytest.mark.parametrize("name", _marked(CASES, {k: v for k, v in KNOWN.items()
-                                                 if k == "inner_track_skid_downhill_turn"}))
+@pytest.mark.parametrize("name", list(CASES))
 def test_solver_with_fine_quadrature_matches_reference_closely_on_slopes(name):
     args, kwargs = _inputs(name)
     want = _reference(name)

@@ -100,6 +100,13 @@ is within 10 % of the mobilised share in half the cases and within 34 % in 90 % 
 share of 0.7 was off by up to 100 times at large R/K). The map is flat near its fixed point,
 so the fixed-point step that follows the guess lands close to the root. Tuned values (a
 least-squares fit of the share against z), not derived ones."""
+SAME_ROOT = 1e-2
+"""Two searches' roots less than max(SAME_ROOT, 100 tol) apart (relative) are one root found
+twice (``_fixed_point``): the search from the top of the bracket comes down on a root from
+above and stops within tol by the secant's estimate, 1e-5 to 1e-4 from the first search's
+answer at the default tol; and just above R = B/2 the default rule's map is noisy, its one
+root crossed several times 0.1-0.3 % apart (King's rig, R = B/2 (1 + 1e-6)). Distinct roots
+of the catalogue lie 1.5 % and more apart."""
 MAX_SECANT_EVALS = 8
 """Map evaluations (all so far, the guess's two included) after which the stretched secant
 gives up and widening steps from the lower bound look for the bracket. Each evaluation costs
@@ -365,15 +372,26 @@ def _track_state(thrust, fmax, v_track, p):
 
 
 @nb.njit(cache=True)
+def _track_states(mu, p, speed, radius, slope, loads, fmax_o, fmax_i):
+    """The tracks at a given mu_t (eqs 5-8, 11-13): (s0 [m], within capacity, q [s/m] and
+    sense of the outer track, then of the inner track)."""
+    tread = p[P_TREAD]
+    omega = speed / radius
+    s0, _, f_o, f_i = _forces(mu, p, speed, radius, slope, loads)
+    _, ok_o, q_o, sense_o = _track_state(f_o, fmax_o, omega * (radius + 0.5 * tread), p)
+    _, ok_i, q_i, sense_i = _track_state(f_i, fmax_i, omega * (radius - 0.5 * tread), p)
+    return s0, ok_o, q_o, sense_o, ok_i, q_i, sense_i
+
+
+@nb.njit(cache=True)
 def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work):
     """The general-theory map mu_t -> mu_t' (eq 30, with N and Q of docs/model.md §9) with
     saturated slips."""
     w, tread, length, cx = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH], p[P_CG_LATERAL]
     q_acc, n_ratio = slope[0], slope[1]
     omega = speed / radius
-    s0, _, f_o, f_i = _forces(mu, p, speed, radius, slope, loads)
-    _, _, q_o, sense_o = _track_state(f_o, fmax_o, omega * (radius + 0.5 * tread), p)
-    _, _, q_i, sense_i = _track_state(f_i, fmax_i, omega * (radius - 0.5 * tread), p)
+    s0, _, q_o, sense_o, _, q_i, sense_i = _track_states(mu, p, speed, radius, slope, loads, fmax_o,
+                                                         fmax_i)
     r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))  # R'' (either sign of s0)
     bl = p[P_WIDTH] * length
     refine = PIVOT_REFINE if radius < 0.5 * tread else 1
@@ -389,16 +407,28 @@ def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, wor
 @nb.njit(cache=True)
 def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol, mu_guess,
                  out):
-    """Root of f(mu) = mu - map(mu) by Brent's method on a bracket in (|Q|/N, mu_hi]
-    (|Q|/N = a/g on level ground).
+    """Root of f(mu) = mu - map(mu) (eq 30) on a bracket in (|Q|/N, mu_top]
+    (|Q|/N = a/g on level ground), the largest one where there are several (docs/model.md §4).
 
-    The search starts from ``mu_guess`` [-] when it is finite and above the lower bound lo
-    of the bracket (a warm start, e.g. from a neighbouring case's mu_t), else from the
+    The search (``_search``) starts from ``mu_guess`` [-] when it is finite and above the lower
+    bound lo of the bracket (a warm start, e.g. from a neighbouring case's mu_t), else from the
     cold guess |Q|/N + GUESS_SHARE_MAX z / (z + GUESS_Z_HALF) x strength, z = l^2 / (R K);
-    either is floored at 1.01 lo. The
-    rest (fixed-point step, secant steps, bracketing, Brent) and its tolerance are the same.
+    either is floored at 1.01 lo. The rest and its tolerance are the same.
+    More than one root comes with saturated slips (in a scan of 4 583 catalogue cases on
+    300-cell grids, every root found below a larger one had a track beyond its capacity):
+    where a cold start's root has a track beyond capacity, the search is run again from
+    the top of the bracket, mu_top (``_bracket_top``, where f >= 0): fixed-point steps down
+    from there, map(mu_top) and its own, then the secant steps, come down onto the largest
+    root where the map stays above it; a root this finds above the first one (by more than
+    SAME_ROOT) replaces it. Elsewhere (every traversable root) the first root stands as
+    found, bit for bit. A warm start's root with a track beyond capacity is a failure
+    verdict, which ``solve_into`` solves again cold: so the warm start needs no search from
+    the top, and its traversable answers are those of the guess-led search alone. Where
+    the map, above the largest root, falls below it (both tracks spinning at 100 % slip map
+    to |Q|/N; both braking beyond capacity), the step down jumps past that root and it is
+    missed (docs/model.md §4: 6 of the 8 such cases of the scan).
     Returns mu_t, or NaN when the root would need |s0| >= R (lateral skid).
-    Stores the number of map evaluations and the final residual in ``out``.
+    Stores the number of map evaluations (both searches) and the final residual in ``out``.
     """
     q_acc, n_ratio = abs(slope[0]), slope[1]
     ag = q_acc / (G * n_ratio)  # |Q|/N
@@ -430,7 +460,45 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     # stretched by 1 % until the root is bracketed; widening steps from lo if that fails.
     warm = math.isfinite(mu_guess) and mu_guess > lo
     z = length * length / (radius * p[P_SHEAR_K])  # l^2 / (R K)
-    a = max(mu_guess if warm else ag + GUESS_SHARE_MAX * z / (z + GUESS_Z_HALF) * strength, lo * 1.01)
+    start = max(mu_guess if warm else ag + GUESS_SHARE_MAX * z / (z + GUESS_Z_HALF) * strength, lo * 1.01)
+    mu, f_mu, evals = _search(start, lo, strength, evals, p, speed, radius, slope, loads, fmax_o,
+                              fmax_i, yn, yw, xn, xw, work, tol)
+    _, ok_o, _, _, ok_i, _, _ = _track_states(mu, p, speed, radius, slope, loads, fmax_o, fmax_i)
+    if not warm and not (ok_o and ok_i):
+        # a fixed-point step down from the top of the bracket, then the search from there
+        top = _map(_bracket_top(p, slope, fmax_o, fmax_i), p, speed, radius, slope, loads, fmax_o,
+                   fmax_i, yn, yw, xn, xw, work)
+        mu_top, f_top, evals_top = _search(max(top, lo * 1.01), lo, strength, 0, p, speed, radius,
+                                           slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol)
+        evals += 1 + evals_top
+        if mu_top > mu * (1.0 + max(SAME_ROOT, 100.0 * tol)):  # a larger root, not the same again
+            mu, f_mu = mu_top, f_top
+    out[O_EVALS] = evals
+    out[O_RESIDUAL] = f_mu
+    return mu
+
+
+@nb.njit(cache=True)
+def _bracket_top(p, slope, fmax_o, fmax_i):
+    """mu_top [-], above every root of eq 30: |M_r,track| <= tau_max b ∫|y| dy <= F_max,track
+    (l/2 + |c_y|) (the patch's centre is at c_y - s0, |s0| < l/2), so m <= m_max =
+    4 (F_max,o + F_max,i)(l/2 + |c_y|)/(N l) and the map never exceeds
+    mu_top = [m_max + sqrt(m_max^2 + 4 (Q/N)^2)]/2: f(mu_top) >= 0."""
+    length, n_ratio = p[P_LENGTH], slope[1]
+    qn = slope[0] / (G * n_ratio)  # Q/N
+    m_max = (4.0 * (fmax_o + fmax_i) * (0.5 * length + abs(p[P_CG_LONGITUDINAL]))
+             / (p[P_WEIGHT] * n_ratio * length))
+    return 0.5 * (m_max + math.sqrt(m_max * m_max + 4.0 * qn * qn))
+
+
+@nb.njit(cache=True)
+def _search(a, lo, strength, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
+            work, tol):
+    """A root of f(mu) = mu - map(mu) from the start ``a`` (> lo, the bracket's lower bound):
+    a fixed-point step, then secant steps stretched by 1 % until the root is bracketed
+    (widening steps from lo, of 1.5 ``strength`` + 0.05 and doubling, if that fails), then
+    Brent's method. ``evals``: map evaluations counted before (the secant gives up at
+    MAX_SECANT_EVALS of them). Returns (mu, f(mu), evals)."""
     fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
     b = max(a - fa, lo)
     fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
@@ -438,9 +506,7 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     while (fa > 0.0) == (fb > 0.0) and fb != 0.0 and evals < MAX_SECANT_EVALS:
         step = -fb * (b - a) / (fb - fa) if fb != fa else -fb
         if abs(step) <= tol * b:  # the secant puts the root within tol of b: done
-            out[O_EVALS] = evals
-            out[O_RESIDUAL] = fb
-            return b
+            return b, fb, evals
         a, fa = b, fb
         b = max(a + 1.01 * step + (tol * a if step > 0.0 else -tol * a), lo)
         fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
@@ -500,9 +566,7 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
         b += d if abs(d) > tol1 else (tol1 if xm > 0.0 else -tol1)
         fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
         evals += 1
-    out[O_EVALS] = evals
-    out[O_RESIDUAL] = fb
-    return b
+    return b, fb, evals
 
 
 @nb.njit(cache=True, nogil=True)
@@ -514,9 +578,10 @@ def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_p
     ``acceleration`` a_x [m/s^2] (> 0 speeding up): docs/model.md §9; all zero is §§2-5.
     ``mu_guess`` [-]: first guess of the general theory's mu_t fixed point (NaN: cold start;
     see ``_fixed_point``). Where a track's demand exceeds its capacity the saturated slips
-    can give the map more than one fixed point, and a warm start may then land on another
-    one than the cold start: a warm-started solve whose verdict is a failure is solved
-    again cold (O_EVALS counts both), so every failure verdict is the cold start's.
+    can give the map more than one fixed point, the solution being the largest
+    (docs/model.md §4), and a warm start may then land on another one than the cold start:
+    a warm-started solve whose verdict is a failure is solved again cold (O_EVALS counts
+    both), so every failure verdict is the cold start's.
     """
     _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param,
            yn, yw, xn, xw, tol, mu_guess, out)
