@@ -40,6 +40,12 @@ def trajectory_points(trajectory, pose) -> np.ndarray:
     return np.asarray(pts, dtype=float)
 
 
+def env_name(env) -> str:
+    """The env's registered id (``gymnasium.make`` sets its spec), else its class name."""
+    spec = getattr(env, "spec", None)
+    return spec.id if spec is not None else type(env).__name__
+
+
 class EnvRenderer:
     """Draws an env's state on a matplotlib figure; ``draw(env)`` returns an RGB frame."""
 
@@ -80,7 +86,7 @@ class EnvRenderer:
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
 
     def _title(self, env) -> str:
-        return f"TrackedSoftSoil-v0: {env.vehicle.name} on {env.soil_name}"
+        return f"{env_name(env)}: {env.vehicle.name} on {env.soil_name}"
 
     def _scene(self, env, path) -> None:
         """The CG path, the start and the goal with its radius."""
@@ -194,7 +200,7 @@ class TerrainRenderer(EnvRenderer):
 
     def _title(self, env) -> str:
         c = env.contact
-        return (f"TrackedTerrain-v0: {env.vehicle.name} on {env.soil_name}, grade "
+        return (f"{env_name(env)}: {env.vehicle.name} on {env.soil_name}, grade "
                 f"{math.degrees(c.grade_rad):+.1f} deg, side slope {math.degrees(c.side_slope_rad):+.1f} deg")
 
     def _scene(self, env, path) -> None:
