@@ -10,6 +10,8 @@ row with Gymnasium (when Gymnasium is installed; this module itself never import
 
 from __future__ import annotations
 
+import re
+import warnings
 from dataclasses import dataclass, field
 
 FAMILIES = {
@@ -73,9 +75,15 @@ def env_family(env_id: str) -> str:
 
 
 def register(gym) -> None:
-    """Register every row of ``ENVS`` with the ``gym`` module (an id already there is left)."""
+    """Register every row of ``ENVS`` with the ``gym`` module (an id already there is left).
+
+    An older version stays a supported benchmark (its published results keep their
+    meaning), so Gymnasium's "is out of date" nudge on ``make`` of it, a DeprecationWarning
+    with colour codes in every log, is silenced for these ids only."""
     for entry in ENVS:
         if entry.id not in gym.registry:
             gym.register(id=entry.id, entry_point=entry.entry_point,
                          vector_entry_point=entry.vector_entry_point,
                          max_episode_steps=entry.max_episode_steps, kwargs=dict(entry.kwargs))
+        warnings.filterwarnings("ignore", category=DeprecationWarning,
+                                message=rf".*The environment {re.escape(entry.id)} is out of date")

@@ -127,3 +127,13 @@ def test_sb3_make_vec_env_with_subprocesses(env_id):
     venv.close()
 
 
+
+
+def test_making_v0_gives_no_out_of_date_warning():
+    """v0 stays a supported benchmark beside v1: no Gymnasium nudge in the user's logs."""
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        tracked_env.registration.register(gym)   # the package's filters over "default"
+        gym.make("TrackedSoftSoil-v0").close()
+    assert not [w for w in caught if "out of date" in str(w.message)]
