@@ -118,3 +118,47 @@ def test_bad_files_are_refused(tmp_path):
         load_terrain(tmp_path / "map.yaml")
     with pytest.raises(ValueError, match=r"path must end in .npz"):
         save_terrain(sample_terrain(), tmp_path / "map.yaml")
+
+
+def _corrupt(path, how):
+    """Spoil the .npz map file at ``path`` in place."""
+    data = path.read_bytes()
+    if how == "truncated":
+        path.write_bytes(data[:len(data) // 2])
+    elif how == "empty":
+        path.write_bytes(b"")
+    elif how == "not a zip":
+        path.write_text("x,y,height\n0,0,1.0\n")
+    elif how == "a .npy":
+        np.save(path.with_suffix(".npy"), np.zeros((3, 3)))
+        path.write_bytes(path.with_suffix(".npy").read_bytes())
+    elif how == "bad CRC":   # a compressed member's bytes overwritten: the archive's index intact
+        start = data.index(b"heights_m.npy") + 200
+        path.write_bytes(data[:start] + bytes(64) + data[start + 64:])
+    elif how == "no arrays":
+        import zipfile
+        path.unlink()
+        with zipfile.ZipFile(path, "w") as archive:
+            archive.writestr("readme.txt", "a map")
+
+
+@pytest.mark.parametrize("how, message", [
+    ("truncated", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+    ("empty", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+    ("not a zip", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+    ("a .npy", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+    ("bad CRC", r"map.npz: cannot read the .npz map file \(a corrupt archive\?\): "),
+    ("no arrays", r"map.npz: cannot read the .npz map file: its member\(s\) \['readme.txt'\] "
+                  r"are not .npy arrays"),
+])
+def test_a_corrupt_npz_is_refused_naming_the_file(tmp_path, how, message):
+    """A damaged .npz (load_terrain, or the terrain env's terrain=) is a ConfigError naming
+    the file, not zipfile's bare BadZipFile."""
+    from tracked_env.envs.terrain_env import TrackedTerrainEnv
+
+    path = save_terrain(sample_terrain(), tmp_path / "map.npz")
+    _corrupt(path, how)
+    with pytest.raises(ConfigError, match=message):
+        load_terrain(path)
+    with pytest.raises(ConfigError, match=message):
+        TrackedTerrainEnv(terrain=str(path))

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -88,11 +90,23 @@ def _read_grid(path: Path, key: str, where: str) -> np.ndarray:
 
 
 def _read_npz(path: Path) -> tuple[dict, dict]:
+    """(the scalar and palette keys, the grids) of an ``.npz`` map file; ConfigError naming
+    the file if it is no zip archive (truncated, or another format under the .npz name), a
+    corrupt one, or one holding other files than .npy arrays."""
+    if not zipfile.is_zipfile(path):
+        raise ConfigError(f"{path}: cannot read the .npz map file: it is not a zip archive "
+                          f"(an .npz is one, as save_terrain writes it); the file is truncated, "
+                          f"corrupt or of another format")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"{path}: cannot read the .npz map file: {exc}") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        raise ConfigError(f"{path}: cannot read the .npz map file (a corrupt archive?): "
+                          f"{type(exc).__name__}: {exc}") from None
+    other = sorted(k for k, v in arrays.items() if not isinstance(v, np.ndarray))
+    if other:
+        raise ConfigError(f"{path}: cannot read the .npz map file: its member(s) {other} are "
+                          f"not .npy arrays")
     grids = {k: arrays.pop(k) for k in _GRIDS if k in arrays}
     meta = {}
     for key, value in arrays.items():
