@@ -295,3 +295,38 @@ def test_planner_policy_replans_when_the_last_moves_miss_the_goal_circle():
         policy.predict(obs, episode_start=np.array([False]))
         assert policy.plans == plans
     env.close()
+
+
+def test_planner_and_oracle_model_the_rate_limited_ramp():
+    """With the env's accel_max_m_s2 = 0.5 m/s^2 (below the planner's 1 m/s^2 speed steps)
+    the planner's moves ramp as the env's (``vector_step.speed_ramp``): every planned
+    sub-step's |a_x| <= 0.5, the plan's speeds are where the limit lets the vehicle get, and
+    the env driven with the plan's commands reaches them; the local oracle's candidates move
+    at the reached speed (at most V_now + 0.5 dt_s)."""
+    env = TrackedTerrainEnv(terrain=ridge_terrain(gap=True), edge_margin_m=2.0, accel_max_m_s2=0.5)
+    env.reset(seed=0, options=OPTIONS)
+    planner = LatticePlanner.from_env(env)
+    assert planner.accel_max == 0.5
+    plan = planner.plan(env.terrain, START, 0.5, GOAL)
+    assert plan.reached and len(plan.manoeuvres) > 5
+    speed = 0.5
+    for (command, kappa), expected in zip(plan.manoeuvres, plan.speeds):
+        seg = planner.drive(env.terrain, env.pose, env.speed_m_s, (command, kappa), planner.exact_judge)
+        assert all(abs(s.acceleration_m_s2) <= 0.5 for s in seg.substeps)
+        assert expected == pytest.approx(min(max(command, speed - 0.5), speed + 0.5), abs=1e-12)
+        _, _, terminated, truncated, info = env.step(env.manoeuvre_to_action(command, kappa))
+        assert abs(info["acceleration_m_s2"]) <= 0.5 and not truncated
+        assert env.speed_m_s == pytest.approx(expected, abs=1e-6)
+        speed = expected
+        if terminated:
+            break
+    assert max(plan.speeds) > 2.0    # the plan still speeds up, 0.5 m/s per segment
+    oracle = make_policy("oracle", env)
+    env.reset(seed=0, options=OPTIONS)
+    oracle.predict(None)
+    assert oracle.c_moved.size and oracle.c_moved.max() == pytest.approx(1.0)
+    unlimited = TrackedTerrainEnv(terrain=ridge_terrain(gap=True), edge_margin_m=2.0)
+    unlimited.reset(seed=0, options=OPTIONS)
+    free = make_policy("oracle", unlimited)
+    free.predict(None)
+    assert free.c_moved.max() > 2.0

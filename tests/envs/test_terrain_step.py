@@ -67,6 +67,51 @@ def test_step_is_drive_segment_and_speed_ramps():
     assert env.speed_m_s == pytest.approx(1.0)
 
 
+def test_accel_max_limits_the_ramp_as_soft_soil_v1():
+    """With accel_max_m_s2 = 1.0 m/s^2 a full-speed command from V_min = 0.5 m/s is judged
+    at a_x = 1.0 on every sub-step and ends the segment at V_min + 1.0 dt_s = 1.5 m/s:
+    drive_segment's segment with that speed_to, bit for bit; then a full brake ramps down
+    at -1.0 to 0.5 m/s, and a command within the limit is reached."""
+    terrain = flat_terrain()
+    env = make_terrain_env(terrain=terrain, accel_max_m_s2=1.0)
+    forced(env)
+    speed_before = env.speed_min_m_s
+    for command, kappa, accel, speed_to in [(4.5, 0.05, 1.0, 1.5), (0.5, -0.1, -1.0, 0.5),
+                                            (1.2, 0.0, 0.7, 1.2)]:
+        pose = env.pose
+        _, _, term, trunc, info = env.step(env.manoeuvre_to_action(command, kappa))
+        assert info["speed_m_s"] == pytest.approx(command) and not (term or trunc)
+        assert info["acceleration_m_s2"] == pytest.approx(accel, abs=1e-6)   # float32 actions
+        if abs(accel) == 1.0:   # limited: exactly the limit and V + a_x dt
+            assert info["acceleration_m_s2"] == accel
+            assert env.speed_m_s == speed_before + accel * env.dt_s
+        assert all(s.acceleration_m_s2 == info["acceleration_m_s2"]
+                   for s in env.last_segment.substeps)
+        assert env.speed_m_s == pytest.approx(speed_to, abs=1e-6)
+        seg = drive_segment(env.vehicle, terrain, pose, speed_before, env.speed_m_s,
+                            info["curvature_1_m"], env.dt_s,
+                            straight_curvature=env.straight_curvature_1_m, goal=env.goal,
+                            mu_guess=math.nan)
+        assert env.pose == seg.final_pose and info["substeps"] == len(seg.substeps)
+        assert env.last_segment.final_speed_m_s == seg.final_speed_m_s == env.speed_m_s
+        assert [s.speed_m_s for s in env.last_segment.substeps] == [s.speed_m_s for s in seg.substeps]
+        speed_before = env.speed_m_s
+    # the sub-step count is the reached speed's: 1.5 m/s over 1 s at most 1 m per sub-step
+    forced(env)
+    env.step(env.manoeuvre_to_action(4.5, 0.0))
+    assert len(env.last_segment.substeps) == 2
+
+
+def test_accel_max_is_validated():
+    """accel_max_m_s2 is v0's key: (0, inf] m/s^2, default inf."""
+    from tracked_env.config import ConfigError
+
+    assert make_terrain_env(terrain=flat_terrain()).accel_max_m_s2 == math.inf
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ConfigError, match=r"accel_max_m_s2 \[m/s\^2\]"):
+            make_terrain_env(terrain=flat_terrain(), accel_max_m_s2=bad)
+
+
 def test_cost_and_energy_are_the_substeps_max_and_time_weighted_sum():
     """info's cost is the largest sub-step cost (1 for a failing sub-step, else a track
     utilisation above the threshold) and its energy the sum of the sub-steps' track energy,

@@ -77,6 +77,7 @@ def test_make_vec_gives_a_vector_env_with_the_single_env_s_spaces():
     {**EASY, "max_steps": 12},                                         # class soil, time limits
     {**EASY, "perception": "noisy", "noise_std": 0.02},                # both noise draws
     {"perception": "none", "terminal_failures": ["rollover", "immobilised"], "max_steps": 30},
+    {**EASY, "accel_max_m_s2": 1.0, "max_steps": 12},                  # the rate-limited ramp
 ])
 def test_env_k_is_the_single_env_reset_with_seed_plus_k_bit_for_bit(kwargs):
     """Observations, rewards, terminations, truncations and every info (but the verdict)

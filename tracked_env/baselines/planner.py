@@ -3,7 +3,9 @@
 The planner knows the whole map (heights and soils). Its moves are the env's own
 manoeuvres: a discrete set of (speed, curvature) commands, each held for ``dt_s`` with the
 speed ramping from the current one (to the same, the next lower or the next higher speed of
-the set), driven with the env's segment model ``tracked_env.terrain.drive.drive_segment``.
+the set; as the env ramps, ``vector_step.speed_ramp``: a ramp steeper than the env's
+``accel_max_m_s2`` ends short of the command), driven with the env's segment model
+``tracked_env.terrain.drive.drive_segment``.
 Every sub-step is judged by a cached go/no-go table (:mod:`tracked_env.baselines.gonogo_cache`),
 bracketing by default (a sub-step between bin centres of grade, side slope or speed counts
 with the worse of the centres around it), and must be traversable with a margin
@@ -51,6 +53,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from tracked_env.baselines.gonogo_cache import GoNoGoCache, with_margin
+from tracked_env.envs.vector_step import speed_ramp
 from tracked_env.physics.kinematics import ARRAY
 from tracked_env.terrain.drive import SolverJudge, drive_segment
 from tracked_env.terrain.surface import inclination_from_gradient
@@ -80,9 +83,10 @@ class Plan:
     """A planned route (SI units).
 
     Attributes:
-        manoeuvres: ((speed_to [m/s], curvature [1/m]), ...) in order.
+        manoeuvres: ((speed command [m/s], curvature [1/m]), ...) in order.
         poses: the pose (x, y, heading) [m, rad] expected after each manoeuvre.
-        speeds: the speed [m/s] expected after each manoeuvre.
+        speeds: the speed [m/s] expected after each manoeuvre (the command, unless the
+            ramp's ``accel_max_m_s2`` stops it short).
         path: (N, 2) CG positions [m] along the route (every sub-step's start, then the end).
         reached: the route ends in the goal circle.
         expansions: nodes expanded by the search.
@@ -208,12 +212,17 @@ class LatticePlanner:
             heuristic, the route field, scores the nodes up to it); ``math.inf``: the map.
             A perception-limited planner: it knows the terrain within its horizon and the
             route field's time to go (docs/results.md, "The terrain policy").
+        accel_max_m_s2: the env's speed-ramp limit |a_x| [m/s^2] (inf: none): a move's
+            segment ramps to where ``vector_step.speed_ramp`` lets it get, and is judged at
+            that a_x. With the default speeds (1 m/s apart, dt_s 1 s) a move's |a_x| is at
+            most 1 m/s^2, so a limit of 1 m/s^2 or more changes no move.
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
                  straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
                  margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=6000,
-                 bracket=True, exact_depth=2, edge_m=1.0, horizon_m=math.inf):
+                 bracket=True, exact_depth=2, edge_m=1.0, horizon_m=math.inf,
+                 accel_max_m_s2=math.inf):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -240,6 +249,9 @@ class LatticePlanner:
         if not horizon_m > 0.0:
             raise ValueError(f"horizon_m [m] must be > 0 (or inf), got {horizon_m!r}")
         self.horizon = float(horizon_m)
+        if not accel_max_m_s2 > 0.0:
+            raise ValueError(f"accel_max_m_s2 [m/s^2] must be in (0, inf], got {accel_max_m_s2!r}")
+        self.accel_max = float(accel_max_m_s2)
         self.judge = self.cache.judge_with_margin(self.margin)
         self.exact_judge = with_margin(SolverJudge(vehicle), self.margin)
         self._field_key = None
@@ -248,12 +260,14 @@ class LatticePlanner:
 
     @classmethod
     def from_env(cls, env, **kwargs):
-        """A planner with the manoeuvre limits of ``env`` (``env.unwrapped`` is read)."""
+        """A planner with the manoeuvre limits of ``env`` (``env.unwrapped`` is read), its
+        speed-ramp limit ``accel_max_m_s2`` included."""
         e = env.unwrapped
         return cls(e.vehicle, dt_s=e.dt_s, speed_min_m_s=e.speed_min_m_s,
                    speed_max_m_s=e.speed_max_m_s, curvature_max_1_m=e.curvature_max_1_m,
                    straight_curvature_1_m=e.straight_curvature_1_m,
-                   goal_radius_m=e.goal_radius_m, **kwargs)
+                   goal_radius_m=e.goal_radius_m,
+                   **{"accel_max_m_s2": e.accel_max_m_s2, **kwargs})
 
     # ---------------------------------------------------------------- heuristic
     def route_field(self, terrain, goal) -> "RouteField":
@@ -312,9 +326,11 @@ class LatticePlanner:
                 for kappa in self.curvatures]
 
     def drive(self, terrain, pose, speed_m_s, move, judge, goal=None):
-        """``drive_segment`` of ``move`` (speed [m/s], curvature [1/m]) from ``pose`` at
-        ``speed_m_s`` with the planner's settings, judged by ``judge``."""
-        return drive_segment(self.vehicle, terrain, pose, speed_m_s, move[0], move[1], self.dt_s,
+        """``drive_segment`` of ``move`` (speed command [m/s], curvature [1/m]) from ``pose``
+        at ``speed_m_s`` with the planner's settings, judged by ``judge``: the speed ramps to
+        where the env's rate limit lets it get (``vector_step.speed_ramp``)."""
+        speed_to = speed_ramp(float(speed_m_s), move[0], self.dt_s, self.accel_max)[0]
+        return drive_segment(self.vehicle, terrain, pose, speed_m_s, speed_to, move[1], self.dt_s,
                              straight_curvature=self.straight_curvature, judge=judge, goal=goal)
 
     def escapes(self, terrain, seg, judge, goal=None) -> bool:
@@ -359,7 +375,8 @@ class LatticePlanner:
     def _config_key(self) -> tuple:
         return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
                 self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
-                self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge, self.horizon)
+                self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge, self.horizon,
+                self.accel_max)
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
@@ -412,7 +429,7 @@ class LatticePlanner:
                     seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), judge, goal)
                     if seg.failed or seg.left_map or self._near_edge(terrain, seg):
                         continue
-                    nodes.append((seg.final_pose, float(speeds[k]), n, (float(speeds[k]), kappa),
+                    nodes.append((seg.final_pose, seg.final_speed_m_s, n, (float(speeds[k]), kappa),
                                   k, seg))
                     depth.append(depth[n] + 1)
                     m = len(nodes) - 1

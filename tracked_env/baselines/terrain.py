@@ -4,7 +4,9 @@
   the action space, the pose and the goal. The naive policy ignores the terrain.
 - ``oracle``: v0's one-step oracle (``soft_soil.OraclePolicy``), but its verdict tables are
   the solver's on the soil, grade and side slope under the vehicle now, at its heading
-  (``Terrain.under``), as if they held over the whole manoeuvre: no look-ahead. A right
+  (``Terrain.under``), as if they held over the whole manoeuvre: no look-ahead. Each
+  commanded speed is judged (and moved) at the speed the env's ramp reaches from the speed
+  now and at its a_x (``vector_step.speed_ramp``, limited by ``accel_max_m_s2``). A right
   turn on a side slope is not the mirror of a left one, so a turn counts with the smaller
   margin of the two directions. Tables are kept per (soil, grade, side slope rounded to ``bin_deg``,
   current speed).
@@ -20,6 +22,7 @@ import numpy as np
 
 from tracked_env.baselines.planner import PlannerPolicy
 from tracked_env.baselines.soft_soil import NaivePolicy, OraclePolicy, RandomPolicy
+from tracked_env.envs.vector_step import speed_ramp
 from tracked_env.physics.solver import solve_turns
 
 POLICIES = ("random", "naive", "oracle", "planner")
@@ -43,9 +46,14 @@ class LocalOraclePolicy(OraclePolicy):
         self._slope = (0.0, 0.0, 0.0)
 
     def _solve(self, vehicle, soil):
-        speeds, kappas = self.speeds, self.curvatures
+        """The solver's tables from the vehicle's speed now: each grid speed commanded, judged
+        at the speed and a_x of the env's rate-limited ramp to it (``vector_step.speed_ramp``)."""
+        kappas = self.curvatures
         grade, side, speed_now = self._slope
-        accel = (speeds - speed_now) / self.env.dt_s
+        e = self.env
+        ramps = [speed_ramp(speed_now, float(v), e.dt_s, e.accel_max_m_s2) for v in self.speeds]
+        speeds = self._reached = np.array([r[0] for r in ramps])
+        accel = np.array([r[1] for r in ramps])
         left, right = (solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :],
                                    turn=turn, grade=grade, side_slope=side,
                                    acceleration=accel[:, None])
@@ -56,6 +64,11 @@ class LocalOraclePolicy(OraclePolicy):
                                 turn_centre_shift_m=left.turn_centre_shift_m)
         return turns, solve_turns(vehicle, soil, speeds, np.inf, grade=grade, side_slope=side,
                                   acceleration=accel)
+
+    def _set_candidates(self, commands, moved, t_margin, s_margin, s0, ok_t, ok_s):
+        """``OraclePolicy``'s, each grid speed's candidates moving at the speed its ramp
+        reaches (``_solve``; the command itself unless ``accel_max_m_s2`` limits the ramp)."""
+        super()._set_candidates(commands, self._reached, t_margin, s_margin, s0, ok_t, ok_s)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         e = self.env

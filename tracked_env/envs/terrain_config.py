@@ -65,7 +65,7 @@ slides, and a wet clay that skids downhill beyond 12 deg or braking beyond 2.1 m
 
 _SHARED = ("vehicle", "dt_s", "speed_min_m_s", "speed_max_m_s", "radius_min_m", "goal_radius_m",
            "noise_std", "progress_weight_per_m", "time_penalty_per_s", "success_bonus",
-           "failure_penalty", "terminal_failures", "cost_threshold")
+           "failure_penalty", "terminal_failures", "cost_threshold", "accel_max_m_s2")
 
 TERRAIN_ENV_SCHEMA = {
     **{key: ENV_SCHEMA[key] for key in _SHARED},
@@ -94,7 +94,9 @@ TERRAIN_ENV_SCHEMA = {
 (docs/environment.md, "TrackedTerrain-v0"). ``vehicle`` may also be a ``Vehicle``,
 ``terrain`` a ``Terrain`` (or a map-file path; None: generated per episode), ``soils`` may
 hold ``Soil`` objects; tuples are accepted where a list is expected; ``start_speed_m_s``
-None is the whole speed range [``speed_min_m_s``, ``speed_max_m_s``]."""
+None is the whole speed range [``speed_min_m_s``, ``speed_max_m_s``]. ``accel_max_m_s2``
+[m/s^2] limits the speed ramp of a segment as TrackedSoftSoil-v1's (``vector_step.speed_ramp``:
+|a_x| <= it; default inf, no limit: v0's ramp, which ends at the command)."""
 
 _LISTS = ("soils", "goal_distance_m", "start_speed_m_s", "terminal_failures", "features")
 
@@ -129,6 +131,7 @@ high) tuples."""
     failure_penalty: float
     terminal_failures: tuple
     cost_threshold: float
+    accel_max_m_s2: float
     soils: SoilDistribution
     soil_perturbation: float
     goal_distance_m: tuple

@@ -6,7 +6,8 @@ rendering plumbing it reuses), on a terrain (``tracked_env.terrain``): a heightf
 soil map, generated per episode from ``self.np_random`` (``generate_terrain``, with
 obstacle features across the start-goal line) or fixed (``terrain=``). Each step holds the
 commanded manoeuvre for ``dt_s`` through the segment model ``tracked_env.terrain.drive``:
-the speed ramps from the current one (a_x = dV / dt_s), every sub-step (at most
+the speed ramps from the current one towards the command (a_x = dV / dt_s, limited to
+|a_x| <= ``accel_max_m_s2``: ``vector_step.speed_ramp``), every sub-step (at most
 ``max_step_m`` of path, ``max_turn_deg`` of heading) is judged by the turn solver on the
 soil, grade and side slope under the vehicle (docs/model.md §9), and the first failing
 one ends the episode there. The configuration is ``envs/terrain_config.py``; the
@@ -75,7 +76,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     ## Action Space
 
     As v0: ``Box(-1, 1, (2,), float32)``, speed command and curvature command. The speed
-    ramps linearly over the segment from the current speed to the commanded one.
+    ramps linearly over the segment from the current speed to the commanded one, with
+    |a_x| <= ``accel_max_m_s2`` [m/s^2] (default inf; ``vector_step.speed_ramp``: a limited
+    ramp ends short of the command).
 
     ## Observation Space
 
@@ -91,7 +94,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     As v0 (``info["reward_terms"]``, ``info["cost"]``); terminated on success or a failure
     in ``terminal_failures``, truncated at ``max_steps`` or when the CG leaves the map
     ("left_arena"). ``info`` adds ``grade_rad``, ``side_slope_rad`` (under the vehicle),
-    ``soil`` (the soil under it), ``acceleration_m_s2`` (the ramp's a_x), ``substeps``,
+    ``soil`` (the soil under it), ``acceleration_m_s2`` (the ramp's a_x, limited), ``substeps``,
     ``left_map`` and ``waypoints_left``.
 
     ## Starting State
@@ -239,7 +242,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         rows = batch.rows[0, :count].copy()
         seg = loop_segment(int(res[T.R_STATUS]), rows, batch.tables[0, :count].copy(),
                            res[T.R_ACCEL], res[T.R_H], res[T.R_CURVATURE], res[T.R_SPEED_FROM],
-                           speed, (st[T.S_X], st[T.S_Y], st[T.S_PSI]), res[T.R_CLOSEST])
+                           res[T.R_SPEED_TO], (st[T.S_X], st[T.S_Y], st[T.S_PSI]),
+                           res[T.R_CLOSEST])
         self.pose = seg.final_pose
         self.speed_m_s = st[T.S_SPEED]
         self.steps += 1

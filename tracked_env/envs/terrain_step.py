@@ -49,32 +49,34 @@ HEIGHT_BOUND = 2.0
 (C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_GOAL_RADIUS, C_PROGRESS,
  C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD, C_MAX_STEPS,
  C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_MAX_STEP, C_MAX_TURN,
- C_HEIGHT_SCALE, C_CLASS, C_NOISY, C_NOISE_STD, C_TERMINAL) = range(24)
+ C_HEIGHT_SCALE, C_CLASS, C_NOISY, C_NOISE_STD, C_ACCEL_MAX, C_TERMINAL) = range(25)
 N_CFG = C_TERMINAL + len(REASONS) + 1
 """``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates;
 ``C_CLASS``, ``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
-perception_noise_std [-]."""
+perception_noise_std [-]; ``C_ACCEL_MAX``: the speed ramp's limit |a_x| [m/s^2] (inf: none)."""
 
 # per-env state slots
 (S_X, S_Y, S_PSI, S_SPEED, S_STEPS, S_LAST_SPEED, S_LAST_KAPPA, S_GRADE, S_SIDE, S_SOIL,
  S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_TRACK) = range(17)
 N_STATE = S_TRACK + 6
 """x, y [m], heading [rad], speed [m/s], steps [segments], the last segment's commanded
-speed [m/s] and curvature [1/m], grade and side slope under the vehicle [rad], its palette
+speed (where its ramp ended: the command unless ``accel_max_m_s2`` limited it) [m/s] and
+curvature [1/m], grade and side slope under the vehicle [rad], its palette
 index, the current target's index in ``targets`` and their number, the map's origin (x0,
 y0) [m] and cell [m], its palette's length, the 6 track measurements."""
 
 # per-env step results
 (R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
  R_OUTCOME, R_TERMINATED, R_TRUNCATED, R_SPEED, R_KAPPA, R_STATUS, R_COUNT, R_ACCEL, R_H,
- R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED) = range(21)
-N_RESULT = 21
+ R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED, R_SPEED_TO) = range(22)
+N_RESULT = 22
 """Reward and its 4 terms, cost [-], energy [J], success, outcome code
 (``vector_step.OUTCOME_CODES``, -1: none), terminated, truncated (0/1), the commanded speed
 [m/s] and curvature [1/m], how the sub-step loop ended (``drive.DRIVEN`` ...), the sub-steps
 judged, their a_x [m/s^2] and duration [s], the closest approach to the target [m], the
 speed at the step's start [m/s], the curvature driven [1/m] (0: straight), reached the
-target (0/1)."""
+target (0/1), the speed the ramp ends at (``vector_step.speed_ramp``: the command, or where
+``accel_max_m_s2`` let it get) [m/s]."""
 
 
 _NO_SOIL_OBS = np.empty(0)
@@ -177,7 +179,9 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
               noise, soil_noise, low, high, rows, tables, results, rel, index, inside, offsets,
               obs):
     """Step env k (``drive_segment``'s arithmetic with ``SolverJudge``, warm-starting the
-    sub-steps after the first, as the single env has always stepped)."""
+    sub-steps after the first, as the single env has always stepped), the speed ramping from
+    the vehicle's towards the command by ``vector_step.speed_ramp`` (its a_x on every
+    sub-step, its end speed as ``speed_to``)."""
     st, res = state[k], results[k]
     speed, kappa = V.manoeuvre(actions[k, 0], actions[k, 1], cfg[C_SPEED_MIN], cfg[C_HALF_SPAN],
                                cfg[C_CURVATURE_MAX])
@@ -187,13 +191,13 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     d_before = hypot(gx - x, gy - y)
     dt = cfg[C_DT]
     curvature = 0.0 if abs(kappa) <= cfg[C_STRAIGHT] else kappa
-    n = count_substeps(max(speed_from, speed) * dt, curvature, cfg[C_MAX_STEP], cfg[C_MAX_TURN])
+    speed_to, accel = V.speed_ramp(speed_from, speed, dt, cfg[C_ACCEL_MAX])
+    n = count_substeps(max(speed_from, speed_to) * dt, curvature, cfg[C_MAX_STEP], cfg[C_MAX_TURN])
     h = dt / n
-    accel = (speed - speed_from) / dt
     radius = math.inf if curvature == 0.0 else 1.0 / abs(curvature)
     sigma = 1.0 if curvature > 0.0 else -1.0
     res[R_SPEED], res[R_KAPPA], res[R_ACCEL], res[R_H] = speed, kappa, accel, h
-    res[R_SPEED_FROM], res[R_CURVATURE] = speed_from, curvature
+    res[R_SPEED_FROM], res[R_CURVATURE], res[R_SPEED_TO] = speed_from, curvature, speed_to
     x0, y0, cell = st[S_X0], st[S_Y0], st[S_CELL]
     status, count, fx, fy, fpsi, closest = _drive_loop(
         fields[k], soil[k], x0, y0, cell, params[k], x, y, psi, speed_from, accel, n, h, radius,
@@ -204,9 +208,9 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
         return   # off the map or outside the solver's ranges: Python raises
     failed = status == FAILED
     st[S_X], st[S_Y], st[S_PSI] = fx, fy, fpsi
-    st[S_SPEED] = speed if status == DRIVEN else speed_from + accel * (count - 1) * h
+    st[S_SPEED] = speed_to if status == DRIVEN else speed_from + accel * (count - 1) * h
     st[S_STEPS] += 1.0
-    st[S_LAST_SPEED], st[S_LAST_KAPPA] = speed, kappa
+    st[S_LAST_SPEED], st[S_LAST_KAPPA] = speed_to, kappa
     _, grade, side, where = under_compiled(fields[k], soil[k], x0, y0, cell, fx, fy, fpsi)
     st[S_GRADE], st[S_SIDE], st[S_SOIL] = grade, side, where
     reached = not failed and closest <= cfg[C_GOAL_RADIUS]
@@ -293,7 +297,7 @@ def config_vector(cfg) -> np.ndarray:
     c[C_GOAL_MAX], c[C_SPEED_MAX] = cfg.goal_distance_m[1], cfg.speed_max_m_s
     c[C_RADIUS_MIN], c[C_SPROCKET] = cfg.radius_min_m, cfg.vehicle.sprocket_radius_m
     c[C_TOL], c[C_MAX_STEP], c[C_MAX_TURN] = DEFAULT_QUADRATURE.tol, cfg.max_step_m, cfg.max_turn_rad
-    c[C_HEIGHT_SCALE] = cfg.height_scale_m
+    c[C_HEIGHT_SCALE], c[C_ACCEL_MAX] = cfg.height_scale_m, cfg.accel_max_m_s2
     c[C_CLASS] = float(cfg.perception == "class")
     c[C_NOISY], c[C_NOISE_STD] = float(cfg.perception == "noisy"), cfg.perception_noise_std
     c[C_TERMINAL:] = V.terminal_flags(cfg.terminal_failures)
