@@ -215,7 +215,8 @@ class LatticePlanner:
         accel_max_m_s2: the env's speed-ramp limit |a_x| [m/s^2] (inf: none): a move's
             segment ramps to where ``vector_step.speed_ramp`` lets it get, and is judged at
             that a_x. With the default speeds (1 m/s apart, dt_s 1 s) a move's |a_x| is at
-            most 1 m/s^2, so a limit of 1 m/s^2 or more changes no move.
+            most 1.001 m/s^2 (a move is within 1.001 speed steps), so a limit above that
+            (TrackedSoftSoil-v1's 2 m/s^2) changes no move.
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
