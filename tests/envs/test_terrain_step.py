@@ -247,6 +247,25 @@ def test_start_speed_option_and_range():
         forced(env, speed=9.0)
 
 
+@pytest.mark.parametrize("options, name", [
+    ({"goal": (500, 5)}, r"goal \(500, 5\)"),
+    ({"start": (500.0, 5.0, 0.0)}, r"start \(500, 5\)"),
+    ({"start": (20.0, 20.0, 0.0), "goal": (500, 5)}, r"goal \(500, 5\)"),
+    ({"goal": (60.0, 60.0), "waypoints": [(30.0, 30.0), (150.0, 60.0)]}, r"waypoints\[1\] \(150, 60\)"),
+])
+def test_a_start_goal_or_waypoint_off_the_map_is_named(options, name):
+    """An option point off the map is named with its unit and the map's extent (not blamed
+    on goal_distance_m, which the draw of the missing point could not fit), on a generated
+    map (120 m: x, y in [0, 120] m) and on a fixed one."""
+    with pytest.raises(ValueError, match=rf"reset option {name} \[m\] lies off the map: it must "
+                                         r"be a point with x in \[0, 120\] m and y in \[0, 120\] m"):
+        make_terrain_env().reset(seed=0, options=options)
+    fixed = make_terrain_env(terrain=flat_terrain())
+    with pytest.raises(ValueError, match=rf"reset option {name} \[m\] lies off the map: .* x in "
+                                         r"\[-100, 100\] m and y in \[-100, 100\] m"):
+        fixed.reset(seed=0, options={"start": START, "goal": GOAL, **options})
+
+
 def test_episode_filter_redraws():
     env = make_terrain_env()
     env.reset(seed=3)

@@ -288,10 +288,19 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         box = (x_min + self.edge_margin_m, x_max - self.edge_margin_m,
                y_min + self.edge_margin_m, y_max - self.edge_margin_m)
         start, goal = options.get("start"), options.get("goal")
+        waypoints = tuple((float(p[0]), float(p[1])) for p in options.get("waypoints") or ())
+        given = [(f"waypoints[{k}]", p) for k, p in enumerate(waypoints)]
         if start is not None:
             sx, sy, heading = (float(v) for v in start)
+            given.insert(0, ("start", (sx, sy)))
         if goal is not None:
             gx, gy = (float(v) for v in goal)
+            given.append(("goal", (gx, gy)))
+        for name, (px, py) in given:   # before any draw: a point off the map has no episode
+            if not (x_min <= px <= x_max and y_min <= py <= y_max):
+                raise ValueError(f"reset option {name} ({px:g}, {py:g}) [m] lies off the map: "
+                                 f"it must be a point with x in [{x_min:g}, {x_max:g}] m and y "
+                                 f"in [{y_min:g}, {y_max:g}] m (the map's extent)")
         if start is None or goal is None:
             if start is None and goal is None:
                 (sx, sy), (gx, gy) = self._draw_line(rng, box)
@@ -301,7 +310,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                 (sx, sy), (gx, gy) = self._draw_line(rng, box, (sx, sy))
             if start is None:
                 heading = float(rng.uniform(-math.pi, math.pi))
-        waypoints = tuple((float(p[0]), float(p[1])) for p in options.get("waypoints") or ())
         targets = waypoints + ((gx, gy),)
         if fixed is None:
             palette = tuple(entry.draw(rng, self.soil_perturbation) for entry in self.soils.entries)
@@ -320,10 +328,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             raise ValueError(f"reset option speed [m/s] must be in [{self.speed_min_m_s:g}, "
                              f"{self.speed_max_m_s:g}], got {speed!r}")
         self.speed_m_s = float(speed)
-        for name, (px, py) in [("start", (sx, sy))] + [("goal", t) for t in targets]:
-            if not self.terrain.inside(px, py):
-                raise ValueError(f"reset option {name} ({px:g}, {py:g}) [m] must lie on the map "
-                                 f"{self.terrain.extent_m}")
         self.start = (sx, sy, heading)
         self.goal, self.waypoints = targets[0], targets[1:]
         self.pose = self.start
