@@ -6,7 +6,8 @@ rendering plumbing it reuses), on a terrain (``tracked_env.terrain``): a heightf
 soil map, generated per episode from ``self.np_random`` (``generate_terrain``, with
 obstacle features across the start-goal line) or fixed (``terrain=``). Each step holds the
 commanded manoeuvre for ``dt_s`` through the segment model ``tracked_env.terrain.drive``:
-the speed ramps from the current one (a_x = dV / dt_s), every sub-step (at most
+the speed ramps from the current one towards the command (a_x = dV / dt_s, limited to
+|a_x| <= ``accel_max_m_s2``: ``vector_step.speed_ramp``), every sub-step (at most
 ``max_step_m`` of path, ``max_turn_deg`` of heading) is judged by the turn solver on the
 soil, grade and side slope under the vehicle (docs/model.md §9), and the first failing
 one ends the episode there. The configuration is ``envs/terrain_config.py``; the
@@ -75,7 +76,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     ## Action Space
 
     As v0: ``Box(-1, 1, (2,), float32)``, speed command and curvature command. The speed
-    ramps linearly over the segment from the current speed to the commanded one.
+    ramps linearly over the segment from the current speed to the commanded one, with
+    |a_x| <= ``accel_max_m_s2`` [m/s^2] (default inf; ``vector_step.speed_ramp``: a limited
+    ramp ends short of the command).
 
     ## Observation Space
 
@@ -91,7 +94,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     As v0 (``info["reward_terms"]``, ``info["cost"]``); terminated on success or a failure
     in ``terminal_failures``, truncated at ``max_steps`` or when the CG leaves the map
     ("left_arena"). ``info`` adds ``grade_rad``, ``side_slope_rad`` (under the vehicle),
-    ``soil`` (the soil under it), ``acceleration_m_s2`` (the ramp's a_x), ``substeps``,
+    ``soil`` (the soil under it), ``acceleration_m_s2`` (the ramp's a_x, limited), ``substeps``,
     ``left_map`` and ``waypoints_left``.
 
     ## Starting State
@@ -239,7 +242,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         rows = batch.rows[0, :count].copy()
         seg = loop_segment(int(res[T.R_STATUS]), rows, batch.tables[0, :count].copy(),
                            res[T.R_ACCEL], res[T.R_H], res[T.R_CURVATURE], res[T.R_SPEED_FROM],
-                           speed, (st[T.S_X], st[T.S_Y], st[T.S_PSI]), res[T.R_CLOSEST])
+                           res[T.R_SPEED_TO], (st[T.S_X], st[T.S_Y], st[T.S_PSI]),
+                           res[T.R_CLOSEST])
         self.pose = seg.final_pose
         self.speed_m_s = st[T.S_SPEED]
         self.steps += 1
@@ -284,10 +288,19 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         box = (x_min + self.edge_margin_m, x_max - self.edge_margin_m,
                y_min + self.edge_margin_m, y_max - self.edge_margin_m)
         start, goal = options.get("start"), options.get("goal")
+        waypoints = tuple((float(p[0]), float(p[1])) for p in options.get("waypoints") or ())
+        given = [(f"waypoints[{k}]", p) for k, p in enumerate(waypoints)]
         if start is not None:
             sx, sy, heading = (float(v) for v in start)
+            given.insert(0, ("start", (sx, sy)))
         if goal is not None:
             gx, gy = (float(v) for v in goal)
+            given.append(("goal", (gx, gy)))
+        for name, (px, py) in given:   # before any draw: a point off the map has no episode
+            if not (x_min <= px <= x_max and y_min <= py <= y_max):
+                raise ValueError(f"reset option {name} ({px:g}, {py:g}) [m] lies off the map: "
+                                 f"it must be a point with x in [{x_min:g}, {x_max:g}] m and y "
+                                 f"in [{y_min:g}, {y_max:g}] m (the map's extent)")
         if start is None or goal is None:
             if start is None and goal is None:
                 (sx, sy), (gx, gy) = self._draw_line(rng, box)
@@ -297,7 +310,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                 (sx, sy), (gx, gy) = self._draw_line(rng, box, (sx, sy))
             if start is None:
                 heading = float(rng.uniform(-math.pi, math.pi))
-        waypoints = tuple((float(p[0]), float(p[1])) for p in options.get("waypoints") or ())
         targets = waypoints + ((gx, gy),)
         if fixed is None:
             palette = tuple(entry.draw(rng, self.soil_perturbation) for entry in self.soils.entries)
@@ -316,10 +328,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             raise ValueError(f"reset option speed [m/s] must be in [{self.speed_min_m_s:g}, "
                              f"{self.speed_max_m_s:g}], got {speed!r}")
         self.speed_m_s = float(speed)
-        for name, (px, py) in [("start", (sx, sy))] + [("goal", t) for t in targets]:
-            if not self.terrain.inside(px, py):
-                raise ValueError(f"reset option {name} ({px:g}, {py:g}) [m] must lie on the map "
-                                 f"{self.terrain.extent_m}")
         self.start = (sx, sy, heading)
         self.goal, self.waypoints = targets[0], targets[1:]
         self.pose = self.start
