@@ -14,17 +14,18 @@ from tracked_env.agents.train import PPO_ARGUMENTS
 
 ROOT = Path(__file__).resolve().parents[2]
 ZOO = ROOT / "configs" / "zoo" / "ppo.yml"
-ENV_IDS = ("TrackedSoftSoil-v0", "TrackedTerrain-v0")
+ENV_IDS = ("TrackedSoftSoil-v0", "TrackedSoftSoil-v1", "TrackedTerrain-v0")
 
 
 def _zoo() -> dict:
     return yaml.safe_load(ZOO.read_text())
 
 
-def test_zoo_file_has_both_envs_and_the_shipped_recipe():
+def test_zoo_file_has_the_envs_and_the_shipped_recipe():
     zoo, ppo = _zoo(), load_ppo_config(ROOT / "configs" / "ppo.yaml")
     assert set(zoo) == set(ENV_IDS)
     soft = zoo["TrackedSoftSoil-v0"]
+    assert zoo["TrackedSoftSoil-v1"] == soft   # v1 takes v0's settings (the file's anchor)
     assert {k: soft[k] for k in PPO_ARGUMENTS if k in soft} == {k: ppo[k] for k in PPO_ARGUMENTS if ppo[k] is not None}
     assert (soft["n_envs"], soft["n_timesteps"], soft["normalize"]) == (ppo["n_envs"], ppo["n_timesteps"], True)
     assert soft["env_kwargs"]["failure_penalty"] == ppo["env_kwargs"]["failure_penalty"]
