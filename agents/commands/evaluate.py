@@ -27,7 +27,8 @@ def _env_kwargs(text: str) -> dict:
     try:
         value = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"must be a JSON object of env keywords, got {text!r} ({exc})")
+        raise argparse.ArgumentTypeError(
+            f"must be a JSON object of env keywords, got {text!r} ({exc})") from None
     if not isinstance(value, dict):
         raise argparse.ArgumentTypeError(f"must be a JSON object of env keywords, got {text!r}")
     return value
@@ -99,7 +100,8 @@ def run(args) -> int:
         env_id = _env_id(args, cfg["env_id"], f"--run {run_dir}")
     episodes = evaluation_episodes(args.episodes, args.soils, seed_base=args.seed_base, env_id=env_id)
     report = evaluate(policy, {**cfg["env_kwargs"], **args.env_kwargs}, out, episodes=episodes,
-                      env_id=env_id, title=title, source=source, training_log=training_log, progress=not args.no_progress)
+                      env_id=env_id, title=title, source=source, training_log=training_log,
+                      progress=not args.no_progress)
     with open(report.parent / "summary.csv", newline="") as fh:
         for row in csv.DictReader(fh):
             limit = (f", episode cost {float(row['episode_cost']):.2f} (limit {float(row['cost_limit']):g})"

@@ -37,7 +37,8 @@ import time
 from pathlib import Path
 
 from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE, HELD_OUT_SOILS,
-                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TERRAIN_EVAL_KWARGS, is_terrain, TRAINING_ONLY_KWARGS,
+                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TERRAIN_EVAL_KWARGS,
+                                                    TRAINING_ONLY_KWARGS, is_terrain,
                                                     EvalEpisode, PolicyEpisode, episode_terrains,
                                                     evaluation_env_kwargs, evaluation_episodes, run_policies,
                                                     training_soil_names)
