@@ -88,17 +88,18 @@ class OraclePolicy:
 
     # ------------------------------------------------------------------ per soil
     def _solve(self, vehicle, soil):
-        """(turns, straight): the solver over the speed x curvature grid (left turns; a
-        right turn is the mirror image) and straight running at each speed."""
+        """(turns, straight, moved): the solver over the speed x curvature grid (left turns;
+        a right turn is the mirror image), straight running at each speed, and the speed
+        [m/s] each grid speed's segment drives at (here the speed itself)."""
         speeds, kappas = self.speeds, self.curvatures
         return (solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :]),
-                solve_turns(vehicle, soil, speeds, np.inf))
+                solve_turns(vehicle, soil, speeds, np.inf), speeds)
 
     def _tabulate(self, vehicle, soil):
         """Safe manoeuvres of this soil: first-step candidates and the plans' turns."""
         e = self.env
         speeds, kappas = self.speeds, self.curvatures
-        turns, straight = self._solve(vehicle, soil)
+        turns, straight, moved = self._solve(vehicle, soil)
         t_margin, s_margin, s0 = _margins(turns, straight)
         tight = 1.0 / kappas <= 4.0 * e.radius_min_m
         best = t_margin[:, tight].max()
@@ -106,7 +107,7 @@ class OraclePolicy:
         self._need = (need if best > 0 else None, min(need, s_margin.max()))
         ok_t, ok_s = self._safe(t_margin, s_margin)
         self.v_straight = float(speeds[ok_s].max()) if ok_s.any() else float(speeds[0])
-        self._set_candidates(speeds, speeds, t_margin, s_margin, s0, ok_t, ok_s)
+        self._set_candidates(speeds, moved, t_margin, s_margin, s0, ok_t, ok_s)
         # plans: for each safe curvature the fastest safe speed (the quickest turn)
         p_speed, p_kappa, p_s0 = [], [], []
         for k in range(kappas.size):
@@ -159,9 +160,7 @@ class OraclePolicy:
             nudges = speed_now + np.array(RAMP_STEPS) * a_max * e.dt_s
             commands = np.unique(np.concatenate(
                 [self.speeds, np.clip(nudges, e.speed_min_m_s, e.speed_max_m_s)]))
-            ramps = [speed_ramp(speed_now, float(v), e.dt_s, e.accel_max_m_s2) for v in commands]
-            reached = np.array([r[0] for r in ramps])
-            accel = np.array([r[1] for r in ramps])
+            reached, accel = ramps(speed_now, commands, e.dt_s, e.accel_max_m_s2)
             moved = 0.5 * (speed_now + reached)
             turns = solve_turns(vehicle, soil, moved[:, None], 1.0 / self.curvatures[None, :],
                                 acceleration=accel[:, None])
@@ -249,6 +248,13 @@ class OraclePolicy:
         if not np.isfinite(cost[j]):  # goal inside every safe circle: drive straight on
             return e.manoeuvre_to_action(self.v_straight, 0.0), state
         return e.manoeuvre_to_action(float(command[j]), float(kap[j])), state
+
+
+def ramps(speed_now: float, commands, dt_s: float, accel_max_m_s2: float) -> tuple:
+    """(reached speeds [m/s], a_x [m/s^2]) arrays of the env's rate-limited ramp
+    (``vector_step.speed_ramp``) from ``speed_now`` [m/s] to each of ``commands`` [m/s]."""
+    out = np.array([speed_ramp(speed_now, float(v), dt_s, accel_max_m_s2) for v in commands])
+    return out[:, 0], out[:, 1]
 
 
 def _margins(turns, straight):

@@ -21,8 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from tracked_env.baselines.planner import PlannerPolicy
-from tracked_env.baselines.soft_soil import NaivePolicy, OraclePolicy, RandomPolicy
-from tracked_env.envs.vector_step import speed_ramp
+from tracked_env.baselines.soft_soil import NaivePolicy, OraclePolicy, RandomPolicy, ramps
 from tracked_env.physics.solver import solve_turns
 
 POLICIES = ("random", "naive", "oracle", "planner")
@@ -47,13 +46,11 @@ class LocalOraclePolicy(OraclePolicy):
 
     def _solve(self, vehicle, soil):
         """The solver's tables from the vehicle's speed now: each grid speed commanded, judged
-        at the speed and a_x of the env's rate-limited ramp to it (``vector_step.speed_ramp``)."""
+        (and moved) at the speed and a_x of the env's rate-limited ramp to it
+        (``soft_soil.ramps``: the command itself unless ``accel_max_m_s2`` limits the ramp)."""
         kappas = self.curvatures
         grade, side, speed_now = self._slope
-        e = self.env
-        ramps = [speed_ramp(speed_now, float(v), e.dt_s, e.accel_max_m_s2) for v in self.speeds]
-        speeds = self._reached = np.array([r[0] for r in ramps])
-        accel = np.array([r[1] for r in ramps])
+        speeds, accel = ramps(speed_now, self.speeds, self.env.dt_s, self.env.accel_max_m_s2)
         left, right = (solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :],
                                    turn=turn, grade=grade, side_slope=side,
                                    acceleration=accel[:, None])
@@ -63,12 +60,7 @@ class LocalOraclePolicy(OraclePolicy):
         turns = SimpleNamespace(traversable=both, margin=np.ma.masked_where(~both, margin),
                                 turn_centre_shift_m=left.turn_centre_shift_m)
         return turns, solve_turns(vehicle, soil, speeds, np.inf, grade=grade, side_slope=side,
-                                  acceleration=accel)
-
-    def _set_candidates(self, commands, moved, t_margin, s_margin, s0, ok_t, ok_s):
-        """``OraclePolicy``'s, each grid speed's candidates moving at the speed its ramp
-        reaches (``_solve``; the command itself unless ``accel_max_m_s2`` limits the ramp)."""
-        super()._set_candidates(commands, self._reached, t_margin, s_margin, s0, ok_t, ok_s)
+                                  acceleration=accel), speeds
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         e = self.env
