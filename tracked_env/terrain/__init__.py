@@ -25,6 +25,7 @@ from tracked_env.terrain.generate import (
     soft_kar_sand,
 )
 from tracked_env.terrain.mapfile import MAP_SCHEMA, load_terrain, save_terrain, soil_from_spec
+from tracked_env.terrain.prior import perceived_terrain, prior_map, prior_on_grid
 from tracked_env.terrain.surface import Contact, EgocentricGrid, Terrain, inclination_from_gradient
 
 __all__ = [
@@ -33,4 +34,5 @@ __all__ = [
     "soft_kar_sand", "EDGE_ROUNDING_M", "CONFIG_SCHEMA", "FEATURE_SCHEMA", "FEATURE_KINDS",
     "FEATURE_DEFAULTS",
     "load_terrain", "save_terrain", "soil_from_spec", "MAP_SCHEMA",
+    "prior_map", "prior_on_grid", "perceived_terrain",
 ]
