@@ -498,14 +498,14 @@ weight) with a smaller budget, since it needs *a* safe route, not the fastest; b
 only (``exact_depth`` 0: a reset draws about eight terrains, each checked)."""
 
 
-def detour_exists(env) -> bool:
-    """The env's detour check (``detour_check="planner"``): whether the ``LatticePlanner``
-    with the settings ``DETOUR_CHECK`` reaches every target's goal circle in turn from the
-    env's start and start speed
-    (``env.unwrapped``: ``start``, ``speed_m_s``, ``goal`` then ``waypoints``), each leg
-    from where the previous one ended."""
+def detour_exists(env, full: bool = False) -> bool:
+    """The env's detour check: whether the ``LatticePlanner`` reaches every target's goal
+    circle in turn from the env's start and start speed (``env.unwrapped``: ``start``,
+    ``speed_m_s``, ``goal`` then ``waypoints``), each leg from where the previous one ended;
+    with its full search (``full``: ``detour_check="full"``, the task banks' check: the
+    planner's defaults) or the greedier, smaller ``DETOUR_CHECK`` (``detour_check="planner"``)."""
     e = env.unwrapped
-    planner = LatticePlanner.from_env(e, **DETOUR_CHECK)
+    planner = LatticePlanner.from_env(e, **({} if full else DETOUR_CHECK))
     pose, speed = tuple(e.start), float(e.speed_m_s)
     for target in (tuple(e.goal),) + tuple(e.waypoints):
         plan = planner.plan(e.terrain, pose, speed, tuple(target))

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from tracked_env.config import ConfigError, Key, validate
 from tracked_env.envs.config import ENV_SCHEMA, ManoeuvreLimits, check_shared_keys
 from tracked_env.envs.soils import SoilDistribution, check_pair
+from tracked_env.envs.task_bank import SPLITS, TaskBank
 from tracked_env.physics.catalogue import load_vehicle
 from tracked_env.physics.params import Vehicle
 from tracked_env.terrain import Feature, Terrain, TerrainConfig, default_palette, load_terrain
@@ -34,12 +35,19 @@ that needs more (a long ``dt_s`` with small sub-step caps) is refused, not run f
 PERCEPTIONS = ("none", "class", "noisy")
 """Soil perception modes of the egocentric grid (docs/environment.md)."""
 
-DETOUR_CHECKS = ("planner", "none")
-"""``detour_check`` values: a generated episode is kept only if the planner's detour
-check (``tracked_env.baselines.planner.detour_exists``) finds a safe route ("planner"),
-or unchecked ("none", the default: the check costs about 0.5 s per reset, median, and
-its first reset builds the go/no-go tables in tens of seconds; docs/environment.md,
-"The detour check")."""
+DETOUR_CHECKS = ("full", "planner", "none")
+"""``detour_check`` values: a generated episode is kept only if the planner finds a safe
+route from the start through every target: its full search ("full", the v1 default and
+the task banks' check: ``tracked_env.baselines.planner.detour_exists(env, full=True)``),
+or the greedier, smaller search ("planner", ``detour_exists(env)``); or unchecked ("none",
+v0's default).
+A check costs about 0.3 s per drawn episode and the first builds the go/no-go tables in
+tens of seconds (docs/environment.md, "The detour check"); a task bank (``task_bank``)
+holds episodes verified beforehand."""
+
+OBSERVATION_FORMATS = ("flat", "dict")
+"""``observation_format``: one float32 ``Box`` vector, or a ``Dict`` of the "vector" entries
+and the "map" view as a uint8 image (docs/environment.md, "TrackedTerrain-v1")."""
 
 DEFAULT_FEATURES = (
     {"kind": "ridge", "offset_m": 10.0},
@@ -74,6 +82,13 @@ TERRAIN_ENV_SCHEMA = {
     "goal_distance_m": Key(list, "m", default=[50.0, 90.0]),
     "start_speed_m_s": Key(list, "m/s", default=None),
     "detour_check": Key(str, default="none", choices=DETOUR_CHECKS),
+    "task_bank": Key(str, default=None),
+    "split": Key(str, default="train", choices=SPLITS),
+    "num_maps": Key(int, "maps", "[0, 1e9]", default=0),
+    "map_radius_m": Key(float, "m", "[0, 1e3]", default=0.0),
+    "map_resolution_m": Key(float, "m", "(0, 100]", default=6.0),
+    "observation_format": Key(str, default="flat", choices=OBSERVATION_FORMATS),
+    "observe_headroom": Key(bool, default=False),
     "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
     "terrain": Key(str, default=None),
     "terrain_config": Key(dict, default=None),
@@ -96,7 +111,12 @@ TERRAIN_ENV_SCHEMA = {
 hold ``Soil`` objects; tuples are accepted where a list is expected; ``start_speed_m_s``
 None is the whole speed range [``speed_min_m_s``, ``speed_max_m_s``]. ``accel_max_m_s2``
 [m/s^2] limits the speed ramp of a segment as TrackedSoftSoil-v1's (``vector_step.speed_ramp``:
-|a_x| <= it; default inf, no limit: v0's ramp, which ends at the command)."""
+|a_x| <= it; default inf, no limit: v0's ramp, which ends at the command). ``task_bank``: a
+shipped bank's name or an ``.npz`` path (``tracked_env.envs.task_bank``; None: episodes drawn
+on the fly), whose ``split`` the resets draw from, its first ``num_maps`` maps (0: all);
+``map_radius_m`` > 0 adds the map view of the prior map at ``map_resolution_m``;
+``observation_format`` is ``OBSERVATION_FORMATS``'s; ``observe_headroom`` adds the thrust
+headroom as TrackedSoftSoil-v1's."""
 
 _LISTS = ("soils", "goal_distance_m", "start_speed_m_s", "terminal_failures", "features")
 
@@ -137,6 +157,13 @@ high) tuples."""
     goal_distance_m: tuple
     start_speed_m_s: tuple
     detour_check: str
+    task_bank: TaskBank | None
+    split: str
+    num_maps: int
+    map_radius_m: float
+    map_resolution_m: float
+    observation_format: str
+    observe_headroom: bool
     max_steps: int
     terrain: Terrain | None
     terrain_config: TerrainConfig
@@ -224,7 +251,25 @@ high) tuples."""
                 raise ConfigError(f"{WHERE}: goal_distance_m [m] must not exceed the arena's "
                                   f"size_m ({terrain_config.size_m:g} m) less twice edge_margin_m "
                                   f"= {span:g} m, got {list(goal)}")
+        bank = None
+        if cfg["task_bank"] is not None:
+            if fixed is not None:
+                raise ConfigError(f"{WHERE}: task_bank and terrain exclude each other (a bank's "
+                                  f"tasks have their own maps), got both")
+            bank = TaskBank.load(cfg["task_bank"], WHERE)
+            bank.check_config(cfg, WHERE)
+            if cfg["num_maps"] > bank.size(cfg["split"]):
+                raise ConfigError(f"{WHERE}: num_maps [maps] must be in [0, "
+                                  f"{bank.size(cfg['split'])}] (the {cfg['split']} split's maps "
+                                  f"in {bank.path}; 0: all), got {cfg['num_maps']}")
+        elif cfg["num_maps"]:
+            raise ConfigError(f"{WHERE}: num_maps [maps] needs a task_bank (0 without one), "
+                              f"got {cfg['num_maps']}")
+        if 0.0 < cfg["map_radius_m"] < cfg["map_resolution_m"]:
+            raise ConfigError(f"{WHERE}: map_resolution_m [m] must be <= map_radius_m "
+                              f"({cfg['map_radius_m']:g}), got {cfg['map_resolution_m']:g}")
         return cls(**{**cfg, "vehicle": vehicle, "soils": soils, "goal_distance_m": goal,
+                      "task_bank": bank,
                       "start_speed_m_s": start_speed,
                       "terminal_failures": tuple(cfg["terminal_failures"]), "terrain": fixed,
                       "terrain_config": terrain_config, "features": features})

@@ -25,12 +25,14 @@ from gymnasium import spaces
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
 from tracked_env.envs import terrain_step as T
 from tracked_env.envs import vector_step as V
-from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure
+from tracked_env.envs.observation import (HEADROOM_OBS_HIGH, HEADROOM_OBS_LOW, HEADROOM_OBS_NAMES,
+                                          OBS_HIGH, OBS_LOW, OBS_NAMES, headroom, measure)
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv, _Verdict
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
-from tracked_env.envs.terrain_step import HEIGHT_BOUND, STRENGTH_HIGH, STRENGTH_LOW
+from tracked_env.envs.task_bank import MAP_CACHE
+from tracked_env.envs.terrain_step import HEIGHT_BOUND, MAP_CHANNELS, STRENGTH_HIGH, STRENGTH_LOW
 from tracked_env.physics.solver import solve_turn, verdict_dict
-from tracked_env.terrain import generate_terrain
+from tracked_env.terrain import generate_terrain, prior_map
 from tracked_env.terrain.drive import SolverJudge, loop_segment
 
 INCLINATION_NAMES = ("grade", "side_slope")
@@ -46,7 +48,26 @@ vehicle's node has no route: the target's own bearing and 1."""
 MAX_DRAWS = 100
 """Attempts at drawing an episode (start, goal, terrain) before reset gives up."""
 
-_OPTIONS = ("start", "goal", "waypoints", "speed")
+_OPTIONS = ("start", "goal", "waypoints", "speed", "task")
+_DRAW_OPTIONS = ("start", "goal", "waypoints", "speed")
+"""The reset options that force an episode (without a task bank only)."""
+
+
+def observation_space(fmt: str, low, high, map_shape) -> spaces.Space:
+    """The observation space: with ``fmt`` "flat" one float32 ``Box`` of the vector's bounds
+    (``low``, ``high``) then the map view's cells in [0, 1] (its uint8 codes / 255); with
+    "dict" a ``Dict`` of "vector" (that ``Box``) and, with a map view of ``map_shape``
+    (channels, G, G; G = 0: none), "map" (a uint8 ``Box`` [0, 255] of that shape: an image,
+    channels first, for SB3's ``MultiInputPolicy``)."""
+    cells = int(np.prod(map_shape))
+    if fmt == "flat":
+        return spaces.Box(np.array(tuple(low) + (0.0,) * cells, np.float32),
+                          np.array(tuple(high) + (1.0,) * cells, np.float32), dtype=np.float32)
+    parts = {"vector": spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
+                                  dtype=np.float32)}
+    if cells:
+        parts["map"] = spaces.Box(0, 255, map_shape, np.uint8)
+    return spaces.Dict(parts)
 
 
 def soil_strength(vehicle, soil, speed_m_s: float) -> float:
@@ -121,32 +142,57 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         """Shape of the egocentric grid (forward x left)."""
         cells = self.grid_shape[0] * self.grid_shape[1]
         channels = ["height"] + ([] if cfg.perception == "none" else ["soil"])
-        self.obs_names = (OBS_NAMES + INCLINATION_NAMES
+        head = OBS_NAMES + (HEADROOM_OBS_NAMES if cfg.observe_headroom else ())
+        self.obs_names = (head + INCLINATION_NAMES
                           + tuple(f"{c}_{a}_{b}" for c in channels
                                   for a in range(self.grid_shape[0]) for b in range(self.grid_shape[1])))
-        """Every observation entry's name; grid cells as ``height_a_b`` / ``soil_a_b``,
-        then ``ROUTE_NAMES`` with ``route_hint``."""
+        """Every entry's name in the flat observation: the vector's (grid cells as
+        ``height_a_b`` / ``soil_a_b``, then ``ROUTE_NAMES`` with ``route_hint``), then the
+        map view's cells (``map_<channel>_a_b``)."""
         if cfg.route_hint:
             self.obs_names += ROUTE_NAMES
         soil_lo, soil_hi = (0.0, 1.0) if cfg.perception == "class" else (STRENGTH_LOW, STRENGTH_HIGH)
-        low = OBS_LOW + (-1.0, -1.0) + (-HEIGHT_BOUND,) * cells
-        high = OBS_HIGH + (1.0, 1.0) + (HEIGHT_BOUND,) * cells
+        low = (OBS_LOW + (HEADROOM_OBS_LOW if cfg.observe_headroom else ()) + (-1.0, -1.0)
+               + (-HEIGHT_BOUND,) * cells)
+        high = (OBS_HIGH + (HEADROOM_OBS_HIGH if cfg.observe_headroom else ()) + (1.0, 1.0)
+                + (HEIGHT_BOUND,) * cells)
         if cfg.perception != "none":
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
         if cfg.route_hint:
             low, high = low + (-1.0, -1.0, 0.0), high + (1.0, 1.0, 1.0)
+        m = math.floor(cfg.map_radius_m / cfg.map_resolution_m * (1 + 1e-12))
+        map_offsets = np.arange(-m, m + 1) * cfg.map_resolution_m if cfg.map_radius_m > 0 else np.empty(0)
+        self.map_shape = (len(MAP_CHANNELS), map_offsets.size, map_offsets.size)
+        """Shape of the map view (channels ``MAP_CHANNELS`` x forward x left; 0 x 0 without one)."""
+        if map_offsets.size:
+            self.obs_names += tuple(f"map_{c}_{a}_{b}" for c in MAP_CHANNELS
+                                    for a in range(map_offsets.size) for b in range(map_offsets.size))
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
-                                            dtype=np.float32)
+        self.observation_space = observation_space(cfg.observation_format, low, high, self.map_shape)
         fixed = cfg.terrain
-        shape = fixed.shape if fixed is not None else (cfg.terrain_config.nodes,) * 2
+        if fixed is not None:
+            shape = fixed.shape
+            x_min, x_max, y_min, y_max = fixed.extent_m
+        else:
+            shape = (cfg.terrain_config.nodes,) * 2
+            x_min = y_min = 0.0
+            x_max = y_max = (cfg.terrain_config.nodes - 1) * cfg.terrain_config.cell_size_m
+        prior_shape = (0, 0)
+        if map_offsets.size:
+            prior_shape = tuple(max(math.ceil(span / cfg.map_resolution_m - 1e-9) + 1, 2)
+                                for span in (y_max - y_min, x_max - x_min))
         self._batch = T.TerrainBatch(cfg, 1, shape, np.arange(-k, k + 1) * cfg.perception_resolution_m,
-                                     len(low))
+                                     len(low), map_offsets, prior_shape)
         """The episode's state and its compiled step (``terrain_step``, N = 1)."""
 
         # episode state (set by reset)
         self.terrain = cfg.terrain
         """The episode's ``Terrain`` (the fixed one, or generated per reset)."""
+        self.prior_map = None
+        """The episode's prior map (``tracked_env.terrain.prior_map`` of the terrain at
+        ``map_resolution_m``), what the map view shows; None without a map view."""
+        self.task = None
+        """The episode's (split, index) in the task bank; None without one."""
         self.soil = None
         self.soil_name = None
         """The soil under the vehicle (a ``Soil``) and its name."""
@@ -191,9 +237,41 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if unknown:
             raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; "
                              f"valid: {', '.join(_OPTIONS)}")
+        if self.task_bank is not None:
+            entry = self._bank_episode(options)
+            self.draws = 0 if entry is None else 1
+        else:
+            if options.get("task") is not None:
+                raise ValueError("reset option task needs a task bank (task_bank); this env "
+                                 "draws its episodes on the fly")
+            self._draw_verified(options)
+        self.pose = self.start
+        self.steps = 0
+        roll_in = self._roll_in
+        self.last_verdict = roll_in.to_dict()
+        self.last_manoeuvre = (self.speed_m_s, 0.0)
+        self.last_segment = None
+        self._track = measure(roll_in, left=False)
+        self.trajectory = []
+        self.planned_path = None
+        if self.route_hint:
+            self._set_route()
+        batch = self._batch
+        batch.load(0, self.terrain, self._params, self._strengths, self.start,
+                   (self.goal, *self.waypoints), self.speed_m_s, self._track,
+                   headroom(roll_in, self.vehicle.mass_kg), self.prior_map)
+        batch.observe(0, self.np_random)
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
+                                     "side_slope_rad": self.contact.side_slope_rad}
+
+    def _draw_verified(self, options) -> None:
+        """Draw episodes (``_draw_episode``) until one has a traversable roll-in and passes
+        ``_accept``; forced options that admit none raise ValueError."""
         fixed = self.config.terrain is not None
         for draws in range(1, MAX_DRAWS + 1):
-            roll_in = self._draw_episode(options)
+            roll_in = self._draw_episode(options, self.np_random)
             if not roll_in.traversable:
                 if fixed and options.get("start") is not None:
                     raise ValueError(f"reset option start {options['start']!r}: the straight "
@@ -210,27 +288,59 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                                f"(start roll-in, detour_check {self.detour_check!r}, "
                                f"episode_filter)")
         self.draws = draws
-        """Episodes drawn by the last reset (1 + the redrawn ones)."""
+        """Episodes drawn by the last reset (1 + the redrawn ones; 0: a bank map from memory)."""
+        self.task = None
+        self._roll_in = roll_in
+        self._episode_arrays()
+
+    def _episode_arrays(self) -> None:
+        """The drawn episode's palette parameters, "noisy" strengths and prior map."""
+        self._params = self._judge.palette_params(self.terrain.palette)
+        self._strengths = ([soil_strength(self.vehicle, s, self.speed_min_m_s)
+                            for s in self.terrain.palette] if self.perception == "noisy" else [])
+        self.prior_map = (prior_map(self.terrain, self.map_resolution_m)
+                          if self.map_shape[1] else None)
+
+    def _bank_episode(self, options):
+        """Start the bank task of ``options["task"]`` (an index into the split's first
+        ``num_maps`` maps, or all) or, without it, one drawn uniformly from
+        ``self.np_random``; generated at its first use in the process and checked against
+        the bank (``TaskBank.check_map``), then kept (``MAP_CACHE``). Returns None when it
+        came from memory."""
+        forced = [key for key in _DRAW_OPTIONS if options.get(key) is not None]
+        if forced:
+            raise ValueError(f"reset options {', '.join(forced)} need task_bank=None (a bank's "
+                             f"tasks are fixed; options={{'task': k}} picks one)")
+        bank, split = self.task_bank, self.split
+        n = self.num_maps or bank.size(split)
+        k = options.get("task")
+        if k is None:
+            k = int(self.np_random.integers(n))
+        elif isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
+            raise ValueError(f"reset option task [-] must be an int in [0, {n - 1}] (the "
+                             f"{split} split's maps in use), got {k!r}")
+        key = (bank.path, split, int(k), self.vehicle.name)
+        entry = MAP_CACHE.get(key)
+        self.task = (split, int(k))
+        if entry is None:
+            self._roll_in = self.draw_map(int(bank.seeds[split][k]))
+            bank.check_map(split, int(k), self.terrain, (*self.start, self.speed_m_s, *self.goal))
+            self._episode_arrays()
+            MAP_CACHE[key] = (self.terrain, self.start, self.speed_m_s, self.goal,
+                              self._roll_in, self._params, self._strengths, self.prior_map)
+            return None
+        (self.terrain, self.start, self.speed_m_s, self.goal, self._roll_in, self._params,
+         self._strengths, self.prior_map) = entry
+        self.waypoints = ()
         self.pose = self.start
-        self.steps = 0
-        self.last_verdict = roll_in.to_dict()
-        self.last_manoeuvre = (self.speed_m_s, 0.0)
-        self.last_segment = None
-        self._track = measure(roll_in, left=False)
-        self.trajectory = []
-        self.planned_path = None
-        if self.route_hint:
-            self._set_route()
-        strengths = ([soil_strength(self.vehicle, s, self.speed_min_m_s)
-                      for s in self.terrain.palette] if self.perception == "noisy" else [])
-        batch = self._batch
-        batch.load(0, self.terrain, self._judge.palette_params(self.terrain.palette), strengths,
-                   self.start, (self.goal, *self.waypoints), self.speed_m_s, self._track)
-        batch.observe(0, self.np_random)
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
-                                     "side_slope_rad": self.contact.side_slope_rad}
+        self._set_contact()
+        return entry
+
+    def draw_map(self, seed: int):
+        """Draw the episode of map seed ``seed`` (the terrain, start, start speed and goal a
+        ``numpy.random.default_rng(seed)`` gives, as a reset draws them; what a task bank's
+        maps are) and return its roll-in verdict (a ``TurnResult``)."""
+        return self._draw_episode({}, np.random.default_rng(seed))
 
     def step(self, action):
         batch = self._batch
@@ -274,11 +384,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                 res[T.R_TRUNCATED] == 1.0, info)
 
     # ----------------------------------------------------------------- episode drawing
-    def _draw_episode(self, options):
-        """Draw (or take from ``options``) the start, goal, waypoints, terrain and start
-        speed; returns the verdict of the straight roll-in at the start speed (held) at the
-        start."""
-        rng = self.np_random
+    def _draw_episode(self, options, rng):
+        """Draw from ``rng`` (or take from ``options``) the start, goal, waypoints, terrain
+        and start speed; returns the verdict of the straight roll-in at the start speed
+        (held) at the start."""
         fixed = self.config.terrain
         if fixed is not None:
             x_min, x_max, y_min, y_max = fixed.extent_m
@@ -339,7 +448,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         """Whether the drawn episode is kept: the detour check (``detour_check``) finds a
         safe route from the start to the goal through the waypoints, and ``episode_filter``
         (if set) agrees."""
-        if self.detour_check == "planner" and not detour_exists(self):
+        if self.detour_check != "none" and not detour_exists(self, full=self.detour_check == "full"):
             return False
         return self.episode_filter is None or self.episode_filter(self)
 
@@ -404,13 +513,14 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         out[2] = scaled
 
     # ----------------------------------------------------------------- observation
-    def _observation(self) -> np.ndarray:
-        """The observation vector: the compiled step's (``terrain_step``: v0's entries, the
-        inclination, the grid channels, the "noisy" soil), then the route hint."""
-        out = self._batch.obs[0].copy()
+    def _observation(self):
+        """The observation (``observation_format``): the compiled step's vector (v0's
+        entries, the headroom, the inclination, the grid channels, the "noisy" soil) with
+        the route hint last, and the map view (``terrain_step.format_observation``)."""
+        vector = self._batch.obs[0]
         if self.route_hint:
-            self._route_hint(out[out.size - len(ROUTE_NAMES):])
-        return out
+            self._route_hint(vector[vector.size - len(ROUTE_NAMES):])
+        return T.format_observation(self.observation_format, vector, self._batch.map_obs[0])
 
     # ----------------------------------------------------------------- rendering
     def _make_renderer(self):

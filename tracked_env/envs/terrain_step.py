@@ -31,9 +31,11 @@ import numba as nb
 import numpy as np
 
 from tracked_env.envs import vector_step as V
-from tracked_env.envs.observation import NOISY, OBS_HIGH, OBS_LOW, observe_into, track_values
+from tracked_env.envs.observation import (HEADROOM_OBS_HIGH, HEADROOM_OBS_LOW, NOISY, OBS_HIGH,
+                                          OBS_LOW, accel_headroom, observe_into, track_values)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.kinematics import hypot
+from tracked_env.physics.params import G
 from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS
 from tracked_env.terrain.drive import (DRIVEN, FAILED, LEFT_MAP, N_TABLE, _drive_loop,
                                        count_substeps, substep_count)
@@ -49,21 +51,27 @@ HEIGHT_BOUND = 2.0
 (C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_GOAL_RADIUS, C_PROGRESS,
  C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD, C_MAX_STEPS,
  C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_MAX_STEP, C_MAX_TURN,
- C_HEIGHT_SCALE, C_CLASS, C_NOISY, C_NOISE_STD, C_ACCEL_MAX, C_TERMINAL) = range(25)
+ C_HEIGHT_SCALE, C_CLASS, C_NOISY, C_NOISE_STD, C_ACCEL_MAX, C_HEADROOM, C_MASS,
+ C_TERMINAL) = range(27)
 N_CFG = C_TERMINAL + len(REASONS) + 1
 """``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates;
 ``C_CLASS``, ``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
-perception_noise_std [-]; ``C_ACCEL_MAX``: the speed ramp's limit |a_x| [m/s^2] (inf: none)."""
+perception_noise_std [-]; ``C_ACCEL_MAX``: the speed ramp's limit |a_x| [m/s^2] (inf: none);
+``C_HEADROOM``: 1.0 when the observation holds the thrust headroom; ``C_MASS``: the vehicle's
+mass [kg]."""
 
 # per-env state slots
 (S_X, S_Y, S_PSI, S_SPEED, S_STEPS, S_LAST_SPEED, S_LAST_KAPPA, S_GRADE, S_SIDE, S_SOIL,
- S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_TRACK) = range(17)
+ S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_PRIOR_X0, S_PRIOR_Y0, S_PRIOR_CELL,
+ S_HEADROOM, S_TRACK) = range(21)
 N_STATE = S_TRACK + 6
 """x, y [m], heading [rad], speed [m/s], steps [segments], the last segment's commanded
 speed (where its ramp ended: the command unless ``accel_max_m_s2`` limited it) [m/s] and
 curvature [1/m], grade and side slope under the vehicle [rad], its palette
 index, the current target's index in ``targets`` and their number, the map's origin (x0,
-y0) [m] and cell [m], its palette's length, the 6 track measurements."""
+y0) [m] and cell [m], its palette's length, the prior map's origin [m] and cell [m], the
+last segment's thrust headroom [m/s^2] (``observation.accel_headroom``, the least over its
+sub-steps), the 6 track measurements."""
 
 # per-env step results
 (R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
@@ -79,23 +87,43 @@ target (0/1), the speed the ramp ends at (``vector_step.speed_ramp``: the comman
 ``accel_max_m_s2`` let it get) [m/s]."""
 
 
-_NO_SOIL_OBS = np.empty(0)
+MAP_CHANNELS = ("height", "soil", "target")
+"""Channels of the map view (uint8 codes, ``map_codes``): relative height / height_scale_m in
+[-2, 2] mapped onto [0, 255] (128: level with the vehicle, and off the map); the soil class
+(index + 1) / palette length x 255 (0: off the map); 255 in the cell of the current target."""
+
+
+def format_observation(fmt: str, vector: np.ndarray, map_codes: np.ndarray):
+    """The observation (or a batch of them, leading axis N) in format ``fmt`` from the
+    vector entries (float32, (n,) or (N, n)) and the map codes (uint8, (3, G, G) or (N, 3,
+    G, G); G = 0: no map view): see ``terrain_env.observation_space``. Copies."""
+    if fmt == "flat":
+        if not map_codes.size:
+            return vector.copy()
+        lead = vector.shape[:-1]
+        return np.concatenate((vector, map_codes.reshape(*lead, -1) * np.float32(1 / 255)),
+                              axis=-1, dtype=np.float32)
+    out = {"vector": vector.copy()}
+    if map_codes.size:
+        out["map"] = map_codes.copy()
+    return out
 
 
 @nb.njit(cache=True)
-def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m, speed_max_m_s,
-                  radius_min_m, noise, low, high, grade, side_slope, rel, index, height_scale_m,
-                  bound, palette_size, out):
-    """Write the observation up to the route hint into the float32 ``out``: ``observe_into``'s
-    entries (``track``: the 6 ``measure`` values), the grade and side slope [rad] / (pi / 2),
-    then the grid channels, flattened row-major: rel / height_scale_m clipped to
-    [-bound, bound], and with ``palette_size`` > 0 the "class" soil (index + 1) /
-    palette_size (0 off the map, index -1; "noisy": ``_observe_slot``)."""
+def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, extra, goal_max_m,
+                  speed_max_m_s, radius_min_m, noise, low, high, grade, side_slope, rel, index,
+                  height_scale_m, bound, palette_size, out):
+    """Write the observation vector up to the route hint into the float32 ``out``:
+    ``observe_into``'s entries (``track``: the 6 ``measure`` values; ``extra``: the headroom
+    / g, or nothing), the grade and side slope [rad] / (pi / 2), then the grid channels,
+    flattened row-major: rel / height_scale_m clipped to [-bound, bound], and with
+    ``palette_size`` > 0 the "class" soil (index + 1) / palette_size (0 off the map, index
+    -1; "noisy": ``_observe_slot``)."""
     head = low.size
     values = np.empty(6)
     for j in range(6):
         values[j] = track[j]
-    observe_into(x, y, psi, gx, gy, speed, kappa, values, time_left, _NO_SOIL_OBS, goal_max_m,
+    observe_into(x, y, psi, gx, gy, speed, kappa, values, time_left, extra, goal_max_m,
                  speed_max_m_s, radius_min_m, noise, low, high, out[:head])
     half = 0.5 * math.pi
     out[head] = grade / half
@@ -111,10 +139,40 @@ def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, goal_max_m,
 
 
 @nb.njit(cache=True)
+def map_codes(fields, soil, x0, y0, cell, x, y, psi, gx, gy, offsets, rel, index, inside,
+              height_scale_m, palette_size, out):
+    """Write the map view of a vehicle at (x, y) [m], heading ``psi`` [rad], target (gx, gy)
+    [m] into the uint8 ``out`` (3, G, G): the prior map (``fields``, ``soil``, origin (x0, y0)
+    and ``cell`` [m]) sampled on the egocentric grid of ``offsets`` [m] (``_view``), coded as
+    ``MAP_CHANNELS`` says. A vehicle beyond the prior's extent is referred to its nearest
+    point on it."""
+    ny, nx = soil.shape
+    cx = min(max(x, x0), x0 + (nx - 1) * cell)
+    cy = min(max(y, y0), y0 + (ny - 1) * cell)
+    _view(fields, soil, x0, y0, cell, cx, cy, psi, offsets, rel, index, inside)
+    g = offsets.size
+    for a in range(g):
+        for b in range(g):
+            v = rel[a, b] / height_scale_m
+            v = -2.0 if v < -2.0 else 2.0 if v > 2.0 else v
+            out[0, a, b] = int(round((v + 2.0) * 63.75))
+            out[1, a, b] = int(round((index[a, b] + 1) * 255.0 / palette_size)) if inside[a, b] else 0
+            out[2, a, b] = 0
+    c, s = math.cos(psi), math.sin(psi)
+    f, left = c * (gx - x) + s * (gy - y), c * (gy - y) - s * (gx - x)
+    step = offsets[1] - offsets[0] if g > 1 else 1.0
+    a, b = int(round((f - offsets[0]) / step)), int(round((left - offsets[0]) / step))
+    if 0 <= a < g and 0 <= b < g:
+        out[2, a, b] = 255
+
+
+@nb.njit(cache=True)
 def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
-                  rel, index, inside, offsets, obs):
-    """Write env k's observation (all but the route hint) into obs[k]; False if its CG lies
-    off its map (nothing written)."""
+                  rel, index, inside, offsets, prior, obs):
+    """Write env k's observation (all but the route hint) into obs[k], and with a map view
+    (``prior``: the prior maps' fields and soils, the map grid's offsets, its buffers and
+    the uint8 map codes, (N, 3, G, G); G = 0: none) its map codes; False if its CG lies off
+    its map (nothing written)."""
     st = state[k]
     x, y, psi = st[S_X], st[S_Y], st[S_PSI]
     t = int(st[S_TARGET])
@@ -122,8 +180,12 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
              index[k], inside[k]) < 0:
         return False
     out = obs[k]
-    _observe_into(x, y, psi, targets[k, t, 0], targets[k, t, 1], st[S_LAST_SPEED],
-                  st[S_LAST_KAPPA], st[S_TRACK:S_TRACK + 6], 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS],
+    extra = np.empty(1 if cfg[C_HEADROOM] != 0.0 else 0)
+    if extra.size:
+        extra[0] = st[S_HEADROOM] / G
+    gx, gy = targets[k, t, 0], targets[k, t, 1]
+    _observe_into(x, y, psi, gx, gy, st[S_LAST_SPEED], st[S_LAST_KAPPA],
+                  st[S_TRACK:S_TRACK + 6], 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS], extra,
                   cfg[C_GOAL_MAX], cfg[C_SPEED_MAX], cfg[C_RADIUS_MIN], noise[k], low, high,
                   st[S_GRADE], st[S_SIDE], rel[k], index[k], cfg[C_HEIGHT_SCALE], HEIGHT_BOUND,
                   int(st[S_PALETTE]) if cfg[C_CLASS] != 0.0 else 0, out)
@@ -140,15 +202,20 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
                         v = v + soil_noise[k, a, b]
                     v = STRENGTH_LOW if v < STRENGTH_LOW else STRENGTH_HIGH if v > STRENGTH_HIGH else v
                 out[start + a * g + b] = v
+    prior_fields, prior_soil, map_offsets, mrel, mindex, minside, codes = prior
+    if map_offsets.size:
+        map_codes(prior_fields[k], prior_soil[k], st[S_PRIOR_X0], st[S_PRIOR_Y0],
+                  st[S_PRIOR_CELL], x, y, psi, gx, gy, map_offsets, mrel[k], mindex[k],
+                  minside[k], cfg[C_HEIGHT_SCALE], st[S_PALETTE], codes[k])
     return True
 
 
 @nb.njit(cache=True)
 def observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
-                 rel, index, inside, offsets, obs):
+                 rel, index, inside, offsets, prior, obs):
     """``_observe_slot`` for Python (after a reset)."""
     return _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low,
-                         high, rel, index, inside, offsets, obs)
+                         high, rel, index, inside, offsets, prior, obs)
 
 
 @nb.njit(cache=True)
@@ -177,7 +244,7 @@ def _step_terms(rows, x, y, gx, gy, d_before, success, progress_weight, time_pen
 @nb.njit(cache=True)
 def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
               noise, soil_noise, low, high, rows, tables, results, rel, index, inside, offsets,
-              obs):
+              prior, obs):
     """Step env k (``drive_segment``'s arithmetic with ``SolverJudge``, warm-starting the
     sub-steps after the first, as the single env has always stepped), the speed ramping from
     the vehicle's towards the command by ``vector_step.speed_ramp`` (its a_x on every
@@ -222,6 +289,13 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
         cfg[C_SPROCKET], h, kappa > 0.0)
     for j in range(6):
         st[S_TRACK + j] = track[j]
+    least = math.inf   # the segment's tightest sub-step
+    for r in range(count):
+        row = rows[k, r]
+        least = min(least, accel_headroom(row[K.O_FO], row[K.O_FI], row[K.O_FMAX_O],
+                                          row[K.O_FMAX_I], accel, cfg[C_MASS],
+                                          int(row[K.O_REASON]) == K.TRAVERSABLE))
+    st[S_HEADROOM] = least
     if reached and not last:
         st[S_TARGET] = t + 1
     res[R_REWARD] = progress + time_term + success_term + failure_term
@@ -236,7 +310,7 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     res[R_TRUNCATED] = 1.0 if code >= 0 and res[R_TERMINATED] == 0.0 else 0.0
     res[R_OUTCOME] = code
     _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
-                  rel, index, inside, offsets, obs)
+                  rel, index, inside, offsets, prior, obs)
 
 
 NAN_ACTION = -2
@@ -258,21 +332,21 @@ def _checked(results):
 @nb.njit(cache=True)
 def step_serial(actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
                 noise, soil_noise, low, high, rows, tables, results, rel, index, inside, offsets,
-                obs):
+                prior, obs):
     """Step every env in turn (the single env: N = 1); returns ``_checked``'s code."""
     if not V._finite(actions):
         return NAN_ACTION
     for k in range(actions.shape[0]):
         _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn,
                   xw, noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
-                  offsets, obs)
+                  offsets, prior, obs)
     return _checked(results)
 
 
 @nb.njit(cache=True, parallel=True)
 def step_parallel(actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
                   noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
-                  offsets, obs):
+                  offsets, prior, obs):
     """``step_serial`` with the envs in parallel threads (the vector env); the same results
     (each env's arithmetic is its own; a numba cache entry is per function, hence two)."""
     if not V._finite(actions):
@@ -280,7 +354,7 @@ def step_parallel(actions, state, targets, fields, soil, params, strengths, cfg,
     for k in nb.prange(actions.shape[0]):
         _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn,
                   xw, noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
-                  offsets, obs)
+                  offsets, prior, obs)
     return _checked(results)
 
 
@@ -298,6 +372,7 @@ def config_vector(cfg) -> np.ndarray:
     c[C_RADIUS_MIN], c[C_SPROCKET] = cfg.radius_min_m, cfg.vehicle.sprocket_radius_m
     c[C_TOL], c[C_MAX_STEP], c[C_MAX_TURN] = DEFAULT_QUADRATURE.tol, cfg.max_step_m, cfg.max_turn_rad
     c[C_HEIGHT_SCALE], c[C_ACCEL_MAX] = cfg.height_scale_m, cfg.accel_max_m_s2
+    c[C_HEADROOM], c[C_MASS] = float(cfg.observe_headroom), cfg.vehicle.mass_kg
     c[C_CLASS] = float(cfg.perception == "class")
     c[C_NOISY], c[C_NOISE_STD] = float(cfg.perception == "noisy"), cfg.perception_noise_std
     c[C_TERMINAL:] = V.terminal_flags(cfg.terminal_failures)
@@ -308,13 +383,19 @@ class TerrainBatch:
     """The state of N TrackedTerrain-v0 episodes and their step, for the single env (N = 1)
     and the native vector env. ``cfg``: a validated ``TerrainEnvConfig``; ``shape``: the
     maps' (ny, nx) nodes; ``offsets``: the egocentric grid's forward and left offsets [m];
-    ``obs_size``: the observation's length (the route hint's entries last, written by the
-    env)."""
+    ``obs_size``: the observation vector's length (the route hint's entries last, written by
+    the env); ``map_offsets``: the map view's offsets [m] (empty: no map view) and
+    ``prior_shape`` the prior maps' (ny, nx) nodes. ``map_obs`` (N, 3, G, G) uint8 holds the
+    map views."""
 
-    def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int):
+    def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int,
+                 map_offsets: np.ndarray = np.empty(0), prior_shape: tuple = (0, 0)):
         self.cfg, self.n = cfg, n
         self.cfg_vector = config_vector(cfg)
-        self.low, self.high = np.array(OBS_LOW, float), np.array(OBS_HIGH, float)
+        low, high = OBS_LOW, OBS_HIGH
+        if cfg.observe_headroom:
+            low, high = low + HEADROOM_OBS_LOW, high + HEADROOM_OBS_HIGH
+        self.low, self.high = np.array(low, float), np.array(high, float)
         self.nodes = DEFAULT_QUADRATURE.nodes()
         self.offsets = np.asarray(offsets, float)
         g = self.offsets.size
@@ -336,12 +417,27 @@ class TerrainBatch:
         self.tables = np.zeros((n, worst, N_TABLE))
         self.results = np.zeros((n, N_RESULT))
         self.obs = np.zeros((n, obs_size), np.float32)
+        self.map_offsets = np.asarray(map_offsets, float)
+        m = self.map_offsets.size
+        self.prior_fields = np.zeros((n, 3, *prior_shape))
+        self.prior_soil = np.zeros((n, *prior_shape), np.int64)
+        self._map_buffers = (np.zeros((n, m, m)), np.zeros((n, m, m), np.int64),
+                             np.zeros((n, m, m), bool))
+        self.map_obs = np.zeros((n, len(MAP_CHANNELS), m, m), np.uint8)
 
-    def load(self, k: int, terrain, params, strengths, pose, targets, speed, track) -> None:
+    @property
+    def prior(self) -> tuple:
+        """The map view's arrays, as the compiled step takes them."""
+        return (self.prior_fields, self.prior_soil, self.map_offsets, *self._map_buffers,
+                self.map_obs)
+
+    def load(self, k: int, terrain, params, strengths, pose, targets, speed, track,
+             headroom=0.0, prior=None) -> None:
         """Start env k's episode on ``terrain`` (its ``palette_params`` ``params`` and
         "noisy" ``strengths``) at ``pose`` (x, y [m], heading [rad]) and ``speed`` [m/s],
-        with the ``targets`` (x, y) [m] in order (the goal last) and the roll-in's ``track``
-        measurements."""
+        with the ``targets`` (x, y) [m] in order (the goal last), the roll-in's ``track``
+        measurements and thrust ``headroom`` [m/s^2], and (with a map view) the episode's
+        ``prior`` map (a ``Terrain``)."""
         fields, soil, x0, y0, cell = terrain.grid
         if fields.shape[1:] != self.fields.shape[2:]:
             raise ValueError(f"terrain: every episode's map must have {self.fields.shape[2:]} "
@@ -360,6 +456,13 @@ class TerrainBatch:
         st[S_TARGET], st[S_TARGETS] = 0.0, len(targets)
         st[S_X0], st[S_Y0], st[S_CELL], st[S_PALETTE] = x0, y0, cell, len(params)
         st[S_TRACK:S_TRACK + 6] = track
+        st[S_HEADROOM] = headroom
+        if self.map_offsets.size:
+            p_fields, p_soil, st[S_PRIOR_X0], st[S_PRIOR_Y0], st[S_PRIOR_CELL] = prior.grid
+            if p_fields.shape[1:] != self.prior_fields.shape[2:]:
+                raise ValueError(f"prior: every episode's prior map must have "
+                                 f"{self.prior_fields.shape[2:]} nodes, got {p_fields.shape[1:]}")
+            self.prior_fields[k], self.prior_soil[k] = p_fields, p_soil
 
     def _fit(self, targets: int, palette: int) -> None:
         """Widen ``targets`` and the palette arrays (``params``, ``strengths``) to hold an
@@ -378,7 +481,7 @@ class TerrainBatch:
         self._fit(other.targets.shape[1], other.params.shape[1])
         for name in ("targets", "params", "strengths"):
             getattr(self, name)[k, :getattr(other, name).shape[1]] = getattr(other, name)[j]
-        for name in ("state", "fields", "soil"):
+        for name in ("state", "fields", "soil", "prior_fields", "prior_soil"):
             getattr(self, name)[k] = getattr(other, name)[j]
 
     def draw_noise(self, k: int, rng) -> None:
@@ -396,7 +499,8 @@ class TerrainBatch:
         self.draw_noise(k, rng)
         if not observe_slot(k, self.state, self.targets, self.fields, self.soil, self.strengths,
                             self.cfg_vector, self.noise, self.soil_noise, self.low, self.high,
-                            self.rel, self.index, self.inside, self.offsets, self.obs):
+                            self.rel, self.index, self.inside, self.offsets, self.prior,
+                            self.obs):
             x, y = self.state[k, S_X], self.state[k, S_Y]
             raise ValueError(f"env {k}: the pose (x, y) = ({x!r}, {y!r}) [m] lies off its map")
 
@@ -416,7 +520,7 @@ class TerrainBatch:
             actions, self.state, self.targets, self.fields, self.soil, self.params,
             self.strengths, self.cfg_vector, yn, yw, xn, xw, self.noise, self.soil_noise,
             self.low, self.high, self.rows, self.tables, self.results, self.rel, self.index,
-            self.inside, self.offsets, self.obs)
+            self.inside, self.offsets, self.prior, self.obs)
         if k == NAN_ACTION:
             raise ValueError(f"action must be finite, got {actions!r}")
         if k >= 0:

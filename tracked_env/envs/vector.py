@@ -127,7 +127,15 @@ class NativeVectorEnv(VectorEnv):
         for key, values in self._reset_infos().items():
             infos[key] = _where(mask, values)
             infos[f"_{key}"] = mask.copy()
-        return self._batch.obs.copy(), infos
+        return self._observations(), infos
+
+    def _observations(self):
+        """Every env's observation, batched (a copy)."""
+        return self._batch.obs.copy()
+
+    def _observation(self, k: int):
+        """Env k's observation (a copy)."""
+        return self._batch.obs[k].copy()
 
     def step(self, actions):
         """Step every env (see the module doc for the autoreset and the infos)."""
@@ -136,10 +144,9 @@ class NativeVectorEnv(VectorEnv):
             truncated |= self._steps() >= self.max_episode_steps
         done = terminated | truncated
         if done.any():
-            obs = self._batch.obs
             final_obs = np.full(self.num_envs, None, dtype=object)
             for k in np.flatnonzero(done):
-                final_obs[k] = obs[k].copy()
+                final_obs[k] = self._observation(k)
             final_info = _masked(infos, done)
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
@@ -155,7 +162,7 @@ class NativeVectorEnv(VectorEnv):
                     infos[f"_{key}"] |= done
                 else:
                     infos[key], infos[f"_{key}"] = _where(done, values), done.copy()
-        return self._batch.obs.copy(), rewards, terminated, truncated, infos
+        return self._observations(), rewards, terminated, truncated, infos
 
     def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
         for k, seed in zip(ks, seeds):
@@ -253,7 +260,8 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         self._set_spaces(first.observation_space)
         single = first._batch
         self._batch = T.TerrainBatch(self.config, num_envs, single.fields.shape[2:],
-                                     single.offsets, single.obs.shape[1])
+                                     single.offsets, single.obs.shape[1], single.map_offsets,
+                                     single.prior_fields.shape[2:])
         self._names = [()] * num_envs       # env k's palette names
         self._targets = np.zeros(num_envs, int)   # env k's target index, as its single env's
         self._route = len(ROUTE_NAMES) if self.config.route_hint else 0
@@ -261,21 +269,31 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
 
     def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
         def reset(k, seed):
-            return self.envs[k].reset(seed=seed, options=options or None)[0]
+            self.envs[k].reset(seed=seed, options=options or None)
 
         threads = min(len(ks), nb.get_num_threads())
         if threads > 1:
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(nb.get_num_threads(), "tracked-env-reset")
-            observations = list(self._pool.map(reset, ks, seeds))
+            list(self._pool.map(reset, ks, seeds))
         else:
-            observations = [reset(k, seed) for k, seed in zip(ks, seeds)]
-        for k, obs in zip(ks, observations):
+            for k, seed in zip(ks, seeds):
+                reset(k, seed)
+        for k in ks:
             env = self.envs[k]
             self._batch.copy_slot(k, env._batch, 0)
-            self._batch.obs[k] = obs                 # the env's, with the route hint
+            self._batch.obs[k] = env._batch.obs[0]   # the env's, with the route hint
+            self._batch.map_obs[k] = env._batch.map_obs[0]
             self._names[k] = tuple(s.name for s in env.terrain.palette)
             self._targets[k] = 0
+
+    def _observations(self):
+        b = self._batch
+        return T.format_observation(self.config.observation_format, b.obs, b.map_obs)
+
+    def _observation(self, k: int):
+        b = self._batch
+        return T.format_observation(self.config.observation_format, b.obs[k], b.map_obs[k])
 
     def __getstate__(self):
         return {**self.__dict__, "_pool": None}   # a thread pool does not pickle

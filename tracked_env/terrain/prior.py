@@ -25,7 +25,7 @@ __all__ = ["prior_map", "prior_on_grid", "perceived_terrain"]
 
 def prior_map(terrain: Terrain, cell_m: float) -> Terrain:
     """The coarse prior map of ``terrain`` at ``cell_m`` [m] per cell (in [the terrain's cell,
-    1e4)): nodes every ``cell_m`` from the terrain's origin (as many as fit in its extent),
+    1e4)): nodes every ``cell_m`` from the terrain's origin, as many as cover its extent,
     heights the mean of the terrain's node heights within the ``cell_m`` square about each
     node (the terrain's edge values repeated beyond it), soil the square's most common palette
     index (the lower index on a tie), palette the terrain's."""
@@ -35,8 +35,8 @@ def prior_map(terrain: Terrain, cell_m: float) -> Terrain:
         raise ValueError(f"cell_m [m] must be at least the terrain's cell_size_m ({cell:g} m), "
                          f"got {cell_m:g}")
     x_min, x_max, y_min, y_max = terrain.extent_m
-    nx = max(int(math.floor((x_max - x_min) / cell_m + 1e-9)) + 1, 2)
-    ny = max(int(math.floor((y_max - y_min) / cell_m + 1e-9)) + 1, 2)
+    nx = max(int(math.ceil((x_max - x_min) / cell_m - 1e-9)) + 1, 2)
+    ny = max(int(math.ceil((y_max - y_min) / cell_m - 1e-9)) + 1, 2)
     size = max(int(round(cell_m / cell)), 1)
     # coarse node (j, i) at fine fractional index (j, i) * cell_m / cell
     jj, ii = np.meshgrid(np.arange(ny) * (cell_m / cell), np.arange(nx) * (cell_m / cell),
