@@ -29,6 +29,32 @@ V1_ACCEL_MAX_M_S2 = 2.0
 carry, so that a full-speed command digs the vehicle in there."""
 
 
+TERRAIN_V1 = {"accel_max_m_s2": V1_ACCEL_MAX_M_S2, "observe_headroom": True,
+              "map_radius_m": 108.0, "map_resolution_m": 6.0, "observation_format": "dict",
+              "detour_check": "full"}
+"""What TrackedTerrain-v1 sets over v0's keywords at every level (docs/environment.md,
+"TrackedTerrain-v1"): v1's rate-limited speed command and headroom entry, a map view of the
+prior map at 6 m per cell reaching 108 m (the whole 120 m arena from its middle, every goal
+from its start), the Dict observation, and the planner's full search for episodes drawn on
+the fly (``task_bank=None``)."""
+
+LEVELS = {
+    "easy": {"terrain_config": {"max_slope_deg": 20.0}, "features_per_episode": 0,
+             "goal_distance_m": [20.0, 40.0]},
+    "medium": {"terrain_config": {"max_slope_deg": 30.0}, "goal_distance_m": [35.0, 65.0]},
+    "hard": {},
+}
+"""TrackedTerrain-v1's levels over ``TERRAIN_V1`` (each with its own task bank, of the same
+name): Easy, gentle hills (the steepest node at 20 deg) without obstacle features and goals
+20-40 m away; Medium, 30 deg hills, one feature, goals 35-65 m away; Hard, v0's defaults
+(40 deg hills, one feature, goals 50-90 m away), all on v0's clay palette."""
+
+
+def terrain_v1(level: str) -> dict:
+    """The keywords of TrackedTerrain-v1 at ``level`` (a key of ``LEVELS``)."""
+    return {**TERRAIN_V1, **LEVELS[level], "task_bank": level}
+
+
 @dataclass(frozen=True)
 class EnvEntry:
     """One registered env id (see the module doc)."""
@@ -55,6 +81,8 @@ ENVS = (
     EnvEntry("TrackedSoftSoil-v1", "soft_soil", 100,
              {"speed_ramp": True, "accel_max_m_s2": V1_ACCEL_MAX_M_S2, "observe_headroom": True}),
     EnvEntry("TrackedTerrain-v0", "terrain", 200),
+    *(EnvEntry(f"TrackedTerrain{level.title()}-v1", "terrain", 200, terrain_v1(level))
+      for level in LEVELS),
 )
 """Every registered id, in order."""
 

@@ -239,7 +239,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                              f"valid: {', '.join(_OPTIONS)}")
         if self.task_bank is not None:
             entry = self._bank_episode(options)
-            self.draws = 0 if entry is None else 1
+            self.draws = 1 if entry is None else 0
         else:
             if options.get("task") is not None:
                 raise ValueError("reset option task needs a task bank (task_bank); this env "
