@@ -25,10 +25,9 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
-from tracked_env.envs.task_bank import BANK_DIR, SPLITS, canonical, map_digest
+from tracked_env.envs.task_bank import BANK_DIR, SPLITS, map_digest, write_bank
 from tracked_env.registration import LEVELS, terrain_v1
 
 SEED_BASES = {"train": 0, "val": 1_000_000, "test": 2_000_000}
@@ -62,9 +61,9 @@ def _check(seeds: list) -> list:
 
 
 def build(level: str, sizes: dict, workers: int, out: Path) -> dict:
-    """Build and write the bank (module doc); returns its ``meta``."""
+    """Build and write the bank (module doc); returns its ``meta["build"]``."""
     t_start = time.perf_counter()
-    arrays, counts = {}, {}
+    rows, counts = {}, {}
     with ProcessPoolExecutor(workers, initializer=_init, initargs=(level,)) as pool:
         for split in SPLITS:
             want, kept, tried = sizes[split], [], 0
@@ -89,9 +88,7 @@ def build(level: str, sizes: dict, workers: int, out: Path) -> dict:
             for f in pending:
                 f.cancel()
             bar.close()
-            arrays[f"{split}_seeds"] = np.array([r[0] for r in kept], np.int64)
-            arrays[f"{split}_tasks"] = np.array([r[2] for r in kept], np.float64).reshape(-1, 6)
-            arrays[f"{split}_digests"] = np.array([r[3] for r in kept], np.float64).reshape(-1, 2)
+            rows[split] = [(r[0], r[2], r[3]) for r in kept]
             counts[split] = {"kept": len(kept), "tried": tried}
     from tracked_env.envs.terrain_config import TERRAIN_ENV_SCHEMA
     from tracked_env.config import validate
@@ -99,16 +96,14 @@ def build(level: str, sizes: dict, workers: int, out: Path) -> dict:
     values = validate({**terrain_v1(level), "task_bank": None}, TERRAIN_ENV_SCHEMA, "bank")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True, cwd=Path(__file__).parent).stdout.strip()
-    meta = {"level": level, "config": json.loads(canonical(values)),
-            "build": {"command": f"python benchmarks/build_task_bank.py --level {level} "
-                                 + " ".join(f"--{s} {sizes[s]}" for s in SPLITS),
-                      "commit": commit, "machine": f"{_cpu()}, {os.cpu_count()} cores",
-                      "workers": workers, "wall_time_s": round(time.perf_counter() - t_start, 1),
-                      "seed_bases": SEED_BASES, "counts": counts,
-                      "check": "straight roll-in traversable, detour_exists(env, full=True)"}}
-    out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(out, meta=np.array(json.dumps(meta)), **arrays)
-    return meta
+    build = {"command": f"python benchmarks/build_task_bank.py --level {level} "
+                        + " ".join(f"--{s} {sizes[s]}" for s in SPLITS),
+             "commit": commit, "machine": f"{_cpu()}, {os.cpu_count()} cores",
+             "workers": workers, "wall_time_s": round(time.perf_counter() - t_start, 1),
+             "seed_bases": SEED_BASES, "counts": counts,
+             "check": "straight roll-in traversable, detour_exists(env, full=True)"}
+    write_bank(out, level, values, rows, build)
+    return build
 
 
 def _cpu() -> str:
@@ -136,8 +131,8 @@ def main(argv=None) -> None:
     for split, n in sizes.items():
         if n < 1:
             parser.error(f"--{split} [maps] must be >= 1, got {n}")
-    meta = build(args.level, sizes, args.workers, args.out or BANK_DIR / f"{args.level}.npz")
-    print(json.dumps(meta["build"], indent=1))
+    info = build(args.level, sizes, args.workers, args.out or BANK_DIR / f"{args.level}.npz")
+    print(json.dumps(info, indent=1))
 
 
 if __name__ == "__main__":

@@ -154,6 +154,21 @@ map after its first use (its ``Terrain``, prior map, palette parameters, roll-in
 every env of the process. About 0.5 MB a map."""
 
 
+def write_bank(path, level: str, values: dict, rows: dict, build: dict) -> None:
+    """Write a bank file (module doc) at ``path``: ``values`` the validated env keywords its
+    tasks were drawn with, ``rows[split]`` a list of (seed, task (6), digest (2)) per map,
+    ``build`` how it was made."""
+    arrays = {}
+    for split in SPLITS:
+        got = rows[split]
+        arrays[f"{split}_seeds"] = np.array([r[0] for r in got], np.int64)
+        arrays[f"{split}_tasks"] = np.array([r[1] for r in got], np.float64).reshape(-1, 6)
+        arrays[f"{split}_digests"] = np.array([r[2] for r in got], np.float64).reshape(-1, 2)
+    meta = {"level": level, "config": json.loads(canonical(values)), "build": build}
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
+
+
 def map_digest(terrain) -> tuple:
     """(mean height [m], mean palette index [-]) of a ``Terrain``: a bank's check that a map
     regenerates as it was built."""
