@@ -101,7 +101,7 @@ def format_observation(fmt: str, vector: np.ndarray, map_codes: np.ndarray):
         if not map_codes.size:
             return vector.copy()
         lead = vector.shape[:-1]
-        return np.concatenate((vector, map_codes.reshape(*lead, -1) * np.float32(1 / 255)),
+        return np.concatenate((vector, map_codes.reshape(*lead, -1) / np.float32(255)),
                               axis=-1, dtype=np.float32)
     out = {"vector": vector.copy()}
     if map_codes.size:

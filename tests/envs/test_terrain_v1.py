@@ -1,0 +1,246 @@
+"""TrackedTerrain-v1's pieces over v0's class: task banks (splits, num_maps, the task
+option, the map cache, every bad file or mismatch named), the map view's codes, the
+headroom entry, the flat and Dict formats, and the native vector env on v1's keywords."""
+
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+from terrainkit import SAND, flat_terrain
+from test_vector_env import reset_alike, step_alike
+from tracked_env.config import ConfigError, validate
+from tracked_env.envs.observation import headroom
+from tracked_env.envs.task_bank import MAP_CACHE, SPLITS, TaskBank, map_digest, write_bank
+from tracked_env.envs.terrain_config import TERRAIN_ENV_SCHEMA
+from tracked_env.envs.terrain_env import TrackedTerrainEnv
+from tracked_env.envs.terrain_step import MAP_CHANNELS
+from tracked_env.physics.params import G
+from tracked_env.registration import terrain_v1
+from tracked_env.terrain import Terrain, prior_map
+
+EASY = {**terrain_v1("easy"), "task_bank": None}
+"""Easy v1's keywords, its episodes drawn on the fly."""
+FAST = {**EASY, "detour_check": "none"}
+"""... and unchecked (no planner: fast)."""
+SEEDS = {"train": range(0, 6), "val": range(100, 103), "test": range(200, 204)}
+
+
+def bank_rows(seeds=SEEDS):
+    """Rows of a bank of the given map seeds (unverified: these tests are of the mechanism;
+    benchmarks/build_task_bank.py keeps only verified ones)."""
+    env = TrackedTerrainEnv(**FAST)
+    rows = {}
+    for split in SPLITS:
+        rows[split] = []
+        for seed in seeds[split]:
+            env.draw_map(seed)
+            rows[split].append((seed, (*env.start, env.speed_m_s, *env.goal),
+                                map_digest(env.terrain)))
+    return rows
+
+
+@pytest.fixture(scope="module")
+def bank(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bank") / "easy.npz"
+    write_bank(path, "easy", validate(EASY, TERRAIN_ENV_SCHEMA, "test"), bank_rows(), {})
+    return str(path)
+
+
+def banked(path, **kw):
+    return TrackedTerrainEnv(**{**terrain_v1("easy"), "task_bank": path, **kw})
+
+
+# ------------------------------------------------------------------ task banks
+
+def test_a_bank_reset_gives_the_bank_s_task_and_regenerates_its_map_once(bank):
+    env = banked(bank, split="test")
+    obs, _ = env.reset(seed=0, options={"task": 2})
+    assert env.task == ("test", 2) and env.draws == 1
+    want = TaskBank.load(bank, "t").tasks["test"][2]
+    assert (*env.start, env.speed_m_s, *env.goal) == tuple(want)
+    fresh = TrackedTerrainEnv(**FAST)
+    fresh.draw_map(202)
+    assert np.array_equal(env.terrain.heights_m, fresh.terrain.heights_m)
+    # the second time from memory (nothing drawn), the same first observation
+    again, _ = banked(bank, split="test").reset(seed=0, options={"task": 2})
+    assert np.array_equal(obs["vector"], again["vector"]) and np.array_equal(obs["map"], again["map"])
+    assert MAP_CACHE[(bank, "test", 2, env.vehicle.name)][0] is env.terrain
+
+
+def test_resets_draw_tasks_uniformly_from_the_split_s_first_num_maps(bank):
+    env = banked(bank, num_maps=3)
+    seen = [env.reset(seed=s)[1] and env.task for s in range(60)]
+    assert {t for t in seen} == {("train", k) for k in range(3)}
+    assert [env.reset(seed=s) and env.task for s in (7, 7)] == [seen[7]] * 2
+    env = banked(bank, split="val")
+    assert {env.reset(seed=s)[1] and env.task[1] for s in range(40)} == {0, 1, 2}
+
+
+def test_the_splits_are_disjoint_maps():
+    b = bank_rows({"train": range(3), "val": range(3, 5), "test": range(5, 8)})
+    digests = [r[2] for split in SPLITS for r in b[split]]
+    assert len(set(digests)) == len(digests)
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"num_maps": 7}, ConfigError, r"num_maps \[maps\] must be in \[0, 6\]"),
+    ({"split": "holdout"}, ConfigError, "split.*train"),
+    ({"goal_distance_m": [20.0, 45.0]}, ConfigError,
+     r"was built for other values of goal_distance_m.*task_bank=None"),
+    ({"terrain": flat_terrain()}, ConfigError, "task_bank and terrain exclude each other"),
+])
+def test_bad_bank_keywords_are_named(bank, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        banked(bank, **kwargs)
+
+
+def test_num_maps_needs_a_bank_and_a_bank_name_must_exist():
+    with pytest.raises(ConfigError, match=r"num_maps \[maps\] needs a task_bank"):
+        TrackedTerrainEnv(**FAST, num_maps=3)
+    with pytest.raises(ConfigError, match="task_bank must be a shipped bank"):
+        TrackedTerrainEnv(**{**FAST, "task_bank": "impossible"})
+
+
+def test_bad_reset_options_with_a_bank_are_named(bank):
+    env = banked(bank)
+    with pytest.raises(ValueError, match=r"task \[-\] must be an int in \[0, 5\]"):
+        env.reset(options={"task": 6})
+    with pytest.raises(ValueError, match="start, goal need task_bank=None"):
+        env.reset(options={"start": (10.0, 10.0, 0.0), "goal": (40.0, 10.0)})
+    with pytest.raises(ValueError, match="task needs a task bank"):
+        TrackedTerrainEnv(**FAST).reset(options={"task": 0})
+
+
+def test_a_corrupt_or_foreign_bank_file_is_named(tmp_path):
+    bad = tmp_path / "corrupt.npz"
+    bad.write_bytes(b"not a zip file")
+    with pytest.raises(ConfigError, match=f"task_bank file {bad} cannot be read"):
+        TrackedTerrainEnv(**{**FAST, "task_bank": str(bad)})
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, heights=np.zeros(3))
+    with pytest.raises(ConfigError, match=f"task_bank file {foreign} is not a task bank"):
+        TrackedTerrainEnv(**{**FAST, "task_bank": str(foreign)})
+
+
+def test_a_map_that_no_longer_regenerates_is_an_error_naming_the_file(tmp_path):
+    rows = bank_rows({"train": [0, 1], "val": [2], "test": [3]})
+    seed, task, (mean_h, mean_s) = rows["train"][1]
+    rows["train"][1] = (seed, task, (mean_h + 1e-3, mean_s))
+    path = tmp_path / "stale.npz"
+    write_bank(path, "easy", validate(EASY, TERRAIN_ENV_SCHEMA, "test"), rows, {})
+    env = banked(str(path))
+    env.reset(options={"task": 0})
+    with pytest.raises(RuntimeError, match=f"task_bank file {path}: map 1 of split train"):
+        env.reset(options={"task": 1})
+
+
+def test_the_bank_s_meta_records_the_env_keywords():
+    meta_config = json.loads(json.dumps(validate(EASY, TERRAIN_ENV_SCHEMA, "t")["terrain_config"]))
+    assert meta_config == {"max_slope_deg": 20.0}
+
+
+# ------------------------------------------------------------------ the map view
+
+def _ramp(slope=0.1, soils=2):
+    """A plane rising along x (heights slope * x) with soil 1 where y > 0."""
+    x = np.arange(-100.0, 101.0)
+    heights = np.tile(slope * x, (x.size, 1))
+    soil = (np.arange(x.size)[:, None] > 100).repeat(x.size, 1).astype(int) * (soils - 1)
+    return Terrain(heights, soil, (SAND, SAND.replace(name="sand-2"))[:soils], 1.0, (-100.0, -100.0))
+
+
+def test_the_map_view_codes_height_soil_and_target():
+    env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp()})
+    obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0),
+                                        "speed": 1.0})
+    codes = obs["map"]
+    assert codes.shape == env.map_shape == (len(MAP_CHANNELS), 37, 37) and codes.dtype == np.uint8
+    offsets = np.arange(-18, 19) * 6.0
+    centre = 18
+    # heading +x: forward is +x, so forward offset f rises slope * f (the prior is exact on a plane
+    # inside the map); relative height / 5 m in [-2, 2] onto [0, 255]
+    for a in (centre - 3, centre, centre + 4):
+        want = round((0.1 * offsets[a] / 5.0 + 2.0) * 63.75)
+        assert codes[0, a, centre] == want
+    # soil class (index + 1) / 2 x 255: soil 0 at y < 0 (right, b < centre), soil 1 beyond
+    assert codes[1, centre, centre - 2] == round(255 / 2) and codes[1, centre, centre + 6] == 255
+    # off the map (beyond 100 m forward): height code of level ground, soil 0
+    assert codes[1, -1, centre] == 0 and codes[0, -1, centre] == 128
+    # the target 30 m ahead: cell (centre + 5, centre) alone
+    assert codes[2].sum() == 255 and codes[2, centre + 5, centre] == 255
+
+
+def test_the_map_view_turns_with_the_vehicle():
+    env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp(soils=1)})
+    opts = {"start": (0.0, 0.0, math.pi / 2), "goal": (0.0, 30.0), "speed": 1.0}
+    codes = env.reset(seed=0, options=opts)[0]["map"]
+    # heading +y: the terrain rises to the vehicle's right (-left): b below the centre is higher
+    assert codes[0, 18, 18 - 3] == round((0.1 * 18.0 / 5.0 + 2.0) * 63.75)
+    assert codes[0, 18 + 3, 18] == 128   # ahead is level
+
+
+def test_the_prior_map_is_the_episode_s_and_none_without_a_map_view():
+    env = TrackedTerrainEnv(**FAST)
+    env.reset(seed=3)
+    want = prior_map(env.terrain, 6.0)
+    assert np.array_equal(env.prior_map.heights_m, want.heights_m)
+    assert TrackedTerrainEnv().reset(seed=3) and TrackedTerrainEnv().prior_map is None
+
+
+def test_the_flat_format_is_the_dict_s_vector_then_its_map_over_255():
+    d = TrackedTerrainEnv(**FAST)
+    f = TrackedTerrainEnv(**{**FAST, "observation_format": "flat"})
+    a, b = d.reset(seed=4)[0], f.reset(seed=4)[0]
+    assert np.array_equal(b, np.concatenate((a["vector"], a["map"].ravel() / np.float32(255))))
+    assert f.observation_space.shape == (len(f.obs_names),) and b in f.observation_space
+    assert a in d.observation_space and set(d.observation_space) == {"vector", "map"}
+    action = f.manoeuvre_to_action(1.0, 0.0)
+    a, b = d.step(action)[0], f.step(action)[0]
+    assert np.array_equal(b[:a["vector"].size], a["vector"])
+
+
+def test_the_headroom_entry_is_the_roll_in_s_then_the_tightest_sub_step_s():
+    env = TrackedTerrainEnv(**{**FAST, "observation_format": "flat"})
+    obs, _ = env.reset(seed=2)
+    k = env.obs_names.index("accel_headroom")
+    assert k == 12
+    assert obs[k] == np.float32(np.clip(headroom(env._roll_in, env.vehicle.mass_kg) / G, -1, 1))
+    env.step(env.manoeuvre_to_action(env.speed_m_s + 1.0, 0.0))
+    seg = env.last_segment
+    assert seg is not None and len(seg.substeps) >= 1
+
+
+# ------------------------------------------------------------------ the native vector env
+
+def test_the_native_vector_env_matches_single_envs_on_v1_s_keywords(bank):
+    kwargs = {**FAST, "observation_format": "flat", "max_steps": 15}
+    native = gym.make_vec("TrackedTerrain-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                          **kwargs)
+    sync = SyncVectorEnv([lambda: gym.make("TrackedTerrain-v0", **kwargs) for _ in range(2)],
+                         autoreset_mode=AutoresetMode.SAME_STEP)
+    obs = reset_alike(native, sync, 3)
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        actions = rng.uniform(-1, 0.3, (2, 2)).astype(np.float32)
+        obs = step_alike(native, sync, actions)[0]
+    native.close()
+    sync.close()
+
+
+def test_the_native_vector_env_gives_dict_observations_from_the_bank(bank):
+    from tracked_env.envs.vector import TrackedTerrainVectorEnv
+    envs = TrackedTerrainVectorEnv(3, **{**terrain_v1("easy"), "task_bank": bank})
+    obs, _ = envs.reset(seed=1)
+    single = banked(bank)
+    for k in range(3):
+        want = single.reset(seed=1 + k)[0]
+        assert np.array_equal(obs["vector"][k], want["vector"])
+        assert np.array_equal(obs["map"][k], want["map"])
+    assert obs in envs.observation_space
+    for _ in range(10):
+        obs, *_ = envs.step(envs.action_space.sample())
+        assert obs in envs.observation_space
