@@ -38,7 +38,8 @@ SCHEMA = {
     "n_envs": Key(int, "envs", "[1, 64]", default=2),
     "n_timesteps": Key(int, "steps", "[1, 1e9]"),
     "seed": Key(int, "-", f"[0, {MAX_TRAIN_SEED}]", default=0),
-    "policy": Key(str, default="MlpPolicy", choices=("MlpPolicy",)),
+    # MultiInputPolicy: for a Dict observation (algo ppo only)
+    "policy": Key(str, default="MlpPolicy", choices=("MlpPolicy", "MultiInputPolicy")),
     # the learner: SB3's PPO, or PPO-Lagrangian with a cost budget (agents/algos)
     "algo": Key(str, default="ppo", choices=("ppo", "ppo_lagrangian")),
     "cost_limit": replace(COST_LIMIT, default=None),  # ppo_lagrangian only
@@ -75,11 +76,28 @@ SCHEMA = {
     "curriculum": Key(list, default=None),
 }
 
+GRID_CNN_SCHEMA = {
+    "cnn_channels": Key(int, "feature maps", "[1, 256]", default=16),
+    "cnn_features": Key(int, "features per grid", "[1, 4096]", default=64),
+}
+"""The ``features_extractor_kwargs`` of ``grid_cnn`` (:class:`tracked_env.agents.extractors.GridCNNExtractor`,
+which takes its defaults and ranges from here): the output channels of every convolution
+and the features each grid's CNN outputs."""
+
+FEATURES_EXTRACTORS = {"grid_cnn": GRID_CNN_SCHEMA}
+"""The features extractors a config may name in ``policy_kwargs: features_extractor_class``,
+each with the schema of its ``features_extractor_kwargs`` (the names resolve to classes in
+:func:`tracked_env.agents.train.sb3_policy_kwargs`)."""
+
 POLICY_KWARGS_SCHEMA = {
     "net_arch": Key(list, default=[64, 64]),
     "activation_fn": Key(str, default="tanh", choices=("tanh", "relu", "elu")),
     "ortho_init": Key(bool, default=True),
     "log_std_init": Key(float, "-", "[-20, 5]", default=0.0),
+    # a name of FEATURES_EXTRACTORS; null: SB3's default for the policy (MlpPolicy flattens the
+    # observation, MultiInputPolicy's CombinedExtractor flattens every key but uint8 images)
+    "features_extractor_class": Key(str, default=None, choices=tuple(FEATURES_EXTRACTORS)),
+    "features_extractor_kwargs": Key(dict, default={}),  # the named extractor's schema
 }
 
 NORMALIZE_SCHEMA = {
@@ -128,13 +146,16 @@ def validate_ppo_config(data: dict, where: str) -> dict:
         on = data["normalize"]
         data = {**data, "normalize": {"norm_obs": on, "norm_reward": on}}
     cfg = copy.deepcopy(validate(data, SCHEMA, where))  # no shared mutable defaults
-    cfg["policy_kwargs"] = validate(cfg["policy_kwargs"], POLICY_KWARGS_SCHEMA, f"{where}: policy_kwargs")
+    cfg["policy_kwargs"] = _validate_policy_kwargs(cfg["policy_kwargs"], f"{where}: policy_kwargs")
     cfg["normalize"] = validate(cfg["normalize"], NORMALIZE_SCHEMA, f"{where}: normalize")
     if cfg["algo"] == "ppo_lagrangian":
         if cfg["cost_limit"] is None:
             raise ConfigError(f"{where}: algo ppo_lagrangian needs cost_limit [cost per episode], "
                               f"in [0, 1e9]")
         cfg["lagrangian"] = validate(cfg["lagrangian"], LAGRANGIAN_SCHEMA, f"{where}: lagrangian")
+        if cfg["policy"] == "MultiInputPolicy":
+            raise ConfigError(f"{where}: policy: MultiInputPolicy needs algo: ppo (PPO-Lagrangian's "
+                              f"rollout buffer holds flat observations only)")
     elif cfg["cost_limit"] is not None or cfg["lagrangian"]:
         raise ConfigError(f"{where}: cost_limit and lagrangian apply to algo: ppo_lagrangian only "
                           f"(algo is {cfg['algo']!r})")
@@ -152,6 +173,21 @@ def validate_ppo_config(data: dict, where: str) -> dict:
         raise ConfigError(f"{where}: batch_size [steps] must divide n_steps * n_envs = {rollout} "
                           f"(the rollout size), got {cfg['batch_size']}")
     return cfg
+
+
+def _validate_policy_kwargs(data: dict, where: str) -> dict:
+    """The resolved ``policy_kwargs`` (POLICY_KWARGS_SCHEMA keys, fresh objects, not the
+    schema's defaults) with the named features extractor's ``features_extractor_kwargs``
+    resolved against its schema too."""
+    pk = copy.deepcopy(validate(data, POLICY_KWARGS_SCHEMA, where))
+    name = pk["features_extractor_class"]
+    if name is not None:
+        pk["features_extractor_kwargs"] = validate(pk["features_extractor_kwargs"], FEATURES_EXTRACTORS[name],
+                                                   f"{where}: features_extractor_kwargs ({name})")
+    elif pk["features_extractor_kwargs"]:
+        raise ConfigError(f"{where}: features_extractor_kwargs need a features_extractor_class, one of "
+                          f"{', '.join(FEATURES_EXTRACTORS)}")
+    return pk
 
 
 def _validate_pretrain(data: dict, where: str) -> dict:

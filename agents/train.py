@@ -264,17 +264,26 @@ def _algo(cfg: dict):
 def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
     """The PPO (or, with ``algo: ppo_lagrangian``, PPO-Lagrangian) model on ``venv`` (CPU,
     the config's seed, TensorBoard logs in ``run_dir/tb``)."""
+    algo, extra = _algo(cfg)
+    return algo(cfg["policy"], venv, policy_kwargs=sb3_policy_kwargs(cfg["policy_kwargs"]), seed=cfg["seed"],
+                device="cpu", tensorboard_log=str(run_dir / "tb"), verbose=verbose,
+                **{k: cfg[k] for k in PPO_ARGUMENTS}, **extra)
+
+
+def sb3_policy_kwargs(pk: dict) -> dict:
+    """SB3's ``policy_kwargs`` for a validated config's ``policy_kwargs``, with the names of
+    the activation function and of the features extractor (``FEATURES_EXTRACTORS`` of
+    agents/config.py; none given: SB3's default extractor) resolved to their classes."""
     import torch as th
 
-    algo, extra = _algo(cfg)
-    pk = cfg["policy_kwargs"]
-    policy_kwargs = {"net_arch": list(pk["net_arch"]), "ortho_init": pk["ortho_init"],
-                     "log_std_init": pk["log_std_init"],
-                     "activation_fn": {"tanh": th.nn.Tanh, "relu": th.nn.ReLU, "elu": th.nn.ELU}[
-                         pk["activation_fn"]]}
-    return algo(cfg["policy"], venv, policy_kwargs=policy_kwargs, seed=cfg["seed"], device="cpu",
-                tensorboard_log=str(run_dir / "tb"), verbose=verbose,
-                **{k: cfg[k] for k in PPO_ARGUMENTS}, **extra)
+    from tracked_env.agents.extractors import GridCNNExtractor
+
+    out = {"net_arch": list(pk["net_arch"]), "ortho_init": pk["ortho_init"], "log_std_init": pk["log_std_init"],
+           "activation_fn": {"tanh": th.nn.Tanh, "relu": th.nn.ReLU, "elu": th.nn.ELU}[pk["activation_fn"]]}
+    if pk["features_extractor_class"] is not None:
+        out["features_extractor_class"] = {"grid_cnn": GridCNNExtractor}[pk["features_extractor_class"]]
+        out["features_extractor_kwargs"] = dict(pk["features_extractor_kwargs"])
+    return out
 
 
 def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int,
