@@ -63,6 +63,8 @@ def _check(seeds: list) -> list:
 def build(level: str, sizes: dict, workers: int, out: Path) -> dict:
     """Build and write the bank (module doc); returns its ``meta["build"]``."""
     t_start = time.perf_counter()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True, cwd=Path(__file__).parent).stdout.strip()
     rows, counts = {}, {}
     with ProcessPoolExecutor(workers, initializer=_init, initargs=(level,)) as pool:
         for split in SPLITS:
@@ -94,8 +96,6 @@ def build(level: str, sizes: dict, workers: int, out: Path) -> dict:
     from tracked_env.config import validate
 
     values = validate({**terrain_v1(level), "task_bank": None}, TERRAIN_ENV_SCHEMA, "bank")
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True, cwd=Path(__file__).parent).stdout.strip()
     build = {"command": f"python benchmarks/build_task_bank.py --level {level} "
                         + " ".join(f"--{s} {sizes[s]}" for s in SPLITS),
              "commit": commit, "machine": f"{_cpu()}, {os.cpu_count()} cores",
