@@ -20,6 +20,12 @@ checks the targets of the environment issue:
   reset times and draws per reset (the first policy's run pays the checks, the later
   ones find their searches in the planner's plan cache), the planner's decision times and
   the go/no-go tables' build time.
+- TrackedTerrain{Easy,Medium,Hard}-v1: episode k is task k of the level's test split (maps
+  no training run sees); the planner succeeds in >= 99 % (the tasks are verified by its full
+  search), rollover and longitudinal_skid are each >= 1 % of the random or the naive
+  episodes; at Medium and Hard the local oracle stays well below (at least 10 points under)
+  the information-matched planner, which at Hard succeeds in >= 95 % and fails physically
+  in <= 1 %.
 
 ``--per-soil`` adds the outcomes per soil; ``--policies`` runs a subset; ``--env-kwargs``
 passes constructor keywords (JSON), e.g. to measure proposed defaults.
@@ -69,6 +75,24 @@ TERRAIN_TARGETS = (
 )
 """TrackedTerrain-v0's targets: (policy, rate, comparison, threshold)."""
 
+V1_LEVEL_TARGETS = (
+    ("planner", "success", ">=", 0.99),
+    (("random", "naive"), "rollover", ">=", 0.01),
+    (("random", "naive"), "longitudinal_skid", ">=", 0.01),
+)
+"""Every TrackedTerrain-v1 level's targets; a tuple of policies: the largest of their rates."""
+
+V1_TARGETS = {
+    "TrackedTerrainEasy-v1": V1_LEVEL_TARGETS,
+    "TrackedTerrainMedium-v1": V1_LEVEL_TARGETS,
+    "TrackedTerrainHard-v1": V1_LEVEL_TARGETS + (
+        ("planner_matched", "success", ">=", 0.95),
+        ("planner_matched", "physical_failure", "<=", 0.01)),
+}
+LOOKAHEAD_GAP = 0.10
+"""At Medium and Hard the local oracle's success must be at least this far below the
+information-matched planner's (look-ahead matters)."""
+
 ENVS = ENV_IDS
 
 _COMPARE = {"<": float.__lt__, "<=": float.__le__, ">=": float.__ge__}
@@ -83,6 +107,8 @@ def _make_env(name, detour_check, kwargs):
         return TrackedSoftSoilEnv(**kwargs)
     from tracked_env.envs.terrain_env import TrackedTerrainEnv
 
+    if kwargs.get("task_bank") is not None:
+        return TrackedTerrainEnv(**{"split": "test", **kwargs})
     return TrackedTerrainEnv(**{"detour_check": "planner" if detour_check else "none", **kwargs})
 
 
@@ -130,8 +156,14 @@ def main(argv=None) -> int:
         policy = make_policy(name, env, seed=args.seed)
         resets = _TimedResets(env) if terrain else None
         seeds = range(args.seed, args.seed + args.episodes)
+        banked = terrain and env.task_bank is not None
+        if banked and args.episodes > env.task_bank.size(env.split):
+            parser.error(f"--episodes: the {env.split} split holds {env.task_bank.size(env.split)} "
+                         f"tasks, got {args.episodes}")
+        options = (lambda seed: {"task": seed - args.seed}) if banked else None
         t0 = time.perf_counter()
-        results[name] = tally(run_episodes(env, policy, seeds, progress=True, desc=name))
+        results[name] = tally(run_episodes(env, policy, seeds, options=options, progress=True,
+                                           desc=name))
         timing[name] = (time.perf_counter() - t0, policy, resets)
         env.close()
         print(f"done: {_row(name, results[name], args.episodes)}", flush=True)
@@ -144,8 +176,10 @@ def main(argv=None) -> int:
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
     setting = f"with {json.dumps(args.env_kwargs)}" if args.env_kwargs else "defaults"
+    tasks = (f", tasks 0..{n - 1} of the test split"
+             if env_entry(args.env).kwargs.get("task_bank") else "")
     print(f"\n{args.env} {setting}, {n} episodes per policy (seeds {args.seed}.."
-          f"{args.seed + n - 1}); outcome shares in %\n")
+          f"{args.seed + n - 1}{tasks}); outcome shares in %\n")
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for name, res in results.items():
@@ -157,16 +191,22 @@ def main(argv=None) -> int:
                 print(f"  {soil:26s} " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     if terrain:
         _print_times(timing)
-        targets = [t for t in TERRAIN_TARGETS if t[0] in results]
-    else:
-        targets = [t for t in SOFT_SOIL_TARGETS[args.env] if t[0] in results]
+    targets = V1_TARGETS.get(args.env) or (TERRAIN_TARGETS if terrain
+                                           else SOFT_SOIL_TARGETS[args.env])
+    if (args.env in ("TrackedTerrainMedium-v1", "TrackedTerrainHard-v1")
+            and {"oracle", "planner_matched"} <= set(results)):
+        gap = results["planner_matched"]["rates"]["success"] - LOOKAHEAD_GAP
+        targets = targets + (("oracle", "success", "<=", gap),)
     ok = True
     print()
-    for name, key, op, threshold in targets:
-        value = results[name]["rates"][key]
+    for names, key, op, threshold in targets:
+        names = (names,) if isinstance(names, str) else names
+        if not set(names) <= set(results):
+            continue
+        value = max(results[name]["rates"][key] for name in names)
         met = _COMPARE[op](float(value), threshold)
         ok &= met
-        print(f"{name:6s} {key} = {100 * value:5.1f} % (target {op} {100 * threshold:g} %): "
+        print(f"{'/'.join(names):6s} {key} = {100 * value:5.1f} % (target {op} {100 * threshold:.3g} %): "
               f"{'met' if met else 'NOT MET'}")
     return 0 if ok else 1
 

@@ -17,7 +17,11 @@ generate their terrain from the env's default palette, ``held-out`` ones from a 
 The evaluation env takes the run's env_kwargs except ``TRAINING_ONLY_KWARGS``
 (training soils and reward weights): the observation, the dynamics and the episode
 rules stay those the policy was trained with. On TrackedTerrain-v0 the episodes are those
-with a safe route (``TERRAIN_EVAL_KWARGS``: the detour check on). Episodes run through the env layer's one
+with a safe route (``TERRAIN_EVAL_KWARGS``: the detour check on). On an env with a task bank
+(the TrackedTerrain*-v1 levels) episode k is task k of the bank's test split (``test``:
+maps no training run has seen, each verified by the planner), or, with ``--soils``, a
+terrain drawn with that palette and verified on the fly (``task_bank=None``: the planner's
+full search at every reset, about 1 s each). Episodes run through the env layer's one
 episode runner, :func:`tracked_env.envs.episodes.run_episode` (recording every step).
 """
 
@@ -27,7 +31,7 @@ from dataclasses import dataclass
 
 from tracked_env.envs.episodes import Episode, run_episode
 from tracked_env.registration import ENV_IDS as REGISTERED_IDS
-from tracked_env.registration import env_family
+from tracked_env.registration import env_entry, env_family
 
 EVAL_SEED_BASE = 2_000_000
 """Episode k of the evaluation set resets with seed EVAL_SEED_BASE + k (training seeds
@@ -57,6 +61,11 @@ ENV_IDS = REGISTERED_IDS
 """The envs the evaluation runs on: every registered id (``tracked_env.registration.ENVS``)."""
 
 
+def has_task_bank(env_kwargs: dict) -> bool:
+    """Whether evaluation env kwargs (``evaluation_env_kwargs``'s) name a task bank."""
+    return env_kwargs.get("task_bank") is not None
+
+
 def is_terrain(env_id: str) -> bool:
     """True when ``env_id`` is of the terrain family (its episodes force patch palettes, its
     baselines add the planner); ValueError naming the registered ids for an unknown one."""
@@ -67,7 +76,8 @@ SPLIT_DESCRIPTIONS = {"drawn": "soil drawn from the env's default distribution",
                       "given": "soil forced by --soils"}
 PALETTE_SPLIT_DESCRIPTIONS = {"drawn": "terrain drawn with the env's default patch palette",
                               "held-out": "terrain drawn with the patch palette HELD_OUT_SOILS",
-                              "given": "terrain drawn with the patch palette given by --soils"}
+                              "given": "terrain drawn with the patch palette given by --soils",
+                              "test": "the task bank's test split (maps unseen in training)"}
 """The splits on TrackedTerrain-v0, where an episode forces a palette, not a soil."""
 
 
@@ -82,11 +92,23 @@ class EvalEpisode:
     soil: str | None
     split: str
     palette: tuple | None = None
+    task: int | None = None
+    """On an env with a task bank, the index of the test split's task (None: none)."""
 
     @property
     def options(self) -> dict | None:
         """The env's reset options for this episode."""
+        if self.task is not None:
+            return {"task": self.task}
         return {"soil": self.soil} if self.soil else None
+
+    def env_kwargs(self, env_kwargs: dict) -> dict:
+        """The evaluation env's kwargs for this episode: ``env_kwargs``, and with a forced
+        palette ``soils=`` it, drawn and verified on the fly (no task bank)."""
+        if self.palette is None:
+            return env_kwargs
+        bank = {"task_bank": None} if has_task_bank(env_kwargs) else {}
+        return {**env_kwargs, "soils": list(self.palette), **bank}
 
 
 @dataclass(frozen=True)
@@ -119,6 +141,8 @@ def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int = 
         if soils:
             return [EvalEpisode(k, seed_base + k, None, "given", tuple(str(s) for s in soils))
                     for k in range(n)]
+        if env_entry(env_id).kwargs.get("task_bank") is not None:
+            return [EvalEpisode(k, seed_base + k, None, "test", task=k) for k in range(n)]
         n_train = n - (round(HELD_OUT_SHARE * n) if n > 1 else 0)
         return [EvalEpisode(k, seed_base + k, None, "drawn" if k < n_train else "held-out",
                             None if k < n_train else HELD_OUT_SOILS) for k in range(n)]
@@ -138,10 +162,17 @@ def split_description(split: str, env_id: str = SOFT_SOIL_ENV) -> str:
 
 
 def evaluation_env_kwargs(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> dict:
-    """The run's env_kwargs without ``TRAINING_ONLY_KWARGS``; on TrackedTerrain-v0 with
-    ``TERRAIN_EVAL_KWARGS`` over them."""
-    kwargs = {k: v for k, v in env_kwargs.items() if k not in TRAINING_ONLY_KWARGS}
-    return {**kwargs, **TERRAIN_EVAL_KWARGS} if is_terrain(env_id) else kwargs
+    """The run's env_kwargs without ``TRAINING_ONLY_KWARGS`` and the training split's
+    ``num_maps``; on TrackedTerrain-v0 with ``TERRAIN_EVAL_KWARGS`` over them; on an env with
+    a task bank its test split."""
+    kwargs = {k: v for k, v in env_kwargs.items()
+              if k not in TRAINING_ONLY_KWARGS + ("split", "num_maps")}
+    if not is_terrain(env_id):
+        return kwargs
+    bank = {**env_entry(env_id).kwargs, **kwargs}.get("task_bank")
+    if bank is not None:
+        return {**kwargs, "task_bank": bank, "split": "test"}
+    return {**kwargs, **TERRAIN_EVAL_KWARGS}
 
 
 def training_soil_names(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> set[str]:
@@ -176,8 +207,7 @@ def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
             bar.set_postfix_str(name)
             for ep in episodes:
                 if ep.palette not in made:
-                    kwargs = env_kwargs if ep.palette is None else {**env_kwargs, "soils": list(ep.palette)}
-                    env = gymnasium.make(env_id, **kwargs)
+                    env = gymnasium.make(env_id, **ep.env_kwargs(env_kwargs))
                     made[ep.palette] = env, factory(env)
                 env, policy = made[ep.palette]
                 run = run_episode(env, policy, seed=ep.seed, options=ep.options, deterministic=True,
@@ -199,8 +229,7 @@ def episode_terrains(env_kwargs: dict, episodes: list[EvalEpisode], env_id: str 
 
     out = {}
     for ep in episodes:
-        kwargs = env_kwargs if ep.palette is None else {**env_kwargs, "soils": list(ep.palette)}
-        env = gymnasium.make(env_id, **kwargs)
+        env = gymnasium.make(env_id, **ep.env_kwargs(env_kwargs))
         env.reset(seed=ep.seed, options=ep.options)
         out[ep.index] = env.unwrapped.terrain, tuple(env.unwrapped.start)
         env.close()
