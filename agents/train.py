@@ -202,16 +202,31 @@ def create_envs(cfg: dict, checkpoint=None):
 
     seed, norm = cfg["seed"], cfg["normalize"]
     if checkpoint is None:
-        venv = VecNormalize(stage_vec_env(cfg, 0), gamma=cfg["gamma"], **norm)
+        inner = stage_vec_env(cfg, 0)
+        venv = VecNormalize(inner, gamma=cfg["gamma"], **normalize_kwargs(norm, inner))
         eval_venv = build_vec_env(cfg, 1, seed + EVAL_SEED_OFFSET, "dummy")
     else:
         state, vecnormalize_path = checkpoint
         venv = VecNormalize.load(str(vecnormalize_path), restore_vec_env(state["vec_env"]))
         venv.returns = state["vec_normalize_returns"]  # VecNormalize.save leaves them out
         eval_venv = state["eval_vec_env"]
-    eval_env = VecNormalize(eval_venv, training=False, norm_obs=norm["norm_obs"], norm_reward=False,
-                            clip_obs=norm["clip_obs"])
+    eval_norm = normalize_kwargs({"norm_obs": norm["norm_obs"], "clip_obs": norm["clip_obs"]},
+                                 eval_venv)
+    eval_env = VecNormalize(eval_venv, training=False, norm_reward=False, **eval_norm)
     return venv, eval_env
+
+
+def normalize_kwargs(norm: dict, venv) -> dict:
+    """VecNormalize's keywords from the config's ``normalize`` for ``venv``: on a Dict
+    observation only its entries that are not images are normalised (``norm_obs_keys``;
+    an image, uint8 in [0, 255], is scaled by the policy's preprocessing)."""
+    from gymnasium import spaces
+    from stable_baselines3.common.preprocessing import is_image_space
+
+    space = venv.observation_space
+    if not isinstance(space, spaces.Dict):
+        return norm
+    return {**norm, "norm_obs_keys": [k for k, s in space.spaces.items() if not is_image_space(s)]}
 
 
 def stage_vec_env(cfg: dict, stage: int):
@@ -238,7 +253,8 @@ def enter_stage(model, cfg: dict, stage: int, callbacks: list) -> None:
     from tracked_env.agents.callbacks import SafetyLogCallback
 
     old = model.get_env()
-    venv = VecNormalize(stage_vec_env(cfg, stage), gamma=cfg["gamma"], **cfg["normalize"])
+    inner = stage_vec_env(cfg, stage)
+    venv = VecNormalize(inner, gamma=cfg["gamma"], **normalize_kwargs(cfg["normalize"], inner))
     if old.norm_obs:  # VecNormalize has no obs_rms without it
         venv.obs_rms = copy.deepcopy(old.obs_rms)
     venv.ret_rms = copy.deepcopy(old.ret_rms)

@@ -15,7 +15,9 @@ SubprocVecEnv with 8 workers; PPO >= 2x). The PPO comparison is TrackedSoftSoil-
   (``BEFORE``: SubprocVecEnv with 8 workers x 256 steps, the same 2048-step rollout), and
   the same 8 x 256 on the native env, to split the gain between the vector env and the
   wider rollout; the wall time split into rollout collection (env steps plus the policy's
-  forward passes) and the updates.
+  forward passes) and the updates. ``--ppo-config`` times PPO on the given training
+  configs instead (e.g. configs/ppo_terrain_v1.yaml: TrackedTerrainHard-v1, MLP on the flat
+  observation; configs/ppo_terrain_v1_cnn.yaml: the Dict observation with the CNN).
 
 Env steps/s are per env step (a vector step of N envs counts N). The env measurements are
 repeated ``--repeats`` times, interleaved, and their medians reported.
@@ -97,9 +99,9 @@ BEFORE = {"vec_env": "subproc", "n_envs": 8, "n_steps": 256}
 8 workers x 256 steps."""
 
 
-def ppo_throughput(overrides: dict, steps: int) -> dict:
-    """PPO on configs/ppo.yaml with ``overrides`` (config keys) for ``steps`` env steps:
-    total, rollout and update wall time [s] and env steps/s."""
+def ppo_throughput(overrides: dict, steps: int, config=CONFIG) -> dict:
+    """PPO on ``config`` (default configs/ppo.yaml) with ``overrides`` (config keys) for
+    ``steps`` env steps: total, rollout and update wall time [s] and env steps/s."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     from tracked_env.agents.config import load_ppo_config
@@ -121,7 +123,7 @@ def ppo_throughput(overrides: dict, steps: int) -> dict:
 
     import torch as th
 
-    cfg = {**load_ppo_config(CONFIG), **overrides}
+    cfg = {**load_ppo_config(config), **overrides}
     th.set_num_threads(cfg["torch_threads"])
     venv, eval_env = create_envs(cfg)
     with tempfile.TemporaryDirectory() as tmp:
@@ -149,6 +151,9 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="repeats (median reported)")
     parser.add_argument("--ppo-steps", type=int, default=50_000, help="PPO env steps per vec_env")
     parser.add_argument("--no-ppo", action="store_true", help="skip the PPO comparison")
+    parser.add_argument("--ppo-config", action="append", type=Path, default=[],
+                        help="instead of the comparison: PPO throughput of this training config "
+                             "(repeatable), e.g. configs/ppo_terrain_v1.yaml")
     args = parser.parse_args(argv)
 
     env_id = args.env_id
@@ -173,7 +178,12 @@ def main(argv=None) -> int:
         f" (target >= 10 x, stretch 20 x): {'met' if vs_single >= 10 else 'not met'}" if targets else ""))
     print(f"  native / subproc: {vs_subproc:6.2f} x" + (
         f" (target >= 10 x): {'met' if vs_subproc >= 10 else 'not met'}" if targets else ""))
-    if args.no_ppo or env_id != ENV_ID:
+    for path in args.ppo_config:
+        r = ppo_throughput({}, args.ppo_steps, path)
+        print(f"PPO on {path}, {r['steps']} steps: {r['rate']:8.0f} env steps/s (wall "
+              f"{r['total_s']:6.1f} s: rollouts {r['rollout_s']:6.1f} s, updates "
+              f"{r['update_s']:6.1f} s)")
+    if args.no_ppo or args.ppo_config or env_id != ENV_ID:
         return 0
     print(f"PPO, {args.ppo_steps} steps:")
     runs = {"configs/ppo.yaml": {}, "before: subproc, 8 x 256": BEFORE,
