@@ -1,0 +1,101 @@
+"""The pictures of the TrackedTerrain-v1 benchmark cards (docs/environment.md, "Levels").
+
+For each level: test task ``--task`` driven by the privileged planner (the rendered map with
+its path and the planned route), beside what the agent sees at the start: the map view's
+channels (relative height and soil class of the prior map, the target's cell) and the
+local grid (relative height and perceived soil class).
+
+    python benchmarks/level_cards.py [--task 0] [--out docs]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import gymnasium as gym
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from tracked_env.baselines import make_policy  # noqa: E402
+from tracked_env.envs.episodes import run_episode  # noqa: E402
+from tracked_env.registration import LEVELS  # noqa: E402
+
+
+def card(level: str, task: int, out: Path) -> Path:
+    """Draw level ``level``'s card picture of test task ``task`` into ``out``; its path."""
+    env_id = f"TrackedTerrain{level.title()}-v1"
+    env = gym.make(env_id, split="test", render_mode="rgb_array")
+    u = env.unwrapped
+    obs, _ = env.reset(seed=0, options={"task": task})
+    g = u.grid_shape[0]
+    cells = g * g
+    head = u.obs_names.index("height_0_0")
+    local = obs["vector"][head:head + 2 * cells].reshape(2, g, g)
+    episode = run_episode(env, make_policy("planner", env, seed=0), seed=0,
+                          options={"task": task})
+    frame = env.render()
+    env.close()
+    fig = plt.figure(figsize=(13.5, 6.2), dpi=100)
+    grid = fig.add_gridspec(2, 4, width_ratios=[2.2, 1, 1, 1])
+    ax = fig.add_subplot(grid[:, 0])
+    ax.imshow(frame)
+    ax.set_axis_off()
+    ax.set_title(f"{env_id}, test task {task}: planner, {episode.outcome} in {episode.length} steps",
+                 fontsize=9)
+    m = obs["map"]
+    palette = len(u.terrain.palette)
+    off = m[1] == 0                                   # map cells off the map
+    heights = np.ma.masked_where(off, (m[0] / 63.75 - 2.0) * u.height_scale_m)  # float codes
+    classes = np.ma.masked_where(off, np.rint(m[1].astype(float) * palette / 255.0) - 1)
+    local_classes = np.rint(local[1] * palette) - 1
+    half = (m.shape[1] // 2) * u.map_resolution_m
+    extent = (-half - u.map_resolution_m / 2, half + u.map_resolution_m / 2) * 2
+    r = (g // 2) * u.perception_resolution_m + u.perception_resolution_m / 2
+    near = (-r, r, -r, r)
+    soil = {"cmap": "tab10", "vmin": -0.5, "vmax": 9.5}
+    panels = [(heights, "map view: relative height [m]", {"cmap": "terrain"}, extent),
+              (classes, "map view: soil class (palette index)", soil, extent),
+              (m[2], "map view: target cell", {"cmap": "Greys"}, extent),
+              (local[0] * u.height_scale_m, "local grid: relative height [m]",
+               {"cmap": "terrain"}, near),
+              (local_classes, "local grid: soil class (palette index)", soil, near)]
+    for k, (image, title, style, ext) in enumerate(panels):
+        a = fig.add_subplot(grid[k // 3, 1 + k % 3])
+        # rows forward, columns left: shown with forward up and the vehicle's left on the left
+        shown = a.imshow(np.flip(image, axis=1), origin="lower", extent=ext, **style)
+        if style["cmap"] == "terrain":
+            fig.colorbar(shown, ax=a, fraction=0.046, pad=0.04).ax.tick_params(labelsize=6)
+        a.set_title(title, fontsize=8)
+        a.set_xlabel("right [m]", fontsize=7)
+        a.set_ylabel("forward [m]", fontsize=7)
+        a.tick_params(labelsize=6)
+    a = fig.add_subplot(grid[1, 3])
+    a.set_axis_off()
+    colours = plt.get_cmap("tab10")
+    a.text(0, 0.95, "soil classes (palette index); white: off the map", fontsize=7, va="top")
+    for k, s in enumerate(u.terrain.palette):
+        a.text(0, 0.85 - 0.09 * k, f"{k}  {s.name}", fontsize=7, va="top", color=colours(k))
+    fig.tight_layout()
+    path = out / f"terrain_v1_{level}.png"
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", type=int, default=0, help="test-split task index")
+    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
+    parser.add_argument("--levels", nargs="*", choices=sorted(LEVELS), help="default: all")
+    args = parser.parse_args(argv)
+    for level in args.levels or LEVELS:
+        print(card(level, args.task, args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
