@@ -169,10 +169,12 @@ def main(argv=None) -> int:
         print(f"done: {_row(name, results[name], args.episodes)}", flush=True)
         if terrain:
             t, draws = 1e3 * np.array(resets.times_s), np.array(resets.draws)
-            print(f"{name}: {timing[name][0]:.1f} s wall; reset [ms] median {np.median(t):.0f}, "
-                  f"95th percentile {np.percentile(t, 95):.0f}, max {t.max():.0f}; "
-                  f"{draws.mean():.2f} draws per reset ({100 * (1 - draws.size / draws.sum()):.1f} % "
-                  f"of the draws refused)", flush=True)
+            drawn = (f"{(draws == 0).mean() * 100:.0f} % of the maps from memory" if banked else
+                     f"{draws.mean():.2f} draws per reset "
+                     f"({100 * (1 - draws.size / draws.sum()):.1f} % of the draws refused)")
+            print(f"{name}: {timing[name][0]:.1f} s wall; reset [ms] median {np.median(t):.1f}, "
+                  f"95th percentile {np.percentile(t, 95):.1f}, max {t.max():.0f}; {drawn}",
+                  flush=True)
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
     setting = f"with {json.dumps(args.env_kwargs)}" if args.env_kwargs else "defaults"
