@@ -85,8 +85,10 @@ def perceived_terrain(terrain: Terrain, base: Terrain, x: float, y: float, radiu
     cell = terrain.cell_size_m
     ny, nx = terrain.shape
     # only the nodes of the disk's bounding box change
-    i0, i1 = max(int(math.floor((x - radius_m - x0) / cell)), 0), min(int(math.ceil((x + radius_m - x0) / cell)) + 1, nx)
-    j0, j1 = max(int(math.floor((y - radius_m - y0) / cell)), 0), min(int(math.ceil((y + radius_m - y0) / cell)) + 1, ny)
+    i0 = max(int(math.floor((x - radius_m - x0) / cell)), 0)
+    i1 = min(int(math.ceil((x + radius_m - x0) / cell)) + 1, nx)
+    j0 = max(int(math.floor((y - radius_m - y0) / cell)), 0)
+    j1 = min(int(math.ceil((y + radius_m - y0) / cell)) + 1, ny)
     heights, soil = base.heights_m.copy(), base.soil_index.copy()
     if i0 < i1 and j0 < j1:
         gx, gy = np.meshgrid(x0 + np.arange(i0, i1) * cell, y0 + np.arange(j0, j1) * cell)
