@@ -39,13 +39,13 @@ from its start), the Dict observation, and the planner's full search for episode
 the fly (``task_bank=None``)."""
 
 LEVELS = {
-    "easy": {"terrain_config": {"max_slope_deg": 20.0}, "features_per_episode": 0,
+    "easy": {"terrain_config": {"max_slope_deg": 25.0}, "features_per_episode": 0,
              "goal_distance_m": [20.0, 40.0]},
     "medium": {"terrain_config": {"max_slope_deg": 30.0}, "goal_distance_m": [35.0, 65.0]},
     "hard": {},
 }
 """TrackedTerrain-v1's levels over ``TERRAIN_V1`` (each with its own task bank, of the same
-name): Easy, gentle hills (the steepest node at 20 deg) without obstacle features and goals
+name): Easy, gentler hills (the steepest node at 25 deg) without obstacle features and goals
 20-40 m away; Medium, 30 deg hills, one feature, goals 35-65 m away; Hard, v0's defaults
 (40 deg hills, one feature, goals 50-90 m away), all on v0's clay palette."""
 

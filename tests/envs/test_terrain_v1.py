@@ -140,7 +140,7 @@ def test_a_map_that_no_longer_regenerates_is_an_error_naming_the_file(tmp_path):
 
 def test_the_bank_s_meta_records_the_env_keywords():
     meta_config = json.loads(json.dumps(validate(EASY, TERRAIN_ENV_SCHEMA, "t")["terrain_config"]))
-    assert meta_config == {"max_slope_deg": 20.0}
+    assert meta_config == {"max_slope_deg": 25.0}
 
 
 # ------------------------------------------------------------------ the map view
