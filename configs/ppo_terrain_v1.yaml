@@ -11,3 +11,5 @@ env_kwargs:
   observation_format: flat    # one float32 Box for the MLP
 n_timesteps: 1000000          # [steps]
 policy_kwargs: {net_arch: [128, 128]}
+batch_size: 512               # [steps] 4 minibatches of the 32 x 64 rollout, 5 epochs: with 4364
+n_epochs: 5                   # inputs, ppo.yaml's 256 x 10 epochs made the updates 80 % of the time
