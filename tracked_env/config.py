@@ -16,13 +16,24 @@ Example::
         "soil": Key(str, default="kar-dry-sand"),
     }
     cfg = load_config("configs/env.yaml", SCHEMA)
+
+A frozen dataclass whose fields are the keys declares each key once, on its field
+(:func:`declare`, :func:`redeclare` in a subclass that changes a default), and
+:func:`schema_of` derives its schema from them::
+
+    @dataclass(frozen=True)
+    class Run:
+        speed_mps: float = declare(float, "m/s", "(0, 20]", default=2.0)
+        episode_steps: int = declare(int, "steps", "[1, inf)", default=200)
+
+    cfg = Run(**validate(data, schema_of(Run), "run.yaml"))
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +41,8 @@ import yaml
 
 from tracked_env.physics.params import check_range
 
-__all__ = ["ConfigError", "Key", "REQUIRED", "load_yaml", "validate", "load_config"]
+__all__ = ["ConfigError", "Key", "REQUIRED", "declare", "redeclare", "schema_of", "load_yaml",
+           "validate", "load_config"]
 
 
 class ConfigError(ValueError):
@@ -108,6 +120,28 @@ class Key:
         if not isinstance(value, self.type) or (self.choices and value not in self.choices):
             raise ValueError(f"{label} must be {self.describe()}, got {value!r}")
         return value
+
+
+def declare(type: type, unit: str = "-", range: str | None = "(-inf, inf)", default: Any = REQUIRED,
+            choices: tuple | None = None):
+    """A dataclass field declared by its schema entry: ``Key(type, unit, range, default,
+    choices)`` (see :class:`Key`), kept in the field's metadata for :func:`schema_of`. The
+    field itself has no default (the dataclass is built from validated values, every key
+    present); its type annotation is the validated value's, which may differ from ``type``
+    (a name parsed into an object)."""
+    return field(metadata={"key": Key(type, unit, range, default, choices)})
+
+
+def redeclare(cls, name: str, **changes):
+    """Field ``name`` of the dataclass ``cls`` declared again, for a subclass, with its Key's
+    ``changes`` (e.g. ``default=0.0``); the field keeps its place in the field order."""
+    return field(metadata={"key": replace(schema_of(cls)[name], **changes)})
+
+
+def schema_of(cls) -> dict[str, Key]:
+    """The schema of a dataclass (class or instance) whose fields are declared with
+    :func:`declare`: field name -> Key, in field order."""
+    return {f.name: f.metadata["key"] for f in fields(cls)}
 
 
 def validate(data: dict, schema: dict[str, Key], where: str) -> dict:

@@ -1,4 +1,12 @@
-"""The env's configuration: ``ENV_SCHEMA`` and the validated, frozen ``EnvConfig``.
+"""The envs' configuration: ``SharedConfig``, the keys every env has, and TrackedSoftSoil's
+validated, frozen ``EnvConfig`` with its schema ``ENV_SCHEMA``.
+
+Each key is declared once, as a field with its ``Key`` (type, unit, valid range, default;
+``tracked_env.config.declare``) and its docstring; a schema is derived from the fields
+(``tracked_env.config.schema_of``). ``SharedConfig`` holds the keys both envs have and
+their shared checks, ``EnvConfig`` and the terrain env's ``TerrainEnvConfig``
+(``tracked_env.envs.terrain_config``) extend it, and a subclass that needs another default
+redeclares only that (``tracked_env.config.redeclare``).
 
 ``EnvConfig.from_kwargs(**kwargs)`` checks the constructor keywords against ``ENV_SCHEMA``
 (with ``tracked_env.config.validate``), then the pairs and the fields that depend on each
@@ -12,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tracked_env.config import ConfigError, Key, validate
+from tracked_env.config import ConfigError, declare, schema_of, validate
 from tracked_env.envs.soils import WHERE, SoilDistribution, check_pair
 from tracked_env.physics.catalogue import load_vehicle
 from tracked_env.physics.params import Vehicle
@@ -25,66 +33,60 @@ STRAIGHT_FRACTION = 1e-4
 """A commanded |curvature| at or below this fraction of the maximum curvature 1 / R_min
 is driven as straight running (R = inf)."""
 
-ENV_SCHEMA = {
-    "vehicle": Key(str, default="kar"),
-    "soils": Key(list, default=None),
-    "soil_perturbation": Key(float, "-", "[0, 0.9]", default=0.2),
-    "dt_s": Key(float, "s", "(0, 3600]", default=1.0),
-    "speed_min_m_s": Key(float, "m/s", "(0, 1000)", default=0.5),
-    "speed_max_m_s": Key(float, "m/s", "(0, 1000)", default=4.5),
-    "radius_min_m": Key(float, "m", "(0, 1e6)", default=3.0),
-    "goal_distance_m": Key(list, "m", default=[20.0, 50.0]),
-    "goal_radius_m": Key(float, "m", "(0, 1e6)", default=3.0),
-    "arena_half_size_m": Key(float, "m", "(0, 1e7)", default=100.0),
-    "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
-    "observe_soil": Key(bool, default=False),
-    "observe_headroom": Key(bool, default=False),
-    "noise_std": Key(float, "scaled observation units", "[0, 10]", default=0.0),
-    "progress_weight_per_m": Key(float, "1/m", "[0, 1e6)", default=0.1),
-    "time_penalty_per_s": Key(float, "1/s", "[0, 1e6)", default=0.01),
-    "success_bonus": Key(float, "-", "[0, 1e6)", default=10.0),
-    "failure_penalty": Key(float, "-", "[0, 1e6)", default=10.0),
-    "terminal_failures": Key(list, default=list(REASONS)),
-    "cost_threshold": Key(float, "-", "(0, 1]", default=0.8),
-    "speed_ramp": Key(bool, default=False),
-    "accel_max_m_s2": Key(float, "m/s^2", "(0, inf]", default=math.inf),
-}
-"""Constructor keywords (besides ``render_mode``): type, unit, valid range, default.
-``vehicle`` may also be a ``Vehicle``; ``soils`` may hold ``Soil`` objects (see
-``tracked_env.envs.soils``); tuples are accepted where a list is expected. ``speed_ramp``
-(opt-in, default off: v0's numbers unchanged) makes a speed change cost thrust: the speed
-ramps linearly from the vehicle's to the commanded one over the segment, which is judged
-and moved at the mean speed with a_x = dV / dt_s (docs/model.md §9), the rate-limited
-set-point ``vector_step.speed_ramp``: |a_x| <= ``accel_max_m_s2`` (inf: no limit; a finite
-limit needs ``speed_ramp``). ``observe_headroom`` appends the last segment's thrust headroom
-for speeding up (``observation.accel_headroom``) to the observation."""
 
+@dataclass(frozen=True)
+class SharedConfig:
+    """The keys every env has (constructor keywords besides ``render_mode``), their
+    cross-key checks and the curvature limits derived from them (SI units). Tuples are
+    accepted where a list is expected."""
 
-def check_shared_keys(cfg: dict, where: str) -> tuple:
-    """The cross-key checks of the keys every env schema shares (speed limits, goal
-    distance and radius, terminal failures); returns the goal distance pair (low, high) [m]."""
-    if cfg["speed_max_m_s"] < cfg["speed_min_m_s"]:
-        raise ConfigError(f"{where}: speed_max_m_s [m/s] must be >= speed_min_m_s "
-                          f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}")
-    goal = check_pair("goal_distance_m", cfg["goal_distance_m"], "m", "(0, 1e6)", where)
-    if cfg["goal_radius_m"] >= goal[0]:
-        raise ConfigError(f"{where}: goal_radius_m [m] must be below the smallest goal "
-                          f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}")
-    if not cfg.get("speed_ramp", True) and cfg.get("accel_max_m_s2", math.inf) != math.inf:
-        raise ConfigError(f"{where}: accel_max_m_s2 [m/s^2] limits the speed ramp: it needs "
-                          f"speed_ramp=True (without it a speed change is free), got "
-                          f"{cfg['accel_max_m_s2']:g} with speed_ramp=False")
-    bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
-    if bad:
-        raise ConfigError(f"{where}: terminal_failures: unknown reason(s) {bad}; "
-                          f"valid: {', '.join(REASONS)}")
-    return goal
-
-
-class ManoeuvreLimits:
-    """The curvature limits every env config derives from its ``radius_min_m`` [m]."""
-
-    radius_min_m: float
+    vehicle: Vehicle = declare(str, default="kar")
+    """The vehicle: a catalogue name or a YAML path (``tracked_env.load_vehicle``), or a
+    ``Vehicle``; validated, the loaded ``Vehicle``."""
+    soils: SoilDistribution = declare(list, default=None)
+    """The soils an episode draws from: a list of entries (a catalogue name, a ``Soil`` or
+    a mapping with ``soil``, ``name``, ``ranges``, ``weight``: ``tracked_env.envs.soils``);
+    None: the env's default (``soils.DEFAULT_SOILS``; the terrain env's patch palette
+    ``terrain_config.default_soils()``). Validated, the parsed ``SoilDistribution``."""
+    soil_perturbation: float = declare(float, "-", "[0, 0.9]", default=0.2)
+    """p [-]: a drawn soil's ``soils.PERTURBED_FIELDS`` are each scaled by U(1 - p, 1 + p)
+    (0: the soils as listed)."""
+    dt_s: float = declare(float, "s", "(0, 3600]", default=1.0)
+    """Duration of a segment [s]: each action's manoeuvre is held this long."""
+    speed_min_m_s: float = declare(float, "m/s", "(0, 1000)", default=0.5)
+    """Speed of action a0 = -1 [m/s] (V_min; also the roll-in's)."""
+    speed_max_m_s: float = declare(float, "m/s", "(0, 1000)", default=4.5)
+    """Speed of action a0 = +1 [m/s] (V_max, >= V_min)."""
+    radius_min_m: float = declare(float, "m", "(0, 1e6)", default=3.0)
+    """Tightest turn radius R_min [m]: action a1 = +-1 commands curvature +-1 / R_min."""
+    goal_distance_m: tuple = declare(list, "m", default=[20.0, 50.0])
+    """(low, high) [m] of the uniform distance from the start to the goal; validated, a tuple."""
+    goal_radius_m: float = declare(float, "m", "(0, 1e6)", default=3.0)
+    """Success radius [m]: the CG passing within it of the goal (below the smallest goal
+    distance)."""
+    max_steps: int = declare(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS)
+    """Time limit [segments]: the episode is truncated after this many steps."""
+    observe_headroom: bool = declare(bool, default=False)
+    """Append the last segment's thrust headroom for speeding up
+    (``observation.accel_headroom``, / g) to the observation."""
+    noise_std: float = declare(float, "scaled observation units", "[0, 10]", default=0.0)
+    """Standard deviation of the measurement noise added to the measured entries
+    (``observation.NOISY``) before clipping [scaled observation units]."""
+    progress_weight_per_m: float = declare(float, "1/m", "[0, 1e6)", default=0.1)
+    """Reward per metre of progress towards the target [1/m]."""
+    time_penalty_per_s: float = declare(float, "1/s", "[0, 1e6)", default=0.01)
+    """Reward penalty per second of driving [1/s]."""
+    success_bonus: float = declare(float, "-", "[0, 1e6)", default=10.0)
+    """Reward on reaching the goal [-]."""
+    failure_penalty: float = declare(float, "-", "[0, 1e6)", default=10.0)
+    """Reward penalty on a failing segment [-]."""
+    terminal_failures: tuple = declare(list, default=list(REASONS))
+    """The verdict reasons (``REASONS``) that end the episode; validated, a tuple."""
+    cost_threshold: float = declare(float, "-", "(0, 1]", default=0.8)
+    """Track utilisation [-] above which a step costs 1 (a failing step always does)."""
+    accel_max_m_s2: float = declare(float, "m/s^2", "(0, inf]", default=math.inf)
+    """Rate limit [m/s^2] of the speed ramp (``vector_step.speed_ramp``): |a_x| <= it
+    (inf: no limit, the ramp ends at the command)."""
 
     @property
     def curvature_max_1_m(self) -> float:
@@ -96,51 +98,60 @@ class ManoeuvreLimits:
         """|curvature| [1/m] at or below which the env drives straight: 1e-4 / R_min."""
         return STRAIGHT_FRACTION * self.curvature_max_1_m
 
+    @classmethod
+    def _validated(cls, kwargs: dict, where: str) -> tuple:
+        """The keywords ``kwargs`` validated against the class's schema (a ``Vehicle`` taken
+        by its name, a tuple as a list), then the shared cross-key checks (speed limits,
+        goal distance and radius, the ramp's limit, terminal failures): (the values, the
+        loaded ``Vehicle``, the goal distance pair (low, high) [m])."""
+        schema = schema_of(cls)
+        vehicle = kwargs.get("vehicle")
+        if isinstance(vehicle, Vehicle):
+            kwargs = {**kwargs, "vehicle": vehicle.name}
+        kwargs = {k: list(v) if isinstance(v, tuple) and k in schema and schema[k].type is list
+                  else v for k, v in kwargs.items()}
+        cfg = validate(kwargs, schema, where)
+        if not isinstance(vehicle, Vehicle):
+            vehicle = load_vehicle(cfg["vehicle"])
+        if cfg["speed_max_m_s"] < cfg["speed_min_m_s"]:
+            raise ConfigError(f"{where}: speed_max_m_s [m/s] must be >= speed_min_m_s "
+                              f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}")
+        goal = check_pair("goal_distance_m", cfg["goal_distance_m"], "m", "(0, 1e6)", where)
+        if cfg["goal_radius_m"] >= goal[0]:
+            raise ConfigError(f"{where}: goal_radius_m [m] must be below the smallest goal "
+                              f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}")
+        if not cfg.get("speed_ramp", True) and cfg["accel_max_m_s2"] != math.inf:
+            raise ConfigError(f"{where}: accel_max_m_s2 [m/s^2] limits the speed ramp: it needs "
+                              f"speed_ramp=True (without it a speed change is free), got "
+                              f"{cfg['accel_max_m_s2']:g} with speed_ramp=False")
+        bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
+        if bad:
+            raise ConfigError(f"{where}: terminal_failures: unknown reason(s) {bad}; "
+                              f"valid: {', '.join(REASONS)}")
+        return cfg, vehicle, goal
+
 
 @dataclass(frozen=True)
-class EnvConfig(ManoeuvreLimits):
-    """A validated env configuration (SI units; the fields are the ``ENV_SCHEMA`` keys).
+class EnvConfig(SharedConfig):
+    """A validated TrackedSoftSoil configuration: ``SharedConfig``'s keys and its own (the
+    fields are the ``ENV_SCHEMA`` keys; ``soils`` may hold ``Soil`` objects)."""
 
-    ``vehicle`` is the loaded ``Vehicle``, ``soils`` the parsed ``SoilDistribution``,
-    ``goal_distance_m`` a (low, high) tuple and ``terminal_failures`` a tuple of reasons.
-    """
-
-    vehicle: Vehicle
-    soils: SoilDistribution
-    soil_perturbation: float
-    dt_s: float
-    speed_min_m_s: float
-    speed_max_m_s: float
-    radius_min_m: float
-    goal_distance_m: tuple
-    goal_radius_m: float
-    arena_half_size_m: float
-    max_steps: int
-    observe_soil: bool
-    observe_headroom: bool
-    noise_std: float
-    progress_weight_per_m: float
-    time_penalty_per_s: float
-    success_bonus: float
-    failure_penalty: float
-    terminal_failures: tuple
-    cost_threshold: float
-    speed_ramp: bool
-    accel_max_m_s2: float
+    arena_half_size_m: float = declare(float, "m", "(0, 1e7)", default=100.0)
+    """Half side [m] of the square arena |x|, |y| <= it around the start; leaving it
+    truncates the episode (above the largest goal distance)."""
+    observe_soil: bool = declare(bool, default=False)
+    """Append the episode soil's 4 features (``observation.SOIL_OBS_NAMES``) to the
+    observation."""
+    speed_ramp: bool = declare(bool, default=False)
+    """A speed change costs thrust (v1's default; off: v0's numbers unchanged): the speed
+    ramps linearly from the vehicle's towards the commanded one over the segment, which is
+    judged at a_x = dV / dt_s (limited by ``accel_max_m_s2``, which needs this) and moved at
+    the ramp's mean speed (docs/model.md §9)."""
 
     @classmethod
     def from_kwargs(cls, **kwargs) -> "EnvConfig":
         """Validate the env's constructor keywords (see ``ENV_SCHEMA``)."""
-        vehicle = kwargs.get("vehicle")
-        if isinstance(vehicle, Vehicle):
-            kwargs = {**kwargs, "vehicle": vehicle.name}
-        for key in ("soils", "goal_distance_m", "terminal_failures"):
-            if isinstance(kwargs.get(key), tuple):
-                kwargs = {**kwargs, key: list(kwargs[key])}
-        cfg = validate(kwargs, ENV_SCHEMA, WHERE)
-        if not isinstance(vehicle, Vehicle):
-            vehicle = load_vehicle(cfg["vehicle"])
-        goal_lo, goal_hi = check_shared_keys(cfg, WHERE)
+        cfg, vehicle, (goal_lo, goal_hi) = cls._validated(kwargs, WHERE)
         if cfg["arena_half_size_m"] <= goal_hi:
             raise ConfigError(f"{WHERE}: arena_half_size_m [m] must exceed the largest goal "
                               f"distance {goal_hi:g} m, got {cfg['arena_half_size_m']:g}")
@@ -148,3 +159,8 @@ class EnvConfig(ManoeuvreLimits):
         return cls(**{**cfg, "vehicle": vehicle, "soils": soils,
                       "goal_distance_m": (goal_lo, goal_hi),
                       "terminal_failures": tuple(cfg["terminal_failures"])})
+
+
+ENV_SCHEMA = schema_of(EnvConfig)
+"""TrackedSoftSoil's constructor keywords (besides ``render_mode``): type, unit, valid
+range, default, derived from ``EnvConfig``'s fields (see each field's docstring)."""

@@ -1,9 +1,12 @@
-"""The terrain env's configuration: ``TERRAIN_ENV_SCHEMA`` and the validated ``TerrainEnvConfig``.
+"""The terrain env's configuration: the validated ``TerrainEnvConfig``, its schema
+``TERRAIN_ENV_SCHEMA``.
 
-Built on v0's pattern (``tracked_env.envs.config``): the keys shared with
-``TrackedSoftSoil-v0`` are v0's ``Key`` objects (same units, ranges and defaults unless
-listed in ``_OVERRIDES``), the soils format is ``tracked_env.envs.soils``'s, the terrain
-generator's keys are ``tracked_env.terrain.TerrainConfig``'s. Every error is a
+Built on v0's pattern (``tracked_env.envs.config``): ``TerrainEnvConfig`` extends
+``SharedConfig``, so the keys shared with ``TrackedSoftSoil-v0`` are declared there (same
+units, ranges and defaults, but for the defaults it redeclares: ``soil_perturbation``,
+``goal_distance_m``, ``max_steps``), and declares its own keys once, each on its field; the
+soils format is ``tracked_env.envs.soils``'s, the terrain generator's keys are
+``tracked_env.terrain.TerrainConfig``'s. Every error is a
 ``tracked_env.config.ConfigError`` naming the key, its unit and the valid range; an unknown
 key is named with the list of the valid ones.
 """
@@ -13,12 +16,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tracked_env.config import ConfigError, Key, validate
-from tracked_env.envs.config import ENV_SCHEMA, ManoeuvreLimits, check_shared_keys
+from tracked_env.config import ConfigError, declare, redeclare, schema_of
+from tracked_env.envs.config import SharedConfig
 from tracked_env.envs.soils import SoilDistribution, check_pair
 from tracked_env.envs.task_bank import SPLITS, TaskBank
-from tracked_env.physics.catalogue import load_vehicle
-from tracked_env.physics.params import Vehicle
 from tracked_env.terrain import Feature, Terrain, TerrainConfig, default_palette, load_terrain
 from tracked_env.terrain.drive import MAX_STEP_M, MAX_TURN_RAD, substep_count
 
@@ -71,55 +72,6 @@ CLAY_SOILS = (("lean-clay-22", 6), ("clayey-soil-55", 4))
 (name, patch weight): a cohesive clay, laterally strong enough to roll over before it
 slides, and a wet clay that skids downhill beyond 12 deg or braking beyond 2.1 m/s^2."""
 
-_SHARED = ("vehicle", "dt_s", "speed_min_m_s", "speed_max_m_s", "radius_min_m", "goal_radius_m",
-           "noise_std", "progress_weight_per_m", "time_penalty_per_s", "success_bonus",
-           "failure_penalty", "terminal_failures", "cost_threshold", "accel_max_m_s2")
-
-TERRAIN_ENV_SCHEMA = {
-    **{key: ENV_SCHEMA[key] for key in _SHARED},
-    "soils": Key(list, default=None),
-    "soil_perturbation": Key(float, "-", "[0, 0.9]", default=0.0),
-    "goal_distance_m": Key(list, "m", default=[50.0, 90.0]),
-    "start_speed_m_s": Key(list, "m/s", default=None),
-    "detour_check": Key(str, default="none", choices=DETOUR_CHECKS),
-    "task_bank": Key(str, default=None),
-    "split": Key(str, default="train", choices=SPLITS),
-    "num_maps": Key(int, "maps", "[0, 1e9]", default=0),
-    "map_radius_m": Key(float, "m", "[0, 1e3]", default=0.0),
-    "map_resolution_m": Key(float, "m", "(0, 100]", default=6.0),
-    "observation_format": Key(str, default="flat", choices=OBSERVATION_FORMATS),
-    "observe_headroom": Key(bool, default=False),
-    "max_steps": Key(int, "segments", "[1, 1e7]", default=DEFAULT_MAX_STEPS),
-    "terrain": Key(str, default=None),
-    "terrain_config": Key(dict, default=None),
-    "features": Key(list, default=None),
-    "features_per_episode": Key(int, "-", "[0, 100]", default=1),
-    "edge_margin_m": Key(float, "m", "[0, 1e5)", default=10.0),
-    "max_step_m": Key(float, "m", "(0, 1e4)", default=MAX_STEP_M),
-    "max_turn_deg": Key(float, "deg", "(0, 180]", default=math.degrees(MAX_TURN_RAD)),
-    "perception": Key(str, default="class", choices=PERCEPTIONS),
-    "perception_radius_m": Key(float, "m", "(0, 100]", default=10.0),
-    "perception_resolution_m": Key(float, "m", "(0, 100]", default=2.0),
-    "perception_noise_std": Key(float, "-", "[0, 10]", default=0.2),
-    "height_scale_m": Key(float, "m", "(0, 1e4)", default=5.0),
-    "route_hint": Key(bool, default=False),
-    "route_lookahead_m": Key(float, "m", "(0, 100]", default=10.0),
-}
-"""Constructor keywords (besides ``render_mode``): type, unit, valid range, default
-(docs/environment.md, "TrackedTerrain-v0"). ``vehicle`` may also be a ``Vehicle``,
-``terrain`` a ``Terrain`` (or a map-file path; None: generated per episode), ``soils`` may
-hold ``Soil`` objects; tuples are accepted where a list is expected; ``start_speed_m_s``
-None is the whole speed range [``speed_min_m_s``, ``speed_max_m_s``]. ``accel_max_m_s2``
-[m/s^2] limits the speed ramp of a segment as TrackedSoftSoil-v1's (``vector_step.speed_ramp``:
-|a_x| <= it; default inf, no limit: v0's ramp, which ends at the command). ``task_bank``: a
-shipped bank's name or an ``.npz`` path (``tracked_env.envs.task_bank``; None: episodes drawn
-on the fly), whose ``split`` the resets draw from, its first ``num_maps`` maps (0: all);
-``map_radius_m`` > 0 adds the map view of the prior map at ``map_resolution_m``;
-``observation_format`` is ``OBSERVATION_FORMATS``'s; ``observe_headroom`` adds the thrust
-headroom as TrackedSoftSoil-v1's."""
-
-_LISTS = ("soils", "goal_distance_m", "start_speed_m_s", "terminal_failures", "features")
-
 
 def default_soils() -> list:
     """The env's default patch palette as soils entries: ``tracked_env.terrain.default_palette()``
@@ -130,55 +82,70 @@ def default_soils() -> list:
 
 
 @dataclass(frozen=True)
-class TerrainEnvConfig(ManoeuvreLimits):
-    """A validated terrain-env configuration (SI units; the fields are the
-    ``TERRAIN_ENV_SCHEMA`` keys). ``vehicle`` is the loaded ``Vehicle``, ``soils`` the
-    parsed ``SoilDistribution`` of the patch palette, ``terrain`` a fixed ``Terrain`` or
-    None, ``terrain_config`` the generator's ``TerrainConfig`` (palette from ``soils``),
-    ``features`` a tuple of ``Feature``, ``goal_distance_m`` and ``start_speed_m_s`` (low,
-high) tuples."""
+class TerrainEnvConfig(SharedConfig):
+    """A validated terrain-env configuration: ``SharedConfig``'s keys (``soils`` the parsed
+    ``SoilDistribution`` of the patch palette) and its own (the fields are the
+    ``TERRAIN_ENV_SCHEMA`` keys; docs/environment.md, "TrackedTerrain-v0")."""
 
-    vehicle: Vehicle
-    dt_s: float
-    speed_min_m_s: float
-    speed_max_m_s: float
-    radius_min_m: float
-    goal_radius_m: float
-    noise_std: float
-    progress_weight_per_m: float
-    time_penalty_per_s: float
-    success_bonus: float
-    failure_penalty: float
-    terminal_failures: tuple
-    cost_threshold: float
-    accel_max_m_s2: float
-    soils: SoilDistribution
-    soil_perturbation: float
-    goal_distance_m: tuple
-    start_speed_m_s: tuple
-    detour_check: str
-    task_bank: TaskBank | None
-    split: str
-    num_maps: int
-    map_radius_m: float
-    map_resolution_m: float
-    observation_format: str
-    observe_headroom: bool
-    max_steps: int
-    terrain: Terrain | None
-    terrain_config: TerrainConfig
-    features: tuple
-    features_per_episode: int
-    edge_margin_m: float
-    max_step_m: float
-    max_turn_deg: float
-    perception: str
-    perception_radius_m: float
-    perception_resolution_m: float
-    perception_noise_std: float
-    height_scale_m: float
-    route_hint: bool
-    route_lookahead_m: float
+    soil_perturbation: float = redeclare(SharedConfig, "soil_perturbation", default=0.0)
+    """Drawn per episode for each palette entry; by default none (the palette's soils)."""
+    goal_distance_m: tuple = redeclare(SharedConfig, "goal_distance_m", default=[50.0, 90.0])
+    """At most the map's size less twice ``edge_margin_m``."""
+    max_steps: int = redeclare(SharedConfig, "max_steps", default=DEFAULT_MAX_STEPS)
+    start_speed_m_s: tuple = declare(list, "m/s", default=None)
+    """(low, high) [m/s] of the uniform start speed, within [``speed_min_m_s``,
+    ``speed_max_m_s``]; None: that whole range. Validated, a tuple."""
+    detour_check: str = declare(str, default="none", choices=DETOUR_CHECKS)
+    """Which check a generated episode must pass to be kept (``DETOUR_CHECKS``)."""
+    task_bank: TaskBank | None = declare(str, default=None)
+    """A task bank: a shipped bank's name or the path of an ``.npz`` file
+    (``tracked_env.envs.task_bank``); None: episodes drawn on the fly. Validated, the loaded
+    ``TaskBank`` (its ``BANK_KEYS`` must match this configuration's)."""
+    split: str = declare(str, default="train", choices=SPLITS)
+    """The bank split the resets draw tasks from."""
+    num_maps: int = declare(int, "maps", "[0, 1e9]", default=0)
+    """The resets use the split's first this many maps [maps] (0: all; needs a bank)."""
+    map_radius_m: float = declare(float, "m", "[0, 1e3]", default=0.0)
+    """Reach [m] of the map view of the prior map, forward and sideways of the vehicle
+    (0: no map view)."""
+    map_resolution_m: float = declare(float, "m", "(0, 100]", default=6.0)
+    """Cell [m] of the prior map and of the map view (<= ``map_radius_m``)."""
+    observation_format: str = declare(str, default="flat", choices=OBSERVATION_FORMATS)
+    """The observation's format (``OBSERVATION_FORMATS``)."""
+    terrain: Terrain | None = declare(str, default=None)
+    """A fixed terrain: a ``Terrain`` or a map file's path (.npz, .yaml); None: generated
+    per episode. Validated, the ``Terrain`` or None."""
+    terrain_config: TerrainConfig = declare(dict, default=None)
+    """The generator's settings over ``DEFAULT_TERRAIN_CONFIG``: a mapping of
+    ``tracked_env.terrain.CONFIG_SCHEMA`` keys (not palette, weights, features). Validated,
+    the ``TerrainConfig``."""
+    features: tuple = declare(list, default=None)
+    """The obstacle features an episode draws from: ``Feature`` objects or mappings of
+    ``tracked_env.terrain.FEATURE_SCHEMA`` keys; None: ``DEFAULT_FEATURES``. Validated, a
+    tuple of ``Feature``."""
+    features_per_episode: int = declare(int, "-", "[0, 100]", default=1)
+    """Features laid across the start-goal line per episode [-], drawn without replacement
+    (at most the number of features)."""
+    edge_margin_m: float = declare(float, "m", "[0, 1e5)", default=10.0)
+    """Distance [m] of the drawn start and goal from the map's edges."""
+    max_step_m: float = declare(float, "m", "(0, 1e4)", default=MAX_STEP_M)
+    """Most path [m] a sub-step of a segment runs."""
+    max_turn_deg: float = declare(float, "deg", "(0, 180]", default=math.degrees(MAX_TURN_RAD))
+    """Most heading change [deg] of a sub-step."""
+    perception: str = declare(str, default="class", choices=PERCEPTIONS)
+    """The egocentric grid's soil channel (``PERCEPTIONS``)."""
+    perception_radius_m: float = declare(float, "m", "(0, 100]", default=10.0)
+    """Reach [m] of the egocentric grid, forward and sideways of the vehicle."""
+    perception_resolution_m: float = declare(float, "m", "(0, 100]", default=2.0)
+    """Cell [m] of the egocentric grid (<= ``perception_radius_m``)."""
+    perception_noise_std: float = declare(float, "-", "[0, 10]", default=0.2)
+    """Standard deviation [-] of the "noisy" perception's noise per cell and step."""
+    height_scale_m: float = declare(float, "m", "(0, 1e4)", default=5.0)
+    """The relative heights of the grid and the map view are observed / this [m]."""
+    route_hint: bool = declare(bool, default=False)
+    """Append the coarse route hint (``terrain_env.ROUTE_NAMES``) to the observation."""
+    route_lookahead_m: float = declare(float, "m", "(0, 100]", default=10.0)
+    """Route path [m] from the vehicle's node to the route hint's look-ahead point."""
 
     @property
     def max_turn_rad(self) -> float:
@@ -188,20 +155,12 @@ high) tuples."""
     @classmethod
     def from_kwargs(cls, **kwargs) -> "TerrainEnvConfig":
         """Validate the env's constructor keywords (see ``TERRAIN_ENV_SCHEMA``)."""
-        vehicle, terrain = kwargs.get("vehicle"), kwargs.get("terrain")
-        if isinstance(vehicle, Vehicle):
-            kwargs = {**kwargs, "vehicle": vehicle.name}
+        terrain = kwargs.get("terrain")
         if isinstance(terrain, Terrain):
             kwargs = {**kwargs, "terrain": None}
         elif terrain is not None and not isinstance(terrain, str):
             kwargs = {**kwargs, "terrain": str(terrain)} if hasattr(terrain, "__fspath__") else kwargs
-        for key in _LISTS:
-            if isinstance(kwargs.get(key), tuple):
-                kwargs = {**kwargs, key: list(kwargs[key])}
-        cfg = validate(kwargs, TERRAIN_ENV_SCHEMA, WHERE)
-        if not isinstance(vehicle, Vehicle):
-            vehicle = load_vehicle(cfg["vehicle"])
-        goal = check_shared_keys(cfg, WHERE)
+        cfg, vehicle, goal = cls._validated(kwargs, WHERE)
         v_min, v_max = cfg["speed_min_m_s"], cfg["speed_max_m_s"]
         start_speed = (v_min, v_max) if cfg["start_speed_m_s"] is None else check_pair(
             "start_speed_m_s", cfg["start_speed_m_s"], "m/s", f"[{v_min:g}, {v_max:g}]", WHERE)
@@ -273,3 +232,8 @@ high) tuples."""
                       "start_speed_m_s": start_speed,
                       "terminal_failures": tuple(cfg["terminal_failures"]), "terrain": fixed,
                       "terrain_config": terrain_config, "features": features})
+
+
+TERRAIN_ENV_SCHEMA = schema_of(TerrainEnvConfig)
+"""The terrain env's constructor keywords (besides ``render_mode``): type, unit, valid
+range, default, derived from ``TerrainEnvConfig``'s fields (see each field's docstring)."""
