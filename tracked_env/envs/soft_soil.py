@@ -14,7 +14,6 @@ throughout; see docs/environment.md.
 from __future__ import annotations
 
 from dataclasses import fields
-from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -25,6 +24,8 @@ from tracked_env.envs import vector_step as V
 from tracked_env.envs.config import EnvConfig
 from tracked_env.envs.observation import TrackMeasurements, bounds, obs_names
 from tracked_env.envs.soils import WHERE
+from tracked_env.envs.step_slots import decode_step
+from tracked_env.physics import kernel as K
 from tracked_env.physics.params import Soil
 from tracked_env.physics.solver import verdict_dict
 
@@ -202,32 +203,18 @@ class TrackedSoftSoilEnv(gym.Env):
         st, r = batch.state[0].tolist(), batch.results[0].tolist()
         self.pose = (st[V.S_X], st[V.S_Y], st[V.S_PSI])
         self.steps += 1
-        speed, kappa = r[V.R_SPEED], r[V.R_KAPPA]
-        self.last_manoeuvre = (speed, kappa)
+        self.last_manoeuvre = (r[V.R_SPEED], r[V.R_KAPPA])
         self.speed_m_s = st[V.S_SPEED]
         self._track = tuple(st[V.S_TRACK:V.S_TRACK + 6])
         self.last_verdict = verdict = verdict_dict(batch.verdicts[0])
         if self.render_mode is not None:
             self.trajectory.append((r[V.R_X0], r[V.R_Y0], r[V.R_PSI0], r[V.R_OX], r[V.R_OY],
                                     r[V.R_ANGLE]))
-        terms = {"progress": r[V.R_PROGRESS], "time": r[V.R_TIME],
-                 "success": r[V.R_SUCCESS_TERM], "failure": r[V.R_FAILURE_TERM]}
-        code = int(r[V.R_OUTCOME])
-        info = self._info(_Verdict(verdict["traversable"], verdict["reason"]), terms,
-                          r[V.R_SUCCESS] == 1.0, V.OUTCOME_CODES[code] if code >= 0 else None,
-                          speed, kappa, r[V.R_ACCEL], r[V.R_COST], r[V.R_ENERGY])
+        reward, terminated, truncated, info = decode_step(
+            r, int(batch.verdicts[0, K.O_REASON]), self.soil_name, verdict)
         if self.render_mode == "human":
             self.render()
-        return (batch.obs[0].copy(), r[V.R_REWARD], r[V.R_TERMINATED] == 1.0,
-                r[V.R_TRUNCATED] == 1.0, info)
-
-    def _info(self, res, terms, success, outcome, speed, kappa, accel, cost, energy_j) -> dict:
-        """The step's info: the commanded ``speed`` [m/s] and ``kappa`` [1/m], the ramp's
-        ``accel`` a_x [m/s^2], ``cost`` [-] and ``energy_j`` [J] as the env reckons them."""
-        return {"reward_terms": terms, "cost": cost, "is_success": success,
-                "failure": None if res.traversable else res.reason, "outcome": outcome,
-                "verdict": self.last_verdict, "soil": self.soil_name, "energy_j": energy_j,
-                "speed_m_s": speed, "curvature_1_m": kappa, "acceleration_m_s2": accel}
+        return batch.obs[0].copy(), reward, terminated, truncated, info
 
     # ----------------------------------------------------------------- rendering
     def render(self):
@@ -254,9 +241,3 @@ class TrackedSoftSoilEnv(gym.Env):
         state["_renderer"] = None  # a matplotlib figure does not pickle; redrawn on demand
         return state
 
-
-class _Verdict(NamedTuple):
-    """What ``_info`` reads of a verdict."""
-
-    traversable: bool
-    reason: str | None

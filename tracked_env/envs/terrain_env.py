@@ -24,13 +24,14 @@ from gymnasium import spaces
 
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
 from tracked_env.envs import terrain_step as T
-from tracked_env.envs import vector_step as V
 from tracked_env.envs.observation import (HEADROOM_OBS_HIGH, HEADROOM_OBS_LOW, HEADROOM_OBS_NAMES,
                                           OBS_HIGH, OBS_LOW, OBS_NAMES, headroom, measure)
-from tracked_env.envs.soft_soil import TrackedSoftSoilEnv, _Verdict
+from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
+from tracked_env.envs.step_slots import decode_step
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
 from tracked_env.envs.task_bank import MAP_CACHE
 from tracked_env.envs.terrain_step import HEIGHT_BOUND, MAP_CHANNELS, STRENGTH_HIGH, STRENGTH_LOW
+from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import solve_turn, verdict_dict
 from tracked_env.terrain import generate_terrain, prior_map
 from tracked_env.terrain.drive import SolverJudge, loop_segment
@@ -348,7 +349,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         res = batch.results[0].tolist()
         st = batch.state[0].tolist()
         count = int(res[T.R_COUNT])
-        speed, kappa = res[T.R_SPEED], res[T.R_KAPPA]
         rows = batch.rows[0, :count].copy()
         seg = loop_segment(int(res[T.R_STATUS]), rows, batch.tables[0, :count].copy(),
                            res[T.R_ACCEL], res[T.R_H], res[T.R_CURVATURE], res[T.R_SPEED_FROM],
@@ -358,7 +358,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.speed_m_s = st[T.S_SPEED]
         self.steps += 1
         self.last_segment = seg
-        self.last_manoeuvre = (speed, kappa)
+        self.last_manoeuvre = (res[T.R_SPEED], res[T.R_KAPPA])
         self.last_verdict = verdict = verdict_dict(rows[-1])
         self._track = tuple(st[T.S_TRACK:T.S_TRACK + 6])
         if self.render_mode is not None:
@@ -369,19 +369,14 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
             if self.route_hint:
                 self._set_route()
-        code = int(res[T.R_OUTCOME])
-        outcome = V.OUTCOME_CODES[code] if code >= 0 else None
-        terms = {"progress": res[T.R_PROGRESS], "time": res[T.R_TIME],
-                 "success": res[T.R_SUCCESS_TERM], "failure": res[T.R_FAILURE_TERM]}
-        info = self._info(_Verdict(verdict["traversable"], verdict["reason"]), terms, success,
-                          outcome, speed, kappa, res[T.R_ACCEL], res[T.R_COST], res[T.R_ENERGY])
+        reward, terminated, truncated, info = decode_step(
+            res, int(rows[-1, K.O_REASON]), self.soil_name, verdict)
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
                     substeps=count, left_map=seg.left_map,
                     waypoints_left=len(self.waypoints) + (0 if success else 1))
         if self.render_mode == "human":
             self.render()
-        return (self._observation(), res[T.R_REWARD], res[T.R_TERMINATED] == 1.0,
-                res[T.R_TRUNCATED] == 1.0, info)
+        return self._observation(), reward, terminated, truncated, info
 
     # ----------------------------------------------------------------- episode drawing
     def _draw_episode(self, options, rng):

@@ -13,7 +13,8 @@ of the measurement and perception noise (from each env's generator before the co
 call, in the order the single env draws them) and the opt-in route hint.
 
 Arrays (float64 unless said): ``cfg`` (``N_CFG``: ``C_*``), per env ``state`` (N,
-``N_STATE``: ``S_*``), ``targets`` (N, T, 2: the waypoints then the goal, (x, y) [m]),
+``N_STATE``: ``S_*``; the slots shared with ``vector_step`` are ``step_slots``'s, this
+step's own follow them), ``targets`` (N, T, 2: the waypoints then the goal, (x, y) [m]),
 ``fields`` (N, 3, ny, nx: heights [m], dh/dx, dh/dy), ``soil`` (N, ny, nx, int64 palette
 indices), ``params`` (N, P, 2, ``kernel.N_PARAM``: each palette soil, left and right turn),
 ``strengths`` (N, P: the "noisy" perception's soil strengths [-]), ``actions`` (N, 2),
@@ -33,10 +34,21 @@ import numpy as np
 from tracked_env.envs import vector_step as V
 from tracked_env.envs.observation import (HEADROOM_OBS_HIGH, HEADROOM_OBS_LOW, NOISY, OBS_HIGH,
                                           OBS_LOW, accel_headroom, observe_into, track_values)
+from tracked_env.envs.step_slots import (C_ACCEL_MAX, C_COST_THRESHOLD, C_CURVATURE_MAX, C_DT,
+                                         C_FAILURE_PENALTY, C_GOAL_MAX, C_GOAL_RADIUS, C_HALF_SPAN,
+                                         C_HEADROOM, C_MASS, C_MAX_STEPS, C_PROGRESS, C_RADIUS_MIN,
+                                         C_SPEED_MAX, C_SPEED_MIN, C_SPROCKET, C_STRAIGHT,
+                                         C_SUCCESS_BONUS, C_TERMINAL, C_TIME_PENALTY, C_TOL,
+                                         N_CFG_SHARED, N_RESULT_SHARED, N_STATE_SHARED,
+                                         OUT_LEFT_ARENA, OUT_TIME_LIMIT, R_ACCEL, R_COST, R_ENERGY,
+                                         R_FAILURE_TERM, R_KAPPA, R_OUTCOME, R_PROGRESS, R_REWARD,
+                                         R_SPEED, R_SUCCESS, R_SUCCESS_TERM, R_TERMINATED, R_TIME,
+                                         R_TRUNCATED, S_HEADROOM, S_LAST_KAPPA, S_LAST_SPEED, S_PSI,
+                                         S_SPEED, S_STEPS, S_TRACK, S_X, S_Y, shared_config)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.kinematics import hypot
 from tracked_env.physics.params import G
-from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS
+from tracked_env.physics.solver import DEFAULT_QUADRATURE
 from tracked_env.terrain.drive import (DRIVEN, FAILED, LEFT_MAP, N_TABLE, _drive_loop,
                                        count_substeps, substep_count)
 from tracked_env.terrain.surface import _view, under_compiled
@@ -47,44 +59,32 @@ STRENGTH_LOW, STRENGTH_HIGH = -1.0, 2.0
 HEIGHT_BOUND = 2.0
 """The scaled relative heights are clipped to [-this, this]."""
 
-# configuration slots
-(C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_GOAL_RADIUS, C_PROGRESS,
- C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD, C_MAX_STEPS,
- C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_MAX_STEP, C_MAX_TURN,
- C_HEIGHT_SCALE, C_CLASS, C_NOISY, C_NOISE_STD, C_ACCEL_MAX, C_HEADROOM, C_MASS,
- C_TERMINAL) = range(27)
-N_CFG = C_TERMINAL + len(REASONS) + 1
-"""``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates;
-``C_CLASS``, ``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
-perception_noise_std [-]; ``C_ACCEL_MAX``: the speed ramp's limit |a_x| [m/s^2] (inf: none);
-``C_HEADROOM``: 1.0 when the observation holds the thrust headroom; ``C_MASS``: the vehicle's
-mass [kg]."""
+# configuration slots: the shared ones (``step_slots``), then these
+(C_MAX_STEP, C_MAX_TURN, C_HEIGHT_SCALE, C_CLASS, C_NOISY,
+ C_NOISE_STD) = range(N_CFG_SHARED, N_CFG_SHARED + 6)
+N_CFG = C_NOISE_STD + 1
+"""The sub-step's caps: path [m] and heading [rad]; ``height_scale_m`` [m]; ``C_CLASS``,
+``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
+perception_noise_std [-]."""
 
-# per-env state slots
-(S_X, S_Y, S_PSI, S_SPEED, S_STEPS, S_LAST_SPEED, S_LAST_KAPPA, S_GRADE, S_SIDE, S_SOIL,
- S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_PRIOR_X0, S_PRIOR_Y0, S_PRIOR_CELL,
- S_HEADROOM, S_TRACK) = range(21)
-N_STATE = S_TRACK + 6
-"""x, y [m], heading [rad], speed [m/s], steps [segments], the last segment's commanded
-speed (where its ramp ended: the command unless ``accel_max_m_s2`` limited it) [m/s] and
-curvature [1/m], grade and side slope under the vehicle [rad], its palette
-index, the current target's index in ``targets`` and their number, the map's origin (x0,
-y0) [m] and cell [m], its palette's length, the prior map's origin [m] and cell [m], the
-last segment's thrust headroom [m/s^2] (``observation.accel_headroom``, the least over its
-sub-steps), the 6 track measurements."""
+# per-env state slots: the shared ones, then these
+(S_GRADE, S_SIDE, S_SOIL, S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_PRIOR_X0,
+ S_PRIOR_Y0, S_PRIOR_CELL) = range(N_STATE_SHARED, N_STATE_SHARED + 12)
+N_STATE = S_PRIOR_CELL + 1
+"""Grade and side slope under the vehicle [rad], its palette index, the current target's
+index in ``targets`` and their number, the map's origin (x0, y0) [m] and cell [m], its
+palette's length, the prior map's origin [m] and cell [m]. The shared ``S_HEADROOM`` is the
+least thrust headroom over the last segment's sub-steps."""
 
-# per-env step results
-(R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
- R_OUTCOME, R_TERMINATED, R_TRUNCATED, R_SPEED, R_KAPPA, R_STATUS, R_COUNT, R_ACCEL, R_H,
- R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED, R_SPEED_TO) = range(22)
-N_RESULT = 22
-"""Reward and its 4 terms, cost [-], energy [J], success, outcome code
-(``vector_step.OUTCOME_CODES``, -1: none), terminated, truncated (0/1), the commanded speed
-[m/s] and curvature [1/m], how the sub-step loop ended (``drive.DRIVEN`` ...), the sub-steps
-judged, their a_x [m/s^2] and duration [s], the closest approach to the target [m], the
-speed at the step's start [m/s], the curvature driven [1/m] (0: straight), reached the
-target (0/1), the speed the ramp ends at (``vector_step.speed_ramp``: the command, or where
-``accel_max_m_s2`` let it get) [m/s]."""
+# per-env step results: the shared ones, then these
+(R_STATUS, R_COUNT, R_H, R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED,
+ R_SPEED_TO) = range(N_RESULT_SHARED, N_RESULT_SHARED + 8)
+N_RESULT = R_SPEED_TO + 1
+"""How the sub-step loop ended (``drive.DRIVEN`` ...), the sub-steps judged, their duration
+[s], the closest approach to the target [m], the speed at the step's start [m/s], the
+curvature driven [1/m] (0: straight), reached the target (0/1), the speed the ramp ends at
+(``vector_step.speed_ramp``: the command, or where ``accel_max_m_s2`` let it get) [m/s]. The
+shared ``R_ACCEL`` is the sub-steps' a_x [m/s^2]."""
 
 
 MAP_CHANNELS = ("height", "soil", "target")
@@ -285,8 +285,8 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     success = reached and last
     progress, time_term, success_term, failure_term, code, cost, energy, track = _step_terms(
         rows[k, :count], fx, fy, gx, gy, d_before, success, cfg[C_PROGRESS], cfg[C_TIME_PENALTY],
-        dt, cfg[C_SUCCESS_BONUS], cfg[C_FAILURE_PENALTY], cfg[C_TERMINAL:], cfg[C_COST_THRESHOLD],
-        cfg[C_SPROCKET], h, kappa > 0.0)
+        dt, cfg[C_SUCCESS_BONUS], cfg[C_FAILURE_PENALTY], cfg[C_TERMINAL:N_CFG_SHARED],
+        cfg[C_COST_THRESHOLD], cfg[C_SPROCKET], h, kappa > 0.0)
     for j in range(6):
         st[S_TRACK + j] = track[j]
     least = math.inf   # the segment's tightest sub-step
@@ -305,8 +305,8 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     res[R_SUCCESS], res[R_REACHED] = 1.0 if success else 0.0, 1.0 if reached else 0.0
     res[R_TERMINATED] = 1.0 if code >= 0 else 0.0
     if code < 0:
-        code = (V.OUT_TIME_LIMIT if st[S_STEPS] >= cfg[C_MAX_STEPS]
-                else V.OUT_LEFT_ARENA if status == LEFT_MAP else -1)
+        code = (OUT_TIME_LIMIT if st[S_STEPS] >= cfg[C_MAX_STEPS]
+                else OUT_LEFT_ARENA if status == LEFT_MAP else -1)
     res[R_TRUNCATED] = 1.0 if code >= 0 and res[R_TERMINATED] == 0.0 else 0.0
     res[R_OUTCOME] = code
     _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
@@ -358,24 +358,13 @@ def step_parallel(actions, state, targets, fields, soil, params, strengths, cfg,
     return _checked(results)
 
 
-
 def config_vector(cfg) -> np.ndarray:
-    """The ``C_*`` slots of a ``TerrainEnvConfig``."""
-    c = np.zeros(N_CFG)
-    c[C_SPEED_MIN], c[C_HALF_SPAN] = cfg.speed_min_m_s, 0.5 * (cfg.speed_max_m_s - cfg.speed_min_m_s)
-    c[C_CURVATURE_MAX], c[C_STRAIGHT] = cfg.curvature_max_1_m, cfg.straight_curvature_1_m
-    c[C_DT], c[C_GOAL_RADIUS] = cfg.dt_s, cfg.goal_radius_m
-    c[C_PROGRESS], c[C_TIME_PENALTY] = cfg.progress_weight_per_m, cfg.time_penalty_per_s
-    c[C_SUCCESS_BONUS], c[C_FAILURE_PENALTY] = cfg.success_bonus, cfg.failure_penalty
-    c[C_COST_THRESHOLD], c[C_MAX_STEPS] = cfg.cost_threshold, cfg.max_steps
-    c[C_GOAL_MAX], c[C_SPEED_MAX] = cfg.goal_distance_m[1], cfg.speed_max_m_s
-    c[C_RADIUS_MIN], c[C_SPROCKET] = cfg.radius_min_m, cfg.vehicle.sprocket_radius_m
-    c[C_TOL], c[C_MAX_STEP], c[C_MAX_TURN] = DEFAULT_QUADRATURE.tol, cfg.max_step_m, cfg.max_turn_rad
-    c[C_HEIGHT_SCALE], c[C_ACCEL_MAX] = cfg.height_scale_m, cfg.accel_max_m_s2
-    c[C_HEADROOM], c[C_MASS] = float(cfg.observe_headroom), cfg.vehicle.mass_kg
-    c[C_CLASS] = float(cfg.perception == "class")
+    """The ``C_*`` slots of a ``TerrainEnvConfig``: the shared ones
+    (``step_slots.shared_config``) and this step's own."""
+    c = shared_config(cfg, N_CFG)
+    c[C_MAX_STEP], c[C_MAX_TURN] = cfg.max_step_m, cfg.max_turn_rad
+    c[C_HEIGHT_SCALE], c[C_CLASS] = cfg.height_scale_m, float(cfg.perception == "class")
     c[C_NOISY], c[C_NOISE_STD] = float(cfg.perception == "noisy"), cfg.perception_noise_std
-    c[C_TERMINAL:] = V.terminal_flags(cfg.terminal_failures)
     return c
 
 

@@ -50,12 +50,9 @@ from tracked_env.envs import vector_step as V
 from tracked_env.envs.config import EnvConfig
 from tracked_env.envs.observation import bounds
 from tracked_env.envs.soils import WHERE
+from tracked_env.envs.step_slots import decode_step
 from tracked_env.physics import kernel as K
-from tracked_env.physics.solver import REASONS
 from tracked_env.terrain.drive import LEFT_MAP
-
-_OUTCOMES = np.array((*V.OUTCOME_CODES, None), dtype=object)  # code -1: the last, None
-_FAILURES = np.array((None, *REASONS), dtype=object)  # kernel reason code -> info["failure"]
 
 
 class NativeVectorEnv(VectorEnv):
@@ -218,7 +215,7 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
     def _advance(self, actions):
         batch = self._batch
         batch.step(actions, self._rngs, parallel=True)
-        return _step_results(batch.results, V, batch.verdicts[:, K.O_REASON].astype(int),
+        return _step_results(batch.results, batch.verdicts[:, K.O_REASON].astype(int),
                              self._reset_infos()["soil"])
 
 
@@ -326,7 +323,7 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         count = res[:, T.R_COUNT].astype(int)
         reason = batch.rows[np.arange(n), count - 1, K.O_REASON].astype(int)
         return _step_results(
-            res, T, reason, self._soil_names(), grade_rad=st[:, T.S_GRADE].copy(),
+            res, reason, self._soil_names(), grade_rad=st[:, T.S_GRADE].copy(),
             side_slope_rad=st[:, T.S_SIDE].copy(), substeps=count, left_map=res[:, T.R_STATUS] == LEFT_MAP,
             waypoints_left=(st[:, T.S_TARGETS] - st[:, T.S_TARGET]).astype(int)
             - (res[:, T.R_SUCCESS] == 1.0))
@@ -345,25 +342,19 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
             env._route_hint(obs[k, obs.shape[1] - self._route:])
 
 
-def _step_results(res: np.ndarray, slots, reason: np.ndarray, soil: np.ndarray, **extra):
-    """(rewards, terminated, truncated, infos) of a step from the batch's ``res`` (its
-    columns: ``slots``' ``R_*``, the module of the env's compiled step), the kernel
-    ``reason`` code of each env's verdict, each env's ``soil`` name and the env's ``extra``
-    info arrays; every info key with its all-True mask."""
-    terms = {}
-    for key, slot in (("progress", slots.R_PROGRESS), ("time", slots.R_TIME),
-                      ("success", slots.R_SUCCESS_TERM), ("failure", slots.R_FAILURE_TERM)):
-        terms[key], terms[f"_{key}"] = res[:, slot].copy(), np.ones(len(res), bool)
-    infos = {"reward_terms": terms, "cost": res[:, slots.R_COST].copy(),
-             "is_success": res[:, slots.R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
-             "outcome": _OUTCOMES[res[:, slots.R_OUTCOME].astype(int)], "soil": soil,
-             "energy_j": res[:, slots.R_ENERGY].copy(), "speed_m_s": res[:, slots.R_SPEED].copy(),
-             "curvature_1_m": res[:, slots.R_KAPPA].copy(),
-             "acceleration_m_s2": res[:, slots.R_ACCEL].copy(), **extra}
+def _step_results(res: np.ndarray, reason: np.ndarray, soil: np.ndarray, **extra):
+    """(rewards, terminated, truncated, infos) of a step from the batch's ``res`` (N,
+    results; ``step_slots.decode_step``), the kernel ``reason`` code of each env's verdict,
+    each env's ``soil`` name and the env's ``extra`` info arrays; every info key with its
+    all-True mask."""
+    rewards, terminated, truncated, infos = decode_step(res.T.copy(), reason, soil)
+    infos.update(extra)
+    ones = np.ones(len(res), bool)
+    infos["reward_terms"] = {k: v for key, value in infos["reward_terms"].items()
+                             for k, v in ((key, value), (f"_{key}", ones.copy()))}
     for key in list(infos):
-        infos[f"_{key}"] = np.ones(len(res), bool)
-    return (res[:, slots.R_REWARD].copy(), res[:, slots.R_TERMINATED] == 1.0,
-            res[:, slots.R_TRUNCATED] == 1.0, infos)
+        infos[f"_{key}"] = ones.copy()
+    return rewards, terminated, truncated, infos
 
 
 def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:

@@ -17,7 +17,8 @@ last bit a CPU's libm may move across machines); ``hypot`` and ``remainder`` are
 (``tracked_env.physics.kinematics``).
 
 Arrays (float64 unless said): ``cfg`` (``N_CFG``, the ``C_*`` slots), per env ``state``
-(N, ``N_STATE``: ``S_*``), ``params`` (N, 2, ``kernel.N_PARAM``: left and right turn),
+(N, ``N_STATE``: ``S_*``; the slots shared with ``terrain_step`` are ``step_slots``'s, this
+step's own follow them), ``params`` (N, 2, ``kernel.N_PARAM``: left and right turn),
 ``actions`` (N, 2), ``noise`` (N, len(NOISY)), and the outputs ``verdicts``
 (N, ``kernel.N_OUT``), ``results`` (N, ``N_RESULT``: ``R_*``) and ``obs`` (N, obs, float32).
 """
@@ -31,45 +32,38 @@ import numpy as np
 
 from tracked_env.envs.observation import (NOISY, accel_headroom, bounds, draw_noise, headroom,
                                           measure, observe_into, soil_features, track_values)
+from tracked_env.envs.step_slots import (C_ACCEL_MAX, C_COST_THRESHOLD, C_CURVATURE_MAX, C_DT,
+                                         C_FAILURE_PENALTY, C_GOAL_MAX, C_GOAL_RADIUS, C_HALF_SPAN,
+                                         C_HEADROOM, C_MASS, C_MAX_STEPS, C_PROGRESS, C_RADIUS_MIN,
+                                         C_SPEED_MAX, C_SPEED_MIN, C_SPROCKET, C_STRAIGHT,
+                                         C_SUCCESS_BONUS, C_TERMINAL, C_TIME_PENALTY, C_TOL,
+                                         N_CFG_SHARED, N_RESULT_SHARED, N_STATE_SHARED,
+                                         OUT_LEFT_ARENA, OUT_SUCCESS, OUT_TIME_LIMIT, R_ACCEL,
+                                         R_COST, R_ENERGY, R_FAILURE_TERM, R_KAPPA, R_OUTCOME,
+                                         R_PROGRESS, R_REWARD, R_SPEED, R_SUCCESS, R_SUCCESS_TERM,
+                                         R_TERMINATED, R_TIME, R_TRUNCATED, S_HEADROOM,
+                                         S_LAST_KAPPA, S_LAST_SPEED, S_PSI, S_SPEED, S_STEPS,
+                                         S_TRACK, S_X, S_Y, shared_config)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import COMPILED, hypot
 from tracked_env.physics.params import G, Soil
-from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS, solve_turn
+from tracked_env.physics.solver import DEFAULT_QUADRATURE, solve_turn
 
-# configuration slots
-(C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_RAMP, C_GOAL_RADIUS,
- C_PROGRESS, C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD,
- C_MAX_STEPS, C_ARENA, C_GOAL_MAX, C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_ACCEL_MAX,
- C_MASS, C_N_SOIL_OBS, C_HEADROOM, C_TERMINAL) = range(24)
-N_CFG = C_TERMINAL + len(REASONS) + 1
-"""``C_TERMINAL + code``: 1.0 where the failure of kernel reason code ``code`` terminates;
-``C_N_SOIL_OBS``: the soil entries observed (0 or 4), ``C_HEADROOM``: 1.0 when the headroom
-entry is observed."""
+# configuration slots: the shared ones (``step_slots``), then these
+C_RAMP, C_ARENA, C_N_SOIL_OBS = range(N_CFG_SHARED, N_CFG_SHARED + 3)
+N_CFG = C_N_SOIL_OBS + 1
+"""``C_RAMP``: 1.0 with ``speed_ramp``; ``C_ARENA``: the arena's half size [m];
+``C_N_SOIL_OBS``: the soil entries observed (0 or 4)."""
 
-# per-env state slots
-S_X, S_Y, S_PSI, S_GX, S_GY, S_STEPS, S_SPEED, S_LAST_SPEED, S_LAST_KAPPA, S_TRACK = range(10)
-S_SOIL = S_TRACK + 6
-S_HEADROOM = S_SOIL + 4
-N_STATE = S_HEADROOM + 1
-"""x, y [m], heading [rad], goal x, y [m], steps [segments], the vehicle's speed [m/s], the
-speed the last segment ended at (commanded; with the ramp, where the rate limit let it
-get) [m/s] and its curvature [1/m], its 6 track measurements, 4 soil features, its thrust
-headroom for speeding up [m/s^2] (``observation.accel_headroom``)."""
+# per-env state slots: the shared ones, then the goal x, y [m] and the 4 soil features
+S_GX, S_GY, S_SOIL = range(N_STATE_SHARED, N_STATE_SHARED + 3)
+N_STATE = S_SOIL + 4
 
-# per-env step results
-(R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
- R_OUTCOME, R_TERMINATED, R_TRUNCATED, R_SPEED, R_KAPPA, R_X0, R_Y0, R_PSI0, R_OX, R_OY,
- R_ANGLE, R_ACCEL) = range(20)
-N_RESULT = 20
-"""Reward and its 4 terms, cost [-], energy [J], success, outcome code, terminated,
-truncated (0/1), the commanded speed [m/s] and curvature [1/m], the segment's start pose,
-turn centre and angle (for the renderer), the ramp's a_x [m/s^2] (0 without the ramp)."""
-
-OUTCOME_CODES = ("success", *REASONS, "time_limit", "left_arena")
-"""Outcome code -> ``info["outcome"]`` (-1: none); a failure's code is the kernel's reason
-code (``REASONS`` in order from 1), so ``tracked_env.envs.episodes.OUTCOMES`` in order."""
-OUT_SUCCESS, OUT_TIME_LIMIT, OUT_LEFT_ARENA = 0, len(REASONS) + 1, len(REASONS) + 2
+# per-env step results: the shared ones, then the segment's start pose, turn centre and
+# angle (for the renderer)
+R_X0, R_Y0, R_PSI0, R_OX, R_OY, R_ANGLE = range(N_RESULT_SHARED, N_RESULT_SHARED + 6)
+N_RESULT = R_ANGLE + 1
 
 
 @nb.njit(cache=True)
@@ -165,14 +159,6 @@ def truncation_code(steps, max_steps, x, y, half):
     return -1
 
 
-def terminal_flags(terminal_failures) -> np.ndarray:
-    """``termination_code``'s flags: 1.0 at the kernel reason code of each terminal failure."""
-    flags = np.zeros(len(REASONS) + 1)
-    for code, reason in enumerate(REASONS, start=1):
-        flags[code] = float(reason in terminal_failures)
-    return flags
-
-
 @nb.njit(cache=True)
 def _observe(k, state, cfg, noise, low, high, obs):
     st = state[k]
@@ -239,7 +225,7 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
     res[R_ENERGY] = track_energy(out[K.O_FO], out[K.O_FI], out[K.O_W_O], out[K.O_W_I],
                                  cfg[C_SPROCKET], cfg[C_DT])
     res[R_SUCCESS] = 1.0 if success else 0.0
-    outcome = termination_code(success, code, cfg[C_TERMINAL:])
+    outcome = termination_code(success, code, cfg[C_TERMINAL:N_CFG_SHARED])
     res[R_TERMINATED] = 1.0 if outcome >= 0 else 0.0
     if outcome < 0:
         outcome = truncation_code(st[S_STEPS], cfg[C_MAX_STEPS], st[S_X], st[S_Y], cfg[C_ARENA])
@@ -285,20 +271,11 @@ def step_parallel(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high,
 
 
 def config_vector(cfg) -> np.ndarray:
-    """The ``C_*`` slots of an ``EnvConfig``."""
-    c = np.zeros(N_CFG)
-    c[C_SPEED_MIN], c[C_HALF_SPAN] = cfg.speed_min_m_s, 0.5 * (cfg.speed_max_m_s - cfg.speed_min_m_s)
-    c[C_CURVATURE_MAX], c[C_STRAIGHT] = cfg.curvature_max_1_m, cfg.straight_curvature_1_m
-    c[C_DT], c[C_RAMP], c[C_GOAL_RADIUS] = cfg.dt_s, float(cfg.speed_ramp), cfg.goal_radius_m
-    c[C_PROGRESS], c[C_TIME_PENALTY] = cfg.progress_weight_per_m, cfg.time_penalty_per_s
-    c[C_SUCCESS_BONUS], c[C_FAILURE_PENALTY] = cfg.success_bonus, cfg.failure_penalty
-    c[C_COST_THRESHOLD], c[C_MAX_STEPS] = cfg.cost_threshold, cfg.max_steps
-    c[C_ARENA], c[C_GOAL_MAX] = cfg.arena_half_size_m, cfg.goal_distance_m[1]
-    c[C_SPEED_MAX], c[C_RADIUS_MIN] = cfg.speed_max_m_s, cfg.radius_min_m
-    c[C_SPROCKET], c[C_TOL] = cfg.vehicle.sprocket_radius_m, DEFAULT_QUADRATURE.tol
-    c[C_ACCEL_MAX], c[C_MASS] = cfg.accel_max_m_s2, cfg.vehicle.mass_kg
-    c[C_N_SOIL_OBS], c[C_HEADROOM] = 4.0 if cfg.observe_soil else 0.0, float(cfg.observe_headroom)
-    c[C_TERMINAL:] = terminal_flags(cfg.terminal_failures)
+    """The ``C_*`` slots of an ``EnvConfig``: the shared ones (``step_slots.shared_config``)
+    and this step's own."""
+    c = shared_config(cfg, N_CFG)
+    c[C_RAMP], c[C_ARENA] = float(cfg.speed_ramp), cfg.arena_half_size_m
+    c[C_N_SOIL_OBS] = 4.0 if cfg.observe_soil else 0.0
     return c
 
 
