@@ -1,17 +1,19 @@
-"""``TrackedTerrain-v0``: drive a tracked vehicle to a goal over hills and soil patches.
+"""``TrackedTerrain-v0`` and ``TrackedTerrain{Easy,Medium,Hard}-v1``: drive a tracked vehicle
+to a goal over hills and soil patches.
 
 The same vehicle, actions, rewards and conventions as ``TrackedSoftSoil-v0`` (this class
-extends ``TrackedSoftSoilEnv``, whose action mapping, reward terms, cost, termination and
-rendering plumbing it reuses), on a terrain (``tracked_env.terrain``): a heightfield and a
-soil map, generated per episode from ``self.np_random`` (``generate_terrain``, with
-obstacle features across the start-goal line) or fixed (``terrain=``). Each step holds the
-commanded manoeuvre for ``dt_s`` through the segment model ``tracked_env.terrain.drive``:
-the speed ramps from the current one towards the command (a_x = dV / dt_s, limited to
-|a_x| <= ``accel_max_m_s2``: ``vector_step.speed_ramp``), every sub-step (at most
-``max_step_m`` of path, ``max_turn_deg`` of heading) is judged by the turn solver on the
-soil, grade and side slope under the vehicle (docs/model.md §9), and the first failing
-one ends the episode there. The configuration is ``envs/terrain_config.py``; the
-observation, its table and the defaults are in docs/environment.md ("TrackedTerrain-v0").
+extends ``TrackedSoftSoilEnv``, whose configuration plumbing, action mapping and rendering
+it reuses; both decode their step's results with ``step_slots.decode_step``), on a terrain
+(``tracked_env.terrain``): a heightfield and a soil map, generated per episode from
+``self.np_random`` (``generate_terrain``, with obstacle features across the start-goal
+line), fixed (``terrain=``) or a task bank's. Each step holds the commanded manoeuvre for
+``dt_s`` through the segment model ``tracked_env.terrain.drive``: the speed ramps from the
+current one towards the command (a_x = dV / dt_s, limited to |a_x| <= ``accel_max_m_s2``:
+``vector_step.speed_ramp``), every sub-step (at most ``max_step_m`` of path,
+``max_turn_deg`` of heading) is judged by the turn solver on the soil, grade and side slope
+under the vehicle (docs/model.md §9), and the first failing one ends the episode there. The
+configuration is ``envs/terrain_config.py``; the observation, its table and the defaults are
+in docs/environment.md ("TrackedTerrain-v0").
 """
 
 from __future__ import annotations
@@ -84,50 +86,130 @@ def soil_strength(vehicle, soil, speed_m_s: float) -> float:
 class TrackedTerrainEnv(TrackedSoftSoilEnv):
     """Drive a tracked vehicle to a goal across hills and soil patches without getting stuck.
 
-    docs/environment.md ("TrackedTerrain-v0") holds the tables (observation, arguments,
-    info); in short:
+    The ids ``TrackedTerrain-v0`` and ``TrackedTerrain{Easy,Medium,Hard}-v1`` are this one
+    class with the keywords of their row in ``tracked_env.registration.ENVS``;
+    docs/environment.md ("TrackedTerrain-v0", "TrackedTerrain-v1") holds the tables
+    (observation, arguments, info) and the calibration; in short:
 
     ## Description
 
-    An arena (default 120 m x 120 m) of smooth hills and Voronoi soil patches of the
-    ``soils`` palette, with ``features_per_episode`` obstacles (a ridge too steep to climb
-    or cross diagonally, a soft hollow that can be entered but not climbed out of, a
-    steep climb on weak soil) laid across the straight line from the start to the goal, so
-    that driving straight is often unsafe; or a fixed terrain (``terrain=``).
+    An arena (default 120 m x 120 m, 1 m cells) of smooth hills and Voronoi soil patches of
+    the ``soils`` palette, with ``features_per_episode`` obstacles (a ridge too steep to climb
+    or cross diagonally, a soft hollow that can be entered but not climbed out of, a steep
+    climb on weak soil, a mud hollow of wet clay) laid across the straight line from the
+    start to the goal, so that driving straight is often unsafe; or a fixed terrain
+    (``terrain=``). Each step holds a manoeuvre for ``dt_s`` (1 s) through the segment model
+    ``tracked_env.terrain.drive``: sub-steps of at most ``max_step_m`` (1 m) and
+    ``max_turn_deg`` (10 deg), each judged by the turn solver on the soil, grade and side
+    slope under the vehicle; the first failing one ends the segment where it starts.
+
+    The v1 levels differ only in their keywords (``registration.LEVELS``): Easy, hills whose
+    steepest node is at 20 deg, no obstacle feature, goals 20-40 m away; Medium, 30 deg, one
+    feature, 35-65 m; Hard, v0's 40 deg, one feature, 50-90 m; all on v0's palette with its
+    clays.
 
     ## Action Space
 
-    As v0: ``Box(-1, 1, (2,), float32)``, speed command and curvature command. The speed
-    ramps linearly over the segment from the current speed to the commanded one, with
-    |a_x| <= ``accel_max_m_s2`` [m/s^2] (default inf; ``vector_step.speed_ramp``: a limited
-    ramp ends short of the command).
+    ``Box(-1, 1, (2,), float32)``, clipped (NaN raises ValueError), as TrackedSoftSoil's:
+    a speed command V = V_min + (a0 + 1) / 2 (V_max - V_min) (0.5-4.5 m/s) and a curvature
+    command kappa = a1 / R_min (|kappa| <= 1/3 1/m; ``manoeuvre_to_action`` and
+    ``action_to_manoeuvre`` map them). The speed is a set-point: over the segment it ramps
+    linearly from the vehicle's own speed towards V at a_x = (V - V_now) / dt_s, limited to
+    |a_x| <= ``accel_max_m_s2`` (``vector_step.speed_ramp``; a limited ramp ends short of
+    the command). v0: no limit (inf; the ramp ends at the command); v1: 2 m/s^2, the
+    rate-limited command a drive controller tracks.
 
     ## Observation Space
 
-    ``Box(low, high, (n,), float32)``: v0's 12 proprioceptive entries (``OBS_NAMES``), the
-    grade and side slope under the vehicle, then the egocentric grid (``grid_shape``,
-    forward x left, flattened row-major): relative heights / ``height_scale_m``, and with
-    ``perception`` "class" or "noisy" the perceived soil strength; with ``route_hint``
-    (opt-in) a coarse route hint from the map last (``ROUTE_NAMES``). ``obs_names`` names
-    every entry.
+    A vector of float32 entries, every entry clipped to its finite bounds (``obs_names``
+    names each): the 12 entries of TrackedSoftSoil (``OBS_NAMES``: goal distance and
+    bearing, the last segment's speed and curvature, per-track thrust / F_max and slips,
+    mu_t, margin, time left) of the current target and the last judged sub-step; with
+    ``observe_headroom`` (v1) the thrust headroom for speeding up (``accel_headroom``: the
+    least over the last segment's sub-steps, / g, in [-1, 1]); the grade and side slope under
+    the vehicle / (pi / 2); the egocentric grid (``grid_shape``, 11 x 11 cells of 2 m,
+    forward x left, row-major): relative heights / ``height_scale_m`` (5 m) in [-2, 2], and
+    with ``perception`` "class" (default) or "noisy" the perceived soil; with ``route_hint``
+    (opt-in) the route hint (``ROUTE_NAMES``) last.
 
-    ## Rewards, Episode End
+    With ``map_radius_m`` > 0 (v1: 108 m at ``map_resolution_m`` 6 m, 37 x 37 cells, the
+    whole arena from its middle) the observation adds the map view: the episode's coarse
+    prior map (``tracked_env.terrain.prior_map``: mean heights and the most common soil of
+    each 6 m cell) sampled on an egocentric grid and coded as
+    uint8 images, channels ``MAP_CHANNELS`` (height, soil class, current target).
+    ``observation_format`` "flat" (v0) gives one ``Box`` (the vector, then the map codes /
+    255 in [0, 1]); "dict" (v1) a ``Dict`` of "vector" (that ``Box``) and "map"
+    (``Box(0, 255, (3, G, G), uint8)``, channels first, for SB3's ``MultiInputPolicy``).
 
-    As v0 (``info["reward_terms"]``, ``info["cost"]``); terminated on success or a failure
-    in ``terminal_failures``, truncated at ``max_steps`` or when the CG leaves the map
-    ("left_arena"). ``info`` adds ``grade_rad``, ``side_slope_rad`` (under the vehicle),
-    ``soil`` (the soil under it), ``acceleration_m_s2`` (the ramp's a_x, limited), ``substeps``,
-    ``left_map`` and ``waypoints_left``.
+    ## Rewards
+
+    As TrackedSoftSoil's: the sum of ``info["reward_terms"]``: progress towards the current
+    target (``progress_weight_per_m``, 0.1 per m), time (-``time_penalty_per_s``, 0.01 per
+    s), the success bonus (10) and the failure penalty (-10). ``info["cost"]`` is the
+    largest of the sub-steps' costs (1.0 on a failing sub-step or one whose larger track
+    utilisation exceeds ``cost_threshold``), ``info["energy_j"]`` their energy [J].
 
     ## Starting State
 
-    Start and goal drawn on the map (``edge_margin_m`` from its edges, the goal
-    ``goal_distance_m`` away), heading uniform, the start speed uniform in
-    ``start_speed_m_s``; a start whose straight roll-in at the start speed fails is
-    redrawn, as is an episode without a safe route (with ``detour_check="planner"``, opt-in:
-    the planner's ``detour_exists``) or one ``episode_filter`` rejects. ``reset(options=
-    {"start": (x, y, heading), "goal": (x, y), "waypoints": [(x, y), ...], "speed": v})``
-    forces them; waypoints are visited in order before the goal.
+    Without a task bank (v0, or v1 with ``task_bank=None``) each reset draws from
+    ``self.np_random`` the start (``edge_margin_m`` from the map's edges), the goal
+    (``goal_distance_m`` away), the heading (uniform), the palette soils, the features, the
+    terrain and the start speed (uniform in ``start_speed_m_s``); a start whose straight
+    roll-in fails is redrawn, as is an episode the detour check refuses (``detour_check``:
+    v0 "none", v1 "full", the planner's full search, slower: ``DETOUR_CHECKS``) or
+    ``episode_filter`` rejects. ``reset(options={"start": (x, y, heading), "goal": (x, y),
+    "waypoints": [(x, y), ...], "speed": v})`` forces them; waypoints are visited in order
+    before the goal.
+
+    With a task bank (v1's default: the level's shipped bank, ``tracked_env.envs.task_bank``)
+    a reset takes a task of the bank's ``split`` ("train", "val" or "test", disjoint maps),
+    drawn uniformly from its first ``num_maps`` maps (0: all), or task k with
+    ``options={"task": k}``: a map generated from its own seed, with its start, heading,
+    start speed and goal, verified by the planner's full search when the bank was built; a
+    map is generated at its first use in the process and kept in memory. ``task`` is
+    (split, k) of the episode.
+
+    ## Episode End
+
+    Terminated on success (the CG passes within ``goal_radius_m`` of the last target) or a
+    failure listed in ``terminal_failures``; truncated after ``max_steps`` (200) segments or
+    when a sub-step leaves the map ("left_arena"). ``info["outcome"]`` says why (None while
+    the episode goes on); ``info`` also has TrackedSoftSoil's keys (``verdict`` the last
+    judged sub-step's, ``soil`` the soil under the vehicle) and ``grade_rad``,
+    ``side_slope_rad``, ``acceleration_m_s2`` (the ramp's a_x), ``substeps``, ``left_map``
+    and ``waypoints_left``.
+
+    ## Arguments
+
+    ``render_mode`` (None, "human", "rgb_array") and the keywords of ``TERRAIN_ENV_SCHEMA``
+    (``tracked_env.envs.terrain_config``: each declared once on a ``TerrainEnvConfig``
+    field, with its unit, range, default and docstring), validated into ``self.config``; a
+    bad or unknown one raises ``tracked_env.config.ConfigError`` naming it, its unit and
+    range. A level's id sets its row's keywords; keywords given to ``gymnasium.make``
+    override them (a bank's ``BANK_KEYS`` must keep the bank's values, or set
+    ``task_bank=None``).
+
+    ```python
+    env = gymnasium.make("TrackedTerrainEasy-v1")                 # the train split's maps
+    env = gymnasium.make("TrackedTerrainHard-v1", split="test")   # unseen maps
+    env = gymnasium.make("TrackedTerrainEasy-v1", num_maps=50)    # 50 training maps
+    obs, info = env.reset(seed=0, options={"task": 3})
+    env = gymnasium.make("TrackedTerrain-v0", terrain="maps/valley.yaml", perception="noisy")
+    ```
+
+    ## Version History
+
+    - v1: three levels, ``TrackedTerrain{Easy,Medium,Hard}-v1``, over this class (the same
+      step and physics as v0): each episode solvable by default (the level's task bank of
+      verified tasks with train, val and test splits, ``num_maps`` and
+      ``options={"task": k}``; episodes drawn on the fly with ``task_bank=None`` are checked
+      by the planner's full search, ``detour_check="full"``); the map view of a coarse prior
+      map (a uint8 image "map" in a ``Dict`` observation, or a flat ``Box`` with
+      ``observation_format="flat"``); the rate-limited speed command
+      (``accel_max_m_s2=2.0``, 2 m/s^2) and the thrust headroom entry
+      (``observe_headroom=True``).
+    - v0: initial version: episodes drawn on the fly and unchecked (``detour_check="none"``),
+      a flat ``Box`` observation without a map view, the speed ramp unlimited.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
