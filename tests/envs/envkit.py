@@ -54,6 +54,19 @@ def assert_sb3_checker_passes(env):
         sb3_checker.check_env(env, warn=True)
 
 
+def obs_arrays(obs) -> list:
+    """The arrays of an observation: a ``Dict`` observation's entries in key order, or the
+    array itself."""
+    return [obs[k] for k in sorted(obs)] if isinstance(obs, dict) else [obs]
+
+
+def same_obs(a, b) -> bool:
+    """Two observations (arrays, or dicts of arrays) are identical, bit for bit."""
+    if isinstance(a, dict) != isinstance(b, dict) or (isinstance(a, dict) and a.keys() != b.keys()):
+        return False
+    return all(np.array_equal(x, y) for x, y in zip(obs_arrays(a), obs_arrays(b)))
+
+
 def rollout(env, seed, actions):
     """Reset with ``seed`` and step ``actions`` (resetting after each episode end): the
     observations of the resets and, per step, (obs, reward, terminated, truncated, cost,
@@ -71,10 +84,10 @@ def assert_same_rollout(a, b):
     """Two ``rollout`` records are identical, bit for bit."""
     assert len(a) == len(b)
     for x, y in zip(a, b):
-        if isinstance(x, np.ndarray):
-            assert np.array_equal(x, y)
+        if isinstance(x, tuple):
+            assert same_obs(x[0], y[0]) and x[1:] == y[1:]
         else:
-            assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
+            assert same_obs(x, y)
 
 
 def assert_pickled_clone_continues(env, actions):
@@ -83,6 +96,6 @@ def assert_pickled_clone_continues(env, actions):
     clone = pickle.loads(pickle.dumps(env))
     for a in actions:
         r1, r2 = env.step(a), clone.step(a)
-        assert np.array_equal(r1[0], r2[0]) and r1[1:4] == r2[1:4]
+        assert same_obs(r1[0], r2[0]) and r1[1:4] == r2[1:4]
     assert clone.render().shape == env.render().shape
     env.close()

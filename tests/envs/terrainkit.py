@@ -4,9 +4,13 @@ import numpy as np
 
 from tracked_env import load_soil
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
+from tracked_env.registration import ENVS
 from tracked_env.terrain import Terrain
 
 TERRAIN_ID = "TrackedTerrain-v0"
+TERRAIN_IDS = tuple(e.id for e in ENVS if e.family == "terrain")
+"""The registered ids of the terrain family (tracked_env.registration.ENVS): v0 and the v1
+levels, whose shipped task banks (tracked_env/envs/data/banks) their tests need."""
 SAND = load_soil("kar-dry-sand")
 # a soft state of Kar's sand (mu_r about 0.37): a sharp fast turn immobilises on it
 SOFT = SAND.replace(name="soft-sand", cone_index_pa=80e3)

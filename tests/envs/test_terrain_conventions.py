@@ -1,5 +1,7 @@
-"""TrackedTerrain-v0's Gymnasium and SB3 conventions: registration, both checkers,
-determinism, pickling, vector envs, fuzzing and the validation of every keyword."""
+"""The terrain family's Gymnasium and SB3 conventions: registration, both checkers,
+determinism, pickling, vector envs and fuzzing for every registered terrain id
+(``tracked_env.registration.ENVS``: TrackedTerrain-v0 and the v1 levels, whose Dict
+observations the helpers compare), and the validation of every keyword (one class)."""
 
 import math
 import subprocess
@@ -10,17 +12,30 @@ import numpy as np
 import pytest
 
 from envkit import (assert_gymnasium_checker_passes, assert_pickled_clone_continues,
-                    assert_same_rollout, assert_sb3_checker_passes, rollout)
-from terrainkit import SAND, TERRAIN_ID, flat_terrain, make_terrain_env
+                    assert_same_rollout, assert_sb3_checker_passes, obs_arrays, rollout, same_obs)
+from terrainkit import SAND, TERRAIN_IDS, flat_terrain, make_terrain_env
 from tracked_env.config import ConfigError
 from tracked_env.envs.episodes import OUTCOMES
 from tracked_env.envs.terrain_config import DEFAULT_MAX_STEPS, TERRAIN_ENV_SCHEMA
 
+by_id = pytest.mark.parametrize("env_id", TERRAIN_IDS)
 
-def test_registration_matches_the_default_time_limit():
-    spec = gym.spec(TERRAIN_ID)
+
+def row_env(env_id, **kwargs):
+    """The single env of ``env_id``'s row (its keywords, then ``kwargs``)."""
+    return make_terrain_env(**{**gym.spec(env_id).kwargs, **kwargs})
+
+
+def finite(obs) -> bool:
+    return all(np.all(np.isfinite(x)) for x in obs_arrays(obs))
+
+
+@by_id
+def test_registration_matches_the_default_time_limit(env_id):
+    spec = gym.spec(env_id)
     assert spec.entry_point == "tracked_env.envs.terrain_env:TrackedTerrainEnv"
-    assert spec.max_episode_steps == DEFAULT_MAX_STEPS == make_terrain_env().max_steps
+    assert spec.vector_entry_point == "tracked_env.envs.vector:TrackedTerrainVectorEnv"
+    assert spec.max_episode_steps == DEFAULT_MAX_STEPS == row_env(env_id).max_steps
 
 
 def test_make_with_module_prefix_in_a_fresh_interpreter():
@@ -35,60 +50,71 @@ def test_make_with_module_prefix_in_a_fresh_interpreter():
     assert out.stdout.split() == ["TrackedTerrainEnv", "True"]
 
 
+@by_id
 @pytest.mark.parametrize("kwargs", [{}, {"perception": "noisy", "noise_std": 0.1},
                                     {"perception": "none"}, {"render_mode": "rgb_array"}])
-def test_gymnasium_env_checker_passes_without_warnings(kwargs):
-    assert_gymnasium_checker_passes(TERRAIN_ID, kwargs)
+def test_gymnasium_env_checker_passes_without_warnings(env_id, kwargs):
+    assert_gymnasium_checker_passes(env_id, kwargs)
 
 
-def test_sb3_env_checker_passes_without_warnings():
-    assert_sb3_checker_passes(make_terrain_env(perception="noisy"))
+@by_id
+def test_sb3_env_checker_passes_without_warnings(env_id):
+    assert_sb3_checker_passes(row_env(env_id, perception="noisy"))
 
 
-def test_same_seed_same_actions_same_trajectory():
+@by_id
+def test_same_seed_same_actions_same_trajectory(env_id):
     # gentle actions, so that episodes last a few steps
     actions = np.random.default_rng(5).uniform(-0.8, -0.3, (40, 2)).astype(np.float32) * [1, 0.2]
-    kw = dict(perception="noisy", noise_std=0.02, soil_perturbation=0.1)
-    a = rollout(make_terrain_env(**kw), 11, actions)
-    b = rollout(make_terrain_env(**kw), 11, actions)
-    c = rollout(make_terrain_env(**kw), 12, actions)
+    kw = dict(perception="noisy", noise_std=0.02)
+    if gym.spec(env_id).kwargs.get("task_bank") is None:   # a bank's soils are its own
+        kw["soil_perturbation"] = 0.1
+    a = rollout(row_env(env_id, **kw), 11, actions)
+    b = rollout(row_env(env_id, **kw), 11, actions)
+    c = rollout(row_env(env_id, **kw), 12, actions)
     assert_same_rollout(a, b)
-    assert not np.array_equal(a[0], c[0])
+    assert not same_obs(a[0], c[0])
     assert len(a) > len(actions)                 # episodes ended and were reset within the run
 
 
-def test_env_pickles_and_continues_identically():
-    env = make_terrain_env(render_mode="rgb_array", perception="noisy")
+@by_id
+def test_env_pickles_and_continues_identically(env_id):
+    env = row_env(env_id, render_mode="rgb_array", perception="noisy")
     env.reset(seed=4)
     env.step(env.manoeuvre_to_action(0.8, 0.0))
     env.render()  # a live figure must not stop pickling
     assert_pickled_clone_continues(env, [env.manoeuvre_to_action(v, 0.0) for v in (1.0, 1.2, 1.0)])
 
 
+@by_id
 @pytest.mark.parametrize("mode", ["sync", "async"])
-def test_make_vec(mode):
-    envs = gym.make_vec(TERRAIN_ID, num_envs=2, vectorization_mode=mode)
+def test_make_vec(env_id, mode):
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode)
     obs, info = envs.reset(seed=[1, 2])
-    assert obs.shape == (2, envs.single_observation_space.shape[0]) and obs.dtype == np.float32
+    assert obs in envs.observation_space
+    assert all(x.shape[0] == 2 for x in obs_arrays(obs))
     keys = set()
     for _ in range(15):
         obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
-        assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
+        assert obs in envs.observation_space and finite(obs) and np.all(np.isfinite(rew))
         keys |= set(info)   # a step on which both sub-envs autoreset carries the reset's info
     assert {"cost", "grade_rad", "substeps"} <= keys
     envs.close()
 
 
-def test_sb3_subprocvecenv():
+@by_id
+def test_sb3_subprocvecenv(env_id):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
-    venv = make_vec_env("tracked_env:" + TERRAIN_ID, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    venv = make_vec_env("tracked_env:" + env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
     obs = venv.reset()
-    assert obs.shape == (2, venv.observation_space.shape[0])
+    space = venv.observation_space
+    shapes = [s.shape for s in obs_arrays(space.spaces)] if isinstance(obs, dict) else [space.shape]
+    assert [x.shape for x in obs_arrays(obs)] == [(2, *shape) for shape in shapes]
     for _ in range(15):
         obs, rew, done, infos = venv.step(np.stack([venv.action_space.sample() for _ in range(2)]))
-        assert np.all(np.isfinite(obs)) and all("side_slope_rad" in i for i in infos)
+        assert finite(obs) and all("side_slope_rad" in i for i in infos)
     venv.close()
 
 
@@ -103,7 +129,10 @@ def _finite_numbers(value, where="info"):
 
 
 # extreme settings, most of which leave no safe route the detour check could find (it
-# would refuse every draw): the step itself is fuzzed, without the check
+# would refuse every draw): the step itself is fuzzed, without the check, and for a row
+# with a task bank on episodes drawn on the fly (they are not the bank's); its own
+# keywords alone on its bank
+@by_id
 @pytest.mark.parametrize("kwargs", [
     {},
     {"perception": "noisy", "perception_noise_std": 10.0, "noise_std": 10.0},
@@ -115,8 +144,8 @@ def _finite_numbers(value, where="info"):
     {"perception_radius_m": 100.0, "perception_resolution_m": 25.0, "height_scale_m": 1e-3,
      "max_step_m": 1e-2, "max_turn_deg": 180.0},
 ])
-def test_fuzzing_never_yields_nan(kwargs):
-    env = make_terrain_env(**{"detour_check": "none", **kwargs})
+def test_fuzzing_never_yields_nan(env_id, kwargs):
+    env = row_env(env_id, detour_check="none", **({"task_bank": None, **kwargs} if kwargs else {}))
     rng = np.random.default_rng(0)
     for seed in range(4):
         obs, info = env.reset(seed=seed)
