@@ -27,8 +27,8 @@ from tracked_env.config import ConfigError, Key
 from tracked_env.physics.catalogue import SOIL_SCHEMA, load_soil
 from tracked_env.physics.params import Soil
 
-WHERE = "TrackedSoftSoil-v0"
-"""Prefix of the env's configuration errors."""
+WHERE = "TrackedSoftSoilEnv"
+"""Prefix of the env's configuration errors: the class, which every TrackedSoftSoil id makes."""
 
 DEFAULT_SOILS = (
     "dry-sand",

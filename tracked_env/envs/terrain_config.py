@@ -23,8 +23,9 @@ from tracked_env.envs.task_bank import SPLITS, TaskBank
 from tracked_env.terrain import Feature, Terrain, TerrainConfig, default_palette, load_terrain
 from tracked_env.terrain.drive import MAX_STEP_M, MAX_TURN_RAD, substep_count
 
-WHERE = "TrackedTerrain-v0"
-"""Prefix of the terrain env's configuration errors."""
+WHERE = "TrackedTerrainEnv"
+"""Prefix of the terrain env's configuration errors: the class, which every TrackedTerrain id
+(v0 and the v1 levels) makes."""
 
 DEFAULT_MAX_STEPS = 200
 """Default time limit [segments]; also the registration's ``max_episode_steps``."""
