@@ -275,9 +275,11 @@ class LatticePlanner:
         """The heuristic's ``RouteField`` to ``goal`` (x, y) [m] on ``terrain``: the time to
         the goal [s] at full speed over the ``cell_m`` grid by 8-connected moves whose straight
         running at the lowest speed keeps ``margin`` at both ends (inf: no route). The last
-        one is kept (same terrain array and goal)."""
-        key = (id(terrain), terrain.heights_m.ctypes.data, float(goal[0]), float(goal[1]))
-        if key == self._field_key:
+        one is kept (the same terrain object and goal; the key holds the terrain itself, so
+        that a new terrain made where a freed one lay, as a policy that perceives a new
+        terrain every step makes them, is never taken for it)."""
+        goal = (float(goal[0]), float(goal[1]))
+        if self._field_key is not None and self._field_key[0] is terrain and self._field_key[1] == goal:
             return self._field
         x_min, x_max, y_min, y_max = terrain.extent_m
         xs = np.arange(x_min, x_max + 1e-9, self.cell)
@@ -310,8 +312,8 @@ class LatticePlanner:
             np.argmin(np.hypot(gx - goal[0], gy - goal[1])), gx.shape)])]
         dist = dijkstra(graph.T, indices=targets, min_only=True)
         self._field = RouteField(x_min, y_min, self.cell, dist.reshape(ny, nx), edges,
-                                 (float(goal[0]), float(goal[1])), float(v_max))
-        self._field_key = key
+                                 goal, float(v_max))
+        self._field_key = (terrain, goal)
         return self._field
 
     def _h(self, field, x, y, goal):
