@@ -28,7 +28,8 @@ the episode's start and again whenever the vehicle is more than ``replan_distanc
 ``replan_heading_rad`` off the planned pose (the env's sub-steps use the solver's exact
 turn-centre shift, the plan the table's) or the plan runs out, and sets
 ``env.planned_path`` for the renderer; a plan that does not reach the goal is searched
-again with ``FALLBACKS`` (greedily, then greedily at margin 0.1). Before each move it
+again with ``FALLBACKS`` (greedily, then greedily at margin 0.1, then as the full detour
+check searches). Before each move it
 drives the next segment, and the plan's move after it, with the solver itself (the tables
 judge at bin centres); if either fails, or if they end the plan without reaching the goal
 circle, it plans afresh from the actual pose (every route's first two moves are judged by
@@ -532,10 +533,12 @@ POLICY_MARGIN = 0.15
 check's): the vehicle follows a plan to within the replanning tolerance, and a route at the
 check's margin leaves too little for that."""
 
-FALLBACKS = ({"weight": 10.0}, {"weight": 10.0, "margin": 0.1})
+FALLBACKS = ({"weight": 10.0}, {"weight": 10.0, "margin": 0.1}, {"margin": 0.1})
 """``LatticePlanner`` settings (over the policy's) searched in turn when a plan does not reach
 the goal: greedily (the budget spent by weight 2 around a trap), then greedily at the detour
-check's margin."""
+check's margin, then the full check's own search (``detour_exists(env, full=True)``: the
+planner's defaults), so that from the start of a task that check verified the policy finds
+the route it found."""
 
 
 class PlannerPolicy:
