@@ -21,7 +21,8 @@ checks the targets of the environment issue:
   ones find their searches in the planner's plan cache), the planner's decision times and
   the go/no-go tables' build time.
 - TrackedTerrain{Easy,Medium,Hard}-v1: episode k is task k of the level's test split (maps
-  no training run sees); the planner succeeds in >= 99 % (the tasks are verified by its full
+  no training run sees; ``--seeded``: the default reset with seed ``--seed`` + k, a task
+  drawn from the train split, as ``gymnasium.make`` gives); the planner succeeds in >= 99 % (the tasks are verified by its full
   search), rollover and longitudinal_skid are each >= 1 % of the random or the naive
   episodes; at Medium and Hard the local oracle stays well below (at least 10 points under)
   the information-matched planner, which at Hard succeeds in >= 95 % and fails physically
@@ -98,9 +99,10 @@ ENVS = ENV_IDS
 _COMPARE = {"<": float.__lt__, "<=": float.__le__, ">=": float.__ge__}
 
 
-def _make_env(name, detour_check, kwargs):
+def _make_env(name, detour_check, kwargs, seeded=False):
     """The env ``name``'s class with its registered kwargs and ``kwargs`` over them (no
-    ``TimeLimit``: the env's own max_steps truncates)."""
+    ``TimeLimit``: the env's own max_steps truncates); a banked env on its test split unless
+    ``seeded`` (then on its default split, as ``gymnasium.make`` gives it)."""
     entry = env_entry(name)
     kwargs = {**entry.kwargs, **kwargs}
     if entry.family == "soft_soil":
@@ -108,7 +110,7 @@ def _make_env(name, detour_check, kwargs):
     from tracked_env.envs.terrain_env import TrackedTerrainEnv
 
     if kwargs.get("task_bank") is not None:
-        return TrackedTerrainEnv(**{"split": "test", **kwargs})
+        return TrackedTerrainEnv(**({} if seeded else {"split": "test"}), **kwargs)
     return TrackedTerrainEnv(**{"detour_check": "planner" if detour_check else "none", **kwargs})
 
 
@@ -138,6 +140,9 @@ def main(argv=None) -> int:
                         help="comma-separated subset of the env's policies (default: all)")
     parser.add_argument("--no-detour-check", action="store_true",
                         help="TrackedTerrain-v0: do not redraw episodes the planner cannot solve")
+    parser.add_argument("--seeded", action="store_true",
+                        help="TrackedTerrain*-v1: episode k is the default reset with seed --seed + k "
+                             "(a task drawn from the train split, as gym.make gives), not test task k")
     parser.add_argument("--env-kwargs", type=json.loads, default={},
                         help="JSON object of env constructor keywords (default: the env's defaults)")
     args = parser.parse_args(argv)
@@ -152,11 +157,11 @@ def main(argv=None) -> int:
 
     results, timing = {}, {}
     for name in names:
-        env = _make_env(args.env, not args.no_detour_check, args.env_kwargs)
+        env = _make_env(args.env, not args.no_detour_check, args.env_kwargs, args.seeded)
         policy = make_policy(name, env, seed=args.seed)
         resets = _TimedResets(env) if terrain else None
         seeds = range(args.seed, args.seed + args.episodes)
-        banked = terrain and env.task_bank is not None
+        banked = terrain and env.task_bank is not None and not args.seeded
         if banked and args.episodes > env.task_bank.size(env.split):
             parser.error(f"--episodes: the {env.split} split holds {env.task_bank.size(env.split)} "
                          f"tasks, got {args.episodes}")
@@ -169,7 +174,8 @@ def main(argv=None) -> int:
         print(f"done: {_row(name, results[name], args.episodes)}", flush=True)
         if terrain:
             t, draws = 1e3 * np.array(resets.times_s), np.array(resets.draws)
-            drawn = (f"{(draws == 0).mean() * 100:.0f} % of the maps from memory" if banked else
+            drawn = (f"{(draws == 0).mean() * 100:.0f} % of the maps from memory"
+                     if env.task_bank is not None else
                      f"{draws.mean():.2f} draws per reset "
                      f"({100 * (1 - draws.size / draws.sum()):.1f} % of the draws refused)")
             print(f"{name}: {timing[name][0]:.1f} s wall; reset [ms] median {np.median(t):.1f}, "
@@ -178,8 +184,9 @@ def main(argv=None) -> int:
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
     setting = f"with {json.dumps(args.env_kwargs)}" if args.env_kwargs else "defaults"
-    tasks = (f", tasks 0..{n - 1} of the test split"
-             if env_entry(args.env).kwargs.get("task_bank") else "")
+    banked = bool(env_entry(args.env).kwargs.get("task_bank"))
+    tasks = (", tasks drawn from the train split" if banked and args.seeded else
+             f", tasks 0..{n - 1} of the test split" if banked else "")
     print(f"\n{args.env} {setting}, {n} episodes per policy (seeds {args.seed}.."
           f"{args.seed + n - 1}{tasks}); outcome shares in %\n")
     print("| " + " | ".join(head) + " |")
