@@ -30,9 +30,9 @@ turn-centre shift, the plan the table's) or the plan runs out, and sets
 ``env.planned_path`` for the renderer; a plan that does not reach the goal is searched
 again with ``FALLBACKS`` (greedily, then greedily at margin 0.1, then as the full detour
 check searches). Before each move it
-drives the next segment, and the plan's move after it, with the solver itself (the tables
-judge at bin centres); if either fails, or if they end the plan without reaching the goal
-circle, it plans afresh from the actual pose (every route's first two moves are judged by
+drives the plan's next ``CHECK_MOVES`` (3) moves with the solver itself (the tables judge at
+bin centres); if one fails, or if they end the plan without reaching the goal circle, it
+plans afresh from the actual pose (every route's first two moves are judged by
 the solver: ``exact_depth``). If no plan has a move,
 it searches with every sub-step judged by the solver (``RESCUE``: short and greedy) and
 follows that plan, or, if that finds no move either, takes the solver's best move that is
@@ -525,8 +525,11 @@ from the actual pose has no move: every sub-step judged by the solver itself, gr
 (weight 10) and within 200 expansions (about 0.3 ms per judged segment)."""
 
 
-CHECK_MOVES = 2
-"""Moves of the plan ``PlannerPolicy`` drives with the solver before each move."""
+CHECK_MOVES = 3
+"""Moves of the plan ``PlannerPolicy`` drives with the solver before each move. With 2, a
+move the solver refuses was found one segment before it, at up to 4.5 m/s: on 4 test tasks
+of TrackedTerrainMedium-v1 and Hard-v1 (Medium 216, 242, 256; Hard 205) no search from there
+kept the margin and the rescue drove into a skid or got stuck; with 3 all four succeed."""
 
 POLICY_MARGIN = 0.15
 """``PlannerPolicy``'s required margin [-] (``LatticePlanner``'s default, 0.1, is the detour
@@ -645,7 +648,7 @@ class PlannerPolicy:
         pose = tuple(e.pose)
         self._searched = 0.0
         # a plan of earlier steps has its later moves judged by the tables: check the next
-        # two with the solver, and plan afresh (its first two moves the solver's) if one fails
+        # CHECK_MOVES with the solver, and plan afresh (its first two moves the solver's) if one fails
         if self._off_plan(pose) or not self._plan_is_safe(pose, goal):
             self._replan(pose, goal)
         if self._plan.manoeuvres:
