@@ -1,7 +1,8 @@
 # RL Baselines3 Zoo hyperparameters for PPO on the tracked-env environments, keyed by env
 # id (the Zoo's format). configs/ppo.yaml's values for TrackedSoftSoil-v0 (its 32 envs x 64
 # steps run as 32 single envs here: the Zoo does not take a Gymnasium vector env), the
-# shipped policy's 8 x 256 and the same PPO settings for TrackedTerrain-v0.
+# shipped policy's 8 x 256, the same PPO settings for TrackedTerrain-v0, and
+# configs/ppo_terrain_v1.yaml's for the TrackedTerrain-v1 levels.
 #   pip install -e ".[train,zoo]"
 #   python -m rl_zoo3.train --algo ppo --env TrackedSoftSoil-v0 --gym-packages tracked_env \
 #       --conf-file configs/zoo/ppo.yml
@@ -54,3 +55,30 @@ TrackedTerrain-v0:
   ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
+
+# The TrackedTerrain-v1 levels: configs/ppo_terrain_v1.yaml's recipe (its 32 envs x 64 steps as
+# 32 single envs), on the flat observation for the MLP (v1's default is the Dict one)
+TrackedTerrainEasy-v1: &terrain_v1
+  env_wrapper:
+    - tracked_env.agents.wrappers.CostPenalty:
+        penalty: 0.3
+  env_kwargs:
+    failure_penalty: 30.0
+    observation_format: flat
+  normalize: true
+  n_envs: 32
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  policy_kwargs: "dict(log_std_init=-2.3, net_arch=[128, 128], activation_fn=nn.Tanh)"
+  learning_rate: !!float 3e-4
+  n_steps: 64
+  batch_size: 512
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.01
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+TrackedTerrainMedium-v1: *terrain_v1
+TrackedTerrainHard-v1: *terrain_v1

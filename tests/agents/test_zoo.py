@@ -1,5 +1,6 @@
 """RL Baselines3 Zoo as a client: configs/zoo/ppo.yml holds configs/ppo.yaml's recipe for
-both envs (fast check), and the Zoo trains from it (slow: python -m rl_zoo3.train)."""
+the soft-soil envs and configs/ppo_terrain_v1.yaml's for the TrackedTerrain-v1 levels (fast
+check), and the Zoo trains from it (slow: python -m rl_zoo3.train; of the v1 levels, Easy)."""
 
 import subprocess
 import sys
@@ -14,30 +15,42 @@ from tracked_env.agents.train import PPO_ARGUMENTS
 
 ROOT = Path(__file__).resolve().parents[2]
 ZOO = ROOT / "configs" / "zoo" / "ppo.yml"
-ENV_IDS = ("TrackedSoftSoil-v0", "TrackedSoftSoil-v1", "TrackedTerrain-v0")
+V1_IDS = ("TrackedTerrainEasy-v1", "TrackedTerrainMedium-v1", "TrackedTerrainHard-v1")
+ENV_IDS = ("TrackedSoftSoil-v0", "TrackedSoftSoil-v1", "TrackedTerrain-v0", *V1_IDS)
 
 
 def _zoo() -> dict:
     return yaml.safe_load(ZOO.read_text())
 
 
+def _same_recipe(entry: dict, ppo: dict) -> None:
+    """The Zoo entry holds the tracked-env config ``ppo``'s PPO settings, envs, steps,
+    normalisation, failure penalty, cost penalty and policy."""
+    assert {k: entry[k] for k in PPO_ARGUMENTS if k in entry} == {k: ppo[k] for k in PPO_ARGUMENTS if ppo[k] is not None}
+    assert (entry["n_envs"], entry["n_timesteps"], entry["normalize"]) == (ppo["n_envs"], ppo["n_timesteps"], True)
+    assert entry["env_kwargs"]["failure_penalty"] == ppo["env_kwargs"]["failure_penalty"]
+    assert entry["env_wrapper"] == [{"tracked_env.agents.wrappers.CostPenalty": {"penalty": ppo["cost_penalty"]}}]
+    assert entry["policy_kwargs"] == (f"dict(log_std_init={ppo['policy_kwargs']['log_std_init']}, "
+                                      f"net_arch={ppo['policy_kwargs']['net_arch']}, activation_fn=nn.Tanh)")
+
+
 def test_zoo_file_has_the_envs_and_the_shipped_recipe():
-    zoo, ppo = _zoo(), load_ppo_config(ROOT / "configs" / "ppo.yaml")
+    zoo = _zoo()
     assert set(zoo) == set(ENV_IDS)
     soft = zoo["TrackedSoftSoil-v0"]
     assert zoo["TrackedSoftSoil-v1"] == soft   # v1 takes v0's settings (the file's anchor)
-    assert {k: soft[k] for k in PPO_ARGUMENTS if k in soft} == {k: ppo[k] for k in PPO_ARGUMENTS if ppo[k] is not None}
-    assert (soft["n_envs"], soft["n_timesteps"], soft["normalize"]) == (ppo["n_envs"], ppo["n_timesteps"], True)
-    assert soft["env_kwargs"]["failure_penalty"] == ppo["env_kwargs"]["failure_penalty"]
-    assert soft["env_wrapper"] == [{"tracked_env.agents.wrappers.CostPenalty": {"penalty": ppo["cost_penalty"]}}]
-    assert soft["policy_kwargs"] == (f"dict(log_std_init={ppo['policy_kwargs']['log_std_init']}, "
-                                     f"net_arch={ppo['policy_kwargs']['net_arch']}, activation_fn=nn.Tanh)")
+    _same_recipe(soft, load_ppo_config(ROOT / "configs" / "ppo.yaml"))
+    terrain_v1 = load_ppo_config(ROOT / "configs" / "ppo_terrain_v1.yaml")
+    for env_id in V1_IDS:   # the levels share the anchor: ppo_terrain_v1.yaml's recipe, flat
+        assert zoo[env_id] == zoo[V1_IDS[0]]
+        _same_recipe(zoo[env_id], terrain_v1)
+        assert zoo[env_id]["env_kwargs"]["observation_format"] == terrain_v1["env_kwargs"]["observation_format"]
     for env_id in ENV_IDS:  # the env takes the kwargs
         gymnasium.make(env_id, **zoo[env_id]["env_kwargs"]).close()
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", ENV_IDS[:4])
 def test_rl_zoo_trains_from_the_zoo_file(env_id, tmp_path):
     from stable_baselines3 import PPO
 
@@ -50,7 +63,7 @@ def test_rl_zoo_trains_from_the_zoo_file(env_id, tmp_path):
     model = PPO.load(run / f"{env_id}.zip", device="cpu")
     want = _zoo()[env_id]
     assert model.num_timesteps == 2048 and model.n_steps == want["n_steps"] and model.ent_coef == want["ent_coef"]
-    assert model.observation_space.shape == gymnasium.make(env_id).observation_space.shape
+    assert model.observation_space.shape == gymnasium.make(env_id, **want["env_kwargs"]).observation_space.shape
     assert (run / env_id / "vecnormalize.pkl").is_file()  # normalize: true
     saved = yaml.load((run / env_id / "config.yml").read_text(), Loader=yaml.UnsafeLoader)  # an OrderedDict
     assert saved["env_wrapper"] == want["env_wrapper"] and saved["env_kwargs"] == want["env_kwargs"]
