@@ -84,7 +84,13 @@ GRID_CNN_SCHEMA = {
 which takes its defaults and ranges from here): the output channels of every convolution
 and the features each grid's CNN outputs."""
 
-FEATURES_EXTRACTORS = {"grid_cnn": GRID_CNN_SCHEMA}
+DENSE_SCHEMA = {
+    "features": Key(int, "features", "[1, 4096]", default=64),
+}
+"""The ``features_extractor_kwargs`` of ``dense`` (:class:`tracked_env.agents.extractors.DenseExtractor`):
+the width of the one dense layer that the actor and the critic share."""
+
+FEATURES_EXTRACTORS = {"grid_cnn": GRID_CNN_SCHEMA, "dense": DENSE_SCHEMA}
 """The features extractors a config may name in ``policy_kwargs: features_extractor_class``,
 each with the schema of its ``features_extractor_kwargs`` (the names resolve to classes in
 :func:`tracked_env.agents.train.sb3_policy_kwargs`)."""

@@ -1,4 +1,5 @@
-"""A features extractor for Dict observations that hold grids: :class:`GridCNNExtractor`.
+"""Features extractors for TrackedTerrain-v1's large observations: :class:`GridCNNExtractor`
+for Dict observations that hold grids, :class:`DenseExtractor` for the flat one.
 
 SB3's ``CombinedExtractor`` (``MultiInputPolicy``'s default) treats only uint8 images as
 images and flattens every other key, so the float32 grids of a Dict observation (such as
@@ -20,6 +21,14 @@ The CNN of a grid of shape (C, H, W) [channels, cells, cells], with s = max(H, W
 
 The flatten (rather than a global pooling) keeps where in the egocentric grid a feature
 is: an obstacle ahead and one behind the vehicle give different features.
+
+``DenseExtractor`` (``features_extractor_class: dense``, ``policy: MlpPolicy``) is one dense
+layer over the flattened observation, with the policy's activation, that the actor and the
+critic share (SB3's ``share_features_extractor``); ``net_arch`` then sizes their own
+layers above it. On TrackedTerrain-v1's flat observation (4,364 inputs, 4,107 of them the
+map view) the first layer is most of an MLP's cost: SB3's ``MlpPolicy`` gives the actor and
+the critic a first layer each, so sharing one, as Procgen's and Atari's PPO share their
+CNN, halves it.
 """
 
 from __future__ import annotations
@@ -30,7 +39,7 @@ from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from tracked_env.agents.config import GRID_CNN_SCHEMA
+from tracked_env.agents.config import DENSE_SCHEMA, GRID_CNN_SCHEMA
 from tracked_env.config import validate
 
 MAX_SIDE = 11
@@ -81,6 +90,29 @@ class GridCNNExtractor(BaseFeaturesExtractor):
     def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
         """The features, shape (batch, features_dim), of a batch of observations."""
         return th.cat([extractor(observations[key]) for key, extractor in self.extractors.items()], dim=1)
+
+
+class DenseExtractor(BaseFeaturesExtractor):
+    """Features of any observation: one dense layer over it, flattened, and an activation.
+
+    Args:
+        observation_space: a Box (or any space SB3 flattens).
+        features: the layer's width [features], in [1, 4096] (``features_dim``).
+        activation_fn: the activation's class (``sb3_policy_kwargs`` passes the policy's).
+
+    ConfigError (a ValueError) naming the argument, its unit and range for a bad ``features``.
+    """
+
+    def __init__(self, observation_space: spaces.Space, features: int = DENSE_SCHEMA["features"].default,
+                 activation_fn: type[nn.Module] = nn.Tanh):
+        width = validate({"features": features}, DENSE_SCHEMA, "DenseExtractor")["features"]
+        super().__init__(observation_space, width)
+        self.net = nn.Sequential(nn.Flatten(), nn.Linear(get_flattened_obs_dim(observation_space), width),
+                                 activation_fn())
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        """The features, shape (batch, features), of a batch of observations."""
+        return self.net(observations)
 
 
 def _grid_cnn(shape: tuple, channels: int, features: int) -> nn.Sequential:

@@ -292,13 +292,16 @@ def sb3_policy_kwargs(pk: dict) -> dict:
     agents/config.py; none given: SB3's default extractor) resolved to their classes."""
     import torch as th
 
-    from tracked_env.agents.extractors import GridCNNExtractor
+    from tracked_env.agents.extractors import DenseExtractor, GridCNNExtractor
 
     out = {"net_arch": list(pk["net_arch"]), "ortho_init": pk["ortho_init"], "log_std_init": pk["log_std_init"],
            "activation_fn": {"tanh": th.nn.Tanh, "relu": th.nn.ReLU, "elu": th.nn.ELU}[pk["activation_fn"]]}
-    if pk["features_extractor_class"] is not None:
-        out["features_extractor_class"] = {"grid_cnn": GridCNNExtractor}[pk["features_extractor_class"]]
+    name = pk["features_extractor_class"]
+    if name is not None:
+        out["features_extractor_class"] = {"grid_cnn": GridCNNExtractor, "dense": DenseExtractor}[name]
         out["features_extractor_kwargs"] = dict(pk["features_extractor_kwargs"])
+        if name == "dense":   # the shared layer has the policy's activation
+            out["features_extractor_kwargs"]["activation_fn"] = out["activation_fn"]
     return out
 
 

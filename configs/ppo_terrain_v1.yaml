@@ -10,6 +10,11 @@ env_kwargs:
   soils: null                 # the level's own palette (ppo.yaml's list is for the soft-soil env)
   observation_format: flat    # one float32 Box for the MLP
 n_timesteps: 1000000          # [steps]
-policy_kwargs: {net_arch: [128, 128]}
-batch_size: 512               # [steps] 4 minibatches of the 32 x 64 rollout, 5 epochs: with 4364
-n_epochs: 5                   # inputs, ppo.yaml's 256 x 10 epochs made the updates 80 % of the time
+n_envs: 64                    # 64 x 128: an 8192-step rollout, in 8 minibatches of 1024, 3 epochs
+n_steps: 128                  # [steps per env] (Procgen's PPO takes 3 epochs of 8 minibatches); the
+batch_size: 1024              # 4364 inputs make every pass costly: ppo.yaml's 256 x 10 epochs spent
+n_epochs: 3                   # 80 % of the wall time in updates
+torch_threads: 2              # [threads] the updates' matrix products on both cores
+policy_kwargs:                # one dense layer of 64 over the 4364 inputs, shared by the actor and
+  features_extractor_class: dense   # the critic (agents/extractors.py), then 128 units each
+  net_arch: [128]

@@ -56,8 +56,9 @@ TrackedTerrain-v0:
   vf_coef: 0.5
   max_grad_norm: 0.5
 
-# The TrackedTerrain-v1 levels: configs/ppo_terrain_v1.yaml's recipe (its 32 envs x 64 steps as
-# 32 single envs), on the flat observation for the MLP (v1's default is the Dict one)
+# The TrackedTerrain-v1 levels: configs/ppo_terrain_v1.yaml's recipe (its 64 envs x 128 steps as
+# 64 single envs, the shared dense layer named through importlib, which the Zoo's eval of
+# policy_kwargs can reach), on the flat observation for the MLP (v1's default is the Dict one)
 TrackedTerrainEasy-v1: &terrain_v1
   env_wrapper:
     - tracked_env.agents.wrappers.CostPenalty:
@@ -66,14 +67,16 @@ TrackedTerrainEasy-v1: &terrain_v1
     failure_penalty: 30.0
     observation_format: flat
   normalize: true
-  n_envs: 32
+  n_envs: 64
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
-  policy_kwargs: "dict(log_std_init=-2.3, net_arch=[128, 128], activation_fn=nn.Tanh)"
+  policy_kwargs: "dict(log_std_init=-2.3, net_arch=[128], activation_fn=nn.Tanh,
+    features_extractor_class=importlib.import_module('tracked_env.agents.extractors').DenseExtractor,
+    features_extractor_kwargs=dict(features=64, activation_fn=nn.Tanh))"
   learning_rate: !!float 3e-4
-  n_steps: 64
-  batch_size: 512
-  n_epochs: 5
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 3
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2

@@ -1,7 +1,9 @@
 """GridCNNExtractor (agents/extractors.py): its layers, features and gradients for grids of
 3 to 65 cells and the key sets of TrackedTerrain-v1's Dict observation; PPO with
 MultiInputPolicy on a small Dict env (learning, prediction, save and load); and the
-config's ``features_extractor_class: grid_cnn`` from YAML to a trained run folder."""
+config's ``features_extractor_class: grid_cnn`` from YAML to a trained run folder; and
+DenseExtractor (``dense``): one layer, the policy's activation, shared by the actor and the
+critic, trained by both losses."""
 
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from torch import nn
 
 from tracked_env.agents.config import FEATURES_EXTRACTORS, GRID_CNN_SCHEMA, load_ppo_config, validate_ppo_config
-from tracked_env.agents.extractors import MAX_SIDE, GridCNNExtractor
+from tracked_env.agents.extractors import MAX_SIDE, DenseExtractor, GridCNNExtractor
 from tracked_env.agents.policy import PPOPolicy
 from tracked_env.agents.train import create_model, sb3_policy_kwargs, train
 from tracked_env.config import ConfigError
@@ -120,6 +122,7 @@ def test_each_grid_feature_depends_on_its_own_grid_only():
 
 
 def test_gradients_reach_every_parameter():
+    th.manual_seed(0)   # an initialisation whose ReLUs are not all dead on the batch
     space = _space(local=11, grid=33)
     extractor = GridCNNExtractor(space, cnn_channels=4, cnn_features=8)
     extractor(_batch(space, 16)).square().sum().backward()
@@ -139,6 +142,80 @@ def test_bad_arguments_and_spaces_are_refused():
         GridCNNExtractor(spaces.Box(-1.0, 1.0, (3,), np.float32))
     with pytest.raises(ValueError, match="must be a non-empty Dict"):
         GridCNNExtractor(spaces.Dict({}))
+
+
+# -- the dense layer the actor and the critic share ----------------------------------------------
+
+def _flat_ppo(activation="tanh", features=8, n_in=50):
+    """PPO with MlpPolicy on a flat Box env of ``n_in`` entries, its policy_kwargs from a
+    validated config naming ``dense``."""
+    th.set_num_threads(1)
+    space = spaces.Box(-1.0, 1.0, (n_in,), np.float32)
+    env = make_vec_env(lambda: _FlatEnv(space), n_envs=2, seed=0)
+    pk = validate_ppo_config({"n_timesteps": 64, "policy_kwargs": {
+        "features_extractor_class": "dense", "features_extractor_kwargs": {"features": features},
+        "net_arch": [16], "activation_fn": activation}}, "x.yaml")["policy_kwargs"]
+    return PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=2, seed=0, device="cpu",
+               policy_kwargs=sb3_policy_kwargs(pk))
+
+
+class _FlatEnv(gym.Env):
+    """A flat Box observation; the reward asks the first action entry to be the observation's
+    first entry; TinyGrid.HORIZON steps an episode."""
+
+    action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def __init__(self, space):
+        self.observation_space = space
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.observation_space.seed(int(self.np_random.integers(2**31)))
+        self.t, self._obs = 0, self.observation_space.sample()
+        return self._obs, {}
+
+    def step(self, action):
+        reward = -float((np.clip(action[0], -1, 1) - self._obs[0]) ** 2)
+        self.t += 1
+        self._obs = self.observation_space.sample()
+        return self._obs, reward, False, self.t >= TinyGrid.HORIZON, {}
+
+
+@pytest.mark.parametrize("activation, module", [("tanh", nn.Tanh), ("relu", nn.ReLU)])
+def test_dense_is_one_layer_the_actor_and_the_critic_share(activation, module):
+    policy = _flat_ppo(activation, features=8, n_in=50).policy
+    ext = policy.features_extractor
+    assert isinstance(ext, DenseExtractor) and ext.features_dim == 8
+    assert policy.share_features_extractor and policy.pi_features_extractor is policy.vf_features_extractor is ext
+    (linear,) = [m for m in ext.net if isinstance(m, nn.Linear)]
+    assert (linear.in_features, linear.out_features) == (50, 8)
+    assert isinstance(ext.net[-1], module)   # the policy's activation
+    # above it, the actor's and the critic's own layers of net_arch [16] start from its 8 features
+    assert policy.mlp_extractor.policy_net[0].in_features == policy.mlp_extractor.value_net[0].in_features == 8
+    # parameters: the shared layer once, then each head: 8 -> 16 -> (2 means | 1 value), log_std 2
+    assert sum(p.numel() for p in policy.parameters()) == (50 * 8 + 8) + 2 * (8 * 16 + 16) + (16 * 2 + 2) + (16 + 1) + 2
+
+
+def test_dense_layer_is_trained_by_the_value_loss_too():
+    policy = _flat_ppo().policy
+    obs = th.as_tensor(np.random.default_rng(0).uniform(-1, 1, (4, 50)), dtype=th.float32)
+    values, _, _ = policy.evaluate_actions(obs, th.zeros(4, 2))
+    values.sum().backward()
+    (linear,) = [m for m in policy.features_extractor.net if isinstance(m, nn.Linear)]
+    assert linear.weight.grad is not None and linear.weight.grad.abs().sum() > 0
+    assert all(p.grad is None for p in policy.mlp_extractor.policy_net.parameters())
+
+
+def test_dense_learns_and_refuses_a_bad_width():
+    model = _flat_ppo()
+    before = model.policy.features_extractor.net[1].weight.clone()
+    model.learn(128)
+    assert not th.equal(before, model.policy.features_extractor.net[1].weight)
+    with pytest.raises(ConfigError, match=r"DenseExtractor: features \[features\] must be in \[1, 4096\]"):
+        DenseExtractor(spaces.Box(-1.0, 1.0, (3,), np.float32), features=0)
+    with pytest.raises(ConfigError, match=r"features_extractor_kwargs \(dense\): features \[features\] must be in"):
+        validate_ppo_config({"n_timesteps": 64, "policy_kwargs": {"features_extractor_class": "dense",
+                                               "features_extractor_kwargs": {"features": 5000}}}, "x.yaml")
 
 
 # -- PPO with MultiInputPolicy ------------------------------------------------------------------
@@ -190,10 +267,11 @@ def _cfg(policy_kwargs, **keys):
 
 
 def test_every_config_name_resolves_to_an_extractor():
+    classes = {"grid_cnn": GridCNNExtractor, "dense": DenseExtractor}
+    assert set(FEATURES_EXTRACTORS) == set(classes)
     for name in FEATURES_EXTRACTORS:
         pk = _cfg({"features_extractor_class": name})["policy_kwargs"]
-        resolved = sb3_policy_kwargs(pk)["features_extractor_class"]
-        assert issubclass(resolved, GridCNNExtractor)
+        assert sb3_policy_kwargs(pk)["features_extractor_class"] is classes[name]
 
 
 def test_grid_cnn_from_the_config_builds_the_policy(tmp_path):
@@ -219,9 +297,9 @@ def test_without_a_name_the_policy_keeps_sb3s_default_extractor():
 
 @pytest.mark.parametrize("policy_kwargs, keys, message", [
     ({"features_extractor_class": "nature_cnn"}, {},
-     "x.yaml: policy_kwargs: features_extractor_class [-] must be one of 'grid_cnn', got 'nature_cnn'"),
+     "x.yaml: policy_kwargs: features_extractor_class [-] must be one of 'grid_cnn', 'dense', got 'nature_cnn'"),
     ({"features_extractor_kwargs": {"cnn_channels": 8}}, {},
-     "x.yaml: policy_kwargs: features_extractor_kwargs need a features_extractor_class, one of grid_cnn"),
+     "x.yaml: policy_kwargs: features_extractor_kwargs need a features_extractor_class, one of grid_cnn, dense"),
     ({"features_extractor_class": "grid_cnn", "features_extractor_kwargs": {"channels": 8}}, {},
      "x.yaml: policy_kwargs: features_extractor_kwargs (grid_cnn): unknown key(s) channels; "
      "allowed keys: cnn_channels, cnn_features"),

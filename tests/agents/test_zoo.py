@@ -30,8 +30,13 @@ def _same_recipe(entry: dict, ppo: dict) -> None:
     assert (entry["n_envs"], entry["n_timesteps"], entry["normalize"]) == (ppo["n_envs"], ppo["n_timesteps"], True)
     assert entry["env_kwargs"]["failure_penalty"] == ppo["env_kwargs"]["failure_penalty"]
     assert entry["env_wrapper"] == [{"tracked_env.agents.wrappers.CostPenalty": {"penalty": ppo["cost_penalty"]}}]
-    assert entry["policy_kwargs"] == (f"dict(log_std_init={ppo['policy_kwargs']['log_std_init']}, "
-                                      f"net_arch={ppo['policy_kwargs']['net_arch']}, activation_fn=nn.Tanh)")
+    pk = ppo["policy_kwargs"]
+    want = f"dict(log_std_init={pk['log_std_init']}, net_arch={pk['net_arch']}, activation_fn=nn.Tanh"
+    if pk["features_extractor_class"] == "dense":
+        want += (", features_extractor_class=importlib.import_module('tracked_env.agents.extractors')"
+                 f".DenseExtractor, features_extractor_kwargs=dict(features={pk['features_extractor_kwargs']['features']}, "
+                 "activation_fn=nn.Tanh)")
+    assert pk["activation_fn"] == "tanh" and entry["policy_kwargs"] == want + ")"
 
 
 def test_zoo_file_has_the_envs_and_the_shipped_recipe():
@@ -62,7 +67,8 @@ def test_rl_zoo_trains_from_the_zoo_file(env_id, tmp_path):
     (run,) = (tmp_path / "ppo").glob(f"{env_id}_*")
     model = PPO.load(run / f"{env_id}.zip", device="cpu")
     want = _zoo()[env_id]
-    assert model.num_timesteps == 2048 and model.n_steps == want["n_steps"] and model.ent_coef == want["ent_coef"]
+    assert model.num_timesteps == model.n_steps * model.n_envs and model.n_steps == want["n_steps"]
+    assert model.ent_coef == want["ent_coef"]
     assert model.observation_space.shape == gymnasium.make(env_id, **want["env_kwargs"]).observation_space.shape
     assert (run / env_id / "vecnormalize.pkl").is_file()  # normalize: true
     saved = yaml.load((run / env_id / "config.yml").read_text(), Loader=yaml.UnsafeLoader)  # an OrderedDict
