@@ -17,7 +17,9 @@ SubprocVecEnv with 8 workers; PPO >= 2x). The PPO comparison is TrackedSoftSoil-
   wider rollout; the wall time split into rollout collection (env steps plus the policy's
   forward passes) and the updates. ``--ppo-config`` times PPO on the given training
   configs instead (e.g. configs/ppo_terrain_v1.yaml: TrackedTerrainHard-v1, MLP on the flat
-  observation; configs/ppo_terrain_v1_cnn.yaml: the Dict observation with the CNN).
+  observation; configs/ppo_terrain_v1_cnn.yaml: the Dict observation with the CNN). On a
+  level with a task bank every training map is generated first (a reset into each, timed
+  and reported apart), as a training run has them after its first pass over the bank.
 
 Env steps/s are per env step (a vector step of N envs counts N). The env measurements are
 repeated ``--repeats`` times, interleaved, and their medians reported.
@@ -124,6 +126,7 @@ def ppo_throughput(overrides: dict, steps: int, config=CONFIG) -> dict:
     import torch as th
 
     cfg = {**load_ppo_config(config), **overrides}
+    maps_s = _first_pass(cfg)
     th.set_num_threads(cfg["torch_threads"])
     venv, eval_env = create_envs(cfg)
     with tempfile.TemporaryDirectory() as tmp:
@@ -136,7 +139,19 @@ def ppo_throughput(overrides: dict, steps: int, config=CONFIG) -> dict:
     eval_env.close()
     done = model.num_timesteps
     return {"total_s": total, "rollout_s": clock.rollout_s, "update_s": total - clock.rollout_s,
-            "steps": done, "rate": done / total}
+            "steps": done, "rate": done / total, "maps_s": maps_s}
+
+
+def _first_pass(cfg: dict) -> float:
+    """Wall time [s] of a reset into every training map of ``cfg``'s env (0 without a task
+    bank): the maps are then in this process's memory, as after a run's first pass."""
+    env = gym.make(cfg["env_id"], **cfg["env_kwargs"])
+    u = env.unwrapped
+    start = time.perf_counter()
+    for k in range(u.task_bank.size(u.split) if getattr(u, "task_bank", None) else 0):
+        env.reset(options={"task": k})
+    env.close()
+    return time.perf_counter() - start
 
 
 def main(argv=None) -> int:
@@ -182,7 +197,7 @@ def main(argv=None) -> int:
         r = ppo_throughput({}, args.ppo_steps, path)
         print(f"PPO on {path}, {r['steps']} steps: {r['rate']:8.0f} env steps/s (wall "
               f"{r['total_s']:6.1f} s: rollouts {r['rollout_s']:6.1f} s, updates "
-              f"{r['update_s']:6.1f} s)")
+              f"{r['update_s']:6.1f} s; the training maps' first pass before it: {r['maps_s']:.1f} s)")
     if args.no_ppo or args.ppo_config or env_id != ENV_ID:
         return 0
     print(f"PPO, {args.ppo_steps} steps:")
