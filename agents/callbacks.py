@@ -8,6 +8,8 @@
   boundaries that ``tracked-env train --resume`` continues bit for bit.
 - :class:`SaveVecNormalizeCallback`: stores the VecNormalize statistics next to
   EvalCallback's best model.
+- :class:`RolloutThreadsCallback`: one torch thread while collecting rollouts, the config's
+  ``torch_threads`` for the updates.
 """
 
 from __future__ import annotations
@@ -326,4 +328,32 @@ class SaveVecNormalizeCallback(BaseCallback):
         if vec_normalize is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             vec_normalize.save(str(self.path))
+        return True
+
+
+class RolloutThreadsCallback(BaseCallback):
+    """Torch's intra-op threads: 1 while a rollout is collected, ``threads`` for the updates.
+
+    During a rollout the envs step on the cores (the native vector env's numba threads) and
+    the policy's forward pass over ``n_envs`` observations is too small to gain from more
+    threads, whose waiting for work takes cycles from the envs'; the updates' minibatch
+    products gain from all of them. On TrackedTerrainHard-v1 with configs/ppo_terrain_v1.yaml
+    (2 threads) the rollouts took 20 % more wall time with torch on 2 threads.
+    """
+
+    def __init__(self, threads: int):
+        super().__init__()
+        self.threads = int(threads)
+
+    def _on_rollout_start(self) -> None:
+        import torch as th
+
+        th.set_num_threads(1)
+
+    def _on_rollout_end(self) -> None:
+        import torch as th
+
+        th.set_num_threads(self.threads)
+
+    def _on_step(self) -> bool:
         return True

@@ -308,8 +308,8 @@ def sb3_policy_kwargs(pk: dict) -> dict:
 def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int,
                      callback_after_eval=None) -> list:
     """Ctrl-C handling (first), safety scalars, resumable checkpoints at rollout boundaries,
-    evaluation with the best model and its VecNormalize statistics, and (``progress_bar``)
-    SB3's progress bar."""
+    evaluation with the best model and its VecNormalize statistics, (``progress_bar``)
+    SB3's progress bar, and (``thread_callbacks``) one torch thread during rollouts."""
     from stable_baselines3.common.callbacks import EvalCallback, ProgressBarCallback
 
     from tracked_env.agents.callbacks import (RolloutCheckpointCallback, SafetyLogCallback,
@@ -330,7 +330,15 @@ def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, ver
     ]
     if progress_bar:
         callbacks.append(ProgressBarCallback())
-    return callbacks
+    return callbacks + thread_callbacks(cfg)
+
+
+def thread_callbacks(cfg: dict) -> list:
+    """With ``torch_threads`` > 1, the callback that keeps torch to 1 thread during rollouts
+    (``RolloutThreadsCallback``); else none."""
+    from tracked_env.agents.callbacks import RolloutThreadsCallback
+
+    return [RolloutThreadsCallback(cfg["torch_threads"])] if cfg["torch_threads"] > 1 else []
 
 
 def learn(model, cfg: dict, callbacks: list, resumed: bool = False) -> tuple[str, float]:

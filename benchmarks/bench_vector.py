@@ -107,7 +107,7 @@ def ppo_throughput(overrides: dict, steps: int, config=CONFIG) -> dict:
     from stable_baselines3.common.callbacks import BaseCallback
 
     from tracked_env.agents.config import load_ppo_config
-    from tracked_env.agents.train import create_envs, create_model
+    from tracked_env.agents.train import create_envs, create_model, thread_callbacks
 
     class _Clock(BaseCallback):
         def __init__(self):
@@ -133,7 +133,7 @@ def ppo_throughput(overrides: dict, steps: int, config=CONFIG) -> dict:
         model = create_model(cfg, venv, Path(tmp), verbose=0)
         clock = _Clock()
         start = time.perf_counter()
-        model.learn(total_timesteps=steps, callback=clock)
+        model.learn(total_timesteps=steps, callback=[clock, *thread_callbacks(cfg)])
         total = time.perf_counter() - start
     venv.close()
     eval_env.close()

@@ -171,3 +171,43 @@ def test_cli_reports_config_errors_before_training(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.yaml: unknown key(s) learning_rte" in err and "Traceback" not in err
     assert not (tmp_path / "runs").exists()
+
+
+def test_rollouts_run_on_one_torch_thread_and_updates_on_the_configs():
+    """torch_threads 2: the RolloutThreadsCallback (create_callbacks' last) keeps torch to 1
+    thread while a rollout is collected and gives the updates 2; with 1 there is none."""
+    import torch as th
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from tracked_env.agents.callbacks import RolloutThreadsCallback
+    from tracked_env.agents.config import validate_ppo_config
+    from tracked_env.agents.train import thread_callbacks
+
+    seen = {"rollout": set(), "train": set()}
+
+    class Spy(BaseCallback):
+        def _on_step(self) -> bool:
+            seen["rollout"].add(th.get_num_threads())
+            return True
+
+    class Recording(PPO):
+        def train(self) -> None:
+            seen["train"].add(th.get_num_threads())
+            super().train()
+
+    cfg = validate_ppo_config({"n_timesteps": 64, "torch_threads": 2}, "x.yaml")
+    (callback,) = thread_callbacks(cfg)
+    assert isinstance(callback, RolloutThreadsCallback) and callback.threads == 2
+    assert thread_callbacks({**cfg, "torch_threads": 1}) == []
+    before = th.get_num_threads()
+    try:
+        th.set_num_threads(2)
+        model = Recording("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2, seed=0), n_steps=16, batch_size=32,
+                          n_epochs=1, seed=0, device="cpu")
+        model.learn(64, callback=[callback, Spy()])
+        assert seen == {"rollout": {1}, "train": {2}}
+        assert th.get_num_threads() == 2
+    finally:
+        th.set_num_threads(before)

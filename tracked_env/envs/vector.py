@@ -237,10 +237,14 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
     ``waypoints_left``) but ``verdict``; of a reset: ``soil``, ``grade_rad``,
     ``side_slope_rad``. ``envs[k].episode_filter`` sets env k's episode filter.
 
-    The resets of a step (and of ``reset``) run in ``numba.get_num_threads()`` threads (set
-    by ``NUMBA_NUM_THREADS``, as the step's): the terrain generation's FFTs, random draws,
-    array arithmetic and compiled functions release the GIL, and each env resets only its
-    own single env and generator, so the episodes are the same whatever the thread count.
+    Episodes drawn on the fly (no ``task_bank``) reset in ``numba.get_num_threads()``
+    threads (set by ``NUMBA_NUM_THREADS``, as the step's): the terrain generation's FFTs,
+    random draws, array arithmetic and compiled functions release the GIL, and each env
+    resets only its own single env and generator, so the episodes are the same whatever the
+    thread count. A banked level's resets run in turn: its maps come from memory after their
+    first use (about 0.15 ms a reset, mostly Python), where handing them to threads cost
+    more than it saved (PPO on TrackedTerrainHard-v1 with configs/ppo_terrain_v1.yaml: 20-30 %
+    more rollout time).
     """
 
     def __init__(self, num_envs: int = 1, render_mode: str | None = None,
@@ -268,7 +272,7 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         def reset(k, seed):
             self.envs[k].reset(seed=seed, options=options or None)
 
-        threads = min(len(ks), nb.get_num_threads())
+        threads = min(len(ks), nb.get_num_threads()) if self.config.task_bank is None else 1
         if threads > 1:
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(nb.get_num_threads(), "tracked-env-reset")
