@@ -27,8 +27,10 @@ def prior_map(terrain: Terrain, cell_m: float) -> Terrain:
     """The coarse prior map of ``terrain`` at ``cell_m`` [m] per cell (in [the terrain's cell,
     1e4)): nodes every ``cell_m`` from the terrain's origin (as many as fit in its extent),
     heights the mean of the terrain's node heights within the ``cell_m`` square about each
-    node (the terrain's edge values repeated beyond it), soil the square's most common palette
-    index (the lower index on a tie), palette the terrain's."""
+    node (the nodes within cell_m / 2 of it in x and in y, those on the square's edge
+    included; the terrain's edge values repeated beyond it; a coarse node between fine
+    nodes takes the bilinear blend of the means about them), soil the square's most common
+    palette index (the lower index on a tie), palette the terrain's."""
     cell = terrain.cell_size_m
     cell_m = check_range("cell_m", cell_m, "m", 0.0, MAX_CELL_SIZE_M)
     if cell_m < cell:
@@ -37,7 +39,9 @@ def prior_map(terrain: Terrain, cell_m: float) -> Terrain:
     x_min, x_max, y_min, y_max = terrain.extent_m
     nx = max(int(math.floor((x_max - x_min) / cell_m + 1e-9)) + 1, 2)
     ny = max(int(math.floor((y_max - y_min) / cell_m + 1e-9)) + 1, 2)
-    size = max(int(round(cell_m / cell)), 1)
+    # the nodes within the square: an odd window, centred on its node (an even one, as
+    # uniform_filter takes it, reaches one node further on the low side: half a cell off)
+    size = 2 * int(math.floor(cell_m / (2.0 * cell) + 1e-9)) + 1
     # coarse node (j, i) at fine fractional index (j, i) * cell_m / cell
     jj, ii = np.meshgrid(np.arange(ny) * (cell_m / cell), np.arange(nx) * (cell_m / cell),
                          indexing="ij")
@@ -57,7 +61,11 @@ def prior_map(terrain: Terrain, cell_m: float) -> Terrain:
 def prior_on_grid(terrain: Terrain, prior: Terrain) -> Terrain:
     """``prior`` resampled on ``terrain``'s grid (heights bilinear, soil of the nearest prior
     node; nodes beyond the prior's extent take its edge): the base of ``perceived_terrain``,
-    made once per episode."""
+    made once per episode. ``prior`` must have the terrain's palette (its soil indices are
+    the terrain's: ``prior_map``)."""
+    if prior.palette != terrain.palette:
+        raise ValueError("prior must have the terrain's palette (make it with prior_map), got "
+                         f"{len(prior.palette)} soil(s) {[s.name for s in prior.palette]}")
     x0, y0 = terrain.origin_m
     ny, nx = terrain.shape
     gx, gy = np.meshgrid(x0 + np.arange(nx) * terrain.cell_size_m,
@@ -78,9 +86,11 @@ def perceived_terrain(terrain: Terrain, base: Terrain, x: float, y: float, radiu
     radius_m = check_range("radius_m", radius_m, "m", 0.0, MAX_CELL_SIZE_M)
     if not 0.0 <= blend_m <= radius_m:
         raise ValueError(f"blend_m [m] must be in [0, radius_m = {radius_m:g}], got {blend_m!r}")
-    if base.shape != terrain.shape:
-        raise ValueError(f"base must lie on the terrain's grid {terrain.shape}, got {base.shape} "
-                         f"(make it with prior_on_grid)")
+    grid = (terrain.shape, terrain.cell_size_m, terrain.origin_m)
+    if (base.shape, base.cell_size_m, base.origin_m) != grid or base.palette != terrain.palette:
+        raise ValueError(f"base must lie on the terrain's grid (shape, cell_size_m [m], origin_m "
+                         f"[m]) = {grid} with its palette, got {base.shape}, {base.cell_size_m:g}, "
+                         f"{base.origin_m} (make it with prior_on_grid)")
     x0, y0 = terrain.origin_m
     cell = terrain.cell_size_m
     ny, nx = terrain.shape
