@@ -217,13 +217,17 @@ class LatticePlanner:
             that a_x. With the default speeds (1 m/s apart, dt_s 1 s) a move's |a_x| is at
             most 1.001 m/s^2 (a move is within 1.001 speed steps), so a limit above that
             (TrackedSoftSoil-v1's 2 m/s^2) changes no move.
+        route_heuristic: the heuristic is the route field's time (and a node without a
+            route is not taken); False: the straight-line time to the goal circle at full
+            speed, for a map that may wall the goal in where the truth does not (a prior
+            map: ``MatchedPlannerPolicy``).
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
                  straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
                  margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=6000,
                  bracket=True, exact_depth=2, edge_m=1.0, horizon_m=math.inf,
-                 accel_max_m_s2=math.inf):
+                 accel_max_m_s2=math.inf, route_heuristic=True):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -253,31 +257,41 @@ class LatticePlanner:
         if not accel_max_m_s2 > 0.0:
             raise ValueError(f"accel_max_m_s2 [m/s^2] must be in (0, inf], got {accel_max_m_s2!r}")
         self.accel_max = float(accel_max_m_s2)
+        self.route_heuristic = bool(route_heuristic)
         self.judge = self.cache.judge_with_margin(self.margin)
         self.exact_judge = with_margin(SolverJudge(vehicle), self.margin)
         self._field_key = None
+        self.constraint = None
+        """None, or a constraint on the routes searched (set by a policy before ``plan``):
+        ``start(pose) -> state`` gives the start's state, ``step(state, seg) -> state``
+        a move's (``seg``: its ``Segment``; None: the move is not taken), and ``key`` tells
+        the constraint in the plan cache. Search nodes are closed per state too
+        (``MatchedPlannerPolicy``'s ``ViewCommitment``)."""
         self.last_cached = False
         """Whether the last ``plan`` came from the plan cache."""
 
     @classmethod
     def from_env(cls, env, **kwargs):
         """A planner with the manoeuvre limits of ``env`` (``env.unwrapped`` is read), its
-        speed-ramp limit ``accel_max_m_s2`` included."""
+        speed-ramp limit ``accel_max_m_s2`` included; ``kwargs`` override them (e.g. a
+        lower ``speed_max_m_s``) and set the rest."""
         e = env.unwrapped
-        return cls(e.vehicle, dt_s=e.dt_s, speed_min_m_s=e.speed_min_m_s,
-                   speed_max_m_s=e.speed_max_m_s, curvature_max_1_m=e.curvature_max_1_m,
-                   straight_curvature_1_m=e.straight_curvature_1_m,
-                   goal_radius_m=e.goal_radius_m,
-                   **{"accel_max_m_s2": e.accel_max_m_s2, **kwargs})
+        limits = {"dt_s": e.dt_s, "speed_min_m_s": e.speed_min_m_s,
+                  "speed_max_m_s": e.speed_max_m_s, "curvature_max_1_m": e.curvature_max_1_m,
+                  "straight_curvature_1_m": e.straight_curvature_1_m,
+                  "goal_radius_m": e.goal_radius_m, "accel_max_m_s2": e.accel_max_m_s2}
+        return cls(e.vehicle, **{**limits, **kwargs})
 
     # ---------------------------------------------------------------- heuristic
     def route_field(self, terrain, goal) -> "RouteField":
         """The heuristic's ``RouteField`` to ``goal`` (x, y) [m] on ``terrain``: the time to
         the goal [s] at full speed over the ``cell_m`` grid by 8-connected moves whose straight
         running at the lowest speed keeps ``margin`` at both ends (inf: no route). The last
-        one is kept (same terrain array and goal)."""
-        key = (id(terrain), terrain.heights_m.ctypes.data, float(goal[0]), float(goal[1]))
-        if key == self._field_key:
+        one is kept (the same terrain object and goal; the key holds the terrain itself, so
+        that a new terrain made where a freed one lay, as a policy that perceives a new
+        terrain every step makes them, is never taken for it)."""
+        goal = (float(goal[0]), float(goal[1]))
+        if self._field_key is not None and self._field_key[0] is terrain and self._field_key[1] == goal:
             return self._field
         x_min, x_max, y_min, y_max = terrain.extent_m
         xs = np.arange(x_min, x_max + 1e-9, self.cell)
@@ -310,13 +324,15 @@ class LatticePlanner:
             np.argmin(np.hypot(gx - goal[0], gy - goal[1])), gx.shape)])]
         dist = dijkstra(graph.T, indices=targets, min_only=True)
         self._field = RouteField(x_min, y_min, self.cell, dist.reshape(ny, nx), edges,
-                                 (float(goal[0]), float(goal[1])), float(v_max))
-        self._field_key = key
+                                 goal, float(v_max))
+        self._field_key = (terrain, goal)
         return self._field
 
     def _h(self, field, x, y, goal):
-        i, j = field.cell_of(x, y)
         rest = math.hypot(goal[0] - x, goal[1] - y) - self.goal_radius
+        if field is None:
+            return max(rest / self.speeds[-1], 0.0)
+        i, j = field.cell_of(x, y)
         return max(field.time_s[j, i], rest / self.speeds[-1], 0.0)
 
     def moves(self, speed_m_s) -> list:
@@ -368,24 +384,25 @@ class LatticePlanner:
         return any(not (x_min + e <= x <= x_max - e and y_min + e <= y <= y_max - e)
                    for x, y, _ in (*(s.pose for s in seg.substeps), seg.final_pose))
 
-    def _key(self, pose, iv):
+    def _key(self, pose, iv, state=None):
         x, y, psi = pose
         hb = int(round(psi / (math.tau / self.n_headings))) % self.n_headings
-        return (int(round(x / self.cell)), int(round(y / self.cell)), hb, iv)
+        return (int(round(x / self.cell)), int(round(y / self.cell)), hb, iv, state)
 
     def _config_key(self) -> tuple:
         return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
                 self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
                 self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge, self.horizon,
-                self.accel_max)
+                self.accel_max, self.route_heuristic)
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
         circle about ``goal`` (x, y) [m] on ``terrain``. The last ``PLAN_CACHE_SIZE`` plans
         are kept by (planner settings, terrain content, pose, speed, goal), so that the same
         search is made once per process, across envs and policies."""
-        key = (self._config_key(), terrain_digest(terrain), tuple(map(float, pose)),
-               float(speed_m_s), tuple(map(float, goal)))
+        key = (self._config_key(), None if self.constraint is None else self.constraint.key,
+               terrain_digest(terrain), tuple(map(float, pose)), float(speed_m_s),
+               tuple(map(float, goal)))
         found = _PLANS.get(key)
         self.last_cached = found is not None
         if found is None:
@@ -396,7 +413,7 @@ class LatticePlanner:
 
     def _search(self, terrain, pose, speed_m_s, goal) -> Plan:
         t0 = time.perf_counter()
-        field = self.route_field(terrain, goal)
+        field = self.route_field(terrain, goal) if self.route_heuristic else None
         speeds = self.speeds
         step = speeds[1] - speeds[0]
         first = [k for k in range(speeds.size) if abs(speeds[k] - speed_m_s) <= 1.001 * step]
@@ -404,6 +421,8 @@ class LatticePlanner:
             first = [int(np.argmin(np.abs(speeds - speed_m_s)))]
         nodes = [(tuple(pose), float(speed_m_s), -1, None, None, None)]  # pose, v, parent, move, seg
         depth = [0]  # moves from the start
+        constraint = self.constraint
+        states = [None if constraint is None else constraint.start(pose)]  # the constraint's
         h0 = self._h(field, pose[0], pose[1], goal)
         heap = [(self.weight * h0, 0, 0.0, 0)]
         closed = set()
@@ -417,7 +436,7 @@ class LatticePlanner:
             if n > 0 and math.hypot(npose[0] - pose[0], npose[1] - pose[1]) >= self.horizon:
                 frontier = n
                 break
-            key = None if n == 0 else self._key(npose, iv)
+            key = None if n == 0 else self._key(npose, iv, states[n])
             if key is not None:
                 if key in closed:
                     continue
@@ -430,14 +449,20 @@ class LatticePlanner:
                     seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), judge, goal)
                     if seg.failed or seg.left_map or self._near_edge(terrain, seg):
                         continue
+                    state = None
+                    if constraint is not None:
+                        state = constraint.step(states[n], seg)
+                        if state is None:
+                            continue
                     nodes.append((seg.final_pose, seg.final_speed_m_s, n, (float(speeds[k]), kappa),
                                   k, seg))
                     depth.append(depth[n] + 1)
+                    states.append(state)
                     m = len(nodes) - 1
                     if seg.closest_m <= self.goal_radius:
                         goal_node = m
                         break
-                    if self._key(seg.final_pose, k) in closed:
+                    if self._key(seg.final_pose, k, state) in closed:
                         continue
                     h = self._h(field, seg.final_pose[0], seg.final_pose[1], goal)
                     if not math.isfinite(h):
@@ -583,12 +608,18 @@ class PlannerPolicy:
         return (math.hypot(pose[0] - ex, pose[1] - ey) > self.replan_distance
                 or abs(math.remainder(pose[2] - epsi, math.tau)) > self.replan_heading)
 
-    def _rescue(self, pose, goal) -> tuple:
+    def _terrain(self, pose):
+        """The terrain the policy plans and checks its moves on with the vehicle at ``pose``
+        (x, y, heading) [m, rad]: the true map (a subclass that knows less returns what it
+        knows: ``MatchedPlannerPolicy``)."""
+        return self.env.terrain
+
+    def _rescue(self, terrain, pose, goal) -> tuple:
         """The move to take when the plan will not do: the first of a short search judged by
         the solver itself (``RESCUE``), whose plan is then followed; if it finds no move, the
         solver's best move that is no dead end (``least_bad``) and a new plan next step."""
         e = self.env
-        plan = self._rescuer.plan(e.terrain, pose, float(e.speed_m_s), goal)
+        plan = self._rescuer.plan(terrain, pose, float(e.speed_m_s), goal)
         self.rescues += 1
         self._searched += plan.time_s if self._rescuer.last_cached else 0.0
         if plan.manoeuvres:
@@ -596,24 +627,28 @@ class PlannerPolicy:
             e.planned_path = plan.path
             return plan.manoeuvres[0]
         self._plan = None
-        return self.planner.least_bad(e.terrain, pose, float(e.speed_m_s), self._solver, goal)
+        return self.planner.least_bad(terrain, pose, float(e.speed_m_s), self._solver, goal)
 
-    def _replan(self, pose, goal) -> None:
+    def _replan(self, terrain, pose, goal) -> None:
         e = self.env
-        self._plan = self.planner.plan(e.terrain, pose, float(e.speed_m_s), goal)
         self._k = 0
         self.plans += 1
-        self._searched += self._plan.time_s if self.planner.last_cached else 0.0
-        for planner in self._fallbacks:
-            if self._plan.reached or self._plan.frontier:
-                break
-            plan = planner.plan(e.terrain, pose, float(e.speed_m_s), goal)
+        searched = []
+        for planner in (self.planner, *self._fallbacks):
+            plan = planner.plan(terrain, pose, float(e.speed_m_s), goal)
             self._searched += plan.time_s if planner.last_cached else 0.0
+            searched.append(plan)
             if plan.reached or plan.frontier:
-                self._plan = plan
+                break
+        self._plan = plan if plan.reached or plan.frontier else self._unreached(searched, goal)
         e.planned_path = self._plan.path
 
-    def _plan_is_safe(self, pose, goal) -> bool:
+    def _unreached(self, plans, goal) -> Plan:
+        """The plan to follow when none of ``plans`` (the searches in order) reaches the goal
+        (nor its horizon): the first."""
+        return plans[0]
+
+    def _plan_is_safe(self, terrain, pose, goal) -> bool:
         """Whether the plan's next ``CHECK_MOVES`` moves (fewer if the plan ends sooner or
         one reaches the goal) are traversable by the solver from the actual ``pose`` (the
         tables judge at bin centres), and, if they are the last moves of a plan that
@@ -622,7 +657,7 @@ class PlannerPolicy:
         e, moves = self.env, self._plan.manoeuvres
         speed = float(e.speed_m_s)
         for move in moves[self._k:self._k + CHECK_MOVES]:
-            seg = self.planner.drive(e.terrain, pose, speed, move, self._solver, goal)
+            seg = self.planner.drive(terrain, pose, speed, move, self._solver, goal)
             if seg.failed:
                 return False
             if seg.closest_m <= self.planner.goal_radius:
@@ -639,15 +674,16 @@ class PlannerPolicy:
             self._episode, self._plan = episode, None
         pose = tuple(e.pose)
         self._searched = 0.0
+        terrain = self._terrain(pose)
         # a plan of earlier steps has its later moves judged by the tables: check the next
         # two with the solver, and plan afresh (its first two moves the solver's) if one fails
-        if self._off_plan(pose) or not self._plan_is_safe(pose, goal):
-            self._replan(pose, goal)
+        if self._off_plan(pose) or not self._plan_is_safe(terrain, pose, goal):
+            self._replan(terrain, pose, goal)
         if self._plan.manoeuvres:
             speed, kappa = self._plan.manoeuvres[self._k]
             self._k += 1
         else:  # no move keeps the margin from here
-            speed, kappa = self._rescue(pose, goal)
+            speed, kappa = self._rescue(terrain, pose, goal)
         action = e.manoeuvre_to_action(speed, kappa)
         self.decision_times_s.append(time.perf_counter() - t0 + self._searched)
         return action, state
