@@ -1,8 +1,8 @@
 """Calibrated difficulty of TrackedSoftSoil-v0 and TrackedTerrain-v0: the baselines over the
 default distribution.
 
-Runs the env's baselines (``tracked_env.baselines``: random, naive, oracle; and planner on
-the terrain env) through ``tracked_env.envs.episodes.run_episodes`` (episode k reset with
+Runs the env's baselines (``tracked_env.baselines.policies_for``: random, naive, oracle; and
+planner on the terrain env, planner_matched too on one with a map view) through ``tracked_env.envs.episodes.run_episodes`` (episode k reset with
 seed k, the policy seeded with the first seed) and prints a Markdown table of outcomes, then
 checks the targets of the environment issue:
 
@@ -35,7 +35,7 @@ import time
 
 import numpy as np
 
-from tracked_env.baselines import POLICIES, TERRAIN_POLICIES, make_policy
+from tracked_env.baselines import make_policy, policies_for
 from tracked_env.envs.episodes import OUTCOMES, run_episodes, tally
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.registration import ENV_IDS, env_entry
@@ -116,7 +116,9 @@ def main(argv=None) -> int:
                         help="JSON object of env constructor keywords (default: the env's defaults)")
     args = parser.parse_args(argv)
     terrain = env_entry(args.env).family == "terrain"
-    names = TERRAIN_POLICIES if terrain else POLICIES
+    probe = _make_env(args.env, not args.no_detour_check, args.env_kwargs)
+    names = policies_for(probe)
+    probe.close()
     if args.policies is not None:
         chosen = tuple(args.policies.split(","))
         unknown = sorted(set(chosen) - set(names))

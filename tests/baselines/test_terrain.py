@@ -17,7 +17,7 @@ from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.physics.catalogue import load_soil, load_vehicle
 from tracked_env.physics.solver import REASONS, solve_turn
-from tracked_env.terrain import Terrain
+from tracked_env.terrain import Terrain, prior_map
 
 FLANK_DEG = 40.0
 SIZE_M = 60
@@ -48,7 +48,10 @@ def ridge_env():
 
 def test_policy_names_for_both_envs():
     env = TrackedTerrainEnv()
-    assert policies_for(env) == TERRAIN_POLICIES == ("random", "naive", "oracle", "planner")
+    assert TERRAIN_POLICIES == ("random", "naive", "oracle", "planner", "planner_matched")
+    assert policies_for(env) == TERRAIN_POLICIES[:4]    # v0 has no map view
+    env.prior_map = None                                 # an env with one (TrackedTerrain-v1)
+    assert policies_for(env) == TERRAIN_POLICIES
     with pytest.raises(ValueError, match="policy must be one of"):
         make_policy("greedy", env)
 
@@ -57,6 +60,7 @@ def test_policy_names_for_both_envs():
 def test_predict_interface_and_bounds(name, ridge_env):
     policy = make_policy(name, ridge_env, seed=1)
     obs, _ = ridge_env.reset(seed=0, options=OPTIONS)
+    ridge_env.prior_map = prior_map(ridge_env.terrain, 6.0)   # planner_matched's map view
     for k in range(3):
         action, state = policy.predict(obs, state=None, episode_start=np.array([k == 0]),
                                        deterministic=True)

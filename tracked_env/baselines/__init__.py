@@ -9,14 +9,17 @@ deterministic=True) -> (action, state)``.
   object has a ``terrain``): ``TERRAIN_POLICIES`` = random, naive, oracle (one step, the
   soil and slope under the vehicle now) and planner (:mod:`tracked_env.baselines.planner`:
   a lattice search over the whole map with cached go/no-go tables,
-  :mod:`tracked_env.baselines.gonogo_cache`).
+  :mod:`tracked_env.baselines.gonogo_cache`); on an env with a map view (whose unwrapped
+  object has a ``prior_map``: TrackedTerrain-v1) also planner_matched
+  (:mod:`tracked_env.baselines.matched`: the planner on the prior map and the local view).
 """
 
 from tracked_env.baselines import soft_soil, terrain
 from tracked_env.baselines.soft_soil import POLICIES
+from tracked_env.baselines.terrain import MAP_POLICIES
 from tracked_env.baselines.terrain import POLICIES as TERRAIN_POLICIES
 
-__all__ = ["make_policy", "POLICIES", "TERRAIN_POLICIES", "policies_for"]
+__all__ = ["make_policy", "POLICIES", "TERRAIN_POLICIES", "MAP_POLICIES", "policies_for"]
 
 
 def _is_terrain(env) -> bool:
@@ -24,8 +27,13 @@ def _is_terrain(env) -> bool:
 
 
 def policies_for(env) -> tuple:
-    """The policy names available for ``env``."""
-    return TERRAIN_POLICIES if _is_terrain(env) else POLICIES
+    """The policy names available for ``env``: ``TERRAIN_POLICIES`` for a terrain env, less
+    ``MAP_POLICIES`` where it has no map view (no ``prior_map`` attribute: v0)."""
+    if not _is_terrain(env):
+        return POLICIES
+    if hasattr(env.unwrapped, "prior_map"):
+        return TERRAIN_POLICIES
+    return tuple(name for name in TERRAIN_POLICIES if name not in MAP_POLICIES)
 
 
 def make_policy(name: str, env, seed=None):

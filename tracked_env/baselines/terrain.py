@@ -10,7 +10,10 @@
   turn on a side slope is not the mirror of a left one, so a turn counts with the smaller
   margin of the two directions. Tables are kept per (soil, grade, side slope rounded to ``bin_deg``,
   current speed).
-- ``planner``: :class:`tracked_env.baselines.planner.PlannerPolicy`.
+- ``planner``: :class:`tracked_env.baselines.planner.PlannerPolicy` (the whole true map).
+- ``planner_matched``: :class:`tracked_env.baselines.matched.MatchedPlannerPolicy`, the
+  planner on what the observation holds (the env's prior map and the local view); it needs
+  ``env.unwrapped.prior_map`` (TrackedTerrain-v1's map view).
 """
 
 from __future__ import annotations
@@ -20,11 +23,15 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from tracked_env.baselines.matched import MatchedPlannerPolicy
 from tracked_env.baselines.planner import PlannerPolicy
 from tracked_env.baselines.soft_soil import NaivePolicy, OraclePolicy, RandomPolicy, ramps
 from tracked_env.physics.solver import solve_turns
 
-POLICIES = ("random", "naive", "oracle", "planner")
+POLICIES = ("random", "naive", "oracle", "planner", "planner_matched")
+
+MAP_POLICIES = ("planner_matched",)
+"""The policies that need the env's map view (``env.unwrapped.prior_map``)."""
 
 _TABLE_ATTRS = ("v_straight", "c_speed", "c_moved", "c_kappa", "c_s0", "c_margin", "p_speed", "p_kappa",
                 "p_s0", "p_centre")
@@ -82,7 +89,7 @@ class LocalOraclePolicy(OraclePolicy):
 def make_policy(name: str, env, seed=None):
     """A terrain-env policy by name (one of ``POLICIES``; see the module doc)."""
     classes = {"random": RandomPolicy, "naive": NaivePolicy, "oracle": LocalOraclePolicy,
-               "planner": PlannerPolicy}
+               "planner": PlannerPolicy, "planner_matched": MatchedPlannerPolicy}
     if name not in classes:
         raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
     return classes[name](env, seed=seed)

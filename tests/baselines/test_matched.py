@@ -1,0 +1,178 @@
+"""The information-matched planner (``make_policy("planner_matched", env)``): it plans on the
+prior map and the local view only (its actions are the same on an env whose true terrain
+beyond the view is anything else), it finds its way round a wall the prior map does not show,
+and it asks for the prior map where an env has none; its top speed (one move and slowing to
+the lowest speed within the trusted view), the slope it can turn round on, and the rule that
+keeps a route from committing beyond what it sees."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tracked_env.baselines import make_policy
+from tracked_env.baselines.matched import (HEADINGS, ViewCommitment, WithPriorMap,
+                                           turn_slope_limit, view_speeds)
+from tracked_env.baselines.planner import LatticePlanner
+from tracked_env.envs.episodes import run_episode
+from tracked_env.envs.terrain_env import TrackedTerrainEnv
+from tracked_env.physics.catalogue import load_soil, load_vehicle
+from tracked_env.physics.solver import solve_turn
+from tracked_env.terrain import Terrain, perceived_terrain, prior_map, prior_on_grid
+
+SIZE_M = 60
+WALL_X_M, GAP_Y_M = 30.0, 44.0
+START, GOAL = (10.0, 20.0, 0.0), (50.0, 20.0)
+OPTIONS = {"start": START, "goal": GOAL, "speed": 0.5}
+
+
+def wall_terrain() -> Terrain:
+    """A 60 m x 60 m map of Kar's dry sand, flat but for a wall 2 m high along x = 30 m
+    (45 deg flanks, 4 m wide: no heading crosses it, as the ridge of test_terrain.py) that
+    ends at y = 44 m (falling to the ground over 4 m). Its 6 m prior map is a bump 0.57 m
+    high, 5.4 deg steep: the prior shows no obstacle."""
+    xs = np.arange(SIZE_M + 1.0)
+    x, y = np.meshgrid(xs, xs)
+    wall = np.maximum(0.0, 2.0 - np.abs(x - WALL_X_M))
+    wall = wall * np.clip((GAP_Y_M - y) / 4.0, 0.0, 1.0)
+    return Terrain(wall, np.zeros(x.shape, int), (load_soil("kar-dry-sand"),), 1.0)
+
+
+def first_actions(env, policy, prior, steps):
+    """The policy's actions and the vehicle's poses over the first ``steps`` steps of the
+    episode from OPTIONS, ``env.unwrapped.prior_map`` set to ``prior``."""
+    obs, _ = env.reset(seed=0, options=OPTIONS)
+    env.unwrapped.prior_map = prior
+    actions, poses = [], []
+    for k in range(steps):
+        poses.append(env.unwrapped.pose)
+        action, _ = policy.predict(obs, episode_start=np.array([k == 0]))
+        actions.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated or truncated)
+    return np.array(actions), poses
+
+
+def test_the_prior_map_does_not_show_the_wall():
+    terrain = wall_terrain()
+    prior = prior_map(terrain, 6.0)
+    # the mean of the 7 columns 27..33 m: 0, 0, 1, 2, 1, 0, 0 m
+    assert prior.heights_m.max() == pytest.approx(4.0 / 7.0, abs=1e-12)
+    assert math.degrees(math.atan(4.0 / 7.0 / 6.0)) < 5.5 and terrain.heights_m.max() == 2.0
+
+
+def test_its_actions_depend_on_the_view_and_the_prior_only():
+    """On the true wall map and on a map that is the wall map within the view from the start
+    (10 m) and the prior (no wall) beyond, with the same prior map, the matched planner makes
+    the same moves while the wall is beyond its view (the first steps: farther than 10 m from
+    x = 30 m); the privileged planner's routes differ (beyond the view lies what matters: on
+    the true map the route goes round the wall's end, on the other straight on)."""
+    terrain = wall_terrain()
+    prior = prior_map(terrain, 6.0)
+    seen = perceived_terrain(terrain, prior_on_grid(terrain, prior), START[0], START[1],
+                             radius_m=10.0, blend_m=0.0)
+    envs = [TrackedTerrainEnv(terrain=t, edge_margin_m=2.0) for t in (terrain, seen)]
+    (on_true, poses), (on_seen, _) = (first_actions(env, make_policy("planner_matched", env), prior, 4)
+                                      for env in envs)
+    before = [k for k, (x, _, _) in enumerate(poses) if WALL_X_M - x > 10.0 + 4.5]
+    assert len(before) >= 3                 # the view of the next pose holds no wall either
+    np.testing.assert_array_equal(on_true[before], on_seen[before])
+    round_, straight = (LatticePlanner.from_env(env).plan(env.unwrapped.terrain, START, 0.5, GOAL)
+                        for env in envs)
+    assert round_.reached and round_.path[:, 1].max() > GAP_Y_M - 4.0   # where the wall falls
+    assert straight.reached and straight.path[:, 1].max() < START[1] + 5.0
+    for env in envs:
+        env.close()
+
+
+def test_it_finds_the_gap_in_a_wall_it_sees_only_when_near():
+    """The plan on the prior runs straight at the goal; the wall comes into view 10 m before
+    it, and the policy drives along it to where it falls (y > 40 m) and on to the goal."""
+    env = WithPriorMap(TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0), 6.0)
+    policy = make_policy("planner_matched", env)
+    episode = run_episode(env, policy, seed=0, options=OPTIONS, record=True)
+    assert episode.outcome == "success"
+    assert max(step.pose[1] for step in episode.steps) > GAP_Y_M - 4.0
+    assert len(policy.decision_times_s) == episode.length
+    env.close()
+
+
+def test_it_asks_for_the_prior_map_where_the_env_has_none():
+    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0)
+    policy = make_policy("planner_matched", env)
+    obs, _ = env.reset(seed=0, options=OPTIONS)
+    with pytest.raises(ValueError, match=r"prior_map is None.*TrackedTerrain-v1.*TrackedTerrain-v0"):
+        policy.predict(obs, episode_start=np.array([True]))
+    env.unwrapped.prior_map = None
+    with pytest.raises(ValueError, match="prior map"):
+        policy.predict(obs, episode_start=np.array([True]))
+    env.close()
+
+
+def test_the_top_speed_leaves_room_to_slow_down_within_the_view():
+    """Speeds 0.5..4.5 m/s 1 m/s apart, one step a move (dt 1 s): one move at 2.5 m/s and
+    slowing to 0.5 m/s run 2.5 + 2 + 1 = 5.5 m, at 3.5 m/s 3.5 + 3 + 2 + 1 = 9.5 m: within
+    the 8 m of a 10 m view less its 2 m seam, 2.5 m/s; within a 20 m view's 18 m, 4.5 m/s
+    (4.5 + 10 = 14.5 m); a ramp limit of 0.5 m/s^2 slows half a step a move, so 2.5 m/s
+    needs 2.5 + 2.25 + 1.75 + 1.25 + 0.75 = 8.5 m and 1.5 m/s (1.5 + 1.25 + 0.75 = 3.5 m) is
+    the fastest."""
+    def env(**kwargs):
+        return TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, **kwargs)
+
+    assert view_speeds(env(accel_max_m_s2=2.0)).tolist() == [0.5, 1.5, 2.5]
+    assert view_speeds(env(perception_radius_m=20.0)).tolist() == [0.5, 1.5, 2.5, 3.5, 4.5]
+    assert view_speeds(env(accel_max_m_s2=0.5)).tolist() == [0.5, 1.5]
+    assert view_speeds(env(perception_radius_m=2.0)).tolist() == [0.5, 1.5]   # at least two
+    policy = make_policy("planner_matched", env(accel_max_m_s2=2.0))
+    assert policy.planner.speeds.tolist() == [0.5, 1.5, 2.5]
+
+
+def test_the_turn_slope_limit_is_where_a_full_turn_stops_being_traversable():
+    """On Kar's dry sand at 0.5 m/s (radius 3 or 6 m) a full turn is traversable at every
+    heading up to the limit (about 12 deg) and not 0.2 deg beyond it; the soft sand's is
+    lower."""
+    vehicle, sand = load_vehicle("kar"), load_soil("kar-dry-sand")
+    kappas = (1 / 6, 1 / 3)
+    limit = turn_slope_limit(vehicle, sand, 0.5, kappas)
+    assert 10.0 < math.degrees(limit) < 14.0
+
+    def full_turn(slope):   # grade and side slope of heading h to the fall line (docs/terrain.md)
+        g = math.tan(slope)
+        return any(all(solve_turn(vehicle, sand, 0.5, 1 / k, turn="left", grade=math.atan(g * math.cos(h)),
+                                  side_slope=math.atan2(-g * math.sin(h), math.hypot(1, g * math.cos(h)))
+                                  ).traversable
+                       for h in np.linspace(0, math.tau, HEADINGS, endpoint=False)) for k in kappas)
+
+    assert full_turn(limit) and not full_turn(limit + math.radians(0.2))
+    soft = turn_slope_limit(vehicle, sand.replace(name="soft", cone_index_pa=120e3), 0.5, kappas)
+    assert 0.0 < soft < limit
+
+
+class _Seg:
+    """A stand-in ``Segment``: sub-step start poses along y = 0 from x0 to x1, 1 m apart."""
+
+    def __init__(self, x0, x1):
+        xs = np.arange(x0, x1 + 1e-9, 1.0)
+        self.substeps = tuple(type("Sub", (), {"pose": (float(x), 0.0, 0.0)}) for x in xs[:-1])
+        self.final_pose = (float(xs[-1]), 0.0, 0.0)
+
+
+def test_a_stretch_where_it_cannot_turn_round_must_end_within_the_view():
+    """View of radius 8 m about (0, 0) on a 40 m strip; the vehicle cannot turn round at
+    3 <= x <= 6 m. A move through the stretch into turnable ground (x = 7 m) is taken and
+    ends uncommitted; one that leaves the view (x > 8 m) inside a stretch is not; beyond the
+    view the state holds; a start inside the stretch is committed."""
+    terrain = Terrain(np.zeros((3, 41)), np.zeros((3, 41), int), (load_soil("kar-dry-sand"),), 1.0,
+                      (-20.0, -1.0))
+    xs = np.arange(-20.0, 21.0)
+    turnable = np.broadcast_to(~((xs >= 3.0) & (xs <= 6.0)), (3, 41))
+    rule = ViewCommitment(terrain, (0.0, 0.0), 8.0, turnable)
+    assert rule.start((0.0, 0.0, 0.0)) is False and rule.start((4.0, 0.0, 0.0)) is True
+    assert rule.step(False, _Seg(2.0, 7.0)) is False       # through it, out onto turnable ground
+    assert rule.step(False, _Seg(2.0, 5.0)) is True        # into it
+    assert rule.step(True, _Seg(5.0, 9.0)) is False        # out of it at x = 7 m, then beyond the view
+    wide = np.broadcast_to(~(xs >= 3.0), (3, 41))          # no turnable ground up to the view's edge
+    assert ViewCommitment(terrain, (0.0, 0.0), 8.0, wide).step(False, _Seg(2.0, 10.0)) is None
+    assert rule.step(False, _Seg(10.0, 14.0)) is False and rule.step(True, _Seg(-14.0, -10.0)) is None
