@@ -12,9 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from tracked_env.baselines import make_policy
-from tracked_env.baselines.matched import (HEADINGS, ViewCommitment, WithPriorMap,
-                                           turn_slope_limit, view_speeds)
+from tracked_env.baselines import make_policy, policies_for
+from tracked_env.baselines.matched import HEADINGS, ViewCommitment, turn_slope_limit, view_speeds
 from tracked_env.baselines.planner import LatticePlanner
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
@@ -90,7 +89,8 @@ def test_its_actions_depend_on_the_view_and_the_prior_only():
 def test_it_finds_the_gap_in_a_wall_it_sees_only_when_near():
     """The plan on the prior runs straight at the goal; the wall comes into view 10 m before
     it, and the policy drives along it to where it falls (y > 40 m) and on to the goal."""
-    env = WithPriorMap(TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0), 6.0)
+    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
+                            map_resolution_m=6.0)
     policy = make_policy("planner_matched", env)
     episode = run_episode(env, policy, seed=0, options=OPTIONS, record=True)
     assert episode.outcome == "success"
@@ -101,12 +101,10 @@ def test_it_finds_the_gap_in_a_wall_it_sees_only_when_near():
 
 def test_it_asks_for_the_prior_map_where_the_env_has_none():
     env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0)
+    assert "planner_matched" not in policies_for(env)
     policy = make_policy("planner_matched", env)
     obs, _ = env.reset(seed=0, options=OPTIONS)
-    with pytest.raises(ValueError, match=r"prior_map is None.*TrackedTerrain-v1.*TrackedTerrain-v0"):
-        policy.predict(obs, episode_start=np.array([True]))
-    env.unwrapped.prior_map = None
-    with pytest.raises(ValueError, match="prior map"):
+    with pytest.raises(ValueError, match=r"prior_map is None.*map_radius_m > 0.*TrackedTerrain-v1"):
         policy.predict(obs, episode_start=np.array([True]))
     env.close()
 

@@ -50,8 +50,9 @@ def test_policy_names_for_both_envs():
     env = TrackedTerrainEnv()
     assert TERRAIN_POLICIES == ("random", "naive", "oracle", "planner", "planner_matched")
     assert policies_for(env) == TERRAIN_POLICIES[:4]    # v0 has no map view
-    env.prior_map = None                                 # an env with one (TrackedTerrain-v1)
-    assert policies_for(env) == TERRAIN_POLICIES
+    mapped = TrackedTerrainEnv(map_radius_m=108.0)       # one with a map view (v1's)
+    assert policies_for(mapped) == TERRAIN_POLICIES
+    mapped.close()
     with pytest.raises(ValueError, match="policy must be one of"):
         make_policy("greedy", env)
 

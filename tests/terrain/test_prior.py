@@ -44,9 +44,9 @@ def test_prior_of_120_m_at_6_m_has_21_by_21_nodes_over_the_same_extent():
     assert prior.shape == (21, 21) and prior.cell_size_m == 6.0
     assert prior.extent_m == terrain.extent_m == (-4.0, 116.0, 7.0, 127.0)
     assert prior.palette == PALETTE
-    # a cell that does not divide the extent: the nodes that fit (0, 7, ..., 119 m from it)
+    # a cell that does not divide the extent: the nodes that cover it (0, 7, ..., 126 m from it)
     uneven = prior_map(terrain, 7.0)
-    assert uneven.shape == (18, 18) and uneven.extent_m == (-4.0, 115.0, 7.0, 126.0)
+    assert uneven.shape == (19, 19) and uneven.extent_m == (-4.0, 122.0, 7.0, 133.0)
 
 
 def test_a_planes_prior_heights_are_the_plane_at_interior_nodes():

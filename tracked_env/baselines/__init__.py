@@ -9,8 +9,8 @@ deterministic=True) -> (action, state)``.
   object has a ``terrain``): ``TERRAIN_POLICIES`` = random, naive, oracle (one step, the
   soil and slope under the vehicle now) and planner (:mod:`tracked_env.baselines.planner`:
   a lattice search over the whole map with cached go/no-go tables,
-  :mod:`tracked_env.baselines.gonogo_cache`); on an env with a map view (whose unwrapped
-  object has a ``prior_map``: TrackedTerrain-v1) also planner_matched
+  :mod:`tracked_env.baselines.gonogo_cache`); on an env with a map view (``map_radius_m``
+  > 0: TrackedTerrain-v1) also planner_matched
   (:mod:`tracked_env.baselines.matched`: the planner on the prior map and the local view).
 """
 
@@ -28,10 +28,10 @@ def _is_terrain(env) -> bool:
 
 def policies_for(env) -> tuple:
     """The policy names available for ``env``: ``TERRAIN_POLICIES`` for a terrain env, less
-    ``MAP_POLICIES`` where it has no map view (no ``prior_map`` attribute: v0)."""
+    ``MAP_POLICIES`` where it has no map view (``map_radius_m`` 0: v0)."""
     if not _is_terrain(env):
         return POLICIES
-    if hasattr(env.unwrapped, "prior_map"):
+    if env.unwrapped.map_radius_m > 0:
         return TERRAIN_POLICIES
     return tuple(name for name in TERRAIN_POLICIES if name not in MAP_POLICIES)
 

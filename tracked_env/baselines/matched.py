@@ -37,16 +37,15 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
-import gymnasium as gym
 import numpy as np
 
 from tracked_env.baselines.planner import FALLBACKS, PlannerPolicy
 from tracked_env.physics.solver import solve_turn
-from tracked_env.terrain.prior import perceived_terrain, prior_map, prior_on_grid
+from tracked_env.terrain.prior import perceived_terrain, prior_on_grid
 from tracked_env.terrain.surface import inclination_from_gradient
 
-__all__ = ["MatchedPlannerPolicy", "ViewCommitment", "WithPriorMap", "view_speeds",
-           "turnable_nodes", "turn_slope_limit", "SEAM_BLEND_M", "PRIOR_CELL_M", "MATCHED_FALLBACKS"]
+__all__ = ["MatchedPlannerPolicy", "ViewCommitment", "view_speeds", "turnable_nodes",
+           "turn_slope_limit", "SEAM_BLEND_M", "MATCHED_FALLBACKS"]
 
 SEAM_BLEND_M = 2.0
 """Width [m] over which the perceived heights blend from the true ones to the prior's inside
@@ -191,10 +190,9 @@ class MatchedPlannerPolicy(PlannerPolicy):
     """``PlannerPolicy`` planning on the prior map and the local view only (module doc).
 
     Args:
-        env: a terrain env whose unwrapped object has, after each reset, ``prior_map`` (the
-            episode's coarse prior ``Terrain``; TrackedTerrain-v1 sets it, v0 has none: set
-            it yourself after reset, e.g. ``prior_map(env.unwrapped.terrain, 6.0)``, or wrap
-            the env in ``WithPriorMap``) and ``perception_radius_m`` [m].
+        env: a terrain env with a map view (``map_radius_m`` > 0: TrackedTerrain-v1), whose
+            unwrapped object holds, after each reset, ``prior_map`` (the episode's coarse
+            prior ``Terrain``), and ``perception_radius_m`` [m].
         blend_m: the seam blend [m] (``SEAM_BLEND_M``).
         commit: keep routes from committing blind (``ViewCommitment``).
         policy_kwargs: ``PlannerPolicy``'s (margin, planner settings); ``fallbacks``
@@ -223,9 +221,8 @@ class MatchedPlannerPolicy(PlannerPolicy):
         if prior is None:
             raise ValueError(
                 "planner_matched needs the env's prior map: env.unwrapped.prior_map is None "
-                "(a coarse Terrain of the episode's area, set at each reset by envs with a map "
-                "view, TrackedTerrain-v1; TrackedTerrain-v0 has none: after env.reset(...) set "
-                "env.unwrapped.prior_map = tracked_env.terrain.prior_map(env.unwrapped.terrain, 6.0))")
+                "(a coarse Terrain of the episode's area, set at each reset by an env with a map "
+                "view, map_radius_m > 0: TrackedTerrain-v1; TrackedTerrain-v0 has none)")
         if prior is not self._prior:
             self._prior, self._base = prior, prior_on_grid(e.terrain, prior)
         return perceived_terrain(e.terrain, self._base, pose[0], pose[1], e.perception_radius_m,
@@ -284,22 +281,3 @@ class MatchedPlannerPolicy(PlannerPolicy):
                 if committed is None:
                     return False
         return True
-
-PRIOR_CELL_M = 6.0
-"""Default prior-map cell [m] of ``WithPriorMap`` (TrackedTerrain-v1's planned default)."""
-
-
-class WithPriorMap(gym.Wrapper):
-    """A terrain env given a map view: after each reset, ``env.unwrapped.prior_map`` is the
-    episode terrain's ``prior_map`` at ``cell_m`` [m] (``PRIOR_CELL_M``), as
-    TrackedTerrain-v1 sets it; for running ``planner_matched`` on an env without one (v0)."""
-
-    def __init__(self, env, cell_m=PRIOR_CELL_M):
-        super().__init__(env)
-        self.cell_m = float(cell_m)
-
-    def reset(self, **kwargs):
-        out = self.env.reset(**kwargs)
-        u = self.env.unwrapped
-        u.prior_map = prior_map(u.terrain, self.cell_m)
-        return out

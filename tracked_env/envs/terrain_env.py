@@ -1,17 +1,19 @@
-"""``TrackedTerrain-v0``: drive a tracked vehicle to a goal over hills and soil patches.
+"""``TrackedTerrain-v0`` and ``TrackedTerrain{Easy,Medium,Hard}-v1``: drive a tracked vehicle
+to a goal over hills and soil patches.
 
 The same vehicle, actions, rewards and conventions as ``TrackedSoftSoil-v0`` (this class
-extends ``TrackedSoftSoilEnv``, whose action mapping, reward terms, cost, termination and
-rendering plumbing it reuses), on a terrain (``tracked_env.terrain``): a heightfield and a
-soil map, generated per episode from ``self.np_random`` (``generate_terrain``, with
-obstacle features across the start-goal line) or fixed (``terrain=``). Each step holds the
-commanded manoeuvre for ``dt_s`` through the segment model ``tracked_env.terrain.drive``:
-the speed ramps from the current one towards the command (a_x = dV / dt_s, limited to
-|a_x| <= ``accel_max_m_s2``: ``vector_step.speed_ramp``), every sub-step (at most
-``max_step_m`` of path, ``max_turn_deg`` of heading) is judged by the turn solver on the
-soil, grade and side slope under the vehicle (docs/model.md §9), and the first failing
-one ends the episode there. The configuration is ``envs/terrain_config.py``; the
-observation, its table and the defaults are in docs/environment.md ("TrackedTerrain-v0").
+extends ``TrackedSoftSoilEnv``, whose configuration plumbing, action mapping and rendering
+it reuses; both decode their step's results with ``step_slots.decode_step``), on a terrain
+(``tracked_env.terrain``): a heightfield and a soil map, generated per episode from
+``self.np_random`` (``generate_terrain``, with obstacle features across the start-goal
+line), fixed (``terrain=``) or a task bank's. Each step holds the commanded manoeuvre for
+``dt_s`` through the segment model ``tracked_env.terrain.drive``: the speed ramps from the
+current one towards the command (a_x = dV / dt_s, limited to |a_x| <= ``accel_max_m_s2``:
+``vector_step.speed_ramp``), every sub-step (at most ``max_step_m`` of path,
+``max_turn_deg`` of heading) is judged by the turn solver on the soil, grade and side slope
+under the vehicle (docs/model.md §9), and the first failing one ends the episode there. The
+configuration is ``envs/terrain_config.py``; the observation, its table and the defaults are
+in docs/environment.md ("TrackedTerrain-v0").
 """
 
 from __future__ import annotations
@@ -24,13 +26,16 @@ from gymnasium import spaces
 
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
 from tracked_env.envs import terrain_step as T
-from tracked_env.envs import vector_step as V
-from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, measure
-from tracked_env.envs.soft_soil import TrackedSoftSoilEnv, _Verdict
+from tracked_env.envs.observation import (HEADROOM_OBS_HIGH, HEADROOM_OBS_LOW, HEADROOM_OBS_NAMES,
+                                          OBS_HIGH, OBS_LOW, OBS_NAMES, headroom, measure)
+from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
+from tracked_env.envs.step_slots import decode_step
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
-from tracked_env.envs.terrain_step import HEIGHT_BOUND, STRENGTH_HIGH, STRENGTH_LOW
+from tracked_env.envs.task_bank import MAP_CACHE
+from tracked_env.envs.terrain_step import HEIGHT_BOUND, MAP_CHANNELS, STRENGTH_HIGH, STRENGTH_LOW
+from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import solve_turn, verdict_dict
-from tracked_env.terrain import generate_terrain
+from tracked_env.terrain import generate_terrain, prior_map
 from tracked_env.terrain.drive import SolverJudge, loop_segment
 
 INCLINATION_NAMES = ("grade", "side_slope")
@@ -46,7 +51,26 @@ vehicle's node has no route: the target's own bearing and 1."""
 MAX_DRAWS = 100
 """Attempts at drawing an episode (start, goal, terrain) before reset gives up."""
 
-_OPTIONS = ("start", "goal", "waypoints", "speed")
+_OPTIONS = ("start", "goal", "waypoints", "speed", "task")
+_DRAW_OPTIONS = ("start", "goal", "waypoints", "speed")
+"""The reset options that force an episode (without a task bank only)."""
+
+
+def observation_space(fmt: str, low, high, map_shape) -> spaces.Space:
+    """The observation space: with ``fmt`` "flat" one float32 ``Box`` of the vector's bounds
+    (``low``, ``high``) then the map view's cells in [0, 1] (its uint8 codes / 255); with
+    "dict" a ``Dict`` of "vector" (that ``Box``) and, with a map view of ``map_shape``
+    (channels, G, G; G = 0: none), "map" (a uint8 ``Box`` [0, 255] of that shape: an image,
+    channels first, for SB3's ``MultiInputPolicy``)."""
+    cells = int(np.prod(map_shape))
+    if fmt == "flat":
+        return spaces.Box(np.array(tuple(low) + (0.0,) * cells, np.float32),
+                          np.array(tuple(high) + (1.0,) * cells, np.float32), dtype=np.float32)
+    parts = {"vector": spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
+                                  dtype=np.float32)}
+    if cells:
+        parts["map"] = spaces.Box(0, 255, map_shape, np.uint8)
+    return spaces.Dict(parts)
 
 
 def soil_strength(vehicle, soil, speed_m_s: float) -> float:
@@ -62,50 +86,130 @@ def soil_strength(vehicle, soil, speed_m_s: float) -> float:
 class TrackedTerrainEnv(TrackedSoftSoilEnv):
     """Drive a tracked vehicle to a goal across hills and soil patches without getting stuck.
 
-    docs/environment.md ("TrackedTerrain-v0") holds the tables (observation, arguments,
-    info); in short:
+    The ids ``TrackedTerrain-v0`` and ``TrackedTerrain{Easy,Medium,Hard}-v1`` are this one
+    class with the keywords of their row in ``tracked_env.registration.ENVS``;
+    docs/environment.md ("TrackedTerrain-v0", "TrackedTerrain-v1") holds the tables
+    (observation, arguments, info) and the calibration; in short:
 
     ## Description
 
-    An arena (default 120 m x 120 m) of smooth hills and Voronoi soil patches of the
-    ``soils`` palette, with ``features_per_episode`` obstacles (a ridge too steep to climb
-    or cross diagonally, a soft hollow that can be entered but not climbed out of, a
-    steep climb on weak soil) laid across the straight line from the start to the goal, so
-    that driving straight is often unsafe; or a fixed terrain (``terrain=``).
+    An arena (default 120 m x 120 m, 1 m cells) of smooth hills and Voronoi soil patches of
+    the ``soils`` palette, with ``features_per_episode`` obstacles (a ridge too steep to climb
+    or cross diagonally, a soft hollow that can be entered but not climbed out of, a steep
+    climb on weak soil, a mud hollow of wet clay) laid across the straight line from the
+    start to the goal, so that driving straight is often unsafe; or a fixed terrain
+    (``terrain=``). Each step holds a manoeuvre for ``dt_s`` (1 s) through the segment model
+    ``tracked_env.terrain.drive``: sub-steps of at most ``max_step_m`` (1 m) and
+    ``max_turn_deg`` (10 deg), each judged by the turn solver on the soil, grade and side
+    slope under the vehicle; the first failing one ends the segment where it starts.
+
+    The v1 levels differ only in their keywords (``registration.LEVELS``): Easy, hills whose
+    steepest node is at 20 deg, no obstacle feature, goals 20-40 m away; Medium, 30 deg, one
+    feature, 35-65 m; Hard, v0's 40 deg, one feature, 50-90 m; all on v0's palette with its
+    clays.
 
     ## Action Space
 
-    As v0: ``Box(-1, 1, (2,), float32)``, speed command and curvature command. The speed
-    ramps linearly over the segment from the current speed to the commanded one, with
-    |a_x| <= ``accel_max_m_s2`` [m/s^2] (default inf; ``vector_step.speed_ramp``: a limited
-    ramp ends short of the command).
+    ``Box(-1, 1, (2,), float32)``, clipped (NaN raises ValueError), as TrackedSoftSoil's:
+    a speed command V = V_min + (a0 + 1) / 2 (V_max - V_min) (0.5-4.5 m/s) and a curvature
+    command kappa = a1 / R_min (|kappa| <= 1/3 1/m; ``manoeuvre_to_action`` and
+    ``action_to_manoeuvre`` map them). The speed is a set-point: over the segment it ramps
+    linearly from the vehicle's own speed towards V at a_x = (V - V_now) / dt_s, limited to
+    |a_x| <= ``accel_max_m_s2`` (``vector_step.speed_ramp``; a limited ramp ends short of
+    the command). v0: no limit (inf; the ramp ends at the command); v1: 2 m/s^2, the
+    rate-limited command a drive controller tracks.
 
     ## Observation Space
 
-    ``Box(low, high, (n,), float32)``: v0's 12 proprioceptive entries (``OBS_NAMES``), the
-    grade and side slope under the vehicle, then the egocentric grid (``grid_shape``,
-    forward x left, flattened row-major): relative heights / ``height_scale_m``, and with
-    ``perception`` "class" or "noisy" the perceived soil strength; with ``route_hint``
-    (opt-in) a coarse route hint from the map last (``ROUTE_NAMES``). ``obs_names`` names
-    every entry.
+    A vector of float32 entries, every entry clipped to its finite bounds (``obs_names``
+    names each): the 12 entries of TrackedSoftSoil (``OBS_NAMES``: goal distance and
+    bearing, the last segment's speed and curvature, per-track thrust / F_max and slips,
+    mu_t, margin, time left) of the current target and the last judged sub-step; with
+    ``observe_headroom`` (v1) the thrust headroom for speeding up (``accel_headroom``: the
+    least over the last segment's sub-steps, / g, in [-1, 1]); the grade and side slope under
+    the vehicle / (pi / 2); the egocentric grid (``grid_shape``, 11 x 11 cells of 2 m,
+    forward x left, row-major): relative heights / ``height_scale_m`` (5 m) in [-2, 2], and
+    with ``perception`` "class" (default) or "noisy" the perceived soil; with ``route_hint``
+    (opt-in) the route hint (``ROUTE_NAMES``) last.
 
-    ## Rewards, Episode End
+    With ``map_radius_m`` > 0 (v1: 108 m at ``map_resolution_m`` 6 m, 37 x 37 cells, the
+    whole arena from its middle) the observation adds the map view: the episode's coarse
+    prior map (``tracked_env.terrain.prior_map``: mean heights and the most common soil of
+    each 6 m cell) sampled on an egocentric grid and coded as
+    uint8 images, channels ``MAP_CHANNELS`` (height, soil class, current target).
+    ``observation_format`` "flat" (v0) gives one ``Box`` (the vector, then the map codes /
+    255 in [0, 1]); "dict" (v1) a ``Dict`` of "vector" (that ``Box``) and "map"
+    (``Box(0, 255, (3, G, G), uint8)``, channels first, for SB3's ``MultiInputPolicy``).
 
-    As v0 (``info["reward_terms"]``, ``info["cost"]``); terminated on success or a failure
-    in ``terminal_failures``, truncated at ``max_steps`` or when the CG leaves the map
-    ("left_arena"). ``info`` adds ``grade_rad``, ``side_slope_rad`` (under the vehicle),
-    ``soil`` (the soil under it), ``acceleration_m_s2`` (the ramp's a_x, limited), ``substeps``,
-    ``left_map`` and ``waypoints_left``.
+    ## Rewards
+
+    As TrackedSoftSoil's: the sum of ``info["reward_terms"]``: progress towards the current
+    target (``progress_weight_per_m``, 0.1 per m), time (-``time_penalty_per_s``, 0.01 per
+    s), the success bonus (10) and the failure penalty (-10). ``info["cost"]`` is the
+    largest of the sub-steps' costs (1.0 on a failing sub-step or one whose larger track
+    utilisation exceeds ``cost_threshold``), ``info["energy_j"]`` their energy [J].
 
     ## Starting State
 
-    Start and goal drawn on the map (``edge_margin_m`` from its edges, the goal
-    ``goal_distance_m`` away), heading uniform, the start speed uniform in
-    ``start_speed_m_s``; a start whose straight roll-in at the start speed fails is
-    redrawn, as is an episode without a safe route (with ``detour_check="planner"``, opt-in:
-    the planner's ``detour_exists``) or one ``episode_filter`` rejects. ``reset(options=
-    {"start": (x, y, heading), "goal": (x, y), "waypoints": [(x, y), ...], "speed": v})``
-    forces them; waypoints are visited in order before the goal.
+    Without a task bank (v0, or v1 with ``task_bank=None``) each reset draws from
+    ``self.np_random`` the start (``edge_margin_m`` from the map's edges), the goal
+    (``goal_distance_m`` away), the heading (uniform), the palette soils, the features, the
+    terrain and the start speed (uniform in ``start_speed_m_s``); a start whose straight
+    roll-in fails is redrawn, as is an episode the detour check refuses (``detour_check``:
+    v0 "none", v1 "full", the planner's full search, slower: ``DETOUR_CHECKS``) or
+    ``episode_filter`` rejects. ``reset(options={"start": (x, y, heading), "goal": (x, y),
+    "waypoints": [(x, y), ...], "speed": v})`` forces them; waypoints are visited in order
+    before the goal.
+
+    With a task bank (v1's default: the level's shipped bank, ``tracked_env.envs.task_bank``)
+    a reset takes a task of the bank's ``split`` ("train", "val" or "test", disjoint maps),
+    drawn uniformly from its first ``num_maps`` maps (0: all), or task k with
+    ``options={"task": k}``: a map generated from its own seed, with its start, heading,
+    start speed and goal, verified by the planner's full search when the bank was built; a
+    map is generated at its first use in the process and kept in memory. ``task`` is
+    (split, k) of the episode.
+
+    ## Episode End
+
+    Terminated on success (the CG passes within ``goal_radius_m`` of the last target) or a
+    failure listed in ``terminal_failures``; truncated after ``max_steps`` (200) segments or
+    when a sub-step leaves the map ("left_arena"). ``info["outcome"]`` says why (None while
+    the episode goes on); ``info`` also has TrackedSoftSoil's keys (``verdict`` the last
+    judged sub-step's, ``soil`` the soil under the vehicle) and ``grade_rad``,
+    ``side_slope_rad``, ``acceleration_m_s2`` (the ramp's a_x), ``substeps``, ``left_map``
+    and ``waypoints_left``.
+
+    ## Arguments
+
+    ``render_mode`` (None, "human", "rgb_array") and the keywords of ``TERRAIN_ENV_SCHEMA``
+    (``tracked_env.envs.terrain_config``: each declared once on a ``TerrainEnvConfig``
+    field, with its unit, range, default and docstring), validated into ``self.config``; a
+    bad or unknown one raises ``tracked_env.config.ConfigError`` naming it, its unit and
+    range. A level's id sets its row's keywords; keywords given to ``gymnasium.make``
+    override them (a bank's ``BANK_KEYS`` must keep the bank's values, or set
+    ``task_bank=None``).
+
+    ```python
+    env = gymnasium.make("TrackedTerrainEasy-v1")                 # the train split's maps
+    env = gymnasium.make("TrackedTerrainHard-v1", split="test")   # unseen maps
+    env = gymnasium.make("TrackedTerrainEasy-v1", num_maps=50)    # 50 training maps
+    obs, info = env.reset(seed=0, options={"task": 3})
+    env = gymnasium.make("TrackedTerrain-v0", terrain="maps/valley.yaml", perception="noisy")
+    ```
+
+    ## Version History
+
+    - v1: three levels, ``TrackedTerrain{Easy,Medium,Hard}-v1``, over this class (the same
+      step and physics as v0): each episode solvable by default (the level's task bank of
+      verified tasks with train, val and test splits, ``num_maps`` and
+      ``options={"task": k}``; episodes drawn on the fly with ``task_bank=None`` are checked
+      by the planner's full search, ``detour_check="full"``); the map view of a coarse prior
+      map (a uint8 image "map" in a ``Dict`` observation, or a flat ``Box`` with
+      ``observation_format="flat"``); the rate-limited speed command
+      (``accel_max_m_s2=2.0``, 2 m/s^2) and the thrust headroom entry
+      (``observe_headroom=True``).
+    - v0: initial version: episodes drawn on the fly and unchecked (``detour_check="none"``),
+      a flat ``Box`` observation without a map view, the speed ramp unlimited.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
@@ -121,32 +225,57 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         """Shape of the egocentric grid (forward x left)."""
         cells = self.grid_shape[0] * self.grid_shape[1]
         channels = ["height"] + ([] if cfg.perception == "none" else ["soil"])
-        self.obs_names = (OBS_NAMES + INCLINATION_NAMES
+        head = OBS_NAMES + (HEADROOM_OBS_NAMES if cfg.observe_headroom else ())
+        self.obs_names = (head + INCLINATION_NAMES
                           + tuple(f"{c}_{a}_{b}" for c in channels
                                   for a in range(self.grid_shape[0]) for b in range(self.grid_shape[1])))
-        """Every observation entry's name; grid cells as ``height_a_b`` / ``soil_a_b``,
-        then ``ROUTE_NAMES`` with ``route_hint``."""
+        """Every entry's name in the flat observation: the vector's (grid cells as
+        ``height_a_b`` / ``soil_a_b``, then ``ROUTE_NAMES`` with ``route_hint``), then the
+        map view's cells (``map_<channel>_a_b``)."""
         if cfg.route_hint:
             self.obs_names += ROUTE_NAMES
         soil_lo, soil_hi = (0.0, 1.0) if cfg.perception == "class" else (STRENGTH_LOW, STRENGTH_HIGH)
-        low = OBS_LOW + (-1.0, -1.0) + (-HEIGHT_BOUND,) * cells
-        high = OBS_HIGH + (1.0, 1.0) + (HEIGHT_BOUND,) * cells
+        low = (OBS_LOW + (HEADROOM_OBS_LOW if cfg.observe_headroom else ()) + (-1.0, -1.0)
+               + (-HEIGHT_BOUND,) * cells)
+        high = (OBS_HIGH + (HEADROOM_OBS_HIGH if cfg.observe_headroom else ()) + (1.0, 1.0)
+                + (HEIGHT_BOUND,) * cells)
         if cfg.perception != "none":
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
         if cfg.route_hint:
             low, high = low + (-1.0, -1.0, 0.0), high + (1.0, 1.0, 1.0)
+        m = math.floor(cfg.map_radius_m / cfg.map_resolution_m * (1 + 1e-12))
+        map_offsets = np.arange(-m, m + 1) * cfg.map_resolution_m if cfg.map_radius_m > 0 else np.empty(0)
+        self.map_shape = (len(MAP_CHANNELS), map_offsets.size, map_offsets.size)
+        """Shape of the map view (channels ``MAP_CHANNELS`` x forward x left; 0 x 0 without one)."""
+        if map_offsets.size:
+            self.obs_names += tuple(f"map_{c}_{a}_{b}" for c in MAP_CHANNELS
+                                    for a in range(map_offsets.size) for b in range(map_offsets.size))
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
-                                            dtype=np.float32)
+        self.observation_space = observation_space(cfg.observation_format, low, high, self.map_shape)
         fixed = cfg.terrain
-        shape = fixed.shape if fixed is not None else (cfg.terrain_config.nodes,) * 2
+        if fixed is not None:
+            shape = fixed.shape
+            x_min, x_max, y_min, y_max = fixed.extent_m
+        else:
+            shape = (cfg.terrain_config.nodes,) * 2
+            x_min = y_min = 0.0
+            x_max = y_max = (cfg.terrain_config.nodes - 1) * cfg.terrain_config.cell_size_m
+        prior_shape = (0, 0)
+        if map_offsets.size:
+            prior_shape = tuple(max(math.ceil(span / cfg.map_resolution_m - 1e-9) + 1, 2)
+                                for span in (y_max - y_min, x_max - x_min))
         self._batch = T.TerrainBatch(cfg, 1, shape, np.arange(-k, k + 1) * cfg.perception_resolution_m,
-                                     len(low))
+                                     len(low), map_offsets, prior_shape)
         """The episode's state and its compiled step (``terrain_step``, N = 1)."""
 
         # episode state (set by reset)
         self.terrain = cfg.terrain
         """The episode's ``Terrain`` (the fixed one, or generated per reset)."""
+        self.prior_map = None
+        """The episode's prior map (``tracked_env.terrain.prior_map`` of the terrain at
+        ``map_resolution_m``), what the map view shows; None without a map view."""
+        self.task = None
+        """The episode's (split, index) in the task bank; None without one."""
         self.soil = None
         self.soil_name = None
         """The soil under the vehicle (a ``Soil``) and its name."""
@@ -191,9 +320,41 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if unknown:
             raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; "
                              f"valid: {', '.join(_OPTIONS)}")
+        if self.task_bank is not None:
+            entry = self._bank_episode(options)
+            self.draws = 1 if entry is None else 0
+        else:
+            if options.get("task") is not None:
+                raise ValueError("reset option task needs a task bank (task_bank); this env "
+                                 "draws its episodes on the fly")
+            self._draw_verified(options)
+        self.pose = self.start
+        self.steps = 0
+        roll_in = self._roll_in
+        self.last_verdict = roll_in.to_dict()
+        self.last_manoeuvre = (self.speed_m_s, 0.0)
+        self.last_segment = None
+        self._track = measure(roll_in, left=False)
+        self.trajectory = []
+        self.planned_path = None
+        if self.route_hint:
+            self._set_route()
+        batch = self._batch
+        batch.load(0, self.terrain, self._params, self._strengths, self.start,
+                   (self.goal, *self.waypoints), self.speed_m_s, self._track,
+                   headroom(roll_in, self.vehicle.mass_kg), self.prior_map)
+        batch.observe(0, self.np_random)
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
+                                     "side_slope_rad": self.contact.side_slope_rad}
+
+    def _draw_verified(self, options) -> None:
+        """Draw episodes (``_draw_episode``) until one has a traversable roll-in and passes
+        ``_accept``; forced options that admit none raise ValueError."""
         fixed = self.config.terrain is not None
         for draws in range(1, MAX_DRAWS + 1):
-            roll_in = self._draw_episode(options)
+            roll_in = self._draw_episode(options, self.np_random)
             if not roll_in.traversable:
                 if fixed and options.get("start") is not None:
                     raise ValueError(f"reset option start {options['start']!r}: the straight "
@@ -210,27 +371,59 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
                                f"(start roll-in, detour_check {self.detour_check!r}, "
                                f"episode_filter)")
         self.draws = draws
-        """Episodes drawn by the last reset (1 + the redrawn ones)."""
+        """Episodes drawn by the last reset (1 + the redrawn ones; 0: a bank map from memory)."""
+        self.task = None
+        self._roll_in = roll_in
+        self._episode_arrays()
+
+    def _episode_arrays(self) -> None:
+        """The drawn episode's palette parameters, "noisy" strengths and prior map."""
+        self._params = self._judge.palette_params(self.terrain.palette)
+        self._strengths = ([soil_strength(self.vehicle, s, self.speed_min_m_s)
+                            for s in self.terrain.palette] if self.perception == "noisy" else [])
+        self.prior_map = (prior_map(self.terrain, self.map_resolution_m)
+                          if self.map_shape[1] else None)
+
+    def _bank_episode(self, options):
+        """Start the bank task of ``options["task"]`` (an index into the split's first
+        ``num_maps`` maps, or all) or, without it, one drawn uniformly from
+        ``self.np_random``; generated at its first use in the process and checked against
+        the bank (``TaskBank.check_map``), then kept (``MAP_CACHE``). Returns None when it
+        came from memory."""
+        forced = [key for key in _DRAW_OPTIONS if options.get(key) is not None]
+        if forced:
+            raise ValueError(f"reset options {', '.join(forced)} need task_bank=None (a bank's "
+                             f"tasks are fixed; options={{'task': k}} picks one)")
+        bank, split = self.task_bank, self.split
+        n = self.num_maps or bank.size(split)
+        k = options.get("task")
+        if k is None:
+            k = int(self.np_random.integers(n))
+        elif isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
+            raise ValueError(f"reset option task [-] must be an int in [0, {n - 1}] (the "
+                             f"{split} split's maps in use), got {k!r}")
+        key = (bank.path, split, int(k), self.vehicle.name)
+        entry = MAP_CACHE.get(key)
+        self.task = (split, int(k))
+        if entry is None:
+            self._roll_in = self.draw_map(int(bank.seeds[split][k]))
+            bank.check_map(split, int(k), self.terrain, (*self.start, self.speed_m_s, *self.goal))
+            self._episode_arrays()
+            MAP_CACHE[key] = (self.terrain, self.start, self.speed_m_s, self.goal,
+                              self._roll_in, self._params, self._strengths, self.prior_map)
+            return None
+        (self.terrain, self.start, self.speed_m_s, self.goal, self._roll_in, self._params,
+         self._strengths, self.prior_map) = entry
+        self.waypoints = ()
         self.pose = self.start
-        self.steps = 0
-        self.last_verdict = roll_in.to_dict()
-        self.last_manoeuvre = (self.speed_m_s, 0.0)
-        self.last_segment = None
-        self._track = measure(roll_in, left=False)
-        self.trajectory = []
-        self.planned_path = None
-        if self.route_hint:
-            self._set_route()
-        strengths = ([soil_strength(self.vehicle, s, self.speed_min_m_s)
-                      for s in self.terrain.palette] if self.perception == "noisy" else [])
-        batch = self._batch
-        batch.load(0, self.terrain, self._judge.palette_params(self.terrain.palette), strengths,
-                   self.start, (self.goal, *self.waypoints), self.speed_m_s, self._track)
-        batch.observe(0, self.np_random)
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
-                                     "side_slope_rad": self.contact.side_slope_rad}
+        self._set_contact()
+        return entry
+
+    def draw_map(self, seed: int):
+        """Draw the episode of map seed ``seed`` (the terrain, start, start speed and goal a
+        ``numpy.random.default_rng(seed)`` gives, as a reset draws them; what a task bank's
+        maps are) and return its roll-in verdict (a ``TurnResult``)."""
+        return self._draw_episode({}, np.random.default_rng(seed))
 
     def step(self, action):
         batch = self._batch
@@ -238,7 +431,6 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         res = batch.results[0].tolist()
         st = batch.state[0].tolist()
         count = int(res[T.R_COUNT])
-        speed, kappa = res[T.R_SPEED], res[T.R_KAPPA]
         rows = batch.rows[0, :count].copy()
         seg = loop_segment(int(res[T.R_STATUS]), rows, batch.tables[0, :count].copy(),
                            res[T.R_ACCEL], res[T.R_H], res[T.R_CURVATURE], res[T.R_SPEED_FROM],
@@ -248,7 +440,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.speed_m_s = st[T.S_SPEED]
         self.steps += 1
         self.last_segment = seg
-        self.last_manoeuvre = (speed, kappa)
+        self.last_manoeuvre = (res[T.R_SPEED], res[T.R_KAPPA])
         self.last_verdict = verdict = verdict_dict(rows[-1])
         self._track = tuple(st[T.S_TRACK:T.S_TRACK + 6])
         if self.render_mode is not None:
@@ -259,26 +451,20 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
             if self.route_hint:
                 self._set_route()
-        code = int(res[T.R_OUTCOME])
-        outcome = V.OUTCOME_CODES[code] if code >= 0 else None
-        terms = {"progress": res[T.R_PROGRESS], "time": res[T.R_TIME],
-                 "success": res[T.R_SUCCESS_TERM], "failure": res[T.R_FAILURE_TERM]}
-        info = self._info(_Verdict(verdict["traversable"], verdict["reason"]), terms, success,
-                          outcome, speed, kappa, res[T.R_ACCEL], res[T.R_COST], res[T.R_ENERGY])
+        reward, terminated, truncated, info = decode_step(
+            res, int(rows[-1, K.O_REASON]), self.soil_name, verdict)
         info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
                     substeps=count, left_map=seg.left_map,
                     waypoints_left=len(self.waypoints) + (0 if success else 1))
         if self.render_mode == "human":
             self.render()
-        return (self._observation(), res[T.R_REWARD], res[T.R_TERMINATED] == 1.0,
-                res[T.R_TRUNCATED] == 1.0, info)
+        return self._observation(), reward, terminated, truncated, info
 
     # ----------------------------------------------------------------- episode drawing
-    def _draw_episode(self, options):
-        """Draw (or take from ``options``) the start, goal, waypoints, terrain and start
-        speed; returns the verdict of the straight roll-in at the start speed (held) at the
-        start."""
-        rng = self.np_random
+    def _draw_episode(self, options, rng):
+        """Draw from ``rng`` (or take from ``options``) the start, goal, waypoints, terrain
+        and start speed; returns the verdict of the straight roll-in at the start speed
+        (held) at the start."""
         fixed = self.config.terrain
         if fixed is not None:
             x_min, x_max, y_min, y_max = fixed.extent_m
@@ -339,7 +525,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         """Whether the drawn episode is kept: the detour check (``detour_check``) finds a
         safe route from the start to the goal through the waypoints, and ``episode_filter``
         (if set) agrees."""
-        if self.detour_check == "planner" and not detour_exists(self):
+        if self.detour_check != "none" and not detour_exists(self, full=self.detour_check == "full"):
             return False
         return self.episode_filter is None or self.episode_filter(self)
 
@@ -404,13 +590,14 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         out[2] = scaled
 
     # ----------------------------------------------------------------- observation
-    def _observation(self) -> np.ndarray:
-        """The observation vector: the compiled step's (``terrain_step``: v0's entries, the
-        inclination, the grid channels, the "noisy" soil), then the route hint."""
-        out = self._batch.obs[0].copy()
+    def _observation(self):
+        """The observation (``observation_format``): the compiled step's vector (v0's
+        entries, the headroom, the inclination, the grid channels, the "noisy" soil) with
+        the route hint last, and the map view (``terrain_step.format_observation``)."""
+        vector = self._batch.obs[0]
         if self.route_hint:
-            self._route_hint(out[out.size - len(ROUTE_NAMES):])
-        return out
+            self._route_hint(vector[vector.size - len(ROUTE_NAMES):])
+        return T.format_observation(self.observation_format, vector, self._batch.map_obs[0])
 
     # ----------------------------------------------------------------- rendering
     def _make_renderer(self):

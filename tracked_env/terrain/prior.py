@@ -25,7 +25,7 @@ __all__ = ["prior_map", "prior_on_grid", "perceived_terrain"]
 
 def prior_map(terrain: Terrain, cell_m: float) -> Terrain:
     """The coarse prior map of ``terrain`` at ``cell_m`` [m] per cell (in [the terrain's cell,
-    1e4)): nodes every ``cell_m`` from the terrain's origin (as many as fit in its extent),
+    1e4)): nodes every ``cell_m`` from the terrain's origin, as many as cover its extent,
     heights the mean of the terrain's node heights within the ``cell_m`` square about each
     node (the nodes within cell_m / 2 of it in x and in y, those on the square's edge
     included; the terrain's edge values repeated beyond it; a coarse node between fine
@@ -37,8 +37,8 @@ def prior_map(terrain: Terrain, cell_m: float) -> Terrain:
         raise ValueError(f"cell_m [m] must be at least the terrain's cell_size_m ({cell:g} m), "
                          f"got {cell_m:g}")
     x_min, x_max, y_min, y_max = terrain.extent_m
-    nx = max(int(math.floor((x_max - x_min) / cell_m + 1e-9)) + 1, 2)
-    ny = max(int(math.floor((y_max - y_min) / cell_m + 1e-9)) + 1, 2)
+    nx = max(int(math.ceil((x_max - x_min) / cell_m - 1e-9)) + 1, 2)
+    ny = max(int(math.ceil((y_max - y_min) / cell_m - 1e-9)) + 1, 2)
     # the nodes within the square: an odd window, centred on its node (an even one, as
     # uniform_filter takes it, reaches one node further on the low side: half a cell off)
     size = 2 * int(math.floor(cell_m / (2.0 * cell) + 1e-9)) + 1
@@ -95,8 +95,10 @@ def perceived_terrain(terrain: Terrain, base: Terrain, x: float, y: float, radiu
     cell = terrain.cell_size_m
     ny, nx = terrain.shape
     # only the nodes of the disk's bounding box change
-    i0, i1 = max(int(math.floor((x - radius_m - x0) / cell)), 0), min(int(math.ceil((x + radius_m - x0) / cell)) + 1, nx)
-    j0, j1 = max(int(math.floor((y - radius_m - y0) / cell)), 0), min(int(math.ceil((y + radius_m - y0) / cell)) + 1, ny)
+    i0 = max(int(math.floor((x - radius_m - x0) / cell)), 0)
+    i1 = min(int(math.ceil((x + radius_m - x0) / cell)) + 1, nx)
+    j0 = max(int(math.floor((y - radius_m - y0) / cell)), 0)
+    j1 = min(int(math.ceil((y + radius_m - y0) / cell)) + 1, ny)
     heights, soil = base.heights_m.copy(), base.soil_index.copy()
     if i0 < i1 and j0 < j1:
         gx, gy = np.meshgrid(x0 + np.arange(i0, i1) * cell, y0 + np.arange(j0, j1) * cell)
