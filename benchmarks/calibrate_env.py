@@ -19,7 +19,7 @@ the environment issue:
   env's default): episodes without a safe route are redrawn (``--no-detour-check``:
   ``detour_check="none"``). Also prints the
   reset times and draws per reset (the first policy's run pays the checks, the later
-  ones find their searches in the planner's plan cache), the planner's decision times and
+  ones find their searches in the planner's plan cache), the planners' decision times and
   the go/no-go tables' build time.
 - TrackedTerrain{Easy,Medium,Hard}-v1: episode k is task k of the level's test split (maps
   no training run sees); the planner succeeds in >= 99 % (the tasks are verified by its full
@@ -226,18 +226,20 @@ def _row(name, res, n) -> str:
 
 
 def _print_times(timing) -> None:
+    """The planners' decision times per step and the go/no-go tables' build time."""
     print()
-    if "planner" in timing:
-        policy = timing["planner"][1]
+    for name in ("planner", "planner_matched"):
+        if name not in timing:
+            continue
+        policy = timing[name][1]
         d = 1e3 * np.array(policy.decision_times_s)
         builds = [t.build_s for t in policy.planner.cache.built()]
-        print(f"planner decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
+        print(f"{name} decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
               f"90th percentile {np.percentile(d, 90):.1f}, 95th percentile {np.percentile(d, 95):.1f}, "
               f"max {d.max():.0f} over {d.size} steps, "
               f"{policy.plans} plans (one found in the plan cache counted with its search time)")
-        print(f"go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
+        print(f"{name} go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
               f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)")
-
 
 if __name__ == "__main__":
     raise SystemExit(main())

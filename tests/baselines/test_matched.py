@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -96,6 +97,25 @@ def test_it_finds_the_gap_in_a_wall_it_sees_only_when_near():
     assert episode.outcome == "success"
     assert max(step.pose[1] for step in episode.steps) > GAP_Y_M - 4.0
     assert len(policy.decision_times_s) == episode.length
+    env.close()
+
+
+@pytest.mark.parametrize("level", ["Easy", "Medium", "Hard"])
+def test_every_v1_level_lists_it_and_its_prior_is_the_map_views(level):
+    """The v1 levels have a map view (108 m at 6 m); after a reset the policy plans on the
+    env's own prior map, resampled on the terrain's grid once per episode."""
+    env = gym.make(f"TrackedTerrain{level}-v1", split="test")
+    assert policies_for(env)[-1] == "planner_matched"
+    policy = make_policy("planner_matched", env)
+    env.reset(seed=0, options={"task": 0})
+    u = env.unwrapped
+    assert u.prior_map.cell_size_m == 6.0 and u.prior_map.extent_m[:3:2] == u.terrain.extent_m[:3:2]
+    seen = policy._terrain(u.pose)
+    assert seen.shape == u.terrain.shape and policy._prior is u.prior_map
+    far = (u.pose[0] + 30.0, u.pose[1]) if u.pose[0] < 60.0 else (u.pose[0] - 30.0, u.pose[1])
+    assert seen.height(*far) == pytest.approx(float(u.prior_map.height(*far)), abs=1e-9)
+    here = float(u.terrain.height(u.pose[0], u.pose[1]))
+    assert seen.height(u.pose[0], u.pose[1]) == pytest.approx(here, abs=1e-9)
     env.close()
 
 
