@@ -1,10 +1,11 @@
 """Calibrated difficulty of TrackedSoftSoil-v0 and TrackedTerrain-v0: the baselines over the
 default distribution.
 
-Runs the env's baselines (``tracked_env.baselines``: random, naive, oracle; and planner on
-the terrain env) through ``tracked_env.envs.episodes.run_episodes`` (episode k reset with
-seed k, the policy seeded with the first seed) and prints a Markdown table of outcomes, then
-checks the targets of the environment issue:
+Runs the env's baselines (``tracked_env.baselines.policies_for``: random, naive, oracle; and
+planner on the terrain env, planner_matched too on one with a map view) through
+``tracked_env.envs.episodes.run_episodes`` (episode k reset with seed k, the policy seeded
+with the first seed) and prints a Markdown table of outcomes, then checks the targets of
+the environment issue:
 
 - TrackedSoftSoil-v0: random succeeds in < 10 %, naive fails physically in >= 30 %, oracle
   succeeds in >= 95 %.
@@ -18,7 +19,7 @@ checks the targets of the environment issue:
   env's default): episodes without a safe route are redrawn (``--no-detour-check``:
   ``detour_check="none"``). Also prints the
   reset times and draws per reset (the first policy's run pays the checks, the later
-  ones find their searches in the planner's plan cache), the planner's decision times and
+  ones find their searches in the planner's plan cache), the planners' decision times and
   the go/no-go tables' build time.
 - TrackedTerrain{Easy,Medium,Hard}-v1: episode k is task k of the level's test split (maps
   no training run sees; ``--seeded``: the default reset with seed ``--seed`` + k, a task
@@ -42,7 +43,7 @@ import time
 
 import numpy as np
 
-from tracked_env.baselines import POLICIES, TERRAIN_POLICIES, make_policy
+from tracked_env.baselines import make_policy, policies_for
 from tracked_env.envs.episodes import OUTCOMES, run_episodes, tally
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.registration import ENV_IDS, env_entry
@@ -147,7 +148,9 @@ def main(argv=None) -> int:
                         help="JSON object of env constructor keywords (default: the env's defaults)")
     args = parser.parse_args(argv)
     terrain = env_entry(args.env).family == "terrain"
-    names = TERRAIN_POLICIES if terrain else POLICIES
+    probe = _make_env(args.env, not args.no_detour_check, args.env_kwargs)
+    names = policies_for(probe)
+    probe.close()
     if args.policies is not None:
         chosen = tuple(args.policies.split(","))
         unknown = sorted(set(chosen) - set(names))
@@ -230,18 +233,20 @@ def _row(name, res, n) -> str:
 
 
 def _print_times(timing) -> None:
+    """The planners' decision times per step and the go/no-go tables' build time."""
     print()
-    if "planner" in timing:
-        policy = timing["planner"][1]
+    for name in ("planner", "planner_matched"):
+        if name not in timing:
+            continue
+        policy = timing[name][1]
         d = 1e3 * np.array(policy.decision_times_s)
         builds = [t.build_s for t in policy.planner.cache.built()]
-        print(f"planner decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
+        print(f"{name} decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
               f"90th percentile {np.percentile(d, 90):.1f}, 95th percentile {np.percentile(d, 95):.1f}, "
               f"max {d.max():.0f} over {d.size} steps, "
               f"{policy.plans} plans (one found in the plan cache counted with its search time)")
-        print(f"go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
+        print(f"{name} go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
               f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)")
-
 
 if __name__ == "__main__":
     raise SystemExit(main())
