@@ -187,9 +187,9 @@ def main(argv=None) -> int:
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
     setting = f"with {json.dumps(args.env_kwargs)}" if args.env_kwargs else "defaults"
-    banked = bool(env_entry(args.env).kwargs.get("task_bank"))
-    tasks = (", tasks drawn from the train split" if banked and args.seeded else
-             f", tasks 0..{n - 1} of the test split" if banked else "")
+    has_bank = bool(env_entry(args.env).kwargs.get("task_bank"))
+    tasks = (", tasks drawn from the train split" if has_bank and args.seeded else
+             f", tasks 0..{n - 1} of the test split" if has_bank else "")
     print(f"\n{args.env} {setting}, {n} episodes per policy (seeds {args.seed}.."
           f"{args.seed + n - 1}{tasks}); outcome shares in %\n")
     print("| " + " | ".join(head) + " |")
@@ -247,6 +247,7 @@ def _print_times(timing) -> None:
               f"{policy.plans} plans (one found in the plan cache counted with its search time)")
         print(f"{name} go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
               f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)")
+
 
 if __name__ == "__main__":
     raise SystemExit(main())
