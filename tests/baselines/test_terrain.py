@@ -11,7 +11,7 @@ import pytest
 
 from tracked_env.baselines import TERRAIN_POLICIES, make_policy, policies_for
 from tracked_env.baselines.gonogo_cache import LOW_MARGIN, GoNoGoCache
-from tracked_env.baselines.planner import (CHECK_MOVES, LatticePlanner, Plan, PlannerPolicy,
+from tracked_env.baselines.planner import (CHECK_MOVES, FALLBACKS, LatticePlanner, Plan, PlannerPolicy,
                                            detour_exists, planner_finds_path)
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
@@ -335,3 +335,26 @@ def test_planner_and_oracle_model_the_rate_limited_ramp():
     free = make_policy("oracle", unlimited)
     free.predict(None)
     assert free.c_moved.max() > 2.0
+
+
+@pytest.mark.parametrize("env_id, task, before", [
+    # the policy's own searches miss the goal; the full check's search (the last fallback) finds it
+    ("TrackedTerrainHard-v1", 49, {"fallbacks": FALLBACKS[:2]}),
+    # a refused move found only one segment ahead at speed; the 3-move check finds it in time
+    ("TrackedTerrainMedium-v1", 242, {"check_moves": 2}),
+])
+def test_planner_solves_the_bank_tasks_its_earlier_settings_failed(env_id, task, before, monkeypatch):
+    """Two test tasks of the v1 banks the planner policy failed before its third fallback and
+    its 3-move solver check: it now reaches the goal, and with the earlier setting it fails."""
+    import gymnasium as gym
+
+    import tracked_env.baselines.planner as planner
+
+    env = gym.make(env_id, split="test")
+    assert run_episode(env, PlannerPolicy(env), seed=0, options={"task": task}).outcome == "success"
+    if "check_moves" in before:
+        monkeypatch.setattr(planner, "CHECK_MOVES", before["check_moves"])
+        policy = PlannerPolicy(env)
+    else:
+        policy = PlannerPolicy(env, fallbacks=before["fallbacks"])
+    assert run_episode(env, policy, seed=0, options={"task": task}).outcome != "success"
