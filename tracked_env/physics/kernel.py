@@ -524,7 +524,16 @@ def _search(a, lo, strength, evals, p, speed, radius, slope, loads, fmax_o, fmax
             b = a + span
             fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
             evals += 1
-    # Brent's method (zeroin) on the bracket [a, b]
+    return _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
+                  work, tol)
+
+
+@nb.njit(cache=True)
+def _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
+           tol):
+    """Brent's method (zeroin) for f(mu) = mu - map(mu) on the bracket [a, b] (fa = f(a) and
+    fb = f(b) of opposite signs, or one of them 0) to ``tol``. Returns (mu, f(mu), evals + the
+    map evaluations made)."""
     c, fc = a, fa
     d = e = b - a
     for _ in range(100):
