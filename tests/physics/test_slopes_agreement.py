@@ -20,8 +20,9 @@ Two cases pin down the rules of docs/model.md §4 that the slopes brought up:
 - ``inner_track_skid_downhill_turn``: eq 30 has three roots here, mu_t = 0.0394 and 0.1288
   (both stable) and 0.1005; the solution is the largest (the reference scans for it), where
   the inner track brakes beyond F_max. The solver's guess-led search lands on 0.0394, where
-  both tracks do (longitudinal_skid), and its search from the top of the bracket, run
-  because a track is beyond capacity there, finds 0.1288.
+  both tracks do (longitudinal_skid), and its descent from the top of the bracket, run
+  because a track is beyond capacity there, finds 0.1288 (tests/physics/test_largest_root.py
+  checks many more such cases).
 """
 
 import functools

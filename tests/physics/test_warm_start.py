@@ -87,7 +87,7 @@ def test_a_failing_warm_start_is_solved_again_cold():
     the map two stable fixed points, the largest (the solution, docs/model.md §4; the cold
     start's) with the inner track skidding, a smaller one with the outer track skidding
     too; a warm start from half the cold mu_t finds the smaller, so a failing warm verdict
-    is solved again cold, whose search from the top of the bracket keeps the largest."""
+    is solved again cold, whose descent from the top of the bracket keeps the largest."""
     vehicle, soil = te.load_vehicle("chiang"), te.load_soil("clayey-soil-55")
     args = (2.0, 8.0, -0.2, 0.1, -0.5)
     cold = te.solve_turn(vehicle, soil, 2.0, 8.0, turn="right", grade=-0.2, side_slope=0.1,

@@ -50,8 +50,8 @@ def _choose_threading_layer() -> None:
 
 
 _choose_threading_layer()
-from tracked_env.physics.terramechanics import (motion_resistance_at, motion_resistance_params,
-                                               slip_from_thrust)
+from tracked_env.physics.terramechanics import (janosi, motion_resistance_at,
+                                               motion_resistance_params, slip_from_thrust)
 
 # reason codes, in the order of solver.REASONS (docs/model.md §9)
 TRAVERSABLE, LATERAL_SKID, ROLLOVER, IMMOBILISED, LONGITUDINAL_SKID, INNER_TRACK_SKID = range(6)
@@ -101,12 +101,35 @@ share of 0.7 was off by up to 100 times at large R/K). The map is flat near its 
 so the fixed-point step that follows the guess lands close to the root. Tuned values (a
 least-squares fit of the share against z), not derived ones."""
 SAME_ROOT = 1e-2
-"""Two searches' roots less than max(SAME_ROOT, 100 tol) apart (relative) are one root found
-twice (``_fixed_point``): the search from the top of the bracket comes down on a root from
-above and stops within tol by the secant's estimate, 1e-5 to 1e-4 from the first search's
-answer at the default tol; and just above R = B/2 the default rule's map is noisy, its one
-root crossed several times 0.1-0.3 % apart (King's rig, R = B/2 (1 + 1e-6)). Distinct roots
-of the catalogue lie 1.5 % and more apart."""
+"""Roots less than a factor 1 + max(SAME_ROOT, 100 tol) apart are one root (``_fixed_point``):
+the descent for the largest root stops that factor above the first search's root, which the
+search finds within tol by the secant's estimate; and just above R = B/2 the default rule's
+map is noisy, its one root crossed several times 0.1-0.3 % apart (King's rig,
+R = B/2 (1 + 1e-6))."""
+DESCENT_SLOPE = 1.5
+"""The descent for the largest root of eq 30 (``_descend``) steps down from mu, where
+f = mu - map(mu) > 0, by f / DESCENT_SLOPE: that skips no root where f rises by at most
+DESCENT_SLOPE per unit of mu (the map falls by at most DESCENT_SLOPE - 1), and the steps stop
+at the slip levels (``_next_level``), where the map can be steep. A tuned value, with a
+margin: over the 12 152 fixed-point failures (immobilised, longitudinal or inner-track skid)
+among 53 000 random catalogue cases (slopes within +-45 deg, a_x within +-4 m/s^2), 1.25,
+1.5 and 2 all take the largest root of a 2 000-point scan of the map; a failing solve then
+costs 9.2, 10.3 and 12.3 map evaluations on average (10.8 with the search from the top of
+the bracket that the descent replaced, which missed 25 largest roots)."""
+SLIP_LEVELS = (0.25, 0.5, 0.75)
+"""Levels of a track's speed ratio zeta, the slower of its ground speed and its belt speed
+r omega over the faster (1 - i driving, 1/(1 - i) braking; 1 at zero slip, 0 spinning at
+100 % slip or locked), at which the descent (``_descend``) stops, as it does where a
+track's demand reaches its capacity (F(1) driving, F_max braking). Near its capacity a
+track's slip runs through most of its range within about 1 % of the thrust, so the map is
+steep in mu there, and it can rise above mu and fall back within that stretch (a
+0.5 %-wide dip of f, a root 1.9 % above the first: Kar, north-gower-clayey-loam-46, V 3.6,
+R 1.8, immobilised at the first root, traversable at the largest). Over the scan of
+DESCENT_SLOPE, stopping at the capacities alone missed 2 largest roots, adding zeta = 1/2
+missed 1, zeta = 1/4, 1/2 and 3/4 none."""
+MAX_DESCENT_EVALS = 60
+"""Map evaluations after which the descent for the largest root (``_descend``) gives up and
+the first search's root stands."""
 MAX_SECANT_EVALS = 8
 """Map evaluations (all so far, the guess's two included) after which the stretched secant
 gives up and widening steps from the lower bound look for the bracket. Each evaluation costs
@@ -414,21 +437,17 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     bound lo of the bracket (a warm start, e.g. from a neighbouring case's mu_t), else from the
     cold guess |Q|/N + GUESS_SHARE_MAX z / (z + GUESS_Z_HALF) x strength, z = l^2 / (R K);
     either is floored at 1.01 lo. The rest and its tolerance are the same.
-    More than one root comes with saturated slips (in a scan of 4 583 catalogue cases on
-    300-cell grids, every root found below a larger one had a track beyond its capacity):
-    where a cold start's root has a track beyond capacity, the search is run again from
-    the top of the bracket, mu_top (``_bracket_top``, where f >= 0): fixed-point steps down
-    from there, map(mu_top) and its own, then the secant steps, come down onto the largest
-    root where the map stays above it; a root this finds above the first one (by more than
-    SAME_ROOT) replaces it. Elsewhere (every traversable root) the first root stands as
-    found, bit for bit. A warm start's root with a track beyond capacity is a failure
-    verdict, which ``solve_into`` solves again cold: so the warm start needs no search from
-    the top, and its traversable answers are those of the guess-led search alone. Where
-    the map, above the largest root, falls below it (both tracks spinning at 100 % slip map
-    to |Q|/N; both braking beyond capacity), the step down jumps past that root and it is
-    missed (docs/model.md §4: 6 of the 8 such cases of the scan).
+    More than one root comes with saturated slips (in a scan of 53 000 random catalogue cases,
+    every root below a larger one had a track beyond its capacity; no traversable root, of
+    2 292 checked, had a larger one above it): where a cold start's root has a track beyond
+    capacity, ``_descend`` looks for a larger root, coming down from the top of the bracket,
+    and the root it finds more than a factor 1 + max(SAME_ROOT, 100 tol) above the first
+    replaces it. Elsewhere (every traversable root) the first root stands as found, bit for
+    bit. A warm start's root with a track beyond capacity is a failure verdict, which
+    ``solve_into`` solves again cold: so the warm start needs no descent, and its traversable
+    answers are those of the guess-led search alone.
     Returns mu_t, or NaN when the root would need |s0| >= R (lateral skid).
-    Stores the number of map evaluations (both searches) and the final residual in ``out``.
+    Stores the number of map evaluations (search and descent) and the final residual in ``out``.
     """
     q_acc, n_ratio = abs(slope[0]), slope[1]
     ag = q_acc / (G * n_ratio)  # |Q|/N
@@ -465,17 +484,111 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
                               fmax_i, yn, yw, xn, xw, work, tol)
     _, ok_o, _, _, ok_i, _, _ = _track_states(mu, p, speed, radius, slope, loads, fmax_o, fmax_i)
     if not warm and not (ok_o and ok_i):
-        # a fixed-point step down from the top of the bracket, then the search from there
-        top = _map(_bracket_top(p, slope, fmax_o, fmax_i), p, speed, radius, slope, loads, fmax_o,
-                   fmax_i, yn, yw, xn, xw, work)
-        mu_top, f_top, evals_top = _search(max(top, lo * 1.01), lo, strength, 0, p, speed, radius,
-                                           slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol)
-        evals += 1 + evals_top
-        if mu_top > mu * (1.0 + max(SAME_ROOT, 100.0 * tol)):  # a larger root, not the same again
-            mu, f_mu = mu_top, f_top
+        mu, f_mu, evals = _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i,
+                                   yn, yw, xn, xw, work, tol)
     out[O_EVALS] = evals
     out[O_RESIDUAL] = f_mu
     return mu
+
+
+@nb.njit(cache=True)
+def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
+             tol):
+    """The largest root of f = mu - map(mu) more than a factor 1 + same above the root ``mu``
+    (f(mu) = ``f_mu``), same = max(SAME_ROOT, 100 tol), if there is one, else ``mu``.
+    Returns (root, f(root), evals + the map evaluations made).
+
+    It comes down from the top of the bracket (``_bracket_top``, where f >= 0). From b with
+    f(b) > 0 it steps to b - f(b) / DESCENT_SLOPE, which skips no root where f rises by at
+    most DESCENT_SLOPE per unit of mu; but never past the next slip level below b
+    (``_next_level``), where the map can be steep: the step then lands just below it. Where
+    both tracks spin at 100 % slip the map is |Q|/N, f > 0 and there is no root: the step
+    goes straight to the next level. The first point with f <= 0 closes a bracket for
+    Brent's method (``_brent``). Near a root the steps shrink as f does: once the secant of
+    the last two points puts the root less than a factor 1 + same below the last one, above
+    the next level, a step 1 % past the secant's root (as ``_search``'s) is tried for the
+    bracket. A step below mu (1 + same) ends the descent: mu stands. So the largest root is
+    found also where the map, above it, falls far below it (both tracks spinning; both
+    braking beyond capacity), where fixed-point steps down from the top jump past it."""
+    same = max(SAME_ROOT, 100.0 * tol)
+    floor = mu * (1.0 + same)
+    b = _bracket_top(p, slope, fmax_o, fmax_i)
+    if b <= floor:
+        return mu, f_mu, evals
+    fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
+    evals += 1
+    limit = evals + MAX_DESCENT_EVALS
+    while evals < limit:
+        below_level = _next_level(b, p, speed, radius, slope, loads, fmax_o, fmax_i) * (1.0 - 1e-9)
+        _, _, q_o, _, _, q_i, _ = _track_states(b, p, speed, radius, slope, loads, fmax_o, fmax_i)
+        if q_o == 0.0 and q_i == 0.0:  # both tracks spinning at 100 % slip: map = |Q|/N
+            a = below_level
+        else:
+            a = max(b - fb / DESCENT_SLOPE, below_level)
+        if a <= floor:
+            break
+        fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
+        evals += 1
+        if fa <= 0.0:
+            return _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i,
+                          yn, yw, xn, xw, work, tol)
+        rise = (fb - fa) / (b - a)  # the secant's slope of f
+        if rise > 0.0 and fa <= same * a * rise:  # its root less than a factor 1 + same below a
+            c = a - 1.01 * fa / rise - tol * a  # 1 % past it
+            if c > max(floor, below_level):
+                fc = c - _map(c, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
+                evals += 1
+                if fc <= 0.0:
+                    return _brent(c, fc, a, fa, evals, p, speed, radius, slope, loads, fmax_o,
+                                  fmax_i, yn, yw, xn, xw, work, tol)
+                a, fa = c, fc
+        b, fb = a, fa
+    return mu, f_mu, evals
+
+
+@nb.njit(cache=True)
+def _next_level(b, p, speed, radius, slope, loads, fmax_o, fmax_i):
+    """The largest mu_t in (0, b) at which a track's demand reaches a slip level (0 if none):
+    its capacity (F(1) driving, F_max braking) or a slip of speed ratio zeta in SLIP_LEVELS
+    (slip 1 - zeta driving, 1 - 1/zeta braking). Eqs 5-8 make mu F_j a quadratic in mu:
+    +-k mu^2 + A_j mu + sigma -+ k (Q/N)^2 (+ outer, - inner track), k = N l/(4 B),
+    A_j = W_j mu_r + L/2, sigma = W a l (Q/N)/(4 g R); a level T of F_j is a root of
+    +-k mu^2 + (A_j - T) mu + sigma -+ k (Q/N)^2."""
+    w, tread, length = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH]
+    q_acc, n_ratio, half_long, mu_r = slope
+    qn = q_acc / (G * n_ratio)  # Q/N
+    k = w * n_ratio * length / (4.0 * tread)
+    sigma = w * (speed * speed / radius) * length * qn / (4.0 * G * radius)
+    lk = length / p[P_SHEAR_K]
+    omega = speed / radius
+    best = 0.0
+    for track in range(2):
+        side = 1.0 if track == 0 else -1.0  # outer, inner
+        fmax = fmax_o if track == 0 else fmax_i
+        sense = 1.0 if omega * (radius + side * 0.5 * tread) >= 0.0 else -1.0
+        a2 = side * k
+        a0 = sigma - side * k * qn * qn
+        base = loads[track] * mu_r + half_long
+        for level in range(2 + 2 * len(SLIP_LEVELS)):
+            if level == 0:
+                thrust = sense * fmax * janosi(lk)  # F(1), driving
+            elif level == 1:
+                thrust = -sense * fmax  # -F_max, braking
+            else:
+                zeta = SLIP_LEVELS[(level - 2) // 2]
+                if level % 2 == 0:
+                    thrust = sense * fmax * janosi((1.0 - zeta) * lk)  # slip 1 - zeta
+                else:
+                    thrust = -sense * fmax * janosi((1.0 / zeta - 1.0) * lk)  # slip 1 - 1/zeta
+            a1 = base - thrust
+            disc = a1 * a1 - 4.0 * a2 * a0
+            if disc < 0.0:
+                continue
+            half = -0.5 * (a1 + math.copysign(math.sqrt(disc), a1))  # the roots half/a2, a0/half
+            for root in (half / a2, a0 / half if half != 0.0 else 0.0):
+                if best < root < b:
+                    best = root
+    return best
 
 
 @nb.njit(cache=True)
