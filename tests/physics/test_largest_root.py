@@ -9,6 +9,8 @@ M_r,track lies in [0, |y| tau_max], so the map never exceeds mu_hi; the scan ass
 f(mu_hi) >= 0), with the loads, mu_r and F_max of the independent reference model. Every
 point where f rises through 0 is refined by ``brentq``; where both tracks spin at 100 % slip
 down to |Q|/N the map is |Q|/N there, and that end of the bracket counts as a root too.
+Every root found must lie below the solver's own, tighter top of the bracket
+(``kernel._bracket_top``), where f >= 0 too.
 
 The solver takes roots less than a factor 1 + same apart (same = max(SAME_ROOT, 100 tol)) for
 one (``kernel.SAME_ROOT``), so the check is: its mu_t is one of the scanned roots (to 1e-4),
@@ -62,6 +64,8 @@ def scan_roots(vehicle, soil, speed, radius, turn, grade, side_slope, accelerati
     roots = [grid[0]] if abs(values[0]) <= 1e-6 * grid[0] else []
     for k in np.flatnonzero((values[:-1] <= 0.0) & (values[1:] > 0.0)):
         roots.append(brentq(f, grid[k], grid[k + 1], xtol=1e-14, rtol=1e-12))
+    top = K._bracket_top(params, slope, fmax_o, fmax_i)  # the solver's tighter bound
+    assert f(top) >= 0.0 and all(root <= top for root in roots)
     return roots
 
 

@@ -114,7 +114,7 @@ at the slip levels (``_next_level``), where the map can be steep. A tuned value,
 margin: over the 12 152 fixed-point failures (immobilised, longitudinal or inner-track skid)
 among 53 000 random catalogue cases (slopes within +-45 deg, a_x within +-4 m/s^2), 1.25,
 1.5 and 2 all take the largest root of a 2 000-point scan of the map; a failing solve then
-costs 9.2, 10.3 and 12.3 map evaluations on average (10.8 with the search from the top of
+costs 8.0, 8.8 and 10.3 map evaluations on average (10.8 with the search from the top of
 the bracket that the descent replaced, which missed 25 largest roots)."""
 SLIP_LEVELS = (0.25, 0.5, 0.75)
 """Levels of a track's speed ratio zeta, the slower of its ground speed and its belt speed
@@ -130,6 +130,9 @@ missed 1, zeta = 1/4, 1/2 and 3/4 none."""
 MAX_DESCENT_EVALS = 60
 """Map evaluations after which the descent for the largest root (``_descend``) gives up and
 the first search's root stands."""
+TOP_BISECTIONS = 60
+"""Bisections for the bracket's top bound (``_bracket_top``), which keep it above every root
+and bring it to within 2^-60 of the interval they start from."""
 MAX_SECANT_EVALS = 8
 """Map evaluations (all so far, the guess's two included) after which the stretched secant
 gives up and widening steps from the lower bound look for the bracket. Each evaluation costs
@@ -593,15 +596,31 @@ def _next_level(b, p, speed, radius, slope, loads, fmax_o, fmax_i):
 
 @nb.njit(cache=True)
 def _bracket_top(p, slope, fmax_o, fmax_i):
-    """mu_top [-], above every root of eq 30: |M_r,track| <= tau_max b ∫|y| dy <= F_max,track
-    (l/2 + |c_y|) (the patch's centre is at c_y - s0, |s0| < l/2), so m <= m_max =
-    4 (F_max,o + F_max,i)(l/2 + |c_y|)/(N l) and the map never exceeds
-    mu_top = [m_max + sqrt(m_max^2 + 4 (Q/N)^2)]/2: f(mu_top) >= 0."""
+    """mu_top [-], above every root of eq 30. Each element's share of M_r,track,
+    -y tau cos(delta) = y^2 Omega tau / |v|, lies in [0, |y| tau_max], so
+    0 <= M_r,track <= tau_max b ∫|y| dy = F_max,track I / l over the patch y in
+    [d - l/2, d + l/2], d = c_y - s0, where I = ∫|y| dy = l^2/4 + d^2 (l |d| if |d| > l/2)
+    grows with |d| <= D = |c_y| + l |Q| / (2 mu N). So
+    m <= m_max(mu) = 4 (F_max,o + F_max,i) I(D) / (N l^2), which falls as mu grows, and the
+    map never exceeds [m_max + sqrt(m_max^2 + 4 (Q/N)^2)]/2: f >= 0 wherever
+    h(mu) = mu - (Q/N)^2/mu - m_max(mu) >= 0. h rises with mu; mu_top is its root, by
+    bisection from the bound of the constant D = |c_y| + l/2 (where h >= 0 already)."""
     length, n_ratio = p[P_LENGTH], slope[1]
-    qn = slope[0] / (G * n_ratio)  # Q/N
-    m_max = (4.0 * (fmax_o + fmax_i) * (0.5 * length + abs(p[P_CG_LONGITUDINAL]))
-             / (p[P_WEIGHT] * n_ratio * length))
-    return 0.5 * (m_max + math.sqrt(m_max * m_max + 4.0 * qn * qn))
+    qn = abs(slope[0]) / (G * n_ratio)  # |Q|/N
+    cy = abs(p[P_CG_LONGITUDINAL])
+    scale = 4.0 * (fmax_o + fmax_i) / (p[P_WEIGHT] * n_ratio * length * length)
+    m_max = scale * length * (0.5 * length + cy)  # I <= l (l/2 + |c_y|)
+    hi = 0.5 * (m_max + math.sqrt(m_max * m_max + 4.0 * qn * qn))
+    lo = qn
+    for _ in range(TOP_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        d = cy + 0.5 * length * qn / mid
+        i_abs = 0.25 * length * length + d * d if d <= 0.5 * length else length * d
+        if mid - qn * qn / mid - scale * i_abs >= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return hi
 
 
 @nb.njit(cache=True)
