@@ -50,12 +50,9 @@ from tracked_env.envs import vector_step as V
 from tracked_env.envs.config import EnvConfig
 from tracked_env.envs.observation import bounds
 from tracked_env.envs.soils import WHERE
+from tracked_env.envs.step_slots import decode_step
 from tracked_env.physics import kernel as K
-from tracked_env.physics.solver import REASONS
 from tracked_env.terrain.drive import LEFT_MAP
-
-_OUTCOMES = np.array((*V.OUTCOME_CODES, None), dtype=object)  # code -1: the last, None
-_FAILURES = np.array((None, *REASONS), dtype=object)  # kernel reason code -> info["failure"]
 
 
 class NativeVectorEnv(VectorEnv):
@@ -127,7 +124,15 @@ class NativeVectorEnv(VectorEnv):
         for key, values in self._reset_infos().items():
             infos[key] = _where(mask, values)
             infos[f"_{key}"] = mask.copy()
-        return self._batch.obs.copy(), infos
+        return self._observations(), infos
+
+    def _observations(self):
+        """Every env's observation, batched (a copy)."""
+        return self._batch.obs.copy()
+
+    def _observation(self, k: int):
+        """Env k's observation (a copy)."""
+        return self._batch.obs[k].copy()
 
     def step(self, actions):
         """Step every env (see the module doc for the autoreset and the infos)."""
@@ -136,10 +141,9 @@ class NativeVectorEnv(VectorEnv):
             truncated |= self._steps() >= self.max_episode_steps
         done = terminated | truncated
         if done.any():
-            obs = self._batch.obs
             final_obs = np.full(self.num_envs, None, dtype=object)
             for k in np.flatnonzero(done):
-                final_obs[k] = obs[k].copy()
+                final_obs[k] = self._observation(k)
             final_info = _masked(infos, done)
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
@@ -155,7 +159,7 @@ class NativeVectorEnv(VectorEnv):
                     infos[f"_{key}"] |= done
                 else:
                     infos[key], infos[f"_{key}"] = _where(done, values), done.copy()
-        return self._batch.obs.copy(), rewards, terminated, truncated, infos
+        return self._observations(), rewards, terminated, truncated, infos
 
     def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
         for k, seed in zip(ks, seeds):
@@ -211,7 +215,7 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
     def _advance(self, actions):
         batch = self._batch
         batch.step(actions, self._rngs, parallel=True)
-        return _step_results(batch.results, V, batch.verdicts[:, K.O_REASON].astype(int),
+        return _step_results(batch.results, batch.verdicts[:, K.O_REASON].astype(int),
                              self._reset_infos()["soil"])
 
 
@@ -253,7 +257,8 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         self._set_spaces(first.observation_space)
         single = first._batch
         self._batch = T.TerrainBatch(self.config, num_envs, single.fields.shape[2:],
-                                     single.offsets, single.obs.shape[1])
+                                     single.offsets, single.obs.shape[1], single.map_offsets,
+                                     single.prior_fields.shape[2:])
         self._names = [()] * num_envs       # env k's palette names
         self._targets = np.zeros(num_envs, int)   # env k's target index, as its single env's
         self._route = len(ROUTE_NAMES) if self.config.route_hint else 0
@@ -261,21 +266,31 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
 
     def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
         def reset(k, seed):
-            return self.envs[k].reset(seed=seed, options=options or None)[0]
+            self.envs[k].reset(seed=seed, options=options or None)
 
         threads = min(len(ks), nb.get_num_threads())
         if threads > 1:
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(nb.get_num_threads(), "tracked-env-reset")
-            observations = list(self._pool.map(reset, ks, seeds))
+            list(self._pool.map(reset, ks, seeds))
         else:
-            observations = [reset(k, seed) for k, seed in zip(ks, seeds)]
-        for k, obs in zip(ks, observations):
+            for k, seed in zip(ks, seeds):
+                reset(k, seed)
+        for k in ks:
             env = self.envs[k]
             self._batch.copy_slot(k, env._batch, 0)
-            self._batch.obs[k] = obs                 # the env's, with the route hint
+            self._batch.obs[k] = env._batch.obs[0]   # the env's, with the route hint
+            self._batch.map_obs[k] = env._batch.map_obs[0]
             self._names[k] = tuple(s.name for s in env.terrain.palette)
             self._targets[k] = 0
+
+    def _observations(self):
+        b = self._batch
+        return T.format_observation(self.config.observation_format, b.obs, b.map_obs)
+
+    def _observation(self, k: int):
+        b = self._batch
+        return T.format_observation(self.config.observation_format, b.obs[k], b.map_obs[k])
 
     def __getstate__(self):
         return {**self.__dict__, "_pool": None}   # a thread pool does not pickle
@@ -308,7 +323,7 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         count = res[:, T.R_COUNT].astype(int)
         reason = batch.rows[np.arange(n), count - 1, K.O_REASON].astype(int)
         return _step_results(
-            res, T, reason, self._soil_names(), grade_rad=st[:, T.S_GRADE].copy(),
+            res, reason, self._soil_names(), grade_rad=st[:, T.S_GRADE].copy(),
             side_slope_rad=st[:, T.S_SIDE].copy(), substeps=count, left_map=res[:, T.R_STATUS] == LEFT_MAP,
             waypoints_left=(st[:, T.S_TARGETS] - st[:, T.S_TARGET]).astype(int)
             - (res[:, T.R_SUCCESS] == 1.0))
@@ -327,25 +342,19 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
             env._route_hint(obs[k, obs.shape[1] - self._route:])
 
 
-def _step_results(res: np.ndarray, slots, reason: np.ndarray, soil: np.ndarray, **extra):
-    """(rewards, terminated, truncated, infos) of a step from the batch's ``res`` (its
-    columns: ``slots``' ``R_*``, the module of the env's compiled step), the kernel
-    ``reason`` code of each env's verdict, each env's ``soil`` name and the env's ``extra``
-    info arrays; every info key with its all-True mask."""
-    terms = {}
-    for key, slot in (("progress", slots.R_PROGRESS), ("time", slots.R_TIME),
-                      ("success", slots.R_SUCCESS_TERM), ("failure", slots.R_FAILURE_TERM)):
-        terms[key], terms[f"_{key}"] = res[:, slot].copy(), np.ones(len(res), bool)
-    infos = {"reward_terms": terms, "cost": res[:, slots.R_COST].copy(),
-             "is_success": res[:, slots.R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
-             "outcome": _OUTCOMES[res[:, slots.R_OUTCOME].astype(int)], "soil": soil,
-             "energy_j": res[:, slots.R_ENERGY].copy(), "speed_m_s": res[:, slots.R_SPEED].copy(),
-             "curvature_1_m": res[:, slots.R_KAPPA].copy(),
-             "acceleration_m_s2": res[:, slots.R_ACCEL].copy(), **extra}
+def _step_results(res: np.ndarray, reason: np.ndarray, soil: np.ndarray, **extra):
+    """(rewards, terminated, truncated, infos) of a step from the batch's ``res`` (N,
+    results; ``step_slots.decode_step``), the kernel ``reason`` code of each env's verdict,
+    each env's ``soil`` name and the env's ``extra`` info arrays; every info key with its
+    all-True mask."""
+    rewards, terminated, truncated, infos = decode_step(res.T.copy(), reason, soil)
+    infos.update(extra)
+    ones = np.ones(len(res), bool)
+    infos["reward_terms"] = {k: v for key, value in infos["reward_terms"].items()
+                             for k, v in ((key, value), (f"_{key}", ones.copy()))}
     for key in list(infos):
-        infos[f"_{key}"] = np.ones(len(res), bool)
-    return (res[:, slots.R_REWARD].copy(), res[:, slots.R_TERMINATED] == 1.0,
-            res[:, slots.R_TRUNCATED] == 1.0, infos)
+        infos[f"_{key}"] = ones.copy()
+    return rewards, terminated, truncated, infos
 
 
 def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:
