@@ -116,6 +116,11 @@ MULTI_ROOT = (
     ("kar", "snow-sweden", 2.21, 2.187, "left", -28.5, -36.2, 0.0),
     ("chiang", "upland-sandy-loam-51", 1.11, 3.406, "left", -28.1, -31.2, -1.41),
     ("kar", "sandy-loam-22", 3.66, 22.376, "left", 7.2, 13.6, 2.2),
+    # level ground, speeding up: roots 1.268 (immobilised) and 1.292 (traversable), with f
+    # rising 7-14 per unit of mu over the 2 % above the largest, where steps of
+    # f / DESCENT_SLOPE from the slip level above it jumped past it (the descent's steps now
+    # follow f's slope)
+    ("chiang", "sandy-loam-23-michigan", 3.53, 1.566, "left", 0.0, 0.0, 1.8),
 )
 
 

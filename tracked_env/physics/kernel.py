@@ -108,14 +108,19 @@ map is noisy, its one root crossed several times 0.1-0.3 % apart (King's rig,
 R = B/2 (1 + 1e-6))."""
 DESCENT_SLOPE = 1.5
 """The descent for the largest root of eq 30 (``_descend``) steps down from mu, where
-f = mu - map(mu) > 0, by f / DESCENT_SLOPE: that skips no root where f rises by at most
-DESCENT_SLOPE per unit of mu (the map falls by at most DESCENT_SLOPE - 1), and the steps stop
-at the slip levels (``_next_level``), where the map can be steep. A tuned value, with a
-margin: over the 12 152 fixed-point failures (immobilised, longitudinal or inner-track skid)
-among 53 000 random catalogue cases (slopes within +-45 deg, a_x within +-4 m/s^2), 1.25,
-1.5 and 2 all take the largest root of a 2 000-point scan of the map; a failing solve then
-costs 8.0, 8.8 and 10.3 map evaluations on average (10.8 with the search from the top of
-the bracket that the descent replaced, which missed 25 largest roots)."""
+f = mu - map(mu) > 0, by f / (DESCENT_SLOPE max(1, r)), r the slope of f over its last
+step (1 for the first): that skips no root where f rises by at most DESCENT_SLOPE max(1, r)
+per unit of mu (the map falls by at most DESCENT_SLOPE - 1 per unit, or f is at most
+DESCENT_SLOPE times as steep as over the last step), and the steps stop at the slip levels
+(``_next_level``), where the map can be steep. A tuned value, with a margin: over the
+12 152 fixed-point failures (immobilised, longitudinal or inner-track skid) among 53 000
+random catalogue cases (slopes within +-45 deg, a_x within +-4 m/s^2), steps of f / 1.25,
+f / 1.5 and f / 2 (without r) all took the largest root of a 2 000-point scan of the map, at
+8.0, 8.8 and 10.3 map evaluations a failing solve on average (10.8 with the search from the
+top of the bracket that the descent replaced, which missed 25 largest roots). Steps of
+f / 1.5 jumped past a largest root with f rising 7-14 per unit of mu over the 2 % above it
+(Chiang's vehicle, sandy-loam-23-michigan, level ground, V 3.53, R 1.566, a_x 1.8:
+immobilised at 1.268, traversable at 1.292); steps that follow f's slope find it."""
 SLIP_LEVELS = (0.25, 0.5, 0.75)
 """Levels of a track's speed ratio zeta, the slower of its ground speed and its belt speed
 r omega over the faster (1 - i driving, 1/(1 - i) braking; 1 at zero slip, 0 spinning at
@@ -502,8 +507,9 @@ def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn
     Returns (root, f(root), evals + the map evaluations made).
 
     It comes down from the top of the bracket (``_bracket_top``, where f >= 0). From b with
-    f(b) > 0 it steps to b - f(b) / DESCENT_SLOPE, which skips no root where f rises by at
-    most DESCENT_SLOPE per unit of mu; but never past the next slip level below b
+    f(b) > 0 it steps to b - f(b) / (DESCENT_SLOPE max(1, r)), r the slope of f over the last
+    step (1 for the first), which skips no root where f rises by at most DESCENT_SLOPE
+    max(1, r) per unit of mu; but never past the next slip level below b
     (``_next_level``), where the map can be steep: the step then lands just below it. Where
     both tracks spin at 100 % slip the map is |Q|/N, f > 0 and there is no root: the step
     goes straight to the next level. The first point with f <= 0 closes a bracket for
@@ -521,13 +527,14 @@ def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn
     fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
     evals += 1
     limit = evals + MAX_DESCENT_EVALS
+    rise = 1.0  # f's slope where the map is flat, until a step shows f's own
     while evals < limit:
         below_level = _next_level(b, p, speed, radius, slope, loads, fmax_o, fmax_i) * (1.0 - 1e-9)
         _, _, q_o, _, _, q_i, _ = _track_states(b, p, speed, radius, slope, loads, fmax_o, fmax_i)
         if q_o == 0.0 and q_i == 0.0:  # both tracks spinning at 100 % slip: map = |Q|/N
             a = below_level
         else:
-            a = max(b - fb / DESCENT_SLOPE, below_level)
+            a = max(b - fb / (DESCENT_SLOPE * max(1.0, rise)), below_level)
         if a <= floor:
             break
         fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
@@ -544,6 +551,7 @@ def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn
                 if fc <= 0.0:
                     return _brent(c, fc, a, fa, evals, p, speed, radius, slope, loads, fmax_o,
                                   fmax_i, yn, yw, xn, xw, work, tol)
+                rise = (fa - fc) / (a - c)
                 a, fa = c, fc
         b, fb = a, fa
     return mu, f_mu, evals
