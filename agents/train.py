@@ -279,8 +279,16 @@ def _algo(cfg: dict):
 
 def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
     """The PPO (or, with ``algo: ppo_lagrangian``, PPO-Lagrangian) model on ``venv`` (CPU,
-    the config's seed, TensorBoard logs in ``run_dir/tb``)."""
+    the config's seed, TensorBoard logs in ``run_dir/tb``; a Box observation's rollouts in
+    a ``StepMajorRolloutBuffer``, SB3's samples without its copy of the observations)."""
+    from gymnasium import spaces
+    from stable_baselines3 import PPO
+
+    from tracked_env.agents.buffers import StepMajorRolloutBuffer
+
     algo, extra = _algo(cfg)
+    if algo is PPO and isinstance(venv.observation_space, spaces.Box):
+        extra["rollout_buffer_class"] = StepMajorRolloutBuffer   # SB3's samples, one copy fewer
     return algo(cfg["policy"], venv, policy_kwargs=sb3_policy_kwargs(cfg["policy_kwargs"]), seed=cfg["seed"],
                 device="cpu", tensorboard_log=str(run_dir / "tb"), verbose=verbose,
                 **{k: cfg[k] for k in PPO_ARGUMENTS}, **extra)

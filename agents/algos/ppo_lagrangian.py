@@ -45,7 +45,6 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3 import PPO
-from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.torch_layers import create_mlp
@@ -54,6 +53,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from tracked_env.agents.algos.lagrange import LagrangeMultiplier
+from tracked_env.agents.buffers import StepMajorRolloutBuffer
 from tracked_env.config import ConfigError
 
 COST_KEY = "cost"
@@ -109,8 +109,9 @@ class CostRolloutBufferSamples(NamedTuple):
     cost_returns: th.Tensor
 
 
-class CostRolloutBuffer(RolloutBuffer):
-    """SB3's RolloutBuffer plus per-step costs, cost values, cost advantages and returns.
+class CostRolloutBuffer(StepMajorRolloutBuffer):
+    """SB3's RolloutBuffer (its observations read in place: ``StepMajorRolloutBuffer``) plus
+    per-step costs, cost values, cost advantages and returns.
 
     ``costs[t]`` is the step's raw cost, plus gamma * V_C(terminal observation) on a
     time-limit truncation; the cost GAE is SB3's own recursion on these arrays.
