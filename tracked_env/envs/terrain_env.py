@@ -314,6 +314,16 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
 
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed=None, options=None):
+        self._begin_episode(seed, options)
+        self._load_episode(self._batch, 0)
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
+                                     "side_slope_rad": self.contact.side_slope_rad}
+
+    def _begin_episode(self, seed, options) -> None:
+        """A reset up to the compiled state: seed, draw (or take from the bank) the
+        episode, set the pose, the roll-in's measurements and the route field."""
         gym.Env.reset(self, seed=seed)
         options = options or {}
         unknown = set(options) - set(_OPTIONS)
@@ -339,15 +349,15 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.planned_path = None
         if self.route_hint:
             self._set_route()
-        batch = self._batch
-        batch.load(0, self.terrain, self._params, self._strengths, self.start,
+
+    def _load_episode(self, batch, k: int) -> None:
+        """Load the begun episode into ``batch``'s env k (this env's own batch, k = 0, or
+        the native vector env's) and write its observation there, the noise drawn from
+        ``self.np_random`` (the route hint is the caller's to write)."""
+        batch.load(k, self.terrain, self._params, self._strengths, self.start,
                    (self.goal, *self.waypoints), self.speed_m_s, self._track,
-                   headroom(roll_in, self.vehicle.mass_kg), self.prior_map)
-        batch.observe(0, self.np_random)
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
-                                     "side_slope_rad": self.contact.side_slope_rad}
+                   headroom(self._roll_in, self.vehicle.mass_kg), self.prior_map)
+        batch.observe(k, self.np_random)
 
     def _draw_verified(self, options) -> None:
         """Draw episodes (``_draw_episode``) until one has a traversable roll-in and passes

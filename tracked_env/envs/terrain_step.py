@@ -464,15 +464,6 @@ class TerrainBatch:
                 grown[:, :old.shape[1]] = old
                 setattr(self, name, grown)
 
-    def copy_slot(self, k: int, other: "TerrainBatch", j: int) -> None:
-        """Make env k's episode and state a copy of ``other``'s env j (not the observation:
-        the env's, with its route hint, is the caller's to write)."""
-        self._fit(other.targets.shape[1], other.params.shape[1])
-        for name in ("targets", "params", "strengths"):
-            getattr(self, name)[k, :getattr(other, name).shape[1]] = getattr(other, name)[j]
-        for name in ("state", "fields", "soil", "prior_fields", "prior_soil"):
-            getattr(self, name)[k] = getattr(other, name)[j]
-
     def draw_noise(self, k: int, rng) -> None:
         """Env k's measurement and perception noise of its next observation, from ``rng``
         in the single env's order."""

@@ -223,8 +223,9 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
     """``num_envs`` TrackedTerrain-v0 episodes stepped together: the step of
     ``tracked_env.envs.terrain_step`` for all envs in one compiled call (threads over the
     envs); each env's resets are a single ``TrackedTerrainEnv``'s own (``envs[k]``: the
-    episode draw, the detour check, the route hint's field), whose episode is then copied
-    into the batch. So env k follows exactly the trajectory of a single env reset with
+    episode draw, the detour check, the route hint's field), whose episode is then loaded
+    straight into the batch's env k (``_load_episode``: no copy of the map through the single
+    env's own batch). So env k follows exactly the trajectory of a single env reset with
     ``seed + k`` (tests/envs/test_terrain_vector_env.py).
 
     Args:
@@ -240,8 +241,8 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
     Episodes drawn on the fly (no ``task_bank``) reset in ``numba.get_num_threads()``
     threads (set by ``NUMBA_NUM_THREADS``, as the step's): the terrain generation's FFTs,
     random draws, array arithmetic and compiled functions release the GIL, and each env
-    resets only its own single env and generator, so the episodes are the same whatever the
-    thread count. A banked level's resets run in turn: its maps come from memory after their
+    draws only with its own single env and generator, so the episodes are the same whatever
+    the thread count; the loads into the batch then run in turn. A banked level's resets run in turn: its maps come from memory after their
     first use (about 0.15 ms a reset, mostly Python), where handing them to threads cost
     more than it saved (PPO on TrackedTerrainHard-v1 with configs/ppo_terrain_v1.yaml: 20-30 %
     more rollout time).
@@ -269,22 +270,23 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         self._pool = None   # the reset threads, made at the first reset of several envs
 
     def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
-        def reset(k, seed):
-            self.envs[k].reset(seed=seed, options=options or None)
+        def begin(k, seed):
+            self.envs[k]._begin_episode(seed, options or None)
 
         threads = min(len(ks), nb.get_num_threads()) if self.config.task_bank is None else 1
         if threads > 1:
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(nb.get_num_threads(), "tracked-env-reset")
-            list(self._pool.map(reset, ks, seeds))
+            list(self._pool.map(begin, ks, seeds))
         else:
             for k, seed in zip(ks, seeds):
-                reset(k, seed)
-        for k in ks:
+                begin(k, seed)
+        obs = self._batch.obs
+        for k in ks:   # in turn: a load may widen the batch's arrays
             env = self.envs[k]
-            self._batch.copy_slot(k, env._batch, 0)
-            self._batch.obs[k] = env._batch.obs[0]   # the env's, with the route hint
-            self._batch.map_obs[k] = env._batch.map_obs[0]
+            env._load_episode(self._batch, k)
+            if self._route:
+                env._route_hint(obs[k, obs.shape[1] - self._route:])
             self._names[k] = tuple(s.name for s in env.terrain.palette)
             self._targets[k] = 0
 
