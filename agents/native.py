@@ -113,19 +113,11 @@ def _per_env(infos: dict, mask: np.ndarray, n: int) -> list:
     """Gymnasium's dict of arrays as n per-env dicts (the keys whose ``_key`` mask is set at
     the env; only for the envs of ``mask``, the others get an empty dict)."""
     out = [{} for _ in range(n)]
-    rows = np.flatnonzero(mask)
     for key, value in infos.items():
-        if key.startswith("_") or key.startswith("final"):
+        if key.startswith(("_", "final")):
             continue
-        present = infos[f"_{key}"]
-        if isinstance(value, dict):
-            nested = _per_env(value, mask & present, n)
-            for k in rows:
-                if present[k]:
-                    out[k][key] = nested[k]
-            continue
-        values = value.tolist()
-        for k in rows:
-            if present[k]:
-                out[k][key] = values[k]
+        present = infos[f"_{key}"] & mask
+        values = _per_env(value, present, n) if isinstance(value, dict) else value.tolist()
+        for k in np.flatnonzero(present).tolist():
+            out[k][key] = values[k]
     return out
