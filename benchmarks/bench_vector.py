@@ -1,8 +1,9 @@
 """Throughput of an env's native vector env (TrackedSoftSoil-v0 by default, ``--env-id
 TrackedTerrain-v0``) against a single env and SB3's SubprocVecEnv, and of PPO training on
 configs/ppo.yaml against the recipe it replaced; all in the same run, reported as ratios
-(targets of issue 11, on TrackedSoftSoil-v0: native at N = 256 >= 10x a single env and >= 10x
-SubprocVecEnv with 8 workers; PPO >= 2x). The PPO comparison is TrackedSoftSoil-v0's only.
+(the native vector env's targets, on TrackedSoftSoil-v0: native at N = 256 >= 10x a single
+env and >= 10x SubprocVecEnv with 8 workers; PPO >= 2x). The PPO comparison is
+TrackedSoftSoil-v0's only.
 
 - single env: ``gymnasium.make`` (default settings and wrappers), random actions drawn
   beforehand, resets included;
@@ -97,8 +98,8 @@ class _Subproc(_Timed):
 
 
 BEFORE = {"vec_env": "subproc", "n_envs": 8, "n_steps": 256}
-"""configs/ppo.yaml's rollout before the native vector env (issue 11's "today"): SubprocVecEnv,
-8 workers x 256 steps."""
+"""configs/ppo.yaml's rollout before the native vector env (the recipe it replaced):
+SubprocVecEnv, 8 workers x 256 steps."""
 
 
 def ppo_throughput(overrides: dict, steps: int, config=CONFIG) -> dict:
@@ -188,7 +189,7 @@ def main(argv=None) -> int:
     print(f"  native vector env, N = {n:<4d}         {med['native']:10.0f}")
     print(f"  SB3 SubprocVecEnv, {args.workers} workers:       {med['subproc']:10.0f}")
     vs_single, vs_subproc = med["native"] / med["single"], med["native"] / med["subproc"]
-    targets = env_id == ENV_ID   # issue 11's targets are TrackedSoftSoil-v0's
+    targets = env_id == ENV_ID   # the native vector env's targets are TrackedSoftSoil-v0's
     print(f"  native / single:  {vs_single:6.2f} x" + (
         f" (target >= 10 x, stretch 20 x): {'met' if vs_single >= 10 else 'not met'}" if targets else ""))
     print(f"  native / subproc: {vs_subproc:6.2f} x" + (
