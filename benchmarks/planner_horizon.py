@@ -8,8 +8,8 @@ the held-out set's).
 A policy that sees the env's egocentric grid (``perception_radius_m``, default 10 m) has
 less than such a planner: it perceives the soil as a class or a noisy strength, not its
 parameters, and the route hint gives the route field at its own node only. So the
-planner's success at a horizon bounds what a policy with that view can reach (issue 12's
-terrain-policy target, docs/results.md "The terrain policy").
+planner's success at a horizon bounds what a policy with that view can reach (the terrain
+policy's target, docs/results.md "The terrain policy").
 
     /work/venv/bin/python benchmarks/planner_horizon.py [--horizons 10 20 40 inf]
         [--episodes 60] [--seed-base 1500000]
