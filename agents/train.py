@@ -9,7 +9,7 @@ A run writes ``<runs-dir>/<name>/`` (name defaults to the config file's stem):
 - ``vecnormalize.pkl``: the VecNormalize statistics that go with it;
 - ``config.yaml``: the fully resolved config (every default filled in);
 - ``meta.json``: seed, package version, git commit, library versions, timesteps
-  done, wall time [s] (of the last session), status (``completed`` or ``interrupted``;
+  done, wall time [s] (of the last start or resume), status (``completed`` or ``interrupted``;
   ``running`` while training or after a kill), ``resumed_from`` (the checkpoint steps of
   each resume, if any);
 - ``eval/evaluations.npz``: EvalCallback's log (timesteps, returns, successes);
