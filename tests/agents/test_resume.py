@@ -124,7 +124,7 @@ def _train_until_first_checkpoint(tmp, name, stdout):
 def test_resume_after_sigkill_gives_the_uninterrupted_run(reference):
     tmp, ref = reference
     proc, killed, first = _train_until_first_checkpoint(tmp, "killed", subprocess.DEVNULL)
-    os.killpg(proc.pid, signal.SIGKILL)  # the end of a session: no handler runs
+    os.killpg(proc.pid, signal.SIGKILL)  # a killed job (a machine's time limit): no handler runs
     proc.wait(timeout=30)
     assert first.exists(), proc.stderr.read()
     meta = json.loads((killed / "meta.json").read_text())
