@@ -5,4 +5,4 @@
 base: ../soft_soil/lag_d10.yaml
 n_timesteps: 1000000      # [steps]
 eval_freq: 100000         # [steps]
-save_freq: 100000         # [steps] checkpoints, so that the study spans sessions
+save_freq: 100000         # [steps] checkpoints, so that a stopped run resumes (--resume above)
