@@ -4,8 +4,8 @@ default distribution.
 Runs the env's baselines (``tracked_env.baselines.policies_for``: random, naive, oracle; and
 planner on the terrain env, planner_matched too on one with a map view) through
 ``tracked_env.envs.episodes.run_episodes`` (episode k reset with seed k, the policy seeded
-with the first seed) and prints a Markdown table of outcomes, then checks the targets of
-the environment issue:
+with the first seed) and prints a Markdown table of outcomes, then checks the envs'
+calibration targets:
 
 - TrackedSoftSoil-v0: random succeeds in < 10 %, naive fails physically in >= 30 %, oracle
   succeeds in >= 95 %.
