@@ -39,14 +39,15 @@ def seed_run_dirs(run_dir) -> dict[int, Path]:
 
 
 def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", overwrite: bool = False,
-                jobs: int | None = None, echo=print) -> dict[int, tuple[Path, str]]:
+                jobs: int | None = None, echo=print,
+                env_kwargs: dict | None = None) -> dict[int, tuple[Path, str]]:
     """Train ``config_path`` once per seed into ``<runs_dir>/<name>/seed_<k>/``, up to
     ``jobs`` processes at once (default: min(seeds, cores)); ``seed -> (run_dir, status)``.
 
     The config, the seeds and the run folders are checked before any process starts
     (ConfigError, ValueError, FileExistsError). ``echo`` gets a line per finished seed.
     On Ctrl-C the running seeds stop and save (each run's own handling), the ones not
-    started are dropped.
+    started are dropped. ``env_kwargs``: as :func:`tracked_env.agents.train.train`'s.
     """
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context
@@ -58,7 +59,7 @@ def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", ov
     seeds = list(seeds)
     if not seeds or len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds: expected distinct seeds, got {seeds}")
-    cfg = read_hyperparameters(config_path)
+    cfg = read_hyperparameters(config_path, env_kwargs)
     for k in seeds:
         validate_ppo_config({**cfg, "seed": k}, f"{config_path} (--seeds)")
     name = name or config_path.stem
@@ -73,7 +74,8 @@ def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", ov
     results = {}
     with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
         futures = {k: pool.submit(train, config_path, name=f"{name}/{SEED_DIR.format(k)}", runs_dir=runs_dir,
-                                  overwrite=overwrite, progress_bar=False, verbose=0, seed=k)
+                                  overwrite=overwrite, progress_bar=False, verbose=0, seed=k,
+                                  env_kwargs=env_kwargs)
                    for k in seeds}
         for k, future in futures.items():
             while True:

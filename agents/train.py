@@ -64,7 +64,7 @@ PPO_ARGUMENTS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", 
 
 def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool = False,
           progress_bar: bool = True, verbose: int = 1, seed: int | None = None,
-          callback_after_eval=None) -> tuple[Path, str]:
+          callback_after_eval=None, env_kwargs: dict | None = None) -> tuple[Path, str]:
     """Train from ``config_path``; return ``(run_dir, status)``.
 
     ``status`` is ``"completed"`` or ``"interrupted"`` (Ctrl-C; a checkpoint is saved).
@@ -72,11 +72,13 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     in a log file). Raises ConfigError for a bad config or env_kwargs and FileExistsError
     if the run folder exists and ``overwrite`` is false; both before anything is trained.
     ``seed``: train with this seed instead of the config's (``tracked-env train --seeds``).
+    ``env_kwargs``: env keywords that replace the config's (``tracked-env train --env-kwargs``;
+    a value None is passed on as None, e.g. ``task_bank`` None: episodes drawn on the fly).
     ``callback_after_eval``: an SB3 callback the EvalCallback runs after each evaluation
     (its ``parent`` is the EvalCallback; returning False stops training; ``tracked-env tune``).
     """
     config_path = Path(config_path)
-    cfg = read_hyperparameters(config_path)
+    cfg = read_hyperparameters(config_path, env_kwargs)
     if seed is not None:
         cfg = validate_ppo_config({**cfg, "seed": seed}, f"{config_path} (seed)")
     run_dir = prepare_run_dir(cfg, config_path, Path(runs_dir) / (name or config_path.stem), overwrite)
@@ -165,9 +167,14 @@ def _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed: boo
     return run_dir, status
 
 
-def read_hyperparameters(config_path: Path) -> dict:
-    """The resolved, validated config (ConfigError naming the file and key)."""
-    return load_ppo_config(config_path)
+def read_hyperparameters(config_path: Path, env_kwargs: dict | None = None) -> dict:
+    """The resolved, validated config (ConfigError naming the file and key), its
+    ``env_kwargs`` updated with ``env_kwargs`` (each key replaced, None kept as a value)."""
+    cfg = load_ppo_config(config_path)
+    if not env_kwargs:
+        return cfg
+    return validate_ppo_config({**cfg, "env_kwargs": {**cfg["env_kwargs"], **env_kwargs}},
+                               f"{config_path} (--env-kwargs)")
 
 
 def prepare_run_dir(cfg: dict, config_path: Path, run_dir: Path, overwrite: bool) -> Path:

@@ -21,7 +21,7 @@ def _seed_base(text: str) -> int:
     return value
 
 
-def _env_kwargs(text: str) -> dict:
+def env_kwargs(text: str) -> dict:
     """``--env-kwargs``: a JSON object (argparse names the flag in the error)."""
     import json
     try:
@@ -48,7 +48,7 @@ def add_arguments(parser) -> None:
                         help=f"the env to evaluate on, one of {', '.join(ENV_IDS)} (default: the "
                              f"run's or the shipped policy's env_id; another version of the same env "
                              f"evaluates the policy across versions, another env is an error)")
-    parser.add_argument("--env-kwargs", type=_env_kwargs, default={}, metavar="JSON",
+    parser.add_argument("--env-kwargs", type=env_kwargs, default={}, metavar="JSON",
                         help="env constructor keywords over the policy's, as a JSON object, e.g. "
                              "'{\"observe_headroom\": false}' to drive a TrackedSoftSoil-v0 policy "
                              "on TrackedSoftSoil-v1 with the observation it was trained on")

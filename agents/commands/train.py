@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 
+from tracked_env.agents.commands.evaluate import env_kwargs
+
 HELP = "train PPO or PPO-Lagrangian on a registered env from a YAML config (runs/<name>/)"
 
 
@@ -26,6 +28,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", metavar="K",
                         help="train once per seed instead of the config's seed, in parallel, into "
                              "runs/<name>/seed_<k>/ (evaluate --run runs/<name> aggregates them)")
+    parser.add_argument("--env-kwargs", type=env_kwargs, default={}, metavar="JSON",
+                        help="env keywords over the config's env_kwargs, as a JSON object (null: "
+                             "None, e.g. '{\"task_bank\": null}' draws episodes on the fly; "
+                             "Infinity for inf); the run's config.yaml stores the result")
     parser.add_argument("--jobs", type=int,
                         help="[processes] seeds trained at once with --seeds (default: min(seeds, cores))")
 
@@ -37,7 +43,8 @@ def run(args) -> int:
     if args.resume is not None:
         given = [flag for flag, value in (("--config", args.config), ("--name", args.name),
                                           ("--runs-dir", args.runs_dir), ("--overwrite", args.overwrite),
-                                          ("--seeds", args.seeds), ("--jobs", args.jobs)) if value]
+                                          ("--seeds", args.seeds), ("--jobs", args.jobs),
+                                          ("--env-kwargs", args.env_kwargs)) if value]
         if given:
             raise ValueError(f"--resume uses the run folder's own config.yaml and name: drop {', '.join(given)}")
         return _resume(args.resume, progress_bar=not args.no_progress)
@@ -52,7 +59,8 @@ def run(args) -> int:
 
             results = train_seeds(args.config, args.seeds, name=args.name, runs_dir=args.runs_dir,
                                   overwrite=args.overwrite, jobs=args.jobs,
-                                  echo=lambda line: print(line, flush=True))
+                                  echo=lambda line: print(line, flush=True),
+                                  env_kwargs=args.env_kwargs)
             statuses = {status for _, status in results.values()}
             parent = next(iter(results.values()))[0].parent
             if statuses != {"completed"}:
@@ -60,7 +68,8 @@ def run(args) -> int:
             print(f"next: tracked-env evaluate --run {parent}")
             return 0
         run_dir, status = train(args.config, name=args.name, runs_dir=args.runs_dir,
-                                overwrite=args.overwrite, progress_bar=not args.no_progress)
+                                overwrite=args.overwrite, progress_bar=not args.no_progress,
+                                env_kwargs=args.env_kwargs)
     except FileExistsError as exc:
         raise ValueError(str(exc)) from None
     _report(run_dir, status)

@@ -211,3 +211,33 @@ def test_rollouts_run_on_one_torch_thread_and_updates_on_the_configs():
         assert th.get_num_threads() == 2
     finally:
         th.set_num_threads(before)
+
+
+def test_env_kwargs_replace_the_config_s_and_the_run_stores_them(tmp_path):
+    """``--env-kwargs``: each key replaces the config's (None kept as a value, where a
+    derived config's null would remove the key), the run's config.yaml stores the result,
+    and ``--resume`` (which reads that file) refuses the flag."""
+    from tracked_env.agents.train import read_hyperparameters
+    from tracked_env.cli import main
+
+    (tmp_path / "base.yaml").write_text("n_timesteps: 64\nenv_id: TrackedTerrainEasy-v1\n"
+                                        "env_kwargs: {accel_max_m_s2: 1.5, max_steps: 30}\n")
+    derived = tmp_path / "derived.yaml"
+    derived.write_text("base: base.yaml\nenv_kwargs: {max_steps: null, task_bank: null}\n")
+    assert read_hyperparameters(derived)["env_kwargs"] == {"accel_max_m_s2": 1.5}
+    cfg = read_hyperparameters(derived, {"task_bank": None, "max_steps": 40})
+    assert cfg["env_kwargs"] == {"accel_max_m_s2": 1.5, "task_bank": None, "max_steps": 40}
+    runs = tmp_path / "runs"
+    smoke = str(_config(tmp_path, steps=256))
+    with pytest.raises(SystemExit) as exc:   # argparse's usage error
+        main(["train", "--config", smoke, "--runs-dir", str(runs), "--env-kwargs", "[1]"])
+    assert exc.value.code == 2
+    assert main(["train", "--config", smoke, "--runs-dir", str(runs),
+                 "--env-kwargs", '{"max_steps": -3}']) == 2
+    assert not runs.exists()   # refused before anything is written
+    code = main(["train", "--config", smoke, "--runs-dir", str(runs),
+                 "--no-progress", "--env-kwargs", '{"max_steps": 7, "failure_penalty": 5.0}'])
+    assert code == 0
+    stored = yaml.safe_load((runs / "smoke" / "config.yaml").read_text())
+    assert stored["env_kwargs"]["max_steps"] == 7 and stored["env_kwargs"]["failure_penalty"] == 5.0
+    assert main(["train", "--resume", str(runs / "smoke"), "--env-kwargs", '{"max_steps": 8}']) == 2
