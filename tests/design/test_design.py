@@ -264,3 +264,13 @@ def test_figures_command_writes_every_figure(tmp_path):
         assert data.startswith(PNG_MAGIC) and len(data) > 30_000, name
         image = matplotlib.image.imread(path)
         assert image.shape[0] > 500 and image.shape[1] > 800, name
+
+
+def test_figure_footer_gives_the_parameters_in_their_units():
+    from tracked_env.design.plotting import describe
+    from tracked_env.physics.catalogue import load_soil, load_vehicle
+
+    line = describe(load_vehicle("kar"), load_soil("kar-dry-sand"), 0.1)
+    soil = load_soil("kar-dry-sand")
+    assert f"$K$ = {soil.shear_deformation_modulus_m * 1e3:.3g} mm" in line
+    assert f"$c$ = {soil.cohesion_pa / 1e3:g} kPa" in line and "cm" not in line

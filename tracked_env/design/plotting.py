@@ -46,7 +46,7 @@ def describe(vehicle: Vehicle, soil: Soil, mu_r: float) -> str:
             f"$B$ = {vehicle.tread_m:g} m, $l$ = {vehicle.track_length_m:g} m, "
             f"$b$ = {vehicle.track_width_m:g} m;  $c$ = {soil.cohesion_pa / 1e3:g} kPa, "
             f"$\\varphi$ = {soil.friction_angle_deg:g}°, "
-            f"$K$ = {soil.shear_deformation_modulus_m * 100:g} cm, $\\mu_r$ = {mu_r:.3g}")
+            f"$K$ = {soil.shear_deformation_modulus_m * 1e3:.3g} mm, $\\mu_r$ = {mu_r:.3g}")
 
 
 def reason_words(reasons) -> str:
