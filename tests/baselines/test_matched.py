@@ -194,3 +194,30 @@ def test_a_stretch_where_it_cannot_turn_round_must_end_within_the_view():
     wide = np.broadcast_to(~(xs >= 3.0), (3, 41))          # no turnable ground up to the view's edge
     assert ViewCommitment(terrain, (0.0, 0.0), 8.0, wide).step(False, _Seg(2.0, 10.0)) is None
     assert rule.step(False, _Seg(10.0, 14.0)) is False and rule.step(True, _Seg(-14.0, -10.0)) is None
+
+
+def test_a_plan_just_made_passes_its_own_check():
+    """The kept plan is judged as the search that made it judged it (its margin, the solver on
+    its first ``exact_depth`` moves, the commitment only if it was searched under it): at the
+    pose and on the terrain it was made on, every plan of an episode round the wall passes
+    the check that decides whether it is kept (judged by the tables at the policy's margin
+    throughout, a plan the solver or a margin-0.1 fallback found was dropped a step later),
+    and the episode needs fewer plans than steps."""
+    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
+                            map_resolution_m=6.0)
+    policy = make_policy("planner_matched", env)
+    obs, _ = env.reset(seed=0, options=OPTIONS)
+    u, checked, steps = env.unwrapped, 0, 0
+    while True:
+        plans, pose = policy.plans, u.pose
+        action, _ = policy.predict(obs, episode_start=np.array([steps == 0]))
+        if policy.plans > plans and policy._plan.manoeuvres:
+            k, policy._k = policy._k, 0
+            assert policy._plan_is_safe(policy._terrain(pose), pose, tuple(u.goal))
+            policy._k, checked = k, checked + 1
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert info["outcome"] == "success" and checked >= 1 and policy.plans < 0.6 * steps
+    env.close()

@@ -212,6 +212,8 @@ class MatchedPlannerPolicy(PlannerPolicy):
         self.commit = bool(commit)
         self._prior = self._base = None
         self._view = None   # (the perceived terrain, its ViewCommitment)
+        self._maker = None   # the planner whose search made the plan followed
+        self._committed = False   # whether that search was under the ViewCommitment
 
     def _terrain(self, pose):
         """The terrain known at ``pose`` (x, y, heading) [m, rad]: the prior beyond the view,
@@ -239,11 +241,34 @@ class MatchedPlannerPolicy(PlannerPolicy):
         return self._view[1]
 
     def _replan(self, terrain, pose, goal) -> None:
-        """``PlannerPolicy``'s, every search but the last fallback's under the commitment."""
+        """``PlannerPolicy``'s, every search but the last fallback's under the commitment;
+        the planner whose search made the plan followed is noted, for ``_plan_is_safe``."""
+        e = self.env
         constraint = self._commitment(terrain, pose)
         for planner in (self.planner, *self._fallbacks[:len(self._fallbacks) - UNCOMMITTED_FALLBACKS]):
             planner.constraint = constraint
-        super()._replan(terrain, pose, goal)
+        self._k = 0
+        self.plans += 1
+        searched = []
+        for planner in (self.planner, *self._fallbacks):
+            plan = planner.plan(terrain, pose, float(e.speed_m_s), goal)
+            self._searched += plan.time_s if planner.last_cached else 0.0
+            searched.append((plan, planner))
+            if plan.reached or plan.frontier:
+                break
+        if not (plan.reached or plan.frontier):
+            plan = self._unreached([p for p, _ in searched], goal)
+            planner = next(q for p, q in searched if p is plan)
+        self._plan, self._maker = plan, planner
+        self._committed = planner.constraint is not None
+        e.planned_path = plan.path
+
+    def _rescue(self, terrain, pose, goal) -> tuple:
+        """``PlannerPolicy``'s; a plan it makes is judged as its search judged it (the
+        solver at the margin on every move, no commitment)."""
+        move = super()._rescue(terrain, pose, goal)
+        self._maker, self._committed = self._rescuer, False
+        return move
 
     def _unreached(self, plans, goal):
         """When no search reaches the goal (the prior can wall it in, or hide the way): the
@@ -258,13 +283,17 @@ class MatchedPlannerPolicy(PlannerPolicy):
     def _plan_is_safe(self, terrain, pose, goal) -> bool:
         """``PlannerPolicy``'s check (the next ``CHECK_MOVES`` moves by the solver from
         ``pose``), then the plan's moves whose planned start lies within the view plus one
-        move's reach of ``pose``, driven from their planned starts by the tables at the
-        planner's margin on the terrain perceived now (what came into view since the plan
-        was made), and, with ``commit``, under the ``ViewCommitment`` from ``pose``."""
+        move's reach of ``pose``, driven from their planned starts on the terrain perceived
+        now (what came into view since the plan was made) as the search that made the plan
+        judged them: at its margin, the first ``exact_depth`` moves of the plan by the
+        solver and the rest by the tables (the bracketing tables are more cautious than the
+        solver, and a fallback's margin can be lower than the policy's: judged otherwise, a
+        plan is dropped the step after it was made, on ground it was made on), and, if that
+        search was under the ``ViewCommitment``, under the ``ViewCommitment`` from ``pose``."""
         if not super()._plan_is_safe(terrain, pose, goal):
             return False
-        plan, planner = self._plan, self.planner
-        constraint = self._commitment(terrain, pose)
+        plan, planner = self._plan, self._maker or self.planner
+        constraint = self._commitment(terrain, pose) if self._committed else None
         committed = None if constraint is None else constraint.start(pose)
         reach = self.env.perception_radius_m + planner.speeds[-1] * planner.dt_s
         start, speed = pose, float(self.env.speed_m_s)
@@ -273,7 +302,8 @@ class MatchedPlannerPolicy(PlannerPolicy):
                 start, speed = plan.poses[j - 1], plan.speeds[j - 1]
             if math.hypot(start[0] - pose[0], start[1] - pose[1]) > reach:
                 break
-            seg = planner.drive(terrain, start, speed, plan.manoeuvres[j], planner.judge, goal)
+            judge = planner.exact_judge if j < planner.exact_depth else planner.judge
+            seg = planner.drive(terrain, start, speed, plan.manoeuvres[j], judge, goal)
             if seg.failed or seg.left_map:
                 return False
             if constraint is not None:
