@@ -23,18 +23,13 @@ What it adds to ``PlannerPolicy``, for a map it knows only near the vehicle:
   entered only when its way out is in sight.
 - Plan keeping: the plan is kept while it stays safe on the newly perceived terrain
   (``PlannerPolicy`` checks its next ``CHECK_MOVES`` moves with the solver; here every move
-  of the plan that starts within the view, plus one move's reach, is also driven again as
-  the search that made the plan judged it: at that search's margin, its first
-  ``exact_depth`` moves by the solver and the rest by the tables, under the commitment rule
-  if the search was) and the vehicle stays on it; otherwise it plans afresh on the terrain
-  perceived now. (Judged by the tables at the policy's margin throughout, a plan was
-  dropped the step after it was made, on the ground it was made on, and the policy
-  replanned nearly every step.)
+  of the plan that starts within the view, plus one move's reach, is also driven again
+  with the tables at the planner's margin and under the commitment rule) and the vehicle
+  stays on it; otherwise it plans afresh on the terrain perceived now.
 - Fallbacks (``MATCHED_FALLBACKS``): a straight-line heuristic where the prior's route
   field walls the goal in, and a search without the commitment rule where the vehicle is
   committed already; when no search reaches the goal it follows the one that ends nearest
-  to it (``PlannerPolicy`` follows the first), of the searches under the commitment unless
-  the vehicle is committed already (or none of them has a move), until the view shows more.
+  to it (``PlannerPolicy`` follows the first), until the view shows more.
 """
 
 from __future__ import annotations
@@ -262,12 +257,6 @@ class MatchedPlannerPolicy(PlannerPolicy):
             if plan.reached or plan.frontier:
                 break
         if not (plan.reached or plan.frontier):
-            # the searches without the commitment are for a vehicle committed already: else
-            # their plan (which ends farther on, the rule not holding it) is not followed
-            held = [(p, q) for p, q in searched if q.constraint is not None]
-            if (constraint is not None and not constraint.start(pose)
-                    and any(p.manoeuvres for p, _ in held)):
-                searched = held
             plan = self._unreached([p for p, _ in searched], goal)
             planner = next(q for p, q in searched if p is plan)
         self._plan, self._maker = plan, planner
@@ -284,9 +273,7 @@ class MatchedPlannerPolicy(PlannerPolicy):
     def _unreached(self, plans, goal):
         """When no search reaches the goal (the prior can wall it in, or hide the way): the
         plan that ends nearest to it in a straight line, of those with a move (else the
-        first), to be followed until the view shows more; of the searches under the
-        commitment only, unless the vehicle is committed already or none of them has a move
-        (``_replan``)."""
+        first), to be followed until the view shows more."""
         moving = [plan for plan in plans if plan.manoeuvres]
         if not moving:
             return plans[0]
