@@ -23,9 +23,13 @@ What it adds to ``PlannerPolicy``, for a map it knows only near the vehicle:
   entered only when its way out is in sight.
 - Plan keeping: the plan is kept while it stays safe on the newly perceived terrain
   (``PlannerPolicy`` checks its next ``CHECK_MOVES`` moves with the solver; here every move
-  of the plan that starts within the view, plus one move's reach, is also driven again
-  with the tables at the planner's margin and under the commitment rule) and the vehicle
-  stays on it; otherwise it plans afresh on the terrain perceived now.
+  of the plan that starts within the view, plus one move's reach, is also driven again as
+  the search that made the plan judged it: at that search's margin, its first
+  ``exact_depth`` moves by the solver and the rest by the tables, under the commitment rule
+  if the search was) and the vehicle stays on it; otherwise it plans afresh on the terrain
+  perceived now. (Judged by the tables at the policy's margin throughout, a plan was
+  dropped the step after it was made, on the ground it was made on, and the policy
+  replanned nearly every step.)
 - Fallbacks (``MATCHED_FALLBACKS``): a straight-line heuristic where the prior's route
   field walls the goal in, and a search without the commitment rule where the vehicle is
   committed already; when no search reaches the goal it follows the one that ends nearest
