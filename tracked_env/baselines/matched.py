@@ -216,7 +216,6 @@ class MatchedPlannerPolicy(PlannerPolicy):
         self.commit = bool(commit)
         self._prior = self._base = None
         self._view = None   # (the perceived terrain, its ViewCommitment)
-        self._maker = None   # the planner whose search made the plan followed
         self._committed = False   # whether that search was under the ViewCommitment
 
     def _terrain(self, pose):
@@ -247,25 +246,11 @@ class MatchedPlannerPolicy(PlannerPolicy):
     def _replan(self, terrain, pose, goal) -> None:
         """``PlannerPolicy``'s, every search but the last fallback's under the commitment;
         the planner whose search made the plan followed is noted, for ``_plan_is_safe``."""
-        e = self.env
         constraint = self._commitment(terrain, pose)
         for planner in (self.planner, *self._fallbacks[:len(self._fallbacks) - UNCOMMITTED_FALLBACKS]):
             planner.constraint = constraint
-        self._k = 0
-        self.plans += 1
-        searched = []
-        for planner in (self.planner, *self._fallbacks):
-            plan = planner.plan(terrain, pose, float(e.speed_m_s), goal)
-            self._searched += plan.time_s if planner.last_cached else 0.0
-            searched.append((plan, planner))
-            if plan.reached or plan.frontier:
-                break
-        if not (plan.reached or plan.frontier):
-            plan = self._unreached([p for p, _ in searched], goal)
-            planner = next(q for p, q in searched if p is plan)
-        self._plan, self._maker = plan, planner
-        self._committed = planner.constraint is not None
-        e.planned_path = plan.path
+        super()._replan(terrain, pose, goal)
+        self._committed = self._maker.constraint is not None
 
     def _rescue(self, terrain, pose, goal) -> tuple:
         """``PlannerPolicy``'s; a plan it makes is judged as its search judged it (the

@@ -600,6 +600,7 @@ class PlannerPolicy:
         self._searched = 0.0
         self._solver = SolverJudge(self.env.vehicle)
         self._plan = None
+        self._maker = None   # the planner whose search made the plan followed
         self._k = 0
         self._episode = None
 
@@ -636,6 +637,9 @@ class PlannerPolicy:
         return self.planner.least_bad(terrain, pose, float(e.speed_m_s), self._solver, goal)
 
     def _replan(self, terrain, pose, goal) -> None:
+        """Search with the planner, then each fallback in turn, up to the first plan that
+        reaches the goal (or its horizon); else follow ``_unreached``'s. ``_maker`` is the
+        planner whose search made the plan followed."""
         e = self.env
         self._k = 0
         self.plans += 1
@@ -643,11 +647,14 @@ class PlannerPolicy:
         for planner in (self.planner, *self._fallbacks):
             plan = planner.plan(terrain, pose, float(e.speed_m_s), goal)
             self._searched += plan.time_s if planner.last_cached else 0.0
-            searched.append(plan)
+            searched.append((plan, planner))
             if plan.reached or plan.frontier:
                 break
-        self._plan = plan if plan.reached or plan.frontier else self._unreached(searched, goal)
-        e.planned_path = self._plan.path
+        if not (plan.reached or plan.frontier):
+            plan = self._unreached([p for p, _ in searched], goal)
+            planner = next(q for p, q in searched if p is plan)
+        self._plan, self._maker = plan, planner
+        e.planned_path = plan.path
 
     def _unreached(self, plans, goal) -> Plan:
         """The plan to follow when none of ``plans`` (the searches in order) reaches the goal
