@@ -4,6 +4,7 @@ and ``tracked-env rollout --env TrackedTerrain-v0``."""
 import warnings
 
 import numpy as np
+import pytest
 
 from terrainkit import SAND, SOFT, flat_terrain, make_terrain_env
 
@@ -79,6 +80,7 @@ def test_rollout_command_on_the_terrain_env(tmp_path):
                  "--out", str(tmp_path / "x.png")]) == 2
 
 
+@pytest.mark.slow   # 22 s: a planner episode rendered frame by frame
 def test_rollout_gif_of_the_planner(tmp_path, capsys):
     """tracked-env rollout --env TrackedTerrain-v0 --policy planner --out x.gif (Agg): a
     frame after the reset and after every step, the planner's run reported."""
