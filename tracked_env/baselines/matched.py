@@ -216,7 +216,6 @@ class MatchedPlannerPolicy(PlannerPolicy):
         self.commit = bool(commit)
         self._prior = self._base = None
         self._view = None   # (the perceived terrain, its ViewCommitment)
-        self._committed = False   # whether that search was under the ViewCommitment
 
     def _terrain(self, pose):
         """The terrain known at ``pose`` (x, y, heading) [m, rad]: the prior beyond the view,
@@ -250,13 +249,12 @@ class MatchedPlannerPolicy(PlannerPolicy):
         for planner in (self.planner, *self._fallbacks[:len(self._fallbacks) - UNCOMMITTED_FALLBACKS]):
             planner.constraint = constraint
         super()._replan(terrain, pose, goal)
-        self._committed = self._maker.constraint is not None
 
     def _rescue(self, terrain, pose, goal) -> tuple:
         """``PlannerPolicy``'s; a plan it makes is judged as its search judged it (the
         solver at the margin on every move, no commitment)."""
         move = super()._rescue(terrain, pose, goal)
-        self._maker, self._committed = self._rescuer, False
+        self._maker = self._rescuer   # never under a constraint
         return move
 
     def _unreached(self, plans, goal):
@@ -282,7 +280,7 @@ class MatchedPlannerPolicy(PlannerPolicy):
         if not super()._plan_is_safe(terrain, pose, goal):
             return False
         plan, planner = self._plan, self._maker or self.planner
-        constraint = self._commitment(terrain, pose) if self._committed else None
+        constraint = self._commitment(terrain, pose) if planner.constraint is not None else None
         committed = None if constraint is None else constraint.start(pose)
         reach = self.env.perception_radius_m + planner.speeds[-1] * planner.dt_s
         start, speed = pose, float(self.env.speed_m_s)
