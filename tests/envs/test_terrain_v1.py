@@ -68,7 +68,22 @@ def test_a_bank_reset_gives_the_bank_s_task_and_regenerates_its_map_once(bank):
     # the second time from memory (nothing drawn), the same first observation
     again, _ = banked(bank, split="test").reset(seed=0, options={"task": 2})
     assert np.array_equal(obs["vector"], again["vector"]) and np.array_equal(obs["map"], again["map"])
-    assert MAP_CACHE[(bank, "test", 2, env.vehicle.name)][0] is env.terrain
+    assert MAP_CACHE[(bank, "test", 2, env.vehicle.name, env.perception,
+                      env.map_resolution_m)][0] is env.terrain
+
+
+def test_envs_with_another_map_view_or_perception_do_not_share_a_kept_map_s_arrays(bank):
+    # the prior map and the "noisy" strengths kept with a bank map are the env's own: an env
+    # with a finer map view, or another perception, after the first, gets its own
+    first = banked(bank, split="test")
+    first.reset(seed=0, options={"task": 1})
+    finer = banked(bank, split="test", map_resolution_m=first.map_resolution_m / 2)
+    obs, _ = finer.reset(seed=0, options={"task": 1})
+    assert finer.prior_map.cell_size_m == first.map_resolution_m / 2
+    assert finer.observation_space.contains(obs)
+    noisy = banked(bank, split="test", perception="noisy")
+    noisy.reset(seed=0, options={"task": 1})
+    assert len(noisy._strengths) == len(noisy.terrain.palette) and not first._strengths
 
 
 def test_resets_draw_tasks_uniformly_from_the_split_s_first_num_maps(bank):

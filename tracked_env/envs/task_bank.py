@@ -149,9 +149,10 @@ _BANKS: dict = {}
 """Loaded banks by resolved path (one copy per process)."""
 
 MAP_CACHE: dict = {}
-"""Generated maps by (bank path, split, index): what ``TrackedTerrainEnv`` keeps of a bank
-map after its first use (its ``Terrain``, prior map, palette parameters, roll-in), shared by
-every env of the process. About 0.5 MB a map."""
+"""Generated maps by (bank path, split, index, vehicle name, perception, map view cell [m] or
+None): what ``TrackedTerrainEnv`` keeps of a bank map after its first use (its ``Terrain``,
+prior map, palette parameters, roll-in), shared by every env of the process with the same
+vehicle, perception and map view. About 0.5 MB a map."""
 
 
 def write_bank(path, level: str, values: dict, rows: dict, build: dict) -> None:

@@ -412,7 +412,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         elif isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
             raise ValueError(f"reset option task [-] must be an int in [0, {n - 1}] (the "
                              f"{split} split's maps in use), got {k!r}")
-        key = (bank.path, split, int(k), self.vehicle.name)
+        # what the kept arrays depend on beyond the map: the vehicle (palette parameters),
+        # the perception ("noisy" strengths) and the map view's cell (the prior map)
+        key = (bank.path, split, int(k), self.vehicle.name, self.perception,
+               self.map_resolution_m if self.map_shape[1] else None)
         entry = MAP_CACHE.get(key)
         self.task = (split, int(k))
         if entry is None:
