@@ -6,7 +6,8 @@
 plans made, the episode's CPU time (``time.process_time``) and wall time [s], and the
 decision times [ms] median and max, CPU and wall (the first decision of the process builds
 the go/no-go tables of the palette's soils: several seconds); then a summary. On shared
-cores the CPU times are the ones to compare.
+cores the CPU times are the ones to compare. ``--env-kwargs`` sets env keywords over the
+level's (e.g. a finer prior map, ``map_resolution_m``).
 """
 
 from __future__ import annotations
@@ -40,8 +41,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="TrackedTerrainHard-v1")
     parser.add_argument("--tasks", type=_tasks, default=_tasks("0-6"), help="e.g. 0-6 or 0,3,5")
+    parser.add_argument("--env-kwargs", type=json.loads, default={},
+                        help='env keywords over the level\'s, JSON (e.g. \'{"map_resolution_m": 3}\')')
     args = parser.parse_args(argv)
-    env = _make_env(args.env, True, {})
+    env = _make_env(args.env, True, args.env_kwargs)
     policy = make_policy("planner_matched", env, seed=0)
     cpu = []
     predict = policy.predict

@@ -1,9 +1,8 @@
 """The information-matched planner (``make_policy("planner_matched", env)``): it plans on the
 prior map and the local view only (its actions are the same on an env whose true terrain
 beyond the view is anything else), it finds its way round a wall the prior map does not show,
-and it asks for the prior map where an env has none; its top speed (one move and slowing to
-the lowest speed within the trusted view), the slope it can turn round on, and the rule that
-keeps a route from committing beyond what it sees."""
+and it asks for the prior map where an env has none; its cruising speed (one move and slowing
+to the lowest speed within the trusted view), which a task that starts faster slows down to."""
 
 from __future__ import annotations
 
@@ -14,7 +13,7 @@ import numpy as np
 import pytest
 
 from tracked_env.baselines import make_policy, policies_for
-from tracked_env.baselines.matched import HEADINGS, ViewCommitment, turn_slope_limit, view_speeds
+from tracked_env.baselines.matched import view_speeds
 from tracked_env.baselines.planner import LatticePlanner
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
@@ -144,61 +143,34 @@ def test_the_top_speed_leaves_room_to_slow_down_within_the_view():
     assert view_speeds(env(accel_max_m_s2=0.5)).tolist() == [0.5, 1.5]
     assert view_speeds(env(perception_radius_m=2.0)).tolist() == [0.5, 1.5]   # at least two
     policy = make_policy("planner_matched", env(accel_max_m_s2=2.0))
-    assert policy.planner.speeds.tolist() == [0.5, 1.5, 2.5]
+    assert policy.planner.cruise_max == 2.5 and policy.planner.speeds.tolist() == [0.5, 1.5, 2.5, 3.5, 4.5]
 
 
-def test_the_turn_slope_limit_is_where_a_full_turn_stops_being_traversable():
-    """On Kar's dry sand at 0.5 m/s (radius 3 or 6 m) a full turn is traversable at every
-    heading up to the limit (about 12 deg) and not 0.2 deg beyond it; the soft sand's is
-    lower."""
-    vehicle, sand = load_vehicle("kar"), load_soil("kar-dry-sand")
-    kappas = (1 / 6, 1 / 3)
-    limit = turn_slope_limit(vehicle, sand, 0.5, kappas)
-    assert 10.0 < math.degrees(limit) < 14.0
+def test_a_move_may_speed_up_to_the_cruising_speed_and_one_from_faster_holds_or_slows():
+    """Speeds 0.5..4.5 m/s, cruising at most 2.5 m/s: from 1.5 m/s a move commands 0.5, 1.5 or
+    2.5 m/s, from 2.5 m/s 1.5 or 2.5 (not 3.5); from a start at 4.29 m/s (faster than the
+    cruise) 3.5 or 4.5, the set speed nearest (4.5) and below; without the cap from 2.5 m/s
+    3.5 too. Within a route, a move after one that commanded 3.5 m/s slows to 2.5: the route
+    from a fast start on open ground slows a step a move down to 2.5 m/s and stays at or below it."""
+    e = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0)
+    capped = LatticePlanner.from_env(e, cruise_max_m_s=2.5)
 
-    def full_turn(slope):   # grade and side slope of heading h to the fall line (docs/terrain.md)
-        g = math.tan(slope)
-        return any(all(solve_turn(vehicle, sand, 0.5, 1 / k, turn="left", grade=math.atan(g * math.cos(h)),
-                                  side_slope=math.atan2(-g * math.sin(h), math.hypot(1, g * math.cos(h)))
-                                  ).traversable
-                       for h in np.linspace(0, math.tau, HEADINGS, endpoint=False)) for k in kappas)
+    def speeds(planner, v):
+        return sorted({m[0] for m in planner.moves(v)})
 
-    assert full_turn(limit) and not full_turn(limit + math.radians(0.2))
-    soft = turn_slope_limit(vehicle, sand.replace(name="soft", cone_index_pa=120e3), 0.5, kappas)
-    assert 0.0 < soft < limit
-
-
-class _Seg:
-    """A stand-in ``Segment``: sub-step start poses along y = 0 from x0 to x1, 1 m apart."""
-
-    def __init__(self, x0, x1):
-        xs = np.arange(x0, x1 + 1e-9, 1.0)
-        self.substeps = tuple(type("Sub", (), {"pose": (float(x), 0.0, 0.0)}) for x in xs[:-1])
-        self.final_pose = (float(xs[-1]), 0.0, 0.0)
-
-
-def test_a_stretch_where_it_cannot_turn_round_must_end_within_the_view():
-    """View of radius 8 m about (0, 0) on a 40 m strip; the vehicle cannot turn round at
-    3 <= x <= 6 m. A move through the stretch into turnable ground (x = 7 m) is taken and
-    ends uncommitted; one that leaves the view (x > 8 m) inside a stretch is not; beyond the
-    view the state holds; a start inside the stretch is committed."""
-    terrain = Terrain(np.zeros((3, 41)), np.zeros((3, 41), int), (load_soil("kar-dry-sand"),), 1.0,
-                      (-20.0, -1.0))
-    xs = np.arange(-20.0, 21.0)
-    turnable = np.broadcast_to(~((xs >= 3.0) & (xs <= 6.0)), (3, 41))
-    rule = ViewCommitment(terrain, (0.0, 0.0), 8.0, turnable)
-    assert rule.start((0.0, 0.0, 0.0)) is False and rule.start((4.0, 0.0, 0.0)) is True
-    assert rule.step(False, _Seg(2.0, 7.0)) is False       # through it, out onto turnable ground
-    assert rule.step(False, _Seg(2.0, 5.0)) is True        # into it
-    assert rule.step(True, _Seg(5.0, 9.0)) is False        # out of it at x = 7 m, then beyond the view
-    wide = np.broadcast_to(~(xs >= 3.0), (3, 41))          # no turnable ground up to the view's edge
-    assert ViewCommitment(terrain, (0.0, 0.0), 8.0, wide).step(False, _Seg(2.0, 10.0)) is None
-    assert rule.step(False, _Seg(10.0, 14.0)) is False and rule.step(True, _Seg(-14.0, -10.0)) is None
+    assert speeds(capped, 1.5) == [0.5, 1.5, 2.5] and speeds(capped, 2.5) == [1.5, 2.5]
+    assert speeds(capped, 4.29) == [3.5, 4.5] and speeds(capped, 3.5) == [2.5, 3.5]
+    assert speeds(LatticePlanner.from_env(e), 2.5) == [1.5, 2.5, 3.5]
+    assert [capped.speeds[k] for k in capped._speed_choices(3.5, 3)] == [2.5]
+    plan = capped.plan(e.terrain, (5.0, 10.0, 0.0), 4.29, (40.0, 10.0))
+    assert plan.reached and plan.speeds[:3] == (4.5, 3.5, 2.5) and max(plan.speeds[2:]) == 2.5
+    with pytest.raises(ValueError, match=r"cruise_max_m_s \[m/s\] must be >= speed_min_m_s"):
+        LatticePlanner.from_env(e, cruise_max_m_s=0.1)
 
 
 def test_a_plan_just_made_passes_its_own_check():
     """The kept plan is judged as the search that made it judged it (its margin, the solver on
-    its first ``exact_depth`` moves, the commitment only if it was searched under it): at the
+    its first ``exact_depth`` moves): at the
     pose and on the terrain it was made on, every plan of an episode round the wall passes
     the check that decides whether it is kept (judged by the tables at the policy's margin
     throughout, a plan the solver or a margin-0.1 fallback found was dropped a step later),

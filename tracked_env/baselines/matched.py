@@ -13,43 +13,44 @@ not what it saw before.
 
 What it adds to ``PlannerPolicy``, for a map it knows only near the vehicle:
 
-- Speed: its top speed is the fastest of the planner's speeds from which one move and then
-  slowing to the lowest speed stay within the trusted view (``view_speeds``: 2.5 m/s with
-  a 10 m view, a 2 m seam and 1 m/s speed steps), so a hazard first seen at the view's edge
-  leaves room to slow down and turn.
-- Commitment: where the vehicle could not turn round (a slope steeper than its soil's
-  ``turn_slope_limit`` at the lowest speed) a route may go on only as far as the view
-  reaches (``ViewCommitment``, a ``LatticePlanner.constraint``): a hollow or a climb is
-  entered only when its way out is in sight.
+- Speed: it cruises at most at the fastest of the planner's speeds from which one move and
+  then slowing to the lowest speed stay within the trusted view (``view_speeds``: 2.5 m/s
+  with a 10 m view, a 2 m seam and 1 m/s speed steps; ``LatticePlanner``'s
+  ``cruise_max_m_s``), so a hazard first seen at the view's edge leaves room to slow down
+  and turn. A task that starts faster slows down to it, or holds its speed where slowing
+  is refused.
 - Plan keeping: the plan is kept while it stays safe on the newly perceived terrain
   (``PlannerPolicy`` checks its next ``CHECK_MOVES`` moves with the solver; here every move
   of the plan that starts within the view, plus one move's reach, is also driven again as
   the search that made the plan judged it: at that search's margin, its first
-  ``exact_depth`` moves by the solver and the rest by the tables, under the commitment rule
-  if the search was) and the vehicle stays on it; otherwise it plans afresh on the terrain
+  ``exact_depth`` moves by the solver and the rest by the tables) and the vehicle stays on
+  it; otherwise it plans afresh on the terrain
   perceived now. (Judged by the tables at the policy's margin throughout, a plan was
   dropped the step after it was made, on the ground it was made on, and the policy
   replanned nearly every step.)
 - Fallbacks (``MATCHED_FALLBACKS``): a straight-line heuristic where the prior's route
-  field walls the goal in, and a search without the commitment rule where the vehicle is
-  committed already; when no search reaches the goal it follows the one that ends nearest
-  to it (``PlannerPolicy`` follows the first), until the view shows more.
+  field walls the goal in; when no search reaches the goal it follows the one that ends
+  nearest to it (``PlannerPolicy`` follows the first), until the view shows more.
+
+A rule that let a route go on, where the vehicle could not turn round, only as far as the
+view reached (so that a hollow or a climb was entered only with its way out in sight) was
+dropped: on Hard most of the ground is too steep to turn round on (the soils' limits at
+0.5 m/s are 3.6-11.9 deg, lean clay's 40.7 deg), so the searches under it seldom reached the
+goal and the policy followed margin-0.1 fallbacks searched without it. With the true map
+as its prior it failed 3 of Hard's first 26 test tasks, and none of the first 20 without
+it (docs/environment.md, "The information-matched planner").
 """
 
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 
 from tracked_env.baselines.planner import FALLBACKS, PlannerPolicy
-from tracked_env.physics.solver import solve_turn
 from tracked_env.terrain.prior import perceived_terrain, prior_on_grid
-from tracked_env.terrain.surface import inclination_from_gradient
 
-__all__ = ["MatchedPlannerPolicy", "ViewCommitment", "view_speeds", "turnable_nodes",
-           "turn_slope_limit", "SEAM_BLEND_M", "MATCHED_FALLBACKS"]
+__all__ = ["MatchedPlannerPolicy", "view_speeds", "SEAM_BLEND_M", "MATCHED_FALLBACKS"]
 
 SEAM_BLEND_M = 2.0
 """Width [m] over which the perceived heights blend from the true ones to the prior's inside
@@ -80,114 +81,10 @@ def view_speeds(env, blend_m=SEAM_BLEND_M, n_speeds=5) -> np.ndarray:
     return speeds[:count]
 
 
-class ViewCommitment:
-    """The search constraint (``LatticePlanner.constraint``) that keeps a route from
-    committing blind: where the vehicle could not turn round (``turnable``: a full turn at
-    the lowest speed, left or right, keeps the planner's margin at every heading on the
-    slope and soil there), it must drive on only as far as it can see. A route's state is
-    whether it is in such a stretch, entered within the trusted view (``radius_m`` [m] about
-    ``centre`` (x, y) [m]); a move that leaves the view in that state is not taken (the
-    stretch's far end, beyond the view, is only the prior's). Outside the view the state
-    holds (nothing there is known to turn round on, nor to commit).
-
-    Args:
-        terrain: the perceived terrain; centre, radius_m: the trusted view.
-        turnable: (ny, nx) bool on the terrain's grid, read within the view only.
-    """
-
-    def __init__(self, terrain, centre, radius_m, turnable):
-        self.x0, self.y0 = terrain.origin_m
-        self.cell = terrain.cell_size_m
-        self.cx, self.cy = float(centre[0]), float(centre[1])
-        self.radius = float(radius_m)
-        self.turnable = turnable
-        self.key = ("view commitment", self.cx, self.cy, self.radius)
-
-    def _turnable_at(self, x, y):
-        """Whether the vehicle can turn round at (x, y) [m] (the nearest node); None beyond
-        the view."""
-        if math.hypot(x - self.cx, y - self.cy) > self.radius:
-            return None
-        return bool(self.turnable[int(round((y - self.y0) / self.cell)),
-                                  int(round((x - self.x0) / self.cell))])
-
-    def start(self, pose) -> bool:
-        return self._turnable_at(pose[0], pose[1]) is False
-
-    def step(self, committed, seg):
-        x, y, _ = seg.final_pose
-        clear = self.radius + 5.0   # [m] beyond a move's reach from the view
-        if not committed and math.hypot(x - self.cx, y - self.cy) > clear:
-            sx, sy, _ = seg.substeps[0].pose
-            if math.hypot(sx - self.cx, sy - self.cy) > clear:
-                return False   # the move lies beyond the view and starts uncommitted
-        for px, py, _ in (*(s.pose for s in seg.substeps[1:]), seg.final_pose):
-            turnable = self._turnable_at(px, py)
-            if turnable is None:
-                if committed:
-                    return None
-            else:
-                committed = not turnable
-        return committed
-
-
-HEADINGS = 24
-"""Headings [-] at which ``turn_slope_limit`` judges a full turn."""
-
-
-@lru_cache(maxsize=256)
-def turn_slope_limit(vehicle, soil, speed_m_s, curvatures_1_m) -> float:
-    """The steepest slope [rad] (to 1e-3 rad, in [0, 45 deg]) on which ``vehicle`` can turn
-    full circle on ``soil`` at ``speed_m_s`` [m/s] on one of ``curvatures_1_m`` [1/m] (> 0,
-    a tuple): the solver's turn is traversable at each of ``HEADINGS`` headings to the
-    slope's fall line (a left turn at every heading: a right one is its mirror image); -1
-    where it cannot turn on level ground."""
-    headings = np.linspace(0.0, math.tau, HEADINGS, endpoint=False)
-
-    def turns(slope):
-        on_slope = [inclination_from_gradient(math.tan(slope), 0.0, float(h)) for h in headings]
-        return any(all(solve_turn(vehicle, soil, speed_m_s, 1.0 / kappa, turn="left", grade=grade,
-                                  side_slope=side).traversable for grade, side in on_slope)
-                   for kappa in curvatures_1_m)
-
-    if not turns(0.0):
-        return -1.0
-    low, high = 0.0, math.radians(45.0)
-    if turns(high):
-        return high
-    while high - low > 1e-3:
-        mid = 0.5 * (low + high)
-        low, high = (mid, high) if turns(mid) else (low, mid)
-    return low
-
-
-def turnable_nodes(planner, terrain, centre, radius_m) -> np.ndarray:
-    """(ny, nx) bool on ``terrain``'s grid: at the nodes within ``radius_m`` [m] of ``centre``
-    (x, y) [m], whether the node's slope is at most the ``turn_slope_limit`` of its soil at the
-    planner's lowest speed and turning curvatures; False elsewhere."""
-    x0, y0 = terrain.origin_m
-    cell = terrain.cell_size_m
-    ny, nx = terrain.shape
-    gx, gy = np.meshgrid(x0 + cell * np.arange(nx), y0 + cell * np.arange(ny))
-    inside = np.hypot(gx - centre[0], gy - centre[1]) <= radius_m
-    slope_x, slope_y = terrain.gradient(gx[inside], gy[inside])
-    kappas = tuple(sorted({abs(k) for k in planner.curvatures if k != 0.0}))
-    limits = np.array([turn_slope_limit(planner.vehicle, soil, float(planner.speeds[0]), kappas)
-                       for soil in terrain.palette])
-    out = np.zeros(terrain.shape, bool)
-    out[inside] = np.arctan(np.hypot(slope_x, slope_y)) <= limits[terrain.soil_index[inside]]
-    return out
-
-
-MATCHED_FALLBACKS = FALLBACKS + ({"weight": 10.0, "margin": 0.1, "route_heuristic": False},
-                                 {"weight": 10.0, "margin": 0.1})
+MATCHED_FALLBACKS = FALLBACKS + ({"weight": 10.0, "margin": 0.1, "route_heuristic": False},)
 """``PlannerPolicy``'s fallbacks, then greedily at the detour check's margin with the
 straight-line heuristic (the route field on a prior map can wall the goal in where the truth
-does not), then the last without the ``ViewCommitment`` (``UNCOMMITTED_FALLBACKS``: for when
-the vehicle is committed already and no route leaves the stretch within the view)."""
-
-UNCOMMITTED_FALLBACKS = 1
-"""The last fallbacks of ``MATCHED_FALLBACKS`` searched without the ``ViewCommitment``."""
+does not)."""
 
 
 class MatchedPlannerPolicy(PlannerPolicy):
@@ -198,24 +95,22 @@ class MatchedPlannerPolicy(PlannerPolicy):
             unwrapped object holds, after each reset, ``prior_map`` (the episode's coarse
             prior ``Terrain``), and ``perception_radius_m`` [m].
         blend_m: the seam blend [m] (``SEAM_BLEND_M``).
-        commit: keep routes from committing blind (``ViewCommitment``).
         policy_kwargs: ``PlannerPolicy``'s (margin, planner settings); ``fallbacks``
-            default to ``MATCHED_FALLBACKS``, ``speed_max_m_s`` and ``n_speeds`` to
-            ``view_speeds``'.
+            default to ``MATCHED_FALLBACKS``, ``cruise_max_m_s`` to the fastest of
+            ``view_speeds`` (the planner keeps the env's speed set, so that a task that starts
+            faster can hold its speed where slowing down would skid).
 
     ``decision_times_s`` lists every ``predict``'s wall time [s] (the perceived terrain and
     every check and search included).
     """
 
-    def __init__(self, env, seed=None, blend_m=SEAM_BLEND_M, commit=True, **policy_kwargs):
+    def __init__(self, env, seed=None, blend_m=SEAM_BLEND_M, **policy_kwargs):
         speeds = view_speeds(env, blend_m)
-        policy_kwargs = {"fallbacks": MATCHED_FALLBACKS, "speed_max_m_s": float(speeds[-1]),
-                         "n_speeds": speeds.size, **policy_kwargs}
+        policy_kwargs = {"fallbacks": MATCHED_FALLBACKS, "cruise_max_m_s": float(speeds[-1]),
+                         **policy_kwargs}
         super().__init__(env, seed=seed, **policy_kwargs)
         self.blend_m = float(blend_m)
-        self.commit = bool(commit)
         self._prior = self._base = None
-        self._view = None   # (the perceived terrain, its ViewCommitment)
 
     def _terrain(self, pose):
         """The terrain known at ``pose`` (x, y, heading) [m, rad]: the prior beyond the view,
@@ -231,31 +126,6 @@ class MatchedPlannerPolicy(PlannerPolicy):
             self._prior, self._base = prior, prior_on_grid(e.terrain, prior)
         return perceived_terrain(e.terrain, self._base, pose[0], pose[1], e.perception_radius_m,
                                  self.blend_m)
-
-    def _commitment(self, terrain, pose):
-        """The ``ViewCommitment`` of ``terrain`` perceived at ``pose`` (None without ``commit``)."""
-        if not self.commit:
-            return None
-        if self._view is None or self._view[0] is not terrain:
-            radius = self.env.perception_radius_m - self.blend_m
-            turnable = turnable_nodes(self.planner, terrain, pose, radius)
-            self._view = (terrain, ViewCommitment(terrain, pose, radius, turnable))
-        return self._view[1]
-
-    def _replan(self, terrain, pose, goal) -> None:
-        """``PlannerPolicy``'s, every search but the last fallback's under the commitment;
-        the planner whose search made the plan followed is noted, for ``_plan_is_safe``."""
-        constraint = self._commitment(terrain, pose)
-        for planner in (self.planner, *self._fallbacks[:len(self._fallbacks) - UNCOMMITTED_FALLBACKS]):
-            planner.constraint = constraint
-        super()._replan(terrain, pose, goal)
-
-    def _rescue(self, terrain, pose, goal) -> tuple:
-        """``PlannerPolicy``'s; a plan it makes is judged as its search judged it (the
-        solver at the margin on every move, no commitment)."""
-        move = super()._rescue(terrain, pose, goal)
-        self._maker = self._rescuer   # never under a constraint
-        return move
 
     def _unreached(self, plans, goal):
         """When no search reaches the goal (the prior can wall it in, or hide the way): the
@@ -275,13 +145,10 @@ class MatchedPlannerPolicy(PlannerPolicy):
         judged them: at its margin, the first ``exact_depth`` moves of the plan by the
         solver and the rest by the tables (the bracketing tables are more cautious than the
         solver, and a fallback's margin can be lower than the policy's: judged otherwise, a
-        plan is dropped the step after it was made, on ground it was made on), and, if that
-        search was under the ``ViewCommitment``, under the ``ViewCommitment`` from ``pose``."""
+        plan is dropped the step after it was made, on ground it was made on)."""
         if not super()._plan_is_safe(terrain, pose, goal):
             return False
         plan, planner = self._plan, self._maker or self.planner
-        constraint = self._commitment(terrain, pose) if planner.constraint is not None else None
-        committed = None if constraint is None else constraint.start(pose)
         reach = self.env.perception_radius_m + planner.speeds[-1] * planner.dt_s
         start, speed = pose, float(self.env.speed_m_s)
         for j in range(self._k, len(plan.manoeuvres)):
@@ -293,8 +160,4 @@ class MatchedPlannerPolicy(PlannerPolicy):
             seg = planner.drive(terrain, start, speed, plan.manoeuvres[j], judge, goal)
             if seg.failed or seg.left_map:
                 return False
-            if constraint is not None:
-                committed = constraint.step(committed, seg)
-                if committed is None:
-                    return False
         return True

@@ -222,13 +222,18 @@ class LatticePlanner:
             route is not taken); False: the straight-line time to the goal circle at full
             speed, for a map that may wall the goal in where the truth does not (a prior
             map: ``MatchedPlannerPolicy``).
+        cruise_max_m_s: the highest speed [m/s] a route may speed up to: above it a move
+            slows a step, but for the first, which may hold the set speed nearest to the
+            start's where slowing down is refused (``_speed_choices``;
+            ``MatchedPlannerPolicy``'s ``view_speeds``). The heuristic's times are at
+            min(cruise_max_m_s, speed_max_m_s). inf: no cap.
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
                  straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
                  margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=6000,
                  bracket=True, exact_depth=2, edge_m=1.0, horizon_m=math.inf,
-                 accel_max_m_s2=math.inf, route_heuristic=True):
+                 accel_max_m_s2=math.inf, route_heuristic=True, cruise_max_m_s=math.inf):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -259,15 +264,15 @@ class LatticePlanner:
             raise ValueError(f"accel_max_m_s2 [m/s^2] must be in (0, inf], got {accel_max_m_s2!r}")
         self.accel_max = float(accel_max_m_s2)
         self.route_heuristic = bool(route_heuristic)
+        if not cruise_max_m_s >= self.speeds[0]:
+            raise ValueError(f"cruise_max_m_s [m/s] must be >= speed_min_m_s ({self.speeds[0]:g}), "
+                             f"got {cruise_max_m_s!r}")
+        self.cruise_max = float(cruise_max_m_s)
+        self.top_speed = min(self.cruise_max, float(self.speeds[-1]))
+        """The heuristic's speed [m/s]."""
         self.judge = self.cache.judge_with_margin(self.margin)
         self.exact_judge = with_margin(SolverJudge(vehicle), self.margin)
         self._field_key = None
-        self.constraint = None
-        """None, or a constraint on the routes searched (set by a policy before ``plan``):
-        ``start(pose) -> state`` gives the start's state, ``step(state, seg) -> state``
-        a move's (``seg``: its ``Segment``; None: the move is not taken), and ``key`` tells
-        the constraint in the plan cache. Search nodes are closed per state too
-        (``MatchedPlannerPolicy``'s ``ViewCommitment``)."""
         self.last_cached = False
         """Whether the last ``plan`` came from the plan cache."""
 
@@ -303,7 +308,7 @@ class LatticePlanner:
         idx = np.arange(nx * ny).reshape(ny, nx)
         rows, cols, costs = [], [], []
         edges = np.zeros((len(_MOVES), ny, nx), dtype=bool)
-        v_min, v_max = self.speeds[0], self.speeds[-1]
+        v_min, v_max = self.speeds[0], self.top_speed
         slope_x, slope_y = terrain.gradient(gx, gy)   # Terrain.inclination's, for every move
         for m, (di, dj) in enumerate(_MOVES):
             heading = math.atan2(dj, di)
@@ -332,15 +337,33 @@ class LatticePlanner:
     def _h(self, field, x, y, goal):
         rest = math.hypot(goal[0] - x, goal[1] - y) - self.goal_radius
         if field is None:
-            return max(rest / self.speeds[-1], 0.0)
+            return max(rest / self.top_speed, 0.0)
         i, j = field.cell_of(x, y)
-        return max(field.time_s[j, i], rest / self.speeds[-1], 0.0)
+        return max(field.time_s[j, i], rest / self.top_speed, 0.0)
+
+    def _speed_choices(self, speed_m_s, iv=None) -> list:
+        """Indices of the set's speeds a move from ``speed_m_s`` [m/s] may command: those
+        within one step of it (of the set speed ``iv`` a route's move commanded before, if
+        given; else the nearest, if none is within a step), and none above
+        ``cruise_max_m_s`` but a slower one than ``iv``, or from a route's start (``iv``
+        None) one no faster than the set speed nearest to ``speed_m_s``: a start above the
+        cruise may hold its speed for one move where slowing down is refused, and then slows
+        a step a move."""
+        speeds = self.speeds
+        if iv is None:
+            top = int(np.argmin(np.abs(speeds - speed_m_s)))
+            step = speeds[1] - speeds[0]
+            ks = [k for k in range(speeds.size) if abs(speeds[k] - speed_m_s) <= 1.001 * step] or [top]
+        else:
+            top = iv - 1
+            ks = [k for k in (iv - 1, iv, iv + 1) if 0 <= k < speeds.size]
+        return [k for k in ks if speeds[k] <= self.cruise_max + 1e-9 or k <= top]
 
     def moves(self, speed_m_s) -> list:
         """Every move (speed [m/s], curvature [1/m]) from ``speed_m_s``: the set's speeds within
-        one step of it, each with every curvature."""
-        step = self.speeds[1] - self.speeds[0]
-        return [(float(v), kappa) for v in self.speeds if abs(v - speed_m_s) <= 1.001 * step
+        one step of it (under ``cruise_max_m_s``: ``_speed_choices``), each with every
+        curvature."""
+        return [(float(self.speeds[k]), kappa) for k in self._speed_choices(speed_m_s)
                 for kappa in self.curvatures]
 
     def drive(self, terrain, pose, speed_m_s, move, judge, goal=None):
@@ -385,25 +408,24 @@ class LatticePlanner:
         return any(not (x_min + e <= x <= x_max - e and y_min + e <= y <= y_max - e)
                    for x, y, _ in (*(s.pose for s in seg.substeps), seg.final_pose))
 
-    def _key(self, pose, iv, state=None):
+    def _key(self, pose, iv):
         x, y, psi = pose
         hb = int(round(psi / (math.tau / self.n_headings))) % self.n_headings
-        return (int(round(x / self.cell)), int(round(y / self.cell)), hb, iv, state)
+        return (int(round(x / self.cell)), int(round(y / self.cell)), hb, iv)
 
     def _config_key(self) -> tuple:
         return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
                 self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
                 self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge, self.horizon,
-                self.accel_max, self.route_heuristic)
+                self.accel_max, self.route_heuristic, self.cruise_max)
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
         circle about ``goal`` (x, y) [m] on ``terrain``. The last ``PLAN_CACHE_SIZE`` plans
         are kept by (planner settings, terrain content, pose, speed, goal), so that the same
         search is made once per process, across envs and policies."""
-        key = (self._config_key(), None if self.constraint is None else self.constraint.key,
-               terrain_digest(terrain), tuple(map(float, pose)), float(speed_m_s),
-               tuple(map(float, goal)))
+        key = (self._config_key(), terrain_digest(terrain), tuple(map(float, pose)),
+               float(speed_m_s), tuple(map(float, goal)))
         found = _PLANS.get(key)
         self.last_cached = found is not None
         if found is None:
@@ -416,14 +438,9 @@ class LatticePlanner:
         t0 = time.perf_counter()
         field = self.route_field(terrain, goal) if self.route_heuristic else None
         speeds = self.speeds
-        step = speeds[1] - speeds[0]
-        first = [k for k in range(speeds.size) if abs(speeds[k] - speed_m_s) <= 1.001 * step]
-        if not first:
-            first = [int(np.argmin(np.abs(speeds - speed_m_s)))]
+        first = self._speed_choices(speed_m_s)
         nodes = [(tuple(pose), float(speed_m_s), -1, None, None, None)]  # pose, v, parent, move, seg
         depth = [0]  # moves from the start
-        constraint = self.constraint
-        states = [None if constraint is None else constraint.start(pose)]  # the constraint's
         h0 = self._h(field, pose[0], pose[1], goal)
         heap = [(self.weight * h0, 0, 0.0, 0)]
         closed = set()
@@ -437,33 +454,27 @@ class LatticePlanner:
             if n > 0 and math.hypot(npose[0] - pose[0], npose[1] - pose[1]) >= self.horizon:
                 frontier = n
                 break
-            key = None if n == 0 else self._key(npose, iv, states[n])
+            key = None if n == 0 else self._key(npose, iv)
             if key is not None:
                 if key in closed:
                     continue
                 closed.add(key)
             expansions += 1
-            choices = first if n == 0 else [k for k in (iv - 1, iv, iv + 1) if 0 <= k < speeds.size]
+            choices = first if n == 0 else self._speed_choices(v, iv)
             judge = self.exact_judge if depth[n] < self.exact_depth else self.judge
             for k in choices:
                 for kappa in self.curvatures:
                     seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), judge, goal)
                     if seg.failed or seg.left_map or self._near_edge(terrain, seg):
                         continue
-                    state = None
-                    if constraint is not None:
-                        state = constraint.step(states[n], seg)
-                        if state is None:
-                            continue
                     nodes.append((seg.final_pose, seg.final_speed_m_s, n, (float(speeds[k]), kappa),
                                   k, seg))
                     depth.append(depth[n] + 1)
-                    states.append(state)
                     m = len(nodes) - 1
                     if seg.closest_m <= self.goal_radius:
                         goal_node = m
                         break
-                    if self._key(seg.final_pose, k, state) in closed:
+                    if self._key(seg.final_pose, k) in closed:
                         continue
                     h = self._h(field, seg.final_pose[0], seg.final_pose[1], goal)
                     if not math.isfinite(h):
@@ -630,7 +641,7 @@ class PlannerPolicy:
         self.rescues += 1
         self._searched += plan.time_s if self._rescuer.last_cached else 0.0
         if plan.manoeuvres:
-            self._plan, self._k = plan, 1
+            self._plan, self._maker, self._k = plan, self._rescuer, 1
             e.planned_path = plan.path
             return plan.manoeuvres[0]
         self._plan = None
