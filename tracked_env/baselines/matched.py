@@ -29,8 +29,9 @@ What it adds to ``PlannerPolicy``, for a map it knows only near the vehicle:
   dropped the step after it was made, on the ground it was made on, and the policy
   replanned nearly every step.)
 - Fallbacks (``MATCHED_FALLBACKS``): a straight-line heuristic where the prior's route
-  field walls the goal in; when no search reaches the goal it follows the one that ends
-  nearest to it (``PlannerPolicy`` follows the first), until the view shows more.
+  field walls the goal in, then the env's full speeds; when no search reaches the goal it
+  follows the one that ends nearest to it (``PlannerPolicy`` follows the first), until the
+  view shows more.
 
 A rule that let a route go on, where the vehicle could not turn round, only as far as the
 view reached (so that a hollow or a climb was entered only with its way out in sight) was
@@ -81,10 +82,12 @@ def view_speeds(env, blend_m=SEAM_BLEND_M, n_speeds=5) -> np.ndarray:
     return speeds[:count]
 
 
-MATCHED_FALLBACKS = FALLBACKS + ({"weight": 10.0, "margin": 0.1, "route_heuristic": False},)
+MATCHED_FALLBACKS = FALLBACKS + ({"weight": 10.0, "margin": 0.1, "route_heuristic": False},
+                                 {"weight": 10.0, "margin": 0.1, "cruise_max_m_s": math.inf})
 """``PlannerPolicy``'s fallbacks, then greedily at the detour check's margin with the
 straight-line heuristic (the route field on a prior map can wall the goal in where the truth
-does not)."""
+does not), then the same with the route field at the env's full speeds (no cruise cap: a
+task that starts fast up a soft slope can need its speed for longer than one move)."""
 
 
 class MatchedPlannerPolicy(PlannerPolicy):
