@@ -39,7 +39,7 @@ dropped: on Hard most of the ground is too steep to turn round on (the soils' li
 0.5 m/s are 3.6-11.9 deg, lean clay's 40.7 deg), so the searches under it seldom reached the
 goal and the policy followed margin-0.1 fallbacks searched without it. With the true map
 as its prior it failed 3 of Hard's first 26 test tasks, and none of the first 20 without
-it (docs/environment.md, "The information-matched planner").
+it (docs/environment.md, "Baselines and calibration").
 """
 
 from __future__ import annotations
