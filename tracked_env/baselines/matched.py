@@ -151,7 +151,7 @@ class MatchedPlannerPolicy(PlannerPolicy):
         plan is dropped the step after it was made, on ground it was made on)."""
         if not super()._plan_is_safe(terrain, pose, goal):
             return False
-        plan, planner = self._plan, self._maker or self.planner
+        plan, planner = self._plan, self._maker
         reach = self.env.perception_radius_m + planner.speeds[-1] * planner.dt_s
         start, speed = pose, float(self.env.speed_m_s)
         for j in range(self._k, len(plan.manoeuvres)):

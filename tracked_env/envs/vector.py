@@ -244,8 +244,8 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
     draws only with its own single env and generator, so the episodes are the same whatever
     the thread count; the loads into the batch then run in turn. A banked level's resets
     run in turn: its maps come from memory after their first use (about 0.15 ms a reset,
-    mostly Python), where handing them to threads cost more than it saved (PPO on TrackedTerrainHard-v1 with configs/ppo_terrain_v1.yaml: 20-30 %
-    more rollout time).
+    mostly Python), where handing them to threads cost more than it saved (PPO on
+    TrackedTerrainHard-v1 with configs/ppo_terrain_v1.yaml: 20-30 % more rollout time).
     """
 
     def __init__(self, num_envs: int = 1, render_mode: str | None = None,
