@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from tracked_env.baselines import make_policy, policies_for
-from tracked_env.baselines.matched import view_speeds
+from tracked_env.baselines.matched import MATCHED_FALLBACKS, MatchedPlannerPolicy, view_speeds
 from tracked_env.baselines.planner import LatticePlanner
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
@@ -192,4 +192,22 @@ def test_a_plan_just_made_passes_its_own_check():
         if terminated or truncated:
             break
     assert info["outcome"] == "success" and checked >= 1 and policy.plans < 0.6 * steps
+    env.close()
+
+
+@pytest.mark.slow   # about 9 s: a full 6000-expansion search after five others
+def test_with_the_true_map_as_its_prior_it_finds_the_route_that_verified_the_task():
+    """Hard test task 49 starts at 2.9 m/s across a 20 deg slope of soft sand, heading away
+    from the goal. With the true map as the prior (``map_resolution_m`` 1: the map's own
+    cell), the first plan that reaches the goal is the last fallback's, the task bank's
+    verifying search (no cruise cap, weight 2); without it none does, and the episode
+    ended immobilised after 14 steps."""
+    env = gym.make("TrackedTerrainHard-v1", split="test", map_resolution_m=1.0)
+    obs, _ = env.reset(seed=0, options={"task": 49})
+    found = []
+    for fallbacks in (MATCHED_FALLBACKS, MATCHED_FALLBACKS[:-1]):
+        policy = MatchedPlannerPolicy(env, fallbacks=fallbacks)
+        policy.predict(obs, episode_start=np.array([True]))
+        found.append((policy._plan.reached, policy._maker is policy._fallbacks[-1]))
+    assert found == [(True, True), (False, False)]
     env.close()

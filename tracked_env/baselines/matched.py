@@ -29,7 +29,8 @@ What it adds to ``PlannerPolicy``, for a map it knows only near the vehicle:
   dropped the step after it was made, on the ground it was made on, and the policy
   replanned nearly every step.)
 - Fallbacks (``MATCHED_FALLBACKS``): a straight-line heuristic where the prior's route
-  field walls the goal in, then the env's full speeds; when no search reaches the goal it
+  field walls the goal in, then the env's full speeds, greedily and then as the task bank's
+  verifying search; when no search reaches the goal it
   follows the one that ends nearest to it (``PlannerPolicy`` follows the first), until the
   view shows more.
 
@@ -83,11 +84,15 @@ def view_speeds(env, blend_m=SEAM_BLEND_M, n_speeds=5) -> np.ndarray:
 
 
 MATCHED_FALLBACKS = FALLBACKS + ({"weight": 10.0, "margin": 0.1, "route_heuristic": False},
-                                 {"weight": 10.0, "margin": 0.1, "cruise_max_m_s": math.inf})
+                                 {"weight": 10.0, "margin": 0.1, "cruise_max_m_s": math.inf},
+                                 {"margin": 0.1, "cruise_max_m_s": math.inf})
 """``PlannerPolicy``'s fallbacks, then greedily at the detour check's margin with the
 straight-line heuristic (the route field on a prior map can wall the goal in where the truth
 does not), then the same with the route field at the env's full speeds (no cruise cap: a
-task that starts fast up a soft slope can need its speed for longer than one move)."""
+task that starts fast up a soft slope can need its speed for longer than one move), then the
+task bank's own verifying search (``detour_exists(env, full=True)``: the planner's defaults,
+no cap), so that on the true map the policy finds from a task's start the route that
+verified it (Hard test tasks 49 and 78 failed without it with the true map as the prior)."""
 
 
 class MatchedPlannerPolicy(PlannerPolicy):
