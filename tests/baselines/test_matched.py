@@ -211,3 +211,23 @@ def test_with_the_true_map_as_its_prior_it_finds_the_route_that_verified_the_tas
         found.append((policy._plan.reached, policy._maker is policy._fallbacks[-1]))
     assert found == [(True, True), (False, False)]
     env.close()
+
+
+def test_within_the_near_map_view_it_knows_the_near_prior_map():
+    """With a near map view (30 m at 2 m), the terrain the policy knows at the start is the
+    near prior map within the view's square (the wall 20 m ahead: the mean of its 1, 2, 1 m
+    columns, 4/3 m high, where the 6 m prior map has 4/7 m) and the prior map beyond it (1 m
+    outside the square)."""
+    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
+                            map_resolution_m=6.0, near_map_radius_m=30.0)
+    policy = make_policy("planner_matched", env)
+    env.reset(seed=0, options=OPTIONS)
+    u = env.unwrapped
+    known = policy._terrain(u.pose)
+    assert u.near_prior_map.cell_size_m == 2.0
+    assert float(known.height(WALL_X_M, START[1])) == pytest.approx(4.0 / 3.0, abs=1e-9)
+    assert float(u.prior_map.height(WALL_X_M, START[1])) == pytest.approx(4.0 / 7.0, abs=1e-9)
+    x_out = START[0] + 31.0   # 1 m outside the square
+    assert float(known.height(x_out, START[1])) == pytest.approx(
+        float(u.prior_map.height(x_out, START[1])), abs=1e-9)
+    env.close()

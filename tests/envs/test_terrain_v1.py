@@ -68,8 +68,8 @@ def test_a_bank_reset_gives_the_bank_s_task_and_regenerates_its_map_once(bank):
     # the second time from memory (nothing drawn), the same first observation
     again, _ = banked(bank, split="test").reset(seed=0, options={"task": 2})
     assert np.array_equal(obs["vector"], again["vector"]) and np.array_equal(obs["map"], again["map"])
-    assert MAP_CACHE[(bank, "test", 2, env.vehicle.name, env.perception,
-                      env.map_resolution_m)][0] is env.terrain
+    assert MAP_CACHE[(bank, "test", 2, env.vehicle.name, env.perception, env.map_resolution_m,
+                      None)][0] is env.terrain
 
 
 def test_envs_with_another_map_view_or_perception_do_not_share_a_kept_map_s_arrays(bank):
@@ -81,6 +81,10 @@ def test_envs_with_another_map_view_or_perception_do_not_share_a_kept_map_s_arra
     obs, _ = finer.reset(seed=0, options={"task": 1})
     assert finer.prior_map.cell_size_m == first.map_resolution_m / 2
     assert finer.observation_space.contains(obs)
+    near = banked(bank, split="test", near_map_radius_m=20.0)
+    obs, _ = near.reset(seed=0, options={"task": 1})
+    assert near.near_prior_map.cell_size_m == 2.0 and first.near_prior_map is None
+    assert near.observation_space.contains(obs) and obs["near_map"].shape == (3, 21, 21)
     noisy = banked(bank, split="test", perception="noisy")
     noisy.reset(seed=0, options={"task": 1})
     assert len(noisy._strengths) == len(noisy.terrain.palette) and not first._strengths
@@ -173,7 +177,8 @@ def test_the_map_view_codes_height_soil_and_target():
     obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0),
                                         "speed": 1.0})
     codes = obs["map"]
-    assert codes.shape == env.map_shape == (len(MAP_CHANNELS), 37, 37) and codes.dtype == np.uint8
+    assert codes.shape == env.map_shapes["map"] == (len(MAP_CHANNELS), 37, 37)
+    assert codes.dtype == np.uint8 and env.map_shapes["near_map"] == (len(MAP_CHANNELS), 0, 0)
     offsets = np.arange(-18, 19) * 6.0
     centre = 18
     # heading +x: forward is +x, so forward offset f rises slope * f (the prior is exact on a plane
@@ -187,6 +192,27 @@ def test_the_map_view_codes_height_soil_and_target():
     assert codes[1, -1, centre] == 0 and codes[0, -1, centre] == 128
     # the target 30 m ahead: cell (centre + 5, centre) alone
     assert codes[2].sum() == 255 and codes[2, centre + 5, centre] == 255
+
+
+def test_the_near_map_view_codes_the_finer_prior_map():
+    """The near map view (40 m at 2 m: 41 x 41 cells) codes the near prior map (the terrain at
+    2 m per cell) as the map view codes its own: on the ramp it finds the soil boundary
+    (y = 0, 20 m to the left) to within a cell, where the 6 m map view's cells lie 6 m
+    apart."""
+    env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp(), "near_map_radius_m": 40.0})
+    obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0),
+                                        "speed": 1.0})
+    codes = obs["near_map"]
+    assert codes.shape == env.map_shapes["near_map"] == (len(MAP_CHANNELS), 41, 41)
+    assert env.near_prior_map.cell_size_m == 2.0
+    assert np.array_equal(env.near_prior_map.heights_m, prior_map(env.terrain, 2.0).heights_m)
+    offsets, centre = np.arange(-20, 21) * 2.0, 20
+    for a in (centre - 7, centre, centre + 9):
+        assert codes[0, a, centre] == round((0.1 * offsets[a] / 5.0 + 2.0) * 63.75)
+    # the boundary node y = 0 has soil 0 on two of its three rows (y = -1, 0): y <= 0 soil 0
+    assert codes[1, centre, centre + 10] == round(255 / 2) and codes[1, centre, centre + 11] == 255
+    assert codes[2].sum() == 255 and codes[2, centre + 15, centre] == 255   # the target, 30 m ahead
+    assert env.observation_space.contains(obs) and set(obs) == {"vector", "map", "near_map"}
 
 
 def test_the_map_view_turns_with_the_vehicle():
@@ -206,16 +232,27 @@ def test_the_prior_map_is_the_episode_s_and_none_without_a_map_view():
     assert TrackedTerrainEnv().reset(seed=3) and TrackedTerrainEnv().prior_map is None
 
 
-def test_the_flat_format_is_the_dict_s_vector_then_its_map_over_255():
-    d = TrackedTerrainEnv(**FAST)
-    f = TrackedTerrainEnv(**{**FAST, "observation_format": "flat"})
+@pytest.mark.parametrize("near", [0.0, 10.0])
+def test_the_flat_format_is_the_dict_s_vector_then_its_maps_over_255(near):
+    d = TrackedTerrainEnv(**FAST, near_map_radius_m=near)
+    f = TrackedTerrainEnv(**{**FAST, "observation_format": "flat"}, near_map_radius_m=near)
     a, b = d.reset(seed=4)[0], f.reset(seed=4)[0]
-    assert np.array_equal(b, np.concatenate((a["vector"], a["map"].ravel() / np.float32(255))))
+    views = ("map", "near_map") if near else ("map",)
+    assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255)
+                                                            for v in views))))
     assert f.observation_space.shape == (len(f.obs_names),) and b in f.observation_space
-    assert a in d.observation_space and set(d.observation_space) == {"vector", "map"}
+    assert a in d.observation_space and set(d.observation_space) == {"vector", *views}
+    assert f.obs_names[-1] == f"{views[-1]}_target_{(10 if near else 36)}_{(10 if near else 36)}"
     action = f.manoeuvre_to_action(1.0, 0.0)
     a, b = d.step(action)[0], f.step(action)[0]
-    assert np.array_equal(b[:a["vector"].size], a["vector"])
+    assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255)
+                                                            for v in views))))
+
+
+def test_a_near_map_view_coarser_than_its_reach_is_refused():
+    with pytest.raises(ConfigError, match=r"near_map_resolution_m \[m\] must be <= "
+                                          r"near_map_radius_m \(4\), got 5"):
+        TrackedTerrainEnv(**FAST, near_map_radius_m=4.0, near_map_resolution_m=5.0)
 
 
 def test_the_headroom_entry_is_the_roll_in_s_then_the_tightest_sub_step_s():
@@ -231,8 +268,9 @@ def test_the_headroom_entry_is_the_roll_in_s_then_the_tightest_sub_step_s():
 
 # ------------------------------------------------------------------ the native vector env
 
-def test_the_native_vector_env_matches_single_envs_on_v1_s_keywords(bank):
-    kwargs = {**FAST, "observation_format": "flat", "max_steps": 15}
+@pytest.mark.parametrize("near", [0.0, 20.0])
+def test_the_native_vector_env_matches_single_envs_on_v1_s_keywords(bank, near):
+    kwargs = {**FAST, "observation_format": "flat", "max_steps": 15, "near_map_radius_m": near}
     native = gym.make_vec("TrackedTerrain-v0", num_envs=2, vectorization_mode="vector_entry_point",
                           **kwargs)
     sync = SyncVectorEnv([lambda: gym.make("TrackedTerrain-v0", **kwargs) for _ in range(2)],
@@ -248,13 +286,14 @@ def test_the_native_vector_env_matches_single_envs_on_v1_s_keywords(bank):
 
 def test_the_native_vector_env_gives_dict_observations_from_the_bank(bank):
     from tracked_env.envs.vector import TrackedTerrainVectorEnv
-    envs = TrackedTerrainVectorEnv(3, **{**terrain_v1("easy"), "task_bank": bank})
+    envs = TrackedTerrainVectorEnv(3, **{**terrain_v1("easy"), "task_bank": bank,
+                                         "near_map_radius_m": 20.0})
     obs, _ = envs.reset(seed=1)
-    single = banked(bank)
+    single = banked(bank, near_map_radius_m=20.0)
     for k in range(3):
         want = single.reset(seed=1 + k)[0]
-        assert np.array_equal(obs["vector"][k], want["vector"])
-        assert np.array_equal(obs["map"][k], want["map"])
+        for key in ("vector", "map", "near_map"):
+            assert np.array_equal(obs[key][k], want[key])
     assert obs in envs.observation_space
     for _ in range(10):
         obs, *_ = envs.step(envs.action_space.sample())

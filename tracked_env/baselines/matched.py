@@ -51,6 +51,7 @@ import numpy as np
 
 from tracked_env.baselines.planner import FALLBACKS, PlannerPolicy
 from tracked_env.terrain.prior import perceived_terrain, prior_on_grid
+from tracked_env.terrain.surface import Terrain
 
 __all__ = ["MatchedPlannerPolicy", "view_speeds", "SEAM_BLEND_M", "MATCHED_FALLBACKS"]
 
@@ -118,11 +119,12 @@ class MatchedPlannerPolicy(PlannerPolicy):
                          **policy_kwargs}
         super().__init__(env, seed=seed, **policy_kwargs)
         self.blend_m = float(blend_m)
-        self._prior = self._base = None
+        self._prior = self._base = self._near = None
 
     def _terrain(self, pose):
-        """The terrain known at ``pose`` (x, y, heading) [m, rad]: the prior beyond the view,
-        the truth within it (``perceived_terrain``)."""
+        """The terrain known at ``pose`` (x, y, heading) [m, rad]: the prior map, within the
+        near map view's square the near prior map (``near_map``), and within the perception
+        radius the truth (``perceived_terrain``)."""
         e = self.env
         prior = getattr(e, "prior_map", None)
         if prior is None:
@@ -131,9 +133,31 @@ class MatchedPlannerPolicy(PlannerPolicy):
                 "(a coarse Terrain of the episode's area, set at each reset by an env with a map "
                 "view, map_radius_m > 0: TrackedTerrain-v1; TrackedTerrain-v0 has none)")
         if prior is not self._prior:
+            near = getattr(e, "near_prior_map", None)
             self._prior, self._base = prior, prior_on_grid(e.terrain, prior)
-        return perceived_terrain(e.terrain, self._base, pose[0], pose[1], e.perception_radius_m,
+            self._near = None if near is None else prior_on_grid(e.terrain, near)
+        base = self._base if self._near is None else self._near_map(pose)
+        return perceived_terrain(e.terrain, base, pose[0], pose[1], e.perception_radius_m,
                                  self.blend_m)
+
+    def _near_map(self, pose):
+        """The prior map on the terrain's grid with the near prior map within the near map
+        view's square about ``pose`` (its reach forward and sideways, heading-aligned), the
+        heights blending from the near map's to the prior map's over the square's last
+        ``map_resolution_m`` (a cell of the prior map), so that the seam adds no false
+        slope."""
+        e, far, near = self.env, self._base, self._near
+        reach = (e.map_shapes["near_map"][1] // 2) * e.near_map_resolution_m
+        ny, nx = near.shape
+        gx = near.origin_m[0] + np.arange(nx) * near.cell_size_m - pose[0]
+        gy = near.origin_m[1] + np.arange(ny) * near.cell_size_m - pose[1]
+        dx, dy = np.meshgrid(gx, gy)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        edge = np.maximum(np.abs(c * dx + s * dy), np.abs(c * dy - s * dx))
+        w = np.clip((reach - edge) / e.map_resolution_m, 0.0, 1.0)
+        heights = w * near.heights_m + (1.0 - w) * far.heights_m
+        soil = np.where(edge <= reach, near.soil_index, far.soil_index)
+        return Terrain(heights, soil, far.palette, far.cell_size_m, far.origin_m)
 
     def _unreached(self, plans, goal):
         """When no search reaches the goal (the prior can wall it in, or hide the way): the

@@ -111,6 +111,11 @@ class TerrainEnvConfig(SharedConfig):
     (0: no map view)."""
     map_resolution_m: float = declare(float, "m", "(0, 100]", default=6.0)
     """Cell [m] of the prior map and of the map view (<= ``map_radius_m``)."""
+    near_map_radius_m: float = declare(float, "m", "[0, 1e3]", default=0.0)
+    """Reach [m] of the near map view, forward and sideways of the vehicle: the prior map at
+    the finer ``near_map_resolution_m`` (0: no near map view)."""
+    near_map_resolution_m: float = declare(float, "m", "(0, 100]", default=2.0)
+    """Cell [m] of the near prior map and of the near map view (<= ``near_map_radius_m``)."""
     observation_format: str = declare(str, default="flat", choices=OBSERVATION_FORMATS)
     """The observation's format (``OBSERVATION_FORMATS``)."""
     terrain: Terrain | None = declare(str, default=None)
@@ -225,9 +230,11 @@ class TerrainEnvConfig(SharedConfig):
         elif cfg["num_maps"]:
             raise ConfigError(f"{WHERE}: num_maps [maps] needs a task_bank (0 without one), "
                               f"got {cfg['num_maps']}")
-        if 0.0 < cfg["map_radius_m"] < cfg["map_resolution_m"]:
-            raise ConfigError(f"{WHERE}: map_resolution_m [m] must be <= map_radius_m "
-                              f"({cfg['map_radius_m']:g}), got {cfg['map_resolution_m']:g}")
+        for view in ("map", "near_map"):
+            radius, cell = cfg[f"{view}_radius_m"], cfg[f"{view}_resolution_m"]
+            if 0.0 < radius < cell:
+                raise ConfigError(f"{WHERE}: {view}_resolution_m [m] must be <= {view}_radius_m "
+                                  f"({radius:g}), got {cell:g}")
         return cls(**{**cfg, "vehicle": vehicle, "soils": soils, "goal_distance_m": goal,
                       "task_bank": bank,
                       "start_speed_m_s": start_speed,

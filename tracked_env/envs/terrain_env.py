@@ -32,7 +32,8 @@ from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.envs.step_slots import decode_step
 from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
 from tracked_env.envs.task_bank import MAP_CACHE
-from tracked_env.envs.terrain_step import HEIGHT_BOUND, MAP_CHANNELS, STRENGTH_HIGH, STRENGTH_LOW
+from tracked_env.envs.terrain_step import (HEIGHT_BOUND, MAP_CHANNELS, MAP_VIEWS, STRENGTH_HIGH,
+                                           STRENGTH_LOW)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import solve_turn, verdict_dict
 from tracked_env.terrain import generate_terrain, prior_map
@@ -56,20 +57,22 @@ _DRAW_OPTIONS = ("start", "goal", "waypoints", "speed")
 """The reset options that force an episode (without a task bank only)."""
 
 
-def observation_space(fmt: str, low, high, map_shape) -> spaces.Space:
+def observation_space(fmt: str, low, high, map_shapes: dict) -> spaces.Space:
     """The observation space: with ``fmt`` "flat" one float32 ``Box`` of the vector's bounds
-    (``low``, ``high``) then the map view's cells in [0, 1] (its uint8 codes / 255); with
-    "dict" a ``Dict`` of "vector" (that ``Box``) and, with a map view of ``map_shape``
-    (channels, G, G; G = 0: none), "map" (a uint8 ``Box`` [0, 255] of that shape: an image,
-    channels first, for SB3's ``MultiInputPolicy``)."""
-    cells = int(np.prod(map_shape))
+    (``low``, ``high``) then the map views' cells in [0, 1] (their uint8 codes / 255, in
+    ``MAP_VIEWS`` order); with "dict" a ``Dict`` of "vector" (that ``Box``) and, for each map
+    view of ``map_shapes`` (its name -> (channels, G, G); G = 0: none), a uint8 ``Box`` [0,
+    255] of that shape under its name (an image, channels first, for SB3's
+    ``MultiInputPolicy``)."""
+    shown = {name: shape for name, shape in map_shapes.items() if int(np.prod(shape))}
     if fmt == "flat":
+        cells = sum(int(np.prod(shape)) for shape in shown.values())
         return spaces.Box(np.array(tuple(low) + (0.0,) * cells, np.float32),
                           np.array(tuple(high) + (1.0,) * cells, np.float32), dtype=np.float32)
     parts = {"vector": spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
                                   dtype=np.float32)}
-    if cells:
-        parts["map"] = spaces.Box(0, 255, map_shape, np.uint8)
+    for name, shape in shown.items():
+        parts[name] = spaces.Box(0, 255, shape, np.uint8)
     return spaces.Dict(parts)
 
 
@@ -243,15 +246,20 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
         if cfg.route_hint:
             low, high = low + (-1.0, -1.0, 0.0), high + (1.0, 1.0, 1.0)
-        m = math.floor(cfg.map_radius_m / cfg.map_resolution_m * (1 + 1e-12))
-        map_offsets = np.arange(-m, m + 1) * cfg.map_resolution_m if cfg.map_radius_m > 0 else np.empty(0)
-        self.map_shape = (len(MAP_CHANNELS), map_offsets.size, map_offsets.size)
-        """Shape of the map view (channels ``MAP_CHANNELS`` x forward x left; 0 x 0 without one)."""
-        if map_offsets.size:
-            self.obs_names += tuple(f"map_{c}_{a}_{b}" for c in MAP_CHANNELS
-                                    for a in range(map_offsets.size) for b in range(map_offsets.size))
+        self.map_cells = dict(zip(MAP_VIEWS, (cfg.map_resolution_m, cfg.near_map_resolution_m)))
+        """Cell [m] of each map view's prior map (``MAP_VIEWS``)."""
+        offsets = []
+        for name, radius in zip(MAP_VIEWS, (cfg.map_radius_m, cfg.near_map_radius_m)):
+            m = math.floor(radius / self.map_cells[name] * (1 + 1e-12))
+            offsets.append(np.arange(-m, m + 1) * self.map_cells[name] if radius > 0 else np.empty(0))
+            self.obs_names += tuple(f"{name}_{c}_{a}_{b}" for c in MAP_CHANNELS
+                                    for a in range(m and 2 * m + 1) for b in range(m and 2 * m + 1))
+        self.map_shapes = {name: (len(MAP_CHANNELS), o.size, o.size)
+                           for name, o in zip(MAP_VIEWS, offsets)}
+        """Shape of each map view (``MAP_VIEWS``: channels ``MAP_CHANNELS`` x forward x left;
+        0 x 0 without it)."""
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.observation_space = observation_space(cfg.observation_format, low, high, self.map_shape)
+        self.observation_space = observation_space(cfg.observation_format, low, high, self.map_shapes)
         fixed = cfg.terrain
         if fixed is not None:
             shape = fixed.shape
@@ -260,20 +268,20 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             shape = (cfg.terrain_config.nodes,) * 2
             x_min = y_min = 0.0
             x_max = y_max = (cfg.terrain_config.nodes - 1) * cfg.terrain_config.cell_size_m
-        prior_shape = (0, 0)
-        if map_offsets.size:
-            prior_shape = tuple(max(math.ceil(span / cfg.map_resolution_m - 1e-9) + 1, 2)
-                                for span in (y_max - y_min, x_max - x_min))
+        views = tuple((o, tuple(max(math.ceil(span / self.map_cells[name] - 1e-9) + 1, 2)
+                                for span in (y_max - y_min, x_max - x_min)) if o.size else (0, 0))
+                      for name, o in zip(MAP_VIEWS, offsets))
         self._batch = T.TerrainBatch(cfg, 1, shape, np.arange(-k, k + 1) * cfg.perception_resolution_m,
-                                     len(low), map_offsets, prior_shape)
+                                     len(low), views)
         """The episode's state and its compiled step (``terrain_step``, N = 1)."""
 
         # episode state (set by reset)
         self.terrain = cfg.terrain
         """The episode's ``Terrain`` (the fixed one, or generated per reset)."""
-        self.prior_map = None
-        """The episode's prior map (``tracked_env.terrain.prior_map`` of the terrain at
-        ``map_resolution_m``), what the map view shows; None without a map view."""
+        self.prior_map = self.near_prior_map = None
+        """The episode's prior maps (``tracked_env.terrain.prior_map`` of the terrain at
+        ``map_resolution_m`` and at ``near_map_resolution_m``), what the map view and the
+        near map view show; None without that view."""
         self.task = None
         """The episode's (split, index) in the task bank; None without one."""
         self.soil = None
@@ -356,7 +364,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         ``self.np_random`` (the route hint is the caller's to write)."""
         batch.load(k, self.terrain, self._params, self._strengths, self.start,
                    (self.goal, *self.waypoints), self.speed_m_s, self._track,
-                   headroom(self._roll_in, self.vehicle.mass_kg), self.prior_map)
+                   headroom(self._roll_in, self.vehicle.mass_kg),
+                   tuple(p for p in (self.prior_map, self.near_prior_map) if p is not None))
         batch.observe(k, self.np_random)
 
     def _draw_verified(self, options) -> None:
@@ -387,12 +396,13 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self._episode_arrays()
 
     def _episode_arrays(self) -> None:
-        """The drawn episode's palette parameters, "noisy" strengths and prior map."""
+        """The drawn episode's palette parameters, "noisy" strengths and prior maps."""
         self._params = self._judge.palette_params(self.terrain.palette)
         self._strengths = ([soil_strength(self.vehicle, s, self.speed_min_m_s)
                             for s in self.terrain.palette] if self.perception == "noisy" else [])
-        self.prior_map = (prior_map(self.terrain, self.map_resolution_m)
-                          if self.map_shape[1] else None)
+        self.prior_map, self.near_prior_map = (
+            prior_map(self.terrain, self.map_cells[name]) if self.map_shapes[name][1] else None
+            for name in MAP_VIEWS)
 
     def _bank_episode(self, options):
         """Start the bank task of ``options["task"]`` (an index into the split's first
@@ -413,9 +423,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             raise ValueError(f"reset option task [-] must be an int in [0, {n - 1}] (the "
                              f"{split} split's maps in use), got {k!r}")
         # what the kept arrays depend on beyond the map: the vehicle (palette parameters),
-        # the perception ("noisy" strengths) and the map view's cell (the prior map)
+        # the perception ("noisy" strengths) and the map views' cells (the prior maps)
         key = (bank.path, split, int(k), self.vehicle.name, self.perception,
-               self.map_resolution_m if self.map_shape[1] else None)
+               *(self.map_cells[name] if self.map_shapes[name][1] else None for name in MAP_VIEWS))
         entry = MAP_CACHE.get(key)
         self.task = (split, int(k))
         if entry is None:
@@ -423,10 +433,11 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             bank.check_map(split, int(k), self.terrain, (*self.start, self.speed_m_s, *self.goal))
             self._episode_arrays()
             MAP_CACHE[key] = (self.terrain, self.start, self.speed_m_s, self.goal,
-                              self._roll_in, self._params, self._strengths, self.prior_map)
+                              self._roll_in, self._params, self._strengths, self.prior_map,
+                              self.near_prior_map)
             return None
         (self.terrain, self.start, self.speed_m_s, self.goal, self._roll_in, self._params,
-         self._strengths, self.prior_map) = entry
+         self._strengths, self.prior_map, self.near_prior_map) = entry
         self.waypoints = ()
         self.pose = self.start
         self._set_contact()
@@ -606,11 +617,12 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     def _observation(self):
         """The observation (``observation_format``): the compiled step's vector (v0's
         entries, the headroom, the inclination, the grid channels, the "noisy" soil) with
-        the route hint last, and the map view (``terrain_step.format_observation``)."""
+        the route hint last, and the map views (``terrain_step.format_observation``)."""
         vector = self._batch.obs[0]
         if self.route_hint:
             self._route_hint(vector[vector.size - len(ROUTE_NAMES):])
-        return T.format_observation(self.observation_format, vector, self._batch.map_obs[0])
+        return T.format_observation(self.observation_format, vector,
+                                    tuple(codes[0] for codes in self._batch.map_obs))
 
     # ----------------------------------------------------------------- rendering
     def _make_renderer(self):

@@ -68,13 +68,13 @@ N_CFG = C_NOISE_STD + 1
 perception_noise_std [-]."""
 
 # per-env state slots: the shared ones, then these
-(S_GRADE, S_SIDE, S_SOIL, S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_PRIOR_X0,
- S_PRIOR_Y0, S_PRIOR_CELL) = range(N_STATE_SHARED, N_STATE_SHARED + 12)
-N_STATE = S_PRIOR_CELL + 1
+(S_GRADE, S_SIDE, S_SOIL, S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL,
+ S_PALETTE) = range(N_STATE_SHARED, N_STATE_SHARED + 9)
+N_STATE = S_PALETTE + 1
 """Grade and side slope under the vehicle [rad], its palette index, the current target's
 index in ``targets`` and their number, the map's origin (x0, y0) [m] and cell [m], its
-palette's length, the prior map's origin [m] and cell [m]. The shared ``S_HEADROOM`` is the
-least thrust headroom over the last segment's sub-steps."""
+palette's length. The shared ``S_HEADROOM`` is the least thrust headroom over the last
+segment's sub-steps."""
 
 # per-env step results: the shared ones, then these
 (R_STATUS, R_COUNT, R_H, R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED,
@@ -88,24 +88,31 @@ shared ``R_ACCEL`` is the sub-steps' a_x [m/s^2]."""
 
 
 MAP_CHANNELS = ("height", "soil", "target")
-"""Channels of the map view (uint8 codes, ``map_codes``): relative height / height_scale_m in
+"""Channels of a map view (uint8 codes, ``map_codes``): relative height / height_scale_m in
 [-2, 2] mapped onto [0, 255] (128: level with the vehicle, and off the map); the soil class
 (index + 1) / palette length x 255 (0: off the map); 255 in the cell of the current target."""
 
+MAP_VIEWS = ("map", "near_map")
+"""The map views in order (their keys in the Dict observation, their order in the flat one
+after the vector): the prior map at ``map_resolution_m`` within ``map_radius_m``, and the
+near prior map at ``near_map_resolution_m`` within ``near_map_radius_m``."""
 
-def format_observation(fmt: str, vector: np.ndarray, map_codes: np.ndarray):
+
+def format_observation(fmt: str, vector: np.ndarray, views: tuple):
     """The observation (or a batch of them, leading axis N) in format ``fmt`` from the
-    vector entries (float32, (n,) or (N, n)) and the map codes (uint8, (3, G, G) or (N, 3,
-    G, G); G = 0: no map view): see ``terrain_env.observation_space``. Copies."""
+    vector entries (float32, (n,) or (N, n)) and the map views' codes (one per
+    ``MAP_VIEWS``, uint8, (3, G, G) or (N, 3, G, G); G = 0: no such view): see
+    ``terrain_env.observation_space``. Copies."""
+    shown = [(name, codes) for name, codes in zip(MAP_VIEWS, views) if codes.size]
     if fmt == "flat":
-        if not map_codes.size:
+        if not shown:
             return vector.copy()
         lead = vector.shape[:-1]
-        return np.concatenate((vector, map_codes.reshape(*lead, -1) / np.float32(255)),
-                              axis=-1, dtype=np.float32)
+        return np.concatenate((vector, *(codes.reshape(*lead, -1) / np.float32(255)
+                                         for _, codes in shown)), axis=-1, dtype=np.float32)
     out = {"vector": vector.copy()}
-    if map_codes.size:
-        out["map"] = map_codes.copy()
+    for name, codes in shown:
+        out[name] = codes.copy()
     return out
 
 
@@ -169,10 +176,11 @@ def map_codes(fields, soil, x0, y0, cell, x, y, psi, gx, gy, offsets, rel, index
 @nb.njit(cache=True)
 def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
                   rel, index, inside, offsets, prior, obs):
-    """Write env k's observation (all but the route hint) into obs[k], and with a map view
-    (``prior``: the prior maps' fields and soils, the map grid's offsets, its buffers and
-    the uint8 map codes, (N, 3, G, G); G = 0: none) its map codes; False if its CG lies off
-    its map (nothing written)."""
+    """Write env k's observation (all but the route hint) into obs[k], and the codes of
+    its map views (``prior``: per ``MAP_VIEWS`` entry, the prior maps' fields and soils,
+    their grids (x0, y0, cell) [m], the view's offsets, its buffers and the uint8 codes,
+    (N, 3, G, G); G = 0: no such view); False if its CG lies off its map (nothing
+    written)."""
     st = state[k]
     x, y, psi = st[S_X], st[S_Y], st[S_PSI]
     t = int(st[S_TARGET])
@@ -202,12 +210,25 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
                         v = v + soil_noise[k, a, b]
                     v = STRENGTH_LOW if v < STRENGTH_LOW else STRENGTH_HIGH if v > STRENGTH_HIGH else v
                 out[start + a * g + b] = v
-    prior_fields, prior_soil, map_offsets, mrel, mindex, minside, codes = prior
-    if map_offsets.size:
-        map_codes(prior_fields[k], prior_soil[k], st[S_PRIOR_X0], st[S_PRIOR_Y0],
-                  st[S_PRIOR_CELL], x, y, psi, gx, gy, map_offsets, mrel[k], mindex[k],
-                  minside[k], cfg[C_HEIGHT_SCALE], st[S_PALETTE], codes[k])
+    # prior is flat (a parallel loop takes no nested tuples): VIEW_ARRAYS arrays per view
+    _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, gx, gy, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
+    _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, gx, gy, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     return True
+
+
+VIEW_ARRAYS = 8
+"""Arrays per map view in ``TerrainBatch.prior``."""
+
+
+@nb.njit(cache=True)
+def _view_codes(k, view, x, y, psi, gx, gy, height_scale_m, palette_size):
+    """``map_codes`` of env k's map view ``view`` (``TerrainBatch.prior``'s arrays of one
+    view), if it has one."""
+    p_fields, p_soil, grid, map_offsets, mrel, mindex, minside, codes = view
+    if map_offsets.size:
+        map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi, gx, gy,
+                  map_offsets, mrel[k], mindex[k], minside[k], height_scale_m, palette_size,
+                  codes[k])
 
 
 @nb.njit(cache=True)
@@ -373,12 +394,12 @@ class TerrainBatch:
     and the native vector env. ``cfg``: a validated ``TerrainEnvConfig``; ``shape``: the
     maps' (ny, nx) nodes; ``offsets``: the egocentric grid's forward and left offsets [m];
     ``obs_size``: the observation vector's length (the route hint's entries last, written by
-    the env); ``map_offsets``: the map view's offsets [m] (empty: no map view) and
-    ``prior_shape`` the prior maps' (ny, nx) nodes. ``map_obs`` (N, 3, G, G) uint8 holds the
-    map views."""
+    the env); ``views``: per ``MAP_VIEWS`` entry, the view's offsets [m] (empty: no such
+    view) and its prior maps' (ny, nx) nodes (fewer entries: the rest have none).
+    ``map_obs`` holds the views' codes, one (N, 3, G, G) uint8 array per ``MAP_VIEWS``."""
 
     def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int,
-                 map_offsets: np.ndarray = np.empty(0), prior_shape: tuple = (0, 0)):
+                 views: tuple = ()):
         self.cfg, self.n = cfg, n
         self.cfg_vector = config_vector(cfg)
         low, high = OBS_LOW, OBS_HIGH
@@ -406,27 +427,26 @@ class TerrainBatch:
         self.tables = np.zeros((n, worst, N_TABLE))
         self.results = np.zeros((n, N_RESULT))
         self.obs = np.zeros((n, obs_size), np.float32)
-        self.map_offsets = np.asarray(map_offsets, float)
-        m = self.map_offsets.size
-        self.prior_fields = np.zeros((n, 3, *prior_shape))
-        self.prior_soil = np.zeros((n, *prior_shape), np.int64)
-        self._map_buffers = (np.zeros((n, m, m)), np.zeros((n, m, m), np.int64),
-                             np.zeros((n, m, m), bool))
-        self.map_obs = np.zeros((n, len(MAP_CHANNELS), m, m), np.uint8)
-
-    @property
-    def prior(self) -> tuple:
-        """The map view's arrays, as the compiled step takes them."""
-        return (self.prior_fields, self.prior_soil, self.map_offsets, *self._map_buffers,
-                self.map_obs)
+        views = tuple(views) + ((np.empty(0), (0, 0)),) * (len(MAP_VIEWS) - len(views))
+        self.views = tuple((np.asarray(o, float), tuple(p)) for o, p in views)
+        """Per ``MAP_VIEWS`` entry: (offsets [m], its prior maps' (ny, nx) nodes)."""
+        self.prior = tuple(a for o, p in self.views for a in (
+            np.zeros((n, 3, *p)), np.zeros((n, *p), np.int64), np.zeros((n, 3)), o,
+            np.zeros((n, o.size, o.size)), np.zeros((n, o.size, o.size), np.int64),
+            np.zeros((n, o.size, o.size), bool),
+            np.zeros((n, len(MAP_CHANNELS), o.size, o.size), np.uint8)))
+        """The map views' arrays, as the compiled step takes them, flat: per ``MAP_VIEWS``
+        entry ``VIEW_ARRAYS`` arrays, the prior maps' fields and soils, their grids (x0, y0,
+        cell) [m], the offsets, the buffers and the codes."""
+        self.map_obs = self.prior[VIEW_ARRAYS - 1::VIEW_ARRAYS]
 
     def load(self, k: int, terrain, params, strengths, pose, targets, speed, track,
-             headroom=0.0, prior=None) -> None:
+             headroom=0.0, priors=()) -> None:
         """Start env k's episode on ``terrain`` (its ``palette_params`` ``params`` and
         "noisy" ``strengths``) at ``pose`` (x, y [m], heading [rad]) and ``speed`` [m/s],
         with the ``targets`` (x, y) [m] in order (the goal last), the roll-in's ``track``
-        measurements and thrust ``headroom`` [m/s^2], and (with a map view) the episode's
-        ``prior`` map (a ``Terrain``)."""
+        measurements and thrust ``headroom`` [m/s^2], and the episode's prior maps
+        (``Terrain``s, one per ``MAP_VIEWS`` entry that has a view)."""
         fields, soil, x0, y0, cell = terrain.grid
         if fields.shape[1:] != self.fields.shape[2:]:
             raise ValueError(f"terrain: every episode's map must have {self.fields.shape[2:]} "
@@ -446,12 +466,17 @@ class TerrainBatch:
         st[S_X0], st[S_Y0], st[S_CELL], st[S_PALETTE] = x0, y0, cell, len(params)
         st[S_TRACK:S_TRACK + 6] = track
         st[S_HEADROOM] = headroom
-        if self.map_offsets.size:
-            p_fields, p_soil, st[S_PRIOR_X0], st[S_PRIOR_Y0], st[S_PRIOR_CELL] = prior.grid
-            if p_fields.shape[1:] != self.prior_fields.shape[2:]:
-                raise ValueError(f"prior: every episode's prior map must have "
-                                 f"{self.prior_fields.shape[2:]} nodes, got {p_fields.shape[1:]}")
-            self.prior_fields[k], self.prior_soil[k] = p_fields, p_soil
+        views = (self.prior[i:i + VIEW_ARRAYS] for i in range(0, len(self.prior), VIEW_ARRAYS))
+        shown = [(name, view) for name, view in zip(MAP_VIEWS, views) if view[3].size]
+        if len(priors) != len(shown):
+            raise ValueError(f"priors: one prior map per map view ({[n for n, _ in shown]}), "
+                             f"got {len(priors)}")
+        for (name, view), prior in zip(shown, priors):
+            p_fields, p_soil, *grid = prior.grid
+            if p_fields.shape[1:] != view[0].shape[2:]:
+                raise ValueError(f"priors: every episode's {name} prior map must have "
+                                 f"{view[0].shape[2:]} nodes, got {p_fields.shape[1:]}")
+            view[0][k], view[1][k], view[2][k] = p_fields, p_soil, grid
 
     def _fit(self, targets: int, palette: int) -> None:
         """Widen ``targets`` and the palette arrays (``params``, ``strengths``) to hold an

@@ -262,8 +262,7 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         self._set_spaces(first.observation_space)
         single = first._batch
         self._batch = T.TerrainBatch(self.config, num_envs, single.fields.shape[2:],
-                                     single.offsets, single.obs.shape[1], single.map_offsets,
-                                     single.prior_fields.shape[2:])
+                                     single.offsets, single.obs.shape[1], single.views)
         self._names = [()] * num_envs       # env k's palette names
         self._targets = np.zeros(num_envs, int)   # env k's target index, as its single env's
         self._route = len(ROUTE_NAMES) if self.config.route_hint else 0
@@ -296,7 +295,8 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
 
     def _observation(self, k: int):
         b = self._batch
-        return T.format_observation(self.config.observation_format, b.obs[k], b.map_obs[k])
+        return T.format_observation(self.config.observation_format, b.obs[k],
+                                    tuple(codes[k] for codes in b.map_obs))
 
     def __getstate__(self):
         return {**self.__dict__, "_pool": None}   # a thread pool does not pickle
