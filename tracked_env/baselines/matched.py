@@ -4,10 +4,12 @@
 map. This one plans, and checks its moves, on the terrain a vehicle at its pose knows
 (``tracked_env.terrain.prior.perceived_terrain``): the episode's coarse prior map
 (``env.unwrapped.prior_map``, a ``Terrain`` of block-mean heights and majority soil classes,
-resampled on the fine grid once per episode) everywhere, and the true heights and soils
-within ``env.unwrapped.perception_radius_m`` [m] of the vehicle (blended into the prior
-over the last ``blend_m``). The true map is read only through ``perceived_terrain`` (and its
-grid, for ``prior_on_grid``): nothing of it beyond the view, no other privileged field.
+resampled on the fine grid once per episode) everywhere, with a near map view the near
+prior map (``env.unwrapped.near_prior_map``, the same at a finer cell) within the view's
+square, and the true heights and soils within ``env.unwrapped.perception_radius_m`` [m] of
+the vehicle (blended into the prior over the last ``blend_m``). The true map is read only
+through ``perceived_terrain`` (and its grid, for ``prior_on_grid``): nothing of it beyond
+the view, no other privileged field.
 Like the observation it has no memory: each step it knows the current view and the prior,
 not what it saw before.
 

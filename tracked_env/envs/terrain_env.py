@@ -143,6 +143,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     ``observation_format`` "flat" (v0) gives one ``Box`` (the vector, then the map codes /
     255 in [0, 1]); "dict" (v1) a ``Dict`` of "vector" (that ``Box``) and "map"
     (``Box(0, 255, (3, G, G), uint8)``, channels first, for SB3's ``MultiInputPolicy``).
+    With ``near_map_radius_m`` > 0 (opt-in) a second map view of the same channels follows
+    it, "near_map": the prior map made at the finer ``near_map_resolution_m`` (2 m;
+    ``near_prior_map``), sampled within that reach (``terrain_step.MAP_VIEWS``).
 
     ## Rewards
 
