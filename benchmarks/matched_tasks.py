@@ -3,7 +3,9 @@
 ``python benchmarks/matched_tasks.py --env TrackedTerrainHard-v1 --tasks 0-6`` runs
 ``make_policy("planner_matched", env)`` on each test task (episode k = test task k, as
 ``calibrate_env.py`` runs it) and prints, per task, a JSON line: the outcome, the steps, the
-plans made, the episode's CPU time (``time.process_time``) and wall time [s], and the
+plans made, whether the first plan reached the goal (``first_plan_reached``: false where
+the terrain the policy knew at the start walls the goal in, as a coarse prior can where the
+truth does not), the episode's CPU time (``time.process_time``) and wall time [s], and the
 decision times [ms] median and max, CPU and wall (the first decision of the process builds
 the go/no-go tables of the palette's soils: several seconds); then a summary. On shared
 cores the CPU times are the ones to compare. ``--env-kwargs`` sets env keywords over the
@@ -46,25 +48,28 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     env = _make_env(args.env, True, args.env_kwargs)
     policy = make_policy("planner_matched", env, seed=0)
-    cpu = []
+    cpu, first = [], {}
     predict = policy.predict
 
     def timed(*a, **k):
         c0 = time.process_time()
         out = predict(*a, **k)
         cpu.append(time.process_time() - c0)
+        first.setdefault("reached", policy._plan is not None and policy._plan.reached)
         return out
 
     policy.predict = timed
-    outcomes = []
+    outcomes, walled = [], []
     for task in args.tasks:
         n0, p0 = len(cpu), policy.plans
+        first.clear()
         c0, w0 = time.process_time(), time.perf_counter()
         ep = run_episode(env, policy, seed=task, options={"task": task})
         c, w = 1e3 * np.array(cpu[n0:]), 1e3 * np.array(policy.decision_times_s[n0:])
         outcomes.append(ep.outcome)
+        walled.append(not first["reached"])
         print(json.dumps({"task": task, "outcome": ep.outcome, "steps": ep.length,
-                          "plans": policy.plans - p0,
+                          "plans": policy.plans - p0, "first_plan_reached": first["reached"],
                           "cpu_s": round(time.process_time() - c0, 1),
                           "wall_s": round(time.perf_counter() - w0, 1),
                           "decision_cpu_ms_median_max": [round(float(np.median(c)), 1), round(float(c.max()))],
@@ -72,7 +77,9 @@ def main(argv=None) -> int:
               flush=True)
     c, w = 1e3 * np.array(cpu), 1e3 * np.array(policy.decision_times_s)
     print(f"{args.env}: {len(outcomes)} tasks, success {outcomes.count('success')}, physical failures "
-          f"{sum(o in REASONS for o in outcomes)}; decision CPU [ms] median {np.median(c):.1f}, "
+          f"{sum(o in REASONS for o in outcomes)}; no first plan reached the goal in {sum(walled)} "
+          f"(physical failures of them {sum(o in REASONS for o, w in zip(outcomes, walled) if w)}); "
+          f"decision CPU [ms] median {np.median(c):.1f}, "
           f"95th percentile {np.percentile(c, 95):.0f}, max {c.max():.0f}; wall [ms] median "
           f"{np.median(w):.1f}, max {w.max():.0f} over {c.size} steps")
     env.close()
