@@ -19,7 +19,6 @@ from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.physics.catalogue import load_soil, load_vehicle
 from tracked_env.physics.solver import solve_turn
-from tracked_env.terrain.drive import MAX_STEP_M
 from tracked_env.terrain import Terrain, perceived_terrain, prior_map, prior_on_grid
 
 SIZE_M = 60
@@ -233,23 +232,3 @@ def test_within_the_near_map_view_it_knows_the_near_prior_map():
         float(u.prior_map.height(x_out, START[1])), abs=1e-9)
     env.close()
 
-
-def test_beyond_the_known_radius_a_route_must_keep_the_unknown_margin():
-    """On the flat sand of the wall map's open side (y = 10 m: the wall's end is far), a
-    route from (5, 10) to (40, 10) m reaches the goal. Asked for margin 0.1 + 0.85 beyond 8 m
-    of the start (more than straight running on the sand keeps: its margin at 0.5 m/s is
-    below 0.95), the search finds no route, and its sub-steps start within 8 m. A bad radius or
-    margin is refused."""
-    e = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0)
-    start, goal = (5.0, 10.0, 0.0), (40.0, 10.0)
-    assert solve_turn(e.vehicle, load_soil("kar-dry-sand"), 0.5, math.inf).margin < 0.95
-    free = LatticePlanner.from_env(e).plan(e.terrain, start, 0.5, goal)
-    assert free.reached
-    sure = LatticePlanner.from_env(e, known_radius_m=8.0, unknown_margin=0.85)
-    plan = sure.plan(e.terrain, start, 0.5, goal)
-    assert not plan.reached and plan.path.shape[0] > 1
-    # every sub-step starts within 8 m (the route's end lies a sub-step further at most)
-    assert np.hypot(plan.path[:-1, 0] - start[0], plan.path[:-1, 1] - start[1]).max() <= 8.0
-    assert np.hypot(*(plan.path[-1] - start[:2])) <= 8.0 + MAX_STEP_M
-    with pytest.raises(ValueError, match=r"unknown_margin \[-\] in \[0, 1\)"):
-        LatticePlanner.from_env(e, known_radius_m=8.0, unknown_margin=1.0)

@@ -227,17 +227,13 @@ class LatticePlanner:
             start's where slowing down is refused (``_speed_choices``;
             ``MatchedPlannerPolicy``'s ``view_speeds``). The heuristic's times are at
             min(cruise_max_m_s, speed_max_m_s). inf: no cap.
-        known_radius_m, unknown_margin: a sub-step farther than ``known_radius_m`` [m] from
-            the search's start must keep ``margin + unknown_margin`` [-] (a map known only
-            near the vehicle, its prior beyond: ``MatchedPlannerPolicy``); 0: none.
     """
 
     def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
                  straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
                  margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=6000,
                  bracket=True, exact_depth=2, edge_m=1.0, horizon_m=math.inf,
-                 accel_max_m_s2=math.inf, route_heuristic=True, cruise_max_m_s=math.inf,
-                 known_radius_m=math.inf, unknown_margin=0.0):
+                 accel_max_m_s2=math.inf, route_heuristic=True, cruise_max_m_s=math.inf):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -273,10 +269,6 @@ class LatticePlanner:
                              f"got {cruise_max_m_s!r}")
         self.cruise_max = float(cruise_max_m_s)
         self.top_speed = min(self.cruise_max, float(self.speeds[-1]))
-        if not (known_radius_m >= 0.0 and 0.0 <= unknown_margin < 1.0):
-            raise ValueError(f"known_radius_m [m] must be >= 0 and unknown_margin [-] in [0, 1), "
-                             f"got {known_radius_m!r}, {unknown_margin!r}")
-        self.known_radius, self.unknown_margin = float(known_radius_m), float(unknown_margin)
         """The heuristic's speed [m/s]."""
         self.judge = self.cache.judge_with_margin(self.margin)
         self.exact_judge = with_margin(SolverJudge(vehicle), self.margin)
@@ -416,15 +408,6 @@ class LatticePlanner:
         return any(not (x_min + e <= x <= x_max - e and y_min + e <= y <= y_max - e)
                    for x, y, _ in (*(s.pose for s in seg.substeps), seg.final_pose))
 
-    def _unsure(self, seg, start) -> bool:
-        """Whether a sub-step of ``seg`` farther than ``known_radius_m`` from ``start`` (x, y)
-        [m] keeps less than ``margin + unknown_margin``."""
-        if not self.unknown_margin:
-            return False
-        need, r2 = self.margin + self.unknown_margin, self.known_radius ** 2
-        return any((s.pose[0] - start[0]) ** 2 + (s.pose[1] - start[1]) ** 2 > r2
-                   and s.verdict.margin < need for s in seg.substeps)
-
     def _key(self, pose, iv):
         x, y, psi = pose
         hb = int(round(psi / (math.tau / self.n_headings))) % self.n_headings
@@ -434,8 +417,7 @@ class LatticePlanner:
         return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
                 self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
                 self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge, self.horizon,
-                self.accel_max, self.route_heuristic, self.cruise_max, self.known_radius,
-                self.unknown_margin)
+                self.accel_max, self.route_heuristic, self.cruise_max)
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
@@ -483,8 +465,7 @@ class LatticePlanner:
             for k in choices:
                 for kappa in self.curvatures:
                     seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), judge, goal)
-                    if (seg.failed or seg.left_map or self._near_edge(terrain, seg)
-                            or self._unsure(seg, pose)):
+                    if seg.failed or seg.left_map or self._near_edge(terrain, seg):
                         continue
                     nodes.append((seg.final_pose, seg.final_speed_m_s, n, (float(speeds[k]), kappa),
                                   k, seg))
