@@ -254,9 +254,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         offsets = []
         for name, radius in zip(MAP_VIEWS, (cfg.map_radius_m, cfg.near_map_radius_m)):
             m = math.floor(radius / self.map_cells[name] * (1 + 1e-12))
-            offsets.append(np.arange(-m, m + 1) * self.map_cells[name] if radius > 0 else np.empty(0))
+            o = np.arange(-m, m + 1) * self.map_cells[name] if radius > 0 else np.empty(0)
+            offsets.append(o)
             self.obs_names += tuple(f"{name}_{c}_{a}_{b}" for c in MAP_CHANNELS
-                                    for a in range(m and 2 * m + 1) for b in range(m and 2 * m + 1))
+                                    for a in range(o.size) for b in range(o.size))
         self.map_shapes = {name: (len(MAP_CHANNELS), o.size, o.size)
                            for name, o in zip(MAP_VIEWS, offsets)}
         """Shape of each map view (``MAP_VIEWS``: channels ``MAP_CHANNELS`` x forward x left;
