@@ -430,15 +430,18 @@ class TerrainBatch:
         views = tuple(views) + ((np.empty(0), (0, 0)),) * (len(MAP_VIEWS) - len(views))
         self.views = tuple((np.asarray(o, float), tuple(p)) for o, p in views)
         """Per ``MAP_VIEWS`` entry: (offsets [m], its prior maps' (ny, nx) nodes)."""
-        self.prior = tuple(a for o, p in self.views for a in (
-            np.zeros((n, 3, *p)), np.zeros((n, *p), np.int64), np.zeros((n, 3)), o,
-            np.zeros((n, o.size, o.size)), np.zeros((n, o.size, o.size), np.int64),
-            np.zeros((n, o.size, o.size), bool),
-            np.zeros((n, len(MAP_CHANNELS), o.size, o.size), np.uint8)))
+        arrays = [(np.zeros((n, 3, *p)), np.zeros((n, *p), np.int64), np.zeros((n, 3)), o,
+                   np.zeros((n, o.size, o.size)), np.zeros((n, o.size, o.size), np.int64),
+                   np.zeros((n, o.size, o.size), bool),
+                   np.zeros((n, len(MAP_CHANNELS), o.size, o.size), np.uint8))
+                  for o, p in self.views]
+        self.prior = tuple(a for view in arrays for a in view)
         """The map views' arrays, as the compiled step takes them, flat: per ``MAP_VIEWS``
         entry ``VIEW_ARRAYS`` arrays, the prior maps' fields and soils, their grids (x0, y0,
         cell) [m], the offsets, the buffers and the codes."""
-        self.map_obs = self.prior[VIEW_ARRAYS - 1::VIEW_ARRAYS]
+        self.map_obs = tuple(view[-1] for view in arrays)
+        self._shown = [(name, view) for name, view in zip(MAP_VIEWS, arrays) if view[3].size]
+        """(name, arrays) of the views there are, which ``load`` fills."""
 
     def load(self, k: int, terrain, params, strengths, pose, targets, speed, track,
              headroom=0.0, priors=()) -> None:
@@ -466,12 +469,10 @@ class TerrainBatch:
         st[S_X0], st[S_Y0], st[S_CELL], st[S_PALETTE] = x0, y0, cell, len(params)
         st[S_TRACK:S_TRACK + 6] = track
         st[S_HEADROOM] = headroom
-        views = (self.prior[i:i + VIEW_ARRAYS] for i in range(0, len(self.prior), VIEW_ARRAYS))
-        shown = [(name, view) for name, view in zip(MAP_VIEWS, views) if view[3].size]
-        if len(priors) != len(shown):
-            raise ValueError(f"priors: one prior map per map view ({[n for n, _ in shown]}), "
-                             f"got {len(priors)}")
-        for (name, view), prior in zip(shown, priors):
+        if len(priors) != len(self._shown):
+            raise ValueError(f"priors: one prior map per map view "
+                             f"({[name for name, _ in self._shown]}), got {len(priors)}")
+        for (name, view), prior in zip(self._shown, priors):
             p_fields, p_soil, *grid = prior.grid
             if p_fields.shape[1:] != view[0].shape[2:]:
                 raise ValueError(f"priors: every episode's {name} prior map must have "
