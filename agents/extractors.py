@@ -3,9 +3,8 @@ for Dict observations that hold grids, :class:`DenseExtractor` for the flat one.
 
 SB3's ``CombinedExtractor`` (``MultiInputPolicy``'s default) treats only uint8 images as
 images and flattens every other key, so the float32 grids of a Dict observation (such as
-TrackedTerrain-v1's ``"local"`` and ``"map"`` views: heights [m], soil and target fractions
-[-], channel first) would reach the policy as long flat vectors that throw away which cells
-are neighbours. GridCNNExtractor gives every 3-D Box key a small CNN of its own and passes
+a local grid or a map view of heights [m] and soil fractions [-], channel first) would
+reach the policy as long flat vectors that throw away which cells are neighbours. GridCNNExtractor gives every 3-D Box key a small CNN of its own and passes
 every other key through, flattened. A config names it ``policy_kwargs:
 {features_extractor_class: grid_cnn, features_extractor_kwargs: {...}}``
 (``tracked_env.agents.config.FEATURES_EXTRACTORS``; ``policy: MultiInputPolicy``).
@@ -25,8 +24,8 @@ is: an obstacle ahead and one behind the vehicle give different features.
 ``DenseExtractor`` (``features_extractor_class: dense``, ``policy: MlpPolicy``) is one dense
 layer over the flattened observation, with the policy's activation, that the actor and the
 critic share (SB3's ``share_features_extractor``); ``net_arch`` then sizes their own
-layers above it. On TrackedTerrain-v1's flat observation (4,364 inputs, 4,107 of them the
-map view) the first layer is most of an MLP's cost: SB3's ``MlpPolicy`` gives the actor and
+layers above it. On TrackedTerrain-v1's flat observation (6,357 inputs, 6,100 of them the
+two map views) the first layer is most of an MLP's cost: SB3's ``MlpPolicy`` gives the actor and
 the critic a first layer each, so sharing one, as Procgen's and Atari's PPO share their
 CNN, halves it.
 """

@@ -2,8 +2,8 @@
 
 For each level: test task ``--task`` driven by the privileged planner (the rendered map with
 its path and the planned route), beside what the agent sees at the start: the map view's
-channels (relative height and soil class of the prior map, the target's cell) and the
-local grid (relative height and perceived soil class).
+and the near map view's channels (relative height and soil class of the 6 m and the 2 m
+prior maps) and the local grid (relative height and perceived soil class).
 
     python benchmarks/level_cards.py [--task 0] [--out docs]
 """
@@ -39,32 +39,31 @@ def card(level: str, task: int, out: Path) -> Path:
                           options={"task": task})
     frame = env.render()
     env.close()
-    fig = plt.figure(figsize=(13.5, 6.2), dpi=100)
-    grid = fig.add_gridspec(2, 4, width_ratios=[2.2, 1, 1, 1])
+    fig = plt.figure(figsize=(16.5, 6.2), dpi=100)
+    grid = fig.add_gridspec(2, 5, width_ratios=[2.2, 1, 1, 1, 1])
     ax = fig.add_subplot(grid[:, 0])
     ax.imshow(frame)
     ax.set_axis_off()
     ax.set_title(f"{env_id}, test task {task}: planner, {episode.outcome} in {episode.length} steps",
                  fontsize=9)
-    m = obs["map"]
     palette = len(u.terrain.palette)
-    off = m[1] == 0                                   # map cells off the map
-    heights = np.ma.masked_where(off, (m[0] / 63.75 - 2.0) * u.height_scale_m)  # float codes
-    classes = np.ma.masked_where(off, np.rint(m[1].astype(float) * palette / 255.0) - 1)
-    local_classes = np.rint(local[1] * palette) - 1
-    half = (m.shape[1] // 2) * u.map_resolution_m
-    extent = (-half - u.map_resolution_m / 2, half + u.map_resolution_m / 2) * 2
-    r = (g // 2) * u.perception_resolution_m + u.perception_resolution_m / 2
-    near = (-r, r, -r, r)
     soil = {"cmap": "tab10", "vmin": -0.5, "vmax": 9.5}
-    panels = [(heights, "map view: relative height [m]", {"cmap": "terrain"}, extent),
-              (classes, "map view: soil class (palette index)", soil, extent),
-              (m[2], "map view: target cell", {"cmap": "Greys"}, extent),
-              (local[0] * u.height_scale_m, "local grid: relative height [m]",
-               {"cmap": "terrain"}, near),
-              (local_classes, "local grid: soil class (palette index)", soil, near)]
+    panels = []
+    for name, title in (("map", "map view"), ("near_map", "near map view")):
+        m, cell = obs[name], u.map_cells[name]
+        off = m[1] == 0                                   # cells off the map
+        heights = np.ma.masked_where(off, (m[0] / 63.75 - 2.0) * u.height_scale_m)  # float codes
+        classes = np.ma.masked_where(off, np.rint(m[1].astype(float) * palette / 255.0) - 1)
+        half = (m.shape[1] // 2) * cell + cell / 2
+        panels += [(heights, f"{title}: relative height [m]", {"cmap": "terrain"}, (-half, half) * 2),
+                   (classes, f"{title}: soil class (palette index)", soil, (-half, half) * 2)]
+    r = (g // 2) * u.perception_resolution_m + u.perception_resolution_m / 2
+    panels += [(local[0] * u.height_scale_m, "local grid: relative height [m]", {"cmap": "terrain"},
+                (-r, r, -r, r)),
+               (np.rint(local[1] * palette) - 1, "local grid: soil class (palette index)", soil,
+                (-r, r, -r, r))]
     for k, (image, title, style, ext) in enumerate(panels):
-        a = fig.add_subplot(grid[k // 3, 1 + k % 3])
+        a = fig.add_subplot(grid[k // 4, 1 + k % 4])
         # rows forward, columns left: shown with forward up and the vehicle's left on the left
         shown = a.imshow(np.flip(image, axis=1), origin="lower", extent=ext, **style)
         if style["cmap"] == "terrain":
@@ -73,7 +72,7 @@ def card(level: str, task: int, out: Path) -> Path:
         a.set_xlabel("right [m]", fontsize=7)
         a.set_ylabel("forward [m]", fontsize=7)
         a.tick_params(labelsize=6)
-    a = fig.add_subplot(grid[1, 3])
+    a = fig.add_subplot(grid[1, 3:])
     a.set_axis_off()
     colours = plt.get_cmap("tab10")
     a.text(0, 0.95, "soil classes (palette index); white: off the map", fontsize=7, va="top")

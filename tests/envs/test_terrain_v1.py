@@ -69,13 +69,13 @@ def test_a_bank_reset_gives_the_bank_s_task_and_regenerates_its_map_once(bank):
     again, _ = banked(bank, split="test").reset(seed=0, options={"task": 2})
     assert np.array_equal(obs["vector"], again["vector"]) and np.array_equal(obs["map"], again["map"])
     assert MAP_CACHE[(bank, "test", 2, env.vehicle.name, env.perception, env.map_resolution_m,
-                      None)][0] is env.terrain
+                      env.near_map_resolution_m)][0] is env.terrain
 
 
 def test_envs_with_another_map_view_or_perception_do_not_share_a_kept_map_s_arrays(bank):
     # the prior map and the "noisy" strengths kept with a bank map are the env's own: an env
     # with a finer map view, or another perception, after the first, gets its own
-    first = banked(bank, split="test")
+    first = banked(bank, split="test", near_map_radius_m=0.0)
     first.reset(seed=0, options={"task": 1})
     finer = banked(bank, split="test", map_resolution_m=first.map_resolution_m / 2)
     obs, _ = finer.reset(seed=0, options={"task": 1})
@@ -84,7 +84,7 @@ def test_envs_with_another_map_view_or_perception_do_not_share_a_kept_map_s_arra
     near = banked(bank, split="test", near_map_radius_m=20.0)
     obs, _ = near.reset(seed=0, options={"task": 1})
     assert near.near_prior_map.cell_size_m == 2.0 and first.near_prior_map is None
-    assert near.observation_space.contains(obs) and obs["near_map"].shape == (3, 21, 21)
+    assert near.observation_space.contains(obs) and obs["near_map"].shape == (2, 21, 21)
     noisy = banked(bank, split="test", perception="noisy")
     noisy.reset(seed=0, options={"task": 1})
     assert len(noisy._strengths) == len(noisy.terrain.palette) and not first._strengths
@@ -172,8 +172,8 @@ def _ramp(slope=0.1, soils=2):
     return Terrain(heights, soil, (SAND, SAND.replace(name="sand-2"))[:soils], 1.0, (-100.0, -100.0))
 
 
-def test_the_map_view_codes_height_soil_and_target():
-    env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp()})
+def test_the_map_view_codes_height_and_soil():
+    env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp(), "near_map_radius_m": 0.0})
     obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0),
                                         "speed": 1.0})
     codes = obs["map"]
@@ -190,8 +190,8 @@ def test_the_map_view_codes_height_soil_and_target():
     assert codes[1, centre, centre - 2] == round(255 / 2) and codes[1, centre, centre + 6] == 255
     # off the map (beyond 100 m forward): height code of level ground, soil 0
     assert codes[1, -1, centre] == 0 and codes[0, -1, centre] == 128
-    # the target 30 m ahead: cell (centre + 5, centre) alone
-    assert codes[2].sum() == 255 and codes[2, centre + 5, centre] == 255
+    # the target 30 m ahead is in the vector, not in the map
+    assert obs["vector"][env.obs_names.index("goal_distance")] > 0.0
 
 
 def test_the_near_map_view_codes_the_finer_prior_map():
@@ -211,7 +211,6 @@ def test_the_near_map_view_codes_the_finer_prior_map():
         assert codes[0, a, centre] == round((0.1 * offsets[a] / 5.0 + 2.0) * 63.75)
     # the boundary node y = 0 has soil 0 on two of its three rows (y = -1, 0): y <= 0 soil 0
     assert codes[1, centre, centre + 10] == round(255 / 2) and codes[1, centre, centre + 11] == 255
-    assert codes[2].sum() == 255 and codes[2, centre + 15, centre] == 255   # the target, 30 m ahead
     assert env.observation_space.contains(obs) and set(obs) == {"vector", "map", "near_map"}
 
 
@@ -234,15 +233,15 @@ def test_the_prior_map_is_the_episode_s_and_none_without_a_map_view():
 
 @pytest.mark.parametrize("near", [0.0, 10.0])
 def test_the_flat_format_is_the_dict_s_vector_then_its_maps_over_255(near):
-    d = TrackedTerrainEnv(**FAST, near_map_radius_m=near)
-    f = TrackedTerrainEnv(**{**FAST, "observation_format": "flat"}, near_map_radius_m=near)
+    d = TrackedTerrainEnv(**{**FAST, "near_map_radius_m": near})
+    f = TrackedTerrainEnv(**{**FAST, "observation_format": "flat", "near_map_radius_m": near})
     a, b = d.reset(seed=4)[0], f.reset(seed=4)[0]
     views = ("map", "near_map") if near else ("map",)
     assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255)
                                                             for v in views))))
     assert f.observation_space.shape == (len(f.obs_names),) and b in f.observation_space
     assert a in d.observation_space and set(d.observation_space) == {"vector", *views}
-    assert f.obs_names[-1] == f"{views[-1]}_target_{(10 if near else 36)}_{(10 if near else 36)}"
+    assert f.obs_names[-1] == f"{views[-1]}_soil_{(10 if near else 36)}_{(10 if near else 36)}"
     action = f.manoeuvre_to_action(1.0, 0.0)
     a, b = d.step(action)[0], f.step(action)[0]
     assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255)
@@ -252,7 +251,7 @@ def test_the_flat_format_is_the_dict_s_vector_then_its_maps_over_255(near):
 def test_a_near_map_view_coarser_than_its_reach_is_refused():
     with pytest.raises(ConfigError, match=r"near_map_resolution_m \[m\] must be <= "
                                           r"near_map_radius_m \(4\), got 5"):
-        TrackedTerrainEnv(**FAST, near_map_radius_m=4.0, near_map_resolution_m=5.0)
+        TrackedTerrainEnv(**{**FAST, "near_map_radius_m": 4.0, "near_map_resolution_m": 5.0})
 
 
 def test_the_headroom_entry_is_the_roll_in_s_then_the_tightest_sub_step_s():

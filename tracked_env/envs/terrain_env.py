@@ -139,13 +139,14 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     whole arena from its middle) the observation adds the map view: the episode's coarse
     prior map (``tracked_env.terrain.prior_map``: mean heights and the most common soil of
     each 6 m cell) sampled on an egocentric grid and coded as
-    uint8 images, channels ``MAP_CHANNELS`` (height, soil class, current target).
+    uint8 images, channels ``MAP_CHANNELS`` (height, soil class; the target is in the vector).
     ``observation_format`` "flat" (v0) gives one ``Box`` (the vector, then the map codes /
     255 in [0, 1]); "dict" (v1) a ``Dict`` of "vector" (that ``Box``) and "map"
-    (``Box(0, 255, (3, G, G), uint8)``, channels first, for SB3's ``MultiInputPolicy``).
-    With ``near_map_radius_m`` > 0 (opt-in) a second map view of the same channels follows
-    it, "near_map": the prior map made at the finer ``near_map_resolution_m`` (2 m;
-    ``near_prior_map``), sampled within that reach (``terrain_step.MAP_VIEWS``).
+    (``Box(0, 255, (2, G, G), uint8)``, channels first, for SB3's ``MultiInputPolicy``).
+    With ``near_map_radius_m`` > 0 (v1: 40 m at ``near_map_resolution_m`` 2 m, 41 x 41
+    cells) a second map view of the same channels follows it, "near_map": the prior map
+    made at the finer cell (``near_prior_map``), sampled within that reach
+    (``terrain_step.MAP_VIEWS``).
 
     ## Rewards
 
@@ -209,8 +210,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
       step and physics as v0): each episode solvable by default (the level's task bank of
       verified tasks with train, val and test splits, ``num_maps`` and
       ``options={"task": k}``; episodes drawn on the fly with ``task_bank=None`` are checked
-      by the planner's full search, ``detour_check="full"``); the map view of a coarse prior
-      map (a uint8 image "map" in a ``Dict`` observation, or a flat ``Box`` with
+      by the planner's full search, ``detour_check="full"``); the map views of a coarse
+      prior map over the arena and of a finer one within 40 m (uint8 images "map" and
+      "near_map" in a ``Dict`` observation, or a flat ``Box`` with
       ``observation_format="flat"``); the rate-limited speed command
       (``accel_max_m_s2=2.0``, 2 m/s^2) and the thrust headroom entry
       (``observe_headroom=True``).

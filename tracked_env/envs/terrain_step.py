@@ -87,10 +87,11 @@ curvature driven [1/m] (0: straight), reached the target (0/1), the speed the ra
 shared ``R_ACCEL`` is the sub-steps' a_x [m/s^2]."""
 
 
-MAP_CHANNELS = ("height", "soil", "target")
+MAP_CHANNELS = ("height", "soil")
 """Channels of a map view (uint8 codes, ``map_codes``): relative height / height_scale_m in
 [-2, 2] mapped onto [0, 255] (128: level with the vehicle, and off the map); the soil class
-(index + 1) / palette length x 255 (0: off the map); 255 in the cell of the current target."""
+(index + 1) / palette length x 255 (0: off the map). The current target is in the vector
+(``goal_distance``, ``goal_bearing_*``), not in the map views."""
 
 MAP_VIEWS = ("map", "near_map")
 """The map views in order (their keys in the Dict observation, their order in the flat one
@@ -101,7 +102,7 @@ near prior map at ``near_map_resolution_m`` within ``near_map_radius_m``."""
 def format_observation(fmt: str, vector: np.ndarray, views: tuple):
     """The observation (or a batch of them, leading axis N) in format ``fmt`` from the
     vector entries (float32, (n,) or (N, n)) and the map views' codes (one per
-    ``MAP_VIEWS``, uint8, (3, G, G) or (N, 3, G, G); G = 0: no such view): see
+    ``MAP_VIEWS``, uint8, (2, G, G) or (N, 2, G, G); G = 0: no such view): see
     ``terrain_env.observation_space``. Copies."""
     shown = [(name, codes) for name, codes in zip(MAP_VIEWS, views) if codes.size]
     if fmt == "flat":
@@ -146,10 +147,10 @@ def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, extra, goal
 
 
 @nb.njit(cache=True)
-def map_codes(fields, soil, x0, y0, cell, x, y, psi, gx, gy, offsets, rel, index, inside,
+def map_codes(fields, soil, x0, y0, cell, x, y, psi, offsets, rel, index, inside,
               height_scale_m, palette_size, out):
-    """Write the map view of a vehicle at (x, y) [m], heading ``psi`` [rad], target (gx, gy)
-    [m] into the uint8 ``out`` (3, G, G): the prior map (``fields``, ``soil``, origin (x0, y0)
+    """Write the map view of a vehicle at (x, y) [m], heading ``psi`` [rad] into the uint8
+    ``out`` (2, G, G): the prior map (``fields``, ``soil``, origin (x0, y0)
     and ``cell`` [m]) sampled on the egocentric grid of ``offsets`` [m] (``_view``), coded as
     ``MAP_CHANNELS`` says. A vehicle beyond the prior's extent is referred to its nearest
     point on it."""
@@ -164,13 +165,6 @@ def map_codes(fields, soil, x0, y0, cell, x, y, psi, gx, gy, offsets, rel, index
             v = -2.0 if v < -2.0 else 2.0 if v > 2.0 else v
             out[0, a, b] = int(round((v + 2.0) * 63.75))
             out[1, a, b] = int(round((index[a, b] + 1) * 255.0 / palette_size)) if inside[a, b] else 0
-            out[2, a, b] = 0
-    c, s = math.cos(psi), math.sin(psi)
-    f, left = c * (gx - x) + s * (gy - y), c * (gy - y) - s * (gx - x)
-    step = offsets[1] - offsets[0] if g > 1 else 1.0
-    a, b = int(round((f - offsets[0]) / step)), int(round((left - offsets[0]) / step))
-    if 0 <= a < g and 0 <= b < g:
-        out[2, a, b] = 255
 
 
 @nb.njit(cache=True)
@@ -179,7 +173,7 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
     """Write env k's observation (all but the route hint) into obs[k], and the codes of
     its map views (``prior``: per ``MAP_VIEWS`` entry, the prior maps' fields and soils,
     their grids (x0, y0, cell) [m], the view's offsets, its buffers and the uint8 codes,
-    (N, 3, G, G); G = 0: no such view); False if its CG lies off its map (nothing
+    (N, 2, G, G); G = 0: no such view); False if its CG lies off its map (nothing
     written)."""
     st = state[k]
     x, y, psi = st[S_X], st[S_Y], st[S_PSI]
@@ -211,8 +205,8 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
                     v = STRENGTH_LOW if v < STRENGTH_LOW else STRENGTH_HIGH if v > STRENGTH_HIGH else v
                 out[start + a * g + b] = v
     # prior is flat (a parallel loop takes no nested tuples): VIEW_ARRAYS arrays per view
-    _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, gx, gy, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
-    _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, gx, gy, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
+    _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
+    _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     return True
 
 
@@ -221,12 +215,12 @@ VIEW_ARRAYS = 8
 
 
 @nb.njit(cache=True)
-def _view_codes(k, view, x, y, psi, gx, gy, height_scale_m, palette_size):
+def _view_codes(k, view, x, y, psi, height_scale_m, palette_size):
     """``map_codes`` of env k's map view ``view`` (``TerrainBatch.prior``'s arrays of one
     view), if it has one."""
     p_fields, p_soil, grid, map_offsets, mrel, mindex, minside, codes = view
     if map_offsets.size:
-        map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi, gx, gy,
+        map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi,
                   map_offsets, mrel[k], mindex[k], minside[k], height_scale_m, palette_size,
                   codes[k])
 
@@ -396,7 +390,7 @@ class TerrainBatch:
     ``obs_size``: the observation vector's length (the route hint's entries last, written by
     the env); ``views``: per ``MAP_VIEWS`` entry, the view's offsets [m] (empty: no such
     view) and its prior maps' (ny, nx) nodes (fewer entries: the rest have none).
-    ``map_obs`` holds the views' codes, one (N, 3, G, G) uint8 array per ``MAP_VIEWS``."""
+    ``map_obs`` holds the views' codes, one (N, 2, G, G) uint8 array per ``MAP_VIEWS``."""
 
     def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int,
                  views: tuple = ()):
