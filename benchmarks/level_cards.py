@@ -56,11 +56,11 @@ def card(level: str, task: int, out: Path) -> Path:
         classes = np.ma.masked_where(off, np.rint(m[1].astype(float) * palette / 255.0) - 1)
         half = (m.shape[1] // 2) * cell + cell / 2
         panels += [(heights, f"{title}: relative height [m]", {"cmap": "terrain"}, (-half, half) * 2),
-                   (classes, f"{title}: soil class (palette index)", soil, (-half, half) * 2)]
+                   (classes, f"{title}: soil class", soil, (-half, half) * 2)]
     r = (g // 2) * u.perception_resolution_m + u.perception_resolution_m / 2
     panels += [(local[0] * u.height_scale_m, "local grid: relative height [m]", {"cmap": "terrain"},
                 (-r, r, -r, r)),
-               (np.rint(local[1] * palette) - 1, "local grid: soil class (palette index)", soil,
+               (np.rint(local[1] * palette) - 1, "local grid: soil class", soil,
                 (-r, r, -r, r))]
     for k, (image, title, style, ext) in enumerate(panels):
         a = fig.add_subplot(grid[k // 4, 1 + k % 4])

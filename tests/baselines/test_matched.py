@@ -101,21 +101,24 @@ def test_it_finds_the_gap_in_a_wall_it_sees_only_when_near():
 
 @pytest.mark.parametrize("level", ["Easy", "Medium", "Hard"])
 def test_every_v1_level_lists_it_and_its_prior_is_the_map_views(level):
-    """The v1 levels have a map view (108 m at 6 m) and a near map view (40 m at 2 m); after a
-    reset the policy plans on the env's own prior maps, resampled on the terrain's grid once
-    per episode: the near one 30 m away (inside the near view's square at any heading), the
-    6 m one 60 m away (outside it at any heading: 60 / sqrt(2) > 40 m)."""
+    """The v1 levels have a map view (the arena at 120 / 36 m) and a near map view (40 m at
+    2 m); after a reset the policy plans on the env's own prior maps, resampled on the
+    terrain's grid once per episode: at the grid's nodes, the near one 30 m away (inside the
+    near view's square at any heading), the coarse one 60 m away (outside it at any heading:
+    60 / sqrt(2) > 40 m)."""
     env = gym.make(f"TrackedTerrain{level}-v1", split="test")
     assert policies_for(env)[-1] == "planner_matched"
     policy = make_policy("planner_matched", env)
     env.reset(seed=0, options={"task": 0})
     u = env.unwrapped
-    assert u.prior_map.cell_size_m == 6.0 and u.prior_map.extent_m[:3:2] == u.terrain.extent_m[:3:2]
+    assert u.prior_map.cell_size_m == 120.0 / 36
+    assert u.prior_map.extent_m[:3:2] == u.terrain.extent_m[:3:2]
     assert u.near_prior_map.cell_size_m == 2.0
     seen = policy._terrain(u.pose)
     assert seen.shape == u.terrain.shape and policy._prior is u.prior_map
     for reach, prior in ((30.0, u.near_prior_map), (60.0, u.prior_map)):
-        at = (u.pose[0] + reach, u.pose[1]) if u.pose[0] < 60.0 else (u.pose[0] - reach, u.pose[1])
+        x, y = round(u.pose[0]), round(u.pose[1])   # a node of the terrain's 1 m grid
+        at = (x + reach, y) if x < 60.0 else (x - reach, y)
         assert seen.height(*at) == pytest.approx(float(prior.height(*at)), abs=1e-9)
     here = float(u.terrain.height(u.pose[0], u.pose[1]))
     assert seen.height(u.pose[0], u.pose[1]) == pytest.approx(here, abs=1e-9)

@@ -172,8 +172,12 @@ def _ramp(slope=0.1, soils=2):
     return Terrain(heights, soil, (SAND, SAND.replace(name="sand-2"))[:soils], 1.0, (-100.0, -100.0))
 
 
+VEHICLE_FRAME = {"map_frame": "vehicle", "map_radius_m": 108.0, "map_resolution_m": 6.0}
+"""A map view that turns and moves with the vehicle: 37 x 37 cells of 6 m."""
+
+
 def test_the_map_view_codes_height_and_soil():
-    env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp(), "near_map_radius_m": 0.0})
+    env = TrackedTerrainEnv(**{**FAST, **VEHICLE_FRAME, "terrain": _ramp(), "near_map_radius_m": 0.0})
     obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0),
                                         "speed": 1.0})
     codes = obs["map"]
@@ -215,7 +219,7 @@ def test_the_near_map_view_codes_the_finer_prior_map():
 
 
 def test_the_map_view_turns_with_the_vehicle():
-    env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp(soils=1)})
+    env = TrackedTerrainEnv(**{**FAST, **VEHICLE_FRAME, "terrain": _ramp(soils=1)})
     opts = {"start": (0.0, 0.0, math.pi / 2), "goal": (0.0, 30.0), "speed": 1.0}
     codes = env.reset(seed=0, options=opts)[0]["map"]
     # heading +y: the terrain rises to the vehicle's right (-left): b below the centre is higher
@@ -223,10 +227,34 @@ def test_the_map_view_turns_with_the_vehicle():
     assert codes[0, 18 + 3, 18] == 128   # ahead is level
 
 
+def test_the_map_view_in_the_arena_s_frame_is_the_prior_map_and_the_pose_is_in_the_vector():
+    """v1's map view (``map_frame`` "arena", 60 m about the arena's middle at 120 / 36 m) is
+    the prior map's 37 x 37 nodes coded (rows along +x, columns along +y; heights relative to
+    the middle node's), the same every step; the vector holds the pose after the headroom."""
+    env = TrackedTerrainEnv(**{**FAST, "near_map_radius_m": 0.0})
+    obs, _ = env.reset(seed=5)
+    prior, palette = env.prior_map, len(env.terrain.palette)
+    assert prior.shape == (37, 37) and env.map_shapes["map"] == (2, 37, 37)
+    h = prior.heights_m.T - prior.heights_m[18, 18]
+    assert np.array_equal(obs["map"][0], np.round((np.clip(h / 5.0, -2, 2) + 2) * 63.75))
+    assert np.array_equal(obs["map"][1], np.round((prior.soil_index.T + 1) * 255.0 / palette))
+    names = env.obs_names[13:17]
+    assert names == ("pose_x", "pose_y", "heading_cos", "heading_sin")
+    first = obs["map"]
+    for _ in range(4):
+        obs, _, terminated, truncated, _ = env.step(env.manoeuvre_to_action(1.5, 0.1))
+        x, y, psi = env.pose
+        want = np.float32([(x - 60.0) / 60.0, (y - 60.0) / 60.0, math.cos(psi), math.sin(psi)])
+        np.testing.assert_allclose(obs["vector"][13:17], want, rtol=1e-6)
+        assert np.array_equal(obs["map"], first)
+        if terminated or truncated:
+            break
+
+
 def test_the_prior_map_is_the_episode_s_and_none_without_a_map_view():
     env = TrackedTerrainEnv(**FAST)
     env.reset(seed=3)
-    want = prior_map(env.terrain, 6.0)
+    want = prior_map(env.terrain, env.map_resolution_m)
     assert np.array_equal(env.prior_map.heights_m, want.heights_m)
     assert TrackedTerrainEnv().reset(seed=3) and TrackedTerrainEnv().prior_map is None
 

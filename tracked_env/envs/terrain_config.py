@@ -47,6 +47,12 @@ A check costs about 0.3 s per drawn episode and the first builds the go/no-go ta
 tens of seconds (docs/environment.md, "The detour check"); a task bank (``task_bank``)
 holds episodes verified beforehand."""
 
+MAP_FRAMES = ("vehicle", "arena")
+"""``map_frame``: the map view's grid turns and moves with the vehicle (rows forward, columns
+to its left, centred on it), or lies in the arena's frame (rows along +x, columns along +y,
+centred on the arena's middle; the same every step of an episode), with the vehicle's pose
+in the vector (``terrain_step.POSE_OBS_NAMES``)."""
+
 OBSERVATION_FORMATS = ("flat", "dict")
 """``observation_format``: one float32 ``Box`` vector, or a ``Dict`` of the "vector" entries
 and the "map" view as a uint8 image (docs/environment.md, "TrackedTerrain-v1")."""
@@ -107,8 +113,10 @@ class TerrainEnvConfig(SharedConfig):
     num_maps: int = declare(int, "maps", "[0, 1e9]", default=0)
     """The resets use the split's first this many maps [maps] (0: all; needs a bank)."""
     map_radius_m: float = declare(float, "m", "[0, 1e3]", default=0.0)
-    """Reach [m] of the map view of the prior map, forward and sideways of the vehicle
-    (0: no map view)."""
+    """Reach [m] of the map view of the prior map about its centre (``map_frame``), along
+    both of its axes (0: no map view)."""
+    map_frame: str = declare(str, default="vehicle", choices=MAP_FRAMES)
+    """The map view's frame (``MAP_FRAMES``)."""
     map_resolution_m: float = declare(float, "m", "(0, 100]", default=6.0)
     """Cell [m] of the prior map and of the map view (<= ``map_radius_m``)."""
     near_map_radius_m: float = declare(float, "m", "[0, 1e3]", default=0.0)

@@ -233,7 +233,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         """Shape of the egocentric grid (forward x left)."""
         cells = self.grid_shape[0] * self.grid_shape[1]
         channels = ["height"] + ([] if cfg.perception == "none" else ["soil"])
-        head = OBS_NAMES + (HEADROOM_OBS_NAMES if cfg.observe_headroom else ())
+        arena = cfg.map_frame == "arena" and cfg.map_radius_m > 0.0
+        head = (OBS_NAMES + (HEADROOM_OBS_NAMES if cfg.observe_headroom else ())
+                + (T.POSE_OBS_NAMES if arena else ()))
         self.obs_names = (head + INCLINATION_NAMES
                           + tuple(f"{c}_{a}_{b}" for c in channels
                                   for a in range(self.grid_shape[0]) for b in range(self.grid_shape[1])))
@@ -243,10 +245,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if cfg.route_hint:
             self.obs_names += ROUTE_NAMES
         soil_lo, soil_hi = (0.0, 1.0) if cfg.perception == "class" else (STRENGTH_LOW, STRENGTH_HIGH)
-        low = (OBS_LOW + (HEADROOM_OBS_LOW if cfg.observe_headroom else ()) + (-1.0, -1.0)
-               + (-HEIGHT_BOUND,) * cells)
-        high = (OBS_HIGH + (HEADROOM_OBS_HIGH if cfg.observe_headroom else ()) + (1.0, 1.0)
-                + (HEIGHT_BOUND,) * cells)
+        low = (OBS_LOW + (HEADROOM_OBS_LOW if cfg.observe_headroom else ())
+               + (T.POSE_OBS_LOW if arena else ()) + (-1.0, -1.0) + (-HEIGHT_BOUND,) * cells)
+        high = (OBS_HIGH + (HEADROOM_OBS_HIGH if cfg.observe_headroom else ())
+                + (T.POSE_OBS_HIGH if arena else ()) + (1.0, 1.0) + (HEIGHT_BOUND,) * cells)
         if cfg.perception != "none":
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
         if cfg.route_hint:

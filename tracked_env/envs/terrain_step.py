@@ -61,8 +61,8 @@ HEIGHT_BOUND = 2.0
 
 # configuration slots: the shared ones (``step_slots``), then these
 (C_MAX_STEP, C_MAX_TURN, C_HEIGHT_SCALE, C_CLASS, C_NOISY,
- C_NOISE_STD) = range(N_CFG_SHARED, N_CFG_SHARED + 6)
-N_CFG = C_NOISE_STD + 1
+ C_NOISE_STD, C_MAP_ARENA) = range(N_CFG_SHARED, N_CFG_SHARED + 7)
+N_CFG = C_MAP_ARENA + 1
 """The sub-step's caps: path [m] and heading [rad]; ``height_scale_m`` [m]; ``C_CLASS``,
 ``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
 perception_noise_std [-]."""
@@ -92,6 +92,12 @@ MAP_CHANNELS = ("height", "soil")
 [-2, 2] mapped onto [0, 255] (128: level with the vehicle, and off the map); the soil class
 (index + 1) / palette length x 255 (0: off the map). The current target is in the vector
 (``goal_distance``, ``goal_bearing_*``), not in the map views."""
+
+POSE_OBS_NAMES = ("pose_x", "pose_y", "heading_cos", "heading_sin")
+"""The vehicle's pose in the vector with a map view in the arena's frame (``map_frame``
+"arena"), after the headroom: (x, y) [m] less the middle of the terrain's nodes, / half
+their span, clipped to [-1, 1], and the heading's cos and sin."""
+POSE_OBS_LOW, POSE_OBS_HIGH = (-1.0,) * 4, (1.0,) * 4
 
 MAP_VIEWS = ("map", "near_map")
 """The map views in order (their keys in the Dict observation, their order in the flat one
@@ -158,13 +164,16 @@ def map_codes(fields, soil, x0, y0, cell, x, y, psi, offsets, rel, index, inside
     cx = min(max(x, x0), x0 + (nx - 1) * cell)
     cy = min(max(y, y0), y0 + (ny - 1) * cell)
     _view(fields, soil, x0, y0, cell, cx, cy, psi, offsets, rel, index, inside)
+    classes = np.empty(int(palette_size), np.uint8)   # the soil code of each palette index
+    for i in range(classes.size):
+        classes[i] = int(round((i + 1) * 255.0 / palette_size))
     g = offsets.size
     for a in range(g):
         for b in range(g):
             v = rel[a, b] / height_scale_m
             v = -2.0 if v < -2.0 else 2.0 if v > 2.0 else v
             out[0, a, b] = int(round((v + 2.0) * 63.75))
-            out[1, a, b] = int(round((index[a, b] + 1) * 255.0 / palette_size)) if inside[a, b] else 0
+            out[1, a, b] = classes[index[a, b]] if inside[a, b] else 0
 
 
 @nb.njit(cache=True)
@@ -182,9 +191,17 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
              index[k], inside[k]) < 0:
         return False
     out = obs[k]
-    extra = np.empty(1 if cfg[C_HEADROOM] != 0.0 else 0)
-    if extra.size:
+    headroom, arena = cfg[C_HEADROOM] != 0.0, cfg[C_MAP_ARENA] != 0.0
+    extra = np.empty((1 if headroom else 0) + (len(POSE_OBS_NAMES) if arena else 0))
+    if headroom:
         extra[0] = st[S_HEADROOM] / G
+    if arena:   # the pose in the arena (the middle of the terrain's nodes: its extent's)
+        cell, ny, nx = st[S_CELL], fields.shape[2], fields.shape[3]
+        half_x, half_y = 0.5 * (nx - 1) * cell, 0.5 * (ny - 1) * cell
+        j = extra.size - len(POSE_OBS_NAMES)
+        extra[j] = (x - st[S_X0] - half_x) / half_x
+        extra[j + 1] = (y - st[S_Y0] - half_y) / half_y
+        extra[j + 2], extra[j + 3] = math.cos(psi), math.sin(psi)
     gx, gy = targets[k, t, 0], targets[k, t, 1]
     _observe_into(x, y, psi, gx, gy, st[S_LAST_SPEED], st[S_LAST_KAPPA],
                   st[S_TRACK:S_TRACK + 6], 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS], extra,
@@ -204,8 +221,10 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
                         v = v + soil_noise[k, a, b]
                     v = STRENGTH_LOW if v < STRENGTH_LOW else STRENGTH_HIGH if v > STRENGTH_HIGH else v
                 out[start + a * g + b] = v
-    # prior is flat (a parallel loop takes no nested tuples): VIEW_ARRAYS arrays per view
-    _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
+    # prior is flat (a parallel loop takes no nested tuples): VIEW_ARRAYS arrays per view;
+    # a map view in the arena's frame is the episode's, written by load_arena_view
+    if not arena:
+        _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     return True
 
@@ -223,6 +242,19 @@ def _view_codes(k, view, x, y, psi, height_scale_m, palette_size):
         map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi,
                   map_offsets, mrel[k], mindex[k], minside[k], height_scale_m, palette_size,
                   codes[k])
+
+
+@nb.njit(cache=True)
+def arena_view_codes(k, view, height_scale_m, palette_size):
+    """``map_codes`` of env k's map view ``view`` (``TerrainBatch.prior``'s arrays of one
+    view) in the arena's frame: centred on the middle of its prior map's nodes, heading 0
+    (rows along +x, columns along +y)."""
+    p_fields, p_soil, grid, map_offsets, mrel, mindex, minside, codes = view
+    ny, nx = p_soil[k].shape
+    x0, y0, cell = grid[k, 0], grid[k, 1], grid[k, 2]
+    map_codes(p_fields[k], p_soil[k], x0, y0, cell, x0 + 0.5 * (nx - 1) * cell,
+              y0 + 0.5 * (ny - 1) * cell, 0.0, map_offsets, mrel[k], mindex[k], minside[k],
+              height_scale_m, palette_size, codes[k])
 
 
 @nb.njit(cache=True)
@@ -380,6 +412,7 @@ def config_vector(cfg) -> np.ndarray:
     c[C_MAX_STEP], c[C_MAX_TURN] = cfg.max_step_m, cfg.max_turn_rad
     c[C_HEIGHT_SCALE], c[C_CLASS] = cfg.height_scale_m, float(cfg.perception == "class")
     c[C_NOISY], c[C_NOISE_STD] = float(cfg.perception == "noisy"), cfg.perception_noise_std
+    c[C_MAP_ARENA] = float(cfg.map_frame == "arena" and cfg.map_radius_m > 0.0)
     return c
 
 
@@ -399,6 +432,8 @@ class TerrainBatch:
         low, high = OBS_LOW, OBS_HIGH
         if cfg.observe_headroom:
             low, high = low + HEADROOM_OBS_LOW, high + HEADROOM_OBS_HIGH
+        if self.cfg_vector[C_MAP_ARENA]:
+            low, high = low + POSE_OBS_LOW, high + POSE_OBS_HIGH
         self.low, self.high = np.array(low, float), np.array(high, float)
         self.nodes = DEFAULT_QUADRATURE.nodes()
         self.offsets = np.asarray(offsets, float)
@@ -449,7 +484,10 @@ class TerrainBatch:
             raise ValueError(f"terrain: every episode's map must have {self.fields.shape[2:]} "
                              f"nodes (ny, nx), got {fields.shape[1:]}")
         self._fit(len(targets), len(params))
-        self.fields[k], self.soil[k] = fields, soil
+        if self.n == 1:   # the single env reads its episode's map in place (the step never
+            self.fields, self.soil = fields[None], soil[None]   # writes it): no 0.5 MB copy
+        else:
+            self.fields[k], self.soil[k] = fields, soil
         self.params[k, :len(params)] = params
         self.strengths[k, :len(strengths)] = strengths
         self.targets[k, :len(targets)] = targets
@@ -472,6 +510,9 @@ class TerrainBatch:
                 raise ValueError(f"priors: every episode's {name} prior map must have "
                                  f"{view[0].shape[2:]} nodes, got {p_fields.shape[1:]}")
             view[0][k], view[1][k], view[2][k] = p_fields, p_soil, grid
+        if self.cfg_vector[C_MAP_ARENA]:
+            arena_view_codes(k, self.prior[:VIEW_ARRAYS], self.cfg_vector[C_HEIGHT_SCALE],
+                             float(len(params)))
 
     def _fit(self, targets: int, palette: int) -> None:
         """Widen ``targets`` and the palette arrays (``params``, ``strengths``) to hold an

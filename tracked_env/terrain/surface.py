@@ -134,21 +134,33 @@ def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, i
     and sin: point [a, b] at x + f c - l s, y + f s + l c (f = offsets[a] forward,
     l = offsets[b] left) into ``rel`` (height - the height at (x, y) [m], 0 off the map),
     ``soil`` (-1 off the map) and ``inside``. Returns the palette index at (x, y) (-1: off
-    the map, and the grid is not written)."""
+    the map, and the grid is not written). Each point is ``_cell``'s and ``_blend``'s, with
+    the same arithmetic, inlined: the map views sample thousands of points a step."""
     centre, _, _, k0 = _sample(fields, soil_index, x0, y0, cell, x, y)
     if k0 < 0:
         return k0
     c, s = math.cos(heading), math.sin(heading)
     heights = fields[0]
+    ny, nx = soil_index.shape
+    x_max, y_max = x0 + (nx - 1) * cell, y0 + (ny - 1) * cell
     for a in range(offsets.size):
         f = offsets[a]
+        xa, ya = x + f * c, y + f * s
         for b in range(offsets.size):
             left = offsets[b]
-            i, j, tx, ty, k = _cell(soil_index, x0, y0, cell, x + f * c - left * s,
-                                    y + f * s + left * c)
-            inside[a, b] = k >= 0
-            rel[a, b] = _blend(heights, i, j, tx, ty) - centre if k >= 0 else 0.0
-            soil[a, b] = k
+            px, py = xa - left * s, ya + left * c
+            if x0 <= px <= x_max and y0 <= py <= y_max:
+                fx = min(max((px - x0) / cell, 0.0), nx - 1)
+                fy = min(max((py - y0) / cell, 0.0), ny - 1)
+                i, j = min(int(fx), nx - 2), min(int(fy), ny - 2)
+                tx, ty = fx - i, fy - j
+                rel[a, b] = _blend(heights, i, j, tx, ty) - centre
+                soil[a, b] = soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)]
+                inside[a, b] = True
+            else:
+                rel[a, b] = 0.0
+                soil[a, b] = -1
+                inside[a, b] = False
     return k0
 
 
