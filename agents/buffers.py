@@ -12,7 +12,7 @@ class StepMajorRolloutBuffer(RolloutBuffer):
     SB3's ``get`` copies every array from its (step, env) layout into env-major order
     (``swap_and_flatten``) before it samples minibatches. For the observations that copy
     is the buffer's largest cost: TrackedTerrainHard-v1's flat observation held 4364
-    float32 entries (6357 now), so a 64 x 128 rollout moved 143 MB through a strided copy,
+    float32 entries (6361 now), so a 64 x 128 rollout moved 143 MB through a strided copy,
     about a quarter of configs/ppo_terrain_v1.yaml's update time. Here the observations stay
     (step, env) and a minibatch reads row ``i`` of the env-major order at (step ``i %
     buffer_size``, env ``i // buffer_size``): the same samples in the same order, so

@@ -24,7 +24,7 @@ is: an obstacle ahead and one behind the vehicle give different features.
 ``DenseExtractor`` (``features_extractor_class: dense``, ``policy: MlpPolicy``) is one dense
 layer over the flattened observation, with the policy's activation, that the actor and the
 critic share (SB3's ``share_features_extractor``); ``net_arch`` then sizes their own
-layers above it. On TrackedTerrain-v1's flat observation (6,357 inputs, 6,100 of them the
+layers above it. On TrackedTerrain-v1's flat observation (6,361 inputs, 6,100 of them the
 two map views) the first layer is most of an MLP's cost: SB3's ``MlpPolicy`` gives the actor and
 the critic a first layer each, so sharing one, as Procgen's and Atari's PPO share their
 CNN, halves it.

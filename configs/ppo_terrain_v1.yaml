@@ -12,9 +12,9 @@ env_kwargs:
 n_timesteps: 1000000          # [steps]
 n_envs: 64                    # 64 x 128: an 8192-step rollout, in 8 minibatches of 1024, 3 epochs
 n_steps: 128                  # [steps per env] (Procgen's PPO takes 3 epochs of 8 minibatches); the
-batch_size: 1024              # 6357 inputs make every pass costly: ppo.yaml's 256 x 10 epochs spent
+batch_size: 1024              # 6361 inputs make every pass costly: ppo.yaml's 256 x 10 epochs spent
 n_epochs: 3                   # 80 % of the wall time in updates
 torch_threads: 2              # [threads] the updates' matrix products on both cores
-policy_kwargs:                # one dense layer of 64 over the 6357 inputs, shared by the actor and
+policy_kwargs:                # one dense layer of 64 over the 6361 inputs, shared by the actor and
   features_extractor_class: dense   # the critic (agents/extractors.py), then 128 units each
   net_arch: [128]

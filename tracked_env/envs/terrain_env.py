@@ -135,11 +135,14 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     with ``perception`` "class" (default) or "noisy" the perceived soil; with ``route_hint``
     (opt-in) the route hint (``ROUTE_NAMES``) last.
 
-    With ``map_radius_m`` > 0 (v1: 108 m at ``map_resolution_m`` 6 m, 37 x 37 cells, the
-    whole arena from its middle) the observation adds the map view: the episode's coarse
-    prior map (``tracked_env.terrain.prior_map``: mean heights and the most common soil of
-    each 6 m cell) sampled on an egocentric grid and coded as
-    uint8 images, channels ``MAP_CHANNELS`` (height, soil class; the target is in the vector).
+    With ``map_radius_m`` > 0 the observation adds the map view: the episode's coarse prior
+    map (``tracked_env.terrain.prior_map``: mean heights and the most common soil of each
+    ``map_resolution_m`` cell) within ``map_radius_m`` of the view's centre, in the frame
+    ``map_frame`` says: "vehicle", sampled each step on a grid that turns and moves with the
+    vehicle; "arena" (v1: 60 m at 120 / 36 m, the whole arena's 37 x 37 nodes), the prior's
+    nodes about the arena's middle, rows along +x, written once an episode, with the pose in
+    the vector (``terrain_step.POSE_OBS_NAMES``). It is coded as uint8 images, channels
+    ``MAP_CHANNELS`` (height, soil class; the target is in the vector).
     ``observation_format`` "flat" (v0) gives one ``Box`` (the vector, then the map codes /
     255 in [0, 1]); "dict" (v1) a ``Dict`` of "vector" (that ``Box``) and "map"
     (``Box(0, 255, (2, G, G), uint8)``, channels first, for SB3's ``MultiInputPolicy``).
@@ -211,7 +214,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
       verified tasks with train, val and test splits, ``num_maps`` and
       ``options={"task": k}``; episodes drawn on the fly with ``task_bank=None`` are checked
       by the planner's full search, ``detour_check="full"``); the map views of a coarse
-      prior map over the arena and of a finer one within 40 m (uint8 images "map" and
+      prior map over the arena (in the arena's frame, the pose in the vector) and of a
+      finer one within 40 m (uint8 images "map" and
       "near_map" in a ``Dict`` observation, or a flat ``Box`` with
       ``observation_format="flat"``); the rate-limited speed command
       (``accel_max_m_s2=2.0``, 2 m/s^2) and the thrust headroom entry
