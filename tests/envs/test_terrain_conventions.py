@@ -201,6 +201,7 @@ def test_unknown_key_is_named():
     ({"soils": [{"soil": "kar-dry-sand", "weight": 0}]}, r"weight.*\[-\]"),
     ({"terminal_failures": ["sunk"]}, "terminal_failures"),
     ({"terrain": "/nonexistent/map.npz"}, "map file not found"),
+    ({"map_frame": "north"}, r"map_frame \[-\] must be one of 'vehicle', 'arena', got 'north'"),
     ({"vehicle": "tank"}, "tank"),
     ({"render_mode": "ascii"}, "render_mode"),
 ])
