@@ -3,7 +3,8 @@
 For each level: test task ``--task`` driven by the privileged planner (the rendered map with
 its path and the planned route), beside what the agent sees at the start: the map view's
 and the near map view's channels (relative height and soil class of the arena's prior map
-at 120 / 36 m, in the arena's frame, and of the 2 m prior map about the vehicle) and the local grid (relative height and perceived soil class).
+at 120 / 36 m, in the arena's frame, and of the 2 m prior map about the vehicle) and the
+local grid (relative height and perceived soil class).
 
     python benchmarks/level_cards.py [--task 0] [--out docs]
 """

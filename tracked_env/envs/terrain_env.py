@@ -237,7 +237,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         """Shape of the egocentric grid (forward x left)."""
         cells = self.grid_shape[0] * self.grid_shape[1]
         channels = ["height"] + ([] if cfg.perception == "none" else ["soil"])
-        arena = cfg.map_frame == "arena" and cfg.map_radius_m > 0.0
+        arena = T.map_in_arena_frame(cfg)
         head = (OBS_NAMES + (HEADROOM_OBS_NAMES if cfg.observe_headroom else ())
                 + (T.POSE_OBS_NAMES if arena else ()))
         self.obs_names = (head + INCLINATION_NAMES

@@ -222,7 +222,7 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
                     v = STRENGTH_LOW if v < STRENGTH_LOW else STRENGTH_HIGH if v > STRENGTH_HIGH else v
                 out[start + a * g + b] = v
     # prior is flat (a parallel loop takes no nested tuples): VIEW_ARRAYS arrays per view;
-    # a map view in the arena's frame is the episode's, written by load_arena_view
+    # a map view in the arena's frame is the episode's, written by TerrainBatch.load
     if not arena:
         _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
@@ -242,19 +242,6 @@ def _view_codes(k, view, x, y, psi, height_scale_m, palette_size):
         map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi,
                   map_offsets, mrel[k], mindex[k], minside[k], height_scale_m, palette_size,
                   codes[k])
-
-
-@nb.njit(cache=True)
-def arena_view_codes(k, view, height_scale_m, palette_size):
-    """``map_codes`` of env k's map view ``view`` (``TerrainBatch.prior``'s arrays of one
-    view) in the arena's frame: centred on the middle of its prior map's nodes, heading 0
-    (rows along +x, columns along +y)."""
-    p_fields, p_soil, grid, map_offsets, mrel, mindex, minside, codes = view
-    ny, nx = p_soil[k].shape
-    x0, y0, cell = grid[k, 0], grid[k, 1], grid[k, 2]
-    map_codes(p_fields[k], p_soil[k], x0, y0, cell, x0 + 0.5 * (nx - 1) * cell,
-              y0 + 0.5 * (ny - 1) * cell, 0.0, map_offsets, mrel[k], mindex[k], minside[k],
-              height_scale_m, palette_size, codes[k])
 
 
 @nb.njit(cache=True)
@@ -412,8 +399,14 @@ def config_vector(cfg) -> np.ndarray:
     c[C_MAX_STEP], c[C_MAX_TURN] = cfg.max_step_m, cfg.max_turn_rad
     c[C_HEIGHT_SCALE], c[C_CLASS] = cfg.height_scale_m, float(cfg.perception == "class")
     c[C_NOISY], c[C_NOISE_STD] = float(cfg.perception == "noisy"), cfg.perception_noise_std
-    c[C_MAP_ARENA] = float(cfg.map_frame == "arena" and cfg.map_radius_m > 0.0)
+    c[C_MAP_ARENA] = float(map_in_arena_frame(cfg))
     return c
+
+
+def map_in_arena_frame(cfg) -> bool:
+    """Whether a ``TerrainEnvConfig`` has a map view in the arena's frame (``map_frame``
+    "arena", ``map_radius_m`` > 0): then the vector holds the pose (``POSE_OBS_NAMES``)."""
+    return cfg.map_frame == "arena" and cfg.map_radius_m > 0.0
 
 
 class TerrainBatch:
@@ -510,9 +503,11 @@ class TerrainBatch:
                 raise ValueError(f"priors: every episode's {name} prior map must have "
                                  f"{view[0].shape[2:]} nodes, got {p_fields.shape[1:]}")
             view[0][k], view[1][k], view[2][k] = p_fields, p_soil, grid
-        if self.cfg_vector[C_MAP_ARENA]:
-            arena_view_codes(k, self.prior[:VIEW_ARRAYS], self.cfg_vector[C_HEIGHT_SCALE],
-                             float(len(params)))
+        if self.cfg_vector[C_MAP_ARENA]:   # the map view about its prior's middle, heading 0
+            p_soil, (x0, y0, cell) = priors[0].soil_index, priors[0].grid[2:]
+            _view_codes(k, self.prior[:VIEW_ARRAYS], x0 + 0.5 * (p_soil.shape[1] - 1) * cell,
+                        y0 + 0.5 * (p_soil.shape[0] - 1) * cell, 0.0,
+                        self.cfg_vector[C_HEIGHT_SCALE], float(len(params)))
 
     def _fit(self, targets: int, palette: int) -> None:
         """Widen ``targets`` and the palette arrays (``params``, ``strengths``) to hold an
