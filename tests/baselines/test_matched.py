@@ -239,3 +239,27 @@ def test_within_the_near_map_view_it_knows_the_near_prior_map():
         float(u.prior_map.height(x_out, START[1])), abs=1e-9)
     env.close()
 
+
+
+@pytest.mark.parametrize("frame, inside", [("arena", 1.0), ("vehicle", 0.0)])
+def test_its_near_map_lies_in_the_near_map_view_s_frame(frame, inside):
+    """The near prior map is known within the near map view's square, which in the arena's
+    frame lies along the arena's axes about the near prior's node nearest the vehicle,
+    whatever its heading (here 45 deg): with a near prior 1 m high and a prior map at 0 m, a
+    point 24 m off that node in x and y (33 m ahead of a vehicle-frame square's centre) is
+    at 1 m in the arena's frame and at 0 m in the vehicle's; in the arena's frame a point
+    30.5 m off it in x is at 0 m, and the heights blend over the last 6 m (a prior map's
+    cell) inside the edge."""
+    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
+                            map_resolution_m=6.0, near_map_radius_m=30.0, map_frame=frame)
+    policy = make_policy("planner_matched", env)
+    env.reset(seed=0, options={**OPTIONS, "start": (10.7, 20.3, math.pi / 4)})
+    u = env.unwrapped
+    u.prior_map = Terrain(np.zeros((11, 11)), np.zeros((11, 11), int), u.terrain.palette, 6.0)
+    u.near_prior_map = Terrain(np.ones((31, 31)), np.zeros((31, 31), int), u.terrain.palette, 2.0)
+    known = policy._terrain(u.pose)
+    assert float(known.height(34.0, 44.0)) == pytest.approx(inside, abs=1e-12)
+    if frame == "arena":   # 27 m off the node in x: halfway through the blend
+        assert float(known.height(40.5, 20.0)) == pytest.approx(0.0, abs=1e-12)
+        assert float(known.height(37.0, 20.0)) == pytest.approx(0.5, abs=1e-12)
+    env.close()

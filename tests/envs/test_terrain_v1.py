@@ -251,6 +251,42 @@ def test_the_map_view_in_the_arena_s_frame_is_the_prior_map_and_the_pose_is_in_t
             break
 
 
+def near_window(env):
+    """The near map view's codes in the arena's frame, from the near prior map: its 41 x 41
+    nodes about the node nearest the vehicle (rows +x, columns +y), heights relative to the
+    near prior's under the vehicle, off the map level (128) and soil 0."""
+    prior, (x, y, _) = env.near_prior_map, env.pose
+    (x0, y0), cell, palette = prior.origin_m, prior.cell_size_m, len(env.terrain.palette)
+    i, j = (int(np.floor((v - v0) / cell + 0.5)) for v, v0 in ((x, x0), (y, y0)))
+    pad = 20
+    h = np.pad(prior.heights_m.T - float(prior.height(x, y)), pad)
+    soil = np.pad(prior.soil_index.T + 1, pad)
+    rows, cols = slice(i, i + 2 * pad + 1), slice(j, j + 2 * pad + 1)
+    return np.stack((np.round((np.clip(h[rows, cols] / 5.0, -2, 2) + 2) * 63.75),
+                     np.round(soil[rows, cols] * 255.0 / palette)))
+
+
+def test_the_near_map_view_in_the_arena_s_frame_is_the_near_prior_s_nodes_about_the_vehicle():
+    """v1's near map view (``map_frame`` "arena") is the near prior map's 41 x 41 nodes about
+    the node nearest the vehicle, whatever its heading: it moves with the vehicle, node by
+    node, and does not turn."""
+    env = TrackedTerrainEnv(**FAST)
+    obs, _ = env.reset(seed=7)
+    seen = set()
+    for _ in range(8):
+        assert np.array_equal(obs["near_map"], near_window(env))
+        seen.add(obs["near_map"].tobytes())
+        obs, _, terminated, truncated, _ = env.step(env.manoeuvre_to_action(1.5, 0.15))
+        if terminated or truncated:
+            break
+    assert len(seen) > 1   # it moved
+    # at the map's edge the nodes beyond it are off the map
+    obs, _ = env.reset(seed=7, options={"start": (3.0, 60.0, 2.0), "goal": (30.0, 60.0),
+                                        "speed": 1.0})
+    assert np.array_equal(obs["near_map"], near_window(env))
+    assert (obs["near_map"][1, :18] == 0).all() and (obs["near_map"][1, 19:] > 0).all()
+
+
 def test_the_prior_map_is_the_episode_s_and_none_without_a_map_view():
     env = TrackedTerrainEnv(**FAST)
     env.reset(seed=3)

@@ -144,17 +144,25 @@ class MatchedPlannerPolicy(PlannerPolicy):
 
     def _near_map(self, pose):
         """The prior map on the terrain's grid with the near prior map within the near map
-        view's square about ``pose`` (its reach forward and sideways, heading-aligned), the
-        heights blending from the near map's to the prior map's over the square's last
-        ``map_resolution_m`` (a cell of the prior map), so that the seam adds no false
-        slope."""
+        view's square (its reach forward and sideways, heading-aligned, about ``pose``; in
+        the arena's frame (``map_frame``) along the arena's axes about the near prior's node
+        nearest to it), the heights blending from the near map's to the prior map's over
+        the square's last ``map_resolution_m`` (a cell of the prior map), so that the seam
+        adds no false slope."""
         e, far, near = self.env, self._base, self._near
         reach = (e.map_shapes["near_map"][1] // 2) * e.near_map_resolution_m
+        x, y, psi = pose
+        if e.map_frame == "arena":   # the view's middle node (the pose clipped to the map)
+            cell, (x0, y0) = e.near_prior_map.cell_size_m, e.near_prior_map.origin_m
+            ny, nx = e.near_prior_map.shape
+            x = x0 + cell * min(max(math.floor((x - x0) / cell + 0.5), 0), nx - 1)
+            y = y0 + cell * min(max(math.floor((y - y0) / cell + 0.5), 0), ny - 1)
+            psi = 0.0
         ny, nx = near.shape
-        gx = near.origin_m[0] + np.arange(nx) * near.cell_size_m - pose[0]
-        gy = near.origin_m[1] + np.arange(ny) * near.cell_size_m - pose[1]
+        gx = near.origin_m[0] + np.arange(nx) * near.cell_size_m - x
+        gy = near.origin_m[1] + np.arange(ny) * near.cell_size_m - y
         dx, dy = np.meshgrid(gx, gy)
-        c, s = math.cos(pose[2]), math.sin(pose[2])
+        c, s = math.cos(psi), math.sin(psi)
         edge = np.maximum(np.abs(c * dx + s * dy), np.abs(c * dy - s * dx))
         w = np.clip((reach - edge) / e.map_resolution_m, 0.0, 1.0)
         heights = w * near.heights_m + (1.0 - w) * far.heights_m

@@ -48,10 +48,11 @@ tens of seconds (docs/environment.md, "The detour check"); a task bank (``task_b
 holds episodes verified beforehand."""
 
 MAP_FRAMES = ("vehicle", "arena")
-"""``map_frame``: the map view's grid turns and moves with the vehicle (rows forward, columns
-to its left, centred on it), or lies in the arena's frame (rows along +x, columns along +y,
-centred on the arena's middle; the same every step of an episode), with the vehicle's pose
-in the vector (``terrain_step.POSE_OBS_NAMES``)."""
+"""``map_frame``: the map views' grids turn and move with the vehicle (rows forward, columns
+to its left, centred on it, sampled each step), or lie along the arena's axes (rows along
++x, columns along +y): each view its prior map's nodes, the map view's about the arena's
+middle (the same every step of an episode), the near map view's about the node nearest the
+vehicle; then the vehicle's pose is in the vector (``terrain_step.POSE_OBS_NAMES``)."""
 
 OBSERVATION_FORMATS = ("flat", "dict")
 """``observation_format``: one float32 ``Box`` vector, or a ``Dict`` of the "vector" entries
@@ -116,12 +117,13 @@ class TerrainEnvConfig(SharedConfig):
     """Reach [m] of the map view of the prior map about its centre (``map_frame``), along
     both of its axes (0: no map view)."""
     map_frame: str = declare(str, default="vehicle", choices=MAP_FRAMES)
-    """The map view's frame (``MAP_FRAMES``)."""
+    """The map views' frame (``MAP_FRAMES``)."""
     map_resolution_m: float = declare(float, "m", "(0, 100]", default=6.0)
     """Cell [m] of the prior map and of the map view (<= ``map_radius_m``)."""
     near_map_radius_m: float = declare(float, "m", "[0, 1e3]", default=0.0)
-    """Reach [m] of the near map view, forward and sideways of the vehicle: the prior map at
-    the finer ``near_map_resolution_m`` (0: no near map view)."""
+    """Reach [m] of the near map view about the vehicle (forward and sideways, or along the
+    arena's axes: ``map_frame``): the prior map at the finer ``near_map_resolution_m`` (0: no
+    near map view)."""
     near_map_resolution_m: float = declare(float, "m", "(0, 100]", default=2.0)
     """Cell [m] of the near prior map and of the near map view (<= ``near_map_radius_m``)."""
     observation_format: str = declare(str, default="flat", choices=OBSERVATION_FORMATS)

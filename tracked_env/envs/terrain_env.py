@@ -148,8 +148,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     (``Box(0, 255, (2, G, G), uint8)``, channels first, for SB3's ``MultiInputPolicy``).
     With ``near_map_radius_m`` > 0 (v1: 40 m at ``near_map_resolution_m`` 2 m, 41 x 41
     cells) a second map view of the same channels follows it, "near_map": the prior map
-    made at the finer cell (``near_prior_map``), sampled within that reach
-    (``terrain_step.MAP_VIEWS``).
+    made at the finer cell (``near_prior_map``) within that reach, in the same frame
+    (``terrain_step.MAP_VIEWS``; "arena": its 41 x 41 nodes about the node nearest the
+    vehicle, rows along +x, heights relative to the near prior's under the vehicle).
 
     ## Rewards
 

@@ -51,7 +51,7 @@ from tracked_env.physics.params import G
 from tracked_env.physics.solver import DEFAULT_QUADRATURE
 from tracked_env.terrain.drive import (DRIVEN, FAILED, LEFT_MAP, N_TABLE, _drive_loop,
                                        count_substeps, substep_count)
-from tracked_env.terrain.surface import _view, under_compiled
+from tracked_env.terrain.surface import _view, _window, under_compiled
 
 STRENGTH_LOW, STRENGTH_HIGH = -1.0, 2.0
 """Bounds of the "noisy" perceived soil strength [-] (off the map: the low bound)."""
@@ -153,17 +153,21 @@ def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, extra, goal
 
 
 @nb.njit(cache=True)
-def map_codes(fields, soil, x0, y0, cell, x, y, psi, offsets, rel, index, inside,
+def map_codes(fields, soil, x0, y0, cell, x, y, psi, window, offsets, rel, index, inside,
               height_scale_m, palette_size, out):
-    """Write the map view of a vehicle at (x, y) [m], heading ``psi`` [rad] into the uint8
-    ``out`` (2, G, G): the prior map (``fields``, ``soil``, origin (x0, y0)
-    and ``cell`` [m]) sampled on the egocentric grid of ``offsets`` [m] (``_view``), coded as
-    ``MAP_CHANNELS`` says. A vehicle beyond the prior's extent is referred to its nearest
-    point on it."""
+    """Write the map view about (x, y) [m] into the uint8 ``out`` (2, G, G), coded as
+    ``MAP_CHANNELS`` says: of the prior map (``fields``, ``soil``, origin (x0, y0) and
+    ``cell`` [m]) the egocentric grid of ``offsets`` [m] with heading ``psi`` [rad]
+    (``_view``), or with ``window`` its G x G nodes about the node nearest (x, y), along the
+    map's axes (``_window``). A point (x, y) beyond the prior's extent is referred to its
+    nearest point on it."""
     ny, nx = soil.shape
     cx = min(max(x, x0), x0 + (nx - 1) * cell)
     cy = min(max(y, y0), y0 + (ny - 1) * cell)
-    _view(fields, soil, x0, y0, cell, cx, cy, psi, offsets, rel, index, inside)
+    if window:
+        _window(fields, soil, x0, y0, cell, cx, cy, rel, index, inside)
+    else:
+        _view(fields, soil, x0, y0, cell, cx, cy, psi, offsets, rel, index, inside)
     classes = np.empty(int(palette_size), np.uint8)   # the soil code of each palette index
     for i in range(classes.size):
         classes[i] = int(round((i + 1) * 255.0 / palette_size))
@@ -222,10 +226,12 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
                     v = STRENGTH_LOW if v < STRENGTH_LOW else STRENGTH_HIGH if v > STRENGTH_HIGH else v
                 out[start + a * g + b] = v
     # prior is flat (a parallel loop takes no nested tuples): VIEW_ARRAYS arrays per view;
-    # a map view in the arena's frame is the episode's, written by TerrainBatch.load
+    # in the arena's frame the map view is the episode's (written by TerrainBatch.load) and
+    # the near map view the near prior's nodes about the vehicle
     if not arena:
-        _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
-    _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
+        _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, False, cfg[C_HEIGHT_SCALE],
+                    st[S_PALETTE])
+    _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, arena, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     return True
 
 
@@ -234,13 +240,13 @@ VIEW_ARRAYS = 8
 
 
 @nb.njit(cache=True)
-def _view_codes(k, view, x, y, psi, height_scale_m, palette_size):
+def _view_codes(k, view, x, y, psi, window, height_scale_m, palette_size):
     """``map_codes`` of env k's map view ``view`` (``TerrainBatch.prior``'s arrays of one
     view), if it has one."""
     p_fields, p_soil, grid, map_offsets, mrel, mindex, minside, codes = view
     if map_offsets.size:
         map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi,
-                  map_offsets, mrel[k], mindex[k], minside[k], height_scale_m, palette_size,
+                  window, map_offsets, mrel[k], mindex[k], minside[k], height_scale_m, palette_size,
                   codes[k])
 
 
@@ -404,9 +410,10 @@ def config_vector(cfg) -> np.ndarray:
 
 
 def map_in_arena_frame(cfg) -> bool:
-    """Whether a ``TerrainEnvConfig`` has a map view in the arena's frame (``map_frame``
-    "arena", ``map_radius_m`` > 0): then the vector holds the pose (``POSE_OBS_NAMES``)."""
-    return cfg.map_frame == "arena" and cfg.map_radius_m > 0.0
+    """Whether a ``TerrainEnvConfig`` has map views in the arena's frame (``map_frame``
+    "arena", ``map_radius_m`` or ``near_map_radius_m`` > 0): then the vector holds the pose
+    (``POSE_OBS_NAMES``)."""
+    return cfg.map_frame == "arena" and (cfg.map_radius_m > 0.0 or cfg.near_map_radius_m > 0.0)
 
 
 class TerrainBatch:
@@ -503,10 +510,10 @@ class TerrainBatch:
                 raise ValueError(f"priors: every episode's {name} prior map must have "
                                  f"{view[0].shape[2:]} nodes, got {p_fields.shape[1:]}")
             view[0][k], view[1][k], view[2][k] = p_fields, p_soil, grid
-        if self.cfg_vector[C_MAP_ARENA]:   # the map view about its prior's middle, heading 0
+        if self.cfg_vector[C_MAP_ARENA]:   # the map view: its prior's nodes about the middle
             p_soil, (x0, y0, cell) = priors[0].soil_index, priors[0].grid[2:]
             _view_codes(k, self.prior[:VIEW_ARRAYS], x0 + 0.5 * (p_soil.shape[1] - 1) * cell,
-                        y0 + 0.5 * (p_soil.shape[0] - 1) * cell, 0.0,
+                        y0 + 0.5 * (p_soil.shape[0] - 1) * cell, 0.0, True,
                         self.cfg_vector[C_HEIGHT_SCALE], float(len(params)))
 
     def _fit(self, targets: int, palette: int) -> None:

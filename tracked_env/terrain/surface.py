@@ -165,6 +165,37 @@ def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, i
 
 
 @nb.njit(cache=True, nogil=True)
+def _window(fields, soil_index, x0, y0, cell, x, y, rel, soil, inside):
+    """The map's nodes about the node nearest (x, y) [m], along the map's axes: window point
+    [a, b] (G x G, G = rel's side, odd) is node (i + a - G // 2, j + b - G // 2), x along a
+    and y along b, into ``rel`` (its height - the height at (x, y) [m], 0 off the map),
+    ``soil`` (-1 off the map) and ``inside``. Returns the palette index at (x, y) (-1: off
+    the map, and the window is not written). A copy of nodes, not a sampling: ``_view``'s
+    grid with heading 0 at a node, when its offsets are multiples of the cell."""
+    centre, _, _, k0 = _sample(fields, soil_index, x0, y0, cell, x, y)
+    if k0 < 0:
+        return k0
+    heights = fields[0]
+    ny, nx = soil_index.shape
+    half = rel.shape[0] // 2
+    i0 = int(math.floor((x - x0) / cell + 0.5)) - half
+    j0 = int(math.floor((y - y0) / cell + 0.5)) - half
+    for a in range(rel.shape[0]):
+        i = i0 + a
+        for b in range(rel.shape[1]):
+            j = j0 + b
+            if 0 <= i < nx and 0 <= j < ny:
+                rel[a, b] = heights[j, i] - centre
+                soil[a, b] = soil_index[j, i]
+                inside[a, b] = True
+            else:
+                rel[a, b] = 0.0
+                soil[a, b] = -1
+                inside[a, b] = False
+    return k0
+
+
+@nb.njit(cache=True, nogil=True)
 def _node_gradient(h, cell, gx, gy):
     """``numpy.gradient(h, cell, edge_order=2)`` (h at least 3 x 3) into (gy along the rows,
     gx along the columns) [-], with numpy's arithmetic: central differences
