@@ -263,3 +263,52 @@ def test_its_near_map_lies_in_the_near_map_view_s_frame(frame, inside):
         assert float(known.height(40.5, 20.0)) == pytest.approx(0.0, abs=1e-12)
         assert float(known.height(37.0, 20.0)) == pytest.approx(0.5, abs=1e-12)
     env.close()
+
+
+def _episode_plans(policy, env, steps):
+    """Plans made over the first ``steps`` steps of the episode from OPTIONS (none ends)."""
+    obs, _ = env.reset(seed=0, options=OPTIONS)
+    for k in range(steps):
+        action, _ = policy.predict(obs, episode_start=np.array([k == 0]))
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated or truncated)
+    return policy.plans
+
+
+def test_a_plan_searched_without_the_cruise_cap_is_followed_a_move_at_a_time():
+    """Where its own search finds nothing (here a margin of 0.99 that no move keeps), the policy
+    follows a fallback's plan: one searched without the cruise cap it searches again every
+    step (5 plans in 5 steps), a capped one it keeps while it stays safe (fewer)."""
+    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
+                            map_resolution_m=6.0)
+    uncapped = MatchedPlannerPolicy(env, margin=0.99,
+                                    fallbacks=({"margin": 0.1, "cruise_max_m_s": math.inf},))
+    capped = MatchedPlannerPolicy(env, margin=0.99, fallbacks=({"margin": 0.1},))
+    assert _episode_plans(uncapped, env, 5) == 5
+    assert _episode_plans(capped, env, 5) < 5
+    assert capped._maker is capped._fallbacks[0]
+    env.close()
+
+
+def test_along_a_capped_fallback_s_plan_it_tries_the_greedy_searches_before_it_first():
+    """Following the plan of a fallback (margin 0.1, weight 2), the policy first searches again
+    with the greedy capped fallback before it (weight 10) and, when that reaches the goal,
+    follows its plan from the first move; it does not search again with the searches after
+    its own or with weight 2."""
+    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
+                            map_resolution_m=6.0)
+    policy = MatchedPlannerPolicy(env, fallbacks=({"weight": 10.0}, {"margin": 0.1}))
+    env.reset(seed=0, options=OPTIONS)
+    u = env.unwrapped
+    pose, goal = u.pose, tuple(u.goal)
+    terrain = policy._terrain(pose)
+    greedy, own = policy._fallbacks
+    policy._plan = own.plan(terrain, pose, float(u.speed_m_s), goal)
+    policy._maker, policy._k, plans = own, 2, policy.plans
+    policy._greedy_first(terrain, pose, goal)
+    assert policy._maker is greedy and policy._k == 0 and policy._plan.reached
+    assert policy.plans == plans + 1
+    policy._maker, policy._k = greedy, 2   # the greedy one's own plan: nothing before it runs
+    policy._greedy_first(terrain, pose, goal)
+    assert policy._maker is greedy and policy._k == 2 and policy.plans == plans + 1
+    env.close()

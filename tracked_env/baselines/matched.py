@@ -35,6 +35,14 @@ What it adds to ``PlannerPolicy``, for a map it knows only near the vehicle:
   verifying search; when no search reaches the goal it
   follows the one that ends nearest to it (``PlannerPolicy`` follows the first), until the
   view shows more.
+- A fallback's plan is not kept as the policy's own are. One searched without the cruise
+  cap (a fast start's) is followed a move at a time: each step the searches run again from
+  the policy's own, so that it slows to its cruise as soon as a capped search reaches the
+  goal. Along another fallback's plan (a lower margin, the straight-line heuristic), each
+  step first tries again the greedy capped searches before it, and follows the first that
+  reaches the goal. Kept as the policy's own, such plans led Hard test tasks 7, 33, 43 and
+  63 on at 3.5-4.5 m/s or at margin 0.1 for 10-20 steps into ground that the view then
+  showed too soft or too steep (docs/environment.md, "Baselines and calibration").
 
 A rule that let a route go on, where the vehicle could not turn round, only as far as the
 view reached (so that a hollow or a climb was entered only with its way out in sight) was
@@ -179,8 +187,34 @@ class MatchedPlannerPolicy(PlannerPolicy):
         return min(moving, key=lambda plan: math.hypot(plan.poses[-1][0] - goal[0],
                                                         plan.poses[-1][1] - goal[1]))
 
+    def _off_plan(self, pose) -> bool:
+        """``PlannerPolicy``'s rule, and after its first move a plan searched without the
+        cruise cap (module doc): each step the searches run again from the policy's own."""
+        if super()._off_plan(pose):
+            return True
+        return self._k > 0 and self._maker.cruise_max > self.planner.cruise_max
+
+    def _greedy_first(self, terrain, pose, goal) -> None:
+        """Along a capped fallback's plan (module doc): the greedy (weight >= 10) capped
+        searches before its own in the order, from ``pose``; the first plan that reaches
+        the goal is followed from here on."""
+        if self._maker not in self._fallbacks:
+            return
+        searches = (self.planner, *self._fallbacks)
+        for planner in searches[:searches.index(self._maker)]:
+            if planner.weight < 10.0 or planner.cruise_max > self.planner.cruise_max:
+                continue
+            plan = planner.plan(terrain, pose, float(self.env.speed_m_s), goal)
+            self._searched += plan.time_s if planner.last_cached else 0.0
+            if plan.reached:
+                self._plan, self._maker, self._k = plan, planner, 0
+                self.plans += 1
+                self.env.planned_path = plan.path
+                return
+
     def _plan_is_safe(self, terrain, pose, goal) -> bool:
-        """``PlannerPolicy``'s check (the next ``CHECK_MOVES`` moves by the solver from
+        """Along a capped fallback's plan first ``_greedy_first``. Then for the plan followed
+        ``PlannerPolicy``'s check (the next ``CHECK_MOVES`` moves by the solver from
         ``pose``), then the plan's moves whose planned start lies within the view plus one
         move's reach of ``pose``, driven from their planned starts on the terrain perceived
         now (what came into view since the plan was made) as the search that made the plan
@@ -188,6 +222,7 @@ class MatchedPlannerPolicy(PlannerPolicy):
         solver and the rest by the tables (the bracketing tables are more cautious than the
         solver, and a fallback's margin can be lower than the policy's: judged otherwise, a
         plan is dropped the step after it was made, on ground it was made on)."""
+        self._greedy_first(terrain, pose, goal)
         if not super()._plan_is_safe(terrain, pose, goal):
             return False
         plan, planner = self._plan, self._maker
