@@ -128,6 +128,15 @@ def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
             fields, soil_index, x0, y0, cell, xs[k], ys[k])
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _put(rel, soil, inside, a, b, height, index):
+    """Point [a, b] of a view: its relative height [m] and palette index (off the map: 0 and
+    -1), and whether it lies on the map."""
+    rel[a, b] = height
+    soil[a, b] = index
+    inside[a, b] = index >= 0
+
+
 @nb.njit(cache=True, nogil=True)
 def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, inside):
     """The egocentric grid around (x, y) [m] with heading ``heading`` [rad], (c, s) its cos
@@ -154,13 +163,10 @@ def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, i
                 fy = min(max((py - y0) / cell, 0.0), ny - 1)
                 i, j = min(int(fx), nx - 2), min(int(fy), ny - 2)
                 tx, ty = fx - i, fy - j
-                rel[a, b] = _blend(heights, i, j, tx, ty) - centre
-                soil[a, b] = soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)]
-                inside[a, b] = True
+                _put(rel, soil, inside, a, b, _blend(heights, i, j, tx, ty) - centre,
+                     soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)])
             else:
-                rel[a, b] = 0.0
-                soil[a, b] = -1
-                inside[a, b] = False
+                _put(rel, soil, inside, a, b, 0.0, -1)
     return k0
 
 
@@ -185,13 +191,9 @@ def _window(fields, soil_index, x0, y0, cell, x, y, rel, soil, inside):
         for b in range(rel.shape[1]):
             j = j0 + b
             if 0 <= i < nx and 0 <= j < ny:
-                rel[a, b] = heights[j, i] - centre
-                soil[a, b] = soil_index[j, i]
-                inside[a, b] = True
+                _put(rel, soil, inside, a, b, heights[j, i] - centre, soil_index[j, i])
             else:
-                rel[a, b] = 0.0
-                soil[a, b] = -1
-                inside[a, b] = False
+                _put(rel, soil, inside, a, b, 0.0, -1)
     return k0
 
 
