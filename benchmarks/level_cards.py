@@ -3,8 +3,8 @@
 For each level: test task ``--task`` driven by the privileged planner (the rendered map with
 its path and the planned route), beside what the agent sees at the start: the map view's
 and the near map view's channels (relative height and soil class of the arena's prior map
-at 120 / 36 m, in the arena's frame, and of the 2 m prior map about the vehicle) and the
-local grid (relative height and perceived soil class).
+at 120 / 36 m, and of the 2 m prior map about the vehicle, both in the arena's frame) and
+the local grid (relative height and perceived soil class).
 
     python benchmarks/level_cards.py [--task 0] [--out docs]
 """
@@ -49,22 +49,23 @@ def card(level: str, task: int, out: Path) -> Path:
                  fontsize=9)
     palette = len(u.terrain.palette)
     soil = {"cmap": "tab10", "vmin": -0.5, "vmax": 9.5}
-    panels = []   # (image, title, style, extent [m], in the arena's frame)
+    panels = []   # (image, title, style, extent [m], its frame's axes' centre or None)
     for name, title in (("map", "map view"), ("near_map", "near map view")):
         m, cell = obs[name], u.map_cells[name]
         off = m[1] == 0                                   # cells off the map
         heights = np.ma.masked_where(off, (m[0] / 63.75 - 2.0) * u.height_scale_m)  # float codes
         classes = np.ma.masked_where(off, np.rint(m[1].astype(float) * palette / 255.0) - 1)
         half = (m.shape[1] // 2) * cell + cell / 2
-        arena = name == "map" and u.config.map_frame == "arena"
+        arena = (("the middle" if name == "map" else "the vehicle")
+                 if u.config.map_frame == "arena" else None)
         panels += [(heights, f"{title}: relative height [m]", {"cmap": "terrain"}, (-half, half) * 2,
                     arena),
                    (classes, f"{title}: soil class", soil, (-half, half) * 2, arena)]
     r = (g // 2) * u.perception_resolution_m + u.perception_resolution_m / 2
     panels += [(local[0] * u.height_scale_m, "local grid: relative height [m]", {"cmap": "terrain"},
-                (-r, r, -r, r), False),
+                (-r, r, -r, r), None),
                (np.rint(local[1] * palette) - 1, "local grid: soil class", soil,
-                (-r, r, -r, r), False)]
+                (-r, r, -r, r), None)]
     for k, (image, title, style, ext, arena) in enumerate(panels):
         a = fig.add_subplot(grid[k // 4, 1 + k % 4])
         # the arena's frame: rows along +x, columns along +y, shown with +y up; the vehicle's:
@@ -74,8 +75,8 @@ def card(level: str, task: int, out: Path) -> Path:
         if style["cmap"] == "terrain":
             fig.colorbar(shown, ax=a, fraction=0.046, pad=0.04).ax.tick_params(labelsize=6)
         a.set_title(title, fontsize=8)
-        a.set_xlabel("x from the middle [m]" if arena else "right [m]", fontsize=7)
-        a.set_ylabel("y from the middle [m]" if arena else "forward [m]", fontsize=7)
+        a.set_xlabel(f"x from {arena} [m]" if arena else "right [m]", fontsize=7)
+        a.set_ylabel(f"y from {arena} [m]" if arena else "forward [m]", fontsize=7)
         a.tick_params(labelsize=6)
     a = fig.add_subplot(grid[1, 3:])
     a.set_axis_off()
