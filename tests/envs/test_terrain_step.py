@@ -416,3 +416,22 @@ def test_the_observation_head_is_observe_into(noise_std):
         np.testing.assert_array_equal(obs[12:14], incline.astype(np.float32))
         if terminated or truncated:
             obs, _ = env.reset()
+
+
+def test_the_contact_after_a_step_is_the_terrain_s_under_the_new_pose():
+    """``env.contact`` after each step (height, grade, side slope, soil: what the compiled step
+    found at the new pose) equals ``Terrain.under`` there, bit for bit, and the info's grade
+    and side slope are its."""
+    import gymnasium as gym
+
+    env = gym.make("TrackedTerrainHard-v1")
+    u = env.unwrapped
+    env.reset(seed=3)
+    env.action_space.seed(1)
+    for _ in range(60):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        assert tuple(u.contact) == tuple(u.terrain.under(*u.pose))
+        assert (info["grade_rad"], info["side_slope_rad"]) == u.contact[1:3]
+        assert u.soil_name == u.contact.soil.name == info["soil"]
+        if terminated or truncated:
+            env.reset()

@@ -94,7 +94,8 @@ def decode_step(r, reason, soil, verdict: dict | None = None) -> tuple:
     info = {"reward_terms": {"progress": r[R_PROGRESS], "time": r[R_TIME],
                              "success": r[R_SUCCESS_TERM], "failure": r[R_FAILURE_TERM]},
             "cost": r[R_COST], "is_success": r[R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
-            "outcome": _OUTCOMES[np.asarray(r[R_OUTCOME]).astype(int)]}
+            "outcome": _OUTCOMES[int(r[R_OUTCOME]) if isinstance(r, list)
+                                 else r[R_OUTCOME].astype(int)]}
     if verdict is not None:
         info["verdict"] = verdict
     info.update(soil=soil, energy_j=r[R_ENERGY], speed_m_s=r[R_SPEED], curvature_1_m=r[R_KAPPA],

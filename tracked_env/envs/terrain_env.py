@@ -36,7 +36,7 @@ from tracked_env.envs.terrain_step import (HEIGHT_BOUND, MAP_CHANNELS, MAP_VIEWS
                                            STRENGTH_LOW)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import solve_turn, verdict_dict
-from tracked_env.terrain import generate_terrain, prior_map
+from tracked_env.terrain import Contact, generate_terrain, prior_map
 from tracked_env.terrain.drive import SolverJudge, loop_segment
 
 INCLINATION_NAMES = ("grade", "side_slope")
@@ -482,7 +482,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self._track = tuple(st[T.S_TRACK:T.S_TRACK + 6])
         if self.render_mode is not None:
             self.trajectory.extend((*s.pose, *s.centre, s.angle_rad) for s in seg.substeps)
-        self._set_contact()
+        k = int(st[T.S_SOIL])   # the compiled step's Terrain.under at the new pose
+        self.contact = Contact(st[T.S_HEIGHT], st[T.S_GRADE], st[T.S_SIDE], k,
+                               self.terrain.palette[k])
+        self.soil, self.soil_name = self.contact.soil, self.contact.soil.name
         success = res[T.R_SUCCESS] == 1.0
         if res[T.R_REACHED] == 1.0 and self.waypoints:
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]

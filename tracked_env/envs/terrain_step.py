@@ -69,11 +69,12 @@ perception_noise_std [-]."""
 
 # per-env state slots: the shared ones, then these
 (S_GRADE, S_SIDE, S_SOIL, S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL,
- S_PALETTE) = range(N_STATE_SHARED, N_STATE_SHARED + 9)
-N_STATE = S_PALETTE + 1
+ S_PALETTE, S_HEIGHT) = range(N_STATE_SHARED, N_STATE_SHARED + 10)
+N_STATE = S_HEIGHT + 1
 """Grade and side slope under the vehicle [rad], its palette index, the current target's
 index in ``targets`` and their number, the map's origin (x0, y0) [m] and cell [m], its
-palette's length. The shared ``S_HEADROOM`` is the least thrust headroom over the last
+palette's length, the ground height under the vehicle [m] (with the grade, side slope and
+index: ``Terrain.under`` at its pose). The shared ``S_HEADROOM`` is the least thrust headroom over the last
 segment's sub-steps."""
 
 # per-env step results: the shared ones, then these
@@ -318,8 +319,8 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     st[S_SPEED] = speed_to if status == DRIVEN else speed_from + accel * (count - 1) * h
     st[S_STEPS] += 1.0
     st[S_LAST_SPEED], st[S_LAST_KAPPA] = speed_to, kappa
-    _, grade, side, where = under_compiled(fields[k], soil[k], x0, y0, cell, fx, fy, fpsi)
-    st[S_GRADE], st[S_SIDE], st[S_SOIL] = grade, side, where
+    height, grade, side, where = under_compiled(fields[k], soil[k], x0, y0, cell, fx, fy, fpsi)
+    st[S_HEIGHT], st[S_GRADE], st[S_SIDE], st[S_SOIL] = height, grade, side, where
     reached = not failed and closest <= cfg[C_GOAL_RADIUS]
     last = t + 1 >= int(st[S_TARGETS])
     success = reached and last
@@ -495,8 +496,8 @@ class TerrainBatch:
         st[S_X], st[S_Y], st[S_PSI] = pose
         st[S_SPEED] = st[S_LAST_SPEED] = speed
         st[S_STEPS] = st[S_LAST_KAPPA] = 0.0
-        _, st[S_GRADE], st[S_SIDE], st[S_SOIL] = under_compiled(fields, soil, x0, y0, cell,
-                                                                *(float(v) for v in pose))
+        st[S_HEIGHT], st[S_GRADE], st[S_SIDE], st[S_SOIL] = under_compiled(
+            fields, soil, x0, y0, cell, *(float(v) for v in pose))
         st[S_TARGET], st[S_TARGETS] = 0.0, len(targets)
         st[S_X0], st[S_Y0], st[S_CELL], st[S_PALETTE] = x0, y0, cell, len(params)
         st[S_TRACK:S_TRACK + 6] = track

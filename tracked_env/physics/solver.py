@@ -199,16 +199,16 @@ OUTPUT_KEYS = _FIELD_NAMES[:20]
 _SLOTS = (K.O_MU_T, K.O_MU_R, K.O_S0, K.O_FO, K.O_FI, K.O_FMAX_O, K.O_FMAX_I, K.O_U_O, K.O_U_I,
           K.O_MARGIN, K.O_I_O, K.O_I_I, K.O_W_O, K.O_W_I, K.O_T_O, K.O_T_I, K.O_N_O, K.O_N_I)
 _FLOAT_KEYS = OUTPUT_KEYS[2:]
+_SLOT_INDEX = np.array(_SLOTS)
 
 
 def verdict_dict(out) -> dict:
     """``TurnResult.to_dict()`` of a kernel output row ``out`` (length ``N_OUT``; NaN: None),
     keys in ``OUTPUT_KEYS`` order: for callers that run ``kernel.solve_into`` themselves
     (the compiled env step)."""
-    values = out.tolist()
-    code = int(values[K.O_REASON])
+    code = int(out[K.O_REASON])
     verdict = {"traversable": code == K.TRAVERSABLE, "reason": _REASON_OF_CODE[code]}
-    verdict.update(zip(_FLOAT_KEYS, [None if v != v else v for v in map(values.__getitem__, _SLOTS)]))
+    verdict.update(zip(_FLOAT_KEYS, [None if v != v else v for v in out[_SLOT_INDEX].tolist()]))
     return verdict
 
 
