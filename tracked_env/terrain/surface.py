@@ -128,7 +128,7 @@ def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
             fields, soil_index, x0, y0, cell, xs[k], ys[k])
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def _put(rel, soil, inside, a, b, height, index):
     """Point [a, b] of a view: its relative height [m] and palette index (off the map: 0 and
     -1), and whether it lies on the map."""
