@@ -483,9 +483,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if self.render_mode is not None:
             self.trajectory.extend((*s.pose, *s.centre, s.angle_rad) for s in seg.substeps)
         k = int(st[T.S_SOIL])   # the compiled step's Terrain.under at the new pose
-        self.contact = Contact(st[T.S_HEIGHT], st[T.S_GRADE], st[T.S_SIDE], k,
-                               self.terrain.palette[k])
-        self.soil, self.soil_name = self.contact.soil, self.contact.soil.name
+        self._set_contact(Contact(st[T.S_HEIGHT], st[T.S_GRADE], st[T.S_SIDE], k,
+                                  self.terrain.palette[k]))
         success = res[T.R_SUCCESS] == 1.0
         if res[T.R_REACHED] == 1.0 and self.waypoints:
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
@@ -594,11 +593,12 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         raise ValueError(f"{WHERE}: goal_distance_m {list(self.goal_distance_m)} [m] does not fit "
                          f"the map's {x_max - x_min:g} m x {y_max - y_min:g} m inside edge_margin_m")
 
-    def _set_contact(self) -> None:
-        x, y, psi = self.pose
-        self.contact = self.terrain.under(x, y, psi)
-        self.soil = self.contact.soil
-        self.soil_name = self.soil.name
+    def _set_contact(self, contact=None) -> None:
+        """``self.contact`` and its soil: ``contact`` (a ``Contact`` at the pose), or
+        ``Terrain.under`` at the pose."""
+        if contact is None:
+            contact = self.terrain.under(*self.pose)
+        self.contact, self.soil, self.soil_name = contact, contact.soil, contact.soil.name
 
     def _set_route(self) -> None:
         """``self.route``: the current target's ``RouteField`` (computed once per terrain

@@ -74,8 +74,8 @@ N_STATE = S_HEIGHT + 1
 """Grade and side slope under the vehicle [rad], its palette index, the current target's
 index in ``targets`` and their number, the map's origin (x0, y0) [m] and cell [m], its
 palette's length, the ground height under the vehicle [m] (with the grade, side slope and
-index: ``Terrain.under`` at its pose). The shared ``S_HEADROOM`` is the least thrust headroom over the last
-segment's sub-steps."""
+index: ``Terrain.under`` at its pose). The shared ``S_HEADROOM`` is the least thrust
+headroom over the last segment's sub-steps."""
 
 # per-env step results: the shared ones, then these
 (R_STATUS, R_COUNT, R_H, R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED,
@@ -247,8 +247,8 @@ def _view_codes(k, view, x, y, psi, window, height_scale_m, palette_size):
     p_fields, p_soil, grid, map_offsets, mrel, mindex, minside, codes = view
     if map_offsets.size:
         map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi,
-                  window, map_offsets, mrel[k], mindex[k], minside[k], height_scale_m, palette_size,
-                  codes[k])
+                  window, map_offsets, mrel[k], mindex[k], minside[k], height_scale_m,
+                  palette_size, codes[k])
 
 
 @nb.njit(cache=True)
