@@ -93,11 +93,11 @@ def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", ov
 
 
 def evaluate_seeds(run_dir, out, episodes, progress: bool = True, env_id: str | None = None,
-                   env_kwargs: dict | None = None) -> Path:
+                   env_kwargs: dict | None = None, baselines=None) -> Path:
     """Evaluate every seed of a multi-seed run folder into ``out/seed_<k>/`` and aggregate
     them into ``out/seeds.csv`` and ``out/aggregate.csv``; returns the aggregate's path.
-    ``env_id`` (default: each seed's own) and ``env_kwargs`` (over the seed's) as
-    ``tracked-env evaluate --env``, ``--env-kwargs``."""
+    ``env_id`` (default: each seed's own), ``env_kwargs`` (over the seed's) and ``baselines``
+    (default: the env's) as ``tracked-env evaluate --env``, ``--env-kwargs``, ``--baselines``."""
     from tracked_env.agents.config import load_ppo_config
     from tracked_env.agents.evaluation import evaluate
     from tracked_env.agents.policy import PPOPolicy
@@ -113,7 +113,7 @@ def evaluate_seeds(run_dir, out, episodes, progress: bool = True, env_id: str | 
                           out / SEED_DIR.format(k), episodes=episodes,
                           env_id=env_id or cfg["env_id"], title="ppo", source=str(folder),
                           training_log=folder / "eval" / "evaluations.npz", baseline_runs=baseline_runs,
-                          progress=progress)
+                          baselines=baselines, progress=progress)
         with open(report.parent / "summary.csv", newline="") as fh:
             summaries[k] = list(csv.DictReader(fh))
     _write_csv(out / "seeds.csv", [{"seed": k, **row} for k, rows in summaries.items() for row in rows])
@@ -125,7 +125,8 @@ def aggregate(summaries: dict[int, list[dict]]) -> list[dict]:
     ``metrics.summarise``, numbers or their CSV strings): ``seeds``, ``success_mean``,
     ``success_sd`` (sample), ``success_ci_low/high`` (95 % Student t of the mean; NaN for
     one seed), ``pooled_success`` with ``pooled_ci_low/high`` (Wilson, over all episodes),
-    and the means of ``physical_failure_rate``, ``cost_rate_per_step`` and ``episode_cost``."""
+    the means of ``physical_failure_rate``, ``cost_rate_per_step`` and ``episode_cost``, and
+    where planner_matched ran ``success_mean_vs_planner_matched`` (success_mean over its)."""
     import numpy as np
 
     from tracked_env.agents.evaluation.metrics import mean_interval, wilson_interval
@@ -149,6 +150,10 @@ def aggregate(summaries: dict[int, list[dict]]) -> list[dict]:
         for key in ("physical_failure_rate", "cost_rate_per_step", "episode_cost"):
             row[f"{key}_mean"] = float(np.mean([float(r[key]) for r in rows]))
         out.append(row)
+    matched = next((r["success_mean"] for r in out if r["policy"] == "planner_matched"), None)
+    if matched:
+        for row in out:
+            row["success_mean_vs_planner_matched"] = row["success_mean"] / matched
     return out
 
 

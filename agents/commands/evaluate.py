@@ -38,6 +38,7 @@ def add_arguments(parser) -> None:
     """The command's flags (no torch or SB3 import)."""
     from tracked_env.agents.evaluation.episodes import DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE
     from tracked_env.agents.policy import DEFAULT_PRETRAINED
+    from tracked_env.baselines.terrain import POLICIES as TERRAIN_POLICIES
 
     src = parser.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", help="a training run folder (runs/<name>), or a multi-seed one")
@@ -61,6 +62,14 @@ def add_arguments(parser) -> None:
                         help="force these soils (catalogue names or YAML paths), cycling; on "
                              "TrackedTerrain-v0 the patch palette of every episode; default: the "
                              "held-out set (the env's default distribution + HELD_OUT_SOILS)")
+    parser.add_argument("--baselines", nargs="*", choices=TERRAIN_POLICIES, metavar="NAME",
+                        help="the baselines driven beside the policy, of "
+                             f"{', '.join(TERRAIN_POLICIES)} (planner and planner_matched on the "
+                             "terrain envs only, planner_matched with a map view); default: the "
+                             "env's (random, naive, oracle; on the terrain envs the planner; on "
+                             "the TrackedTerrain*-v1 levels planner_matched before it, the slowest: "
+                             "docs/environment.md, \"Baselines and calibration\"); none: no "
+                             "baseline")
     parser.add_argument("--out", help="output folder (default: <run>/eval-report, or "
                                       "eval-pretrained with --pretrained)")
     parser.add_argument("--no-progress", action="store_true",
@@ -101,7 +110,7 @@ def run(args) -> int:
     episodes = evaluation_episodes(args.episodes, args.soils, seed_base=args.seed_base, env_id=env_id)
     report = evaluate(policy, {**cfg["env_kwargs"], **args.env_kwargs}, out, episodes=episodes,
                       env_id=env_id, title=title, source=source, training_log=training_log,
-                      progress=not args.no_progress)
+                      baselines=args.baselines, progress=not args.no_progress)
     with open(report.parent / "summary.csv", newline="") as fh:
         for row in csv.DictReader(fh):
             limit = (f", episode cost {float(row['episode_cost']):.2f} (limit {float(row['cost_limit']):g})"
@@ -109,9 +118,15 @@ def run(args) -> int:
             print(f"{row['policy']:>16}: success {100 * float(row['success_rate']):5.1f} % "
                   f"[{100 * float(row['success_ci_low']):.1f}, {100 * float(row['success_ci_high']):.1f}], "
                   f"physical failures {100 * float(row['physical_failure_rate']):5.1f} %, "
-                  f"cost rate {float(row['cost_rate_per_step']):.3f} /step{limit}")
+                  f"cost rate {float(row['cost_rate_per_step']):.3f} /step{limit}{_vs_matched(row)}")
     print(f"report: {report}")
     return 0
+
+
+def _vs_matched(row: dict) -> str:
+    """A summary row's success over planner_matched's, where that ran."""
+    share = row["success_vs_planner_matched"]
+    return f", {float(share):.2f}x planner_matched's success" if share and row["policy"] != "planner_matched" else ""
 
 
 def _run_seeds(args, run_dir: Path) -> int:
@@ -132,7 +147,7 @@ def _run_seeds(args, run_dir: Path) -> int:
     out = Path(args.out) if args.out else run_dir / "eval-report"
     episodes = evaluation_episodes(args.episodes, args.soils, seed_base=args.seed_base, env_id=env_id)
     path = evaluate_seeds(run_dir, out, episodes, progress=not args.no_progress, env_id=env_id,
-                          env_kwargs=args.env_kwargs)
+                          env_kwargs=args.env_kwargs, baselines=args.baselines)
     with open(path, newline="") as fh:
         for row in csv.DictReader(fh):
             print(f"{row['policy']:>16}: success {100 * float(row['success_mean']):5.1f} % mean of "

@@ -4,15 +4,17 @@
                          [--seed-base N] [--soils ...] [--out DIR]
 
 Every policy (the PPO policy, then the ``random``, ``naive`` and ``oracle`` baselines
-of :mod:`tracked_env.baselines`, and on TrackedTerrain-v0 the ``planner``) drives the
-same episodes: same reset seed, same soil (or patch palette), hence the same goal
+of :mod:`tracked_env.baselines`, on the terrain envs the ``planner``, and on an env with a
+map view (the TrackedTerrain*-v1 levels) the information-matched ``planner_matched`` before
+it) drives the same episodes: same reset seed, same soil (or patch palette), hence the same goal
 (:mod:`.episodes`: the evaluation set and the runs). :mod:`.metrics`
 computes the statistics and the agreement with the analytic go/no-go model,
 :mod:`.report` and :mod:`.plots` write them into ``out``:
 
 - ``report.md``: outcome table per policy (success with a 95 % Wilson interval,
   failures by reason, time limit, left arena, time to goal [s], energy [kJ], cost rate
-  [1/step]), the same per soil, the agreement with the analytic go/no-go model, and for
+  [1/step]), with ``planner_matched`` among the baselines the policy's success as a
+  share of its (the reference of learned policies), the same per soil, the agreement with the analytic go/no-go model, and for
   a policy trained with a cost budget (``cost_limit``, algo ppo_lagrangian) its mean
   episode cost with a 95 % Student t interval against that limit (met / violated); on
   TrackedTerrain-v0 also the failures by terrain feature (soil, grade, side slope and the
@@ -42,8 +44,9 @@ from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, E
                                                     EvalEpisode, PolicyEpisode, episode_terrains,
                                                     evaluation_env_kwargs, evaluation_episodes, run_policies,
                                                     training_soil_names)
+from tracked_env.registration import env_entry
 
-__all__ = ["BASELINES", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
+__all__ = ["BASELINES", "MAP_BASELINES", "MATCHED", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
            "TERRAIN_ENV", "TERRAIN_BASELINES", "TERRAIN_EVAL_KWARGS", "TRAINING_ONLY_KWARGS", "EvalEpisode", "PolicyEpisode",
            "baselines_for", "episode_terrains", "evaluate", "evaluation_env_kwargs", "evaluation_episodes", "run_policies",
            "training_soil_names"]
@@ -51,11 +54,20 @@ __all__ = ["BASELINES", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_O
 BASELINES = ("random", "naive", "oracle")
 TERRAIN_BASELINES = BASELINES + ("planner",)
 """TrackedTerrain-v0's baselines (tracked_env.baselines.terrain): the three, and the planner."""
+MAP_BASELINES = BASELINES + ("planner_matched", "planner")
+"""The baselines on a terrain env with a map view (the TrackedTerrain*-v1 levels): the
+information-matched planner (the prior maps and the local view only: the reference a learned
+policy is measured against) and the privileged planner (the whole true map: an upper bound)."""
+MATCHED = "planner_matched"
 
 
-def baselines_for(env_id: str) -> tuple:
-    """The baselines evaluated beside a policy on ``env_id``."""
-    return TERRAIN_BASELINES if is_terrain(env_id) else BASELINES
+def baselines_for(env_id: str, env_kwargs: dict | None = None) -> tuple:
+    """The baselines evaluated beside a policy on ``env_id`` with ``env_kwargs`` over its
+    registered ones (``MAP_BASELINES`` where ``map_radius_m`` > 0)."""
+    if not is_terrain(env_id):
+        return BASELINES
+    kwargs = {**env_entry(env_id).kwargs, **(env_kwargs or {})}
+    return MAP_BASELINES if kwargs.get("map_radius_m", 0.0) > 0.0 else TERRAIN_BASELINES
 
 
 def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | None = None,
@@ -68,8 +80,8 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     budget as ``policy.cost_limit`` [cost per episode] if it has one (PPOPolicy: the run's
     ``cost_limit``); ``env_kwargs``: those it was trained with (the evaluation env drops
     ``TRAINING_ONLY_KWARGS``). ``episodes``: default ``evaluation_episodes(env_id=env_id)``;
-    ``baselines``: default :func:`baselines_for` ``env_id``, seeded with the first
-    episode's seed. ``training_log``: an EvalCallback ``evaluations.npz`` for the training
+    ``baselines``: default :func:`baselines_for` ``env_id`` and the evaluation env kwargs,
+    seeded with the first episode's seed. ``training_log``: an EvalCallback ``evaluations.npz`` for the training
     curve (None: no curve). ``baseline_runs``: None, or a dict shared across calls (the
     seeds of one run folder, :func:`tracked_env.agents.seeds.evaluate_seeds`) in which the
     baselines' runs are kept by env id, evaluation env kwargs, episodes and baselines: a
@@ -89,8 +101,8 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = episodes or evaluation_episodes(env_id=env_id)
-    baselines = baselines_for(env_id) if baselines is None else baselines
     eval_kwargs = evaluation_env_kwargs(env_kwargs, env_id)
+    baselines = baselines_for(env_id, eval_kwargs) if baselines is None else tuple(baselines)
     probe = gymnasium.make(env_id, **eval_kwargs)
     _check_observation_shape(policy, probe, env_id, eval_kwargs)
     trained_on = training_soil_names(env_kwargs, env_id)
@@ -106,8 +118,10 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
 
     limit = getattr(policy, "cost_limit", None)
     summary = metrics.summarise(runs)
-    for row in summary:  # the policy's budget; none for the baselines
+    matched = next((row["success_rate"] for row in summary if row["policy"] == MATCHED), float("nan"))
+    for row in summary:  # the policy's budget, none for the baselines; success against the reference
         row["cost_limit"] = float(limit) if limit is not None and row["policy"] == title else float("nan")
+        row["success_vs_planner_matched"] = row["success_rate"] / matched if matched > 0 else float("nan")
     budget = None if limit is None else {
         "policy": title, **metrics.cost_against_limit([r for r in runs if r.policy == title], float(limit))}
     vstar = metrics.fastest_speeds(runs, probe)

@@ -28,18 +28,21 @@ def _colour(name: str) -> str:
 
 def draw_all(out: Path, runs, env, main: str | None, training_log=None, terrains=None) -> list[str]:
     """Every picture of the report into ``out``; their file names. ``main``: the evaluated
-    policy (None: baselines only; the maps then show the oracle's manoeuvres, and there
-    are no trajectories nor terrain maps); ``training_log``: EvalCallback's
-    ``evaluations.npz`` (drawn when the file exists); ``terrains``: on TrackedTerrain-v0 the
-    episodes to draw as terrain maps with ``main``'s and the planner's paths
-    (:func:`terrain_maps`)."""
-    pictures = gonogo_overlays(out, runs, env, main=main or "oracle")
-    if main is not None:
+    policy (None: baselines only; the maps then show the oracle's manoeuvres, or the first
+    policy's without the oracle, and there are no trajectories nor terrain maps); the
+    trajectories beside the oracle's, where it ran; ``training_log``: EvalCallback's
+    ``evaluations.npz`` (drawn when the file exists); ``terrains``: on the terrain envs the
+    episodes to draw as terrain maps with ``main``'s path and the information-matched
+    planner's, or without it the planner's (:func:`terrain_maps`)."""
+    names = list(dict.fromkeys(r.policy for r in runs))
+    pictures = gonogo_overlays(out, runs, env, main=main or ("oracle" if "oracle" in names else names[0]))
+    if main is not None and "oracle" in names:
         pictures.append(trajectories(out / "trajectories.png", runs, main, "oracle",
                                      env.unwrapped.goal_radius_m))
     pictures.append(margins(out / "margins.png", runs))
     if main is not None and terrains:
-        pictures += terrain_maps(out, runs, terrains, main, "planner", env.unwrapped.goal_radius_m)
+        reference = "planner_matched" if "planner_matched" in names else "planner"
+        pictures += terrain_maps(out, runs, terrains, main, reference, env.unwrapped.goal_radius_m)
     if training_log is not None and Path(training_log).is_file():
         pictures.append(training_curve(out / "training_curve.png", training_log))
     return pictures

@@ -152,6 +152,21 @@ def outcome_tables(summary: list[dict], runs, episodes) -> list[str]:
     return lines
 
 
+def matched_lines(summary: list[dict]) -> list[str]:
+    """Each policy's success over the information-matched planner's (summary's
+    ``success_vs_planner_matched``); none without planner_matched among the policies."""
+    shares = [(s["policy"], s["success_vs_planner_matched"]) for s in summary
+              if s["policy"] != "planner_matched"]
+    if not any(x == x for _, x in shares):
+        return []
+    return ["", "## Against the information-matched planner", "",
+            "planner_matched plans on what the observation holds (the prior maps, the near map "
+            "view and the local view; docs/environment.md, \"Baselines and calibration\"): the "
+            "reference for a learned policy. planner knows the whole true map: an upper bound. "
+            "Success as a share of planner_matched's on the same episodes: "
+            + ", ".join(f"{name} {_num(x, 2)}" for name, x in shares) + "."]
+
+
 def soil_table(runs, trained_on: set) -> list[str]:
     """Success per soil and policy."""
     groups = by_policy(runs)
@@ -267,12 +282,14 @@ def path_table(agree: list[dict]) -> list[str]:
 def write_report(out: Path, header_lines: list[str], summary: list[dict], agree: list[dict],
                  runs, episodes, trained_on: set, pictures: list[str], budget: dict | None = None,
                  failures: list[dict] | None = None) -> Path:
-    """``report.md`` in ``out``: :func:`header`'s lines, the tables (with :func:`budget_lines`
-    after the outcomes when the policy has a cost budget; on TrackedTerrain-v0, with
+    """``report.md`` in ``out``: :func:`header`'s lines, the tables (with :func:`matched_lines`
+    and :func:`budget_lines` after the outcomes when planner_matched ran and when the policy
+    has a cost budget; on TrackedTerrain-v0, with
     ``failures`` given, :func:`failure_table` after the soils and :func:`path_table` after the
     agreement) and the pictures."""
     terrain = failures is not None
-    lines = (header_lines + outcome_tables(summary, runs, episodes) + budget_lines(budget)
+    lines = (header_lines + outcome_tables(summary, runs, episodes) + matched_lines(summary)
+             + budget_lines(budget)
              + soil_table(runs, trained_on)
              + (failure_table(failures, list(by_policy(runs))) if terrain else [])
              + agreement_table(agree) + (path_table(agree) if terrain else [])

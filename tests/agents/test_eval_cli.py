@@ -176,7 +176,8 @@ def test_pretrained_default_is_soft_soil_and_seed_base_moves_the_episodes(tmp_pa
         assert code == 0 and "ppo-pretrained: success" in printed and "oracle: success" in printed
     default, named = (_rows(outs[k] / "summary.csv") for k in ("default", "named"))
     assert default == named and [r["cost_limit"] for r in default] == ["", "", "", ""]
-    assert list(default[0])[-1] == "cost_limit"  # the new column comes last
+    assert list(default[0])[-2:] == ["cost_limit", "success_vs_planner_matched"]  # new columns last
+    assert [r["success_vs_planner_matched"] for r in default] == ["", "", "", ""]  # no matched planner
     assert float(default[0]["success_rate"]) >= 0.75  # 3 of 4 at least
     seeds = {k: [int(r["seed"]) for r in _rows(outs[k] / "episodes.csv") if r["policy"] == "oracle"]
              for k in outs}
@@ -291,6 +292,20 @@ def test_terrain_splits_force_patch_palettes():
     default = soil_entry_names(default_soils())
     for r in runs:  # the start soil comes from the episode's palette
         assert r.run.soil_name in (HELD_OUT_SOILS if r.episode.palette else default)
+
+
+def test_baselines_chooses_the_baselines_and_none_leaves_the_policy_alone(terrain_run, tmp_path, capsys):
+    rows = {}
+    for name, flags in (("one", ["--baselines", "oracle"]), ("none", ["--baselines"])):
+        out = tmp_path / name
+        code, printed, _ = _evaluate(capsys, "--run", str(terrain_run), "--episodes", "1", "--out", str(out),
+                                     "--soils", "kar-dry-sand", *flags)
+        assert code == 0 and "ppo: success" in printed
+        rows[name] = [r["policy"] for r in _rows(out / "summary.csv")]
+    assert rows == {"one": ["ppo", "oracle"], "none": ["ppo"]}
+    with pytest.raises(SystemExit):
+        _evaluate(capsys, "--run", str(terrain_run), "--baselines", "sage")
+    assert "argument --baselines: invalid choice: 'sage'" in capsys.readouterr().err
 
 
 def test_terrain_evaluation_with_a_palette_runs_the_planner(terrain_run, tmp_path, capsys):

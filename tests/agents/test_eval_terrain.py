@@ -181,3 +181,35 @@ def test_terrain_evaluations_keep_only_episodes_with_a_safe_route():
     run = {"detour_check": "none", "soils": ["kar-dry-sand"], "failure_penalty": 30.0, "max_steps": 50}
     assert evaluation_env_kwargs(run, TERRAIN_ENV) == {"detour_check": "planner", "max_steps": 50}
     assert evaluation_env_kwargs({"failure_penalty": 30.0}, SOFT_SOIL_ENV) == {}
+
+
+def test_a_v1_evaluation_runs_the_matched_planner_and_states_the_ratio_to_it(tmp_path):
+    """On a level of TrackedTerrain-v1 (a map view) the baselines add planner_matched before
+    the planner, and each policy's success is stated over planner_matched's; on v0 (no map
+    view) and on the soft-soil env they do not."""
+    from tracked_env.agents.evaluation import (BASELINES, MAP_BASELINES, TERRAIN_BASELINES,
+                                               baselines_for)
+
+    easy = "TrackedTerrainEasy-v1"
+    assert baselines_for(easy) == MAP_BASELINES == ("random", "naive", "oracle", "planner_matched", "planner")
+    assert baselines_for(easy, {"map_radius_m": 0.0, "near_map_radius_m": 0.0}) == TERRAIN_BASELINES
+    assert baselines_for(TERRAIN_ENV) == TERRAIN_BASELINES and baselines_for("TrackedSoftSoil-v1") == BASELINES
+    env = gymnasium.make(easy)
+    out = tmp_path / "out"
+    path = evaluate(make_policy("naive", env), {}, out, episodes=evaluation_episodes(3, env_id=easy),
+                    env_id=easy, title="stand-in", baselines=("oracle", "planner_matched"), progress=False)
+    env.close()
+    rows = {r["policy"]: r for r in _rows(out / "summary.csv")}
+    assert list(rows) == ["stand-in", "oracle", "planner_matched"]
+    matched = float(rows["planner_matched"]["success_rate"])
+    assert matched > 0  # the first test tasks of Easy: the matched planner reaches the goal
+    for name in ("stand-in", "oracle"):
+        assert float(rows[name]["success_vs_planner_matched"]) == pytest.approx(
+            float(rows[name]["success_rate"]) / matched, abs=1e-5)
+    text = path.read_text()
+    assert "## Against the information-matched planner" in text
+    assert f"stand-in {float(rows['stand-in']['success_vs_planner_matched']):.2f}" in text
+    v0 = evaluate(None, {"max_steps": 3}, tmp_path / "v0", episodes=evaluation_episodes(1, env_id=TERRAIN_ENV),
+                  env_id=TERRAIN_ENV, baselines=("naive",), progress=False)
+    assert "information-matched" not in v0.read_text()
+    assert _rows(tmp_path / "v0" / "summary.csv")[0]["success_vs_planner_matched"] == ""

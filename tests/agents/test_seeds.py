@@ -93,6 +93,12 @@ def test_aggregate_gives_the_mean_and_t_interval_across_seeds():
     assert row["episode_cost_mean"] == pytest.approx(3.0)
     (one,) = aggregate({0: rows[0]})
     assert one["success_mean"] == 0.5 and math.isnan(one["success_ci_low"])
+    assert "success_mean_vs_planner_matched" not in row  # no matched planner ran
+    matched = {"policy": "planner_matched", "episodes": "10", "success_rate": "0.8",
+               "physical_failure_rate": "0.1", "cost_rate_per_step": "0.1", "episode_cost": "2.0"}
+    ppo, ref = aggregate({k: v + [matched] for k, v in rows.items()})
+    assert ppo["success_mean_vs_planner_matched"] == pytest.approx(0.7 / 0.8, rel=1e-12)
+    assert ref["success_mean_vs_planner_matched"] == 1.0
 
 
 def test_evaluate_aggregates_a_multi_seed_run(two_seeds, capsys):
