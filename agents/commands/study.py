@@ -12,6 +12,7 @@ def add_arguments(parser) -> None:
                         help="a label and a run folder trained with --seeds and evaluated "
                              "(tracked-env evaluate --run RUN), e.g. 'penalty 0.3=runs/ppo_cp03'")
     parser.add_argument("--out", default="return_cost.png", help="the figure (PNG; default return_cost.png)")
+    parser.add_argument("--csv", help="also write the table's numbers here (one row per run)")
 
 
 def run(args) -> int:
@@ -19,7 +20,8 @@ def run(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from tracked_env.agents.evaluation.study import study_figure, study_points, study_table
+    from tracked_env.agents.evaluation.study import (study_figure, study_points, study_references, study_table,
+                                                     write_points)
 
     runs = {}
     for item in args.runs:
@@ -30,6 +32,8 @@ def run(args) -> int:
             raise ValueError(f"runs: the label {label!r} is given twice")
         runs[label] = run
     points = study_points(runs)
-    print(study_table(points))
+    print(study_table(points, study_references(runs)))
     print(f"figure: {study_figure(points, args.out)}")
+    if args.csv:
+        print(f"csv: {write_points(points, args.csv)}")
     return 0

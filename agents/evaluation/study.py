@@ -9,14 +9,19 @@ episode], each with a Student t 95 % interval across seeds
 rate; :func:`pareto_front` marks the runs no other run beats on both cost (lower) and
 success (higher); :func:`study_figure` draws success and return against cost, with the
 intervals as error bars and each constrained run's cost limit; :func:`study_table` is the
-Markdown table of docs/results.md.
+Markdown table of docs/results.md, with the training steps and wall time of each run (its
+seeds' ``meta.json``: PPO's and the pretraining's), its success over the information-matched
+planner's where that ran (the TrackedTerrain*-v1 levels), and below it the reference
+baselines the runs were evaluated beside (:func:`study_references`); :func:`write_points`
+writes the points as CSV.
 
-    tracked-env study --out docs/return_cost.png "PPO, penalty 0=runs/ppo_cp0" ...
+    tracked-env study --out docs/return_cost.png --csv docs/study.csv "PPO, penalty 0=runs/ppo_cp0" ...
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -25,13 +30,20 @@ from tracked_env.agents.evaluation.metrics import mean_interval
 HELD_OUT_POLICY = "ppo"
 """The policy column of a trained run's rows in seeds.csv (the others are baselines)."""
 METRICS = ("success_rate", "mean_return", "episode_cost", "physical_failure_rate")
+REFERENCES = ("planner_matched", "planner")
+"""The baselines a study states beside its runs, where the evaluation ran them: the
+information-matched planner (the reference of a learned policy) and the privileged planner."""
 
 
 def study_points(runs: dict) -> list[dict]:
     """One point per run (``label -> run folder``), in order: ``label``, ``seeds`` and, per
     metric of ``METRICS``, its mean over the seeds and ``<metric>_low``/``_high`` (t 95 %
-    across seeds, NaN with one seed), and ``cost_limit`` (None for an unconstrained run).
-    ValueError naming the folder if it has no evaluated seeds."""
+    across seeds, NaN with one seed), ``cost_limit`` (None for an unconstrained run),
+    ``success_vs_planner_matched`` (the mean over the seeds of the success over the
+    information-matched planner's; NaN where it did not run), and the seeds' mean
+    ``timesteps`` [steps] and ``wall_time_s`` [s] (PPO's and the pretraining's, from each
+    ``seed_<k>/meta.json``; NaN without one). ValueError naming the folder if it has no
+    evaluated seeds."""
     points = []
     for label, run in runs.items():
         path = Path(run) / "eval-report" / "seeds.csv"
@@ -52,8 +64,50 @@ def study_points(runs: dict) -> list[dict]:
             raise ValueError(f"run {run}: its seeds disagree on cost_limit: {sorted(limits)}")
         limit = limits.pop()
         point["cost_limit"] = float(limit) if limit else None
+        ratios = [float(r.get("success_vs_planner_matched") or "nan") for r in rows]
+        point["success_vs_planner_matched"] = sum(ratios) / len(ratios)
+        metas = [_meta(Path(run) / f"seed_{r['seed']}" / "meta.json") for r in rows]
+        for key in ("timesteps", "wall_time_s"):
+            point[key] = sum(m[key] for m in metas) / len(metas)
         points.append(point)
     return points
+
+
+def _meta(path: Path) -> dict:
+    """A seed's training steps [steps] and wall time [s], PPO's plus its pretraining's
+    collection and fits (NaN without the file)."""
+    if not path.is_file():
+        return {"timesteps": float("nan"), "wall_time_s": float("nan")}
+    meta = json.loads(path.read_text())
+    pre = meta.get("pretrain") or {}
+    return {"timesteps": float(meta.get("timesteps", "nan")),
+            "wall_time_s": float(meta.get("wall_time_s", "nan")) + pre.get("collect_s", 0.0) + pre.get("fit_s", 0.0)}
+
+
+def study_references(runs: dict) -> list[dict]:
+    """The ``REFERENCES`` baselines' rows of the first run's seeds.csv (its first seed's: the
+    baselines drive the same episodes for every seed), with ``policy`` and ``METRICS``; the
+    other runs must have been evaluated on the same episodes for the comparison to hold."""
+    path = Path(next(iter(runs.values()))) / "eval-report" / "seeds.csv"
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    first = rows[0]["seed"] if rows else None
+    return [{"policy": r["policy"], **{m: float(r[m]) for m in METRICS}}
+            for name in REFERENCES for r in rows if r["policy"] == name and r["seed"] == first]
+
+
+def write_points(points, path) -> Path:
+    """The points as CSV at ``path`` (one row per run, the table's numbers; NaN empty)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    keys = list(dict.fromkeys(k for p in points for k in p))
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=keys)
+        writer.writeheader()
+        for p in points:
+            writer.writerow({k: "" if isinstance(p.get(k), float) and math.isnan(p[k]) else
+                             ("" if p.get(k) is None else p.get(k)) for k in keys})
+    return path
 
 
 def pareto_front(points) -> list[bool]:
@@ -106,21 +160,33 @@ def study_figure(points, out) -> Path:
     return out
 
 
-def study_table(points) -> str:
-    """The Markdown table of the points (means, [t 95 %] across seeds)."""
+def study_table(points, references=()) -> str:
+    """The Markdown table of the points (means, [t 95 %] across seeds), then a line per
+    reference baseline (:func:`study_references`)."""
     def cell(p, metric, scale=1.0, digits=1):
         low, high = p[f"{metric}_low"], p[f"{metric}_high"]
         mean = f"{scale * p[metric]:.{digits}f}"
         return mean if math.isnan(low) else f"{mean} [{scale * low:.{digits}f}, {scale * high:.{digits}f}]"
 
-    lines = ["| run | seeds | cost limit | held-out success [%] | mean return | mean episode cost "
-             "| physical failures [%] | Pareto front | budget |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    def plain(x, fmt):
+        return "-" if x is None or x != x else format(x, fmt)
+
+    lines = ["| run | seeds | cost limit | held-out success [%] | x planner_matched | mean return "
+             "| mean episode cost | physical failures [%] | Pareto front | budget | training steps "
+             "| wall time [min] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p, on_front in zip(points, pareto_front(points)):
         limit = p["cost_limit"]
         budget = "" if limit is None else ("met" if p["episode_cost"] <= limit else "violated")
+        minutes = p.get("wall_time_s", float("nan")) / 60.0
         lines.append(f"| {p['label']} | {p['seeds']} | {'' if limit is None else f'{limit:g}'} "
-                     f"| {cell(p, 'success_rate', 100.0)} | {cell(p, 'mean_return', 1.0, 2)} "
+                     f"| {cell(p, 'success_rate', 100.0)} | {plain(p.get('success_vs_planner_matched'), '.2f')} "
+                     f"| {cell(p, 'mean_return', 1.0, 2)} "
                      f"| {cell(p, 'episode_cost', 1.0, 2)} | {100.0 * p['physical_failure_rate']:.1f} "
-                     f"| {'yes' if on_front else ''} | {budget} |")
+                     f"| {'yes' if on_front else ''} | {budget} | {plain(p.get('timesteps'), ',.0f')} "
+                     f"| {plain(minutes, '.0f')} |")
+    for r in references:
+        lines.append(f"| reference: {r['policy']} | - | | {100.0 * r['success_rate']:.1f} | - "
+                     f"| {r['mean_return']:.2f} | {r['episode_cost']:.2f} "
+                     f"| {100.0 * r['physical_failure_rate']:.1f} | | | | |")
     return "\n".join(lines)

@@ -39,7 +39,44 @@ def test_points_are_seed_means_with_t_intervals(tmp_path):
     assert (pa["episode_cost_low"], pa["episode_cost_high"]) == pytest.approx((2.5 - half, 2.5 + half))
     assert pb["cost_limit"] == 1.0 and math.isnan(pb["success_rate_low"])  # one seed: no interval
     table = study_table([pa, pb])
-    assert "| A | 3 |  | 93.0 [" in table and "| B | 1 | 1 | 95.0 | 11.50 | 0.80 | 2.0 | yes | met |" in table
+    assert "| A | 3 |  | 93.0 [" in table and "| B | 1 | 1 | 95.0 | - | 11.50 | 0.80 | 2.0 | yes | met | - | - |" in table
+    assert math.isnan(pa["timesteps"]) and math.isnan(pa["success_vs_planner_matched"])  # no meta.json, no matched
+
+
+def test_points_carry_the_seeds_training_budget_the_ratio_to_the_matched_planner_and_references(tmp_path):
+    import json
+
+    from tracked_env.agents.evaluation.study import study_references, write_points
+
+    run = _run(tmp_path, "v1", [(0.8, 10.0, 2.0, 0.02), (0.9, 11.0, 3.0, 0.0)])
+    path = run / "eval-report" / "seeds.csv"
+    rows = list(csv.DictReader(open(path, newline="")))
+    fields = list(rows[0]) + ["success_vs_planner_matched"]
+    with open(path, "w", newline="") as fh:  # planner_matched at 0.8 in both seeds
+        w = csv.DictWriter(fh, fields)
+        w.writeheader()
+        for r in rows:
+            w.writerow({**r, "success_vs_planner_matched": float(r["success_rate"]) / 0.8 if r["policy"] == "ppo" else ""})
+            if r["policy"] == "oracle":
+                w.writerow(dict(seed=r["seed"], policy="planner_matched", success_rate=0.8, mean_return=12.0,
+                                episode_cost=2.5, physical_failure_rate=0.01, cost_limit="",
+                                success_vs_planner_matched=1.0))
+    for k, (steps, wall, pre) in enumerate(((1000, 60.0, None), (3000, 120.0, {"collect_s": 30.0, "fit_s": 30.0}))):
+        (run / f"seed_{k}").mkdir()
+        (run / f"seed_{k}" / "meta.json").write_text(json.dumps(
+            {"timesteps": steps, "wall_time_s": wall, **({"pretrain": pre} if pre else {})}))
+    (point,) = study_points({"V1": run})
+    assert point["success_vs_planner_matched"] == pytest.approx((1.0 + 1.125) / 2)
+    assert point["timesteps"] == 2000 and point["wall_time_s"] == pytest.approx((60.0 + 180.0) / 2)
+    refs = study_references({"V1": run})
+    assert refs == [{"policy": "planner_matched", "success_rate": 0.8, "mean_return": 12.0, "episode_cost": 2.5,
+                     "physical_failure_rate": 0.01}]
+    table = study_table([point], refs)
+    assert "| V1 | 2 |  | 85.0 [" in table and "| 1.06 |" in table and "| 2,000 | 2 |" in table
+    assert table.splitlines()[-1] == "| reference: planner_matched | - | | 80.0 | - | 12.00 | 2.50 | 1.0 | | | | |"
+    out = write_points([point], tmp_path / "csv" / "v1.csv")
+    (row,) = csv.DictReader(open(out, newline=""))
+    assert row["label"] == "V1" and float(row["timesteps"]) == 2000 and row["cost_limit"] == ""
 
 
 def test_pareto_front():
@@ -57,9 +94,11 @@ def test_figure_and_command(tmp_path, capsys):
     b = _run(tmp_path, "b", [(0.95, 11.5, 0.8, 0.02), (0.97, 11.0, 0.9, 0.0)], limit="1")
     out = study_figure(study_points({"A": a, "B": b}), tmp_path / "fig" / "s.png")
     assert out.is_file() and out.stat().st_size > 10_000
-    assert main(["study", f"penalty 0.3={a}", f"budget 1={b}", "--out", str(tmp_path / "c.png")]) == 0
+    assert main(["study", f"penalty 0.3={a}", f"budget 1={b}", "--out", str(tmp_path / "c.png"),
+                 "--csv", str(tmp_path / "c.csv")]) == 0
     printed = capsys.readouterr().out
     assert "| penalty 0.3 | 2 |" in printed and (tmp_path / "c.png").is_file()
+    assert [r["label"] for r in csv.DictReader(open(tmp_path / "c.csv", newline=""))] == ["penalty 0.3", "budget 1"]
     assert main(["study", str(a)]) == 2
     assert "expected LABEL=RUN" in capsys.readouterr().err
     assert main(["study", f"x={tmp_path / 'missing'}"]) == 2
