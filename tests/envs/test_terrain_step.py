@@ -4,6 +4,7 @@ values (inclination, egocentric heights, soil perception), the episode tools."""
 
 import math
 
+import gymnasium
 import numpy as np
 import pytest
 
@@ -170,18 +171,34 @@ def test_patch_entered_mid_segment_ends_the_episode_there():
     assert info["soil"] == "soft-sand"                 # the soil under the vehicle where it stopped
 
 
-def test_leaving_the_map_truncates_left_arena():
-    env = make_terrain_env(terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
-                           goal_distance_m=[10.0, 20.0], edge_margin_m=2.0)
-    forced(env, start=(35.0, 20.0, 0.0), goal=(5.0, 20.0))
-    outcome = None
-    for _ in range(10):
-        _, _, term, trunc, info = env.step(env.manoeuvre_to_action(4.5, 0.0))
-        if term or trunc:
-            outcome = info["outcome"]
-            break
-    assert trunc and not term and outcome == "left_arena" and info["left_map"]
-    assert env.terrain.inside(*env.pose[:2])
+@pytest.mark.parametrize("arena_exit", ["truncate", "fail"])
+def test_leaving_the_map_truncates_left_arena_or_ends_it_as_a_failure(arena_exit):
+    """v0 ("truncate"): truncated, no penalty; v1 ("fail"): terminated with the failure
+    penalty, the rest of the step's reward and its cost as v0's, the same drive."""
+    runs = {}
+    for mode in ("truncate", arena_exit):
+        env = make_terrain_env(terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
+                               goal_distance_m=[10.0, 20.0], edge_margin_m=2.0, arena_exit=mode)
+        forced(env, start=(35.0, 20.0, 0.0), goal=(5.0, 20.0))
+        for _ in range(10):
+            _, reward, term, trunc, info = env.step(env.manoeuvre_to_action(4.5, 0.0))
+            if term or trunc:
+                break
+        assert info["outcome"] == "left_arena" and info["left_map"] and env.terrain.inside(*env.pose[:2])
+        runs[mode] = reward, term, trunc, info, env.pose
+    reward, term, trunc, info, pose = runs[arena_exit]
+    v0_reward, _, _, v0_info, v0_pose = runs["truncate"]
+    assert pose == v0_pose and info["cost"] == v0_info["cost"]
+    if arena_exit == "truncate":
+        assert trunc and not term and info["reward_terms"]["failure"] == 0.0
+    else:
+        assert term and not trunc and info["reward_terms"]["failure"] == -env.failure_penalty == -10.0
+        assert reward == pytest.approx(v0_reward - 10.0, abs=1e-12)
+
+
+def test_v1_ends_an_episode_that_leaves_the_map_as_a_failure():
+    assert gymnasium.make("TrackedTerrainEasy-v1").unwrapped.config.arena_exit == "fail"
+    assert gymnasium.make("TrackedTerrain-v0").unwrapped.config.arena_exit == "truncate"
 
 
 def test_waypoints_are_visited_in_order():

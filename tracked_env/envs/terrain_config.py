@@ -54,6 +54,13 @@ to its left, centred on it, sampled each step), or lie along the arena's axes (r
 middle (the same every step of an episode), the near map view's about the node nearest the
 vehicle; then the vehicle's pose is in the vector (``terrain_step.POSE_OBS_NAMES``)."""
 
+ARENA_EXITS = ("truncate", "fail")
+"""``arena_exit``: a step whose sub-step leaves the map truncates the episode (v0: no
+penalty, so a learner's value is bootstrapped there and leaving costs nothing against a
+failure's penalty), or ends it as a failure does (v1: terminated, with the failure penalty,
+as Gymnasium's LunarLander ends a lander that leaves the viewport as a crash; no cost, as
+the vehicle itself does not fail). The outcome is "left_arena" either way."""
+
 OBSERVATION_FORMATS = ("flat", "dict")
 """``observation_format``: one float32 ``Box`` vector, or a ``Dict`` of the "vector" entries
 and the "map" view as a uint8 image (docs/environment.md, "TrackedTerrain-v1")."""
@@ -105,6 +112,8 @@ class TerrainEnvConfig(SharedConfig):
     ``speed_max_m_s``]; None: that whole range. Validated, a tuple."""
     detour_check: str = declare(str, default="none", choices=DETOUR_CHECKS)
     """Which check a generated episode must pass to be kept (``DETOUR_CHECKS``)."""
+    arena_exit: str = declare(str, default="truncate", choices=ARENA_EXITS)
+    """How leaving the map ends an episode (``ARENA_EXITS``)."""
     task_bank: TaskBank | None = declare(str, default=None)
     """A task bank: a shipped bank's name or the path of an ``.npz`` file
     (``tracked_env.envs.task_bank``); None: episodes drawn on the fly. Validated, the loaded

@@ -61,11 +61,13 @@ HEIGHT_BOUND = 2.0
 
 # configuration slots: the shared ones (``step_slots``), then these
 (C_MAX_STEP, C_MAX_TURN, C_HEIGHT_SCALE, C_CLASS, C_NOISY,
- C_NOISE_STD, C_MAP_ARENA) = range(N_CFG_SHARED, N_CFG_SHARED + 7)
-N_CFG = C_MAP_ARENA + 1
+ C_NOISE_STD, C_MAP_ARENA, C_EXIT_FAILS) = range(N_CFG_SHARED, N_CFG_SHARED + 8)
+N_CFG = C_EXIT_FAILS + 1
 """The sub-step's caps: path [m] and heading [rad]; ``height_scale_m`` [m]; ``C_CLASS``,
 ``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
-perception_noise_std [-]."""
+perception_noise_std [-]; ``C_MAP_ARENA``: 1.0 with map views in the arena's frame;
+``C_EXIT_FAILS``: 1.0 when leaving the map ends the episode as a failure
+(``arena_exit`` "fail")."""
 
 # per-env state slots: the shared ones, then these
 (S_GRADE, S_SIDE, S_SOIL, S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL,
@@ -339,6 +341,8 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     st[S_HEADROOM] = least
     if reached and not last:
         st[S_TARGET] = t + 1
+    if code < 0 and status == LEFT_MAP and cfg[C_EXIT_FAILS] != 0.0:
+        code, failure_term = OUT_LEFT_ARENA, -cfg[C_FAILURE_PENALTY]   # ends as a failure
     res[R_REWARD] = progress + time_term + success_term + failure_term
     res[R_PROGRESS], res[R_TIME] = progress, time_term
     res[R_SUCCESS_TERM], res[R_FAILURE_TERM] = success_term, failure_term
@@ -407,6 +411,7 @@ def config_vector(cfg) -> np.ndarray:
     c[C_HEIGHT_SCALE], c[C_CLASS] = cfg.height_scale_m, float(cfg.perception == "class")
     c[C_NOISY], c[C_NOISE_STD] = float(cfg.perception == "noisy"), cfg.perception_noise_std
     c[C_MAP_ARENA] = float(map_in_arena_frame(cfg))
+    c[C_EXIT_FAILS] = float(cfg.arena_exit == "fail")
     return c
 
 
