@@ -55,9 +55,12 @@ def add_arguments(parser) -> None:
                              "on TrackedSoftSoil-v1 with the observation it was trained on")
     parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES,
                         help=f"episodes per policy (default {DEFAULT_EPISODES})")
-    parser.add_argument("--seed-base", type=_seed_base, default=EVAL_SEED_BASE, metavar="N",
+    parser.add_argument("--seed-base", type=_seed_base, default=None, metavar="N",
                         help=f"episode k resets with seed N + k (default {EVAL_SEED_BASE}, above every "
-                             f"training seed)")
+                             f"training seed); on a TrackedTerrain*-v1 level the default is the test "
+                             f"split's task k, and a seed base draws each episode from its seed "
+                             f"instead, verified on the fly (about 1 s a reset; from 3000000 on, "
+                             f"maps outside the task bank)")
     parser.add_argument("--soils", nargs="+", metavar="SOIL",
                         help="force these soils (catalogue names or YAML paths), cycling; on "
                              "TrackedTerrain-v0 the patch palette of every episode; default: the "

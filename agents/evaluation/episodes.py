@@ -21,7 +21,8 @@ with a safe route (``TERRAIN_EVAL_KWARGS``: the detour check on). On an env with
 (the TrackedTerrain*-v1 levels) episode k is task k of the bank's test split (``test``:
 maps no training run has seen, each verified by the planner), or, with ``--soils``, a
 terrain drawn with that palette and verified on the fly (``task_bank=None``: the planner's
-full search at every reset, about 1 s each). Episodes run through the env layer's one
+full search at every reset, about 1 s each), and with ``--seed-base`` given the env's own
+palette drawn from each seed in the same way (maps outside the bank). Episodes run through the env layer's one
 episode runner, :func:`tracked_env.envs.episodes.run_episode` (recording every step).
 """
 
@@ -77,7 +78,9 @@ SPLIT_DESCRIPTIONS = {"drawn": "soil drawn from the env's default distribution",
 PALETTE_SPLIT_DESCRIPTIONS = {"drawn": "terrain drawn with the env's default patch palette",
                               "held-out": "terrain drawn with the patch palette HELD_OUT_SOILS",
                               "given": "terrain drawn with the patch palette given by --soils",
-                              "test": "the task bank's test split (maps unseen in training)"}
+                              "test": "the task bank's test split (maps unseen in training)",
+                              "seeded": "terrain drawn from each reset seed, outside the task bank, "
+                                        "verified on the fly"}
 """The splits on TrackedTerrain-v0, where an episode forces a palette, not a soil."""
 
 
@@ -103,12 +106,14 @@ class EvalEpisode:
         return {"soil": self.soil} if self.soil else None
 
     def env_kwargs(self, env_kwargs: dict) -> dict:
-        """The evaluation env's kwargs for this episode: ``env_kwargs``, and with a forced
-        palette ``soils=`` it, drawn and verified on the fly (no task bank)."""
-        if self.palette is None:
+        """The evaluation env's kwargs for this episode: ``env_kwargs``, with a forced palette
+        ``soils=`` it, and on an env with a task bank, unless the episode is one of its tasks,
+        no bank: the episode is drawn from its seed and verified on the fly."""
+        fly = self.task is None and has_task_bank(env_kwargs)
+        if self.palette is None and not fly:
             return env_kwargs
-        bank = {"task_bank": None} if has_task_bank(env_kwargs) else {}
-        return {**env_kwargs, "soils": list(self.palette), **bank}
+        return {**env_kwargs, **({"soils": list(self.palette)} if self.palette is not None else {}),
+                **({"task_bank": None} if fly else {})}
 
 
 @dataclass(frozen=True)
@@ -123,18 +128,24 @@ class PolicyEpisode:
     on TrackedSoftSoil-v0."""
 
 
-def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int = EVAL_SEED_BASE,
+def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int | None = None,
                         env_id: str = SOFT_SOIL_ENV) -> list[EvalEpisode]:
-    """The fixed evaluation set: ``n`` episodes with seeds ``seed_base + k``.
+    """The fixed evaluation set: ``n`` episodes with seeds ``seed_base + k`` (None:
+    ``EVAL_SEED_BASE``).
 
     Without ``soils``: the first ``n - round(HELD_OUT_SHARE n)`` episodes draw their
     soil from the env's default distribution, the rest cycle through ``HELD_OUT_SOILS``.
     With ``soils`` (names or YAML paths): every episode forces one, cycling.
     On TrackedTerrain-v0 the same splits force patch palettes: none (the env's default),
-    ``HELD_OUT_SOILS``, or ``soils`` in every episode.
+    ``HELD_OUT_SOILS``, or ``soils`` in every episode. On an env with a task bank (the
+    TrackedTerrain*-v1 levels) episode k is the test split's task k; with ``soils``, or with
+    ``seed_base`` given, it is drawn from its seed instead and verified on the fly
+    (``"seeded"``: the env's own palette; the bank's map seeds lie below 3,000,000, so a
+    ``seed_base`` from there gives maps outside it).
     """
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"episodes [-] must be an integer >= 1, got {n!r}")
+    given, seed_base = seed_base is not None, EVAL_SEED_BASE if seed_base is None else seed_base
     if isinstance(seed_base, bool) or not isinstance(seed_base, int) or seed_base < 0:
         raise ValueError(f"seed_base [-] (the first reset seed) must be an integer >= 0, got {seed_base!r}")
     if is_terrain(env_id):
@@ -142,6 +153,8 @@ def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int = 
             return [EvalEpisode(k, seed_base + k, None, "given", tuple(str(s) for s in soils))
                     for k in range(n)]
         if env_entry(env_id).kwargs.get("task_bank") is not None:
+            if given:
+                return [EvalEpisode(k, seed_base + k, None, "seeded") for k in range(n)]
             return [EvalEpisode(k, seed_base + k, None, "test", task=k) for k in range(n)]
         n_train = n - (round(HELD_OUT_SHARE * n) if n > 1 else 0)
         return [EvalEpisode(k, seed_base + k, None, "drawn" if k < n_train else "held-out",

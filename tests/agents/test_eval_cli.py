@@ -89,7 +89,7 @@ def test_flag_defaults_and_values():
     from tracked_env.cli import build_parser
 
     args = build_parser("evaluate").parse_args(["evaluate", "--pretrained"])
-    assert (args.pretrained, args.seed_base, args.env) == (DEFAULT_PRETRAINED, EVAL_SEED_BASE, None)
+    assert (args.pretrained, args.seed_base, args.env) == (DEFAULT_PRETRAINED, None, None)  # EVAL_SEED_BASE
     args = build_parser("evaluate").parse_args(
         ["evaluate", "--pretrained", "terrain", "--seed-base", "0", "--env", TERRAIN_ENV])
     assert (args.pretrained, args.seed_base, args.env) == ("terrain", 0, TERRAIN_ENV)
@@ -98,7 +98,7 @@ def test_flag_defaults_and_values():
 def test_evaluation_episodes_start_at_seed_base_and_check_it():
     assert [e.seed for e in evaluation_episodes(3, seed_base=7)] == [7, 8, 9]
     assert evaluation_episodes(8, seed_base=EVAL_SEED_BASE) == evaluation_episodes(8)  # the default
-    for bad in (-1, 1.0, True, None):
+    for bad in (-1, 1.0, True, "7"):  # None: the default
         with pytest.raises(ValueError, match=r"seed_base \[-\] \(the first reset seed\) must be an integer >= 0"):
             evaluation_episodes(3, seed_base=bad)
     with pytest.raises(ValueError, match="env_id must be one of TrackedSoftSoil-v0, TrackedSoftSoil-v1, TrackedTerrain-v0"):

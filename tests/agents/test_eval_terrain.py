@@ -213,3 +213,24 @@ def test_a_v1_evaluation_runs_the_matched_planner_and_states_the_ratio_to_it(tmp
                   env_id=TERRAIN_ENV, baselines=("naive",), progress=False)
     assert "information-matched" not in v0.read_text()
     assert _rows(tmp_path / "v0" / "summary.csv")[0]["success_vs_planner_matched"] == ""
+
+
+def test_a_seed_base_on_a_v1_level_draws_episodes_outside_the_bank_and_verifies_them():
+    """The default on a level: test task k; with seed_base: episode k drawn from its seed
+    (no bank, the level's full-search check), the same for every policy."""
+    from tracked_env.agents.evaluation import evaluation_env_kwargs
+
+    easy = "TrackedTerrainEasy-v1"
+    assert [(e.split, e.task) for e in evaluation_episodes(2, env_id=easy)] == [("test", 0), ("test", 1)]
+    eps = evaluation_episodes(1, seed_base=3_000_000, env_id=easy)
+    assert [(e.split, e.seed, e.task, e.palette) for e in eps] == [("seeded", 3_000_000, None, None)]
+    kwargs = evaluation_env_kwargs({"observation_format": "flat"}, easy)
+    assert eps[0].env_kwargs(kwargs) == {**kwargs, "task_bank": None}
+    runs = run_policies({name: lambda env, n=name: make_policy(n, env, seed=0) for name in ("naive", "random")},
+                        kwargs, eps, env_id=easy, progress=False)
+    env = gymnasium.make(easy, **eps[0].env_kwargs(kwargs))
+    env.reset(seed=3_000_000)
+    u = env.unwrapped
+    assert u.config.detour_check == "full" and u.config.task_bank is None
+    assert [tuple(r.run.steps[0].pose) for r in runs] == [tuple(u.start)] * 2
+    assert runs[0].run.goal == runs[1].run.goal == tuple(u.goal)
