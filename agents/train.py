@@ -54,7 +54,8 @@ ALREADY_COMPLETED = "already completed"
 """:func:`resume`'s status for a run that has finished (nothing is done)."""
 EVAL_SEED_OFFSET = 1_000
 """The EvalCallback's env is seeded with ``seed + EVAL_SEED_OFFSET`` (a validation
-stream of the training distribution; the held-out test set is
+stream of the training distribution, on an env with a task bank its validation split's
+maps: :func:`validation_env_kwargs`; the held-out test set is
 tracked_env.agents.evaluation's)."""
 
 PPO_ARGUMENTS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
@@ -211,7 +212,8 @@ def create_envs(cfg: dict, checkpoint=None):
     if checkpoint is None:
         inner = stage_vec_env(cfg, 0)
         venv = VecNormalize(inner, gamma=cfg["gamma"], **normalize_kwargs(norm, inner))
-        eval_venv = build_vec_env(cfg, 1, seed + EVAL_SEED_OFFSET, "dummy")
+        eval_venv = build_vec_env({**cfg, "env_kwargs": validation_env_kwargs(cfg)}, 1,
+                                  seed + EVAL_SEED_OFFSET, "dummy")
     else:
         state, vecnormalize_path = checkpoint
         venv = VecNormalize.load(str(vecnormalize_path), restore_vec_env(state["vec_env"]))
@@ -221,6 +223,20 @@ def create_envs(cfg: dict, checkpoint=None):
                                  eval_venv)
     eval_env = VecNormalize(eval_venv, training=False, norm_reward=False, **eval_norm)
     return venv, eval_env
+
+
+def validation_env_kwargs(cfg: dict) -> dict:
+    """The evaluation env's kwargs: the config's, and on an env with a task bank (the
+    TrackedTerrain*-v1 levels) its validation split's maps (``split: val``, every one of them)
+    instead of the training maps, so that the training curve shows generalisation to unseen
+    maps, as the held-out test split does."""
+    from tracked_env.registration import ENV_IDS, env_entry
+
+    kwargs = cfg["env_kwargs"]
+    registered = env_entry(cfg["env_id"]).kwargs if cfg["env_id"] in ENV_IDS else {}
+    if {**registered, **kwargs}.get("task_bank") is None:
+        return kwargs
+    return {**{k: v for k, v in kwargs.items() if k != "num_maps"}, "split": "val"}
 
 
 def normalize_kwargs(norm: dict, venv) -> dict:

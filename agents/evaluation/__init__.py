@@ -46,7 +46,7 @@ from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, E
                                                     training_soil_names)
 from tracked_env.registration import env_entry
 
-__all__ = ["BASELINES", "MAP_BASELINES", "MATCHED", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
+__all__ = ["BASELINES", "MAP_BASELINES", "MAP_VIEW_KEYS", "MATCHED", "baseline_env_kwargs", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
            "TERRAIN_ENV", "TERRAIN_BASELINES", "TERRAIN_EVAL_KWARGS", "TRAINING_ONLY_KWARGS", "EvalEpisode", "PolicyEpisode",
            "baselines_for", "episode_terrains", "evaluate", "evaluation_env_kwargs", "evaluation_episodes", "run_policies",
            "training_soil_names"]
@@ -61,13 +61,36 @@ policy is measured against) and the privileged planner (the whole true map: an u
 MATCHED = "planner_matched"
 
 
+MAP_VIEW_KEYS = ("map_radius_m", "map_resolution_m", "map_frame", "near_map_radius_m",
+                 "near_map_resolution_m")
+"""The env keywords of the map views (what the information-matched planner knows beyond the
+local view); they do not change an episode's task."""
+
+
+def _has_map_view(kwargs: dict) -> bool:
+    return kwargs.get("map_radius_m", 0.0) > 0.0
+
+
 def baselines_for(env_id: str, env_kwargs: dict | None = None) -> tuple:
     """The baselines evaluated beside a policy on ``env_id`` with ``env_kwargs`` over its
-    registered ones (``MAP_BASELINES`` where ``map_radius_m`` > 0)."""
+    registered ones: ``MAP_BASELINES`` where the registered env or ``env_kwargs`` has a map
+    view (``map_radius_m`` > 0)."""
     if not is_terrain(env_id):
         return BASELINES
-    kwargs = {**env_entry(env_id).kwargs, **(env_kwargs or {})}
-    return MAP_BASELINES if kwargs.get("map_radius_m", 0.0) > 0.0 else TERRAIN_BASELINES
+    registered = env_entry(env_id).kwargs
+    return (MAP_BASELINES if _has_map_view(registered) or _has_map_view({**registered, **(env_kwargs or {})})
+            else TERRAIN_BASELINES)
+
+
+def baseline_env_kwargs(name: str, env_kwargs: dict, env_id: str) -> dict:
+    """The evaluation env kwargs a baseline drives with: ``env_kwargs``, except that the
+    information-matched planner keeps the registered env's map views where ``env_kwargs``
+    (a policy that leaves them out of its observation) would turn them off, so that it stays
+    the level's reference; the episodes are the same."""
+    if name != MATCHED or not _has_map_view(env_entry(env_id).kwargs) or _has_map_view(
+            {**env_entry(env_id).kwargs, **env_kwargs}):
+        return env_kwargs
+    return {k: v for k, v in env_kwargs.items() if k not in MAP_VIEW_KEYS}
 
 
 def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | None = None,
@@ -112,8 +135,10 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     cache = {} if baseline_runs is None else baseline_runs
     key = (env_id, repr(sorted(eval_kwargs.items())), tuple(episodes), tuple(baselines))
     if key not in cache:
-        cache[key] = run_policies({b: lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)
-                                   for b in baselines}, eval_kwargs, episodes, env_id=env_id, progress=progress)
+        cache[key] = [r for b in baselines
+                      for r in run_policies({b: lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)},
+                                            baseline_env_kwargs(b, eval_kwargs, env_id), episodes,
+                                            env_id=env_id, progress=progress)]
     runs += cache[key]
 
     limit = getattr(policy, "cost_limit", None)

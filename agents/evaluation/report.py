@@ -160,9 +160,11 @@ def matched_lines(summary: list[dict]) -> list[str]:
     if not any(x == x for _, x in shares):
         return []
     return ["", "## Against the information-matched planner", "",
-            "planner_matched plans on what the observation holds (the prior maps, the near map "
-            "view and the local view; docs/environment.md, \"Baselines and calibration\"): the "
-            "reference for a learned policy. planner knows the whole true map: an upper bound. "
+            "planner_matched plans on what the level's observation holds (the prior maps, the "
+            "near map view and the local view; docs/environment.md, \"Baselines and "
+            "calibration\"; with the level's map views also where the policy's observation "
+            "leaves them out): the reference for a learned policy. planner knows the whole true "
+            "map: an upper bound. "
             "Success as a share of planner_matched's on the same episodes: "
             + ", ".join(f"{name} {_num(x, 2)}" for name, x in shares) + "."]
 

@@ -241,3 +241,13 @@ def test_env_kwargs_replace_the_config_s_and_the_run_stores_them(tmp_path):
     stored = yaml.safe_load((runs / "smoke" / "config.yaml").read_text())
     assert stored["env_kwargs"]["max_steps"] == 7 and stored["env_kwargs"]["failure_penalty"] == 5.0
     assert main(["train", "--resume", str(runs / "smoke"), "--env-kwargs", '{"max_steps": 8}']) == 2
+
+
+def test_the_training_curve_of_a_bank_env_is_on_its_validation_maps():
+    from tracked_env.agents.train import validation_env_kwargs
+
+    easy = {"env_id": "TrackedTerrainEasy-v1", "env_kwargs": {"num_maps": 10, "observation_format": "flat"}}
+    assert validation_env_kwargs(easy) == {"observation_format": "flat", "split": "val"}
+    fly = {"env_id": "TrackedTerrainEasy-v1", "env_kwargs": {"task_bank": None}}
+    assert validation_env_kwargs(fly) == {"task_bank": None}
+    assert validation_env_kwargs({"env_id": "TrackedSoftSoil-v1", "env_kwargs": {"max_steps": 5}}) == {"max_steps": 5}

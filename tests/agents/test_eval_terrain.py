@@ -185,14 +185,14 @@ def test_terrain_evaluations_keep_only_episodes_with_a_safe_route():
 
 def test_a_v1_evaluation_runs_the_matched_planner_and_states_the_ratio_to_it(tmp_path):
     """On a level of TrackedTerrain-v1 (a map view) the baselines add planner_matched before
-    the planner, and each policy's success is stated over planner_matched's; on v0 (no map
-    view) and on the soft-soil env they do not."""
+    the planner, and each policy's success is stated over planner_matched's; on v0 (without
+    a map view) and on the soft-soil env they do not."""
     from tracked_env.agents.evaluation import (BASELINES, MAP_BASELINES, TERRAIN_BASELINES,
                                                baselines_for)
 
     easy = "TrackedTerrainEasy-v1"
     assert baselines_for(easy) == MAP_BASELINES == ("random", "naive", "oracle", "planner_matched", "planner")
-    assert baselines_for(easy, {"map_radius_m": 0.0, "near_map_radius_m": 0.0}) == TERRAIN_BASELINES
+    assert baselines_for(TERRAIN_ENV, {"map_radius_m": 60.0}) == MAP_BASELINES  # v0 with a map view
     assert baselines_for(TERRAIN_ENV) == TERRAIN_BASELINES and baselines_for("TrackedSoftSoil-v1") == BASELINES
     env = gymnasium.make(easy)
     out = tmp_path / "out"
@@ -234,3 +234,14 @@ def test_a_seed_base_on_a_v1_level_draws_episodes_outside_the_bank_and_verifies_
     assert u.config.detour_check == "full" and u.config.task_bank is None
     assert [tuple(r.run.steps[0].pose) for r in runs] == [tuple(u.start)] * 2
     assert runs[0].run.goal == runs[1].run.goal == tuple(u.goal)
+
+
+def test_the_matched_planner_keeps_the_level_s_map_views_for_a_policy_without_them():
+    from tracked_env.agents.evaluation import MAP_BASELINES, baseline_env_kwargs, baselines_for
+
+    easy, off = "TrackedTerrainEasy-v1", {"map_radius_m": 0.0, "near_map_radius_m": 0.0, "observation_format": "flat"}
+    assert baselines_for(easy, off) == MAP_BASELINES
+    assert baseline_env_kwargs("planner_matched", off, easy) == {"observation_format": "flat"}
+    assert baseline_env_kwargs("oracle", off, easy) == off  # the others drive the policy's env
+    assert baseline_env_kwargs("planner_matched", {"split": "test"}, easy) == {"split": "test"}
+    assert baseline_env_kwargs("planner_matched", {}, TERRAIN_ENV) == {}
