@@ -40,8 +40,8 @@ prior map at 3 1/3 m per cell over the whole 120 m arena in the arena's frame (3
 the same all episode; the vehicle's pose in the vector), a near map view of the prior map at 2 m per cell reaching 40 m (where a
 coarser map misplaces the soil edges and slopes that decide the route), the Dict
 observation, the planner's full search for episodes drawn on the fly (``task_bank=None``),
-and leaving the map ending the episode as a failure (``arena_exit``: v0's truncation let a
-learner leave the map rather than risk a failure's penalty)."""
+and leaving the map ending the episode as a failure, with its penalty and cost
+(``arena_exit``: v0's truncation let a learner leave the map rather than risk a failure)."""
 
 LEVELS = {
     "easy": {"terrain_config": {"max_slope_deg": 25.0}, "features_per_episode": 0,

@@ -126,9 +126,9 @@ def run(args) -> int:
     return 0
 
 
-def _vs_matched(row: dict) -> str:
-    """A summary row's success over planner_matched's, where that ran."""
-    share = row["success_vs_planner_matched"]
+def _vs_matched(row: dict, key: str = "success_vs_planner_matched") -> str:
+    """A summary (or aggregate) row's success over planner_matched's, where that ran."""
+    share = row.get(key)
     return f", {float(share):.2f}x planner_matched's success" if share and row["policy"] != "planner_matched" else ""
 
 
@@ -157,6 +157,7 @@ def _run_seeds(args, run_dir: Path) -> int:
                   f"{row['seeds']} seeds [{100 * float(row['success_ci_low']):.1f}, "
                   f"{100 * float(row['success_ci_high']):.1f}] (t, 95 %), pooled "
                   f"{100 * float(row['pooled_success']):.1f} %, physical failures "
-                  f"{100 * float(row['physical_failure_rate_mean']):5.1f} %")
+                  f"{100 * float(row['physical_failure_rate_mean']):5.1f} %"
+                  f"{_vs_matched(row, 'success_mean_vs_planner_matched')}")
     print(f"per seed: {out}/seed_<k>/report.md; across seeds: {path}")
     return 0

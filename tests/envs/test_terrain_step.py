@@ -174,7 +174,7 @@ def test_patch_entered_mid_segment_ends_the_episode_there():
 @pytest.mark.parametrize("arena_exit", ["truncate", "fail"])
 def test_leaving_the_map_truncates_left_arena_or_ends_it_as_a_failure(arena_exit):
     """v0 ("truncate"): truncated, no penalty; v1 ("fail"): terminated with the failure
-    penalty, the rest of the step's reward and its cost as v0's, the same drive."""
+    penalty and a cost of 1, the rest of the step's reward as v0's, the same drive."""
     runs = {}
     for mode in ("truncate", arena_exit):
         env = make_terrain_env(terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
@@ -188,11 +188,12 @@ def test_leaving_the_map_truncates_left_arena_or_ends_it_as_a_failure(arena_exit
         runs[mode] = reward, term, trunc, info, env.pose
     reward, term, trunc, info, pose = runs[arena_exit]
     v0_reward, _, _, v0_info, v0_pose = runs["truncate"]
-    assert pose == v0_pose and info["cost"] == v0_info["cost"]
+    assert pose == v0_pose
     if arena_exit == "truncate":
         assert trunc and not term and info["reward_terms"]["failure"] == 0.0
     else:
         assert term and not trunc and info["reward_terms"]["failure"] == -env.failure_penalty == -10.0
+        assert info["cost"] == 1.0 and v0_info["cost"] == 0.0  # a straight run at 4.5 m/s on sand
         assert reward == pytest.approx(v0_reward - 10.0, abs=1e-12)
 
 

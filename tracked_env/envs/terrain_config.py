@@ -57,9 +57,11 @@ vehicle; then the vehicle's pose is in the vector (``terrain_step.POSE_OBS_NAMES
 ARENA_EXITS = ("truncate", "fail")
 """``arena_exit``: a step whose sub-step leaves the map truncates the episode (v0: no
 penalty, so a learner's value is bootstrapped there and leaving costs nothing against a
-failure's penalty), or ends it as a failure does (v1: terminated, with the failure penalty,
-as Gymnasium's LunarLander ends a lander that leaves the viewport as a crash; no cost, as
-the vehicle itself does not fail). The outcome is "left_arena" either way."""
+failure's penalty), or ends it as a failure does (v1: terminated, with the failure penalty
+and a cost of 1, as Gymnasium's LunarLander ends a lander that leaves the viewport as a
+crash, and as a geofence breach is a safety violation: without the cost a constrained
+learner leaves the map rather than spend its budget). The outcome is "left_arena" either
+way."""
 
 OBSERVATION_FORMATS = ("flat", "dict")
 """``observation_format``: one float32 ``Box`` vector, or a ``Dict`` of the "vector" entries

@@ -185,7 +185,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     Terminated on success (the CG passes within ``goal_radius_m`` of the last target) or a
     failure listed in ``terminal_failures``; truncated after ``max_steps`` (200) segments.
     When a sub-step leaves the map ("left_arena") the episode is truncated (v0,
-    ``arena_exit="truncate"``) or terminated with the failure penalty (v1, "fail"). ``info["outcome"]`` says why (None while
+    ``arena_exit="truncate"``) or terminated with the failure penalty and a cost of 1 (v1,
+    "fail"). ``info["outcome"]`` says why (None while
     the episode goes on); ``info`` also has TrackedSoftSoil's keys (``verdict`` the last
     judged sub-step's, ``soil`` the soil under the vehicle) and ``grade_rad``,
     ``side_slope_rad``, ``acceleration_m_s2`` (the ramp's a_x), ``substeps``, ``left_map``
@@ -222,7 +223,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
       ``observation_format="flat"``); the rate-limited speed command
       (``accel_max_m_s2=2.0``, 2 m/s^2) and the thrust headroom entry
       (``observe_headroom=True``); leaving the map ends the episode as a failure
-      (``arena_exit="fail"``: terminated, with the failure penalty).
+      (``arena_exit="fail"``: terminated, with the failure penalty and a cost of 1).
     - v0: initial version: episodes drawn on the fly and unchecked (``detour_check="none"``),
       a flat ``Box`` observation without a map view, the speed ramp unlimited.
     """

@@ -341,8 +341,8 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     st[S_HEADROOM] = least
     if reached and not last:
         st[S_TARGET] = t + 1
-    if code < 0 and status == LEFT_MAP and cfg[C_EXIT_FAILS] != 0.0:
-        code, failure_term = OUT_LEFT_ARENA, -cfg[C_FAILURE_PENALTY]   # ends as a failure
+    if code < 0 and status == LEFT_MAP and cfg[C_EXIT_FAILS] != 0.0:   # ends as a failure
+        code, failure_term, cost = OUT_LEFT_ARENA, -cfg[C_FAILURE_PENALTY], 1.0
     res[R_REWARD] = progress + time_term + success_term + failure_term
     res[R_PROGRESS], res[R_TIME] = progress, time_term
     res[R_SUCCESS_TERM], res[R_FAILURE_TERM] = success_term, failure_term
