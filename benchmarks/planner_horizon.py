@@ -11,8 +11,12 @@ parameters, and the route hint gives the route field at its own node only. So th
 planner's success at a horizon bounds what a policy with that view can reach (the terrain
 policy's target, docs/results.md "The terrain policy").
 
-    /work/venv/bin/python benchmarks/planner_horizon.py [--horizons 10 20 40 inf]
-        [--episodes 60] [--seed-base 1500000]
+On a TrackedTerrain-v1 level (``--env TrackedTerrainEasy-v1``) episode k is task k of the
+level's test split (the split ``tracked-env evaluate`` reports): the bound for a policy that
+drives that level with the local view alone (without the map views).
+
+    python benchmarks/planner_horizon.py [--horizons 10 20 40 inf] [--episodes 60]
+        [--seed-base 1500000] [--env TrackedTerrain-v0]
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ from tracked_env import REASONS
 from tracked_env.agents.evaluation.metrics import wilson_interval
 from tracked_env.baselines.planner import PlannerPolicy
 from tracked_env.envs.episodes import TRUNCATIONS, run_episodes, tally
+from tracked_env.registration import ENVS, env_entry
+
+TERRAIN_IDS = tuple(e.id for e in ENVS if e.family == "terrain")
 
 
 def main(argv=None) -> int:
@@ -35,14 +42,21 @@ def main(argv=None) -> int:
                         help="search horizons [m] (inf: the whole map)")
     parser.add_argument("--episodes", type=int, default=60, help="episodes per horizon")
     parser.add_argument("--seed-base", type=int, default=1_500_000, help="first reset seed")
+    parser.add_argument("--env", choices=TERRAIN_IDS, default=TERRAIN_IDS[0],
+                        help="the terrain env (a v1 level: its test split's tasks 0..episodes-1)")
     args = parser.parse_args(argv)
-    env = gym.make("TrackedTerrain-v0", detour_check="planner")
+    banked = bool(env_entry(args.env).kwargs.get("task_bank"))
+    env = gym.make(args.env, **({"split": "test"} if banked else {"detour_check": "planner"}))
+    if banked and args.episodes > env.unwrapped.task_bank.size("test"):
+        parser.error(f"--episodes: the test split holds {env.unwrapped.task_bank.size('test')} tasks, "
+                     f"got {args.episodes}")
     seeds = range(args.seed_base, args.seed_base + args.episodes)
+    options = (lambda seed: {"task": seed - args.seed_base}) if banked else None
     print("| horizon [m] | success [95 % CI] | physical failures | cost per episode | top failures | wall time |")
     print("|---|---|---|---|---|---|")
     for horizon in args.horizons:
         start = time.perf_counter()
-        result = tally(run_episodes(env, PlannerPolicy(env, horizon_m=horizon), seeds))
+        result = tally(run_episodes(env, PlannerPolicy(env, horizon_m=horizon), seeds, options=options))
         counts, n = result["counts"], args.episodes
         lo, hi = wilson_interval(counts["success"], n)
         failures = sorted(((counts[r], r) for r in (*REASONS, *TRUNCATIONS)
