@@ -144,7 +144,10 @@ def test_the_baselines_run_once_for_the_seeds_of_a_folder(two_seeds, tmp_path, m
                  episodes=episodes, baseline_runs=shared, progress=False)
     evaluate(PPOPolicy.from_dir(results[5][0]), {"max_steps": 30}, tmp_path / "fresh", episodes=episodes,
              progress=False)
-    assert calls == [("ppo",), ("random", "naive", "oracle"), ("ppo",), ("ppo",), ("random", "naive", "oracle")]
+    # each baseline runs on its own (each with its env kwargs: baseline_env_kwargs), once per
+    # folder: the second seed reuses them, the fresh evaluation runs them again
+    baselines = [("random",), ("naive",), ("oracle",)]
+    assert calls == [("ppo",), *baselines, ("ppo",), ("ppo",), *baselines]
     # the reused baseline runs make the same report as running them again
     for name in ("episodes.csv", "summary.csv", "steps.csv"):
         assert (tmp_path / "cached_5" / name).read_text() == (tmp_path / "fresh" / name).read_text(), name

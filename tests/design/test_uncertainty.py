@@ -7,7 +7,9 @@ the entry.
 """
 
 import csv
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -228,23 +230,17 @@ def test_bad_multivariate_normals_are_rejected(change, match):
                              "cohesion_pa": {"distribution": "normal", "sd": 1.0}}, KAR_SOIL)
 
 
-# sha256 of the (c, phi, K, CI) draws of 50 soils (seed 4), computed with the code of commit
-# 7abe78f, before the multivariate normal existed: the old forms must draw the same bits
-OLD_DRAWS = {
-    "relative": (0.15, "175ad3ef35b7c55a04a350ab0a8b798b899e42ed822bbdfb895acc41d640400f"),
-    "mixed": ({"shear_deformation_modulus_m": {"distribution": "lognormal", "sigma": 0.3},
-               "cone_index_pa": {"distribution": "uniform", "low": 6e5, "high": 9e5},
-               "friction_angle_deg": {"distribution": "normal", "sd": 30.0}},
-              "78e816fd7ccb5a69195d6202d15b27d29ae764bcacbcded1691aac586d3cab38"),
-}
+# The (c, phi, K, CI) draws of 50 soils (seed 4) by the code of commit 7abe78f, before the
+# multivariate normal existed (data/old_uncertainty_draws.json): the old forms must draw the
+# same values. Compared to 1e-12, not bit for bit: numpy's exp (the lognormal's) may change
+# its last bits between releases, and did between the file's first hash and numpy 2.4.6
+OLD_DRAWS = json.loads((Path(__file__).parent / "data" / "old_uncertainty_draws.json").read_text())["draws"]
 
 
 @pytest.mark.parametrize("form", sorted(OLD_DRAWS))
-def test_the_old_forms_draw_the_same_bits_as_before(form):
-    import hashlib
-
-    spec, digest = OLD_DRAWS[form]
+def test_the_old_forms_draw_the_same_values_as_before(form):
+    spec, values = OLD_DRAWS[form]["spec"], OLD_DRAWS[form]["values"]
     soils = U.sample_soils(KAR_SOIL, U.parse_uncertainty(spec, KAR_SOIL), 50, np.random.default_rng(4))
     x = np.array([[s.cohesion_pa, s.friction_angle_deg, s.shear_deformation_modulus_m,
                    s.cone_index_pa] for s in soils])
-    assert hashlib.sha256(x.tobytes()).hexdigest() == digest
+    np.testing.assert_allclose(x, values, rtol=1e-12, atol=0.0)
