@@ -32,8 +32,9 @@ def run(args) -> int:
             raise ValueError(f"runs: the label {label!r} is given twice")
         runs[label] = run
     points = study_points(runs)
-    print(study_table(points, study_references(runs)))
-    print(f"figure: {study_figure(points, args.out)}")
+    references = study_references(runs)
+    print(study_table(points, references))
+    print(f"figure: {study_figure(points, args.out, references)}")
     if args.csv:
         print(f"csv: {write_points(points, args.csv)}")
     return 0

@@ -126,10 +126,11 @@ def _err(point, metric, scale=1.0):
     return [[scale * (point[metric] - low)], [scale * (high - point[metric])]]
 
 
-def study_figure(points, out) -> Path:
+def study_figure(points, out, references=()) -> Path:
     """Held-out success [%] and mean episode return against mean episode cost, one marker per
     run with t 95 % error bars across seeds (filled: on the Pareto front), dotted lines at
-    the constrained runs' cost limits; a PNG at ``out``."""
+    the constrained runs' cost limits, and a black star per reference baseline
+    (:func:`study_references`: what the runs are measured against); a PNG at ``out``."""
     import matplotlib.pyplot as plt
 
     out = Path(out)
@@ -145,6 +146,11 @@ def study_figure(points, out) -> Path:
                         markerfacecolor=colour if on_front else "white", label=p["label"])
             if p["cost_limit"] is not None:
                 ax.axvline(p["cost_limit"], color=colour, linestyle=":", linewidth=1)
+    for k, r in enumerate(references):
+        marker = "*P"[k % 2]
+        for ax, metric, scale in ((axes[0], "success_rate", 100.0), (axes[1], "mean_return", 1.0)):
+            ax.plot(r["episode_cost"], scale * r[metric], marker=marker, color="black", markersize=10,
+                    linestyle="none", label=f"reference: {r['policy']}")
     axes[0].set_ylabel("held-out success [%]")
     axes[1].set_ylabel("mean episode return [-]")
     for ax in axes:
@@ -152,7 +158,7 @@ def study_figure(points, out) -> Path:
         ax.grid(alpha=0.3)
     axes[1].legend(fontsize=8, loc="best")
     fig.suptitle("Return against cost: mean of the seeds, t 95 % bars; filled = Pareto front, "
-                 "squares = PPO-Lagrangian (dotted: its cost limit)", fontsize=9)
+                 "squares = PPO-Lagrangian (dotted: its cost limit); black: the references", fontsize=9)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)

@@ -87,6 +87,28 @@ def test_pareto_front():
     assert pareto_front(points) == [True, True, False, True, True]
 
 
+def test_the_figure_draws_the_references_where_their_numbers_put_them(tmp_path, monkeypatch):
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    matplotlib.use("Agg")
+    saved = []
+    monkeypatch.setattr(Figure, "savefig", lambda fig, *a, **k: saved.append(fig))
+    a = _run(tmp_path, "a", [(0.9, 10.0, 2.0, 0.05), (0.96, 12.0, 3.0, 0.01)])
+    refs = [{"policy": "planner_matched", "success_rate": 0.99, "mean_return": 12.2, "episode_cost": 2.44,
+             "physical_failure_rate": 0.01},
+            {"policy": "planner", "success_rate": 1.0, "mean_return": 12.5, "episode_cost": 2.39,
+             "physical_failure_rate": 0.0}]
+    study_figure(study_points({"A": a}), tmp_path / "s.png", refs)
+    success_ax, return_ax = saved[0].axes
+    for ax, metric, scale in ((success_ax, "success_rate", 100.0), (return_ax, "mean_return", 1.0)):
+        drawn = {line.get_label(): (line.get_xdata()[0], line.get_ydata()[0]) for line in ax.get_lines()
+                 if line.get_label().startswith("reference: ")}
+        assert drawn == {f"reference: {r['policy']}": (r["episode_cost"], scale * r[metric]) for r in refs}
+    assert {t.get_text() for t in return_ax.get_legend().get_texts()} >= {"reference: planner_matched",
+                                                                           "reference: planner"}
+
+
 def test_figure_and_command(tmp_path, capsys):
     from tracked_env.cli import main
 
