@@ -33,15 +33,16 @@ TERRAIN_V1 = {"accel_max_m_s2": V1_ACCEL_MAX_M_S2, "observe_headroom": True,
               "map_radius_m": 60.0, "map_resolution_m": 120.0 / 36, "map_frame": "arena",
               "near_map_radius_m": 40.0,
               "near_map_resolution_m": 2.0, "observation_format": "dict",
-              "detour_check": "full", "arena_exit": "fail"}
+              "detour_check": "full", "arena_exit": "fail", "route_map": "prior"}
 """What TrackedTerrain-v1 sets over v0's keywords at every level (docs/environment.md,
 "TrackedTerrain-v1"): v1's rate-limited speed command and headroom entry, a map view of the
 prior map at 3 1/3 m per cell over the whole 120 m arena in the arena's frame (37 x 37 cells,
 the same all episode; the vehicle's pose in the vector), a near map view of the prior map at 2 m per cell reaching 40 m (where a
 coarser map misplaces the soil edges and slopes that decide the route), the Dict
 observation, the planner's full search for episodes drawn on the fly (``task_bank=None``),
-and leaving the map ending the episode as a failure, with its penalty and cost
-(``arena_exit``: v0's truncation let a learner leave the map rather than risk a failure)."""
+leaving the map ending the episode as a failure, with its penalty and cost
+(``arena_exit``: v0's truncation let a learner leave the map rather than risk a failure),
+and the opt-in route hint searched on the prior map (``route_map``), not on the truth."""
 
 LEVELS = {
     "easy": {"terrain_config": {"max_slope_deg": 25.0}, "features_per_episode": 0,

@@ -1,7 +1,8 @@
 """TrackedTerrain-v0's opt-in ``route_hint`` observation: the bearing of the coarse route's
 look-ahead point and the route's time to the target (``LatticePlanner.route_field``), on
-flat ground, round an impassable ridge, without a route, with waypoints; and the
-conventions (checkers, determinism, pickling, vector env, fuzzing, validation)."""
+flat ground, round an impassable ridge, without a route, with waypoints, searched on the
+true map or on the prior map (``route_map``); and the conventions (checkers, determinism,
+pickling, vector env, fuzzing, validation)."""
 
 import math
 
@@ -12,8 +13,10 @@ import pytest
 from envkit import (assert_gymnasium_checker_passes, assert_pickled_clone_continues,
                     assert_same_rollout, assert_sb3_checker_passes, rollout)
 from terrainkit import TERRAIN_ID, flat_terrain, make_terrain_env
+from tracked_env.baselines.planner import LatticePlanner
 from tracked_env.config import ConfigError
 from tracked_env.envs.terrain_env import ROUTE_NAMES
+from tracked_env.terrain import prior_map, prior_on_grid
 
 DIAGONAL_M = math.hypot(200.0, 200.0)   # flat_terrain's 200 m x 200 m map
 OCTILE = 1.0 / math.cos(math.radians(22.5))   # 8-connected path / straight line, at most
@@ -150,6 +153,37 @@ def test_lookahead_distance_is_the_route_lookahead_m():
     assert a[-1] == b[-1] and a[-3] != b[-3]
 
 
+def test_the_prior_route_is_searched_on_the_prior_map_and_on_flat_ground_is_the_truths():
+    heights = _ridge(-70.0, 40.0)
+    truth = _route_env(terrain=flat_terrain(heights=heights))
+    prior = _route_env(terrain=flat_terrain(heights=heights), route_map="prior", map_resolution_m=6.0)
+    assert truth.route_map == "truth" and prior.route_map == "prior"
+    _reset(truth, (0.0, 0.0, 0.0), (40.0, 0.0))
+    _reset(prior, (0.0, 0.0, 0.0), (40.0, 0.0))
+    t = prior.terrain
+    expected = LatticePlanner.from_env(prior).route_field(prior_on_grid(t, prior_map(t, 6.0)), (40.0, 0.0))
+    assert np.array_equal(prior.route.time_s, expected.time_s)
+    # the 2 m wide ridge, averaged over 6 m cells, is lower and gentler on the prior map
+    assert not np.array_equal(prior.route.time_s, truth.route.time_s)
+    # no relief, one soil: the prior map is the truth, and so is its route
+    flat = [_route_env(terrain=flat_terrain(), route_map=m) for m in ("truth", "prior")]
+    a, b = (_reset(env, (0.0, 0.0, 0.4), (30.0, 20.0)) for env in flat)
+    assert np.array_equal(a, b) and np.array_equal(flat[0].route.time_s, flat[1].route.time_s)
+
+
+def test_v1_searches_the_prior_once_per_bank_map_for_every_env():
+    kw = {"route_hint": True, "observation_format": "flat"}
+    envs = [gym.make("TrackedTerrainEasy-v1", **kw).unwrapped for _ in range(2)]
+    assert envs[0].route_map == "prior"
+    for env in envs:
+        env.reset(seed=0, options={"task": 3})
+    assert envs[0].terrain is envs[1].terrain and envs[0].route is envs[1].route
+    t = envs[0].terrain
+    expected = LatticePlanner.from_env(envs[0]).route_field(prior_on_grid(t, envs[0].prior_map),
+                                                            envs[0].goal)
+    assert np.array_equal(envs[0].route.time_s, expected.time_s)
+
+
 # ------------------------------------------------------------------ conventions
 
 def test_gymnasium_and_sb3_checkers_pass_with_route_hint():
@@ -195,6 +229,7 @@ def test_fuzzing_with_route_hint_never_yields_nan():
     ({"route_hint": "yes"}, "route_hint"),
     ({"route_lookahead_m": 0.0}, r"route_lookahead_m \[m\]"),
     ({"route_lookahead_m": 101.0}, r"route_lookahead_m \[m\]"),
+    ({"route_map": "map"}, "route_map.*truth.*prior"),
 ])
 def test_bad_route_keywords_are_named(kwargs, match):
     with pytest.raises(ConfigError, match=match):

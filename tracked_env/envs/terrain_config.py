@@ -54,6 +54,13 @@ to its left, centred on it, sampled each step), or lie along the arena's axes (r
 middle (the same every step of an episode), the near map view's about the node nearest the
 vehicle; then the vehicle's pose is in the vector (``terrain_step.POSE_OBS_NAMES``)."""
 
+ROUTE_MAPS = ("truth", "prior")
+"""``route_map``: the map the route hint's field is searched on: the episode's true terrain
+(privileged: it holds more than any observation, v0's hint), or the prior map at
+``map_resolution_m`` (``tracked_env.terrain.prior_map``, resampled on the terrain's grid by
+``prior_on_grid``), what the map view shows: then the hint adds nothing to what a v1
+observation with the map view holds, and the information-matched planner knows it too."""
+
 ARENA_EXITS = ("truncate", "fail")
 """``arena_exit``: a step whose sub-step leaves the map truncates the episode (v0: no
 penalty, so a learner's value is bootstrapped there and leaving costs nothing against a
@@ -173,6 +180,8 @@ class TerrainEnvConfig(SharedConfig):
     """Append the coarse route hint (``terrain_env.ROUTE_NAMES``) to the observation."""
     route_lookahead_m: float = declare(float, "m", "(0, 100]", default=10.0)
     """Route path [m] from the vehicle's node to the route hint's look-ahead point."""
+    route_map: str = declare(str, default="truth", choices=ROUTE_MAPS)
+    """The map the route hint is searched on (``ROUTE_MAPS``; TrackedTerrain-v1: "prior")."""
 
     @property
     def max_turn_rad(self) -> float:

@@ -19,6 +19,7 @@ in docs/environment.md ("TrackedTerrain-v0").
 from __future__ import annotations
 
 import math
+import weakref
 
 import gymnasium as gym
 import numpy as np
@@ -36,7 +37,7 @@ from tracked_env.envs.terrain_step import (HEIGHT_BOUND, MAP_CHANNELS, MAP_VIEWS
                                            STRENGTH_LOW)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import solve_turn, verdict_dict
-from tracked_env.terrain import Contact, generate_terrain, prior_map
+from tracked_env.terrain import Contact, generate_terrain, prior_map, prior_on_grid
 from tracked_env.terrain.drive import SolverJudge, loop_segment
 
 INCLINATION_NAMES = ("grade", "side_slope")
@@ -48,6 +49,12 @@ ROUTE_NAMES = ("route_bearing_sin", "route_bearing_cos", "route_time")
 heading, as sin (left positive) and cos, and the route's time to the target at V_max over
 the map's diagonal at V_max (route length / diagonal), clipped to [0, 1]. Where the
 vehicle's node has no route: the target's own bearing and 1."""
+
+ROUTE_FIELDS = weakref.WeakKeyDictionary()
+"""The route hint's ``RouteField`` by terrain (weakly: each goes with its ``Terrain``), then by
+(``route_map``, target, vehicle name, V_min, V_max): searched once per terrain and target in a
+process, so that a task bank's map, kept in ``MAP_CACHE``, is searched at its first episode
+only, for every env of the process (the native vector env's too)."""
 
 MAX_DRAWS = 100
 """Attempts at drawing an episode (start, goal, terrain) before reset gives up."""
@@ -330,11 +337,8 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self._renderer = None
         self.route = None
         """With ``route_hint``: the current target's ``RouteField`` (``LatticePlanner.
-        route_field``, at the detour check's margin), set at reset and on a target change."""
-        self._routes = {}
-        """``RouteField`` by target (x, y) [m] on ``self.terrain`` (kept across resets on a
-        fixed terrain)."""
-        self._routes_terrain = None
+        route_field``, at the detour check's margin, on the ``route_map``), set at reset and
+        on a target change."""
 
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed=None, options=None):
@@ -604,15 +608,22 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self.contact, self.soil, self.soil_name = contact, contact.soil, contact.soil.name
 
     def _set_route(self) -> None:
-        """``self.route``: the current target's ``RouteField`` (computed once per terrain
-        and target; ``LatticePlanner``'s defaults, margin 0.1 as the detour check's)."""
-        if self._routes_terrain is not self.terrain:
-            self._routes, self._routes_terrain = {}, self.terrain
-        target = tuple(self.goal)
-        route = self._routes.get(target)
+        """``self.route``: the current target's ``RouteField`` on the ``route_map`` (the true
+        terrain, or its prior map at ``map_resolution_m`` on the terrain's grid), searched once
+        per terrain and target (``ROUTE_FIELDS``; ``LatticePlanner``'s defaults, margin 0.1 as
+        the detour check's)."""
+        fields = ROUTE_FIELDS.setdefault(self.terrain, {})
+        key = (self.route_map, tuple(self.goal), self.vehicle.name, self.speed_min_m_s,
+               self.speed_max_m_s)
+        route = fields.get(key)
         if route is None:
-            route = self._routes[target] = LatticePlanner.from_env(self).route_field(
-                self.terrain, target)
+            searched = self.terrain
+            if self.route_map == "prior":
+                prior = self.prior_map
+                if prior is None:
+                    prior = prior_map(self.terrain, self.map_cells["map"])
+                searched = prior_on_grid(self.terrain, prior)
+            route = fields[key] = LatticePlanner.from_env(self).route_field(searched, key[1])
         self.route = route
 
     def _route_hint(self, out) -> None:
