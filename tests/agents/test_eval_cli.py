@@ -167,6 +167,35 @@ def test_the_shipped_v1_policy_reproduces_its_published_row(tmp_path, capsys):
     assert [(r["soil"], r["outcome"]) for r in failed] == [("sandy-loam-22", "immobilised")] * 2
 
 
+SHIPPED_TERRAIN = {
+    # name: (env id, test split's success, physical failures) of docs/results.md,
+    # "Learned policies on TrackedTerrain-v1" (200 test tasks, the policy alone)
+    "terrain_easy": ("TrackedTerrainEasy-v1", 0.70, 0.295),
+}
+
+
+@pytest.mark.parametrize("name", SHIPPED_TERRAIN)
+def test_the_shipped_terrain_policy_folders(name):
+    folder = PRETRAINED_DIR / name
+    files = sorted(p.name for p in folder.iterdir() if not p.name.startswith("."))
+    assert files == ["config.yaml", "meta.json", "model.zip", "vecnormalize.pkl"]
+    assert policy_config(folder)["env_id"] == SHIPPED_TERRAIN[name][0]
+    meta = yaml.safe_load((folder / "meta.json").read_text())
+    assert meta["status"] == "completed" and meta["timesteps"] > 0
+    assert 0 < meta["wall_time_s"] <= 3 * 3600   # the recipe's budget: 3 h on 2 cores
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SHIPPED_TERRAIN)
+def test_a_shipped_terrain_policy_reproduces_its_published_row(name, tmp_path, capsys):
+    code, printed, _ = _evaluate(capsys, "--pretrained", name, "--baselines", "--out", str(tmp_path))
+    assert code == 0, printed
+    (row,) = _rows(tmp_path / "summary.csv")
+    assert int(row["episodes"]) == 200 and row["policy"] == "ppo-pretrained"
+    assert float(row["success_rate"]) == SHIPPED_TERRAIN[name][1]
+    assert float(row["physical_failure_rate"]) == SHIPPED_TERRAIN[name][2]
+
+
 def test_pretrained_default_is_soft_soil_and_seed_base_moves_the_episodes(tmp_path, capsys):
     outs = {}
     for name, argv in (("default", ["--pretrained"]), ("named", ["--pretrained", "soft_soil"]),
