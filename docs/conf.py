@@ -33,7 +33,8 @@ myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 
 source_suffix = {".md": "markdown"}
-exclude_patterns = ["_build", "_scripts", "**/*.csv"]
+# _*.md: parts included into pages, not pages
+exclude_patterns = ["_build", "_scripts", "_ext", "**/*.csv", "**/_*.md"]
 
 html_theme = "furo"
 html_title = f"tracked-env {release}"
