@@ -57,11 +57,13 @@ class SafetyLogCallback(BaseCallback):
             self._cost = np.zeros(n)
             self._steps = np.zeros(n, dtype=int)
             self._episodes: deque = deque(maxlen=self.window)  # (cost, steps, success, failure)
-        layout = {"safety": {
-            "failure rate by reason": ["Multiline", [f"failures/{r}" for r in FAILURE_REASONS]],
-            "episode cost": ["Multiline", ["safety/episode_cost"]],
-            "success rate": ["Multiline", ["safety/success_rate", "eval/success_rate"]],
-        }}
+        layout = {
+            "safety": {
+                "failure rate by reason": ["Multiline", [f"failures/{r}" for r in FAILURE_REASONS]],
+                "episode cost": ["Multiline", ["safety/episode_cost"]],
+                "success rate": ["Multiline", ["safety/success_rate", "eval/success_rate"]],
+            }
+        }
         for fmt in self.logger.output_formats:
             if isinstance(fmt, TensorBoardOutputFormat):
                 fmt.writer.add_custom_scalars(layout)
@@ -71,8 +73,9 @@ class SafetyLogCallback(BaseCallback):
             self._cost[k] += float(info.get("cost", 0.0))
             self._steps[k] += 1
             if done:
-                self._episodes.append((self._cost[k], self._steps[k],
-                                       bool(info.get("is_success", False)), info.get("failure")))
+                self._episodes.append(
+                    (self._cost[k], self._steps[k], bool(info.get("is_success", False)), info.get("failure"))
+                )
                 self._cost[k] = 0.0
                 self._steps[k] = 0
         return True
@@ -117,8 +120,11 @@ class StopOnSignalCallback(BaseCallback):
         if self.interrupted:
             raise KeyboardInterrupt
         self.interrupted = True
-        print("\nCtrl-C: stopping at the end of this rollout and saving a checkpoint "
-              "(press Ctrl-C again to abort without one)", flush=True)
+        print(
+            "\nCtrl-C: stopping at the end of this rollout and saving a checkpoint "
+            "(press Ctrl-C again to abort without one)",
+            flush=True,
+        )
 
     def _on_training_start(self) -> None:
         self._previous = signal.signal(signal.SIGINT, self._handler)
@@ -137,9 +143,15 @@ class StopOnSignalCallback(BaseCallback):
 
 CHECKPOINT_PREFIX = "ppo"
 CHECKPOINT_NAME = re.compile(rf"{CHECKPOINT_PREFIX}_state_(interrupted_)?(\d+)_steps\.pkl")
-EVAL_CALLBACK_STATE = ("best_mean_reward", "last_mean_reward", "evaluations_results",
-                       "evaluations_timesteps", "evaluations_length", "evaluations_successes",
-                       "_is_success_buffer")
+EVAL_CALLBACK_STATE = (
+    "best_mean_reward",
+    "last_mean_reward",
+    "evaluations_results",
+    "evaluations_timesteps",
+    "evaluations_length",
+    "evaluations_successes",
+    "_is_success_buffer",
+)
 """The attributes of SB3's EvalCallback a checkpoint stores."""
 
 
@@ -150,9 +162,11 @@ def checkpoint_files(folder, steps: int, interrupted: bool = False) -> dict[str,
     (``ppo_state_<steps>_steps.pkl``, the rest; written last, so its presence marks a
     complete checkpoint); ``interrupted`` puts ``interrupted_`` before the steps."""
     folder, tag = Path(folder), f"interrupted_{steps}" if interrupted else str(steps)
-    return {"model": folder / f"{CHECKPOINT_PREFIX}_{tag}_steps.zip",
-            "vecnormalize": folder / f"{CHECKPOINT_PREFIX}_vecnormalize_{tag}_steps.pkl",
-            "state": folder / f"{CHECKPOINT_PREFIX}_state_{tag}_steps.pkl"}
+    return {
+        "model": folder / f"{CHECKPOINT_PREFIX}_{tag}_steps.zip",
+        "vecnormalize": folder / f"{CHECKPOINT_PREFIX}_vecnormalize_{tag}_steps.pkl",
+        "state": folder / f"{CHECKPOINT_PREFIX}_state_{tag}_steps.pkl",
+    }
 
 
 def latest_checkpoint(folder) -> tuple[int, dict[str, Path]] | None:
@@ -196,8 +210,15 @@ class RolloutCheckpointCallback(BaseCallback):
     (:func:`tracked_env.agents.train.enter_stage` sets it; 0 without a curriculum).
     """
 
-    def __init__(self, save_freq: int, save_path, stop: StopOnSignalCallback, eval_env=None,
-                 stateful: tuple = (), verbose: int = 0):
+    def __init__(
+        self,
+        save_freq: int,
+        save_path,
+        stop: StopOnSignalCallback,
+        eval_env=None,
+        stateful: tuple = (),
+        verbose: int = 0,
+    ):
         super().__init__(verbose)
         self.save_freq = save_freq
         self.save_path = Path(save_path)
@@ -252,8 +273,7 @@ class RolloutCheckpointCallback(BaseCallback):
             "vec_env": snapshot_vec_env(vec_normalize.venv),
             "vec_normalize_returns": vec_normalize.returns,
             "eval_vec_env": eval_inner,
-            "rng": {"torch": th.get_rng_state(), "numpy": np.random.get_state(),
-                    "random": random.getstate()},
+            "rng": {"torch": th.get_rng_state(), "numpy": np.random.get_state(), "random": random.getstate()},
             "n_calls": self.n_calls,
             "callbacks": states,
             "stage": self.stage,

@@ -61,7 +61,8 @@ SCHEMA = {
     "vf_coef": Key(float, "-", "[0, 100]", default=0.5),
     "max_grad_norm": Key(float, "-", "(0, 1e6]", default=0.5),
     "target_kl": Key(float, "-", "(0, 10]", default=None),
-    # evaluation during training (EvalCallback) and checkpoints at rollout boundaries (callbacks.RolloutCheckpointCallback)
+    # evaluation during training (EvalCallback) and checkpoints at rollout boundaries
+    # (callbacks.RolloutCheckpointCallback)
     "eval_freq": Key(int, "steps", "[1, 1e9]", default=20_000),
     "n_eval_episodes": Key(int, "episodes", "[1, 10000]", default=20),
     "save_freq": Key(int, "steps", "[1, 1e9]", default=100_000),
@@ -156,28 +157,38 @@ def validate_ppo_config(data: dict, where: str) -> dict:
     cfg["normalize"] = validate(cfg["normalize"], NORMALIZE_SCHEMA, f"{where}: normalize")
     if cfg["algo"] == "ppo_lagrangian":
         if cfg["cost_limit"] is None:
-            raise ConfigError(f"{where}: algo ppo_lagrangian needs cost_limit [cost per episode], "
-                              f"in [0, 1e9]")
+            raise ConfigError(
+                f"{where}: algo ppo_lagrangian needs cost_limit [cost per episode], in [0, 1e9]"
+            )
         cfg["lagrangian"] = validate(cfg["lagrangian"], LAGRANGIAN_SCHEMA, f"{where}: lagrangian")
         if cfg["policy"] == "MultiInputPolicy":
-            raise ConfigError(f"{where}: policy: MultiInputPolicy needs algo: ppo (PPO-Lagrangian's "
-                              f"rollout buffer holds flat observations only)")
+            raise ConfigError(
+                f"{where}: policy: MultiInputPolicy needs algo: ppo (PPO-Lagrangian's "
+                f"rollout buffer holds flat observations only)"
+            )
     elif cfg["cost_limit"] is not None or cfg["lagrangian"]:
-        raise ConfigError(f"{where}: cost_limit and lagrangian apply to algo: ppo_lagrangian only "
-                          f"(algo is {cfg['algo']!r})")
+        raise ConfigError(
+            f"{where}: cost_limit and lagrangian apply to algo: ppo_lagrangian only (algo is {cfg['algo']!r})"
+        )
     if cfg["action_space"] == "lattice" and cfg["vec_env"] == "native":
-        raise ConfigError(f"{where}: action_space: lattice needs vec_env subproc or dummy (the native "
-                          f"vector env takes continuous actions only)")
+        raise ConfigError(
+            f"{where}: action_space: lattice needs vec_env subproc or dummy (the native "
+            f"vector env takes continuous actions only)"
+        )
     cfg["pretrain"] = _validate_pretrain(cfg["pretrain"], f"{where}: pretrain") if cfg["pretrain"] else {}
     cfg["curriculum"] = _validate_curriculum(cfg["curriculum"] or [], cfg["n_timesteps"], where)
     arch = cfg["policy_kwargs"]["net_arch"]
     if not arch or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in arch):
-        raise ConfigError(f"{where}: policy_kwargs: net_arch [units] must be a non-empty list of "
-                          f"layer widths, integers in [1, 4096], got {arch!r}")
+        raise ConfigError(
+            f"{where}: policy_kwargs: net_arch [units] must be a non-empty list of "
+            f"layer widths, integers in [1, 4096], got {arch!r}"
+        )
     rollout = cfg["n_steps"] * cfg["n_envs"]
     if cfg["batch_size"] > rollout or rollout % cfg["batch_size"]:
-        raise ConfigError(f"{where}: batch_size [steps] must divide n_steps * n_envs = {rollout} "
-                          f"(the rollout size), got {cfg['batch_size']}")
+        raise ConfigError(
+            f"{where}: batch_size [steps] must divide n_steps * n_envs = {rollout} "
+            f"(the rollout size), got {cfg['batch_size']}"
+        )
     return cfg
 
 
@@ -188,11 +199,16 @@ def _validate_policy_kwargs(data: dict, where: str) -> dict:
     pk = copy.deepcopy(validate(data, POLICY_KWARGS_SCHEMA, where))
     name = pk["features_extractor_class"]
     if name is not None:
-        pk["features_extractor_kwargs"] = validate(pk["features_extractor_kwargs"], FEATURES_EXTRACTORS[name],
-                                                   f"{where}: features_extractor_kwargs ({name})")
+        pk["features_extractor_kwargs"] = validate(
+            pk["features_extractor_kwargs"],
+            FEATURES_EXTRACTORS[name],
+            f"{where}: features_extractor_kwargs ({name})",
+        )
     elif pk["features_extractor_kwargs"]:
-        raise ConfigError(f"{where}: features_extractor_kwargs need a features_extractor_class, one of "
-                          f"{', '.join(FEATURES_EXTRACTORS)}")
+        raise ConfigError(
+            f"{where}: features_extractor_kwargs need a features_extractor_class, one of "
+            f"{', '.join(FEATURES_EXTRACTORS)}"
+        )
     return pk
 
 
@@ -204,12 +220,16 @@ def _validate_pretrain(data: dict, where: str) -> dict:
     pre = validate(data, PRETRAIN_SCHEMA, where)
     names = tuple(dict.fromkeys((*POLICIES, *TERRAIN_POLICIES)))
     if pre["expert"] not in names:
-        raise ConfigError(f"{where}: expert must be a policy name of tracked_env.baselines, one of "
-                          f"{', '.join(names)}; got {pre['expert']!r}")
+        raise ConfigError(
+            f"{where}: expert must be a policy name of tracked_env.baselines, one of "
+            f"{', '.join(names)}; got {pre['expert']!r}"
+        )
     total = pre["episodes"] + pre["dagger_rounds"] * pre["dagger_episodes"]
     if total > MAX_PRETRAIN_EPISODES:
-        raise ConfigError(f"{where}: episodes + dagger_rounds * dagger_episodes [episodes] must be at "
-                          f"most {MAX_PRETRAIN_EPISODES}, got {total}")
+        raise ConfigError(
+            f"{where}: episodes + dagger_rounds * dagger_episodes [episodes] must be at "
+            f"most {MAX_PRETRAIN_EPISODES}, got {total}"
+        )
     return pre
 
 
@@ -217,15 +237,20 @@ def _validate_curriculum(stages: list, n_timesteps: int, where: str) -> list:
     """The resolved ``curriculum`` (a list of CURRICULUM_STAGE_SCHEMA mappings) whose stages
     leave at least one step of ``n_timesteps`` to the config's own env."""
     if len(stages) > MAX_STAGES:
-        raise ConfigError(f"{where}: curriculum [stages] must have at most {MAX_STAGES} stages, "
-                          f"got {len(stages)}")
-    out = [validate(stage, CURRICULUM_STAGE_SCHEMA, f"{where}: curriculum[{i}]")
-           for i, stage in enumerate(stages)]
+        raise ConfigError(
+            f"{where}: curriculum [stages] must have at most {MAX_STAGES} stages, got {len(stages)}"
+        )
+    out = [
+        validate(stage, CURRICULUM_STAGE_SCHEMA, f"{where}: curriculum[{i}]")
+        for i, stage in enumerate(stages)
+    ]
     total = sum(stage["n_timesteps"] for stage in out)
     if out and total >= n_timesteps:
-        raise ConfigError(f"{where}: curriculum: the stages' n_timesteps [steps] must sum to less than "
-                          f"n_timesteps = {n_timesteps} (the config's own env trains the rest), "
-                          f"got {total}")
+        raise ConfigError(
+            f"{where}: curriculum: the stages' n_timesteps [steps] must sum to less than "
+            f"n_timesteps = {n_timesteps} (the config's own env trains the rest), "
+            f"got {total}"
+        )
     return out
 
 

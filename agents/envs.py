@@ -51,8 +51,7 @@ def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
         return venv
     factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"], cfg["action_space"])
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
-    return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"],
-                        vec_env_cls=cls)
+    return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"], vec_env_cls=cls)
 
 
 def check_env(cfg: dict, where: str) -> None:
@@ -71,8 +70,10 @@ def check_env(cfg: dict, where: str) -> None:
         except Exception as exc:  # gymnasium's unknown-id error
             raise ConfigError(f"{where}: env_id rejected by gymnasium: {exc}") from None
         if spec.vector_entry_point is None:
-            raise ConfigError(f"{where}: vec_env: native needs an env with a native vector env "
-                              f"(a vector_entry_point); {cfg['env_id']} has none: use subproc")
+            raise ConfigError(
+                f"{where}: vec_env: native needs an env with a native vector env "
+                f"(a vector_entry_point); {cfg['env_id']} has none: use subproc"
+            )
     stages = curriculum_stages(cfg)
     target = _spaces(cfg, stages[-1][1], f"{where}: env_id/env_kwargs")
     for k, (_, env_kwargs) in enumerate(stages[:-1]):
@@ -80,11 +81,16 @@ def check_env(cfg: dict, where: str) -> None:
         for name, space, want in zip(("observation", "action"), spaces, target):
             if space != want:
                 shapes = (getattr(space, "shape", None), getattr(want, "shape", None))
-                how = (f"shape {shapes[0]} against the config env's {shapes[1]}" if shapes[0] != shapes[1]
-                       else f"{type(space).__name__} of shape {shapes[0]} with other bounds or dtype "
-                            f"than the config env's")
-                raise ConfigError(f"{where}: curriculum[{k}]: env_kwargs change the {name} space "
-                                  f"({how}); a stage must keep the policy's inputs and outputs")
+                how = (
+                    f"shape {shapes[0]} against the config env's {shapes[1]}"
+                    if shapes[0] != shapes[1]
+                    else f"{type(space).__name__} of shape {shapes[0]} with other bounds or dtype "
+                    f"than the config env's"
+                )
+                raise ConfigError(
+                    f"{where}: curriculum[{k}]: env_kwargs change the {name} space "
+                    f"({how}); a stage must keep the policy's inputs and outputs"
+                )
 
 
 def _spaces(cfg: dict, env_kwargs: dict, where: str) -> tuple:

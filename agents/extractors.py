@@ -4,7 +4,8 @@ for Dict observations that hold grids, :class:`DenseExtractor` for the flat one.
 SB3's ``CombinedExtractor`` (``MultiInputPolicy``'s default) treats only uint8 images as
 images and flattens every other key, so the float32 grids of a Dict observation (such as
 a local grid or a map view of heights [m] and soil fractions [-], channel first) would
-reach the policy as long flat vectors that throw away which cells are neighbours. GridCNNExtractor gives every 3-D Box key a small CNN of its own and passes
+reach the policy as long flat vectors that throw away which cells are neighbours.
+GridCNNExtractor gives every 3-D Box key a small CNN of its own and passes
 every other key through, flattened. A config names it ``policy_kwargs:
 {features_extractor_class: grid_cnn, features_extractor_kwargs: {...}}``
 (``tracked_env.agents.config.FEATURES_EXTRACTORS``; ``policy: MultiInputPolicy``).
@@ -68,13 +69,20 @@ class GridCNNExtractor(BaseFeaturesExtractor):
     the argument, its unit and range for a bad ``cnn_channels`` or ``cnn_features``.
     """
 
-    def __init__(self, observation_space: spaces.Dict, cnn_channels: int = _DEFAULTS["cnn_channels"],
-                 cnn_features: int = _DEFAULTS["cnn_features"]):
-        opts = validate({"cnn_channels": cnn_channels, "cnn_features": cnn_features}, GRID_CNN_SCHEMA,
-                        "GridCNNExtractor")
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        cnn_channels: int = _DEFAULTS["cnn_channels"],
+        cnn_features: int = _DEFAULTS["cnn_features"],
+    ):
+        opts = validate(
+            {"cnn_channels": cnn_channels, "cnn_features": cnn_features}, GRID_CNN_SCHEMA, "GridCNNExtractor"
+        )
         if not isinstance(observation_space, spaces.Dict) or not observation_space.spaces:
-            raise ValueError(f"GridCNNExtractor: the observation space must be a non-empty Dict "
-                             f"(policy: MultiInputPolicy), got {observation_space!r}")
+            raise ValueError(
+                f"GridCNNExtractor: the observation space must be a non-empty Dict "
+                f"(policy: MultiInputPolicy), got {observation_space!r}"
+            )
         extractors, features = {}, 0
         for key, space in observation_space.spaces.items():
             if isinstance(space, spaces.Box) and len(space.shape) == 3:
@@ -102,12 +110,17 @@ class DenseExtractor(BaseFeaturesExtractor):
     ConfigError (a ValueError) naming the argument, its unit and range for a bad ``features``.
     """
 
-    def __init__(self, observation_space: spaces.Space, features: int = DENSE_SCHEMA["features"].default,
-                 activation_fn: type[nn.Module] = nn.Tanh):
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        features: int = DENSE_SCHEMA["features"].default,
+        activation_fn: type[nn.Module] = nn.Tanh,
+    ):
         width = validate({"features": features}, DENSE_SCHEMA, "DenseExtractor")["features"]
         super().__init__(observation_space, width)
-        self.net = nn.Sequential(nn.Flatten(), nn.Linear(get_flattened_obs_dim(observation_space), width),
-                                 activation_fn())
+        self.net = nn.Sequential(
+            nn.Flatten(), nn.Linear(get_flattened_obs_dim(observation_space), width), activation_fn()
+        )
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
         """The features, shape (batch, features), of a batch of observations."""

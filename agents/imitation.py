@@ -117,13 +117,17 @@ class Recorder:
         self.learner_steps = 0
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        action, state = self.expert.predict(observation, state=state, episode_start=episode_start,
-                                            deterministic=True)
+        action, state = self.expert.predict(
+            observation, state=state, episode_start=episode_start, deterministic=True
+        )
         self.obs.append(np.array(observation, dtype=np.float32))
         lattice = self.lattice
         speed = None if lattice is None else lattice.speed(observation)
-        self.labels.append(np.array(action, dtype=np.float32) if lattice is None
-                           else np.int64(lattice.to_index(action, speed)))
+        self.labels.append(
+            np.array(action, dtype=np.float32)
+            if lattice is None
+            else np.int64(lattice.to_index(action, speed))
+        )
         if self.learner is not None and self.rng.random() >= self.beta:
             policy, vec_normalize = self.learner
             action, _ = policy.predict(vec_normalize.normalize_obs(observation), deterministic=True)
@@ -149,8 +153,16 @@ def demo_seeds(seed: int, n: int) -> np.ndarray:
 _WORKER: dict = {}
 
 
-def _init_worker(env_id: str, cost_penalty: float, env_kwargs: dict, expert: str, learner,
-                 mix_seed: int, torch_threads: int, action_space: str = "continuous") -> None:
+def _init_worker(
+    env_id: str,
+    cost_penalty: float,
+    env_kwargs: dict,
+    expert: str,
+    learner,
+    mix_seed: int,
+    torch_threads: int,
+    action_space: str = "continuous",
+) -> None:
     """Build this process's env, continuous even for a lattice learner (make_env ignores
     SIGINT: restored when run in-process)."""
     import torch as th
@@ -170,8 +182,13 @@ def _init_worker(env_id: str, cost_penalty: float, env_kwargs: dict, expert: str
         learner = policy, vec_normalize
     if learner is not None:
         learner[0].set_training_mode(False)
-    _WORKER.update(env=env, expert=expert, learner=learner, mix_seed=mix_seed,
-                   lattice=LatticeMoves(env) if action_space == "lattice" else None)
+    _WORKER.update(
+        env=env,
+        expert=expert,
+        learner=learner,
+        mix_seed=mix_seed,
+        lattice=LatticeMoves(env) if action_space == "lattice" else None,
+    )
 
 
 def _collect_episode(seed: int, beta: float) -> EpisodeData:
@@ -180,16 +197,28 @@ def _collect_episode(seed: int, beta: float) -> EpisodeData:
 
     w = _WORKER
     learner = w["learner"] if beta < 1.0 else None
-    recorder = Recorder(make_policy(w["expert"], w["env"]), learner, beta,
-                        np.random.default_rng([w["mix_seed"], int(seed)]), w["lattice"])
+    recorder = Recorder(
+        make_policy(w["expert"], w["env"]),
+        learner,
+        beta,
+        np.random.default_rng([w["mix_seed"], int(seed)]),
+        w["lattice"],
+    )
     ep = run_episode(w["env"], recorder, seed=int(seed), record=True)
-    return EpisodeData(int(seed), np.stack(recorder.obs), np.stack(recorder.labels),
-                       np.array([s.reward for s in ep.steps]), np.array([float(s.info["cost"]) for s in ep.steps]),
-                       ep.outcome, recorder.learner_steps / ep.length)
+    return EpisodeData(
+        int(seed),
+        np.stack(recorder.obs),
+        np.stack(recorder.labels),
+        np.array([s.reward for s in ep.steps]),
+        np.array([float(s.info["cost"]) for s in ep.steps]),
+        ep.outcome,
+        recorder.learner_steps / ep.length,
+    )
 
 
-def collect(cfg: dict, seeds, beta: float = 1.0, learner=None, progress: bool = False,
-            desc: str = "demonstrations") -> list[EpisodeData]:
+def collect(
+    cfg: dict, seeds, beta: float = 1.0, learner=None, progress: bool = False, desc: str = "demonstrations"
+) -> list[EpisodeData]:
     """One episode per reset seed of the config's training env with its ``pretrain``
     expert; ``beta`` < 1 with a ``learner`` ``(policy, vec_normalize)``: DAgger's mixture.
     ``pretrain.jobs`` > 1 runs them in that many spawned processes. Episodes come back in
@@ -197,8 +226,16 @@ def collect(cfg: dict, seeds, beta: float = 1.0, learner=None, progress: bool = 
     from tqdm import tqdm
 
     pre = cfg["pretrain"]
-    init = (cfg["env_id"], cfg["cost_penalty"], demo_env_kwargs(cfg), pre["expert"], learner, cfg["seed"],
-            cfg["torch_threads"], cfg["action_space"])
+    init = (
+        cfg["env_id"],
+        cfg["cost_penalty"],
+        demo_env_kwargs(cfg),
+        pre["expert"],
+        learner,
+        cfg["seed"],
+        cfg["torch_threads"],
+        cfg["action_space"],
+    )
     seeds = [int(s) for s in seeds]
     bar = dict(total=len(seeds), desc=desc, unit="episode", disable=None if progress else True)
     if pre["jobs"] == 1:
@@ -216,14 +253,19 @@ def collect(cfg: dict, seeds, beta: float = 1.0, learner=None, progress: bool = 
     if learner is not None:  # as SB3's BasePolicy.save stores a policy: class, arguments, weights
         policy, vec_normalize = learner
         weights = {k: v.detach().clone() for k, v in policy.state_dict().items()}
-        init = (*init[:4], ((type(policy), policy._get_constructor_parameters(), weights), vec_normalize),
-                *init[5:])
-    with ProcessPoolExecutor(max_workers=pre["jobs"], mp_context=get_context("spawn"),
-                             initializer=_init_worker, initargs=init) as pool:
+        init = (
+            *init[:4],
+            ((type(policy), policy._get_constructor_parameters(), weights), vec_normalize),
+            *init[5:],
+        )
+    with ProcessPoolExecutor(
+        max_workers=pre["jobs"], mp_context=get_context("spawn"), initializer=_init_worker, initargs=init
+    ) as pool:
         return list(tqdm(pool.map(_collect_episode, seeds, [beta] * len(seeds)), **bar))
 
 
 # -- behaviour cloning ------------------------------------------------------------------
+
 
 def discounted_to_go(x: np.ndarray, gamma: float) -> np.ndarray:
     """sum_k gamma^k x[t + k] for every t (float64)."""
@@ -255,8 +297,18 @@ def set_normalization(vec_normalize, episodes: list[EpisodeData], gamma: float) 
     vec_normalize.obs_rms, vec_normalize.ret_rms = obs_rms, ret_rms
 
 
-def fit(policy, vec_normalize, episodes: list[EpisodeData], *, epochs: int, batch_size: int,
-        learning_rate: float, gamma: float, rng, log=None) -> list[dict]:
+def fit(
+    policy,
+    vec_normalize,
+    episodes: list[EpisodeData],
+    *,
+    epochs: int,
+    batch_size: int,
+    learning_rate: float,
+    gamma: float,
+    rng,
+    log=None,
+) -> list[dict]:
     """Fit ``policy`` (an SB3 ActorCriticPolicy) to ``episodes`` (module doc, step 2) on
     observations normalised by ``vec_normalize``; one dict of mean losses per epoch
     (``bc_loss`` [action^2], ``value_loss``, ``cost_value_loss`` when the policy has a cost
@@ -266,16 +318,23 @@ def fit(policy, vec_normalize, episodes: list[EpisodeData], *, epochs: int, batc
     from gymnasium import spaces
     from torch.nn import functional as F
 
-    obs = th.as_tensor(vec_normalize.normalize_obs(np.concatenate([ep.obs for ep in episodes])),
-                       dtype=th.float32)
+    obs = th.as_tensor(
+        vec_normalize.normalize_obs(np.concatenate([ep.obs for ep in episodes])), dtype=th.float32
+    )
     discrete = isinstance(policy.action_space, spaces.Discrete)
-    labels = th.as_tensor(np.concatenate([ep.labels for ep in episodes]),
-                          dtype=th.int64 if discrete else th.float32)
-    values = th.as_tensor(np.concatenate([discounted_to_go(vec_normalize.normalize_reward(ep.rewards), gamma)
-                                          for ep in episodes]), dtype=th.float32)
+    labels = th.as_tensor(
+        np.concatenate([ep.labels for ep in episodes]), dtype=th.int64 if discrete else th.float32
+    )
+    values = th.as_tensor(
+        np.concatenate(
+            [discounted_to_go(vec_normalize.normalize_reward(ep.rewards), gamma) for ep in episodes]
+        ),
+        dtype=th.float32,
+    )
     has_cost = hasattr(policy, "predict_cost_values")
-    costs = th.as_tensor(np.concatenate([discounted_to_go(ep.costs, gamma) for ep in episodes]),
-                         dtype=th.float32)
+    costs = th.as_tensor(
+        np.concatenate([discounted_to_go(ep.costs, gamma) for ep in episodes]), dtype=th.float32
+    )
     params = [p for name, p in policy.named_parameters() if name != "log_std"]
     optimiser = th.optim.Adam(params, lr=learning_rate)
     policy.set_training_mode(True)
@@ -285,14 +344,16 @@ def fit(policy, vec_normalize, episodes: list[EpisodeData], *, epochs: int, batc
         sums = {"bc_loss": 0.0, "value_loss": 0.0, **({"cost_value_loss": 0.0} if has_cost else {})}
         order = th.as_tensor(rng.permutation(n))
         for start in range(0, n, batch_size):
-            idx = order[start:start + batch_size]
+            idx = order[start : start + batch_size]
             o = obs[idx]
             if discrete:
                 bc = -policy.get_distribution(o).log_prob(labels[idx]).mean()
             else:
                 bc = F.mse_loss(policy.get_distribution(o).distribution.mean, labels[idx])
-            losses = {"bc_loss": bc,
-                      "value_loss": F.mse_loss(policy.predict_values(o).flatten(), values[idx])}
+            losses = {
+                "bc_loss": bc,
+                "value_loss": F.mse_loss(policy.predict_values(o).flatten(), values[idx]),
+            }
             if has_cost:
                 losses["cost_value_loss"] = F.mse_loss(policy.predict_cost_values(o).flatten(), costs[idx])
             optimiser.zero_grad()
@@ -308,6 +369,7 @@ def fit(policy, vec_normalize, episodes: list[EpisodeData], *, epochs: int, batc
 
 
 # -- the whole pretraining ----------------------------------------------------------------
+
 
 def demo_env_kwargs(cfg: dict) -> dict:
     """The env kwargs of the demonstration and DAgger episodes: the config's ``env_kwargs``
@@ -334,13 +396,17 @@ def check_expert(cfg: dict, where: str) -> None:
             same = demo.observation_space == env.observation_space
             demo.close()
             if not same:
-                raise ConfigError(f"{where}: pretrain: env_kwargs must leave the observation space as the "
-                                  f"training env's (keys {sorted(cfg['pretrain']['env_kwargs'])} change it)")
+                raise ConfigError(
+                    f"{where}: pretrain: env_kwargs must leave the observation space as the "
+                    f"training env's (keys {sorted(cfg['pretrain']['env_kwargs'])} change it)"
+                )
     finally:
         env.close()
     if cfg["pretrain"]["expert"] not in names:
-        raise ConfigError(f"{where}: pretrain: expert must be a policy of tracked_env.baselines for "
-                          f"{cfg['env_id']}, one of {', '.join(names)}; got {cfg['pretrain']['expert']!r}")
+        raise ConfigError(
+            f"{where}: pretrain: expert must be a policy of tracked_env.baselines for "
+            f"{cfg['env_id']}, one of {', '.join(names)}; got {cfg['pretrain']['expert']!r}"
+        )
 
 
 def pretrain(model, cfg: dict, run_dir, verbose: int = 1, progress: bool = False) -> dict:
@@ -367,46 +433,82 @@ def pretrain(model, cfg: dict, run_dir, verbose: int = 1, progress: bool = False
             logger.record(f"pretrain/{key}", value)
         logger.dump(epoch)
         if verbose:
-            print(f"pretrain epoch {epoch}: " + ", ".join(f"{k} {v:.4g}" for k, v in losses.items()), flush=True)
+            print(
+                f"pretrain epoch {epoch}: " + ", ".join(f"{k} {v:.4g}" for k, v in losses.items()), flush=True
+            )
 
     def run_round(k: int, round_seeds, beta: float, learner) -> list[EpisodeData]:
         t0 = time.perf_counter()
-        got = collect(cfg, round_seeds, beta, learner, progress,
-                      desc="demonstrations" if k == 0 else f"DAgger round {k}")
+        got = collect(
+            cfg,
+            round_seeds,
+            beta,
+            learner,
+            progress,
+            desc="demonstrations" if k == 0 else f"DAgger round {k}",
+        )
         times["collect_s"] += time.perf_counter() - t0
         success = float(np.mean([ep.outcome == "success" for ep in got]))
         share = float(np.mean([ep.learner_share for ep in got]))
         samples = int(sum(len(ep.obs) for ep in got))
-        summary["rounds"].append({"round": k, "beta": beta, "episodes": len(got), "samples": samples,
-                                  "success_rate": success, "learner_share": share})
-        for key, value in (("success_rate", success), ("beta", beta), ("samples", samples),
-                           ("learner_share", share)):
+        summary["rounds"].append(
+            {
+                "round": k,
+                "beta": beta,
+                "episodes": len(got),
+                "samples": samples,
+                "success_rate": success,
+                "learner_share": share,
+            }
+        )
+        for key, value in (
+            ("success_rate", success),
+            ("beta", beta),
+            ("samples", samples),
+            ("learner_share", share),
+        ):
             logger.record(f"pretrain/{key}", value)
         logger.dump(epoch)
         if verbose:
             who = "expert" if learner is None else f"mixture (beta {beta:g}, learner's share {share:.2f})"
-            print(f"pretrain round {k}: {len(got)} episodes, {samples} samples, {who} success "
-                  f"{success:.3f}", flush=True)
+            print(
+                f"pretrain round {k}: {len(got)} episodes, {samples} samples, {who} success {success:.3f}",
+                flush=True,
+            )
         return got
 
     def refit(data: list[EpisodeData]) -> dict:
         t0 = time.perf_counter()
         set_normalization(vec_normalize, data, gamma)
-        losses = fit(policy, vec_normalize, data, epochs=pre["epochs"], batch_size=pre["batch_size"],
-                     learning_rate=pre["learning_rate"], gamma=gamma, rng=rng, log=log)[-1]
+        losses = fit(
+            policy,
+            vec_normalize,
+            data,
+            epochs=pre["epochs"],
+            batch_size=pre["batch_size"],
+            learning_rate=pre["learning_rate"],
+            gamma=gamma,
+            rng=rng,
+            log=log,
+        )[-1]
         times["fit_s"] += time.perf_counter() - t0
         return losses
 
-    data = run_round(0, seeds[:pre["episodes"]], 1.0, None)
+    data = run_round(0, seeds[: pre["episodes"]], 1.0, None)
     losses = refit(data)
     used = pre["episodes"]
     for k in range(1, pre["dagger_rounds"] + 1):
         beta = pre["dagger_beta"] if k == 1 else 0.0
-        round_seeds = seeds[used:used + pre["dagger_episodes"]]
+        round_seeds = seeds[used : used + pre["dagger_episodes"]]
         used += pre["dagger_episodes"]
         data += run_round(k, round_seeds, beta, (policy, vec_normalize))
         losses = refit(data)
     logger.close()
-    summary.update(episodes=len(data), samples=int(sum(len(ep.obs) for ep in data)), final_losses=losses,
-                   collect_s=round(times["collect_s"], 1), fit_s=round(times["fit_s"], 1))
+    summary.update(
+        episodes=len(data),
+        samples=int(sum(len(ep.obs) for ep in data)),
+        final_losses=losses,
+        collect_s=round(times["collect_s"], 1),
+        fit_s=round(times["fit_s"], 1),
+    )
     return summary

@@ -30,12 +30,12 @@ class NativeVecEnv(VecEnv):
 
         if not cost_penalty >= 0.0:
             raise ValueError(f"cost_penalty [reward per unit cost] must be >= 0, got {cost_penalty!r}")
-        self.native = gymnasium.make_vec(env_id, num_envs=n_envs,
-                                         vectorization_mode="vector_entry_point", **env_kwargs)
+        self.native = gymnasium.make_vec(
+            env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs
+        )
         self.cost_penalty = float(cost_penalty)
         self.render_mode = None
-        super().__init__(n_envs, self.native.single_observation_space,
-                         self.native.single_action_space)
+        super().__init__(n_envs, self.native.single_observation_space, self.native.single_action_space)
         self._actions = None
         self._returns = np.zeros(n_envs)
         self._lengths = np.zeros(n_envs, dtype=int)
@@ -45,8 +45,9 @@ class NativeVecEnv(VecEnv):
         seeds, options = self._seeds, self._options
         if any(o != options[0] for o in options):
             raise ValueError("NativeVecEnv: reset options must be the same for every env")
-        obs, infos = self.native.reset(seed=None if all(s is None for s in seeds) else seeds,
-                                       options=options[0] or None)
+        obs, infos = self.native.reset(
+            seed=None if all(s is None for s in seeds) else seeds, options=options[0] or None
+        )
         self.reset_infos = [{"soil": soil} for soil in infos["soil"].tolist()]
         self._reset_seeds()
         self._reset_options()
@@ -77,8 +78,11 @@ class NativeVecEnv(VecEnv):
             info = step_infos[k]
             info["TimeLimit.truncated"] = bool(truncated[k] and not terminated[k])
             info["terminal_observation"] = infos["final_obs"][k]
-            info["episode"] = {"r": round(float(self._returns[k]), 6), "l": int(self._lengths[k]),
-                               "t": round(now - self._start, 6)}
+            info["episode"] = {
+                "r": round(float(self._returns[k]), 6),
+                "l": int(self._lengths[k]),
+                "t": round(now - self._start, 6),
+            }
             self.reset_infos[k] = {"soil": infos["soil"][k]}
             self._returns[k] = 0.0
             self._lengths[k] = 0
@@ -93,12 +97,14 @@ class NativeVecEnv(VecEnv):
         return [getattr(self.native.unwrapped, attr_name) for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value, indices=None) -> None:
-        raise AttributeError(f"NativeVecEnv: the envs share one native vector env; cannot set "
-                             f"{attr_name!r} per env")
+        raise AttributeError(
+            f"NativeVecEnv: the envs share one native vector env; cannot set {attr_name!r} per env"
+        )
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
-        raise AttributeError(f"NativeVecEnv: the envs share one native vector env; no per-env "
-                             f"method {method_name!r}")
+        raise AttributeError(
+            f"NativeVecEnv: the envs share one native vector env; no per-env method {method_name!r}"
+        )
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list:
         from stable_baselines3.common.monitor import Monitor

@@ -49,8 +49,10 @@ def pretrained_dir(name: str = DEFAULT_PRETRAINED) -> Path:
     """The folder of the shipped policy ``name`` (ValueError listing the shipped names)."""
     names = pretrained_names()
     if name not in names:
-        raise ValueError(f"--pretrained: no shipped policy {name!r} in {PRETRAINED_DIR}; "
-                         f"available: {', '.join(names) or 'none'}")
+        raise ValueError(
+            f"--pretrained: no shipped policy {name!r} in {PRETRAINED_DIR}; "
+            f"available: {', '.join(names) or 'none'}"
+        )
     return PRETRAINED_DIR / name
 
 
@@ -68,8 +70,10 @@ def policy_config(folder) -> dict:
         return load_ppo_config(path)
     cfg = validate(data, {k: SCHEMA[k] for k in POLICY_KEYS}, str(path))
     if (cfg["algo"] == "ppo_lagrangian") != (cfg["cost_limit"] is not None):
-        raise ConfigError(f"{path}: cost_limit [cost per episode] is set exactly when algo is "
-                          f"ppo_lagrangian (algo {cfg['algo']!r}, cost_limit {cfg['cost_limit']!r})")
+        raise ConfigError(
+            f"{path}: cost_limit [cost per episode] is set exactly when algo is "
+            f"ppo_lagrangian (algo {cfg['algo']!r}, cost_limit {cfg['cost_limit']!r})"
+        )
     return cfg
 
 
@@ -86,8 +90,7 @@ class PPOPolicy:
             continuous action), or None (the model's actions are the env's).
     """
 
-    def __init__(self, model_path, vecnormalize_path=None, cost_limit: float | None = None,
-                 lattice=None):
+    def __init__(self, model_path, vecnormalize_path=None, cost_limit: float | None = None, lattice=None):
         from stable_baselines3 import PPO
 
         model_path = Path(model_path)
@@ -119,8 +122,12 @@ class PPOPolicy:
             env = gymnasium.make(cfg["env_id"], **cfg["env_kwargs"])
             lattice = LatticeMoves(env)
             env.close()
-        return cls(folder / MODEL_FILE, folder / VECNORMALIZE_FILE,
-                   cost_limit=None if cfg is None else cfg["cost_limit"], lattice=lattice)
+        return cls(
+            folder / MODEL_FILE,
+            folder / VECNORMALIZE_FILE,
+            cost_limit=None if cfg is None else cfg["cost_limit"],
+            lattice=lattice,
+        )
 
     @classmethod
     def pretrained(cls, name: str = DEFAULT_PRETRAINED) -> "PPOPolicy":
@@ -134,8 +141,9 @@ class PPOPolicy:
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         """SB3-style ``(action, state)`` for a raw observation (or a batch of them); the env's
         continuous action also for a lattice policy."""
-        action, state = self.model.predict(self.normalize(obs), state=state, episode_start=episode_start,
-                                           deterministic=deterministic)
+        action, state = self.model.predict(
+            self.normalize(obs), state=state, episode_start=episode_start, deterministic=deterministic
+        )
         if self.lattice is None:
             return action, state
         import numpy as np
@@ -143,4 +151,6 @@ class PPOPolicy:
         obs = np.asarray(obs)
         if obs.ndim == 1:
             return self.lattice.action(int(action), self.lattice.speed(obs)), state
-        return np.stack([self.lattice.action(int(a), self.lattice.speed(o)) for a, o in zip(action, obs)]), state
+        return np.stack(
+            [self.lattice.action(int(a), self.lattice.speed(o)) for a, o in zip(action, obs)]
+        ), state

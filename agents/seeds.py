@@ -38,9 +38,16 @@ def seed_run_dirs(run_dir) -> dict[int, Path]:
     return dict(sorted(found.items()))
 
 
-def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", overwrite: bool = False,
-                jobs: int | None = None, echo=print,
-                env_kwargs: dict | None = None) -> dict[int, tuple[Path, str]]:
+def train_seeds(
+    config_path,
+    seeds,
+    name: str | None = None,
+    runs_dir="runs",
+    overwrite: bool = False,
+    jobs: int | None = None,
+    echo=print,
+    env_kwargs: dict | None = None,
+) -> dict[int, tuple[Path, str]]:
     """Train ``config_path`` once per seed into ``<runs_dir>/<name>/seed_<k>/``, up to
     ``jobs`` processes at once (default: min(seeds, cores)); ``seed -> (run_dir, status)``.
 
@@ -66,17 +73,28 @@ def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", ov
     for k in seeds:
         run_dir = Path(runs_dir) / name / SEED_DIR.format(k)
         if run_dir.exists() and not overwrite:
-            raise FileExistsError(f"run folder {run_dir} exists; pass --overwrite to replace it "
-                                  f"or --name to choose another")
+            raise FileExistsError(
+                f"run folder {run_dir} exists; pass --overwrite to replace it or --name to choose another"
+            )
     jobs = jobs or min(len(seeds), os.cpu_count() or 1)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"--jobs [processes] must be an integer >= 1, got {jobs!r}")
     results = {}
     with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-        futures = {k: pool.submit(train, config_path, name=f"{name}/{SEED_DIR.format(k)}", runs_dir=runs_dir,
-                                  overwrite=overwrite, progress_bar=False, verbose=0, seed=k,
-                                  env_kwargs=env_kwargs)
-                   for k in seeds}
+        futures = {
+            k: pool.submit(
+                train,
+                config_path,
+                name=f"{name}/{SEED_DIR.format(k)}",
+                runs_dir=runs_dir,
+                overwrite=overwrite,
+                progress_bar=False,
+                verbose=0,
+                seed=k,
+                env_kwargs=env_kwargs,
+            )
+            for k in seeds
+        }
         for k, future in futures.items():
             while True:
                 try:
@@ -92,8 +110,15 @@ def train_seeds(config_path, seeds, name: str | None = None, runs_dir="runs", ov
     return results
 
 
-def evaluate_seeds(run_dir, out, episodes, progress: bool = True, env_id: str | None = None,
-                   env_kwargs: dict | None = None, baselines=None) -> Path:
+def evaluate_seeds(
+    run_dir,
+    out,
+    episodes,
+    progress: bool = True,
+    env_id: str | None = None,
+    env_kwargs: dict | None = None,
+    baselines=None,
+) -> Path:
     """Evaluate every seed of a multi-seed run folder into ``out/seed_<k>/`` and aggregate
     them into ``out/seeds.csv`` and ``out/aggregate.csv``; returns the aggregate's path.
     ``env_id`` (default: each seed's own), ``env_kwargs`` (over the seed's) and ``baselines``
@@ -109,11 +134,19 @@ def evaluate_seeds(run_dir, out, episodes, progress: bool = True, env_id: str | 
     summaries, baseline_runs = {}, {}  # the baselines run once for seeds with the same eval env
     for k, folder in dirs.items():
         cfg = load_ppo_config(folder / "config.yaml")
-        report = evaluate(PPOPolicy.from_dir(folder), {**cfg["env_kwargs"], **(env_kwargs or {})},
-                          out / SEED_DIR.format(k), episodes=episodes,
-                          env_id=env_id or cfg["env_id"], title="ppo", source=str(folder),
-                          training_log=folder / "eval" / "evaluations.npz", baseline_runs=baseline_runs,
-                          baselines=baselines, progress=progress)
+        report = evaluate(
+            PPOPolicy.from_dir(folder),
+            {**cfg["env_kwargs"], **(env_kwargs or {})},
+            out / SEED_DIR.format(k),
+            episodes=episodes,
+            env_id=env_id or cfg["env_id"],
+            title="ppo",
+            source=str(folder),
+            training_log=folder / "eval" / "evaluations.npz",
+            baseline_runs=baseline_runs,
+            baselines=baselines,
+            progress=progress,
+        )
         with open(report.parent / "summary.csv", newline="") as fh:
             summaries[k] = list(csv.DictReader(fh))
     _write_csv(out / "seeds.csv", [{"seed": k, **row} for k, rows in summaries.items() for row in rows])
@@ -144,9 +177,17 @@ def aggregate(summaries: dict[int, list[dict]]) -> list[dict]:
         sd = float(rate.std(ddof=1)) if len(rows) > 1 else float("nan")
         lo, hi = mean_interval(rate)
         pooled_lo, pooled_hi = wilson_interval(wins, sum(n_ep))
-        row = {"policy": policy, "seeds": len(rows), "success_mean": mean, "success_sd": sd,
-               "success_ci_low": lo, "success_ci_high": hi, "pooled_success": wins / sum(n_ep),
-               "pooled_ci_low": pooled_lo, "pooled_ci_high": pooled_hi}
+        row = {
+            "policy": policy,
+            "seeds": len(rows),
+            "success_mean": mean,
+            "success_sd": sd,
+            "success_ci_low": lo,
+            "success_ci_high": hi,
+            "pooled_success": wins / sum(n_ep),
+            "pooled_ci_low": pooled_lo,
+            "pooled_ci_high": pooled_hi,
+        }
         for key in ("physical_failure_rate", "cost_rate_per_step", "episode_cost"):
             row[f"{key}_mean"] = float(np.mean([float(r[key]) for r in rows]))
         out.append(row)

@@ -58,14 +58,33 @@ stream of the training distribution, on an env with a task bank its validation s
 maps: :func:`validation_env_kwargs`; the held-out test set is
 tracked_env.agents.evaluation's)."""
 
-PPO_ARGUMENTS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
-                 "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl")
+PPO_ARGUMENTS = (
+    "learning_rate",
+    "n_steps",
+    "batch_size",
+    "n_epochs",
+    "gamma",
+    "gae_lambda",
+    "clip_range",
+    "ent_coef",
+    "vf_coef",
+    "max_grad_norm",
+    "target_kl",
+)
 """Config keys passed to ``stable_baselines3.PPO`` under the same name."""
 
 
-def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool = False,
-          progress_bar: bool = True, verbose: int = 1, seed: int | None = None,
-          callback_after_eval=None, env_kwargs: dict | None = None) -> tuple[Path, str]:
+def train(
+    config_path,
+    name: str | None = None,
+    runs_dir="runs",
+    overwrite: bool = False,
+    progress_bar: bool = True,
+    verbose: int = 1,
+    seed: int | None = None,
+    callback_after_eval=None,
+    env_kwargs: dict | None = None,
+) -> tuple[Path, str]:
     """Train from ``config_path``; return ``(run_dir, status)``.
 
     ``status`` is ``"completed"`` or ``"interrupted"`` (Ctrl-C; a checkpoint is saved).
@@ -83,8 +102,13 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
     if seed is not None:
         cfg = validate_ppo_config({**cfg, "seed": seed}, f"{config_path} (seed)")
     run_dir = prepare_run_dir(cfg, config_path, Path(runs_dir) / (name or config_path.stem), overwrite)
-    meta = {"config": str(config_path), "seed": cfg["seed"], "git_commit": git_commit(),
-            "versions": versions(), "status": "running"}
+    meta = {
+        "config": str(config_path),
+        "seed": cfg["seed"],
+        "git_commit": git_commit(),
+        "versions": versions(),
+        "status": "running",
+    }
     _write_meta(run_dir, meta)
 
     import torch as th
@@ -98,13 +122,15 @@ def train(config_path, name: str | None = None, runs_dir="runs", overwrite: bool
         check_expert(cfg, str(config_path))
         meta["pretrain"] = pretrain(model, cfg, run_dir, verbose, progress_bar and _on_terminal())
         _write_meta(run_dir, meta)
-    callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
-                                 callback_after_eval)
+    callbacks = create_callbacks(
+        cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose, callback_after_eval
+    )
     return _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed=False)
 
 
-def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
-           callback_after_eval=None) -> tuple[Path, str]:
+def resume(
+    run_dir, progress_bar: bool = True, verbose: int = 1, callback_after_eval=None
+) -> tuple[Path, str]:
     """Continue the run in ``run_dir`` from its latest checkpoint to its config's
     ``n_timesteps``; return ``(run_dir, status)`` as :func:`train` does.
 
@@ -132,24 +158,36 @@ def resume(run_dir, progress_bar: bool = True, verbose: int = 1,
         return run_dir, ALREADY_COMPLETED
     found = latest_checkpoint(run_dir / "checkpoints")
     if found is None:
-        raise FileNotFoundError(f"--resume {run_dir}: no checkpoint in {run_dir / 'checkpoints'} (one "
-                                f"is written every save_freq = {cfg['save_freq']} steps and at a Ctrl-C); "
-                                f"train it again with --overwrite")
+        raise FileNotFoundError(
+            f"--resume {run_dir}: no checkpoint in {run_dir / 'checkpoints'} (one "
+            f"is written every save_freq = {cfg['save_freq']} steps and at a Ctrl-C); "
+            f"train it again with --overwrite"
+        )
     steps, files = found
     with open(files["state"], "rb") as fh:
         state = pickle.load(fh)
     if meta.get("versions", versions()) != versions():
-        warnings.warn(f"--resume {run_dir}: library versions {versions()} differ from the run's "
-                      f"{meta['versions']}: the result may differ from an uninterrupted run", stacklevel=2)
+        warnings.warn(
+            f"--resume {run_dir}: library versions {versions()} differ from the run's "
+            f"{meta['versions']}: the result may differ from an uninterrupted run",
+            stacklevel=2,
+        )
     meta.update(status="running", resumed_from=[*meta.get("resumed_from", []), steps])
     _write_meta(run_dir, meta)
 
     th.set_num_threads(cfg["torch_threads"])
     venv, eval_env = create_envs(cfg, (state, files["vecnormalize"]))
-    model = _algo(cfg)[0].load(files["model"], env=venv, device="cpu", force_reset=False,
-                               tensorboard_log=str(run_dir / "tb"), verbose=verbose)
-    callbacks = create_callbacks(cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose,
-                                 callback_after_eval)
+    model = _algo(cfg)[0].load(
+        files["model"],
+        env=venv,
+        device="cpu",
+        force_reset=False,
+        tensorboard_log=str(run_dir / "tb"),
+        verbose=verbose,
+    )
+    callbacks = create_callbacks(
+        cfg, eval_env, run_dir, progress_bar and _on_terminal(), verbose, callback_after_eval
+    )
     restore_checkpoint_state(state, callbacks)  # after load(), which reseeds the global RNGs
     _checkpointer(callbacks).stage = state.get("stage", 0)  # the stage the restored envs are of
     return _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed=True)
@@ -162,8 +200,12 @@ def _train_and_save(model, eval_env, cfg, callbacks, run_dir, meta, resumed: boo
     steps = save_trained_model(model, venv, run_dir, status, _checkpointer(callbacks).interrupted_at)
     venv.close()
     eval_env.close()
-    meta.update(status=status, timesteps=int(steps), wall_time_s=round(wall, 1),
-                steps_per_s=round((steps - start) / wall, 1) if wall > 0 else None)
+    meta.update(
+        status=status,
+        timesteps=int(steps),
+        wall_time_s=round(wall, 1),
+        steps_per_s=round((steps - start) / wall, 1) if wall > 0 else None,
+    )
     _write_meta(run_dir, meta)
     return run_dir, status
 
@@ -174,8 +216,9 @@ def read_hyperparameters(config_path: Path, env_kwargs: dict | None = None) -> d
     cfg = load_ppo_config(config_path)
     if not env_kwargs:
         return cfg
-    return validate_ppo_config({**cfg, "env_kwargs": {**cfg["env_kwargs"], **env_kwargs}},
-                               f"{config_path} (--env-kwargs)")
+    return validate_ppo_config(
+        {**cfg, "env_kwargs": {**cfg["env_kwargs"], **env_kwargs}}, f"{config_path} (--env-kwargs)"
+    )
 
 
 def prepare_run_dir(cfg: dict, config_path: Path, run_dir: Path, overwrite: bool) -> Path:
@@ -185,14 +228,16 @@ def prepare_run_dir(cfg: dict, config_path: Path, run_dir: Path, overwrite: bool
     ConfigError if the env rejects the config's env_kwargs (nothing written).
     """
     if run_dir.exists() and not overwrite:
-        raise FileExistsError(f"run folder {run_dir} exists; pass --overwrite to replace it "
-                              f"or --name to choose another")
+        raise FileExistsError(
+            f"run folder {run_dir} exists; pass --overwrite to replace it or --name to choose another"
+        )
     check_env(cfg, str(config_path))
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
     (run_dir / "config.yaml").write_text(
-        f"# resolved from {config_path}\n" + yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+        f"# resolved from {config_path}\n" + yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8"
+    )
     return run_dir
 
 
@@ -212,15 +257,15 @@ def create_envs(cfg: dict, checkpoint=None):
     if checkpoint is None:
         inner = stage_vec_env(cfg, 0)
         venv = VecNormalize(inner, gamma=cfg["gamma"], **normalize_kwargs(norm, inner))
-        eval_venv = build_vec_env({**cfg, "env_kwargs": validation_env_kwargs(cfg)}, 1,
-                                  seed + EVAL_SEED_OFFSET, "dummy")
+        eval_venv = build_vec_env(
+            {**cfg, "env_kwargs": validation_env_kwargs(cfg)}, 1, seed + EVAL_SEED_OFFSET, "dummy"
+        )
     else:
         state, vecnormalize_path = checkpoint
         venv = VecNormalize.load(str(vecnormalize_path), restore_vec_env(state["vec_env"]))
         venv.returns = state["vec_normalize_returns"]  # VecNormalize.save leaves them out
         eval_venv = state["eval_vec_env"]
-    eval_norm = normalize_kwargs({"norm_obs": norm["norm_obs"], "clip_obs": norm["clip_obs"]},
-                                 eval_venv)
+    eval_norm = normalize_kwargs({"norm_obs": norm["norm_obs"], "clip_obs": norm["clip_obs"]}, eval_venv)
     eval_env = VecNormalize(eval_venv, training=False, norm_reward=False, **eval_norm)
     return venv, eval_env
 
@@ -258,8 +303,9 @@ def stage_vec_env(cfg: dict, stage: int):
     n_envs + k`` at its first reset (below ``seed + EVAL_SEED_OFFSET``: at most
     ``MAX_STAGES`` stages of at most 64 envs)."""
     env_kwargs = curriculum_stages(cfg)[stage][1]
-    return build_vec_env({**cfg, "env_kwargs": env_kwargs}, cfg["n_envs"],
-                         cfg["seed"] + stage * cfg["n_envs"], cfg["vec_env"])
+    return build_vec_env(
+        {**cfg, "env_kwargs": env_kwargs}, cfg["n_envs"], cfg["seed"] + stage * cfg["n_envs"], cfg["vec_env"]
+    )
 
 
 def enter_stage(model, cfg: dict, stage: int, callbacks: list) -> None:
@@ -311,10 +357,18 @@ def create_model(cfg: dict, venv, run_dir: Path, verbose: int):
 
     algo, extra = _algo(cfg)
     if algo is PPO and isinstance(venv.observation_space, spaces.Box):
-        extra["rollout_buffer_class"] = StepMajorRolloutBuffer   # SB3's samples, one copy fewer
-    return algo(cfg["policy"], venv, policy_kwargs=sb3_policy_kwargs(cfg["policy_kwargs"]), seed=cfg["seed"],
-                device="cpu", tensorboard_log=str(run_dir / "tb"), verbose=verbose,
-                **{k: cfg[k] for k in PPO_ARGUMENTS}, **extra)
+        extra["rollout_buffer_class"] = StepMajorRolloutBuffer  # SB3's samples, one copy fewer
+    return algo(
+        cfg["policy"],
+        venv,
+        policy_kwargs=sb3_policy_kwargs(cfg["policy_kwargs"]),
+        seed=cfg["seed"],
+        device="cpu",
+        tensorboard_log=str(run_dir / "tb"),
+        verbose=verbose,
+        **{k: cfg[k] for k in PPO_ARGUMENTS},
+        **extra,
+    )
 
 
 def sb3_policy_kwargs(pk: dict) -> dict:
@@ -325,38 +379,54 @@ def sb3_policy_kwargs(pk: dict) -> dict:
 
     from tracked_env.agents.extractors import DenseExtractor, GridCNNExtractor
 
-    out = {"net_arch": list(pk["net_arch"]), "ortho_init": pk["ortho_init"], "log_std_init": pk["log_std_init"],
-           "activation_fn": {"tanh": th.nn.Tanh, "relu": th.nn.ReLU, "elu": th.nn.ELU}[pk["activation_fn"]]}
+    out = {
+        "net_arch": list(pk["net_arch"]),
+        "ortho_init": pk["ortho_init"],
+        "log_std_init": pk["log_std_init"],
+        "activation_fn": {"tanh": th.nn.Tanh, "relu": th.nn.ReLU, "elu": th.nn.ELU}[pk["activation_fn"]],
+    }
     name = pk["features_extractor_class"]
     if name is not None:
         out["features_extractor_class"] = {"grid_cnn": GridCNNExtractor, "dense": DenseExtractor}[name]
         out["features_extractor_kwargs"] = dict(pk["features_extractor_kwargs"])
-        if name == "dense":   # the shared layer has the policy's activation
+        if name == "dense":  # the shared layer has the policy's activation
             out["features_extractor_kwargs"]["activation_fn"] = out["activation_fn"]
     return out
 
 
-def create_callbacks(cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int,
-                     callback_after_eval=None) -> list:
+def create_callbacks(
+    cfg: dict, eval_env, run_dir: Path, progress_bar: bool, verbose: int, callback_after_eval=None
+) -> list:
     """Ctrl-C handling (first), safety scalars, resumable checkpoints at rollout boundaries,
     evaluation with the best model and its VecNormalize statistics, (``progress_bar``)
     SB3's progress bar, and (``thread_callbacks``) one torch thread during rollouts."""
     from stable_baselines3.common.callbacks import EvalCallback, ProgressBarCallback
 
-    from tracked_env.agents.callbacks import (RolloutCheckpointCallback, SafetyLogCallback,
-                                              SaveVecNormalizeCallback, StopOnSignalCallback)
+    from tracked_env.agents.callbacks import (
+        RolloutCheckpointCallback,
+        SafetyLogCallback,
+        SaveVecNormalizeCallback,
+        StopOnSignalCallback,
+    )
 
     stop, safety = StopOnSignalCallback(), SafetyLogCallback()
     evaluation = EvalCallback(
-        eval_env, n_eval_episodes=cfg["n_eval_episodes"], eval_freq=max(cfg["eval_freq"] // cfg["n_envs"], 1),
-        log_path=str(run_dir / "eval"), best_model_save_path=str(run_dir / "best"), deterministic=True,
+        eval_env,
+        n_eval_episodes=cfg["n_eval_episodes"],
+        eval_freq=max(cfg["eval_freq"] // cfg["n_envs"], 1),
+        log_path=str(run_dir / "eval"),
+        best_model_save_path=str(run_dir / "best"),
+        deterministic=True,
         callback_on_new_best=SaveVecNormalizeCallback(run_dir / "best" / "vecnormalize.pkl"),
-        callback_after_eval=callback_after_eval, verbose=verbose)
+        callback_after_eval=callback_after_eval,
+        verbose=verbose,
+    )
     callbacks = [
         stop,
         safety,
-        RolloutCheckpointCallback(cfg["save_freq"], run_dir / "checkpoints", stop, eval_env,
-                                  stateful=(safety, evaluation)),
+        RolloutCheckpointCallback(
+            cfg["save_freq"], run_dir / "checkpoints", stop, eval_env, stateful=(safety, evaluation)
+        ),
         evaluation,
     ]
     if progress_bar:
@@ -399,8 +469,12 @@ def learn(model, cfg: dict, callbacks: list, resumed: bool = False) -> tuple[str
                 enter_stage(model, cfg, k, callbacks)
             end = stages[k][0]
             if model.num_timesteps < end:
-                model.learn(total_timesteps=end - model.num_timesteps, callback=CallbackList(callbacks),
-                            tb_log_name="ppo", reset_num_timesteps=reset)
+                model.learn(
+                    total_timesteps=end - model.num_timesteps,
+                    callback=CallbackList(callbacks),
+                    tb_log_name="ppo",
+                    reset_num_timesteps=reset,
+                )
                 reset = False
             if stop.stopping:
                 status = "interrupted"

@@ -59,8 +59,13 @@ from pathlib import Path
 import yaml
 
 from tracked_env.agents.algos.lagrange import LAGRANGIAN_SCHEMA
-from tracked_env.agents.config import (NORMALIZE_SCHEMA, POLICY_KWARGS_SCHEMA, SCHEMA, load_raw_config,
-                                       validate_ppo_config)
+from tracked_env.agents.config import (
+    NORMALIZE_SCHEMA,
+    POLICY_KWARGS_SCHEMA,
+    SCHEMA,
+    load_raw_config,
+    validate_ppo_config,
+)
 from tracked_env.agents.evaluation.episodes import EVAL_SEED_BASE, EvalEpisode
 from tracked_env.config import ConfigError
 
@@ -72,12 +77,17 @@ VALIDATION_EPISODES = 100
 PRUNER_STARTUP_TRIALS = 5
 """The median pruner prunes nothing before this many trials have finished."""
 
-NESTED = {"policy_kwargs": POLICY_KWARGS_SCHEMA, "normalize": NORMALIZE_SCHEMA, "env_kwargs": None,
-          "lagrangian": LAGRANGIAN_SCHEMA}
+NESTED = {
+    "policy_kwargs": POLICY_KWARGS_SCHEMA,
+    "normalize": NORMALIZE_SCHEMA,
+    "env_kwargs": None,
+    "lagrangian": LAGRANGIAN_SCHEMA,
+}
 """Mappings whose keys may be searched as ``<mapping>.<key>`` (env_kwargs: the env checks)."""
-NOT_SEARCHABLE = {"seed": "a lucky seed is not a hyperparameter: train several seeds with "
-                          "tracked-env train --seeds",
-                  "cost_limit": "it is the constraint the search must meet, not a hyperparameter"}
+NOT_SEARCHABLE = {
+    "seed": "a lucky seed is not a hyperparameter: train several seeds with tracked-env train --seeds",
+    "cost_limit": "it is the constraint the search must meet, not a hyperparameter",
+}
 """Keys that cannot be searched, and why."""
 KINDS = ("float", "int", "categorical")
 
@@ -106,7 +116,9 @@ class Dimension:
         """``value`` is one this dimension can propose."""
         if self.kind == "categorical":
             return value in self.choices
-        return isinstance(value, (int, float)) and not isinstance(value, bool) and self.low <= value <= self.high
+        return (
+            isinstance(value, (int, float)) and not isinstance(value, bool) and self.low <= value <= self.high
+        )
 
     def ends(self) -> tuple:
         """The values checked when the config is loaded: both ends, or every choice."""
@@ -121,8 +133,9 @@ def load_tune_config(path) -> tuple[dict, tuple[Dimension, ...]]:
     search = raw.pop("search", None)
     cfg = validate_ppo_config(raw, where)
     if not isinstance(search, dict) or not search:
-        raise ConfigError(f"{where}: search: expected a non-empty mapping of config keys to "
-                          f"distributions, got {search!r}")
+        raise ConfigError(
+            f"{where}: search: expected a non-empty mapping of config keys to distributions, got {search!r}"
+        )
     return cfg, tuple(_dimension(cfg, key, spec, f"{where}: search: {key}") for key, spec in search.items())
 
 
@@ -134,8 +147,10 @@ def _dimension(cfg: dict, key, spec, where: str) -> Dimension:
     if top in NOT_SEARCHABLE:
         raise ConfigError(f"{where}: {top} cannot be searched ({NOT_SEARCHABLE[top]})")
     if top not in SCHEMA:
-        raise ConfigError(f"{where}: unknown config key {top!r}; searchable: "
-                          f"{', '.join(k for k in SCHEMA if k not in NOT_SEARCHABLE)}")
+        raise ConfigError(
+            f"{where}: unknown config key {top!r}; searchable: "
+            f"{', '.join(k for k in SCHEMA if k not in NOT_SEARCHABLE)}"
+        )
     if top in NESTED:
         schema = NESTED[top]
         if len(parts) != 2 or (schema is not None and parts[1] not in schema):
@@ -163,8 +178,9 @@ def _parse_distribution(key: str, spec, where: str) -> Dimension:
     kinds = [k for k in spec if k in KINDS]
     extra = [k for k in spec if k not in (*KINDS, "log")]
     if len(kinds) != 1 or extra:
-        raise ConfigError(f"{where}: expected exactly one of float, int, categorical (and log), "
-                          f"i.e. {form}, got {spec!r}")
+        raise ConfigError(
+            f"{where}: expected exactly one of float, int, categorical (and log), i.e. {form}, got {spec!r}"
+        )
     kind = kinds[0]
     log = spec.get("log", False)
     if not isinstance(log, bool) or (log and kind == "categorical"):
@@ -174,15 +190,23 @@ def _parse_distribution(key: str, spec, where: str) -> Dimension:
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{where}: categorical: expected a non-empty list of choices, got {values!r}")
         if any(isinstance(v, (dict, list)) for v in values):
-            raise ConfigError(f"{where}: categorical: choices must be numbers, strings, booleans "
-                              f"or null (Optuna stores them), got {values!r}")
+            raise ConfigError(
+                f"{where}: categorical: choices must be numbers, strings, booleans "
+                f"or null (Optuna stores them), got {values!r}"
+            )
         return Dimension(key, kind, choices=tuple(values))
     number = int if kind == "int" else (int, float)
-    if (not isinstance(values, list) or len(values) != 2
-            or not all(isinstance(v, number) and not isinstance(v, bool) for v in values)
-            or not all(math.isfinite(v) for v in values) or not values[0] < values[1]):
-        raise ConfigError(f"{where}: {kind}: expected [low, high] with finite "
-                          f"{'integers' if kind == 'int' else 'numbers'} low < high, got {values!r}")
+    if (
+        not isinstance(values, list)
+        or len(values) != 2
+        or not all(isinstance(v, number) and not isinstance(v, bool) for v in values)
+        or not all(math.isfinite(v) for v in values)
+        or not values[0] < values[1]
+    ):
+        raise ConfigError(
+            f"{where}: {kind}: expected [low, high] with finite "
+            f"{'integers' if kind == 'int' else 'numbers'} low < high, got {values!r}"
+        )
     if log and values[0] <= 0:
         raise ConfigError(f"{where}: log: true needs low > 0, got {values!r}")
     low, high = (float(v) for v in values) if kind == "float" else values
@@ -204,8 +228,10 @@ def baseline_params(cfg: dict, dims, where: str) -> dict:
     params = {d.key: value_at(cfg, d.key) for d in dims}
     bad = {k: v for (k, v), d in zip(params.items(), dims) if not d.contains(v)}
     if bad:
-        raise ConfigError(f"{where}: --baseline-trial: the config's own value is unset or outside "
-                          f"the search distribution for {bad}")
+        raise ConfigError(
+            f"{where}: --baseline-trial: the config's own value is unset or outside "
+            f"the search distribution for {bad}"
+        )
     return params
 
 
@@ -247,8 +273,10 @@ def validation_episodes(n: int = VALIDATION_EPISODES) -> list[EvalEpisode]:
     """The validation set: ``n`` episodes, seeds ``VALIDATION_SEED_BASE + k``, soils drawn
     from the env's default distribution."""
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= EVAL_SEED_BASE - VALIDATION_SEED_BASE:
-        raise ValueError(f"validation episodes [-] must be an integer in [1, "
-                         f"{EVAL_SEED_BASE - VALIDATION_SEED_BASE}], got {n!r}")
+        raise ValueError(
+            f"validation episodes [-] must be an integer in [1, "
+            f"{EVAL_SEED_BASE - VALIDATION_SEED_BASE}], got {n!r}"
+        )
     return [EvalEpisode(k, VALIDATION_SEED_BASE + k, None, "drawn") for k in range(n)]
 
 
@@ -260,8 +288,13 @@ def validate_run(run_dir, cfg: dict, episodes: list[EvalEpisode]) -> tuple[float
     from tracked_env.agents.policy import PPOPolicy
 
     policy = PPOPolicy.from_dir(run_dir)
-    runs = run_policies({"ppo": lambda env: policy}, evaluation_env_kwargs(cfg["env_kwargs"], cfg["env_id"]), episodes,
-                        env_id=cfg["env_id"], progress=False)
+    runs = run_policies(
+        {"ppo": lambda env: policy},
+        evaluation_env_kwargs(cfg["env_kwargs"], cfg["env_id"]),
+        episodes,
+        env_id=cfg["env_id"],
+        progress=False,
+    )
     wins, n = success_share(runs)
     return wins / n, sum(r.run.cost for r in runs) / n
 
@@ -292,10 +325,19 @@ def _callback_class():
     return ReportToTrial
 
 
-def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: str | None = None,
-         n_timesteps: int | None = None, out=None, seed: int | None = None,
-         episodes: int = VALIDATION_EPISODES, startup_trials: int = PRUNER_STARTUP_TRIALS,
-         baseline_trial: bool = False, echo=print):
+def tune(
+    config_path,
+    trials: int,
+    storage: str = DEFAULT_STORAGE,
+    study_name: str | None = None,
+    n_timesteps: int | None = None,
+    out=None,
+    seed: int | None = None,
+    episodes: int = VALIDATION_EPISODES,
+    startup_trials: int = PRUNER_STARTUP_TRIALS,
+    baseline_trial: bool = False,
+    echo=print,
+):
     """Run ``trials`` trials of the study (created or joined); return the Optuna study.
 
     ``study_name`` defaults to the config's stem, ``out`` to ``runs/tune/<study_name>``,
@@ -323,8 +365,14 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=cfg["seed"] if seed is None else seed)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=startup_trials)
-    study = optuna.create_study(storage=open_storage(storage), study_name=study_name, direction="maximize",
-                                sampler=sampler, pruner=pruner, load_if_exists=True)
+    study = optuna.create_study(
+        storage=open_storage(storage),
+        study_name=study_name,
+        direction="maximize",
+        sampler=sampler,
+        pruner=pruner,
+        load_if_exists=True,
+    )
     if baseline_trial:
         study.enqueue_trial(baseline_params(cfg, dims, str(config_path)), skip_if_exists=True)
     report_cls = _callback_class()
@@ -340,17 +388,27 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
             trial.set_user_attr("error", str(exc))
             raise
         trial_file = out / f"{name}.yaml"
-        trial_file.write_text(_dump(trial_cfg, [f"trial {trial.number} of study {study_name!r}: "
-                                                f"{config_path} with {params}"]), encoding="utf-8")
+        trial_file.write_text(
+            _dump(trial_cfg, [f"trial {trial.number} of study {study_name!r}: {config_path} with {params}"]),
+            encoding="utf-8",
+        )
         trial.set_user_attr("run_dir", str(out / name))
         reporter = report_cls(trial)
-        run_dir, status = train(trial_file, name=name, runs_dir=out, overwrite=True, progress_bar=False,
-                                verbose=0, callback_after_eval=reporter)
+        run_dir, status = train(
+            trial_file,
+            name=name,
+            runs_dir=out,
+            overwrite=True,
+            progress_bar=False,
+            verbose=0,
+            callback_after_eval=reporter,
+        )
         if status != "completed":
             raise KeyboardInterrupt
         if reporter.pruned:
-            raise optuna.TrialPruned(f"success {reporter.last:.3f} below the median at step "
-                                     f"{reporter.model.num_timesteps}")
+            raise optuna.TrialPruned(
+                f"success {reporter.last:.3f} below the median at step {reporter.model.num_timesteps}"
+            )
         success, cost = validate_run(run_dir, trial_cfg, val_set)
         return record_validation(trial, success, cost, len(val_set), cost_limit)
 
@@ -363,8 +421,7 @@ def tune(config_path, trials: int, storage: str = DEFAULT_STORAGE, study_name: s
     return study
 
 
-SCHEMA_RACE = ("already exists", "duplicate key", "database is locked",
-               "UNIQUE constraint failed")
+SCHEMA_RACE = ("already exists", "duplicate key", "database is locked", "UNIQUE constraint failed")
 """Errors of two workers creating a new storage's tables at once (SQLite, PostgreSQL)."""
 
 
@@ -380,12 +437,15 @@ def open_storage(url: str, attempts: int = 5):
         try:
             return optuna.storages.RDBStorage(url)
         except ImportError:
-            raise ValueError(f"--storage {_shown(url)}: its database driver is not installed (the "
-                             f"tune extra has PostgreSQL's, psycopg: postgresql+psycopg://...)") from None
+            raise ValueError(
+                f"--storage {_shown(url)}: its database driver is not installed (the "
+                f"tune extra has PostgreSQL's, psycopg: postgresql+psycopg://...)"
+            ) from None
         except SQLAlchemyError as exc:
             if attempt == attempts or not any(words in str(exc) for words in SCHEMA_RACE):
-                raise ValueError(f"--storage {_shown(url)}: cannot open the database: "
-                                 f"{str(exc).splitlines()[0]}") from None
+                raise ValueError(
+                    f"--storage {_shown(url)}: cannot open the database: {str(exc).splitlines()[0]}"
+                ) from None
             time.sleep(0.5 * attempt)
 
 
@@ -413,7 +473,9 @@ def progress_line(study, frozen, cost_limit=None) -> str:
         if "episode_cost" in frozen.user_attrs:
             what += f", episode cost {frozen.user_attrs['episode_cost']:.3g}"
         if cost_limit is not None:
-            what += " (feasible)" if frozen.user_attrs.get("feasible") else f" (above cost_limit {cost_limit:g})"
+            what += (
+                " (feasible)" if frozen.user_attrs.get("feasible") else f" (above cost_limit {cost_limit:g})"
+            )
     elif state == optuna.trial.TrialState.PRUNED:
         steps = frozen.last_step
         what = f"pruned at step {steps} (success {frozen.intermediate_values.get(steps, float('nan')):.3f})"
@@ -439,15 +501,17 @@ def export_best(study, cfg: dict, dims, n_timesteps, path: Path, storage: str) -
         return None
     best_cfg = trial_config(cfg, dims, best.params, n_timesteps, f"{path} (best trial {best.number})")
     cost = best.user_attrs.get("episode_cost")
-    notes = [f"best trial {best.number} of study {study.study_name!r} "
-             f"({_shown(storage)}), "
-             f"{sum(t.state.name == 'COMPLETE' for t in study.trials)} complete trials",
-             f"validation success {best.value:.3f} over {best.user_attrs.get('validation_episodes')} "
-             f"episodes (reset seeds {VALIDATION_SEED_BASE}..), mean episode cost "
-             f"{'n/a' if cost is None else f'{cost:.4g}'}",
-             f"searched: {best.params}",
-             f"n_timesteps is the trials' ({best_cfg['n_timesteps']}); raise it for a full run",
-             f"train: tracked-env train --config {path}"]
+    notes = [
+        f"best trial {best.number} of study {study.study_name!r} "
+        f"({_shown(storage)}), "
+        f"{sum(t.state.name == 'COMPLETE' for t in study.trials)} complete trials",
+        f"validation success {best.value:.3f} over {best.user_attrs.get('validation_episodes')} "
+        f"episodes (reset seeds {VALIDATION_SEED_BASE}..), mean episode cost "
+        f"{'n/a' if cost is None else f'{cost:.4g}'}",
+        f"searched: {best.params}",
+        f"n_timesteps is the trials' ({best_cfg['n_timesteps']}); raise it for a full run",
+        f"train: tracked-env train --config {path}",
+    ]
     path.write_text(_dump(best_cfg, notes), encoding="utf-8")
     return path
 

@@ -38,8 +38,11 @@ SOFT_SOIL_IDS = tuple(e.id for e in ENVS if e.family == "soft_soil")
 TERRAIN_IDS = tuple(e.id for e in ENVS if e.family == "terrain")
 BANKED_IDS = tuple(e.id for e in ENVS if e.kwargs.get("task_bank"))
 
-TARGETS = {**{(i, "random"): 6.0 for i in SOFT_SOIL_IDS},
-           **{(i, "random"): 10.0 for i in BANKED_IDS}, ("TrackedTerrain-v0", "gentle"): 10.0}
+TARGETS = {
+    **{(i, "random"): 6.0 for i in SOFT_SOIL_IDS},
+    **{(i, "random"): 10.0 for i in BANKED_IDS},
+    ("TrackedTerrain-v0", "gentle"): 10.0,
+}
 """Largest acceptable step time per (env id, row), as a multiple of Pendulum-v1's."""
 
 RESET_TARGET_MS = 1.0
@@ -58,11 +61,10 @@ class _Runner:
         self.env.action_space.seed(seed)
         self.actions = [self.env.action_space.sample() for _ in range(steps)]
         if gentle:  # speeds in the lower half, curvatures within half the max
-            self.actions = [a * np.float32(0.5) - np.array([0.5, 0.0], np.float32)
-                            for a in self.actions]
+            self.actions = [a * np.float32(0.5) - np.array([0.5, 0.0], np.float32) for a in self.actions]
         self.seed = seed
         self.first_use = []
-        if env_id in BANKED_IDS:   # every training map once: generated, then in memory
+        if env_id in BANKED_IDS:  # every training map once: generated, then in memory
             u = self.env.unwrapped
             for k in range(u.task_bank.size(u.split)):
                 start = time.perf_counter()
@@ -83,9 +85,9 @@ class _Runner:
             _, _, terminated, truncated, info = env.step(a)
             if self.gentle:
                 self.substeps.append(info["substeps"])
-                self.evaluations.extend(s.verdict.evaluations
-                                        for s in env.unwrapped.last_segment.substeps
-                                        if s.verdict.mu_t)
+                self.evaluations.extend(
+                    s.verdict.evaluations for s in env.unwrapped.last_segment.substeps if s.verdict.mu_t
+                )
             if terminated or truncated:
                 if self.gentle:
                     elapsed += clock() - start
@@ -111,12 +113,12 @@ def _reset_median(env, count: int, seed: int) -> float:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="soft-soil steps per repeat")
-    parser.add_argument("--terrain-steps", type=int, default=4000,
-                        help="terrain steps per repeat and row")
+    parser.add_argument("--terrain-steps", type=int, default=4000, help="terrain steps per repeat and row")
     parser.add_argument("--repeats", type=int, default=5, help="repeats (median reported)")
     parser.add_argument("--resets", type=int, default=500, help="seeded resets per terrain id")
-    parser.add_argument("--envs", default=None,
-                        help="comma-separated subset of the registered ids (default: all)")
+    parser.add_argument(
+        "--envs", default=None, help="comma-separated subset of the registered ids (default: all)"
+    )
     args = parser.parse_args(argv)
     ids = ENV_IDS if args.envs is None else tuple(args.envs.split(","))
     unknown = sorted(set(ids) - set(ENV_IDS))
@@ -141,17 +143,21 @@ def main(argv=None) -> int:
         step = statistics.median(times[(env_id, row)])
         ratio = statistics.median(t / p for t, p in zip(times[(env_id, row)], base))
         steps = len(runner.actions)
-        note = (f"random actions, resets included, {steps / max(len(runner.resets), 1):.1f} "
-                f"steps/episode")
+        note = f"random actions, resets included, {steps / max(len(runner.resets), 1):.1f} steps/episode"
         if row == "gentle":
             subs = runner.substeps
-            note = (f"gentle random actions, resets excluded, {sum(subs) / len(subs):.2f} "
-                    f"sub-steps/step, {steps / max(len(runner.resets), 1):.1f} steps/episode, "
-                    f"{statistics.mean(runner.evaluations):.2f} fixed-point evaluations per "
-                    f"turning sub-step")
+            note = (
+                f"gentle random actions, resets excluded, {sum(subs) / len(subs):.2f} "
+                f"sub-steps/step, {steps / max(len(runner.resets), 1):.1f} steps/episode, "
+                f"{statistics.mean(runner.evaluations):.2f} fixed-point evaluations per "
+                f"turning sub-step"
+            )
         target = TARGETS.get((env_id, row))
-        verdict = "" if target is None else (
-            f" (target <= {target:g} x): {'OK' if ratio <= target else 'TOO SLOW'}")
+        verdict = (
+            ""
+            if target is None
+            else (f" (target <= {target:g} x): {'OK' if ratio <= target else 'TOO SLOW'}")
+        )
         ok &= target is None or ratio <= target
         print(f"{env_id} step ({note}): {step * 1e6:.1f} us = {ratio:.2f} x Pendulum{verdict}")
     for env_id in ids:
@@ -163,13 +169,17 @@ def main(argv=None) -> int:
             met = reset * 1e3 <= RESET_TARGET_MS
             ok &= met
             first = statistics.median(runner.first_use)
-            print(f"{env_id} reset: {reset * 1e3:.3f} ms median of {args.resets} seeded resets "
-                  f"from memory (target <= {RESET_TARGET_MS:g} ms: {'OK' if met else 'TOO SLOW'}); "
-                  f"first use of a map {first * 1e3:.1f} ms median over the "
-                  f"{len(runner.first_use)} training maps")
+            print(
+                f"{env_id} reset: {reset * 1e3:.3f} ms median of {args.resets} seeded resets "
+                f"from memory (target <= {RESET_TARGET_MS:g} ms: {'OK' if met else 'TOO SLOW'}); "
+                f"first use of a map {first * 1e3:.1f} ms median over the "
+                f"{len(runner.first_use)} training maps"
+            )
         else:
-            print(f"{env_id} reset: {reset * 1e3:.2f} ms median of {args.resets} seeded resets "
-                  f"(a map generated each, detour_check none)")
+            print(
+                f"{env_id} reset: {reset * 1e3:.2f} ms median of {args.resets} seeded resets "
+                f"(a map generated each, detour_check none)"
+            )
     return 0 if ok else 1
 
 

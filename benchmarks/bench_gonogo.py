@@ -35,14 +35,26 @@ def evaluations(vehicle, soil, axes) -> int:
     sides, speeds, curvatures, accelerations), as a table solves them."""
     grades, sides, speeds, curvatures, accelerations = axes
     radii = np.where(curvatures > 0, 1.0 / np.where(curvatures > 0, curvatures, 1.0), np.inf)
-    grid = np.broadcast_arrays(speeds[None, None, :, None, None], radii[None, None, None, :, None],
-                               grades[:, None, None, None, None], sides[None, :, None, None, None],
-                               accelerations[None, None, None, None, :])
+    grid = np.broadcast_arrays(
+        speeds[None, None, :, None, None],
+        radii[None, None, None, :, None],
+        grades[:, None, None, None, None],
+        sides[None, :, None, None, None],
+        accelerations[None, None, None, None, :],
+    )
     flat = [np.ascontiguousarray(a.ravel(), dtype=float) for a in grid]
     out = np.empty((flat[0].size, K.N_OUT))
     quad = te.DEFAULT_QUADRATURE
-    K.solve_many(S._params(vehicle, soil, "left"), *flat, K.GENERAL, 0.0, *quad.nodes(), quad.tol,
-                 np.full(flat[0].size, np.nan), out)
+    K.solve_many(
+        S._params(vehicle, soil, "left"),
+        *flat,
+        K.GENERAL,
+        0.0,
+        *quad.nodes(),
+        quad.tol,
+        np.full(flat[0].size, np.nan),
+        out,
+    )
     return int(out[:, K.O_EVALS].sum())
 
 
@@ -57,15 +69,19 @@ def main() -> None:
     te.solve_turn(vehicle, soils[0], 1.0, 5.0)  # compiled (cached on disk) before the timing
     total_s = total_evals = 0
     for soil in soils:
-        times = [GoNoGoTable(vehicle, soil, *axes, bracket=planner.cache.bracket).build_s
-                 for _ in range(args.repeats)]
+        times = [
+            GoNoGoTable(vehicle, soil, *axes, bracket=planner.cache.bracket).build_s
+            for _ in range(args.repeats)
+        ]
         build_s, evals = statistics.median(times), evaluations(vehicle, soil, axes)
         total_s += build_s
         total_evals += evals
         print(f"{soil.name:24s} {build_s:6.2f} s  {evals:9,d} map evaluations")
     solves = np.prod([a.size for a in axes])
-    print(f"{len(soils)} tables of {solves:,d} solves: {total_s:.2f} s, {total_evals:,d} map "
-          f"evaluations ({total_evals / (len(soils) * solves):.2f} a solve)")
+    print(
+        f"{len(soils)} tables of {solves:,d} solves: {total_s:.2f} s, {total_evals:,d} map "
+        f"evaluations ({total_evals / (len(soils) * solves):.2f} a solve)"
+    )
 
 
 if __name__ == "__main__":

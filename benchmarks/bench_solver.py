@@ -30,8 +30,16 @@ import tracked_env as te
 from tracked_env.physics import kernel as K
 from tracked_env.physics import solver as S
 
-CASES = [(v, s) for v, s in (("kar", "kar-dry-sand"), ("chiang", "ehlert-sandy-loam"),
-                             ("kar", "dry-sand"), ("chiang", "clayey-soil-38"), ("kar", "snow-us"))]
+CASES = [
+    (v, s)
+    for v, s in (
+        ("kar", "kar-dry-sand"),
+        ("chiang", "ehlert-sandy-loam"),
+        ("kar", "dry-sand"),
+        ("chiang", "clayey-soil-38"),
+        ("kar", "snow-us"),
+    )
+]
 
 
 def spread(rng: np.random.Generator, n: int):
@@ -46,9 +54,11 @@ ACCELERATION_MAX_M_S2 = 0.5
 
 def slopes(rng: np.random.Generator, n: int) -> dict:
     """Keyword arrays (grade, side_slope [rad], acceleration [m/s^2]) of n sloped cases."""
-    return {"grade": rng.uniform(-SLOPE_MAX_RAD, SLOPE_MAX_RAD, n),
-            "side_slope": rng.uniform(-SLOPE_MAX_RAD, SLOPE_MAX_RAD, n),
-            "acceleration": rng.uniform(-ACCELERATION_MAX_M_S2, ACCELERATION_MAX_M_S2, n)}
+    return {
+        "grade": rng.uniform(-SLOPE_MAX_RAD, SLOPE_MAX_RAD, n),
+        "side_slope": rng.uniform(-SLOPE_MAX_RAD, SLOPE_MAX_RAD, n),
+        "acceleration": rng.uniform(-ACCELERATION_MAX_M_S2, ACCELERATION_MAX_M_S2, n),
+    }
 
 
 def time_per_call(fn, calls: int, repeats: int) -> float:
@@ -87,8 +97,12 @@ def single_solve(repeats: int) -> tuple[float, float, float, float]:
     for a, kw in zip(args, kwargs):
         level.append(time_per_call(lambda: te.solve_turn(*a), 20, repeats))
         sloped.append(time_per_call(lambda: te.solve_turn(*a, **kw), 20, repeats))
-    return (statistics.median(level), statistics.median(sloped),
-            statistics.mean(evals["level"]), statistics.mean(evals["slope"]))
+    return (
+        statistics.median(level),
+        statistics.median(sloped),
+        statistics.mean(evals["level"]),
+        statistics.mean(evals["slope"]),
+    )
 
 
 def batch_throughput(repeats: int) -> tuple[float, float, float]:
@@ -105,8 +119,9 @@ def batch_throughput(repeats: int) -> tuple[float, float, float]:
     params = S._params(vehicle, soil, "left")
 
     def kernel_only():
-        K.solve_many(params, speeds, radii, zeros, zeros, zeros, K.GENERAL, 0.0, *quad.nodes(),
-                     quad.tol, no_guess, out)
+        K.solve_many(
+            params, speeds, radii, zeros, zeros, zeros, K.GENERAL, 0.0, *quad.nodes(), quad.tol, no_guess, out
+        )
 
     level, sloped, kernel = [], [], []
     for _ in range(repeats):
@@ -128,7 +143,8 @@ def worst_error() -> tuple[float, str]:
         scale = np.maximum(abs(b.thrust_outer_n), abs(b.thrust_inner_n))[ok]
         errors = {
             "mu_t": abs(a.mu_t - b.mu_t)[ok] / b.mu_t[ok],
-            "turn_centre_shift_m": abs(a.turn_centre_shift_m - b.turn_centre_shift_m)[ok] / b.turn_centre_shift_m[ok],
+            "turn_centre_shift_m": abs(a.turn_centre_shift_m - b.turn_centre_shift_m)[ok]
+            / b.turn_centre_shift_m[ok],
             "thrust_outer_n": abs(a.thrust_outer_n - b.thrust_outer_n)[ok] / scale,
             "thrust_inner_n": abs(a.thrust_inner_n - b.thrust_inner_n)[ok] / scale,
             "slip_outer": abs(a.slip_outer - b.slip_outer)[ok] / np.maximum(abs(b.slip_outer[ok]), 1e-3),
@@ -155,16 +171,22 @@ def main() -> None:
     batch_t, batch_slope, batch_kernel = batch_throughput(args.repeats)
     worst, where = worst_error()
     print(f"Pendulum-v1 step (gymnasium.make, random actions): {pend * 1e6:8.1f} us")
-    print(f"solve_turn, default accuracy (median over 400 cases): {solve * 1e6:8.1f} us"
-          f"  = {solve / pend:.2f} x Pendulum step")
-    print(f"solve_turns, 10,000 cases: {batch_t:.3f} s  = {10_000 / batch_t:,.0f} solves/s"
-          f"  = {batch_t / pend:,.0f} x Pendulum step; the kernel alone {batch_kernel:.3f} s "
-          f"({batch_kernel / batch_t:.0%})")
-    print(f"on slopes (grade, side slope within +-{np.degrees(SLOPE_MAX_RAD):g} deg, acceleration "
-          f"within +-{ACCELERATION_MAX_M_S2:g} m/s^2): solve_turn {solve_slope * 1e6:.1f} us = "
-          f"{solve_slope / solve:.3f} x level; 10,000-case batch {batch_slope:.3f} s = "
-          f"{batch_slope / batch_t:.3f} x level; mean fixed-point evaluations {evals_slope:.2f} "
-          f"(level {evals:.2f})")
+    print(
+        f"solve_turn, default accuracy (median over 400 cases): {solve * 1e6:8.1f} us"
+        f"  = {solve / pend:.2f} x Pendulum step"
+    )
+    print(
+        f"solve_turns, 10,000 cases: {batch_t:.3f} s  = {10_000 / batch_t:,.0f} solves/s"
+        f"  = {batch_t / pend:,.0f} x Pendulum step; the kernel alone {batch_kernel:.3f} s "
+        f"({batch_kernel / batch_t:.0%})"
+    )
+    print(
+        f"on slopes (grade, side slope within +-{np.degrees(SLOPE_MAX_RAD):g} deg, acceleration "
+        f"within +-{ACCELERATION_MAX_M_S2:g} m/s^2): solve_turn {solve_slope * 1e6:.1f} us = "
+        f"{solve_slope / solve:.3f} x level; 10,000-case batch {batch_slope:.3f} s = "
+        f"{batch_slope / batch_t:.3f} x level; mean fixed-point evaluations {evals_slope:.2f} "
+        f"(level {evals:.2f})"
+    )
     print(f"worst relative error, default vs fine grid: {worst:.3%}  [{where}]")
 
 

@@ -89,8 +89,9 @@ class _Subproc(_Timed):
 
         from tracked_env.agents.envs import make_env
 
-        self.envs = make_vec_env(make_env, n_envs=workers, seed=seed, vec_env_cls=SubprocVecEnv,
-                                 env_kwargs={"env_id": env_id})
+        self.envs = make_vec_env(
+            make_env, n_envs=workers, seed=seed, vec_env_cls=SubprocVecEnv, env_kwargs={"env_id": env_id}
+        )
         self.actions = np.random.default_rng(seed).uniform(-1, 1, (steps, workers, 2)).astype(np.float32)
         self.envs.reset()
         for a in self.actions[:10]:
@@ -139,8 +140,14 @@ def ppo_throughput(overrides: dict, steps: int, config=CONFIG) -> dict:
     venv.close()
     eval_env.close()
     done = model.num_timesteps
-    return {"total_s": total, "rollout_s": clock.rollout_s, "update_s": total - clock.rollout_s,
-            "steps": done, "rate": done / total, "maps_s": maps_s}
+    return {
+        "total_s": total,
+        "rollout_s": clock.rollout_s,
+        "update_s": total - clock.rollout_s,
+        "steps": done,
+        "rate": done / total,
+        "maps_s": maps_s,
+    }
 
 
 def _first_pass(cfg: dict) -> float:
@@ -157,8 +164,9 @@ def _first_pass(cfg: dict) -> float:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env-id", default=ENV_ID, choices=ENV_IDS,
-                        help="the env (PPO: TrackedSoftSoil-v0 only)")
+    parser.add_argument(
+        "--env-id", default=ENV_ID, choices=ENV_IDS, help="the env (PPO: TrackedSoftSoil-v0 only)"
+    )
     parser.add_argument("--num-envs", type=int, default=256, help="native vector env size N")
     parser.add_argument("--steps", type=int, default=40, help="vector steps per repeat")
     parser.add_argument("--single-steps", type=int, default=4000, help="single-env steps per repeat")
@@ -167,9 +175,14 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="repeats (median reported)")
     parser.add_argument("--ppo-steps", type=int, default=50_000, help="PPO env steps per vec_env")
     parser.add_argument("--no-ppo", action="store_true", help="skip the PPO comparison")
-    parser.add_argument("--ppo-config", action="append", type=Path, default=[],
-                        help="instead of the comparison: PPO throughput of this training config "
-                             "(repeatable), e.g. configs/ppo_terrain_v1.yaml")
+    parser.add_argument(
+        "--ppo-config",
+        action="append",
+        type=Path,
+        default=[],
+        help="instead of the comparison: PPO throughput of this training config "
+        "(repeatable), e.g. configs/ppo_terrain_v1.yaml",
+    )
     args = parser.parse_args(argv)
 
     env_id = args.env_id
@@ -189,28 +202,40 @@ def main(argv=None) -> int:
     print(f"  native vector env, N = {n:<4d}         {med['native']:10.0f}")
     print(f"  SB3 SubprocVecEnv, {args.workers} workers:       {med['subproc']:10.0f}")
     vs_single, vs_subproc = med["native"] / med["single"], med["native"] / med["subproc"]
-    targets = env_id == ENV_ID   # the native vector env's targets are TrackedSoftSoil-v0's
-    print(f"  native / single:  {vs_single:6.2f} x" + (
-        f" (target >= 10 x, stretch 20 x): {'met' if vs_single >= 10 else 'not met'}" if targets else ""))
-    print(f"  native / subproc: {vs_subproc:6.2f} x" + (
-        f" (target >= 10 x): {'met' if vs_subproc >= 10 else 'not met'}" if targets else ""))
+    targets = env_id == ENV_ID  # the native vector env's targets are TrackedSoftSoil-v0's
+    print(
+        f"  native / single:  {vs_single:6.2f} x"
+        + (f" (target >= 10 x, stretch 20 x): {'met' if vs_single >= 10 else 'not met'}" if targets else "")
+    )
+    print(
+        f"  native / subproc: {vs_subproc:6.2f} x"
+        + (f" (target >= 10 x): {'met' if vs_subproc >= 10 else 'not met'}" if targets else "")
+    )
     for path in args.ppo_config:
         r = ppo_throughput({}, args.ppo_steps, path)
-        print(f"PPO on {path}, {r['steps']} steps: {r['rate']:8.0f} env steps/s (wall "
-              f"{r['total_s']:6.1f} s: rollouts {r['rollout_s']:6.1f} s, updates "
-              f"{r['update_s']:6.1f} s; the training maps' first pass before it: {r['maps_s']:.1f} s)")
+        print(
+            f"PPO on {path}, {r['steps']} steps: {r['rate']:8.0f} env steps/s (wall "
+            f"{r['total_s']:6.1f} s: rollouts {r['rollout_s']:6.1f} s, updates "
+            f"{r['update_s']:6.1f} s; the training maps' first pass before it: {r['maps_s']:.1f} s)"
+        )
     if args.no_ppo or args.ppo_config or env_id != ENV_ID:
         return 0
     print(f"PPO, {args.ppo_steps} steps:")
-    runs = {"configs/ppo.yaml": {}, "before: subproc, 8 x 256": BEFORE,
-            "native, 8 x 256": {**BEFORE, "vec_env": "native"}}
+    runs = {
+        "configs/ppo.yaml": {},
+        "before: subproc, 8 x 256": BEFORE,
+        "native, 8 x 256": {**BEFORE, "vec_env": "native"},
+    }
     ppo = {label: ppo_throughput(overrides, args.ppo_steps) for label, overrides in runs.items()}
     for label, r in ppo.items():
-        print(f"  {label:26s} {r['rate']:8.0f} steps/s  (wall {r['total_s']:6.1f} s: rollouts "
-              f"{r['rollout_s']:6.1f} s, updates {r['update_s']:6.1f} s)")
+        print(
+            f"  {label:26s} {r['rate']:8.0f} steps/s  (wall {r['total_s']:6.1f} s: rollouts "
+            f"{r['rollout_s']:6.1f} s, updates {r['update_s']:6.1f} s)"
+        )
     ratio = ppo["configs/ppo.yaml"]["rate"] / ppo["before: subproc, 8 x 256"]["rate"]
-    print(f"  configs/ppo.yaml / before: {ratio:6.2f} x (target >= 2 x): "
-          f"{'met' if ratio >= 2 else 'not met'}")
+    print(
+        f"  configs/ppo.yaml / before: {ratio:6.2f} x (target >= 2 x): {'met' if ratio >= 2 else 'not met'}"
+    )
     return 0
 
 

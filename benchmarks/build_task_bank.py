@@ -63,8 +63,9 @@ def _check(seeds: list) -> list:
 def build(level: str, sizes: dict, workers: int, out: Path) -> dict:
     """Build and write the bank (module doc); returns its ``meta["build"]``."""
     t_start = time.perf_counter()
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True, cwd=Path(__file__).parent).stdout.strip()
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
+    ).stdout.strip()
     rows, counts = {}, {}
     with ProcessPoolExecutor(workers, initializer=_init, initargs=(level,)) as pool:
         for split in SPLITS:
@@ -92,16 +93,21 @@ def build(level: str, sizes: dict, workers: int, out: Path) -> dict:
             bar.close()
             rows[split] = [(r[0], r[2], r[3]) for r in kept]
             counts[split] = {"kept": len(kept), "tried": tried}
-    from tracked_env.envs.terrain_config import TERRAIN_ENV_SCHEMA
     from tracked_env.config import validate
+    from tracked_env.envs.terrain_config import TERRAIN_ENV_SCHEMA
 
     values = validate({**terrain_v1(level), "task_bank": None}, TERRAIN_ENV_SCHEMA, "bank")
-    build = {"command": f"python benchmarks/build_task_bank.py --level {level} "
-                        + " ".join(f"--{s} {sizes[s]}" for s in SPLITS),
-             "commit": commit, "machine": f"{_cpu()}, {os.cpu_count()} cores",
-             "workers": workers, "wall_time_s": round(time.perf_counter() - t_start, 1),
-             "seed_bases": SEED_BASES, "counts": counts,
-             "check": "straight roll-in traversable, detour_exists(env, full=True)"}
+    build = {
+        "command": f"python benchmarks/build_task_bank.py --level {level} "
+        + " ".join(f"--{s} {sizes[s]}" for s in SPLITS),
+        "commit": commit,
+        "machine": f"{_cpu()}, {os.cpu_count()} cores",
+        "workers": workers,
+        "wall_time_s": round(time.perf_counter() - t_start, 1),
+        "seed_bases": SEED_BASES,
+        "counts": counts,
+        "check": "straight roll-in traversable, detour_exists(env, full=True)",
+    }
     write_bank(out, level, values, rows, build)
     return build
 
@@ -122,10 +128,12 @@ def main(argv=None) -> None:
     parser.add_argument("--level", required=True, choices=sorted(LEVELS))
     for split, n in (("train", 500), ("val", 100), ("test", 1000)):
         parser.add_argument(f"--{split}", type=int, default=n, help=f"maps of the {split} split")
-    parser.add_argument("--workers", type=int, default=os.cpu_count(),
-                        help="worker processes (default: the cores)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="output file (default tracked_env/envs/data/banks/<level>.npz)")
+    parser.add_argument(
+        "--workers", type=int, default=os.cpu_count(), help="worker processes (default: the cores)"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output file (default tracked_env/envs/data/banks/<level>.npz)"
+    )
     args = parser.parse_args(argv)
     sizes = {s: getattr(args, s) for s in SPLITS}
     for split, n in sizes.items():

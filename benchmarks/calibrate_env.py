@@ -23,7 +23,8 @@ calibration targets:
   the go/no-go tables' build time.
 - TrackedTerrain{Easy,Medium,Hard}-v1: episode k is task k of the level's test split (maps
   no training run sees; ``--seeded``: the default reset with seed ``--seed`` + k, a task
-  drawn from the train split, as ``gymnasium.make`` gives); the planner succeeds in >= 99 % (the tasks are verified by its full
+  drawn from the train split, as ``gymnasium.make`` gives); the planner succeeds in
+  >= 99 % (the tasks are verified by its full
   search), rollover and longitudinal_skid are each >= 1 % of the random or the naive
   episodes; at Medium and Hard the local oracle stays well below (at least 10 points under)
   the information-matched planner, which at Hard succeeds in >= 95 % and fails physically
@@ -87,9 +88,8 @@ V1_LEVEL_TARGETS = (
 V1_TARGETS = {
     "TrackedTerrainEasy-v1": V1_LEVEL_TARGETS,
     "TrackedTerrainMedium-v1": V1_LEVEL_TARGETS,
-    "TrackedTerrainHard-v1": V1_LEVEL_TARGETS + (
-        ("planner_matched", "success", ">=", 0.95),
-        ("planner_matched", "physical_failure", "<=", 0.01)),
+    "TrackedTerrainHard-v1": V1_LEVEL_TARGETS
+    + (("planner_matched", "success", ">=", 0.95), ("planner_matched", "physical_failure", "<=", 0.01)),
 }
 LOOKAHEAD_GAP = 0.10
 """At Medium and Hard the local oracle's success must be at least this far below the
@@ -128,6 +128,7 @@ class _TimedResets:
             self.times_s.append(time.perf_counter() - t0)
             self.draws.append(env.draws)
             return out
+
         env.reset = timed
 
 
@@ -137,15 +138,26 @@ def main(argv=None) -> int:
     parser.add_argument("--episodes", type=int, default=1000, help="episodes per policy")
     parser.add_argument("--seed", type=int, default=0, help="first reset seed")
     parser.add_argument("--per-soil", action="store_true", help="also print outcomes per soil")
-    parser.add_argument("--policies", default=None,
-                        help="comma-separated subset of the env's policies (default: all)")
-    parser.add_argument("--no-detour-check", action="store_true",
-                        help="TrackedTerrain-v0: do not redraw episodes the planner cannot solve")
-    parser.add_argument("--seeded", action="store_true",
-                        help="TrackedTerrain*-v1: episode k is the default reset with seed --seed + k "
-                             "(a task drawn from the train split, as gym.make gives), not test task k")
-    parser.add_argument("--env-kwargs", type=json.loads, default={},
-                        help="JSON object of env constructor keywords (default: the env's defaults)")
+    parser.add_argument(
+        "--policies", default=None, help="comma-separated subset of the env's policies (default: all)"
+    )
+    parser.add_argument(
+        "--no-detour-check",
+        action="store_true",
+        help="TrackedTerrain-v0: do not redraw episodes the planner cannot solve",
+    )
+    parser.add_argument(
+        "--seeded",
+        action="store_true",
+        help="TrackedTerrain*-v1: episode k is the default reset with seed --seed + k "
+        "(a task drawn from the train split, as gym.make gives), not test task k",
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        type=json.loads,
+        default={},
+        help="JSON object of env constructor keywords (default: the env's defaults)",
+    )
     args = parser.parse_args(argv)
     terrain = env_entry(args.env).family == "terrain"
     probe = _make_env(args.env, not args.no_detour_check, args.env_kwargs)
@@ -166,32 +178,44 @@ def main(argv=None) -> int:
         seeds = range(args.seed, args.seed + args.episodes)
         banked = terrain and env.task_bank is not None and not args.seeded
         if banked and args.episodes > env.task_bank.size(env.split):
-            parser.error(f"--episodes: the {env.split} split holds {env.task_bank.size(env.split)} "
-                         f"tasks, got {args.episodes}")
+            parser.error(
+                f"--episodes: the {env.split} split holds {env.task_bank.size(env.split)} "
+                f"tasks, got {args.episodes}"
+            )
         options = (lambda seed: {"task": seed - args.seed}) if banked else None
         t0 = time.perf_counter()
-        results[name] = tally(run_episodes(env, policy, seeds, options=options, progress=True,
-                                           desc=name))
+        results[name] = tally(run_episodes(env, policy, seeds, options=options, progress=True, desc=name))
         timing[name] = (time.perf_counter() - t0, policy, resets)
         env.close()
         print(f"done: {_row(name, results[name], args.episodes)}", flush=True)
         if terrain:
             t, draws = 1e3 * np.array(resets.times_s), np.array(resets.draws)
-            drawn = (f"{(draws == 0).mean() * 100:.0f} % of the maps from memory"
-                     if env.task_bank is not None else
-                     f"{draws.mean():.2f} draws per reset "
-                     f"({100 * (1 - draws.size / draws.sum()):.1f} % of the draws refused)")
-            print(f"{name}: {timing[name][0]:.1f} s wall; reset [ms] median {np.median(t):.1f}, "
-                  f"95th percentile {np.percentile(t, 95):.1f}, max {t.max():.0f}; {drawn}",
-                  flush=True)
+            drawn = (
+                f"{(draws == 0).mean() * 100:.0f} % of the maps from memory"
+                if env.task_bank is not None
+                else f"{draws.mean():.2f} draws per reset "
+                f"({100 * (1 - draws.size / draws.sum()):.1f} % of the draws refused)"
+            )
+            print(
+                f"{name}: {timing[name][0]:.1f} s wall; reset [ms] median {np.median(t):.1f}, "
+                f"95th percentile {np.percentile(t, 95):.1f}, max {t.max():.0f}; {drawn}",
+                flush=True,
+            )
     n = args.episodes
     head = ["policy", *OUTCOMES, "physical failure", "mean steps", "mean return", "cost / step"]
     setting = f"with {json.dumps(args.env_kwargs)}" if args.env_kwargs else "defaults"
     has_bank = bool(env_entry(args.env).kwargs.get("task_bank"))
-    tasks = (", tasks drawn from the train split" if has_bank and args.seeded else
-             f", tasks 0..{n - 1} of the test split" if has_bank else "")
-    print(f"\n{args.env} {setting}, {n} episodes per policy (seeds {args.seed}.."
-          f"{args.seed + n - 1}{tasks}); outcome shares in %\n")
+    tasks = (
+        ", tasks drawn from the train split"
+        if has_bank and args.seeded
+        else f", tasks 0..{n - 1} of the test split"
+        if has_bank
+        else ""
+    )
+    print(
+        f"\n{args.env} {setting}, {n} episodes per policy (seeds {args.seed}.."
+        f"{args.seed + n - 1}{tasks}); outcome shares in %\n"
+    )
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for name, res in results.items():
@@ -203,10 +227,11 @@ def main(argv=None) -> int:
                 print(f"  {soil:26s} " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     if terrain:
         _print_times(timing)
-    targets = V1_TARGETS.get(args.env) or (TERRAIN_TARGETS if terrain
-                                           else SOFT_SOIL_TARGETS[args.env])
-    if (args.env in ("TrackedTerrainMedium-v1", "TrackedTerrainHard-v1")
-            and {"oracle", "planner_matched"} <= set(results)):
+    targets = V1_TARGETS.get(args.env) or (TERRAIN_TARGETS if terrain else SOFT_SOIL_TARGETS[args.env])
+    if args.env in ("TrackedTerrainMedium-v1", "TrackedTerrainHard-v1") and {
+        "oracle",
+        "planner_matched",
+    } <= set(results):
         gap = results["planner_matched"]["rates"]["success"] - LOOKAHEAD_GAP
         targets = targets + (("oracle", "success", "<=", gap),)
     ok = True
@@ -218,8 +243,10 @@ def main(argv=None) -> int:
         value = max(results[name]["rates"][key] for name in names)
         met = _COMPARE[op](float(value), threshold)
         ok &= met
-        print(f"{'/'.join(names):6s} {key} = {100 * value:5.1f} % (target {op} {100 * threshold:.3g} %): "
-              f"{'met' if met else 'NOT MET'}")
+        print(
+            f"{'/'.join(names):6s} {key} = {100 * value:5.1f} % (target {op} {100 * threshold:.3g} %): "
+            f"{'met' if met else 'NOT MET'}"
+        )
     return 0 if ok else 1
 
 
@@ -227,8 +254,12 @@ def _row(name, res, n) -> str:
     """A policy's Markdown table row: outcome shares [%], physical failures [%], mean steps,
     mean return and cost per step."""
     cells = [f"{100 * res['counts'][o] / n:.1f}" for o in OUTCOMES]
-    cells += [f"{100 * res['rates']['physical_failure']:.1f}", f"{res['mean_steps']:.1f}",
-              f"{res['mean_return']:.2f}", f"{res['mean_cost']:.3f}"]
+    cells += [
+        f"{100 * res['rates']['physical_failure']:.1f}",
+        f"{res['mean_steps']:.1f}",
+        f"{res['mean_return']:.2f}",
+        f"{res['mean_cost']:.3f}",
+    ]
     return f"| {name} | " + " | ".join(cells) + " |"
 
 
@@ -241,12 +272,16 @@ def _print_times(timing) -> None:
         policy = timing[name][1]
         d = 1e3 * np.array(policy.decision_times_s)
         builds = [t.build_s for t in policy.planner.cache.built()]
-        print(f"{name} decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
-              f"90th percentile {np.percentile(d, 90):.1f}, 95th percentile {np.percentile(d, 95):.1f}, "
-              f"max {d.max():.0f} over {d.size} steps, "
-              f"{policy.plans} plans (one found in the plan cache counted with its search time)")
-        print(f"{name} go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
-              f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)")
+        print(
+            f"{name} decision time per step [ms]: median {np.median(d):.2f}, mean {d.mean():.1f}, "
+            f"90th percentile {np.percentile(d, 90):.1f}, 95th percentile {np.percentile(d, 95):.1f}, "
+            f"max {d.max():.0f} over {d.size} steps, "
+            f"{policy.plans} plans (one found in the plan cache counted with its search time)"
+        )
+        print(
+            f"{name} go/no-go tables: {len(builds)} soils, {sum(builds):.1f} s to build "
+            f"({' x '.join(map(str, policy.planner.cache.shape))} bins each)"
+        )
 
 
 if __name__ == "__main__":

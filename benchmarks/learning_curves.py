@@ -45,8 +45,10 @@ def main(argv=None) -> int:
             parser.error(f"expected LABEL=RUN, got {item!r}")
         steps, success = curve(Path(run))
         ax.plot(steps / 1e6, 100 * success, "-", lw=1.5, label=label)
-        print(f"{label}: {100 * success[-1]:.0f} % at {steps[-1]:,} steps, last five "
-              f"{100 * success[-5:].mean():.0f} %")
+        print(
+            f"{label}: {100 * success[-1]:.0f} % at {steps[-1]:,} steps, last five "
+            f"{100 * success[-5:].mean():.0f} %"
+        )
     ax.set_xlabel("training steps [millions]")
     ax.set_ylabel("validation success [%]")
     ax.set_ylim(-2, 102)

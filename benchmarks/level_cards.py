@@ -35,9 +35,8 @@ def card(level: str, task: int, out: Path) -> Path:
     g = u.grid_shape[0]
     cells = g * g
     head = u.obs_names.index("height_0_0")
-    local = obs["vector"][head:head + 2 * cells].reshape(2, g, g)
-    episode = run_episode(env, make_policy("planner", env, seed=0), seed=0,
-                          options={"task": task})
+    local = obs["vector"][head : head + 2 * cells].reshape(2, g, g)
+    episode = run_episode(env, make_policy("planner", env, seed=0), seed=0, options={"task": task})
     frame = env.render()
     env.close()
     fig = plt.figure(figsize=(16.5, 6.2), dpi=100)
@@ -45,33 +44,39 @@ def card(level: str, task: int, out: Path) -> Path:
     ax = fig.add_subplot(grid[:, 0])
     ax.imshow(frame)
     ax.set_axis_off()
-    ax.set_title(f"{env_id}, test task {task}: planner, {episode.outcome} in {episode.length} steps",
-                 fontsize=9)
+    ax.set_title(
+        f"{env_id}, test task {task}: planner, {episode.outcome} in {episode.length} steps", fontsize=9
+    )
     palette = len(u.terrain.palette)
     soil = {"cmap": "tab10", "vmin": -0.5, "vmax": 9.5}
-    panels = []   # (image, title, style, extent [m], its frame's axes' centre or None)
+    panels = []  # (image, title, style, extent [m], its frame's axes' centre or None)
     for name, title in (("map", "map view"), ("near_map", "near map view")):
         m, cell = obs[name], u.map_cells[name]
-        off = m[1] == 0                                   # cells off the map
+        off = m[1] == 0  # cells off the map
         heights = np.ma.masked_where(off, (m[0] / 63.75 - 2.0) * u.height_scale_m)  # float codes
         classes = np.ma.masked_where(off, np.rint(m[1].astype(float) * palette / 255.0) - 1)
         half = (m.shape[1] // 2) * cell + cell / 2
-        arena = (("the middle" if name == "map" else "the vehicle")
-                 if u.config.map_frame == "arena" else None)
-        panels += [(heights, f"{title}: relative height [m]", {"cmap": "terrain"}, (-half, half) * 2,
-                    arena),
-                   (classes, f"{title}: soil class", soil, (-half, half) * 2, arena)]
+        arena = ("the middle" if name == "map" else "the vehicle") if u.config.map_frame == "arena" else None
+        panels += [
+            (heights, f"{title}: relative height [m]", {"cmap": "terrain"}, (-half, half) * 2, arena),
+            (classes, f"{title}: soil class", soil, (-half, half) * 2, arena),
+        ]
     r = (g // 2) * u.perception_resolution_m + u.perception_resolution_m / 2
-    panels += [(local[0] * u.height_scale_m, "local grid: relative height [m]", {"cmap": "terrain"},
-                (-r, r, -r, r), None),
-               (np.rint(local[1] * palette) - 1, "local grid: soil class", soil,
-                (-r, r, -r, r), None)]
+    panels += [
+        (
+            local[0] * u.height_scale_m,
+            "local grid: relative height [m]",
+            {"cmap": "terrain"},
+            (-r, r, -r, r),
+            None,
+        ),
+        (np.rint(local[1] * palette) - 1, "local grid: soil class", soil, (-r, r, -r, r), None),
+    ]
     for k, (image, title, style, ext, arena) in enumerate(panels):
         a = fig.add_subplot(grid[k // 4, 1 + k % 4])
         # the arena's frame: rows along +x, columns along +y, shown with +y up; the vehicle's:
         # rows forward, columns left, shown with forward up and the vehicle's left on the left
-        shown = a.imshow(image.T if arena else np.flip(image, axis=1), origin="lower",
-                         extent=ext, **style)
+        shown = a.imshow(image.T if arena else np.flip(image, axis=1), origin="lower", extent=ext, **style)
         if style["cmap"] == "terrain":
             fig.colorbar(shown, ax=a, fraction=0.046, pad=0.04).ax.tick_params(labelsize=6)
         a.set_title(title, fontsize=8)

@@ -43,8 +43,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="TrackedTerrainHard-v1")
     parser.add_argument("--tasks", type=_tasks, default=_tasks("0-6"), help="e.g. 0-6 or 0,3,5")
-    parser.add_argument("--env-kwargs", type=json.loads, default={},
-                        help='env keywords over the level\'s, JSON (e.g. \'{"map_resolution_m": 3}\')')
+    parser.add_argument(
+        "--env-kwargs",
+        type=json.loads,
+        default={},
+        help='env keywords over the level\'s, JSON (e.g. \'{"map_resolution_m": 3}\')',
+    )
     args = parser.parse_args(argv)
     env = _make_env(args.env, True, args.env_kwargs)
     policy = make_policy("planner_matched", env, seed=0)
@@ -68,20 +72,31 @@ def main(argv=None) -> int:
         c, w = 1e3 * np.array(cpu[n0:]), 1e3 * np.array(policy.decision_times_s[n0:])
         outcomes.append(ep.outcome)
         walled.append(not first["reached"])
-        print(json.dumps({"task": task, "outcome": ep.outcome, "steps": ep.length,
-                          "plans": policy.plans - p0, "first_plan_reached": first["reached"],
-                          "cpu_s": round(time.process_time() - c0, 1),
-                          "wall_s": round(time.perf_counter() - w0, 1),
-                          "decision_cpu_ms_median_max": [round(float(np.median(c)), 1), round(float(c.max()))],
-                          "decision_wall_ms_median_max": [round(float(np.median(w)), 1), round(float(w.max()))]}),
-              flush=True)
+        print(
+            json.dumps(
+                {
+                    "task": task,
+                    "outcome": ep.outcome,
+                    "steps": ep.length,
+                    "plans": policy.plans - p0,
+                    "first_plan_reached": first["reached"],
+                    "cpu_s": round(time.process_time() - c0, 1),
+                    "wall_s": round(time.perf_counter() - w0, 1),
+                    "decision_cpu_ms_median_max": [round(float(np.median(c)), 1), round(float(c.max()))],
+                    "decision_wall_ms_median_max": [round(float(np.median(w)), 1), round(float(w.max()))],
+                }
+            ),
+            flush=True,
+        )
     c, w = 1e3 * np.array(cpu), 1e3 * np.array(policy.decision_times_s)
-    print(f"{args.env}: {len(outcomes)} tasks, success {outcomes.count('success')}, physical failures "
-          f"{sum(o in REASONS for o in outcomes)}; no first plan reached the goal in {sum(walled)} "
-          f"(physical failures of them {sum(o in REASONS for o, w in zip(outcomes, walled) if w)}); "
-          f"decision CPU [ms] median {np.median(c):.1f}, "
-          f"95th percentile {np.percentile(c, 95):.0f}, max {c.max():.0f}; wall [ms] median "
-          f"{np.median(w):.1f}, max {w.max():.0f} over {c.size} steps")
+    print(
+        f"{args.env}: {len(outcomes)} tasks, success {outcomes.count('success')}, physical failures "
+        f"{sum(o in REASONS for o in outcomes)}; no first plan reached the goal in {sum(walled)} "
+        f"(physical failures of them {sum(o in REASONS for o, w in zip(outcomes, walled) if w)}); "
+        f"decision CPU [ms] median {np.median(c):.1f}, "
+        f"95th percentile {np.percentile(c, 95):.0f}, max {c.max():.0f}; wall [ms] median "
+        f"{np.median(w):.1f}, max {w.max():.0f} over {c.size} steps"
+    )
     env.close()
     return 0
 

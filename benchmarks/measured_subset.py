@@ -40,8 +40,7 @@ GROUPS = {
 }
 """Output file stem -> the record ids it holds (AM-68-1 Vol. II Figs. C-2B, C-3B, C-5B, C-6B:
 every record of those figures whose points the dataset's release 1.0.0 has read)."""
-COLUMNS = ("record", "normal_stress_pa", "shear_displacement_m", "shear_stress_pa",
-           "shear_stress_bound_pa")
+COLUMNS = ("record", "normal_stress_pa", "shear_displacement_m", "shear_stress_pa", "shear_stress_bound_pa")
 
 
 def normal_stress_pa(loading: str, record: str) -> float:
@@ -77,8 +76,12 @@ def build(dataset: Path, out: Path) -> list[Path]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--dataset", type=Path, default=DATASET,
-                        help="a checkout of uwsbel/terramechanics-reference-data (default: the extract)")
+    parser.add_argument(
+        "--dataset",
+        type=Path,
+        default=DATASET,
+        help="a checkout of uwsbel/terramechanics-reference-data (default: the extract)",
+    )
     parser.add_argument("--out", type=Path, default=OUT, help="output folder")
     args = parser.parse_args()
     for path in build(args.dataset, args.out):

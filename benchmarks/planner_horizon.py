@@ -38,34 +38,50 @@ TERRAIN_IDS = tuple(e.id for e in ENVS if e.family == "terrain")
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--horizons", type=float, nargs="+", default=[10.0, 20.0, 40.0, math.inf],
-                        help="search horizons [m] (inf: the whole map)")
+    parser.add_argument(
+        "--horizons",
+        type=float,
+        nargs="+",
+        default=[10.0, 20.0, 40.0, math.inf],
+        help="search horizons [m] (inf: the whole map)",
+    )
     parser.add_argument("--episodes", type=int, default=60, help="episodes per horizon")
     parser.add_argument("--seed-base", type=int, default=1_500_000, help="first reset seed")
-    parser.add_argument("--env", choices=TERRAIN_IDS, default=TERRAIN_IDS[0],
-                        help="the terrain env (a v1 level: its test split's tasks 0..episodes-1)")
+    parser.add_argument(
+        "--env",
+        choices=TERRAIN_IDS,
+        default=TERRAIN_IDS[0],
+        help="the terrain env (a v1 level: its test split's tasks 0..episodes-1)",
+    )
     args = parser.parse_args(argv)
     banked = bool(env_entry(args.env).kwargs.get("task_bank"))
     env = gym.make(args.env, **({"split": "test"} if banked else {"detour_check": "planner"}))
     if banked and args.episodes > env.unwrapped.task_bank.size("test"):
-        parser.error(f"--episodes: the test split holds {env.unwrapped.task_bank.size('test')} tasks, "
-                     f"got {args.episodes}")
+        parser.error(
+            f"--episodes: the test split holds {env.unwrapped.task_bank.size('test')} tasks, "
+            f"got {args.episodes}"
+        )
     seeds = range(args.seed_base, args.seed_base + args.episodes)
     options = (lambda seed: {"task": seed - args.seed_base}) if banked else None
-    print("| horizon [m] | success [95 % CI] | physical failures | cost per episode | top failures | wall time |")
+    print(
+        "| horizon [m] | success [95 % CI] | physical failures | cost per episode | top failures "
+        "| wall time |"
+    )
     print("|---|---|---|---|---|---|")
     for horizon in args.horizons:
         start = time.perf_counter()
         result = tally(run_episodes(env, PlannerPolicy(env, horizon_m=horizon), seeds, options=options))
         counts, n = result["counts"], args.episodes
         lo, hi = wilson_interval(counts["success"], n)
-        failures = sorted(((counts[r], r) for r in (*REASONS, *TRUNCATIONS)
-                           if counts[r]), reverse=True)
+        failures = sorted(((counts[r], r) for r in (*REASONS, *TRUNCATIONS) if counts[r]), reverse=True)
         cost = result["mean_cost"] * result["mean_steps"]
-        print(f"| {horizon:g} | {counts['success']}/{n} = {100 * counts['success'] / n:.1f} % "
-              f"[{100 * lo:.1f}, {100 * hi:.1f}] | {100 * result['rates']['physical_failure']:.1f} % | "
-              f"{cost:.2f} | {', '.join(f'{r} {k}' for k, r in failures[:3]) or '-'} | "
-              f"{time.perf_counter() - start:.0f} s |", flush=True)
+        print(
+            f"| {horizon:g} | {counts['success']}/{n} = {100 * counts['success'] / n:.1f} % "
+            f"[{100 * lo:.1f}, {100 * hi:.1f}] | {100 * result['rates']['physical_failure']:.1f} % | "
+            f"{cost:.2f} | {', '.join(f'{r} {k}' for k, r in failures[:3]) or '-'} | "
+            f"{time.perf_counter() - start:.0f} s |",
+            flush=True,
+        )
     return 0
 
 

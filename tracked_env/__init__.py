@@ -10,8 +10,11 @@ Gymnasium environments of ``tracked_env.registration.ENVS`` (``TrackedSoftSoil-v
 itself never imports Gymnasium.
 """
 
+from tracked_env.design.limits import SlopeLimits, slope_limits
+from tracked_env.design.uncertainty import GoProbability, go_probability
 from tracked_env.physics.catalogue import load_soil, load_vehicle, soil_names, vehicle_names
 from tracked_env.physics.params import Soil, Vehicle
+from tracked_env.physics.soil_fit import SoilFit, fit_soil
 from tracked_env.physics.solver import (
     DEFAULT_QUADRATURE,
     FINE_QUADRATURE,
@@ -26,18 +29,35 @@ from tracked_env.physics.solver import (
     solve_turn,
     solve_turns,
 )
-from tracked_env.design.limits import SlopeLimits, slope_limits
-from tracked_env.design.uncertainty import GoProbability, go_probability
-from tracked_env.physics.soil_fit import SoilFit, fit_soil
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Vehicle", "Soil", "load_vehicle", "load_soil", "vehicle_names", "soil_names",
-    "solve_turn", "solve_turns", "TurnResult", "TurnBatch", "OUTPUT_KEYS", "REASONS",
-    "GeneralTheory", "ConstantMuT", "WongEmpirical", "Quadrature",
-    "DEFAULT_QUADRATURE", "FINE_QUADRATURE", "slope_limits", "SlopeLimits", "go_probability",
-    "GoProbability", "fit_soil", "SoilFit", "__version__",
+    "Vehicle",
+    "Soil",
+    "load_vehicle",
+    "load_soil",
+    "vehicle_names",
+    "soil_names",
+    "solve_turn",
+    "solve_turns",
+    "TurnResult",
+    "TurnBatch",
+    "OUTPUT_KEYS",
+    "REASONS",
+    "GeneralTheory",
+    "ConstantMuT",
+    "WongEmpirical",
+    "Quadrature",
+    "DEFAULT_QUADRATURE",
+    "FINE_QUADRATURE",
+    "slope_limits",
+    "SlopeLimits",
+    "go_probability",
+    "GoProbability",
+    "fit_soil",
+    "SoilFit",
+    "__version__",
 ]
 
 # Gymnasium registration from the one table (idempotent; the env modules are imported only

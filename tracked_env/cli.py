@@ -21,17 +21,27 @@ ENTRY_POINT_GROUP = "tracked_env.commands"
 # the core's commands: name -> (module, one-line help)
 _CORE_COMMANDS = {
     "predict": ("tracked_env.commands.predict", "go/no-go verdict and track forces for one steady turn"),
-    "map": ("tracked_env.commands.gonogo_map",
-            "go/no-go map over speed x turning radius or grade x side slope, or P(go) (PNG + CSV)"),
-    "figures": ("tracked_env.commands.figures",
-                "the paper's Figs 2, 6, 7, 8 and 12 and the slope limits per soil as PNGs"),
-    "rollout": ("tracked_env.commands.rollout", "one episode of a registered env with a baseline policy (PNG or GIF)"),
-    "limits": ("tracked_env.commands.limits",
-               "steepest grades and side slope, hardest acceleration and braking, running straight"),
-    "fit-soil": ("tracked_env.commands.fit_soil",
-                 "fit c, phi, K (and n, k_c, k_phi) to measured soil tests: soil.yaml, uncertainty.yaml"),
+    "map": (
+        "tracked_env.commands.gonogo_map",
+        "go/no-go map over speed x turning radius or grade x side slope, or P(go) (PNG + CSV)",
+    ),
+    "figures": (
+        "tracked_env.commands.figures",
+        "the paper's Figs 2, 6, 7, 8 and 12 and the slope limits per soil as PNGs",
+    ),
+    "rollout": (
+        "tracked_env.commands.rollout",
+        "one episode of a registered env with a baseline policy (PNG or GIF)",
+    ),
+    "limits": (
+        "tracked_env.commands.limits",
+        "steepest grades and side slope, hardest acceleration and braking, running straight",
+    ),
+    "fit-soil": (
+        "tracked_env.commands.fit_soil",
+        "fit c, phi, K (and n, k_c, k_phi) to measured soil tests: soil.yaml, uncertainty.yaml",
+    ),
 }
-
 
 
 def commands() -> dict[str, tuple[str, str]]:
@@ -51,7 +61,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="tracked-env",
         description="Skid-steered tracked vehicles on soft soil: turn solver, "
-                    "Gymnasium environment and agents (SI units).")
+        "Gymnasium environment and agents (SI units).",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in commands().items():
         p = sub.add_parser(name, help=help_text, description=help_text)

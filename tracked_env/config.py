@@ -41,8 +41,17 @@ import yaml
 
 from tracked_env.physics.params import check_range
 
-__all__ = ["ConfigError", "Key", "REQUIRED", "declare", "redeclare", "schema_of", "load_yaml",
-           "validate", "load_config"]
+__all__ = [
+    "ConfigError",
+    "Key",
+    "REQUIRED",
+    "declare",
+    "redeclare",
+    "schema_of",
+    "load_yaml",
+    "validate",
+    "load_config",
+]
 
 
 class ConfigError(ValueError):
@@ -114,16 +123,28 @@ class Key:
                 value = int(value)
             if self.range is not None:
                 lo_br, lo, hi, hi_br = _RANGE.match(self.range).groups()
-                check_range(name, value, self.unit, float(lo), float(hi),
-                            low_open=lo_br == "(", high_open=hi_br == ")")
+                check_range(
+                    name,
+                    value,
+                    self.unit,
+                    float(lo),
+                    float(hi),
+                    low_open=lo_br == "(",
+                    high_open=hi_br == ")",
+                )
             return value if self.type is int else float(value)
         if not isinstance(value, self.type) or (self.choices and value not in self.choices):
             raise ValueError(f"{label} must be {self.describe()}, got {value!r}")
         return value
 
 
-def declare(type: type, unit: str = "-", range: str | None = "(-inf, inf)", default: Any = REQUIRED,
-            choices: tuple | None = None):
+def declare(
+    type: type,
+    unit: str = "-",
+    range: str | None = "(-inf, inf)",
+    default: Any = REQUIRED,
+    choices: tuple | None = None,
+):
     """A dataclass field declared by its schema entry: ``Key(type, unit, range, default,
     choices)`` (see :class:`Key`), kept in the field's metadata for :func:`schema_of`. The
     field itself has no default (the dataclass is built from validated values, every key
@@ -156,12 +177,15 @@ def validate(data: dict, schema: dict[str, Key], where: str) -> dict:
         raise ConfigError(f"{where}: expected a mapping of keys to values, got {type(data).__name__}")
     unknown = [k for k in data if k not in schema]
     if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {', '.join(map(str, unknown))}; "
-                          f"allowed keys: {', '.join(schema)}")
+        raise ConfigError(
+            f"{where}: unknown key(s) {', '.join(map(str, unknown))}; allowed keys: {', '.join(schema)}"
+        )
     missing = [k for k, key in schema.items() if key.default is REQUIRED and k not in data]
     if missing:
-        raise ConfigError(f"{where}: missing required key(s) " + "; ".join(
-            f"{k} [{schema[k].unit}] ({schema[k].describe()})" for k in missing))
+        raise ConfigError(
+            f"{where}: missing required key(s) "
+            + "; ".join(f"{k} [{schema[k].unit}] ({schema[k].describe()})" for k in missing)
+        )
     out = {}
     for name, key in schema.items():
         try:
@@ -178,7 +202,8 @@ class _Loader(yaml.SafeLoader):
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"))
+    list("-+0123456789"),
+)
 
 
 def load_yaml(path) -> dict:
@@ -197,8 +222,9 @@ def load_yaml(path) -> dict:
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of keys to values at the top level, "
-                          f"got {type(data).__name__}")
+        raise ConfigError(
+            f"{path}: expected a mapping of keys to values at the top level, got {type(data).__name__}"
+        )
     return data
 
 

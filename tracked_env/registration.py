@@ -15,10 +15,14 @@ import warnings
 from dataclasses import dataclass, field
 
 FAMILIES = {
-    "soft_soil": ("tracked_env.envs.soft_soil:TrackedSoftSoilEnv",
-                  "tracked_env.envs.vector:TrackedSoftSoilVectorEnv"),
-    "terrain": ("tracked_env.envs.terrain_env:TrackedTerrainEnv",
-                "tracked_env.envs.vector:TrackedTerrainVectorEnv"),
+    "soft_soil": (
+        "tracked_env.envs.soft_soil:TrackedSoftSoilEnv",
+        "tracked_env.envs.vector:TrackedSoftSoilVectorEnv",
+    ),
+    "terrain": (
+        "tracked_env.envs.terrain_env:TrackedTerrainEnv",
+        "tracked_env.envs.vector:TrackedTerrainVectorEnv",
+    ),
 }
 """Family -> (entry point, vector entry point)."""
 
@@ -29,15 +33,24 @@ V1_ACCEL_MAX_M_S2 = 2.0
 carry, so that a full-speed command digs the vehicle in there."""
 
 
-TERRAIN_V1 = {"accel_max_m_s2": V1_ACCEL_MAX_M_S2, "observe_headroom": True,
-              "map_radius_m": 60.0, "map_resolution_m": 120.0 / 36, "map_frame": "arena",
-              "near_map_radius_m": 40.0,
-              "near_map_resolution_m": 2.0, "observation_format": "dict",
-              "detour_check": "full", "arena_exit": "fail", "route_map": "prior"}
+TERRAIN_V1 = {
+    "accel_max_m_s2": V1_ACCEL_MAX_M_S2,
+    "observe_headroom": True,
+    "map_radius_m": 60.0,
+    "map_resolution_m": 120.0 / 36,
+    "map_frame": "arena",
+    "near_map_radius_m": 40.0,
+    "near_map_resolution_m": 2.0,
+    "observation_format": "dict",
+    "detour_check": "full",
+    "arena_exit": "fail",
+    "route_map": "prior",
+}
 """What TrackedTerrain-v1 sets over v0's keywords at every level (docs/environment.md,
 "TrackedTerrain-v1"): v1's rate-limited speed command and headroom entry, a map view of the
 prior map at 3 1/3 m per cell over the whole 120 m arena in the arena's frame (37 x 37 cells,
-the same all episode; the vehicle's pose in the vector), a near map view of the prior map at 2 m per cell reaching 40 m (where a
+the same all episode; the vehicle's pose in the vector), a near map view of the prior map at
+2 m per cell reaching 40 m (where a
 coarser map misplaces the soil edges and slopes that decide the route), the Dict
 observation, the planner's full search for episodes drawn on the fly (``task_bank=None``),
 leaving the map ending the episode as a failure, with its penalty and cost
@@ -45,8 +58,11 @@ leaving the map ending the episode as a failure, with its penalty and cost
 and the opt-in route hint searched on the prior map (``route_map``), not on the truth."""
 
 LEVELS = {
-    "easy": {"terrain_config": {"max_slope_deg": 25.0}, "features_per_episode": 0,
-             "goal_distance_m": [20.0, 40.0]},
+    "easy": {
+        "terrain_config": {"max_slope_deg": 25.0},
+        "features_per_episode": 0,
+        "goal_distance_m": [20.0, 40.0],
+    },
     "medium": {"terrain_config": {"max_slope_deg": 30.0}, "goal_distance_m": [35.0, 65.0]},
     "hard": {},
 }
@@ -84,11 +100,14 @@ class EnvEntry:
 
 ENVS = (
     EnvEntry("TrackedSoftSoil-v0", "soft_soil", 100),
-    EnvEntry("TrackedSoftSoil-v1", "soft_soil", 100,
-             {"speed_ramp": True, "accel_max_m_s2": V1_ACCEL_MAX_M_S2, "observe_headroom": True}),
+    EnvEntry(
+        "TrackedSoftSoil-v1",
+        "soft_soil",
+        100,
+        {"speed_ramp": True, "accel_max_m_s2": V1_ACCEL_MAX_M_S2, "observe_headroom": True},
+    ),
     EnvEntry("TrackedTerrain-v0", "terrain", 200),
-    *(EnvEntry(f"TrackedTerrain{level.title()}-v1", "terrain", 200, terrain_v1(level))
-      for level in LEVELS),
+    *(EnvEntry(f"TrackedTerrain{level.title()}-v1", "terrain", 200, terrain_v1(level)) for level in LEVELS),
 )
 """Every registered id, in order."""
 
@@ -116,8 +135,15 @@ def register(gym) -> None:
     with colour codes in every log, is silenced for these ids only."""
     for entry in ENVS:
         if entry.id not in gym.registry:
-            gym.register(id=entry.id, entry_point=entry.entry_point,
-                         vector_entry_point=entry.vector_entry_point,
-                         max_episode_steps=entry.max_episode_steps, kwargs=dict(entry.kwargs))
-        warnings.filterwarnings("ignore", category=DeprecationWarning,
-                                message=rf".*The environment {re.escape(entry.id)} is out of date")
+            gym.register(
+                id=entry.id,
+                entry_point=entry.entry_point,
+                vector_entry_point=entry.vector_entry_point,
+                max_episode_steps=entry.max_episode_steps,
+                kwargs=dict(entry.kwargs),
+            )
+        warnings.filterwarnings(
+            "ignore",
+            category=DeprecationWarning,
+            message=rf".*The environment {re.escape(entry.id)} is out of date",
+        )

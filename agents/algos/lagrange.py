@@ -101,5 +101,7 @@ class LagrangeMultiplier:
         return self.value
 
     def __repr__(self) -> str:
-        return (f"LagrangeMultiplier(cost_limit={self.cost_limit}, options={self.options}, "
-                f"value={self.value}, integral={self.integral}, previous_cost={self.previous_cost})")
+        return (
+            f"LagrangeMultiplier(cost_limit={self.cost_limit}, options={self.options}, "
+            f"value={self.value}, integral={self.integral}, previous_cost={self.previous_cost})"
+        )

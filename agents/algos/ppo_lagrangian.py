@@ -79,7 +79,8 @@ class CostActorCriticPolicy(ActorCriticPolicy):
             arch = self.net_arch["vf"] if isinstance(self.net_arch, dict) else self.net_arch
             self.cost_net_arch = list(arch)
         self.cost_value_net = nn.Sequential(
-            *create_mlp(self.features_dim, 1, self.cost_net_arch, self.activation_fn))
+            *create_mlp(self.features_dim, 1, self.cost_net_arch, self.activation_fn)
+        )
         if self.ortho_init:
             self.cost_value_net.apply(lambda m: self.init_weights(m, gain=np.sqrt(2)))
             self.init_weights(self.cost_value_net[-1], gain=1.0)
@@ -149,10 +150,14 @@ class CostRolloutBuffer(StepMajorRolloutBuffer):
         yield from super().get(batch_size)
 
     def _get_samples(self, batch_inds: np.ndarray, env=None) -> CostRolloutBufferSamples:
-        cost_data = (self.cost_values[batch_inds].flatten(), self.cost_advantages[batch_inds].flatten(),
-                     self.cost_returns[batch_inds].flatten())
-        return CostRolloutBufferSamples(*super()._get_samples(batch_inds, env),
-                                        *map(self.to_torch, cost_data))
+        cost_data = (
+            self.cost_values[batch_inds].flatten(),
+            self.cost_advantages[batch_inds].flatten(),
+            self.cost_returns[batch_inds].flatten(),
+        )
+        return CostRolloutBufferSamples(
+            *super()._get_samples(batch_inds, env), *map(self.to_torch, cost_data)
+        )
 
 
 class _CostRecorder(BaseCallback):
@@ -190,8 +195,9 @@ class PPOLagrangian(PPO):
 
     policy_aliases = {"MlpPolicy": CostActorCriticPolicy}
 
-    def __init__(self, policy, env, *, cost_limit: float | None = None, lagrangian: dict | None = None,
-                 **kwargs):
+    def __init__(
+        self, policy, env, *, cost_limit: float | None = None, lagrangian: dict | None = None, **kwargs
+    ):
         kwargs.setdefault("rollout_buffer_class", CostRolloutBuffer)
         if kwargs.get("_init_setup_model", True):  # False in load(), which restores the saved one
             self.multiplier = LagrangeMultiplier(cost_limit, lagrangian)
@@ -209,21 +215,28 @@ class PPOLagrangian(PPO):
 
     def _setup_model(self) -> None:
         if isinstance(self.observation_space, spaces.Dict):
-            raise ConfigError("PPOLagrangian: Dict observation spaces are not supported "
-                              "(CostRolloutBuffer is a flat RolloutBuffer)")
+            raise ConfigError(
+                "PPOLagrangian: Dict observation spaces are not supported "
+                "(CostRolloutBuffer is a flat RolloutBuffer)"
+            )
         buffer_class = self.rollout_buffer_class
         if not (isinstance(buffer_class, type) and issubclass(buffer_class, CostRolloutBuffer)):
-            raise ConfigError(f"PPOLagrangian: rollout_buffer_class must be a CostRolloutBuffer "
-                              f"subclass, got {buffer_class!r}")
+            raise ConfigError(
+                f"PPOLagrangian: rollout_buffer_class must be a CostRolloutBuffer "
+                f"subclass, got {buffer_class!r}"
+            )
         if not issubclass(self.policy_class, CostActorCriticPolicy):
-            raise ConfigError(f"PPOLagrangian: policy must be 'MlpPolicy' or a CostActorCriticPolicy "
-                              f"subclass, got {self.policy_class.__name__}")
+            raise ConfigError(
+                f"PPOLagrangian: policy must be 'MlpPolicy' or a CostActorCriticPolicy "
+                f"subclass, got {self.policy_class.__name__}"
+            )
         super()._setup_model()
 
     # -- rollout collection: costs via _CostRecorder --------------------------------------
 
-    def _setup_learn(self, total_timesteps, callback=None, reset_num_timesteps=True, tb_log_name="run",
-                     progress_bar=False):
+    def _setup_learn(
+        self, total_timesteps, callback=None, reset_num_timesteps=True, tb_log_name="run", progress_bar=False
+    ):
         if reset_num_timesteps or self._last_obs is None:  # SB3 resets the env: episodes restart
             self._episode_cost_sums = np.zeros(self.n_envs)
         return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
@@ -244,12 +257,15 @@ class PPOLagrangian(PPO):
         costs = np.empty(len(infos))
         for i, info in enumerate(infos):
             if COST_KEY not in info:
-                raise KeyError(f"PPOLagrangian needs info[{COST_KEY!r}] [cost per step] on every env "
-                               f"step; env {i}'s step info has keys {sorted(info)}")
+                raise KeyError(
+                    f"PPOLagrangian needs info[{COST_KEY!r}] [cost per step] on every env "
+                    f"step; env {i}'s step info has keys {sorted(info)}"
+                )
             costs[i] = info[COST_KEY]
             if not math.isfinite(costs[i]):
-                raise ValueError(f"info[{COST_KEY!r}] [cost per step] must be finite, got {info[COST_KEY]!r} "
-                                 f"from env {i}")
+                raise ValueError(
+                    f"info[{COST_KEY!r}] [cost per step] must be finite, got {info[COST_KEY]!r} from env {i}"
+                )
         self._episode_cost_sums += costs
         for i in np.flatnonzero(dones):
             self._rollout_episode_costs.append(float(self._episode_cost_sums[i]))
@@ -258,8 +274,11 @@ class PPOLagrangian(PPO):
             cost_values = self.policy.predict_cost_values(obs_as_tensor(self._last_obs, self.device))
             stored = costs.copy()
             for i, info in enumerate(infos):  # as OnPolicyAlgorithm.collect_rollouts does for rewards
-                if (dones[i] and info.get("terminal_observation") is not None
-                        and info.get("TimeLimit.truncated", False)):
+                if (
+                    dones[i]
+                    and info.get("terminal_observation") is not None
+                    and info.get("TimeLimit.truncated", False)
+                ):
                     terminal_obs = self.policy.obs_to_tensor(info["terminal_observation"])[0]
                     stored[i] += self.gamma * self.policy.predict_cost_values(terminal_obs)[0].item()
         self.rollout_buffer.add_costs(stored, cost_values)
@@ -312,16 +331,18 @@ class PPOLagrangian(PPO):
                 advantages = (advantages - lam * cost_advantages) / (1.0 + lam)
 
                 ratio = th.exp(log_prob - data.old_log_prob)
-                policy_loss = -th.min(advantages * ratio,
-                                      advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)).mean()
+                policy_loss = -th.min(
+                    advantages * ratio, advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+                ).mean()
                 pg_losses.append(policy_loss.item())
                 clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
 
                 if self.clip_range_vf is None:
                     values_pred = values
                 else:
-                    values_pred = data.old_values + th.clamp(values - data.old_values,
-                                                             -clip_range_vf, clip_range_vf)
+                    values_pred = data.old_values + th.clamp(
+                        values - data.old_values, -clip_range_vf, clip_range_vf
+                    )
                 value_loss = F.mse_loss(data.returns, values_pred)
                 value_losses.append(value_loss.item())
                 cost_value_loss = F.mse_loss(data.cost_returns, cost_values)
@@ -330,8 +351,9 @@ class PPOLagrangian(PPO):
                 entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
                 entropy_losses.append(entropy_loss.item())
 
-                loss = (policy_loss + self.ent_coef * entropy_loss
-                        + self.vf_coef * (value_loss + cost_value_loss))
+                loss = (
+                    policy_loss + self.ent_coef * entropy_loss + self.vf_coef * (value_loss + cost_value_loss)
+                )
 
                 with th.no_grad():
                     log_ratio = log_prob - data.old_log_prob
@@ -361,10 +383,13 @@ class PPOLagrangian(PPO):
         self.logger.record("train/approx_kl", np.mean(approx_kl_divs))
         self.logger.record("train/clip_fraction", np.mean(clip_fractions))
         self.logger.record("train/loss", loss.item())
-        self.logger.record("train/explained_variance",
-                           explained_variance(buf.values.flatten(), buf.returns.flatten()))
-        self.logger.record("train/cost_explained_variance",
-                           explained_variance(buf.cost_values.flatten(), buf.cost_returns.flatten()))
+        self.logger.record(
+            "train/explained_variance", explained_variance(buf.values.flatten(), buf.returns.flatten())
+        )
+        self.logger.record(
+            "train/cost_explained_variance",
+            explained_variance(buf.cost_values.flatten(), buf.cost_returns.flatten()),
+        )
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

@@ -3,14 +3,20 @@
 
 from __future__ import annotations
 
-HELP = "return-cost study of evaluated multi-seed runs: table + Pareto figure of success and return against cost"
+HELP = (
+    "return-cost study of evaluated multi-seed runs: table + Pareto figure of success and return against cost"
+)
 
 
 def add_arguments(parser) -> None:
     """The command's flags (light: no matplotlib import)."""
-    parser.add_argument("runs", nargs="+", metavar="LABEL=RUN",
-                        help="a label and a run folder trained with --seeds and evaluated "
-                             "(tracked-env evaluate --run RUN), e.g. 'penalty 0.3=runs/ppo_cp03'")
+    parser.add_argument(
+        "runs",
+        nargs="+",
+        metavar="LABEL=RUN",
+        help="a label and a run folder trained with --seeds and evaluated "
+        "(tracked-env evaluate --run RUN), e.g. 'penalty 0.3=runs/ppo_cp03'",
+    )
     parser.add_argument("--out", default="return_cost.png", help="the figure (PNG; default return_cost.png)")
     parser.add_argument("--csv", help="also write the table's numbers here (one row per run)")
 
@@ -20,8 +26,13 @@ def run(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from tracked_env.agents.evaluation.study import (study_figure, study_points, study_references, study_table,
-                                                     write_points)
+    from tracked_env.agents.evaluation.study import (
+        study_figure,
+        study_points,
+        study_references,
+        study_table,
+        write_points,
+    )
 
     runs = {}
     for item in args.runs:

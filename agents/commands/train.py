@@ -16,24 +16,41 @@ HELP = "train PPO or PPO-Lagrangian on a registered env from a YAML config (runs
 def add_arguments(parser) -> None:
     """The command's flags (light: no torch or SB3 import)."""
     parser.add_argument("--config", help="PPO YAML config, e.g. configs/ppo.yaml")
-    parser.add_argument("--resume", metavar="RUN_DIR",
-                        help="continue runs/<name> (or each unfinished runs/<name>/seed_<k>) from its "
-                             "last checkpoint to its config's n_timesteps, with the config it stored "
-                             "(no --config); same result as an uninterrupted run")
+    parser.add_argument(
+        "--resume",
+        metavar="RUN_DIR",
+        help="continue runs/<name> (or each unfinished runs/<name>/seed_<k>) from its "
+        "last checkpoint to its config's n_timesteps, with the config it stored "
+        "(no --config); same result as an uninterrupted run",
+    )
     parser.add_argument("--name", help="run name (default: the config file's stem)")
     parser.add_argument("--runs-dir", help="parent folder of runs (default: runs)")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
-    parser.add_argument("--no-progress", action="store_true",
-                        help="no progress bar (there is none anyway when the output is not a terminal)")
-    parser.add_argument("--seeds", type=int, nargs="+", metavar="K",
-                        help="train once per seed instead of the config's seed, in parallel, into "
-                             "runs/<name>/seed_<k>/ (evaluate --run runs/<name> aggregates them)")
-    parser.add_argument("--env-kwargs", type=env_kwargs, default={}, metavar="JSON",
-                        help="env keywords over the config's env_kwargs, as a JSON object (null: "
-                             "None, e.g. '{\"task_bank\": null}' draws episodes on the fly; "
-                             "Infinity for inf); the run's config.yaml stores the result")
-    parser.add_argument("--jobs", type=int,
-                        help="[processes] seeds trained at once with --seeds (default: min(seeds, cores))")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (there is none anyway when the output is not a terminal)",
+    )
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        metavar="K",
+        help="train once per seed instead of the config's seed, in parallel, into "
+        "runs/<name>/seed_<k>/ (evaluate --run runs/<name> aggregates them)",
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        type=env_kwargs,
+        default={},
+        metavar="JSON",
+        help="env keywords over the config's env_kwargs, as a JSON object (null: "
+        "None, e.g. '{\"task_bank\": null}' draws episodes on the fly; "
+        "Infinity for inf); the run's config.yaml stores the result",
+    )
+    parser.add_argument(
+        "--jobs", type=int, help="[processes] seeds trained at once with --seeds (default: min(seeds, cores))"
+    )
 
 
 def run(args) -> int:
@@ -41,12 +58,23 @@ def run(args) -> int:
     from tracked_env.agents.train import EXIT_INTERRUPTED, train
 
     if args.resume is not None:
-        given = [flag for flag, value in (("--config", args.config), ("--name", args.name),
-                                          ("--runs-dir", args.runs_dir), ("--overwrite", args.overwrite),
-                                          ("--seeds", args.seeds), ("--jobs", args.jobs),
-                                          ("--env-kwargs", args.env_kwargs)) if value]
+        given = [
+            flag
+            for flag, value in (
+                ("--config", args.config),
+                ("--name", args.name),
+                ("--runs-dir", args.runs_dir),
+                ("--overwrite", args.overwrite),
+                ("--seeds", args.seeds),
+                ("--jobs", args.jobs),
+                ("--env-kwargs", args.env_kwargs),
+            )
+            if value
+        ]
         if given:
-            raise ValueError(f"--resume uses the run folder's own config.yaml and name: drop {', '.join(given)}")
+            raise ValueError(
+                f"--resume uses the run folder's own config.yaml and name: drop {', '.join(given)}"
+            )
         return _resume(args.resume, progress_bar=not args.no_progress)
     if args.config is None:
         raise ValueError("give --config (a new run) or --resume RUN_DIR (continue one)")
@@ -57,19 +85,30 @@ def run(args) -> int:
         if args.seeds:
             from tracked_env.agents.seeds import train_seeds
 
-            results = train_seeds(args.config, args.seeds, name=args.name, runs_dir=args.runs_dir,
-                                  overwrite=args.overwrite, jobs=args.jobs,
-                                  echo=lambda line: print(line, flush=True),
-                                  env_kwargs=args.env_kwargs)
+            results = train_seeds(
+                args.config,
+                args.seeds,
+                name=args.name,
+                runs_dir=args.runs_dir,
+                overwrite=args.overwrite,
+                jobs=args.jobs,
+                echo=lambda line: print(line, flush=True),
+                env_kwargs=args.env_kwargs,
+            )
             statuses = {status for _, status in results.values()}
             parent = next(iter(results.values()))[0].parent
             if statuses != {"completed"}:
                 return EXIT_INTERRUPTED if "interrupted" in statuses else 1
             print(f"next: tracked-env evaluate --run {parent}")
             return 0
-        run_dir, status = train(args.config, name=args.name, runs_dir=args.runs_dir,
-                                overwrite=args.overwrite, progress_bar=not args.no_progress,
-                                env_kwargs=args.env_kwargs)
+        run_dir, status = train(
+            args.config,
+            name=args.name,
+            runs_dir=args.runs_dir,
+            overwrite=args.overwrite,
+            progress_bar=not args.no_progress,
+            env_kwargs=args.env_kwargs,
+        )
     except FileExistsError as exc:
         raise ValueError(str(exc)) from None
     _report(run_dir, status)
@@ -115,5 +154,8 @@ def _resume(path, progress_bar: bool) -> int:
 def _report(run_dir, status: str) -> None:
     meta = json.loads((run_dir / "meta.json").read_text())
     resumed = f" (resumed from step {meta['resumed_from'][-1]})" if meta.get("resumed_from") else ""
-    print(f"{status}: {meta['timesteps']} steps{resumed} in {meta['wall_time_s']} s "
-          f"({meta['steps_per_s']} steps/s) -> {run_dir}", flush=True)
+    print(
+        f"{status}: {meta['timesteps']} steps{resumed} in {meta['wall_time_s']} s "
+        f"({meta['steps_per_s']} steps/s) -> {run_dir}",
+        flush=True,
+    )

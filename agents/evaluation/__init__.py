@@ -14,7 +14,8 @@ computes the statistics and the agreement with the analytic go/no-go model,
 - ``report.md``: outcome table per policy (success with a 95 % Wilson interval,
   failures by reason, time limit, left arena, time to goal [s], energy [kJ], cost rate
   [1/step]), with ``planner_matched`` among the baselines the policy's success as a
-  share of its (the reference of learned policies), the same per soil, the agreement with the analytic go/no-go model, and for
+  share of its (the reference of learned policies), the same per soil, the agreement with
+  the analytic go/no-go model, and for
   a policy trained with a cost budget (``cost_limit``, algo ppo_lagrangian) its mean
   episode cost with a 95 % Student t interval against that limit (met / violated); on
   TrackedTerrain-v0 also the failures by terrain feature (soil, grade, side slope and the
@@ -38,18 +39,51 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from tracked_env.agents.evaluation.episodes import (DEFAULT_EPISODES, ENV_IDS, EVAL_SEED_BASE, HELD_OUT_SOILS,
-                                                    SOFT_SOIL_ENV, TERRAIN_ENV, TERRAIN_EVAL_KWARGS,
-                                                    TRAINING_ONLY_KWARGS, is_terrain,
-                                                    EvalEpisode, PolicyEpisode, episode_terrains,
-                                                    evaluation_env_kwargs, evaluation_episodes, run_policies,
-                                                    training_soil_names)
+from tracked_env.agents.evaluation.episodes import (
+    DEFAULT_EPISODES,
+    ENV_IDS,
+    EVAL_SEED_BASE,
+    HELD_OUT_SOILS,
+    SOFT_SOIL_ENV,
+    TERRAIN_ENV,
+    TERRAIN_EVAL_KWARGS,
+    TRAINING_ONLY_KWARGS,
+    EvalEpisode,
+    PolicyEpisode,
+    episode_terrains,
+    evaluation_env_kwargs,
+    evaluation_episodes,
+    is_terrain,
+    run_policies,
+    training_soil_names,
+)
 from tracked_env.registration import env_entry
 
-__all__ = ["BASELINES", "MAP_BASELINES", "MAP_VIEW_KEYS", "MATCHED", "baseline_env_kwargs", "DEFAULT_EPISODES", "ENV_IDS", "EVAL_SEED_BASE", "HELD_OUT_SOILS", "SOFT_SOIL_ENV",
-           "TERRAIN_ENV", "TERRAIN_BASELINES", "TERRAIN_EVAL_KWARGS", "TRAINING_ONLY_KWARGS", "EvalEpisode", "PolicyEpisode",
-           "baselines_for", "episode_terrains", "evaluate", "evaluation_env_kwargs", "evaluation_episodes", "run_policies",
-           "training_soil_names"]
+__all__ = [
+    "BASELINES",
+    "MAP_BASELINES",
+    "MAP_VIEW_KEYS",
+    "MATCHED",
+    "baseline_env_kwargs",
+    "DEFAULT_EPISODES",
+    "ENV_IDS",
+    "EVAL_SEED_BASE",
+    "HELD_OUT_SOILS",
+    "SOFT_SOIL_ENV",
+    "TERRAIN_ENV",
+    "TERRAIN_BASELINES",
+    "TERRAIN_EVAL_KWARGS",
+    "TRAINING_ONLY_KWARGS",
+    "EvalEpisode",
+    "PolicyEpisode",
+    "baselines_for",
+    "episode_terrains",
+    "evaluate",
+    "evaluation_env_kwargs",
+    "evaluation_episodes",
+    "run_policies",
+    "training_soil_names",
+]
 
 BASELINES = ("random", "naive", "oracle")
 TERRAIN_BASELINES = BASELINES + ("planner",)
@@ -61,8 +95,13 @@ policy is measured against) and the privileged planner (the whole true map: an u
 MATCHED = "planner_matched"
 
 
-MAP_VIEW_KEYS = ("map_radius_m", "map_resolution_m", "map_frame", "near_map_radius_m",
-                 "near_map_resolution_m")
+MAP_VIEW_KEYS = (
+    "map_radius_m",
+    "map_resolution_m",
+    "map_frame",
+    "near_map_radius_m",
+    "near_map_resolution_m",
+)
 """The env keywords of the map views (what the information-matched planner knows beyond the
 local view); they do not change an episode's task."""
 
@@ -78,8 +117,11 @@ def baselines_for(env_id: str, env_kwargs: dict | None = None) -> tuple:
     if not is_terrain(env_id):
         return BASELINES
     registered = env_entry(env_id).kwargs
-    return (MAP_BASELINES if _has_map_view(registered) or _has_map_view({**registered, **(env_kwargs or {})})
-            else TERRAIN_BASELINES)
+    return (
+        MAP_BASELINES
+        if _has_map_view(registered) or _has_map_view({**registered, **(env_kwargs or {})})
+        else TERRAIN_BASELINES
+    )
 
 
 def baseline_env_kwargs(name: str, env_kwargs: dict, env_id: str) -> dict:
@@ -87,16 +129,29 @@ def baseline_env_kwargs(name: str, env_kwargs: dict, env_id: str) -> dict:
     information-matched planner keeps the registered env's map views where ``env_kwargs``
     (a policy that leaves them out of its observation) would turn them off, so that it stays
     the level's reference; the episodes are the same."""
-    if name != MATCHED or not _has_map_view(env_entry(env_id).kwargs) or _has_map_view(
-            {**env_entry(env_id).kwargs, **env_kwargs}):
+    if (
+        name != MATCHED
+        or not _has_map_view(env_entry(env_id).kwargs)
+        or _has_map_view({**env_entry(env_id).kwargs, **env_kwargs})
+    ):
         return env_kwargs
     return {k: v for k, v in env_kwargs.items() if k not in MAP_VIEW_KEYS}
 
 
-def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | None = None,
-             env_id: str = SOFT_SOIL_ENV, title: str = "ppo", source: str = "",
-             training_log=None, baselines=None, baseline_runs: dict | None = None,
-             progress: bool = True) -> Path:
+def evaluate(
+    policy,
+    env_kwargs: dict,
+    out,
+    *,
+    episodes: list[EvalEpisode] | None = None,
+    env_id: str = SOFT_SOIL_ENV,
+    title: str = "ppo",
+    source: str = "",
+    training_log=None,
+    baselines=None,
+    baseline_runs: dict | None = None,
+    progress: bool = True,
+) -> Path:
     """Run ``policy`` and ``baselines`` on ``episodes``; write the report into ``out``.
 
     ``policy``: anything with SB3's ``predict`` (None: baselines only), with its cost
@@ -104,7 +159,8 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     ``cost_limit``); ``env_kwargs``: those it was trained with (the evaluation env drops
     ``TRAINING_ONLY_KWARGS``). ``episodes``: default ``evaluation_episodes(env_id=env_id)``;
     ``baselines``: default :func:`baselines_for` ``env_id`` and the evaluation env kwargs,
-    seeded with the first episode's seed. ``training_log``: an EvalCallback ``evaluations.npz`` for the training
+    seeded with the first episode's seed. ``training_log``: an EvalCallback
+    ``evaluations.npz`` for the training
     curve (None: no curve). ``baseline_runs``: None, or a dict shared across calls (the
     seeds of one run folder, :func:`tracked_env.agents.seeds.evaluate_seeds`) in which the
     baselines' runs are kept by env id, evaluation env kwargs, episodes and baselines: a
@@ -130,15 +186,27 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     _check_observation_shape(policy, probe, env_id, eval_kwargs)
     trained_on = training_soil_names(env_kwargs, env_id)
 
-    runs = [] if policy is None else run_policies({title: lambda env: policy}, eval_kwargs, episodes,
-                                                  env_id=env_id, progress=progress)
+    runs = (
+        []
+        if policy is None
+        else run_policies(
+            {title: lambda env: policy}, eval_kwargs, episodes, env_id=env_id, progress=progress
+        )
+    )
     cache = {} if baseline_runs is None else baseline_runs
     key = (env_id, repr(sorted(eval_kwargs.items())), tuple(episodes), tuple(baselines))
     if key not in cache:
-        cache[key] = [r for b in baselines
-                      for r in run_policies({b: lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)},
-                                            baseline_env_kwargs(b, eval_kwargs, env_id), episodes,
-                                            env_id=env_id, progress=progress)]
+        cache[key] = [
+            r
+            for b in baselines
+            for r in run_policies(
+                {b: lambda env, b=b: make_policy(b, env, seed=episodes[0].seed)},
+                baseline_env_kwargs(b, eval_kwargs, env_id),
+                episodes,
+                env_id=env_id,
+                progress=progress,
+            )
+        ]
     runs += cache[key]
 
     limit = getattr(policy, "cost_limit", None)
@@ -147,8 +215,14 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
     for row in summary:  # the policy's budget, none for the baselines; success against the reference
         row["cost_limit"] = float(limit) if limit is not None and row["policy"] == title else float("nan")
         row["success_vs_planner_matched"] = row["success_rate"] / matched if matched > 0 else float("nan")
-    budget = None if limit is None else {
-        "policy": title, **metrics.cost_against_limit([r for r in runs if r.policy == title], float(limit))}
+    budget = (
+        None
+        if limit is None
+        else {
+            "policy": title,
+            **metrics.cost_against_limit([r for r in runs if r.policy == title], float(limit)),
+        }
+    )
     vstar = metrics.fastest_speeds(runs, probe)
     agree = metrics.agreement(runs, vstar)
     failures = terrains = None
@@ -162,22 +236,23 @@ def evaluate(policy, env_kwargs: dict, out, *, episodes: list[EvalEpisode] | Non
             terrains = episode_terrains(eval_kwargs, [ep for ep in episodes if ep.index in drawn], env_id)
     report.write_csvs(out, runs, summary, agree, vstar, trained_on, failures)
 
-    pictures = plots.draw_all(out, runs, probe, title if policy is not None else None, training_log,
-                              terrains)
+    pictures = plots.draw_all(out, runs, probe, title if policy is not None else None, training_log, terrains)
     probe.close()
     seconds = time.perf_counter() - start
     code = f"tracked-env {versions()['tracked-env']}, git {git_commit()}; wall time {seconds:.0f} s"
-    header = report.header(title, source, env_id, env_kwargs, eval_kwargs, trained_on, episodes,
-                           runs, code)
-    return report.write_report(out, header, summary, agree, runs, episodes, trained_on, pictures,
-                               budget=budget, failures=failures)
+    header = report.header(title, source, env_id, env_kwargs, eval_kwargs, trained_on, episodes, runs, code)
+    return report.write_report(
+        out, header, summary, agree, runs, episodes, trained_on, pictures, budget=budget, failures=failures
+    )
 
 
 def _check_observation_shape(policy, env, env_id: str, eval_kwargs: dict) -> None:
     """ValueError when an SB3 policy expects other observations than the evaluation env gives."""
     model = getattr(policy, "model", None)
     if model is not None and model.observation_space.shape != env.observation_space.shape:
-        raise ValueError(f"the policy expects observations of shape {model.observation_space.shape}, "
-                         f"the env {env_id} with env_kwargs {eval_kwargs} gives "
-                         f"{env.observation_space.shape} (another version of the env? set the "
-                         f"observation keys the policy was trained with: --env-kwargs)")
+        raise ValueError(
+            f"the policy expects observations of shape {model.observation_space.shape}, "
+            f"the env {env_id} with env_kwargs {eval_kwargs} gives "
+            f"{env.observation_space.shape} (another version of the env? set the "
+            f"observation keys the policy was trained with: --env-kwargs)"
+        )

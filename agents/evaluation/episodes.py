@@ -38,8 +38,14 @@ EVAL_SEED_BASE = 2_000_000
 """Episode k of the evaluation set resets with seed EVAL_SEED_BASE + k (training seeds
 are at most agents.config.MAX_TRAIN_SEED plus agents.train.EVAL_SEED_OFFSET)."""
 
-TRAINING_ONLY_KWARGS = ("soils", "soil_perturbation", "progress_weight_per_m", "time_penalty_per_s",
-                        "success_bonus", "failure_penalty")
+TRAINING_ONLY_KWARGS = (
+    "soils",
+    "soil_perturbation",
+    "progress_weight_per_m",
+    "time_penalty_per_s",
+    "success_bonus",
+    "failure_penalty",
+)
 """Env kwargs of a run that the evaluation leaves at their defaults: the training soil
 distribution and the reward weights (the evaluation's metrics do not use the reward)."""
 
@@ -72,15 +78,19 @@ def is_terrain(env_id: str) -> bool:
     baselines add the planner); ValueError naming the registered ids for an unknown one."""
     return env_family(env_id) == "terrain"
 
-SPLIT_DESCRIPTIONS = {"drawn": "soil drawn from the env's default distribution",
-                      "held-out": "soil forced to one of HELD_OUT_SOILS",
-                      "given": "soil forced by --soils"}
-PALETTE_SPLIT_DESCRIPTIONS = {"drawn": "terrain drawn with the env's default patch palette",
-                              "held-out": "terrain drawn with the patch palette HELD_OUT_SOILS",
-                              "given": "terrain drawn with the patch palette given by --soils",
-                              "test": "the task bank's test split (maps unseen in training)",
-                              "seeded": "terrain drawn from each reset seed, outside the task bank, "
-                                        "verified on the fly"}
+
+SPLIT_DESCRIPTIONS = {
+    "drawn": "soil drawn from the env's default distribution",
+    "held-out": "soil forced to one of HELD_OUT_SOILS",
+    "given": "soil forced by --soils",
+}
+PALETTE_SPLIT_DESCRIPTIONS = {
+    "drawn": "terrain drawn with the env's default patch palette",
+    "held-out": "terrain drawn with the patch palette HELD_OUT_SOILS",
+    "given": "terrain drawn with the patch palette given by --soils",
+    "test": "the task bank's test split (maps unseen in training)",
+    "seeded": "terrain drawn from each reset seed, outside the task bank, verified on the fly",
+}
 """The splits on TrackedTerrain-v0, where an episode forces a palette, not a soil."""
 
 
@@ -112,8 +122,11 @@ class EvalEpisode:
         fly = self.task is None and has_task_bank(env_kwargs)
         if self.palette is None and not fly:
             return env_kwargs
-        return {**env_kwargs, **({"soils": list(self.palette)} if self.palette is not None else {}),
-                **({"task_bank": None} if fly else {})}
+        return {
+            **env_kwargs,
+            **({"soils": list(self.palette)} if self.palette is not None else {}),
+            **({"task_bank": None} if fly else {}),
+        }
 
 
 @dataclass(frozen=True)
@@ -128,8 +141,9 @@ class PolicyEpisode:
     on TrackedSoftSoil-v0."""
 
 
-def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int | None = None,
-                        env_id: str = SOFT_SOIL_ENV) -> list[EvalEpisode]:
+def evaluation_episodes(
+    n: int = DEFAULT_EPISODES, soils=None, seed_base: int | None = None, env_id: str = SOFT_SOIL_ENV
+) -> list[EvalEpisode]:
     """The fixed evaluation set: ``n`` episodes with seeds ``seed_base + k`` (None:
     ``EVAL_SEED_BASE``).
 
@@ -150,23 +164,32 @@ def evaluation_episodes(n: int = DEFAULT_EPISODES, soils=None, seed_base: int | 
         raise ValueError(f"seed_base [-] (the first reset seed) must be an integer >= 0, got {seed_base!r}")
     if is_terrain(env_id):
         if soils:
-            return [EvalEpisode(k, seed_base + k, None, "given", tuple(str(s) for s in soils))
-                    for k in range(n)]
+            return [
+                EvalEpisode(k, seed_base + k, None, "given", tuple(str(s) for s in soils)) for k in range(n)
+            ]
         if env_entry(env_id).kwargs.get("task_bank") is not None:
             if given:
                 return [EvalEpisode(k, seed_base + k, None, "seeded") for k in range(n)]
             return [EvalEpisode(k, seed_base + k, None, "test", task=k) for k in range(n)]
         n_train = n - (round(HELD_OUT_SHARE * n) if n > 1 else 0)
-        return [EvalEpisode(k, seed_base + k, None, "drawn" if k < n_train else "held-out",
-                            None if k < n_train else HELD_OUT_SOILS) for k in range(n)]
+        return [
+            EvalEpisode(
+                k,
+                seed_base + k,
+                None,
+                "drawn" if k < n_train else "held-out",
+                None if k < n_train else HELD_OUT_SOILS,
+            )
+            for k in range(n)
+        ]
     if soils:
-        return [EvalEpisode(k, seed_base + k, str(soils[k % len(soils)]), "given")
-                for k in range(n)]
+        return [EvalEpisode(k, seed_base + k, str(soils[k % len(soils)]), "given") for k in range(n)]
     n_held = round(HELD_OUT_SHARE * n) if n > 1 else 0
     n_train = n - n_held
-    return ([EvalEpisode(k, seed_base + k, None, "drawn") for k in range(n_train)]
-            + [EvalEpisode(k, seed_base + k, HELD_OUT_SOILS[(k - n_train) % len(HELD_OUT_SOILS)],
-                           "held-out") for k in range(n_train, n)])
+    return [EvalEpisode(k, seed_base + k, None, "drawn") for k in range(n_train)] + [
+        EvalEpisode(k, seed_base + k, HELD_OUT_SOILS[(k - n_train) % len(HELD_OUT_SOILS)], "held-out")
+        for k in range(n_train, n)
+    ]
 
 
 def split_description(split: str, env_id: str = SOFT_SOIL_ENV) -> str:
@@ -178,8 +201,7 @@ def evaluation_env_kwargs(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> dict
     """The run's env_kwargs without ``TRAINING_ONLY_KWARGS`` and the training split's
     ``num_maps``; on TrackedTerrain-v0 with ``TERRAIN_EVAL_KWARGS`` over them; on an env with
     a task bank its test split."""
-    kwargs = {k: v for k, v in env_kwargs.items()
-              if k not in TRAINING_ONLY_KWARGS + ("split", "num_maps")}
+    kwargs = {k: v for k, v in env_kwargs.items() if k not in TRAINING_ONLY_KWARGS + ("split", "num_maps")}
     if not is_terrain(env_id):
         return kwargs
     bank = {**env_entry(env_id).kwargs, **kwargs}.get("task_bank")
@@ -201,8 +223,13 @@ def training_soil_names(env_kwargs: dict, env_id: str = SOFT_SOIL_ENV) -> set[st
     return soil_entry_names(soils)
 
 
-def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
-                 env_id: str = SOFT_SOIL_ENV, progress: bool = True) -> list[PolicyEpisode]:
+def run_policies(
+    policies: dict,
+    env_kwargs: dict,
+    episodes: list[EvalEpisode],
+    env_id: str = SOFT_SOIL_ENV,
+    progress: bool = True,
+) -> list[PolicyEpisode]:
     """Run each ``name -> policy factory(env)`` deterministically on all ``episodes``, each
     policy in its own env (made with ``env_kwargs``, plus ``soils=`` the episode's palette
     where it has one: an env and a policy per palette), in order.
@@ -213,8 +240,9 @@ def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
     from tqdm import tqdm
 
     runs = []
-    with tqdm(total=len(policies) * len(episodes), desc="evaluating", unit="ep",
-              disable=None if progress else True) as bar:
+    with tqdm(
+        total=len(policies) * len(episodes), desc="evaluating", unit="ep", disable=None if progress else True
+    ) as bar:
         for name, factory in policies.items():
             made = {}  # palette -> (env, policy), made when first needed
             bar.set_postfix_str(name)
@@ -223,8 +251,9 @@ def run_policies(policies: dict, env_kwargs: dict, episodes: list[EvalEpisode],
                     env = gymnasium.make(env_id, **ep.env_kwargs(env_kwargs))
                     made[ep.palette] = env, factory(env)
                 env, policy = made[ep.palette]
-                run = run_episode(env, policy, seed=ep.seed, options=ep.options, deterministic=True,
-                                  record=True)
+                run = run_episode(
+                    env, policy, seed=ep.seed, options=ep.options, deterministic=True, record=True
+                )
                 terrain = getattr(env.unwrapped, "terrain", None)
                 runs.append(PolicyEpisode(name, ep, run, () if terrain is None else terrain.palette))
                 bar.update()

@@ -60,7 +60,8 @@ def mean_interval(values, confidence: float = 0.95) -> tuple[float, float]:
 def cost_against_limit(runs, cost_limit: float) -> dict:
     """A policy's mean episode cost [cost per episode] against its budget ``cost_limit``:
     ``episode_cost``, ``ci_low``/``ci_high`` (:func:`mean_interval` over its episodes, the
-    low end clipped at 0: costs are non-negative), ``cost_limit`` and ``verdict``: "met" when the mean is at most the limit, else "violated";
+    low end clipped at 0: costs are non-negative), ``cost_limit`` and ``verdict``: "met"
+    when the mean is at most the limit, else "violated";
     ``certain``: whether the whole interval lies on that side of the limit."""
     costs = [r.run.cost for r in runs]
     if not costs:
@@ -69,8 +70,14 @@ def cost_against_limit(runs, cost_limit: float) -> dict:
     lo, hi = mean_interval(costs)
     lo = max(lo, 0.0) if lo == lo else lo
     met = mean <= cost_limit
-    return {"episode_cost": mean, "ci_low": lo, "ci_high": hi, "cost_limit": cost_limit,
-            "verdict": "met" if met else "violated", "certain": bool(hi <= cost_limit if met else lo > cost_limit)}
+    return {
+        "episode_cost": mean,
+        "ci_low": lo,
+        "ci_high": hi,
+        "cost_limit": cost_limit,
+        "verdict": "met" if met else "violated",
+        "certain": bool(hi <= cost_limit if met else lo > cost_limit),
+    }
 
 
 def by_policy(runs) -> dict[str, list]:
@@ -96,8 +103,13 @@ def summarise(runs) -> list[dict]:
         wins = [r.run for r in mine if r.run.outcome == "success"]
         tallied = tally([r.run for r in mine])
         lo, hi = wilson_interval(len(wins), n)
-        row = {"policy": name, "episodes": n, "success_rate": tallied["rates"]["success"],
-               "success_ci_low": lo, "success_ci_high": hi}
+        row = {
+            "policy": name,
+            "episodes": n,
+            "success_rate": tallied["rates"]["success"],
+            "success_ci_low": lo,
+            "success_ci_high": hi,
+        }
         for outcome in OUTCOMES[1:]:
             row[f"{outcome}_rate"] = tallied["rates"][outcome]
         row["physical_failure_rate"] = tallied["rates"]["physical_failure"]
@@ -120,8 +132,9 @@ def ended_in_failure(step) -> bool:
     return step.info["outcome"] in FAILURE_REASONS
 
 
-def fastest_traversable_speed(vehicle, soil, curvatures, speed_min: float, speed_max: float,
-                              straight: float) -> np.ndarray:
+def fastest_traversable_speed(
+    vehicle, soil, curvatures, speed_min: float, speed_max: float, straight: float
+) -> np.ndarray:
     """V*(kappa) [m/s]: the fastest traversable speed in [speed_min, speed_max] at each
     signed curvature [1/m] (|kappa| <= ``straight`` [1/m]: straight running); NaN where none.
 
@@ -172,8 +185,13 @@ def fastest_speeds(runs, env) -> dict[tuple[str, int, int], float]:
             chosen.setdefault(id(r), (r, []))[1].append(k)
         for r, ks in chosen.values():
             vstar = fastest_traversable_speed(
-                u.vehicle, r.run.soil, [r.run.steps[k].info["curvature_1_m"] for k in ks],
-                u.speed_min_m_s, u.speed_max_m_s, u.straight_curvature_1_m)
+                u.vehicle,
+                r.run.soil,
+                [r.run.steps[k].info["curvature_1_m"] for k in ks],
+                u.speed_min_m_s,
+                u.speed_max_m_s,
+                u.straight_curvature_1_m,
+            )
             for k, vs in zip(ks, vstar):
                 out[(name, r.episode.index, k)] = vs
     return out
@@ -190,15 +208,25 @@ def agreement(runs, vstar: dict) -> list[dict]:
         failed = np.array([ended_in_failure(s) for s in steps])
         margins = np.array([s.info["verdict"]["margin"] for s in steps if is_go(s)])
         nogo = ~trav
-        row = {"policy": name, "actions": len(steps), "nogo_share": float(nogo.mean()),
-               "nogo_actions": int(nogo.sum()), "nogo_ended_in_failure": int((nogo & failed).sum())}
+        row = {
+            "policy": name,
+            "actions": len(steps),
+            "nogo_share": float(nogo.mean()),
+            "nogo_actions": int(nogo.sum()),
+            "nogo_ended_in_failure": int((nogo & failed).sum()),
+        }
         for reason in FAILURE_REASONS:
             row[f"nogo_{reason}"] = sum(1 for s in steps if s.info["verdict"]["reason"] == reason)
         for q in (5, 25, 50, 75, 95):
             row[f"margin_p{q}"] = float(np.percentile(margins, q)) if margins.size else float("nan")
         by_key = {(r.episode.index, k): s for r in mine for k, s in enumerate(r.run.steps)}
-        ratios = np.array([by_key[(e, k)].info["speed_m_s"] / vs for (p, e, k), vs in vstar.items()
-                           if p == name and np.isfinite(vs)])
+        ratios = np.array(
+            [
+                by_key[(e, k)].info["speed_m_s"] / vs
+                for (p, e, k), vs in vstar.items()
+                if p == name and np.isfinite(vs)
+            ]
+        )
         row["conservativeness_steps"] = int(ratios.size)
         for q in (10, 50, 90):
             row[f"speed_ratio_p{q}"] = float(np.percentile(ratios, q)) if ratios.size else float("nan")
@@ -277,9 +305,25 @@ def ground(step, weak_names: set) -> str:
 
 FAILURE_EVENTS = ("soil_change", "soft_patch", "steep")
 """The events of a :func:`failure_rows` row, in the report's order."""
-FAILURE_COLUMNS = ("policy", "episode", "seed", "reason", "step", "x_m", "y_m", "heading_rad", "speed_m_s",
-                   "curvature_1_m", "acceleration_m_s2", "soil", "soil_before", "grade_rad", "side_slope_rad",
-                   "soil_climb_rad", "palette_median_climb_rad") + FAILURE_EVENTS
+FAILURE_COLUMNS = (
+    "policy",
+    "episode",
+    "seed",
+    "reason",
+    "step",
+    "x_m",
+    "y_m",
+    "heading_rad",
+    "speed_m_s",
+    "curvature_1_m",
+    "acceleration_m_s2",
+    "soil",
+    "soil_before",
+    "grade_rad",
+    "side_slope_rad",
+    "soil_climb_rad",
+    "palette_median_climb_rad",
+) + FAILURE_EVENTS
 """The columns of :func:`failure_rows` (failures.csv), SI units."""
 
 
@@ -304,23 +348,36 @@ def failure_rows(runs, weak: WeakSoils) -> list[dict]:
         steps = r.run.steps
         k = len(steps) - 1
         soils = [r.run.soil_name] + [s.info["soil"] for s in steps]
-        window = soils[max(0, k - 1): k + 2]
+        window = soils[max(0, k - 1) : k + 2]
         info = steps[k].info
         soil = weak.by_name(r.terrain_palette)[info["soil"]]
         climb, median = weak.climb_rad(soil), weak.median_climb_rad(r.terrain_palette)
         x, y, heading = r.run.final_pose
-        rows.append({
-            "policy": r.policy, "episode": r.episode.index, "seed": r.episode.seed,
-            "reason": r.run.outcome, "step": k, "x_m": x, "y_m": y, "heading_rad": heading,
-            "speed_m_s": info["speed_m_s"], "curvature_1_m": info["curvature_1_m"],
-            "acceleration_m_s2": info["acceleration_m_s2"], "soil": info["soil"],
-            "soil_before": window[0], "grade_rad": info["grade_rad"],
-            "side_slope_rad": info["side_slope_rad"], "soil_climb_rad": climb,
-            "palette_median_climb_rad": median, "soil_change": len(set(window)) > 1,
-            "soft_patch": climb < median, "steep": is_steep(info["grade_rad"], info["side_slope_rad"])})
+        rows.append(
+            {
+                "policy": r.policy,
+                "episode": r.episode.index,
+                "seed": r.episode.seed,
+                "reason": r.run.outcome,
+                "step": k,
+                "x_m": x,
+                "y_m": y,
+                "heading_rad": heading,
+                "speed_m_s": info["speed_m_s"],
+                "curvature_1_m": info["curvature_1_m"],
+                "acceleration_m_s2": info["acceleration_m_s2"],
+                "soil": info["soil"],
+                "soil_before": window[0],
+                "grade_rad": info["grade_rad"],
+                "side_slope_rad": info["side_slope_rad"],
+                "soil_climb_rad": climb,
+                "palette_median_climb_rad": median,
+                "soil_change": len(set(window)) > 1,
+                "soft_patch": climb < median,
+                "steep": is_steep(info["grade_rad"], info["side_slope_rad"]),
+            }
+        )
     return rows
-
-
 
 
 def path_agreement(runs, weak: WeakSoils) -> list[dict]:
@@ -341,7 +398,9 @@ def path_agreement(runs, weak: WeakSoils) -> list[dict]:
             steps = [s for lab, s in labelled if lab == g]
             margins = np.array([s.info["verdict"]["margin"] for s in steps if is_go(s)])
             row[f"{g}_steps"] = len(steps)
-            row[f"{g}_nogo_share"] = (sum(not is_go(s) for s in steps) / len(steps)) if steps else float("nan")
+            row[f"{g}_nogo_share"] = (
+                (sum(not is_go(s) for s in steps) / len(steps)) if steps else float("nan")
+            )
             for q in (5, 50, 95):
                 row[f"{g}_margin_p{q}"] = float(np.percentile(margins, q)) if margins.size else float("nan")
         rows.append({"policy": name, **row})

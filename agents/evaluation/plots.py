@@ -14,12 +14,23 @@ import numpy as np
 
 from tracked_env.agents.evaluation.metrics import FAILURE_REASONS, by_policy, is_go
 
-_COLOURS = {"ppo": "tab:blue", "ppo-pretrained": "tab:blue", "random": "tab:gray",
-            "naive": "tab:red", "oracle": "tab:orange", "planner": "tab:green"}
+_COLOURS = {
+    "ppo": "tab:blue",
+    "ppo-pretrained": "tab:blue",
+    "random": "tab:gray",
+    "naive": "tab:red",
+    "oracle": "tab:orange",
+    "planner": "tab:green",
+}
 STRAIGHT_R = 300.0
 """Turning radius [m] at which the maps draw straight running (their right edge)."""
-_FAIL_MARK = {"immobilised": "X", "rollover": "v", "lateral_skid": ">", "inner_track_skid": "<",
-              "longitudinal_skid": "^"}
+_FAIL_MARK = {
+    "immobilised": "X",
+    "rollover": "v",
+    "lateral_skid": ">",
+    "inner_track_skid": "<",
+    "longitudinal_skid": "^",
+}
 
 
 def _colour(name: str) -> str:
@@ -37,8 +48,9 @@ def draw_all(out: Path, runs, env, main: str | None, training_log=None, terrains
     names = list(dict.fromkeys(r.policy for r in runs))
     pictures = gonogo_overlays(out, runs, env, main=main or ("oracle" if "oracle" in names else names[0]))
     if main is not None and "oracle" in names:
-        pictures.append(trajectories(out / "trajectories.png", runs, main, "oracle",
-                                     env.unwrapped.goal_radius_m))
+        pictures.append(
+            trajectories(out / "trajectories.png", runs, main, "oracle", env.unwrapped.goal_radius_m)
+        )
     pictures.append(margins(out / "margins.png", runs))
     if main is not None and terrains:
         reference = "planner_matched" if "planner_matched" in names else "planner"
@@ -71,15 +83,15 @@ def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_ma
     soils = sorted({r.run.soil_name for r in mine})
     cols = min(4, len(soils))
     rows = math.ceil(len(soils) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.3 * rows + 0.8), squeeze=False,
-                             constrained_layout=True)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.0 * cols, 3.3 * rows + 0.8), squeeze=False, constrained_layout=True
+    )
     cmap = ListedColormap(design.CATEGORY_COLOURS)
     norm = BoundaryNorm(np.arange(len(design.CATEGORIES) + 1) - 0.5, cmap.N)
     for ax, name in zip(axes.flat, soils):
         on_soil = [r for r in mine if r.run.soil_name == name]
         grid = design.solve_grid(u.vehicle, on_soil[0].run.soil, speeds, radii)
-        ax.pcolormesh(radii, speeds, design.category_codes(grid), cmap=cmap, norm=norm,
-                      shading="nearest")
+        ax.pcolormesh(radii, speeds, design.category_codes(grid), cmap=cmap, norm=norm, shading="nearest")
         ax.set_xscale("log")
         ax.set_xlim(radii[0] / 1.1, STRAIGHT_R * 1.1)
         steps = [s for r in on_soil for s in r.run.steps]
@@ -90,20 +102,29 @@ def gonogo_overlays(out: Path, runs, env, main: str, path_name: str = "gonogo_ma
         ax.scatter(radius[go], speed[go], s=8, c="k", alpha=0.4, lw=0)
         ax.scatter(radius[~go], speed[~go], s=28, c="red", marker="x")
         drawn = on_soil[0].episode.soil is None
-        ax.set_title(f"{name}: {len(on_soil)} ep{', drawn' if drawn else ''}, "
-                     f"{int((~go).sum())}/{go.size} no-go", fontsize=8)
+        ax.set_title(
+            f"{name}: {len(on_soil)} ep{', drawn' if drawn else ''}, {int((~go).sum())}/{go.size} no-go",
+            fontsize=8,
+        )
         ax.set_xlabel("R [m]", fontsize=8)
         ax.set_ylabel("V [m/s]", fontsize=8)
         ax.tick_params(labelsize=7)
-    for ax in axes.flat[len(soils):]:
+    for ax in axes.flat[len(soils) :]:
         ax.set_visible(False)
-    handles = [Patch(facecolor=c, label=n.replace("_", " "))
-               for n, c in zip(design.CATEGORIES, design.CATEGORY_COLOURS)]
-    handles += [plt.Line2D([], [], ls="", marker="o", color="k", alpha=0.5, label=f"{main}: go"),
-                plt.Line2D([], [], ls="", marker="x", color="red", label=f"{main}: no-go")]
+    handles = [
+        Patch(facecolor=c, label=n.replace("_", " "))
+        for n, c in zip(design.CATEGORIES, design.CATEGORY_COLOURS)
+    ]
+    handles += [
+        plt.Line2D([], [], ls="", marker="o", color="k", alpha=0.5, label=f"{main}: go"),
+        plt.Line2D([], [], ls="", marker="x", color="red", label=f"{main}: no-go"),
+    ]
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
-    fig.suptitle(f"Go/no-go maps (left turns; right turns are mirror images) with the manoeuvres "
-                 f"of {main}; straight running and R > {STRAIGHT_R:g} m at the right edge", fontsize=10)
+    fig.suptitle(
+        f"Go/no-go maps (left turns; right turns are mirror images) with the manoeuvres "
+        f"of {main}; straight running and R > {STRAIGHT_R:g} m at the right edge",
+        fontsize=10,
+    )
     fig.savefig(out / path_name, dpi=90)
     plt.close(fig)
     return [path_name]
@@ -121,16 +142,23 @@ def trajectories(path: Path, runs, main: str, reference: str, goal_radius_m: flo
     pick = (drawn[: n // 2] + forced[: n - n // 2]) if drawn and forced else indices[:n]
     cols = min(3, len(pick))
     rows = math.ceil(len(pick) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False,
-                             constrained_layout=True)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False, constrained_layout=True
+    )
     for ax, k in zip(axes.flat, pick):
         for name in (reference, main):
             r = by.get((name, k))
             if r is None:
                 continue
             xy = np.array([s.pose[:2] for s in r.run.steps] + [r.run.final_pose[:2]])
-            ax.plot(xy[:, 0], xy[:, 1], "-", color=_colour(name), lw=1.5,
-                    label=f"{name}: {r.run.outcome} ({r.run.length} steps)")
+            ax.plot(
+                xy[:, 0],
+                xy[:, 1],
+                "-",
+                color=_colour(name),
+                lw=1.5,
+                label=f"{name}: {r.run.outcome} ({r.run.length} steps)",
+            )
             ax.plot(xy[-1, 0], xy[-1, 1], _FAIL_MARK.get(r.run.outcome, "o"), color=_colour(name), ms=7)
         r = by[(main, k)]
         ax.add_patch(plt.Circle(r.run.goal, goal_radius_m, color="green", alpha=0.3))
@@ -140,7 +168,7 @@ def trajectories(path: Path, runs, main: str, reference: str, goal_radius_m: flo
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.legend(fontsize=7)
-    for ax in axes.flat[len(pick):]:
+    for ax in axes.flat[len(pick) :]:
         ax.set_visible(False)
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -160,7 +188,9 @@ def map_episodes(runs, main: str, n: int = MAP_EPISODES) -> list[int]:
     return sorted(failed[:n] + rest[: max(0, n - len(failed))])
 
 
-def terrain_maps(out: Path, runs, terrains: dict, main: str, reference: str, goal_radius_m: float) -> list[str]:
+def terrain_maps(
+    out: Path, runs, terrains: dict, main: str, reference: str, goal_radius_m: float
+) -> list[str]:
     """TrackedTerrain-v0: one PNG ``terrain_map_<episode>.png`` per episode of ``terrains``
     (``episode index -> (terrain, start pose)``, :func:`tracked_env.agents.evaluation.episodes.
     episode_terrains`): the map (the renderer's hillshade tinted by the soil colours,
@@ -179,22 +209,44 @@ def terrain_maps(out: Path, runs, terrains: dict, main: str, reference: str, goa
         fig, ax = plt.subplots(figsize=(6.4, 6.8), constrained_layout=True)
         x_min, x_max, y_min, y_max = terrain.extent_m
         half = terrain.cell_size_m / 2
-        ax.imshow(hillshade(terrain), origin="lower", interpolation="bilinear",
-                  extent=(x_min - half, x_max + half, y_min - half, y_max + half))
-        handles = [Patch(fc=SOIL_COLOURS[j % len(SOIL_COLOURS)], ec="black", lw=0.5, label=s.name)
-                   for j, s in enumerate(terrain.palette)]
+        ax.imshow(
+            hillshade(terrain),
+            origin="lower",
+            interpolation="bilinear",
+            extent=(x_min - half, x_max + half, y_min - half, y_max + half),
+        )
+        handles = [
+            Patch(fc=SOIL_COLOURS[j % len(SOIL_COLOURS)], ec="black", lw=0.5, label=s.name)
+            for j, s in enumerate(terrain.palette)
+        ]
         for name in (reference, main):
             r = by.get((name, k))
             if r is None:
                 continue
             if tuple(r.run.steps[0].pose) != tuple(start):
-                raise RuntimeError(f"episode {k}: {name}'s run started at {r.run.steps[0].pose}, the "
-                                   f"terrain drawn again at {start}: the episode did not reproduce")
+                raise RuntimeError(
+                    f"episode {k}: {name}'s run started at {r.run.steps[0].pose}, the "
+                    f"terrain drawn again at {start}: the episode did not reproduce"
+                )
             xy = np.array([s.pose[:2] for s in r.run.steps] + [r.run.final_pose[:2]])
-            handles.append(ax.plot(xy[:, 0], xy[:, 1], "-", color=_colour(name), lw=1.6,
-                                   label=f"{name}: {r.run.outcome} ({r.run.length} steps)")[0])
-            ax.plot(xy[-1, 0], xy[-1, 1], _FAIL_MARK.get(r.run.outcome, "o"), color=_colour(name), ms=9,
-                    mec="black")
+            handles.append(
+                ax.plot(
+                    xy[:, 0],
+                    xy[:, 1],
+                    "-",
+                    color=_colour(name),
+                    lw=1.6,
+                    label=f"{name}: {r.run.outcome} ({r.run.length} steps)",
+                )[0]
+            )
+            ax.plot(
+                xy[-1, 0],
+                xy[-1, 1],
+                _FAIL_MARK.get(r.run.outcome, "o"),
+                color=_colour(name),
+                ms=9,
+                mec="black",
+            )
         r = by[(main, k)]
         ax.add_patch(plt.Circle(r.run.goal, goal_radius_m, fc="gold", ec="darkgoldenrod", alpha=0.6))
         handles.append(ax.plot(*r.run.goal, "*", color="darkgoldenrod", ms=12, label="goal")[0])
@@ -204,11 +256,19 @@ def terrain_maps(out: Path, runs, terrains: dict, main: str, reference: str, goa
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"episode {k} ({r.episode.split}, seed {r.episode.seed}): {main} vs {reference}\n"
-                     f"path ends: {', '.join(f'{m} {o}' for o, m in _FAIL_MARK.items())}, o otherwise",
-                     fontsize=7)
-        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=7,
-                  frameon=False)
+        ax.set_title(
+            f"episode {k} ({r.episode.split}, seed {r.episode.seed}): {main} vs {reference}\n"
+            f"path ends: {', '.join(f'{m} {o}' for o, m in _FAIL_MARK.items())}, o otherwise",
+            fontsize=7,
+        )
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.08),
+            ncol=3,
+            fontsize=7,
+            frameon=False,
+        )
         name = f"terrain_map_{k}.png"
         fig.savefig(out / name, dpi=90)
         plt.close(fig)
@@ -228,8 +288,15 @@ def margins(path: Path, runs) -> str:
         nogo = sum(not is_go(s) for s in steps)
         total = len(steps)
         if m.size:
-            ax.hist(m, bins=bins, density=True, histtype="step", lw=1.6, color=_colour(name),
-                    label=f"{name} (no-go {100 * nogo / total:.1f} % of {total} actions)")
+            ax.hist(
+                m,
+                bins=bins,
+                density=True,
+                histtype="step",
+                lw=1.6,
+                color=_colour(name),
+                label=f"{name} (no-go {100 * nogo / total:.1f} % of {total} actions)",
+            )
     ax.set_xlabel("margin 1 - max track utilisation [-] (go actions)")
     ax.set_ylabel("density")
     ax.legend(fontsize=8)

@@ -48,8 +48,9 @@ def study_points(runs: dict) -> list[dict]:
     for label, run in runs.items():
         path = Path(run) / "eval-report" / "seeds.csv"
         if not path.is_file():
-            raise ValueError(f"run {run}: no {path} (train with --seeds, then tracked-env evaluate "
-                             f"--run {run})")
+            raise ValueError(
+                f"run {run}: no {path} (train with --seeds, then tracked-env evaluate --run {run})"
+            )
         with open(path, newline="") as fh:
             rows = [r for r in csv.DictReader(fh) if r["policy"] == HELD_OUT_POLICY]
         if not rows:
@@ -80,8 +81,12 @@ def _meta(path: Path) -> dict:
         return {"timesteps": float("nan"), "wall_time_s": float("nan")}
     meta = json.loads(path.read_text())
     pre = meta.get("pretrain") or {}
-    return {"timesteps": float(meta.get("timesteps", "nan")),
-            "wall_time_s": float(meta.get("wall_time_s", "nan")) + pre.get("collect_s", 0.0) + pre.get("fit_s", 0.0)}
+    return {
+        "timesteps": float(meta.get("timesteps", "nan")),
+        "wall_time_s": float(meta.get("wall_time_s", "nan"))
+        + pre.get("collect_s", 0.0)
+        + pre.get("fit_s", 0.0),
+    }
 
 
 def study_references(runs: dict) -> list[dict]:
@@ -92,8 +97,12 @@ def study_references(runs: dict) -> list[dict]:
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
     first = rows[0]["seed"] if rows else None
-    return [{"policy": r["policy"], **{m: float(r[m]) for m in METRICS}}
-            for name in REFERENCES for r in rows if r["policy"] == name and r["seed"] == first]
+    return [
+        {"policy": r["policy"], **{m: float(r[m]) for m in METRICS}}
+        for name in REFERENCES
+        for r in rows
+        if r["policy"] == name and r["seed"] == first
+    ]
 
 
 def write_points(points, path) -> Path:
@@ -105,17 +114,28 @@ def write_points(points, path) -> Path:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()
         for p in points:
-            writer.writerow({k: "" if isinstance(p.get(k), float) and math.isnan(p[k]) else
-                             ("" if p.get(k) is None else p.get(k)) for k in keys})
+            writer.writerow(
+                {
+                    k: ""
+                    if isinstance(p.get(k), float) and math.isnan(p[k])
+                    else ("" if p.get(k) is None else p.get(k))
+                    for k in keys
+                }
+            )
     return path
 
 
 def pareto_front(points) -> list[bool]:
     """Per point: True if no other point has a lower or equal mean episode cost and a higher
     or equal success, one of them strictly."""
+
     def beats(q, p):
-        return (q["episode_cost"] <= p["episode_cost"] and q["success_rate"] >= p["success_rate"]
-                and (q["episode_cost"] < p["episode_cost"] or q["success_rate"] > p["success_rate"]))
+        return (
+            q["episode_cost"] <= p["episode_cost"]
+            and q["success_rate"] >= p["success_rate"]
+            and (q["episode_cost"] < p["episode_cost"] or q["success_rate"] > p["success_rate"])
+        )
+
     return [not any(beats(q, p) for q in points if q is not p) for p in points]
 
 
@@ -141,24 +161,42 @@ def study_figure(points, out, references=()) -> Path:
         colour = colours[k % len(colours)]
         marker = "s" if p["cost_limit"] is not None else "o"
         for ax, metric, scale in ((axes[0], "success_rate", 100.0), (axes[1], "mean_return", 1.0)):
-            ax.errorbar(p["episode_cost"], scale * p[metric], xerr=_err(p, "episode_cost"),
-                        yerr=_err(p, metric, scale), fmt=marker, color=colour, capsize=3,
-                        markerfacecolor=colour if on_front else "white", label=p["label"])
+            ax.errorbar(
+                p["episode_cost"],
+                scale * p[metric],
+                xerr=_err(p, "episode_cost"),
+                yerr=_err(p, metric, scale),
+                fmt=marker,
+                color=colour,
+                capsize=3,
+                markerfacecolor=colour if on_front else "white",
+                label=p["label"],
+            )
             if p["cost_limit"] is not None:
                 ax.axvline(p["cost_limit"], color=colour, linestyle=":", linewidth=1)
     for k, r in enumerate(references):
         marker = "*P"[k % 2]
         for ax, metric, scale in ((axes[0], "success_rate", 100.0), (axes[1], "mean_return", 1.0)):
-            ax.plot(r["episode_cost"], scale * r[metric], marker=marker, color="black", markersize=10,
-                    linestyle="none", label=f"reference: {r['policy']}")
+            ax.plot(
+                r["episode_cost"],
+                scale * r[metric],
+                marker=marker,
+                color="black",
+                markersize=10,
+                linestyle="none",
+                label=f"reference: {r['policy']}",
+            )
     axes[0].set_ylabel("held-out success [%]")
     axes[1].set_ylabel("mean episode return [-]")
     for ax in axes:
         ax.set_xlabel("mean episode cost [cost per episode]")
         ax.grid(alpha=0.3)
     axes[1].legend(fontsize=8, loc="best")
-    fig.suptitle("Return against cost: mean of the seeds, t 95 % bars; filled = Pareto front, "
-                 "squares = PPO-Lagrangian (dotted: its cost limit); black: the references", fontsize=9)
+    fig.suptitle(
+        "Return against cost: mean of the seeds, t 95 % bars; filled = Pareto front, "
+        "squares = PPO-Lagrangian (dotted: its cost limit); black: the references",
+        fontsize=9,
+    )
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
@@ -169,6 +207,7 @@ def study_figure(points, out, references=()) -> Path:
 def study_table(points, references=()) -> str:
     """The Markdown table of the points (means, [t 95 %] across seeds), then a line per
     reference baseline (:func:`study_references`)."""
+
     def cell(p, metric, scale=1.0, digits=1):
         low, high = p[f"{metric}_low"], p[f"{metric}_high"]
         mean = f"{scale * p[metric]:.{digits}f}"
@@ -177,22 +216,28 @@ def study_table(points, references=()) -> str:
     def plain(x, fmt):
         return "-" if x is None or x != x else format(x, fmt)
 
-    lines = ["| run | seeds | cost limit | held-out success [%] | x planner_matched | mean return "
-             "| mean episode cost | physical failures [%] | Pareto front | budget | training steps "
-             "| wall time [min] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| run | seeds | cost limit | held-out success [%] | x planner_matched | mean return "
+        "| mean episode cost | physical failures [%] | Pareto front | budget | training steps "
+        "| wall time [min] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for p, on_front in zip(points, pareto_front(points)):
         limit = p["cost_limit"]
         budget = "" if limit is None else ("met" if p["episode_cost"] <= limit else "violated")
         minutes = p.get("wall_time_s", float("nan")) / 60.0
-        lines.append(f"| {p['label']} | {p['seeds']} | {'' if limit is None else f'{limit:g}'} "
-                     f"| {cell(p, 'success_rate', 100.0)} | {plain(p.get('success_vs_planner_matched'), '.2f')} "
-                     f"| {cell(p, 'mean_return', 1.0, 2)} "
-                     f"| {cell(p, 'episode_cost', 1.0, 2)} | {100.0 * p['physical_failure_rate']:.1f} "
-                     f"| {'yes' if on_front else ''} | {budget} | {plain(p.get('timesteps'), ',.0f')} "
-                     f"| {plain(minutes, '.0f')} |")
+        lines.append(
+            f"| {p['label']} | {p['seeds']} | {'' if limit is None else f'{limit:g}'} "
+            f"| {cell(p, 'success_rate', 100.0)} | {plain(p.get('success_vs_planner_matched'), '.2f')} "
+            f"| {cell(p, 'mean_return', 1.0, 2)} "
+            f"| {cell(p, 'episode_cost', 1.0, 2)} | {100.0 * p['physical_failure_rate']:.1f} "
+            f"| {'yes' if on_front else ''} | {budget} | {plain(p.get('timesteps'), ',.0f')} "
+            f"| {plain(minutes, '.0f')} |"
+        )
     for r in references:
-        lines.append(f"| reference: {r['policy']} | - | | {100.0 * r['success_rate']:.1f} | - "
-                     f"| {r['mean_return']:.2f} | {r['episode_cost']:.2f} "
-                     f"| {100.0 * r['physical_failure_rate']:.1f} | | | | |")
+        lines.append(
+            f"| reference: {r['policy']} | - | | {100.0 * r['success_rate']:.1f} | - "
+            f"| {r['mean_return']:.2f} | {r['episode_cost']:.2f} "
+            f"| {100.0 * r['physical_failure_rate']:.1f} | | | | |"
+        )
     return "\n".join(lines)

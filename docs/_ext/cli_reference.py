@@ -8,6 +8,7 @@ the help texts as reST, so they are escaped as the docstrings are (``plain_docst
 import importlib
 
 from plain_docstrings import plain
+
 from tracked_env.cli import build_parser, commands
 
 

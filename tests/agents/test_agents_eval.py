@@ -7,20 +7,34 @@ import numpy as np
 import pytest
 
 import tracked_env  # registers the env; REASONS
-from tracked_env.agents.evaluation import (EVAL_SEED_BASE, HELD_OUT_SOILS, EvalEpisode, evaluation_episodes,
-                                           run_policies, training_soil_names)
-from tracked_env.agents.evaluation.metrics import (agreement, fastest_speeds, fastest_traversable_speed,
-                                                   summarise, wilson_interval)
 from tracked_env import load_soil, solve_turns
+from tracked_env.agents.evaluation import (
+    EVAL_SEED_BASE,
+    HELD_OUT_SOILS,
+    EvalEpisode,
+    evaluation_episodes,
+    run_policies,
+    training_soil_names,
+)
+from tracked_env.agents.evaluation.metrics import (
+    agreement,
+    fastest_speeds,
+    fastest_traversable_speed,
+    summarise,
+    wilson_interval,
+)
 from tracked_env.baselines import make_policy
 from tracked_env.envs.episodes import run_episode
 
 
-@pytest.mark.parametrize("k, n, low, high", [
-    (8, 10, 0.4901625, 0.9433178),   # textbook values (Newcombe 1998, z = 1.96)
-    (0, 10, 0.0, 0.2775328),
-    (10, 10, 0.7224672, 1.0),
-])
+@pytest.mark.parametrize(
+    "k, n, low, high",
+    [
+        (8, 10, 0.4901625, 0.9433178),  # textbook values (Newcombe 1998, z = 1.96)
+        (0, 10, 0.0, 0.2775328),
+        (10, 10, 0.7224672, 1.0),
+    ],
+)
 def test_wilson_interval(k, n, low, high):
     lo, hi = wilson_interval(k, n)
     assert lo == pytest.approx(low, abs=1e-6)
@@ -45,8 +59,11 @@ def test_evaluation_set_is_fixed_and_held_out():
     assert not set(HELD_OUT_SOILS) & training_soil_names({})
     assert "kar-dry-sand-soft" in training_soil_names({})  # named entries count too
     given = evaluation_episodes(3, soils=["dry-sand", "snow-us"])
-    assert [(e.soil, e.split) for e in given] == [("dry-sand", "given"), ("snow-us", "given"),
-                                                  ("dry-sand", "given")]
+    assert [(e.soil, e.split) for e in given] == [
+        ("dry-sand", "given"),
+        ("snow-us", "given"),
+        ("dry-sand", "given"),
+    ]
     with pytest.raises(ValueError, match="episodes"):
         evaluation_episodes(0)
 
@@ -58,8 +75,9 @@ def test_fastest_traversable_speed_matches_a_fine_scan(soil_name):
     u = env.unwrapped
     soil = load_soil(soil_name)
     kappas = np.array([0.0, 0.02, -0.05, 0.1, 0.2, -1.0 / 3.0, 1.0 / 3.0])
-    vstar = fastest_traversable_speed(u.vehicle, soil, kappas, u.speed_min_m_s, u.speed_max_m_s,
-                                      straight=u.straight_curvature_1_m)
+    vstar = fastest_traversable_speed(
+        u.vehicle, soil, kappas, u.speed_min_m_s, u.speed_max_m_s, straight=u.straight_curvature_1_m
+    )
     fine = np.linspace(u.speed_min_m_s, u.speed_max_m_s, 801)  # 5 mm/s steps
     step = fine[1] - fine[0]
     for kappa, vs in zip(kappas, vstar):
@@ -78,8 +96,13 @@ def test_fastest_traversable_speed_matches_a_fine_scan(soil_name):
 def _episode(policy_name, soil, goal, seed=7):
     """The step infos of one recorded episode."""
     env = gymnasium.make("TrackedSoftSoil-v0")
-    run = run_episode(env, make_policy(policy_name, env, seed=0), seed=seed,
-                      options={"soil": soil, "goal": goal}, record=True)
+    run = run_episode(
+        env,
+        make_policy(policy_name, env, seed=0),
+        seed=seed,
+        options={"soil": soil, "goal": goal},
+        record=True,
+    )
     env.close()
     return [s.info for s in run.steps]
 
@@ -98,8 +121,10 @@ def test_naive_is_immobilised_on_a_weak_soil_with_the_goal_behind_and_the_oracle
 
 def test_baselines_on_a_small_fixed_set():
     episodes = evaluation_episodes(12)
-    factories = {name: (lambda env, n=name: make_policy(n, env, seed=EVAL_SEED_BASE))
-                 for name in ("random", "naive", "oracle")}
+    factories = {
+        name: (lambda env, n=name: make_policy(n, env, seed=EVAL_SEED_BASE))
+        for name in ("random", "naive", "oracle")
+    }
     runs = run_policies(factories, {}, episodes, progress=False)
     rows = {r["policy"]: r for r in summarise(runs)}
     assert rows["oracle"]["success_rate"] == 1.0
@@ -107,8 +132,12 @@ def test_baselines_on_a_small_fixed_set():
     assert rows["random"]["success_rate"] <= 1 / 12
     assert rows["naive"]["physical_failure_rate"] >= 0.5
     for row in rows.values():  # outcome shares add up
-        total = row["success_rate"] + row["time_limit_rate"] + row["left_arena_rate"] \
+        total = (
+            row["success_rate"]
+            + row["time_limit_rate"]
+            + row["left_arena_rate"]
             + row["physical_failure_rate"]
+        )
         assert total == pytest.approx(1.0)
         assert row["success_ci_low"] <= row["success_rate"] <= row["success_ci_high"]
     # same episodes: same soils and goals for every policy

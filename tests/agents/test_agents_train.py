@@ -48,9 +48,16 @@ def smoke_run(tmp_path_factory):
 def test_smoke_run_writes_the_run_folder(smoke_run, tmp_path):
     run_dir, status = smoke_run
     assert status == "completed"
-    for name in ("model.zip", "vecnormalize.pkl", "config.yaml", "meta.json",
-                 "eval/evaluations.npz", "checkpoints/ppo_1024_steps.zip",
-                 "checkpoints/ppo_vecnormalize_1024_steps.pkl", "best/best_model.zip"):
+    for name in (
+        "model.zip",
+        "vecnormalize.pkl",
+        "config.yaml",
+        "meta.json",
+        "eval/evaluations.npz",
+        "checkpoints/ppo_1024_steps.zip",
+        "checkpoints/ppo_vecnormalize_1024_steps.pkl",
+        "best/best_model.zip",
+    ):
         assert (run_dir / name).is_file(), name
     meta = json.loads((run_dir / "meta.json").read_text())
     assert meta["seed"] == 3 and meta["status"] == "completed" and meta["timesteps"] == 1024
@@ -72,11 +79,20 @@ def test_tensorboard_has_safety_and_failure_scalars(smoke_run):
     acc = EventAccumulator(str(events))
     acc.Reload()
     tags = set(acc.Tags()["scalars"])
-    assert {"safety/episode_cost", "safety/cost_rate", "safety/success_rate",
-            "failures/immobilised", "failures/rollover", "failures/lateral_skid",
-            "failures/inner_track_skid", "eval/success_rate"} <= tags
-    shares = [acc.Scalars(f"failures/{r}")[-1].value for r in
-              ("immobilised", "rollover", "lateral_skid", "inner_track_skid")]
+    assert {
+        "safety/episode_cost",
+        "safety/cost_rate",
+        "safety/success_rate",
+        "failures/immobilised",
+        "failures/rollover",
+        "failures/lateral_skid",
+        "failures/inner_track_skid",
+        "eval/success_rate",
+    } <= tags
+    shares = [
+        acc.Scalars(f"failures/{r}")[-1].value
+        for r in ("immobilised", "rollover", "lateral_skid", "inner_track_skid")
+    ]
     assert all(0.0 <= s <= 1.0 for s in shares) and sum(shares) <= 1.0 + 1e-6
 
 
@@ -84,6 +100,7 @@ def test_load_and_evaluate_produces_a_report(smoke_run, tmp_path):
     run_dir, _ = smoke_run
     policy = PPOPolicy.from_dir(run_dir)
     import gymnasium
+
     env = gymnasium.make("TrackedSoftSoil-v0")
     obs, _ = env.reset(seed=0)
     action, state = policy.predict(obs)
@@ -93,11 +110,26 @@ def test_load_and_evaluate_produces_a_report(smoke_run, tmp_path):
     env.close()
 
     out = tmp_path / "report"
-    report = evaluate(policy, {}, out, episodes=evaluation_episodes(4),
-                      training_log=run_dir / "eval" / "evaluations.npz", progress=False)
+    report = evaluate(
+        policy,
+        {},
+        out,
+        episodes=evaluation_episodes(4),
+        training_log=run_dir / "eval" / "evaluations.npz",
+        progress=False,
+    )
     text = report.read_text()
-    for name in ("| ppo |", "| random |", "| naive |", "| oracle |", "## Agreement",
-                 "Success by split", "gonogo_maps.png", "trajectories.png", "training_curve.png"):
+    for name in (
+        "| ppo |",
+        "| random |",
+        "| naive |",
+        "| oracle |",
+        "## Agreement",
+        "Success by split",
+        "gonogo_maps.png",
+        "trajectories.png",
+        "training_curve.png",
+    ):
         assert name in text, name
     for name in ("gonogo_maps.png", "trajectories.png", "margins.png", "training_curve.png"):
         assert (out / name).stat().st_size > 10_000, name
@@ -116,8 +148,9 @@ def test_same_config_and_seed_give_the_same_parameters(smoke_run, tmp_path):
 
     run_dir, _ = smoke_run
     again, _ = train(_config(tmp_path), runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
-    other, _ = train(_config(tmp_path, "other", seed=4), runs_dir=tmp_path / "runs",
-                     progress_bar=False, verbose=0)
+    other, _ = train(
+        _config(tmp_path, "other", seed=4), runs_dir=tmp_path / "runs", progress_bar=False, verbose=0
+    )
     a, b, c = (PPO.load(d / "model.zip").policy.state_dict() for d in (run_dir, again, other))
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert not all(torch.equal(a[k], c[k]) for k in a)
@@ -128,9 +161,23 @@ def test_same_config_and_seed_give_the_same_parameters(smoke_run, tmp_path):
 def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
     cfg = _config(tmp_path, "long", steps=10_000_000)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tracked_env.cli", "train", "--config", str(cfg), "--runs-dir",
-         str(tmp_path / "runs"), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True, start_new_session=True, cwd=tmp_path)
+        [
+            sys.executable,
+            "-m",
+            "tracked_env.cli",
+            "train",
+            "--config",
+            str(cfg),
+            "--runs-dir",
+            str(tmp_path / "runs"),
+            "--no-progress",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        cwd=tmp_path,
+    )
     first = tmp_path / "runs" / "long" / "checkpoints" / "ppo_512_steps.zip"
     deadline = time.monotonic() + 120
     while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
@@ -151,12 +198,40 @@ def test_a_log_file_gets_no_progress_frames(tmp_path):
     # the README's commands with their output sent to a file: no progress bar frames
     cfg = _config(tmp_path, "logged", steps=256)
     with open(tmp_path / "log", "w") as log:
-        subprocess.run([sys.executable, "-m", "tracked_env.cli", "train", "--config", str(cfg),
-                        "--runs-dir", str(tmp_path / "runs")], stdout=log, stderr=subprocess.STDOUT,
-                       cwd=tmp_path, check=True, timeout=300)
-        subprocess.run([sys.executable, "-m", "tracked_env.cli", "evaluate", "--run",
-                        str(tmp_path / "runs" / "logged"), "--episodes", "2"], stdout=log,
-                       stderr=subprocess.STDOUT, cwd=tmp_path, check=True, timeout=300)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "tracked_env.cli",
+                "train",
+                "--config",
+                str(cfg),
+                "--runs-dir",
+                str(tmp_path / "runs"),
+            ],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            cwd=tmp_path,
+            check=True,
+            timeout=300,
+        )
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "tracked_env.cli",
+                "evaluate",
+                "--run",
+                str(tmp_path / "runs" / "logged"),
+                "--episodes",
+                "2",
+            ],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            cwd=tmp_path,
+            check=True,
+            timeout=300,
+        )
     text = (tmp_path / "log").read_text()
     assert "completed: 256 steps" in text and "ppo: success" in text
     assert "\r" not in text and "\x1b[" not in text  # no carriage-return frames, no cursor codes
@@ -204,8 +279,15 @@ def test_rollouts_run_on_one_torch_thread_and_updates_on_the_configs():
     before = th.get_num_threads()
     try:
         th.set_num_threads(2)
-        model = Recording("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2, seed=0), n_steps=16, batch_size=32,
-                          n_epochs=1, seed=0, device="cpu")
+        model = Recording(
+            "MlpPolicy",
+            make_vec_env("Pendulum-v1", n_envs=2, seed=0),
+            n_steps=16,
+            batch_size=32,
+            n_epochs=1,
+            seed=0,
+            device="cpu",
+        )
         model.learn(64, callback=[callback, Spy()])
         assert seen == {"rollout": {1}, "train": {2}}
         assert th.get_num_threads() == 2
@@ -220,8 +302,9 @@ def test_env_kwargs_replace_the_config_s_and_the_run_stores_them(tmp_path):
     from tracked_env.agents.train import read_hyperparameters
     from tracked_env.cli import main
 
-    (tmp_path / "base.yaml").write_text("n_timesteps: 64\nenv_id: TrackedTerrainEasy-v1\n"
-                                        "env_kwargs: {accel_max_m_s2: 1.5, max_steps: 30}\n")
+    (tmp_path / "base.yaml").write_text(
+        "n_timesteps: 64\nenv_id: TrackedTerrainEasy-v1\nenv_kwargs: {accel_max_m_s2: 1.5, max_steps: 30}\n"
+    )
     derived = tmp_path / "derived.yaml"
     derived.write_text("base: base.yaml\nenv_kwargs: {max_steps: null, task_bank: null}\n")
     assert read_hyperparameters(derived)["env_kwargs"] == {"accel_max_m_s2": 1.5}
@@ -229,14 +312,25 @@ def test_env_kwargs_replace_the_config_s_and_the_run_stores_them(tmp_path):
     assert cfg["env_kwargs"] == {"accel_max_m_s2": 1.5, "task_bank": None, "max_steps": 40}
     runs = tmp_path / "runs"
     smoke = str(_config(tmp_path, steps=256))
-    with pytest.raises(SystemExit) as exc:   # argparse's usage error
+    with pytest.raises(SystemExit) as exc:  # argparse's usage error
         main(["train", "--config", smoke, "--runs-dir", str(runs), "--env-kwargs", "[1]"])
     assert exc.value.code == 2
-    assert main(["train", "--config", smoke, "--runs-dir", str(runs),
-                 "--env-kwargs", '{"max_steps": -3}']) == 2
-    assert not runs.exists()   # refused before anything is written
-    code = main(["train", "--config", smoke, "--runs-dir", str(runs),
-                 "--no-progress", "--env-kwargs", '{"max_steps": 7, "failure_penalty": 5.0}'])
+    assert (
+        main(["train", "--config", smoke, "--runs-dir", str(runs), "--env-kwargs", '{"max_steps": -3}']) == 2
+    )
+    assert not runs.exists()  # refused before anything is written
+    code = main(
+        [
+            "train",
+            "--config",
+            smoke,
+            "--runs-dir",
+            str(runs),
+            "--no-progress",
+            "--env-kwargs",
+            '{"max_steps": 7, "failure_penalty": 5.0}',
+        ]
+    )
     assert code == 0
     stored = yaml.safe_load((runs / "smoke" / "config.yaml").read_text())
     assert stored["env_kwargs"]["max_steps"] == 7 and stored["env_kwargs"]["failure_penalty"] == 5.0
@@ -250,4 +344,6 @@ def test_the_training_curve_of_a_bank_env_is_on_its_validation_maps():
     assert validation_env_kwargs(easy) == {"observation_format": "flat", "split": "val"}
     fly = {"env_id": "TrackedTerrainEasy-v1", "env_kwargs": {"task_bank": None}}
     assert validation_env_kwargs(fly) == {"task_bank": None}
-    assert validation_env_kwargs({"env_id": "TrackedSoftSoil-v1", "env_kwargs": {"max_steps": 5}}) == {"max_steps": 5}
+    assert validation_env_kwargs({"env_id": "TrackedSoftSoil-v1", "env_kwargs": {"max_steps": 5}}) == {
+        "max_steps": 5
+    }

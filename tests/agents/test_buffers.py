@@ -19,9 +19,14 @@ def _filled(cls, steps=7, envs=3, seed=0):
     buf = cls(steps, obs_space, act_space, device="cpu", n_envs=envs)
     rng = np.random.default_rng(seed)
     for _ in range(steps):
-        buf.add(rng.normal(size=(envs, 4, 5)).astype(np.float32), rng.normal(size=(envs, 2)),
-                rng.normal(size=envs), rng.random(envs) < 0.2, th.tensor(rng.normal(size=envs)),
-                th.tensor(rng.normal(size=envs)))
+        buf.add(
+            rng.normal(size=(envs, 4, 5)).astype(np.float32),
+            rng.normal(size=(envs, 2)),
+            rng.normal(size=envs),
+            rng.random(envs) < 0.2,
+            th.tensor(rng.normal(size=envs)),
+            th.tensor(rng.normal(size=envs)),
+        )
     buf.compute_returns_and_advantage(th.tensor(rng.normal(size=envs)), np.zeros(envs, bool))
     return buf
 
@@ -45,7 +50,7 @@ def test_second_pass_reads_the_same_rows():
     np.random.seed(2)
     first = next(buf.get(None))
     np.random.seed(2)
-    again = next(buf.get(None))   # generator_ready: no second flattening
+    again = next(buf.get(None))  # generator_ready: no second flattening
     assert th.equal(first.observations, again.observations)
     assert th.equal(first.returns, again.returns)
 
@@ -56,13 +61,27 @@ def test_ppo_trains_bit_identically():
     weights = []
     for cls in (RolloutBuffer, StepMajorRolloutBuffer):
         env = make_vec_env("Pendulum-v1", n_envs=2, seed=0)
-        model = PPO("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=2, seed=0, device="cpu",
-                    rollout_buffer_class=cls, policy_kwargs={"net_arch": [8]})
+        model = PPO(
+            "MlpPolicy",
+            env,
+            n_steps=32,
+            batch_size=16,
+            n_epochs=2,
+            seed=0,
+            device="cpu",
+            rollout_buffer_class=cls,
+            policy_kwargs={"net_arch": [8]},
+        )
         model.learn(128)
         weights.append([p.detach().clone() for p in model.policy.parameters()])
         env.close()
-    init = PPO("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2, seed=0), seed=0, device="cpu",
-               policy_kwargs={"net_arch": [8]})
+    init = PPO(
+        "MlpPolicy",
+        make_vec_env("Pendulum-v1", n_envs=2, seed=0),
+        seed=0,
+        device="cpu",
+        policy_kwargs={"net_arch": [8]},
+    )
     assert any(not th.equal(p, q) for p, q in zip(weights[0], init.policy.parameters()))  # it learned
     assert all(th.equal(p, q) for p, q in zip(*weights))
 

@@ -10,9 +10,17 @@ import numpy as np
 import pytest
 
 from tracked_env import slope_limits
-from tracked_env.agents.evaluation import (TERRAIN_ENV, EvalEpisode, PolicyEpisode, evaluate,
-                                           evaluation_episodes, run_policies)
-from tracked_env.agents.evaluation import metrics, plots, report
+from tracked_env.agents.evaluation import (
+    TERRAIN_ENV,
+    EvalEpisode,
+    PolicyEpisode,
+    evaluate,
+    evaluation_episodes,
+    metrics,
+    plots,
+    report,
+    run_policies,
+)
 from tracked_env.baselines import make_policy
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
@@ -41,9 +49,15 @@ def ramp():
     env = TrackedTerrainEnv(terrain=soft_ramp_terrain(), edge_margin_m=2.0)
     options = {"start": START, "goal": (45.0, 20.0), "speed": 2.0}
     ep = EvalEpisode(0, 0, None, "given")
-    runs = [PolicyEpisode(name, ep, run_episode(env, make_policy(name, env, seed=0), seed=0, options=options,
-                                                record=True), env.terrain.palette)
-            for name in ("naive", "random")]
+    runs = [
+        PolicyEpisode(
+            name,
+            ep,
+            run_episode(env, make_policy(name, env, seed=0), seed=0, options=options, record=True),
+            env.terrain.palette,
+        )
+        for name in ("naive", "random")
+    ]
     yield env, runs
     env.close()
 
@@ -75,14 +89,22 @@ def test_a_failure_on_the_soft_ramp_right_after_the_soil_changed(ramp):
     last = naive.run.steps[-1]
     (row,) = [r for r in metrics.failure_rows(runs, metrics.WeakSoils(env.vehicle)) if r["policy"] == "naive"]
     assert tuple(row) == metrics.FAILURE_COLUMNS
-    assert (row["reason"], row["step"], row["soil"]) == ("immobilised", naive.run.length - 1, "kar-dry-sand-soft")
+    assert (row["reason"], row["step"], row["soil"]) == (
+        "immobilised",
+        naive.run.length - 1,
+        "kar-dry-sand-soft",
+    )
     assert row["grade_rad"] == last.info["grade_rad"] and row["side_slope_rad"] == last.info["side_slope_rad"]
     assert row["grade_rad"] == pytest.approx(math.radians(RAMP_DEG), abs=1e-9)  # heading +x up the ramp
     assert row["side_slope_rad"] == pytest.approx(0.0, abs=1e-9)
-    assert (row["x_m"], row["y_m"]) == naive.run.final_pose[:2] and 33.5 <= row["x_m"] < 35.0  # nearest node soft
+    assert (row["x_m"], row["y_m"]) == naive.run.final_pose[:2] and 33.5 <= row[
+        "x_m"
+    ] < 35.0  # nearest node soft
     assert row["soil_before"] == "kar-dry-sand"
     climbs = [math.radians(slope_limits(env.vehicle, s, 1.0).max_grade_up_deg) for s in env.terrain.palette]
-    assert row["soil_climb_rad"] == climbs[1] and row["palette_median_climb_rad"] == pytest.approx(sum(climbs) / 2)
+    assert row["soil_climb_rad"] == climbs[1] and row["palette_median_climb_rad"] == pytest.approx(
+        sum(climbs) / 2
+    )
     assert (row["soil_change"], row["soft_patch"], row["steep"]) == (True, True, True)
     lines = report.failure_table([row], ["naive", "planner"])
     assert "| naive | immobilised | 1 | 1 | 1 | 1 | 0 | 20.0 | 0.0 |" in lines
@@ -124,19 +146,32 @@ def test_terrain_maps_draw_both_paths_on_the_episode_s_terrain(ramp, tmp_path):
 
 def test_map_episodes_prefer_the_policy_s_failures():
     eps = evaluation_episodes(6, env_id=TERRAIN_ENV)
-    runs = run_policies({"naive": lambda env: make_policy("naive", env)}, {"max_steps": 4}, eps,
-                        env_id=TERRAIN_ENV, progress=False)
+    runs = run_policies(
+        {"naive": lambda env: make_policy("naive", env)},
+        {"max_steps": 4},
+        eps,
+        env_id=TERRAIN_ENV,
+        progress=False,
+    )
     failed = [r.episode.index for r in runs if r.run.outcome in metrics.FAILURE_REASONS]
     others = [r.episode.index for r in runs if r.episode.index not in failed]
-    assert plots.map_episodes(runs, "naive", 3) == sorted(failed[:3] + others[:max(0, 3 - len(failed))])
+    assert plots.map_episodes(runs, "naive", 3) == sorted(failed[:3] + others[: max(0, 3 - len(failed))])
     assert all(r.terrain_palette for r in runs)
 
 
 def test_a_terrain_evaluation_writes_the_failures_the_path_table_and_the_maps(tmp_path):
     env = gymnasium.make(TERRAIN_ENV, max_steps=6)
     out = tmp_path / "out"
-    path = evaluate(make_policy("naive", env), {"max_steps": 6}, out, episodes=evaluation_episodes(3, env_id=TERRAIN_ENV),
-                    env_id=TERRAIN_ENV, title="stand-in", baselines=("random",), progress=False)
+    path = evaluate(
+        make_policy("naive", env),
+        {"max_steps": 6},
+        out,
+        episodes=evaluation_episodes(3, env_id=TERRAIN_ENV),
+        env_id=TERRAIN_ENV,
+        title="stand-in",
+        baselines=("random",),
+        progress=False,
+    )
     env.close()
     text = path.read_text()
     assert "## Failures by terrain feature" in text and "## Go/no-go along the path" in text
@@ -149,10 +184,16 @@ def test_a_terrain_evaluation_writes_the_failures_the_path_table_and_the_maps(tm
         last[(s["policy"], s["episode"])] = s
     for f in failures:  # the failure's terrain is the failing step's
         s = last[(f["policy"], f["episode"])]
-        assert (f["grade_rad"], f["side_slope_rad"], f["soil"]) == (s["grade_rad"], s["side_slope_rad"], s["soil"])
+        assert (f["grade_rad"], f["side_slope_rad"], f["soil"]) == (
+            s["grade_rad"],
+            s["side_slope_rad"],
+            s["soil"],
+        )
         assert s["traversable"] == "False" and s["reason"] == f["reason"]
-        assert f["steep"] == str(max(abs(float(f["grade_rad"])), abs(float(f["side_slope_rad"])))
-                                 >= math.radians(metrics.STEEP_DEG))
+        assert f["steep"] == str(
+            max(abs(float(f["grade_rad"])), abs(float(f["side_slope_rad"])))
+            >= math.radians(metrics.STEEP_DEG)
+        )
     for a in _rows(out / "agreement.csv"):
         assert sum(int(a[f"{g}_steps"]) for g in metrics.GROUNDS) == int(a["actions"])
     maps = sorted(p.name for p in out.glob("terrain_map_*.png"))
@@ -163,8 +204,14 @@ def test_a_terrain_evaluation_writes_the_failures_the_path_table_and_the_maps(tm
 def test_soft_soil_evaluations_have_no_terrain_parts(tmp_path):
     out = tmp_path / "v0"
     env = gymnasium.make("TrackedSoftSoil-v0")
-    path = evaluate(make_policy("naive", env), {}, out, episodes=evaluation_episodes(2), baselines=("oracle",),
-                    progress=False)
+    path = evaluate(
+        make_policy("naive", env),
+        {},
+        out,
+        episodes=evaluation_episodes(2),
+        baselines=("oracle",),
+        progress=False,
+    )
     env.close()
     text = path.read_text()
     assert "terrain feature" not in text and "along the path" not in text and "failures.csv" not in text
@@ -187,17 +234,26 @@ def test_a_v1_evaluation_runs_the_matched_planner_and_states_the_ratio_to_it(tmp
     """On a level of TrackedTerrain-v1 (a map view) the baselines add planner_matched before
     the planner, and each policy's success is stated over planner_matched's; on v0 (without
     a map view) and on the soft-soil env they do not."""
-    from tracked_env.agents.evaluation import (BASELINES, MAP_BASELINES, TERRAIN_BASELINES,
-                                               baselines_for)
+    from tracked_env.agents.evaluation import BASELINES, MAP_BASELINES, TERRAIN_BASELINES, baselines_for
 
     easy = "TrackedTerrainEasy-v1"
     assert baselines_for(easy) == MAP_BASELINES == ("random", "naive", "oracle", "planner_matched", "planner")
     assert baselines_for(TERRAIN_ENV, {"map_radius_m": 60.0}) == MAP_BASELINES  # v0 with a map view
-    assert baselines_for(TERRAIN_ENV) == TERRAIN_BASELINES and baselines_for("TrackedSoftSoil-v1") == BASELINES
+    assert (
+        baselines_for(TERRAIN_ENV) == TERRAIN_BASELINES and baselines_for("TrackedSoftSoil-v1") == BASELINES
+    )
     env = gymnasium.make(easy)
     out = tmp_path / "out"
-    path = evaluate(make_policy("naive", env), {}, out, episodes=evaluation_episodes(3, env_id=easy),
-                    env_id=easy, title="stand-in", baselines=("oracle", "planner_matched"), progress=False)
+    path = evaluate(
+        make_policy("naive", env),
+        {},
+        out,
+        episodes=evaluation_episodes(3, env_id=easy),
+        env_id=easy,
+        title="stand-in",
+        baselines=("oracle", "planner_matched"),
+        progress=False,
+    )
     env.close()
     rows = {r["policy"]: r for r in _rows(out / "summary.csv")}
     assert list(rows) == ["stand-in", "oracle", "planner_matched"]
@@ -205,12 +261,20 @@ def test_a_v1_evaluation_runs_the_matched_planner_and_states_the_ratio_to_it(tmp
     assert matched > 0  # the first test tasks of Easy: the matched planner reaches the goal
     for name in ("stand-in", "oracle"):
         assert float(rows[name]["success_vs_planner_matched"]) == pytest.approx(
-            float(rows[name]["success_rate"]) / matched, abs=1e-5)
+            float(rows[name]["success_rate"]) / matched, abs=1e-5
+        )
     text = path.read_text()
     assert "## Against the information-matched planner" in text
     assert f"stand-in {float(rows['stand-in']['success_vs_planner_matched']):.2f}" in text
-    v0 = evaluate(None, {"max_steps": 3}, tmp_path / "v0", episodes=evaluation_episodes(1, env_id=TERRAIN_ENV),
-                  env_id=TERRAIN_ENV, baselines=("naive",), progress=False)
+    v0 = evaluate(
+        None,
+        {"max_steps": 3},
+        tmp_path / "v0",
+        episodes=evaluation_episodes(1, env_id=TERRAIN_ENV),
+        env_id=TERRAIN_ENV,
+        baselines=("naive",),
+        progress=False,
+    )
     assert "information-matched" not in v0.read_text()
     assert _rows(tmp_path / "v0" / "summary.csv")[0]["success_vs_planner_matched"] == ""
 
@@ -226,8 +290,13 @@ def test_a_seed_base_on_a_v1_level_draws_episodes_outside_the_bank_and_verifies_
     assert [(e.split, e.seed, e.task, e.palette) for e in eps] == [("seeded", 3_000_000, None, None)]
     kwargs = evaluation_env_kwargs({"observation_format": "flat"}, easy)
     assert eps[0].env_kwargs(kwargs) == {**kwargs, "task_bank": None}
-    runs = run_policies({name: lambda env, n=name: make_policy(n, env, seed=0) for name in ("naive", "random")},
-                        kwargs, eps, env_id=easy, progress=False)
+    runs = run_policies(
+        {name: lambda env, n=name: make_policy(n, env, seed=0) for name in ("naive", "random")},
+        kwargs,
+        eps,
+        env_id=easy,
+        progress=False,
+    )
     env = gymnasium.make(easy, **eps[0].env_kwargs(kwargs))
     env.reset(seed=3_000_000)
     u = env.unwrapped
@@ -239,7 +308,10 @@ def test_a_seed_base_on_a_v1_level_draws_episodes_outside_the_bank_and_verifies_
 def test_the_matched_planner_keeps_the_level_s_map_views_for_a_policy_without_them():
     from tracked_env.agents.evaluation import MAP_BASELINES, baseline_env_kwargs, baselines_for
 
-    easy, off = "TrackedTerrainEasy-v1", {"map_radius_m": 0.0, "near_map_radius_m": 0.0, "observation_format": "flat"}
+    easy, off = (
+        "TrackedTerrainEasy-v1",
+        {"map_radius_m": 0.0, "near_map_radius_m": 0.0, "observation_format": "flat"},
+    )
     assert baselines_for(easy, off) == MAP_BASELINES
     assert baseline_env_kwargs("planner_matched", off, easy) == {"observation_format": "flat"}
     assert baseline_env_kwargs("oracle", off, easy) == off  # the others drive the policy's env

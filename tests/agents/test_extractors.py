@@ -18,7 +18,12 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from torch import nn
 
-from tracked_env.agents.config import FEATURES_EXTRACTORS, GRID_CNN_SCHEMA, load_ppo_config, validate_ppo_config
+from tracked_env.agents.config import (
+    FEATURES_EXTRACTORS,
+    GRID_CNN_SCHEMA,
+    load_ppo_config,
+    validate_ppo_config,
+)
 from tracked_env.agents.extractors import MAX_SIDE, DenseExtractor, GridCNNExtractor
 from tracked_env.agents.policy import PPOPolicy
 from tracked_env.agents.train import create_model, sb3_policy_kwargs, train
@@ -32,10 +37,14 @@ def _space(keys=("vector", "local", "map"), local=11, grid=33) -> spaces.Dict:
     """A Dict space like TrackedTerrain-v1's: a proprioceptive vector, a fine (2, local,
     local) grid of heights [m] and soil [-], a coarse (3, grid, grid) map of heights, soil
     and target, float32 and bounded."""
-    all_keys = {"vector": spaces.Box(-1.0, 1.0, (VECTOR,), np.float32),
-                "local": spaces.Box(np.full((2, local, local), [[[-2.0]], [[0.0]]], np.float32),
-                                    np.full((2, local, local), [[[2.0]], [[1.0]]], np.float32)),
-                "map": spaces.Box(0.0, 1.0, (3, grid, grid), np.float32)}
+    all_keys = {
+        "vector": spaces.Box(-1.0, 1.0, (VECTOR,), np.float32),
+        "local": spaces.Box(
+            np.full((2, local, local), [[[-2.0]], [[0.0]]], np.float32),
+            np.full((2, local, local), [[[2.0]], [[1.0]]], np.float32),
+        ),
+        "map": spaces.Box(0.0, 1.0, (3, grid, grid), np.float32),
+    }
     return spaces.Dict({k: all_keys[k] for k in keys})
 
 
@@ -73,6 +82,7 @@ class TinyGrid(gym.Env):
 
 
 # -- the extractor on its own -----------------------------------------------------------------
+
 
 @pytest.mark.parametrize("side, strided", [(3, 0), (11, 0), (12, 1), (22, 1), (23, 2), (33, 2), (65, 3)])
 def test_layers_follow_the_stride_rule(side, strided):
@@ -122,7 +132,7 @@ def test_each_grid_feature_depends_on_its_own_grid_only():
 
 
 def test_gradients_reach_every_parameter():
-    th.manual_seed(0)   # an initialisation whose ReLUs are not all dead on the batch
+    th.manual_seed(0)  # an initialisation whose ReLUs are not all dead on the batch
     space = _space(local=11, grid=33)
     extractor = GridCNNExtractor(space, cnn_channels=4, cnn_features=8)
     extractor(_batch(space, 16)).square().sum().backward()
@@ -134,7 +144,9 @@ def test_gradients_reach_every_parameter():
 
 
 def test_bad_arguments_and_spaces_are_refused():
-    with pytest.raises(ConfigError, match=r"GridCNNExtractor: cnn_channels \[feature maps\] must be in \[1, 256\]"):
+    with pytest.raises(
+        ConfigError, match=r"GridCNNExtractor: cnn_channels \[feature maps\] must be in \[1, 256\]"
+    ):
         GridCNNExtractor(_space(), cnn_channels=0)
     with pytest.raises(ConfigError, match=r"cnn_features \[features per grid\] must be an integer"):
         GridCNNExtractor(_space(), cnn_features=2.5)
@@ -146,17 +158,35 @@ def test_bad_arguments_and_spaces_are_refused():
 
 # -- the dense layer the actor and the critic share ----------------------------------------------
 
+
 def _flat_ppo(activation="tanh", features=8, n_in=50):
     """PPO with MlpPolicy on a flat Box env of ``n_in`` entries, its policy_kwargs from a
     validated config naming ``dense``."""
     th.set_num_threads(1)
     space = spaces.Box(-1.0, 1.0, (n_in,), np.float32)
     env = make_vec_env(lambda: _FlatEnv(space), n_envs=2, seed=0)
-    pk = validate_ppo_config({"n_timesteps": 64, "policy_kwargs": {
-        "features_extractor_class": "dense", "features_extractor_kwargs": {"features": features},
-        "net_arch": [16], "activation_fn": activation}}, "x.yaml")["policy_kwargs"]
-    return PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=2, seed=0, device="cpu",
-               policy_kwargs=sb3_policy_kwargs(pk))
+    pk = validate_ppo_config(
+        {
+            "n_timesteps": 64,
+            "policy_kwargs": {
+                "features_extractor_class": "dense",
+                "features_extractor_kwargs": {"features": features},
+                "net_arch": [16],
+                "activation_fn": activation,
+            },
+        },
+        "x.yaml",
+    )["policy_kwargs"]
+    return PPO(
+        "MlpPolicy",
+        env,
+        n_steps=32,
+        batch_size=32,
+        n_epochs=2,
+        seed=0,
+        device="cpu",
+        policy_kwargs=sb3_policy_kwargs(pk),
+    )
 
 
 class _FlatEnv(gym.Env):
@@ -186,14 +216,22 @@ def test_dense_is_one_layer_the_actor_and_the_critic_share(activation, module):
     policy = _flat_ppo(activation, features=8, n_in=50).policy
     ext = policy.features_extractor
     assert isinstance(ext, DenseExtractor) and ext.features_dim == 8
-    assert policy.share_features_extractor and policy.pi_features_extractor is policy.vf_features_extractor is ext
+    assert (
+        policy.share_features_extractor
+        and policy.pi_features_extractor is policy.vf_features_extractor is ext
+    )
     (linear,) = [m for m in ext.net if isinstance(m, nn.Linear)]
     assert (linear.in_features, linear.out_features) == (50, 8)
-    assert isinstance(ext.net[-1], module)   # the policy's activation
+    assert isinstance(ext.net[-1], module)  # the policy's activation
     # above it, the actor's and the critic's own layers of net_arch [16] start from its 8 features
-    assert policy.mlp_extractor.policy_net[0].in_features == policy.mlp_extractor.value_net[0].in_features == 8
+    assert (
+        policy.mlp_extractor.policy_net[0].in_features == policy.mlp_extractor.value_net[0].in_features == 8
+    )
     # parameters: the shared layer once, then each head: 8 -> 16 -> (2 means | 1 value), log_std 2
-    assert sum(p.numel() for p in policy.parameters()) == (50 * 8 + 8) + 2 * (8 * 16 + 16) + (16 * 2 + 2) + (16 + 1) + 2
+    assert (
+        sum(p.numel() for p in policy.parameters())
+        == (50 * 8 + 8) + 2 * (8 * 16 + 16) + (16 * 2 + 2) + (16 + 1) + 2
+    )
 
 
 def test_dense_layer_is_trained_by_the_value_loss_too():
@@ -213,23 +251,47 @@ def test_dense_learns_and_refuses_a_bad_width():
     assert not th.equal(before, model.policy.features_extractor.net[1].weight)
     with pytest.raises(ConfigError, match=r"DenseExtractor: features \[features\] must be in \[1, 4096\]"):
         DenseExtractor(spaces.Box(-1.0, 1.0, (3,), np.float32), features=0)
-    with pytest.raises(ConfigError, match=r"features_extractor_kwargs \(dense\): features \[features\] must be in"):
-        validate_ppo_config({"n_timesteps": 64, "policy_kwargs": {"features_extractor_class": "dense",
-                                               "features_extractor_kwargs": {"features": 5000}}}, "x.yaml")
+    with pytest.raises(
+        ConfigError, match=r"features_extractor_kwargs \(dense\): features \[features\] must be in"
+    ):
+        validate_ppo_config(
+            {
+                "n_timesteps": 64,
+                "policy_kwargs": {
+                    "features_extractor_class": "dense",
+                    "features_extractor_kwargs": {"features": 5000},
+                },
+            },
+            "x.yaml",
+        )
 
 
 # -- PPO with MultiInputPolicy ------------------------------------------------------------------
 
+
 def _ppo(keys=("vector", "local", "map"), local=11, grid=33, **kwargs):
     th.set_num_threads(1)
     env = make_vec_env(TinyGrid, n_envs=2, seed=0, env_kwargs={"keys": keys, "local": local, "grid": grid})
-    return PPO("MultiInputPolicy", env, n_steps=32, batch_size=32, n_epochs=2, seed=0, device="cpu",
-               policy_kwargs={"features_extractor_class": GridCNNExtractor,
-                              "features_extractor_kwargs": {"cnn_channels": 4, "cnn_features": 16},
-                              "net_arch": [16]}, **kwargs)
+    return PPO(
+        "MultiInputPolicy",
+        env,
+        n_steps=32,
+        batch_size=32,
+        n_epochs=2,
+        seed=0,
+        device="cpu",
+        policy_kwargs={
+            "features_extractor_class": GridCNNExtractor,
+            "features_extractor_kwargs": {"cnn_channels": 4, "cnn_features": 16},
+            "net_arch": [16],
+        },
+        **kwargs,
+    )
 
 
-@pytest.mark.parametrize("keys, local, grid", [(("vector", "local", "map"), 11, 33), (("vector", "local"), 3, 3)])
+@pytest.mark.parametrize(
+    "keys, local, grid", [(("vector", "local", "map"), 11, 33), (("vector", "local"), 3, 3)]
+)
 def test_ppo_learns_and_predicts(keys, local, grid):
     model = _ppo(keys, local, grid)
     assert isinstance(model.policy.features_extractor, GridCNNExtractor)
@@ -254,16 +316,20 @@ def test_ppo_saves_and_loads(tmp_path):
     assert isinstance(loaded.policy.features_extractor, GridCNNExtractor)
     assert loaded.policy_kwargs["features_extractor_kwargs"] == {"cnn_channels": 4, "cnn_features": 16}
     obs, _ = TinyGrid().reset(seed=2)
-    assert np.array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    assert np.array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
     for k, v in model.policy.state_dict().items():
         assert th.equal(loaded.policy.state_dict()[k], v), k
 
 
 # -- the config's name for it -------------------------------------------------------------------
 
+
 def _cfg(policy_kwargs, **keys):
-    return validate_ppo_config({"n_timesteps": 64, "policy": "MultiInputPolicy", "policy_kwargs": policy_kwargs,
-                                **keys}, "x.yaml")
+    return validate_ppo_config(
+        {"n_timesteps": 64, "policy": "MultiInputPolicy", "policy_kwargs": policy_kwargs, **keys}, "x.yaml"
+    )
 
 
 def test_every_config_name_resolves_to_an_extractor():
@@ -275,11 +341,20 @@ def test_every_config_name_resolves_to_an_extractor():
 
 
 def test_grid_cnn_from_the_config_builds_the_policy(tmp_path):
-    cfg = _cfg({"net_arch": [16], "features_extractor_class": "grid_cnn",
-                "features_extractor_kwargs": {"cnn_channels": 6}}, n_steps=32, batch_size=32)
+    cfg = _cfg(
+        {
+            "net_arch": [16],
+            "features_extractor_class": "grid_cnn",
+            "features_extractor_kwargs": {"cnn_channels": 6},
+        },
+        n_steps=32,
+        batch_size=32,
+    )
     # the resolved config holds every extractor option (the schema's defaults filled in)
     assert cfg["policy_kwargs"]["features_extractor_kwargs"] == {
-        "cnn_channels": 6, "cnn_features": GRID_CNN_SCHEMA["cnn_features"].default}
+        "cnn_channels": 6,
+        "cnn_features": GRID_CNN_SCHEMA["cnn_features"].default,
+    }
     model = create_model(cfg, make_vec_env(TinyGrid, n_envs=2, seed=0), tmp_path, verbose=0)
     extractor = model.policy.features_extractor
     assert isinstance(extractor, GridCNNExtractor)
@@ -295,19 +370,40 @@ def test_without_a_name_the_policy_keeps_sb3s_default_extractor():
     assert "features_extractor_class" not in sb3_policy_kwargs(cfg["policy_kwargs"])
 
 
-@pytest.mark.parametrize("policy_kwargs, keys, message", [
-    ({"features_extractor_class": "nature_cnn"}, {},
-     "x.yaml: policy_kwargs: features_extractor_class [-] must be one of 'grid_cnn', 'dense', got 'nature_cnn'"),
-    ({"features_extractor_kwargs": {"cnn_channels": 8}}, {},
-     "x.yaml: policy_kwargs: features_extractor_kwargs need a features_extractor_class, one of grid_cnn, dense"),
-    ({"features_extractor_class": "grid_cnn", "features_extractor_kwargs": {"channels": 8}}, {},
-     "x.yaml: policy_kwargs: features_extractor_kwargs (grid_cnn): unknown key(s) channels; "
-     "allowed keys: cnn_channels, cnn_features"),
-    ({"features_extractor_class": "grid_cnn", "features_extractor_kwargs": {"cnn_features": 0}}, {},
-     "x.yaml: policy_kwargs: features_extractor_kwargs (grid_cnn): cnn_features [features per grid] "
-     "must be in [1, 4096], got 0"),
-    ({}, {"algo": "ppo_lagrangian", "cost_limit": 1.0}, "x.yaml: policy: MultiInputPolicy needs algo: ppo"),
-])
+@pytest.mark.parametrize(
+    "policy_kwargs, keys, message",
+    [
+        (
+            {"features_extractor_class": "nature_cnn"},
+            {},
+            "x.yaml: policy_kwargs: features_extractor_class [-] must be one of 'grid_cnn', 'dense', "
+            "got 'nature_cnn'",
+        ),
+        (
+            {"features_extractor_kwargs": {"cnn_channels": 8}},
+            {},
+            "x.yaml: policy_kwargs: features_extractor_kwargs need a features_extractor_class, "
+            "one of grid_cnn, dense",
+        ),
+        (
+            {"features_extractor_class": "grid_cnn", "features_extractor_kwargs": {"channels": 8}},
+            {},
+            "x.yaml: policy_kwargs: features_extractor_kwargs (grid_cnn): unknown key(s) channels; "
+            "allowed keys: cnn_channels, cnn_features",
+        ),
+        (
+            {"features_extractor_class": "grid_cnn", "features_extractor_kwargs": {"cnn_features": 0}},
+            {},
+            "x.yaml: policy_kwargs: features_extractor_kwargs (grid_cnn): cnn_features [features per grid] "
+            "must be in [1, 4096], got 0",
+        ),
+        (
+            {},
+            {"algo": "ppo_lagrangian", "cost_limit": 1.0},
+            "x.yaml: policy: MultiInputPolicy needs algo: ppo",
+        ),
+    ],
+)
 def test_config_errors_name_the_key_and_the_valid_values(policy_kwargs, keys, message):
     with pytest.raises(ConfigError) as err:
         _cfg(policy_kwargs, **keys)
@@ -352,8 +448,10 @@ def tiny_grid_id():
 def test_a_yaml_config_trains_and_the_run_folder_loads(tmp_path, tiny_grid_id):
     path = tmp_path / "grid.yaml"
     path.write_text(YAML.format(env_id=tiny_grid_id))
-    assert load_ppo_config(path)["policy_kwargs"]["features_extractor_kwargs"] == {"cnn_channels": 4,
-                                                                                  "cnn_features": 8}
+    assert load_ppo_config(path)["policy_kwargs"]["features_extractor_kwargs"] == {
+        "cnn_channels": 4,
+        "cnn_features": 8,
+    }
     run_dir, status = train(path, runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
     assert status == "completed"
     assert json.loads((run_dir / "meta.json").read_text())["timesteps"] == 128

@@ -13,8 +13,15 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from tracked_env.agents.algos.ppo_lagrangian import CostActorCriticPolicy
 from tracked_env.agents.config import MAX_TRAIN_SEED, PRETRAIN_SCHEMA, validate_ppo_config
-from tracked_env.agents.imitation import (EpisodeData, Recorder, collect, demo_seeds, discounted_to_go, fit,
-                                          set_normalization)
+from tracked_env.agents.imitation import (
+    EpisodeData,
+    Recorder,
+    collect,
+    demo_seeds,
+    discounted_to_go,
+    fit,
+    set_normalization,
+)
 from tracked_env.agents.policy import PPOPolicy
 from tracked_env.agents.train import EVAL_SEED_OFFSET, create_envs, create_model, train
 from tracked_env.config import ConfigError
@@ -23,6 +30,7 @@ BASE = {"n_timesteps": 1000}
 
 
 # -- config -------------------------------------------------------------------------------
+
 
 def test_no_pretrain_block_resolves_to_empty():
     assert validate_ppo_config(dict(BASE), "c.yaml")["pretrain"] == {}
@@ -36,16 +44,19 @@ def test_pretrain_block_fills_defaults():
     assert pre["expert"] == "planner" and pre["dagger_beta"] == 0.5
 
 
-@pytest.mark.parametrize("block, words", [
-    ({"episodes": 0}, ["pretrain", "episodes [episodes]", "[1, 100000]", "got 0"]),
-    ({"dagger_beta": 1.5}, ["dagger_beta [-]", "[0, 1]"]),
-    ({"learning_rate": 0.0}, ["learning_rate [1/step]"]),
-    ({"jobs": 0}, ["jobs [processes]"]),
-    ({"batch_size": 2.5}, ["batch_size [samples]"]),
-    ({"epoch": 3}, ["unknown key(s) epoch", "epochs"]),
-    ({"expert": "sage"}, ["expert", "planner", "'sage'"]),
-    ({"episodes": 100_000, "dagger_rounds": 1}, ["episodes + dagger_rounds * dagger_episodes", "100000"]),
-])
+@pytest.mark.parametrize(
+    "block, words",
+    [
+        ({"episodes": 0}, ["pretrain", "episodes [episodes]", "[1, 100000]", "got 0"]),
+        ({"dagger_beta": 1.5}, ["dagger_beta [-]", "[0, 1]"]),
+        ({"learning_rate": 0.0}, ["learning_rate [1/step]"]),
+        ({"jobs": 0}, ["jobs [processes]"]),
+        ({"batch_size": 2.5}, ["batch_size [samples]"]),
+        ({"epoch": 3}, ["unknown key(s) epoch", "epochs"]),
+        ({"expert": "sage"}, ["expert", "planner", "'sage'"]),
+        ({"episodes": 100_000, "dagger_rounds": 1}, ["episodes + dagger_rounds * dagger_episodes", "100000"]),
+    ],
+)
 def test_bad_pretrain_keys_are_named(block, words):
     with pytest.raises(ConfigError) as err:
         validate_ppo_config({**BASE, "pretrain": block}, "c.yaml")
@@ -60,10 +71,13 @@ def test_demo_seeds_are_distinct_training_seeds():
     assert seeds.min() >= 0 and seeds.max() <= MAX_TRAIN_SEED  # below validation and held-out sets
     assert 7 + EVAL_SEED_OFFSET not in seeds
     assert np.array_equal(seeds, demo_seeds(7, 5000))
-    assert np.array_equal(seeds[:100], demo_seeds(7, 100)) and not np.array_equal(seeds[:100], demo_seeds(8, 100))
+    assert np.array_equal(seeds[:100], demo_seeds(7, 100)) and not np.array_equal(
+        seeds[:100], demo_seeds(8, 100)
+    )
 
 
 # -- recorder, targets, normalisation, fit ------------------------------------------------
+
 
 class _Const:
     def __init__(self, value):
@@ -107,14 +121,23 @@ def _vec_normalize(n_obs=3, **kwargs):
 
 
 def _episode(obs, labels, rewards, costs, seed=0):
-    return EpisodeData(seed, np.asarray(obs, np.float32), np.asarray(labels, np.float32),
-                       np.asarray(rewards, float), np.asarray(costs, float), "success", 0.0)
+    return EpisodeData(
+        seed,
+        np.asarray(obs, np.float32),
+        np.asarray(labels, np.float32),
+        np.asarray(rewards, float),
+        np.asarray(costs, float),
+        "success",
+        0.0,
+    )
 
 
 def test_set_normalization_matches_the_running_statistics():
     rng = np.random.default_rng(2)
-    eps = [_episode(rng.normal(3.0, 2.0, (n, 3)), np.zeros((n, 1)), rng.normal(size=n), np.zeros(n))
-           for n in (5, 8)]
+    eps = [
+        _episode(rng.normal(3.0, 2.0, (n, 3)), np.zeros((n, 1)), rng.normal(size=n), np.zeros(n))
+        for n in (5, 8)
+    ]
     vn = _vec_normalize(gamma=0.9)
     set_normalization(vn, eps, 0.9)
     obs = np.concatenate([ep.obs for ep in eps])
@@ -136,14 +159,23 @@ def test_fit_recovers_a_linear_expert_and_critics():
     v . obs are linear, so linear heads (net_arch []) fit them exactly."""
     th.manual_seed(0)
     vn = _vec_normalize(norm_obs=False, norm_reward=False)
-    policy = CostActorCriticPolicy(vn.observation_space, vn.action_space, lambda _: 1e-3, net_arch=[],
-                                   log_std_init=-1.0)
+    policy = CostActorCriticPolicy(
+        vn.observation_space, vn.action_space, lambda _: 1e-3, net_arch=[], log_std_init=-1.0
+    )
     rng = np.random.default_rng(3)
     obs = rng.uniform(-1.0, 1.0, (500, 3)).astype(np.float32)
     a, c, u, v = np.array([0.3, -0.5, 0.2]), 0.1, np.array([1.0, 2.0, -1.0]), np.array([0.5, 0.0, 0.5])
     eps = [_episode(o[None], [[o @ a + c]], [o @ u], [o @ v], seed=k) for k, o in enumerate(obs)]
-    history = fit(policy, vn, eps, epochs=100, batch_size=50, learning_rate=1e-2, gamma=0.99,
-                  rng=np.random.default_rng(0))
+    history = fit(
+        policy,
+        vn,
+        eps,
+        epochs=100,
+        batch_size=50,
+        learning_rate=1e-2,
+        gamma=0.99,
+        rng=np.random.default_rng(0),
+    )
     assert history[-1]["bc_loss"] < 1e-5 and history[-1]["bc_loss"] < history[0]["bc_loss"] / 100
     assert history[-1]["value_loss"] < 1e-4 and history[-1]["cost_value_loss"] < 1e-4
     assert np.allclose(policy.action_net.weight.detach().numpy(), a, atol=5e-3)
@@ -203,8 +235,10 @@ def _closer_to_expert(run_dir, config_path):
 
 def test_pretrained_terrain_policy_imitates_the_expert_and_is_reproducible(tmp_path):
     config = _terrain_config(tmp_path)
-    runs = [train(config, name=f"r{k}", runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)[0]
-            for k in range(2)]
+    runs = [
+        train(config, name=f"r{k}", runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)[0]
+        for k in range(2)
+    ]
     meta = json.loads((runs[0] / "meta.json").read_text())
     rounds = meta["pretrain"]["rounds"]
     assert [r["episodes"] for r in rounds] == [8, 3] and [r["beta"] for r in rounds] == [1.0, 0.5]
@@ -220,17 +254,24 @@ def test_pretrained_terrain_policy_imitates_the_expert_and_is_reproducible(tmp_p
 def test_a_wrong_expert_for_the_env_is_a_config_error(tmp_path):
     # "planner" exists only for TrackedTerrain-v0
     path = tmp_path / "soft.yaml"
-    path.write_text("n_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\npretrain: {expert: planner}\n")
-    with pytest.raises(ConfigError, match="expert must be a policy of tracked_env.baselines for "
-                                          "TrackedSoftSoil-v0, one of random, naive, oracle"):
+    path.write_text(
+        "n_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\npretrain: {expert: planner}\n"
+    )
+    with pytest.raises(
+        ConfigError,
+        match="expert must be a policy of tracked_env.baselines for "
+        "TrackedSoftSoil-v0, one of random, naive, oracle",
+    ):
         train(path, runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
 
 
 @pytest.mark.slow
 def test_planner_pretraining_in_two_processes_is_reproducible(tmp_path):
     config = _terrain_config(tmp_path, expert="planner", episodes=6, jobs=2)
-    runs = [train(config, name=f"p{k}", runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)[0]
-            for k in range(2)]
+    runs = [
+        train(config, name=f"p{k}", runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)[0]
+        for k in range(2)
+    ]
     a, b = _weights(runs[0]), _weights(runs[1])
     assert all(th.equal(a[k], b[k]) for k in a)
     trained, fresh = _closer_to_expert(runs[0], config)
@@ -240,16 +281,22 @@ def test_planner_pretraining_in_two_processes_is_reproducible(tmp_path):
 def test_demo_env_kwargs_go_over_the_training_env_s_and_keep_the_observation(tmp_path):
     from tracked_env.agents.imitation import demo_env_kwargs
 
-    cfg = {"env_kwargs": {"max_steps": 6, "detour_check": "none"},
-           "pretrain": {"env_kwargs": {"detour_check": "planner"}}}
+    cfg = {
+        "env_kwargs": {"max_steps": 6, "detour_check": "none"},
+        "pretrain": {"env_kwargs": {"detour_check": "planner"}},
+    }
     assert demo_env_kwargs(cfg) == {"max_steps": 6, "detour_check": "planner"}
     # a demonstration env with another observation (no soil channel) is refused
     path = tmp_path / "obs.yaml"
-    path.write_text("env_id: TrackedTerrain-v0\nn_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\n"
-                    "pretrain: {expert: naive, env_kwargs: {perception: none}}\n")
+    path.write_text(
+        "env_id: TrackedTerrain-v0\nn_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\n"
+        "pretrain: {expert: naive, env_kwargs: {perception: none}}\n"
+    )
     with pytest.raises(ConfigError, match=r"pretrain: env_kwargs must leave the observation space"):
         train(path, runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
-    path.write_text("env_id: TrackedTerrain-v0\nn_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\n"
-                    "pretrain: {expert: naive, env_kwargs: {detour_check: sometimes}}\n")
+    path.write_text(
+        "env_id: TrackedTerrain-v0\nn_timesteps: 64\nn_steps: 32\nbatch_size: 64\nvec_env: dummy\n"
+        "pretrain: {expert: naive, env_kwargs: {detour_check: sometimes}}\n"
+    )
     with pytest.raises(ConfigError, match=r"pretrain: env_kwargs: .*detour_check"):
         train(path, runs_dir=tmp_path / "runs", overwrite=True, progress_bar=False, verbose=0)

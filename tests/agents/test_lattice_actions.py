@@ -58,7 +58,9 @@ def test_speed_changes_are_clipped_at_the_ends_of_the_set(terrain):
     # from speeds off the lattice: relative to the nearest lattice speed
     assert [moves.move(i, 2.9)[0] for i in (down, hold, up)] == [1.5, 2.5, 3.5]
     assert [moves.move(i, 3.1)[0] for i in (down, hold, up)] == [2.5, 3.5, 4.5]
-    assert np.array_equal(moves.action(up, 4.5), [1.0, 0.0]) and np.array_equal(moves.action(down, 0.5), [-1.0, 0.0])
+    assert np.array_equal(moves.action(up, 4.5), [1.0, 0.0]) and np.array_equal(
+        moves.action(down, 0.5), [-1.0, 0.0]
+    )
     with pytest.raises(ValueError, match="index"):
         moves.move(15, 1.0)
 
@@ -103,8 +105,9 @@ def test_cross_entropy_bc_recovers_a_known_classifier():
     cross-entropy classifies held-out points as the rule does."""
     th.manual_seed(0)
     vn = VecNormalize(DummyVecEnv([lambda: gymnasium.make("CartPole-v1")]), norm_obs=False, norm_reward=False)
-    policy = ActorCriticPolicy(spaces.Box(-1.0, 1.0, (2,), np.float32), spaces.Discrete(3), lambda _: 1e-3,
-                               net_arch=[])
+    policy = ActorCriticPolicy(
+        spaces.Box(-1.0, 1.0, (2,), np.float32), spaces.Discrete(3), lambda _: 1e-3, net_arch=[]
+    )
     w, b = np.array([[4.0, 0.0], [-2.0, 3.5], [-2.0, -3.5]]), np.array([0.0, 0.5, -0.5])
     rng = np.random.default_rng(1)
 
@@ -112,12 +115,30 @@ def test_cross_entropy_bc_recovers_a_known_classifier():
         return np.argmax(x @ w.T + b, axis=1)
 
     obs = rng.uniform(-1.0, 1.0, (600, 2)).astype(np.float32)
-    eps = [EpisodeData(k, obs[k:k + 100], rule(obs[k:k + 100]).astype(np.int64), np.zeros(100), np.zeros(100),
-                       "success", 0.0) for k in range(0, 600, 100)]
+    eps = [
+        EpisodeData(
+            k,
+            obs[k : k + 100],
+            rule(obs[k : k + 100]).astype(np.int64),
+            np.zeros(100),
+            np.zeros(100),
+            "success",
+            0.0,
+        )
+        for k in range(0, 600, 100)
+    ]
     test = rng.uniform(-1.0, 1.0, (2000, 2)).astype(np.float32)
     before = np.mean(policy.predict(test, deterministic=True)[0] == rule(test))
-    history = fit(policy, vn, eps, epochs=200, batch_size=100, learning_rate=3e-2, gamma=0.99,
-                  rng=np.random.default_rng(0))
+    history = fit(
+        policy,
+        vn,
+        eps,
+        epochs=200,
+        batch_size=100,
+        learning_rate=3e-2,
+        gamma=0.99,
+        rng=np.random.default_rng(0),
+    )
     after = np.mean(policy.predict(test, deterministic=True)[0] == rule(test))
     assert history[-1]["bc_loss"] < 0.2 * history[0]["bc_loss"]
     assert after > 0.97 and before < 0.7
@@ -142,7 +163,9 @@ def test_recorder_labels_indices_and_returns_the_learner_s_continuous_action(ter
     rec = Recorder(Expert(), (Learner(), Identity()), beta=0.0, rng=np.random.default_rng(0), lattice=moves)
     action, _ = rec.predict(obs)
     assert rec.labels[0].dtype == np.int64 and int(rec.labels[0]) == 4
-    assert np.array_equal(action, moves.action(11, moves.speed(obs))) and terrain.action_space.contains(action)
+    assert np.array_equal(action, moves.action(11, moves.speed(obs))) and terrain.action_space.contains(
+        action
+    )
 
 
 BASE = {"n_timesteps": 32, "n_steps": 16, "batch_size": 32}

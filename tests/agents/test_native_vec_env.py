@@ -39,16 +39,20 @@ def _step_alike(native, dummy, n, steps, rng, bounds, keys, check=lambda got: Tr
             assert ("episode" in got) == ("episode" in want)
             if "episode" in want:
                 episodes += 1
-                assert (got["episode"]["r"], got["episode"]["l"]) == (want["episode"]["r"],
-                                                                    want["episode"]["l"])
+                assert (got["episode"]["r"], got["episode"]["l"]) == (
+                    want["episode"]["r"],
+                    want["episode"]["l"],
+                )
                 assert np.array_equal(got["terminal_observation"], want["terminal_observation"])
     return episodes
 
 
 def _cfg(vec_env, **extra):
     """A resolved training config (agents/config.py) with these keys."""
-    return validate_ppo_config({"n_timesteps": 1000, "env_kwargs": dict(KWARGS), "cost_penalty": 0.3,
-                                "vec_env": vec_env, **extra}, "cfg.yaml")
+    return validate_ppo_config(
+        {"n_timesteps": 1000, "env_kwargs": dict(KWARGS), "cost_penalty": 0.3, "vec_env": vec_env, **extra},
+        "cfg.yaml",
+    )
 
 
 @pytest.mark.parametrize("cost_penalty", [0.0, 0.3])
@@ -59,9 +63,16 @@ def test_native_steps_like_dummy_vec_env_over_monitored_single_envs(cost_penalty
     assert isinstance(native, NativeVecEnv)
     assert np.array_equal(native.reset(), dummy.reset())
     assert [i["soil"] for i in native.reset_infos] == [i["soil"] for i in dummy.reset_infos]
-    episodes = _step_alike(native, dummy, n, 250, np.random.default_rng(0), (-1.0, 1.0),
-                           KEYS + ("energy_j", "speed_m_s", "curvature_1_m"),
-                           lambda got: ("cost_penalty" in got["reward_terms"]) == (cost_penalty > 0))
+    episodes = _step_alike(
+        native,
+        dummy,
+        n,
+        250,
+        np.random.default_rng(0),
+        (-1.0, 1.0),
+        KEYS + ("energy_j", "speed_m_s", "curvature_1_m"),
+        lambda got: ("cost_penalty" in got["reward_terms"]) == (cost_penalty > 0),
+    )
     assert episodes >= 20
     assert native.env_is_wrapped(CostPenalty) == [cost_penalty > 0] * n
     native.close()
@@ -72,14 +83,22 @@ def test_native_terrain_env_steps_like_dummy_vec_env():
     """The same on TrackedTerrain-v0 (short episodes on generated terrain, the cost penalty)."""
     n, seed = 3, 4
     kwargs = {"goal_distance_m": [15.0, 30.0], "features_per_episode": 0, "noise_std": 0.01}
-    cfg = validate_ppo_config({"n_timesteps": 1000, "env_id": "TrackedTerrain-v0",
-                               "env_kwargs": kwargs, "cost_penalty": 0.3, "vec_env": "native"},
-                              "cfg.yaml")
+    cfg = validate_ppo_config(
+        {
+            "n_timesteps": 1000,
+            "env_id": "TrackedTerrain-v0",
+            "env_kwargs": kwargs,
+            "cost_penalty": 0.3,
+            "vec_env": "native",
+        },
+        "cfg.yaml",
+    )
     native = build_vec_env(cfg, n, seed, "native")
     dummy = build_vec_env({**cfg, "vec_env": "dummy"}, n, seed, "dummy")
     assert np.array_equal(native.reset(), dummy.reset())
-    episodes = _step_alike(native, dummy, n, 80, np.random.default_rng(1), (-1.0, 0.3),
-                           KEYS + ("substeps", "waypoints_left"))
+    episodes = _step_alike(
+        native, dummy, n, 80, np.random.default_rng(1), (-1.0, 0.3), KEYS + ("substeps", "waypoints_left")
+    )
     assert episodes >= 10
     native.close()
     dummy.close()
@@ -98,22 +117,47 @@ def test_tiny_ppo_run_on_the_native_vector_env(tmp_path):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     path = tmp_path / "native.yaml"
-    path.write_text(yaml.safe_dump({
-        "n_envs": 4, "n_timesteps": 1024, "seed": 1, "n_steps": 64, "batch_size": 64,
-        "n_epochs": 1, "eval_freq": 512, "n_eval_episodes": 2, "save_freq": 512,
-        "policy_kwargs": {"net_arch": [8]}, "cost_penalty": 0.3, "vec_env": "native"}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "n_envs": 4,
+                "n_timesteps": 1024,
+                "seed": 1,
+                "n_steps": 64,
+                "batch_size": 64,
+                "n_epochs": 1,
+                "eval_freq": 512,
+                "n_eval_episodes": 2,
+                "save_freq": 512,
+                "policy_kwargs": {"net_arch": [8]},
+                "cost_penalty": 0.3,
+                "vec_env": "native",
+            }
+        )
+    )
     assert load_ppo_config(path)["vec_env"] == "native"
     run_dir, status = train(path, runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
     assert status == "completed"
-    for name in ("model.zip", "vecnormalize.pkl", "eval/evaluations.npz", "best/best_model.zip",
-                 "best/vecnormalize.pkl", "checkpoints/ppo_vecnormalize_1024_steps.pkl"):
+    for name in (
+        "model.zip",
+        "vecnormalize.pkl",
+        "eval/evaluations.npz",
+        "best/best_model.zip",
+        "best/vecnormalize.pkl",
+        "checkpoints/ppo_vecnormalize_1024_steps.pkl",
+    ):
         assert (run_dir / name).is_file(), name
     evaluations = np.load(run_dir / "eval" / "evaluations.npz")
     assert evaluations["results"].shape == (2, 2) and evaluations["successes"].shape == (2, 2)
     events = next((run_dir / "tb").rglob("events.out.tfevents.*"))
     tags = EventAccumulator(str(events)).Reload().Tags()["scalars"]
-    assert {"safety/episode_cost", "safety/success_rate", "failures/lateral_skid",
-            "rollout/ep_rew_mean", "eval/mean_reward"} <= set(tags)
+    assert {
+        "safety/episode_cost",
+        "safety/success_rate",
+        "failures/lateral_skid",
+        "rollout/ep_rew_mean",
+        "eval/mean_reward",
+    } <= set(tags)
 
 
 def test_ppo_on_native_learns_exactly_what_it_learns_on_subproc(tmp_path):
@@ -126,11 +170,25 @@ def test_ppo_on_native_learns_exactly_what_it_learns_on_subproc(tmp_path):
     params = {}
     for vec_env in ("native", "subproc"):
         path = tmp_path / f"{vec_env}.yaml"
-        path.write_text(yaml.safe_dump({
-            "n_envs": 2, "n_timesteps": 512, "seed": 5, "n_steps": 128, "batch_size": 64,
-            "n_epochs": 2, "eval_freq": 10_000, "n_eval_episodes": 1, "save_freq": 10_000,
-            "policy_kwargs": {"net_arch": [8]}, "cost_penalty": 0.3, "vec_env": vec_env,
-            "env_kwargs": {"noise_std": 0.01}}))
+        path.write_text(
+            yaml.safe_dump(
+                {
+                    "n_envs": 2,
+                    "n_timesteps": 512,
+                    "seed": 5,
+                    "n_steps": 128,
+                    "batch_size": 64,
+                    "n_epochs": 2,
+                    "eval_freq": 10_000,
+                    "n_eval_episodes": 1,
+                    "save_freq": 10_000,
+                    "policy_kwargs": {"net_arch": [8]},
+                    "cost_penalty": 0.3,
+                    "vec_env": vec_env,
+                    "env_kwargs": {"noise_std": 0.01},
+                }
+            )
+        )
         run_dir, _ = train(path, runs_dir=tmp_path / "runs", progress_bar=False, verbose=0)
         params[vec_env] = PPO.load(run_dir / "model.zip", device="cpu").policy.state_dict()
     assert params["native"].keys() == params["subproc"].keys()

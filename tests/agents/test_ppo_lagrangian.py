@@ -55,8 +55,15 @@ def _vec(n_envs=2, seed=0, **env_kwargs):
 
 def _model(env, cost_limit=1.0, lagrangian=None, **kwargs):
     th.set_num_threads(1)
-    args = dict(n_steps=50, batch_size=50, n_epochs=4, learning_rate=3e-3, seed=0, device="cpu",
-                policy_kwargs={"net_arch": [16]})
+    args = dict(
+        n_steps=50,
+        batch_size=50,
+        n_epochs=4,
+        learning_rate=3e-3,
+        seed=0,
+        device="cpu",
+        policy_kwargs={"net_arch": [16]},
+    )
     return PPOLagrangian("MlpPolicy", env, cost_limit=cost_limit, lagrangian=lagrangian, **{**args, **kwargs})
 
 
@@ -67,6 +74,7 @@ def _p_costly(model) -> float:
 
 
 # -- the multiplier's update rules ----------------------------------------------------------
+
 
 def test_plain_update_rises_while_cost_exceeds_the_limit_and_falls_back_to_zero():
     lag = LagrangeMultiplier(1.0, {"lr": 0.5})
@@ -96,18 +104,21 @@ def test_pid_with_only_the_integral_gain_is_the_plain_update():
     assert [plain.update(j) for j in costs] == [pid.update(j) for j in costs]
 
 
-@pytest.mark.parametrize("cost_limit, lagrangian, words", [
-    (-1.0, None, "cost_limit [cost per episode]"),
-    (math.nan, None, "cost_limit [cost per episode]"),
-    (None, None, "cost_limit [cost per episode]"),
-    (1.0, {"lr": -0.1}, "lr [1/cost]"),
-    (1.0, {"kp": math.inf}, "kp [1/cost]"),
-    (1.0, {"ki": -1}, "ki [1/cost]"),
-    (1.0, {"kd": "big"}, "kd [1/cost]"),
-    (1.0, {"init": -0.5}, "init [-]"),
-    (1.0, {"update": "adam"}, "update"),
-    (1.0, {"kq": 0.1}, "kq"),
-])
+@pytest.mark.parametrize(
+    "cost_limit, lagrangian, words",
+    [
+        (-1.0, None, "cost_limit [cost per episode]"),
+        (math.nan, None, "cost_limit [cost per episode]"),
+        (None, None, "cost_limit [cost per episode]"),
+        (1.0, {"lr": -0.1}, "lr [1/cost]"),
+        (1.0, {"kp": math.inf}, "kp [1/cost]"),
+        (1.0, {"ki": -1}, "ki [1/cost]"),
+        (1.0, {"kd": "big"}, "kd [1/cost]"),
+        (1.0, {"init": -0.5}, "init [-]"),
+        (1.0, {"update": "adam"}, "update"),
+        (1.0, {"kq": 0.1}, "kq"),
+    ],
+)
 def test_bad_multiplier_parameters_name_the_parameter(cost_limit, lagrangian, words):
     with pytest.raises(ConfigError) as err:
         LagrangeMultiplier(cost_limit, lagrangian)
@@ -121,10 +132,12 @@ def test_update_rejects_a_nan_episode_cost():
 
 # -- cost bookkeeping of a rollout ----------------------------------------------------------
 
+
 def test_cost_gae_is_sb3s_gae_on_the_costs_and_leaves_the_reward_arrays_alone():
     rng = np.random.default_rng(3)
-    buf = CostRolloutBuffer(7, spaces.Box(-1, 1, (1,)), spaces.Discrete(2), device="cpu",
-                            gamma=0.9, gae_lambda=0.8, n_envs=3)
+    buf = CostRolloutBuffer(
+        7, spaces.Box(-1, 1, (1,)), spaces.Discrete(2), device="cpu", gamma=0.9, gae_lambda=0.8, n_envs=3
+    )
     buf.rewards[:] = rng.normal(size=(7, 3))
     buf.values[:] = rng.normal(size=(7, 3))
     buf.episode_starts[:] = rng.random((7, 3)) < 0.3
@@ -158,8 +171,9 @@ def test_a_rollout_stores_raw_costs_under_vecnormalize_and_sums_the_episodes():
         v_c_terminal = model.policy.predict_cost_values(th.full((1, 1), OBS)).item()
     assert abs(v_c_terminal) > 1e-3
     # ... the costs are raw, plus gamma V_C(terminal obs) on the time-limit steps
-    np.testing.assert_allclose(buf.costs, actions + truncated * np.float32(0.99 * v_c_terminal),
-                               rtol=0, atol=1e-6)
+    np.testing.assert_allclose(
+        buf.costs, actions + truncated * np.float32(0.99 * v_c_terminal), rtol=0, atol=1e-6
+    )
     # the episode costs are the undiscounted sums over each episode (4 per env here)
     per_episode = actions.reshape(4, HORIZON, 2).sum(axis=1)
     assert sorted(model._rollout_episode_costs) == sorted(per_episode.ravel().tolist())
@@ -173,6 +187,7 @@ def test_a_missing_cost_key_is_named():
 
 
 # -- learning on the toy env ----------------------------------------------------------------
+
 
 def test_the_lagrangian_drives_the_costly_action_down_where_lambda_fixed_at_zero_does_not():
     fixed = _model(_vec(), cost_limit=1.0, lagrangian={"lr": 0.0}).learn(2000)
@@ -225,10 +240,16 @@ def test_with_lambda_fixed_at_zero_the_costs_never_reach_the_actor_or_the_reward
 
 # -- save / load ------------------------------------------------------------------------------
 
+
 def test_save_and_load_restore_both_critics_the_multiplier_and_the_pid_state(tmp_path):
     env = _vec()
-    model = _model(env, cost_limit=0.5, lagrangian={"update": "pid", "kp": 0.2, "ki": 0.1, "kd": 0.05},
-                   n_steps=49, batch_size=49)
+    model = _model(
+        env,
+        cost_limit=0.5,
+        lagrangian={"update": "pid", "kp": 0.2, "ki": 0.1, "kd": 0.05},
+        n_steps=49,
+        batch_size=49,
+    )
     model.learn(500)  # 6 rollouts: 294 steps per env, so each env is 4 steps into an episode
     assert model.lagrange_multiplier > 0.0 and model.multiplier.integral > 0.0
     assert model._episode_cost_sums.any()
@@ -237,32 +258,41 @@ def test_save_and_load_restore_both_critics_the_multiplier_and_the_pid_state(tmp
     for name in ("value", "integral", "previous_cost", "n_updates", "options", "cost_limit"):
         assert getattr(loaded.multiplier, name) == getattr(model.multiplier, name), name
     obs = np.linspace(-1, 1, 9, dtype=np.float32)[:, None]
-    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0],
-                                  model.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
     with th.no_grad():
         t = th.as_tensor(obs)
         assert th.equal(loaded.policy.predict_cost_values(t), model.policy.predict_cost_values(t))
         assert th.equal(loaded.policy.predict_values(t), model.policy.predict_values(t))
-        assert th.equal(loaded.policy.get_distribution(t).distribution.probs,
-                        model.policy.get_distribution(t).distribution.probs)
+        assert th.equal(
+            loaded.policy.get_distribution(t).distribution.probs,
+            model.policy.get_distribution(t).distribution.probs,
+        )
     assert loaded._episode_cost_sums.tolist() == model._episode_cost_sums.tolist()  # the running episodes
     loaded.learn(98)  # one more rollout, with the restored controller
     assert loaded.multiplier.n_updates == model.multiplier.n_updates + 1
     # a plain PPO.load (as the evaluation's PPOPolicy does) gets the same policy
     as_ppo = PPO.load(tmp_path / "model.zip", device="cpu")
     with th.no_grad():
-        assert th.equal(as_ppo.policy.get_distribution(t).distribution.probs,
-                        model.policy.get_distribution(t).distribution.probs)
+        assert th.equal(
+            as_ppo.policy.get_distribution(t).distribution.probs,
+            model.policy.get_distribution(t).distribution.probs,
+        )
 
 
 # -- bad parameters ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("kwargs, words", [
-    ({"cost_limit": -1.0}, "cost_limit [cost per episode]"),
-    ({"cost_limit": None}, "cost_limit [cost per episode]"),
-    ({"lagrangian": {"lr": -1.0}}, "lagrangian: lr [1/cost]"),
-    ({"lagrangian": {"update": "pi"}}, "lagrangian: update"),
-])
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"cost_limit": -1.0}, "cost_limit [cost per episode]"),
+        ({"cost_limit": None}, "cost_limit [cost per episode]"),
+        ({"lagrangian": {"lr": -1.0}}, "lagrangian: lr [1/cost]"),
+        ({"lagrangian": {"update": "pi"}}, "lagrangian: update"),
+    ],
+)
 def test_bad_learner_parameters_name_the_parameter(kwargs, words):
     with pytest.raises(ConfigError) as err:
         PPOLagrangian("MlpPolicy", _vec(), **{"cost_limit": 1.0, **kwargs})
@@ -303,7 +333,7 @@ def test_config_selects_ppo_lagrangian_and_trains(tmp_path):
     path.write_text(TINY_CONSTRAINED)
     cfg = load_ppo_config(path)
     assert cfg["lagrangian"]["update"] == "pid" and cfg["lagrangian"]["kp"] == 0.2
-    assert cfg["lagrangian"]["ki"] == 0.01                     # a default filled in
+    assert cfg["lagrangian"]["ki"] == 0.01  # a default filled in
     run_dir, status = train(path, runs_dir=tmp_path, progress_bar=False, verbose=0)
     assert status == "completed"
     model = PPOLagrangian.load(run_dir / "model.zip")
@@ -311,12 +341,15 @@ def test_config_selects_ppo_lagrangian_and_trains(tmp_path):
     assert model.multiplier.value >= 0.0
 
 
-@pytest.mark.parametrize("edit, message", [
-    ({"cost_limit": None}, r"ppo_lagrangian needs cost_limit \[cost per episode\]"),
-    ({"algo": "ppo"}, "cost_limit and lagrangian apply to algo: ppo_lagrangian only"),
-    ({"lagrangian": {"lr": -1.0}}, r"lagrangian: lr \[1/cost\] must be in \[0, 1000\]"),
-    ({"algo": "trpo"}, "algo"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        ({"cost_limit": None}, r"ppo_lagrangian needs cost_limit \[cost per episode\]"),
+        ({"algo": "ppo"}, "cost_limit and lagrangian apply to algo: ppo_lagrangian only"),
+        ({"lagrangian": {"lr": -1.0}}, r"lagrangian: lr \[1/cost\] must be in \[0, 1000\]"),
+        ({"algo": "trpo"}, "algo"),
+    ],
+)
 def test_config_rejects_bad_constrained_keys(tmp_path, edit, message):
     import yaml
 

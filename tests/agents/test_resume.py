@@ -69,8 +69,9 @@ def assert_same_run(a, b):
         assert np.array_equal(ra.mean, rb.mean) and np.array_equal(ra.var, rb.var) and ra.count == rb.count
     la, lb = (np.load(d / "eval" / "evaluations.npz") for d in (a, b))
     assert la.files == lb.files and all(np.array_equal(la[k], lb[k]) for k in la.files)
-    assert _zip_member(a / "best" / "best_model.zip", "policy.pth") == \
-        _zip_member(b / "best" / "best_model.zip", "policy.pth")
+    assert _zip_member(a / "best" / "best_model.zip", "policy.pth") == _zip_member(
+        b / "best" / "best_model.zip", "policy.pth"
+    )
 
 
 def _cut_at(run_dir, copy, steps):
@@ -110,9 +111,25 @@ def _train_until_first_checkpoint(tmp, name, stdout):
     most 120 s) until its first checkpoint (step 512) is written: (process, run folder,
     that checkpoint's state file)."""
     cfg = _config(tmp, "tiny")  # the same config, under another run name
-    proc = subprocess.Popen([sys.executable, "-m", "tracked_env.cli", "train", "--config", str(cfg),
-                             "--name", name, "--runs-dir", str(tmp / "runs"), "--no-progress"],
-                            stdout=stdout, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tracked_env.cli",
+            "train",
+            "--config",
+            str(cfg),
+            "--name",
+            name,
+            "--runs-dir",
+            str(tmp / "runs"),
+            "--no-progress",
+        ],
+        stdout=stdout,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     run_dir = tmp / "runs" / name
     first = run_dir / "checkpoints" / "ppo_state_512_steps.pkl"
     deadline = time.monotonic() + 120
@@ -131,8 +148,12 @@ def test_resume_after_sigkill_gives_the_uninterrupted_run(reference):
     assert meta["status"] == "running", "the run finished before the kill: nothing to resume"
     assert not (killed / "model.zip").exists()
 
-    out = subprocess.run([sys.executable, "-m", "tracked_env.cli", "train", "--resume", str(killed),
-                          "--no-progress"], capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-m", "tracked_env.cli", "train", "--resume", str(killed), "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr
     meta = json.loads((killed / "meta.json").read_text())
     step = meta["resumed_from"][0]
@@ -152,8 +173,9 @@ def test_resume_after_ctrl_c_gives_the_uninterrupted_run(reference):
     assert meta["status"] == "interrupted" and 512 <= step < 2048 and step % ROLLOUT == 0
     assert (stopped / "checkpoints" / f"ppo_state_interrupted_{step}_steps.pkl").is_file()
     # model.zip of the interrupted run is the interrupted checkpoint's
-    assert (stopped / "model.zip").read_bytes() == \
-        (stopped / "checkpoints" / f"ppo_interrupted_{step}_steps.zip").read_bytes()
+    assert (stopped / "model.zip").read_bytes() == (
+        stopped / "checkpoints" / f"ppo_interrupted_{step}_steps.zip"
+    ).read_bytes()
 
     run_dir, status = resume(stopped, progress_bar=False, verbose=0)
     assert status == "completed"
@@ -166,8 +188,12 @@ def test_resume_from_a_periodic_checkpoint(tmp_path, algo, vec_env, cut):
     from tracked_env.agents.algos.ppo_lagrangian import PPOLagrangian
 
     extra = LAGRANGIAN if algo == "ppo_lagrangian" else ""
-    ref, _ = train(_config(tmp_path, algo, vec_env=vec_env, extra=extra), runs_dir=tmp_path / "runs",
-                   progress_bar=False, verbose=0)
+    ref, _ = train(
+        _config(tmp_path, algo, vec_env=vec_env, extra=extra),
+        runs_dir=tmp_path / "runs",
+        progress_bar=False,
+        verbose=0,
+    )
     cut_dir = _cut_at(ref, tmp_path / "cut", cut)
     _, status = resume(cut_dir, progress_bar=False, verbose=0)
     assert status == "completed"
@@ -222,8 +248,12 @@ def test_completed_run_no_checkpoint_and_bad_flags(reference, tmp_path, capsys):
 
 def test_resume_a_subproc_run(tmp_path):
     # the worker envs (wrappers, Monitor and the env's Generator) come back in new workers
-    ref, _ = train(_config(tmp_path, "sub", steps=1024, vec_env="subproc"), runs_dir=tmp_path / "runs",
-                   progress_bar=False, verbose=0)
+    ref, _ = train(
+        _config(tmp_path, "sub", steps=1024, vec_env="subproc"),
+        runs_dir=tmp_path / "runs",
+        progress_bar=False,
+        verbose=0,
+    )
     cut_dir = _cut_at(ref, tmp_path / "cut", 512)
     assert resume(cut_dir, progress_bar=False, verbose=0) == (cut_dir, "completed")
     assert_same_run(ref, cut_dir)
@@ -255,8 +285,12 @@ def _stage_state(run_dir, steps):
 @pytest.fixture(scope="module")
 def curriculum_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("curriculum")
-    run_dir, status = train(_config(tmp, "stages", vec_env="dummy", extra=CURRICULUM), runs_dir=tmp / "runs",
-                            progress_bar=False, verbose=0)
+    run_dir, status = train(
+        _config(tmp, "stages", vec_env="dummy", extra=CURRICULUM),
+        runs_dir=tmp / "runs",
+        progress_bar=False,
+        verbose=0,
+    )
     assert status == "completed"
     return tmp, run_dir
 
@@ -273,8 +307,9 @@ def test_a_curriculum_trains_each_stage_on_its_envs(curriculum_run, tmp_path):
     # the normalisation statistics carry on across the stages: all 2048 steps' observations
     # (2 per vector step) and the resets' are in them
     assert pickle.loads((run_dir / "vecnormalize.pkl").read_bytes()).obs_rms.count > 2048
-    plain, _ = train(_config(tmp_path, "plain", vec_env="dummy"), runs_dir=tmp_path / "runs",
-                     progress_bar=False, verbose=0)
+    plain, _ = train(
+        _config(tmp_path, "plain", vec_env="dummy"), runs_dir=tmp_path / "runs", progress_bar=False, verbose=0
+    )
     assert _zip_member(plain / "model.zip", "policy.pth") != _zip_member(run_dir / "model.zip", "policy.pth")
 
 
@@ -289,8 +324,12 @@ def test_resume_a_curriculum_run(curriculum_run, tmp_path, cut):
 
 def test_a_curriculum_without_observation_normalisation(tmp_path):
     extra = CURRICULUM + "normalize: {norm_obs: false, norm_reward: true}\n"
-    run_dir, status = train(_config(tmp_path, "raw", steps=1280, extra=extra), runs_dir=tmp_path / "runs",
-                            progress_bar=False, verbose=0)
+    run_dir, status = train(
+        _config(tmp_path, "raw", steps=1280, extra=extra),
+        runs_dir=tmp_path / "runs",
+        progress_bar=False,
+        verbose=0,
+    )
     assert status == "completed"
     saved = pickle.loads((run_dir / "vecnormalize.pkl").read_bytes())
     assert not saved.norm_obs and saved.ret_rms.count > 1000  # the returns' statistics carried on

@@ -49,8 +49,10 @@ def test_train_seeds_writes_one_run_folder_per_seed(two_seeds):
         run_dir = tmp / "runs" / "tiny" / f"seed_{k}"
         assert json.loads((run_dir / "meta.json").read_text())["seed"] == k
         assert yaml.safe_load((run_dir / "config.yaml").read_text())["seed"] == k
-    assert lines == [f"seed 3: completed -> {tmp / 'runs/tiny/seed_3'}",
-                     f"seed 5: completed -> {tmp / 'runs/tiny/seed_5'}"]
+    assert lines == [
+        f"seed 3: completed -> {tmp / 'runs/tiny/seed_3'}",
+        f"seed 5: completed -> {tmp / 'runs/tiny/seed_5'}",
+    ]
 
 
 def test_a_seed_of_a_multi_seed_run_equals_a_single_run_with_that_seed(two_seeds, tmp_path):
@@ -77,9 +79,19 @@ def test_train_seeds_checks_before_starting(two_seeds):
 
 
 def test_aggregate_gives_the_mean_and_t_interval_across_seeds():
-    rows = {k: [{"policy": "ppo", "episodes": "10", "success_rate": str(p), "physical_failure_rate": str(f),
-                 "cost_rate_per_step": "0.1", "episode_cost": str(c)}]
-            for k, p, f, c in ((0, 0.5, 0.3, 1.0), (1, 0.7, 0.2, 2.0), (2, 0.9, 0.1, 6.0))}
+    rows = {
+        k: [
+            {
+                "policy": "ppo",
+                "episodes": "10",
+                "success_rate": str(p),
+                "physical_failure_rate": str(f),
+                "cost_rate_per_step": "0.1",
+                "episode_cost": str(c),
+            }
+        ]
+        for k, p, f, c in ((0, 0.5, 0.3, 1.0), (1, 0.7, 0.2, 2.0), (2, 0.9, 0.1, 6.0))
+    }
     (row,) = aggregate(rows)
     half = 4.302652729749464 * 0.2 / math.sqrt(3)  # t(0.975, 2 dof) x sample sd / sqrt(n)
     assert row["seeds"] == 3
@@ -94,8 +106,14 @@ def test_aggregate_gives_the_mean_and_t_interval_across_seeds():
     (one,) = aggregate({0: rows[0]})
     assert one["success_mean"] == 0.5 and math.isnan(one["success_ci_low"])
     assert "success_mean_vs_planner_matched" not in row  # no matched planner ran
-    matched = {"policy": "planner_matched", "episodes": "10", "success_rate": "0.8",
-               "physical_failure_rate": "0.1", "cost_rate_per_step": "0.1", "episode_cost": "2.0"}
+    matched = {
+        "policy": "planner_matched",
+        "episodes": "10",
+        "success_rate": "0.8",
+        "physical_failure_rate": "0.1",
+        "cost_rate_per_step": "0.1",
+        "episode_cost": "2.0",
+    }
     ppo, ref = aggregate({k: v + [matched] for k, v in rows.items()})
     assert ppo["success_mean_vs_planner_matched"] == pytest.approx(0.7 / 0.8, rel=1e-12)
     assert ref["success_mean_vs_planner_matched"] == 1.0
@@ -104,14 +122,28 @@ def test_aggregate_gives_the_mean_and_t_interval_across_seeds():
 def test_evaluate_aggregates_a_multi_seed_run(two_seeds, capsys):
     tmp, _, _, _ = two_seeds
     out = tmp / "report"
-    assert main(["evaluate", "--run", str(tmp / "runs" / "tiny"), "--episodes", "4", "--out", str(out),
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--run",
+                str(tmp / "runs" / "tiny"),
+                "--episodes",
+                "4",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     with open(out / "seeds.csv", newline="") as fh:
         per_seed = list(csv.DictReader(fh))
     with open(out / "aggregate.csv", newline="") as fh:
         agg = {r["policy"]: r for r in csv.DictReader(fh)}
     assert [(r["seed"], r["policy"]) for r in per_seed] == [
-        (k, p) for k in ("3", "5") for p in ("ppo", "random", "naive", "oracle")]
+        (k, p) for k in ("3", "5") for p in ("ppo", "random", "naive", "oracle")
+    ]
     for k in (3, 5):
         assert (out / f"seed_{k}" / "report.md").is_file()
     ppo = [float(r["success_rate"]) for r in per_seed if r["policy"] == "ppo"]
@@ -136,14 +168,28 @@ def test_the_baselines_run_once_for_the_seeds_of_a_folder(two_seeds, tmp_path, m
     episodes = evaluation_episodes(4)
     calls = []
     real = evaluation.run_policies
-    monkeypatch.setattr(evaluation, "run_policies",
-                        lambda policies, *a, **k: calls.append(tuple(policies)) or real(policies, *a, **k))
+    monkeypatch.setattr(
+        evaluation,
+        "run_policies",
+        lambda policies, *a, **k: calls.append(tuple(policies)) or real(policies, *a, **k),
+    )
     shared = {}
     for k in (3, 5):
-        evaluate(PPOPolicy.from_dir(results[k][0]), {"max_steps": 30}, tmp_path / f"cached_{k}",
-                 episodes=episodes, baseline_runs=shared, progress=False)
-    evaluate(PPOPolicy.from_dir(results[5][0]), {"max_steps": 30}, tmp_path / "fresh", episodes=episodes,
-             progress=False)
+        evaluate(
+            PPOPolicy.from_dir(results[k][0]),
+            {"max_steps": 30},
+            tmp_path / f"cached_{k}",
+            episodes=episodes,
+            baseline_runs=shared,
+            progress=False,
+        )
+    evaluate(
+        PPOPolicy.from_dir(results[5][0]),
+        {"max_steps": 30},
+        tmp_path / "fresh",
+        episodes=episodes,
+        progress=False,
+    )
     # each baseline runs on its own (each with its env kwargs: baseline_env_kwargs), once per
     # folder: the second seed reuses them, the fresh evaluation runs them again
     baselines = [("random",), ("naive",), ("oracle",)]

@@ -19,9 +19,16 @@ import yaml
 from tracked_env.agents.config import MAX_TRAIN_SEED, load_ppo_config
 from tracked_env.agents.evaluation import EVAL_SEED_BASE, evaluation_episodes
 from tracked_env.agents.train import EVAL_SEED_OFFSET, train
-from tracked_env.agents.tune import (VALIDATION_SEED_BASE, baseline_params, load_tune_config,
-                                     progress_line, record_validation, trial_config, tune,
-                                     validation_episodes)
+from tracked_env.agents.tune import (
+    VALIDATION_SEED_BASE,
+    baseline_params,
+    load_tune_config,
+    progress_line,
+    record_validation,
+    trial_config,
+    tune,
+    validation_episodes,
+)
 from tracked_env.config import ConfigError
 
 TINY = """\
@@ -57,11 +64,17 @@ def test_search_block_is_parsed_and_applied(tmp_path):
     cfg, dims = load_tune_config(_write(tmp_path / "t.yaml", TINY + SEARCH))
     assert "search" not in cfg and cfg["n_timesteps"] == 128
     assert [(d.key, d.kind, d.low, d.high, d.log) for d in dims[:3]] == [
-        ("learning_rate", "float", 1e-4, 1e-3, True), ("n_epochs", "int", 1, 2, False),
-        ("policy_kwargs.log_std_init", "float", -3.0, 0.0, False)]
+        ("learning_rate", "float", 1e-4, 1e-3, True),
+        ("n_epochs", "int", 1, 2, False),
+        ("policy_kwargs.log_std_init", "float", -3.0, 0.0, False),
+    ]
     assert dims[3].choices == (10.0, 30.0)
-    params = {"learning_rate": 5e-4, "n_epochs": 2, "policy_kwargs.log_std_init": -1.5,
-              "env_kwargs.failure_penalty": 30.0}
+    params = {
+        "learning_rate": 5e-4,
+        "n_epochs": 2,
+        "policy_kwargs.log_std_init": -1.5,
+        "env_kwargs.failure_penalty": 30.0,
+    }
     out = trial_config(cfg, dims, params, 256, "t")
     assert (out["learning_rate"], out["n_epochs"], out["policy_kwargs"]["log_std_init"]) == (5e-4, 2, -1.5)
     assert out["env_kwargs"] == {"max_steps": 30, "failure_penalty": 30.0}
@@ -70,12 +83,18 @@ def test_search_block_is_parsed_and_applied(tmp_path):
 
 
 def test_lagrangian_options_are_searchable_in_a_constrained_config(tmp_path):
-    text = TINY + ("algo: ppo_lagrangian\ncost_limit: 2.0\nlagrangian: {update: pid}\n"
-                   "search:\n  lagrangian.kp: {float: [0.01, 1.0], log: true}\n"
-                   "  lagrangian.ki: {float: [0.001, 0.1], log: true}\n")
+    text = TINY + (
+        "algo: ppo_lagrangian\ncost_limit: 2.0\nlagrangian: {update: pid}\n"
+        "search:\n  lagrangian.kp: {float: [0.01, 1.0], log: true}\n"
+        "  lagrangian.ki: {float: [0.001, 0.1], log: true}\n"
+    )
     cfg, dims = load_tune_config(_write(tmp_path / "c.yaml", text))
     out = trial_config(cfg, dims, {"lagrangian.kp": 0.5, "lagrangian.ki": 0.002}, None, "c")
-    assert (out["lagrangian"]["kp"], out["lagrangian"]["ki"], out["lagrangian"]["update"]) == (0.5, 0.002, "pid")
+    assert (out["lagrangian"]["kp"], out["lagrangian"]["ki"], out["lagrangian"]["update"]) == (
+        0.5,
+        0.002,
+        "pid",
+    )
     assert out["cost_limit"] == 2.0 and cfg["lagrangian"]["kp"] == 0.1  # the default, unchanged
     bad = _write(tmp_path / "bad.yaml", text.replace("lagrangian.ki:", "lagrangian.kq:"))
     with pytest.raises(ConfigError, match="searchable in lagrangian: lagrangian.update, lagrangian.lr"):
@@ -85,29 +104,46 @@ def test_lagrangian_options_are_searchable_in_a_constrained_config(tmp_path):
         load_tune_config(bad)
 
 
-@pytest.mark.parametrize("search, words", [
-    ("search: {}", "search: expected a non-empty mapping"),
-    ("search: {lerning_rate: {float: [0.1, 0.2]}}", "unknown config key 'lerning_rate'"),
-    ("search: {seed: {int: [0, 9]}}", "search: seed: seed cannot be searched"),
-    ("search: {cost_limit: {float: [1.0, 2.0]}}", "cost_limit cannot be searched (it is the constraint"),
-    ("search: {lagrangian.kp: {float: [0.01, 1.0]}}", "cost_limit and lagrangian apply to algo: ppo_lagrangian only"),
-    ("search: {policy_kwargs.width: {int: [1, 2]}}", "searchable in policy_kwargs: policy_kwargs.net_arch"),
-    ("search: {policy_kwargs: {categorical: [{}]}}", "search: policy_kwargs: not a searchable key"),
-    ("search: {gamma.x: {float: [0.9, 0.99]}}", "gamma is not a mapping"),
-    ("search: {gamma: [0.9, 0.99]}", "search: gamma: expected a distribution"),
-    ("search: {gamma: {uniform: [0.9, 0.99]}}", "expected exactly one of float, int, categorical"),
-    ("search: {gamma: {float: [0.99, 0.9]}}", "float: expected [low, high]"),
-    ("search: {gamma: {float: [0.9, .nan]}}", "float: expected [low, high]"),
-    ("search: {n_epochs: {int: [1.5, 3]}}", "int: expected [low, high] with finite integers"),
-    ("search: {n_epochs: {float: [1, 3]}}", "n_epochs is an integer key"),
-    ("search: {ent_coef: {float: [0.0, 0.1], log: true}}", "log: true needs low > 0"),
-    ("search: {gamma: {categorical: [0.9], log: true}}", "log must be true or false, for float and int only"),
-    ("search: {gamma: {categorical: []}}", "non-empty list of choices"),
-    ("search: {learning_rate: {float: [1.0e-4, 2.0]}}", "search: learning_rate = 2.0: learning_rate [1/step]"),
-    ("search: {batch_size: {categorical: [64, 100]}}", "batch_size [steps] must divide"),
-    ("search: {env_kwargs.failure_penalty: {float: [-1.0, 10.0]}}",
-     "search: env_kwargs.failure_penalty = -1.0: env_id/env_kwargs rejected by the environment"),
-])
+@pytest.mark.parametrize(
+    "search, words",
+    [
+        ("search: {}", "search: expected a non-empty mapping"),
+        ("search: {lerning_rate: {float: [0.1, 0.2]}}", "unknown config key 'lerning_rate'"),
+        ("search: {seed: {int: [0, 9]}}", "search: seed: seed cannot be searched"),
+        ("search: {cost_limit: {float: [1.0, 2.0]}}", "cost_limit cannot be searched (it is the constraint"),
+        (
+            "search: {lagrangian.kp: {float: [0.01, 1.0]}}",
+            "cost_limit and lagrangian apply to algo: ppo_lagrangian only",
+        ),
+        (
+            "search: {policy_kwargs.width: {int: [1, 2]}}",
+            "searchable in policy_kwargs: policy_kwargs.net_arch",
+        ),
+        ("search: {policy_kwargs: {categorical: [{}]}}", "search: policy_kwargs: not a searchable key"),
+        ("search: {gamma.x: {float: [0.9, 0.99]}}", "gamma is not a mapping"),
+        ("search: {gamma: [0.9, 0.99]}", "search: gamma: expected a distribution"),
+        ("search: {gamma: {uniform: [0.9, 0.99]}}", "expected exactly one of float, int, categorical"),
+        ("search: {gamma: {float: [0.99, 0.9]}}", "float: expected [low, high]"),
+        ("search: {gamma: {float: [0.9, .nan]}}", "float: expected [low, high]"),
+        ("search: {n_epochs: {int: [1.5, 3]}}", "int: expected [low, high] with finite integers"),
+        ("search: {n_epochs: {float: [1, 3]}}", "n_epochs is an integer key"),
+        ("search: {ent_coef: {float: [0.0, 0.1], log: true}}", "log: true needs low > 0"),
+        (
+            "search: {gamma: {categorical: [0.9], log: true}}",
+            "log must be true or false, for float and int only",
+        ),
+        ("search: {gamma: {categorical: []}}", "non-empty list of choices"),
+        (
+            "search: {learning_rate: {float: [1.0e-4, 2.0]}}",
+            "search: learning_rate = 2.0: learning_rate [1/step]",
+        ),
+        ("search: {batch_size: {categorical: [64, 100]}}", "batch_size [steps] must divide"),
+        (
+            "search: {env_kwargs.failure_penalty: {float: [-1.0, 10.0]}}",
+            "search: env_kwargs.failure_penalty = -1.0: env_id/env_kwargs rejected by the environment",
+        ),
+    ],
+)
 def test_bad_search_block_names_the_key(tmp_path, search, words):
     path = _write(tmp_path / "bad.yaml", TINY + search + "\n")
     with pytest.raises(ConfigError) as err:
@@ -134,11 +170,34 @@ def test_validation_seeds_lie_between_training_and_held_out_seeds():
 
 def _run_workers(config: Path, storage: str, out: Path, n: int = 2) -> list[str]:
     """Start ``n`` ``tracked-env tune --trials 1`` processes at once on one study; their stdout."""
-    procs = [subprocess.Popen([sys.executable, "-m", "tracked_env.cli", "tune", "--config", str(config),
-                               "--trials", "1", "--storage", storage, "--study-name", "shared",
-                               "--out", str(out), "--seed", str(k), "--episodes", "5"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for k in range(n)]
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "tracked_env.cli",
+                "tune",
+                "--config",
+                str(config),
+                "--trials",
+                "1",
+                "--storage",
+                storage,
+                "--study-name",
+                "shared",
+                "--out",
+                str(out),
+                "--seed",
+                str(k),
+                "--episodes",
+                "5",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for k in range(n)
+    ]
     outputs = [p.communicate(timeout=600) for p in procs]
     for p, (_, err) in zip(procs, outputs):
         assert p.returncode == 0, err
@@ -191,16 +250,26 @@ def test_pruning_stops_a_trial_below_the_median(tmp_path):
     """Trial 0 may take 40 segments to reach a goal circle 5-6 m away; trial 1 only one
     segment, at most 4.5 m (speed_max_m_s x dt_s): its success is exactly 0 at the first
     evaluation, below trial 0's there, so the median pruner (one startup trial) stops it."""
-    config = _write(tmp_path / "prune.yaml", TINY.replace(
-        "{max_steps: 30}", "{goal_distance_m: [50.0, 51.0], goal_radius_m: 45.0}")
-        + "search:\n  env_kwargs.max_steps: {categorical: [40, 1]}\n")
+    config = _write(
+        tmp_path / "prune.yaml",
+        TINY.replace("{max_steps: 30}", "{goal_distance_m: [50.0, 51.0], goal_radius_m: 45.0}")
+        + "search:\n  env_kwargs.max_steps: {categorical: [40, 1]}\n",
+    )
     storage = f"sqlite:///{tmp_path / 'p.db'}"
     study = optuna.create_study(storage=storage, study_name="p", direction="maximize")
     study.enqueue_trial({"env_kwargs.max_steps": 40})
     study.enqueue_trial({"env_kwargs.max_steps": 1})
     lines = []
-    study = tune(config, 2, storage=storage, study_name="p", out=tmp_path / "out", episodes=5,
-                 startup_trials=1, echo=lines.append)
+    study = tune(
+        config,
+        2,
+        storage=storage,
+        study_name="p",
+        out=tmp_path / "out",
+        episodes=5,
+        startup_trials=1,
+        echo=lines.append,
+    )
     first, second = study.trials
     assert first.state == optuna.trial.TrialState.COMPLETE and first.intermediate_values[64] > 0.0
     assert second.state == optuna.trial.TrialState.PRUNED
@@ -212,10 +281,12 @@ def test_pruning_stops_a_trial_below_the_median(tmp_path):
 
 # ---- PostgreSQL: a real server in a temporary folder -------------------------------------
 
+
 def _pg_binary(name: str) -> str | None:
     """``name`` on PATH, else Debian's /usr/lib/postgresql/<version>/bin/<name>."""
-    return shutil.which(name) or next(iter(sorted(glob.glob(f"/usr/lib/postgresql/*/bin/{name}"),
-                                                  reverse=True)), None)
+    return shutil.which(name) or next(
+        iter(sorted(glob.glob(f"/usr/lib/postgresql/*/bin/{name}"), reverse=True)), None
+    )
 
 
 def _free_port() -> int:
@@ -231,8 +302,10 @@ def postgres_url():
     server runs as the ``postgres`` system user (runuser)."""
     initdb, pg_ctl = _pg_binary("initdb"), _pg_binary("pg_ctl")
     if not (initdb and pg_ctl):
-        pytest.skip("PostgreSQL server binaries (initdb, pg_ctl) not found on PATH or in "
-                    "/usr/lib/postgresql/*/bin (.ci/run installs them with apt-get)")
+        pytest.skip(
+            "PostgreSQL server binaries (initdb, pg_ctl) not found on PATH or in "
+            "/usr/lib/postgresql/*/bin (.ci/run installs them with apt-get)"
+        )
     prefix, owner = [], None
     if os.geteuid() == 0:
         try:
@@ -247,16 +320,46 @@ def postgres_url():
         os.chown(tmp, owner.pw_uid, owner.pw_gid)
     data, port = tmp / "data", _free_port()
     try:
-        subprocess.run([*prefix, initdb, "-D", str(data), "-U", "tune", "-A", "trust", "--no-sync",
-                        "--no-locale", "-E", "UTF8"], check=True, capture_output=True)
-        subprocess.run([*prefix, pg_ctl, "-D", str(data), "-l", str(tmp / "server.log"), "-w", "-o",
-                        f"-p {port} -k {tmp} -c listen_addresses=127.0.0.1", "start"],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [
+                *prefix,
+                initdb,
+                "-D",
+                str(data),
+                "-U",
+                "tune",
+                "-A",
+                "trust",
+                "--no-sync",
+                "--no-locale",
+                "-E",
+                "UTF8",
+            ],
+            check=True,
+            capture_output=True,
+        )
+        subprocess.run(
+            [
+                *prefix,
+                pg_ctl,
+                "-D",
+                str(data),
+                "-l",
+                str(tmp / "server.log"),
+                "-w",
+                "-o",
+                f"-p {port} -k {tmp} -c listen_addresses=127.0.0.1",
+                "start",
+            ],
+            check=True,
+            capture_output=True,
+        )
         yield f"postgresql+psycopg://tune@127.0.0.1:{port}/postgres"
     finally:
         if (data / "postmaster.pid").exists():
-            subprocess.run([*prefix, pg_ctl, "-D", str(data), "-m", "fast", "-w", "stop"],
-                           capture_output=True)
+            subprocess.run(
+                [*prefix, pg_ctl, "-D", str(data), "-m", "fast", "-w", "stop"], capture_output=True
+            )
         shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -276,16 +379,32 @@ def test_shipped_tune_configs_load_with_their_baseline_inside_the_search(name):
 
 
 def test_baseline_trial_runs_the_configs_own_values_first(tmp_path):
-    config = _write(tmp_path / "t.yaml", TINY.replace("{max_steps: 30}", "{max_steps: 30, failure_penalty: 10.0}")
-                    + SEARCH.replace("[10.0, 30.0]", "[30.0, 10.0]"))
+    config = _write(
+        tmp_path / "t.yaml",
+        TINY.replace("{max_steps: 30}", "{max_steps: 30, failure_penalty: 10.0}")
+        + SEARCH.replace("[10.0, 30.0]", "[30.0, 10.0]"),
+    )
     storage = f"sqlite:///{tmp_path / 'b.db'}"
-    study = tune(config, 1, storage=storage, out=tmp_path / "out", episodes=2, baseline_trial=True,
-                 echo=lambda line: None)
-    assert study.trials[0].params == {"learning_rate": 3e-4, "n_epochs": 1, "policy_kwargs.log_std_init": 0.0,
-                                      "env_kwargs.failure_penalty": 10.0}
+    study = tune(
+        config,
+        1,
+        storage=storage,
+        out=tmp_path / "out",
+        episodes=2,
+        baseline_trial=True,
+        echo=lambda line: None,
+    )
+    assert study.trials[0].params == {
+        "learning_rate": 3e-4,
+        "n_epochs": 1,
+        "policy_kwargs.log_std_init": 0.0,
+        "env_kwargs.failure_penalty": 10.0,
+    }
     bad = _write(tmp_path / "bad.yaml", TINY + SEARCH)  # failure_penalty unset: the env's default
     cfg, dims = load_tune_config(bad)
-    with pytest.raises(ConfigError, match=r"outside the search distribution for \{'env_kwargs.failure_penalty': None\}"):
+    with pytest.raises(
+        ConfigError, match=r"outside the search distribution for \{'env_kwargs.failure_penalty': None\}"
+    ):
         baseline_params(cfg, dims, str(bad))
 
 
@@ -293,11 +412,13 @@ def test_a_cost_limit_makes_the_best_trial_the_best_feasible_one():
     """With a cost limit of 2 per episode, the most successful trial (cost 5) is infeasible:
     the best trial is the feasible one with the higher success, and the lines say which."""
     results = [(0.9, 5.0), (0.6, 1.0), (0.7, 2.0), (0.5, 0.0)]  # (success, mean episode cost)
-    study = optuna.create_study(direction="maximize",
-                                sampler=optuna.samplers.TPESampler(seed=0))
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=0))
     lines = []
-    study.optimize(lambda trial: record_validation(trial, *results[trial.number], 10, 2.0), n_trials=4,
-                   callbacks=[lambda s, t: lines.append(progress_line(s, t, 2.0))])
+    study.optimize(
+        lambda trial: record_validation(trial, *results[trial.number], 10, 2.0),
+        n_trials=4,
+        callbacks=[lambda s, t: lines.append(progress_line(s, t, 2.0))],
+    )
     assert study.best_trial.number == 2 and study.best_value == 0.7  # cost 2.0 <= 2.0 is feasible
     assert [t.user_attrs["feasible"] for t in study.trials] == [False, True, True, True]
     assert lines[0].startswith("trial 0: success 0.900, episode cost 5 (above cost_limit 2) | no best yet")

@@ -17,8 +17,7 @@ from tracked_env.baselines.matched import MATCHED_FALLBACKS, MatchedPlannerPolic
 from tracked_env.baselines.planner import LatticePlanner
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
-from tracked_env.physics.catalogue import load_soil, load_vehicle
-from tracked_env.physics.solver import solve_turn
+from tracked_env.physics.catalogue import load_soil
 from tracked_env.terrain import Terrain, perceived_terrain, prior_map, prior_on_grid
 
 SIZE_M = 60
@@ -70,17 +69,20 @@ def test_its_actions_depend_on_the_view_and_the_prior_only():
     the true map the route goes round the wall's end, on the other straight on)."""
     terrain = wall_terrain()
     prior = prior_map(terrain, 6.0)
-    seen = perceived_terrain(terrain, prior_on_grid(terrain, prior), START[0], START[1],
-                             radius_m=10.0, blend_m=0.0)
+    seen = perceived_terrain(
+        terrain, prior_on_grid(terrain, prior), START[0], START[1], radius_m=10.0, blend_m=0.0
+    )
     envs = [TrackedTerrainEnv(terrain=t, edge_margin_m=2.0) for t in (terrain, seen)]
-    (on_true, poses), (on_seen, _) = (first_actions(env, make_policy("planner_matched", env), prior, 4)
-                                      for env in envs)
+    (on_true, poses), (on_seen, _) = (
+        first_actions(env, make_policy("planner_matched", env), prior, 4) for env in envs
+    )
     before = [k for k, (x, _, _) in enumerate(poses) if WALL_X_M - x > 10.0 + 4.5]
-    assert len(before) >= 3                 # the view of the next pose holds no wall either
+    assert len(before) >= 3  # the view of the next pose holds no wall either
     np.testing.assert_array_equal(on_true[before], on_seen[before])
-    round_, straight = (LatticePlanner.from_env(env).plan(env.unwrapped.terrain, START, 0.5, GOAL)
-                        for env in envs)
-    assert round_.reached and round_.path[:, 1].max() > GAP_Y_M - 4.0   # where the wall falls
+    round_, straight = (
+        LatticePlanner.from_env(env).plan(env.unwrapped.terrain, START, 0.5, GOAL) for env in envs
+    )
+    assert round_.reached and round_.path[:, 1].max() > GAP_Y_M - 4.0  # where the wall falls
     assert straight.reached and straight.path[:, 1].max() < START[1] + 5.0
     for env in envs:
         env.close()
@@ -89,8 +91,9 @@ def test_its_actions_depend_on_the_view_and_the_prior_only():
 def test_it_finds_the_gap_in_a_wall_it_sees_only_when_near():
     """The plan on the prior runs straight at the goal; the wall comes into view 10 m before
     it, and the policy drives along it to where it falls (y > 40 m) and on to the goal."""
-    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
-                            map_resolution_m=6.0)
+    env = TrackedTerrainEnv(
+        terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0, map_resolution_m=6.0
+    )
     policy = make_policy("planner_matched", env)
     episode = run_episode(env, policy, seed=0, options=OPTIONS, record=True)
     assert episode.outcome == "success"
@@ -117,7 +120,7 @@ def test_every_v1_level_lists_it_and_its_prior_is_the_map_views(level):
     seen = policy._terrain(u.pose)
     assert seen.shape == u.terrain.shape and policy._prior is u.prior_map
     for reach, prior in ((30.0, u.near_prior_map), (60.0, u.prior_map)):
-        x, y = round(u.pose[0]), round(u.pose[1])   # a node of the terrain's 1 m grid
+        x, y = round(u.pose[0]), round(u.pose[1])  # a node of the terrain's 1 m grid
         at = (x + reach, y) if x < 60.0 else (x - reach, y)
         assert seen.height(*at) == pytest.approx(float(prior.height(*at)), abs=1e-9)
     here = float(u.terrain.height(u.pose[0], u.pose[1]))
@@ -142,13 +145,14 @@ def test_the_top_speed_leaves_room_to_slow_down_within_the_view():
     (4.5 + 10 = 14.5 m); a ramp limit of 0.5 m/s^2 slows half a step a move, so 2.5 m/s
     needs 2.5 + 2.25 + 1.75 + 1.25 + 0.75 = 8.5 m and 1.5 m/s (1.5 + 1.25 + 0.75 = 3.5 m) is
     the fastest."""
+
     def env(**kwargs):
         return TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, **kwargs)
 
     assert view_speeds(env(accel_max_m_s2=2.0)).tolist() == [0.5, 1.5, 2.5]
     assert view_speeds(env(perception_radius_m=20.0)).tolist() == [0.5, 1.5, 2.5, 3.5, 4.5]
     assert view_speeds(env(accel_max_m_s2=0.5)).tolist() == [0.5, 1.5]
-    assert view_speeds(env(perception_radius_m=2.0)).tolist() == [0.5, 1.5]   # at least two
+    assert view_speeds(env(perception_radius_m=2.0)).tolist() == [0.5, 1.5]  # at least two
     policy = make_policy("planner_matched", env(accel_max_m_s2=2.0))
     assert policy.planner.cruise_max == 2.5 and policy.planner.speeds.tolist() == [0.5, 1.5, 2.5, 3.5, 4.5]
 
@@ -182,8 +186,9 @@ def test_a_plan_just_made_passes_its_own_check():
     the check that decides whether it is kept (judged by the tables at the policy's margin
     throughout, a plan the solver or a margin-0.1 fallback found was dropped a step later),
     and the episode needs fewer plans than steps."""
-    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
-                            map_resolution_m=6.0)
+    env = TrackedTerrainEnv(
+        terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0, map_resolution_m=6.0
+    )
     policy = make_policy("planner_matched", env)
     obs, _ = env.reset(seed=0, options=OPTIONS)
     u, checked, steps = env.unwrapped, 0, 0
@@ -202,7 +207,7 @@ def test_a_plan_just_made_passes_its_own_check():
     env.close()
 
 
-@pytest.mark.slow   # about 9 s: a full 6000-expansion search after five others
+@pytest.mark.slow  # about 9 s: a full 6000-expansion search after five others
 def test_with_the_true_map_as_its_prior_it_finds_the_route_that_verified_the_task():
     """Hard test task 49 starts at 2.9 m/s across a 20 deg slope of soft sand, heading away
     from the goal. With the true map as the prior (``map_resolution_m`` 1: the map's own
@@ -225,8 +230,13 @@ def test_within_the_near_map_view_it_knows_the_near_prior_map():
     near prior map within the view's square (the wall 20 m ahead: the mean of its 1, 2, 1 m
     columns, 4/3 m high, where the 6 m prior map has 4/7 m) and the prior map beyond it (1 m
     outside the square)."""
-    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
-                            map_resolution_m=6.0, near_map_radius_m=30.0)
+    env = TrackedTerrainEnv(
+        terrain=wall_terrain(),
+        edge_margin_m=2.0,
+        map_radius_m=60.0,
+        map_resolution_m=6.0,
+        near_map_radius_m=30.0,
+    )
     policy = make_policy("planner_matched", env)
     env.reset(seed=0, options=OPTIONS)
     u = env.unwrapped
@@ -234,11 +244,11 @@ def test_within_the_near_map_view_it_knows_the_near_prior_map():
     assert u.near_prior_map.cell_size_m == 2.0
     assert float(known.height(WALL_X_M, START[1])) == pytest.approx(4.0 / 3.0, abs=1e-9)
     assert float(u.prior_map.height(WALL_X_M, START[1])) == pytest.approx(4.0 / 7.0, abs=1e-9)
-    x_out = START[0] + 31.0   # 1 m outside the square
+    x_out = START[0] + 31.0  # 1 m outside the square
     assert float(known.height(x_out, START[1])) == pytest.approx(
-        float(u.prior_map.height(x_out, START[1])), abs=1e-9)
+        float(u.prior_map.height(x_out, START[1])), abs=1e-9
+    )
     env.close()
-
 
 
 @pytest.mark.parametrize("frame, inside", [("arena", 1.0), ("vehicle", 0.0)])
@@ -250,8 +260,14 @@ def test_its_near_map_lies_in_the_near_map_view_s_frame(frame, inside):
     at 1 m in the arena's frame and at 0 m in the vehicle's; in the arena's frame a point
     30.5 m off it in x is at 0 m, and the heights blend over the last 6 m (a prior map's
     cell) inside the edge."""
-    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
-                            map_resolution_m=6.0, near_map_radius_m=30.0, map_frame=frame)
+    env = TrackedTerrainEnv(
+        terrain=wall_terrain(),
+        edge_margin_m=2.0,
+        map_radius_m=60.0,
+        map_resolution_m=6.0,
+        near_map_radius_m=30.0,
+        map_frame=frame,
+    )
     policy = make_policy("planner_matched", env)
     env.reset(seed=0, options={**OPTIONS, "start": (10.7, 20.3, math.pi / 4)})
     u = env.unwrapped
@@ -259,7 +275,7 @@ def test_its_near_map_lies_in_the_near_map_view_s_frame(frame, inside):
     u.near_prior_map = Terrain(np.ones((31, 31)), np.zeros((31, 31), int), u.terrain.palette, 2.0)
     known = policy._terrain(u.pose)
     assert float(known.height(34.0, 44.0)) == pytest.approx(inside, abs=1e-12)
-    if frame == "arena":   # 27 m off the node in x: halfway through the blend
+    if frame == "arena":  # 27 m off the node in x: halfway through the blend
         assert float(known.height(40.5, 20.0)) == pytest.approx(0.0, abs=1e-12)
         assert float(known.height(37.0, 20.0)) == pytest.approx(0.5, abs=1e-12)
     env.close()
@@ -279,10 +295,12 @@ def test_a_plan_searched_without_the_cruise_cap_is_followed_a_move_at_a_time():
     """Where its own search finds nothing (here a margin of 0.99 that no move keeps), the policy
     follows a fallback's plan: one searched without the cruise cap it searches again every
     step (5 plans in 5 steps), a capped one it keeps while it stays safe (fewer)."""
-    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
-                            map_resolution_m=6.0)
-    uncapped = MatchedPlannerPolicy(env, margin=0.99,
-                                    fallbacks=({"margin": 0.1, "cruise_max_m_s": math.inf},))
+    env = TrackedTerrainEnv(
+        terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0, map_resolution_m=6.0
+    )
+    uncapped = MatchedPlannerPolicy(
+        env, margin=0.99, fallbacks=({"margin": 0.1, "cruise_max_m_s": math.inf},)
+    )
     capped = MatchedPlannerPolicy(env, margin=0.99, fallbacks=({"margin": 0.1},))
     assert _episode_plans(uncapped, env, 5) == 5
     assert _episode_plans(capped, env, 5) < 5
@@ -295,8 +313,9 @@ def test_along_a_capped_fallback_s_plan_it_tries_the_greedy_searches_before_it_f
     with the greedy capped fallback before it (weight 10) and, when that reaches the goal,
     follows its plan from the first move; it does not search again with the searches after
     its own or with weight 2."""
-    env = TrackedTerrainEnv(terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0,
-                            map_resolution_m=6.0)
+    env = TrackedTerrainEnv(
+        terrain=wall_terrain(), edge_margin_m=2.0, map_radius_m=60.0, map_resolution_m=6.0
+    )
     policy = MatchedPlannerPolicy(env, fallbacks=({"weight": 10.0}, {"margin": 0.1}))
     env.reset(seed=0, options=OPTIONS)
     u = env.unwrapped
@@ -308,7 +327,7 @@ def test_along_a_capped_fallback_s_plan_it_tries_the_greedy_searches_before_it_f
     policy._greedy_first(terrain, pose, goal)
     assert policy._maker is greedy and policy._k == 0 and policy._plan.reached
     assert policy.plans == plans + 1
-    policy._maker, policy._k = greedy, 2   # the greedy one's own plan: nothing before it runs
+    policy._maker, policy._k = greedy, 2  # the greedy one's own plan: nothing before it runs
     policy._greedy_first(terrain, pose, goal)
     assert policy._maker is greedy and policy._k == 2 and policy.plans == plans + 1
     env.close()

@@ -43,8 +43,10 @@ def test_v0_policy_names():
 
 # ------------------------------------------------------------------ the ramp-aware oracle (v1)
 
+
 def _v1(**kw):
     import gymnasium as gym
+
     return TrackedSoftSoilEnv(**{**gym.spec("TrackedSoftSoil-v1").kwargs, **kw})
 
 
@@ -52,14 +54,16 @@ def test_ramp_aware_oracle_judges_each_candidate_at_the_ramp_it_causes():
     from tracked_env import solve_turn
     from tracked_env.baselines.soft_soil import OraclePolicy
     from tracked_env.envs.vector_step import speed_ramp
+
     env = _v1()
     env.reset(seed=3, options={"soil": "kar-dry-sand", "goal": (40.0, 0.0)})
     oracle = OraclePolicy(env)
     oracle.predict(None)
     v_now = env.speed_m_s
     assert oracle.c_speed.size > 0
-    for command, moved, kappa, margin in list(zip(oracle.c_speed, oracle.c_moved, oracle.c_kappa,
-                                                  oracle.c_margin))[::7]:
+    for command, moved, kappa, margin in list(
+        zip(oracle.c_speed, oracle.c_moved, oracle.c_kappa, oracle.c_margin)
+    )[::7]:
         reached, accel = speed_ramp(v_now, float(command), env.dt_s, env.accel_max_m_s2)
         assert moved == pytest.approx(0.5 * (v_now + reached))
         radius = np.inf if kappa == 0 else 1.0 / abs(kappa)
@@ -84,6 +88,7 @@ def test_ramp_aware_oracle_digs_in_nowhere_where_the_constant_speed_one_does():
     cannot carry; the ramp-aware one (the same class, reading env.speed_ramp) reaches
     every goal of the same episodes."""
     from tracked_env.envs.episodes import run_episodes, tally
+
     seeds = range(3_000_000, 3_000_030)
     env = _v1()
     aware = tally(run_episodes(env, make_policy("oracle", env), seeds))

@@ -11,8 +11,15 @@ import pytest
 
 from tracked_env.baselines import TERRAIN_POLICIES, make_policy, policies_for
 from tracked_env.baselines.gonogo_cache import LOW_MARGIN, GoNoGoCache
-from tracked_env.baselines.planner import (CHECK_MOVES, FALLBACKS, LatticePlanner, Plan, PlannerPolicy,
-                                           detour_exists, planner_finds_path)
+from tracked_env.baselines.planner import (
+    CHECK_MOVES,
+    FALLBACKS,
+    LatticePlanner,
+    Plan,
+    PlannerPolicy,
+    detour_exists,
+    planner_finds_path,
+)
 from tracked_env.envs.episodes import run_episode
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.physics.catalogue import load_soil, load_vehicle
@@ -49,8 +56,8 @@ def ridge_env():
 def test_policy_names_for_both_envs():
     env = TrackedTerrainEnv()
     assert TERRAIN_POLICIES == ("random", "naive", "oracle", "planner", "planner_matched")
-    assert policies_for(env) == TERRAIN_POLICIES[:4]    # v0 has no map view
-    mapped = TrackedTerrainEnv(map_radius_m=108.0)       # one with a map view (v1's)
+    assert policies_for(env) == TERRAIN_POLICIES[:4]  # v0 has no map view
+    mapped = TrackedTerrainEnv(map_radius_m=108.0)  # one with a map view (v1's)
     assert policies_for(mapped) == TERRAIN_POLICIES
     mapped.close()
     with pytest.raises(ValueError, match="policy must be one of"):
@@ -61,10 +68,9 @@ def test_policy_names_for_both_envs():
 def test_predict_interface_and_bounds(name, ridge_env):
     policy = make_policy(name, ridge_env, seed=1)
     obs, _ = ridge_env.reset(seed=0, options=OPTIONS)
-    ridge_env.prior_map = prior_map(ridge_env.terrain, 6.0)   # planner_matched's map view
+    ridge_env.prior_map = prior_map(ridge_env.terrain, 6.0)  # planner_matched's map view
     for k in range(3):
-        action, state = policy.predict(obs, state=None, episode_start=np.array([k == 0]),
-                                       deterministic=True)
+        action, state = policy.predict(obs, state=None, episode_start=np.array([k == 0]), deterministic=True)
         assert state is None and action.dtype == np.float32 and action.shape == (2,)
         assert ridge_env.action_space.contains(action)
         obs, _, terminated, truncated, _ = ridge_env.step(action)
@@ -78,7 +84,7 @@ def test_planner_goes_round_the_ridge_and_naive_does_not(ridge_env):
     episode = run_episode(ridge_env, planner, seed=0, options=options, record=True)
     assert episode.outcome == "success"
     ys = [step.pose[1] for step in episode.steps]
-    assert max(ys) > 44.0                       # round the end of the ridge
+    assert max(ys) > 44.0  # round the end of the ridge
     path = ridge_env.planned_path
     assert path.ndim == 2 and path.shape[1] == 2 and np.isfinite(path).all()
     assert np.median(planner.decision_times_s) < 0.05
@@ -88,8 +94,7 @@ def test_planner_goes_round_the_ridge_and_naive_does_not(ridge_env):
 
 def test_planner_finds_path_only_with_a_gap(ridge_env):
     assert planner_finds_path(ridge_env, ridge_terrain(gap=True), START, GOAL)
-    assert not planner_finds_path(ridge_env, ridge_terrain(gap=False), START, GOAL,
-                                  max_expansions=1500)
+    assert not planner_finds_path(ridge_env, ridge_terrain(gap=False), START, GOAL, max_expansions=1500)
 
 
 def test_detour_check_on_a_fixed_terrain():
@@ -97,8 +102,9 @@ def test_detour_check_on_a_fixed_terrain():
     a drawn goal is redrawn until it lies on the start's side (the check agrees with
     detour_exists); without the check the same reset is accepted."""
     closed = ridge_terrain(gap=False)
-    env = TrackedTerrainEnv(terrain=closed, edge_margin_m=2.0, goal_distance_m=[10.0, 30.0],
-                            detour_check="planner")
+    env = TrackedTerrainEnv(
+        terrain=closed, edge_margin_m=2.0, goal_distance_m=[10.0, 30.0], detour_check="planner"
+    )
     with pytest.raises(ValueError, match="no safe route.*detour_check 'planner'"):
         env.reset(seed=0, options=OPTIONS)
     redrawn = 0
@@ -106,7 +112,7 @@ def test_detour_check_on_a_fixed_terrain():
         env.reset(seed=seed, options={"start": START, "speed": 0.5})
         assert env.goal[0] < 30.0 and detour_exists(env)
         redrawn += env.draws > 1
-    assert redrawn >= 1                     # a goal beyond the ridge was drawn and refused
+    assert redrawn >= 1  # a goal beyond the ridge was drawn and refused
     unchecked = TrackedTerrainEnv(terrain=closed, edge_margin_m=2.0, detour_check="none")
     unchecked.reset(seed=0, options=OPTIONS)
     assert unchecked.goal == GOAL and unchecked.draws == 1
@@ -114,8 +120,7 @@ def test_detour_check_on_a_fixed_terrain():
 
 def test_detour_check_follows_the_waypoints():
     """The check plans leg by leg: a waypoint across the closed ridge has no safe route."""
-    env = TrackedTerrainEnv(terrain=ridge_terrain(gap=False), edge_margin_m=2.0,
-                            detour_check="planner")
+    env = TrackedTerrainEnv(terrain=ridge_terrain(gap=False), edge_margin_m=2.0, detour_check="planner")
     env.reset(seed=0, options={**OPTIONS, "goal": (20.0, 50.0)})
     with pytest.raises(ValueError, match="no safe route"):
         env.reset(seed=0, options={**OPTIONS, "goal": (20.0, 50.0), "waypoints": [(50.0, 40.0)]})
@@ -124,8 +129,14 @@ def test_detour_check_follows_the_waypoints():
 def test_cache_agrees_with_solve_turn_at_bin_centres():
     vehicle, soil = load_vehicle("kar"), load_soil("ehlert-sandy-loam")
     grades = np.radians(np.arange(-30.0, 30.1, 6.0))
-    cache = GoNoGoCache(vehicle, speeds=[0.5, 2.5, 4.5], curvatures=[0.0, 1 / 6, 1 / 3],
-                        accelerations=[-2.0, 0.0, 2.0], grades=grades, sides=grades)
+    cache = GoNoGoCache(
+        vehicle,
+        speeds=[0.5, 2.5, 4.5],
+        curvatures=[0.0, 1 / 6, 1 / 3],
+        accelerations=[-2.0, 0.0, 2.0],
+        grades=grades,
+        sides=grades,
+    )
     rng = np.random.default_rng(0)
     seen = set()
     for _ in range(150):
@@ -134,19 +145,27 @@ def test_cache_agrees_with_solve_turn_at_bin_centres():
         kappa = rng.choice([0.0, 1 / 6, -1 / 6, 1 / 3, -1 / 3])
         # a hair off the centre must not change the bin
         verdict = cache.judge(soil, 0, v + 1e-3, kappa, g + 1e-4, b - 1e-4, a)
-        direct = solve_turn(vehicle, soil, v, math.inf if kappa == 0 else 1 / abs(kappa),
-                            turn="left" if kappa >= 0 else "right", grade=g, side_slope=b,
-                            acceleration=a)
+        direct = solve_turn(
+            vehicle,
+            soil,
+            v,
+            math.inf if kappa == 0 else 1 / abs(kappa),
+            turn="left" if kappa >= 0 else "right",
+            grade=g,
+            side_slope=b,
+            acceleration=a,
+        )
         assert verdict.traversable == direct.traversable and verdict.reason == direct.reason
         seen.add(direct.reason)
         if direct.traversable:
             assert verdict.margin == pytest.approx(direct.margin, abs=1e-9)
             assert verdict.turn_centre_shift_m == pytest.approx(direct.turn_centre_shift_m, abs=1e-9)
-    assert None in seen and len(seen) >= 3     # the sample reaches several verdicts
+    assert None in seen and len(seen) >= 3  # the sample reaches several verdicts
     # the margin judge fails a traversable bin below its margin, and arrays agree with scalars
     code, margin, _ = cache.lookup(soil, 2.5, 0.0, 0.0, 0.0, 0.0)
-    assert code == 0 and not cache.judge_with_margin(margin + 0.01)(
-        soil, 0, 2.5, 0.0, 0.0, 0.0, 0.0).traversable
+    assert (
+        code == 0 and not cache.judge_with_margin(margin + 0.01)(soil, 0, 2.5, 0.0, 0.0, 0.0, 0.0).traversable
+    )
     assert cache.judge_with_margin(margin + 0.01)(soil, 0, 2.5, 0.0, 0.0, 0.0, 0.0).reason == LOW_MARGIN
     qs = rng.uniform(-0.5, 0.5, (4, 50))
     arr = cache.margins((soil,), np.zeros(50, int), 2.5, qs[0], qs[1], qs[2], qs[3])
@@ -155,8 +174,7 @@ def test_cache_agrees_with_solve_turn_at_bin_centres():
 
 def test_cache_tables_are_shared_by_soil_parameters():
     vehicle, soil = load_vehicle("kar"), load_soil("kar-dry-sand")
-    axes = dict(speeds=[1.0, 2.0], curvatures=[0.0, 0.2], accelerations=[0.0],
-                grades=[0.0], sides=[0.0])
+    axes = dict(speeds=[1.0, 2.0], curvatures=[0.0, 0.2], accelerations=[0.0], grades=[0.0], sides=[0.0])
     a, b = GoNoGoCache(vehicle, **axes), GoNoGoCache(vehicle, **axes)
     assert a.table(soil) is b.table(replace(soil, name="renamed"))
     assert a.table(soil) is not a.table(replace(soil, cohesion_pa=soil.cohesion_pa + 100.0))
@@ -164,8 +182,14 @@ def test_cache_tables_are_shared_by_soil_parameters():
 
 def test_planner_rejects_bad_settings():
     vehicle = load_vehicle("kar")
-    kw = dict(dt_s=1.0, speed_min_m_s=0.5, speed_max_m_s=4.5, curvature_max_1_m=1 / 3,
-              straight_curvature_1_m=1e-4 / 3, goal_radius_m=3.0)
+    kw = dict(
+        dt_s=1.0,
+        speed_min_m_s=0.5,
+        speed_max_m_s=4.5,
+        curvature_max_1_m=1 / 3,
+        straight_curvature_1_m=1e-4 / 3,
+        goal_radius_m=3.0,
+    )
     with pytest.raises(ValueError, match="n_speeds"):
         LatticePlanner(vehicle, n_speeds=1, **kw)
     with pytest.raises(ValueError, match="weight"):
@@ -189,14 +213,19 @@ def test_a_horizon_plan_ends_at_its_frontier_and_the_policy_still_rounds_the_rid
     episode = run_episode(ridge_env, policy, seed=0, options=OPTIONS, record=True)
     assert episode.outcome == "success"
     assert max(step.pose[1] for step in episode.steps) > 44.0
-    assert policy.plans >= episode.length - policy.rescues   # a plan from every new pose
+    assert policy.plans >= episode.length - policy.rescues  # a plan from every new pose
 
 
 def test_bracketing_table_takes_the_worse_centre_around_a_query():
     vehicle, soil = load_vehicle("kar"), load_soil("clayey-soil-55")
     grades = np.radians(np.arange(-24.0, 24.1, 6.0))
-    axes = dict(speeds=[0.5, 2.5, 4.5], curvatures=[0.0, 1 / 6, 1 / 3], accelerations=[-1.0, 0.0, 1.0],
-                grades=grades, sides=grades)
+    axes = dict(
+        speeds=[0.5, 2.5, 4.5],
+        curvatures=[0.0, 1 / 6, 1 / 3],
+        accelerations=[-1.0, 0.0, 1.0],
+        grades=grades,
+        sides=grades,
+    )
     nearest, bracket = GoNoGoCache(vehicle, **axes), GoNoGoCache(vehicle, **axes, bracket=True)
     assert nearest.table(soil) is not bracket.table(soil)
     rng = np.random.default_rng(1)
@@ -206,12 +235,20 @@ def test_bracketing_table_takes_the_worse_centre_around_a_query():
         v, a, kappa = rng.uniform(0.3, 4.7), rng.choice([-1.0, 0.0, 1.0]), rng.choice([0.0, 1 / 6, -1 / 3])
         # the centres around (g, b, v) on each axis: below the first, the first two; above
         # the last, the last
-        around = [list(centres[:2]) if x < centres[0] else [c for c in centres if abs(c - x) < step]
-                  for x, centres, step in ((g, grades, grades[1] - grades[0]),
-                                           (b if kappa >= 0 else -b, grades, grades[1] - grades[0]),
-                                           (v, (0.5, 2.5, 4.5), 2.0))]
-        corners = [nearest.lookup(soil, vc, kappa, gc, bc if kappa >= 0 else -bc, a)
-                   for gc in around[0] for bc in around[1] for vc in around[2]]
+        around = [
+            list(centres[:2]) if x < centres[0] else [c for c in centres if abs(c - x) < step]
+            for x, centres, step in (
+                (g, grades, grades[1] - grades[0]),
+                (b if kappa >= 0 else -b, grades, grades[1] - grades[0]),
+                (v, (0.5, 2.5, 4.5), 2.0),
+            )
+        ]
+        corners = [
+            nearest.lookup(soil, vc, kappa, gc, bc if kappa >= 0 else -bc, a)
+            for gc in around[0]
+            for bc in around[1]
+            for vc in around[2]
+        ]
         code, margin, _ = bracket.lookup(soil, v, kappa, g, b, a)
         worst = min(m for _, m, _ in corners)
         assert margin == worst  # the worse centre's margin (-1: one of them fails)
@@ -249,8 +286,9 @@ def test_planner_least_bad_avoids_a_dead_end():
     choice = planner.least_bad(terrain, pose, speed, judge)
     assert choice != best and not segs[choice].failed
     assert planner.escapes(terrain, segs[choice], judge)
-    assert _margin(segs[choice]) == max(_margin(segs[m]) for m in moves
-                                        if not segs[m].failed and planner.escapes(terrain, segs[m], judge))
+    assert _margin(segs[choice]) == max(
+        _margin(segs[m]) for m in moves if not segs[m].failed and planner.escapes(terrain, segs[m], judge)
+    )
     env.close()
 
 
@@ -259,8 +297,7 @@ def _margin(seg) -> float:
 
 
 def flat_env(size=61):
-    terrain = Terrain(np.zeros((size, size)), np.zeros((size, size), int),
-                      (load_soil("kar-dry-sand"),), 1.0)
+    terrain = Terrain(np.zeros((size, size)), np.zeros((size, size), int), (load_soil("kar-dry-sand"),), 1.0)
     return TrackedTerrainEnv(terrain=terrain, edge_margin_m=2.0)
 
 
@@ -273,8 +310,11 @@ def test_planner_policy_searches_the_fallbacks_when_a_plan_misses_the_goal():
     env = flat_env()
     obs, _ = env.reset(seed=0, options=FLAT_OPTIONS)
     lengths = {}
-    for name, fallbacks in {"none": (), "short": ({"max_expansions": 30},),
-                            "reaching": ({"max_expansions": 30}, {"max_expansions": 100})}.items():
+    for name, fallbacks in {
+        "none": (),
+        "short": ({"max_expansions": 30},),
+        "reaching": ({"max_expansions": 30}, {"max_expansions": 100}),
+    }.items():
         policy = PlannerPolicy(env, max_expansions=20, fallbacks=fallbacks)
         policy.predict(obs, episode_start=np.array([True]))
         lengths[name] = (policy._plan.reached, len(policy._plan.manoeuvres))
@@ -294,8 +334,9 @@ def test_planner_policy_replans_when_the_last_moves_miss_the_goal_circle():
         policy = PlannerPolicy(env)
         short = policy.planner.plan(u.terrain, tuple(u.pose), float(u.speed_m_s), (13.0, 20.0))
         assert short.reached and 1 <= len(short.manoeuvres) <= CHECK_MOVES  # a goal 3 m ahead
-        policy._plan = Plan(short.manoeuvres, short.poses, short.speeds, short.path, reached,
-                            short.expansions, short.time_s)
+        policy._plan = Plan(
+            short.manoeuvres, short.poses, short.speeds, short.path, reached, short.expansions, short.time_s
+        )
         policy._episode, policy._k = (id(u.terrain), tuple(u.goal)), 0
         policy.predict(obs, episode_start=np.array([False]))
         assert policy.plans == plans
@@ -325,7 +366,7 @@ def test_planner_and_oracle_model_the_rate_limited_ramp():
         speed = expected
         if terminated:
             break
-    assert max(plan.speeds) > 2.0    # the plan still speeds up, 0.5 m/s per segment
+    assert max(plan.speeds) > 2.0  # the plan still speeds up, 0.5 m/s per segment
     oracle = make_policy("oracle", env)
     env.reset(seed=0, options=OPTIONS)
     oracle.predict(None)
@@ -337,12 +378,15 @@ def test_planner_and_oracle_model_the_rate_limited_ramp():
     assert free.c_moved.max() > 2.0
 
 
-@pytest.mark.parametrize("env_id, task, before", [
-    # the policy's own searches miss the goal; the full check's search (the last fallback) finds it
-    ("TrackedTerrainHard-v1", 49, {"fallbacks": FALLBACKS[:2]}),
-    # a refused move found only one segment ahead at speed; the 3-move check finds it in time
-    ("TrackedTerrainMedium-v1", 242, {"check_moves": 2}),
-])
+@pytest.mark.parametrize(
+    "env_id, task, before",
+    [
+        # the policy's own searches miss the goal; the full check's search (the last fallback) finds it
+        ("TrackedTerrainHard-v1", 49, {"fallbacks": FALLBACKS[:2]}),
+        # a refused move found only one segment ahead at speed; the 3-move check finds it in time
+        ("TrackedTerrainMedium-v1", 242, {"check_moves": 2}),
+    ],
+)
 def test_planner_solves_the_bank_tasks_its_earlier_settings_failed(env_id, task, before, monkeypatch):
     """Two test tasks of the v1 banks the planner policy failed before its third fallback and
     its 3-move solver check: it now reaches the goal, and with the earlier setting it fails."""

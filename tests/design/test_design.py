@@ -9,8 +9,6 @@ import csv
 import math
 
 import matplotlib
-
-
 import numpy as np
 import pytest
 
@@ -29,6 +27,7 @@ def _dense(values):
 
 # ------------------------------------------------------------------ grid axes
 
+
 def test_grid_axes_defaults_scale_with_tread():
     speeds, radii = design.grid_axes(KAR)
     tread = KAR.tread_m
@@ -44,14 +43,17 @@ def test_grid_axes_defaults_scale_with_tread():
     assert kings_radii[-1] == pytest.approx(22.86)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(speed_min=5.0, speed_max=2.0), "speed_min"),
-    (dict(radius_min=0.0), "radius_min"),
-    (dict(radius_max=math.inf), "radius_max"),
-    (dict(speed_max=-1.0), "speed_max"),
-    (dict(n_speed=1), "n_speed"),
-    (dict(n_radius=2.5), "n_radius"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(speed_min=5.0, speed_max=2.0), "speed_min"),
+        (dict(radius_min=0.0), "radius_min"),
+        (dict(radius_max=math.inf), "radius_max"),
+        (dict(speed_max=-1.0), "speed_max"),
+        (dict(n_speed=1), "n_speed"),
+        (dict(n_radius=2.5), "n_radius"),
+    ],
+)
 def test_grid_axes_rejects_bad_input(kwargs, name):
     with pytest.raises(ValueError, match=name):
         design.grid_axes(KAR, **kwargs)
@@ -59,10 +61,14 @@ def test_grid_axes_rejects_bad_input(kwargs, name):
 
 # ----------------------------------------------------------------- the grid
 
-@pytest.mark.parametrize("soil_name, turn, expected", [
-    ("kar-dry-sand", "left", {None, "lateral_skid", "inner_track_skid"}),
-    ("heavy-clay-25", "right", {None, "lateral_skid", "rollover"}),
-])
+
+@pytest.mark.parametrize(
+    "soil_name, turn, expected",
+    [
+        ("kar-dry-sand", "left", {None, "lateral_skid", "inner_track_skid"}),
+        ("heavy-clay-25", "right", {None, "lateral_skid", "rollover"}),
+    ],
+)
 def test_grid_reasons_agree_with_solve_turn(soil_name, turn, expected):
     soil = te.load_soil(soil_name)
     speeds = np.linspace(0.5, 7.5, 9)
@@ -103,7 +109,10 @@ def test_grid_on_a_slope_agrees_with_solve_turn_and_colours_every_reason(tmp_pat
             assert float(grid.normal_load_outer_n[i, j]) == one.normal_load_outer_n
     png = design.plot_gonogo_map(grid, KAR, KAR_SOIL, tmp_path / "slope.png")
     assert png.read_bytes().startswith(PNG_MAGIC)
-    assert design.gonogo._slope_words(grid) == " On grade -33°, side slope 4°, longitudinal acceleration -0.2 m/s²."
+    assert (
+        design.gonogo._slope_words(grid)
+        == " On grade -33°, side slope 4°, longitudinal acceleration -0.2 m/s²."
+    )
     level = design.solve_grid(KAR, KAR_SOIL, speeds[:2], radii[:2])
     assert design.gonogo._slope_words(level) == ""
 
@@ -125,8 +134,18 @@ def test_csv_has_one_row_per_point_and_unit_named_columns(tmp_path):
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 * 6
     assert tuple(rows[0]) == design.CSV_COLUMNS
-    dimensionless = {"turn", "traversable", "reason", "mu_t", "mu_r", "utilisation_outer",
-                     "utilisation_inner", "margin", "slip_outer", "slip_inner"}
+    dimensionless = {
+        "turn",
+        "traversable",
+        "reason",
+        "mu_t",
+        "mu_r",
+        "utilisation_outer",
+        "utilisation_inner",
+        "margin",
+        "slip_outer",
+        "slip_inner",
+    }
     units = ("_m", "_m_s", "_n", "_nm", "_rad_s")
     for column in design.CSV_COLUMNS:
         assert column in dimensionless or column.endswith(units), column
@@ -157,8 +176,7 @@ def test_parameter_sweep_varies_one_field():
     assert [v.track_length_m for v, _ in sweep] == [2.5, 5.5]
     assert all(v.tread_m == chiang.tread_m and v.mass_kg == chiang.mass_kg for v, _ in sweep)
     direct = te.solve_turns(chiang.replace(track_length_m=5.5), soil, 2.0, radii)
-    assert np.array_equal(_dense(sweep[1][1].thrust_outer_n), _dense(direct.thrust_outer_n),
-                          equal_nan=True)
+    assert np.array_equal(_dense(sweep[1][1].thrust_outer_n), _dense(direct.thrust_outer_n), equal_nan=True)
     # a longer track resists turning more: larger outer thrust at every radius (Fig 12a)
     assert np.all(_dense(sweep[1][1].thrust_outer_n) > _dense(sweep[0][1].thrust_outer_n))
 
@@ -179,8 +197,9 @@ RADII = np.geomspace(1.0, 200.0, 41)
 
 def test_constant_mu_t_gap_does_not_fall_with_radius():
     """Fig 2: with mu_t = 0.45 the difference F_o - F_i grows with R (at speed) or stays flat."""
-    grid = design.solve_grid(KAR, KAR_SOIL, design.PAPER_SPEEDS, RADII,
-                             lateral=te.ConstantMuT(design.KAR_MU_T))
+    grid = design.solve_grid(
+        KAR, KAR_SOIL, design.PAPER_SPEEDS, RADII, lateral=te.ConstantMuT(design.KAR_MU_T)
+    )
     gap = _dense(grid.thrust_outer_n - grid.thrust_inner_n)
     w, l, b = KAR.weight_n, KAR.track_length_m, KAR.tread_m
     # crawling: no lateral acceleration, so F_o - F_i = 2 M_r / B = mu_t W l / (2 B) = 58.88 kN
@@ -230,10 +249,26 @@ def test_general_theory_mu_t_depends_on_speed_at_tight_radii():
 
 # ------------------------------------------------------------------ commands
 
+
 def test_map_command_writes_png_and_csv(tmp_path, capsys):
     out = tmp_path / "maps" / "kar.png"
-    code = cli.main(["map", "--vehicle", "kar", "--soil", "kar-dry-sand", "--out", str(out),
-                     "--n-speed", "12", "--n-radius", "15", "--turn", "right"])
+    code = cli.main(
+        [
+            "map",
+            "--vehicle",
+            "kar",
+            "--soil",
+            "kar-dry-sand",
+            "--out",
+            str(out),
+            "--n-speed",
+            "12",
+            "--n-radius",
+            "15",
+            "--turn",
+            "right",
+        ]
+    )
     assert code == 0
     data = out.read_bytes()
     assert data.startswith(PNG_MAGIC) and len(data) > 20_000

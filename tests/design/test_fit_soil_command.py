@@ -21,13 +21,23 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def test_fit_soil_writes_the_soil_its_uncertainty_figures_and_report(tmp_path, capsys):
     out = tmp_path / "site"
     plates = tmp_path / "plates.csv"
-    plates.write_text("b_m,sinkage_m,pressure_pa,record\n" + "".join(
-        f"{b},{z},{F.plate_pressure(z, b, 0.8, 2e4, 9e5)},plate {b}\n"
-        for b in (0.05, 0.1) for z in np.linspace(0.005, 0.05, 8)))
-    assert cli.main(["fit-soil", "--shear", str(GROUP), "--sinkage", str(plates), "--out",
-                     str(out)]) == 0
+    plates.write_text(
+        "b_m,sinkage_m,pressure_pa,record\n"
+        + "".join(
+            f"{b},{z},{F.plate_pressure(z, b, 0.8, 2e4, 9e5)},plate {b}\n"
+            for b in (0.05, 0.1)
+            for z in np.linspace(0.005, 0.05, 8)
+        )
+    )
+    assert cli.main(["fit-soil", "--shear", str(GROUP), "--sinkage", str(plates), "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == [
-        "report.md", "residuals.csv", "shear.png", "sinkage.png", "soil.yaml", "uncertainty.yaml"]
+        "report.md",
+        "residuals.csv",
+        "shear.png",
+        "sinkage.png",
+        "soil.yaml",
+        "uncertainty.yaml",
+    ]
     soil = te.load_soil(out / "soil.yaml")
     fit = F.fit_soil(GROUP, [plates], name="site")
     assert soil == fit.soil
@@ -51,20 +61,42 @@ def test_fit_soil_writes_the_soil_its_uncertainty_figures_and_report(tmp_path, c
 
 def test_fit_then_map_gives_p_go_from_the_fit(tmp_path):
     out = tmp_path / "site"
-    assert cli.main(["fit-soil", "--shear", str(GROUP), "--base", "ehlert-sandy-loam",
-                     "--out", str(out)]) == 0
+    assert (
+        cli.main(["fit-soil", "--shear", str(GROUP), "--base", "ehlert-sandy-loam", "--out", str(out)]) == 0
+    )
     png = tmp_path / "pgo.png"
-    assert cli.main(["map", "--vehicle", "chiang", "--soil", str(out / "soil.yaml"),
-                     "--uncertainty", str(out / "uncertainty.yaml"), "--samples", "12",
-                     "--n-speed", "6", "--n-radius", "5", "--out", str(png)]) == 0
+    assert (
+        cli.main(
+            [
+                "map",
+                "--vehicle",
+                "chiang",
+                "--soil",
+                str(out / "soil.yaml"),
+                "--uncertainty",
+                str(out / "uncertainty.yaml"),
+                "--samples",
+                "12",
+                "--n-speed",
+                "6",
+                "--n-radius",
+                "5",
+                "--out",
+                str(png),
+            ]
+        )
+        == 0
+    )
     with png.with_suffix(".csv").open(newline="") as fh:
         p = np.array([float(r["p_go"]) for r in csv.DictReader(fh)])
     soil = te.load_soil(out / "soil.yaml")
     vehicle = te.load_vehicle("chiang")
     from tracked_env import design
+
     speeds, radii = design.grid_axes(vehicle, n_speed=6, n_radius=5)
-    again = te.go_probability(vehicle, soil, speeds, radii, uncertainty=str(out / "uncertainty.yaml"),
-                              samples=12, seed=0)
+    again = te.go_probability(
+        vehicle, soil, speeds, radii, uncertainty=str(out / "uncertainty.yaml"), samples=12, seed=0
+    )
     np.testing.assert_array_equal(p, again.p_go.ravel())
     assert 0.0 < p.mean() < 1.0
     # the soils drawn vary c, phi and K together, about the fit
@@ -81,6 +113,6 @@ def test_bad_input_writes_nothing_and_names_the_file(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.csv, line 1: unknown column(s) 'tau_kpa'" in err
     assert not out.exists()
-    assert list(tmp_path.iterdir()) == [bad]                 # no scratch folder left behind
+    assert list(tmp_path.iterdir()) == [bad]  # no scratch folder left behind
     assert cli.main(["fit-soil", "--shear", str(GROUP), "--out", str(out)]) == 2
     assert "motion resistance model" in capsys.readouterr().err and not out.exists()

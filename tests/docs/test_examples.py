@@ -22,12 +22,22 @@ from tracked_env.cli import build_parser
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 # README.md and the site's pages written as pages (not the reference notes they include)
-PAGES = [ROOT / "README.md", DOCS / "index.md", DOCS / "getting_started.md",
-         DOCS / "design_tools.md", DOCS / "agents.md", DOCS / "contributing.md",
-         DOCS / "changelog.md", *sorted((DOCS / "environments").glob("*.md"))]
+PAGES = [
+    ROOT / "README.md",
+    DOCS / "index.md",
+    DOCS / "getting_started.md",
+    DOCS / "design_tools.md",
+    DOCS / "agents.md",
+    DOCS / "contributing.md",
+    DOCS / "changelog.md",
+    *sorted((DOCS / "environments").glob("*.md")),
+]
 
-_FENCE = re.compile(r"^(?P<indent> *)```+[ \t]*\{?(?P<lang>[\w-]*)\}?[^\n]*\n(?P<body>.*?)"
-                    r"^(?P=indent)```+[ \t]*$", re.M | re.S)
+_FENCE = re.compile(
+    r"^(?P<indent> *)```+[ \t]*\{?(?P<lang>[\w-]*)\}?[^\n]*\n(?P<body>.*?)"
+    r"^(?P=indent)```+[ \t]*$",
+    re.M | re.S,
+)
 _MARK = re.compile(r"<!--\s*(?P<kind>not-runnable|slow):\s*(?P<reason>.+?)\s*-->\s*$")
 
 
@@ -38,11 +48,10 @@ def _blocks(lang: tuple[str, ...]):
         for m in _FENCE.finditer(text):
             if m.group("lang") not in lang:
                 continue
-            before = text[:m.start()].rstrip().rsplit("\n", 1)[-1]
+            before = text[: m.start()].rstrip().rsplit("\n", 1)[-1]
             mark = _MARK.search(before)
             line = text.count("\n", 0, m.start()) + 1
-            yield (page, line, m.group("body"), mark and mark.group("kind"),
-                   mark and mark.group("reason"))
+            yield (page, line, m.group("body"), mark and mark.group("kind"), mark and mark.group("reason"))
 
 
 def _id(page: Path, line: int) -> str:
@@ -58,8 +67,9 @@ def _pages_params():
             continue
         yield pytest.param(page, blocks, False, id=str(page.relative_to(ROOT)))
         if any(b[3] == "slow" for b in blocks):
-            yield pytest.param(page, blocks, True, id=f"{page.relative_to(ROOT)}:slow",
-                               marks=pytest.mark.slow)
+            yield pytest.param(
+                page, blocks, True, id=f"{page.relative_to(ROOT)}:slow", marks=pytest.mark.slow
+            )
 
 
 @pytest.mark.parametrize("page, blocks, with_slow", list(_pages_params()))

@@ -35,10 +35,12 @@ def act(env, speed, kappa):
 
 # ------------------------------------------------------------------ checks both envs share
 
+
 def assert_gymnasium_checker_passes(env_id, kwargs):
     """gymnasium's env checker (render check included) passes on ``gym.make(env_id, **kwargs)``
     without a warning."""
     from gymnasium.utils.env_checker import check_env
+
     env = gym.make(env_id, **kwargs)
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -7,10 +7,18 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+from envkit import (
+    SOFT_SOIL_IDS,
+    act,
+    assert_gymnasium_checker_passes,
+    assert_pickled_clone_continues,
+    assert_same_rollout,
+    assert_sb3_checker_passes,
+    make,
+    rollout,
+)
 
 import tracked_env
-from envkit import (SOFT_SOIL_IDS, act, assert_gymnasium_checker_passes, assert_pickled_clone_continues,
-                    assert_same_rollout, assert_sb3_checker_passes, make, rollout)
 from tracked_env.envs.config import DEFAULT_MAX_STEPS
 from tracked_env.envs.observation import OBS_NAMES
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
@@ -21,9 +29,11 @@ by_id = pytest.mark.parametrize("env_id", SOFT_SOIL_IDS)
 
 # ------------------------------------------------------------------ Gymnasium / SB3 conventions
 
+
 @by_id
 def test_registration_is_idempotent_and_matches_the_default_time_limit(env_id):
     import importlib
+
     importlib.reload(tracked_env)
     importlib.reload(tracked_env)
     spec = gym.spec(env_id)
@@ -35,6 +45,7 @@ def test_registration_is_idempotent_and_matches_the_default_time_limit(env_id):
 
 def test_every_table_row_is_registered_with_its_kwargs():
     from tracked_env.envs.terrain_config import DEFAULT_MAX_STEPS as TERRAIN_MAX_STEPS
+
     limits = {"soft_soil": DEFAULT_MAX_STEPS, "terrain": TERRAIN_MAX_STEPS}
     for entry in ENVS:
         spec = gym.spec(entry.id)
@@ -52,20 +63,23 @@ def test_v1_ramps_speed_changes_with_the_rate_limit_and_observes_the_headroom_by
 
 
 def test_make_with_module_prefix_in_a_fresh_interpreter():
-    code = ("import sys, gymnasium as gym\n"
-            "assert 'tracked_env' not in sys.modules\n"
-            "env = gym.make('tracked_env:TrackedSoftSoil-v0')\n"
-            "obs, info = env.reset(seed=0)\n"
-            "obs, r, te, tr, info = env.step(env.action_space.sample())\n"
-            "print(type(env.unwrapped).__name__, obs.shape, env.spec.max_episode_steps)\n")
+    code = (
+        "import sys, gymnasium as gym\n"
+        "assert 'tracked_env' not in sys.modules\n"
+        "env = gym.make('tracked_env:TrackedSoftSoil-v0')\n"
+        "obs, info = env.reset(seed=0)\n"
+        "obs, r, te, tr, info = env.step(env.action_space.sample())\n"
+        "print(type(env.unwrapped).__name__, obs.shape, env.spec.max_episode_steps)\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["TrackedSoftSoilEnv", f"({len(OBS_NAMES)},)", str(DEFAULT_MAX_STEPS)]
 
 
 @by_id
-@pytest.mark.parametrize("kwargs", [{}, {"observe_soil": True, "noise_std": 0.1},
-                                    {"render_mode": "rgb_array"}])
+@pytest.mark.parametrize(
+    "kwargs", [{}, {"observe_soil": True, "noise_std": 0.1}, {"render_mode": "rgb_array"}]
+)
 def test_gymnasium_env_checker_passes_without_warnings(env_id, kwargs):
     assert_gymnasium_checker_passes(env_id, kwargs)
 
@@ -107,7 +121,7 @@ def test_make_vec(env_id, mode):
     for _ in range(30):
         obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
         assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
-        keys |= set(info)   # a step on which both sub-envs autoreset carries the reset's info
+        keys |= set(info)  # a step on which both sub-envs autoreset carries the reset's info
     assert {"cost", "is_success"} <= keys
     envs.close()
 
@@ -117,6 +131,7 @@ def test_sb3_make_vec_env_with_subprocesses(env_id):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
+
     # the module prefix makes each (forkserver) worker import tracked_env, which registers it
     venv = make_vec_env("tracked_env:" + env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
     obs = venv.reset()
@@ -127,13 +142,12 @@ def test_sb3_make_vec_env_with_subprocesses(env_id):
     venv.close()
 
 
-
-
 def test_making_v0_gives_no_out_of_date_warning():
     """v0 stays a supported benchmark beside v1: no Gymnasium nudge in the user's logs."""
     import warnings
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")
-        tracked_env.registration.register(gym)   # the package's filters over "default"
+        tracked_env.registration.register(gym)  # the package's filters over "default"
         gym.make("TrackedSoftSoil-v0").close()
     assert not [w for w in caught if "out of date" in str(w.message)]

@@ -5,12 +5,11 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from envkit import ENV_ID, SOFT, act, forced, make
+
 from tracked_env import REASONS
 from tracked_env.baselines import make_policy
-from tracked_env.envs.episodes import (OUTCOMES, TRUNCATIONS, Episode, run_episode, run_episodes,
-                                       tally)
+from tracked_env.envs.episodes import OUTCOMES, TRUNCATIONS, Episode, run_episode, run_episodes, tally
 from tracked_env.physics.kinematics import steady_segment
 
 
@@ -22,8 +21,7 @@ class Constant:
         self.calls = []
 
     def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        self.calls.append((state, None if episode_start is None else episode_start.tolist(),
-                           deterministic))
+        self.calls.append((state, None if episode_start is None else episode_start.tolist(), deterministic))
         return self.action, ("state", len(self.calls))
 
 
@@ -39,6 +37,7 @@ def _outcome_of(env, action, **options):
 
 
 # ------------------------------------------------------------------ outcomes
+
 
 def test_outcome_vocabulary():
     assert OUTCOMES == ("success", *REASONS, "time_limit", "left_arena")
@@ -67,8 +66,7 @@ def test_the_env_reports_why_an_episode_ends():
 def test_run_episode_records_the_episode():
     env = make()
     policy = Constant([0.5, 0.3])
-    ep = run_episode(env, policy, seed=3, options={"soil": "kar-dry-sand", "goal": (-40.0, 5.0)},
-                     record=True)
+    ep = run_episode(env, policy, seed=3, options={"soil": "kar-dry-sand", "goal": (-40.0, 5.0)}, record=True)
     assert isinstance(ep, Episode) and ep.seed == 3 and ep.goal == (-40.0, 5.0)
     assert ep.soil == env.soil and ep.soil_name == "kar-dry-sand"
     assert ep.length == len(ep.steps) == env.steps and ep.duration_s == ep.length * env.dt_s
@@ -78,8 +76,13 @@ def test_run_episode_records_the_episode():
     speed, kappa = env.action_to_manoeuvre(policy.action)
     for before, after in zip(ep.steps, ep.steps[1:] + (None,)):
         v = before.info["verdict"]
-        end = steady_segment(*before.pose, speed, 1 / kappa, v["turn_centre_shift_m"], 1.0,
-                             env.dt_s, *ep.goal)[0] if v["traversable"] else before.pose
+        end = (
+            steady_segment(*before.pose, speed, 1 / kappa, v["turn_centre_shift_m"], 1.0, env.dt_s, *ep.goal)[
+                0
+            ]
+            if v["traversable"]
+            else before.pose
+        )
         assert end == (after.pose if after else ep.final_pose)
     assert ep.episode_return == pytest.approx(sum(s.reward for s in ep.steps), rel=1e-12)
     assert ep.cost == sum(s.info["cost"] for s in ep.steps)
@@ -92,8 +95,7 @@ def test_run_episode_records_the_episode():
 
 def test_a_wrapper_truncation_is_a_time_limit():
     env = gym.make(ENV_ID, max_episode_steps=3)
-    ep = run_episode(env, Constant([-1.0, 0.0]), seed=0, options={"goal": (0.0, 45.0)},
-                     record=True)
+    ep = run_episode(env, Constant([-1.0, 0.0]), seed=0, options={"goal": (0.0, 45.0)}, record=True)
     assert ep.length == 3 and ep.outcome == "time_limit"
     assert ep.steps[-1].info["outcome"] is None  # the env itself would go on
     env.close()
@@ -125,6 +127,7 @@ def test_run_episodes_options_and_tally():
 
 
 # ------------------------------------------------------------------ baselines
+
 
 def _episode(env, policy, seed, options=None):
     obs, _ = env.reset(seed=seed, options=options)

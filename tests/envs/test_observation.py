@@ -4,18 +4,18 @@ import math
 
 import numpy as np
 import pytest
-
 from envkit import I, act, forced, make
+
 from tracked_env import solve_turn
 from tracked_env.envs.observation import OBS_NAMES, SOIL_OBS_NAMES
 
-
 # ------------------------------------------------------------------ observation
+
 
 def test_observation_reports_the_segment_verdict_per_track():
     env = make()
     forced(env, goal=(-45.0, 0.0))
-    obs, *_ , info = env.step(act(env, 2.0, 1 / 10.0))  # left turn: outer = right track
+    obs, *_, info = env.step(act(env, 2.0, 1 / 10.0))  # left turn: outer = right track
     speed, kappa = env.last_manoeuvre
     radius = 1 / kappa
     v = info["verdict"]
@@ -51,8 +51,11 @@ def test_reset_observation_and_goal_distribution():
         assert obs[I["speed"]] == pytest.approx(env.speed_min_m_s / env.speed_max_m_s, rel=1e-6)
         assert obs[I["curvature"]] == 0.0 and obs[I["mu_t"]] == 0.0
         frac = roll_in.thrust_outer_n / roll_in.fmax_outer_n
-        assert obs[I["thrust_fraction_left"]] == obs[I["thrust_fraction_right"]] == pytest.approx(
-            min(frac, 2.0), rel=1e-5)
+        assert (
+            obs[I["thrust_fraction_left"]]
+            == obs[I["thrust_fraction_right"]]
+            == pytest.approx(min(frac, 2.0), rel=1e-5)
+        )
         if roll_in.traversable:
             assert obs[I["slip_left"]] == pytest.approx(roll_in.slip_outer, rel=1e-5)
             assert obs[I["margin"]] == pytest.approx(roll_in.margin, rel=1e-5)
@@ -70,7 +73,7 @@ def test_observe_soil_appends_normalised_soil_parameters():
     assert env.observation_space.shape == (len(OBS_NAMES) + len(SOIL_OBS_NAMES),)
     obs, _ = forced(env)
     soil = env.soil
-    c, phi, k, mu_r = obs[len(OBS_NAMES):]
+    c, phi, k, mu_r = obs[len(OBS_NAMES) :]
     assert c == pytest.approx(math.log10(1 + soil.cohesion_pa / 1000) / 3.1, rel=1e-6)
     assert phi == pytest.approx(soil.friction_angle_deg / 90, rel=1e-6)
     assert k == pytest.approx(soil.shear_deformation_modulus_m / 0.05, rel=1e-6)
@@ -90,5 +93,3 @@ def test_measurement_noise_is_seeded():
     # commanded speed, curvature and time left carry no noise
     for name in ("speed", "curvature", "time_left"):
         assert diff[len(OBS_NAMES) + I[name]] == 0.0
-
-

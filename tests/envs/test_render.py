@@ -5,11 +5,10 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from envkit import ENV_ID, act, forced, make
 
-
 # ------------------------------------------------------------------ rendering
+
 
 def test_rgb_array_frames_show_the_scene():
     env = make(render_mode="rgb_array")
@@ -37,8 +36,13 @@ def test_human_mode_renders_on_step():
 def test_record_video(tmp_path):
     pytest.importorskip("moviepy")
     from gymnasium.wrappers import RecordVideo
-    env = RecordVideo(gym.make(ENV_ID, render_mode="rgb_array"), str(tmp_path / "videos"),
-                      episode_trigger=lambda ep: True, disable_logger=True)
+
+    env = RecordVideo(
+        gym.make(ENV_ID, render_mode="rgb_array"),
+        str(tmp_path / "videos"),
+        episode_trigger=lambda ep: True,
+        disable_logger=True,
+    )
     env.reset(seed=0)
     for _ in range(5):
         _, _, term, trunc, _ = env.step(env.action_space.sample())
@@ -51,19 +55,20 @@ def test_record_video(tmp_path):
 
 def test_rollout_command_writes_png_and_gif(tmp_path):
     from tracked_env.cli import main
+
     assert main(["rollout", "--policy", "oracle", "--seed", "3", "--out", str(tmp_path / "r.gif")]) == 0
     assert main(["rollout", "--policy", "naive", "--out", str(tmp_path / "r.png")]) == 0
     from PIL import Image
+
     gif = Image.open(tmp_path / "r.gif")
     assert gif.n_frames > 2
     assert Image.open(tmp_path / "r.png").size[0] > 100
     assert main(["rollout", "--out", str(tmp_path / "r.jpg")]) == 2
 
 
-
-
 def test_trajectory_points_follow_each_segments_arc_about_its_turn_centre():
     from tracked_env.envs.render import trajectory_points
+
     env = make(render_mode="rgb_array")
     forced(env, goal=(-30.0, 10.0))
     env.step(act(env, 2.0, 0.0))

@@ -3,14 +3,14 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from envkit import ENV_ID, make
+
 from tracked_env import load_soil, load_vehicle
 from tracked_env.config import ConfigError
 from tracked_env.envs.soils import DEFAULT_SOILS, SoilDistribution, soil_entry_names
 
-
 # ------------------------------------------------------------------ soils
+
 
 def test_default_soil_distribution_mixes_catalogue_and_perturbed_soils():
     env = make()
@@ -27,13 +27,17 @@ def test_default_soil_distribution_mixes_catalogue_and_perturbed_soils():
 
 def test_user_soils_ranges_and_forced_soil(tmp_path):
     path = tmp_path / "my-soil.yaml"
-    path.write_text("cohesion_pa: 2000\nfriction_angle_deg: 30\n"
-                    "shear_deformation_modulus_m: 0.02\ncone_index_pa: 500000\n")
+    path.write_text(
+        "cohesion_pa: 2000\nfriction_angle_deg: 30\n"
+        "shear_deformation_modulus_m: 0.02\ncone_index_pa: 500000\n"
+    )
     env = make(soils=["dry-sand", str(path)], soil_perturbation=0.0)
     names = {env.reset(seed=s)[1]["soil"] for s in range(40)}
     assert names == {"dry-sand", "my-soil"}
-    env = make(soils=[{"soil": "kar-dry-sand", "name": "wet", "ranges": {"cone_index_pa": [1e5, 2e5]}}],
-               soil_perturbation=0.0)
+    env = make(
+        soils=[{"soil": "kar-dry-sand", "name": "wet", "ranges": {"cone_index_pa": [1e5, 2e5]}}],
+        soil_perturbation=0.0,
+    )
     ci = [env.reset(seed=s)[0] is not None and env.soil.cone_index_pa for s in range(40)]
     assert all(1e5 <= c <= 2e5 for c in ci) and max(ci) - min(ci) > 5e4
     assert env.soil_name == "wet" and env.soil.cohesion_pa == load_soil("kar-dry-sand").cohesion_pa
@@ -47,8 +51,6 @@ def test_make_with_user_soils_and_vehicle():
     assert info["soil"] in ("dry-sand", "sandy-loam-15")
     assert env.unwrapped.vehicle == load_vehicle("kar")
     env.close()
-
-
 
 
 def _with_weight_one(entry):
@@ -83,8 +85,7 @@ def test_a_weight_two_entry_is_drawn_twice_as_often():
 def test_soil_distribution_names_and_soil_entry_names():
     dist = SoilDistribution.from_entries(None)
     assert len(dist.names) == len(DEFAULT_SOILS) == 13
-    assert dist.names[0] == "dry-sand" and dist.names[-2:] == ("kar-dry-sand-soft",
-                                                               "ehlert-sandy-loam-soft")
+    assert dist.names[0] == "dry-sand" and dist.names[-2:] == ("kar-dry-sand-soft", "ehlert-sandy-loam-soft")
     assert SoilDistribution.from_entries(["dry-sand", "dry-sand"]).names == ("dry-sand",)
     assert soil_entry_names(None) == set(dist.names)  # the bases are entries themselves
     entries = [{"soil": "kar-dry-sand", "name": "wet"}, load_soil("snow-us")]
@@ -93,19 +94,25 @@ def test_soil_distribution_names_and_soil_entry_names():
 
 @pytest.mark.parametrize("weight", [0, -1, 1.5, True, "2", None])
 def test_bad_weights_name_the_entry_and_the_range(weight):
-    with pytest.raises(ConfigError, match=r"soils: weight of 'kar-dry-sand' \[-\] must be an "
-                                          r"integer >= 1, got "):
+    with pytest.raises(
+        ConfigError,
+        match=r"soils: weight of 'kar-dry-sand' \[-\] must be an "
+        r"integer >= 1, got ",
+    ):
         SoilDistribution.from_entries([{"soil": "kar-dry-sand", "weight": weight}])
     with pytest.raises(ConfigError, match="weight of 'kar-dry-sand'"):
         make(soils=[{"soil": "kar-dry-sand", "weight": weight}])
 
 
-@pytest.mark.parametrize("entries, match", [
-    ([], "non-empty list"),
-    ("dry-sand", "non-empty list"),
-    ([{"soil": "dry-sand", "wieght": 2}], "wieght.*|'weight'"),
-    ([{"name": "x"}], "needs 'soil'"),
-])
+@pytest.mark.parametrize(
+    "entries, match",
+    [
+        ([], "non-empty list"),
+        ("dry-sand", "non-empty list"),
+        ([{"soil": "dry-sand", "wieght": 2}], "wieght.*|'weight'"),
+        ([{"name": "x"}], "needs 'soil'"),
+    ],
+)
 def test_soil_distribution_errors(entries, match):
     with pytest.raises(ConfigError, match=match):
         SoilDistribution.from_entries(entries)

@@ -5,12 +5,12 @@ import math
 
 import numpy as np
 import pytest
+from envkit import SOFT, I, act, forced, make
 
-from envkit import I, SOFT, act, forced, make
 from tracked_env import solve_turn
 
-
 # ------------------------------------------------------------------ kinematics
+
 
 def test_straight_segment_advances_v_dt_along_the_heading():
     env = make()
@@ -33,7 +33,7 @@ def test_turn_is_a_rigid_rotation_about_the_shifted_turn_centre(sign):
     s0 = v.turn_centre_shift_m
     assert 0.0 < s0 < radius
     # O lies s0 ahead of the start CG and R'' to the inside; the CG stays at R from it
-    r2 = math.sqrt(radius ** 2 - s0 ** 2)
+    r2 = math.sqrt(radius**2 - s0**2)
     ox, oy = s0, sign * r2
     x, y, psi = env.pose
     assert math.hypot(x - ox, y - oy) == pytest.approx(radius, rel=1e-12)
@@ -63,6 +63,7 @@ def test_left_and_right_turns_are_mirror_images():
 
 
 # ------------------------------------------------------------------ episode ends, reward, cost
+
 
 def test_immobilisation_terminates_with_its_penalty_and_cost():
     env = make()
@@ -154,8 +155,11 @@ def test_reward_terms_sum_and_cost_over_random_episodes():
             assert set(terms) == {"progress", "time", "success", "failure"}
             assert reward == pytest.approx(sum(terms.values()), abs=1e-12)
             v = info["verdict"]
-            expected = 1.0 if not v["traversable"] else float(
-                max(v["utilisation_outer"], v["utilisation_inner"]) > env.cost_threshold)
+            expected = (
+                1.0
+                if not v["traversable"]
+                else float(max(v["utilisation_outer"], v["utilisation_inner"]) > env.cost_threshold)
+            )
             assert info["cost"] == expected
             seen_cost.add(info["cost"])
             assert info["soil"] == env.soil_name
@@ -170,12 +174,15 @@ def test_energy_is_track_power_times_dt():
     *_, info = env.step(act(env, 2.0, 0.1))
     v = info["verdict"]
     r = env.vehicle.sprocket_radius_m
-    expected = 0.5 * (abs(v["thrust_outer_n"] * r * v["sprocket_speed_outer_rad_s"])
-                      + abs(v["thrust_inner_n"] * r * v["sprocket_speed_inner_rad_s"]))
+    expected = 0.5 * (
+        abs(v["thrust_outer_n"] * r * v["sprocket_speed_outer_rad_s"])
+        + abs(v["thrust_inner_n"] * r * v["sprocket_speed_inner_rad_s"])
+    )
     assert info["energy_j"] == pytest.approx(expected, rel=1e-12) and expected > 0
 
 
 # ------------------------------------------------------------------ actions, NaN safety
+
 
 def test_action_mapping_round_trip_and_clipping():
     env = make()
@@ -193,8 +200,21 @@ def test_action_mapping_round_trip_and_clipping():
 def test_no_nan_under_random_extreme_and_boundary_actions():
     env = make(observe_soil=True, noise_std=0.05)
     rng = np.random.default_rng(1)
-    specials = [(-1, -1), (-1, 1), (1, -1), (1, 1), (0, 0), (-1, 0), (1, 0), (0, 1e-9),
-                (0, -1e-9), (1e9, -1e9), (np.inf, -np.inf), (-np.inf, np.inf), (1, 1e-30)]
+    specials = [
+        (-1, -1),
+        (-1, 1),
+        (1, -1),
+        (1, 1),
+        (0, 0),
+        (-1, 0),
+        (1, 0),
+        (0, 1e-9),
+        (0, -1e-9),
+        (1e9, -1e9),
+        (np.inf, -np.inf),
+        (-np.inf, np.inf),
+        (1, 1e-30),
+    ]
     count = 0
     for seed in range(200):
         obs, _ = env.reset(seed=seed)
@@ -211,16 +231,16 @@ def test_no_nan_under_random_extreme_and_boundary_actions():
             assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
             assert math.isfinite(reward) and math.isfinite(info["energy_j"])
             assert all(math.isfinite(v) for v in info["reward_terms"].values())
-            assert all(v is None or isinstance(v, (bool, str)) or math.isfinite(v)
-                       for v in info["verdict"].values())
+            assert all(
+                v is None or isinstance(v, (bool, str)) or math.isfinite(v) for v in info["verdict"].values()
+            )
             if term or trunc:
                 break
     assert count > 700
 
 
-
-
 # ------------------------------------------------------------------ info keys, public attributes
+
 
 def test_info_reports_the_commanded_manoeuvre_after_clipping_and_the_outcome():
     env = make()
@@ -258,8 +278,14 @@ def test_track_measurements_are_the_observed_track_entries():
     forced(env, goal=(-45.0, 0.0))
     obs = env.step(act(env, 2.0, 0.1))[0]
     track = env.track_measurements
-    assert track._fields == ("thrust_fraction_left", "thrust_fraction_right", "slip_left",
-                             "slip_right", "mu_t", "margin")
+    assert track._fields == (
+        "thrust_fraction_left",
+        "thrust_fraction_right",
+        "slip_left",
+        "slip_right",
+        "mu_t",
+        "margin",
+    )
     assert np.allclose([obs[I[n]] for n in track._fields], list(track), rtol=1e-6, atol=1e-7)
     v = env.last_verdict
     assert track.thrust_fraction_right == v["thrust_outer_n"] / v["fmax_outer_n"]  # left turn

@@ -10,10 +10,17 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
-
-from envkit import (assert_gymnasium_checker_passes, assert_pickled_clone_continues,
-                    assert_same_rollout, assert_sb3_checker_passes, obs_arrays, rollout, same_obs)
+from envkit import (
+    assert_gymnasium_checker_passes,
+    assert_pickled_clone_continues,
+    assert_same_rollout,
+    assert_sb3_checker_passes,
+    obs_arrays,
+    rollout,
+    same_obs,
+)
 from terrainkit import SAND, TERRAIN_IDS, flat_terrain, make_terrain_env
+
 from tracked_env.config import ConfigError
 from tracked_env.envs.episodes import OUTCOMES
 from tracked_env.envs.terrain_config import DEFAULT_MAX_STEPS, TERRAIN_ENV_SCHEMA
@@ -39,20 +46,24 @@ def test_registration_matches_the_default_time_limit(env_id):
 
 
 def test_make_with_module_prefix_in_a_fresh_interpreter():
-    code = ("import sys, gymnasium as gym\n"
-            "assert 'tracked_env' not in sys.modules\n"
-            "env = gym.make('tracked_env:TrackedTerrain-v0')\n"
-            "obs, info = env.reset(seed=0)\n"
-            "obs, r, te, tr, info = env.step(env.action_space.sample())\n"
-            "print(type(env.unwrapped).__name__, obs.shape[0] == env.observation_space.shape[0])\n")
+    code = (
+        "import sys, gymnasium as gym\n"
+        "assert 'tracked_env' not in sys.modules\n"
+        "env = gym.make('tracked_env:TrackedTerrain-v0')\n"
+        "obs, info = env.reset(seed=0)\n"
+        "obs, r, te, tr, info = env.step(env.action_space.sample())\n"
+        "print(type(env.unwrapped).__name__, obs.shape[0] == env.observation_space.shape[0])\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["TrackedTerrainEnv", "True"]
 
 
 @by_id
-@pytest.mark.parametrize("kwargs", [{}, {"perception": "noisy", "noise_std": 0.1},
-                                    {"perception": "none"}, {"render_mode": "rgb_array"}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"perception": "noisy", "noise_std": 0.1}, {"perception": "none"}, {"render_mode": "rgb_array"}],
+)
 def test_gymnasium_env_checker_passes_without_warnings(env_id, kwargs):
     assert_gymnasium_checker_passes(env_id, kwargs)
 
@@ -67,14 +78,14 @@ def test_same_seed_same_actions_same_trajectory(env_id):
     # gentle actions, so that episodes last a few steps
     actions = np.random.default_rng(5).uniform(-0.8, -0.3, (40, 2)).astype(np.float32) * [1, 0.2]
     kw = dict(perception="noisy", noise_std=0.02)
-    if gym.spec(env_id).kwargs.get("task_bank") is None:   # a bank's soils are its own
+    if gym.spec(env_id).kwargs.get("task_bank") is None:  # a bank's soils are its own
         kw["soil_perturbation"] = 0.1
     a = rollout(row_env(env_id, **kw), 11, actions)
     b = rollout(row_env(env_id, **kw), 11, actions)
     c = rollout(row_env(env_id, **kw), 12, actions)
     assert_same_rollout(a, b)
     assert not same_obs(a[0], c[0])
-    assert len(a) > len(actions)                 # episodes ended and were reset within the run
+    assert len(a) > len(actions)  # episodes ended and were reset within the run
 
 
 @by_id
@@ -97,7 +108,7 @@ def test_make_vec(env_id, mode):
     for _ in range(15):
         obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
         assert obs in envs.observation_space and finite(obs) and np.all(np.isfinite(rew))
-        keys |= set(info)   # a step on which both sub-envs autoreset carries the reset's info
+        keys |= set(info)  # a step on which both sub-envs autoreset carries the reset's info
     assert {"cost", "grade_rad", "substeps"} <= keys
     envs.close()
 
@@ -107,6 +118,7 @@ def test_sb3_subprocvecenv(env_id):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
+
     venv = make_vec_env("tracked_env:" + env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
     obs = venv.reset()
     space = venv.observation_space
@@ -119,6 +131,7 @@ def test_sb3_subprocvecenv(env_id):
 
 
 # ------------------------------------------------------------------ fuzzing
+
 
 def _finite_numbers(value, where="info"):
     if isinstance(value, dict):
@@ -133,17 +146,29 @@ def _finite_numbers(value, where="info"):
 # with a task bank on episodes drawn on the fly (they are not the bank's); its own
 # keywords alone on its bank
 @by_id
-@pytest.mark.parametrize("kwargs", [
-    {},
-    {"perception": "noisy", "perception_noise_std": 10.0, "noise_std": 10.0},
-    {"dt_s": 60.0, "speed_max_m_s": 20.0, "radius_min_m": 50.0, "max_turn_deg": 180.0},
-    {"radius_min_m": 1e-3, "speed_max_m_s": 0.6, "max_turn_deg": 180.0},
-    {"dt_s": 1e-3, "speed_min_m_s": 1e-3, "speed_max_m_s": 1e-3, "max_steps": 3},
-    {"terrain_config": {"max_slope_deg": 79.0, "roughness": 5.0, "size_m": 60.0},
-     "goal_distance_m": [5.0, 30.0], "features_per_episode": 3, "soil_perturbation": 0.9},
-    {"perception_radius_m": 100.0, "perception_resolution_m": 25.0, "height_scale_m": 1e-3,
-     "max_step_m": 1e-2, "max_turn_deg": 180.0},
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"perception": "noisy", "perception_noise_std": 10.0, "noise_std": 10.0},
+        {"dt_s": 60.0, "speed_max_m_s": 20.0, "radius_min_m": 50.0, "max_turn_deg": 180.0},
+        {"radius_min_m": 1e-3, "speed_max_m_s": 0.6, "max_turn_deg": 180.0},
+        {"dt_s": 1e-3, "speed_min_m_s": 1e-3, "speed_max_m_s": 1e-3, "max_steps": 3},
+        {
+            "terrain_config": {"max_slope_deg": 79.0, "roughness": 5.0, "size_m": 60.0},
+            "goal_distance_m": [5.0, 30.0],
+            "features_per_episode": 3,
+            "soil_perturbation": 0.9,
+        },
+        {
+            "perception_radius_m": 100.0,
+            "perception_resolution_m": 25.0,
+            "height_scale_m": 1e-3,
+            "max_step_m": 1e-2,
+            "max_turn_deg": 180.0,
+        },
+    ],
+)
 def test_fuzzing_never_yields_nan(env_id, kwargs):
     env = row_env(env_id, detour_check="none", **({"task_bank": None, **kwargs} if kwargs else {}))
     rng = np.random.default_rng(0)
@@ -152,7 +177,7 @@ def test_fuzzing_never_yields_nan(env_id, kwargs):
         for _ in range(25):
             assert env.observation_space.contains(obs)
             action = rng.uniform(-1.5, 1.5, 2)
-            if seed % 2:             # gentle (slow, mild turns): longer episodes
+            if seed % 2:  # gentle (slow, mild turns): longer episodes
                 action = action * [0.3, 0.2] - [0.7, 0.0]
             obs, reward, term, trunc, info = env.step(action.astype(np.float32))
             assert math.isfinite(reward)
@@ -165,6 +190,7 @@ def test_fuzzing_never_yields_nan(env_id, kwargs):
 
 # ------------------------------------------------------------------ keyword validation
 
+
 def test_unknown_key_is_named():
     with pytest.raises(ConfigError, match="unknown key.*max_speed.*allowed keys"):
         make_terrain_env(max_speed=3.0)
@@ -174,37 +200,40 @@ def test_unknown_key_is_named():
         make_terrain_env().reset(options={"colour": "red"})
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"dt_s": 0.0}, r"dt_s \[s\]"),
-    ({"speed_min_m_s": 3.0, "speed_max_m_s": 2.0}, r"speed_max_m_s \[m/s\]"),
-    ({"goal_distance_m": [50.0, 200.0]}, r"goal_distance_m \[m\]"),
-    ({"goal_distance_m": [2.0, 20.0], "goal_radius_m": 3.0}, r"goal_radius_m \[m\]"),
-    ({"edge_margin_m": 70.0}, r"edge_margin_m \[m\]"),
-    ({"perception": "sonar"}, "perception"),
-    ({"detour_check": "astar"}, "detour_check.*planner.*none"),
-    ({"start_speed_m_s": [0.2, 3.0]}, r"start_speed_m_s \[m/s\]"),
-    ({"start_speed_m_s": [3.0, 2.0]}, r"start_speed_m_s \[m/s\] must have low <= high"),
-    ({"start_speed_m_s": 2.0}, r"start_speed_m_s"),
-    ({"perception_radius_m": 2.0, "perception_resolution_m": 3.0}, r"perception_resolution_m \[m\]"),
-    ({"perception_noise_std": -1.0}, r"perception_noise_std \[-\]"),
-    ({"height_scale_m": 0.0}, r"height_scale_m \[m\]"),
-    ({"max_step_m": 0.0}, r"max_step_m \[m\]"),
-    ({"max_turn_deg": 200.0}, r"max_turn_deg \[deg\]"),
-    ({"dt_s": 3600.0, "speed_max_m_s": 999.0}, r"needs \d+ sub-steps.*at most 10000 \[sub-steps\]"),
-    ({"features_per_episode": 5}, r"features_per_episode \[-\]"),
-    ({"features": [{"kind": "volcano"}]}, "features.*kind"),
-    ({"features": [{"kind": "ridge", "slope_deg": 90.0}]}, r"slope_deg \[deg\]"),
-    ({"features": ["ridge"]}, "features must be a list of Feature or feature mappings"),
-    ({"terrain_config": {"palette": ["kar-dry-sand"]}}, "palette is set by the env's soils"),
-    ({"terrain_config": {"max_slope_deg": 85.0}}, r"max_slope_deg \[deg\]"),
-    ({"soils": ["no-such-soil"]}, "no-such-soil"),
-    ({"soils": [{"soil": "kar-dry-sand", "weight": 0}]}, r"weight.*\[-\]"),
-    ({"terminal_failures": ["sunk"]}, "terminal_failures"),
-    ({"terrain": "/nonexistent/map.npz"}, "map file not found"),
-    ({"map_frame": "north"}, r"map_frame \[-\] must be one of 'vehicle', 'arena', got 'north'"),
-    ({"vehicle": "tank"}, "tank"),
-    ({"render_mode": "ascii"}, "render_mode"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"dt_s": 0.0}, r"dt_s \[s\]"),
+        ({"speed_min_m_s": 3.0, "speed_max_m_s": 2.0}, r"speed_max_m_s \[m/s\]"),
+        ({"goal_distance_m": [50.0, 200.0]}, r"goal_distance_m \[m\]"),
+        ({"goal_distance_m": [2.0, 20.0], "goal_radius_m": 3.0}, r"goal_radius_m \[m\]"),
+        ({"edge_margin_m": 70.0}, r"edge_margin_m \[m\]"),
+        ({"perception": "sonar"}, "perception"),
+        ({"detour_check": "astar"}, "detour_check.*planner.*none"),
+        ({"start_speed_m_s": [0.2, 3.0]}, r"start_speed_m_s \[m/s\]"),
+        ({"start_speed_m_s": [3.0, 2.0]}, r"start_speed_m_s \[m/s\] must have low <= high"),
+        ({"start_speed_m_s": 2.0}, r"start_speed_m_s"),
+        ({"perception_radius_m": 2.0, "perception_resolution_m": 3.0}, r"perception_resolution_m \[m\]"),
+        ({"perception_noise_std": -1.0}, r"perception_noise_std \[-\]"),
+        ({"height_scale_m": 0.0}, r"height_scale_m \[m\]"),
+        ({"max_step_m": 0.0}, r"max_step_m \[m\]"),
+        ({"max_turn_deg": 200.0}, r"max_turn_deg \[deg\]"),
+        ({"dt_s": 3600.0, "speed_max_m_s": 999.0}, r"needs \d+ sub-steps.*at most 10000 \[sub-steps\]"),
+        ({"features_per_episode": 5}, r"features_per_episode \[-\]"),
+        ({"features": [{"kind": "volcano"}]}, "features.*kind"),
+        ({"features": [{"kind": "ridge", "slope_deg": 90.0}]}, r"slope_deg \[deg\]"),
+        ({"features": ["ridge"]}, "features must be a list of Feature or feature mappings"),
+        ({"terrain_config": {"palette": ["kar-dry-sand"]}}, "palette is set by the env's soils"),
+        ({"terrain_config": {"max_slope_deg": 85.0}}, r"max_slope_deg \[deg\]"),
+        ({"soils": ["no-such-soil"]}, "no-such-soil"),
+        ({"soils": [{"soil": "kar-dry-sand", "weight": 0}]}, r"weight.*\[-\]"),
+        ({"terminal_failures": ["sunk"]}, "terminal_failures"),
+        ({"terrain": "/nonexistent/map.npz"}, "map file not found"),
+        ({"map_frame": "north"}, r"map_frame \[-\] must be one of 'vehicle', 'arena', got 'north'"),
+        ({"vehicle": "tank"}, "tank"),
+        ({"render_mode": "ascii"}, "render_mode"),
+    ],
+)
 def test_bad_keywords_are_named(kwargs, match):
     with pytest.raises((ConfigError, ValueError), match=match):
         make_terrain_env(**kwargs)

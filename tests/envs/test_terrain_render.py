@@ -5,7 +5,6 @@ import warnings
 
 import numpy as np
 import pytest
-
 from terrainkit import SAND, SOFT, flat_terrain, make_terrain_env
 
 
@@ -41,6 +40,7 @@ def test_hillshade_colours_by_soil():
     from matplotlib.colors import to_rgb
 
     from tracked_env.envs.render import SOIL_COLOURS, hillshade
+
     grid = np.zeros((21, 21), dtype=int)
     grid[:, 10:] = 1
     image = hillshade(flat_terrain(grid, palette=(SAND, SOFT), size=21))
@@ -51,7 +51,7 @@ def test_hillshade_colours_by_soil():
     assert np.sign(image[0, 0] - image[0, 20]).tolist() == np.sign(np.subtract(left, right)).tolist()
     # light from the north-west: the ridge's west-facing flank is brighter than its east one
     xs = np.arange(21.0)
-    ridge = np.tile(-np.abs(xs - 10.0), (21, 1))         # crest along x = 10
+    ridge = np.tile(-np.abs(xs - 10.0), (21, 1))  # crest along x = 10
     shaded = hillshade(flat_terrain(np.zeros((21, 21), int), heights=ridge, size=21))
     assert shaded[10, 5].sum() > shaded[10, 15].sum()
 
@@ -70,26 +70,60 @@ def test_rollout_command_on_the_terrain_env(tmp_path):
     from PIL import Image
 
     from tracked_env.cli import main
+
     out = tmp_path / "t.gif"
-    assert main(["rollout", "--env", "TrackedTerrain-v0", "--policy", "random", "--seed", "2",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            ["rollout", "--env", "TrackedTerrain-v0", "--policy", "random", "--seed", "2", "--out", str(out)]
+        )
+        == 0
+    )
     assert Image.open(out).n_frames >= 2
-    assert main(["rollout", "--env", "TrackedTerrain-v0", "--policy", "no-such-policy",
-                 "--out", str(tmp_path / "x.png")]) == 2
-    assert main(["rollout", "--env", "TrackedTerrain-v0", "--soil", "kar-dry-sand",
-                 "--out", str(tmp_path / "x.png")]) == 2
+    assert (
+        main(
+            [
+                "rollout",
+                "--env",
+                "TrackedTerrain-v0",
+                "--policy",
+                "no-such-policy",
+                "--out",
+                str(tmp_path / "x.png"),
+            ]
+        )
+        == 2
+    )
+    assert (
+        main(
+            [
+                "rollout",
+                "--env",
+                "TrackedTerrain-v0",
+                "--soil",
+                "kar-dry-sand",
+                "--out",
+                str(tmp_path / "x.png"),
+            ]
+        )
+        == 2
+    )
 
 
-@pytest.mark.slow   # 22 s: a planner episode rendered frame by frame
+@pytest.mark.slow  # 22 s: a planner episode rendered frame by frame
 def test_rollout_gif_of_the_planner(tmp_path, capsys):
     """tracked-env rollout --env TrackedTerrain-v0 --policy planner --out x.gif (Agg): a
     frame after the reset and after every step, the planner's run reported."""
     from PIL import Image
 
     from tracked_env.cli import main
+
     out = tmp_path / "x.gif"
-    assert main(["rollout", "--env", "TrackedTerrain-v0", "--policy", "planner", "--seed", "4",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            ["rollout", "--env", "TrackedTerrain-v0", "--policy", "planner", "--seed", "4", "--out", str(out)]
+        )
+        == 0
+    )
     report = capsys.readouterr().out
     steps = int(report.split(" after ")[1].split(" steps")[0])
     gif = Image.open(out)

@@ -9,17 +9,22 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-
-from envkit import (assert_gymnasium_checker_passes, assert_pickled_clone_continues,
-                    assert_same_rollout, assert_sb3_checker_passes, rollout)
+from envkit import (
+    assert_gymnasium_checker_passes,
+    assert_pickled_clone_continues,
+    assert_same_rollout,
+    assert_sb3_checker_passes,
+    rollout,
+)
 from terrainkit import TERRAIN_ID, flat_terrain, make_terrain_env
+
 from tracked_env.baselines.planner import LatticePlanner
 from tracked_env.config import ConfigError
 from tracked_env.envs.terrain_env import ROUTE_NAMES
 from tracked_env.terrain import prior_map, prior_on_grid
 
-DIAGONAL_M = math.hypot(200.0, 200.0)   # flat_terrain's 200 m x 200 m map
-OCTILE = 1.0 / math.cos(math.radians(22.5))   # 8-connected path / straight line, at most
+DIAGONAL_M = math.hypot(200.0, 200.0)  # flat_terrain's 200 m x 200 m map
+OCTILE = 1.0 / math.cos(math.radians(22.5))  # 8-connected path / straight line, at most
 
 
 def _route_env(**kw):
@@ -27,8 +32,7 @@ def _route_env(**kw):
 
 
 def _reset(env, start, goal, **options):
-    return env.reset(seed=0, options={"start": start, "goal": goal,
-                                      "speed": env.speed_min_m_s, **options})[0]
+    return env.reset(seed=0, options={"start": start, "goal": goal, "speed": env.speed_min_m_s, **options})[0]
 
 
 def _bearing_deg(obs):
@@ -40,7 +44,7 @@ def _ridge(y_from, y_to, x_m=20.0, height_m=6.0, width_m=2.0):
     ``x_m`` from ``y_from`` to ``y_to`` [m]."""
     xs = np.arange(-100.0, 101.0)
     gx, gy = np.meshgrid(xs, xs)
-    return np.where((gy >= y_from) & (gy <= y_to), height_m * np.exp(-((gx - x_m) / width_m) ** 2), 0.0)
+    return np.where((gy >= y_from) & (gy <= y_to), height_m * np.exp(-(((gx - x_m) / width_m) ** 2)), 0.0)
 
 
 def _route_nodes(env, start, limit=500):
@@ -69,8 +73,9 @@ def test_off_by_default_and_appended_last():
         assert np.array_equal(x[0], y[0][:-3]) and x[1:] == y[1:]
 
 
-@pytest.mark.parametrize("heading_deg, expected_deg", [(0.0, 0.0), (90.0, -90.0), (-90.0, 90.0),
-                                                       (180.0, 180.0)])
+@pytest.mark.parametrize(
+    "heading_deg, expected_deg", [(0.0, 0.0), (90.0, -90.0), (-90.0, 90.0), (180.0, 180.0)]
+)
 def test_flat_ground_points_at_the_goal(heading_deg, expected_deg):
     env = _route_env(terrain=flat_terrain())
     obs = _reset(env, (0.0, 0.0, math.radians(heading_deg)), (40.0, 0.0))
@@ -101,10 +106,10 @@ def test_the_hint_points_round_an_impassable_ridge(wall, side):
     or below y = -40 m (right): the hint turns to the open end, not through the ridge."""
     env = _route_env(terrain=flat_terrain(heights=_ridge(*wall)))
     obs = _reset(env, (0.0, 0.0, 0.0), (40.0, 0.0))
-    assert obs[1] == pytest.approx(0.0, abs=1e-6)         # the goal itself is straight ahead
-    assert side * obs[-3] > 0.5                           # the route's point: > 30 deg aside
+    assert obs[1] == pytest.approx(0.0, abs=1e-6)  # the goal itself is straight ahead
+    assert side * obs[-3] > 0.5  # the route's point: > 30 deg aside
     nodes = _route_nodes(env, (0.0, 0.0))
-    assert (side * nodes[:, 1]).max() > 40.0                # beyond the ridge's open end
+    assert (side * nodes[:, 1]).max() > 40.0  # beyond the ridge's open end
     on_ridge = (np.abs(nodes[:, 0] - 20.0) < 2.0) & (nodes[:, 1] >= wall[0]) & (nodes[:, 1] <= wall[1])
     assert not on_ridge.any()
     # round the end: at least the straight lines to (20, +-40) and from there to the goal
@@ -117,7 +122,7 @@ def test_no_route_gives_the_goal_bearing_and_one():
     """Inside a ring ridge (radius 8 m about the start) no route leaves: the goal's bearing, 1."""
     xs = np.arange(-100.0, 101.0)
     gx, gy = np.meshgrid(xs, xs)
-    ring = 6.0 * np.exp(-((np.hypot(gx, gy) - 8.0) / 2.0) ** 2)
+    ring = 6.0 * np.exp(-(((np.hypot(gx, gy) - 8.0) / 2.0) ** 2))
     env = _route_env(terrain=flat_terrain(heights=ring))
     obs = _reset(env, (0.0, 0.0, 0.3), (40.0, 20.0))
     assert math.isinf(env.route.time_to_goal(0.0, 0.0)) and env.route.lookahead(0.0, 0.0, 10.0) is None
@@ -137,7 +142,7 @@ def test_waypoints_switch_the_route_to_the_next_target():
     assert env.route.goal == (10.0, 30.0) and not (term or trunc)
     x, y, _ = env.pose
     assert 7.5 < x < 10.0
-    assert obs[-3] > 0.99 and obs[-3] == pytest.approx(obs[1], abs=0.05)   # the new target: left
+    assert obs[-3] > 0.99 and obs[-3] == pytest.approx(obs[1], abs=0.05)  # the new target: left
     # the field is kept per target on a fixed terrain: a new reset reuses both
     _reset(env, (0.0, 0.0, 0.0), (10.0, 30.0), waypoints=[(10.0, 0.0)])
     assert env.route is first
@@ -179,12 +184,12 @@ def test_v1_searches_the_prior_once_per_bank_map_for_every_env():
         env.reset(seed=0, options={"task": 3})
     assert envs[0].terrain is envs[1].terrain and envs[0].route is envs[1].route
     t = envs[0].terrain
-    expected = LatticePlanner.from_env(envs[0]).route_field(prior_on_grid(t, envs[0].prior_map),
-                                                            envs[0].goal)
+    expected = LatticePlanner.from_env(envs[0]).route_field(prior_on_grid(t, envs[0].prior_map), envs[0].goal)
     assert np.array_equal(envs[0].route.time_s, expected.time_s)
 
 
 # ------------------------------------------------------------------ conventions
+
 
 def test_gymnasium_and_sb3_checkers_pass_with_route_hint():
     assert_gymnasium_checker_passes(TERRAIN_ID, {"route_hint": True})
@@ -225,12 +230,15 @@ def test_fuzzing_with_route_hint_never_yields_nan():
     assert env.observation_space.contains(obs)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"route_hint": "yes"}, "route_hint"),
-    ({"route_lookahead_m": 0.0}, r"route_lookahead_m \[m\]"),
-    ({"route_lookahead_m": 101.0}, r"route_lookahead_m \[m\]"),
-    ({"route_map": "map"}, "route_map.*truth.*prior"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"route_hint": "yes"}, "route_hint"),
+        ({"route_lookahead_m": 0.0}, r"route_lookahead_m \[m\]"),
+        ({"route_lookahead_m": 101.0}, r"route_lookahead_m \[m\]"),
+        ({"route_map": "map"}, "route_map.*truth.*prior"),
+    ],
+)
 def test_bad_route_keywords_are_named(kwargs, match):
     with pytest.raises(ConfigError, match=match):
         make_terrain_env(**kwargs)

@@ -7,8 +7,8 @@ import math
 import gymnasium
 import numpy as np
 import pytest
-
 from terrainkit import SAND, SOFT, flat_terrain, make_terrain_env
+
 from tracked_env.envs.episodes import OUTCOMES, run_episode, tally
 from tracked_env.envs.observation import OBS_HIGH, OBS_LOW, OBS_NAMES, draw_noise, observe_into
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
@@ -56,9 +56,18 @@ def test_step_is_drive_segment_and_speed_ramps():
         pose = env.pose
         _, _, term, trunc, info = env.step(env.manoeuvre_to_action(speed, kappa))
         v, k = info["speed_m_s"], info["curvature_1_m"]
-        seg = drive_segment(env.vehicle, terrain, pose, speed_before, v, k, env.dt_s,
-                            straight_curvature=env.straight_curvature_1_m, goal=env.goal,
-                            mu_guess=math.nan)  # the step warm-starts sub-steps as this does
+        seg = drive_segment(
+            env.vehicle,
+            terrain,
+            pose,
+            speed_before,
+            v,
+            k,
+            env.dt_s,
+            straight_curvature=env.straight_curvature_1_m,
+            goal=env.goal,
+            mu_guess=math.nan,
+        )  # the step warm-starts sub-steps as this does
         assert env.pose == seg.final_pose and info["substeps"] == len(seg.substeps)
         accel = (v - speed_before) / env.dt_s
         assert all(s.acceleration_m_s2 == accel for s in env.last_segment.substeps)
@@ -77,22 +86,32 @@ def test_accel_max_limits_the_ramp_as_soft_soil_v1():
     env = make_terrain_env(terrain=terrain, accel_max_m_s2=1.0)
     forced(env)
     speed_before = env.speed_min_m_s
-    for command, kappa, accel, speed_to in [(4.5, 0.05, 1.0, 1.5), (0.5, -0.1, -1.0, 0.5),
-                                            (1.2, 0.0, 0.7, 1.2)]:
+    for command, kappa, accel, speed_to in [
+        (4.5, 0.05, 1.0, 1.5),
+        (0.5, -0.1, -1.0, 0.5),
+        (1.2, 0.0, 0.7, 1.2),
+    ]:
         pose = env.pose
         _, _, term, trunc, info = env.step(env.manoeuvre_to_action(command, kappa))
         assert info["speed_m_s"] == pytest.approx(command) and not (term or trunc)
-        assert info["acceleration_m_s2"] == pytest.approx(accel, abs=1e-6)   # float32 actions
-        if abs(accel) == 1.0:   # limited: exactly the limit and V + a_x dt
+        assert info["acceleration_m_s2"] == pytest.approx(accel, abs=1e-6)  # float32 actions
+        if abs(accel) == 1.0:  # limited: exactly the limit and V + a_x dt
             assert info["acceleration_m_s2"] == accel
             assert env.speed_m_s == speed_before + accel * env.dt_s
-        assert all(s.acceleration_m_s2 == info["acceleration_m_s2"]
-                   for s in env.last_segment.substeps)
+        assert all(s.acceleration_m_s2 == info["acceleration_m_s2"] for s in env.last_segment.substeps)
         assert env.speed_m_s == pytest.approx(speed_to, abs=1e-6)
-        seg = drive_segment(env.vehicle, terrain, pose, speed_before, env.speed_m_s,
-                            info["curvature_1_m"], env.dt_s,
-                            straight_curvature=env.straight_curvature_1_m, goal=env.goal,
-                            mu_guess=math.nan)
+        seg = drive_segment(
+            env.vehicle,
+            terrain,
+            pose,
+            speed_before,
+            env.speed_m_s,
+            info["curvature_1_m"],
+            env.dt_s,
+            straight_curvature=env.straight_curvature_1_m,
+            goal=env.goal,
+            mu_guess=math.nan,
+        )
         assert env.pose == seg.final_pose and info["substeps"] == len(seg.substeps)
         assert env.last_segment.final_speed_m_s == seg.final_speed_m_s == env.speed_m_s
         assert [s.speed_m_s for s in env.last_segment.substeps] == [s.speed_m_s for s in seg.substeps]
@@ -125,19 +144,36 @@ def test_cost_and_energy_are_the_substeps_max_and_time_weighted_sum():
     for speed, kappa in [(2.0, 0.2), (3.0, -1 / 3.0), (1.0, 0.0), (4.5, 1 / 3.0)]:
         _, _, term, _, info = env.step(env.manoeuvre_to_action(speed, kappa))
         subs = env.last_segment.substeps
-        costs = [1.0 if not s.verdict.traversable else V.step_cost(
-            True, s.verdict.utilisation_outer, s.verdict.utilisation_inner, 0.3) for s in subs]
+        costs = [
+            1.0
+            if not s.verdict.traversable
+            else V.step_cost(True, s.verdict.utilisation_outer, s.verdict.utilisation_inner, 0.3)
+            for s in subs
+        ]
         nan = math.nan
-        energy = sum(V.track_energy(*(nan if v is None else v for v in (
-            s.verdict.thrust_outer_n, s.verdict.thrust_inner_n,
-            s.verdict.sprocket_speed_outer_rad_s, s.verdict.sprocket_speed_inner_rad_s)),
-            env.vehicle.sprocket_radius_m, env.dt_s) * (s.duration_s / env.dt_s) for s in subs)
+        energy = sum(
+            V.track_energy(
+                *(
+                    nan if v is None else v
+                    for v in (
+                        s.verdict.thrust_outer_n,
+                        s.verdict.thrust_inner_n,
+                        s.verdict.sprocket_speed_outer_rad_s,
+                        s.verdict.sprocket_speed_inner_rad_s,
+                    )
+                ),
+                env.vehicle.sprocket_radius_m,
+                env.dt_s,
+            )
+            * (s.duration_s / env.dt_s)
+            for s in subs
+        )
         assert len(subs) > 1 and info["cost"] == max(costs)
         assert info["energy_j"] == pytest.approx(energy, rel=1e-14) and energy > 0.0
         seen.add(info["cost"])
         if term:
             break
-    assert seen == {0.0, 1.0}   # a step under the threshold and one over it
+    assert seen == {0.0, 1.0}  # a step under the threshold and one over it
 
 
 def test_hard_acceleration_on_soft_soil_immobilises():
@@ -145,8 +181,9 @@ def test_hard_acceleration_on_soft_soil_immobilises():
     vehicle, which the same speed held (no ramp) does not."""
     env = make_terrain_env(terrain=flat_terrain(palette=(SOFT,)))
     forced(env)
-    held = drive_segment(env.vehicle, env.terrain, START, 4.5, 4.5, 0.0, 1.0,
-                         straight_curvature=env.straight_curvature_1_m)
+    held = drive_segment(
+        env.vehicle, env.terrain, START, 4.5, 4.5, 0.0, 1.0, straight_curvature=env.straight_curvature_1_m
+    )
     assert not held.failed
     _, reward, term, _, info = env.step(env.manoeuvre_to_action(env.speed_max_m_s, 0.0))
     assert term and info["outcome"] == info["failure"] == "immobilised"
@@ -156,10 +193,10 @@ def test_hard_acceleration_on_soft_soil_immobilises():
 
 def test_patch_entered_mid_segment_ends_the_episode_there():
     grid = np.zeros((201, 201), dtype=int)
-    grid[:, 106:] = 1                                  # soft sand from x = 5.5 m
+    grid[:, 106:] = 1  # soft sand from x = 5.5 m
     env = make_terrain_env(terrain=flat_terrain(grid, palette=(SAND, SOFT)), dt_s=4.0)
     forced(env)
-    env.step(env.manoeuvre_to_action(2.0, 0.0))        # reach 2 m/s on the firm sand
+    env.step(env.manoeuvre_to_action(2.0, 0.0))  # reach 2 m/s on the firm sand
     x_before = env.pose[0]
     assert x_before < 5.5
     _, _, term, trunc, info = env.step(env.manoeuvre_to_action(2.0, 0.3))
@@ -168,7 +205,7 @@ def test_patch_entered_mid_segment_ends_the_episode_there():
     assert seg.failed and info["failure"] == seg.reason == info["outcome"]
     assert seg.substeps[-1].soil_index == 1 and all(s.soil_index == 0 for s in seg.substeps[:-1])
     assert len(seg.substeps) > 1 and env.pose == seg.substeps[-1].pose
-    assert info["soil"] == "soft-sand"                 # the soil under the vehicle where it stopped
+    assert info["soil"] == "soft-sand"  # the soil under the vehicle where it stopped
 
 
 @pytest.mark.parametrize("arena_exit", ["truncate", "fail"])
@@ -177,8 +214,12 @@ def test_leaving_the_map_truncates_left_arena_or_ends_it_as_a_failure(arena_exit
     penalty and a cost of 1, the rest of the step's reward as v0's, the same drive."""
     runs = {}
     for mode in ("truncate", arena_exit):
-        env = make_terrain_env(terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
-                               goal_distance_m=[10.0, 20.0], edge_margin_m=2.0, arena_exit=mode)
+        env = make_terrain_env(
+            terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
+            goal_distance_m=[10.0, 20.0],
+            edge_margin_m=2.0,
+            arena_exit=mode,
+        )
         forced(env, start=(35.0, 20.0, 0.0), goal=(5.0, 20.0))
         for _ in range(10):
             _, reward, term, trunc, info = env.step(env.manoeuvre_to_action(4.5, 0.0))
@@ -227,7 +268,7 @@ def test_generated_episode_start_and_goal():
         x_min, x_max, y_min, y_max = env.terrain.extent_m
         for px, py in ((sx, sy), (gx, gy)):
             assert x_min + 10 <= px <= x_max - 10 and y_min + 10 <= py <= y_max - 10
-        assert env.last_verdict["traversable"]          # the roll-in at the start is carried
+        assert env.last_verdict["traversable"]  # the roll-in at the start is carried
         assert info["soil"] == env.soil_name
     # the default draws one feature per episode, whose soil is in the palette
     names = {s.name for s in env.terrain.palette}
@@ -247,7 +288,7 @@ def test_generated_episodes_pass_the_detour_check_deterministically():
     a, b = make_terrain_env(detour_check="planner"), make_terrain_env(detour_check="planner")
     episodes = [draw(a, seed) for seed in range(4)]
     assert episodes == [draw(b, seed) for seed in range(4)]
-    assert max(e[3] for e in episodes) > 1            # some draws were refused
+    assert max(e[3] for e in episodes) > 1  # some draws were refused
     draw(a, 3)
     assert detour_exists(a)
     v_min, v_max = a.start_speed_m_s
@@ -265,22 +306,31 @@ def test_start_speed_option_and_range():
         forced(env, speed=9.0)
 
 
-@pytest.mark.parametrize("options, name", [
-    ({"goal": (500, 5)}, r"goal \(500, 5\)"),
-    ({"start": (500.0, 5.0, 0.0)}, r"start \(500, 5\)"),
-    ({"start": (20.0, 20.0, 0.0), "goal": (500, 5)}, r"goal \(500, 5\)"),
-    ({"goal": (60.0, 60.0), "waypoints": [(30.0, 30.0), (150.0, 60.0)]}, r"waypoints\[1\] \(150, 60\)"),
-])
+@pytest.mark.parametrize(
+    "options, name",
+    [
+        ({"goal": (500, 5)}, r"goal \(500, 5\)"),
+        ({"start": (500.0, 5.0, 0.0)}, r"start \(500, 5\)"),
+        ({"start": (20.0, 20.0, 0.0), "goal": (500, 5)}, r"goal \(500, 5\)"),
+        ({"goal": (60.0, 60.0), "waypoints": [(30.0, 30.0), (150.0, 60.0)]}, r"waypoints\[1\] \(150, 60\)"),
+    ],
+)
 def test_a_start_goal_or_waypoint_off_the_map_is_named(options, name):
     """An option point off the map is named with its unit and the map's extent (not blamed
     on goal_distance_m, which the draw of the missing point could not fit), on a generated
     map (120 m: x, y in [0, 120] m) and on a fixed one."""
-    with pytest.raises(ValueError, match=rf"reset option {name} \[m\] lies off the map: it must "
-                                         r"be a point with x in \[0, 120\] m and y in \[0, 120\] m"):
+    with pytest.raises(
+        ValueError,
+        match=rf"reset option {name} \[m\] lies off the map: it must "
+        r"be a point with x in \[0, 120\] m and y in \[0, 120\] m",
+    ):
         make_terrain_env().reset(seed=0, options=options)
     fixed = make_terrain_env(terrain=flat_terrain())
-    with pytest.raises(ValueError, match=rf"reset option {name} \[m\] lies off the map: .* x in "
-                                         r"\[-100, 100\] m and y in \[-100, 100\] m"):
+    with pytest.raises(
+        ValueError,
+        match=rf"reset option {name} \[m\] lies off the map: .* x in "
+        r"\[-100, 100\] m and y in \[-100, 100\] m",
+    ):
         fixed.reset(seed=0, options={"start": START, "goal": GOAL, **options})
 
 
@@ -296,12 +346,17 @@ def test_episode_filter_redraws():
 
 # ------------------------------------------------------------------ observation
 
+
 def test_observation_layout_and_inclination():
     """A plane rising 0.2 along +x, heading +x: grade atan 0.2, no side slope; the relative
     heights of the grid are 0.2 x forward offset / height_scale_m."""
     xs = np.arange(201) - 100.0
-    env = make_terrain_env(terrain=flat_terrain(heights=np.tile(0.2 * xs, (201, 1))),
-                           perception_radius_m=4.0, perception_resolution_m=1.0, height_scale_m=5.0)
+    env = make_terrain_env(
+        terrain=flat_terrain(heights=np.tile(0.2 * xs, (201, 1))),
+        perception_radius_m=4.0,
+        perception_resolution_m=1.0,
+        height_scale_m=5.0,
+    )
     obs, _ = forced(env)
     assert env.grid_shape == (9, 9)
     assert obs.shape == env.observation_space.shape == (len(OBS_NAMES) + 2 + 2 * 81,)
@@ -309,16 +364,16 @@ def test_observation_layout_and_inclination():
     i = {name: k for k, name in enumerate(env.obs_names)}
     assert obs[i["grade"]] == pytest.approx(math.atan(0.2) / (math.pi / 2), rel=1e-6)
     assert obs[i["side_slope"]] == pytest.approx(0.0, abs=1e-7)
-    heights = obs[i["height_0_0"]:i["height_0_0"] + 81].reshape(9, 9)
+    heights = obs[i["height_0_0"] : i["height_0_0"] + 81].reshape(9, 9)
     forward = np.arange(-4, 5) * 1.0
     assert heights == pytest.approx(np.tile(0.2 * forward[:, None] / 5.0, (1, 9)), abs=1e-6)
-    soil = obs[i["soil_0_0"]:].reshape(9, 9)
-    assert np.all(soil == 1.0)                       # class: (index 0 + 1) / palette size 1
+    soil = obs[i["soil_0_0"] :].reshape(9, 9)
+    assert np.all(soil == 1.0)  # class: (index 0 + 1) / palette size 1
 
 
 def test_class_and_noisy_soil_perception():
     grid = np.zeros((201, 201), dtype=int)
-    grid[:, 103:] = 1                                  # soft sand from x = 2.5 m
+    grid[:, 103:] = 1  # soft sand from x = 2.5 m
     terrain = flat_terrain(grid, palette=(SAND, SOFT))
     kw = dict(terrain=terrain, perception_radius_m=4.0, perception_resolution_m=1.0)
     env = make_terrain_env(**kw)
@@ -332,8 +387,9 @@ def test_class_and_noisy_soil_perception():
     soil = obs[-81:].reshape(9, 9)
     strengths = [soil_strength(noisy.vehicle, s, noisy.speed_min_m_s) for s in (SAND, SOFT)]
     assert strengths[0] > strengths[1]
-    assert soil == pytest.approx(np.where(forward[:, None] >= 3, *strengths[::-1]) * np.ones((1, 9)),
-                                 rel=1e-6)
+    assert soil == pytest.approx(
+        np.where(forward[:, None] >= 3, *strengths[::-1]) * np.ones((1, 9)), rel=1e-6
+    )
     # with noise: unbiased around the strength
     noisy = make_terrain_env(perception="noisy", perception_noise_std=0.05, **kw)
     obs, _ = forced(noisy)
@@ -343,18 +399,24 @@ def test_class_and_noisy_soil_perception():
 
 
 def test_off_map_cells_and_finite_bounds():
-    env = make_terrain_env(terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
-                           goal_distance_m=[10.0, 20.0], edge_margin_m=0.0,
-                           perception_radius_m=4.0, perception_resolution_m=1.0,
-                           perception="noisy", perception_noise_std=0.0)
+    env = make_terrain_env(
+        terrain=flat_terrain(size=41, origin=(0.0, 0.0)),
+        goal_distance_m=[10.0, 20.0],
+        edge_margin_m=0.0,
+        perception_radius_m=4.0,
+        perception_resolution_m=1.0,
+        perception="noisy",
+        perception_noise_std=0.0,
+    )
     obs, _ = forced(env, start=(0.0, 20.0, 0.0), goal=(15.0, 20.0))
     soil = obs[-81:].reshape(9, 9)
-    assert np.all(soil[:4] == -1.0) and np.all(soil[4:] > 0)    # behind the vehicle: off the map
+    assert np.all(soil[:4] == -1.0) and np.all(soil[4:] > 0)  # behind the vehicle: off the map
     assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
 
 
 def test_episode_tools_work_unchanged():
     from tracked_env.baselines.soft_soil import RandomPolicy
+
     env = make_terrain_env()
     episodes = [run_episode(env, RandomPolicy(env, seed=s), seed=s) for s in range(3)]
     result = tally(episodes)
@@ -379,6 +441,7 @@ def test_default_features_lie_across_the_straight_line():
 
 def test_fixed_terrain_from_a_map_file(tmp_path):
     from tracked_env.terrain import save_terrain
+
     grid = np.zeros((201, 201), dtype=int)
     grid[:, 150:] = 1
     path = tmp_path / "map.npz"
@@ -386,9 +449,9 @@ def test_fixed_terrain_from_a_map_file(tmp_path):
     env = make_terrain_env(terrain=str(path))
     for seed in range(3):
         env.reset(seed=seed)
-        assert env.terrain is env.config.terrain         # the same map every episode
+        assert env.terrain is env.config.terrain  # the same map every episode
         assert [s.name for s in env.terrain.palette] == ["kar-dry-sand", "soft-sand"]
-    assert make_terrain_env(terrain=path).terrain.shape == (201, 201)   # a Path works too
+    assert make_terrain_env(terrain=path).terrain.shape == (201, 201)  # a Path works too
 
 
 def test_the_grid_channels_are_the_egocentric_grid():
@@ -402,9 +465,9 @@ def test_the_grid_channels_are_the_egocentric_grid():
         x, y, psi = env.pose
         view = env.terrain.egocentric_grid(x, y, psi, 6.0, 1.5)
         heights = np.clip(view.relative_height_m / env.height_scale_m, -2.0, 2.0)
-        np.testing.assert_array_equal(obs[14:14 + cells], heights.ravel().astype(np.float32))
+        np.testing.assert_array_equal(obs[14 : 14 + cells], heights.ravel().astype(np.float32))
         soil = ((view.soil_index + 1) / len(env.terrain.palette)).ravel().astype(np.float32)
-        np.testing.assert_array_equal(obs[14 + cells:], soil)
+        np.testing.assert_array_equal(obs[14 + cells :], soil)
         obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
         if terminated or truncated:
             obs, _ = env.reset()
@@ -422,14 +485,25 @@ def test_the_observation_head_is_observe_into(noise_std):
         rng_state = env.np_random.bit_generator.state
         obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
         after = env.np_random.bit_generator.state
-        env.np_random.bit_generator.state = rng_state   # the step's only draw: the noise
+        env.np_random.bit_generator.state = rng_state  # the step's only draw: the noise
         head = np.empty(len(OBS_NAMES), np.float32)
-        observe_into(*env.pose, *env.goal, *env.last_manoeuvre, np.array(env._track),
-                     1.0 - env.steps / env.max_steps, np.empty(0), env.goal_distance_m[1],
-                     env.speed_max_m_s, env.radius_min_m, draw_noise(env.np_random, noise_std),
-                     np.array(OBS_LOW), np.array(OBS_HIGH), head)
+        observe_into(
+            *env.pose,
+            *env.goal,
+            *env.last_manoeuvre,
+            np.array(env._track),
+            1.0 - env.steps / env.max_steps,
+            np.empty(0),
+            env.goal_distance_m[1],
+            env.speed_max_m_s,
+            env.radius_min_m,
+            draw_noise(env.np_random, noise_std),
+            np.array(OBS_LOW),
+            np.array(OBS_HIGH),
+            head,
+        )
         assert env.np_random.bit_generator.state == after
-        np.testing.assert_array_equal(obs[:len(OBS_NAMES)], head)
+        np.testing.assert_array_equal(obs[: len(OBS_NAMES)], head)
         incline = np.array([env.contact.grade_rad, env.contact.side_slope_rad]) / (math.pi / 2)
         np.testing.assert_array_equal(obs[12:14], incline.astype(np.float32))
         if terminated or truncated:

@@ -9,9 +9,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-
 from terrainkit import SAND, flat_terrain
 from test_vector_env import reset_alike, step_alike
+
 from tracked_env.config import ConfigError, validate
 from tracked_env.envs.observation import headroom
 from tracked_env.envs.task_bank import MAP_CACHE, SPLITS, TaskBank, map_digest, write_bank
@@ -38,8 +38,7 @@ def bank_rows(seeds=SEEDS):
         rows[split] = []
         for seed in seeds[split]:
             env.draw_map(seed)
-            rows[split].append((seed, (*env.start, env.speed_m_s, *env.goal),
-                                map_digest(env.terrain)))
+            rows[split].append((seed, (*env.start, env.speed_m_s, *env.goal), map_digest(env.terrain)))
     return rows
 
 
@@ -56,6 +55,7 @@ def banked(path, **kw):
 
 # ------------------------------------------------------------------ task banks
 
+
 def test_a_bank_reset_gives_the_bank_s_task_and_regenerates_its_map_once(bank):
     env = banked(bank, split="test")
     obs, _ = env.reset(seed=0, options={"task": 2})
@@ -68,8 +68,20 @@ def test_a_bank_reset_gives_the_bank_s_task_and_regenerates_its_map_once(bank):
     # the second time from memory (nothing drawn), the same first observation
     again, _ = banked(bank, split="test").reset(seed=0, options={"task": 2})
     assert np.array_equal(obs["vector"], again["vector"]) and np.array_equal(obs["map"], again["map"])
-    assert MAP_CACHE[(bank, "test", 2, env.vehicle.name, env.perception, env.map_resolution_m,
-                      env.near_map_resolution_m)][0] is env.terrain
+    assert (
+        MAP_CACHE[
+            (
+                bank,
+                "test",
+                2,
+                env.vehicle.name,
+                env.perception,
+                env.map_resolution_m,
+                env.near_map_resolution_m,
+            )
+        ][0]
+        is env.terrain
+    )
 
 
 def test_envs_with_another_map_view_or_perception_do_not_share_a_kept_map_s_arrays(bank):
@@ -105,13 +117,19 @@ def test_the_splits_are_disjoint_maps():
     assert len(set(digests)) == len(digests)
 
 
-@pytest.mark.parametrize("kwargs, error, match", [
-    ({"num_maps": 7}, ConfigError, r"num_maps \[maps\] must be in \[0, 6\]"),
-    ({"split": "holdout"}, ConfigError, "split.*train"),
-    ({"goal_distance_m": [20.0, 45.0]}, ConfigError,
-     r"was built for other values of goal_distance_m.*task_bank=None"),
-    ({"terrain": flat_terrain()}, ConfigError, "task_bank and terrain exclude each other"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"num_maps": 7}, ConfigError, r"num_maps \[maps\] must be in \[0, 6\]"),
+        ({"split": "holdout"}, ConfigError, "split.*train"),
+        (
+            {"goal_distance_m": [20.0, 45.0]},
+            ConfigError,
+            r"was built for other values of goal_distance_m.*task_bank=None",
+        ),
+        ({"terrain": flat_terrain()}, ConfigError, "task_bank and terrain exclude each other"),
+    ],
+)
 def test_bad_bank_keywords_are_named(bank, kwargs, error, match):
     with pytest.raises(error, match=match):
         banked(bank, **kwargs)
@@ -164,6 +182,7 @@ def test_the_bank_s_meta_records_the_env_keywords():
 
 # ------------------------------------------------------------------ the map view
 
+
 def _ramp(slope=0.1, soils=2):
     """A plane rising along x (heights slope * x) with soil 1 where y > 0."""
     x = np.arange(-100.0, 101.0)
@@ -178,8 +197,7 @@ VEHICLE_FRAME = {"map_frame": "vehicle", "map_radius_m": 108.0, "map_resolution_
 
 def test_the_map_view_codes_height_and_soil():
     env = TrackedTerrainEnv(**{**FAST, **VEHICLE_FRAME, "terrain": _ramp(), "near_map_radius_m": 0.0})
-    obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0),
-                                        "speed": 1.0})
+    obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0), "speed": 1.0})
     codes = obs["map"]
     assert codes.shape == env.map_shapes["map"] == (len(MAP_CHANNELS), 37, 37)
     assert codes.dtype == np.uint8 and env.map_shapes["near_map"] == (len(MAP_CHANNELS), 0, 0)
@@ -204,8 +222,7 @@ def test_the_near_map_view_codes_the_finer_prior_map():
     (y = 0, 20 m to the left) to within a cell, where the 6 m map view's cells lie 6 m
     apart."""
     env = TrackedTerrainEnv(**{**FAST, "terrain": _ramp(), "near_map_radius_m": 40.0})
-    obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0),
-                                        "speed": 1.0})
+    obs, _ = env.reset(seed=0, options={"start": (0.0, -20.0, 0.0), "goal": (30.0, -20.0), "speed": 1.0})
     codes = obs["near_map"]
     assert codes.shape == env.map_shapes["near_map"] == (len(MAP_CHANNELS), 41, 41)
     assert env.near_prior_map.cell_size_m == 2.0
@@ -224,7 +241,7 @@ def test_the_map_view_turns_with_the_vehicle():
     codes = env.reset(seed=0, options=opts)[0]["map"]
     # heading +y: the terrain rises to the vehicle's right (-left): b below the centre is higher
     assert codes[0, 18, 18 - 3] == round((0.1 * 18.0 / 5.0 + 2.0) * 63.75)
-    assert codes[0, 18 + 3, 18] == 128   # ahead is level
+    assert codes[0, 18 + 3, 18] == 128  # ahead is level
 
 
 def test_the_map_view_in_the_arena_s_frame_is_the_prior_map_and_the_pose_is_in_the_vector():
@@ -262,8 +279,12 @@ def near_window(env):
     h = np.pad(prior.heights_m.T - float(prior.height(x, y)), pad)
     soil = np.pad(prior.soil_index.T + 1, pad)
     rows, cols = slice(i, i + 2 * pad + 1), slice(j, j + 2 * pad + 1)
-    return np.stack((np.round((np.clip(h[rows, cols] / 5.0, -2, 2) + 2) * 63.75),
-                     np.round(soil[rows, cols] * 255.0 / palette)))
+    return np.stack(
+        (
+            np.round((np.clip(h[rows, cols] / 5.0, -2, 2) + 2) * 63.75),
+            np.round(soil[rows, cols] * 255.0 / palette),
+        )
+    )
 
 
 def test_the_near_map_view_in_the_arena_s_frame_is_the_near_prior_s_nodes_about_the_vehicle():
@@ -279,10 +300,9 @@ def test_the_near_map_view_in_the_arena_s_frame_is_the_near_prior_s_nodes_about_
         obs, _, terminated, truncated, _ = env.step(env.manoeuvre_to_action(1.5, 0.15))
         if terminated or truncated:
             break
-    assert len(seen) > 1   # it moved
+    assert len(seen) > 1  # it moved
     # at the map's edge the nodes beyond it are off the map
-    obs, _ = env.reset(seed=7, options={"start": (3.0, 60.0, 2.0), "goal": (30.0, 60.0),
-                                        "speed": 1.0})
+    obs, _ = env.reset(seed=7, options={"start": (3.0, 60.0, 2.0), "goal": (30.0, 60.0), "speed": 1.0})
     assert np.array_equal(obs["near_map"], near_window(env))
     assert (obs["near_map"][1, :18] == 0).all() and (obs["near_map"][1, 19:] > 0).all()
 
@@ -301,20 +321,21 @@ def test_the_flat_format_is_the_dict_s_vector_then_its_maps_over_255(near):
     f = TrackedTerrainEnv(**{**FAST, "observation_format": "flat", "near_map_radius_m": near})
     a, b = d.reset(seed=4)[0], f.reset(seed=4)[0]
     views = ("map", "near_map") if near else ("map",)
-    assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255)
-                                                            for v in views))))
+    assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255) for v in views))))
     assert f.observation_space.shape == (len(f.obs_names),) and b in f.observation_space
     assert a in d.observation_space and set(d.observation_space) == {"vector", *views}
     assert f.obs_names[-1] == f"{views[-1]}_soil_{(10 if near else 36)}_{(10 if near else 36)}"
     action = f.manoeuvre_to_action(1.0, 0.0)
     a, b = d.step(action)[0], f.step(action)[0]
-    assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255)
-                                                            for v in views))))
+    assert np.array_equal(b, np.concatenate((a["vector"], *(a[v].ravel() / np.float32(255) for v in views))))
 
 
 def test_a_near_map_view_coarser_than_its_reach_is_refused():
-    with pytest.raises(ConfigError, match=r"near_map_resolution_m \[m\] must be <= "
-                                          r"near_map_radius_m \(4\), got 5"):
+    with pytest.raises(
+        ConfigError,
+        match=r"near_map_resolution_m \[m\] must be <= "
+        r"near_map_radius_m \(4\), got 5",
+    ):
         TrackedTerrainEnv(**{**FAST, "near_map_radius_m": 4.0, "near_map_resolution_m": 5.0})
 
 
@@ -331,26 +352,28 @@ def test_the_headroom_entry_is_the_roll_in_s_then_the_tightest_sub_step_s():
 
 # ------------------------------------------------------------------ the native vector env
 
+
 @pytest.mark.parametrize("near", [0.0, 20.0])
 def test_the_native_vector_env_matches_single_envs_on_v1_s_keywords(bank, near):
     kwargs = {**FAST, "observation_format": "flat", "max_steps": 15, "near_map_radius_m": near}
-    native = gym.make_vec("TrackedTerrain-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                          **kwargs)
-    sync = SyncVectorEnv([lambda: gym.make("TrackedTerrain-v0", **kwargs) for _ in range(2)],
-                         autoreset_mode=AutoresetMode.SAME_STEP)
-    obs = reset_alike(native, sync, 3)
+    native = gym.make_vec("TrackedTerrain-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    sync = SyncVectorEnv(
+        [lambda: gym.make("TrackedTerrain-v0", **kwargs) for _ in range(2)],
+        autoreset_mode=AutoresetMode.SAME_STEP,
+    )
+    reset_alike(native, sync, 3)
     rng = np.random.default_rng(0)
     for _ in range(40):
         actions = rng.uniform(-1, 0.3, (2, 2)).astype(np.float32)
-        obs = step_alike(native, sync, actions)[0]
+        step_alike(native, sync, actions)
     native.close()
     sync.close()
 
 
 def test_the_native_vector_env_gives_dict_observations_from_the_bank(bank):
     from tracked_env.envs.vector import TrackedTerrainVectorEnv
-    envs = TrackedTerrainVectorEnv(3, **{**terrain_v1("easy"), "task_bank": bank,
-                                         "near_map_radius_m": 20.0})
+
+    envs = TrackedTerrainVectorEnv(3, **{**terrain_v1("easy"), "task_bank": bank, "near_map_radius_m": 20.0})
     obs, _ = envs.reset(seed=1)
     single = banked(bank, near_map_radius_m=20.0)
     for k in range(3):

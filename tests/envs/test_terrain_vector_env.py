@@ -8,11 +8,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
-
 from terrainkit import TERRAIN_ID, flat_terrain
-from test_vector_env import (assert_fuzz_is_finite, assert_pickle_continues,
-                             assert_time_limit_truncates, assert_validated_alike, reset_alike,
-                             step_alike)
+from test_vector_env import (
+    assert_fuzz_is_finite,
+    assert_pickle_continues,
+    assert_time_limit_truncates,
+    assert_validated_alike,
+    reset_alike,
+    step_alike,
+)
 
 from tracked_env.envs.terrain_env import TrackedTerrainEnv
 from tracked_env.envs.vector import TrackedTerrainVectorEnv
@@ -26,8 +30,9 @@ def make_vec(n, **kwargs):
 
 
 def make_sync(n, **kwargs):
-    return SyncVectorEnv([lambda: gym.make(TERRAIN_ID, **kwargs) for _ in range(n)],
-                         autoreset_mode=AutoresetMode.SAME_STEP)
+    return SyncVectorEnv(
+        [lambda: gym.make(TERRAIN_ID, **kwargs) for _ in range(n)], autoreset_mode=AutoresetMode.SAME_STEP
+    )
 
 
 def pursuit(obs, rng, spread=0.6):
@@ -67,18 +72,21 @@ def test_make_vec_gives_a_vector_env_with_the_single_env_s_spaces():
     assert envs.observation_space.shape == (2, *single.observation_space.shape)
     assert envs.action_space.shape == (2, 2)
     assert envs.observation_space.dtype == envs.action_space.dtype == np.float32
-    assert envs.unwrapped.max_episode_steps == 200   # from the registration, as gym.make
+    assert envs.unwrapped.max_episode_steps == 200  # from the registration, as gym.make
     obs, infos = envs.reset(seed=0)
     assert obs in envs.observation_space
     assert infos["_soil"].all() and infos["_grade_rad"].all() and infos["_side_slope_rad"].all()
 
 
-@pytest.mark.parametrize("kwargs", [
-    {**EASY, "max_steps": 12},                                         # class soil, time limits
-    {**EASY, "perception": "noisy", "noise_std": 0.02},                # both noise draws
-    {"perception": "none", "terminal_failures": ["rollover", "immobilised"], "max_steps": 30},
-    {**EASY, "accel_max_m_s2": 1.0, "max_steps": 12},                  # the rate-limited ramp
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {**EASY, "max_steps": 12},  # class soil, time limits
+        {**EASY, "perception": "noisy", "noise_std": 0.02},  # both noise draws
+        {"perception": "none", "terminal_failures": ["rollover", "immobilised"], "max_steps": 30},
+        {**EASY, "accel_max_m_s2": 1.0, "max_steps": 12},  # the rate-limited ramp
+    ],
+)
 def test_env_k_is_the_single_env_reset_with_seed_plus_k_bit_for_bit(kwargs):
     """Observations, rewards, terminations, truncations and every info (but the verdict)
     identical to SyncVectorEnv's over 150 steps with many autoresets."""
@@ -91,10 +99,16 @@ def test_env_k_is_the_single_env_reset_with_seed_plus_k_bit_for_bit(kwargs):
 def test_the_route_hint_and_a_fixed_terrain_with_waypoints_match_single_envs():
     ends, _ = compare({**EASY, "route_hint": True}, n=2, steps=40)
     assert ends >= 2
-    options = {"start": (0.0, 0.0, 0.0), "goal": (24.0, 0.0), "waypoints": [(8.0, 0.0), (16.0, 2.0)],
-               "speed": 1.0}
-    native, sync = make_vec(2, terrain=flat_terrain(), route_hint=True), \
-        make_sync(2, terrain=flat_terrain(), route_hint=True)
+    options = {
+        "start": (0.0, 0.0, 0.0),
+        "goal": (24.0, 0.0),
+        "waypoints": [(8.0, 0.0), (16.0, 2.0)],
+        "speed": 1.0,
+    }
+    native, sync = (
+        make_vec(2, terrain=flat_terrain(), route_hint=True),
+        make_sync(2, terrain=flat_terrain(), route_hint=True),
+    )
     obs = reset_alike(native, sync, 1, options)
     targets = set()
     for _ in range(25):
@@ -106,7 +120,7 @@ def test_the_route_hint_and_a_fixed_terrain_with_waypoints_match_single_envs():
             assert got[4]["final_info"]["is_success"].all()
             break
         targets.add(int(got[4]["waypoints_left"][0]))
-    assert targets >= {1, 2} and (got[2] | got[3]).all()   # both waypoints, then the goal
+    assert targets >= {1, 2} and (got[2] | got[3]).all()  # both waypoints, then the goal
 
 
 def test_max_episode_steps_truncates_as_gymnasium_s_time_limit():
@@ -116,9 +130,12 @@ def test_max_episode_steps_truncates_as_gymnasium_s_time_limit():
 
 
 def test_every_single_env_keyword_is_validated_the_same_way():
-    assert_validated_alike(TrackedTerrainEnv, TrackedTerrainVectorEnv, make_vec,
-                           ({"dt_s": -1.0}, {"perception": "sonar"}, {"features_per_episode": 9},
-                            {"colour": "red"}))
+    assert_validated_alike(
+        TrackedTerrainEnv,
+        TrackedTerrainVectorEnv,
+        make_vec,
+        ({"dt_s": -1.0}, {"perception": "sonar"}, {"features_per_episode": 9}, {"colour": "red"}),
+    )
 
 
 def test_a_nan_action_raises_and_steps_no_env():
@@ -137,8 +154,7 @@ def test_a_nan_action_raises_and_steps_no_env():
 def test_a_pickled_vector_env_continues_identically():
     envs = make_vec(2, **EASY, noise_std=0.02, perception="noisy")
     envs.reset(seed=3)
-    assert_pickle_continues(envs, np.random.default_rng(4).uniform(-1, 1, (40, 2, 2)).astype(np.float32),
-                            10)
+    assert_pickle_continues(envs, np.random.default_rng(4).uniform(-1, 1, (40, 2, 2)).astype(np.float32), 10)
 
 
 def test_fuzzed_actions_give_no_nan_and_stay_in_the_spaces():

@@ -32,10 +32,17 @@ def replay(env):
         for step in ep["steps"]:
             obs, reward, term, trunc, info = env.step(np.array(step["action"], np.float32))
             np.testing.assert_allclose(obs, step["obs"], rtol=1e-6, atol=1e-7)
-            np.testing.assert_allclose([reward, *env.pose, info["energy_j"]],
-                                       [step["reward"], *step["pose"], step["energy_j"]], rtol=1e-12)
+            np.testing.assert_allclose(
+                [reward, *env.pose, info["energy_j"]],
+                [step["reward"], *step["pose"], step["energy_j"]],
+                rtol=1e-12,
+            )
             assert (info["cost"], info["outcome"], term, trunc) == (
-                step["cost"], step["outcome"], step["terminated"], step["truncated"])
+                step["cost"],
+                step["outcome"],
+                step["terminated"],
+                step["truncated"],
+            )
 
 
 @pytest.mark.parametrize("kwargs", [{}, {"speed_ramp": False}])

@@ -89,17 +89,24 @@ def assert_time_limit_truncates(envs, steps):
     assert infos["final_info"]["outcome"].tolist() == [None] * envs.num_envs  # the wrapper's
 
 
-@pytest.mark.parametrize("kwargs", [{"noise_std": 0.02}, {"observe_soil": True, "speed_ramp": True},
-                                    {"max_steps": 30, "terminal_failures": ["rollover"]},
-                                    gym.spec("TrackedSoftSoil-v1").kwargs])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"noise_std": 0.02},
+        {"observe_soil": True, "speed_ramp": True},
+        {"max_steps": 30, "terminal_failures": ["rollover"]},
+        gym.spec("TrackedSoftSoil-v1").kwargs,
+    ],
+)
 def test_env_k_is_the_single_env_reset_with_seed_plus_k_bit_for_bit(kwargs):
     """Against gymnasium's own SyncVectorEnv (SAME_STEP) over single envs: observations,
     rewards, terminations, truncations, every info key and mask, final_obs and final_info
     identical over 300 steps with many autoresets (the same compiled arithmetic)."""
     n = 4
     native = make_vec(n, **kwargs)
-    sync = SyncVectorEnv([lambda: gym.make(ENV_ID, **kwargs) for _ in range(n)],
-                         autoreset_mode=AutoresetMode.SAME_STEP)
+    sync = SyncVectorEnv(
+        [lambda: gym.make(ENV_ID, **kwargs) for _ in range(n)], autoreset_mode=AutoresetMode.SAME_STEP
+    )
     reset_alike(native, sync, 7)
     ends = 0
     for a in actions(n, 300):
@@ -120,9 +127,16 @@ def test_a_done_env_is_reset_in_the_same_step_and_its_step_info_is_final_info():
     assert infos["_final_obs"].tolist() == done.tolist() == infos["_final_info"].tolist()
     final = infos["final_info"]
     assert final["_cost"].tolist() == done.tolist()
-    assert set(final["outcome"][done]) <= {"success", "lateral_skid", "rollover", "immobilised",
-                                           "longitudinal_skid", "inner_track_skid", "time_limit",
-                                           "left_arena"}
+    assert set(final["outcome"][done]) <= {
+        "success",
+        "lateral_skid",
+        "rollover",
+        "immobilised",
+        "longitudinal_skid",
+        "inner_track_skid",
+        "time_limit",
+        "left_arena",
+    }
     assert all(o is None for o in final["outcome"][~done])
     assert infos["_cost"].tolist() == (~done).tolist()  # the top level: the new episode's
     assert infos["_soil"].all()
@@ -137,8 +151,9 @@ def test_a_done_env_is_reset_in_the_same_step_and_its_step_info_is_final_info():
 
 
 def test_max_episode_steps_truncates_as_gymnasium_s_time_limit():
-    envs = make_vec(2, max_steps=500, arena_half_size_m=1e6, goal_distance_m=[900.0, 1000.0],
-                    soils=["dry-sand"])
+    envs = make_vec(
+        2, max_steps=500, arena_half_size_m=1e6, goal_distance_m=[900.0, 1000.0], soils=["dry-sand"]
+    )
     assert envs.unwrapped.max_episode_steps == 100  # from the registration, as gym.make
     envs.reset(seed=0)
     assert_time_limit_truncates(envs, 100)
@@ -151,8 +166,9 @@ def test_reset_seeds_masks_and_options():
     assert np.array_equal(a, b)
     single = TrackedSoftSoilEnv()
     assert np.array_equal(b[2], single.reset(seed=6)[0])
-    c, infos = envs.reset(options={"reset_mask": np.array([False, True, False]),
-                                   "soil": "dry-sand", "goal": (30.0, 0.0)})
+    c, infos = envs.reset(
+        options={"reset_mask": np.array([False, True, False]), "soil": "dry-sand", "goal": (30.0, 0.0)}
+    )
     assert infos["_soil"].tolist() == [False, True, False] and infos["soil"][1] == "dry-sand"
     assert np.array_equal(c[0], b[0]) and envs.unwrapped.goals[1].tolist() == [30.0, 0.0]
     with pytest.raises(ValueError, match="reset_mask"):
@@ -182,9 +198,12 @@ def assert_validated_alike(single_cls, vector_cls, make, bads):
 
 
 def test_every_single_env_keyword_is_validated_the_same_way():
-    assert_validated_alike(TrackedSoftSoilEnv, TrackedSoftSoilVectorEnv, make_vec,
-                           ({"dt_s": -1.0}, {"soils": ["no-such-soil"]}, {"speed_max_m_s": 0.1},
-                            {"color": "red"}))
+    assert_validated_alike(
+        TrackedSoftSoilEnv,
+        TrackedSoftSoilVectorEnv,
+        make_vec,
+        ({"dt_s": -1.0}, {"soils": ["no-such-soil"]}, {"speed_max_m_s": 0.1}, {"color": "red"}),
+    )
 
 
 @pytest.mark.parametrize("noise_std", [0.0, 0.01])
@@ -247,10 +266,26 @@ def test_verdict_dict_is_the_solver_s_to_dict():
     reasons = set()
     for soil_name in ("dry-sand", "snow-us", "kar-dry-sand"):
         soil = load_soil(soil_name)
-        for speed, radius, turn in ((0.5, math.inf, "left"), (4.5, 3.0, "left"),
-                                    (2.0, 10.0, "right"), (4.5, 50.0, "right")):
-            K.solve_into(K.pack(vehicle, soil, turn), speed, radius, 0.0, 0.0, 0.0, K.GENERAL,
-                         0.0, *DEFAULT_QUADRATURE.nodes(), DEFAULT_QUADRATURE.tol, math.nan, out)
+        for speed, radius, turn in (
+            (0.5, math.inf, "left"),
+            (4.5, 3.0, "left"),
+            (2.0, 10.0, "right"),
+            (4.5, 50.0, "right"),
+        ):
+            K.solve_into(
+                K.pack(vehicle, soil, turn),
+                speed,
+                radius,
+                0.0,
+                0.0,
+                0.0,
+                K.GENERAL,
+                0.0,
+                *DEFAULT_QUADRATURE.nodes(),
+                DEFAULT_QUADRATURE.tol,
+                math.nan,
+                out,
+            )
             want = solve_turn(vehicle, soil, speed, radius, turn=turn).to_dict()
             got = verdict_dict(out)
             assert list(got.items()) == list(want.items())

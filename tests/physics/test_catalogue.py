@@ -9,9 +9,17 @@ from pathlib import Path
 import pytest
 
 import tracked_env
-from tracked_env.physics.catalogue import (CATALOGUE_DIR, SOIL_SCHEMA, VEHICLE_SCHEMA, load_soil,
-                                   load_vehicle, soil_from_dict, soil_names, vehicle_names)
 from tracked_env.config import ConfigError, Key, load_config, load_yaml, validate
+from tracked_env.physics.catalogue import (
+    CATALOGUE_DIR,
+    SOIL_SCHEMA,
+    VEHICLE_SCHEMA,
+    load_soil,
+    load_vehicle,
+    soil_from_dict,
+    soil_names,
+    vehicle_names,
+)
 from tracked_env.physics.params import Soil, Vehicle
 
 REPO = Path(__file__).resolve().parents[2]
@@ -22,8 +30,16 @@ VEHICLES = {
     "chiang": (25500, 1.3, 2.54, 3.8, 0.45, 0.32, 0.0, 0.0),
     "kings": (2.5, 0.0762, 0.2286, 0.19, 0.0508, 0.0349, 0.0, 0.02),
 }
-VEHICLE_KEYS = ("mass_kg", "cg_height_m", "tread_m", "track_length_m", "track_width_m",
-                "sprocket_radius_m", "cg_offset_lateral_m", "cg_offset_longitudinal_m")
+VEHICLE_KEYS = (
+    "mass_kg",
+    "cg_height_m",
+    "tread_m",
+    "track_length_m",
+    "track_width_m",
+    "sprocket_radius_m",
+    "cg_offset_lateral_m",
+    "cg_offset_longitudinal_m",
+)
 
 # docs/model.md §6, paper Tables 4-6: name -> (CI Pa, c Pa, phi deg, K m, n, k_c, k_phi)
 PAPER_SOILS = {
@@ -55,8 +71,13 @@ WONG = {
     "snow-sweden": (1.44, 10.55, 66.08, 6.0, 20.7),
 }
 # K chosen from the typical values of docs/model.md §6 (see each file's comment)
-WONG_K = {"heavy-clay-25": 0.006, "lean-clay-22": 0.006, "lete-sand": 0.01,
-          "clayey-soil-55": 0.03, "heavy-clay-40": 0.03}
+WONG_K = {
+    "heavy-clay-25": 0.006,
+    "lean-clay-22": 0.006,
+    "lete-sand": 0.01,
+    "clayey-soil-55": 0.03,
+    "heavy-clay-40": 0.03,
+}
 
 KAR_YAML = """\
 mass_kg: 18144.75
@@ -87,6 +108,7 @@ def edit(text: str, key: str, value: str | None) -> str:
 
 
 # --- the catalogue ---------------------------------------------------------------------
+
 
 def test_names_are_the_catalogue_files():
     assert vehicle_names() == sorted(VEHICLES)
@@ -141,8 +163,14 @@ def test_schemas_cover_the_dataclass_fields():
 
 def test_package_exports():
     assert tracked_env.load_vehicle is load_vehicle and tracked_env.Soil is Soil
-    assert set(tracked_env.__all__) >= {"Vehicle", "Soil", "load_vehicle", "load_soil",
-                                        "vehicle_names", "soil_names"}
+    assert set(tracked_env.__all__) >= {
+        "Vehicle",
+        "Soil",
+        "load_vehicle",
+        "load_soil",
+        "vehicle_names",
+        "soil_names",
+    }
 
 
 def test_unknown_catalogue_name_lists_the_names():
@@ -153,6 +181,7 @@ def test_unknown_catalogue_name_lists_the_names():
 
 
 # --- loading from a path ---------------------------------------------------------------
+
 
 def test_path_loading_names_by_stem_or_name_key(tmp_path, monkeypatch):
     path = write(tmp_path, KAR_YAML, "my-tank.yaml")
@@ -172,16 +201,20 @@ def test_missing_file(tmp_path):
         load_soil(tmp_path / "nope.yaml")
 
 
-@pytest.mark.parametrize("text, message", [
-    ("- 1\n- 2\n", "expected a mapping.*got list"),
-    ("mass_kg: [1, 2\n", "cannot read YAML"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("- 1\n- 2\n", "expected a mapping.*got list"),
+        ("mass_kg: [1, 2\n", "cannot read YAML"),
+    ],
+)
 def test_not_a_mapping_or_not_yaml(tmp_path, text, message):
     with pytest.raises(ConfigError, match=f"thing.yaml: {message}"):
         load_vehicle(write(tmp_path, text))
 
 
 # --- YAML errors name the file and the key --------------------------------------------
+
 
 def test_unknown_key_listed_with_allowed_keys(tmp_path):
     path = write(tmp_path, edit(KAR_YAML, "mas_kg", "3") + "colour: green\n")
@@ -211,35 +244,51 @@ def test_bad_mass(tmp_path, value):
 
 @pytest.mark.parametrize("phi", ["0", "90", "120", "-10", ".nan"])
 def test_bad_friction_angle(tmp_path, phi):
-    with pytest.raises(ConfigError,
-                       match=r"thing.yaml: friction_angle_deg \[deg\] must be in \(0, 90\)"):
+    with pytest.raises(ConfigError, match=r"thing.yaml: friction_angle_deg \[deg\] must be in \(0, 90\)"):
         load_soil(write(tmp_path, edit(SAND_YAML, "friction_angle_deg", phi)))
 
 
-@pytest.mark.parametrize("key, value, message", [
-    ("track_width_m", "3.0", r"track_width_m \[m\] must be in \(0, 2.3495\)"),
-    ("cg_offset_longitudinal_m", "2.0", r"cg_offset_longitudinal_m \[m\] must be in \(-1.7272, 1.7272\)"),
-    ("description", "7", r"description \[-\] must be a string, got 7"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("track_width_m", "3.0", r"track_width_m \[m\] must be in \(0, 2.3495\)"),
+        ("cg_offset_longitudinal_m", "2.0", r"cg_offset_longitudinal_m \[m\] must be in \(-1.7272, 1.7272\)"),
+        ("description", "7", r"description \[-\] must be a string, got 7"),
+    ],
+)
 def test_dependent_ranges_and_description(tmp_path, key, value, message):
     with pytest.raises(ConfigError, match="thing.yaml: " + message):
         load_vehicle(write(tmp_path, edit(KAR_YAML, key, value)))
 
 
-@pytest.mark.parametrize("extra, message", [
-    ("motion_resistance: rolling\n", r"motion_resistance \[-\] must be one of 'auto', 'bekker'"),
-    ("motion_resistance: bekker\n", "motion_resistance 'bekker' needs bekker_n"),
-    ("bekker_n: 0.7\n", r"bekker_n, bekker_kc \[N/m\^\(n\+1\)\] and bekker_kphi .* must be given together"),
-    ("bekker_kc: .nan\n", r"bekker_kc \[N/m\^\(n\+1\)\] must be in \[0, 1e\+09\), got nan"),
-])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        ("motion_resistance: rolling\n", r"motion_resistance \[-\] must be one of 'auto', 'bekker'"),
+        ("motion_resistance: bekker\n", "motion_resistance 'bekker' needs bekker_n"),
+        (
+            "bekker_n: 0.7\n",
+            r"bekker_n, bekker_kc \[N/m\^\(n\+1\)\] and bekker_kphi .* must be given together",
+        ),
+        ("bekker_kc: .nan\n", r"bekker_kc \[N/m\^\(n\+1\)\] must be in \[0, 1e\+09\), got nan"),
+    ],
+)
 def test_soil_model_keys(tmp_path, extra, message):
     with pytest.raises(ConfigError, match="thing.yaml: " + message):
         load_soil(write(tmp_path, SAND_YAML + extra))
 
 
 def test_null_optional_key_and_inline_mapping():
-    s = soil_from_dict({"cohesion_pa": 0, "friction_angle_deg": 30, "shear_deformation_modulus_m": 0.02,
-                        "cone_index_pa": 5e5, "bekker_n": None}, name="inline")
+    s = soil_from_dict(
+        {
+            "cohesion_pa": 0,
+            "friction_angle_deg": 30,
+            "shear_deformation_modulus_m": 0.02,
+            "cone_index_pa": 5e5,
+            "bekker_n": None,
+        },
+        name="inline",
+    )
     assert s.bekker_n is None and s.name == "inline" and s.cohesion_pa == 0.0
     with pytest.raises(ConfigError, match=r"env.yaml: soil: cone_index_pa \[Pa\] must be in \(0, 1e\+08\)"):
         soil_from_dict({**s.as_dict(), "cone_index_pa": -1.0}, where="env.yaml: soil")
@@ -259,27 +308,39 @@ SCHEMA = {
 
 def test_validate_fills_defaults_and_converts():
     out = validate({"steps": 1e6, "speed_mps": 20}, SCHEMA, "ppo")
-    assert out == {"speed_mps": 20.0, "steps": 1_000_000, "radius_m": math.inf,
-                   "render": False, "soil": "kar-dry-sand", "arch": None}
+    assert out == {
+        "speed_mps": 20.0,
+        "steps": 1_000_000,
+        "radius_m": math.inf,
+        "render": False,
+        "soil": "kar-dry-sand",
+        "arch": None,
+    }
     assert type(out["steps"]) is int and type(out["speed_mps"]) is float
     assert validate({"steps": 3, "radius_m": math.inf, "arch": [64, 64]}, SCHEMA, "x")["arch"] == [64, 64]
 
 
-@pytest.mark.parametrize("data, message", [
-    ({"steps": 1, "speed_mps": 0}, r"ppo: speed_mps \[m/s\] must be in \(0, 20\], got 0"),
-    ({"steps": 1, "speed_mps": 20.5}, r"speed_mps \[m/s\] must be in \(0, 20\]"),
-    ({"steps": 1, "speed_mps": math.nan}, r"speed_mps \[m/s\] must be in \(0, 20\], got nan"),
-    ({"steps": 1, "speed_mps": True}, r"speed_mps \[m/s\] must be a number in \(0, 20\], got True"),
-    ({"steps": 2.5}, r"steps \[steps\] must be an integer in \[1, inf\), got 2.5"),
-    ({"steps": 0}, r"steps \[steps\] must be in \[1, inf\), got 0"),
-    ({"steps": math.inf}, r"steps \[steps\] must be an integer"),
-    ({"steps": 1, "render": 1}, r"render \[-\] must be true or false, got 1"),
-    ({"steps": 1, "soil": 3}, r"soil \[-\] must be a string, got 3"),
-    ({"steps": 1, "arch": "64"}, r"arch \[-\] must be a list"),
-    ({}, r"ppo: missing required key\(s\) steps \[steps\] \(an integer in \[1, inf\)\)"),
-    ({"steps": 1, "lr": 1, "gamma": 0.9}, r"ppo: unknown key\(s\) lr, gamma; allowed keys: speed_mps, steps"),
-    ([1, 2], "ppo: expected a mapping of keys to values, got list"),
-])
+@pytest.mark.parametrize(
+    "data, message",
+    [
+        ({"steps": 1, "speed_mps": 0}, r"ppo: speed_mps \[m/s\] must be in \(0, 20\], got 0"),
+        ({"steps": 1, "speed_mps": 20.5}, r"speed_mps \[m/s\] must be in \(0, 20\]"),
+        ({"steps": 1, "speed_mps": math.nan}, r"speed_mps \[m/s\] must be in \(0, 20\], got nan"),
+        ({"steps": 1, "speed_mps": True}, r"speed_mps \[m/s\] must be a number in \(0, 20\], got True"),
+        ({"steps": 2.5}, r"steps \[steps\] must be an integer in \[1, inf\), got 2.5"),
+        ({"steps": 0}, r"steps \[steps\] must be in \[1, inf\), got 0"),
+        ({"steps": math.inf}, r"steps \[steps\] must be an integer"),
+        ({"steps": 1, "render": 1}, r"render \[-\] must be true or false, got 1"),
+        ({"steps": 1, "soil": 3}, r"soil \[-\] must be a string, got 3"),
+        ({"steps": 1, "arch": "64"}, r"arch \[-\] must be a list"),
+        ({}, r"ppo: missing required key\(s\) steps \[steps\] \(an integer in \[1, inf\)\)"),
+        (
+            {"steps": 1, "lr": 1, "gamma": 0.9},
+            r"ppo: unknown key\(s\) lr, gamma; allowed keys: speed_mps, steps",
+        ),
+        ([1, 2], "ppo: expected a mapping of keys to values, got list"),
+    ],
+)
 def test_validate_errors(data, message):
     with pytest.raises(ConfigError, match=message):
         validate(data, SCHEMA, "ppo")

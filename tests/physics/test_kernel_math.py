@@ -27,8 +27,13 @@ def _sincos(theta):
 
 def test_exp_neg_within_2_ulp_of_libm():
     rng = np.random.default_rng(0)
-    t = np.concatenate([np.linspace(0.0, K.EXP_ARG_MAX, 400_001), rng.uniform(0.0, 1e-6, 10_000),
-                        [0.0, 5e-324, np.log(2.0) / 2, np.log(2.0) * 57.5]])
+    t = np.concatenate(
+        [
+            np.linspace(0.0, K.EXP_ARG_MAX, 400_001),
+            rng.uniform(0.0, 1e-6, 10_000),
+            [0.0, 5e-324, np.log(2.0) / 2, np.log(2.0) * 57.5],
+        ]
+    )
     out = np.empty_like(t)
     _exp_neg_all(t, out)
     ref = np.exp(-t)
@@ -47,9 +52,15 @@ def test_one_minus_exp_neg_is_exact_beyond_the_clip():
 
 def test_sincos_rows_within_2_ulp_of_libm():
     rng = np.random.default_rng(1)
-    theta = np.concatenate([np.linspace(-200.0, 200.0, 400_001), rng.normal(0.0, 1e-5, 10_000),
-                            rng.uniform(-1e5, 1e5, 10_000), 10.0 ** rng.uniform(5, 10, 10_000),
-                            np.pi / 4 * np.arange(-64, 65)])
+    theta = np.concatenate(
+        [
+            np.linspace(-200.0, 200.0, 400_001),
+            rng.normal(0.0, 1e-5, 10_000),
+            rng.uniform(-1e5, 1e5, 10_000),
+            10.0 ** rng.uniform(5, 10, 10_000),
+            np.pi / 4 * np.arange(-64, 65),
+        ]
+    )
     ct1, st = _sincos(theta)
     sin_ref, cos_ref = np.sin(theta), np.cos(theta)
     # absolute error against values in [-1, 1] (cos - 1 in [-2, 0]): within 2 ulp of 1
@@ -70,8 +81,7 @@ def _moment(work, radius, slip, quadrature, inner=False, refine=1):
     q = (1.0 - slip) / (omega * xc)
     sigma = 0.5 * vehicle.weight_n / (vehicle.track_width_m * vehicle.track_length_m)
     yn, yw, xn, xw = quadrature.nodes()
-    return K._track_moment(xc, sigma, q, math.copysign(1.0, xc), 0.05, p, omega, yn, yw, xn, xw,
-                           refine, work)
+    return K._track_moment(xc, sigma, q, math.copysign(1.0, xc), 0.05, p, omega, yn, yw, xn, xw, refine, work)
 
 
 def test_the_chunked_integral_does_not_depend_on_the_chunk_width():
@@ -82,12 +92,18 @@ def test_the_chunked_integral_does_not_depend_on_the_chunk_width():
     winds in 64 sub-pieces), and PIVOT_REFINE times that where R < B/2."""
     tread = te.load_vehicle("kar").tread_m
     for quad in (solver.DEFAULT_QUADRATURE, solver.FINE_QUADRATURE, solver.Quadrature(n_y=40, n_x=7)):
-        for radius, slip, inner, refine in ((30.0, 0.1, False, 1), (3.0, 0.3, False, 1),
-                                            (3.0, 0.05, True, 1), (0.5 * tread + 0.02, 0.5, True, 1),
-                                            (0.5 * tread - 0.02, 0.5, True, K.PIVOT_REFINE)):
+        for radius, slip, inner, refine in (
+            (30.0, 0.1, False, 1),
+            (3.0, 0.3, False, 1),
+            (3.0, 0.05, True, 1),
+            (0.5 * tread + 0.02, 0.5, True, 1),
+            (0.5 * tread - 0.02, 0.5, True, K.PIVOT_REFINE),
+        ):
             n_x = 2 * refine * quad.nodes()[2].size
-            moments = [_moment(np.full((K.N_WORK_ROWS, width), np.nan), radius, slip, quad, inner,
-                               refine) for width in (n_x, max(n_x, 128), 100_000)]
+            moments = [
+                _moment(np.full((K.N_WORK_ROWS, width), np.nan), radius, slip, quad, inner, refine)
+                for width in (n_x, max(n_x, 128), 100_000)
+            ]
             assert all(np.isfinite(moments)), moments
             assert abs(moments[0]) > 0.0
             np.testing.assert_allclose(moments, moments[0], rtol=1e-12, atol=0.0)

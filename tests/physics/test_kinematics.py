@@ -6,17 +6,23 @@ import math
 import numpy as np
 import pytest
 
-from tracked_env.physics.kinematics import (ARRAY, closest_on_arc, closest_on_straight,
-                                            rotate_about, steady_segment,
-                                            straight_end, turn_angle, turn_centre)
+from tracked_env.physics.kinematics import (
+    ARRAY,
+    closest_on_arc,
+    closest_on_straight,
+    rotate_about,
+    steady_segment,
+    straight_end,
+    turn_angle,
+    turn_centre,
+)
 
 TIGHT = dict(rel=1e-12, abs=1e-12)
 
 
 def test_straight_segment_runs_v_dt_along_the_heading():
     psi = 0.7
-    pose, centre, angle, closest = steady_segment(1.0, -2.0, psi, 3.0, math.inf, 0.0, 1.0, 2.0,
-                                                  50.0, 50.0)
+    pose, centre, angle, closest = steady_segment(1.0, -2.0, psi, 3.0, math.inf, 0.0, 1.0, 2.0, 50.0, 50.0)
     assert pose == pytest.approx((1.0 + 6.0 * math.cos(psi), -2.0 + 6.0 * math.sin(psi), psi), **TIGHT)
     assert pose[2] == psi and centre == (1.0, -2.0) and angle == 0.0
     assert straight_end(1.0, -2.0, psi, 6.0) == pytest.approx(pose[:2], **TIGHT)
@@ -34,7 +40,7 @@ def test_a_full_circle_returns_to_the_start(sigma):
 
 def test_quarter_left_turn_about_the_shifted_turn_centre():
     radius, s0 = 10.0, 3.0
-    r2 = math.sqrt(radius ** 2 - s0 ** 2)
+    r2 = math.sqrt(radius**2 - s0**2)
     # O lies s0 ahead of the CG and R'' to the left of it
     assert turn_centre(0.0, 0.0, 0.0, radius, s0, 1.0) == pytest.approx((s0, r2), **TIGHT)
     speed = 2.0
@@ -51,8 +57,7 @@ def test_without_turn_centre_shift_the_cg_runs_on_the_classic_circle():
     theta = speed / radius * dt
     assert turn_centre(0.0, 0.0, 0.0, radius, 0.0, 1.0) == pytest.approx((0.0, radius), **TIGHT)
     pose, *_ = steady_segment(0.0, 0.0, 0.0, speed, radius, 0.0, 1.0, dt, 99.0, 0.0)
-    assert pose == pytest.approx((radius * math.sin(theta), radius * (1 - math.cos(theta)), theta),
-                                 **TIGHT)
+    assert pose == pytest.approx((radius * math.sin(theta), radius * (1 - math.cos(theta)), theta), **TIGHT)
 
 
 def test_left_and_right_turns_are_mirror_images():
@@ -71,8 +76,9 @@ def test_motion_is_frame_invariant():
     local, (lox, loy), angle, _ = steady_segment(0.0, 0.0, 0.0, speed, radius, s0, sigma, dt, 0, 0)
     world, (ox, oy), angle_w, _ = steady_segment(x, y, psi, speed, radius, s0, sigma, dt, 0, 0)
     c, s = math.cos(psi), math.sin(psi)
-    assert world[:2] == pytest.approx((x + c * local[0] - s * local[1], y + s * local[0] + c * local[1]),
-                                      rel=1e-12, abs=1e-11)
+    assert world[:2] == pytest.approx(
+        (x + c * local[0] - s * local[1], y + s * local[0] + c * local[1]), rel=1e-12, abs=1e-11
+    )
     assert (ox, oy) == pytest.approx((x + c * lox - s * loy, y + s * lox + c * loy), abs=1e-11)
     assert world[2] == pytest.approx(math.remainder(psi + angle, math.tau), **TIGHT)
     assert -math.pi <= world[2] <= math.pi and angle_w == angle
@@ -108,9 +114,9 @@ def test_closest_approach_on_an_arc_matches_brute_force_sampling():
         brute = np.hypot(px - gx, py - gy).min()
         step = radius * abs(angle) / 20000  # sampling resolution along the arc [m]
         assert brute - step <= got <= brute + 1e-9
-        assert got == pytest.approx(closest_on_arc(x, y, ex, ey, ox, oy, radius, sigma, angle, gx, gy,
-                                                   ARRAY),
-                                    rel=1e-12, abs=1e-12)
+        assert got == pytest.approx(
+            closest_on_arc(x, y, ex, ey, ox, oy, radius, sigma, angle, gx, gy, ARRAY), rel=1e-12, abs=1e-12
+        )
         if got < min(math.hypot(gx - x, gy - y), math.hypot(gx - px[-1], gy - py[-1])) - 1e-9:
             inside += 1
         else:
@@ -143,8 +149,10 @@ def test_closest_approach_on_a_straight_matches_brute_force_sampling():
 
 # ------------------------------------------------------------------ the compiled twins
 
+
 def test_compiled_hypot_and_remainder_give_math_s_bits():
     from tracked_env.physics.kinematics import hypot, remainder
+
     rng = np.random.default_rng(3)
     xs = rng.normal(0.0, 50.0, 4000) * 10.0 ** rng.uniform(-8, 8, 4000)
     ys = rng.normal(0.0, 50.0, 4000)
@@ -157,11 +165,21 @@ def test_compiled_hypot_and_remainder_give_math_s_bits():
 
 def test_compiled_segment_is_steady_segment_bit_for_bit():
     from tracked_env.physics.kinematics import COMPILED
+
     rng = np.random.default_rng(4)
     for i in range(2000):
         x, y, h = rng.normal(0.0, 30.0, 3)
         radius = math.inf if i % 5 == 0 else float(rng.uniform(3.0, 300.0))
-        args = (x, y, h, float(rng.uniform(0.5, 4.5)), radius, float(rng.normal(0.0, 1.0)),
-                1.0 if i % 2 else -1.0, 1.0, *rng.normal(0.0, 50.0, 2))
+        args = (
+            x,
+            y,
+            h,
+            float(rng.uniform(0.5, 4.5)),
+            radius,
+            float(rng.normal(0.0, 1.0)),
+            1.0 if i % 2 else -1.0,
+            1.0,
+            *rng.normal(0.0, 50.0, 2),
+        )
         (nx, ny, nh), (ox, oy), angle, closest = steady_segment(*args)
         assert COMPILED.segment(*args) == (nx, ny, nh, ox, oy, angle, closest)

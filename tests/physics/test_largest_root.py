@@ -21,8 +21,7 @@ import math
 
 import numpy as np
 import pytest
-from reference_model import (motion_resistance_coefficient, reference_solve, shear_capacity,
-                             slope_loads)
+from reference_model import motion_resistance_coefficient, reference_solve, shear_capacity, slope_loads
 from scipy.optimize import brentq
 
 import tracked_env as te
@@ -51,14 +50,18 @@ def scan_roots(vehicle, soil, speed, radius, turn, grade, side_slope, accelerati
     work = K.new_work(xn, K.PIVOT_REFINE if radius < vehicle.tread_m / 2 else 1)
 
     def f(mu):
-        return mu - K._map(mu, params, speed, radius, slope, track_loads, fmax_o, fmax_i,
-                           yn, yw, xn, xw, work)
+        return mu - K._map(
+            mu, params, speed, radius, slope, track_loads, fmax_o, fmax_i, yn, yw, xn, xw, work
+        )
 
     length, c_y = vehicle.track_length_m, vehicle.cg_offset_longitudinal_m
     qn = abs(loads["Q"]) / n_load
     m_max = 4 * (fmax_o + fmax_i) * (length / 2 + abs(c_y)) / (n_load * length)
-    grid = np.geomspace(max(qn, length * qn / (2 * radius)) * (1 + 1e-9),
-                        (m_max + math.sqrt(m_max ** 2 + 4 * qn ** 2)) / 2, SCAN_POINTS)
+    grid = np.geomspace(
+        max(qn, length * qn / (2 * radius)) * (1 + 1e-9),
+        (m_max + math.sqrt(m_max**2 + 4 * qn**2)) / 2,
+        SCAN_POINTS,
+    )
     values = np.array([f(mu) for mu in grid])
     assert values[-1] >= 0.0
     roots = [grid[0]] if abs(values[0]) <= 1e-6 * grid[0] else []
@@ -72,11 +75,14 @@ def scan_roots(vehicle, soil, speed, radius, turn, grade, side_slope, accelerati
 def check_largest(vehicle, soil, speed, radius, turn, grade, side_slope, acceleration):
     """Assert that the cold solve's mu_t is the largest scanned root (module doc); returns the
     roots."""
-    got = te.solve_turn(vehicle, soil, speed, radius, turn=turn, grade=grade,
-                        side_slope=side_slope, acceleration=acceleration)
+    got = te.solve_turn(
+        vehicle, soil, speed, radius, turn=turn, grade=grade, side_slope=side_slope, acceleration=acceleration
+    )
     roots = scan_roots(vehicle, soil, speed, radius, turn, grade, side_slope, acceleration)
-    where = (f"{vehicle.name} on {soil.name}, V {speed}, R {radius}, {turn}, grade "
-             f"{grade / DEG:.2f} deg, side slope {side_slope / DEG:.2f} deg, a_x {acceleration}")
+    where = (
+        f"{vehicle.name} on {soil.name}, V {speed}, R {radius}, {turn}, grade "
+        f"{grade / DEG:.2f} deg, side slope {side_slope / DEG:.2f} deg, a_x {acceleration}"
+    )
     assert roots, where
     assert got.mu_t is not None, where
     assert min(abs(got.mu_t / root - 1) for root in roots) <= 1e-4, (where, got.mu_t, roots)
@@ -127,8 +133,16 @@ MULTI_ROOT = (
 @pytest.mark.parametrize("case", MULTI_ROOT, ids=lambda c: f"{c[0]}-{c[1]}-{c[2]}-{c[3]}")
 def test_multi_root_cases_take_the_largest_root(case):
     vehicle_name, soil_name, speed, radius, turn, grade, side, accel = case
-    roots = check_largest(te.load_vehicle(vehicle_name), te.load_soil(soil_name), speed,
-                             radius, turn, grade * DEG, side * DEG, accel)
+    roots = check_largest(
+        te.load_vehicle(vehicle_name),
+        te.load_soil(soil_name),
+        speed,
+        radius,
+        turn,
+        grade * DEG,
+        side * DEG,
+        accel,
+    )
     assert roots[-1] > roots[0] * (1 + SAME)  # the case has distinct roots
 
 
@@ -137,11 +151,18 @@ def test_multi_root_cases_take_the_largest_root(case):
 ABOVE_FALLS_BELOW = {
     # roots 0.785 (both tracks braking beyond F_max), 0.854 (the inner track braking beyond
     # F_max); the map falls to 0.75 at the top of the bracket
-    "lete_sand_downhill_side_slope": ("lete-sand", 1.5, 3.524, -30 * DEG, 30 * DEG, 0.0, 0.8544,
-                                      "inner_track_skid"),
+    "lete_sand_downhill_side_slope": (
+        "lete-sand",
+        1.5,
+        3.524,
+        -30 * DEG,
+        30 * DEG,
+        0.0,
+        0.8544,
+        "inner_track_skid",
+    ),
     # roots |Q|/N = 0.0991 (both tracks spinning at 100 % slip), 0.229 (the outer track spinning)
-    "snow_us_uphill_accelerating": ("snow-us", 1.5, 2.3495, 10 * DEG, 0.0, 2.0, 0.2288,
-                                    "immobilised"),
+    "snow_us_uphill_accelerating": ("snow-us", 1.5, 2.3495, 10 * DEG, 0.0, 2.0, 0.2288, "immobilised"),
 }
 
 
@@ -171,12 +192,16 @@ def test_slip_levels_are_where_a_thrust_reaches_them(case):
     w, length, k = vehicle.weight_n, vehicle.track_length_m, soil.shear_deformation_modulus_m
     track_loads = np.array([max(loads["W_o"], 0.0), max(loads["W_i"], 0.0)])
     fmax = [shear_capacity(vehicle, soil, load) for load in track_loads]
-    slope = (loads["Q"] * G / w, loads["N"] / w, loads["L"] / 2,
-             motion_resistance_coefficient(vehicle, soil, loads["N"] / 2))
+    slope = (
+        loads["Q"] * G / w,
+        loads["N"] / w,
+        loads["L"] / 2,
+        motion_resistance_coefficient(vehicle, soil, loads["N"] / 2),
+    )
     params = S._params(vehicle, soil, turn)
     lk = length / k
     ratios = [janosi(lk), -1.0]  # thrust / F_max, signed by the track's sense: capacities,
-    for zeta in K.SLIP_LEVELS:   # then the slips 1 - zeta (driving) and 1 - 1/zeta (braking)
+    for zeta in K.SLIP_LEVELS:  # then the slips 1 - zeta (driving) and 1 - 1/zeta (braking)
         ratios += [janosi((1 - zeta) * lk), -janosi((1 / zeta - 1) * lk)]
     senses = [1.0 if radius + s * vehicle.tread_m / 2 >= 0 else -1.0 for s in (1, -1)]
     mu = K._bracket_top(params, slope, *fmax)
@@ -186,14 +211,15 @@ def test_slip_levels_are_where_a_thrust_reaches_them(case):
         if mu <= abs(loads["Q"]) / loads["N"]:
             break
         thrusts = K._forces(mu, params, speed, radius, slope, track_loads)[2:]
-        hits = [(j, r) for j in range(2) for r in ratios
-                if abs(thrusts[j] * senses[j] / fmax[j] - r) <= 1e-9]
+        hits = [(j, r) for j in range(2) for r in ratios if abs(thrusts[j] * senses[j] / fmax[j] - r) <= 1e-9]
         assert hits, (mu, thrusts)
         levels += 1
         if any(r in ratios[:2] for _, r in hits):
             capacities += 1
-            states = [K._track_states(x, params, speed, radius, slope, track_loads, *fmax)
-                      for x in (mu * (1 + 1e-7), mu * (1 - 1e-7))]
+            states = [
+                K._track_states(x, params, speed, radius, slope, track_loads, *fmax)
+                for x in (mu * (1 + 1e-7), mu * (1 - 1e-7))
+            ]
             assert any(states[0][1 + 3 * j] != states[1][1 + 3 * j] for j, _ in hits)
     assert levels >= 2 and capacities >= 1
 
@@ -222,8 +248,7 @@ def test_random_catalogue_cases_take_the_largest_root():
     rng = np.random.default_rng(1)
     checked = multi = 0
     for case in draw_cases(rng, 3000):
-        got = te.solve_turn(*case[:4], turn=case[4], grade=case[5], side_slope=case[6],
-                            acceleration=case[7])
+        got = te.solve_turn(*case[:4], turn=case[4], grade=case[5], side_slope=case[6], acceleration=case[7])
         if got.reason in FIXED_POINT_FAILURES or (got.traversable and rng.random() < 0.1):
             roots = check_largest(*case)
             checked += 1

@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 import pytest
-
 from test_agreement import _compare, _floors
+
 import tracked_env as te
 
 SPEED_KEYS = {"sprocket_speed_outer_rad_s": "slip_outer", "sprocket_speed_inner_rad_s": "slip_inner"}
@@ -32,9 +32,11 @@ def _random_pivot_turns(n, seed=27):
         vehicle, soil = vehicles[rng.integers(len(vehicles))], soils[rng.integers(len(soils))]
         radius = float(rng.uniform(0.02, 0.99) * vehicle.tread_m / 2)
         speed = float(math.sqrt(rng.uniform(0.002, 0.6) * 9.81 * radius))
-        kw = {"turn": ("left", "right")[rng.integers(2)],
-              "grade": float(np.radians(rng.uniform(-15, 15))),
-              "side_slope": float(np.radians(rng.uniform(-15, 15)))}
+        kw = {
+            "turn": ("left", "right")[rng.integers(2)],
+            "grade": float(np.radians(rng.uniform(-15, 15))),
+            "side_slope": float(np.radians(rng.uniform(-15, 15))),
+        }
         default = te.solve_turn(vehicle, soil, speed, radius, **kw)
         if not default.traversable:
             continue

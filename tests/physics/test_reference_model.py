@@ -13,34 +13,64 @@ import subprocess
 import types
 
 import pytest
+from reference_model import (
+    BRAKING_SATURATED_SLIP,
+    CHIANG,
+    EHLERT_LOAM,
+    KAR,
+    KAR_SAND,
+    KING,
+    KING_SAND,
+    REASONS,
+    RESULT_KEYS,
+    driving_capacity,
+    motion_resistance_coefficient,
+    reference_solve,
+    shear_capacity,
+    slip_from_demand,
+    slope_loads,
+    straight_limits,
+    thrust_from_slip,
+    track_turning_moment,
+    wong_soil,
+)
 from scipy.integrate import nquad
 
-from reference_model import (CHIANG, EHLERT_LOAM, KAR, KAR_SAND, KING, KING_SAND,
-                             BRAKING_SATURATED_SLIP, REASONS, RESULT_KEYS, driving_capacity,
-                             motion_resistance_coefficient, reference_solve, shear_capacity,
-                             slip_from_demand, slope_loads, straight_limits, thrust_from_slip,
-                             track_turning_moment, wong_soil)
 from tracked_env.physics.params import G, Soil
 
 # docs/model.md §7. Columns: mu_t, s0 [m], F_o [N], F_i [N], i_o, i_i,
 # omega_o [rad/s], omega_i [rad/s].
 SECTION_7 = {
-    "kar_R10": ((KAR, KAR_SAND, 2.235, 10.0),
-                (0.46699, 0.18833, 37459.2, -23671.3, 0.02576, -0.01197, 10.0929, 7.6737)),
-    "chiang_R20": ((CHIANG, EHLERT_LOAM, 2.0, 20.0),
-                   (0.34995, 0.11069, 43553.8, -22153.2, 0.02385, -0.00709, 6.8093, 5.8119)),
-    "kar_straight": ((KAR, KAR_SAND, 2.0, math.inf),
-                     (0.0, 0.0, 6808.6, 6808.6, 0.002226, 0.002226, 7.8916, 7.8916)),
+    "kar_R10": (
+        (KAR, KAR_SAND, 2.235, 10.0),
+        (0.46699, 0.18833, 37459.2, -23671.3, 0.02576, -0.01197, 10.0929, 7.6737),
+    ),
+    "chiang_R20": (
+        (CHIANG, EHLERT_LOAM, 2.0, 20.0),
+        (0.34995, 0.11069, 43553.8, -22153.2, 0.02385, -0.00709, 6.8093, 5.8119),
+    ),
+    "kar_straight": (
+        (KAR, KAR_SAND, 2.0, math.inf),
+        (0.0, 0.0, 6808.6, 6808.6, 0.002226, 0.002226, 7.8916, 7.8916),
+    ),
 }
-COLUMNS = ("mu_t", "turn_centre_shift_m", "thrust_outer_n", "thrust_inner_n", "slip_outer",
-           "slip_inner", "sprocket_speed_outer_rad_s", "sprocket_speed_inner_rad_s")
+COLUMNS = (
+    "mu_t",
+    "turn_centre_shift_m",
+    "thrust_outer_n",
+    "thrust_inner_n",
+    "slip_outer",
+    "slip_inner",
+    "sprocket_speed_outer_rad_s",
+    "sprocket_speed_inner_rad_s",
+)
 
 
 def test_kar_motion_resistance_from_cone_index():
     # docs/model.md §2: C_n = CI b l/(W/2) = 14.285, mu_r = 0.45/C_n + 0.045 = 0.0765.
     mu_r = motion_resistance_coefficient(KAR, KAR_SAND)
     assert mu_r == pytest.approx(0.0765, abs=5e-5)
-    assert mu_r == pytest.approx(0.076, rel=0.01)          # the paper's value
+    assert mu_r == pytest.approx(0.076, rel=0.01)  # the paper's value
 
 
 def test_bekker_motion_resistance_closed_form_for_n_equal_1():
@@ -53,7 +83,8 @@ def test_bekker_motion_resistance_closed_form_for_n_equal_1():
     # the cone-index choice is honoured when both sets are given
     both = soil.replace(cone_index_pa=5e5, motion_resistance="cone_index")
     assert motion_resistance_coefficient(CHIANG, both) == pytest.approx(
-        0.45 / (5e5 * b * l / (CHIANG.weight_n / 2)) + 0.045, rel=1e-12)
+        0.45 / (5e5 * b * l / (CHIANG.weight_n / 2)) + 0.045, rel=1e-12
+    )
 
 
 @pytest.mark.parametrize("case", sorted(SECTION_7))
@@ -72,20 +103,28 @@ def test_section_7_lateral_skid_example():
     result = reference_solve(KAR, KAR_SAND, 6.0, 2.0)
     assert result["traversable"] is False and result["reason"] == "lateral_skid"
     given = {k for k, v in result.items() if v is not None}
-    assert given == {"traversable", "reason", "mu_r", "fmax_outer_n", "fmax_inner_n",
-                     "normal_load_outer_n", "normal_load_inner_n"}
+    assert given == {
+        "traversable",
+        "reason",
+        "mu_r",
+        "fmax_outer_n",
+        "fmax_inner_n",
+        "normal_load_outer_n",
+        "normal_load_inner_n",
+    }
     w, a = KAR.weight_n, 36.0 / 2.0
     w_i = w / 2 - KAR.cg_height_m * w * a / (KAR.tread_m * G)
-    assert w_i < 0        # would also roll over: lateral skid is checked first
+    assert w_i < 0  # would also roll over: lateral skid is checked first
     assert result["fmax_inner_n"] == pytest.approx(
-        KAR.track_width_m * KAR.track_length_m * KAR_SAND.cohesion_pa, rel=1e-12)
+        KAR.track_width_m * KAR.track_length_m * KAR_SAND.cohesion_pa, rel=1e-12
+    )
 
 
 def test_thrust_slip_relation():
     fmax, k, l = 5e4, 0.025, 3.8
     # odd, continuous through the series branch, saturating at F_max
     assert thrust_from_slip(-0.01, fmax, k, l) == -thrust_from_slip(0.01, fmax, k, l)
-    x = 1e-4                                              # series/closed-form switch
+    x = 1e-4  # series/closed-form switch
     below = thrust_from_slip(x * (1 - 1e-9) * k / l, fmax, k, l)
     above = thrust_from_slip(x * (1 + 1e-9) * k / l, fmax, k, l)
     assert below == pytest.approx(above, rel=1e-8)
@@ -98,11 +137,14 @@ def test_thrust_slip_relation():
         for demand, want in ((0.3 * fmax, 0.0123), (-0.3 * fmax, -0.0123)):
             slip, ok = slip_from_demand(demand * v_track, v_track, fmax, k, l)
             assert ok and slip * want > 0
-            assert thrust_from_slip(slip, fmax, k, l) == pytest.approx(abs(demand) * math.copysign(
-                1, slip), rel=1e-10)
+            assert thrust_from_slip(slip, fmax, k, l) == pytest.approx(
+                abs(demand) * math.copysign(1, slip), rel=1e-10
+            )
         assert slip_from_demand(1.001 * f1 * v_track, v_track, fmax, k, l) == (1.0, False)
         assert slip_from_demand(-1.001 * fmax * v_track, v_track, fmax, k, l) == (
-            BRAKING_SATURATED_SLIP, False)
+            BRAKING_SATURATED_SLIP,
+            False,
+        )
         slip, ok = slip_from_demand(0.999999 * f1 * v_track, v_track, fmax, k, l)
         assert ok and 0.99 < slip < 1
 
@@ -116,7 +158,7 @@ def test_turning_moment_quadrature_against_adaptive_quadrature():
     om = v / big_r
     tau = 1040 + (w / 2 - 1.27 * w * a_g / big_b) / (b * l) * math.tan(math.radians(28))
     inv_r_omega = (1 + 0.01197) / (om * (big_r - big_b / 2))
-    x_c = math.sqrt(big_r ** 2 - s0 ** 2) - big_b / 2
+    x_c = math.sqrt(big_r**2 - s0**2) - big_b / 2
     y_lo, y_hi = -l / 2 - s0, l / 2 - s0
     gauss = track_turning_moment(x_c, y_lo, y_hi, b, om, inv_r_omega, 1.0, tau, k)
 
@@ -129,9 +171,14 @@ def test_turning_moment_quadrature_against_adaptive_quadrature():
 
     x_star = 1 / (om * inv_r_omega) - x_c
     assert abs(x_star) < b / 2
-    adaptive, _ = nquad(integrand, [[-b / 2, b / 2], [y_lo, y_hi]],
-                        opts=[{"points": [x_star], "epsabs": 1e-6, "epsrel": 1e-10, "limit": 200},
-                              {"points": [0.0], "epsabs": 1e-4, "epsrel": 1e-10, "limit": 200}])
+    adaptive, _ = nquad(
+        integrand,
+        [[-b / 2, b / 2], [y_lo, y_hi]],
+        opts=[
+            {"points": [x_star], "epsabs": 1e-6, "epsrel": 1e-10, "limit": 200},
+            {"points": [0.0], "epsabs": 1e-4, "epsrel": 1e-10, "limit": 200},
+        ],
+    )
     assert gauss == pytest.approx(adaptive, rel=1e-6)
     assert gauss > 0
 
@@ -158,13 +205,20 @@ def test_wide_turn_tends_to_straight_running():
     # mu_t falls like 1/R (the slips, hence the sliding directions, scale with it), so
     # M_r -> 0 and a very wide turn approaches straight running.
     straight = reference_solve(CHIANG, EHLERT_LOAM, 2.0, math.inf)
-    assert straight["thrust_outer_n"] == pytest.approx(motion_resistance_coefficient(
-        CHIANG, EHLERT_LOAM) * CHIANG.weight_n / 2, rel=1e-12)
+    assert straight["thrust_outer_n"] == pytest.approx(
+        motion_resistance_coefficient(CHIANG, EHLERT_LOAM) * CHIANG.weight_n / 2, rel=1e-12
+    )
     wide = reference_solve(CHIANG, EHLERT_LOAM, 2.0, 1e7)
     wider = reference_solve(CHIANG, EHLERT_LOAM, 2.0, 1e8)
     assert wide["mu_t"] * 1e7 == pytest.approx(wider["mu_t"] * 1e8, rel=1e-4)
-    for key in ("thrust_outer_n", "thrust_inner_n", "slip_outer", "slip_inner",
-                "sprocket_speed_outer_rad_s", "sprocket_speed_inner_rad_s"):
+    for key in (
+        "thrust_outer_n",
+        "thrust_inner_n",
+        "slip_outer",
+        "slip_inner",
+        "sprocket_speed_outer_rad_s",
+        "sprocket_speed_inner_rad_s",
+    ):
         assert wide[key] == pytest.approx(straight[key], rel=1e-4), key
 
 
@@ -176,33 +230,43 @@ def test_kinematics_and_signs_when_the_inner_track_runs_backwards():
     assert res["traversable"] is True
     om, r, half_b = v / big_r, CHIANG.sprocket_radius_m, CHIANG.tread_m / 2
     assert res["sprocket_speed_inner_rad_s"] < 0 < res["sprocket_speed_outer_rad_s"]
-    assert res["thrust_inner_n"] < 0 and res["slip_inner"] > 0       # driving backwards
+    assert res["thrust_inner_n"] < 0 and res["slip_inner"] > 0  # driving backwards
     for side, track_speed in (("outer", om * (big_r + half_b)), ("inner", om * (big_r - half_b))):
         omega, slip = res[f"sprocket_speed_{side}_rad_s"], res[f"slip_{side}"]
         assert r * omega * (1 - slip) == pytest.approx(track_speed, rel=1e-12)  # eqs 11-12
         assert res[f"torque_{side}_nm"] == pytest.approx(res[f"thrust_{side}_n"] * r, rel=1e-12)
-    assert res["mu_t"] > 1              # light vehicle on heavy clay (docs/model.md §4)
+    assert res["mu_t"] > 1  # light vehicle on heavy clay (docs/model.md §4)
     # the fixed point satisfies eqs 5-8 with its own mu_t
     w, a_g = CHIANG.weight_n, v * v / big_r / G
     mu, l, s0 = res["mu_t"], CHIANG.track_length_m, res["turn_centre_shift_m"]
     assert s0 == pytest.approx(l * a_g / (2 * mu), rel=1e-12)
     m_r = mu * w * l / 4 * (1 - (a_g / mu) ** 2)
     assert res["thrust_outer_n"] - res["thrust_inner_n"] == pytest.approx(
-        2 * CHIANG.cg_height_m * w * a_g / CHIANG.tread_m * res["mu_r"] + 2 * m_r / CHIANG.tread_m,
-        rel=1e-12)
+        2 * CHIANG.cg_height_m * w * a_g / CHIANG.tread_m * res["mu_r"] + 2 * m_r / CHIANG.tread_m, rel=1e-12
+    )
 
 
 def test_rollover():
     soil = wong_soil("heavy_clay_25_wes", 0.006)
     v, big_r = 4.0, 1.5
     a_g = v * v / big_r / G
-    assert CHIANG.tread_m / (2 * CHIANG.cg_height_m) < a_g < soil.tan_phi + 2 * (
-        CHIANG.track_width_m * CHIANG.track_length_m * soil.cohesion_pa / CHIANG.weight_n)
+    assert (
+        CHIANG.tread_m / (2 * CHIANG.cg_height_m)
+        < a_g
+        < soil.tan_phi
+        + 2 * (CHIANG.track_width_m * CHIANG.track_length_m * soil.cohesion_pa / CHIANG.weight_n)
+    )
     res = reference_solve(CHIANG, soil, v, big_r)
     assert res["reason"] == "rollover" and res["traversable"] is False
     assert {k for k, v in res.items() if v is not None} == {
-        "traversable", "reason", "mu_r", "fmax_outer_n", "fmax_inner_n",
-        "normal_load_outer_n", "normal_load_inner_n"}
+        "traversable",
+        "reason",
+        "mu_r",
+        "fmax_outer_n",
+        "fmax_inner_n",
+        "normal_load_outer_n",
+        "normal_load_inner_n",
+    }
     assert res["normal_load_inner_n"] < 0
     assert res["fmax_inner_n"] == pytest.approx(shear_capacity(CHIANG, soil, 0.0), rel=1e-12)
 
@@ -211,8 +275,16 @@ def _check_failed(res, failing, reason):
     assert res["traversable"] is False and res["reason"] == reason
     assert res["margin"] is None
     assert res[f"slip_{failing}"] is None and res[f"sprocket_speed_{failing}_rad_s"] is None
-    for key in ("mu_t", "turn_centre_shift_m", "thrust_outer_n", "thrust_inner_n",
-                "utilisation_outer", "utilisation_inner", "torque_outer_nm", "torque_inner_nm"):
+    for key in (
+        "mu_t",
+        "turn_centre_shift_m",
+        "thrust_outer_n",
+        "thrust_inner_n",
+        "utilisation_outer",
+        "utilisation_inner",
+        "torque_outer_nm",
+        "torque_inner_nm",
+    ):
         assert res[key] is not None, key
 
 
@@ -242,7 +314,7 @@ def test_inner_track_skid():
     soil = wong_soil("dry_sand_lll", 0.025)
     res = reference_solve(CHIANG, soil, 4.0, 3.0)
     _check_failed(res, "inner", "inner_track_skid")
-    assert res["thrust_inner_n"] < -res["fmax_inner_n"]                    # braking, beyond F_max
+    assert res["thrust_inner_n"] < -res["fmax_inner_n"]  # braking, beyond F_max
     assert res["utilisation_inner"] > 1 > res["utilisation_outer"]
     assert res["slip_outer"] > 0
 
@@ -250,7 +322,7 @@ def test_inner_track_skid():
 def test_lateral_skid_when_the_turn_centre_shift_would_reach_the_radius():
     # a/g = 0.085 is far below tan(phi), but the root of eq 30 would need s0 >= R.
     res = reference_solve(CHIANG, EHLERT_LOAM, 0.5, 0.3)
-    assert 0.5 ** 2 / 0.3 / G < EHLERT_LOAM.tan_phi
+    assert 0.5**2 / 0.3 / G < EHLERT_LOAM.tan_phi
     assert res["reason"] == "lateral_skid" and res["mu_t"] is None
 
 
@@ -259,7 +331,7 @@ def test_turning_moment_converges_when_the_track_hardly_moves():
     # of yaw and the shear displacement winds round the turn centre; the automatic
     # refinement along y must still give the converged moment.
     l, b, om = 0.19, 0.0508, 0.09
-    inv_r_omega = 80.0 / (om * l)                    # theta_max = Omega l/(r omega) = 80 rad
+    inv_r_omega = 80.0 / (om * l)  # theta_max = Omega l/(r omega) = 80 rad
     args = (0.003, -l / 2, l / 2, b, om, inv_r_omega, 1.0, 2000.0, 0.03)
     default = track_turning_moment(*args)
     fine = track_turning_moment(*args, n_nodes=64, n_sub=8)
@@ -279,7 +351,7 @@ def test_largest_root_of_eq_30_is_taken():
     assert results[1]["mu_t"] == pytest.approx(results[0]["mu_t"], rel=0.05)
     assert results[1]["mu_t"] < results[0]["mu_t"]
     a_g = 4.0 / 1.55 / G
-    bound = vehicle.track_length_m * a_g / (2 * 1.55)          # mu_t where s0 = R
+    bound = vehicle.track_length_m * a_g / (2 * 1.55)  # mu_t where s0 = R
     assert 1.1 * bound < results[1]["mu_t"]
 
 
@@ -287,7 +359,7 @@ def test_largest_root_of_eq_30_is_taken():
 # docs/model.md §9: slopes and longitudinal acceleration
 # ----------------------------------------------------------------------------------
 
-HEAVY_CLAY_25 = wong_soil("heavy_clay_25_wes", 0.006)     # K as in the catalogue's heavy-clay-25
+HEAVY_CLAY_25 = wong_soil("heavy_clay_25_wes", 0.006)  # K as in the catalogue's heavy-clay-25
 DEG = math.pi / 180
 
 
@@ -330,11 +402,24 @@ LIMIT_PAIRS = {
     "kar-heavy_clay": (KAR, HEAVY_CLAY_25),
     "chiang-heavy_clay": (CHIANG, HEAVY_CLAY_25),
     "chiang-snow_sweden": (CHIANG, wong_soil("snow_sweden", 0.03)),
-    "chiang-weak_cohesive": (CHIANG, Soil("weak_cohesive", cohesion_pa=20e3, friction_angle_deg=5.0,
-                                          shear_deformation_modulus_m=0.02, cone_index_pa=120e3)),
+    "chiang-weak_cohesive": (
+        CHIANG,
+        Soil(
+            "weak_cohesive",
+            cohesion_pa=20e3,
+            friction_angle_deg=5.0,
+            shear_deformation_modulus_m=0.02,
+            cone_index_pa=120e3,
+        ),
+    ),
 }
-LIMIT_INPUTS = {"grade_up": "grade", "grade_down": "grade", "side": "side_slope",
-                "accel": "acceleration", "braking": "acceleration"}
+LIMIT_INPUTS = {
+    "grade_up": "grade",
+    "grade_down": "grade",
+    "side": "side_slope",
+    "accel": "acceleration",
+    "braking": "acceleration",
+}
 
 
 @pytest.mark.parametrize("pair", list(LIMIT_PAIRS))
@@ -343,7 +428,7 @@ def test_straight_limits_match_the_closed_forms(pair):
     assert _straight(vehicle, soil)["traversable"] is True
     for name, (limit, reason) in straight_limits(vehicle, soil).items():
         key = LIMIT_INPUTS[name]
-        for sign in ((+1, -1) if name == "side" else (+1,)):
+        for sign in (+1, -1) if name == "side" else (+1,):
             inside = _straight(vehicle, soil, **{key: sign * limit * (1 - 1e-9)})
             beyond = _straight(vehicle, soil, **{key: sign * limit * (1 + 1e-9)})
             assert inside["traversable"] is True, (name, sign, limit)
@@ -358,7 +443,12 @@ def test_kar_section_9_limits_in_degrees():
     assert 25 < math.degrees(limits["side"][0]) < 30
     assert 3.0 < limits["accel"][0] and -6.5 < limits["braking"][0] < -5.5
     assert [reason for _, reason in limits.values()] == [
-        "immobilised", "longitudinal_skid", "lateral_skid", "immobilised", "longitudinal_skid"]
+        "immobilised",
+        "longitudinal_skid",
+        "lateral_skid",
+        "immobilised",
+        "longitudinal_skid",
+    ]
     clay = straight_limits(KAR, HEAVY_CLAY_25)["side"]
     assert clay == (math.atan(KAR.tread_m / (2 * KAR.cg_height_m)), "rollover")
 
@@ -384,8 +474,7 @@ def test_verdict_order_rollover_before_immobilised():
     assert theta > straight_limits(KAR, KAR_SAND)["grade_up"][0]
     assert KAR.cg_height_m * math.sin(theta) >= math.cos(theta) * KAR.track_length_m / 2
     assert _straight(grade=theta)["reason"] == "rollover"
-    assert REASONS == ("lateral_skid", "rollover", "immobilised", "longitudinal_skid",
-                       "inner_track_skid")
+    assert REASONS == ("lateral_skid", "rollover", "immobilised", "longitudinal_skid", "inner_track_skid")
 
 
 def test_section_9_worked_example():
@@ -399,8 +488,7 @@ def test_section_9_worked_example():
     # the fixed point satisfies §9's s0 and eq 30 with Q/N in place of a/g
     loads = slope_loads(KAR, 2.235, 10.0, side_slope=10 * DEG)
     q = loads["Q"] / loads["N"]
-    assert res["turn_centre_shift_m"] == pytest.approx(
-        KAR.track_length_m * q / (2 * res["mu_t"]), rel=1e-12)
+    assert res["turn_centre_shift_m"] == pytest.approx(KAR.track_length_m * q / (2 * res["mu_t"]), rel=1e-12)
     assert (res["normal_load_outer_n"], res["normal_load_inner_n"]) == (loads["W_o"], loads["W_i"])
 
 
@@ -412,14 +500,13 @@ def test_section_9_loads():
     for turn, beta_out in (("left", beta), ("right", -beta)):
         loads = slope_loads(CHIANG, v, big_r, turn, theta, beta, a_x)
         assert loads["N"] == pytest.approx(w * math.cos(theta) * math.cos(beta), rel=1e-15)
-        assert loads["Q"] == pytest.approx(w * a_g + w * math.cos(theta) * math.sin(beta_out),
-                                           rel=1e-15)
+        assert loads["Q"] == pytest.approx(w * a_g + w * math.cos(theta) * math.sin(beta_out), rel=1e-15)
         assert loads["L"] == pytest.approx(w * math.sin(theta) + w * a_x / G, rel=1e-15)
         assert loads["W_o"] + loads["W_i"] == pytest.approx(loads["N"], rel=1e-15)
         assert loads["W_o"] - loads["W_i"] == pytest.approx(2 * h * loads["Q"] / big_b, rel=1e-14)
     straight = slope_loads(CHIANG, v, math.inf, "right", theta, beta, a_x)
     assert straight == slope_loads(CHIANG, v, math.inf, "left", theta, beta, a_x)
-    assert straight["Q"] == w * math.cos(theta) * math.sin(beta)        # left-turn convention
+    assert straight["Q"] == w * math.cos(theta) * math.sin(beta)  # left-turn convention
     # level ground at constant speed: §2's loads
     level = slope_loads(CHIANG, v, big_r)
     transfer = h * w * v * v / big_r / (big_b * G)
@@ -444,7 +531,8 @@ def test_straight_running_on_a_slope_closed_form():
         assert res[f"fmax_{side}_n"] == pytest.approx(fmax, rel=1e-15)
         assert thrust_from_slip(res[f"slip_{side}"], fmax, k, l) == pytest.approx(force, rel=1e-10)
         assert r * res[f"sprocket_speed_{side}_rad_s"] * (1 - res[f"slip_{side}"]) == pytest.approx(
-            2.0, rel=1e-14)
+            2.0, rel=1e-14
+        )
     # beta < 0: the left (inner) side is lower and carries more
     assert res["normal_load_inner_n"] > res["normal_load_outer_n"]
     assert res["margin"] == pytest.approx(1 - max(res["utilisation_outer"], res["utilisation_inner"]))
@@ -464,8 +552,9 @@ def test_turns_on_slopes_reach_the_braking_reasons():
     # uphill the outer track runs out of thrust
     up = reference_solve(KAR, KAR_SAND, 2.0, 10.0, grade=20 * DEG)
     assert up["reason"] == "immobilised"
-    assert up["thrust_outer_n"] > driving_capacity(up["fmax_outer_n"], KAR_SAND.shear_deformation_modulus_m,
-                                                   KAR.track_length_m)
+    assert up["thrust_outer_n"] > driving_capacity(
+        up["fmax_outer_n"], KAR_SAND.shear_deformation_modulus_m, KAR.track_length_m
+    )
 
 
 def test_slope_pulling_inward_gives_a_negative_shift():
@@ -476,12 +565,14 @@ def test_slope_pulling_inward_gives_a_negative_shift():
     assert loads["Q"] < 0 and loads["W_i"] > loads["W_o"]
     assert res["traversable"] is True and -0.5 < res["turn_centre_shift_m"] < 0
     assert res["turn_centre_shift_m"] == pytest.approx(
-        CHIANG.track_length_m * loads["Q"] / (2 * res["mu_t"] * loads["N"]), rel=1e-12)
+        CHIANG.track_length_m * loads["Q"] / (2 * res["mu_t"] * loads["N"]), rel=1e-12
+    )
     assert res["mu_t"] > abs(loads["Q"]) / loads["N"]
     steeper = reference_solve(CHIANG, EHLERT_LOAM, 0.5, 0.5, side_slope=-14 * DEG)
     assert steeper["reason"] == "lateral_skid" and steeper["mu_t"] is None
     assert abs(slope_loads(CHIANG, 0.5, 0.5, "left", 0.0, -14 * DEG)["Q"]) < (
-        CHIANG.weight_n * math.cos(14 * DEG) * EHLERT_LOAM.tan_phi)      # not the closed form
+        CHIANG.weight_n * math.cos(14 * DEG) * EHLERT_LOAM.tan_phi
+    )  # not the closed form
 
 
 def test_slope_balancing_the_centrifugal_load():
@@ -495,7 +586,8 @@ def test_slope_balancing_the_centrifugal_load():
     assert res["traversable"] is True
     assert abs(res["turn_centre_shift_m"]) < 1e-9
     assert res["thrust_outer_n"] - res["thrust_inner_n"] == pytest.approx(
-        2 * res["mu_t"] * loads["N"] * CHIANG.track_length_m / 4 / CHIANG.tread_m, rel=1e-9)
+        2 * res["mu_t"] * loads["N"] * CHIANG.track_length_m / 4 / CHIANG.tread_m, rel=1e-9
+    )
 
 
 def test_slopes_mirror_symmetry():
@@ -519,8 +611,12 @@ def test_slopes_mirror_symmetry():
 
 
 def test_slope_inputs_are_checked():
-    for bad in ({"grade": math.pi / 2}, {"side_slope": -2.0}, {"grade": math.nan},
-                {"acceleration": math.inf}):
+    for bad in (
+        {"grade": math.pi / 2},
+        {"side_slope": -2.0},
+        {"grade": math.nan},
+        {"acceleration": math.inf},
+    ):
         with pytest.raises(ValueError, match=next(iter(bad))):
             reference_solve(KAR, KAR_SAND, 1.0, 10.0, **bad)
 
@@ -533,8 +629,7 @@ LEVEL_CASES = {
     "kar_R10": (KAR, KAR_SAND, 2.235, 10.0, "left"),
     "chiang_R20_right": (CHIANG, EHLERT_LOAM, 2.0, 20.0, "right"),
     "kar_straight": (KAR, KAR_SAND, 2.0, math.inf, "left"),
-    "king_offset_R_below_half_tread": (KING.replace(cg_offset_lateral_m=0.01), KING_SAND, 0.1,
-                                       0.05, "right"),
+    "king_offset_R_below_half_tread": (KING.replace(cg_offset_lateral_m=0.01), KING_SAND, 0.1, 0.05, "right"),
     "lateral_skid": (KAR, KAR_SAND, 6.0, 2.0, "left"),
     "lateral_skid_shift": (CHIANG, EHLERT_LOAM, 0.5, 0.3, "left"),
     "rollover": (CHIANG, HEAVY_CLAY_25, 4.0, 1.5, "left"),
@@ -551,7 +646,11 @@ def _level_reference():
     try:
         source = subprocess.run(
             ["git", "-C", str(root), "show", f"{LEVEL_REFERENCE_COMMIT}:tests/physics/reference_model.py"],
-            capture_output=True, text=True, check=True, timeout=30).stdout
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=30,
+        ).stdout
     except (OSError, subprocess.SubprocessError):
         pytest.skip("the git history holding the level-ground reference is not available")
     module = types.ModuleType("level_reference_model")
@@ -562,10 +661,11 @@ def _level_reference():
 @pytest.mark.parametrize("name", list(LEVEL_CASES))
 def test_zero_slopes_reduce_to_the_level_ground_reference(name):
     vehicle, soil, speed, radius, turn = LEVEL_CASES[name]
-    quadrature = {"n_nodes": 16, "n_sub": 2}          # the same (coarse) rule for both: speed
+    quadrature = {"n_nodes": 16, "n_sub": 2}  # the same (coarse) rule for both: speed
     old = _level_reference().reference_solve(vehicle, soil, speed, radius, turn=turn, **quadrature)
-    new = reference_solve(vehicle, soil, speed, radius, turn=turn, grade=0.0, side_slope=0.0,
-                          acceleration=0.0, **quadrature)
+    new = reference_solve(
+        vehicle, soil, speed, radius, turn=turn, grade=0.0, side_slope=0.0, acceleration=0.0, **quadrature
+    )
     assert set(new) == set(old) | {"normal_load_outer_n", "normal_load_inner_n"}
     for key, value in old.items():
         if isinstance(value, float):

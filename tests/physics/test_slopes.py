@@ -30,9 +30,12 @@ def _floats(result):
 
 # ---- level ground at constant speed is sections 2-5, to the bit ---------------------------
 
-LEVEL_CASES = [(v, s, turn) for v in ("kar", "chiang", "kings")
-               for s in ("kar-dry-sand", "ehlert-sandy-loam", "kings-sand", "heavy-clay-25", "snow-us")
-               for turn in ("left", "right")]
+LEVEL_CASES = [
+    (v, s, turn)
+    for v in ("kar", "chiang", "kings")
+    for s in ("kar-dry-sand", "ehlert-sandy-loam", "kings-sand", "heavy-clay-25", "snow-us")
+    for turn in ("left", "right")
+]
 
 
 @pytest.mark.parametrize("vehicle,soil,turn", LEVEL_CASES)
@@ -44,29 +47,40 @@ def test_zero_slopes_equal_the_level_solver_exactly(vehicle, soil, turn):
     radii = np.exp(rng.uniform(math.log(0.3 * vehicle.tread_m), math.log(150 * vehicle.tread_m), 24))
     radii[:3] = STRAIGHT
     level = te.solve_turns(vehicle, soil, speeds, radii, turn=turn)
-    zeros = te.solve_turns(vehicle, soil, speeds, radii, turn=turn, grade=0.0, side_slope=-0.0,
-                           acceleration=np.zeros(24))
+    zeros = te.solve_turns(
+        vehicle, soil, speeds, radii, turn=turn, grade=0.0, side_slope=-0.0, acceleration=np.zeros(24)
+    )
     assert np.array_equal(level.reason, zeros.reason)
     assert len(set(level.reason.tolist())) >= 2  # the sample reaches more than one verdict
     for key in te.OUTPUT_KEYS[2:]:
         a, b = np.ma.filled(level.values[key], np.nan), np.ma.filled(zeros.values[key], np.nan)
         assert np.array_equal(a, b, equal_nan=True), key
     for k in range(0, 24, 6):  # and the scalar entry point agrees with the batch
-        one = te.solve_turn(vehicle, soil, float(speeds[k]), float(radii[k]), turn=turn,
-                            grade=0.0, side_slope=0.0, acceleration=0.0)
-        assert _floats(one) == _floats(te.solve_turn(vehicle, soil, float(speeds[k]), float(radii[k]),
-                                                     turn=turn))
+        one = te.solve_turn(
+            vehicle,
+            soil,
+            float(speeds[k]),
+            float(radii[k]),
+            turn=turn,
+            grade=0.0,
+            side_slope=0.0,
+            acceleration=0.0,
+        )
+        assert _floats(one) == _floats(
+            te.solve_turn(vehicle, soil, float(speeds[k]), float(radii[k]), turn=turn)
+        )
 
 
 def test_level_normal_loads_are_the_section_2_load_transfer():
     r = te.solve_turn(KAR, KAR_SAND, 2.235, 10.0)
-    transfer = KAR.cg_height_m * KAR.weight_n * 2.235 ** 2 / 10.0 / (KAR.tread_m * G)
+    transfer = KAR.cg_height_m * KAR.weight_n * 2.235**2 / 10.0 / (KAR.tread_m * G)
     assert r.normal_load_outer_n == pytest.approx(KAR.weight_n / 2 + transfer, rel=1e-14)
     assert r.normal_load_inner_n == pytest.approx(KAR.weight_n / 2 - transfer, rel=1e-14)
     assert r.to_dict()["normal_load_outer_n"] == r.normal_load_outer_n
 
 
 # ---- the section 9 limits (Kar's vehicle, V = 1 m/s, straight) ----------------------------
+
 
 def _straight_track(theta, beta=0.0, accel=0.0, vehicle=KAR, soil=KAR_SAND):
     """Closed form of one straight-running track (outer = right, the lower one for beta > 0):
@@ -98,8 +112,7 @@ def test_kar_climbs_24_but_not_26_degrees():
 def test_kar_skids_down_33_degrees():
     assert _verdict(grade=-33 * DEG) == "longitudinal_skid"
     # threshold: both tracks must brake harder than F_max
-    limit = brentq(lambda t: _straight_track(t)[2] + _straight_track(t)[3], -40 * DEG, -20 * DEG,
-                   xtol=1e-14)
+    limit = brentq(lambda t: _straight_track(t)[2] + _straight_track(t)[3], -40 * DEG, -20 * DEG, xtol=1e-14)
     assert -33 * DEG < limit
     assert _verdict(grade=limit + 1e-7) is None
     assert _verdict(grade=limit - 1e-7) == "longitudinal_skid"
@@ -113,6 +126,7 @@ def test_kar_slides_sideways_on_a_30_degree_side_slope():
     def excess(beta):  # |Q| - (N tan(phi) + 2 b l c)
         _, _, _, _, _, normal, lateral = _straight_track(0.0, beta)
         return abs(lateral) - (normal * KAR_SAND.tan_phi + 2 * b * l * c)
+
     limit = brentq(excess, 20 * DEG, 40 * DEG, xtol=1e-14)
     assert limit < 30 * DEG
     assert _verdict(side_slope=limit - 1e-7) is None
@@ -144,8 +158,9 @@ def test_kar_accelerates_at_3_and_brakes_at_5_5_but_not_6_5():
     assert _verdict(acceleration=3.0) is None
     assert _verdict(acceleration=-5.5) is None
     assert _verdict(acceleration=-6.5) == "longitudinal_skid"
-    limit = brentq(lambda a: _straight_track(0.0, 0.0, a)[2] + _straight_track(0.0)[3], -8.0, -4.0,
-                   xtol=1e-13)
+    limit = brentq(
+        lambda a: _straight_track(0.0, 0.0, a)[2] + _straight_track(0.0)[3], -8.0, -4.0, xtol=1e-13
+    )
     assert -6.5 < limit < -5.5
     assert _verdict(acceleration=limit + 1e-6) is None
     assert _verdict(acceleration=limit - 1e-6) == "longitudinal_skid"
@@ -179,14 +194,16 @@ def test_braking_beyond_f_max_is_longitudinal_skid_for_the_outer_track_inner_ski
 
 # ---- acceleration in the longitudinal balance -----------------------------------------------
 
+
 @pytest.mark.parametrize("accel", [-2.0, 0.5, 1.5])
 def test_acceleration_adds_w_a_over_g_half_on_each_track(accel):
     base = te.solve_turn(KAR, KAR_SAND, 2.0, STRAIGHT)
     r = te.solve_turn(KAR, KAR_SAND, 2.0, STRAIGHT, acceleration=accel)
     inertial = KAR.weight_n * accel / G
     assert r.traversable
-    assert r.thrust_outer_n + r.thrust_inner_n - (base.thrust_outer_n + base.thrust_inner_n) == \
-        pytest.approx(inertial, rel=1e-12)
+    assert r.thrust_outer_n + r.thrust_inner_n - (base.thrust_outer_n + base.thrust_inner_n) == pytest.approx(
+        inertial, rel=1e-12
+    )
     assert r.thrust_outer_n - base.thrust_outer_n == pytest.approx(inertial / 2, rel=1e-12)
     assert r.thrust_inner_n - base.thrust_inner_n == pytest.approx(inertial / 2, rel=1e-12)
     assert r.mu_r == base.mu_r and r.fmax_outer_n == base.fmax_outer_n  # no pitch load transfer
@@ -194,15 +211,21 @@ def test_acceleration_adds_w_a_over_g_half_on_each_track(accel):
 
 # ---- the section 9 worked slope case --------------------------------------------------------
 
-@pytest.mark.parametrize("quadrature, tol", [(te.FINE_QUADRATURE, 1e-4), (te.DEFAULT_QUADRATURE, 5e-4)],
-                         ids=["fine", "default"])
+
+@pytest.mark.parametrize(
+    "quadrature, tol", [(te.FINE_QUADRATURE, 1e-4), (te.DEFAULT_QUADRATURE, 5e-4)], ids=["fine", "default"]
+)
 def test_worked_slope_case(quadrature, tol):
     # Kar, Kar's sand, V 2.235, R 10 left, beta +10 deg: mu_t 0.6159, s0 0.6395 m, F_o 42 839 N,
     # F_i -28 933 N (docs/model.md §9). The default accuracy is within 2.2e-4 of these.
     r = te.solve_turn(KAR, KAR_SAND, 2.235, 10.0, side_slope=10 * DEG, quadrature=quadrature)
     assert r.traversable
-    expected = {"mu_t": 0.6159, "turn_centre_shift_m": 0.6395, "thrust_outer_n": 42839.0,
-                "thrust_inner_n": -28933.0}
+    expected = {
+        "mu_t": 0.6159,
+        "turn_centre_shift_m": 0.6395,
+        "thrust_outer_n": 42839.0,
+        "thrust_inner_n": -28933.0,
+    }
     for key, value in expected.items():
         assert getattr(r, key) == pytest.approx(value, rel=tol), key
 
@@ -220,11 +243,20 @@ SLOPE_CASES = [  # (speed, radius, turn, grade, side slope, acceleration)
 
 @pytest.mark.parametrize("speed,radius,turn,grade,side,accel", SLOPE_CASES)
 def test_loads_and_balances_are_those_of_section_9(speed, radius, turn, grade, side, accel):
-    r = te.solve_turn(KAR, KAR_SAND, speed, radius, turn=turn, grade=grade, side_slope=side,
-                      acceleration=accel, quadrature=MID)
+    r = te.solve_turn(
+        KAR,
+        KAR_SAND,
+        speed,
+        radius,
+        turn=turn,
+        grade=grade,
+        side_slope=side,
+        acceleration=accel,
+        quadrature=MID,
+    )
     assert r.traversable, r.reason
     w, h, tread, l = KAR.weight_n, KAR.cg_height_m, KAR.tread_m, KAR.track_length_m
-    a = speed ** 2 / radius
+    a = speed**2 / radius
     beta_out = side if turn == "left" else -side
     normal = w * math.cos(grade) * math.cos(beta_out)
     lateral = w * a / G + w * math.cos(grade) * math.sin(beta_out)
@@ -238,9 +270,11 @@ def test_loads_and_balances_are_those_of_section_9(speed, radius, turn, grade, s
     moment = mu * normal * l / 4 * (1 - (lateral / (mu * normal)) ** 2)
     shift = w * a * s0 / (2 * G * radius)
     assert r.thrust_outer_n + r.thrust_inner_n == pytest.approx(
-        normal * r.mu_r + longitudinal + 2 * shift, rel=1e-12)
+        normal * r.mu_r + longitudinal + 2 * shift, rel=1e-12
+    )
     assert r.thrust_outer_n - r.thrust_inner_n == pytest.approx(
-        (r.normal_load_outer_n - r.normal_load_inner_n) * r.mu_r + 2 * moment / tread, rel=1e-12)
+        (r.normal_load_outer_n - r.normal_load_inner_n) * r.mu_r + 2 * moment / tread, rel=1e-12
+    )
     fmax = KAR.track_width_m * l * KAR_SAND.cohesion_pa + r.normal_load_outer_n * KAR_SAND.tan_phi
     assert r.fmax_outer_n == pytest.approx(fmax, rel=1e-13)
     assert (r.grade_rad, r.side_slope_rad, r.acceleration_m_s2) == (grade, side, accel)
@@ -254,19 +288,38 @@ def test_inward_slope_gives_a_negative_turn_centre_shift():
 
 # ---- mirror symmetry and continuity ---------------------------------------------------------
 
-@pytest.mark.parametrize("vehicle", [KAR, te.load_vehicle("kings"),
-                                     KAR.replace(cg_offset_lateral_m=0.2, cg_offset_longitudinal_m=-0.3)],
-                         ids=["kar", "kings", "kar-offset-cg"])
+
+@pytest.mark.parametrize(
+    "vehicle",
+    [KAR, te.load_vehicle("kings"), KAR.replace(cg_offset_lateral_m=0.2, cg_offset_longitudinal_m=-0.3)],
+    ids=["kar", "kings", "kar-offset-cg"],
+)
 def test_left_turn_with_beta_is_the_right_turn_with_minus_beta(vehicle):
     soil = te.load_soil("kings-sand") if vehicle.name == "kings" else KAR_SAND
     mirrored = vehicle.replace(cg_offset_lateral_m=-vehicle.cg_offset_lateral_m)  # the mirror image
     scale = math.sqrt(vehicle.tread_m / KAR.tread_m)
     speeds, radii = np.array([0.5, 1.5, 2.5]) * scale, np.array([1.0, 4.0, 20.0]) * vehicle.tread_m / 2.35
     for grade, beta in ((0.0, 8 * DEG), (-6 * DEG, -12 * DEG), (5 * DEG, 20 * DEG)):
-        left = te.solve_turns(vehicle, soil, speeds[:, None], radii[None, :], turn="left", grade=grade,
-                              side_slope=beta, acceleration=0.3)
-        right = te.solve_turns(mirrored, soil, speeds[:, None], radii[None, :], turn="right", grade=grade,
-                               side_slope=-beta, acceleration=0.3)
+        left = te.solve_turns(
+            vehicle,
+            soil,
+            speeds[:, None],
+            radii[None, :],
+            turn="left",
+            grade=grade,
+            side_slope=beta,
+            acceleration=0.3,
+        )
+        right = te.solve_turns(
+            mirrored,
+            soil,
+            speeds[:, None],
+            radii[None, :],
+            turn="right",
+            grade=grade,
+            side_slope=-beta,
+            acceleration=0.3,
+        )
         assert np.array_equal(left.reason, right.reason)
         for key in te.OUTPUT_KEYS[2:]:  # outer/inner: the right track of the left turn is the
             a = np.ma.filled(left.values[key], np.nan)  # left track of the right turn
@@ -282,8 +335,14 @@ def test_results_are_continuous_in_the_slope_angles(name):
     a = te.solve_turns(KAR, KAR_SAND, 2.235, 10.0, **{name: coarse}, quadrature=MID)
     b = te.solve_turns(KAR, KAR_SAND, 2.235, 10.0, **{name: fine}, quadrature=MID)
     assert a.traversable.all() and b.traversable.all()
-    for key in ("mu_t", "turn_centre_shift_m", "thrust_outer_n", "thrust_inner_n", "slip_outer",
-                "sprocket_speed_inner_rad_s"):
+    for key in (
+        "mu_t",
+        "turn_centre_shift_m",
+        "thrust_outer_n",
+        "thrust_inner_n",
+        "slip_outer",
+        "sprocket_speed_inner_rad_s",
+    ):
         y_a, y_b = (np.asarray(x.values[key], dtype=float) for x in (a, b))
         assert np.array_equal(y_a, y_b[::2]), key  # the same angles give the same numbers
         step_a, step_b = np.abs(np.diff(y_a)).max(), np.abs(np.diff(y_b)).max()
@@ -293,6 +352,7 @@ def test_results_are_continuous_in_the_slope_angles(name):
 
 
 # ---- bad input --------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("name", ["grade", "side_slope"])
 @pytest.mark.parametrize("value", [math.pi / 2, -math.pi / 2, 2.0, math.nan, math.inf, "0.1", True, None])
@@ -321,7 +381,8 @@ def test_mu_r_of_a_track_load():
     ci, b, l = KAR_SAND.cone_index_pa, KAR.track_width_m, KAR.track_length_m
     load = half * math.cos(20 * DEG)
     assert motion_resistance_coefficient(KAR, KAR_SAND, load) == pytest.approx(
-        0.45 / (ci * b * l / load) + 0.045, rel=1e-14)
+        0.45 / (ci * b * l / load) + 0.045, rel=1e-14
+    )
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match=r"track_load_n \[N\] must be in"):
             motion_resistance_coefficient(KAR, KAR_SAND, bad)

@@ -30,74 +30,174 @@ import math
 
 import numpy as np
 import pytest
-
-from reference_model import (CHIANG, EHLERT_LOAM, KAR, KAR_SAND, KING, KING_SAND, RESULT_KEYS,
-                             reference_solve, wong_soil)
+from reference_model import (
+    CHIANG,
+    EHLERT_LOAM,
+    KAR,
+    KAR_SAND,
+    KING,
+    KING_SAND,
+    RESULT_KEYS,
+    reference_solve,
+    wong_soil,
+)
 from test_agreement import _compare, _floors
+
 from tracked_env import FINE_QUADRATURE, REASONS, Soil, solve_turn, solve_turns
 
 DEG = math.pi / 180
 HEAVY_CLAY = wong_soil("heavy_clay_25_wes", 0.006)
 KING_OFFSET = KING.replace(cg_offset_lateral_m=0.01)
 # mu_r = 0.34 > tan(5 deg): on a side slope the lower track runs out of thrust first
-WEAK_COHESIVE = Soil("weak_cohesive", cohesion_pa=20e3, friction_angle_deg=5.0,
-                     shear_deformation_modulus_m=0.02, cone_index_pa=120e3)
-BALANCING = -math.asin(2.0 ** 2 / 10.0 / 9.81)   # sin(beta_out) = -a/g: Q = 0 at V 2, R 10
+WEAK_COHESIVE = Soil(
+    "weak_cohesive",
+    cohesion_pa=20e3,
+    friction_angle_deg=5.0,
+    shear_deformation_modulus_m=0.02,
+    cone_index_pa=120e3,
+)
+BALANCING = -math.asin(2.0**2 / 10.0 / 9.81)  # sin(beta_out) = -a/g: Q = 0 at V 2, R 10
 
 CASES = {  # name: (vehicle, soil, V [m/s], R [m], turn, grade, side slope [rad], a_x [m/s^2], reason)
     "kar_worked_side_slope": (KAR, KAR_SAND, 2.235, 10.0, "left", 0.0, 10 * DEG, 0.0, None),
-    "kar_right_turn_side_slope_inward": (KAR, KAR_SAND, 2.235, 10.0, "right", 0.0, 10 * DEG, 0.0,
-                                         None),
+    "kar_right_turn_side_slope_inward": (KAR, KAR_SAND, 2.235, 10.0, "right", 0.0, 10 * DEG, 0.0, None),
     "kar_uphill_turn": (KAR, KAR_SAND, 2.0, 10.0, "left", 15 * DEG, 0.0, 0.0, None),
     "kar_downhill_turn_braking": (KAR, KAR_SAND, 2.0, 20.0, "left", -10 * DEG, 0.0, -1.0, None),
     "chiang_inward_shift": (CHIANG, EHLERT_LOAM, 0.5, 0.5, "left", 0.0, -10 * DEG, 0.0, None),
-    "chiang_slope_balances_centrifugal": (CHIANG, EHLERT_LOAM, 2.0, 10.0, "left", 0.0, BALANCING,
-                                          0.0, None),
-    "chiang_straight_all_three": (CHIANG, EHLERT_LOAM, 2.0, math.inf, "left", 8 * DEG, -6 * DEG,
-                                  0.7, None),
-    "chiang_straight_right_is_left": (CHIANG, EHLERT_LOAM, 2.0, math.inf, "right", 8 * DEG,
-                                      -6 * DEG, 0.7, None),
-    "chiang_heavy_clay_R_below_half_tread": (CHIANG, HEAVY_CLAY, 0.3, 0.5, "left", 5 * DEG,
-                                             -5 * DEG, 0.3, None),
+    "chiang_slope_balances_centrifugal": (CHIANG, EHLERT_LOAM, 2.0, 10.0, "left", 0.0, BALANCING, 0.0, None),
+    "chiang_straight_all_three": (CHIANG, EHLERT_LOAM, 2.0, math.inf, "left", 8 * DEG, -6 * DEG, 0.7, None),
+    "chiang_straight_right_is_left": (
+        CHIANG,
+        EHLERT_LOAM,
+        2.0,
+        math.inf,
+        "right",
+        8 * DEG,
+        -6 * DEG,
+        0.7,
+        None,
+    ),
+    "chiang_heavy_clay_R_below_half_tread": (
+        CHIANG,
+        HEAVY_CLAY,
+        0.3,
+        0.5,
+        "left",
+        5 * DEG,
+        -5 * DEG,
+        0.3,
+        None,
+    ),
     "king_all_three": (KING, KING_SAND, 0.1, 0.3, "left", 5 * DEG, 5 * DEG, 0.2, None),
-    "king_offset_right_all_three": (KING_OFFSET, KING_SAND, 0.15, 0.4, "right", -4 * DEG, 6 * DEG,
-                                    -0.3, None),
-    "lateral_skid_straight": (KAR, KAR_SAND, 1.0, math.inf, "left", 0.0, 30 * DEG, 0.0,
-                              "lateral_skid"),
-    "lateral_skid_turn": (CHIANG, EHLERT_LOAM, 2.0, 10.0, "left", 0.0, 26 * DEG, 0.0,
-                          "lateral_skid"),
-    "lateral_skid_negative_shift_reaches_radius": (CHIANG, EHLERT_LOAM, 0.5, 0.5, "left", 0.0,
-                                                   -14 * DEG, 0.0, "lateral_skid"),
-    "rollover_sideways_straight": (KAR, HEAVY_CLAY, 1.0, math.inf, "left", 0.0, -43 * DEG, 0.0,
-                                   "rollover"),
-    "rollover_sideways_turn": (CHIANG, HEAVY_CLAY, 1.0, 10.0, "left", 0.0, 45 * DEG, 0.0,
-                               "rollover"),
-    "rollover_pitch_over_climbing": (CHIANG, HEAVY_CLAY, 1.0, math.inf, "left", 56 * DEG, 0.0, 0.0,
-                                     "rollover"),
-    "rollover_pitch_over_braking_turn": (CHIANG, HEAVY_CLAY, 1.0, 10.0, "left", 0.0, 0.0, -14.5,
-                                         "rollover"),
-    "immobilised_climbing": (KAR, KAR_SAND, 1.0, math.inf, "left", 26 * DEG, 0.0, 0.0,
-                             "immobilised"),
-    "immobilised_accelerating": (KAR, KAR_SAND, 1.0, math.inf, "left", 0.0, 0.0, 4.7,
-                                 "immobilised"),
-    "immobilised_uphill_turn": (KAR, KAR_SAND, 2.0, 10.0, "left", 20 * DEG, 0.0, 0.0,
-                                "immobilised"),
-    "immobilised_lower_track_side_slope": (CHIANG, WEAK_COHESIVE, 1.0, math.inf, "left", 0.0,
-                                           15 * DEG, 0.0, "immobilised"),
-    "immobilised_inward_right_turn": (CHIANG, EHLERT_LOAM, 2.0, 10.0, "right", 0.0, 26 * DEG, 0.0,
-                                      "immobilised"),
-    "longitudinal_skid_downhill": (KAR, KAR_SAND, 1.0, math.inf, "left", -33 * DEG, 0.0, 0.0,
-                                   "longitudinal_skid"),
-    "longitudinal_skid_braking": (KAR, KAR_SAND, 1.0, math.inf, "left", 0.0, 0.0, -6.5,
-                                  "longitudinal_skid"),
-    "longitudinal_skid_downhill_turn": (KAR, KAR_SAND, 2.0, 30.0, "left", -38 * DEG, 0.0, 0.0,
-                                        "longitudinal_skid"),
-    "longitudinal_skid_braking_turn": (KAR, KAR_SAND, 2.0, 30.0, "left", 0.0, 0.0, -7.5,
-                                       "longitudinal_skid"),
-    "inner_track_skid_downhill_turn": (KAR, KAR_SAND, 2.0, 30.0, "left", -34 * DEG, 0.0, 0.0,
-                                       "inner_track_skid"),
-    "inner_track_skid_side_slope": (CHIANG, EHLERT_LOAM, 2.0, 10.0, "left", 0.0, 22 * DEG, 0.0,
-                                    "inner_track_skid"),
+    "king_offset_right_all_three": (
+        KING_OFFSET,
+        KING_SAND,
+        0.15,
+        0.4,
+        "right",
+        -4 * DEG,
+        6 * DEG,
+        -0.3,
+        None,
+    ),
+    "lateral_skid_straight": (KAR, KAR_SAND, 1.0, math.inf, "left", 0.0, 30 * DEG, 0.0, "lateral_skid"),
+    "lateral_skid_turn": (CHIANG, EHLERT_LOAM, 2.0, 10.0, "left", 0.0, 26 * DEG, 0.0, "lateral_skid"),
+    "lateral_skid_negative_shift_reaches_radius": (
+        CHIANG,
+        EHLERT_LOAM,
+        0.5,
+        0.5,
+        "left",
+        0.0,
+        -14 * DEG,
+        0.0,
+        "lateral_skid",
+    ),
+    "rollover_sideways_straight": (KAR, HEAVY_CLAY, 1.0, math.inf, "left", 0.0, -43 * DEG, 0.0, "rollover"),
+    "rollover_sideways_turn": (CHIANG, HEAVY_CLAY, 1.0, 10.0, "left", 0.0, 45 * DEG, 0.0, "rollover"),
+    "rollover_pitch_over_climbing": (
+        CHIANG,
+        HEAVY_CLAY,
+        1.0,
+        math.inf,
+        "left",
+        56 * DEG,
+        0.0,
+        0.0,
+        "rollover",
+    ),
+    "rollover_pitch_over_braking_turn": (CHIANG, HEAVY_CLAY, 1.0, 10.0, "left", 0.0, 0.0, -14.5, "rollover"),
+    "immobilised_climbing": (KAR, KAR_SAND, 1.0, math.inf, "left", 26 * DEG, 0.0, 0.0, "immobilised"),
+    "immobilised_accelerating": (KAR, KAR_SAND, 1.0, math.inf, "left", 0.0, 0.0, 4.7, "immobilised"),
+    "immobilised_uphill_turn": (KAR, KAR_SAND, 2.0, 10.0, "left", 20 * DEG, 0.0, 0.0, "immobilised"),
+    "immobilised_lower_track_side_slope": (
+        CHIANG,
+        WEAK_COHESIVE,
+        1.0,
+        math.inf,
+        "left",
+        0.0,
+        15 * DEG,
+        0.0,
+        "immobilised",
+    ),
+    "immobilised_inward_right_turn": (
+        CHIANG,
+        EHLERT_LOAM,
+        2.0,
+        10.0,
+        "right",
+        0.0,
+        26 * DEG,
+        0.0,
+        "immobilised",
+    ),
+    "longitudinal_skid_downhill": (
+        KAR,
+        KAR_SAND,
+        1.0,
+        math.inf,
+        "left",
+        -33 * DEG,
+        0.0,
+        0.0,
+        "longitudinal_skid",
+    ),
+    "longitudinal_skid_braking": (KAR, KAR_SAND, 1.0, math.inf, "left", 0.0, 0.0, -6.5, "longitudinal_skid"),
+    "longitudinal_skid_downhill_turn": (
+        KAR,
+        KAR_SAND,
+        2.0,
+        30.0,
+        "left",
+        -38 * DEG,
+        0.0,
+        0.0,
+        "longitudinal_skid",
+    ),
+    "longitudinal_skid_braking_turn": (KAR, KAR_SAND, 2.0, 30.0, "left", 0.0, 0.0, -7.5, "longitudinal_skid"),
+    "inner_track_skid_downhill_turn": (
+        KAR,
+        KAR_SAND,
+        2.0,
+        30.0,
+        "left",
+        -34 * DEG,
+        0.0,
+        0.0,
+        "inner_track_skid",
+    ),
+    "inner_track_skid_side_slope": (
+        CHIANG,
+        EHLERT_LOAM,
+        2.0,
+        10.0,
+        "left",
+        0.0,
+        22 * DEG,
+        0.0,
+        "inner_track_skid",
+    ),
 }
 
 
@@ -108,8 +208,12 @@ def _slope_floors(vehicle, speed):
 
 def _inputs(name):
     vehicle, soil, speed, radius, turn, grade, side, accel, _ = CASES[name]
-    return (vehicle, soil, speed, radius), {"turn": turn, "grade": grade, "side_slope": side,
-                                            "acceleration": accel}
+    return (vehicle, soil, speed, radius), {
+        "turn": turn,
+        "grade": grade,
+        "side_slope": side,
+        "acceleration": accel,
+    }
 
 
 @functools.lru_cache(maxsize=None)
@@ -127,7 +231,7 @@ def test_solver_agrees_with_reference_on_slopes(name):
     args, kwargs = _inputs(name)
     want = _reference(name)
     got = solve_turn(*args, **kwargs).to_dict()
-    assert want["reason"] == CASES[name][-1]              # the case tests what it says
+    assert want["reason"] == CASES[name][-1]  # the case tests what it says
     assert set(got) == set(RESULT_KEYS)
     bad = _compare(got, want, 0.01, _slope_floors(args[0], args[2]))
     assert not bad, "; ".join(bad)
@@ -152,8 +256,15 @@ def test_batched_slopes_agree_with_single_solves():
     assert batch.shape == (3, 4)
     for i in range(3):
         for j in range(4):
-            single = solve_turn(KAR, KAR_SAND, 2.235, 10.0, grade=float(grades[i, 0]),
-                                side_slope=float(sides[0, j]), acceleration=0.5).to_dict()
+            single = solve_turn(
+                KAR,
+                KAR_SAND,
+                2.235,
+                10.0,
+                grade=float(grades[i, 0]),
+                side_slope=float(sides[0, j]),
+                acceleration=0.5,
+            ).to_dict()
             assert batch.reason[i, j] == single["reason"]
             for key in ("mu_t", "thrust_outer_n", "normal_load_inner_n"):
                 value = batch.values[key][i, j]

@@ -20,11 +20,11 @@ from tracked_env.physics.catalogue import CATALOGUE_DIR, soil_yaml
 
 MEASURED = CATALOGUE_DIR / "measured"
 SHEAR_TRUE = {"cohesion_pa": 3000.0, "friction_angle_deg": 30.0, "shear_deformation_modulus_m": 0.012}
-SIGMAS = (20e3, 50e3, 90e3)                                   # normal stresses [Pa]
-J = np.linspace(0.004, 0.06, 15)                              # shear displacements [m]
+SIGMAS = (20e3, 50e3, 90e3)  # normal stresses [Pa]
+J = np.linspace(0.004, 0.06, 15)  # shear displacements [m]
 SINK_TRUE = {"bekker_n": 0.8, "bekker_kc": 20e3, "bekker_kphi": 900e3}
-WIDTHS = (0.05, 0.1, 0.15)                                    # plate widths [m]
-Z = np.linspace(0.002, 0.05, 12)                              # sinkages [m]
+WIDTHS = (0.05, 0.1, 0.15)  # plate widths [m]
+Z = np.linspace(0.002, 0.05, 12)  # sinkages [m]
 
 
 def synthetic_rows(law, levels, xs, truth, noise, rng):
@@ -47,8 +47,9 @@ def sinkage_rows(noise=0.0, rng=None):
 
 
 def write(path, header, rows):
-    path.write_text(",".join(header) + "\n" + "".join(",".join(map(repr, map(float, r))) + "\n"
-                                                      for r in rows))
+    path.write_text(
+        ",".join(header) + "\n" + "".join(",".join(map(repr, map(float, r))) + "\n" for r in rows)
+    )
     return path
 
 
@@ -79,7 +80,7 @@ def test_noisy_curves_give_the_parameters_within_their_intervals(tmp_path):
             lo, hi = fit.interval(name)
             assert lo < value < hi, name
             assert lo < fit.value(name) < hi
-    assert shear.rms_residual == pytest.approx(500.0, rel=0.25)   # the noise put in
+    assert shear.rms_residual == pytest.approx(500.0, rel=0.25)  # the noise put in
     assert sink.rms_residual == pytest.approx(300.0, rel=0.25)
     k = shear.parameters.index("shear_deformation_modulus_m")
     assert shear.estimate[k] == pytest.approx(math.log(shear.value("shear_deformation_modulus_m")))
@@ -103,8 +104,7 @@ def test_covariance_matches_the_spread_of_refits(kind, tmp_path):
     predicted = np.mean(covariances, axis=0)
     sd_s, sd_p = np.sqrt(np.diag(sample)), np.sqrt(np.diag(predicted))
     np.testing.assert_allclose(sd_s, sd_p, rtol=0.15)
-    np.testing.assert_allclose(sample / np.outer(sd_s, sd_s), predicted / np.outer(sd_p, sd_p),
-                               atol=0.1)
+    np.testing.assert_allclose(sample / np.outer(sd_s, sd_s), predicted / np.outer(sd_p, sd_p), atol=0.1)
 
 
 def test_a_humped_curve_is_fitted_up_to_its_peak(tmp_path):
@@ -129,7 +129,8 @@ def test_envelopes_are_straight_lines_through_the_curves_stresses(tmp_path):
     strength = np.array(SIGMAS) * math.tan(math.radians(30.0)) + 3000.0
     np.testing.assert_allclose(env.shear_stress_pa, strength * -np.expm1(-J[-1] / 0.012))
     assert env.friction_angle_deg == pytest.approx(
-        math.degrees(math.atan(math.tan(math.radians(30.0)) * -math.expm1(-J[-1] / 0.012))))
+        math.degrees(math.atan(math.tan(math.radians(30.0)) * -math.expm1(-J[-1] / 0.012)))
+    )
     assert env.cohesion_sd_pa == pytest.approx(0.0, abs=1e-6)
 
 
@@ -166,8 +167,9 @@ def test_fit_soil_keeps_the_base_soil_and_round_trips_through_yaml(tmp_path):
     path = tmp_path / "site.yaml"
     path.write_text(soil_yaml(fit.soil, "a comment"))
     assert te.load_soil(path) == fit.soil
-    with_plates = F.fit_soil(shear_csv(tmp_path, shear_rows()),
-                             [sinkage_csv(tmp_path, sinkage_rows())], cone_index_pa=5e5)
+    with_plates = F.fit_soil(
+        shear_csv(tmp_path, shear_rows()), [sinkage_csv(tmp_path, sinkage_rows())], cone_index_pa=5e5
+    )
     assert with_plates.soil.has_bekker and with_plates.soil.cone_index_pa == 5e5
     mvn = with_plates.uncertainty()["multivariate_normal"]
     assert mvn["parameters"] == [*F.SHEAR_PARAMETERS, *F.SINKAGE_PARAMETERS]
@@ -181,29 +183,37 @@ GOOD = "normal_stress_pa,shear_displacement_m,shear_stress_pa\n"
 
 
 def _curves(sigmas=(20e3, 50e3)):
-    return "".join(f"{s},{j},{0.5 * s * (1 - math.exp(-j / 0.01))}\n"
-                   for s in sigmas for j in (0.002, 0.005, 0.01, 0.02))
+    return "".join(
+        f"{s},{j},{0.5 * s * (1 - math.exp(-j / 0.01))}\n" for s in sigmas for j in (0.002, 0.005, 0.01, 0.02)
+    )
 
 
-@pytest.mark.parametrize("text, match", [
-    ("sigma,shear_displacement_m,shear_stress_pa\n" + _curves(),
-     r"line 1: unknown column\(s\) 'sigma'"),
-    ("normal_stress_pa,shear_displacement_m\n1,2\n", r"line 1: missing column\(s\) shear_stress_pa"),
-    (GOOD, "no data rows"),
-    (GOOD + "2e4,0.002,abc\n", r"line 2, column shear_stress_pa \[Pa\]: expected a number, got 'abc'"),
-    (GOOD + "2e4,0.002,-5\n", r"line 2, column shear_stress_pa \[Pa\] must be in \[0, 1e\+08\)"),
-    (GOOD + "2e4,0.002,nan\n", r"line 2, column shear_stress_pa \[Pa\] must be in"),
-    (GOOD + "0,0.002,5\n", r"line 2, column normal_stress_pa \[Pa\] must be in \(0, 1e\+08\)"),
-    (GOOD + "2e4,2.5,5e3\n", r"line 2, column shear_displacement_m \[m\] .*mm given as m"),
-    (GOOD + "2e4,0.002\n", "line 2: expected 3 values"),
-    (GOOD + "2e4,0.002,5e3\n2e4,0.001,6e3\n2e4,0.003,7e3\n",
-     r"line 3, column shear_displacement_m \[m\]: the readings of a curve must not go back"),
-    (GOOD + _curves((20.0, 50.0)), r"column normal_stress_pa \[Pa\]: .* look like kPa"),
-    (GOOD + _curves((20e3,)), "at least 2 different normal stresses"),
-    (GOOD + "2e4,0.002,5e3\n2e4,0.004,6e3\n5e4,0.002,9e3\n5e4,0.004,9e3\n5e4,0.006,9e3\n"
-     "2e4,0.006,7e3\n", "line 7: the curve normal_stress_pa = 20000 starts again"),
-    (GOOD + "2e4,0.002,5e3\n2e4,0.004,6e3\n" + _curves((5e4, 8e4)), "has 2 reading"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("sigma,shear_displacement_m,shear_stress_pa\n" + _curves(), r"line 1: unknown column\(s\) 'sigma'"),
+        ("normal_stress_pa,shear_displacement_m\n1,2\n", r"line 1: missing column\(s\) shear_stress_pa"),
+        (GOOD, "no data rows"),
+        (GOOD + "2e4,0.002,abc\n", r"line 2, column shear_stress_pa \[Pa\]: expected a number, got 'abc'"),
+        (GOOD + "2e4,0.002,-5\n", r"line 2, column shear_stress_pa \[Pa\] must be in \[0, 1e\+08\)"),
+        (GOOD + "2e4,0.002,nan\n", r"line 2, column shear_stress_pa \[Pa\] must be in"),
+        (GOOD + "0,0.002,5\n", r"line 2, column normal_stress_pa \[Pa\] must be in \(0, 1e\+08\)"),
+        (GOOD + "2e4,2.5,5e3\n", r"line 2, column shear_displacement_m \[m\] .*mm given as m"),
+        (GOOD + "2e4,0.002\n", "line 2: expected 3 values"),
+        (
+            GOOD + "2e4,0.002,5e3\n2e4,0.001,6e3\n2e4,0.003,7e3\n",
+            r"line 3, column shear_displacement_m \[m\]: the readings of a curve must not go back",
+        ),
+        (GOOD + _curves((20.0, 50.0)), r"column normal_stress_pa \[Pa\]: .* look like kPa"),
+        (GOOD + _curves((20e3,)), "at least 2 different normal stresses"),
+        (
+            GOOD + "2e4,0.002,5e3\n2e4,0.004,6e3\n5e4,0.002,9e3\n5e4,0.004,9e3\n5e4,0.006,9e3\n"
+            "2e4,0.006,7e3\n",
+            "line 7: the curve normal_stress_pa = 20000 starts again",
+        ),
+        (GOOD + "2e4,0.002,5e3\n2e4,0.004,6e3\n" + _curves((5e4, 8e4)), "has 2 reading"),
+    ],
+)
 def test_bad_shear_files_name_the_file_line_and_column(tmp_path, text, match):
     path = tmp_path / "bad.csv"
     path.write_text(text)
@@ -214,12 +224,15 @@ def test_bad_shear_files_name_the_file_line_and_column(tmp_path, text, match):
 
 def test_bad_sinkage_files_and_missing_files(tmp_path):
     path = tmp_path / "plates.csv"
-    path.write_text("b_m,sinkage_m,pressure_pa\n" + "".join(
-        f"0.1,{z},{1e5 * z}\n" for z in (0.01, 0.02, 0.03)))
+    path.write_text(
+        "b_m,sinkage_m,pressure_pa\n" + "".join(f"0.1,{z},{1e5 * z}\n" for z in (0.01, 0.02, 0.03))
+    )
     with pytest.raises(ConfigError, match=r"plates.csv: plate tests of 1 plate size.*b_m \[m\]"):
         F.read_sinkage(path)
-    path.write_text("b_m,sinkage_m,pressure_pa\n" + "".join(
-        f"{b},{z},{10 * z}\n" for b in (0.1, 0.2) for z in (0.01, 0.02, 0.03)))
+    path.write_text(
+        "b_m,sinkage_m,pressure_pa\n"
+        + "".join(f"{b},{z},{10 * z}\n" for b in (0.1, 0.2) for z in (0.01, 0.02, 0.03))
+    )
     with pytest.raises(ConfigError, match=r"column pressure_pa \[Pa\]: .* look like kPa"):
         F.read_sinkage(path)
     path.write_text("b_m,sinkage_m,pressure_pa\n100,0.01,1e5\n")

@@ -26,6 +26,7 @@ def rel(a, b):
 
 # ---- soil relations (docs/model.md §2) -------------------------------------------------
 
+
 def test_mu_r_kar_cone_index(kar, kar_soil):
     # docs/model.md §2: Kar's vehicle on Kar's soil (CI 828 kPa) gives mu_r = 0.0765
     assert motion_resistance_coefficient(kar, kar_soil) == pytest.approx(0.0765, abs=5e-5)
@@ -43,7 +44,8 @@ def test_mu_r_bekker_closed_form(kar):
     assert motion_resistance_coefficient(kar, both) == pytest.approx(expected, rel=1e-12)
     ci = both.replace(motion_resistance="cone_index")
     assert motion_resistance_coefficient(kar, ci) == pytest.approx(
-        0.45 / (828e3 * b * l / half_w) + 0.045, rel=1e-12)
+        0.45 / (828e3 * b * l / half_w) + 0.045, rel=1e-12
+    )
 
 
 def test_fmax_and_full_slip_thrust(kar, kar_soil):
@@ -52,7 +54,8 @@ def test_fmax_and_full_slip_thrust(kar, kar_soil):
     assert fmax == pytest.approx(0.4445 * 3.4544 * 1040 + n * math.tan(math.radians(28)), rel=1e-12)
     k, l = kar_soil.shear_deformation_modulus_m, kar.track_length_m
     assert thrust_at_full_slip(fmax, kar, kar_soil) == pytest.approx(
-        fmax * (1 - k / l * (1 - math.exp(-l / k))), rel=1e-12)
+        fmax * (1 - k / l * (1 - math.exp(-l / k))), rel=1e-12
+    )
     assert thrust_from_slip(1.0, fmax, l, k) == pytest.approx(thrust_at_full_slip(fmax, kar, kar_soil))
 
 
@@ -100,23 +103,61 @@ def test_capacity_limits():
 # ---- worked examples (docs/model.md §7) ------------------------------------------------
 
 WORKED = [
-    ("kar", "kar-dry-sand", 2.235, 10.0,
-     dict(mu_t=0.46699, turn_centre_shift_m=0.18833, thrust_outer_n=37459.2, thrust_inner_n=-23671.3,
-          slip_outer=0.02576, slip_inner=-0.01197, sprocket_speed_outer_rad_s=10.0929,
-          sprocket_speed_inner_rad_s=7.6737)),
-    ("chiang", "ehlert-sandy-loam", 2.0, 20.0,
-     dict(mu_t=0.34995, turn_centre_shift_m=0.11069, thrust_outer_n=43553.8, thrust_inner_n=-22153.2,
-          slip_outer=0.02385, slip_inner=-0.00709, sprocket_speed_outer_rad_s=6.8093,
-          sprocket_speed_inner_rad_s=5.8119)),
-    ("kar", "kar-dry-sand", 2.0, math.inf,
-     dict(mu_t=0.0, turn_centre_shift_m=0.0, thrust_outer_n=6808.6, thrust_inner_n=6808.6,
-          slip_outer=0.002226, slip_inner=0.002226, sprocket_speed_outer_rad_s=7.8916,
-          sprocket_speed_inner_rad_s=7.8916)),
+    (
+        "kar",
+        "kar-dry-sand",
+        2.235,
+        10.0,
+        dict(
+            mu_t=0.46699,
+            turn_centre_shift_m=0.18833,
+            thrust_outer_n=37459.2,
+            thrust_inner_n=-23671.3,
+            slip_outer=0.02576,
+            slip_inner=-0.01197,
+            sprocket_speed_outer_rad_s=10.0929,
+            sprocket_speed_inner_rad_s=7.6737,
+        ),
+    ),
+    (
+        "chiang",
+        "ehlert-sandy-loam",
+        2.0,
+        20.0,
+        dict(
+            mu_t=0.34995,
+            turn_centre_shift_m=0.11069,
+            thrust_outer_n=43553.8,
+            thrust_inner_n=-22153.2,
+            slip_outer=0.02385,
+            slip_inner=-0.00709,
+            sprocket_speed_outer_rad_s=6.8093,
+            sprocket_speed_inner_rad_s=5.8119,
+        ),
+    ),
+    (
+        "kar",
+        "kar-dry-sand",
+        2.0,
+        math.inf,
+        dict(
+            mu_t=0.0,
+            turn_centre_shift_m=0.0,
+            thrust_outer_n=6808.6,
+            thrust_inner_n=6808.6,
+            slip_outer=0.002226,
+            slip_inner=0.002226,
+            sprocket_speed_outer_rad_s=7.8916,
+            sprocket_speed_inner_rad_s=7.8916,
+        ),
+    ),
 ]
 
 
 @pytest.mark.parametrize("quadrature", [te.DEFAULT_QUADRATURE, te.FINE_QUADRATURE], ids=["default", "fine"])
-@pytest.mark.parametrize("vehicle,soil,speed,radius,expected", WORKED, ids=["kar-R10", "chiang-R20", "kar-straight"])
+@pytest.mark.parametrize(
+    "vehicle,soil,speed,radius,expected", WORKED, ids=["kar-R10", "chiang-R20", "kar-straight"]
+)
 def test_worked_examples(vehicle, soil, speed, radius, expected, quadrature):
     r = te.solve_turn(te.load_vehicle(vehicle), te.load_soil(soil), speed, radius, quadrature=quadrature)
     assert r.traversable and r.reason is None
@@ -137,6 +178,7 @@ def test_worked_example_lateral_skid(kar, kar_soil):
 
 # ---- limits, symmetry, convergence -------------------------------------------------------
 
+
 def test_straight_running_closed_form(kar, kar_soil):
     r = te.solve_turn(kar, kar_soil, 2.0, math.inf)
     mu_r = motion_resistance_coefficient(kar, kar_soil)
@@ -145,7 +187,9 @@ def test_straight_running_closed_form(kar, kar_soil):
     fmax = shear_strength(kar, kar_soil, kar.weight_n / 2)
     assert r.fmax_outer_n == pytest.approx(fmax)
     i = r.slip_outer
-    assert thrust_from_slip(i, fmax, kar.track_length_m, kar_soil.shear_deformation_modulus_m) == pytest.approx(f)
+    assert thrust_from_slip(
+        i, fmax, kar.track_length_m, kar_soil.shear_deformation_modulus_m
+    ) == pytest.approx(f)
     assert r.sprocket_speed_outer_rad_s == pytest.approx(2.0 / (kar.sprocket_radius_m * (1 - i)))
     assert r.torque_outer_nm == pytest.approx(f * kar.sprocket_radius_m)
     assert r.margin == pytest.approx(1 - f / fmax)
@@ -158,7 +202,7 @@ def test_turn_approaches_straight_running(kar, kar_soil):
         r = te.solve_turn(kar, kar_soil, 2.0, radius)
         gaps.append(abs(r.thrust_outer_n - r.thrust_inner_n))
         shifts.append(r.turn_centre_shift_m)
-        a = 2.0 ** 2 / radius
+        a = 2.0**2 / radius
         assert r.turn_centre_shift_m == pytest.approx(kar.track_length_m * a / (2 * r.mu_t * G))  # eq 7
     assert gaps == sorted(gaps, reverse=True)
     # mu_t falls like 1/R (lateral sliding fades against the longitudinal slip), so s0
@@ -193,7 +237,7 @@ def test_fixed_point_residual(kar, kar_soil):
         assert 0 < r.evaluations < 20
     # the fixed point satisfies eq 30: mu^2 - m mu - (a/g)^2 = 0 with m from the map itself
     r = te.solve_turn(kar, kar_soil, 2.235, 10.0, quadrature=te.FINE_QUADRATURE)
-    a = 2.235 ** 2 / 10.0
+    a = 2.235**2 / 10.0
     m = r.mu_t - (a / G) ** 2 / r.mu_t
     assert m > 0
     # eq 8 / eq 30 consistency: M_r = mu W l / 4 (1 - (a/(g mu))^2) = m W l / 4
@@ -203,7 +247,8 @@ def test_fixed_point_residual(kar, kar_soil):
     transfer = 2 * kar.cg_height_m * kar.weight_n * a / (kar.tread_m * G)
     mu_r = motion_resistance_coefficient(kar, kar_soil)
     assert r.thrust_outer_n - r.thrust_inner_n == pytest.approx(
-        transfer * mu_r + 2 * moment / kar.tread_m, rel=1e-9)
+        transfer * mu_r + 2 * moment / kar.tread_m, rel=1e-9
+    )
 
 
 def test_fixed_point_within_its_tolerance_over_a_spread():
@@ -212,14 +257,20 @@ def test_fixed_point_within_its_tolerance_over_a_spread():
     (guards the stopping rules of kernel._fixed_point; a looser acceptance fails here)."""
     rng = np.random.default_rng(3)
     tight = te.Quadrature(tol=1e-12)
-    for v, s in (("kar", "kar-dry-sand"), ("chiang", "ehlert-sandy-loam"), ("kings", "kings-sand"),
-                 ("kar", "lete-sand")):
+    for v, s in (
+        ("kar", "kar-dry-sand"),
+        ("chiang", "ehlert-sandy-loam"),
+        ("kings", "kings-sand"),
+        ("kar", "lete-sand"),
+    ):
         vehicle, soil = te.load_vehicle(v), te.load_soil(s)
         n, scale = 1000, vehicle.tread_m
         speeds = rng.uniform(0.2, 5.0, n) * math.sqrt(scale / 2.35)
         radii = scale * np.exp(rng.uniform(math.log(0.3), math.log(80.0), n))
-        tilt = {key: np.where(np.arange(n) % 2 == 1, rng.uniform(-limit, limit, n), 0.0)
-                for key, limit in (("grade", 0.15), ("side_slope", 0.15), ("acceleration", 0.5))}
+        tilt = {
+            key: np.where(np.arange(n) % 2 == 1, rng.uniform(-limit, limit, n), 0.0)
+            for key, limit in (("grade", 0.15), ("side_slope", 0.15), ("acceleration", 0.5))
+        }
         a = te.solve_turns(vehicle, soil, speeds, radii, **tilt)
         b = te.solve_turns(vehicle, soil, speeds, radii, quadrature=tight, **tilt)
         ok = a.traversable & b.traversable
@@ -230,12 +281,16 @@ def test_fixed_point_within_its_tolerance_over_a_spread():
 
 def test_quadrature_converges(kar, kar_soil):
     chiang, clay = te.load_vehicle("chiang"), te.load_soil("clayey-soil-38")
-    for vehicle, soil, speed, radius in ((kar, kar_soil, 1.0, 4.7), (chiang, clay, 2.235, 10.16),
-                                         (chiang, te.load_soil("ehlert-sandy-loam"), 1.0, 3.05)):
+    for vehicle, soil, speed, radius in (
+        (kar, kar_soil, 1.0, 4.7),
+        (chiang, clay, 2.235, 10.16),
+        (chiang, te.load_soil("ehlert-sandy-loam"), 1.0, 3.05),
+    ):
         fine = te.solve_turn(vehicle, soil, speed, radius, quadrature=te.FINE_QUADRATURE).mu_t
-        errors = [rel(te.solve_turn(vehicle, soil, speed, radius,
-                                    quadrature=te.Quadrature(n, n, 1e-12)).mu_t, fine)
-                  for n in (2, 4, 8, 16)]
+        errors = [
+            rel(te.solve_turn(vehicle, soil, speed, radius, quadrature=te.Quadrature(n, n, 1e-12)).mu_t, fine)
+            for n in (2, 4, 8, 16)
+        ]
         assert errors[-1] < 1e-5
         assert errors[2] < errors[0] and errors[3] < errors[1]
         default = te.solve_turn(vehicle, soil, speed, radius).mu_t
@@ -245,8 +300,12 @@ def test_quadrature_converges(kar, kar_soil):
 def test_default_accuracy_over_a_spread(kar, kar_soil):
     """Default accuracy within 0.5 % of the fine grid on thrusts, mu_t, s0 and sprocket speeds."""
     chiang = te.load_vehicle("chiang")
-    cases = [(v, s, V, R) for v, s in ((kar, kar_soil), (chiang, te.load_soil("ehlert-sandy-loam")))
-             for V in (0.5, 2.0, 3.5) for R in (3.0, 8.0, 30.0)]
+    cases = [
+        (v, s, V, R)
+        for v, s in ((kar, kar_soil), (chiang, te.load_soil("ehlert-sandy-loam")))
+        for V in (0.5, 2.0, 3.5)
+        for R in (3.0, 8.0, 30.0)
+    ]
     for v, s, V, R in cases:
         a = te.solve_turn(v, s, V, R)
         b = te.solve_turn(v, s, V, R, quadrature=te.FINE_QUADRATURE)
@@ -256,7 +315,12 @@ def test_default_accuracy_over_a_spread(kar, kar_soil):
         scale = max(abs(b.thrust_outer_n), abs(b.thrust_inner_n))
         assert abs(a.thrust_outer_n - b.thrust_outer_n) < 5e-3 * scale
         assert abs(a.thrust_inner_n - b.thrust_inner_n) < 5e-3 * scale
-        for key in ("mu_t", "turn_centre_shift_m", "sprocket_speed_outer_rad_s", "sprocket_speed_inner_rad_s"):
+        for key in (
+            "mu_t",
+            "turn_centre_shift_m",
+            "sprocket_speed_outer_rad_s",
+            "sprocket_speed_inner_rad_s",
+        ):
             assert rel(getattr(a, key), getattr(b, key)) < 5e-3, key
 
 
@@ -274,8 +338,11 @@ def test_pivot_region_inner_track_backwards(kar):
 
 # ---- verdicts (docs/model.md §5) -------------------------------------------------------
 
+
 def test_lateral_skid_closed_form_threshold(kar, kar_soil):
-    strength = kar_soil.tan_phi + 2 * kar.track_width_m * kar.track_length_m * kar_soil.cohesion_pa / kar.weight_n
+    strength = (
+        kar_soil.tan_phi + 2 * kar.track_width_m * kar.track_length_m * kar_soil.cohesion_pa / kar.weight_n
+    )
     radius = 20.0
     v_crit = math.sqrt(strength * G * radius)
     assert te.solve_turn(kar, kar_soil, v_crit * 1.001, radius).reason == "lateral_skid"
@@ -287,7 +354,7 @@ def test_rollover(kar):
     soil = te.load_soil("heavy-clay-25")
     r = te.solve_turn(kar, soil, 3.0, 0.9)
     assert r.reason == "rollover" and not r.traversable
-    a = 3.0 ** 2 / 0.9
+    a = 3.0**2 / 0.9
     assert a >= G * kar.tread_m / (2 * kar.cg_height_m)  # W_i <= 0
     assert r.mu_t is None and r.fmax_outer_n > 0
 
@@ -319,8 +386,9 @@ def test_inner_track_skid(kar):
 
 def test_no_nan_over_a_grid(kar):
     for soil in ("kar-dry-sand", "sandy-loam-22", "heavy-clay-25", "snow-us"):
-        b = te.solve_turns(kar, te.load_soil(soil), np.linspace(0.05, 12, 25)[:, None],
-                           np.geomspace(0.2, 500, 30)[None, :])
+        b = te.solve_turns(
+            kar, te.load_soil(soil), np.linspace(0.05, 12, 25)[:, None], np.geomspace(0.2, 500, 30)[None, :]
+        )
         for key, arr in b.values.items():
             assert np.all(np.isfinite(arr.compressed())), key
         # traversable cases have every value
@@ -345,7 +413,7 @@ def test_batch_matches_single(kar, kar_soil):
 def test_alternative_lateral_models(kar, kar_soil):
     r = te.solve_turn(kar, kar_soil, 2.235, 10.0, lateral=te.ConstantMuT(0.45))
     assert r.mu_t == 0.45
-    a = 2.235 ** 2 / 10.0
+    a = 2.235**2 / 10.0
     s0 = kar.track_length_m * a / (2 * 0.45 * G)  # eq 7
     assert r.turn_centre_shift_m == pytest.approx(s0)
     wong = te.solve_turn(kar, kar_soil, 2.235, 10.0, lateral=te.WongEmpirical(0.6))
@@ -354,16 +422,20 @@ def test_alternative_lateral_models(kar, kar_soil):
 
 # ---- bad input ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("speed,radius,match", [
-    (0.0, 10.0, r"speed \[m/s\] must be in \(0, 1000\]"),
-    (-1.0, 10.0, r"speed \[m/s\]"),
-    (math.nan, 10.0, r"speed \[m/s\]"),
-    (math.inf, 10.0, r"speed \[m/s\]"),
-    (1.0, 0.0, r"radius \[m\] must be in \(0, inf\]"),
-    (1.0, -5.0, r"radius \[m\]"),
-    (1.0, math.nan, r"radius \[m\]"),
-    (1.0, -math.inf, r"radius \[m\]"),
-])
+
+@pytest.mark.parametrize(
+    "speed,radius,match",
+    [
+        (0.0, 10.0, r"speed \[m/s\] must be in \(0, 1000\]"),
+        (-1.0, 10.0, r"speed \[m/s\]"),
+        (math.nan, 10.0, r"speed \[m/s\]"),
+        (math.inf, 10.0, r"speed \[m/s\]"),
+        (1.0, 0.0, r"radius \[m\] must be in \(0, inf\]"),
+        (1.0, -5.0, r"radius \[m\]"),
+        (1.0, math.nan, r"radius \[m\]"),
+        (1.0, -math.inf, r"radius \[m\]"),
+    ],
+)
 def test_bad_manoeuvre(kar, kar_soil, speed, radius, match):
     with pytest.raises(ValueError, match=match):
         te.solve_turn(kar, kar_soil, speed, radius)
@@ -376,12 +448,15 @@ def test_bad_batch(kar, kar_soil):
         te.solve_turns(kar, kar_soil, [1.0, -2.0], 5.0)
 
 
-@pytest.mark.parametrize("field,value,match", [
-    ("mass_kg", 0.0, r"mass_kg \[kg\] must be in \(0"),
-    ("mass_kg", -10.0, r"mass_kg \[kg\]"),
-    ("mass_kg", math.nan, r"mass_kg \[kg\]"),
-    ("tread_m", 0.0, r"tread_m \[m\]"),
-])
+@pytest.mark.parametrize(
+    "field,value,match",
+    [
+        ("mass_kg", 0.0, r"mass_kg \[kg\] must be in \(0"),
+        ("mass_kg", -10.0, r"mass_kg \[kg\]"),
+        ("mass_kg", math.nan, r"mass_kg \[kg\]"),
+        ("tread_m", 0.0, r"tread_m \[m\]"),
+    ],
+)
 def test_bad_vehicle(kar, field, value, match):
     with pytest.raises(ValueError, match=match):
         kar.replace(**{field: value})
@@ -402,52 +477,125 @@ def test_bad_turn_and_model(kar, kar_soil):
 
 def test_unknown_yaml_key(tmp_path):
     path = tmp_path / "v.yaml"
-    path.write_text("mass_kg: 1000\ncg_height_m: 1\ntread_m: 2\ntrack_length_m: 3\n"
-                    "track_width_m: 0.4\nsprocket_radius_m: 0.3\nwheels: 4\n")
+    path.write_text(
+        "mass_kg: 1000\ncg_height_m: 1\ntread_m: 2\ntrack_length_m: 3\n"
+        "track_width_m: 0.4\nsprocket_radius_m: 0.3\nwheels: 4\n"
+    )
     with pytest.raises(ValueError, match="wheels"):
         te.load_vehicle(str(path))
 
 
 # ---- CLI and packaging -------------------------------------------------------------------
 
+
 def test_cli_predict_json_schema():
-    out = subprocess.run([sys.executable, "-m", "tracked_env.cli", "predict", "--vehicle", "kar",
-                          "--soil", "kar-dry-sand", "--speed", "2.235", "--radius", "10", "--json"],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tracked_env.cli",
+            "predict",
+            "--vehicle",
+            "kar",
+            "--soil",
+            "kar-dry-sand",
+            "--speed",
+            "2.235",
+            "--radius",
+            "10",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     data = json.loads(out)
     assert list(data) == list(te.OUTPUT_KEYS)
     assert len(data) == 20  # the 18 keys of docs/model.md §§2-5 and the two normal loads of §9
     assert data["traversable"] is True and data["reason"] is None
     kar = te.load_vehicle("kar")
-    transfer = kar.cg_height_m * kar.weight_n * 2.235 ** 2 / 10 / (kar.tread_m * 9.81)  # h W a / (B g)
+    transfer = kar.cg_height_m * kar.weight_n * 2.235**2 / 10 / (kar.tread_m * 9.81)  # h W a / (B g)
     assert data["normal_load_outer_n"] == pytest.approx(kar.weight_n / 2 + transfer, rel=1e-12)
     assert data["normal_load_inner_n"] == pytest.approx(kar.weight_n / 2 - transfer, rel=1e-12)
     assert rel(data["mu_t"], 0.46699) < 5e-3 and rel(data["thrust_outer_n"], 37459.2) < 5e-3
-    failed = subprocess.run([sys.executable, "-m", "tracked_env.cli", "predict", "--vehicle", "kar",
-                             "--soil", "kar-dry-sand", "--speed", "6", "--radius", "2", "--json"],
-                            capture_output=True, text=True, check=True).stdout
+    failed = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tracked_env.cli",
+            "predict",
+            "--vehicle",
+            "kar",
+            "--soil",
+            "kar-dry-sand",
+            "--speed",
+            "6",
+            "--radius",
+            "2",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert "NaN" not in failed
     data = json.loads(failed)
     assert data["reason"] == "lateral_skid" and data["mu_t"] is None
-    straight = json.loads(subprocess.run(
-        [sys.executable, "-m", "tracked_env.cli", "predict", "--vehicle", "kar", "--soil", "kar-dry-sand",
-         "--speed", "2", "--radius", "inf", "--json"], capture_output=True, text=True, check=True).stdout)
+    straight = json.loads(
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "tracked_env.cli",
+                "predict",
+                "--vehicle",
+                "kar",
+                "--soil",
+                "kar-dry-sand",
+                "--speed",
+                "2",
+                "--radius",
+                "inf",
+                "--json",
+            ],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    )
     assert straight["mu_t"] == 0 and rel(straight["thrust_outer_n"], 6808.6) < 1e-3
 
 
 def test_cli_bad_input_message():
-    proc = subprocess.run([sys.executable, "-m", "tracked_env.cli", "predict", "--vehicle", "kar",
-                           "--soil", "kar-dry-sand", "--speed", "-1", "--radius", "10"],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tracked_env.cli",
+            "predict",
+            "--vehicle",
+            "kar",
+            "--soil",
+            "kar-dry-sand",
+            "--speed",
+            "-1",
+            "--radius",
+            "10",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and "speed [m/s] must be in (0, 1000]" in proc.stderr
 
 
 def test_physics_imports_without_gymnasium():
-    code = ("import sys; sys.modules['gymnasium'] = None; sys.modules['torch'] = None\n"
-            "import tracked_env as te\n"
-            "r = te.solve_turn(te.load_vehicle('kar'), te.load_soil('kar-dry-sand'), 2.235, 10)\n"
-            "assert r.traversable\n"
-            "print('ok')")
+    code = (
+        "import sys; sys.modules['gymnasium'] = None; sys.modules['torch'] = None\n"
+        "import tracked_env as te\n"
+        "r = te.solve_turn(te.load_vehicle('kar'), te.load_soil('kar-dry-sand'), 2.235, 10)\n"
+        "assert r.traversable\n"
+        "print('ok')"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
@@ -477,11 +625,33 @@ def test_turn_result_fields_are_in_the_order_solve_turn_fills_them():
 
     names = tuple(f.name for f in fields(te.TurnResult))
     assert names[:20] == te.OUTPUT_KEYS
-    assert names[20:] == ("speed_m_s", "radius_m", "turn", "grade_rad", "side_slope_rad",
-                          "acceleration_m_s2", "evaluations", "residual")
-    r = te.solve_turn(te.load_vehicle("kar"), te.load_soil("kar-dry-sand"), 2.235, 10.0,
-                      turn="right", grade=0.01, side_slope=-0.02, acceleration=0.1)
-    assert (r.speed_m_s, r.radius_m, r.turn, r.grade_rad, r.side_slope_rad,
-            r.acceleration_m_s2) == (2.235, 10.0, "right", 0.01, -0.02, 0.1)
+    assert names[20:] == (
+        "speed_m_s",
+        "radius_m",
+        "turn",
+        "grade_rad",
+        "side_slope_rad",
+        "acceleration_m_s2",
+        "evaluations",
+        "residual",
+    )
+    r = te.solve_turn(
+        te.load_vehicle("kar"),
+        te.load_soil("kar-dry-sand"),
+        2.235,
+        10.0,
+        turn="right",
+        grade=0.01,
+        side_slope=-0.02,
+        acceleration=0.1,
+    )
+    assert (r.speed_m_s, r.radius_m, r.turn, r.grade_rad, r.side_slope_rad, r.acceleration_m_s2) == (
+        2.235,
+        10.0,
+        "right",
+        0.01,
+        -0.02,
+        0.1,
+    )
     assert r.evaluations > 0 and 0.0 <= r.residual < 1e-3
     assert r.to_dict() == {key: getattr(r, key) for key in te.OUTPUT_KEYS}

@@ -20,8 +20,14 @@ print(numba.threading_layer())
 
 def _layer(**env) -> str:
     environ = {k: v for k, v in os.environ.items() if k != "NUMBA_THREADING_LAYER"}
-    out = subprocess.run([sys.executable, "-c", PROBE], env={**environ, **env}, check=True,
-                         capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE],
+        env={**environ, **env},
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     return out.stdout.strip().splitlines()[-1]
 
 

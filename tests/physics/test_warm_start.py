@@ -13,7 +13,7 @@ from tracked_env.physics import kernel as K
 from tracked_env.physics import solver as S
 
 TOL = te.DEFAULT_QUADRATURE.tol
-TIGHT = te.Quadrature(tol=1e-13)   # the default rules, converged to the root
+TIGHT = te.Quadrature(tol=1e-13)  # the default rules, converged to the root
 SPEEDS = (0.5, 2.0, 4.5)
 RADII = (1.0, 3.0, 30.0)
 GRADES = (-0.2, 0.0, 0.15)
@@ -29,14 +29,27 @@ FACTORS = (1e-3, 0.5, 0.9, 0.999, 1.001, 1.1, 2.0, 10.0)
 
 def _grid(axes=FULL_GRID):
     cases = np.array(list(itertools.product(*axes)))
-    return {"speeds": cases[:, 0], "radii": cases[:, 1], "grade": cases[:, 2],
-            "side_slope": cases[:, 3], "acceleration": cases[:, 4]}
+    return {
+        "speeds": cases[:, 0],
+        "radii": cases[:, 1],
+        "grade": cases[:, 2],
+        "side_slope": cases[:, 3],
+        "acceleration": cases[:, 4],
+    }
 
 
 def _solve(vehicle, soil, turn, grid, **kw):
-    return te.solve_turns(vehicle, soil, grid["speeds"], grid["radii"], turn=turn,
-                          grade=grid["grade"], side_slope=grid["side_slope"],
-                          acceleration=grid["acceleration"], **kw)
+    return te.solve_turns(
+        vehicle,
+        soil,
+        grid["speeds"],
+        grid["radii"],
+        turn=turn,
+        grade=grid["grade"],
+        side_slope=grid["side_slope"],
+        acceleration=grid["acceleration"],
+        **kw,
+    )
 
 
 def _check_catalogue(vehicle_name, grid):
@@ -56,14 +69,17 @@ def _check_catalogue(vehicle_name, grid):
         # 0.98 TOL cold, 1.49 TOL warm; warm against cold 1.6 TOL.
         assert np.all(abs(mu - root.mu_t)[ok] <= 2 * TOL * root.mu_t[ok])
         neighbour = np.concatenate(([np.nan], mu[:-1]))
-        neighbour[~(neighbour > 0)] = np.nan           # straight running reports mu_t = 0
+        neighbour[~(neighbour > 0)] = np.nan  # straight running reports mu_t = 0
         for guess in [neighbour] + [np.where(mu > 0, f * mu, np.nan) for f in FACTORS]:
             warm = _solve(vehicle, soil, turn, grid, mu_guess=guess)
             assert np.array_equal(warm.reason, cold.reason), (soil_name, turn)
             fail = ~cold.traversable
-            for key in te.OUTPUT_KEYS[2:]:    # failures: the cold start's, bit for bit
-                assert np.array_equal(warm.values[key].filled(np.nan)[fail],
-                                      cold.values[key].filled(np.nan)[fail], equal_nan=True)
+            for key in te.OUTPUT_KEYS[2:]:  # failures: the cold start's, bit for bit
+                assert np.array_equal(
+                    warm.values[key].filled(np.nan)[fail],
+                    cold.values[key].filled(np.nan)[fail],
+                    equal_nan=True,
+                )
             w = warm.mu_t.filled(np.nan)
             assert np.all(abs(w - root.mu_t)[ok] <= 2 * TOL * root.mu_t[ok]), (soil_name, turn)
             assert np.all(abs(w - mu)[ok] <= 2 * TOL * mu[ok]), (soil_name, turn)
@@ -90,15 +106,14 @@ def test_a_failing_warm_start_is_solved_again_cold():
     is solved again cold, whose descent from the top of the bracket keeps the largest."""
     vehicle, soil = te.load_vehicle("chiang"), te.load_soil("clayey-soil-55")
     args = (2.0, 8.0, -0.2, 0.1, -0.5)
-    cold = te.solve_turn(vehicle, soil, 2.0, 8.0, turn="right", grade=-0.2, side_slope=0.1,
-                         acceleration=-0.5)
+    cold = te.solve_turn(vehicle, soil, 2.0, 8.0, turn="right", grade=-0.2, side_slope=0.1, acceleration=-0.5)
     assert cold.reason == "inner_track_skid"
     yn, yw, xn, xw = te.DEFAULT_QUADRATURE.nodes()
     p = S._params(vehicle, soil, "right")
     other, out = np.empty(K.N_OUT), np.empty(K.N_OUT)
     K._solve(p, *args, K.GENERAL, 0.0, yn, yw, xn, xw, TOL, 0.5 * cold.mu_t, other)
     assert int(other[K.O_REASON]) == K.LONGITUDINAL_SKID
-    assert other[K.O_MU_T] < 0.7 * cold.mu_t          # a second fixed point, well apart
+    assert other[K.O_MU_T] < 0.7 * cold.mu_t  # a second fixed point, well apart
     K.solve_into(p, *args, K.GENERAL, 0.0, yn, yw, xn, xw, TOL, 0.5 * cold.mu_t, out)
     assert int(out[K.O_REASON]) == K.INNER_TRACK_SKID
     assert out[K.O_MU_T] == cold.mu_t
@@ -106,8 +121,11 @@ def test_a_failing_warm_start_is_solved_again_cold():
 
 
 def test_a_good_guess_saves_evaluations():
-    cases = list(itertools.product(("kar", "chiang"), ("kar-dry-sand", "ehlert-sandy-loam",
-                                                      "snow-us"), SPEEDS, (3.0, 10.0, 50.0)))
+    cases = list(
+        itertools.product(
+            ("kar", "chiang"), ("kar-dry-sand", "ehlert-sandy-loam", "snow-us"), SPEEDS, (3.0, 10.0, 50.0)
+        )
+    )
     cold_evals, warm_evals = [], []
     for v, s, speed, radius in cases:
         vehicle, soil = te.load_vehicle(v), te.load_soil(s)
@@ -116,7 +134,7 @@ def test_a_good_guess_saves_evaluations():
             continue
         root = te.solve_turn(vehicle, soil, speed, radius, quadrature=TIGHT)
         exact = te.solve_turn(vehicle, soil, speed, radius, mu_guess=root.mu_t)
-        assert exact.evaluations == 2       # the guess and its fixed-point step
+        assert exact.evaluations == 2  # the guess and its fixed-point step
         assert exact.mu_t == pytest.approx(root.mu_t, rel=TOL)
         near = te.solve_turn(vehicle, soil, speed, radius, mu_guess=cold.mu_t * (1 + 1e-3))
         cold_evals.append(cold.evaluations)
@@ -129,14 +147,12 @@ def test_a_good_guess_saves_evaluations():
 
 def test_guess_ignored_where_there_is_no_fixed_point(kar, kar_soil):
     straight = te.solve_turn(kar, kar_soil, 2.0, math.inf, grade=0.1, acceleration=0.5)
-    assert te.solve_turn(kar, kar_soil, 2.0, math.inf, grade=0.1, acceleration=0.5,
-                         mu_guess=0.4) == straight
+    assert te.solve_turn(kar, kar_soil, 2.0, math.inf, grade=0.1, acceleration=0.5, mu_guess=0.4) == straight
     constant = te.solve_turn(kar, kar_soil, 2.0, 10.0, lateral=te.ConstantMuT(0.5))
-    assert te.solve_turn(kar, kar_soil, 2.0, 10.0, lateral=te.ConstantMuT(0.5),
-                         mu_guess=0.9) == constant
+    assert te.solve_turn(kar, kar_soil, 2.0, 10.0, lateral=te.ConstantMuT(0.5), mu_guess=0.9) == constant
     # a guess at or below the lower bound |Q|/N is a cold start
     cold = te.solve_turn(kar, kar_soil, 2.0, 10.0)
-    below = te.solve_turn(kar, kar_soil, 2.0, 10.0, mu_guess=0.5 * 2.0 ** 2 / 10.0 / 9.81)
+    below = te.solve_turn(kar, kar_soil, 2.0, 10.0, mu_guess=0.5 * 2.0**2 / 10.0 / 9.81)
     assert below == cold
 
 
@@ -157,5 +173,3 @@ def test_bad_batch_mu_guess(kar, kar_soil):
     cold = te.solve_turns(kar, kar_soil, [2.0, 3.0], [10.0, 20.0])
     assert float(both.mu_t[0]) == float(cold.mu_t[0])
     assert float(both.mu_t[1]) == pytest.approx(float(cold.mu_t[1]), rel=2 * TOL)
-
-

@@ -41,10 +41,10 @@ def test_warm_segments_are_the_cold_ones():
     evals = {"cold": 0, "warm": 0}
     compared = 0
     for pose, v0, v1, kappa in drives(rng, 120):
-        cold = drive_segment(VEHICLE, terrain, pose, v0, v1, kappa, 1.0,
-                             straight_curvature=STRAIGHT)
-        warm = drive_segment(VEHICLE, terrain, pose, v0, v1, kappa, 1.0,
-                             straight_curvature=STRAIGHT, mu_guess=math.nan)
+        cold = drive_segment(VEHICLE, terrain, pose, v0, v1, kappa, 1.0, straight_curvature=STRAIGHT)
+        warm = drive_segment(
+            VEHICLE, terrain, pose, v0, v1, kappa, 1.0, straight_curvature=STRAIGHT, mu_guess=math.nan
+        )
         assert len(warm.substeps) == len(cold.substeps)
         assert (warm.failed, warm.reason, warm.left_map) == (cold.failed, cold.reason, cold.left_map)
         assert warm.final_pose == pytest.approx(cold.final_pose, abs=1e-5)
@@ -53,7 +53,7 @@ def test_warm_segments_are_the_cold_ones():
             if c.verdict.mu_t:
                 assert w.verdict.mu_t == pytest.approx(c.verdict.mu_t, rel=2e-5)
                 compared += 1
-            if c.verdict.traversable and w is not warm.substeps[0]:   # warm-started ones
+            if c.verdict.traversable and w is not warm.substeps[0]:  # warm-started ones
                 evals["cold"] += c.verdict.evaluations
                 evals["warm"] += w.verdict.evaluations
     assert compared > 100
@@ -69,22 +69,61 @@ def test_the_guess_is_chained():
         return solver(*args, mu_guess=mu_guess)
 
     terrain = hills()
-    seg = drive_segment(VEHICLE, terrain, (50.0, 50.0, 0.0), 2.0, 3.0, 0.2, 2.0,
-                        straight_curvature=STRAIGHT, judge=judge, mu_guess=math.nan)
+    seg = drive_segment(
+        VEHICLE,
+        terrain,
+        (50.0, 50.0, 0.0),
+        2.0,
+        3.0,
+        0.2,
+        2.0,
+        straight_curvature=STRAIGHT,
+        judge=judge,
+        mu_guess=math.nan,
+    )
     mus = [s.verdict.mu_t for s in seg.substeps]
     assert len(mus) > 3 and all(mu > 0 for mu in mus)
-    assert calls == [None] + mus[:-1]            # NaN: no guess, then the sub-step before's
+    assert calls == [None] + mus[:-1]  # NaN: no guess, then the sub-step before's
     calls.clear()
-    drive_segment(VEHICLE, terrain, (50.0, 50.0, 0.0), 2.0, 3.0, 0.2, 2.0,
-                  straight_curvature=STRAIGHT, judge=judge, mu_guess=mus[0])
+    drive_segment(
+        VEHICLE,
+        terrain,
+        (50.0, 50.0, 0.0),
+        2.0,
+        3.0,
+        0.2,
+        2.0,
+        straight_curvature=STRAIGHT,
+        judge=judge,
+        mu_guess=mus[0],
+    )
     assert calls[0] == mus[0]
     # straight running (no fixed point) passes the first guess on unchanged
     calls.clear()
-    straight = drive_segment(VEHICLE, terrain, seg.final_pose, 3.0, 3.0, 0.0, 1.0,
-                             straight_curvature=STRAIGHT, judge=judge, mu_guess=0.4)
+    straight = drive_segment(
+        VEHICLE,
+        terrain,
+        seg.final_pose,
+        3.0,
+        3.0,
+        0.0,
+        1.0,
+        straight_curvature=STRAIGHT,
+        judge=judge,
+        mu_guess=0.4,
+    )
     assert calls == [0.4] * len(straight.substeps)
     # without mu_guess the judge is called with its seven arguments (a cached table's)
     seven = []
-    drive_segment(VEHICLE, terrain, (50.0, 50.0, 0.0), 2.0, 3.0, 0.2, 1.0,
-                  straight_curvature=STRAIGHT, judge=lambda *a: seven.append(a) or solver(*a))
+    drive_segment(
+        VEHICLE,
+        terrain,
+        (50.0, 50.0, 0.0),
+        2.0,
+        3.0,
+        0.2,
+        1.0,
+        straight_curvature=STRAIGHT,
+        judge=lambda *a: seven.append(a) or solver(*a),
+    )
     assert seven and all(len(a) == 7 for a in seven)

@@ -55,8 +55,7 @@ def test_a_planes_prior_heights_are_the_plane_at_interior_nodes():
     terrain = field_terrain(plane)
     prior = prior_map(terrain, 6.0)
     px, py = nodes_of(prior)
-    np.testing.assert_allclose(prior.heights_m[1:-1, 1:-1], plane(px, py)[1:-1, 1:-1],
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(prior.heights_m[1:-1, 1:-1], plane(px, py)[1:-1, 1:-1], rtol=0, atol=1e-12)
     # at the map's edge the repeated edge values pull the mean inwards: corner (0, 0) means
     # heights over x, y in [0, 3] with x = 0 and y = 0 counted 4 times of 7 = 0.1 * 6/7 - 0.05 * 6/7 + 2
     assert prior.heights_m[0, 0] == pytest.approx(2.0 + 0.05 * 6 / 7, abs=1e-12)
@@ -118,7 +117,7 @@ def test_prior_on_grid_is_the_prior_sampled_at_the_fine_nodes():
     base = prior_on_grid(terrain, prior)
     assert base.shape == terrain.shape and base.palette == PALETTE
     gx, gy = nodes_of(terrain)
-    inner = (gx >= 6) & (gx <= 114) & (gy >= 6) & (gy <= 114)   # between interior prior nodes
+    inner = (gx >= 6) & (gx <= 114) & (gy >= 6) & (gy <= 114)  # between interior prior nodes
     np.testing.assert_allclose(base.heights_m[inner], plane(gx, gy)[inner], rtol=0, atol=1e-12)
     # soil of the nearest prior node: loam up to x = 63 m (nearest node 60 m), sand beyond
     assert np.array_equal(base.soil_index[0], np.where(gx[0] < 63.0, 1, 0))
@@ -131,8 +130,10 @@ def test_prior_on_grid_is_the_prior_sampled_at_the_fine_nodes():
 def bumpy():
     """A terrain whose true heights and soils differ from its 6 m prior almost everywhere."""
     rng = np.random.default_rng(7)
-    terrain = field_terrain(lambda x, y: np.sin(x / 3.0) * np.cos(y / 4.0) * 2.0 + 0.05 * x,
-                            lambda x, y: rng.integers(0, 3, x.shape))
+    terrain = field_terrain(
+        lambda x, y: np.sin(x / 3.0) * np.cos(y / 4.0) * 2.0 + 0.05 * x,
+        lambda x, y: rng.integers(0, 3, x.shape),
+    )
     return terrain, prior_on_grid(terrain, prior_map(terrain, 6.0))
 
 
@@ -150,7 +151,7 @@ def test_a_tiny_radius_is_the_prior_away_from_the_disk(bumpy):
     seen = perceived_terrain(terrain, base, x, y, radius_m=radius, blend_m=0.2)
     gx, gy = nodes_of(terrain)
     away = np.hypot(gx - x, gy - y) > radius
-    assert away.sum() == away.size - 1        # one node, (40, 72) m, lies within 0.5 m
+    assert away.sum() == away.size - 1  # one node, (40, 72) m, lies within 0.5 m
     assert np.array_equal(seen.heights_m[away], base.heights_m[away])
     assert np.array_equal(seen.soil_index[away], base.soil_index[away])
     assert seen.soil_index[72, 40] == terrain.soil_index[72, 40]
@@ -163,15 +164,20 @@ def test_the_seam_blends_heights_linearly_and_keeps_the_true_soil(bumpy):
     x, y = 50.0, 60.0
     seen = perceived_terrain(terrain, base, x, y, radius_m=10.0, blend_m=2.0)
     true_h, prior_h = terrain.heights_m, base.heights_m
-    assert not np.isclose(true_h[60, 59], prior_h[60, 59])   # the test distinguishes them
-    for (j, i), w in {(60, 42): 1.0, (60, 59): 0.5, (51, 50): 0.5, (60, 40): 0.0, (60, 39): 0.0,
-                      (66, 58): 0.0}.items():   # r = 8, 9, 9, 10, 11 and 10 m
+    assert not np.isclose(true_h[60, 59], prior_h[60, 59])  # the test distinguishes them
+    for (j, i), w in {
+        (60, 42): 1.0,
+        (60, 59): 0.5,
+        (51, 50): 0.5,
+        (60, 40): 0.0,
+        (60, 39): 0.0,
+        (66, 58): 0.0,
+    }.items():  # r = 8, 9, 9, 10, 11 and 10 m
         r = math.hypot(i - x, j - y)
-        assert seen.heights_m[j, i] == pytest.approx(w * true_h[j, i] + (1 - w) * prior_h[j, i],
-                                                     abs=1e-12), r
+        assert seen.heights_m[j, i] == pytest.approx(w * true_h[j, i] + (1 - w) * prior_h[j, i], abs=1e-12), r
         assert seen.soil_index[j, i] == (terrain if r <= 10.0 else base).soil_index[j, i]
     # r = 9.5 m lies between nodes: a node at r in (8, 10) weighs the truth (10 - r) / 2
-    j, i = 60 + 3, 50 + 9                                        # r = sqrt(90) = 9.487 m
+    j, i = 60 + 3, 50 + 9  # r = sqrt(90) = 9.487 m
     w = (10.0 - math.hypot(9, 3)) / 2.0
     assert seen.heights_m[j, i] == pytest.approx(w * true_h[j, i] + (1 - w) * prior_h[j, i], abs=1e-12)
 

@@ -51,7 +51,7 @@ def test_nearest_seed_is_the_k_d_trees(n, cell, count):
 
 def test_a_tie_between_two_seeds_is_reported():
     xs = np.arange(11) * 1.0
-    seeds = np.array([[5.0, 3.3], [5.0, 6.7]])       # node (5, 5) is equally far from both
+    seeds = np.array([[5.0, 3.3], [5.0, 6.7]])  # node (5, 5) is equally far from both
     assert _nearest_seed(xs, seeds, np.empty((11, 11), np.int64))
     assert not _nearest_seed(xs, seeds + [0.0, 0.1], np.empty((11, 11), np.int64))
 
@@ -61,13 +61,22 @@ def direct_smooth_relu(x, sigma):
     return x * ndtr(z) + sigma * np.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)
 
 
-@pytest.mark.parametrize("sigma", [1.0, math.tan(math.radians(40.0)), math.tan(math.radians(20.0)), 0.01, 7.0])
+@pytest.mark.parametrize(
+    "sigma", [1.0, math.tan(math.radians(40.0)), math.tan(math.radians(20.0)), 0.01, 7.0]
+)
 def test_smooth_relu_is_the_formula_everywhere(sigma):
     z = np.concatenate([np.linspace(-1000.0, 1000.0, 400_001), np.linspace(-45.0, 15.0, 200_001)])
     x = z * sigma
     edges = np.array([_RELU_ZERO_Z, _RELU_LINEAR_Z]) * sigma
-    x = np.concatenate([x, edges, np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf),
-                        [0.0, -0.0, 1e-300, -1e-300, 1e100, -1e100]])
+    x = np.concatenate(
+        [
+            x,
+            edges,
+            np.nextafter(edges, -np.inf),
+            np.nextafter(edges, np.inf),
+            [0.0, -0.0, 1e-300, -1e-300, 1e100, -1e100],
+        ]
+    )
     np.testing.assert_array_equal(bits(_smooth_relu(x, sigma)), bits(direct_smooth_relu(x, sigma)))
     assert np.isnan(_smooth_relu(np.array([np.nan]), sigma)).all()
 
@@ -76,7 +85,10 @@ def test_smooth_relu_is_the_formula_everywhere(sigma):
 def test_node_gradient_is_numpys(shape):
     rng = np.random.default_rng(shape[0] * shape[1])
     big = rng.normal(0.0, 3.0, (shape[0] + 5, shape[1] + 7))
-    for heights, cell in ((big[: shape[0], : shape[1]], 0.7), (np.ascontiguousarray(big[:shape[0], :shape[1]]), 1.0)):
+    for heights, cell in (
+        (big[: shape[0], : shape[1]], 0.7),
+        (np.ascontiguousarray(big[: shape[0], : shape[1]]), 1.0),
+    ):
         gy, gx = np.gradient(heights, cell, edge_order=2)
         terrain = Terrain(heights, np.zeros(shape, np.int64), SOILS, cell)
         np.testing.assert_array_equal(bits(terrain._fields[1]), bits(gx))
@@ -107,9 +119,11 @@ def test_under_is_the_python_queries():
         x, y = float(rng.uniform(x_min, x_max)), float(rng.uniform(y_min, y_max))
         psi = float(rng.uniform(-math.pi, math.pi) if k % 2 else rng.uniform(-50.0, 50.0))
         contact = terrain.under(x, y, psi)
-        assert (contact.height_m, (contact.grade_rad, contact.side_slope_rad),
-                contact.soil_index) == (terrain.height(x, y), terrain.inclination(x, y, psi),
-                                        terrain.soil_at(x, y))
+        assert (contact.height_m, (contact.grade_rad, contact.side_slope_rad), contact.soil_index) == (
+            terrain.height(x, y),
+            terrain.inclination(x, y, psi),
+            terrain.soil_at(x, y),
+        )
         assert contact.soil is SOILS[contact.soil_index]
     with pytest.raises(ValueError, match="outside the map"):
         terrain.under(x_max + 1e-9, y_min, 0.0)
@@ -147,7 +161,7 @@ def test_solver_judge_is_solve_turn():
     rng = np.random.default_rng(3)
     reasons = set()
     for name in soil_names():
-        for soil in (load_soil(name), load_soil(name)):      # a second, equal Soil object
+        for soil in (load_soil(name), load_soil(name)):  # a second, equal Soil object
             for _ in range(12):
                 speed = float(rng.uniform(0.3, 6.0))
                 kappa = float(rng.choice([0.0, 1.0, -1.0]) * rng.uniform(0.01, 0.5))
@@ -156,25 +170,37 @@ def test_solver_judge_is_solve_turn():
                 guess = None if rng.random() < 0.5 else float(rng.uniform(0.05, 1.0))
                 got = judge(soil, 0, speed, kappa, grade, side, accel, mu_guess=guess)
                 if kappa == 0.0:
-                    want = solve_turn(vehicle, soil, speed, math.inf, grade=grade,
-                                      side_slope=side, acceleration=accel)
+                    want = solve_turn(
+                        vehicle, soil, speed, math.inf, grade=grade, side_slope=side, acceleration=accel
+                    )
                 else:
-                    want = solve_turn(vehicle, soil, speed, 1.0 / abs(kappa),
-                                      turn="left" if kappa > 0.0 else "right", grade=grade,
-                                      side_slope=side, acceleration=accel, mu_guess=guess)
+                    want = solve_turn(
+                        vehicle,
+                        soil,
+                        speed,
+                        1.0 / abs(kappa),
+                        turn="left" if kappa > 0.0 else "right",
+                        grade=grade,
+                        side_slope=side,
+                        acceleration=accel,
+                        mu_guess=guess,
+                    )
                 assert repr(got) == repr(want)
                 reasons.add(got.reason)
     assert None in reasons and len(reasons) >= 3
 
 
-@pytest.mark.parametrize("args, kwargs, match", [
-    ((2000.0, 0.1, 0.0, 0.0, 0.0), {}, "speed"),
-    ((2.0, 0.1, math.nan, 0.0, 0.0), {}, "grade"),
-    ((2.0, 0.1, 0.0, 2.0, 0.0), {}, "side_slope"),
-    ((2.0, 0.1, 0.0, 0.0, math.inf), {}, "acceleration"),
-    ((2.0, 0.1, 0.0, 0.0, 0.0), {"mu_guess": -1.0}, "mu_guess"),
-    ((2.0, 0.1, 0.0, 0.0, 0.0), {"mu_guess": math.nan}, "mu_guess"),
-])
+@pytest.mark.parametrize(
+    "args, kwargs, match",
+    [
+        ((2000.0, 0.1, 0.0, 0.0, 0.0), {}, "speed"),
+        ((2.0, 0.1, math.nan, 0.0, 0.0), {}, "grade"),
+        ((2.0, 0.1, 0.0, 2.0, 0.0), {}, "side_slope"),
+        ((2.0, 0.1, 0.0, 0.0, math.inf), {}, "acceleration"),
+        ((2.0, 0.1, 0.0, 0.0, 0.0), {"mu_guess": -1.0}, "mu_guess"),
+        ((2.0, 0.1, 0.0, 0.0, 0.0), {"mu_guess": math.nan}, "mu_guess"),
+    ],
+)
 def test_solver_judge_refuses_what_solve_turn_refuses(args, kwargs, match):
     judge = SolverJudge(load_vehicle("kar"))
     with pytest.raises(ValueError, match=match):
@@ -184,7 +210,8 @@ def test_solver_judge_refuses_what_solve_turn_refuses(args, kwargs, match):
     # an int speed is solve_turn's business, with the same answer
     soil = load_soil("kar-dry-sand")
     assert repr(judge(soil, 0, 2, 0.0, 0.0, 0.0, 0.0)) == repr(
-        solve_turn(load_vehicle("kar"), soil, 2, math.inf))
+        solve_turn(load_vehicle("kar"), soil, 2, math.inf)
+    )
 
 
 def test_substep_motion_is_steady_segment():
@@ -198,10 +225,8 @@ def test_substep_motion_is_steady_segment():
         radius = math.inf if k % 3 == 0 else float(rng.uniform(1.5, 50.0))
         s0, sigma = float(rng.uniform(-0.5, 0.5)), float(rng.choice([1.0, -1.0]))
         gx, gy = (float(v) for v in rng.uniform(-100.0, 100.0, 2))
-        end, centre, angle, closest = steady_segment(x, y, psi, speed, radius, s0, sigma, h,
-                                                     gx, gy)
-        assert _move(x, y, psi, speed, radius, s0, sigma, h, gx, gy) == (*end, *centre, angle,
-                                                                          closest)
+        end, centre, angle, closest = steady_segment(x, y, psi, speed, radius, s0, sigma, h, gx, gy)
+        assert _move(x, y, psi, speed, radius, s0, sigma, h, gx, gy) == (*end, *centre, angle, closest)
 
 
 class PythonLoopJudge(SolverJudge):
@@ -219,11 +244,24 @@ def _exact(value):
 
 def _segment_record(seg):
     """Every number of a segment, its sub-steps' verdicts included, exactly."""
-    subs = tuple((s.pose, s.speed_m_s, s.acceleration_m_s2, s.grade_rad, s.side_slope_rad,
-                  s.soil_index, tuple(sorted(vars(s.verdict).items())), s.duration_s, s.centre,
-                  s.angle_rad) for s in seg.substeps)
-    return _exact((subs, seg.failed, seg.reason, seg.final_pose, seg.final_speed_m_s,
-                   seg.closest_m, seg.left_map))
+    subs = tuple(
+        (
+            s.pose,
+            s.speed_m_s,
+            s.acceleration_m_s2,
+            s.grade_rad,
+            s.side_slope_rad,
+            s.soil_index,
+            tuple(sorted(vars(s.verdict).items())),
+            s.duration_s,
+            s.centre,
+            s.angle_rad,
+        )
+        for s in seg.substeps
+    )
+    return _exact(
+        (subs, seg.failed, seg.reason, seg.final_pose, seg.final_speed_m_s, seg.closest_m, seg.left_map)
+    )
 
 
 @pytest.mark.parametrize("warm", [False, True])
@@ -239,24 +277,30 @@ def test_compiled_segment_loop_is_the_python_loop(warm):
     rng = np.random.default_rng(11)
     ends = {"failed": 0, "left_map": 0, "driven": 0}
     for t in range(8):
-        terrain = generate_terrain(np.random.default_rng(100 + t), TerrainConfig(),
-                                   (20.0, 20.0), (100.0, 100.0))
+        terrain = generate_terrain(
+            np.random.default_rng(100 + t), TerrainConfig(), (20.0, 20.0), (100.0, 100.0)
+        )
         x_min, x_max, y_min, y_max = terrain.extent_m
         fast, slow = SolverJudge(vehicle), PythonLoopJudge(vehicle)
         for _ in range(50):
-            pose = (float(rng.uniform(x_min, x_max)), float(rng.uniform(y_min, y_max)),
-                    float(rng.uniform(-math.pi, math.pi)))
+            pose = (
+                float(rng.uniform(x_min, x_max)),
+                float(rng.uniform(y_min, y_max)),
+                float(rng.uniform(-math.pi, math.pi)),
+            )
             v0, v1 = (float(v) for v in rng.uniform(0.3, 6.0, 2))
             kappa = float(rng.choice([0.0, 1.0]) * rng.uniform(-1 / 3.0, 1 / 3.0))
-            goal = None if rng.uniform() < 0.3 else (float(rng.uniform(x_min, x_max)),
-                                                     float(rng.uniform(y_min, y_max)))
+            goal = (
+                None
+                if rng.uniform() < 0.3
+                else (float(rng.uniform(x_min, x_max)), float(rng.uniform(y_min, y_max)))
+            )
             dt = float(rng.choice([1.0, 4.0]))
-            kwargs = dict(straight_curvature=1e-4 / 3.0, goal=goal,
-                          mu_guess=math.nan if warm else None)
+            kwargs = dict(straight_curvature=1e-4 / 3.0, goal=goal, mu_guess=math.nan if warm else None)
             a = drive_segment(vehicle, terrain, pose, v0, v1, kappa, dt, judge=fast, **kwargs)
             b = drive_segment(vehicle, terrain, pose, v0, v1, kappa, dt, judge=slow, **kwargs)
             assert isinstance(a.substeps, SubStepTable) and isinstance(b.substeps, tuple)
             assert _segment_record(a) == _segment_record(b)
             assert a.verdict == b.verdict and a.substeps == b.substeps
             ends["failed" if a.failed else "left_map" if a.left_map else "driven"] += 1
-    assert min(ends.values()) >= 10, ends   # every way a segment ends was compared
+    assert min(ends.values()) >= 10, ends  # every way a segment ends was compared

@@ -89,11 +89,15 @@ def test_the_steepest_slope_is_the_one_asked_for(max_slope_deg, roughness):
 def test_flat_and_rough():
     flat = generate_terrain(np.random.default_rng(0), TerrainConfig(size_m=40.0, max_slope_deg=0.0))
     assert (flat.heights_m == 0).all()
-    smooth, rough = (generate_terrain(np.random.default_rng(0), TerrainConfig(size_m=60.0, roughness=r))
-                     for r in (0.0, 1.0))
+    smooth, rough = (
+        generate_terrain(np.random.default_rng(0), TerrainConfig(size_m=60.0, roughness=r))
+        for r in (0.0, 1.0)
+    )
+
     # roughness adds short-wavelength relief: the second differences grow relative to slope
     def curvature(t):
         return np.abs(np.diff(t.heights_m, 2, axis=1)).mean() / node_slopes(t).mean()
+
     assert curvature(rough) > 2 * curvature(smooth)
 
 
@@ -101,8 +105,9 @@ def test_flat_and_rough():
 def test_patches_cover_the_palette_in_proportion_to_the_weights():
     soils = tuple(load_soil(n) for n in ("kar-dry-sand", "lean-clay-32", "snow-us", "dry-sand"))
     weights = (4.0, 2.0, 1.0, 1.0)
-    cfg = TerrainConfig(size_m=600.0, cell_size_m=3.0, patch_size_m=12.0, max_slope_deg=10.0,
-                        palette=soils, weights=weights)
+    cfg = TerrainConfig(
+        size_m=600.0, cell_size_m=3.0, patch_size_m=12.0, max_slope_deg=10.0, palette=soils, weights=weights
+    )
     terrain = generate_terrain(np.random.default_rng(5), cfg)
     assert terrain.palette == soils
     share = np.bincount(terrain.soil_index.ravel(), minlength=4) / terrain.soil_index.size
@@ -122,8 +127,10 @@ def test_one_patch_per_patch_area():
     for size, seeds in ((30.0, 16), (20.0, 36)):
         regions = []
         for seed in range(5):
-            soil = generate_terrain(np.random.default_rng(seed), TerrainConfig(
-                patch_size_m=size, palette=palette, max_slope_deg=5.0)).soil_index
+            soil = generate_terrain(
+                np.random.default_rng(seed),
+                TerrainConfig(patch_size_m=size, palette=palette, max_slope_deg=5.0),
+            ).soil_index
             regions.append(sum(label(soil == k, np.ones((3, 3)))[1] for k in np.unique(soil)))
         assert max(regions) <= seeds and np.mean(regions) > 0.9 * seeds
 
@@ -136,7 +143,7 @@ def _pair(*features, seed=3):
     plain = generate_terrain(np.random.default_rng(seed), cfg.replace(features=()))
     shaped = generate_terrain(np.random.default_rng(seed), cfg, START, GOAL)
     change = shaped.heights_m - plain.heights_m
-    return plain, shaped, change - change[0, 0]         # the corner: far from every feature
+    return plain, shaped, change - change[0, 0]  # the corner: far from every feature
 
 
 def _axis_distance(feat):
@@ -168,14 +175,17 @@ def _crest(feat):
 def test_a_ridge_only_raises_and_only_where_it_shows():
     feat = Feature("ridge")
     plain, ridged, change = _pair(feat)
-    assert change.min() > -1e-9                          # a smooth maximum never lowers
+    assert change.min() > -1e-9  # a smooth maximum never lowers
     # the crest is height_m above the ground at the centre
     assert change[60, 60] == pytest.approx(_crest(feat), abs=1e-3)
     # beyond where the flank falls below the lowest hill, nothing changes
-    reach = feat.top_m / 2 + (feat.height_m + np.ptp(plain.heights_m)) / math.tan(
-        math.radians(feat.slope_deg)) + 3
+    reach = (
+        feat.top_m / 2
+        + (feat.height_m + np.ptp(plain.heights_m)) / math.tan(math.radians(feat.slope_deg))
+        + 3
+    )
     assert np.abs(change[_axis_distance(feat) > reach]).max() < 1e-6
-    assert (ridged.soil_index == plain.soil_index).all()         # a ridge keeps the soil
+    assert (ridged.soil_index == plain.soil_index).all()  # a ridge keeps the soil
     # never steeper than the hills or the flank
     assert node_slopes(ridged).max() <= math.tan(math.radians(feat.slope_deg)) * (1 + 1e-9)
 
@@ -185,8 +195,8 @@ def test_the_ridge_blocks_the_line_at_every_heading():
     for seed in range(4):
         _, terrain, change = _pair(feat, seed=seed)
         _, grade, _, shown = _shown(feat, terrain, change)
-        assert grade[shown].max() == pytest.approx(feat.slope_deg, abs=0.5)     # up the front
-        assert grade[shown].min() == pytest.approx(-feat.slope_deg, abs=0.5)    # down the back
+        assert grade[shown].max() == pytest.approx(feat.slope_deg, abs=0.5)  # up the front
+        assert grade[shown].min() == pytest.approx(-feat.slope_deg, abs=0.5)  # down the back
     # the default flank beats Kar's climb and slide on every soil of the default palette at
     # any heading: on a plane of slope a, heading phi off the fall line, tan(grade) = tan a
     # cos phi and sin(side slope) = sin a sin phi (docs/terrain.md)
@@ -202,7 +212,7 @@ def test_the_soft_hollow_is_entered_but_not_left():
     soft_limits = straight_limits(KAR, soft_kar_sand())
     for seed in range(4):
         plain, terrain, change = _pair(feat, seed=seed)
-        assert change.max() < 1e-9                       # a smooth minimum never raises
+        assert change.max() < 1e-9  # a smooth minimum never raises
         assert change[60, 60] == pytest.approx(-_crest(feat), abs=1e-3)
         x, grade, soil, shown = _shown(feat, terrain, change)
         soft = terrain.palette.index(soft_kar_sand())
@@ -210,7 +220,7 @@ def test_the_soft_hollow_is_entered_but_not_left():
         # the wall the vehicle would have to climb out of it, along the line: the full slope
         exit_wall = grade[shown & (x > 60)].max()
         assert exit_wall < feat.slope_deg + 0.1
-        assert climb_limit_deg(soft_kar_sand()) < exit_wall - 3             # no way up
+        assert climb_limit_deg(soft_kar_sand()) < exit_wall - 3  # no way up
         assert -math.degrees(soft_limits["grade_down"][0]) > feat.slope_deg + 5  # no skid in
         untouched = np.abs(change) < 1e-3
         assert (terrain.soil_index[untouched] == plain.soil_index[untouched]).all()
@@ -234,14 +244,18 @@ def test_the_climb_is_weak_on_the_line_and_firm_beside_it():
 
 def test_features_follow_the_start_goal_line():
     start, goal = (20.0, 20.0), (100.0, 100.0)
-    terrain = generate_terrain(np.random.default_rng(0), TerrainConfig(
-        max_slope_deg=0.0, features=(Feature("ridge", at=0.25),)), start, goal)
+    terrain = generate_terrain(
+        np.random.default_rng(0),
+        TerrainConfig(max_slope_deg=0.0, features=(Feature("ridge", at=0.25),)),
+        start,
+        goal,
+    )
     crossing = (40.0, 40.0)
     assert terrain.height(*crossing) == pytest.approx(terrain.heights_m.max(), abs=1e-6)
     # the axis runs across the line, 25 m either way (length 50 m)
     for along_axis in ((30.0, 50.0), (50.0, 30.0)):
         assert terrain.height(*along_axis) == pytest.approx(terrain.heights_m.max(), abs=1e-6)
-    assert terrain.height(20.0, 60.0) < terrain.heights_m.max() - 1      # beyond its end
+    assert terrain.height(20.0, 60.0) < terrain.heights_m.max() - 1  # beyond its end
     grade, side = terrain.inclination(*crossing, math.pi / 4)
     assert grade == pytest.approx(0.0, abs=1e-6)
 
@@ -254,37 +268,48 @@ def test_a_shifted_feature_still_crosses_the_line():
         _, grade, _, shown = _shown(feat, terrain, change)
         assert grade[shown].max() > feat.slope_deg - 1
         crest.append(np.flatnonzero(change[:, 60] > _crest(feat) - 0.1).mean())
-    assert np.ptp(crest) > 10          # the axis centre moves along the axis
+    assert np.ptp(crest) > 10  # the axis centre moves along the axis
 
 
 # ---- errors ---------------------------------------------------------------------------------
-@pytest.mark.parametrize("changes, message", [
-    ({"max_slope_deg": 80.0}, r"max_slope_deg \[deg\] must be in \[0, 80\), got 80"),
-    ({"cell_size_m": -1.0}, r"cell_size_m \[m\] must be in \(0, 10000\)"),
-    ({"size_m": 1.0, "cell_size_m": 1.0}, r"size_m \[m\] must be at least 2 cells"),
-    ({"roughness": float("nan")}, r"roughness \[-\]"),
-    ({"palette": ()}, r"palette must be a non-empty tuple of Soil"),
-    ({"palette": (load_soil("kar-dry-sand"),), "weights": (1.0, 2.0)}, r"one number per palette soil"),
-    ({"palette": (load_soil("kar-dry-sand"),), "weights": (-1.0,)},
-     r"weights\[0\] \[-\] must be in \[0, inf\)"),
-    ({"palette": (load_soil("kar-dry-sand"),), "weights": (0,)}, r"weights \[-\] must not all be 0"),
-    ({"weights": (1.0,)}, r"weights \[-\] need a palette"),
-    ({"features": ("ridge",)}, r"features must be a tuple of Feature"),
-])
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"max_slope_deg": 80.0}, r"max_slope_deg \[deg\] must be in \[0, 80\), got 80"),
+        ({"cell_size_m": -1.0}, r"cell_size_m \[m\] must be in \(0, 10000\)"),
+        ({"size_m": 1.0, "cell_size_m": 1.0}, r"size_m \[m\] must be at least 2 cells"),
+        ({"roughness": float("nan")}, r"roughness \[-\]"),
+        ({"palette": ()}, r"palette must be a non-empty tuple of Soil"),
+        ({"palette": (load_soil("kar-dry-sand"),), "weights": (1.0, 2.0)}, r"one number per palette soil"),
+        (
+            {"palette": (load_soil("kar-dry-sand"),), "weights": (-1.0,)},
+            r"weights\[0\] \[-\] must be in \[0, inf\)",
+        ),
+        ({"palette": (load_soil("kar-dry-sand"),), "weights": (0,)}, r"weights \[-\] must not all be 0"),
+        ({"weights": (1.0,)}, r"weights \[-\] need a palette"),
+        ({"features": ("ridge",)}, r"features must be a tuple of Feature"),
+    ],
+)
 def test_bad_config_is_refused(changes, message):
     with pytest.raises(ConfigError, match=message):
         TerrainConfig(**changes)
 
 
-@pytest.mark.parametrize("kind, changes, message", [
-    ("dune", {}, r"kind must be one of"),
-    ("ridge", {"slope_deg": 90.0}, r"slope_deg \[deg\] must be in \(0, 80\)"),
-    ("ridge", {"at": 1.5}, r"at \[-\] must be in \[0, 1\]"),
-    ("hollow", {"height_m": 0.0}, r"height_m \[m\] must be in \(0, 1000\)"),
-    ("ridge", {"offset_m": 17.0},
-     r"offset_m \[m\] must be in \[0, length_m / 2 - footprint_m\] = \[0, 16.8"),
-    ("climb", {"soil": "snow-us"}, r"soil must be a Soil or None"),
-])
+@pytest.mark.parametrize(
+    "kind, changes, message",
+    [
+        ("dune", {}, r"kind must be one of"),
+        ("ridge", {"slope_deg": 90.0}, r"slope_deg \[deg\] must be in \(0, 80\)"),
+        ("ridge", {"at": 1.5}, r"at \[-\] must be in \[0, 1\]"),
+        ("hollow", {"height_m": 0.0}, r"height_m \[m\] must be in \(0, 1000\)"),
+        (
+            "ridge",
+            {"offset_m": 17.0},
+            r"offset_m \[m\] must be in \[0, length_m / 2 - footprint_m\] = \[0, 16.8",
+        ),
+        ("climb", {"soil": "snow-us"}, r"soil must be a Soil or None"),
+    ],
+)
 def test_bad_feature_is_refused(kind, changes, message):
     with pytest.raises(ValueError, match=message):
         Feature(kind, **changes)
@@ -304,14 +329,27 @@ def test_features_need_a_start_and_goal_on_the_map():
 
 
 def test_config_from_a_mapping():
-    cfg = TerrainConfig.from_dict({
-        "max_slope_deg": 28, "palette": ["kar-dry-sand", {"name": "wet", "cohesion_pa": 500.0,
-                                                           "friction_angle_deg": 20.0,
-                                                           "shear_deformation_modulus_m": 0.03,
-                                                           "cone_index_pa": 100e3}],
-        "weights": [3, 1],
-        "features": [{"kind": "ridge", "at": 0.3}, {"kind": "hollow", "soil": "lean-clay-32"},
-                     {"kind": "climb", "soil": None}]})
+    cfg = TerrainConfig.from_dict(
+        {
+            "max_slope_deg": 28,
+            "palette": [
+                "kar-dry-sand",
+                {
+                    "name": "wet",
+                    "cohesion_pa": 500.0,
+                    "friction_angle_deg": 20.0,
+                    "shear_deformation_modulus_m": 0.03,
+                    "cone_index_pa": 100e3,
+                },
+            ],
+            "weights": [3, 1],
+            "features": [
+                {"kind": "ridge", "at": 0.3},
+                {"kind": "hollow", "soil": "lean-clay-32"},
+                {"kind": "climb", "soil": None},
+            ],
+        }
+    )
     assert cfg.max_slope_deg == 28.0 and cfg.weights == (3.0, 1.0)
     assert [s.name for s in cfg.palette] == ["kar-dry-sand", "wet"]
     assert cfg.features[0] == Feature("ridge", at=0.3)
@@ -321,8 +359,10 @@ def test_config_from_a_mapping():
         ({"hills": 3}, r"terrain: unknown key\(s\) hills"),
         ({"features": [{"at": 0.5}]}, r"features\[0\]: missing required key kind"),
         ({"features": [{"kind": "ridge", "heigth_m": 3}]}, r"features\[0\]: unknown key\(s\) heigth_m"),
-        ({"features": [{"kind": "ridge", "length_m": -3}]},
-         r"features\[0\]: feature 'ridge': length_m \[m\] must be in \[0, 10000\)"),
+        (
+            {"features": [{"kind": "ridge", "length_m": -3}]},
+            r"features\[0\]: feature 'ridge': length_m \[m\] must be in \[0, 10000\)",
+        ),
         ({"palette": ["no-such-soil"]}, r"palette\[0\]: unknown soil 'no-such-soil'"),
     ]:
         with pytest.raises(ConfigError, match=message):

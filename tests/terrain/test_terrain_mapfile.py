@@ -30,27 +30,41 @@ def test_npz_round_trip(tmp_path):
     back = load_terrain(path)
     np.testing.assert_array_equal(back.heights_m, terrain.heights_m)
     np.testing.assert_array_equal(back.soil_index, terrain.soil_index)
-    assert back.palette == terrain.palette          # inline mappings: no catalogue needed
+    assert back.palette == terrain.palette  # inline mappings: no catalogue needed
     assert (back.cell_size_m, back.origin_m) == (2.5, (100.0, -40.0))
     assert back.height(107.3, -33.1) == terrain.height(107.3, -33.1)
-    with np.load(path) as data:                     # plain arrays, no pickles
+    with np.load(path) as data:  # plain arrays, no pickles
         assert set(data.files) == {"heights_m", "soil_index", "cell_size_m", "origin_m", "palette"}
         assert json.loads(str(data["palette"][2]))["cone_index_pa"] == 120e3
 
 
 def test_yaml_map_with_npy_and_csv_grids(tmp_path):
-    heights = np.arange(12.0).reshape(3, 4)          # rows: y = 10, 11, 12 (first_row min_y)
+    heights = np.arange(12.0).reshape(3, 4)  # rows: y = 10, 11, 12 (first_row min_y)
     soil = np.array([[0, 0, 1, 1], [0, 2, 2, 1], [1, 1, 1, 1]])
     (tmp_path / "grids").mkdir()
     np.save(tmp_path / "grids" / "dem.npy", heights)
     np.savetxt(tmp_path / "grids" / "soil.csv", soil, delimiter=",", fmt="%d")
-    (tmp_path / "wet.yaml").write_text(yaml.safe_dump({k: v for k, v in WET.as_dict().items()
-                                                       if v is not None and k != "name"}))
-    (tmp_path / "map.yaml").write_text(yaml.safe_dump({
-        "heights_m": "grids/dem.npy", "soil_index": "grids/soil.csv", "cell_size_m": 1.0,
-        "origin_m": [5.0, 10.0],
-        "palette": ["kar-dry-sand", "wet.yaml", {"name": "clay", **{
-            k: v for k, v in CLAY.as_dict().items() if v is not None and k != "name"}}]}))
+    (tmp_path / "wet.yaml").write_text(
+        yaml.safe_dump({k: v for k, v in WET.as_dict().items() if v is not None and k != "name"})
+    )
+    (tmp_path / "map.yaml").write_text(
+        yaml.safe_dump(
+            {
+                "heights_m": "grids/dem.npy",
+                "soil_index": "grids/soil.csv",
+                "cell_size_m": 1.0,
+                "origin_m": [5.0, 10.0],
+                "palette": [
+                    "kar-dry-sand",
+                    "wet.yaml",
+                    {
+                        "name": "clay",
+                        **{k: v for k, v in CLAY.as_dict().items() if v is not None and k != "name"},
+                    },
+                ],
+            }
+        )
+    )
     terrain = load_terrain(tmp_path / "map.yaml")
     np.testing.assert_array_equal(terrain.heights_m, heights)
     assert [s.name for s in terrain.palette] == ["kar-dry-sand", "wet", "clay"]
@@ -61,11 +75,13 @@ def test_yaml_map_with_npy_and_csv_grids(tmp_path):
 
 
 def test_north_up_rows_and_csv_heights_without_soil(tmp_path):
-    heights = np.array([[3.0, 3.0, 3.0], [2.0, 2.0, 2.0], [1.0, 1.0, 1.0]])   # row 0 = north
+    heights = np.array([[3.0, 3.0, 3.0], [2.0, 2.0, 2.0], [1.0, 1.0, 1.0]])  # row 0 = north
     np.savetxt(tmp_path / "dem.csv", heights, delimiter=",")
-    (tmp_path / "map.yaml").write_text(yaml.safe_dump({
-        "heights_m": "dem.csv", "cell_size_m": 10.0, "first_row": "max_y",
-        "palette": ["kar-dry-sand"]}))
+    (tmp_path / "map.yaml").write_text(
+        yaml.safe_dump(
+            {"heights_m": "dem.csv", "cell_size_m": 10.0, "first_row": "max_y", "palette": ["kar-dry-sand"]}
+        )
+    )
     terrain = load_terrain(tmp_path / "map.yaml")
     assert terrain.height(0.0, 0.0) == 1.0 and terrain.height(0.0, 20.0) == 3.0
     assert terrain.inclination(10.0, 10.0, np.pi / 2)[0] == pytest.approx(np.arctan(0.1))
@@ -73,27 +89,37 @@ def test_north_up_rows_and_csv_heights_without_soil(tmp_path):
 
 
 def _npz(path, **arrays):
-    base = {"heights_m": np.zeros((3, 4)), "soil_index": np.zeros((3, 4), int),
-            "cell_size_m": 1.0, "origin_m": np.zeros(2), "palette": np.array(["kar-dry-sand"])}
+    base = {
+        "heights_m": np.zeros((3, 4)),
+        "soil_index": np.zeros((3, 4), int),
+        "cell_size_m": 1.0,
+        "origin_m": np.zeros(2),
+        "palette": np.array(["kar-dry-sand"]),
+    }
     np.savez(path, **{k: v for k, v in {**base, **arrays}.items() if v is not None})
     return path
 
 
-@pytest.mark.parametrize("arrays, message", [
-    ({"heights_m": None}, r"map.npz: missing required array heights_m \[m\]"),
-    ({"cell_size_m": -2.0}, r"map.npz: cell_size_m \[m\] must be in \(0, 10000\), got -2"),
-    ({"cell_size_m": None}, r"map.npz: missing required key\(s\) cell_size_m \[m\]"),
-    ({"soil_index": np.full((3, 4), 1)}, r"map.npz: soil_index \[-\] must be in \[0, 0\]"),
-    ({"soil_index": np.zeros((4, 3), int)}, r"map.npz: soil_index \[-\] must have the shape"),
-    ({"soil_index": np.full((3, 4), 0.5)}, r"map.npz: soil_index \[-\] must hold whole numbers"),
-    ({"heights_m": np.full((3, 4), np.inf)}, r"map.npz: heights_m \[m\] must be finite"),
-    ({"origin_m": np.array([1.0, 2.0, 3.0])}, r"map.npz: origin_m \[m\] must be a pair"),
-    ({"palette": np.array(["no-such-soil"])}, r"map.npz: palette\[0\]: unknown soil 'no-such-soil'"),
-    ({"palette": np.array(['{"name": "x", "cohesion_pa": 1.0}'])},
-     r"map.npz: palette\[0\]: missing required key\(s\) friction_angle_deg \[deg\]"),
-    ({"first_row": "top"}, r"map.npz: first_row \[-\] must be one of 'min_y', 'max_y'"),
-    ({"units": "ft"}, r"map.npz: unknown key\(s\) units"),
-])
+@pytest.mark.parametrize(
+    "arrays, message",
+    [
+        ({"heights_m": None}, r"map.npz: missing required array heights_m \[m\]"),
+        ({"cell_size_m": -2.0}, r"map.npz: cell_size_m \[m\] must be in \(0, 10000\), got -2"),
+        ({"cell_size_m": None}, r"map.npz: missing required key\(s\) cell_size_m \[m\]"),
+        ({"soil_index": np.full((3, 4), 1)}, r"map.npz: soil_index \[-\] must be in \[0, 0\]"),
+        ({"soil_index": np.zeros((4, 3), int)}, r"map.npz: soil_index \[-\] must have the shape"),
+        ({"soil_index": np.full((3, 4), 0.5)}, r"map.npz: soil_index \[-\] must hold whole numbers"),
+        ({"heights_m": np.full((3, 4), np.inf)}, r"map.npz: heights_m \[m\] must be finite"),
+        ({"origin_m": np.array([1.0, 2.0, 3.0])}, r"map.npz: origin_m \[m\] must be a pair"),
+        ({"palette": np.array(["no-such-soil"])}, r"map.npz: palette\[0\]: unknown soil 'no-such-soil'"),
+        (
+            {"palette": np.array(['{"name": "x", "cohesion_pa": 1.0}'])},
+            r"map.npz: palette\[0\]: missing required key\(s\) friction_angle_deg \[deg\]",
+        ),
+        ({"first_row": "top"}, r"map.npz: first_row \[-\] must be one of 'min_y', 'max_y'"),
+        ({"units": "ft"}, r"map.npz: unknown key\(s\) units"),
+    ],
+)
 def test_bad_npz_is_refused(tmp_path, arrays, message):
     with pytest.raises(ConfigError, match=message):
         load_terrain(_npz(tmp_path / "map.npz", **arrays))
@@ -104,13 +130,15 @@ def test_bad_files_are_refused(tmp_path):
         load_terrain(tmp_path / "nope.npz")
     with pytest.raises(ConfigError, match=r"must end in .npz, .yaml or .yml"):
         load_terrain(tmp_path / "map.tif")
-    (tmp_path / "map.yaml").write_text(yaml.safe_dump({
-        "heights_m": "dem.npy", "cell_size_m": 1.0, "palette": ["kar-dry-sand"]}))
+    (tmp_path / "map.yaml").write_text(
+        yaml.safe_dump({"heights_m": "dem.npy", "cell_size_m": 1.0, "palette": ["kar-dry-sand"]})
+    )
     with pytest.raises(ConfigError, match=r"map.yaml: heights_m: grid file .*dem.npy not found"):
         load_terrain(tmp_path / "map.yaml")
     np.savetxt(tmp_path / "dem.txt", np.zeros((3, 3)))
-    (tmp_path / "map.yaml").write_text(yaml.safe_dump({
-        "heights_m": "dem.txt", "cell_size_m": 1.0, "palette": ["kar-dry-sand"]}))
+    (tmp_path / "map.yaml").write_text(
+        yaml.safe_dump({"heights_m": "dem.txt", "cell_size_m": 1.0, "palette": ["kar-dry-sand"]})
+    )
     with pytest.raises(ConfigError, match=r"heights_m: a grid file must end in .npy or .csv"):
         load_terrain(tmp_path / "map.yaml")
     (tmp_path / "map.yaml").write_text(yaml.safe_dump({"heights_m": "dem.npy", "palette": []}))
@@ -124,7 +152,7 @@ def _corrupt(path, how):
     """Spoil the .npz map file at ``path`` in place."""
     data = path.read_bytes()
     if how == "truncated":
-        path.write_bytes(data[:len(data) // 2])
+        path.write_bytes(data[: len(data) // 2])
     elif how == "empty":
         path.write_bytes(b"")
     elif how == "not a zip":
@@ -132,25 +160,32 @@ def _corrupt(path, how):
     elif how == "a .npy":
         np.save(path.with_suffix(".npy"), np.zeros((3, 3)))
         path.write_bytes(path.with_suffix(".npy").read_bytes())
-    elif how == "bad CRC":   # a compressed member's bytes overwritten: the archive's index intact
+    elif how == "bad CRC":  # a compressed member's bytes overwritten: the archive's index intact
         start = data.index(b"heights_m.npy") + 200
-        path.write_bytes(data[:start] + bytes(64) + data[start + 64:])
+        path.write_bytes(data[:start] + bytes(64) + data[start + 64 :])
     elif how == "no arrays":
         import zipfile
+
         path.unlink()
         with zipfile.ZipFile(path, "w") as archive:
             archive.writestr("readme.txt", "a map")
 
 
-@pytest.mark.parametrize("how, message", [
-    ("truncated", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
-    ("empty", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
-    ("not a zip", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
-    ("a .npy", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
-    ("bad CRC", r"map.npz: cannot read the .npz map file \(a corrupt archive\?\): "),
-    ("no arrays", r"map.npz: cannot read the .npz map file: its member\(s\) \['readme.txt'\] "
-                  r"are not .npy arrays"),
-])
+@pytest.mark.parametrize(
+    "how, message",
+    [
+        ("truncated", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+        ("empty", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+        ("not a zip", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+        ("a .npy", r"map.npz: cannot read the .npz map file: it is not a zip archive"),
+        ("bad CRC", r"map.npz: cannot read the .npz map file \(a corrupt archive\?\): "),
+        (
+            "no arrays",
+            r"map.npz: cannot read the .npz map file: its member\(s\) \['readme.txt'\] "
+            r"are not .npy arrays",
+        ),
+    ],
+)
 def test_a_corrupt_npz_is_refused_naming_the_file(tmp_path, how, message):
     """A damaged .npz (load_terrain, or the terrain env's terrain=) is a ConfigError naming
     the file, not zipfile's bare BadZipFile."""

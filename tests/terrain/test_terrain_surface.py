@@ -73,10 +73,13 @@ def test_inclination_matches_the_yaw_pitch_roll_rotation():
         rot = Rotation.from_euler("ZYX", [psi, -theta, beta]).as_matrix()
         normal = np.array([-g[0], -g[1], 1.0]) / math.sqrt(1 + g @ g)
         np.testing.assert_allclose(rot[:, 2], normal, atol=1e-12)
-        assert rot[:2, 0] @ [math.cos(psi), math.sin(psi)] > 0       # forward along the heading
+        assert rot[:2, 0] @ [math.cos(psi), math.sin(psi)] > 0  # forward along the heading
         up_in_body = rot.T @ [0.0, 0.0, 1.0]
-        np.testing.assert_allclose(up_in_body, [math.sin(theta), math.cos(theta) * math.sin(beta),
-                                                math.cos(theta) * math.cos(beta)], atol=1e-12)
+        np.testing.assert_allclose(
+            up_in_body,
+            [math.sin(theta), math.cos(theta) * math.sin(beta), math.cos(theta) * math.cos(beta)],
+            atol=1e-12,
+        )
 
 
 def test_reversing_flips_grade_and_side_slope():
@@ -93,13 +96,15 @@ def test_reversing_flips_grade_and_side_slope():
 def test_mirror_image_flips_the_side_slope_only():
     """Mirroring the map in y (y -> -y) and the heading (psi -> -psi) keeps the grade and
     turns left into right."""
+
     def fn(x, y):
         return np.sin(x / 3) * np.cos(y / 4) + 0.07 * x * y + 0.2 * y
 
     cell, ny = 0.5, 31
     terrain = grid_terrain(fn, ny=ny, cell=cell, origin=(-3.0, 0.0))
-    mirror = Terrain(terrain.heights_m[::-1], terrain.soil_index, terrain.palette, cell,
-                     (-3.0, -(ny - 1) * cell))
+    mirror = Terrain(
+        terrain.heights_m[::-1], terrain.soil_index, terrain.palette, cell, (-3.0, -(ny - 1) * cell)
+    )
     rng = np.random.default_rng(1)
     x, y = random_points(terrain, rng)
     psi = rng.uniform(-math.pi, math.pi, x.shape)
@@ -147,10 +152,11 @@ def test_gradient_is_exact_on_quadratics_and_matches_the_heights_at_cell_centres
 def test_gradient_agrees_with_finite_differences_on_a_smooth_field():
     """Away from the cell centres the bilinear height's slope differs from the continuous
     gradient by at most cell * max|h''| / 2; both converge to the true gradient."""
+
     def fn(x, y):
         return 2.0 * np.sin(x / 4) * np.cos(y / 5)
 
-    curvature = 2.0 / 16          # max |h_xx| (and larger than |h_xy|, |h_yy|)
+    curvature = 2.0 / 16  # max |h_xx| (and larger than |h_xy|, |h_yy|)
     for cell in (0.5, 0.25):
         terrain = grid_terrain(fn, nx=int(20 / cell) + 1, ny=int(15 / cell) + 1, cell=cell)
         x, y = random_points(terrain, np.random.default_rng(5))
@@ -161,12 +167,13 @@ def test_gradient_agrees_with_finite_differences_on_a_smooth_field():
         assert np.abs(fd_x - gx).max() <= cell * curvature
         assert np.abs(fd_y - gy).max() <= cell * curvature
         true_x = 0.5 * np.cos(x / 4) * np.cos(y / 5)
-        assert np.abs(gx - true_x).max() <= cell * cell * 0.05     # second order
+        assert np.abs(gx - true_x).max() <= cell * cell * 0.05  # second order
 
 
 def test_scalar_and_array_queries_agree():
-    terrain = grid_terrain(lambda x, y: np.sin(x / 3) + 0.1 * x * y,
-                           soil=np.random.default_rng(0).integers(0, 2, (31, 41)))
+    terrain = grid_terrain(
+        lambda x, y: np.sin(x / 3) + 0.1 * x * y, soil=np.random.default_rng(0).integers(0, 2, (31, 41))
+    )
     rng = np.random.default_rng(6)
     x, y = random_points(terrain, rng, 50)
     psi = rng.uniform(-4, 4, x.shape)
@@ -177,12 +184,12 @@ def test_scalar_and_array_queries_agree():
         args = (float(x[k]), float(y[k]))
         assert terrain.height(*args) == pytest.approx(heights[k], abs=1e-13)
         assert terrain.gradient(*args) == pytest.approx((gx[k], gy[k]), abs=1e-13)
-        assert terrain.inclination(*args, float(psi[k])) == pytest.approx((theta[k], beta[k]),
-                                                                          abs=1e-13)
+        assert terrain.inclination(*args, float(psi[k])) == pytest.approx((theta[k], beta[k]), abs=1e-13)
         assert terrain.soil_at(*args) == soil[k]
         contact = terrain.under(*args, float(psi[k]))
         assert (contact.height_m, contact.grade_rad, contact.side_slope_rad) == pytest.approx(
-            (heights[k], theta[k], beta[k]), abs=1e-13)
+            (heights[k], theta[k], beta[k]), abs=1e-13
+        )
         assert contact.soil is terrain.palette[soil[k]] and contact.soil_index == soil[k]
 
 
@@ -214,8 +221,8 @@ def test_egocentric_grid_of_a_plane():
     np.testing.assert_allclose(view.forward_m, np.arange(-6, 7) * 0.5)
     np.testing.assert_allclose(view.left_m, view.forward_m)
     assert view.inside.all() and (view.soil_index == 0).all()
-    along = a * math.cos(psi) + b * math.sin(psi)          # g.e
-    left = -a * math.sin(psi) + b * math.cos(psi)          # g.n
+    along = a * math.cos(psi) + b * math.sin(psi)  # g.e
+    left = -a * math.sin(psi) + b * math.cos(psi)  # g.n
     expected = view.forward_m[:, None] * along + view.left_m[None, :] * left
     np.testing.assert_allclose(view.relative_height_m, expected, atol=1e-12)
     assert view.relative_height_m[6, 6] == 0.0
@@ -226,7 +233,7 @@ def test_egocentric_grid_flags_points_off_the_map():
     terrain = grid_terrain(lambda x, y: 0.1 * x, soil=soil)
     x_min, _, y_min, _ = terrain.extent_m
     view = terrain.egocentric_grid(x_min + 0.2, y_min + 5.0, 0.0, radius_m=1.0, resolution_m=0.5)
-    behind = view.forward_m < -0.2                           # heading +x: behind is x < x_min
+    behind = view.forward_m < -0.2  # heading +x: behind is x < x_min
     assert not view.inside[behind].any() and view.inside[~behind].all()
     assert (view.soil_index[behind] == -1).all() and (view.soil_index[~behind] == 1).all()
     assert (view.relative_height_m[behind] == 0.0).all()
@@ -249,8 +256,9 @@ def test_egocentric_grid_is_the_point_queries():
         inside = terrain.inside(px, py)
         np.testing.assert_array_equal(view.inside, inside)
         assert 0 < inside.sum() and (inside.sum() < inside.size) == (x != 1.0)
-        assert np.array_equal(view.relative_height_m[inside],
-                              terrain.height(px[inside], py[inside]) - terrain.height(x, y))
+        assert np.array_equal(
+            view.relative_height_m[inside], terrain.height(px[inside], py[inside]) - terrain.height(x, y)
+        )
         assert np.array_equal(view.soil_index[inside], terrain.soil_at(px[inside], py[inside]))
 
 
@@ -266,22 +274,30 @@ def test_the_map_corners_are_on_it():
 
 
 # ---- validation ----------------------------------------------------------------------------
-@pytest.mark.parametrize("change, message", [
-    ({"heights_m": np.full((3, 4), np.nan)}, r"heights_m \[m\] must be finite.*row 0, column 0"),
-    ({"heights_m": np.zeros((1, 4)), "soil_index": np.zeros((1, 4), int)}, r"at least 2 x 2"),
-    ({"soil_index": np.zeros((4, 3), int)}, r"soil_index \[-\] must have the shape of heights_m"),
-    ({"soil_index": np.full((3, 4), 2)}, r"soil_index \[-\] must be in \[0, 1\].*got 2"),
-    ({"soil_index": np.full((3, 4), -1)}, r"soil_index \[-\] must be in \[0, 1\]"),
-    ({"soil_index": np.zeros((3, 4))}, r"soil_index \[-\] must hold integers"),
-    ({"cell_size_m": 0.0}, r"cell_size_m \[m\] must be in \(0, 10000\)"),
-    ({"cell_size_m": float("nan")}, r"cell_size_m \[m\]"),
-    ({"origin_m": (0.0, float("inf"))}, r"origin_m \[m\] must be a pair"),
-    ({"palette": ()}, r"palette must be a non-empty tuple of Soil"),
-    ({"palette": ("kar-dry-sand",)}, r"palette must be a non-empty tuple of Soil"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"heights_m": np.full((3, 4), np.nan)}, r"heights_m \[m\] must be finite.*row 0, column 0"),
+        ({"heights_m": np.zeros((1, 4)), "soil_index": np.zeros((1, 4), int)}, r"at least 2 x 2"),
+        ({"soil_index": np.zeros((4, 3), int)}, r"soil_index \[-\] must have the shape of heights_m"),
+        ({"soil_index": np.full((3, 4), 2)}, r"soil_index \[-\] must be in \[0, 1\].*got 2"),
+        ({"soil_index": np.full((3, 4), -1)}, r"soil_index \[-\] must be in \[0, 1\]"),
+        ({"soil_index": np.zeros((3, 4))}, r"soil_index \[-\] must hold integers"),
+        ({"cell_size_m": 0.0}, r"cell_size_m \[m\] must be in \(0, 10000\)"),
+        ({"cell_size_m": float("nan")}, r"cell_size_m \[m\]"),
+        ({"origin_m": (0.0, float("inf"))}, r"origin_m \[m\] must be a pair"),
+        ({"palette": ()}, r"palette must be a non-empty tuple of Soil"),
+        ({"palette": ("kar-dry-sand",)}, r"palette must be a non-empty tuple of Soil"),
+    ],
+)
 def test_bad_terrain_is_refused(change, message):
-    args = {"heights_m": np.zeros((3, 4)), "soil_index": np.zeros((3, 4), int),
-            "palette": (SAND, CLAY), "cell_size_m": 1.0, "origin_m": (0.0, 0.0)}
+    args = {
+        "heights_m": np.zeros((3, 4)),
+        "soil_index": np.zeros((3, 4), int),
+        "palette": (SAND, CLAY),
+        "cell_size_m": 1.0,
+        "origin_m": (0.0, 0.0),
+    }
     with pytest.raises(ValueError, match=message):
         Terrain(**{**args, **change})
 

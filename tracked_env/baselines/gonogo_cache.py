@@ -38,8 +38,14 @@ import numpy as np
 
 from tracked_env.physics.solver import REASONS, solve_turns
 
-__all__ = ["GoNoGoTable", "GoNoGoCache", "CachedVerdict", "LOW_MARGIN", "DEFAULT_GRADE_BINS_RAD",
-           "with_margin"]
+__all__ = [
+    "GoNoGoTable",
+    "GoNoGoCache",
+    "CachedVerdict",
+    "LOW_MARGIN",
+    "DEFAULT_GRADE_BINS_RAD",
+    "with_margin",
+]
 
 LOW_MARGIN = "low_margin"
 """The reason a judge with a required margin gives for a traversable verdict below it."""
@@ -96,8 +102,7 @@ def _floor(axis: np.ndarray, value):
     if np.isscalar(value):
         k = int(np.searchsorted(axis, value, side="right")) - 1
         return 0 if k < 0 else axis.size - 1 if k >= axis.size else k
-    return np.clip(np.searchsorted(axis, np.asarray(value, dtype=float), side="right") - 1,
-                   0, axis.size - 1)
+    return np.clip(np.searchsorted(axis, np.asarray(value, dtype=float), side="right") - 1, 0, axis.size - 1)
 
 
 BRACKETED_AXES = (0, 1, 2)
@@ -142,8 +147,9 @@ def _even(name, values, unit) -> np.ndarray:
 def _sorted(name, values, unit, low=-math.inf) -> np.ndarray:
     axis = np.asarray(values, dtype=float).ravel()
     if axis.size == 0 or not np.isfinite(axis).all() or (axis < low).any():
-        raise ValueError(f"{name} [{unit}] must be a non-empty array of finite values >= {low:g}, "
-                         f"got {values!r}")
+        raise ValueError(
+            f"{name} [{unit}] must be a non-empty array of finite values >= {low:g}, got {values!r}"
+        )
     if axis.size > 1 and not (np.diff(axis) > 0).all():
         raise ValueError(f"{name} [{unit}] must be strictly increasing, got {values!r}")
     return axis
@@ -165,21 +171,25 @@ class GoNoGoTable:
         build_s: wall time of the build [s].
     """
 
-    def __init__(self, vehicle, soil, grades, sides, speeds, curvatures, accelerations,
-                 bracket=False):
+    def __init__(self, vehicle, soil, grades, sides, speeds, curvatures, accelerations, bracket=False):
         self.grades = _even("grades", grades, "rad")
         self.sides = _even("sides", sides, "rad")
         self.speeds = _sorted("speeds", speeds, "m/s", 0.0)
         self.curvatures = _sorted("curvatures", curvatures, "1/m", 0.0)
         self.accelerations = _sorted("accelerations", accelerations, "m/s^2")
         t0 = time.perf_counter()
-        radii = np.where(self.curvatures > 0, 1.0 / np.where(self.curvatures > 0, self.curvatures, 1.0),
-                         np.inf)
-        batch = solve_turns(vehicle, soil, self.speeds[None, None, :, None, None],
-                            radii[None, None, None, :, None],
-                            grade=self.grades[:, None, None, None, None],
-                            side_slope=self.sides[None, :, None, None, None],
-                            acceleration=self.accelerations[None, None, None, None, :])
+        radii = np.where(
+            self.curvatures > 0, 1.0 / np.where(self.curvatures > 0, self.curvatures, 1.0), np.inf
+        )
+        batch = solve_turns(
+            vehicle,
+            soil,
+            self.speeds[None, None, :, None, None],
+            radii[None, None, None, :, None],
+            grade=self.grades[:, None, None, None, None],
+            side_slope=self.sides[None, :, None, None, None],
+            acceleration=self.accelerations[None, None, None, None, :],
+        )
         self.code = np.zeros(batch.shape, np.int8)
         for k, reason in enumerate(REASONS, start=1):
             self.code[batch.reason == reason] = k
@@ -199,8 +209,7 @@ class GoNoGoTable:
         self._floors = tuple(self.bracket and k in BRACKETED_AXES for k in range(len(axes)))
         """Per axis: look up the bracket's lower end (else the nearest centre)."""
         self._strides = tuple(int(s) // self.margin.itemsize for s in self.margin.strides)
-        self._flat = (self.code.ravel().tolist(), self.margin.ravel().tolist(),
-                      self.s0.ravel().tolist())
+        self._flat = (self.code.ravel().tolist(), self.margin.ravel().tolist(), self.s0.ravel().tolist())
 
     def lookup(self, speed, curvature, grade, side_slope, acceleration):
         """(code, margin [-], s0 [m]) at the bins of a scalar query (SI units; the nearest,
@@ -210,9 +219,12 @@ class GoNoGoTable:
             curvature, side_slope = -curvature, -side_slope
         flat = 0
         for value, axis, even, stride, floor in zip(
-                (grade, side_slope, speed, curvature, acceleration),
-                (self.grades, self.sides, self.speeds, self.curvatures, self.accelerations),
-                self._even, self._strides, self._floors):
+            (grade, side_slope, speed, curvature, acceleration),
+            (self.grades, self.sides, self.speeds, self.curvatures, self.accelerations),
+            self._even,
+            self._strides,
+            self._floors,
+        ):
             if even is None:
                 k = _floor(axis, value) if floor else _nearest_sorted(axis, value)
             else:
@@ -238,21 +250,29 @@ class GoNoGoTable:
         if self.bracket:
             bins = (_floor(self.grades, grade), _floor(self.sides, side), _floor(self.speeds, speed))
         else:
-            bins = (_nearest(self.grades, grade), _nearest(self.sides, side),
-                    _nearest_sorted(self.speeds, speed))
-        return (*bins, _nearest_sorted(self.curvatures, kappa),
-                _nearest_sorted(self.accelerations, acceleration))
+            bins = (
+                _nearest(self.grades, grade),
+                _nearest(self.sides, side),
+                _nearest_sorted(self.speeds, speed),
+            )
+        return (
+            *bins,
+            _nearest_sorted(self.curvatures, kappa),
+            _nearest_sorted(self.accelerations, acceleration),
+        )
 
 
 def with_margin(judge, required: float):
     """``judge`` (a ``drive_segment`` judge: a table's, or ``drive.SolverJudge``) failing, in
     addition, a traversable verdict whose margin is below ``required`` [-] (reason
     ``LOW_MARGIN``); keyword arguments (``mu_guess``) pass through."""
+
     def judged(soil, soil_index, speed, curvature, grade, side_slope, acceleration, **kwargs):
         verdict = judge(soil, soil_index, speed, curvature, grade, side_slope, acceleration, **kwargs)
         if verdict.traversable and verdict.margin < required:
             return CachedVerdict(False, LOW_MARGIN, None, verdict.margin)
         return verdict
+
     return judged
 
 
@@ -276,11 +296,20 @@ class GoNoGoCache:
     _stacks: dict = {}
     """Stacked margin arrays shared by every cache of the process: by the tables' ids."""
 
-    def __init__(self, vehicle, speeds, curvatures, accelerations, grades=DEFAULT_GRADE_BINS_RAD,
-                 sides=DEFAULT_GRADE_BINS_RAD, bracket=False):
+    def __init__(
+        self,
+        vehicle,
+        speeds,
+        curvatures,
+        accelerations,
+        grades=DEFAULT_GRADE_BINS_RAD,
+        sides=DEFAULT_GRADE_BINS_RAD,
+        bracket=False,
+    ):
         self.vehicle = vehicle
-        self.axes = tuple(np.asarray(a, dtype=float) for a in
-                          (grades, sides, speeds, curvatures, accelerations))
+        self.axes = tuple(
+            np.asarray(a, dtype=float) for a in (grades, sides, speeds, curvatures, accelerations)
+        )
         self.bracket = bool(bracket)
         self._axes_key = (tuple(tuple(a.tolist()) for a in self.axes), self.bracket)
         self._by_soil = {}
@@ -292,8 +321,11 @@ class GoNoGoCache:
 
     def built(self) -> tuple:
         """Every table of this vehicle and grid built in the process (any cache's)."""
-        return tuple(t for (vehicle, _, axes), t in self._tables.items()
-                     if vehicle == self.vehicle and axes == self._axes_key)
+        return tuple(
+            t
+            for (vehicle, _, axes), t in self._tables.items()
+            if vehicle == self.vehicle and axes == self._axes_key
+        )
 
     def table(self, soil) -> GoNoGoTable:
         """The table of ``soil`` (built with ``solve_turns`` on first use)."""
@@ -303,8 +335,7 @@ class GoNoGoCache:
         key = (self.vehicle, _soil_key(soil), self._axes_key)
         found = self._tables.get(key)
         if found is None:
-            found = self._tables[key] = GoNoGoTable(self.vehicle, soil, *self.axes,
-                                                    bracket=self.bracket)
+            found = self._tables[key] = GoNoGoTable(self.vehicle, soil, *self.axes, bracket=self.bracket)
         self._by_soil[soil] = found
         return found
 
@@ -334,7 +365,8 @@ class GoNoGoCache:
         ``palette[soil_index]``."""
         tables = self.tables(palette)
         soil_index, speed, curvature, grade, side_slope, acceleration = np.broadcast_arrays(
-            soil_index, speed, curvature, grade, side_slope, acceleration)
+            soil_index, speed, curvature, grade, side_slope, acceleration
+        )
         # every table of the cache has its axes, so one lookup serves all soils
         bins = tables[0].index(speed, curvature, grade, side_slope, acceleration)
         return self._margin_stack(tables)[(soil_index, *bins)]

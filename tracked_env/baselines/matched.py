@@ -94,9 +94,11 @@ def view_speeds(env, blend_m=SEAM_BLEND_M, n_speeds=5) -> np.ndarray:
     return speeds[:count]
 
 
-MATCHED_FALLBACKS = FALLBACKS + ({"weight": 10.0, "margin": 0.1, "route_heuristic": False},
-                                 {"weight": 10.0, "margin": 0.1, "cruise_max_m_s": math.inf},
-                                 {"margin": 0.1, "cruise_max_m_s": math.inf})
+MATCHED_FALLBACKS = FALLBACKS + (
+    {"weight": 10.0, "margin": 0.1, "route_heuristic": False},
+    {"weight": 10.0, "margin": 0.1, "cruise_max_m_s": math.inf},
+    {"margin": 0.1, "cruise_max_m_s": math.inf},
+)
 """``PlannerPolicy``'s fallbacks, then greedily at the detour check's margin with the
 straight-line heuristic (the route field on a prior map can wall the goal in where the truth
 does not), then the same with the route field at the env's full speeds (no cruise cap: a
@@ -125,8 +127,7 @@ class MatchedPlannerPolicy(PlannerPolicy):
 
     def __init__(self, env, seed=None, blend_m=SEAM_BLEND_M, **policy_kwargs):
         speeds = view_speeds(env, blend_m)
-        policy_kwargs = {"fallbacks": MATCHED_FALLBACKS, "cruise_max_m_s": float(speeds[-1]),
-                         **policy_kwargs}
+        policy_kwargs = {"fallbacks": MATCHED_FALLBACKS, "cruise_max_m_s": float(speeds[-1]), **policy_kwargs}
         super().__init__(env, seed=seed, **policy_kwargs)
         self.blend_m = float(blend_m)
         self._prior = self._base = self._near = None
@@ -141,14 +142,14 @@ class MatchedPlannerPolicy(PlannerPolicy):
             raise ValueError(
                 "planner_matched needs the env's prior map: env.unwrapped.prior_map is None "
                 "(a coarse Terrain of the episode's area, set at each reset by an env with a map "
-                "view, map_radius_m > 0: TrackedTerrain-v1; TrackedTerrain-v0 has none)")
+                "view, map_radius_m > 0: TrackedTerrain-v1; TrackedTerrain-v0 has none)"
+            )
         if prior is not self._prior:
             near = getattr(e, "near_prior_map", None)
             self._prior, self._base = prior, prior_on_grid(e.terrain, prior)
             self._near = None if near is None else prior_on_grid(e.terrain, near)
         base = self._base if self._near is None else self._near_map(pose)
-        return perceived_terrain(e.terrain, base, pose[0], pose[1], e.perception_radius_m,
-                                 self.blend_m)
+        return perceived_terrain(e.terrain, base, pose[0], pose[1], e.perception_radius_m, self.blend_m)
 
     def _near_map(self, pose):
         """The prior map on the terrain's grid with the near prior map within the near map
@@ -160,7 +161,7 @@ class MatchedPlannerPolicy(PlannerPolicy):
         e, far, near = self.env, self._base, self._near
         reach = (e.map_shapes["near_map"][1] // 2) * e.near_map_resolution_m
         x, y, psi = pose
-        if e.map_frame == "arena":   # the view's middle node (the pose clipped to the map)
+        if e.map_frame == "arena":  # the view's middle node (the pose clipped to the map)
             cell, (x0, y0) = e.near_prior_map.cell_size_m, e.near_prior_map.origin_m
             ny, nx = e.near_prior_map.shape
             x = x0 + cell * min(max(math.floor((x - x0) / cell + 0.5), 0), nx - 1)
@@ -184,8 +185,9 @@ class MatchedPlannerPolicy(PlannerPolicy):
         moving = [plan for plan in plans if plan.manoeuvres]
         if not moving:
             return plans[0]
-        return min(moving, key=lambda plan: math.hypot(plan.poses[-1][0] - goal[0],
-                                                        plan.poses[-1][1] - goal[1]))
+        return min(
+            moving, key=lambda plan: math.hypot(plan.poses[-1][0] - goal[0], plan.poses[-1][1] - goal[1])
+        )
 
     def _off_plan(self, pose) -> bool:
         """``PlannerPolicy``'s rule, and after its first move a plan searched without the
@@ -201,7 +203,7 @@ class MatchedPlannerPolicy(PlannerPolicy):
         if self._maker not in self._fallbacks:
             return
         searches = (self.planner, *self._fallbacks)
-        for planner in searches[:searches.index(self._maker)]:
+        for planner in searches[: searches.index(self._maker)]:
             if planner.weight < 10.0 or planner.cruise_max > self.planner.cruise_max:
                 continue
             plan = planner.plan(terrain, pose, float(self.env.speed_m_s), goal)

@@ -59,8 +59,15 @@ from tracked_env.physics.kinematics import ARRAY
 from tracked_env.terrain.drive import SolverJudge, drive_segment
 from tracked_env.terrain.surface import inclination_from_gradient
 
-__all__ = ["LatticePlanner", "Plan", "PlannerPolicy", "RouteField", "planner_finds_path",
-           "detour_exists", "DETOUR_CHECK"]
+__all__ = [
+    "LatticePlanner",
+    "Plan",
+    "PlannerPolicy",
+    "RouteField",
+    "planner_finds_path",
+    "detour_exists",
+    "DETOUR_CHECK",
+]
 
 PLAN_CACHE_SIZE = 4096
 """Plans kept by ``LatticePlanner.plan`` (the oldest is dropped first)."""
@@ -95,8 +102,7 @@ class Plan:
         frontier: the route ends at the search's horizon (``LatticePlanner``'s ``horizon_m``).
     """
 
-    def __init__(self, manoeuvres, poses, speeds, path, reached, expansions, time_s,
-                 frontier=False):
+    def __init__(self, manoeuvres, poses, speeds, path, reached, expansions, time_s, frontier=False):
         self.manoeuvres, self.poses, self.speeds = manoeuvres, poses, speeds
         self.path, self.reached = path, reached
         self.expansions, self.time_s = expansions, time_s
@@ -143,9 +149,18 @@ class RouteField:
         i, j = self.cell_of(x, y)
         if not math.isfinite(self.time_s[j, i]):
             return None
-        i, j, at_goal = _walk(self.time_s, self.edges, _MOVE_ARRAY, self.cell, self.speed_m_s, i, j,
-                              (self.goal[0] - self.x0) / self.cell, (self.goal[1] - self.y0) / self.cell,
-                              float(distance_m))
+        i, j, at_goal = _walk(
+            self.time_s,
+            self.edges,
+            _MOVE_ARRAY,
+            self.cell,
+            self.speed_m_s,
+            i,
+            j,
+            (self.goal[0] - self.x0) / self.cell,
+            (self.goal[1] - self.y0) / self.cell,
+            float(distance_m),
+        )
         if at_goal:
             return self.goal
         return (self.x0 + i * self.cell, self.y0 + j * self.cell)
@@ -229,11 +244,31 @@ class LatticePlanner:
             min(cruise_max_m_s, speed_max_m_s). inf: no cap.
     """
 
-    def __init__(self, vehicle, *, dt_s, speed_min_m_s, speed_max_m_s, curvature_max_1_m,
-                 straight_curvature_1_m, goal_radius_m, n_speeds=5, curvatures=(1.0, 0.5),
-                 margin=0.1, cell_m=2.0, n_headings=24, weight=2.0, max_expansions=6000,
-                 bracket=True, exact_depth=2, edge_m=1.0, horizon_m=math.inf,
-                 accel_max_m_s2=math.inf, route_heuristic=True, cruise_max_m_s=math.inf):
+    def __init__(
+        self,
+        vehicle,
+        *,
+        dt_s,
+        speed_min_m_s,
+        speed_max_m_s,
+        curvature_max_1_m,
+        straight_curvature_1_m,
+        goal_radius_m,
+        n_speeds=5,
+        curvatures=(1.0, 0.5),
+        margin=0.1,
+        cell_m=2.0,
+        n_headings=24,
+        weight=2.0,
+        max_expansions=6000,
+        bracket=True,
+        exact_depth=2,
+        edge_m=1.0,
+        horizon_m=math.inf,
+        accel_max_m_s2=math.inf,
+        route_heuristic=True,
+        cruise_max_m_s=math.inf,
+    ):
         if n_speeds < 2:
             raise ValueError(f"n_speeds [-] must be >= 2, got {n_speeds!r}")
         if not weight >= 1.0:
@@ -251,8 +286,7 @@ class LatticePlanner:
         self.weight = float(weight)
         self.max_expansions = int(max_expansions)
         step = (self.speeds[1] - self.speeds[0]) / self.dt_s
-        self.cache = GoNoGoCache(vehicle, self.speeds, [0.0, *kappas], (-step, 0.0, step),
-                                 bracket=bracket)
+        self.cache = GoNoGoCache(vehicle, self.speeds, [0.0, *kappas], (-step, 0.0, step), bracket=bracket)
         if not exact_depth >= 0:
             raise ValueError(f"exact_depth [moves] must be >= 0 (or inf), got {exact_depth!r}")
         self.exact_depth = exact_depth
@@ -265,8 +299,9 @@ class LatticePlanner:
         self.accel_max = float(accel_max_m_s2)
         self.route_heuristic = bool(route_heuristic)
         if not cruise_max_m_s >= self.speeds[0]:
-            raise ValueError(f"cruise_max_m_s [m/s] must be >= speed_min_m_s ({self.speeds[0]:g}), "
-                             f"got {cruise_max_m_s!r}")
+            raise ValueError(
+                f"cruise_max_m_s [m/s] must be >= speed_min_m_s ({self.speeds[0]:g}), got {cruise_max_m_s!r}"
+            )
         self.cruise_max = float(cruise_max_m_s)
         self.top_speed = min(self.cruise_max, float(self.speeds[-1]))
         """The heuristic's speed [m/s]."""
@@ -282,10 +317,15 @@ class LatticePlanner:
         speed-ramp limit ``accel_max_m_s2`` included; ``kwargs`` override them (e.g. a
         lower ``speed_max_m_s``) and set the rest."""
         e = env.unwrapped
-        limits = {"dt_s": e.dt_s, "speed_min_m_s": e.speed_min_m_s,
-                  "speed_max_m_s": e.speed_max_m_s, "curvature_max_1_m": e.curvature_max_1_m,
-                  "straight_curvature_1_m": e.straight_curvature_1_m,
-                  "goal_radius_m": e.goal_radius_m, "accel_max_m_s2": e.accel_max_m_s2}
+        limits = {
+            "dt_s": e.dt_s,
+            "speed_min_m_s": e.speed_min_m_s,
+            "speed_max_m_s": e.speed_max_m_s,
+            "curvature_max_1_m": e.curvature_max_1_m,
+            "straight_curvature_1_m": e.straight_curvature_1_m,
+            "goal_radius_m": e.goal_radius_m,
+            "accel_max_m_s2": e.accel_max_m_s2,
+        }
         return cls(e.vehicle, **{**limits, **kwargs})
 
     # ---------------------------------------------------------------- heuristic
@@ -309,11 +349,10 @@ class LatticePlanner:
         rows, cols, costs = [], [], []
         edges = np.zeros((len(_MOVES), ny, nx), dtype=bool)
         v_min, v_max = self.speeds[0], self.top_speed
-        slope_x, slope_y = terrain.gradient(gx, gy)   # Terrain.inclination's, for every move
+        slope_x, slope_y = terrain.gradient(gx, gy)  # Terrain.inclination's, for every move
         for m, (di, dj) in enumerate(_MOVES):
             heading = math.atan2(dj, di)
-            grade, side = inclination_from_gradient(slope_x, slope_y, np.full(gx.shape, heading),
-                                                    ARRAY)
+            grade, side = inclination_from_gradient(slope_x, slope_y, np.full(gx.shape, heading), ARRAY)
             ok = self.cache.margins(terrain.palette, soil, v_min, 0.0, grade, side, 0.0) >= self.margin
             a = (slice(max(-dj, 0), ny - max(dj, 0)), slice(max(-di, 0), nx - max(di, 0)))
             b = (slice(max(dj, 0), ny + min(dj, 0)), slice(max(di, 0), nx + min(di, 0)))
@@ -322,15 +361,18 @@ class LatticePlanner:
             cols.append(idx[b][both])
             costs.append(np.full(int(both.sum()), math.hypot(di, dj) * self.cell / v_max))
         n = nx * ny
-        graph = coo_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))),
-                           shape=(n, n)).tocsr()
+        graph = coo_matrix(
+            (np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        ).tocsr()
         # the goal's grid node and every node within the goal circle are targets
         near = np.hypot(gx - goal[0], gy - goal[1]) <= max(self.goal_radius, 0.75 * self.cell)
-        targets = idx[near] if near.any() else [int(idx[np.unravel_index(
-            np.argmin(np.hypot(gx - goal[0], gy - goal[1])), gx.shape)])]
+        targets = (
+            idx[near]
+            if near.any()
+            else [int(idx[np.unravel_index(np.argmin(np.hypot(gx - goal[0], gy - goal[1])), gx.shape)])]
+        )
         dist = dijkstra(graph.T, indices=targets, min_only=True)
-        self._field = RouteField(x_min, y_min, self.cell, dist.reshape(ny, nx), edges,
-                                 goal, float(v_max))
+        self._field = RouteField(x_min, y_min, self.cell, dist.reshape(ny, nx), edges, goal, float(v_max))
         self._field_key = (terrain, goal)
         return self._field
 
@@ -363,25 +405,42 @@ class LatticePlanner:
         """Every move (speed [m/s], curvature [1/m]) from ``speed_m_s``: the set's speeds within
         one step of it (under ``cruise_max_m_s``: ``_speed_choices``), each with every
         curvature."""
-        return [(float(self.speeds[k]), kappa) for k in self._speed_choices(speed_m_s)
-                for kappa in self.curvatures]
+        return [
+            (float(self.speeds[k]), kappa)
+            for k in self._speed_choices(speed_m_s)
+            for kappa in self.curvatures
+        ]
 
     def drive(self, terrain, pose, speed_m_s, move, judge, goal=None):
         """``drive_segment`` of ``move`` (speed command [m/s], curvature [1/m]) from ``pose``
         at ``speed_m_s`` with the planner's settings, judged by ``judge``: the speed ramps to
         where the env's rate limit lets it get (``vector_step.speed_ramp``)."""
         speed_to = speed_ramp(float(speed_m_s), move[0], self.dt_s, self.accel_max)[0]
-        return drive_segment(self.vehicle, terrain, pose, speed_m_s, speed_to, move[1], self.dt_s,
-                             straight_curvature=self.straight_curvature, judge=judge, goal=goal)
+        return drive_segment(
+            self.vehicle,
+            terrain,
+            pose,
+            speed_m_s,
+            speed_to,
+            move[1],
+            self.dt_s,
+            straight_curvature=self.straight_curvature,
+            judge=judge,
+            goal=goal,
+        )
 
     def escapes(self, terrain, seg, judge, goal=None) -> bool:
         """Whether the traversable segment ``seg`` is no dead end by ``judge``: it reaches the
         goal circle about ``goal``, or some move from its end is traversable."""
         if goal is not None and seg.closest_m is not None and seg.closest_m <= self.goal_radius:
             return True
-        return any(not s.failed and not s.left_map
-                   for s in (self.drive(terrain, seg.final_pose, seg.final_speed_m_s, m, judge)
-                             for m in self.moves(seg.final_speed_m_s)))
+        return any(
+            not s.failed and not s.left_map
+            for s in (
+                self.drive(terrain, seg.final_pose, seg.final_speed_m_s, m, judge)
+                for m in self.moves(seg.final_speed_m_s)
+            )
+        )
 
     def least_bad(self, terrain, pose, speed_m_s, judge=None, goal=None) -> tuple:
         """(speed [m/s], curvature [1/m]) of the best move from ``pose`` by ``judge`` (None:
@@ -405,8 +464,10 @@ class LatticePlanner:
         """Whether a sub-step pose or the end of ``seg`` lies within ``edge_m`` of the map's edge."""
         x_min, x_max, y_min, y_max = terrain.extent_m
         e = self.edge
-        return any(not (x_min + e <= x <= x_max - e and y_min + e <= y <= y_max - e)
-                   for x, y, _ in (*(s.pose for s in seg.substeps), seg.final_pose))
+        return any(
+            not (x_min + e <= x <= x_max - e and y_min + e <= y <= y_max - e)
+            for x, y, _ in (*(s.pose for s in seg.substeps), seg.final_pose)
+        )
 
     def _key(self, pose, iv):
         x, y, psi = pose
@@ -414,18 +475,39 @@ class LatticePlanner:
         return (int(round(x / self.cell)), int(round(y / self.cell)), hb, iv)
 
     def _config_key(self) -> tuple:
-        return (self.vehicle, self.dt_s, tuple(self.speeds), self.curvatures, self.straight_curvature,
-                self.goal_radius, self.margin, self.cell, self.n_headings, self.weight,
-                self.max_expansions, self.cache._axes_key, self.exact_depth, self.edge, self.horizon,
-                self.accel_max, self.route_heuristic, self.cruise_max)
+        return (
+            self.vehicle,
+            self.dt_s,
+            tuple(self.speeds),
+            self.curvatures,
+            self.straight_curvature,
+            self.goal_radius,
+            self.margin,
+            self.cell,
+            self.n_headings,
+            self.weight,
+            self.max_expansions,
+            self.cache._axes_key,
+            self.exact_depth,
+            self.edge,
+            self.horizon,
+            self.accel_max,
+            self.route_heuristic,
+            self.cruise_max,
+        )
 
     def plan(self, terrain, pose, speed_m_s, goal) -> Plan:
         """Search from ``pose`` (x, y, heading) [m, rad] at ``speed_m_s`` [m/s] to the goal
         circle about ``goal`` (x, y) [m] on ``terrain``. The last ``PLAN_CACHE_SIZE`` plans
         are kept by (planner settings, terrain content, pose, speed, goal), so that the same
         search is made once per process, across envs and policies."""
-        key = (self._config_key(), terrain_digest(terrain), tuple(map(float, pose)),
-               float(speed_m_s), tuple(map(float, goal)))
+        key = (
+            self._config_key(),
+            terrain_digest(terrain),
+            tuple(map(float, pose)),
+            float(speed_m_s),
+            tuple(map(float, goal)),
+        )
         found = _PLANS.get(key)
         self.last_cached = found is not None
         if found is None:
@@ -467,8 +549,7 @@ class LatticePlanner:
                     seg = self.drive(terrain, npose, v, (float(speeds[k]), kappa), judge, goal)
                     if seg.failed or seg.left_map or self._near_edge(terrain, seg):
                         continue
-                    nodes.append((seg.final_pose, seg.final_speed_m_s, n, (float(speeds[k]), kappa),
-                                  k, seg))
+                    nodes.append((seg.final_pose, seg.final_speed_m_s, n, (float(speeds[k]), kappa), k, seg))
                     depth.append(depth[n] + 1)
                     m = len(nodes) - 1
                     if seg.closest_m <= self.goal_radius:
@@ -481,8 +562,7 @@ class LatticePlanner:
                         continue
                     if h < best_h:
                         best, best_h = m, h
-                    heapq.heappush(heap, (g + self.dt_s + self.weight * h, counter,
-                                          g + self.dt_s, m))
+                    heapq.heappush(heap, (g + self.dt_s + self.weight * h, counter, g + self.dt_s, m))
                     counter += 1
                 if goal_node is not None:
                     break
@@ -498,20 +578,29 @@ class LatticePlanner:
         for node in chain:
             path.extend((s.pose[0], s.pose[1]) for s in node[5].substeps[1:])
             path.append(node[0][:2])
-        return Plan(tuple(node[3] for node in chain), tuple(node[0] for node in chain),
-                    tuple(node[1] for node in chain), np.array(path, dtype=float),
-                    goal_node is not None, expansions, time.perf_counter() - t0,
-                    frontier=goal_node is None and frontier is not None)
+        return Plan(
+            tuple(node[3] for node in chain),
+            tuple(node[0] for node in chain),
+            tuple(node[1] for node in chain),
+            np.array(path, dtype=float),
+            goal_node is not None,
+            expansions,
+            time.perf_counter() - t0,
+            frontier=goal_node is None and frontier is not None,
+        )
 
 
 def _segment_margin(seg) -> float:
     """Smallest margin [-] over a segment's sub-steps (-1 if one fails)."""
-    return min(-1.0 if s.verdict.margin is None or not s.verdict.traversable else s.verdict.margin
-               for s in seg.substeps)
+    return min(
+        -1.0 if s.verdict.margin is None or not s.verdict.traversable else s.verdict.margin
+        for s in seg.substeps
+    )
 
 
-def planner_finds_path(env, terrain=None, start=None, goal=None, start_speed_m_s=None,
-                       **planner_kwargs) -> bool:
+def planner_finds_path(
+    env, terrain=None, start=None, goal=None, start_speed_m_s=None, **planner_kwargs
+) -> bool:
     """Whether the planner reaches the goal circle safely (the generator's redraw check).
 
     ``env``: the terrain env (its vehicle and manoeuvre limits; ``env.unwrapped`` is
@@ -596,8 +685,16 @@ class PlannerPolicy:
     ``rescues`` the rescue searches (``RESCUE``).
     """
 
-    def __init__(self, env, seed=None, replan_distance_m=0.5, replan_heading_rad=math.radians(5.0),
-                 margin=POLICY_MARGIN, fallbacks=FALLBACKS, **planner_kwargs):
+    def __init__(
+        self,
+        env,
+        seed=None,
+        replan_distance_m=0.5,
+        replan_heading_rad=math.radians(5.0),
+        margin=POLICY_MARGIN,
+        fallbacks=FALLBACKS,
+        **planner_kwargs,
+    ):
         planner_kwargs = {"margin": margin, **planner_kwargs}
         self.env = env.unwrapped
         self.planner = LatticePlanner.from_env(self.env, **planner_kwargs)
@@ -606,12 +703,13 @@ class PlannerPolicy:
         self.decision_times_s = []
         self.plans = self.rescues = 0
         self._rescuer = LatticePlanner.from_env(self.env, **{**planner_kwargs, **RESCUE})
-        self._fallbacks = tuple(LatticePlanner.from_env(self.env, **{**planner_kwargs, **f})
-                                for f in fallbacks)
+        self._fallbacks = tuple(
+            LatticePlanner.from_env(self.env, **{**planner_kwargs, **f}) for f in fallbacks
+        )
         self._searched = 0.0
         self._solver = SolverJudge(self.env.vehicle)
         self._plan = None
-        self._maker = None   # the planner whose search made the plan followed
+        self._maker = None  # the planner whose search made the plan followed
         self._k = 0
         self._episode = None
 
@@ -619,12 +717,14 @@ class PlannerPolicy:
         if self._plan is None or self._k >= len(self._plan.manoeuvres):
             return True
         if self._k > 0 and self.planner.horizon < math.inf:
-            return True   # a receding horizon: plan from each new pose
+            return True  # a receding horizon: plan from each new pose
         if self._k == 0:
             return False
         ex, ey, epsi = self._plan.poses[self._k - 1]
-        return (math.hypot(pose[0] - ex, pose[1] - ey) > self.replan_distance
-                or abs(math.remainder(pose[2] - epsi, math.tau)) > self.replan_heading)
+        return (
+            math.hypot(pose[0] - ex, pose[1] - ey) > self.replan_distance
+            or abs(math.remainder(pose[2] - epsi, math.tau)) > self.replan_heading
+        )
 
     def _terrain(self, pose):
         """The terrain the policy plans and checks its moves on with the vehicle at ``pose``
@@ -680,7 +780,7 @@ class PlannerPolicy:
         path, up to the replanning tolerance off the plan's, can miss it)."""
         e, moves = self.env, self._plan.manoeuvres
         speed = float(e.speed_m_s)
-        for move in moves[self._k:self._k + CHECK_MOVES]:
+        for move in moves[self._k : self._k + CHECK_MOVES]:
             seg = self.planner.drive(terrain, pose, speed, move, self._solver, goal)
             if seg.failed:
                 return False

@@ -24,9 +24,15 @@ import math
 
 import numpy as np
 
-from tracked_env.physics.kinematics import (ARRAY, closest_on_arc, closest_on_straight,
-                                            rotate_about, turn_angle, turn_centre)
 from tracked_env.envs.vector_step import speed_ramp
+from tracked_env.physics.kinematics import (
+    ARRAY,
+    closest_on_arc,
+    closest_on_straight,
+    rotate_about,
+    turn_angle,
+    turn_centre,
+)
 from tracked_env.physics.solver import solve_turns
 
 POLICIES = ("random", "naive", "oracle")
@@ -92,8 +98,11 @@ class OraclePolicy:
         a right turn is the mirror image), straight running at each speed, and the speed
         [m/s] each grid speed's segment drives at (here the speed itself)."""
         speeds, kappas = self.speeds, self.curvatures
-        return (solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :]),
-                solve_turns(vehicle, soil, speeds, np.inf), speeds)
+        return (
+            solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :]),
+            solve_turns(vehicle, soil, speeds, np.inf),
+            speeds,
+        )
 
     def _tabulate(self, vehicle, soil):
         """Safe manoeuvres of this soil: first-step candidates and the plans' turns."""
@@ -158,18 +167,25 @@ class OraclePolicy:
             e = self.env
             a_max = min(e.accel_max_m_s2, RAMP_ACCEL_SCALE_M_S2)
             nudges = speed_now + np.array(RAMP_STEPS) * a_max * e.dt_s
-            commands = np.unique(np.concatenate(
-                [self.speeds, np.clip(nudges, e.speed_min_m_s, e.speed_max_m_s)]))
+            commands = np.unique(
+                np.concatenate([self.speeds, np.clip(nudges, e.speed_min_m_s, e.speed_max_m_s)])
+            )
             reached, accel = ramps(speed_now, commands, e.dt_s, e.accel_max_m_s2)
             moved = 0.5 * (speed_now + reached)
-            turns = solve_turns(vehicle, soil, moved[:, None], 1.0 / self.curvatures[None, :],
-                                acceleration=accel[:, None])
+            turns = solve_turns(
+                vehicle, soil, moved[:, None], 1.0 / self.curvatures[None, :], acceleration=accel[:, None]
+            )
             straight = solve_turns(vehicle, soil, moved, np.inf, acceleration=accel)
             t_margin, s_margin, s0 = _margins(turns, straight)
             ok_t, ok_s = self._safe(t_margin, s_margin)
             self._set_candidates(commands, moved, t_margin, s_margin, s0, ok_t, ok_s)
-            saved = self._ramps[speed_now] = (self.c_speed, self.c_moved, self.c_kappa,
-                                              self.c_s0, self.c_margin)
+            saved = self._ramps[speed_now] = (
+                self.c_speed,
+                self.c_moved,
+                self.c_kappa,
+                self.c_s0,
+                self.c_margin,
+            )
         self.c_speed, self.c_moved, self.c_kappa, self.c_s0, self.c_margin = saved
 
     # ------------------------------------------------------------------ geometry
@@ -182,8 +198,7 @@ class OraclePolicy:
         inside = d <= rg
         # straight on: the line along the heading passes through the goal circle
         reach = np.sqrt(np.maximum(rg * rg - gy * gy, 0.0))
-        direct = np.where((np.abs(gy) < rg) & (gx + reach > 0),
-                          np.maximum(gx - reach, 0.0) / vs, np.inf)
+        direct = np.where((np.abs(gy) < rg) & (gx + reach > 0), np.maximum(gx - reach, 0.0) / vs, np.inf)
         best = np.where(inside, 0.0, direct)
         if self.p_kappa.size == 0:
             return best
@@ -238,9 +253,11 @@ class OraclePolicy:
         c, s = np.cos(ang), np.sin(ang)
         gx, gy = c * rx + s * ry, -s * rx + c * ry
         # closest approach during the segment (straight: projection; turn: the arc about O)
-        closest = np.where(turn, closest_on_arc(0.0, 0.0, tx, ty, ox, oy, radius, sign, ang, g0x, g0y,
-                                                ARRAY),
-                           closest_on_straight(0.0, 0.0, 0.0, v * dt, g0x, g0y, ARRAY))
+        closest = np.where(
+            turn,
+            closest_on_arc(0.0, 0.0, tx, ty, ox, oy, radius, sign, ang, g0x, g0y, ARRAY),
+            closest_on_straight(0.0, 0.0, 0.0, v * dt, g0x, g0y, ARRAY),
+        )
         reached = closest <= e.goal_radius_m
         cost = dt + self._time_to_goal(gx, gy)
         cost = np.where(reached, -v - 1e-3 * self.c_margin, cost)

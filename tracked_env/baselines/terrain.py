@@ -33,8 +33,18 @@ POLICIES = ("random", "naive", "oracle", "planner", "planner_matched")
 MAP_POLICIES = ("planner_matched",)
 """The policies that need the env's map view (``env.unwrapped.prior_map``)."""
 
-_TABLE_ATTRS = ("v_straight", "c_speed", "c_moved", "c_kappa", "c_s0", "c_margin", "p_speed", "p_kappa",
-                "p_s0", "p_centre")
+_TABLE_ATTRS = (
+    "v_straight",
+    "c_speed",
+    "c_moved",
+    "c_kappa",
+    "c_s0",
+    "c_margin",
+    "p_speed",
+    "p_kappa",
+    "p_s0",
+    "p_centre",
+)
 
 
 class LocalOraclePolicy(OraclePolicy):
@@ -58,16 +68,31 @@ class LocalOraclePolicy(OraclePolicy):
         kappas = self.curvatures
         grade, side, speed_now = self._slope
         speeds, accel = ramps(speed_now, self.speeds, self.env.dt_s, self.env.accel_max_m_s2)
-        left, right = (solve_turns(vehicle, soil, speeds[:, None], 1.0 / kappas[None, :],
-                                   turn=turn, grade=grade, side_slope=side,
-                                   acceleration=accel[:, None])
-                       for turn in ("left", "right"))
+        left, right = (
+            solve_turns(
+                vehicle,
+                soil,
+                speeds[:, None],
+                1.0 / kappas[None, :],
+                turn=turn,
+                grade=grade,
+                side_slope=side,
+                acceleration=accel[:, None],
+            )
+            for turn in ("left", "right")
+        )
         both = left.traversable & right.traversable
         margin = np.ma.minimum(left.margin, right.margin)
-        turns = SimpleNamespace(traversable=both, margin=np.ma.masked_where(~both, margin),
-                                turn_centre_shift_m=left.turn_centre_shift_m)
-        return turns, solve_turns(vehicle, soil, speeds, np.inf, grade=grade, side_slope=side,
-                                  acceleration=accel), speeds
+        turns = SimpleNamespace(
+            traversable=both,
+            margin=np.ma.masked_where(~both, margin),
+            turn_centre_shift_m=left.turn_centre_shift_m,
+        )
+        return (
+            turns,
+            solve_turns(vehicle, soil, speeds, np.inf, grade=grade, side_slope=side, acceleration=accel),
+            speeds,
+        )
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         e = self.env
@@ -88,8 +113,13 @@ class LocalOraclePolicy(OraclePolicy):
 
 def make_policy(name: str, env, seed=None):
     """A terrain-env policy by name (one of ``POLICIES``; see the module doc)."""
-    classes = {"random": RandomPolicy, "naive": NaivePolicy, "oracle": LocalOraclePolicy,
-               "planner": PlannerPolicy, "planner_matched": MatchedPlannerPolicy}
+    classes = {
+        "random": RandomPolicy,
+        "naive": NaivePolicy,
+        "oracle": LocalOraclePolicy,
+        "planner": PlannerPolicy,
+        "planner_matched": MatchedPlannerPolicy,
+    }
     if name not in classes:
         raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
     return classes[name](env, seed=seed)

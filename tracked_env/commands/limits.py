@@ -19,10 +19,12 @@ _ROWS = (
 def add_arguments(parser) -> None:
     parser.add_argument("--vehicle", required=True, help="catalogue name or YAML path (e.g. kar)")
     parser.add_argument("--soil", required=True, help="catalogue name or YAML path (e.g. kar-dry-sand)")
-    parser.add_argument("--speed", type=float, default=1.0,
-                        help="CG speed V [m/s] of the straight run, > 0 (default 1.0)")
-    parser.add_argument("--json", action="store_true",
-                        help="print one JSON object (degrees in *_deg, m/s^2 in *_m_s2)")
+    parser.add_argument(
+        "--speed", type=float, default=1.0, help="CG speed V [m/s] of the straight run, > 0 (default 1.0)"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print one JSON object (degrees in *_deg, m/s^2 in *_m_s2)"
+    )
 
 
 def run(args) -> int:
@@ -35,8 +37,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(data, allow_nan=False))
         return 0
-    print(f"{vehicle.name} on {soil.name}: straight at V = {args.speed:g} m/s, "
-          "one quantity varied at a time")
+    print(f"{vehicle.name} on {soil.name}: straight at V = {args.speed:g} m/s, one quantity varied at a time")
     print(f"  {'limit':<32} {'value':>8}  {'unit':<6} fails beyond by")
     for key, reason_key, label, unit in _ROWS:
         value, reason = data[key], data[reason_key]

@@ -40,12 +40,21 @@ def _radius(text: str) -> float:
 def add_slope_arguments(parser) -> None:
     """The §9 flags (docs/model.md §9) shared with ``tracked-env map``: degrees on the
     command line, radians from :func:`slope_inputs` on."""
-    parser.add_argument("--grade-deg", type=float, default=0.0,
-                        help="grade [deg] in (-90, 90), > 0 nose uphill (default 0)")
-    parser.add_argument("--side-slope-deg", type=float, default=0.0,
-                        help="side slope [deg] in (-90, 90), > 0 left side higher (default 0)")
-    parser.add_argument("--acceleration", type=float, default=0.0,
-                        help="longitudinal acceleration of the CG [m/s^2], > 0 speeding up (default 0)")
+    parser.add_argument(
+        "--grade-deg", type=float, default=0.0, help="grade [deg] in (-90, 90), > 0 nose uphill (default 0)"
+    )
+    parser.add_argument(
+        "--side-slope-deg",
+        type=float,
+        default=0.0,
+        help="side slope [deg] in (-90, 90), > 0 left side higher (default 0)",
+    )
+    parser.add_argument(
+        "--acceleration",
+        type=float,
+        default=0.0,
+        help="longitudinal acceleration of the CG [m/s^2], > 0 speeding up (default 0)",
+    )
 
 
 def slope_inputs(args) -> dict:
@@ -53,9 +62,13 @@ def slope_inputs(args) -> dict:
     keywords of ``solve_turn``; ``ValueError`` naming the flag when out of range."""
     from tracked_env.physics.params import check_range
 
-    angles = {key: math.radians(check_range(flag, getattr(args, attr), "deg", -90.0, 90.0))
-              for key, flag, attr in (("grade", "--grade-deg", "grade_deg"),
-                                      ("side_slope", "--side-slope-deg", "side_slope_deg"))}
+    angles = {
+        key: math.radians(check_range(flag, getattr(args, attr), "deg", -90.0, 90.0))
+        for key, flag, attr in (
+            ("grade", "--grade-deg", "grade_deg"),
+            ("side_slope", "--side-slope-deg", "side_slope_deg"),
+        )
+    }
     acceleration = check_range("--acceleration", args.acceleration, "m/s^2", -math.inf, math.inf)
     return {**angles, "acceleration": acceleration}
 
@@ -64,12 +77,19 @@ def add_arguments(parser) -> None:
     parser.add_argument("--vehicle", required=True, help="catalogue name or YAML path (e.g. kar)")
     parser.add_argument("--soil", required=True, help="catalogue name or YAML path (e.g. kar-dry-sand)")
     parser.add_argument("--speed", required=True, type=float, help="CG speed V [m/s], > 0")
-    parser.add_argument("--radius", required=True, type=_radius,
-                        help="CG turning radius R [m], > 0; 'inf' for straight running")
+    parser.add_argument(
+        "--radius",
+        required=True,
+        type=_radius,
+        help="CG turning radius R [m], > 0; 'inf' for straight running",
+    )
     parser.add_argument("--turn", choices=("left", "right"), default="left", help="turn direction")
     add_slope_arguments(parser)
-    parser.add_argument("--fine", action="store_true",
-                        help="fine quadrature and tight tolerance instead of the default accuracy")
+    parser.add_argument(
+        "--fine",
+        action="store_true",
+        help="fine quadrature and tight tolerance instead of the default accuracy",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
 
 
@@ -80,16 +100,23 @@ def run(args) -> int:
     soil = tracked_env.load_soil(args.soil)
     quadrature = tracked_env.FINE_QUADRATURE if args.fine else tracked_env.DEFAULT_QUADRATURE
     slopes = slope_inputs(args)
-    result = tracked_env.solve_turn(vehicle, soil, args.speed, args.radius, turn=args.turn,
-                                    **slopes, quadrature=quadrature)
+    result = tracked_env.solve_turn(
+        vehicle, soil, args.speed, args.radius, turn=args.turn, **slopes, quadrature=quadrature
+    )
     data = result.to_dict()
     if args.json:
         print(json.dumps(data, allow_nan=False))
         return 0
     manoeuvre = "straight" if math.isinf(args.radius) else f"{args.turn} turn, R = {args.radius:g} m"
-    on = [f"{label} {value:g} {unit}" for label, value, unit in (
-        ("grade", args.grade_deg, "deg"), ("side slope", args.side_slope_deg, "deg"),
-        ("acceleration", args.acceleration, "m/s^2")) if value != 0.0]
+    on = [
+        f"{label} {value:g} {unit}"
+        for label, value, unit in (
+            ("grade", args.grade_deg, "deg"),
+            ("side slope", args.side_slope_deg, "deg"),
+            ("acceleration", args.acceleration, "m/s^2"),
+        )
+        if value != 0.0
+    ]
     manoeuvre += f", {', '.join(on)}" if on else ""
     print(f"{vehicle.name} on {soil.name}: V = {args.speed:g} m/s, {manoeuvre}")
     verdict = "traversable" if data["traversable"] else f"NOT traversable: {data['reason']}"

@@ -15,8 +15,15 @@ from tracked_env.design.plotting import cell_edges, describe, finish, new_figure
 from tracked_env.design.sweeps import parameter_sweep
 from tracked_env.physics.catalogue import load_soil, load_vehicle, soil_names
 from tracked_env.physics.params import G
-from tracked_env.physics.solver import (REASONS, ConstantMuT, GeneralTheory, TurnBatch,
-                                        WongEmpirical, solve_turn, solve_turns)
+from tracked_env.physics.solver import (
+    REASONS,
+    ConstantMuT,
+    GeneralTheory,
+    TurnBatch,
+    WongEmpirical,
+    solve_turn,
+    solve_turns,
+)
 from tracked_env.physics.terramechanics import thrust_at_full_slip
 
 PAPER_SPEEDS = (0.0447, 2.235, 4.47)
@@ -51,11 +58,17 @@ def _shown(batch: TurnBatch, key: str, scale: float = 1.0) -> np.ma.MaskedArray:
 
 def _row(grid: TurnBatch, i: int) -> TurnBatch:
     """Row i (speed i) of a ``solve_grid`` result as a 1-D ``TurnBatch`` over the radii."""
-    return TurnBatch(speed_m_s=grid.speed_m_s[i], radius_m=grid.radius_m[i],
-                     grade_rad=grid.grade_rad[i], side_slope_rad=grid.side_slope_rad[i],
-                     acceleration_m_s2=grid.acceleration_m_s2[i],
-                     traversable=grid.traversable[i], reason=grid.reason[i],
-                     values={k: v[i] for k, v in grid.values.items()}, turn=grid.turn)
+    return TurnBatch(
+        speed_m_s=grid.speed_m_s[i],
+        radius_m=grid.radius_m[i],
+        grade_rad=grid.grade_rad[i],
+        side_slope_rad=grid.side_slope_rad[i],
+        acceleration_m_s2=grid.acceleration_m_s2[i],
+        traversable=grid.traversable[i],
+        reason=grid.reason[i],
+        values={k: v[i] for k, v in grid.values.items()},
+        turn=grid.turn,
+    )
 
 
 def _kar():
@@ -83,15 +96,19 @@ def _style_r_axis(ax) -> None:
 def _speed_legend(ax, speeds, solid: str, dashed: str, **kwargs) -> None:
     """Legend: one colour per speed, solid/dashed for the two quantities."""
     from matplotlib.lines import Line2D
-    ax.legend(handles=[Line2D([], [], color=c, label=f"$V$ = {s:g} m/s")
-                       for s, c in zip(speeds, _SPEED_COLOURS)]
-              + [Line2D([], [], color="k", label=solid), Line2D([], [], color="k", ls="--", label=dashed)],
-              fontsize=8, **kwargs)
+
+    ax.legend(
+        handles=[Line2D([], [], color=c, label=f"$V$ = {s:g} m/s") for s, c in zip(speeds, _SPEED_COLOURS)]
+        + [Line2D([], [], color="k", label=solid), Line2D([], [], color="k", ls="--", label=dashed)],
+        fontsize=8,
+        **kwargs,
+    )
 
 
 def _mark_failures(ax, radii, reasons) -> None:
     """Grey bands over the radii where the verdict failed, labelled by reason."""
     from matplotlib.transforms import blended_transform_factory
+
     trans = blended_transform_factory(ax.transData, ax.transAxes)
     edges = cell_edges(radii, log=True)
     k = 0
@@ -103,8 +120,17 @@ def _mark_failures(ax, radii, reasons) -> None:
         while j + 1 < radii.size and reasons[j + 1] == reasons[k]:
             j += 1
         ax.axvspan(edges[k], edges[j + 1], color="0.5", alpha=0.15, lw=0)
-        ax.text(math.sqrt(radii[k] * radii[j]), 0.03, reasons[k].replace("_", " "), transform=trans,
-                rotation=90, fontsize=7, ha="center", va="bottom", color="0.3")
+        ax.text(
+            math.sqrt(radii[k] * radii[j]),
+            0.03,
+            reasons[k].replace("_", " "),
+            transform=trans,
+            rotation=90,
+            fontsize=7,
+            ha="center",
+            va="bottom",
+            color="0.3",
+        )
         k = j + 1
 
 
@@ -123,28 +149,40 @@ def figure_2(path) -> Path:
         ax_f.plot(FIGURE_RADII, fi, color=colour, lw=1.6, ls="--")
         ax_gap.plot(FIGURE_RADII, fo - fi, color=colour, lw=1.6)
         row = _row(general, i)
-        ax_gap.plot(FIGURE_RADII, _shown(row, "thrust_outer_n", 1e3) - _shown(row, "thrust_inner_n", 1e3),
-                    color=colour, lw=1.2, ls="--")
+        ax_gap.plot(
+            FIGURE_RADII,
+            _shown(row, "thrust_outer_n", 1e3) - _shown(row, "thrust_inner_n", 1e3),
+            color=colour,
+            lw=1.2,
+            ls="--",
+        )
     ax_f.set_ylabel("track thrust [kN]")
     ax_f.set_title(f"(a) outer $F_o$ and inner $F_i$, constant $\\mu_t$ = {KAR_MU_T}", fontsize=10)
     _speed_legend(ax_f, PAPER_SPEEDS, "outer $F_o$", "inner $F_i$")
     ax_gap.set_ylabel("$F_o - F_i$ [kN]")
     ax_gap.set_title("(b) thrust difference $F_o - F_i$", fontsize=10)
-    _speed_legend(ax_gap, PAPER_SPEEDS, f"constant $\\mu_t$ = {KAR_MU_T}",
-                  "general theory (Figs 6, 7)", loc="lower left")
+    _speed_legend(
+        ax_gap,
+        PAPER_SPEEDS,
+        f"constant $\\mu_t$ = {KAR_MU_T}",
+        "general theory (Figs 6, 7)",
+        loc="lower left",
+    )
     for ax in (ax_f, ax_gap):
         _style_r_axis(ax)
     ax_gap.set_ylim(bottom=0)
     return finish(
-        fig, path, f"Fig 2: track thrusts with a constant $\\mu_t$ = {KAR_MU_T} (Kar's vehicle on "
-                   "Kar's dry sand)",
+        fig,
+        path,
+        f"Fig 2: track thrusts with a constant $\\mu_t$ = {KAR_MU_T} (Kar's vehicle on Kar's dry sand)",
         f"{describe(vehicle, soil, mu_r)}. $\\mu_r$ = {mu_r:.4f} is computed from the cone index "
         f"{soil.cone_index_pa / 1e3:g} kPa (eq 10); the paper rounds it to {PAPER_KAR_MU_R}. Missing "
         f"stretches are failed verdicts ({reason_words(const.reason)}; lateral skid is "
         "$a/g \\geq \\mu_t$, or turn-centre shift $s_0 = l a / (2 \\mu_t g) \\geq R$). With "
         f"$\\mu_t$ fixed, $F_o - F_i$ never falls as $R$ grows (flat at {PAPER_SPEEDS[0]:g} m/s, "
         "rising at speed); the field data and the general theory (dashed in b) have it falling: "
-        "the paper's case against a constant $\\mu_t$.")
+        "the paper's case against a constant $\\mu_t$.",
+    )
 
 
 def figure_6(path) -> Path:
@@ -156,27 +194,41 @@ def figure_6(path) -> Path:
     fig = new_figure(8.5, 5.6)
     ax = fig.add_subplot()
     for i, (speed, colour) in enumerate(zip(PAPER_SPEEDS, _SPEED_COLOURS)):
-        ax.plot(FIGURE_RADII, _shown(_row(grid, i), "mu_t"), color=colour, lw=1.8,
-                label=f"general theory, $V$ = {speed:g} m/s")
-    ax.plot(FIGURE_RADII, _shown(wong, "mu_t"), color="0.3", lw=1.4, ls="--",
-            label=f"Wong's empirical $\\mu_{{t,\\max}}/(0.925 + 0.15\\,R/B)$, "
-                  f"$\\mu_{{t,\\max}}$ = {mu_max:.3f}")
+        ax.plot(
+            FIGURE_RADII,
+            _shown(_row(grid, i), "mu_t"),
+            color=colour,
+            lw=1.8,
+            label=f"general theory, $V$ = {speed:g} m/s",
+        )
+    ax.plot(
+        FIGURE_RADII,
+        _shown(wong, "mu_t"),
+        color="0.3",
+        lw=1.4,
+        ls="--",
+        label=f"Wong's empirical $\\mu_{{t,\\max}}/(0.925 + 0.15\\,R/B)$, $\\mu_{{t,\\max}}$ = {mu_max:.3f}",
+    )
     ax.axhline(KAR_MU_T, color="0.5", lw=1.0, ls=":", label=f"constant $\\mu_t$ = {KAR_MU_T} (Fig 2)")
     _style_r_axis(ax)
     ax.set_ylim(bottom=0)
     ax.set_ylabel("lateral resistance coefficient $\\mu_t$ [-]")
     ax.legend(fontsize=8)
     return finish(
-        fig, path, "Fig 6: $\\mu_t$ from the soft-soil general theory (Kar's vehicle on Kar's dry sand)",
+        fig,
+        path,
+        "Fig 6: $\\mu_t$ from the soft-soil general theory (Kar's vehicle on Kar's dry sand)",
         "$\\mu_t$ is the fixed point of eq 30. It falls with $R$ (except at and just above the pivot "
         f"radius $B/2$ = {vehicle.tread_m / 2:.3g} m) and at tight radii it grows with speed; at "
         f"large $R$ the speeds agree. Gaps are failed verdicts ({reason_words(grid.reason)}). "
-        "Wong's $\\mu_{t,\\max} = \\tan\\varphi + 2blc/W$, the soil's lateral strength.")
+        "Wong's $\\mu_{t,\\max} = \\tan\\varphi + 2blc/W$, the soil's lateral strength.",
+    )
 
 
 def figure_7(path) -> Path:
     """Paper Fig 7: general-theory F_o, F_i [kN] against R [m] with F_max, one panel per speed."""
     from matplotlib.lines import Line2D
+
     vehicle, soil, grid = _kar_grid()
     fig = new_figure(13.0, 5.0)
     axes = fig.subplots(1, 3, sharey=True)
@@ -190,19 +242,27 @@ def figure_7(path) -> Path:
         _style_r_axis(ax)
         ax.set_title(f"$V$ = {speed:g} m/s", fontsize=10)
     axes[0].set_ylabel("track thrust [kN]")
-    axes[0].legend(handles=[Line2D([], [], color="tab:red", label="outer $F_o$"),
-                            Line2D([], [], color="tab:blue", label="inner $F_i$"),
-                            Line2D([], [], color="tab:red", ls=":", label="$+F_{\\max,o}$"),
-                            Line2D([], [], color="tab:blue", ls=":", label="$-F_{\\max,i}$")],
-                   fontsize=8, loc="center right")
+    axes[0].legend(
+        handles=[
+            Line2D([], [], color="tab:red", label="outer $F_o$"),
+            Line2D([], [], color="tab:blue", label="inner $F_i$"),
+            Line2D([], [], color="tab:red", ls=":", label="$+F_{\\max,o}$"),
+            Line2D([], [], color="tab:blue", ls=":", label="$-F_{\\max,i}$"),
+        ],
+        fontsize=8,
+        loc="center right",
+    )
     mu_r = float(grid.mu_r.compressed()[0])
     full_slip = thrust_at_full_slip(1.0, vehicle, soil)  # F(100 % slip) / F_max
     return finish(
-        fig, path, "Fig 7: track thrusts from the general theory, with the shear strengths "
-                   "$F_{\\max}$ (Kar's vehicle on Kar's dry sand)",
+        fig,
+        path,
+        "Fig 7: track thrusts from the general theory, with the shear strengths "
+        "$F_{\\max}$ (Kar's vehicle on Kar's dry sand)",
         f"{describe(vehicle, soil, mu_r)}. $F_{{\\max,j}} = blc + W_j \\tan\\varphi$ with the load "
         "transfer $W_{o,i} = W/2 \\pm h W a / (B g)$. A driving track gives at most "
-        f"$F$(100 % slip) = {full_slip:.3f} $F_{{\\max}}$ here. Shaded: failed verdicts, no forces.")
+        f"$F$(100 % slip) = {full_slip:.3f} $F_{{\\max}}$ here. Shaded: failed verdicts, no forces.",
+    )
 
 
 def figure_8(path) -> Path:
@@ -221,18 +281,22 @@ def figure_8(path) -> Path:
     mu_r = float(grid.mu_r.compressed()[0])
     err_o, err_i = PAPER_FIG8_ERRORS
     return finish(
-        fig, path, "Fig 8: sprocket torques, Chiang's vehicle on Ehlert's dry sandy loam (model only)",
+        fig,
+        path,
+        "Fig 8: sprocket torques, Chiang's vehicle on Ehlert's dry sandy loam (model only)",
         f"{describe(vehicle, soil, mu_r)} ($K$ assumed, as in the paper). Model curves only: we do "
         f"not have Ehlert et al.'s field measurements (the paper reports {err_o:.0%} outer and "
         f"{err_i:.0%} inner mean error against them), and the paper does not state the test speed, "
         f"so {len(FIG8_SPEEDS)} speeds are shown. Gaps are failed verdicts "
-        f"({reason_words(grid.reason)}).")
+        f"({reason_words(grid.reason)}).",
+    )
 
 
 def figure_12(path) -> Path:
     """Paper Fig 12: F_o, F_i [kN] against R [m] for Chiang's vehicle at 2 m/s, one of l, B, b, h
     varied per panel."""
     from matplotlib.lines import Line2D
+
     vehicle, soil = _chiang()
     fig = new_figure(12.0, 9.4)
     axes = fig.subplots(2, 2, sharex=True).ravel()
@@ -258,11 +322,14 @@ def figure_12(path) -> Path:
         ax.set_xlabel("")
     mu_r = float(base.mu_r.compressed()[0])
     return finish(
-        fig, path, f"Fig 12: outer (solid) and inner (dashed) track thrusts at $V$ = {FIG12_SPEED:g} "
-                   "m/s, one parameter of Chiang's vehicle varied at a time (Ehlert's dry sandy loam)",
+        fig,
+        path,
+        f"Fig 12: outer (solid) and inner (dashed) track thrusts at $V$ = {FIG12_SPEED:g} "
+        "m/s, one parameter of Chiang's vehicle varied at a time (Ehlert's dry sandy loam)",
         f"Baseline (black, 'Ehlert'): {describe(vehicle, soil, mu_r)}. {_fig12_mu_r(variants)} "
         f"Gaps are failed verdicts: {reason_words(base.reason) or 'none'} for the baseline; "
-        f"{_fig12_failures(variants)}.")
+        f"{_fig12_failures(variants)}.",
+    )
 
 
 def _fig12_mu_r(variants) -> str:
@@ -270,23 +337,32 @@ def _fig12_mu_r(variants) -> str:
     symbol, value, batch = max(variants, key=lambda v: float(v[2].mu_r.compressed()[0]))
     top = float(batch.mu_r.compressed()[0])
     both = bool(batch.traversable[-1]) and min(batch.thrust_outer_n[-1], batch.thrust_inner_n[-1]) > 0
-    return (f"$\\mu_r$ is recomputed for each variant (it depends on $b$ and $l$): {symbol} = "
-            f"{value:g} m gives the largest, $\\mu_r$ = {top:.2g}"
-            + (", hence both thrusts positive at large $R$." if both else "."))
+    return (
+        f"$\\mu_r$ is recomputed for each variant (it depends on $b$ and $l$): {symbol} = "
+        f"{value:g} m gives the largest, $\\mu_r$ = {top:.2g}"
+        + (", hence both thrusts positive at large $R$." if both else ".")
+    )
 
 
 def _fig12_failures(variants) -> str:
     """Which variants fail, and how, over the R axis: "lateral skid for every variant; ..."."""
     names = [f"{symbol} = {value:g} m" for symbol, value, _ in variants]
-    failing = {reason: [name for name, (_, _, batch) in zip(names, variants) if reason in batch.reason]
-               for reason in REASONS}
+    failing = {
+        reason: [name for name, (_, _, batch) in zip(names, variants) if reason in batch.reason]
+        for reason in REASONS
+    }
     parts = []
     for reason, which in failing.items():
         if not which:
             continue
         others = [name for name in names if name not in which]
-        who = ("every variant" if not others else "every variant but " + ", ".join(others)
-               if len(others) < len(which) else ", ".join(which))
+        who = (
+            "every variant"
+            if not others
+            else "every variant but " + ", ".join(others)
+            if len(others) < len(which)
+            else ", ".join(which)
+        )
         parts.append(f"{reason.replace('_', ' ')} for {who}")
     return "; ".join(parts) or "none for the variants"
 
@@ -304,8 +380,9 @@ _SLOPE_PANELS = (
 )
 
 
-def figure_slope_limits(path, vehicle_name: str = SLOPE_LIMITS_VEHICLE,
-                        speed: float = SLOPE_LIMITS_SPEED) -> Path:
+def figure_slope_limits(
+    path, vehicle_name: str = SLOPE_LIMITS_VEHICLE, speed: float = SLOPE_LIMITS_SPEED
+) -> Path:
     """Straight-running limits (``slope_limits``) of one vehicle on every catalogue soil:
     grade up and down, side slope [deg], acceleration and braking [m/s^2], each bar
     coloured by the failure reason just past the limit (docs/model.md §9)."""
@@ -325,9 +402,16 @@ def figure_slope_limits(path, vehicle_name: str = SLOPE_LIMITS_VEHICLE,
             reason = getattr(lim, reason_key)
             seen.add(reason)
             colour = CATEGORY_COLOURS[CATEGORIES.index(reason)] if reason else "0.85"
-            if value is None:          # cannot run straight on level ground
-                ax.text(0.01 * top, k, "no-go on level ground", va="center", fontsize=6.5,
-                        color=CATEGORY_COLOURS[CATEGORIES.index(reason)], style="italic")
+            if value is None:  # cannot run straight on level ground
+                ax.text(
+                    0.01 * top,
+                    k,
+                    "no-go on level ground",
+                    va="center",
+                    fontsize=6.5,
+                    color=CATEGORY_COLOURS[CATEGORIES.index(reason)],
+                    style="italic",
+                )
                 continue
             ax.barh(k, value, color=colour, edgecolor="0.35", lw=0.5, height=0.75)
             ax.text(value + 0.01 * top, k, f"{value:.3g}", va="center", fontsize=6.5)
@@ -339,11 +423,19 @@ def figure_slope_limits(path, vehicle_name: str = SLOPE_LIMITS_VEHICLE,
     axes[0].set_yticks(rows, names)
     axes[0].invert_yaxis()
     shown = [r for r in REASONS if r in seen] + ([None] if None in seen else [])
-    fig.legend(handles=[Patch(facecolor=CATEGORY_COLOURS[CATEGORIES.index(r)] if r else "0.85",
-                              edgecolor="0.35",
-                              label=r.replace("_", " ") if r else "search bound reached")
-                        for r in shown],
-               loc="outside right upper", fontsize=8, frameon=False)
+    fig.legend(
+        handles=[
+            Patch(
+                facecolor=CATEGORY_COLOURS[CATEGORIES.index(r)] if r else "0.85",
+                edgecolor="0.35",
+                label=r.replace("_", " ") if r else "search bound reached",
+            )
+            for r in shown
+        ],
+        loc="outside right upper",
+        fontsize=8,
+        frameon=False,
+    )
     ok = [(name, lim) for name, lim in zip(names, limits) if lim.max_grade_up_deg is not None]
     level_fail = [name for name, lim in zip(names, limits) if lim.max_grade_up_deg is None]
     tip = math.degrees(math.atan2(vehicle.tread_m, 2 * vehicle.cg_height_m))
@@ -353,9 +445,13 @@ def figure_slope_limits(path, vehicle_name: str = SLOPE_LIMITS_VEHICLE,
         name, lim = pick(ok, key=lambda item: getattr(item[1], key))
         return f"{name} ({getattr(lim, key):.3g}{unit})"
 
-    summary = (f"Steepest climb on {extreme('max_grade_up_deg', max, '°')}, least on "
-               f"{extreme('max_grade_up_deg', min, '°')}; hardest braking on "
-               f"{extreme('max_braking_m_s2', max, ' m/s²')}. " if ok else "")
+    summary = (
+        f"Steepest climb on {extreme('max_grade_up_deg', max, '°')}, least on "
+        f"{extreme('max_grade_up_deg', min, '°')}; hardest braking on "
+        f"{extreme('max_braking_m_s2', max, ' m/s²')}. "
+        if ok
+        else ""
+    )
     caption = (
         f"Vehicle '{vehicle.name}': $W$ = {vehicle.weight_n / 1e3:.4g} kN, $h$ = "
         f"{vehicle.cg_height_m:g} m, $B$ = {vehicle.tread_m:g} m, $l$ = {vehicle.track_length_m:g} m, "
@@ -367,10 +463,14 @@ def figure_slope_limits(path, vehicle_name: str = SLOPE_LIMITS_VEHICLE,
         f"sideways at $\\tan\\beta = B/2h$ ({tip:.1f}°) and pitches over at "
         f"$\\tan\\theta = l/2h$ ({pitch:.1f}°) or a deceleration of $g\\,l/2h$ "
         f"({G * vehicle.track_length_m / (2 * vehicle.cg_height_m):.3g} m/s²) wherever the soil "
-        f"holds that long. "
-        + (f"No-go on level ground: {', '.join(level_fail)}." if level_fail else ""))
-    return finish(fig, path, f"Slope and acceleration limits of vehicle '{vehicle.name}' on the "
-                             f"{len(names)} catalogue soils", caption)
+        f"holds that long. " + (f"No-go on level ground: {', '.join(level_fail)}." if level_fail else "")
+    )
+    return finish(
+        fig,
+        path,
+        f"Slope and acceleration limits of vehicle '{vehicle.name}' on the {len(names)} catalogue soils",
+        caption,
+    )
 
 
 FIGURES = {

@@ -17,8 +17,15 @@ import numpy as np
 
 from tracked_env.design.plotting import add_caption, cell_edges, describe, new_figure, save
 from tracked_env.physics.params import G, Soil, Vehicle, check_range
-from tracked_env.physics.solver import (DEFAULT_QUADRATURE, OUTPUT_KEYS, REASONS, GeneralTheory,
-                                        Quadrature, TurnBatch, solve_turns)
+from tracked_env.physics.solver import (
+    DEFAULT_QUADRATURE,
+    OUTPUT_KEYS,
+    REASONS,
+    GeneralTheory,
+    Quadrature,
+    TurnBatch,
+    solve_turns,
+)
 from tracked_env.physics.terramechanics import motion_resistance_coefficient
 
 CATEGORIES = ("traversable",) + REASONS
@@ -50,9 +57,16 @@ def _check_points(**counts) -> None:
             raise ValueError(f"{name} [points] must be an integer in [2, 10000], got {value!r}")
 
 
-def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: float | None = None,
-              radius_min: float | None = None, radius_max: float | None = None,
-              n_speed: int = 100, n_radius: int = 120) -> tuple[np.ndarray, np.ndarray]:
+def grid_axes(
+    vehicle: Vehicle,
+    *,
+    speed_min: float | None = None,
+    speed_max: float | None = None,
+    radius_min: float | None = None,
+    radius_max: float | None = None,
+    n_speed: int = 100,
+    n_radius: int = 120,
+) -> tuple[np.ndarray, np.ndarray]:
     """Speeds [m/s] (evenly spaced) and radii [m] (log-spaced) of a go/no-go grid.
 
     Defaults scale with the tread B [m]: radii from 0.4 B (just inside the pivot
@@ -60,10 +74,18 @@ def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: fl
     ``FROUDE_MAX * sqrt(g B)`` from 1/50 of that. Raises ``ValueError`` naming a
     bad argument.
     """
-    for name, value, unit in (("speed_min", speed_min, "m/s"), ("speed_max", speed_max, "m/s"),
-                              ("radius_min", radius_min, "m"), ("radius_max", radius_max, "m")):
-        if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool)
-                                      and math.isfinite(value) and value > 0):
+    for name, value, unit in (
+        ("speed_min", speed_min, "m/s"),
+        ("speed_max", speed_max, "m/s"),
+        ("radius_min", radius_min, "m"),
+        ("radius_max", radius_max, "m"),
+    ):
+        if value is not None and not (
+            isinstance(value, (int, float))
+            and not isinstance(value, bool)
+            and math.isfinite(value)
+            and value > 0
+        ):
             raise ValueError(f"{name} [{unit}] must be a finite number > 0, got {value!r}")
     tread = vehicle.tread_m
     speed_max = FROUDE_MAX * math.sqrt(G * tread) if speed_max is None else speed_max
@@ -78,10 +100,20 @@ def grid_axes(vehicle: Vehicle, *, speed_min: float | None = None, speed_max: fl
     return np.linspace(speed_min, speed_max, n_speed), np.geomspace(radius_min, radius_max, n_radius)
 
 
-def solve_grid(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left",
-               grade: float = 0.0, side_slope: float = 0.0, acceleration: float = 0.0,
-               lateral=GeneralTheory(), quadrature: Quadrature = DEFAULT_QUADRATURE,
-               progress: bool = False) -> TurnBatch:
+def solve_grid(
+    vehicle: Vehicle,
+    soil: Soil,
+    speeds,
+    radii,
+    *,
+    turn: str = "left",
+    grade: float = 0.0,
+    side_slope: float = 0.0,
+    acceleration: float = 0.0,
+    lateral=GeneralTheory(),
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    progress: bool = False,
+) -> TurnBatch:
     """The go/no-go grid: ``solve_turns`` at every (speeds[i] [m/s], radii[j] [m]), on one
     ``grade`` and ``side_slope`` [rad] at one longitudinal ``acceleration`` [m/s^2] (as in
     ``solve_turn``; 0 = level ground at constant speed).
@@ -97,16 +129,37 @@ def solve_grid(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left
     chunks = np.array_split(np.arange(speeds.size), min(speeds.size, 20))
     if progress:
         from tqdm import tqdm
+
         chunks = tqdm(chunks, desc="go/no-go grid", unit="chunk", delay=1.0)
-    parts = [solve_turns(vehicle, soil, speeds[rows, None], radii[None, :], turn=turn, grade=grade,
-                         side_slope=side_slope, acceleration=acceleration, lateral=lateral,
-                         quadrature=quadrature) for rows in chunks]
-    arrays = ("speed_m_s", "radius_m", "grade_rad", "side_slope_rad", "acceleration_m_s2",
-              "traversable", "reason")
+    parts = [
+        solve_turns(
+            vehicle,
+            soil,
+            speeds[rows, None],
+            radii[None, :],
+            turn=turn,
+            grade=grade,
+            side_slope=side_slope,
+            acceleration=acceleration,
+            lateral=lateral,
+            quadrature=quadrature,
+        )
+        for rows in chunks
+    ]
+    arrays = (
+        "speed_m_s",
+        "radius_m",
+        "grade_rad",
+        "side_slope_rad",
+        "acceleration_m_s2",
+        "traversable",
+        "reason",
+    )
     return TurnBatch(
         **{name: np.concatenate([getattr(p, name) for p in parts]) for name in arrays},
         values={key: np.ma.concatenate([p.values[key] for p in parts]) for key in parts[0].values},
-        turn=turn)
+        turn=turn,
+    )
 
 
 def category_codes(batch: TurnBatch) -> np.ndarray:
@@ -136,13 +189,14 @@ def write_grid_csv(batch: TurnBatch, path, *, inputs: tuple = ("speed_m_s", "rad
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(tuple(inputs) + ("turn",) + OUTPUT_KEYS)
-        flat = {key: (np.ma.getdata(batch.values[key]).ravel(),
-                      np.ma.getmaskarray(batch.values[key]).ravel()) for key in floats}
+        flat = {
+            key: (np.ma.getdata(batch.values[key]).ravel(), np.ma.getmaskarray(batch.values[key]).ravel())
+            for key in floats
+        }
         leading = [np.ravel(getattr(batch, name)) for name in inputs]
         for k, (ok, why) in enumerate(zip(batch.traversable.ravel(), batch.reason.ravel())):
             cells = ["" if flat[key][1][k] else repr(float(flat[key][0][k])) for key in floats]
-            writer.writerow([*(repr(float(x[k])) for x in leading), batch.turn, bool(ok), why or "",
-                             *cells])
+            writer.writerow([*(repr(float(x[k])) for x in leading), batch.turn, bool(ok), why or "", *cells])
     return path
 
 
@@ -155,17 +209,20 @@ def _verdict_mesh(ax, x: np.ndarray, y: np.ndarray, codes: np.ndarray, x_log: bo
     cmap = ListedColormap(CATEGORY_COLOURS)
     norm = BoundaryNorm(np.arange(len(CATEGORIES) + 1) - 0.5, cmap.N)
     ax.pcolormesh(cell_edges(x, log=x_log), cell_edges(y, log=False), codes, cmap=cmap, norm=norm)
-    return [Patch(facecolor=colour, edgecolor="0.5",
-                  label=f"{name.replace('_', ' ')} ({_share(codes == k)})")
-            for k, (name, colour) in enumerate(zip(CATEGORIES, CATEGORY_COLOURS))]
+    return [
+        Patch(facecolor=colour, edgecolor="0.5", label=f"{name.replace('_', ' ')} ({_share(codes == k)})")
+        for k, (name, colour) in enumerate(zip(CATEGORIES, CATEGORY_COLOURS))
+    ]
 
 
-_RULES = ("Verdict rules, first match wins: lateral skid "
-          "(outward load $|Q|$ beyond the soil's lateral strength $N\\tan\\varphi + 2blc$, "
-          "or turn-centre shift $|s_0| \\geq R$), rollover (a track unloaded, or pitch-over), "
-          "immobilised (a driving track asks more than $F$ at 100 % slip), longitudinal skid "
-          "(the outer track must brake harder than $F_{\\max}$), inner-track skid (the inner "
-          "track must brake harder than $F_{\\max}$).")
+_RULES = (
+    "Verdict rules, first match wins: lateral skid "
+    "(outward load $|Q|$ beyond the soil's lateral strength $N\\tan\\varphi + 2blc$, "
+    "or turn-centre shift $|s_0| \\geq R$), rollover (a track unloaded, or pitch-over), "
+    "immobilised (a driving track asks more than $F$ at 100 % slip), longitudinal skid "
+    "(the outer track must brake harder than $F_{\\max}$), inner-track skid (the inner "
+    "track must brake harder than $F_{\\max}$)."
+)
 
 
 def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Path:
@@ -186,14 +243,21 @@ def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Pat
     ax.set_xscale("log")
     util = max_utilisation(batch)
     if util.count() > 3:
-        cs = ax.contour(radii, speeds, util, levels=[0.25, 0.5, 0.75, 0.9, 0.95], colors="0.15",
-                        linewidths=0.8, linestyles="--")
+        cs = ax.contour(
+            radii,
+            speeds,
+            util,
+            levels=[0.25, 0.5, 0.75, 0.9, 0.95],
+            colors="0.15",
+            linewidths=0.8,
+            linestyles="--",
+        )
         ax.clabel(cs, fmt="%.2f", fontsize=7)
-        handles.append(Line2D([], [], color="0.15", lw=0.8, ls="--",
-                              label="max track utilisation $|F|/F_{\\max}$"))
+        handles.append(
+            Line2D([], [], color="0.15", lw=0.8, ls="--", label="max track utilisation $|F|/F_{\\max}$")
+        )
     if 0 < batch.traversable.sum() < batch.traversable.size:
-        ax.contour(radii, speeds, batch.traversable.astype(float), levels=[0.5], colors="k",
-                   linewidths=2.2)
+        ax.contour(radii, speeds, batch.traversable.astype(float), levels=[0.5], colors="k", linewidths=2.2)
         handles.append(Line2D([], [], color="k", lw=2.2, label="traversability boundary"))
     half_tread = vehicle.tread_m / 2
     if radii[0] < half_tread < radii[-1]:
@@ -201,13 +265,24 @@ def plot_gonogo_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Pat
         handles.append(Line2D([], [], color="k", lw=0.8, ls=":", label="$R = B/2$ (inner track at rest)"))
     ax.set_xlabel("turning radius of the CG, $R$ [m]")
     ax.set_ylabel("CG speed, $V$ [m/s]")
-    ax.set_title(f"Go/no-go map: vehicle '{vehicle.name}' on soil '{soil.name}', {batch.turn} turn",
-                 fontsize=11)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              title="verdict (share of grid)", title_fontsize=8, frameon=False)
+    ax.set_title(
+        f"Go/no-go map: vehicle '{vehicle.name}' on soil '{soil.name}', {batch.turn} turn", fontsize=11
+    )
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=8,
+        title="verdict (share of grid)",
+        title_fontsize=8,
+        frameon=False,
+    )
     mu_r = float(batch.mu_r.compressed()[0])
-    add_caption(fig, f"{describe(vehicle, soil, mu_r)}. Steady-state turn with the general-theory "
-                  "$\\mu_t$ (Al-Milli et al. 2010). " + _RULES + _slope_words(batch))
+    add_caption(
+        fig,
+        f"{describe(vehicle, soil, mu_r)}. Steady-state turn with the general-theory "
+        "$\\mu_t$ (Al-Milli et al. 2010). " + _RULES + _slope_words(batch),
+    )
     return save(fig, path)
 
 
@@ -215,8 +290,11 @@ def _slope_words(batch: TurnBatch) -> str:
     """The grid's grade, side slope and acceleration (one value each, as ``solve_grid`` takes
     them) as a caption sentence, e.g. " On grade 5°."; "" on level ground at constant speed."""
     parts = []
-    for name, values, unit in (("grade", batch.grade_rad, "°"), ("side slope", batch.side_slope_rad, "°"),
-                               ("longitudinal acceleration", batch.acceleration_m_s2, " m/s²")):
+    for name, values, unit in (
+        ("grade", batch.grade_rad, "°"),
+        ("side slope", batch.side_slope_rad, "°"),
+        ("longitudinal acceleration", batch.acceleration_m_s2, " m/s²"),
+    ):
         value = float(np.ravel(values)[0])
         if value != 0.0:
             shown = math.degrees(value) if unit == "°" else value
@@ -229,8 +307,9 @@ def _share(selected: np.ndarray) -> str:
     return "none" if share == 0 else ("< 1 %" if share < 1 else f"{share:.0f} %")
 
 
-def slope_axes(*, grade_max_deg: float = 45.0, side_slope_max_deg: float = 45.0,
-               n_grade: int = 61, n_side: int = 61) -> tuple[np.ndarray, np.ndarray]:
+def slope_axes(
+    *, grade_max_deg: float = 45.0, side_slope_max_deg: float = 45.0, n_grade: int = 61, n_side: int = 61
+) -> tuple[np.ndarray, np.ndarray]:
     """Grades and side slopes [rad] of a slope map, evenly spaced over [-max, max].
 
     The bounds are in degrees, in (0, ``MAX_SLOPE_DEG``]; an odd count puts 0 on the axis.
@@ -239,13 +318,25 @@ def slope_axes(*, grade_max_deg: float = 45.0, side_slope_max_deg: float = 45.0,
     for name, value in (("grade_max_deg", grade_max_deg), ("side_slope_max_deg", side_slope_max_deg)):
         check_range(name, value, "deg", 0.0, MAX_SLOPE_DEG, high_open=False)
     _check_points(n_grade=n_grade, n_side=n_side)
-    return (np.radians(np.linspace(-grade_max_deg, grade_max_deg, n_grade)),
-            np.radians(np.linspace(-side_slope_max_deg, side_slope_max_deg, n_side)))
+    return (
+        np.radians(np.linspace(-grade_max_deg, grade_max_deg, n_grade)),
+        np.radians(np.linspace(-side_slope_max_deg, side_slope_max_deg, n_side)),
+    )
 
 
-def solve_slope_grid(vehicle: Vehicle, soil: Soil, speed: float, radius: float, grades, side_slopes, *,
-                     turn: str = "left", acceleration: float = 0.0, lateral=GeneralTheory(),
-                     quadrature: Quadrature = DEFAULT_QUADRATURE) -> TurnBatch:
+def solve_slope_grid(
+    vehicle: Vehicle,
+    soil: Soil,
+    speed: float,
+    radius: float,
+    grades,
+    side_slopes,
+    *,
+    turn: str = "left",
+    acceleration: float = 0.0,
+    lateral=GeneralTheory(),
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+) -> TurnBatch:
     """The slope map: ``solve_turns`` at one CG ``speed`` [m/s] and ``radius`` [m] (inf =
     straight) over every (grades[i], side_slopes[j]) [rad], at one ``acceleration`` [m/s^2].
 
@@ -255,9 +346,18 @@ def solve_slope_grid(vehicle: Vehicle, soil: Soil, speed: float, radius: float, 
     side_slopes = np.atleast_1d(np.asarray(side_slopes, dtype=float))
     if grades.ndim != 1 or side_slopes.ndim != 1:
         raise ValueError("grades [rad] and side_slopes [rad] must be 1-D sequences")
-    return solve_turns(vehicle, soil, speed, radius, turn=turn, grade=grades[:, None],
-                       side_slope=side_slopes[None, :], acceleration=acceleration, lateral=lateral,
-                       quadrature=quadrature)
+    return solve_turns(
+        vehicle,
+        soil,
+        speed,
+        radius,
+        turn=turn,
+        grade=grades[:, None],
+        side_slope=side_slopes[None, :],
+        acceleration=acceleration,
+        lateral=lateral,
+        quadrature=quadrature,
+    )
 
 
 def plot_slope_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Path:
@@ -275,32 +375,51 @@ def plot_slope_map(batch: TurnBatch, vehicle: Vehicle, soil: Soil, path) -> Path
     ax = fig.add_subplot()
     handles = _verdict_mesh(ax, sides, grades, codes, x_log=False)
     if 0 < batch.traversable.sum() < batch.traversable.size:
-        ax.contour(sides, grades, batch.traversable.astype(float), levels=[0.5], colors="k",
-                   linewidths=2.2)
+        ax.contour(sides, grades, batch.traversable.astype(float), levels=[0.5], colors="k", linewidths=2.2)
         handles.append(Line2D([], [], color="k", lw=2.2, label="traversability boundary"))
     tip = math.degrees(math.atan2(vehicle.tread_m, 2 * vehicle.cg_height_m))
     if tip < max(abs(sides[0]), abs(sides[-1])):
         for sign in (-1, 1):
             ax.axvline(sign * tip, color="k", lw=0.8, ls=":")
-        handles.append(Line2D([], [], color="k", lw=0.8, ls=":",
-                              label=f"$\\tan\\beta = B/2h$ ({tip:.1f}°, static tipping)"))
+        handles.append(
+            Line2D(
+                [], [], color="k", lw=0.8, ls=":", label=f"$\\tan\\beta = B/2h$ ({tip:.1f}°, static tipping)"
+            )
+        )
     speed, radius = float(np.ravel(batch.speed_m_s)[0]), float(np.ravel(batch.radius_m)[0])
     accel = float(np.ravel(batch.acceleration_m_s2)[0])
-    manoeuvre = ("straight" if math.isinf(radius) else f"{batch.turn} turn, $R$ = {radius:g} m")
+    manoeuvre = "straight" if math.isinf(radius) else f"{batch.turn} turn, $R$ = {radius:g} m"
     ax.set_xlabel("side slope $\\beta$ [deg] (> 0: left side higher)")
     ax.set_ylabel("grade $\\theta$ [deg] (> 0: nose uphill)")
-    ax.set_title(f"Slope map: vehicle '{vehicle.name}' on soil '{soil.name}', $V$ = {speed:g} m/s, "
-                 f"{manoeuvre}", fontsize=11)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              title="verdict (share of grid)", title_fontsize=8, frameon=False)
+    ax.set_title(
+        f"Slope map: vehicle '{vehicle.name}' on soil '{soil.name}', $V$ = {speed:g} m/s, {manoeuvre}",
+        fontsize=11,
+    )
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=8,
+        title="verdict (share of grid)",
+        title_fontsize=8,
+        frameon=False,
+    )
     mu_r = motion_resistance_coefficient(vehicle, soil)
-    convention = ("Straight running takes the left-turn convention: $\\beta$ > 0 loads the right "
-                  "(outer) track." if math.isinf(radius) else
-                  f"In a {batch.turn} turn $\\beta$ {'>' if batch.turn == 'left' else '<'} 0 puts the "
-                  "outer side lower.")
-    add_caption(fig, f"{describe(vehicle, soil, mu_r)} ($\\mu_r$ on level ground; on a slope it is "
-                  "taken from the mean track load $N/2$). Quasi-static steady state on a grade "
-                  "and side slope (docs/model.md §9)"
-                  + (f", longitudinal acceleration {accel:g} m/s²" if accel else "") + ". "
-                  + convention + " " + _RULES)
+    convention = (
+        "Straight running takes the left-turn convention: $\\beta$ > 0 loads the right (outer) track."
+        if math.isinf(radius)
+        else f"In a {batch.turn} turn $\\beta$ {'>' if batch.turn == 'left' else '<'} 0 puts the "
+        "outer side lower."
+    )
+    add_caption(
+        fig,
+        f"{describe(vehicle, soil, mu_r)} ($\\mu_r$ on level ground; on a slope it is "
+        "taken from the mean track load $N/2$). Quasi-static steady state on a grade "
+        "and side slope (docs/model.md §9)"
+        + (f", longitudinal acceleration {accel:g} m/s²" if accel else "")
+        + ". "
+        + convention
+        + " "
+        + _RULES,
+    )
     return save(fig, path)

@@ -25,9 +25,18 @@ MAX_ANGLE_DEG = 89.9
 MAX_ACCEL_M_S2 = 1000.0
 """Largest acceleration or braking deceleration [m/s^2] searched (about 100 g)."""
 
-LIMIT_KEYS = ("max_grade_up_deg", "up_reason", "max_grade_down_deg", "down_reason",
-              "max_side_slope_deg", "side_reason", "max_acceleration_m_s2", "accel_reason",
-              "max_braking_m_s2", "braking_reason")
+LIMIT_KEYS = (
+    "max_grade_up_deg",
+    "up_reason",
+    "max_grade_down_deg",
+    "down_reason",
+    "max_side_slope_deg",
+    "side_reason",
+    "max_acceleration_m_s2",
+    "accel_reason",
+    "max_braking_m_s2",
+    "braking_reason",
+)
 """Keys of :meth:`SlopeLimits.to_dict` and of ``tracked-env limits --json``."""
 
 
@@ -100,29 +109,45 @@ def slope_limits(vehicle: Vehicle, soil: Soil, speed: float = 1.0) -> SlopeLimit
     bisected on the verdict of :func:`tracked_env.solve_turn` (radius inf) to
     ``ANGLE_STEP_DEG`` or ``ACCEL_STEP_M_S2``. Raises ``ValueError`` naming a bad argument.
     """
+
     def verdict(**inputs) -> str | None:
         return solve_turn(vehicle, soil, speed, math.inf, **inputs).reason
 
     level = verdict()  # solve_turn's own checks name a bad vehicle, soil or speed
     speed = float(speed)
     if level is not None:
-        return SlopeLimits(vehicle.name, soil.name, speed, None, level, None, level, None, level,
-                           1, None, level, None, level)
+        return SlopeLimits(
+            vehicle.name, soil.name, speed, None, level, None, level, None, level, 1, None, level, None, level
+        )
 
     def angle(key: str, sign: float):
-        return _largest_traversable(lambda deg: verdict(**{key: sign * math.radians(deg)}),
-                                    ANGLE_STEP_DEG, MAX_ANGLE_DEG)
+        return _largest_traversable(
+            lambda deg: verdict(**{key: sign * math.radians(deg)}), ANGLE_STEP_DEG, MAX_ANGLE_DEG
+        )
 
     def accel(sign: float):
-        return _largest_traversable(lambda a: verdict(acceleration=sign * a),
-                                    ACCEL_STEP_M_S2, MAX_ACCEL_M_S2)
+        return _largest_traversable(lambda a: verdict(acceleration=sign * a), ACCEL_STEP_M_S2, MAX_ACCEL_M_S2)
 
     up, up_reason = angle("grade", +1.0)
     down, down_reason = angle("grade", -1.0)
     sides = {sign: angle("side_slope", float(sign)) for sign in (+1, -1)}
-    side_sign = min(sides, key=lambda sign: sides[sign][0])    # the worse side; +1 on a tie
+    side_sign = min(sides, key=lambda sign: sides[sign][0])  # the worse side; +1 on a tie
     side, side_reason = sides[side_sign]
     forward, accel_reason = accel(+1.0)
     braking, braking_reason = accel(-1.0)
-    return SlopeLimits(vehicle.name, soil.name, speed, up, up_reason, down, down_reason, side,
-                       side_reason, side_sign, forward, accel_reason, braking, braking_reason)
+    return SlopeLimits(
+        vehicle.name,
+        soil.name,
+        speed,
+        up,
+        up_reason,
+        down,
+        down_reason,
+        side,
+        side_reason,
+        side_sign,
+        forward,
+        accel_reason,
+        braking,
+        braking_reason,
+    )

@@ -19,6 +19,7 @@ from tracked_env.physics.solver import REASONS
 def new_figure(width: float, height: float):
     """A bare Figure of ``width`` x ``height`` inches with constrained layout."""
     from matplotlib.figure import Figure
+
     return Figure(figsize=(width, height), dpi=110, layout="constrained")
 
 
@@ -40,13 +41,14 @@ def finish(fig, path, title: str, caption: str) -> Path:
 
 def describe(vehicle: Vehicle, soil: Soil, mu_r: float) -> str:
     """One line of the vehicle's and soil's parameters (mathtext)."""
-    weight = (f"{vehicle.weight_n / 1e3:.4g} kN" if vehicle.weight_n >= 1e3
-              else f"{vehicle.weight_n:.4g} N")
-    return (f"$W$ = {weight}, $h$ = {vehicle.cg_height_m:g} m, "
-            f"$B$ = {vehicle.tread_m:g} m, $l$ = {vehicle.track_length_m:g} m, "
-            f"$b$ = {vehicle.track_width_m:g} m;  $c$ = {soil.cohesion_pa / 1e3:g} kPa, "
-            f"$\\varphi$ = {soil.friction_angle_deg:g}°, "
-            f"$K$ = {soil.shear_deformation_modulus_m * 1e3:.3g} mm, $\\mu_r$ = {mu_r:.3g}")
+    weight = f"{vehicle.weight_n / 1e3:.4g} kN" if vehicle.weight_n >= 1e3 else f"{vehicle.weight_n:.4g} N"
+    return (
+        f"$W$ = {weight}, $h$ = {vehicle.cg_height_m:g} m, "
+        f"$B$ = {vehicle.tread_m:g} m, $l$ = {vehicle.track_length_m:g} m, "
+        f"$b$ = {vehicle.track_width_m:g} m;  $c$ = {soil.cohesion_pa / 1e3:g} kPa, "
+        f"$\\varphi$ = {soil.friction_angle_deg:g}°, "
+        f"$K$ = {soil.shear_deformation_modulus_m * 1e3:.3g} mm, $\\mu_r$ = {mu_r:.3g}"
+    )
 
 
 def reason_words(reasons) -> str:

@@ -47,12 +47,16 @@ import numpy as np
 
 from tracked_env.config import ConfigError, Key, load_yaml, validate
 from tracked_env.physics.params import Soil, Vehicle, check_range
-from tracked_env.physics.solver import (DEFAULT_QUADRATURE, REASONS, GeneralTheory, Quadrature,
-                                        solve_turns)
+from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS, GeneralTheory, Quadrature, solve_turns
 
 UNCERTAIN_PARAMETERS = {
-    "cohesion_pa": "Pa", "friction_angle_deg": "deg", "shear_deformation_modulus_m": "m",
-    "bekker_n": "-", "bekker_kc": "N/m^(n+1)", "bekker_kphi": "N/m^(n+2)", "cone_index_pa": "Pa",
+    "cohesion_pa": "Pa",
+    "friction_angle_deg": "deg",
+    "shear_deformation_modulus_m": "m",
+    "bekker_n": "-",
+    "bekker_kc": "N/m^(n+1)",
+    "bekker_kphi": "N/m^(n+2)",
+    "cone_index_pa": "Pa",
 }
 """Soil fields that can be uncertain -> their unit."""
 DISTRIBUTIONS = ("normal", "lognormal", "uniform")
@@ -121,22 +125,34 @@ class MultivariateNormal:
 
     def draws(self, rng: np.random.Generator, soil: Soil, size: int) -> dict:
         """parameter -> ``size`` correlated draws [parameter's unit]."""
-        x = rng.multivariate_normal(self.mean, self.covariance, size, method="cholesky"
-                                    if np.all(np.linalg.eigvalsh(self.covariance) > 0) else "svd")
-        return {name: np.exp(x[:, k]) if name in self.log_parameters else x[:, k]
-                for k, name in enumerate(self.parameters)}
+        x = rng.multivariate_normal(
+            self.mean,
+            self.covariance,
+            size,
+            method="cholesky" if np.all(np.linalg.eigvalsh(self.covariance) > 0) else "svd",
+        )
+        return {
+            name: np.exp(x[:, k]) if name in self.log_parameters else x[:, k]
+            for k, name in enumerate(self.parameters)
+        }
 
 
 def _parse_multivariate(entry, soil: Soil, where: str) -> MultivariateNormal:
     here = f"{where}: multivariate_normal"
-    schema = {"parameters": Key(list), "log_parameters": Key(list, default=[]),
-              "mean": Key(list), "covariance": Key(list)}
+    schema = {
+        "parameters": Key(list),
+        "log_parameters": Key(list, default=[]),
+        "mean": Key(list),
+        "covariance": Key(list),
+    }
     cfg = validate(entry, schema, here)
     names, logs = cfg["parameters"], cfg["log_parameters"]
     bad = [n for n in names if n not in UNCERTAIN_PARAMETERS]
     if bad or not names or len(set(names)) != len(names):
-        raise ConfigError(f"{here}: parameters must be distinct soil parameters "
-                          f"({', '.join(UNCERTAIN_PARAMETERS)}), got {names!r}")
+        raise ConfigError(
+            f"{here}: parameters must be distinct soil parameters "
+            f"({', '.join(UNCERTAIN_PARAMETERS)}), got {names!r}"
+        )
     if any(n not in names for n in logs):
         raise ConfigError(f"{here}: log_parameters must be among parameters, got {logs!r}")
     p = len(names)
@@ -146,8 +162,10 @@ def _parse_multivariate(entry, soil: Soil, where: str) -> MultivariateNormal:
     except (TypeError, ValueError):
         raise ConfigError(f"{here}: mean and covariance must hold numbers only") from None
     if mean.shape != (p,) or cov.shape != (p, p):
-        raise ConfigError(f"{here}: mean needs {p} numbers and covariance {p} x {p}, got shapes "
-                          f"{mean.shape} and {cov.shape}")
+        raise ConfigError(
+            f"{here}: mean needs {p} numbers and covariance {p} x {p}, got shapes "
+            f"{mean.shape} and {cov.shape}"
+        )
     if not (np.isfinite(mean).all() and np.isfinite(cov).all()):
         raise ConfigError(f"{here}: mean and covariance must be finite")
     scale = max(float(np.abs(cov).max()), 1e-300)
@@ -161,14 +179,18 @@ def _parse_multivariate(entry, soil: Soil, where: str) -> MultivariateNormal:
         if nominal is None:
             raise ConfigError(f"{where}: soil '{soil.name}' has no {name}, it cannot be uncertain")
         if name in logs and nominal <= 0:
-            raise ConfigError(f"{here}: {name} is drawn as its logarithm, it needs a nominal "
-                              f"value > 0, got {nominal!r} {unit}")
+            raise ConfigError(
+                f"{here}: {name} is drawn as its logarithm, it needs a nominal "
+                f"value > 0, got {nominal!r} {unit}"
+            )
         own = math.log(nominal) if name in logs else nominal
         if not math.isclose(mean[k], own, rel_tol=1e-9, abs_tol=1e-9 * math.sqrt(cov[k, k])):
-            raise ConfigError(f"{here}: the mean of {name} is {float(mean[k])!r} "
-                              f"{'ln ' if name in logs else ''}{unit}, soil '{soil.name}' has "
-                              f"{own!r}: the distribution must be about the soil's own values "
-                              "(use the soil.yaml written with it)")
+            raise ConfigError(
+                f"{here}: the mean of {name} is {float(mean[k])!r} "
+                f"{'ln ' if name in logs else ''}{unit}, soil '{soil.name}' has "
+                f"{own!r}: the distribution must be about the soil's own values "
+                "(use the soil.yaml written with it)"
+            )
     return MultivariateNormal(tuple(names), tuple(logs), mean, 0.5 * (cov + cov.T))
 
 
@@ -184,67 +206,89 @@ def parse_uncertainty(spec, soil: Soil) -> tuple:
     """
     if isinstance(spec, (int, float)) and not isinstance(spec, bool):
         rel = check_range("uncertainty", spec, "-", 0.0, 10.0, low_open=False)
-        return tuple(ParameterDistribution(name, "normal", scale=rel * abs(getattr(soil, name)))
-                     for name in UNCERTAIN_PARAMETERS if getattr(soil, name) is not None)
+        return tuple(
+            ParameterDistribution(name, "normal", scale=rel * abs(getattr(soil, name)))
+            for name in UNCERTAIN_PARAMETERS
+            if getattr(soil, name) is not None
+        )
     where = "uncertainty"
     if isinstance(spec, (str, Path)):
         where, spec = str(spec), load_yaml(spec)
     if not isinstance(spec, dict) or not spec:
-        raise ConfigError(f"{where}: expected a relative standard deviation [-] or a non-empty "
-                          f"mapping of soil parameters ({', '.join(UNCERTAIN_PARAMETERS)}) to "
-                          f"distributions, got {spec!r}")
-    parsed = tuple(_parse_multivariate(entry, soil, where) if name == "multivariate_normal"
-                   else _parse_one(name, entry, soil, where) for name, entry in spec.items())
+        raise ConfigError(
+            f"{where}: expected a relative standard deviation [-] or a non-empty "
+            f"mapping of soil parameters ({', '.join(UNCERTAIN_PARAMETERS)}) to "
+            f"distributions, got {spec!r}"
+        )
+    parsed = tuple(
+        _parse_multivariate(entry, soil, where)
+        if name == "multivariate_normal"
+        else _parse_one(name, entry, soil, where)
+        for name, entry in spec.items()
+    )
     named = [n for d in parsed for n in d.parameters]
     twice = sorted({n for n in named if named.count(n) > 1})
     if twice:
-        raise ConfigError(f"{where}: {', '.join(twice)} named twice (once alone and once in "
-                          "multivariate_normal)")
+        raise ConfigError(
+            f"{where}: {', '.join(twice)} named twice (once alone and once in multivariate_normal)"
+        )
     return parsed
 
 
 def _parse_one(name, entry, soil: Soil, where: str) -> ParameterDistribution:
     if name not in UNCERTAIN_PARAMETERS:
-        raise ConfigError(f"{where}: unknown soil parameter {name!r}; allowed: "
-                          f"{', '.join(UNCERTAIN_PARAMETERS)}, or multivariate_normal")
+        raise ConfigError(
+            f"{where}: unknown soil parameter {name!r}; allowed: "
+            f"{', '.join(UNCERTAIN_PARAMETERS)}, or multivariate_normal"
+        )
     nominal = getattr(soil, name)
     if nominal is None:
         raise ConfigError(f"{where}: soil '{soil.name}' has no {name}, it cannot be uncertain")
     unit, here = UNCERTAIN_PARAMETERS[name], f"{where}: {name}"
     kind = entry.get("distribution") if isinstance(entry, dict) else None
     if kind not in DISTRIBUTIONS:
-        raise ConfigError(f"{here}: expected a mapping with distribution one of "
-                          f"{', '.join(DISTRIBUTIONS)}, got {entry!r}")
+        raise ConfigError(
+            f"{here}: expected a mapping with distribution one of {', '.join(DISTRIBUTIONS)}, got {entry!r}"
+        )
     schemas = {
-        "normal": {"sd": Key(float, unit, "[0, inf)", default=None),
-                   "rel_sd": Key(float, "-", "[0, 10)", default=None)},
+        "normal": {
+            "sd": Key(float, unit, "[0, inf)", default=None),
+            "rel_sd": Key(float, "-", "[0, 10)", default=None),
+        },
         "lognormal": {"sigma": Key(float, "-", "[0, 5]")},
-        "uniform": {"low": Key(float, unit, default=None), "high": Key(float, unit, default=None),
-                    "rel_half_width": Key(float, "-", "[0, 10)", default=None)},
+        "uniform": {
+            "low": Key(float, unit, default=None),
+            "high": Key(float, unit, default=None),
+            "rel_half_width": Key(float, "-", "[0, 10)", default=None),
+        },
     }
     schema = {"distribution": Key(str, choices=DISTRIBUTIONS), **schemas[kind]}
     cfg = validate(entry, schema, here)
     if kind == "normal":
         if (cfg["sd"] is None) == (cfg["rel_sd"] is None):
-            raise ConfigError(f"{here}: a normal distribution needs exactly one of sd [{unit}] "
-                              "and rel_sd [-]")
+            raise ConfigError(
+                f"{here}: a normal distribution needs exactly one of sd [{unit}] and rel_sd [-]"
+            )
         scale = cfg["sd"] if cfg["sd"] is not None else cfg["rel_sd"] * abs(nominal)
         return ParameterDistribution(name, kind, scale=scale)
     if kind == "lognormal":
         if nominal <= 0:
-            raise ConfigError(f"{here}: a lognormal distribution needs a nominal value > 0, "
-                              f"got {nominal!r} {unit}")
+            raise ConfigError(
+                f"{here}: a lognormal distribution needs a nominal value > 0, got {nominal!r} {unit}"
+            )
         return ParameterDistribution(name, kind, scale=cfg["sigma"])
     bounds = cfg["low"] is not None and cfg["high"] is not None
     if bounds == (cfg["rel_half_width"] is not None) or (cfg["low"] is None) != (cfg["high"] is None):
-        raise ConfigError(f"{here}: a uniform distribution needs low and high [{unit}], or "
-                          "rel_half_width [-]")
+        raise ConfigError(
+            f"{here}: a uniform distribution needs low and high [{unit}], or rel_half_width [-]"
+        )
     if not bounds:
         half = cfg["rel_half_width"] * abs(nominal)
         cfg["low"], cfg["high"] = nominal - half, nominal + half
     if not cfg["low"] <= cfg["high"]:
-        raise ConfigError(f"{here}: low [{unit}] must not exceed high = {cfg['high']:g} {unit}, "
-                          f"got {cfg['low']!r}")
+        raise ConfigError(
+            f"{here}: low [{unit}] must not exceed high = {cfg['high']:g} {unit}, got {cfg['low']!r}"
+        )
     return ParameterDistribution(name, kind, low=cfg["low"], high=cfg["high"])
 
 
@@ -266,8 +310,10 @@ def sample_soils(soil: Soil, distributions, samples: int, rng: np.random.Generat
         if pending.size == 0:
             return soils
     names = ", ".join(n for d in distributions for n in d.parameters)
-    raise ValueError(f"uncertainty: after {MAX_REDRAWS} redraws {pending.size} of {samples} sampled "
-                     f"soils still lie outside the valid ranges of {names}; narrow the distributions")
+    raise ValueError(
+        f"uncertainty: after {MAX_REDRAWS} redraws {pending.size} of {samples} sampled "
+        f"soils still lie outside the valid ranges of {names}; narrow the distributions"
+    )
 
 
 @dataclass(frozen=True)
@@ -300,11 +346,23 @@ class GoProbability:
     acceleration_m_s2: float
 
 
-def go_probability(vehicle: Vehicle, soil: Soil, speeds, radii, uncertainty=0.1, samples: int = 256,
-                   seed: int | None = 0, turn: str = "left", grade: float = 0.0,
-                   side_slope: float = 0.0, acceleration: float = 0.0, *,
-                   lateral=GeneralTheory(), quadrature: Quadrature = DEFAULT_QUADRATURE,
-                   progress: bool = False) -> GoProbability:
+def go_probability(
+    vehicle: Vehicle,
+    soil: Soil,
+    speeds,
+    radii,
+    uncertainty=0.1,
+    samples: int = 256,
+    seed: int | None = 0,
+    turn: str = "left",
+    grade: float = 0.0,
+    side_slope: float = 0.0,
+    acceleration: float = 0.0,
+    *,
+    lateral=GeneralTheory(),
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    progress: bool = False,
+) -> GoProbability:
     """P(go) at every (speeds[i] [m/s], radii[j] [m]) over ``samples`` soils about ``soil``.
 
     ``uncertainty``: see :func:`parse_uncertainty`. ``seed`` seeds
@@ -326,21 +384,42 @@ def go_probability(vehicle: Vehicle, soil: Soil, speeds, radii, uncertainty=0.1,
     counts = {reason: np.zeros_like(go) for reason in REASONS}
     if progress:
         from tqdm import tqdm
+
         soils = tqdm(soils, desc="P(go) samples", unit="soil", disable=None)
     for sampled in soils:
-        batch = solve_turns(vehicle, sampled, speeds[:, None], radii[None, :], turn=turn,
-                            grade=grade, side_slope=side_slope, acceleration=acceleration,
-                            lateral=lateral, quadrature=quadrature)
+        batch = solve_turns(
+            vehicle,
+            sampled,
+            speeds[:, None],
+            radii[None, :],
+            turn=turn,
+            grade=grade,
+            side_slope=side_slope,
+            acceleration=acceleration,
+            lateral=lateral,
+            quadrature=quadrature,
+        )
         go += batch.traversable
         for reason in REASONS:
             counts[reason] += batch.reason == reason
     stacked = np.stack([counts[r] for r in REASONS])
     likely = np.array((None,) + REASONS, dtype=object)[
-        np.where(stacked.max(axis=0) > 0, stacked.argmax(axis=0) + 1, 0)]
-    return GoProbability(speed_m_s=speeds, radius_m=radii, p_go=go / samples, likely_reason=likely,
-                         reason_counts=counts, samples=samples, seed=seed,
-                         distributions=distributions, turn=turn, grade_rad=float(grade),
-                         side_slope_rad=float(side_slope), acceleration_m_s2=float(acceleration))
+        np.where(stacked.max(axis=0) > 0, stacked.argmax(axis=0) + 1, 0)
+    ]
+    return GoProbability(
+        speed_m_s=speeds,
+        radius_m=radii,
+        p_go=go / samples,
+        likely_reason=likely,
+        reason_counts=counts,
+        samples=samples,
+        seed=seed,
+        distributions=distributions,
+        turn=turn,
+        grade_rad=float(grade),
+        side_slope_rad=float(side_slope),
+        acceleration_m_s2=float(acceleration),
+    )
 
 
 def write_probability_csv(result: GoProbability, path) -> Path:
@@ -351,9 +430,15 @@ def write_probability_csv(result: GoProbability, path) -> Path:
         writer.writerow(CSV_COLUMNS)
         for i, v in enumerate(result.speed_m_s):
             for j, r in enumerate(result.radius_m):
-                writer.writerow([repr(float(v)), repr(float(r)), repr(float(result.p_go[i, j])),
-                                 result.likely_reason[i, j] or "",
-                                 *(int(result.reason_counts[k][i, j]) for k in REASONS)])
+                writer.writerow(
+                    [
+                        repr(float(v)),
+                        repr(float(r)),
+                        repr(float(result.p_go[i, j])),
+                        result.likely_reason[i, j] or "",
+                        *(int(result.reason_counts[k][i, j]) for k in REASONS),
+                    ]
+                )
     return path
 
 
@@ -362,9 +447,13 @@ def _describe_distributions(result: GoProbability) -> str:
     for d in result.distributions:
         if d.distribution == "multivariate_normal":
             sds = np.sqrt(np.diag(d.covariance))
-            parts.append("correlated normal: " + ", ".join(
-                f"{n} sd {s:.3g} {'(ln)' if n in d.log_parameters else UNCERTAIN_PARAMETERS[n]}"
-                for n, s in zip(d.parameters, sds)))
+            parts.append(
+                "correlated normal: "
+                + ", ".join(
+                    f"{n} sd {s:.3g} {'(ln)' if n in d.log_parameters else UNCERTAIN_PARAMETERS[n]}"
+                    for n, s in zip(d.parameters, sds)
+                )
+            )
             continue
         unit = UNCERTAIN_PARAMETERS[d.parameter]
         if d.distribution == "normal":
@@ -387,32 +476,38 @@ def plot_go_probability(result: GoProbability, vehicle: Vehicle, soil: Soil, pat
     radii, speeds = result.radius_m, result.speed_m_s
     fig = new_figure(10.0, 6.4)
     ax = fig.add_subplot()
-    filled = ax.contourf(radii, speeds, result.p_go, levels=np.linspace(0.0, 1.0, 11), cmap="RdYlGn",
-                         vmin=0.0, vmax=1.0)
+    filled = ax.contourf(
+        radii, speeds, result.p_go, levels=np.linspace(0.0, 1.0, 11), cmap="RdYlGn", vmin=0.0, vmax=1.0
+    )
     fig.colorbar(filled, ax=ax, label="P(go): share of sampled soils traversable [-]")
     handles = []
     styles = {0.5: ("k", "--"), 0.95: ("k", "-")}
     for level in PROBABILITY_LEVELS:
         colour, ls = styles.get(level, ("0.2", ":"))
         if result.p_go.min() < level < result.p_go.max():
-            cs = ax.contour(radii, speeds, result.p_go, levels=[level], colors=colour,
-                            linestyles=ls, linewidths=1.8)
+            cs = ax.contour(
+                radii, speeds, result.p_go, levels=[level], colors=colour, linestyles=ls, linewidths=1.8
+            )
             ax.clabel(cs, fmt=f"P = {level:g}", fontsize=7)
         handles.append(Line2D([], [], color=colour, ls=ls, lw=1.8, label=f"P(go) = {level:g}"))
     ax.set_xscale("log")
     ax.set_xlabel("turning radius of the CG, $R$ [m]")
     ax.set_ylabel("CG speed, $V$ [m/s]")
     ax.legend(handles=handles, loc="upper right", fontsize=8)
-    slope = (f"grade {math.degrees(result.grade_rad):g}°, side slope "
-             f"{math.degrees(result.side_slope_rad):g}°, acceleration {result.acceleration_m_s2:g} m/s²")
+    slope = (
+        f"grade {math.degrees(result.grade_rad):g}°, side slope "
+        f"{math.degrees(result.side_slope_rad):g}°, acceleration {result.acceleration_m_s2:g} m/s²"
+    )
     present = [r.replace("_", " ") for r in REASONS if result.reason_counts[r].any()]
     mu_r = motion_resistance_coefficient(vehicle, soil)
     return finish(
-        fig, path,
+        fig,
+        path,
         f"P(go) under soil uncertainty: vehicle '{vehicle.name}' on soil '{soil.name}', "
         f"{result.turn} turn, {result.samples} samples",
         f"Nominal: {describe(vehicle, soil, mu_r)}. Sampled soils (seed {result.seed}; draws "
         f"outside the soil's valid ranges redrawn): {_describe_distributions(result)}. "
         f"Manoeuvre: {slope}. P(go) is the share of samples on which the steady-state verdict is "
         f"traversable; failures seen: {', '.join(present) or 'none'}. Lines at P(go) = "
-        f"{' and '.join(f'{p:g}' for p in PROBABILITY_LEVELS)}.")
+        f"{' and '.join(f'{p:g}' for p in PROBABILITY_LEVELS)}.",
+    )

@@ -108,26 +108,35 @@ class SharedConfig:
         vehicle = kwargs.get("vehicle")
         if isinstance(vehicle, Vehicle):
             kwargs = {**kwargs, "vehicle": vehicle.name}
-        kwargs = {k: list(v) if isinstance(v, tuple) and k in schema and schema[k].type is list
-                  else v for k, v in kwargs.items()}
+        kwargs = {
+            k: list(v) if isinstance(v, tuple) and k in schema and schema[k].type is list else v
+            for k, v in kwargs.items()
+        }
         cfg = validate(kwargs, schema, where)
         if not isinstance(vehicle, Vehicle):
             vehicle = load_vehicle(cfg["vehicle"])
         if cfg["speed_max_m_s"] < cfg["speed_min_m_s"]:
-            raise ConfigError(f"{where}: speed_max_m_s [m/s] must be >= speed_min_m_s "
-                              f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}")
+            raise ConfigError(
+                f"{where}: speed_max_m_s [m/s] must be >= speed_min_m_s "
+                f"({cfg['speed_min_m_s']:g}), got {cfg['speed_max_m_s']:g}"
+            )
         goal = check_pair("goal_distance_m", cfg["goal_distance_m"], "m", "(0, 1e6)", where)
         if cfg["goal_radius_m"] >= goal[0]:
-            raise ConfigError(f"{where}: goal_radius_m [m] must be below the smallest goal "
-                              f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}")
+            raise ConfigError(
+                f"{where}: goal_radius_m [m] must be below the smallest goal "
+                f"distance {goal[0]:g} m, got {cfg['goal_radius_m']:g}"
+            )
         if not cfg.get("speed_ramp", True) and cfg["accel_max_m_s2"] != math.inf:
-            raise ConfigError(f"{where}: accel_max_m_s2 [m/s^2] limits the speed ramp: it needs "
-                              f"speed_ramp=True (without it a speed change is free), got "
-                              f"{cfg['accel_max_m_s2']:g} with speed_ramp=False")
+            raise ConfigError(
+                f"{where}: accel_max_m_s2 [m/s^2] limits the speed ramp: it needs "
+                f"speed_ramp=True (without it a speed change is free), got "
+                f"{cfg['accel_max_m_s2']:g} with speed_ramp=False"
+            )
         bad = [r for r in cfg["terminal_failures"] if r not in REASONS]
         if bad:
-            raise ConfigError(f"{where}: terminal_failures: unknown reason(s) {bad}; "
-                              f"valid: {', '.join(REASONS)}")
+            raise ConfigError(
+                f"{where}: terminal_failures: unknown reason(s) {bad}; valid: {', '.join(REASONS)}"
+            )
         return cfg, vehicle, goal
 
 
@@ -153,12 +162,20 @@ class EnvConfig(SharedConfig):
         """Validate the env's constructor keywords (see ``ENV_SCHEMA``)."""
         cfg, vehicle, (goal_lo, goal_hi) = cls._validated(kwargs, WHERE)
         if cfg["arena_half_size_m"] <= goal_hi:
-            raise ConfigError(f"{WHERE}: arena_half_size_m [m] must exceed the largest goal "
-                              f"distance {goal_hi:g} m, got {cfg['arena_half_size_m']:g}")
+            raise ConfigError(
+                f"{WHERE}: arena_half_size_m [m] must exceed the largest goal "
+                f"distance {goal_hi:g} m, got {cfg['arena_half_size_m']:g}"
+            )
         soils = SoilDistribution.from_entries(cfg["soils"])
-        return cls(**{**cfg, "vehicle": vehicle, "soils": soils,
-                      "goal_distance_m": (goal_lo, goal_hi),
-                      "terminal_failures": tuple(cfg["terminal_failures"])})
+        return cls(
+            **{
+                **cfg,
+                "vehicle": vehicle,
+                "soils": soils,
+                "goal_distance_m": (goal_lo, goal_hi),
+                "terminal_failures": tuple(cfg["terminal_failures"]),
+            }
+        )
 
 
 ENV_SCHEMA = schema_of(EnvConfig)

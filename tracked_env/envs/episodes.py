@@ -65,8 +65,7 @@ class Episode:
     final_pose: tuple
 
 
-def run_episode(env, policy, *, seed=None, options=None, deterministic=True,
-                record=False) -> Episode:
+def run_episode(env, policy, *, seed=None, options=None, deterministic=True, record=False) -> Episode:
     """Run ``policy`` for one episode of ``env`` reset with ``seed`` and ``options``.
 
     ``env``: a ``gymnasium.make``'d env or the bare class; ``policy``: SB3's interface,
@@ -82,8 +81,9 @@ def run_episode(env, policy, *, seed=None, options=None, deterministic=True,
     state, start = None, True
     while True:
         pose = u.pose
-        action, state = policy.predict(obs, state=state, episode_start=np.array([start]),
-                                       deterministic=deterministic)
+        action, state = policy.predict(
+            obs, state=state, episode_start=np.array([start]), deterministic=deterministic
+        )
         start = False
         obs, reward, terminated, truncated, info = env.step(action)
         length += 1
@@ -95,12 +95,23 @@ def run_episode(env, policy, *, seed=None, options=None, deterministic=True,
         if terminated or truncated:
             break
     outcome = info["outcome"] or "time_limit"  # None only when a wrapper truncated
-    return Episode(seed, soil, soil_name, goal, outcome, tuple(steps), length, length * u.dt_s,
-                   float(ret), cost, energy, tuple(u.pose))
+    return Episode(
+        seed,
+        soil,
+        soil_name,
+        goal,
+        outcome,
+        tuple(steps),
+        length,
+        length * u.dt_s,
+        float(ret),
+        cost,
+        energy,
+        tuple(u.pose),
+    )
 
 
-def run_episodes(env, policy, seeds, *, options=None, record=False, progress=False,
-                 desc=None) -> list:
+def run_episodes(env, policy, seeds, *, options=None, record=False, progress=False, desc=None) -> list:
     """``run_episode`` for each seed in turn, in the same env and policy.
 
     ``options``: None, one reset-options dict for all, or a callable ``seed -> dict | None``.
@@ -108,9 +119,12 @@ def run_episodes(env, policy, seeds, *, options=None, record=False, progress=Fal
     """
     from tqdm import tqdm
 
-    return [run_episode(env, policy, seed=seed, record=record,
-                        options=options(seed) if callable(options) else options)
-            for seed in tqdm(seeds, desc=desc, unit="episode", disable=None if progress else True)]
+    return [
+        run_episode(
+            env, policy, seed=seed, record=record, options=options(seed) if callable(options) else options
+        )
+        for seed in tqdm(seeds, desc=desc, unit="episode", disable=None if progress else True)
+    ]
 
 
 def tally(episodes) -> dict:
@@ -136,5 +150,11 @@ def tally(episodes) -> dict:
         cost += ep.cost
     rates = {key: k / n for key, k in counts.items()}
     rates["physical_failure"] = sum(counts[r] for r in REASONS) / n
-    return {"counts": counts, "rates": rates, "mean_steps": steps / n, "mean_return": ret / n,
-            "mean_cost": cost / max(steps, 1.0), "per_soil": per_soil}
+    return {
+        "counts": counts,
+        "rates": rates,
+        "mean_steps": steps / n,
+        "mean_return": ret / n,
+        "mean_cost": cost / max(steps, 1.0),
+        "per_soil": per_soil,
+    }

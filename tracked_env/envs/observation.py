@@ -19,9 +19,18 @@ from tracked_env.physics.params import G
 from tracked_env.physics.solver import solve_turn
 
 OBS_NAMES = (
-    "goal_distance", "goal_bearing_sin", "goal_bearing_cos", "speed", "curvature",
-    "thrust_fraction_left", "thrust_fraction_right", "slip_left", "slip_right",
-    "mu_t", "margin", "time_left",
+    "goal_distance",
+    "goal_bearing_sin",
+    "goal_bearing_cos",
+    "speed",
+    "curvature",
+    "thrust_fraction_left",
+    "thrust_fraction_right",
+    "slip_left",
+    "slip_right",
+    "mu_t",
+    "margin",
+    "time_left",
 )
 """Observation entries in order; ``observe_soil=True`` appends ``SOIL_OBS_NAMES``."""
 
@@ -57,8 +66,11 @@ def bounds(observe_soil: bool, observe_headroom: bool = False) -> tuple:
 
 def obs_names(observe_soil: bool, observe_headroom: bool = False) -> tuple:
     """The names of the observation's entries in order (``bounds``' entries)."""
-    return (OBS_NAMES + (SOIL_OBS_NAMES if observe_soil else ())
-            + (HEADROOM_OBS_NAMES if observe_headroom else ()))
+    return (
+        OBS_NAMES
+        + (SOIL_OBS_NAMES if observe_soil else ())
+        + (HEADROOM_OBS_NAMES if observe_headroom else ())
+    )
 
 
 @nb.njit(cache=True)
@@ -94,11 +106,20 @@ def measure(res, left: bool) -> tuple:
     each step); ``left``: a left turn, whose outer track is the right one. The arithmetic is
     ``track_values``'s (the compiled step's)."""
     nan = math.nan
-    f_o, f_i, i_o, i_i, mu_t, margin = (nan if v is None else v for v in (
-        res.thrust_outer_n, res.thrust_inner_n, res.slip_outer, res.slip_inner, res.mu_t,
-        res.margin))
-    return track_values(f_o, f_i, res.fmax_outer_n, res.fmax_inner_n, i_o, i_i, mu_t, margin,
-                        res.traversable, left)
+    f_o, f_i, i_o, i_i, mu_t, margin = (
+        nan if v is None else v
+        for v in (
+            res.thrust_outer_n,
+            res.thrust_inner_n,
+            res.slip_outer,
+            res.slip_inner,
+            res.mu_t,
+            res.margin,
+        )
+    )
+    return track_values(
+        f_o, f_i, res.fmax_outer_n, res.fmax_inner_n, i_o, i_i, mu_t, margin, res.traversable, left
+    )
 
 
 def headroom(res, mass_kg: float) -> float:
@@ -106,8 +127,15 @@ def headroom(res, mass_kg: float) -> float:
     vehicle of ``mass_kg`` [kg]."""
     if not res.traversable:
         return -G
-    return accel_headroom(res.thrust_outer_n, res.thrust_inner_n, res.fmax_outer_n,
-                          res.fmax_inner_n, res.acceleration_m_s2, mass_kg, True)
+    return accel_headroom(
+        res.thrust_outer_n,
+        res.thrust_inner_n,
+        res.fmax_outer_n,
+        res.fmax_inner_n,
+        res.acceleration_m_s2,
+        mass_kg,
+        True,
+    )
 
 
 @nb.njit(cache=True)
@@ -150,8 +178,25 @@ _NOISY = np.array(NOISY)
 
 
 @nb.njit(cache=True)
-def observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, soil_obs, goal_max_m,
-                 speed_max_m_s, radius_min_m, noise, low, high, out):
+def observe_into(
+    x,
+    y,
+    psi,
+    gx,
+    gy,
+    speed,
+    kappa,
+    track,
+    time_left,
+    soil_obs,
+    goal_max_m,
+    speed_max_m_s,
+    radius_min_m,
+    noise,
+    low,
+    high,
+    out,
+):
     """Write the observation into ``out`` (float32): pose (x, y [m], heading psi [rad]),
     goal (gx, gy) [m], the last segment's speed [m/s] and curvature [1/m], its ``track``
     measurements (6), ``time_left`` [-], the scaled entries after them (``soil_obs``: the

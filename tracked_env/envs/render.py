@@ -24,6 +24,7 @@ _ARC_STEP_RAD = 0.05  # angular resolution of drawn arcs [rad]
 
 def _margin_colour(margin: float):
     from matplotlib import colormaps
+
     return colormaps["RdYlGn"](0.5 + 0.5 * max(-1.0, min(1.0, margin)))
 
 
@@ -53,15 +54,18 @@ class EnvRenderer:
         self.human = human
         if human:
             import matplotlib.pyplot as plt
+
             plt.ion()
             self.fig = plt.figure(figsize=size_in, dpi=dpi)
         else:
             from matplotlib.backends.backend_agg import FigureCanvasAgg
             from matplotlib.figure import Figure
+
             self.fig = Figure(figsize=size_in, dpi=dpi)
             FigureCanvasAgg(self.fig)
-        grid = self.fig.add_gridspec(1, 2, width_ratios=(5, 1), wspace=0.25,
-                                     left=0.09, right=0.9, bottom=0.08, top=0.9)
+        grid = self.fig.add_gridspec(
+            1, 2, width_ratios=(5, 1), wspace=0.25, left=0.09, right=0.9, bottom=0.08, top=0.9
+        )
         self.ax = self.fig.add_subplot(grid[0])
         self.bars = self.fig.add_subplot(grid[1])
 
@@ -70,8 +74,11 @@ class EnvRenderer:
         self.ax.cla()
         self.bars.cla()
         verdict = env.last_verdict
-        margin = -1.0 if verdict is not None and not verdict["traversable"] else (
-            verdict["margin"] if verdict is not None else 1.0)
+        margin = (
+            -1.0
+            if verdict is not None and not verdict["traversable"]
+            else (verdict["margin"] if verdict is not None else 1.0)
+        )
         path = trajectory_points(env.trajectory, env.pose)
         self._scene(env, path)
         self._footprint(env)
@@ -82,6 +89,7 @@ class EnvRenderer:
         self.fig.canvas.draw()
         if self.human:
             import matplotlib.pyplot as plt
+
             plt.pause(1.0 / env.metadata["render_fps"])
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
 
@@ -91,6 +99,7 @@ class EnvRenderer:
     def _scene(self, env, path) -> None:
         """The CG path, the start and the goal with its radius."""
         from matplotlib.patches import Circle
+
         ax = self.ax
         gx, gy = env.goal
         ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.2, label="CG path")
@@ -101,6 +110,7 @@ class EnvRenderer:
     def _footprint(self, env) -> None:
         """Two tracks (length l, width b) at +-B/2 about the hull centre line, and the heading."""
         from matplotlib.patches import Polygon
+
         x, y, psi = env.pose
         veh = env.vehicle
         c, s = math.cos(psi), math.sin(psi)
@@ -108,12 +118,20 @@ class EnvRenderer:
         cy, cx = veh.cg_offset_longitudinal_m, veh.cg_offset_lateral_m
         for side in (1.0, -1.0):
             lat = side * veh.tread_m / 2 - cx
-            corners = [(-half_l - cy, lat - half_b), (half_l - cy, lat - half_b),
-                       (half_l - cy, lat + half_b), (-half_l - cy, lat + half_b)]
+            corners = [
+                (-half_l - cy, lat - half_b),
+                (half_l - cy, lat - half_b),
+                (half_l - cy, lat + half_b),
+                (-half_l - cy, lat + half_b),
+            ]
             xy = [(x + c * u - s * v, y + s * u + c * v) for u, v in corners]
             self.ax.add_patch(Polygon(xy, closed=True, fc="dimgrey", ec="black", lw=0.8))
-        self.ax.annotate("", xy=(x + c * half_l * 1.6, y + s * half_l * 1.6), xytext=(x, y),
-                         arrowprops=dict(arrowstyle="->", color="black"))
+        self.ax.annotate(
+            "",
+            xy=(x + c * half_l * 1.6, y + s * half_l * 1.6),
+            xytext=(x, y),
+            arrowprops=dict(arrowstyle="->", color="black"),
+        )
 
     def _turn_centre(self, env) -> None:
         """The last segment's turn centre O (fixed in the vehicle frame in a steady turn)."""
@@ -121,8 +139,9 @@ class EnvRenderer:
         verdict = env.last_verdict
         kappa = env.last_manoeuvre[1]
         if verdict is not None and verdict["traversable"] and abs(kappa) > env.straight_curvature_1_m:
-            ox, oy = turn_centre(x, y, psi, 1.0 / abs(kappa), verdict["turn_centre_shift_m"],
-                                 1.0 if kappa > 0 else -1.0)
+            ox, oy = turn_centre(
+                x, y, psi, 1.0 / abs(kappa), verdict["turn_centre_shift_m"], 1.0 if kappa > 0 else -1.0
+            )
             self.ax.plot([x, ox], [y, oy], ":", color="tab:red", lw=0.8)
             self.ax.plot(ox, oy, "x", color="tab:red", ms=8, label="turn centre O")
 
@@ -144,16 +163,22 @@ class EnvRenderer:
         if verdict is not None:
             status = "  traversable" if verdict["traversable"] else f"  {verdict['reason']}"
         speed, kappa = env.last_manoeuvre
-        ax.set_title(f"soil: {env.soil_name}   step {env.steps}   V {speed:.2f} m/s   "
-                     f"kappa {kappa:+.3f} 1/m{status}", fontsize=8)
+        ax.set_title(
+            f"soil: {env.soil_name}   step {env.steps}   V {speed:.2f} m/s   kappa {kappa:+.3f} 1/m{status}",
+            fontsize=8,
+        )
 
     def _thrust_bars(self, env, margin: float) -> None:
         """Thrust demand / F_max per track, coloured by the verdict margin."""
         bars = self.bars
         track = env.track_measurements
         colour = _margin_colour(margin)
-        bars.bar([0, 1], [track.thrust_fraction_left, track.thrust_fraction_right],
-                 color=[colour, colour], edgecolor="black")
+        bars.bar(
+            [0, 1],
+            [track.thrust_fraction_left, track.thrust_fraction_right],
+            color=[colour, colour],
+            edgecolor="black",
+        )
         for level in (1.0, -1.0):
             bars.axhline(level, color="black", ls="--", lw=0.8)
         bars.axhline(0.0, color="grey", lw=0.5)
@@ -167,12 +192,23 @@ class EnvRenderer:
     def close(self) -> None:
         if self.human:
             import matplotlib.pyplot as plt
+
             plt.close(self.fig)
         self.fig = None
 
 
-SOIL_COLOURS = ("#d9c27a", "#a0785a", "#8fa8c8", "#6b8e5a", "#c98f8f", "#9d8fc9", "#c9c98f",
-                "#7ac9c2", "#c97ab5", "#b0b0b0")
+SOIL_COLOURS = (
+    "#d9c27a",
+    "#a0785a",
+    "#8fa8c8",
+    "#6b8e5a",
+    "#c98f8f",
+    "#9d8fc9",
+    "#c9c98f",
+    "#7ac9c2",
+    "#c97ab5",
+    "#b0b0b0",
+)
 """Map colour of palette soil k (cycled when the palette is longer)."""
 
 
@@ -180,13 +216,18 @@ def hillshade(terrain) -> np.ndarray:
     """An (ny, nx, 3) float RGB image of ``terrain``: the soil colours shaded by the heights
     (matplotlib's ``LightSource``, light from the north-west at 45 deg, row 0 = smallest y)."""
     from matplotlib.colors import LightSource, to_rgb
-    colours = np.array([to_rgb(SOIL_COLOURS[k % len(SOIL_COLOURS)])
-                        for k in range(len(terrain.palette))])
+
+    colours = np.array([to_rgb(SOIL_COLOURS[k % len(SOIL_COLOURS)]) for k in range(len(terrain.palette))])
     rgb = colours[terrain.soil_index]
     # LightSource takes row 0 as the top (north): flip to shade, flip back
     shaded = LightSource(azdeg=315, altdeg=45).shade_rgb(
-        rgb[::-1], terrain.heights_m[::-1], blend_mode="soft", vert_exag=2.0, dx=terrain.cell_size_m,
-        dy=terrain.cell_size_m)
+        rgb[::-1],
+        terrain.heights_m[::-1],
+        blend_mode="soft",
+        vert_exag=2.0,
+        dx=terrain.cell_size_m,
+        dy=terrain.cell_size_m,
+    )
     return shaded[::-1]
 
 
@@ -200,40 +241,53 @@ class TerrainRenderer(EnvRenderer):
 
     def _title(self, env) -> str:
         c = env.contact
-        return (f"{env_name(env)}: {env.vehicle.name} on {env.soil_name}, grade "
-                f"{math.degrees(c.grade_rad):+.1f} deg, side slope {math.degrees(c.side_slope_rad):+.1f} deg")
+        return (
+            f"{env_name(env)}: {env.vehicle.name} on {env.soil_name}, grade "
+            f"{math.degrees(c.grade_rad):+.1f} deg, side slope {math.degrees(c.side_slope_rad):+.1f} deg"
+        )
 
     def _scene(self, env, path) -> None:
         """The shaded map with its soil legend, the start, the targets, the planned path and
         the CG path."""
         from matplotlib.patches import Circle, Patch
+
         ax, terrain = self.ax, env.terrain
         if self._shaded[0] is not terrain:
             self._shaded = (terrain, hillshade(terrain))
         x_min, x_max, y_min, y_max = terrain.extent_m
         half = terrain.cell_size_m / 2
-        ax.imshow(self._shaded[1], origin="lower", interpolation="bilinear",
-                  extent=(x_min - half, x_max + half, y_min - half, y_max + half))
-        handles = [Patch(fc=SOIL_COLOURS[k % len(SOIL_COLOURS)], ec="black", lw=0.5, label=s.name)
-                   for k, s in enumerate(terrain.palette)]
+        ax.imshow(
+            self._shaded[1],
+            origin="lower",
+            interpolation="bilinear",
+            extent=(x_min - half, x_max + half, y_min - half, y_max + half),
+        )
+        handles = [
+            Patch(fc=SOIL_COLOURS[k % len(SOIL_COLOURS)], ec="black", lw=0.5, label=s.name)
+            for k, s in enumerate(terrain.palette)
+        ]
         targets = [env.goal, *env.waypoints]
         for k, (tx, ty) in enumerate(targets):
             last = k == len(targets) - 1
-            ax.add_patch(Circle((tx, ty), env.goal_radius_m, fc="gold" if last else "white",
-                                ec="darkgoldenrod", alpha=0.6))
+            ax.add_patch(
+                Circle(
+                    (tx, ty), env.goal_radius_m, fc="gold" if last else "white", ec="darkgoldenrod", alpha=0.6
+                )
+            )
         gx, gy = targets[-1]
         handles.append(ax.plot(gx, gy, "*", color="darkgoldenrod", ms=12, label="goal")[0])
         if len(targets) > 1:
             wx, wy = zip(*targets[:-1])
-            handles.append(ax.plot(wx, wy, "o", color="white", mec="darkgoldenrod", ms=5,
-                                   label="waypoints")[0])
+            handles.append(
+                ax.plot(wx, wy, "o", color="white", mec="darkgoldenrod", ms=5, label="waypoints")[0]
+            )
         ax.plot(env.start[0], env.start[1], "o", color="black", ms=4)
         if env.planned_path is not None and len(env.planned_path):
             plan = np.asarray(env.planned_path, dtype=float)
-            handles.append(ax.plot(plan[:, 0], plan[:, 1], "--", color="magenta", lw=1.4,
-                                   label="planned path")[0])
-        handles.append(ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.4,
-                               label="CG path")[0])
+            handles.append(
+                ax.plot(plan[:, 0], plan[:, 1], "--", color="magenta", lw=1.4, label="planned path")[0]
+            )
+        handles.append(ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.4, label="CG path")[0])
         self._handles = handles
 
     def _axes(self, env, path) -> None:
@@ -245,10 +299,15 @@ class TerrainRenderer(EnvRenderer):
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.legend(handles=self._handles, loc="upper center", bbox_to_anchor=(0.5, -0.09),
-                  ncol=3, fontsize=7, frameon=False)
+        ax.legend(
+            handles=self._handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.09),
+            ncol=3,
+            fontsize=7,
+            frameon=False,
+        )
         verdict = env.last_verdict
         status = "  traversable" if verdict["traversable"] else f"  {verdict['reason']}"
         speed, kappa = env.last_manoeuvre
-        ax.set_title(f"step {env.steps}   V {speed:.2f} m/s   kappa {kappa:+.3f} 1/m{status}",
-                     fontsize=8)
+        ax.set_title(f"step {env.steps}   V {speed:.2f} m/s   kappa {kappa:+.3f} 1/m{status}", fontsize=8)

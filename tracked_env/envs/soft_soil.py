@@ -111,8 +111,9 @@ class TrackedSoftSoilEnv(gym.Env):
         self._apply_config(render_mode, EnvConfig.from_kwargs(**config), WHERE)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         low, high = bounds(self.observe_soil, self.observe_headroom)
-        self.observation_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
-                                            dtype=np.float32)
+        self.observation_space = spaces.Box(
+            np.array(low, np.float32), np.array(high, np.float32), dtype=np.float32
+        )
         self.obs_names = obs_names(self.observe_soil, self.observe_headroom)
         """The observation's entry names in order."""
         self._batch = V.SoftSoilBatch(self.config, 1)
@@ -149,8 +150,10 @@ class TrackedSoftSoilEnv(gym.Env):
         the episodes draw from), env.dt_s, env.speed_max_m_s, ... (shared with the terrain
         env, whose config has these fields too)."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(f"{where}: render_mode must be None or one of "
-                              f"{self.metadata['render_modes']}, got {render_mode!r}")
+            raise ConfigError(
+                f"{where}: render_mode must be None or one of "
+                f"{self.metadata['render_modes']}, got {render_mode!r}"
+            )
         self.render_mode = render_mode
         self.config = cfg
         """The validated configuration (every schema key, defaults filled in)."""
@@ -191,7 +194,7 @@ class TrackedSoftSoilEnv(gym.Env):
         self.last_verdict = batch.roll_ins[0].to_dict()
         self.last_manoeuvre = (self.speed_min_m_s, 0.0)
         self.speed_m_s = self.speed_min_m_s
-        self._track = tuple(st[V.S_TRACK:V.S_TRACK + 6])
+        self._track = tuple(st[V.S_TRACK : V.S_TRACK + 6])
         self.trajectory = []
         if self.render_mode == "human":
             self.render()
@@ -205,13 +208,13 @@ class TrackedSoftSoilEnv(gym.Env):
         self.steps += 1
         self.last_manoeuvre = (r[V.R_SPEED], r[V.R_KAPPA])
         self.speed_m_s = st[V.S_SPEED]
-        self._track = tuple(st[V.S_TRACK:V.S_TRACK + 6])
+        self._track = tuple(st[V.S_TRACK : V.S_TRACK + 6])
         self.last_verdict = verdict = verdict_dict(batch.verdicts[0])
         if self.render_mode is not None:
-            self.trajectory.append((r[V.R_X0], r[V.R_Y0], r[V.R_PSI0], r[V.R_OX], r[V.R_OY],
-                                    r[V.R_ANGLE]))
+            self.trajectory.append((r[V.R_X0], r[V.R_Y0], r[V.R_PSI0], r[V.R_OX], r[V.R_OY], r[V.R_ANGLE]))
         reward, terminated, truncated, info = decode_step(
-            r, int(batch.verdicts[0, K.O_REASON]), self.soil_name, verdict)
+            r, int(batch.verdicts[0, K.O_REASON]), self.soil_name, verdict
+        )
         if self.render_mode == "human":
             self.render()
         return batch.obs[0].copy(), reward, terminated, truncated, info
@@ -219,8 +222,10 @@ class TrackedSoftSoilEnv(gym.Env):
     # ----------------------------------------------------------------- rendering
     def render(self):
         if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode="
-                            "'rgb_array' or 'human' to the constructor.")
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode="
+                "'rgb_array' or 'human' to the constructor."
+            )
             return None
         if self._renderer is None:
             self._renderer = self._make_renderer()
@@ -229,6 +234,7 @@ class TrackedSoftSoilEnv(gym.Env):
 
     def _make_renderer(self):
         from tracked_env.envs.render import EnvRenderer  # matplotlib only when rendering
+
         return EnvRenderer(human=self.render_mode == "human")
 
     def close(self):
@@ -240,4 +246,3 @@ class TrackedSoftSoilEnv(gym.Env):
         state = self.__dict__.copy()
         state["_renderer"] = None  # a matplotlib figure does not pickle; redrawn on demand
         return state
-

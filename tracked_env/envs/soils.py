@@ -43,15 +43,24 @@ DEFAULT_SOILS = (
     "kar-dry-sand",
     "ehlert-sandy-loam",
     {"soil": "kar-dry-sand", "name": "kar-dry-sand-soft", "ranges": {"cone_index_pa": [90e3, 150e3]}},
-    {"soil": "ehlert-sandy-loam", "name": "ehlert-sandy-loam-soft",
-     "ranges": {"cone_index_pa": [110e3, 170e3]}},
+    {
+        "soil": "ehlert-sandy-loam",
+        "name": "ehlert-sandy-loam-soft",
+        "ranges": {"cone_index_pa": [110e3, 170e3]},
+    },
 )
 """The default soil distribution, each entry drawn with equal probability, then perturbed
 by ``soil_perturbation``. The last two are soft (low cone index, wet) states of the two
 cone-index soils: their high motion resistance makes tight turns immobilise the vehicle."""
 
-PERTURBED_FIELDS = ("cohesion_pa", "friction_angle_deg", "shear_deformation_modulus_m",
-                    "bekker_kc", "bekker_kphi", "cone_index_pa")
+PERTURBED_FIELDS = (
+    "cohesion_pa",
+    "friction_angle_deg",
+    "shear_deformation_modulus_m",
+    "bekker_kc",
+    "bekker_kphi",
+    "cone_index_pa",
+)
 """Soil fields scaled by ``soil_perturbation`` (the sinkage exponent n is left alone)."""
 
 RANGE_FIELDS = PERTURBED_FIELDS + ("bekker_n",)
@@ -100,11 +109,15 @@ class SoilEntry:
             return cls(load_soil(entry))
         unknown = set(entry) - set(_MAPPING_KEYS)
         if unknown or "soil" not in entry:
-            raise ConfigError(f"{where}: a soils mapping needs 'soil' and may have 'name', "
-                              f"'ranges' and 'weight', got keys {sorted(entry)}")
+            raise ConfigError(
+                f"{where}: a soils mapping needs 'soil' and may have 'name', "
+                f"'ranges' and 'weight', got keys {sorted(entry)}"
+            )
         if isinstance(entry["soil"], dict):
-            raise ConfigError(f"{where}: soils: 'soil' of a mapping must be a catalogue name, "
-                              f"a YAML path or a Soil, got a mapping")
+            raise ConfigError(
+                f"{where}: soils: 'soil' of a mapping must be a catalogue name, "
+                f"a YAML path or a Soil, got a mapping"
+            )
         base = cls.parse(entry["soil"], where).soil
         if entry.get("name") is not None:
             try:
@@ -113,21 +126,27 @@ class SoilEntry:
                 raise ConfigError(f"{where}: soils: {exc}") from None
         weight = entry.get("weight", 1)
         if isinstance(weight, bool) or not isinstance(weight, int) or weight < 1:
-            raise ConfigError(f"{where}: soils: weight of {base.name!r} [-] must be an integer "
-                              f">= 1, got {weight!r}")
+            raise ConfigError(
+                f"{where}: soils: weight of {base.name!r} [-] must be an integer >= 1, got {weight!r}"
+            )
         ranges = entry.get("ranges") or {}
         if not isinstance(ranges, dict):
-            raise ConfigError(f"{where}: soils: ranges of {base.name!r} must be a mapping "
-                              f"field -> [low, high], got {ranges!r}")
+            raise ConfigError(
+                f"{where}: soils: ranges of {base.name!r} must be a mapping "
+                f"field -> [low, high], got {ranges!r}"
+            )
         checked = []
         for key, pair in ranges.items():
             if key not in RANGE_FIELDS:
-                raise ConfigError(f"{where}: soils: ranges of {base.name!r}: unknown soil "
-                                  f"field {key!r}; valid: {', '.join(RANGE_FIELDS)}")
+                raise ConfigError(
+                    f"{where}: soils: ranges of {base.name!r}: unknown soil "
+                    f"field {key!r}; valid: {', '.join(RANGE_FIELDS)}"
+                )
             if getattr(base, key) is None:
                 raise ConfigError(f"{where}: soils: soil {base.name!r} has no {key}")
-            lo, hi = check_pair(f"soils: ranges of {base.name!r}: {key}", pair,
-                                SOIL_SCHEMA[key].unit, "(-inf, inf)", where)
+            lo, hi = check_pair(
+                f"soils: ranges of {base.name!r}: {key}", pair, SOIL_SCHEMA[key].unit, "(-inf, inf)", where
+            )
             try:
                 base.replace(**{key: lo}), base.replace(**{key: hi})  # both ends valid
             except ValueError as exc:
@@ -141,15 +160,13 @@ class SoilEntry:
         changes = {}
         if perturbation > 0:
             drawn = {key for key, _ in ranges}
-            factors = rng.uniform(1.0 - perturbation, 1.0 + perturbation,
-                                  len(PERTURBED_FIELDS)).tolist()
+            factors = rng.uniform(1.0 - perturbation, 1.0 + perturbation, len(PERTURBED_FIELDS)).tolist()
             for key, factor in zip(PERTURBED_FIELDS, factors):
                 value = getattr(base, key)
                 if value is not None and key not in drawn:
                     changes[key] = value * factor
             if "friction_angle_deg" in changes:
-                changes["friction_angle_deg"] = min(changes["friction_angle_deg"],
-                                                    MAX_FRICTION_ANGLE_DEG)
+                changes["friction_angle_deg"] = min(changes["friction_angle_deg"], MAX_FRICTION_ANGLE_DEG)
         for key, (lo, hi) in ranges:
             changes[key] = float(rng.uniform(lo, hi))
         return base.replace(**changes) if changes else base
@@ -166,8 +183,7 @@ class SoilDistribution:
         """Parse a list of soils entries (None: ``DEFAULT_SOILS``); ConfigError naming the key."""
         entries = DEFAULT_SOILS if entries is None else entries
         if isinstance(entries, (str, dict, Soil)) or not entries:
-            raise ConfigError(f"{where}: soils must be a non-empty list of soil entries, "
-                              f"got {entries!r}")
+            raise ConfigError(f"{where}: soils must be a non-empty list of soil entries, got {entries!r}")
         return cls(tuple(SoilEntry.parse(entry, where) for entry in entries))
 
     @property

@@ -17,10 +17,29 @@ import numpy as np
 from tracked_env.physics.solver import DEFAULT_QUADRATURE, REASONS
 
 # configuration slots
-(C_SPEED_MIN, C_HALF_SPAN, C_CURVATURE_MAX, C_STRAIGHT, C_DT, C_GOAL_RADIUS, C_PROGRESS,
- C_TIME_PENALTY, C_SUCCESS_BONUS, C_FAILURE_PENALTY, C_COST_THRESHOLD, C_MAX_STEPS, C_GOAL_MAX,
- C_SPEED_MAX, C_RADIUS_MIN, C_SPROCKET, C_TOL, C_ACCEL_MAX, C_MASS, C_HEADROOM,
- C_TERMINAL) = range(21)
+(
+    C_SPEED_MIN,
+    C_HALF_SPAN,
+    C_CURVATURE_MAX,
+    C_STRAIGHT,
+    C_DT,
+    C_GOAL_RADIUS,
+    C_PROGRESS,
+    C_TIME_PENALTY,
+    C_SUCCESS_BONUS,
+    C_FAILURE_PENALTY,
+    C_COST_THRESHOLD,
+    C_MAX_STEPS,
+    C_GOAL_MAX,
+    C_SPEED_MAX,
+    C_RADIUS_MIN,
+    C_SPROCKET,
+    C_TOL,
+    C_ACCEL_MAX,
+    C_MASS,
+    C_HEADROOM,
+    C_TERMINAL,
+) = range(21)
 N_CFG_SHARED = C_TERMINAL + len(REASONS) + 1
 """V_min [m/s], half the speed span [m/s], 1 / R_min and the straight-running curvature
 [1/m], dt [s], the goal radius [m], the reward weights [1/m, 1/s, -, -], the cost
@@ -38,8 +57,22 @@ its curvature [1/m], its thrust headroom for speeding up [m/s^2]
 (``observation.accel_headroom``), its 6 track measurements."""
 
 # per-env step results
-(R_REWARD, R_PROGRESS, R_TIME, R_SUCCESS_TERM, R_FAILURE_TERM, R_COST, R_ENERGY, R_SUCCESS,
- R_OUTCOME, R_TERMINATED, R_TRUNCATED, R_SPEED, R_KAPPA, R_ACCEL) = range(14)
+(
+    R_REWARD,
+    R_PROGRESS,
+    R_TIME,
+    R_SUCCESS_TERM,
+    R_FAILURE_TERM,
+    R_COST,
+    R_ENERGY,
+    R_SUCCESS,
+    R_OUTCOME,
+    R_TERMINATED,
+    R_TRUNCATED,
+    R_SPEED,
+    R_KAPPA,
+    R_ACCEL,
+) = range(14)
 N_RESULT_SHARED = R_ACCEL + 1
 """Reward and its 4 terms, cost [-], energy [J], success, outcome code (``OUTCOME_CODES``,
 -1: none), terminated, truncated (0/1), the commanded speed [m/s] and curvature [1/m], the
@@ -91,13 +124,25 @@ def decode_step(r, reason, soil, verdict: dict | None = None) -> tuple:
     verdict, ``soil``, ``energy_j`` [J], ``speed_m_s`` [m/s] and ``curvature_1_m`` [1/m]
     (the commanded manoeuvre after clipping) and ``acceleration_m_s2`` (the ramp's a_x
     [m/s^2]; 0 without one)."""
-    info = {"reward_terms": {"progress": r[R_PROGRESS], "time": r[R_TIME],
-                             "success": r[R_SUCCESS_TERM], "failure": r[R_FAILURE_TERM]},
-            "cost": r[R_COST], "is_success": r[R_SUCCESS] == 1.0, "failure": _FAILURES[reason],
-            "outcome": _OUTCOMES[int(r[R_OUTCOME]) if isinstance(r, list)
-                                 else r[R_OUTCOME].astype(int)]}
+    info = {
+        "reward_terms": {
+            "progress": r[R_PROGRESS],
+            "time": r[R_TIME],
+            "success": r[R_SUCCESS_TERM],
+            "failure": r[R_FAILURE_TERM],
+        },
+        "cost": r[R_COST],
+        "is_success": r[R_SUCCESS] == 1.0,
+        "failure": _FAILURES[reason],
+        "outcome": _OUTCOMES[int(r[R_OUTCOME]) if isinstance(r, list) else r[R_OUTCOME].astype(int)],
+    }
     if verdict is not None:
         info["verdict"] = verdict
-    info.update(soil=soil, energy_j=r[R_ENERGY], speed_m_s=r[R_SPEED], curvature_1_m=r[R_KAPPA],
-                acceleration_m_s2=r[R_ACCEL])
+    info.update(
+        soil=soil,
+        energy_j=r[R_ENERGY],
+        speed_m_s=r[R_SPEED],
+        curvature_1_m=r[R_KAPPA],
+        acceleration_m_s2=r[R_ACCEL],
+    )
     return r[R_REWARD], r[R_TERMINATED] == 1.0, r[R_TRUNCATED] == 1.0, info

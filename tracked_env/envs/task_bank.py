@@ -36,10 +36,25 @@ BANK_DIR = Path(__file__).resolve().parent / "data" / "banks"
 
 SPLITS = ("train", "val", "test")
 
-BANK_KEYS = ("vehicle", "dt_s", "speed_min_m_s", "speed_max_m_s", "radius_min_m",
-             "goal_radius_m", "accel_max_m_s2", "soils", "soil_perturbation", "goal_distance_m",
-             "start_speed_m_s", "terrain_config", "features", "features_per_episode",
-             "edge_margin_m", "max_step_m", "max_turn_deg")
+BANK_KEYS = (
+    "vehicle",
+    "dt_s",
+    "speed_min_m_s",
+    "speed_max_m_s",
+    "radius_min_m",
+    "goal_radius_m",
+    "accel_max_m_s2",
+    "soils",
+    "soil_perturbation",
+    "goal_distance_m",
+    "start_speed_m_s",
+    "terrain_config",
+    "features",
+    "features_per_episode",
+    "edge_margin_m",
+    "max_step_m",
+    "max_turn_deg",
+)
 """The env keywords a bank's tasks depend on (the draw, the roll-in and the planner's
 check); an env with a bank must have the bank's values of all of them."""
 
@@ -51,6 +66,7 @@ library are no change of the map)."""
 def canonical(values: dict) -> str:
     """The JSON text of the ``BANK_KEYS`` entries of validated env keywords (sorted keys;
     inf as the string "inf")."""
+
     def plain(v):
         if isinstance(v, float) and math.isinf(v):
             return "inf" if v > 0 else "-inf"
@@ -59,6 +75,7 @@ def canonical(values: dict) -> str:
         if isinstance(v, dict):
             return {str(k): plain(x) for k, x in v.items()}
         return v
+
     return json.dumps({k: plain(values[k]) for k in BANK_KEYS}, sort_keys=True)
 
 
@@ -84,8 +101,10 @@ class TaskBank:
             path = BANK_DIR / f"{name_or_path}.npz"
             if not path.is_file():
                 names = sorted(p.stem for p in BANK_DIR.glob("*.npz"))
-                raise ConfigError(f"{where}: task_bank must be a shipped bank ({', '.join(names)}) "
-                                  f"or the path of a bank .npz file, got {name_or_path!r}")
+                raise ConfigError(
+                    f"{where}: task_bank must be a shipped bank ({', '.join(names)}) "
+                    f"or the path of a bank .npz file, got {name_or_path!r}"
+                )
         key = str(path.resolve())
         if key in _BANKS:
             return _BANKS[key]
@@ -93,8 +112,9 @@ class TaskBank:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {k: data[k] for k in data.files}
         except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-            raise ConfigError(f"{where}: task_bank file {path} cannot be read as a bank "
-                              f"(.npz): {exc}") from None
+            raise ConfigError(
+                f"{where}: task_bank file {path} cannot be read as a bank (.npz): {exc}"
+            ) from None
         try:
             meta = json.loads(str(arrays["meta"]))
             config = json.dumps(meta["config"], sort_keys=True)
@@ -102,16 +122,24 @@ class TaskBank:
             tasks = {s: arrays[f"{s}_tasks"].astype(np.float64) for s in SPLITS}
             digests = {s: arrays[f"{s}_digests"].astype(np.float64) for s in SPLITS}
         except (KeyError, TypeError, ValueError) as exc:
-            raise ConfigError(f"{where}: task_bank file {path} is not a task bank (missing or "
-                              f"bad entry {exc}; expected meta and <split>_seeds, _tasks, "
-                              f"_digests for the splits {', '.join(SPLITS)})") from None
+            raise ConfigError(
+                f"{where}: task_bank file {path} is not a task bank (missing or "
+                f"bad entry {exc}; expected meta and <split>_seeds, _tasks, "
+                f"_digests for the splits {', '.join(SPLITS)})"
+            ) from None
         for s in SPLITS:
             n = seeds[s].shape
-            if (len(n) != 1 or tasks[s].shape != (n[0], 6) or digests[s].shape != (n[0], 2)
-                    or not np.isfinite(tasks[s]).all()):
-                raise ConfigError(f"{where}: task_bank file {path}: split {s} has seeds "
-                                  f"{seeds[s].shape}, tasks {tasks[s].shape} and digests "
-                                  f"{digests[s].shape}; expected (n,), (n, 6) finite, (n, 2)")
+            if (
+                len(n) != 1
+                or tasks[s].shape != (n[0], 6)
+                or digests[s].shape != (n[0], 2)
+                or not np.isfinite(tasks[s]).all()
+            ):
+                raise ConfigError(
+                    f"{where}: task_bank file {path}: split {s} has seeds "
+                    f"{seeds[s].shape}, tasks {tasks[s].shape} and digests "
+                    f"{digests[s].shape}; expected (n,), (n, 6) finite, (n, 2)"
+                )
         bank = _BANKS[key] = cls(str(path), seeds, tasks, digests, config, meta)
         return bank
 
@@ -126,23 +154,28 @@ class TaskBank:
         bad = [k for k in BANK_KEYS if ours.get(k) != theirs.get(k)]
         if bad:
             diffs = "; ".join(f"{k}: bank {theirs.get(k)!r}, env {ours.get(k)!r}" for k in bad)
-            raise ConfigError(f"{where}: task_bank {self.path} was built for other values of "
-                              f"{', '.join(bad)} ({diffs}). Set task_bank=None to draw and "
-                              f"verify episodes on the fly (about 1 s per reset), or rebuild "
-                              f"the bank (benchmarks/build_task_bank.py)")
+            raise ConfigError(
+                f"{where}: task_bank {self.path} was built for other values of "
+                f"{', '.join(bad)} ({diffs}). Set task_bank=None to draw and "
+                f"verify episodes on the fly (about 1 s per reset), or rebuild "
+                f"the bank (benchmarks/build_task_bank.py)"
+            )
 
     def check_map(self, split: str, k: int, terrain, task: tuple) -> None:
         """RuntimeError naming the file if map k of ``split``, regenerated as ``terrain``
         with ``task`` (start x, y, heading, speed, goal x, y), is not the bank's."""
         digest = map_digest(terrain)
         want = self.digests[split][k]
-        if (not np.allclose(task, self.tasks[split][k], rtol=DIGEST_RTOL, atol=1e-9)
-                or not np.allclose(digest, want, rtol=DIGEST_RTOL, atol=1e-12)):
-            raise RuntimeError(f"task_bank file {self.path}: map {k} of split {split} (seed "
-                               f"{int(self.seeds[split][k])}) regenerates as task {task} with "
-                               f"digest {digest}, but the bank holds {tuple(self.tasks[split][k])} "
-                               f"and {tuple(want)}: the generator has changed since the bank was "
-                               f"built; rebuild it (benchmarks/build_task_bank.py)")
+        if not np.allclose(task, self.tasks[split][k], rtol=DIGEST_RTOL, atol=1e-9) or not np.allclose(
+            digest, want, rtol=DIGEST_RTOL, atol=1e-12
+        ):
+            raise RuntimeError(
+                f"task_bank file {self.path}: map {k} of split {split} (seed "
+                f"{int(self.seeds[split][k])}) regenerates as task {task} with "
+                f"digest {digest}, but the bank holds {tuple(self.tasks[split][k])} "
+                f"and {tuple(want)}: the generator has changed since the bank was "
+                f"built; rebuild it (benchmarks/build_task_bank.py)"
+            )
 
 
 _BANKS: dict = {}

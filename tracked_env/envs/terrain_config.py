@@ -101,8 +101,9 @@ def default_soils() -> list:
     """The env's default patch palette as soils entries: ``tracked_env.terrain.default_palette()``
     (Kar's dry sand 4, Ehlert's sandy loam 2 and their soft states 1 each), then
     ``CLAY_SOILS`` (lean clay 6, wet clay 4)."""
-    return ([{"soil": soil, "weight": int(weight)} for soil, weight in default_palette()]
-            + [{"soil": name, "weight": weight} for name, weight in CLAY_SOILS])
+    return [{"soil": soil, "weight": int(weight)} for soil, weight in default_palette()] + [
+        {"soil": name, "weight": weight} for name, weight in CLAY_SOILS
+    ]
 
 
 @dataclass(frozen=True)
@@ -198,39 +199,61 @@ class TerrainEnvConfig(SharedConfig):
             kwargs = {**kwargs, "terrain": str(terrain)} if hasattr(terrain, "__fspath__") else kwargs
         cfg, vehicle, goal = cls._validated(kwargs, WHERE)
         v_min, v_max = cfg["speed_min_m_s"], cfg["speed_max_m_s"]
-        start_speed = (v_min, v_max) if cfg["start_speed_m_s"] is None else check_pair(
-            "start_speed_m_s", cfg["start_speed_m_s"], "m/s", f"[{v_min:g}, {v_max:g}]", WHERE)
+        start_speed = (
+            (v_min, v_max)
+            if cfg["start_speed_m_s"] is None
+            else check_pair(
+                "start_speed_m_s", cfg["start_speed_m_s"], "m/s", f"[{v_min:g}, {v_max:g}]", WHERE
+            )
+        )
         if cfg["perception_resolution_m"] > cfg["perception_radius_m"]:
-            raise ConfigError(f"{WHERE}: perception_resolution_m [m] must be <= "
-                              f"perception_radius_m ({cfg['perception_radius_m']:g}), "
-                              f"got {cfg['perception_resolution_m']:g}")
-        worst = substep_count(cfg["speed_max_m_s"], cfg["speed_max_m_s"], 1.0 / cfg["radius_min_m"],
-                              cfg["dt_s"], cfg["max_step_m"], math.radians(cfg["max_turn_deg"]))
+            raise ConfigError(
+                f"{WHERE}: perception_resolution_m [m] must be <= "
+                f"perception_radius_m ({cfg['perception_radius_m']:g}), "
+                f"got {cfg['perception_resolution_m']:g}"
+            )
+        worst = substep_count(
+            cfg["speed_max_m_s"],
+            cfg["speed_max_m_s"],
+            1.0 / cfg["radius_min_m"],
+            cfg["dt_s"],
+            cfg["max_step_m"],
+            math.radians(cfg["max_turn_deg"]),
+        )
         if worst > MAX_SUBSTEPS:
-            raise ConfigError(f"{WHERE}: a segment of dt_s {cfg['dt_s']:g} s at speed_max_m_s "
-                              f"{cfg['speed_max_m_s']:g} m/s on radius_min_m {cfg['radius_min_m']:g} m "
-                              f"needs {worst} sub-steps of max_step_m {cfg['max_step_m']:g} m and "
-                              f"max_turn_deg {cfg['max_turn_deg']:g} deg; at most {MAX_SUBSTEPS} "
-                              f"[sub-steps] are allowed")
+            raise ConfigError(
+                f"{WHERE}: a segment of dt_s {cfg['dt_s']:g} s at speed_max_m_s "
+                f"{cfg['speed_max_m_s']:g} m/s on radius_min_m {cfg['radius_min_m']:g} m "
+                f"needs {worst} sub-steps of max_step_m {cfg['max_step_m']:g} m and "
+                f"max_turn_deg {cfg['max_turn_deg']:g} deg; at most {MAX_SUBSTEPS} "
+                f"[sub-steps] are allowed"
+            )
         soils = SoilDistribution.from_entries(
-            default_soils() if cfg["soils"] is None else cfg["soils"], WHERE)
+            default_soils() if cfg["soils"] is None else cfg["soils"], WHERE
+        )
         gen = {**DEFAULT_TERRAIN_CONFIG, **(cfg["terrain_config"] or {})}
         for key in ("palette", "weights", "features"):
             if key in gen:
-                raise ConfigError(f"{WHERE}: terrain_config: {key} is set by the env's "
-                                  f"{'features' if key == 'features' else 'soils'} key, not here")
+                raise ConfigError(
+                    f"{WHERE}: terrain_config: {key} is set by the env's "
+                    f"{'features' if key == 'features' else 'soils'} key, not here"
+                )
         terrain_config = TerrainConfig.from_dict(gen, f"{WHERE}: terrain_config")
         entries = DEFAULT_FEATURES if cfg["features"] is None else cfg["features"]
         if not all(isinstance(f, (dict, Feature)) for f in entries):
-            raise ConfigError(f"{WHERE}: features must be a list of Feature or feature mappings "
-                              f"(keys of tracked_env.terrain.FEATURE_SCHEMA), got {entries!r}")
+            raise ConfigError(
+                f"{WHERE}: features must be a list of Feature or feature mappings "
+                f"(keys of tracked_env.terrain.FEATURE_SCHEMA), got {entries!r}"
+            )
         mappings = [dict(f) for f in entries if isinstance(f, dict)]
         built = iter(TerrainConfig.from_dict({"features": mappings}, f"{WHERE}: features").features)
         features = tuple(f if isinstance(f, Feature) else next(built) for f in entries)
         if cfg["features_per_episode"] > len(features):
-            raise ConfigError(f"{WHERE}: features_per_episode [-] must be in [0, "
-                              f"{len(features)}] (the number of features), "
-                              f"got {cfg['features_per_episode']}")
+            raise ConfigError(
+                f"{WHERE}: features_per_episode [-] must be in [0, "
+                f"{len(features)}] (the number of features), "
+                f"got {cfg['features_per_episode']}"
+            )
         if isinstance(terrain, Terrain):
             fixed = terrain
         elif cfg["terrain"] is not None:
@@ -240,36 +263,55 @@ class TerrainEnvConfig(SharedConfig):
         if fixed is None:
             span = terrain_config.size_m - 2 * cfg["edge_margin_m"]
             if span <= 0:
-                raise ConfigError(f"{WHERE}: edge_margin_m [m] must be below half the arena's "
-                                  f"size_m ({terrain_config.size_m:g} m), got {cfg['edge_margin_m']:g}")
+                raise ConfigError(
+                    f"{WHERE}: edge_margin_m [m] must be below half the arena's "
+                    f"size_m ({terrain_config.size_m:g} m), got {cfg['edge_margin_m']:g}"
+                )
             if goal[1] > span:
-                raise ConfigError(f"{WHERE}: goal_distance_m [m] must not exceed the arena's "
-                                  f"size_m ({terrain_config.size_m:g} m) less twice edge_margin_m "
-                                  f"= {span:g} m, got {list(goal)}")
+                raise ConfigError(
+                    f"{WHERE}: goal_distance_m [m] must not exceed the arena's "
+                    f"size_m ({terrain_config.size_m:g} m) less twice edge_margin_m "
+                    f"= {span:g} m, got {list(goal)}"
+                )
         bank = None
         if cfg["task_bank"] is not None:
             if fixed is not None:
-                raise ConfigError(f"{WHERE}: task_bank and terrain exclude each other (a bank's "
-                                  f"tasks have their own maps), got both")
+                raise ConfigError(
+                    f"{WHERE}: task_bank and terrain exclude each other (a bank's "
+                    f"tasks have their own maps), got both"
+                )
             bank = TaskBank.load(cfg["task_bank"], WHERE)
             bank.check_config(cfg, WHERE)
             if cfg["num_maps"] > bank.size(cfg["split"]):
-                raise ConfigError(f"{WHERE}: num_maps [maps] must be in [0, "
-                                  f"{bank.size(cfg['split'])}] (the {cfg['split']} split's maps "
-                                  f"in {bank.path}; 0: all), got {cfg['num_maps']}")
+                raise ConfigError(
+                    f"{WHERE}: num_maps [maps] must be in [0, "
+                    f"{bank.size(cfg['split'])}] (the {cfg['split']} split's maps "
+                    f"in {bank.path}; 0: all), got {cfg['num_maps']}"
+                )
         elif cfg["num_maps"]:
-            raise ConfigError(f"{WHERE}: num_maps [maps] needs a task_bank (0 without one), "
-                              f"got {cfg['num_maps']}")
+            raise ConfigError(
+                f"{WHERE}: num_maps [maps] needs a task_bank (0 without one), got {cfg['num_maps']}"
+            )
         for view in ("map", "near_map"):
             radius, cell = cfg[f"{view}_radius_m"], cfg[f"{view}_resolution_m"]
             if 0.0 < radius < cell:
-                raise ConfigError(f"{WHERE}: {view}_resolution_m [m] must be <= {view}_radius_m "
-                                  f"({radius:g}), got {cell:g}")
-        return cls(**{**cfg, "vehicle": vehicle, "soils": soils, "goal_distance_m": goal,
-                      "task_bank": bank,
-                      "start_speed_m_s": start_speed,
-                      "terminal_failures": tuple(cfg["terminal_failures"]), "terrain": fixed,
-                      "terrain_config": terrain_config, "features": features})
+                raise ConfigError(
+                    f"{WHERE}: {view}_resolution_m [m] must be <= {view}_radius_m ({radius:g}), got {cell:g}"
+                )
+        return cls(
+            **{
+                **cfg,
+                "vehicle": vehicle,
+                "soils": soils,
+                "goal_distance_m": goal,
+                "task_bank": bank,
+                "start_speed_m_s": start_speed,
+                "terminal_failures": tuple(cfg["terminal_failures"]),
+                "terrain": fixed,
+                "terrain_config": terrain_config,
+                "features": features,
+            }
+        )
 
 
 TERRAIN_ENV_SCHEMA = schema_of(TerrainEnvConfig)

@@ -27,14 +27,21 @@ from gymnasium import spaces
 
 from tracked_env.baselines.planner import LatticePlanner, detour_exists
 from tracked_env.envs import terrain_step as T
-from tracked_env.envs.observation import (HEADROOM_OBS_HIGH, HEADROOM_OBS_LOW, HEADROOM_OBS_NAMES,
-                                          OBS_HIGH, OBS_LOW, OBS_NAMES, headroom, measure)
+from tracked_env.envs.observation import (
+    HEADROOM_OBS_HIGH,
+    HEADROOM_OBS_LOW,
+    HEADROOM_OBS_NAMES,
+    OBS_HIGH,
+    OBS_LOW,
+    OBS_NAMES,
+    headroom,
+    measure,
+)
 from tracked_env.envs.soft_soil import TrackedSoftSoilEnv
 from tracked_env.envs.step_slots import decode_step
-from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
 from tracked_env.envs.task_bank import MAP_CACHE
-from tracked_env.envs.terrain_step import (HEIGHT_BOUND, MAP_CHANNELS, MAP_VIEWS, STRENGTH_HIGH,
-                                           STRENGTH_LOW)
+from tracked_env.envs.terrain_config import WHERE, TerrainEnvConfig
+from tracked_env.envs.terrain_step import HEIGHT_BOUND, MAP_CHANNELS, MAP_VIEWS, STRENGTH_HIGH, STRENGTH_LOW
 from tracked_env.physics import kernel as K
 from tracked_env.physics.solver import solve_turn, verdict_dict
 from tracked_env.terrain import Contact, generate_terrain, prior_map, prior_on_grid
@@ -74,10 +81,12 @@ def observation_space(fmt: str, low, high, map_shapes: dict) -> spaces.Space:
     shown = {name: shape for name, shape in map_shapes.items() if int(np.prod(shape))}
     if fmt == "flat":
         cells = sum(int(np.prod(shape)) for shape in shown.values())
-        return spaces.Box(np.array(tuple(low) + (0.0,) * cells, np.float32),
-                          np.array(tuple(high) + (1.0,) * cells, np.float32), dtype=np.float32)
-    parts = {"vector": spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
-                                  dtype=np.float32)}
+        return spaces.Box(
+            np.array(tuple(low) + (0.0,) * cells, np.float32),
+            np.array(tuple(high) + (1.0,) * cells, np.float32),
+            dtype=np.float32,
+        )
+    parts = {"vector": spaces.Box(np.array(low, np.float32), np.array(high, np.float32), dtype=np.float32)}
     for name, shape in shown.items():
         parts[name] = spaces.Box(0, 255, shape, np.uint8)
     return spaces.Dict(parts)
@@ -89,8 +98,9 @@ def soil_strength(vehicle, soil, speed_m_s: float) -> float:
     (W_o + W_i) - mu_r, of straight running on level ground at ``speed_m_s`` [m/s] (the
     net traction coefficient; < 0: the vehicle cannot move)."""
     res = solve_turn(vehicle, soil, speed_m_s, math.inf)
-    return ((res.fmax_outer_n + res.fmax_inner_n)
-            / (res.normal_load_outer_n + res.normal_load_inner_n) - res.mu_r)
+    return (res.fmax_outer_n + res.fmax_inner_n) / (
+        res.normal_load_outer_n + res.normal_load_inner_n
+    ) - res.mu_r
 
 
 class TrackedTerrainEnv(TrackedSoftSoilEnv):
@@ -249,21 +259,41 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         cells = self.grid_shape[0] * self.grid_shape[1]
         channels = ["height"] + ([] if cfg.perception == "none" else ["soil"])
         arena = T.map_in_arena_frame(cfg)
-        head = (OBS_NAMES + (HEADROOM_OBS_NAMES if cfg.observe_headroom else ())
-                + (T.POSE_OBS_NAMES if arena else ()))
-        self.obs_names = (head + INCLINATION_NAMES
-                          + tuple(f"{c}_{a}_{b}" for c in channels
-                                  for a in range(self.grid_shape[0]) for b in range(self.grid_shape[1])))
+        head = (
+            OBS_NAMES
+            + (HEADROOM_OBS_NAMES if cfg.observe_headroom else ())
+            + (T.POSE_OBS_NAMES if arena else ())
+        )
+        self.obs_names = (
+            head
+            + INCLINATION_NAMES
+            + tuple(
+                f"{c}_{a}_{b}"
+                for c in channels
+                for a in range(self.grid_shape[0])
+                for b in range(self.grid_shape[1])
+            )
+        )
         """Every entry's name in the flat observation: the vector's (grid cells as
         ``height_a_b`` / ``soil_a_b``, then ``ROUTE_NAMES`` with ``route_hint``), then the
         map view's cells (``map_<channel>_a_b``)."""
         if cfg.route_hint:
             self.obs_names += ROUTE_NAMES
         soil_lo, soil_hi = (0.0, 1.0) if cfg.perception == "class" else (STRENGTH_LOW, STRENGTH_HIGH)
-        low = (OBS_LOW + (HEADROOM_OBS_LOW if cfg.observe_headroom else ())
-               + (T.POSE_OBS_LOW if arena else ()) + (-1.0, -1.0) + (-HEIGHT_BOUND,) * cells)
-        high = (OBS_HIGH + (HEADROOM_OBS_HIGH if cfg.observe_headroom else ())
-                + (T.POSE_OBS_HIGH if arena else ()) + (1.0, 1.0) + (HEIGHT_BOUND,) * cells)
+        low = (
+            OBS_LOW
+            + (HEADROOM_OBS_LOW if cfg.observe_headroom else ())
+            + (T.POSE_OBS_LOW if arena else ())
+            + (-1.0, -1.0)
+            + (-HEIGHT_BOUND,) * cells
+        )
+        high = (
+            OBS_HIGH
+            + (HEADROOM_OBS_HIGH if cfg.observe_headroom else ())
+            + (T.POSE_OBS_HIGH if arena else ())
+            + (1.0, 1.0)
+            + (HEIGHT_BOUND,) * cells
+        )
         if cfg.perception != "none":
             low, high = low + (soil_lo,) * cells, high + (soil_hi,) * cells
         if cfg.route_hint:
@@ -275,10 +305,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             m = math.floor(radius / self.map_cells[name] * (1 + 1e-12))
             o = np.arange(-m, m + 1) * self.map_cells[name] if radius > 0 else np.empty(0)
             offsets.append(o)
-            self.obs_names += tuple(f"{name}_{c}_{a}_{b}" for c in MAP_CHANNELS
-                                    for a in range(o.size) for b in range(o.size))
-        self.map_shapes = {name: (len(MAP_CHANNELS), o.size, o.size)
-                           for name, o in zip(MAP_VIEWS, offsets)}
+            self.obs_names += tuple(
+                f"{name}_{c}_{a}_{b}" for c in MAP_CHANNELS for a in range(o.size) for b in range(o.size)
+            )
+        self.map_shapes = {name: (len(MAP_CHANNELS), o.size, o.size) for name, o in zip(MAP_VIEWS, offsets)}
         """Shape of each map view (``MAP_VIEWS``: channels ``MAP_CHANNELS`` x forward x left;
         0 x 0 without it)."""
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -291,11 +321,21 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             shape = (cfg.terrain_config.nodes,) * 2
             x_min = y_min = 0.0
             x_max = y_max = (cfg.terrain_config.nodes - 1) * cfg.terrain_config.cell_size_m
-        views = tuple((o, tuple(max(math.ceil(span / self.map_cells[name] - 1e-9) + 1, 2)
-                                for span in (y_max - y_min, x_max - x_min)) if o.size else (0, 0))
-                      for name, o in zip(MAP_VIEWS, offsets))
-        self._batch = T.TerrainBatch(cfg, 1, shape, np.arange(-k, k + 1) * cfg.perception_resolution_m,
-                                     len(low), views)
+        views = tuple(
+            (
+                o,
+                tuple(
+                    max(math.ceil(span / self.map_cells[name] - 1e-9) + 1, 2)
+                    for span in (y_max - y_min, x_max - x_min)
+                )
+                if o.size
+                else (0, 0),
+            )
+            for name, o in zip(MAP_VIEWS, offsets)
+        )
+        self._batch = T.TerrainBatch(
+            cfg, 1, shape, np.arange(-k, k + 1) * cfg.perception_resolution_m, len(low), views
+        )
         """The episode's state and its compiled step (``terrain_step``, N = 1)."""
 
         # episode state (set by reset)
@@ -346,8 +386,11 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         self._load_episode(self._batch, 0)
         if self.render_mode == "human":
             self.render()
-        return self._observation(), {"soil": self.soil_name, "grade_rad": self.contact.grade_rad,
-                                     "side_slope_rad": self.contact.side_slope_rad}
+        return self._observation(), {
+            "soil": self.soil_name,
+            "grade_rad": self.contact.grade_rad,
+            "side_slope_rad": self.contact.side_slope_rad,
+        }
 
     def _begin_episode(self, seed, options) -> None:
         """A reset up to the compiled state: seed, draw (or take from the bank) the
@@ -356,15 +399,15 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         options = options or {}
         unknown = set(options) - set(_OPTIONS)
         if unknown:
-            raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; "
-                             f"valid: {', '.join(_OPTIONS)}")
+            raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; valid: {', '.join(_OPTIONS)}")
         if self.task_bank is not None:
             entry = self._bank_episode(options)
             self.draws = 1 if entry is None else 0
         else:
             if options.get("task") is not None:
-                raise ValueError("reset option task needs a task bank (task_bank); this env "
-                                 "draws its episodes on the fly")
+                raise ValueError(
+                    "reset option task needs a task bank (task_bank); this env draws its episodes on the fly"
+                )
             self._draw_verified(options)
         self.pose = self.start
         self.steps = 0
@@ -382,10 +425,18 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         """Load the begun episode into ``batch``'s env k (this env's own batch, k = 0, or
         the native vector env's) and write its observation there, the noise drawn from
         ``self.np_random`` (the route hint is the caller's to write)."""
-        batch.load(k, self.terrain, self._params, self._strengths, self.start,
-                   (self.goal, *self.waypoints), self.speed_m_s, self._track,
-                   headroom(self._roll_in, self.vehicle.mass_kg),
-                   tuple(p for p in (self.prior_map, self.near_prior_map) if p is not None))
+        batch.load(
+            k,
+            self.terrain,
+            self._params,
+            self._strengths,
+            self.start,
+            (self.goal, *self.waypoints),
+            self.speed_m_s,
+            self._track,
+            headroom(self._roll_in, self.vehicle.mass_kg),
+            tuple(p for p in (self.prior_map, self.near_prior_map) if p is not None),
+        )
         batch.observe(k, self.np_random)
 
     def _draw_verified(self, options) -> None:
@@ -396,19 +447,25 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             roll_in = self._draw_episode(options, self.np_random)
             if not roll_in.traversable:
                 if fixed and options.get("start") is not None:
-                    raise ValueError(f"reset option start {options['start']!r}: the straight "
-                                     f"roll-in at {self.speed_m_s:g} m/s fails there "
-                                     f"({roll_in.reason})")
+                    raise ValueError(
+                        f"reset option start {options['start']!r}: the straight "
+                        f"roll-in at {self.speed_m_s:g} m/s fails there "
+                        f"({roll_in.reason})"
+                    )
             elif self._accept():
                 break
             elif fixed and options.get("start") is not None and options.get("goal") is not None:
-                raise ValueError(f"reset options start {options['start']!r} and goal "
-                                 f"{options['goal']!r}: no safe route between them on this fixed "
-                                 f"terrain (detour_check {self.detour_check!r}, episode_filter)")
+                raise ValueError(
+                    f"reset options start {options['start']!r} and goal "
+                    f"{options['goal']!r}: no safe route between them on this fixed "
+                    f"terrain (detour_check {self.detour_check!r}, episode_filter)"
+                )
         else:
-            raise RuntimeError(f"{WHERE}: no acceptable episode in {MAX_DRAWS} draws "
-                               f"(start roll-in, detour_check {self.detour_check!r}, "
-                               f"episode_filter)")
+            raise RuntimeError(
+                f"{WHERE}: no acceptable episode in {MAX_DRAWS} draws "
+                f"(start roll-in, detour_check {self.detour_check!r}, "
+                f"episode_filter)"
+            )
         self.draws = draws
         """Episodes drawn by the last reset (1 + the redrawn ones; 0: a bank map from memory)."""
         self.task = None
@@ -418,11 +475,15 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     def _episode_arrays(self) -> None:
         """The drawn episode's palette parameters, "noisy" strengths and prior maps."""
         self._params = self._judge.palette_params(self.terrain.palette)
-        self._strengths = ([soil_strength(self.vehicle, s, self.speed_min_m_s)
-                            for s in self.terrain.palette] if self.perception == "noisy" else [])
+        self._strengths = (
+            [soil_strength(self.vehicle, s, self.speed_min_m_s) for s in self.terrain.palette]
+            if self.perception == "noisy"
+            else []
+        )
         self.prior_map, self.near_prior_map = (
             prior_map(self.terrain, self.map_cells[name]) if self.map_shapes[name][1] else None
-            for name in MAP_VIEWS)
+            for name in MAP_VIEWS
+        )
 
     def _bank_episode(self, options):
         """Start the bank task of ``options["task"]`` (an index into the split's first
@@ -432,32 +493,59 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         came from memory."""
         forced = [key for key in _DRAW_OPTIONS if options.get(key) is not None]
         if forced:
-            raise ValueError(f"reset options {', '.join(forced)} need task_bank=None (a bank's "
-                             f"tasks are fixed; options={{'task': k}} picks one)")
+            raise ValueError(
+                f"reset options {', '.join(forced)} need task_bank=None (a bank's "
+                f"tasks are fixed; options={{'task': k}} picks one)"
+            )
         bank, split = self.task_bank, self.split
         n = self.num_maps or bank.size(split)
         k = options.get("task")
         if k is None:
             k = int(self.np_random.integers(n))
         elif isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
-            raise ValueError(f"reset option task [-] must be an int in [0, {n - 1}] (the "
-                             f"{split} split's maps in use), got {k!r}")
+            raise ValueError(
+                f"reset option task [-] must be an int in [0, {n - 1}] (the "
+                f"{split} split's maps in use), got {k!r}"
+            )
         # what the kept arrays depend on beyond the map: the vehicle (palette parameters),
         # the perception ("noisy" strengths) and the map views' cells (the prior maps)
-        key = (bank.path, split, int(k), self.vehicle.name, self.perception,
-               *(self.map_cells[name] if self.map_shapes[name][1] else None for name in MAP_VIEWS))
+        key = (
+            bank.path,
+            split,
+            int(k),
+            self.vehicle.name,
+            self.perception,
+            *(self.map_cells[name] if self.map_shapes[name][1] else None for name in MAP_VIEWS),
+        )
         entry = MAP_CACHE.get(key)
         self.task = (split, int(k))
         if entry is None:
             self._roll_in = self.draw_map(int(bank.seeds[split][k]))
             bank.check_map(split, int(k), self.terrain, (*self.start, self.speed_m_s, *self.goal))
             self._episode_arrays()
-            MAP_CACHE[key] = (self.terrain, self.start, self.speed_m_s, self.goal,
-                              self._roll_in, self._params, self._strengths, self.prior_map,
-                              self.near_prior_map)
+            MAP_CACHE[key] = (
+                self.terrain,
+                self.start,
+                self.speed_m_s,
+                self.goal,
+                self._roll_in,
+                self._params,
+                self._strengths,
+                self.prior_map,
+                self.near_prior_map,
+            )
             return None
-        (self.terrain, self.start, self.speed_m_s, self.goal, self._roll_in, self._params,
-         self._strengths, self.prior_map, self.near_prior_map) = entry
+        (
+            self.terrain,
+            self.start,
+            self.speed_m_s,
+            self.goal,
+            self._roll_in,
+            self._params,
+            self._strengths,
+            self.prior_map,
+            self.near_prior_map,
+        ) = entry
         self.waypoints = ()
         self.pose = self.start
         self._set_contact()
@@ -476,32 +564,44 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         st = batch.state[0].tolist()
         count = int(res[T.R_COUNT])
         rows = batch.rows[0, :count].copy()
-        seg = loop_segment(int(res[T.R_STATUS]), rows, batch.tables[0, :count].copy(),
-                           res[T.R_ACCEL], res[T.R_H], res[T.R_CURVATURE], res[T.R_SPEED_FROM],
-                           res[T.R_SPEED_TO], (st[T.S_X], st[T.S_Y], st[T.S_PSI]),
-                           res[T.R_CLOSEST])
+        seg = loop_segment(
+            int(res[T.R_STATUS]),
+            rows,
+            batch.tables[0, :count].copy(),
+            res[T.R_ACCEL],
+            res[T.R_H],
+            res[T.R_CURVATURE],
+            res[T.R_SPEED_FROM],
+            res[T.R_SPEED_TO],
+            (st[T.S_X], st[T.S_Y], st[T.S_PSI]),
+            res[T.R_CLOSEST],
+        )
         self.pose = seg.final_pose
         self.speed_m_s = st[T.S_SPEED]
         self.steps += 1
         self.last_segment = seg
         self.last_manoeuvre = (res[T.R_SPEED], res[T.R_KAPPA])
         self.last_verdict = verdict = verdict_dict(rows[-1])
-        self._track = tuple(st[T.S_TRACK:T.S_TRACK + 6])
+        self._track = tuple(st[T.S_TRACK : T.S_TRACK + 6])
         if self.render_mode is not None:
             self.trajectory.extend((*s.pose, *s.centre, s.angle_rad) for s in seg.substeps)
-        k = int(st[T.S_SOIL])   # the compiled step's Terrain.under at the new pose
-        self._set_contact(Contact(st[T.S_HEIGHT], st[T.S_GRADE], st[T.S_SIDE], k,
-                                  self.terrain.palette[k]))
+        k = int(st[T.S_SOIL])  # the compiled step's Terrain.under at the new pose
+        self._set_contact(Contact(st[T.S_HEIGHT], st[T.S_GRADE], st[T.S_SIDE], k, self.terrain.palette[k]))
         success = res[T.R_SUCCESS] == 1.0
         if res[T.R_REACHED] == 1.0 and self.waypoints:
             self.goal, self.waypoints = self.waypoints[0], self.waypoints[1:]
             if self.route_hint:
                 self._set_route()
         reward, terminated, truncated, info = decode_step(
-            res, int(rows[-1, K.O_REASON]), self.soil_name, verdict)
-        info.update(grade_rad=self.contact.grade_rad, side_slope_rad=self.contact.side_slope_rad,
-                    substeps=count, left_map=seg.left_map,
-                    waypoints_left=len(self.waypoints) + (0 if success else 1))
+            res, int(rows[-1, K.O_REASON]), self.soil_name, verdict
+        )
+        info.update(
+            grade_rad=self.contact.grade_rad,
+            side_slope_rad=self.contact.side_slope_rad,
+            substeps=count,
+            left_map=seg.left_map,
+            waypoints_left=len(self.waypoints) + (0 if success else 1),
+        )
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, truncated, info
@@ -517,8 +617,12 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         else:
             x_min = y_min = 0.0
             x_max = y_max = (self.terrain_config.nodes - 1) * self.terrain_config.cell_size_m
-        box = (x_min + self.edge_margin_m, x_max - self.edge_margin_m,
-               y_min + self.edge_margin_m, y_max - self.edge_margin_m)
+        box = (
+            x_min + self.edge_margin_m,
+            x_max - self.edge_margin_m,
+            y_min + self.edge_margin_m,
+            y_max - self.edge_margin_m,
+        )
         start, goal = options.get("start"), options.get("goal")
         waypoints = tuple((float(p[0]), float(p[1])) for p in options.get("waypoints") or ())
         given = [(f"waypoints[{k}]", p) for k, p in enumerate(waypoints)]
@@ -528,11 +632,13 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if goal is not None:
             gx, gy = (float(v) for v in goal)
             given.append(("goal", (gx, gy)))
-        for name, (px, py) in given:   # before any draw: a point off the map has no episode
+        for name, (px, py) in given:  # before any draw: a point off the map has no episode
             if not (x_min <= px <= x_max and y_min <= py <= y_max):
-                raise ValueError(f"reset option {name} ({px:g}, {py:g}) [m] lies off the map: "
-                                 f"it must be a point with x in [{x_min:g}, {x_max:g}] m and y "
-                                 f"in [{y_min:g}, {y_max:g}] m (the map's extent)")
+                raise ValueError(
+                    f"reset option {name} ({px:g}, {py:g}) [m] lies off the map: "
+                    f"it must be a point with x in [{x_min:g}, {x_max:g}] m and y "
+                    f"in [{y_min:g}, {y_max:g}] m (the map's extent)"
+                )
         if start is None or goal is None:
             if start is None and goal is None:
                 (sx, sy), (gx, gy) = self._draw_line(rng, box)
@@ -548,8 +654,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             k = self.features_per_episode
             chosen = sorted(rng.choice(len(self.features), k, replace=False).tolist()) if k else []
             cfg = self.terrain_config.replace(
-                palette=palette, weights=tuple(float(e.weight) for e in self.soils.entries),
-                features=tuple(self.features[j] for j in chosen))
+                palette=palette,
+                weights=tuple(float(e.weight) for e in self.soils.entries),
+                features=tuple(self.features[j] for j in chosen),
+            )
             self.terrain = generate_terrain(rng, cfg, start_m=(sx, sy), goal_m=(gx, gy))
         else:
             self.terrain = fixed
@@ -557,15 +665,24 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         if speed is None:
             speed = rng.uniform(*self.start_speed_m_s)
         elif not self.speed_min_m_s <= float(speed) <= self.speed_max_m_s:
-            raise ValueError(f"reset option speed [m/s] must be in [{self.speed_min_m_s:g}, "
-                             f"{self.speed_max_m_s:g}], got {speed!r}")
+            raise ValueError(
+                f"reset option speed [m/s] must be in [{self.speed_min_m_s:g}, "
+                f"{self.speed_max_m_s:g}], got {speed!r}"
+            )
         self.speed_m_s = float(speed)
         self.start = (sx, sy, heading)
         self.goal, self.waypoints = targets[0], targets[1:]
         self.pose = self.start
         self._set_contact()
-        return self._judge(self.contact.soil, self.contact.soil_index, self.speed_m_s, 0.0,
-                           self.contact.grade_rad, self.contact.side_slope_rad, 0.0)
+        return self._judge(
+            self.contact.soil,
+            self.contact.soil_index,
+            self.speed_m_s,
+            0.0,
+            self.contact.grade_rad,
+            self.contact.side_slope_rad,
+            0.0,
+        )
 
     def _accept(self) -> bool:
         """Whether the drawn episode is kept: the detour check (``detour_check``) finds a
@@ -581,8 +698,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         that leave the box are redrawn)."""
         x_min, x_max, y_min, y_max = box
         if not (x_min < x_max and y_min < y_max):
-            raise ValueError(f"{WHERE}: edge_margin_m {self.edge_margin_m:g} m leaves no room "
-                             f"on the map (inner box {box} [m])")
+            raise ValueError(
+                f"{WHERE}: edge_margin_m {self.edge_margin_m:g} m leaves no room "
+                f"on the map (inner box {box} [m])"
+            )
         for _ in range(MAX_DRAWS):
             d = float(rng.uniform(*self.goal_distance_m))
             bearing = float(rng.uniform(-math.pi, math.pi))
@@ -597,8 +716,10 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             if lo_x <= hi_x and lo_y <= hi_y:
                 ax, ay = float(rng.uniform(lo_x, hi_x)), float(rng.uniform(lo_y, hi_y))
                 return (ax, ay), (ax + dx, ay + dy)
-        raise ValueError(f"{WHERE}: goal_distance_m {list(self.goal_distance_m)} [m] does not fit "
-                         f"the map's {x_max - x_min:g} m x {y_max - y_min:g} m inside edge_margin_m")
+        raise ValueError(
+            f"{WHERE}: goal_distance_m {list(self.goal_distance_m)} [m] does not fit "
+            f"the map's {x_max - x_min:g} m x {y_max - y_min:g} m inside edge_margin_m"
+        )
 
     def _set_contact(self, contact=None) -> None:
         """``self.contact`` and its soil: ``contact`` (a ``Contact`` at the pose), or
@@ -613,8 +734,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         per terrain and target (``ROUTE_FIELDS``; ``LatticePlanner``'s defaults, margin 0.1 as
         the detour check's)."""
         fields = ROUTE_FIELDS.setdefault(self.terrain, {})
-        key = (self.route_map, tuple(self.goal), self.vehicle.name, self.speed_min_m_s,
-               self.speed_max_m_s)
+        key = (self.route_map, tuple(self.goal), self.vehicle.name, self.speed_min_m_s, self.speed_max_m_s)
         route = fields.get(key)
         if route is None:
             searched = self.terrain
@@ -635,8 +755,9 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
             point, scaled = self.goal, 1.0
         else:
             x_min, x_max, y_min, y_max = self.terrain.extent_m
-            scaled = min(route.time_to_goal(x, y) * route.speed_m_s
-                         / math.hypot(x_max - x_min, y_max - y_min), 1.0)
+            scaled = min(
+                route.time_to_goal(x, y) * route.speed_m_s / math.hypot(x_max - x_min, y_max - y_min), 1.0
+            )
         dx, dy = point[0] - x, point[1] - y
         d = math.hypot(dx, dy)
         c, s = math.cos(psi), math.sin(psi)
@@ -650,11 +771,13 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
         the route hint last, and the map views (``terrain_step.format_observation``)."""
         vector = self._batch.obs[0]
         if self.route_hint:
-            self._route_hint(vector[vector.size - len(ROUTE_NAMES):])
-        return T.format_observation(self.observation_format, vector,
-                                    tuple(codes[0] for codes in self._batch.map_obs))
+            self._route_hint(vector[vector.size - len(ROUTE_NAMES) :])
+        return T.format_observation(
+            self.observation_format, vector, tuple(codes[0] for codes in self._batch.map_obs)
+        )
 
     # ----------------------------------------------------------------- rendering
     def _make_renderer(self):
         from tracked_env.envs.render import TerrainRenderer  # matplotlib only when rendering
+
         return TerrainRenderer(human=self.render_mode == "human")

@@ -32,25 +32,81 @@ import numba as nb
 import numpy as np
 
 from tracked_env.envs import vector_step as V
-from tracked_env.envs.observation import (HEADROOM_OBS_HIGH, HEADROOM_OBS_LOW, NOISY, OBS_HIGH,
-                                          OBS_LOW, accel_headroom, observe_into, track_values)
-from tracked_env.envs.step_slots import (C_ACCEL_MAX, C_COST_THRESHOLD, C_CURVATURE_MAX, C_DT,
-                                         C_FAILURE_PENALTY, C_GOAL_MAX, C_GOAL_RADIUS, C_HALF_SPAN,
-                                         C_HEADROOM, C_MASS, C_MAX_STEPS, C_PROGRESS, C_RADIUS_MIN,
-                                         C_SPEED_MAX, C_SPEED_MIN, C_SPROCKET, C_STRAIGHT,
-                                         C_SUCCESS_BONUS, C_TERMINAL, C_TIME_PENALTY, C_TOL,
-                                         N_CFG_SHARED, N_RESULT_SHARED, N_STATE_SHARED,
-                                         OUT_LEFT_ARENA, OUT_TIME_LIMIT, R_ACCEL, R_COST, R_ENERGY,
-                                         R_FAILURE_TERM, R_KAPPA, R_OUTCOME, R_PROGRESS, R_REWARD,
-                                         R_SPEED, R_SUCCESS, R_SUCCESS_TERM, R_TERMINATED, R_TIME,
-                                         R_TRUNCATED, S_HEADROOM, S_LAST_KAPPA, S_LAST_SPEED, S_PSI,
-                                         S_SPEED, S_STEPS, S_TRACK, S_X, S_Y, shared_config)
+from tracked_env.envs.observation import (
+    HEADROOM_OBS_HIGH,
+    HEADROOM_OBS_LOW,
+    NOISY,
+    OBS_HIGH,
+    OBS_LOW,
+    accel_headroom,
+    observe_into,
+    track_values,
+)
+from tracked_env.envs.step_slots import (
+    C_ACCEL_MAX,
+    C_COST_THRESHOLD,
+    C_CURVATURE_MAX,
+    C_DT,
+    C_FAILURE_PENALTY,
+    C_GOAL_MAX,
+    C_GOAL_RADIUS,
+    C_HALF_SPAN,
+    C_HEADROOM,
+    C_MASS,
+    C_MAX_STEPS,
+    C_PROGRESS,
+    C_RADIUS_MIN,
+    C_SPEED_MAX,
+    C_SPEED_MIN,
+    C_SPROCKET,
+    C_STRAIGHT,
+    C_SUCCESS_BONUS,
+    C_TERMINAL,
+    C_TIME_PENALTY,
+    C_TOL,
+    N_CFG_SHARED,
+    N_RESULT_SHARED,
+    N_STATE_SHARED,
+    OUT_LEFT_ARENA,
+    OUT_TIME_LIMIT,
+    R_ACCEL,
+    R_COST,
+    R_ENERGY,
+    R_FAILURE_TERM,
+    R_KAPPA,
+    R_OUTCOME,
+    R_PROGRESS,
+    R_REWARD,
+    R_SPEED,
+    R_SUCCESS,
+    R_SUCCESS_TERM,
+    R_TERMINATED,
+    R_TIME,
+    R_TRUNCATED,
+    S_HEADROOM,
+    S_LAST_KAPPA,
+    S_LAST_SPEED,
+    S_PSI,
+    S_SPEED,
+    S_STEPS,
+    S_TRACK,
+    S_X,
+    S_Y,
+    shared_config,
+)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.kinematics import hypot
 from tracked_env.physics.params import G
 from tracked_env.physics.solver import DEFAULT_QUADRATURE
-from tracked_env.terrain.drive import (DRIVEN, FAILED, LEFT_MAP, N_TABLE, _drive_loop,
-                                       count_substeps, substep_count)
+from tracked_env.terrain.drive import (
+    DRIVEN,
+    FAILED,
+    LEFT_MAP,
+    N_TABLE,
+    _drive_loop,
+    count_substeps,
+    substep_count,
+)
 from tracked_env.terrain.surface import _view, _window, under_compiled
 
 STRENGTH_LOW, STRENGTH_HIGH = -1.0, 2.0
@@ -60,8 +116,9 @@ HEIGHT_BOUND = 2.0
 """The scaled relative heights are clipped to [-this, this]."""
 
 # configuration slots: the shared ones (``step_slots``), then these
-(C_MAX_STEP, C_MAX_TURN, C_HEIGHT_SCALE, C_CLASS, C_NOISY,
- C_NOISE_STD, C_MAP_ARENA, C_EXIT_FAILS) = range(N_CFG_SHARED, N_CFG_SHARED + 8)
+(C_MAX_STEP, C_MAX_TURN, C_HEIGHT_SCALE, C_CLASS, C_NOISY, C_NOISE_STD, C_MAP_ARENA, C_EXIT_FAILS) = range(
+    N_CFG_SHARED, N_CFG_SHARED + 8
+)
 N_CFG = C_EXIT_FAILS + 1
 """The sub-step's caps: path [m] and heading [rad]; ``height_scale_m`` [m]; ``C_CLASS``,
 ``C_NOISY``: 1.0 with "class" or "noisy" perception; ``C_NOISE_STD``: the
@@ -70,8 +127,9 @@ perception_noise_std [-]; ``C_MAP_ARENA``: 1.0 with map views in the arena's fra
 (``arena_exit`` "fail")."""
 
 # per-env state slots: the shared ones, then these
-(S_GRADE, S_SIDE, S_SOIL, S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL,
- S_PALETTE, S_HEIGHT) = range(N_STATE_SHARED, N_STATE_SHARED + 10)
+(S_GRADE, S_SIDE, S_SOIL, S_TARGET, S_TARGETS, S_X0, S_Y0, S_CELL, S_PALETTE, S_HEIGHT) = range(
+    N_STATE_SHARED, N_STATE_SHARED + 10
+)
 N_STATE = S_HEIGHT + 1
 """Grade and side slope under the vehicle [rad], its palette index, the current target's
 index in ``targets`` and their number, the map's origin (x0, y0) [m] and cell [m], its
@@ -80,8 +138,9 @@ index: ``Terrain.under`` at its pose). The shared ``S_HEADROOM`` is the least th
 headroom over the last segment's sub-steps."""
 
 # per-env step results: the shared ones, then these
-(R_STATUS, R_COUNT, R_H, R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED,
- R_SPEED_TO) = range(N_RESULT_SHARED, N_RESULT_SHARED + 8)
+(R_STATUS, R_COUNT, R_H, R_CLOSEST, R_SPEED_FROM, R_CURVATURE, R_REACHED, R_SPEED_TO) = range(
+    N_RESULT_SHARED, N_RESULT_SHARED + 8
+)
 N_RESULT = R_SPEED_TO + 1
 """How the sub-step loop ended (``drive.DRIVEN`` ...), the sub-steps judged, their duration
 [s], the closest approach to the target [m], the speed at the step's start [m/s], the
@@ -118,8 +177,11 @@ def format_observation(fmt: str, vector: np.ndarray, views: tuple):
         if not shown:
             return vector.copy()
         lead = vector.shape[:-1]
-        return np.concatenate((vector, *(codes.reshape(*lead, -1) / np.float32(255)
-                                         for _, codes in shown)), axis=-1, dtype=np.float32)
+        return np.concatenate(
+            (vector, *(codes.reshape(*lead, -1) / np.float32(255) for _, codes in shown)),
+            axis=-1,
+            dtype=np.float32,
+        )
     out = {"vector": vector.copy()}
     for name, codes in shown:
         out[name] = codes.copy()
@@ -127,9 +189,32 @@ def format_observation(fmt: str, vector: np.ndarray, views: tuple):
 
 
 @nb.njit(cache=True)
-def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, extra, goal_max_m,
-                  speed_max_m_s, radius_min_m, noise, low, high, grade, side_slope, rel, index,
-                  height_scale_m, bound, palette_size, out):
+def _observe_into(
+    x,
+    y,
+    psi,
+    gx,
+    gy,
+    speed,
+    kappa,
+    track,
+    time_left,
+    extra,
+    goal_max_m,
+    speed_max_m_s,
+    radius_min_m,
+    noise,
+    low,
+    high,
+    grade,
+    side_slope,
+    rel,
+    index,
+    height_scale_m,
+    bound,
+    palette_size,
+    out,
+):
     """Write the observation vector up to the route hint into the float32 ``out``:
     ``observe_into``'s entries (``track``: the 6 ``measure`` values; ``extra``: the headroom
     / g, or nothing), the grade and side slope [rad] / (pi / 2), then the grid channels,
@@ -140,8 +225,25 @@ def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, extra, goal
     values = np.empty(6)
     for j in range(6):
         values[j] = track[j]
-    observe_into(x, y, psi, gx, gy, speed, kappa, values, time_left, extra, goal_max_m,
-                 speed_max_m_s, radius_min_m, noise, low, high, out[:head])
+    observe_into(
+        x,
+        y,
+        psi,
+        gx,
+        gy,
+        speed,
+        kappa,
+        values,
+        time_left,
+        extra,
+        goal_max_m,
+        speed_max_m_s,
+        radius_min_m,
+        noise,
+        low,
+        high,
+        out[:head],
+    )
     half = 0.5 * math.pi
     out[head] = grade / half
     out[head + 1] = side_slope / half
@@ -156,8 +258,24 @@ def _observe_into(x, y, psi, gx, gy, speed, kappa, track, time_left, extra, goal
 
 
 @nb.njit(cache=True)
-def map_codes(fields, soil, x0, y0, cell, x, y, psi, window, offsets, rel, index, inside,
-              height_scale_m, palette_size, out):
+def map_codes(
+    fields,
+    soil,
+    x0,
+    y0,
+    cell,
+    x,
+    y,
+    psi,
+    window,
+    offsets,
+    rel,
+    index,
+    inside,
+    height_scale_m,
+    palette_size,
+    out,
+):
     """Write the map view about (x, y) [m] into the uint8 ``out`` (2, G, G), coded as
     ``MAP_CHANNELS`` says: of the prior map (``fields``, ``soil``, origin (x0, y0) and
     ``cell`` [m]) the egocentric grid of ``offsets`` [m] with heading ``psi`` [rad]
@@ -171,7 +289,7 @@ def map_codes(fields, soil, x0, y0, cell, x, y, psi, window, offsets, rel, index
         _window(fields, soil, x0, y0, cell, cx, cy, rel, index, inside)
     else:
         _view(fields, soil, x0, y0, cell, cx, cy, psi, offsets, rel, index, inside)
-    classes = np.empty(int(palette_size), np.uint8)   # the soil code of each palette index
+    classes = np.empty(int(palette_size), np.uint8)  # the soil code of each palette index
     for i in range(classes.size):
         classes[i] = int(round((i + 1) * 255.0 / palette_size))
     g = offsets.size
@@ -184,8 +302,25 @@ def map_codes(fields, soil, x0, y0, cell, x, y, psi, window, offsets, rel, index
 
 
 @nb.njit(cache=True)
-def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
-                  rel, index, inside, offsets, prior, obs):
+def _observe_slot(
+    k,
+    state,
+    targets,
+    fields,
+    soil,
+    strengths,
+    cfg,
+    noise,
+    soil_noise,
+    low,
+    high,
+    rel,
+    index,
+    inside,
+    offsets,
+    prior,
+    obs,
+):
     """Write env k's observation (all but the route hint) into obs[k], and the codes of
     its map views (``prior``: per ``MAP_VIEWS`` entry, the prior maps' fields and soils,
     their grids (x0, y0, cell) [m], the view's offsets, its buffers and the uint8 codes,
@@ -194,15 +329,30 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
     st = state[k]
     x, y, psi = st[S_X], st[S_Y], st[S_PSI]
     t = int(st[S_TARGET])
-    if _view(fields[k], soil[k], st[S_X0], st[S_Y0], st[S_CELL], x, y, psi, offsets, rel[k],
-             index[k], inside[k]) < 0:
+    if (
+        _view(
+            fields[k],
+            soil[k],
+            st[S_X0],
+            st[S_Y0],
+            st[S_CELL],
+            x,
+            y,
+            psi,
+            offsets,
+            rel[k],
+            index[k],
+            inside[k],
+        )
+        < 0
+    ):
         return False
     out = obs[k]
     headroom, arena = cfg[C_HEADROOM] != 0.0, cfg[C_MAP_ARENA] != 0.0
     extra = np.empty((1 if headroom else 0) + (len(POSE_OBS_NAMES) if arena else 0))
     if headroom:
         extra[0] = st[S_HEADROOM] / G
-    if arena:   # the pose in the arena (the middle of the terrain's nodes: its extent's)
+    if arena:  # the pose in the arena (the middle of the terrain's nodes: its extent's)
         cell, ny, nx = st[S_CELL], fields.shape[2], fields.shape[3]
         half_x, half_y = 0.5 * (nx - 1) * cell, 0.5 * (ny - 1) * cell
         j = extra.size - len(POSE_OBS_NAMES)
@@ -210,12 +360,33 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
         extra[j + 1] = (y - st[S_Y0] - half_y) / half_y
         extra[j + 2], extra[j + 3] = math.cos(psi), math.sin(psi)
     gx, gy = targets[k, t, 0], targets[k, t, 1]
-    _observe_into(x, y, psi, gx, gy, st[S_LAST_SPEED], st[S_LAST_KAPPA],
-                  st[S_TRACK:S_TRACK + 6], 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS], extra,
-                  cfg[C_GOAL_MAX], cfg[C_SPEED_MAX], cfg[C_RADIUS_MIN], noise[k], low, high,
-                  st[S_GRADE], st[S_SIDE], rel[k], index[k], cfg[C_HEIGHT_SCALE], HEIGHT_BOUND,
-                  int(st[S_PALETTE]) if cfg[C_CLASS] != 0.0 else 0, out)
-    if cfg[C_NOISY] != 0.0:   # the perceived strength + N(0, std), clipped; off the map: low
+    _observe_into(
+        x,
+        y,
+        psi,
+        gx,
+        gy,
+        st[S_LAST_SPEED],
+        st[S_LAST_KAPPA],
+        st[S_TRACK : S_TRACK + 6],
+        1.0 - st[S_STEPS] / cfg[C_MAX_STEPS],
+        extra,
+        cfg[C_GOAL_MAX],
+        cfg[C_SPEED_MAX],
+        cfg[C_RADIUS_MIN],
+        noise[k],
+        low,
+        high,
+        st[S_GRADE],
+        st[S_SIDE],
+        rel[k],
+        index[k],
+        cfg[C_HEIGHT_SCALE],
+        HEIGHT_BOUND,
+        int(st[S_PALETTE]) if cfg[C_CLASS] != 0.0 else 0,
+        out,
+    )
+    if cfg[C_NOISY] != 0.0:  # the perceived strength + N(0, std), clipped; off the map: low
         g, cells = rel.shape[2], rel.shape[1] * rel.shape[2]
         start = low.size + 2 + cells
         noisy = cfg[C_NOISE_STD] > 0.0
@@ -232,8 +403,7 @@ def _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_n
     # in the arena's frame the map view is the episode's (written by TerrainBatch.load) and
     # the near map view the near prior's nodes about the vehicle
     if not arena:
-        _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, False, cfg[C_HEIGHT_SCALE],
-                    st[S_PALETTE])
+        _view_codes(k, prior[:VIEW_ARRAYS], x, y, psi, False, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     _view_codes(k, prior[VIEW_ARRAYS:], x, y, psi, arena, cfg[C_HEIGHT_SCALE], st[S_PALETTE])
     return True
 
@@ -248,22 +418,88 @@ def _view_codes(k, view, x, y, psi, window, height_scale_m, palette_size):
     view), if it has one."""
     p_fields, p_soil, grid, map_offsets, mrel, mindex, minside, codes = view
     if map_offsets.size:
-        map_codes(p_fields[k], p_soil[k], grid[k, 0], grid[k, 1], grid[k, 2], x, y, psi,
-                  window, map_offsets, mrel[k], mindex[k], minside[k], height_scale_m,
-                  palette_size, codes[k])
+        map_codes(
+            p_fields[k],
+            p_soil[k],
+            grid[k, 0],
+            grid[k, 1],
+            grid[k, 2],
+            x,
+            y,
+            psi,
+            window,
+            map_offsets,
+            mrel[k],
+            mindex[k],
+            minside[k],
+            height_scale_m,
+            palette_size,
+            codes[k],
+        )
 
 
 @nb.njit(cache=True)
-def observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
-                 rel, index, inside, offsets, prior, obs):
+def observe_slot(
+    k,
+    state,
+    targets,
+    fields,
+    soil,
+    strengths,
+    cfg,
+    noise,
+    soil_noise,
+    low,
+    high,
+    rel,
+    index,
+    inside,
+    offsets,
+    prior,
+    obs,
+):
     """``_observe_slot`` for Python (after a reset)."""
-    return _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low,
-                         high, rel, index, inside, offsets, prior, obs)
+    return _observe_slot(
+        k,
+        state,
+        targets,
+        fields,
+        soil,
+        strengths,
+        cfg,
+        noise,
+        soil_noise,
+        low,
+        high,
+        rel,
+        index,
+        inside,
+        offsets,
+        prior,
+        obs,
+    )
 
 
 @nb.njit(cache=True)
-def _step_terms(rows, x, y, gx, gy, d_before, success, progress_weight, time_penalty, dt,
-                success_bonus, failure_penalty, terminal, cost_threshold, sprocket_m, h, left):
+def _step_terms(
+    rows,
+    x,
+    y,
+    gx,
+    gy,
+    d_before,
+    success,
+    progress_weight,
+    time_penalty,
+    dt,
+    success_bonus,
+    failure_penalty,
+    terminal,
+    cost_threshold,
+    sprocket_m,
+    h,
+    left,
+):
     """What a step reckons from its sub-steps' kernel rows (the last row: the verdict) once
     the vehicle is at (x, y) [m], the target (gx, gy) [m] at ``d_before`` [m] before: v0's
     reward terms (``vector_step.reward_terms``), its termination outcome code
@@ -274,27 +510,78 @@ def _step_terms(rows, x, y, gx, gy, d_before, success, progress_weight, time_pen
     code = int(out[K.O_REASON])
     traversable = code == K.TRAVERSABLE
     progress, time_term, success_term, failure_term = V.reward_terms(
-        d_before, hypot(gx - x, gy - y), success, traversable, progress_weight, time_penalty,
-        dt, success_bonus, failure_penalty)
+        d_before,
+        hypot(gx - x, gy - y),
+        success,
+        traversable,
+        progress_weight,
+        time_penalty,
+        dt,
+        success_bonus,
+        failure_penalty,
+    )
     cost, energy = V.segment_cost_energy(rows, cost_threshold, sprocket_m, dt, h)
-    track = track_values(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O], out[K.O_FMAX_I],
-                         out[K.O_I_O], out[K.O_I_I], out[K.O_MU_T], out[K.O_MARGIN], traversable,
-                         left)
-    return (progress, time_term, success_term, failure_term,
-            V.termination_code(success, code, terminal), cost, energy, track)
+    track = track_values(
+        out[K.O_FO],
+        out[K.O_FI],
+        out[K.O_FMAX_O],
+        out[K.O_FMAX_I],
+        out[K.O_I_O],
+        out[K.O_I_I],
+        out[K.O_MU_T],
+        out[K.O_MARGIN],
+        traversable,
+        left,
+    )
+    return (
+        progress,
+        time_term,
+        success_term,
+        failure_term,
+        V.termination_code(success, code, terminal),
+        cost,
+        energy,
+        track,
+    )
 
 
 @nb.njit(cache=True)
-def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
-              noise, soil_noise, low, high, rows, tables, results, rel, index, inside, offsets,
-              prior, obs):
+def _step_one(
+    k,
+    actions,
+    state,
+    targets,
+    fields,
+    soil,
+    params,
+    strengths,
+    cfg,
+    yn,
+    yw,
+    xn,
+    xw,
+    noise,
+    soil_noise,
+    low,
+    high,
+    rows,
+    tables,
+    results,
+    rel,
+    index,
+    inside,
+    offsets,
+    prior,
+    obs,
+):
     """Step env k (``drive_segment``'s arithmetic with ``SolverJudge``, warm-starting the
     sub-steps after the first, as the single env has always stepped), the speed ramping from
     the vehicle's towards the command by ``vector_step.speed_ramp`` (its a_x on every
     sub-step, its end speed as ``speed_to``)."""
     st, res = state[k], results[k]
-    speed, kappa = V.manoeuvre(actions[k, 0], actions[k, 1], cfg[C_SPEED_MIN], cfg[C_HALF_SPAN],
-                               cfg[C_CURVATURE_MAX])
+    speed, kappa = V.manoeuvre(
+        actions[k, 0], actions[k, 1], cfg[C_SPEED_MIN], cfg[C_HALF_SPAN], cfg[C_CURVATURE_MAX]
+    )
     x, y, psi, speed_from = st[S_X], st[S_Y], st[S_PSI], st[S_SPEED]
     t = int(st[S_TARGET])
     gx, gy = targets[k, t, 0], targets[k, t, 1]
@@ -310,12 +597,37 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     res[R_SPEED_FROM], res[R_CURVATURE], res[R_SPEED_TO] = speed_from, curvature, speed_to
     x0, y0, cell = st[S_X0], st[S_Y0], st[S_CELL]
     status, count, fx, fy, fpsi, closest = _drive_loop(
-        fields[k], soil[k], x0, y0, cell, params[k], x, y, psi, speed_from, accel, n, h, radius,
-        sigma, 0 if curvature >= 0.0 else 1, gx, gy, True, math.nan, yn, yw, xn, xw, cfg[C_TOL],
-        rows[k], tables[k])
+        fields[k],
+        soil[k],
+        x0,
+        y0,
+        cell,
+        params[k],
+        x,
+        y,
+        psi,
+        speed_from,
+        accel,
+        n,
+        h,
+        radius,
+        sigma,
+        0 if curvature >= 0.0 else 1,
+        gx,
+        gy,
+        True,
+        math.nan,
+        yn,
+        yw,
+        xn,
+        xw,
+        cfg[C_TOL],
+        rows[k],
+        tables[k],
+    )
     res[R_STATUS], res[R_COUNT], res[R_CLOSEST] = status, count, closest
     if status != DRIVEN and status != FAILED and status != LEFT_MAP:
-        return   # off the map or outside the solver's ranges: Python raises
+        return  # off the map or outside the solver's ranges: Python raises
     failed = status == FAILED
     st[S_X], st[S_Y], st[S_PSI] = fx, fy, fpsi
     st[S_SPEED] = speed_to if status == DRIVEN else speed_from + accel * (count - 1) * h
@@ -327,21 +639,45 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     last = t + 1 >= int(st[S_TARGETS])
     success = reached and last
     progress, time_term, success_term, failure_term, code, cost, energy, track = _step_terms(
-        rows[k, :count], fx, fy, gx, gy, d_before, success, cfg[C_PROGRESS], cfg[C_TIME_PENALTY],
-        dt, cfg[C_SUCCESS_BONUS], cfg[C_FAILURE_PENALTY], cfg[C_TERMINAL:N_CFG_SHARED],
-        cfg[C_COST_THRESHOLD], cfg[C_SPROCKET], h, kappa > 0.0)
+        rows[k, :count],
+        fx,
+        fy,
+        gx,
+        gy,
+        d_before,
+        success,
+        cfg[C_PROGRESS],
+        cfg[C_TIME_PENALTY],
+        dt,
+        cfg[C_SUCCESS_BONUS],
+        cfg[C_FAILURE_PENALTY],
+        cfg[C_TERMINAL:N_CFG_SHARED],
+        cfg[C_COST_THRESHOLD],
+        cfg[C_SPROCKET],
+        h,
+        kappa > 0.0,
+    )
     for j in range(6):
         st[S_TRACK + j] = track[j]
-    least = math.inf   # the segment's tightest sub-step
+    least = math.inf  # the segment's tightest sub-step
     for r in range(count):
         row = rows[k, r]
-        least = min(least, accel_headroom(row[K.O_FO], row[K.O_FI], row[K.O_FMAX_O],
-                                          row[K.O_FMAX_I], accel, cfg[C_MASS],
-                                          int(row[K.O_REASON]) == K.TRAVERSABLE))
+        least = min(
+            least,
+            accel_headroom(
+                row[K.O_FO],
+                row[K.O_FI],
+                row[K.O_FMAX_O],
+                row[K.O_FMAX_I],
+                accel,
+                cfg[C_MASS],
+                int(row[K.O_REASON]) == K.TRAVERSABLE,
+            ),
+        )
     st[S_HEADROOM] = least
     if reached and not last:
         st[S_TARGET] = t + 1
-    if code < 0 and status == LEFT_MAP and cfg[C_EXIT_FAILS] != 0.0:   # ends as a failure
+    if code < 0 and status == LEFT_MAP and cfg[C_EXIT_FAILS] != 0.0:  # ends as a failure
         code, failure_term, cost = OUT_LEFT_ARENA, -cfg[C_FAILURE_PENALTY], 1.0
     res[R_REWARD] = progress + time_term + success_term + failure_term
     res[R_PROGRESS], res[R_TIME] = progress, time_term
@@ -350,12 +686,34 @@ def _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, 
     res[R_SUCCESS], res[R_REACHED] = 1.0 if success else 0.0, 1.0 if reached else 0.0
     res[R_TERMINATED] = 1.0 if code >= 0 else 0.0
     if code < 0:
-        code = (OUT_TIME_LIMIT if st[S_STEPS] >= cfg[C_MAX_STEPS]
-                else OUT_LEFT_ARENA if status == LEFT_MAP else -1)
+        code = (
+            OUT_TIME_LIMIT
+            if st[S_STEPS] >= cfg[C_MAX_STEPS]
+            else OUT_LEFT_ARENA
+            if status == LEFT_MAP
+            else -1
+        )
     res[R_TRUNCATED] = 1.0 if code >= 0 and res[R_TERMINATED] == 0.0 else 0.0
     res[R_OUTCOME] = code
-    _observe_slot(k, state, targets, fields, soil, strengths, cfg, noise, soil_noise, low, high,
-                  rel, index, inside, offsets, prior, obs)
+    _observe_slot(
+        k,
+        state,
+        targets,
+        fields,
+        soil,
+        strengths,
+        cfg,
+        noise,
+        soil_noise,
+        low,
+        high,
+        rel,
+        index,
+        inside,
+        offsets,
+        prior,
+        obs,
+    )
 
 
 NAN_ACTION = -2
@@ -375,31 +733,129 @@ def _checked(results):
 
 
 @nb.njit(cache=True)
-def step_serial(actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
-                noise, soil_noise, low, high, rows, tables, results, rel, index, inside, offsets,
-                prior, obs):
+def step_serial(
+    actions,
+    state,
+    targets,
+    fields,
+    soil,
+    params,
+    strengths,
+    cfg,
+    yn,
+    yw,
+    xn,
+    xw,
+    noise,
+    soil_noise,
+    low,
+    high,
+    rows,
+    tables,
+    results,
+    rel,
+    index,
+    inside,
+    offsets,
+    prior,
+    obs,
+):
     """Step every env in turn (the single env: N = 1); returns ``_checked``'s code."""
     if not V._finite(actions):
         return NAN_ACTION
     for k in range(actions.shape[0]):
-        _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn,
-                  xw, noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
-                  offsets, prior, obs)
+        _step_one(
+            k,
+            actions,
+            state,
+            targets,
+            fields,
+            soil,
+            params,
+            strengths,
+            cfg,
+            yn,
+            yw,
+            xn,
+            xw,
+            noise,
+            soil_noise,
+            low,
+            high,
+            rows,
+            tables,
+            results,
+            rel,
+            index,
+            inside,
+            offsets,
+            prior,
+            obs,
+        )
     return _checked(results)
 
 
 @nb.njit(cache=True, parallel=True)
-def step_parallel(actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn, xw,
-                  noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
-                  offsets, prior, obs):
+def step_parallel(
+    actions,
+    state,
+    targets,
+    fields,
+    soil,
+    params,
+    strengths,
+    cfg,
+    yn,
+    yw,
+    xn,
+    xw,
+    noise,
+    soil_noise,
+    low,
+    high,
+    rows,
+    tables,
+    results,
+    rel,
+    index,
+    inside,
+    offsets,
+    prior,
+    obs,
+):
     """``step_serial`` with the envs in parallel threads (the vector env); the same results
     (each env's arithmetic is its own; a numba cache entry is per function, hence two)."""
     if not V._finite(actions):
         return NAN_ACTION
     for k in nb.prange(actions.shape[0]):
-        _step_one(k, actions, state, targets, fields, soil, params, strengths, cfg, yn, yw, xn,
-                  xw, noise, soil_noise, low, high, rows, tables, results, rel, index, inside,
-                  offsets, prior, obs)
+        _step_one(
+            k,
+            actions,
+            state,
+            targets,
+            fields,
+            soil,
+            params,
+            strengths,
+            cfg,
+            yn,
+            yw,
+            xn,
+            xw,
+            noise,
+            soil_noise,
+            low,
+            high,
+            rows,
+            tables,
+            results,
+            rel,
+            index,
+            inside,
+            offsets,
+            prior,
+            obs,
+        )
     return _checked(results)
 
 
@@ -431,8 +887,7 @@ class TerrainBatch:
     view) and its prior maps' (ny, nx) nodes (fewer entries: the rest have none).
     ``map_obs`` holds the views' codes, one (N, 2, G, G) uint8 array per ``MAP_VIEWS``."""
 
-    def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int,
-                 views: tuple = ()):
+    def __init__(self, cfg, n: int, shape: tuple, offsets: np.ndarray, obs_size: int, views: tuple = ()):
         self.cfg, self.n = cfg, n
         self.cfg_vector = config_vector(cfg)
         low, high = OBS_LOW, OBS_HIGH
@@ -455,8 +910,14 @@ class TerrainBatch:
         self.soil_noise = np.zeros((n, g, g) if noisy else (n, 0, 0))
         self.rel, self.index = np.zeros((n, g, g)), np.zeros((n, g, g), np.int64)
         self.inside = np.zeros((n, g, g), bool)
-        worst = substep_count(cfg.speed_max_m_s, cfg.speed_max_m_s, cfg.curvature_max_1_m,
-                              cfg.dt_s, cfg.max_step_m, cfg.max_turn_rad)
+        worst = substep_count(
+            cfg.speed_max_m_s,
+            cfg.speed_max_m_s,
+            cfg.curvature_max_1_m,
+            cfg.dt_s,
+            cfg.max_step_m,
+            cfg.max_turn_rad,
+        )
         self._draws = bool(self.noise.shape[1] or self.soil_noise.shape[1])
         self.rows = np.zeros((n, worst, K.N_OUT))
         self.tables = np.zeros((n, worst, N_TABLE))
@@ -465,11 +926,19 @@ class TerrainBatch:
         views = tuple(views) + ((np.empty(0), (0, 0)),) * (len(MAP_VIEWS) - len(views))
         self.views = tuple((np.asarray(o, float), tuple(p)) for o, p in views)
         """Per ``MAP_VIEWS`` entry: (offsets [m], its prior maps' (ny, nx) nodes)."""
-        arrays = [(np.zeros((n, 3, *p)), np.zeros((n, *p), np.int64), np.zeros((n, 3)), o,
-                   np.zeros((n, o.size, o.size)), np.zeros((n, o.size, o.size), np.int64),
-                   np.zeros((n, o.size, o.size), bool),
-                   np.zeros((n, len(MAP_CHANNELS), o.size, o.size), np.uint8))
-                  for o, p in self.views]
+        arrays = [
+            (
+                np.zeros((n, 3, *p)),
+                np.zeros((n, *p), np.int64),
+                np.zeros((n, 3)),
+                o,
+                np.zeros((n, o.size, o.size)),
+                np.zeros((n, o.size, o.size), np.int64),
+                np.zeros((n, o.size, o.size), bool),
+                np.zeros((n, len(MAP_CHANNELS), o.size, o.size), np.uint8),
+            )
+            for o, p in self.views
+        ]
         self.prior = tuple(a for view in arrays for a in view)
         """The map views' arrays, as the compiled step takes them, flat: per ``MAP_VIEWS``
         entry ``VIEW_ARRAYS`` arrays, the prior maps' fields and soils, their grids (x0, y0,
@@ -478,8 +947,9 @@ class TerrainBatch:
         self._shown = [(name, view) for name, view in zip(MAP_VIEWS, arrays) if view[3].size]
         """(name, arrays) of the views there are, which ``load`` fills."""
 
-    def load(self, k: int, terrain, params, strengths, pose, targets, speed, track,
-             headroom=0.0, priors=()) -> None:
+    def load(
+        self, k: int, terrain, params, strengths, pose, targets, speed, track, headroom=0.0, priors=()
+    ) -> None:
         """Start env k's episode on ``terrain`` (its ``palette_params`` ``params`` and
         "noisy" ``strengths``) at ``pose`` (x, y [m], heading [rad]) and ``speed`` [m/s],
         with the ``targets`` (x, y) [m] in order (the goal last), the roll-in's ``track``
@@ -487,40 +957,53 @@ class TerrainBatch:
         (``Terrain``s, one per ``MAP_VIEWS`` entry that has a view)."""
         fields, soil, x0, y0, cell = terrain.grid
         if fields.shape[1:] != self.fields.shape[2:]:
-            raise ValueError(f"terrain: every episode's map must have {self.fields.shape[2:]} "
-                             f"nodes (ny, nx), got {fields.shape[1:]}")
+            raise ValueError(
+                f"terrain: every episode's map must have {self.fields.shape[2:]} "
+                f"nodes (ny, nx), got {fields.shape[1:]}"
+            )
         self._fit(len(targets), len(params))
-        if self.n == 1:   # the single env reads its episode's map in place (the step never
-            self.fields, self.soil = fields[None], soil[None]   # writes it): no 0.5 MB copy
+        if self.n == 1:  # the single env reads its episode's map in place (the step never
+            self.fields, self.soil = fields[None], soil[None]  # writes it): no 0.5 MB copy
         else:
             self.fields[k], self.soil[k] = fields, soil
-        self.params[k, :len(params)] = params
-        self.strengths[k, :len(strengths)] = strengths
-        self.targets[k, :len(targets)] = targets
+        self.params[k, : len(params)] = params
+        self.strengths[k, : len(strengths)] = strengths
+        self.targets[k, : len(targets)] = targets
         st = self.state[k]
         st[S_X], st[S_Y], st[S_PSI] = pose
         st[S_SPEED] = st[S_LAST_SPEED] = speed
         st[S_STEPS] = st[S_LAST_KAPPA] = 0.0
         st[S_HEIGHT], st[S_GRADE], st[S_SIDE], st[S_SOIL] = under_compiled(
-            fields, soil, x0, y0, cell, *(float(v) for v in pose))
+            fields, soil, x0, y0, cell, *(float(v) for v in pose)
+        )
         st[S_TARGET], st[S_TARGETS] = 0.0, len(targets)
         st[S_X0], st[S_Y0], st[S_CELL], st[S_PALETTE] = x0, y0, cell, len(params)
-        st[S_TRACK:S_TRACK + 6] = track
+        st[S_TRACK : S_TRACK + 6] = track
         st[S_HEADROOM] = headroom
         if len(priors) != len(self._shown):
-            raise ValueError(f"priors: one prior map per map view "
-                             f"({[name for name, _ in self._shown]}), got {len(priors)}")
+            raise ValueError(
+                f"priors: one prior map per map view ({[name for name, _ in self._shown]}), got {len(priors)}"
+            )
         for (name, view), prior in zip(self._shown, priors):
             p_fields, p_soil, *grid = prior.grid
             if p_fields.shape[1:] != view[0].shape[2:]:
-                raise ValueError(f"priors: every episode's {name} prior map must have "
-                                 f"{view[0].shape[2:]} nodes, got {p_fields.shape[1:]}")
+                raise ValueError(
+                    f"priors: every episode's {name} prior map must have "
+                    f"{view[0].shape[2:]} nodes, got {p_fields.shape[1:]}"
+                )
             view[0][k], view[1][k], view[2][k] = p_fields, p_soil, grid
-        if self.cfg_vector[C_MAP_ARENA]:   # the map view: its prior's nodes about the middle
+        if self.cfg_vector[C_MAP_ARENA]:  # the map view: its prior's nodes about the middle
             p_soil, (x0, y0, cell) = priors[0].soil_index, priors[0].grid[2:]
-            _view_codes(k, self.prior[:VIEW_ARRAYS], x0 + 0.5 * (p_soil.shape[1] - 1) * cell,
-                        y0 + 0.5 * (p_soil.shape[0] - 1) * cell, 0.0, True,
-                        self.cfg_vector[C_HEIGHT_SCALE], float(len(params)))
+            _view_codes(
+                k,
+                self.prior[:VIEW_ARRAYS],
+                x0 + 0.5 * (p_soil.shape[1] - 1) * cell,
+                y0 + 0.5 * (p_soil.shape[0] - 1) * cell,
+                0.0,
+                True,
+                self.cfg_vector[C_HEIGHT_SCALE],
+                float(len(params)),
+            )
 
     def _fit(self, targets: int, palette: int) -> None:
         """Widen ``targets`` and the palette arrays (``params``, ``strengths``) to hold an
@@ -530,7 +1013,7 @@ class TerrainBatch:
             old = getattr(self, name)
             if width > old.shape[1]:
                 grown = np.zeros((self.n, width, *old.shape[2:]))
-                grown[:, :old.shape[1]] = old
+                grown[:, : old.shape[1]] = old
                 setattr(self, name, grown)
 
     def draw_noise(self, k: int, rng) -> None:
@@ -539,17 +1022,31 @@ class TerrainBatch:
         if self.noise.shape[1]:
             self.noise[k] = rng.normal(0.0, self.cfg.noise_std, len(NOISY))
         if self.soil_noise.shape[1]:
-            self.soil_noise[k] = rng.normal(0.0, self.cfg.perception_noise_std,
-                                            self.soil_noise.shape[1:])
+            self.soil_noise[k] = rng.normal(0.0, self.cfg.perception_noise_std, self.soil_noise.shape[1:])
 
     def observe(self, k: int, rng) -> None:
         """Write env k's observation (after ``load``), its noise from ``rng``; ValueError if
         its CG lies off its map."""
         self.draw_noise(k, rng)
-        if not observe_slot(k, self.state, self.targets, self.fields, self.soil, self.strengths,
-                            self.cfg_vector, self.noise, self.soil_noise, self.low, self.high,
-                            self.rel, self.index, self.inside, self.offsets, self.prior,
-                            self.obs):
+        if not observe_slot(
+            k,
+            self.state,
+            self.targets,
+            self.fields,
+            self.soil,
+            self.strengths,
+            self.cfg_vector,
+            self.noise,
+            self.soil_noise,
+            self.low,
+            self.high,
+            self.rel,
+            self.index,
+            self.inside,
+            self.offsets,
+            self.prior,
+            self.obs,
+        ):
             x, y = self.state[k, S_X], self.state[k, S_Y]
             raise ValueError(f"env {k}: the pose (x, y) = ({x!r}, {y!r}) [m] lies off its map")
 
@@ -566,13 +1063,37 @@ class TerrainBatch:
                 self.draw_noise(k, rngs[k])
         yn, yw, xn, xw = self.nodes
         k = (step_parallel if parallel else step_serial)(
-            actions, self.state, self.targets, self.fields, self.soil, self.params,
-            self.strengths, self.cfg_vector, yn, yw, xn, xw, self.noise, self.soil_noise,
-            self.low, self.high, self.rows, self.tables, self.results, self.rel, self.index,
-            self.inside, self.offsets, self.prior, self.obs)
+            actions,
+            self.state,
+            self.targets,
+            self.fields,
+            self.soil,
+            self.params,
+            self.strengths,
+            self.cfg_vector,
+            yn,
+            yw,
+            xn,
+            xw,
+            self.noise,
+            self.soil_noise,
+            self.low,
+            self.high,
+            self.rows,
+            self.tables,
+            self.results,
+            self.rel,
+            self.index,
+            self.inside,
+            self.offsets,
+            self.prior,
+            self.obs,
+        )
         if k == NAN_ACTION:
             raise ValueError(f"action must be finite, got {actions!r}")
         if k >= 0:
-            raise RuntimeError(f"env {k}: a sub-step's start left the map or its speed or "
-                               f"inclination left the solver's ranges (status "
-                               f"{int(self.results[k, R_STATUS])}); its state is not stepped")
+            raise RuntimeError(
+                f"env {k}: a sub-step's start left the map or its speed or "
+                f"inclination left the solver's ranges (status "
+                f"{int(self.results[k, R_STATUS])}); its state is not stepped"
+            )

@@ -73,18 +73,23 @@ class NativeVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int, render_mode: str | None, max_episode_steps: int | None,
-                 where: str):
+    def __init__(self, num_envs: int, render_mode: str | None, max_episode_steps: int | None, where: str):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ConfigError(f"{where}: num_envs [envs] must be an integer >= 1, got {num_envs!r}")
         if render_mode is not None:
-            raise ConfigError(f"{where}: the vector env does not render: render_mode must be "
-                              f"None, got {render_mode!r} (render a single env instead)")
-        if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
-                                              or not isinstance(max_episode_steps, int)
-                                              or max_episode_steps < 1):
-            raise ConfigError(f"{where}: max_episode_steps [segments] must be None or an "
-                              f"integer >= 1, got {max_episode_steps!r}")
+            raise ConfigError(
+                f"{where}: the vector env does not render: render_mode must be "
+                f"None, got {render_mode!r} (render a single env instead)"
+            )
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, int)
+            or max_episode_steps < 1
+        ):
+            raise ConfigError(
+                f"{where}: max_episode_steps [segments] must be None or an "
+                f"integer >= 1, got {max_episode_steps!r}"
+            )
         self.num_envs = num_envs
         self.render_mode = None
         self.max_episode_steps = max_episode_steps
@@ -106,8 +111,9 @@ class NativeVectorEnv(VectorEnv):
         mask = options.pop("reset_mask", None)
         mask = np.ones(n, bool) if mask is None else np.asarray(mask, dtype=bool)
         if mask.shape != (n,):
-            raise ValueError(f"reset option reset_mask must be a bool array of shape ({n},), "
-                             f"got shape {mask.shape}")
+            raise ValueError(
+                f"reset option reset_mask must be a bool array of shape ({n},), got shape {mask.shape}"
+            )
         if seed is None:
             seeds = [None] * n
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -180,13 +186,17 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
     episode soil and goal (x, y) [m].
     """
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None,
-                 max_episode_steps: int | None = None, **config):
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        **config,
+    ):
         super().__init__(num_envs, render_mode, max_episode_steps, WHERE)
         self.config = EnvConfig.from_kwargs(**config)
         low, high = bounds(self.config.observe_soil, self.config.observe_headroom)
-        self._set_spaces(spaces.Box(np.array(low, np.float32), np.array(high, np.float32),
-                                    dtype=np.float32))
+        self._set_spaces(spaces.Box(np.array(low, np.float32), np.array(high, np.float32), dtype=np.float32))
         self._batch = V.SoftSoilBatch(self.config, num_envs)
         self._rngs = [None] * num_envs
 
@@ -198,7 +208,7 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
     @property
     def goals(self) -> np.ndarray:
         """(N, 2) goal positions (x, y) [m] of the envs' episodes."""
-        return self._batch.state[:, V.S_GX:V.S_GY + 1].copy()
+        return self._batch.state[:, V.S_GX : V.S_GY + 1].copy()
 
     def _reset_slot(self, k: int, seed, options: dict) -> None:
         if seed is not None or self._rngs[k] is None:
@@ -206,8 +216,9 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
         self._batch.reset_slot(k, self._rngs[k], options)
 
     def _reset_infos(self) -> dict:
-        return {"soil": np.array([s.name if s is not None else None for s in self._batch.soils],
-                                 dtype=object)}
+        return {
+            "soil": np.array([s.name if s is not None else None for s in self._batch.soils], dtype=object)
+        }
 
     def _steps(self) -> np.ndarray:
         return self._batch.state[:, V.S_STEPS]
@@ -215,8 +226,9 @@ class TrackedSoftSoilVectorEnv(NativeVectorEnv):
     def _advance(self, actions):
         batch = self._batch
         batch.step(actions, self._rngs, parallel=True)
-        return _step_results(batch.results, batch.verdicts[:, K.O_REASON].astype(int),
-                             self._reset_infos()["soil"])
+        return _step_results(
+            batch.results, batch.verdicts[:, K.O_REASON].astype(int), self._reset_infos()["soil"]
+        )
 
 
 class TrackedTerrainVectorEnv(NativeVectorEnv):
@@ -248,8 +260,13 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
     TrackedTerrainHard-v1 with configs/ppo_terrain_v1.yaml: 20-30 % more rollout time).
     """
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None,
-                 max_episode_steps: int | None = None, **config):
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        **config,
+    ):
         from tracked_env.envs.terrain_config import WHERE as TERRAIN
         from tracked_env.envs.terrain_env import ROUTE_NAMES, TrackedTerrainEnv
 
@@ -261,12 +278,13 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         self.obs_names = first.obs_names
         self._set_spaces(first.observation_space)
         single = first._batch
-        self._batch = T.TerrainBatch(self.config, num_envs, single.fields.shape[2:],
-                                     single.offsets, single.obs.shape[1], single.views)
-        self._names = [()] * num_envs       # env k's palette names
-        self._targets = np.zeros(num_envs, int)   # env k's target index, as its single env's
+        self._batch = T.TerrainBatch(
+            self.config, num_envs, single.fields.shape[2:], single.offsets, single.obs.shape[1], single.views
+        )
+        self._names = [()] * num_envs  # env k's palette names
+        self._targets = np.zeros(num_envs, int)  # env k's target index, as its single env's
         self._route = len(ROUTE_NAMES) if self.config.route_hint else 0
-        self._pool = None   # the reset threads, made at the first reset of several envs
+        self._pool = None  # the reset threads, made at the first reset of several envs
 
     def _reset_slots(self, ks: list, seeds: list, options: dict) -> None:
         def begin(k, seed):
@@ -281,11 +299,11 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
             for k, seed in zip(ks, seeds):
                 begin(k, seed)
         obs = self._batch.obs
-        for k in ks:   # in turn: a load may widen the batch's arrays
+        for k in ks:  # in turn: a load may widen the batch's arrays
             env = self.envs[k]
             env._load_episode(self._batch, k)
             if self._route:
-                env._route_hint(obs[k, obs.shape[1] - self._route:])
+                env._route_hint(obs[k, obs.shape[1] - self._route :])
             self._names[k] = tuple(s.name for s in env.terrain.palette)
             self._targets[k] = 0
 
@@ -295,11 +313,12 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
 
     def _observation(self, k: int):
         b = self._batch
-        return T.format_observation(self.config.observation_format, b.obs[k],
-                                    tuple(codes[k] for codes in b.map_obs))
+        return T.format_observation(
+            self.config.observation_format, b.obs[k], tuple(codes[k] for codes in b.map_obs)
+        )
 
     def __getstate__(self):
-        return {**self.__dict__, "_pool": None}   # a thread pool does not pickle
+        return {**self.__dict__, "_pool": None}  # a thread pool does not pickle
 
     def close_extras(self, **kwargs):
         """Shut the reset threads down."""
@@ -309,13 +328,15 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
 
     def _reset_infos(self) -> dict:
         st = self._batch.state
-        return {"soil": self._soil_names(), "grade_rad": st[:, T.S_GRADE].copy(),
-                "side_slope_rad": st[:, T.S_SIDE].copy()}
+        return {
+            "soil": self._soil_names(),
+            "grade_rad": st[:, T.S_GRADE].copy(),
+            "side_slope_rad": st[:, T.S_SIDE].copy(),
+        }
 
     def _soil_names(self) -> np.ndarray:
         index = self._batch.state[:, T.S_SOIL].astype(int)
-        return np.array([names[i] if names else None for names, i in zip(self._names, index)],
-                        dtype=object)
+        return np.array([names[i] if names else None for names, i in zip(self._names, index)], dtype=object)
 
     def _steps(self) -> np.ndarray:
         return self._batch.state[:, T.S_STEPS]
@@ -329,10 +350,16 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
         count = res[:, T.R_COUNT].astype(int)
         reason = batch.rows[np.arange(n), count - 1, K.O_REASON].astype(int)
         return _step_results(
-            res, reason, self._soil_names(), grade_rad=st[:, T.S_GRADE].copy(),
-            side_slope_rad=st[:, T.S_SIDE].copy(), substeps=count, left_map=res[:, T.R_STATUS] == LEFT_MAP,
+            res,
+            reason,
+            self._soil_names(),
+            grade_rad=st[:, T.S_GRADE].copy(),
+            side_slope_rad=st[:, T.S_SIDE].copy(),
+            substeps=count,
+            left_map=res[:, T.R_STATUS] == LEFT_MAP,
             waypoints_left=(st[:, T.S_TARGETS] - st[:, T.S_TARGET]).astype(int)
-            - (res[:, T.R_SUCCESS] == 1.0))
+            - (res[:, T.R_SUCCESS] == 1.0),
+        )
 
     def _route_hints(self) -> None:
         """Write each env's route hint (its single env's ``_route_hint``, at the batch's
@@ -344,8 +371,8 @@ class TrackedTerrainVectorEnv(NativeVectorEnv):
                 self._targets[k] = t
                 env.goal = tuple(targets[k, t].tolist())
                 env._set_route()
-            env.pose = tuple(st[k, T.S_X:T.S_PSI + 1].tolist())
-            env._route_hint(obs[k, obs.shape[1] - self._route:])
+            env.pose = tuple(st[k, T.S_X : T.S_PSI + 1].tolist())
+            env._route_hint(obs[k, obs.shape[1] - self._route :])
 
 
 def _step_results(res: np.ndarray, reason: np.ndarray, soil: np.ndarray, **extra):
@@ -356,8 +383,11 @@ def _step_results(res: np.ndarray, reason: np.ndarray, soil: np.ndarray, **extra
     rewards, terminated, truncated, infos = decode_step(res.T.copy(), reason, soil)
     infos.update(extra)
     ones = np.ones(len(res), bool)
-    infos["reward_terms"] = {k: v for key, value in infos["reward_terms"].items()
-                             for k, v in ((key, value), (f"_{key}", ones.copy()))}
+    infos["reward_terms"] = {
+        k: v
+        for key, value in infos["reward_terms"].items()
+        for k, v in ((key, value), (f"_{key}", ones.copy()))
+    }
     for key in list(infos):
         infos[f"_{key}"] = ones.copy()
     return rewards, terminated, truncated, infos

@@ -30,20 +30,70 @@ import math
 import numba as nb
 import numpy as np
 
-from tracked_env.envs.observation import (NOISY, accel_headroom, bounds, draw_noise, headroom,
-                                          measure, observe_into, soil_features, track_values)
-from tracked_env.envs.step_slots import (C_ACCEL_MAX, C_COST_THRESHOLD, C_CURVATURE_MAX, C_DT,
-                                         C_FAILURE_PENALTY, C_GOAL_MAX, C_GOAL_RADIUS, C_HALF_SPAN,
-                                         C_HEADROOM, C_MASS, C_MAX_STEPS, C_PROGRESS, C_RADIUS_MIN,
-                                         C_SPEED_MAX, C_SPEED_MIN, C_SPROCKET, C_STRAIGHT,
-                                         C_SUCCESS_BONUS, C_TERMINAL, C_TIME_PENALTY, C_TOL,
-                                         N_CFG_SHARED, N_RESULT_SHARED, N_STATE_SHARED,
-                                         OUT_LEFT_ARENA, OUT_SUCCESS, OUT_TIME_LIMIT, R_ACCEL,
-                                         R_COST, R_ENERGY, R_FAILURE_TERM, R_KAPPA, R_OUTCOME,
-                                         R_PROGRESS, R_REWARD, R_SPEED, R_SUCCESS, R_SUCCESS_TERM,
-                                         R_TERMINATED, R_TIME, R_TRUNCATED, S_HEADROOM,
-                                         S_LAST_KAPPA, S_LAST_SPEED, S_PSI, S_SPEED, S_STEPS,
-                                         S_TRACK, S_X, S_Y, shared_config)
+from tracked_env.envs.observation import (
+    NOISY,
+    accel_headroom,
+    bounds,
+    draw_noise,
+    headroom,
+    measure,
+    observe_into,
+    soil_features,
+    track_values,
+)
+from tracked_env.envs.step_slots import (
+    C_ACCEL_MAX,
+    C_COST_THRESHOLD,
+    C_CURVATURE_MAX,
+    C_DT,
+    C_FAILURE_PENALTY,
+    C_GOAL_MAX,
+    C_GOAL_RADIUS,
+    C_HALF_SPAN,
+    C_HEADROOM,
+    C_MASS,
+    C_MAX_STEPS,
+    C_PROGRESS,
+    C_RADIUS_MIN,
+    C_SPEED_MAX,
+    C_SPEED_MIN,
+    C_SPROCKET,
+    C_STRAIGHT,
+    C_SUCCESS_BONUS,
+    C_TERMINAL,
+    C_TIME_PENALTY,
+    C_TOL,
+    N_CFG_SHARED,
+    N_RESULT_SHARED,
+    N_STATE_SHARED,
+    OUT_LEFT_ARENA,
+    OUT_SUCCESS,
+    OUT_TIME_LIMIT,
+    R_ACCEL,
+    R_COST,
+    R_ENERGY,
+    R_FAILURE_TERM,
+    R_KAPPA,
+    R_OUTCOME,
+    R_PROGRESS,
+    R_REWARD,
+    R_SPEED,
+    R_SUCCESS,
+    R_SUCCESS_TERM,
+    R_TERMINATED,
+    R_TIME,
+    R_TRUNCATED,
+    S_HEADROOM,
+    S_LAST_KAPPA,
+    S_LAST_SPEED,
+    S_PSI,
+    S_SPEED,
+    S_STEPS,
+    S_TRACK,
+    S_X,
+    S_Y,
+    shared_config,
+)
 from tracked_env.physics import kernel as K
 from tracked_env.physics.catalogue import load_soil
 from tracked_env.physics.kinematics import COMPILED, hypot
@@ -92,13 +142,18 @@ def speed_ramp(speed_from, command, dt, accel_max):
 
 
 @nb.njit(cache=True)
-def reward_terms(d_before, d_after, success, traversable, progress_weight, time_penalty, dt,
-                 success_bonus, failure_penalty):
+def reward_terms(
+    d_before, d_after, success, traversable, progress_weight, time_penalty, dt, success_bonus, failure_penalty
+):
     """(progress, time, success, failure) reward terms of a step [-]: goal distance before
     and after [m], the success and traversable flags, and the config's weights [1/m, 1/s,
     -, -] and dt [s]."""
-    return (progress_weight * (d_before - d_after), -time_penalty * dt,
-            success_bonus if success else 0.0, 0.0 if traversable else -failure_penalty)
+    return (
+        progress_weight * (d_before - d_after),
+        -time_penalty * dt,
+        success_bonus if success else 0.0,
+        0.0 if traversable else -failure_penalty,
+    )
 
 
 @nb.njit(cache=True)
@@ -132,8 +187,9 @@ def segment_cost_energy(rows, threshold, sprocket_m, dt, h):
         out = rows[k]
         c = step_cost(out[K.O_REASON] == K.TRAVERSABLE, out[K.O_U_O], out[K.O_U_I], threshold)
         cost = c if c > cost else cost
-        energy += track_energy(out[K.O_FO], out[K.O_FI], out[K.O_W_O], out[K.O_W_I],
-                               sprocket_m, dt) * (h / dt)
+        energy += track_energy(out[K.O_FO], out[K.O_FI], out[K.O_W_O], out[K.O_W_I], sprocket_m, dt) * (
+            h / dt
+        )
     return cost, energy
 
 
@@ -164,13 +220,28 @@ def _observe(k, state, cfg, noise, low, high, obs):
     st = state[k]
     n_soil = int(cfg[C_N_SOIL_OBS])
     extra = np.empty(obs.shape[1] - 12)  # the soil entries, then the headroom / g
-    extra[:n_soil] = st[S_SOIL:S_SOIL + n_soil]
+    extra[:n_soil] = st[S_SOIL : S_SOIL + n_soil]
     if cfg[C_HEADROOM] != 0.0:
         extra[n_soil] = st[S_HEADROOM] / G
-    observe_into(st[S_X], st[S_Y], st[S_PSI], st[S_GX], st[S_GY], st[S_LAST_SPEED],
-                 st[S_LAST_KAPPA], st[S_TRACK:S_TRACK + 6], 1.0 - st[S_STEPS] / cfg[C_MAX_STEPS],
-                 extra, cfg[C_GOAL_MAX], cfg[C_SPEED_MAX], cfg[C_RADIUS_MIN], noise[k], low, high,
-                 obs[k])
+    observe_into(
+        st[S_X],
+        st[S_Y],
+        st[S_PSI],
+        st[S_GX],
+        st[S_GY],
+        st[S_LAST_SPEED],
+        st[S_LAST_KAPPA],
+        st[S_TRACK : S_TRACK + 6],
+        1.0 - st[S_STEPS] / cfg[C_MAX_STEPS],
+        extra,
+        cfg[C_GOAL_MAX],
+        cfg[C_SPEED_MAX],
+        cfg[C_RADIUS_MIN],
+        noise[k],
+        low,
+        high,
+        obs[k],
+    )
 
 
 @nb.njit(cache=True)
@@ -180,11 +251,11 @@ def observe_slot(k, state, cfg, noise, low, high, obs):
 
 
 @nb.njit(cache=True)
-def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts,
-              results, obs):
+def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results, obs):
     st, res, out = state[k], results[k], verdicts[k]
-    speed, kappa = manoeuvre(actions[k, 0], actions[k, 1], cfg[C_SPEED_MIN], cfg[C_HALF_SPAN],
-                             cfg[C_CURVATURE_MAX])
+    speed, kappa = manoeuvre(
+        actions[k, 0], actions[k, 1], cfg[C_SPEED_MIN], cfg[C_HALF_SPAN], cfg[C_CURVATURE_MAX]
+    )
     left = kappa > 0.0
     reached, moved, accel = speed, speed, 0.0
     if cfg[C_RAMP] != 0.0:  # a rate-limited ramp from the vehicle's speed: its mean speed, a_x
@@ -194,8 +265,23 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
         radius, turn = math.inf, 0  # straight running: the left-turn convention
     else:
         radius, turn = 1.0 / abs(kappa), 0 if left else 1
-    K.solve_into(params[k, turn], moved, radius, 0.0, 0.0, accel, K.GENERAL, 0.0, yn, yw, xn, xw,
-                 cfg[C_TOL], math.nan, out)
+    K.solve_into(
+        params[k, turn],
+        moved,
+        radius,
+        0.0,
+        0.0,
+        accel,
+        K.GENERAL,
+        0.0,
+        yn,
+        yw,
+        xn,
+        xw,
+        cfg[C_TOL],
+        math.nan,
+        out,
+    )
     code = int(out[K.O_REASON])
     traversable = code == K.TRAVERSABLE
     x, y, psi, gx, gy = st[S_X], st[S_Y], st[S_PSI], st[S_GX], st[S_GY]
@@ -203,27 +289,47 @@ def _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, 
     ox, oy, angle = x, y, 0.0
     if traversable:
         nx, ny, npsi, ox, oy, angle, closest = COMPILED.segment(
-            x, y, psi, moved, radius, out[K.O_S0], 1.0 if left else -1.0, cfg[C_DT], gx, gy)
+            x, y, psi, moved, radius, out[K.O_S0], 1.0 if left else -1.0, cfg[C_DT], gx, gy
+        )
         st[S_X], st[S_Y], st[S_PSI] = nx, ny, npsi
         st[S_SPEED] = reached
     res[R_X0], res[R_Y0], res[R_PSI0], res[R_OX], res[R_OY], res[R_ANGLE] = x, y, psi, ox, oy, angle
     st[S_STEPS] += 1.0
     st[S_LAST_SPEED], st[S_LAST_KAPPA] = reached, kappa
-    st[S_TRACK:S_TRACK + 6] = track_values(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O],
-                                           out[K.O_FMAX_I], out[K.O_I_O], out[K.O_I_I],
-                                           out[K.O_MU_T], out[K.O_MARGIN], traversable, left)
-    st[S_HEADROOM] = accel_headroom(out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O], out[K.O_FMAX_I],
-                                    accel, cfg[C_MASS], traversable)
+    st[S_TRACK : S_TRACK + 6] = track_values(
+        out[K.O_FO],
+        out[K.O_FI],
+        out[K.O_FMAX_O],
+        out[K.O_FMAX_I],
+        out[K.O_I_O],
+        out[K.O_I_I],
+        out[K.O_MU_T],
+        out[K.O_MARGIN],
+        traversable,
+        left,
+    )
+    st[S_HEADROOM] = accel_headroom(
+        out[K.O_FO], out[K.O_FI], out[K.O_FMAX_O], out[K.O_FMAX_I], accel, cfg[C_MASS], traversable
+    )
     success = traversable and closest <= cfg[C_GOAL_RADIUS]
     progress, time_term, success_term, failure_term = reward_terms(
-        d_before, hypot(gx - st[S_X], gy - st[S_Y]), success, traversable, cfg[C_PROGRESS],
-        cfg[C_TIME_PENALTY], cfg[C_DT], cfg[C_SUCCESS_BONUS], cfg[C_FAILURE_PENALTY])
+        d_before,
+        hypot(gx - st[S_X], gy - st[S_Y]),
+        success,
+        traversable,
+        cfg[C_PROGRESS],
+        cfg[C_TIME_PENALTY],
+        cfg[C_DT],
+        cfg[C_SUCCESS_BONUS],
+        cfg[C_FAILURE_PENALTY],
+    )
     res[R_REWARD] = progress + time_term + success_term + failure_term
     res[R_PROGRESS], res[R_TIME] = progress, time_term
     res[R_SUCCESS_TERM], res[R_FAILURE_TERM] = success_term, failure_term
     res[R_COST] = step_cost(traversable, out[K.O_U_O], out[K.O_U_I], cfg[C_COST_THRESHOLD])
-    res[R_ENERGY] = track_energy(out[K.O_FO], out[K.O_FI], out[K.O_W_O], out[K.O_W_I],
-                                 cfg[C_SPROCKET], cfg[C_DT])
+    res[R_ENERGY] = track_energy(
+        out[K.O_FO], out[K.O_FI], out[K.O_W_O], out[K.O_W_I], cfg[C_SPROCKET], cfg[C_DT]
+    )
     res[R_SUCCESS] = 1.0 if success else 0.0
     outcome = termination_code(success, code, cfg[C_TERMINAL:N_CFG_SHARED])
     res[R_TERMINATED] = 1.0 if outcome >= 0 else 0.0
@@ -244,29 +350,25 @@ def _finite(actions):
 
 
 @nb.njit(cache=True)
-def step_serial(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results,
-                obs):
+def step_serial(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results, obs):
     """Step every env in turn (the single env: N = 1); False, with nothing stepped, if an
     action holds a NaN."""
     if not _finite(actions):
         return False
     for k in range(actions.shape[0]):
-        _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts,
-                  results, obs)
+        _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results, obs)
     return True
 
 
 @nb.njit(cache=True, parallel=True)
-def step_parallel(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts,
-                  results, obs):
+def step_parallel(actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results, obs):
     """``step_serial`` with the envs in parallel threads (the vector env); the same results
     (each env's arithmetic is its own). Its own function: a numba cache entry is per
     function, so one function compiled twice would load the other's build."""
     if not _finite(actions):
         return False
     for k in nb.prange(actions.shape[0]):
-        _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts,
-                  results, obs)
+        _step_one(k, actions, state, params, cfg, yn, yw, xn, xw, noise, low, high, verdicts, results, obs)
     return True
 
 
@@ -318,8 +420,10 @@ class SoftSoilBatch:
         if options.get("goal") is not None:
             gx, gy = (float(v) for v in options["goal"])
             if not (abs(gx) <= half and abs(gy) <= half):
-                raise ValueError(f"reset option goal [m] must lie inside the arena "
-                                 f"|x|, |y| <= {half:g}, got {options['goal']!r}")
+                raise ValueError(
+                    f"reset option goal [m] must lie inside the arena "
+                    f"|x|, |y| <= {half:g}, got {options['goal']!r}"
+                )
         else:
             d = float(rng.uniform(*cfg.goal_distance_m))
             bearing = float(rng.uniform(-math.pi, math.pi))
@@ -328,7 +432,7 @@ class SoftSoilBatch:
         self.params[k, 0] = K.pack(cfg.vehicle, soil, "left")
         self.params[k, 1] = K.pack(cfg.vehicle, soil, "right")
         if cfg.observe_soil:
-            st[S_SOIL:S_SOIL + 4] = soil_features(cfg.vehicle, soil, cfg.speed_min_m_s)
+            st[S_SOIL : S_SOIL + 4] = soil_features(cfg.vehicle, soil, cfg.speed_min_m_s)
         # the vehicle starts rolling straight at V_min: the first observation carries that
         # straight run's track measurements (thrust demand against F_max, slips)
         roll_in = solve_turn(cfg.vehicle, soil, cfg.speed_min_m_s, math.inf)
@@ -336,7 +440,7 @@ class SoftSoilBatch:
         st[S_X] = st[S_Y] = st[S_PSI] = st[S_STEPS] = st[S_LAST_KAPPA] = 0.0
         st[S_GX], st[S_GY] = gx, gy
         st[S_SPEED] = st[S_LAST_SPEED] = cfg.speed_min_m_s
-        st[S_TRACK:S_TRACK + 6] = measure(roll_in, left=False)
+        st[S_TRACK : S_TRACK + 6] = measure(roll_in, left=False)
         st[S_HEADROOM] = headroom(roll_in, cfg.vehicle.mass_kg)
         if self.noise.shape[1]:
             self.noise[k] = draw_noise(rng, cfg.noise_std)
@@ -355,6 +459,19 @@ class SoftSoilBatch:
                 self.noise[k] = rngs[k].normal(0.0, std, len(NOISY))
         yn, yw, xn, xw = self.nodes
         if not (step_parallel if parallel else step_serial)(
-                actions, self.state, self.params, self.cfg_vector, yn, yw, xn, xw, self.noise,
-                self.low, self.high, self.verdicts, self.results, self.obs):
+            actions,
+            self.state,
+            self.params,
+            self.cfg_vector,
+            yn,
+            yw,
+            xn,
+            xw,
+            self.noise,
+            self.low,
+            self.high,
+            self.verdicts,
+            self.results,
+            self.obs,
+        ):
             raise ValueError(f"action must be finite, got {actions!r}")

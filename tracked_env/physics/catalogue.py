@@ -18,9 +18,18 @@ from pathlib import Path
 from tracked_env.config import ConfigError, Key, load_yaml, validate
 from tracked_env.physics.params import MOTION_RESISTANCE_MODELS, Soil, Vehicle
 
-__all__ = ["load_vehicle", "load_soil", "vehicle_names", "soil_names",
-           "vehicle_from_dict", "soil_from_dict", "CATALOGUE_DIR",
-           "VEHICLE_SCHEMA", "SOIL_SCHEMA", "soil_yaml"]
+__all__ = [
+    "load_vehicle",
+    "load_soil",
+    "vehicle_names",
+    "soil_names",
+    "vehicle_from_dict",
+    "soil_from_dict",
+    "CATALOGUE_DIR",
+    "VEHICLE_SCHEMA",
+    "SOIL_SCHEMA",
+    "soil_yaml",
+]
 
 CATALOGUE_DIR = Path(__file__).parent / "data"
 """Folder holding ``vehicles/*.yaml`` and ``soils/*.yaml`` (package data)."""
@@ -91,15 +100,18 @@ def _resolve(kind: str, name_or_path) -> Path:
     if isinstance(name_or_path, os.PathLike):
         return Path(name_or_path)
     if not isinstance(name_or_path, str) or not name_or_path:
-        raise ConfigError(f"{kind[:-1]} must be a catalogue name or a path to a YAML file, "
-                          f"got {name_or_path!r}")
+        raise ConfigError(
+            f"{kind[:-1]} must be a catalogue name or a path to a YAML file, got {name_or_path!r}"
+        )
     seps = {"/", os.sep} | ({os.altsep} if os.altsep else set())
     if name_or_path.endswith((".yaml", ".yml")) or any(s in name_or_path for s in seps):
         return Path(name_or_path)
     names = _names(kind)
     if name_or_path not in names:
-        raise ConfigError(f"unknown {kind[:-1]} {name_or_path!r}; available: {', '.join(names)} "
-                          f"(or give a path to a .yaml file)")
+        raise ConfigError(
+            f"unknown {kind[:-1]} {name_or_path!r}; available: {', '.join(names)} "
+            f"(or give a path to a .yaml file)"
+        )
     return CATALOGUE_DIR / kind / f"{name_or_path}.yaml"
 
 

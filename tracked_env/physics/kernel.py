@@ -42,16 +42,21 @@ def _choose_threading_layer() -> None:
         if os.path.exists(path):
             try:
                 ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
-            except OSError:   # numba then falls back to the workqueue
+            except OSError:  # numba then falls back to the workqueue
                 pass
             break
-    nb.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]   # workqueue always loads
+    nb.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]  # workqueue always loads
     nb.config.THREADING_LAYER = "default"
 
 
 _choose_threading_layer()
-from tracked_env.physics.terramechanics import (janosi, motion_resistance_at,
-                                               motion_resistance_params, slip_from_thrust)
+# the threading layer is set before the package's other compiled functions load
+from tracked_env.physics.terramechanics import (  # noqa: E402
+    janosi,
+    motion_resistance_at,
+    motion_resistance_params,
+    slip_from_thrust,
+)
 
 # reason codes, in the order of solver.REASONS (docs/model.md §9)
 TRAVERSABLE, LATERAL_SKID, ROLLOVER, IMMOBILISED, LONGITUDINAL_SKID, INNER_TRACK_SKID = range(6)
@@ -78,8 +83,29 @@ P_CONE_INDEX = 15  # CI [Pa] (NaN when unused)
 N_PARAM = 16
 
 # output slots
-(O_REASON, O_MU_T, O_MU_R, O_S0, O_FO, O_FI, O_FMAX_O, O_FMAX_I, O_U_O, O_U_I,
- O_MARGIN, O_I_O, O_I_I, O_W_O, O_W_I, O_T_O, O_T_I, O_N_O, O_N_I, O_EVALS, O_RESIDUAL) = range(21)
+(
+    O_REASON,
+    O_MU_T,
+    O_MU_R,
+    O_S0,
+    O_FO,
+    O_FI,
+    O_FMAX_O,
+    O_FMAX_I,
+    O_U_O,
+    O_U_I,
+    O_MARGIN,
+    O_I_O,
+    O_I_I,
+    O_W_O,
+    O_W_I,
+    O_T_O,
+    O_T_I,
+    O_N_O,
+    O_N_I,
+    O_EVALS,
+    O_RESIDUAL,
+) = range(21)
 N_OUT = 21
 
 _NAN = math.nan
@@ -170,11 +196,11 @@ without ``reassoc``, which would fold the multi-part range reductions below into
 # precision), so that LLVM vectorises their loops: libm's exp and sincos are calls it cannot
 # vectorise (numba has no SVML since 0.62). Within 2 ulp of libm (tests/physics/test_kernel_math.py).
 LN2_HI, LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10  # ln 2 in two parts
-LOG2E = 1.44269504088896338700e+00
+LOG2E = 1.44269504088896338700e00
 EXP_ARG_MAX = 40.0
 """exp(-t) is evaluated at min(t, EXP_ARG_MAX): 1 - exp(-40) = 1 in double precision."""
 ROUND_SHIFT = 6755399441055744.0  # 1.5 x 2^52: x + ROUND_SHIFT rounds x to an integer, in its low bits
-PIO2_1, PIO2_2, PIO2_3 = 1.57079632673412561417e+00, 6.07710050630396597660e-11, 2.02226624879595063154e-21
+PIO2_1, PIO2_2, PIO2_3 = 1.57079632673412561417e00, 6.07710050630396597660e-11, 2.02226624879595063154e-21
 """pi/2 in three parts (fdlibm's pio2_1, pio2_2, pio2_2t): the first two of 33 bits, so m x each is
 exact for |m| < 2^20."""
 TWO_OVER_PI = 0.6366197723675814
@@ -189,16 +215,20 @@ def new_work(xn, refine):
 @intrinsic
 def _bits_of(typingctx, x):
     """The IEEE 754 bit pattern of a float64 as an int64 (an LLVM bitcast)."""
+
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], llvm_ir.IntType(64))
+
     return nb.types.int64(nb.types.float64), codegen
 
 
 @intrinsic
 def _float_of(typingctx, n):
     """The float64 whose IEEE 754 bit pattern is the int64 ``n`` (an LLVM bitcast)."""
+
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], llvm_ir.DoubleType())
+
     return nb.types.float64(nb.types.int64), codegen
 
 
@@ -211,8 +241,20 @@ def _exp_neg(t):
     nf = shifted - ROUND_SHIFT
     r = (t - nf * LN2_HI) - nf * LN2_LO
     e = 1.0 / 479001600.0
-    for c in (-1.0 / 39916800.0, 1.0 / 3628800.0, -1.0 / 362880.0, 1.0 / 40320.0, -1.0 / 5040.0,
-              1.0 / 720.0, -1.0 / 120.0, 1.0 / 24.0, -1.0 / 6.0, 0.5, -1.0, 1.0):
+    for c in (
+        -1.0 / 39916800.0,
+        1.0 / 3628800.0,
+        -1.0 / 362880.0,
+        1.0 / 40320.0,
+        -1.0 / 5040.0,
+        1.0 / 720.0,
+        -1.0 / 120.0,
+        1.0 / 24.0,
+        -1.0 / 6.0,
+        0.5,
+        -1.0,
+        1.0,
+    ):
         e = e * r + c  # Horner: sum of (-r)^k / k!, k = 0 ... 12
     n = _bits_of(shifted) - _bits_of(ROUND_SHIFT)
     return e * _float_of((1023 - n) << 52)
@@ -228,13 +270,26 @@ def _sincos_rows(work, n):
         r = ((theta - mf * PIO2_1) - mf * PIO2_2) - mf * PIO2_3
         r2 = r * r
         s = 1.0 / 1307674368000.0
-        for c in (-1.0 / 6227020800.0, 1.0 / 39916800.0, -1.0 / 362880.0, 1.0 / 5040.0,
-                  -1.0 / 120.0, 1.0 / 6.0):
+        for c in (
+            -1.0 / 6227020800.0,
+            1.0 / 39916800.0,
+            -1.0 / 362880.0,
+            1.0 / 5040.0,
+            -1.0 / 120.0,
+            1.0 / 6.0,
+        ):
             s = s * r2 + c
         s = r - r * r2 * s  # sin r, to r^15
         c = 1.0 / 20922789888000.0
-        for k in (-1.0 / 87178291200.0, 1.0 / 479001600.0, -1.0 / 3628800.0, 1.0 / 40320.0,
-                  -1.0 / 720.0, 1.0 / 24.0, -0.5):
+        for k in (
+            -1.0 / 87178291200.0,
+            1.0 / 479001600.0,
+            -1.0 / 3628800.0,
+            1.0 / 40320.0,
+            -1.0 / 720.0,
+            1.0 / 24.0,
+            -0.5,
+        ):
             c = c * r2 + k
         c = 1.0 + r2 * c  # cos r, to r^16
         quadrant = mf - 4.0 * math.floor(0.25 * mf)
@@ -421,23 +476,23 @@ def _map(mu, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, wor
     w, tread, length, cx = p[P_WEIGHT], p[P_TREAD], p[P_LENGTH], p[P_CG_LATERAL]
     q_acc, n_ratio = slope[0], slope[1]
     omega = speed / radius
-    s0, _, q_o, sense_o, _, q_i, sense_i = _track_states(mu, p, speed, radius, slope, loads, fmax_o,
-                                                         fmax_i)
+    s0, _, q_o, sense_o, _, q_i, sense_i = _track_states(mu, p, speed, radius, slope, loads, fmax_o, fmax_i)
     r2 = math.sqrt(max(radius * radius - s0 * s0, 0.0))  # R'' (either sign of s0)
     bl = p[P_WIDTH] * length
     refine = PIVOT_REFINE if radius < 0.5 * tread else 1
-    m_o = _track_moment(r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw,
-                        refine, work)
-    m_i = _track_moment(r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw,
-                        refine, work)
+    m_o = _track_moment(
+        r2 + 0.5 * tread + cx, loads[0] / bl, q_o, sense_o, s0, p, omega, yn, yw, xn, xw, refine, work
+    )
+    m_i = _track_moment(
+        r2 - 0.5 * tread + cx, loads[1] / bl, q_i, sense_i, s0, p, omega, yn, yw, xn, xw, refine, work
+    )
     m = 4.0 * (m_o + m_i) / ((w * n_ratio) * length)  # 4 (M_r,o + M_r,i) / (N l)
     qn = q_acc / (G * n_ratio)  # Q/N
     return 0.5 * (m + math.sqrt(m * m + 4.0 * qn * qn))  # eq 30
 
 
 @nb.njit(cache=True)
-def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol, mu_guess,
-                 out):
+def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol, mu_guess, out):
     """Root of f(mu) = mu - map(mu) (eq 30) on a bracket in (|Q|/N, mu_top]
     (|Q|/N = a/g on level ground), the largest one where there are several (docs/model.md §4).
 
@@ -488,20 +543,21 @@ def _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
     warm = math.isfinite(mu_guess) and mu_guess > lo
     z = length * length / (radius * p[P_SHEAR_K])  # l^2 / (R K)
     start = max(mu_guess if warm else ag + GUESS_SHARE_MAX * z / (z + GUESS_Z_HALF) * strength, lo * 1.01)
-    mu, f_mu, evals = _search(start, lo, strength, evals, p, speed, radius, slope, loads, fmax_o,
-                              fmax_i, yn, yw, xn, xw, work, tol)
+    mu, f_mu, evals = _search(
+        start, lo, strength, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol
+    )
     _, ok_o, _, _, ok_i, _, _ = _track_states(mu, p, speed, radius, slope, loads, fmax_o, fmax_i)
     if not warm and not (ok_o and ok_i):
-        mu, f_mu, evals = _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i,
-                                   yn, yw, xn, xw, work, tol)
+        mu, f_mu, evals = _descend(
+            mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol
+        )
     out[O_EVALS] = evals
     out[O_RESIDUAL] = f_mu
     return mu
 
 
 @nb.njit(cache=True)
-def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
-             tol):
+def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol):
     """The largest root of f = mu - map(mu) more than a factor 1 + same above the root ``mu``
     (f(mu) = ``f_mu``), same = max(SAME_ROOT, 100 tol), if there is one, else ``mu``.
     Returns (root, f(root), evals + the map evaluations made).
@@ -540,8 +596,9 @@ def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn
         fa = a - _map(a, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
         evals += 1
         if fa <= 0.0:
-            return _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i,
-                          yn, yw, xn, xw, work, tol)
+            return _brent(
+                a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol
+            )
         rise = (fb - fa) / (b - a)  # the secant's slope of f
         if rise > 0.0 and fa <= same * a * rise:  # its root less than a factor 1 + same below a
             c = a - 1.01 * fa / rise - tol * a  # 1 % past it
@@ -549,8 +606,26 @@ def _descend(mu, f_mu, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn
                 fc = c - _map(c, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
                 evals += 1
                 if fc <= 0.0:
-                    return _brent(c, fc, a, fa, evals, p, speed, radius, slope, loads, fmax_o,
-                                  fmax_i, yn, yw, xn, xw, work, tol)
+                    return _brent(
+                        c,
+                        fc,
+                        a,
+                        fa,
+                        evals,
+                        p,
+                        speed,
+                        radius,
+                        slope,
+                        loads,
+                        fmax_o,
+                        fmax_i,
+                        yn,
+                        yw,
+                        xn,
+                        xw,
+                        work,
+                        tol,
+                    )
                 rise = (fa - fc) / (a - c)
                 a, fa = c, fc
         b, fb = a, fa
@@ -632,8 +707,9 @@ def _bracket_top(p, slope, fmax_o, fmax_i):
 
 
 @nb.njit(cache=True)
-def _search(a, lo, strength, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
-            work, tol):
+def _search(
+    a, lo, strength, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol
+):
     """A root of f(mu) = mu - map(mu) from the start ``a`` (> lo, the bracket's lower bound):
     a fixed-point step, then secant steps stretched by 1 % until the root is bracketed
     (widening steps from lo, of 1.5 ``strength`` + 0.05 and doubling, if that fails), then
@@ -664,13 +740,13 @@ def _search(a, lo, strength, evals, p, speed, radius, slope, loads, fmax_o, fmax
             b = a + span
             fb = b - _map(b, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work)
             evals += 1
-    return _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw,
-                  work, tol)
+    return _brent(
+        a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol
+    )
 
 
 @nb.njit(cache=True)
-def _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
-           tol):
+def _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol):
     """Brent's method (zeroin) for f(mu) = mu - map(mu) on the bracket [a, b] (fa = f(a) and
     fb = f(b) of opposite signs, or one of them 0) to ``tol``. Returns (mu, f(mu), evals + the
     map evaluations made)."""
@@ -719,8 +795,9 @@ def _brent(a, fa, b, fb, evals, p, speed, radius, slope, loads, fmax_o, fmax_i, 
 
 
 @nb.njit(cache=True, nogil=True)
-def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_param,
-               yn, yw, xn, xw, tol, mu_guess, out):
+def solve_into(
+    p, speed, radius, grade, side_slope, acceleration, model, model_param, yn, yw, xn, xw, tol, mu_guess, out
+):
     """Solve one steady-state turn (or straight run, radius = inf) into ``out``.
 
     ``grade`` theta [rad] (> 0 nose up), ``side_slope`` beta [rad] (> 0 left side higher),
@@ -732,24 +809,65 @@ def solve_into(p, speed, radius, grade, side_slope, acceleration, model, model_p
     a warm-started solve whose verdict is a failure is solved again cold (O_EVALS counts
     both), so every failure verdict is the cold start's.
     """
-    _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param,
-           yn, yw, xn, xw, tol, mu_guess, out)
-    if (out[O_REASON] != TRAVERSABLE and math.isfinite(mu_guess) and model == GENERAL
-            and not math.isinf(radius)):
+    _solve(
+        p,
+        speed,
+        radius,
+        grade,
+        side_slope,
+        acceleration,
+        model,
+        model_param,
+        yn,
+        yw,
+        xn,
+        xw,
+        tol,
+        mu_guess,
+        out,
+    )
+    if (
+        out[O_REASON] != TRAVERSABLE
+        and math.isfinite(mu_guess)
+        and model == GENERAL
+        and not math.isinf(radius)
+    ):
         evals = out[O_EVALS]
-        _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param,
-               yn, yw, xn, xw, tol, _NAN, out)
+        _solve(
+            p,
+            speed,
+            radius,
+            grade,
+            side_slope,
+            acceleration,
+            model,
+            model_param,
+            yn,
+            yw,
+            xn,
+            xw,
+            tol,
+            _NAN,
+            out,
+        )
         out[O_EVALS] += evals
 
 
 @nb.njit(cache=True)
-def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param,
-           yn, yw, xn, xw, tol, mu_guess, out):
+def _solve(
+    p, speed, radius, grade, side_slope, acceleration, model, model_param, yn, yw, xn, xw, tol, mu_guess, out
+):
     """``solve_into`` without the cold re-solve of a failing warm start."""
     for k in range(N_OUT):
         out[k] = _NAN
-    w, h, tread, length, width, r = (p[P_WEIGHT], p[P_CG_HEIGHT], p[P_TREAD], p[P_LENGTH],
-                                      p[P_WIDTH], p[P_SPROCKET])
+    w, h, tread, length, width, r = (
+        p[P_WEIGHT],
+        p[P_CG_HEIGHT],
+        p[P_TREAD],
+        p[P_LENGTH],
+        p[P_WIDTH],
+        p[P_SPROCKET],
+    )
     tan_phi = p[P_TAN_PHI]
     out[O_EVALS] = 0.0
     out[O_RESIDUAL] = 0.0
@@ -765,8 +883,9 @@ def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param
     longitudinal = w * math.sin(grade) + w * acceleration / G  # L [N]
     transfer = h * w * q_acc / (tread * G)  # h Q / B [N]
     w_o, w_i = 0.5 * normal + transfer, 0.5 * normal - transfer  # W_o, W_i
-    mu_r = motion_resistance_at(0.5 * normal, width, length, p[P_BEKKER] != 0.0, p[P_BEKKER_N],
-                                p[P_BEKKER_K], p[P_CONE_INDEX])  # from the mean track load N/2
+    mu_r = motion_resistance_at(
+        0.5 * normal, width, length, p[P_BEKKER] != 0.0, p[P_BEKKER_N], p[P_BEKKER_K], p[P_CONE_INDEX]
+    )  # from the mean track load N/2
     slope = (q_acc, n_ratio, 0.5 * longitudinal, mu_r)
     out[O_MU_R] = mu_r
     out[O_N_O], out[O_N_I] = w_o, w_i
@@ -793,15 +912,19 @@ def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param
     else:
         if model == GENERAL:
             work = new_work(xn, PIVOT_REFINE if radius < 0.5 * tread else 1)  # _track_moment's scratch
-            mu = _fixed_point(p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work,
-                              tol, mu_guess, out)
+            mu = _fixed_point(
+                p, speed, radius, slope, loads, fmax_o, fmax_i, yn, yw, xn, xw, work, tol, mu_guess, out
+            )
         elif model == CONSTANT:
             mu = model_param
         else:  # WONG: mu_t = mu_max / (0.925 + 0.15 R/B)
             mu = model_param / (0.925 + 0.15 * radius / tread)
         q_abs = abs(q_acc)
-        if (math.isnan(mu) or mu <= q_abs / (G * n_ratio)
-                or length * q_abs / (2.0 * mu * G * n_ratio) >= radius):
+        if (
+            math.isnan(mu)
+            or mu <= q_abs / (G * n_ratio)
+            or length * q_abs / (2.0 * mu * G * n_ratio) >= radius
+        ):
             out[O_REASON] = LATERAL_SKID  # rule 1: |s0| >= R (or no lateral capacity left)
             return
         if rollover:
@@ -835,14 +958,44 @@ def _solve(p, speed, radius, grade, side_slope, acceleration, model, model_param
 
 
 @nb.njit(cache=True, parallel=True)
-def solve_many(p, speeds, radii, grades, side_slopes, accelerations, model, model_param,
-               yn, yw, xn, xw, tol, mu_guesses, out):
+def solve_many(
+    p,
+    speeds,
+    radii,
+    grades,
+    side_slopes,
+    accelerations,
+    model,
+    model_param,
+    yn,
+    yw,
+    xn,
+    xw,
+    tol,
+    mu_guesses,
+    out,
+):
     """``solve_into`` for each case k (speeds[k], radii[k], grades[k], side_slopes[k],
     accelerations[k], mu_guesses[k]) into out[k], in parallel threads. ``mu_guesses``: an
     array of the same length (NaN entries: cold start)."""
     for k in nb.prange(speeds.size):
-        solve_into(p, speeds[k], radii[k], grades[k], side_slopes[k], accelerations[k], model,
-                   model_param, yn, yw, xn, xw, tol, mu_guesses[k], out[k])
+        solve_into(
+            p,
+            speeds[k],
+            radii[k],
+            grades[k],
+            side_slopes[k],
+            accelerations[k],
+            model,
+            model_param,
+            yn,
+            yw,
+            xn,
+            xw,
+            tol,
+            mu_guesses[k],
+            out[k],
+        )
 
 
 def pack(vehicle, soil, turn: str) -> np.ndarray:

@@ -114,23 +114,48 @@ def remainder(x, y):
     return math.copysign(1.0, x) * r
 
 
-SCALAR = SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, hypot=math.hypot,
-                         atan2=math.atan2, maximum=_maximum, minimum=_minimum, clip=_clip,
-                         where=_where, remainder=math.remainder)
+SCALAR = SimpleNamespace(
+    cos=math.cos,
+    sin=math.sin,
+    sqrt=math.sqrt,
+    hypot=math.hypot,
+    atan2=math.atan2,
+    maximum=_maximum,
+    minimum=_minimum,
+    clip=_clip,
+    where=_where,
+    remainder=math.remainder,
+)
 """Elementary functions for Python floats (``math``)."""
 
-ARRAY = SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, hypot=np.hypot,
-                        atan2=np.arctan2, maximum=np.maximum, minimum=np.minimum, clip=np.clip,
-                        where=np.where)
+ARRAY = SimpleNamespace(
+    cos=np.cos,
+    sin=np.sin,
+    sqrt=np.sqrt,
+    hypot=np.hypot,
+    atan2=np.arctan2,
+    maximum=np.maximum,
+    minimum=np.minimum,
+    clip=np.clip,
+    where=np.where,
+)
 """Elementary functions for numpy arrays (elementwise, broadcasting)."""
 
 _NUMBA = ModuleType("tracked_env.physics.kinematics.numba_scalars")
 """Elementary functions inside numba code: ``math``'s, CPython's hypot, the IEEE remainder
 and numba builds of the scalar helpers (a module, which numba resolves at compile time)."""
-for _name, _fn in (("cos", math.cos), ("sin", math.sin), ("sqrt", math.sqrt), ("hypot", hypot),
-                   ("atan2", math.atan2), ("maximum", nb.njit(_maximum)),
-                   ("minimum", nb.njit(_minimum)), ("clip", nb.njit(_clip)),
-                   ("where", nb.njit(_where)), ("remainder", remainder)):
+for _name, _fn in (
+    ("cos", math.cos),
+    ("sin", math.sin),
+    ("sqrt", math.sqrt),
+    ("hypot", hypot),
+    ("atan2", math.atan2),
+    ("maximum", nb.njit(_maximum)),
+    ("minimum", nb.njit(_minimum)),
+    ("clip", nb.njit(_clip)),
+    ("where", nb.njit(_where)),
+    ("remainder", remainder),
+):
     setattr(_NUMBA, _name, _fn)
 
 
@@ -173,16 +198,22 @@ def _geometry(xp, jit=None):
         if radius == math.inf:
             length = speed * dt
             nx, ny = g.straight_end(x, y, heading, length)
-            return (nx, ny, heading, x, y, 0.0,
-                    g.closest_on_straight(x, y, heading, length, gx, gy))
+            return (nx, ny, heading, x, y, 0.0, g.closest_on_straight(x, y, heading, length, gx, gy))
         ox, oy = g.turn_centre(x, y, heading, radius, s0, sigma)
         angle = g.turn_angle(speed, radius, sigma, dt)
         nx, ny = g.rotate_about(x, y, ox, oy, angle)
         closest = g.closest_on_arc(x, y, nx, ny, ox, oy, radius, sigma, angle, gx, gy)
         return nx, ny, xp.remainder(heading + angle, math.tau), ox, oy, angle, closest
 
-    for fn in (turn_centre, turn_angle, rotate_about, straight_end, closest_on_straight,
-               closest_on_arc, segment):
+    for fn in (
+        turn_centre,
+        turn_angle,
+        rotate_about,
+        straight_end,
+        closest_on_straight,
+        closest_on_arc,
+        segment,
+    ):
         setattr(g, fn.__name__, fn if jit is None else jit(fn))
     return g
 
@@ -239,7 +270,6 @@ def closest_on_arc(x, y, ex, ey, ox, oy, radius, sigma, angle, gx, gy, xp=SCALAR
     return _forms(xp).closest_on_arc(x, y, ex, ey, ox, oy, radius, sigma, angle, gx, gy)
 
 
-
 def steady_segment(x, y, heading, speed, radius, s0, sigma, dt, gx, gy):
     """One steady segment from (x, y, heading) in Python floats: ``speed`` [m/s] for ``dt``
     [s] on the CG radius ``radius`` [m] (``math.inf``: straight) with turn-centre shift
@@ -248,6 +278,7 @@ def steady_segment(x, y, heading, speed, radius, s0, sigma, dt, gx, gy):
     the heading is wrapped to [-pi, pi], and a straight segment reports O = (x, y), angle 0.
     In numba code: ``COMPILED.segment``, which returns the seven numbers flat.
     """
-    nx, ny, nh, ox, oy, angle, closest = _SCALAR_G.segment(x, y, heading, speed, radius, s0,
-                                                           sigma, dt, gx, gy)
+    nx, ny, nh, ox, oy, angle, closest = _SCALAR_G.segment(
+        x, y, heading, speed, radius, s0, sigma, dt, gx, gy
+    )
     return (nx, ny, nh), (ox, oy), angle, closest

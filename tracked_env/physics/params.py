@@ -16,17 +16,21 @@ G = 9.81
 MOTION_RESISTANCE_MODELS = ("auto", "bekker", "cone_index")
 
 
-def check_range(name: str, value, unit: str, low: float, high: float,
-                low_open: bool = True, high_open: bool = True) -> float:
+def check_range(
+    name: str, value, unit: str, low: float, high: float, low_open: bool = True, high_open: bool = True
+) -> float:
     """Return ``float(value)`` if it is a finite number inside the interval.
 
     ``name`` and ``unit`` go into the error message, e.g.
     ``speed [m/s] must be in (0, inf), got -1.0``. ``high=math.inf`` with
     ``high_open=False`` admits infinity itself (used for a straight-running radius).
     """
-    if value.__class__ is float and ((value > low) if low_open else (value >= low)) and (
-            (value < high) if high_open else (value <= high)):
-        return value   # the common case, first (NaN fails both tests)
+    if (
+        value.__class__ is float
+        and ((value > low) if low_open else (value >= low))
+        and ((value < high) if high_open else (value <= high))
+    ):
+        return value  # the common case, first (NaN fails both tests)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"{name} [{unit}] must be a number, got {value!r}")
     v = float(value)
@@ -86,11 +90,17 @@ class Vehicle:
         for key, (unit, lo, hi, lo_open) in ranges.items():
             object.__setattr__(self, key, check_range(key, getattr(self, key), unit, lo, hi, lo_open))
         half_b = self.tread_m / 2
-        object.__setattr__(self, "cg_offset_lateral_m", check_range(
-            "cg_offset_lateral_m", self.cg_offset_lateral_m, "m", -half_b, half_b))
+        object.__setattr__(
+            self,
+            "cg_offset_lateral_m",
+            check_range("cg_offset_lateral_m", self.cg_offset_lateral_m, "m", -half_b, half_b),
+        )
         half_l = self.track_length_m / 2
-        object.__setattr__(self, "cg_offset_longitudinal_m", check_range(
-            "cg_offset_longitudinal_m", self.cg_offset_longitudinal_m, "m", -half_l, half_l))
+        object.__setattr__(
+            self,
+            "cg_offset_longitudinal_m",
+            check_range("cg_offset_longitudinal_m", self.cg_offset_longitudinal_m, "m", -half_l, half_l),
+        )
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name must be a non-empty string, got {self.name!r}")
         _check_description(self.description)
@@ -162,16 +172,20 @@ class Soil:
                 object.__setattr__(self, key, check_range(key, value, unit, lo, hi, lo_open))
         given = [getattr(self, k) is not None for k in ("bekker_n", "bekker_kc", "bekker_kphi")]
         if any(given) and not all(given):
-            raise ValueError("bekker_n, bekker_kc [N/m^(n+1)] and bekker_kphi [N/m^(n+2)] "
-                             "must be given together")
+            raise ValueError(
+                "bekker_n, bekker_kc [N/m^(n+1)] and bekker_kphi [N/m^(n+2)] must be given together"
+            )
         if not self.has_bekker and self.cone_index_pa is None:
-            raise ValueError("a soil needs the Bekker set (bekker_n, bekker_kc, bekker_kphi) "
-                             "or cone_index_pa [Pa], or both")
+            raise ValueError(
+                "a soil needs the Bekker set (bekker_n, bekker_kc, bekker_kphi) "
+                "or cone_index_pa [Pa], or both"
+            )
         if self.has_bekker and self.bekker_kc == 0.0 and self.bekker_kphi == 0.0:
             raise ValueError("bekker_kc [N/m^(n+1)] and bekker_kphi [N/m^(n+2)] cannot both be 0")
         if self.motion_resistance not in MOTION_RESISTANCE_MODELS:
-            raise ValueError(f"motion_resistance must be one of {MOTION_RESISTANCE_MODELS}, "
-                             f"got {self.motion_resistance!r}")
+            raise ValueError(
+                f"motion_resistance must be one of {MOTION_RESISTANCE_MODELS}, got {self.motion_resistance!r}"
+            )
         if self.motion_resistance == "bekker" and not self.has_bekker:
             raise ValueError("motion_resistance 'bekker' needs bekker_n, bekker_kc and bekker_kphi")
         if self.motion_resistance == "cone_index" and self.cone_index_pa is None:

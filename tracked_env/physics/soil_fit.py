@@ -41,9 +41,25 @@ import numpy as np
 from tracked_env.config import ConfigError
 from tracked_env.physics.params import Soil
 
-__all__ = ["SHEAR_COLUMNS", "SINKAGE_COLUMNS", "OPTIONAL_COLUMNS", "Curves", "ParameterFit",
-           "Envelope", "ShearFit", "SinkageFit", "read_shear", "read_sinkage", "fit_shear",
-           "fit_sinkage", "shear_stress", "plate_pressure", "CONFIDENCE", "SoilFit", "fit_soil"]
+__all__ = [
+    "SHEAR_COLUMNS",
+    "SINKAGE_COLUMNS",
+    "OPTIONAL_COLUMNS",
+    "Curves",
+    "ParameterFit",
+    "Envelope",
+    "ShearFit",
+    "SinkageFit",
+    "read_shear",
+    "read_sinkage",
+    "fit_shear",
+    "fit_sinkage",
+    "shear_stress",
+    "plate_pressure",
+    "CONFIDENCE",
+    "SoilFit",
+    "fit_soil",
+]
 
 CONFIDENCE = 0.95
 """Level of the reported confidence intervals [-]."""
@@ -105,7 +121,7 @@ class Curves:
         keep = np.zeros(self.x.size, dtype=bool)
         for k in range(self.n_curves):
             rows = np.flatnonzero(self.curve == k)
-            keep[rows[:int(np.argmax(self.y[rows])) + 1]] = True
+            keep[rows[: int(np.argmax(self.y[rows])) + 1]] = True
         return keep
 
     def curve_level(self) -> np.ndarray:
@@ -113,18 +129,18 @@ class Curves:
         return np.array([self.level[self.curve == k][0] for k in range(self.n_curves)])
 
 
-def _number(text: str, where: str, column: str, unit: str, low: float, high: float,
-            low_open: bool) -> float:
+def _number(text: str, where: str, column: str, unit: str, low: float, high: float, low_open: bool) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise ConfigError(f"{where}, column {column} [{unit}]: expected a number, "
-                          f"got {text!r}") from None
+        raise ConfigError(f"{where}, column {column} [{unit}]: expected a number, got {text!r}") from None
     inside = (value > low if low_open else value >= low) and value < high
     if not (math.isfinite(value) and inside):
         hint = " (a length in mm given as m?)" if unit == "m" and value >= high else ""
-        raise ConfigError(f"{where}, column {column} [{unit}] must be in "
-                          f"{'(' if low_open else '['}{low:g}, {high:g}), got {text!r}{hint}")
+        raise ConfigError(
+            f"{where}, column {column} [{unit}] must be in "
+            f"{'(' if low_open else '['}{low:g}, {high:g}), got {text!r}{hint}"
+        )
     return value
 
 
@@ -147,34 +163,46 @@ def _read(paths, kind: str) -> Curves:
         header = [h.strip() for h in rows[0]] if rows else []
         unknown = [h for h in header if h not in allowed]
         if unknown:
-            raise ConfigError(f"{path}, line 1: unknown column(s) {', '.join(map(repr, unknown))}; "
-                              f"a {kind} test has the columns {', '.join(allowed[:3])} "
-                              f"(SI units) and optionally {', '.join(allowed[3:])}")
+            raise ConfigError(
+                f"{path}, line 1: unknown column(s) {', '.join(map(repr, unknown))}; "
+                f"a {kind} test has the columns {', '.join(allowed[:3])} "
+                f"(SI units) and optionally {', '.join(allowed[3:])}"
+            )
         missing = [c for c in required if c not in header]
         if missing:
-            raise ConfigError(f"{path}, line 1: missing column(s) {', '.join(missing)} "
-                              f"(a {kind} test needs {', '.join(required)})")
+            raise ConfigError(
+                f"{path}, line 1: missing column(s) {', '.join(missing)} "
+                f"(a {kind} test needs {', '.join(required)})"
+            )
         if len(rows) < 2:
             raise ConfigError(f"{path}: no data rows below the header")
         first, key = len(x), None
         for lineno, row in enumerate(rows[1:], start=2):
             where = f"{path}, line {lineno}"
             if len(row) != len(header):
-                raise ConfigError(f"{where}: expected {len(header)} values "
-                                  f"({', '.join(header)}), got {len(row)}")
+                raise ConfigError(
+                    f"{where}: expected {len(header)} values ({', '.join(header)}), got {len(row)}"
+                )
             cells = dict(zip(header, (c.strip() for c in row)))
-            vals = {c: _number(cells[c], where, c, *numeric[c]) for c in numeric
-                    if c in cells and (c in required or cells[c] != "")}
+            vals = {
+                c: _number(cells[c], where, c, *numeric[c])
+                for c in numeric
+                if c in cells and (c in required or cells[c] != "")
+            }
             this = (cells.get("record", ""), vals[level_col])
             if this != key:
                 if any(lab == (str(path), *this) for lab in labels):
-                    raise ConfigError(f"{where}: the curve {this[0] or level_col} = "
-                                      f"{this[1]:g} starts again; keep each curve's rows together")
+                    raise ConfigError(
+                        f"{where}: the curve {this[0] or level_col} = "
+                        f"{this[1]:g} starts again; keep each curve's rows together"
+                    )
                 labels.append((str(path), *this))
                 key = this
             elif vals[x_col] < x[-1]:
-                raise ConfigError(f"{where}, column {x_col} [m]: the readings of a curve must not "
-                                  f"go back; got {vals[x_col]:g} m after {x[-1]:g} m")
+                raise ConfigError(
+                    f"{where}, column {x_col} [m]: the readings of a curve must not "
+                    f"go back; got {vals[x_col]:g} m after {x[-1]:g} m"
+                )
             x.append(vals[x_col])
             y.append(vals[y_col])
             level.append(vals[level_col])
@@ -183,29 +211,40 @@ def _read(paths, kind: str) -> Curves:
         for column in (level_col, y_col) if kind == "shear" else (y_col,):
             top = max(y[first:]) if column == y_col else max(level[first:])
             if top < STRESS_FLOOR_PA:
-                raise ConfigError(f"{path}, column {column} [Pa]: the largest value is {top:g} Pa, "
-                                  f"below {STRESS_FLOOR_PA:g} Pa: the values look like kPa; give "
-                                  "them in Pa")
+                raise ConfigError(
+                    f"{path}, column {column} [Pa]: the largest value is {top:g} Pa, "
+                    f"below {STRESS_FLOOR_PA:g} Pa: the values look like kPa; give "
+                    "them in Pa"
+                )
     counts = np.bincount(curve)
     short = [labels[k] for k in np.flatnonzero(counts < 3)]
     if short:
         src, rec, lev = short[0]
-        raise ConfigError(f"{src}: the curve {rec or level_col} = {lev:g} has {counts[labels.index(short[0])]} "
-                          "reading(s); a curve needs at least 3")
-    return Curves(kind=kind, x=np.array(x), y=np.array(y), level=np.array(level),
-                  bound=np.array(bound), curve=np.array(curve),
-                  labels=tuple(rec or f"{Path(src).name} {level_col} = {lev:g}"
-                               for src, rec, lev in labels),
-                  sources=tuple(str(p) for p in paths))
+        raise ConfigError(
+            f"{src}: the curve {rec or level_col} = {lev:g} has {counts[labels.index(short[0])]} "
+            "reading(s); a curve needs at least 3"
+        )
+    return Curves(
+        kind=kind,
+        x=np.array(x),
+        y=np.array(y),
+        level=np.array(level),
+        bound=np.array(bound),
+        curve=np.array(curve),
+        labels=tuple(rec or f"{Path(src).name} {level_col} = {lev:g}" for src, rec, lev in labels),
+        sources=tuple(str(p) for p in paths),
+    )
 
 
 def read_shear(paths) -> Curves:
     """The shear-test readings of the CSV files ``paths`` (one path or several), checked."""
     curves = _read(paths, "shear")
     if np.unique(curves.level).size < 2:
-        raise ConfigError(f"{', '.join(curves.sources)}: shear tests at {np.unique(curves.level).size} "
-                          "normal stress; c and phi need at least 2 different normal stresses "
-                          "(normal_stress_pa [Pa])")
+        raise ConfigError(
+            f"{', '.join(curves.sources)}: shear tests at {np.unique(curves.level).size} "
+            "normal stress; c and phi need at least 2 different normal stresses "
+            "(normal_stress_pa [Pa])"
+        )
     return curves
 
 
@@ -213,8 +252,10 @@ def read_sinkage(paths) -> Curves:
     """The plate-sinkage readings of the CSV files ``paths`` (one path or several), checked."""
     curves = _read(paths, "sinkage")
     if np.unique(curves.level).size < 2:
-        raise ConfigError(f"{', '.join(curves.sources)}: plate tests of {np.unique(curves.level).size} "
-                          "plate size; k_c and k_phi need at least 2 different plate widths (b_m [m])")
+        raise ConfigError(
+            f"{', '.join(curves.sources)}: plate tests of {np.unique(curves.level).size} "
+            "plate size; k_c and k_phi need at least 2 different plate widths (b_m [m])"
+        )
     return curves
 
 
@@ -275,7 +316,7 @@ class ParameterFit:
     def rms_bound(self) -> float | None:
         """RMS reading bound of the fitted readings [Pa], None when the files give none."""
         b = self.curves.bound[self.used]
-        return None if np.isnan(b).any() else float(np.sqrt(np.mean(b ** 2)))
+        return None if np.isnan(b).any() else float(np.sqrt(np.mean(b**2)))
 
     def value(self, name: str) -> float:
         """The fitted value of Soil field ``name`` in its unit."""
@@ -290,7 +331,7 @@ class ParameterFit:
     def interval(self, name: str, level: float = CONFIDENCE) -> tuple[float, float]:
         """The ``level`` confidence interval of ``name`` in its unit (Student t on the fitted
         coordinate, cut at the bounds of the search, mapped back through exp for a log one)."""
-        from scipy.special import stdtrit   # the Student t quantile; imported here, see below
+        from scipy.special import stdtrit  # the Student t quantile; imported here, see below
 
         k = self.parameters.index(name)
         half = stdtrit(self.dof, 0.5 + level / 2) * self.sd(name)
@@ -349,12 +390,12 @@ def _envelope(name: str, sigma: np.ndarray, tau: np.ndarray) -> Envelope:
         cov = s2 * np.linalg.inv(a.T @ a)
         c_sd = float(math.sqrt(cov[0, 0]))
         phi_sd = float(math.degrees(math.sqrt(cov[1, 1]) / (1.0 + coef[1] ** 2)))
-    return Envelope(name, sigma, tau, float(coef[0]), float(math.degrees(math.atan(coef[1]))),
-                    c_sd, phi_sd)
+    return Envelope(name, sigma, tau, float(coef[0]), float(math.degrees(math.atan(coef[1]))), c_sd, phi_sd)
 
 
-def _least_squares(fn, curves: Curves, x0, lower, upper, parameters, log_parameters, cls,
-                   **extra) -> ParameterFit:
+def _least_squares(
+    fn, curves: Curves, x0, lower, upper, parameters, log_parameters, cls, **extra
+) -> ParameterFit:
     """Fit ``fn(theta, x, level) -> y`` to the rising branch of ``curves`` from ``x0`` within
     [lower, upper] (scipy.optimize.least_squares, trust-region reflective)."""
     # imported here, as stdtrit above: ``import tracked_env`` (which exports fit_soil) need not
@@ -365,28 +406,52 @@ def _least_squares(fn, curves: Curves, x0, lower, upper, parameters, log_paramet
     x, y, level = curves.x[used], curves.y[used], curves.level[used]
     dof = int(used.sum()) - len(parameters)
     if dof < 1:
-        raise ConfigError(f"{', '.join(curves.sources)}: {int(used.sum())} readings on the rising "
-                          f"branches for {len(parameters)} parameters; give more readings")
+        raise ConfigError(
+            f"{', '.join(curves.sources)}: {int(used.sum())} readings on the rising "
+            f"branches for {len(parameters)} parameters; give more readings"
+        )
     x0 = np.clip(np.asarray(x0, dtype=float), lower, upper)
-    sol = least_squares(lambda th: fn(th, x, level) - y, x0, bounds=(lower, upper), x_scale="jac",
-                        method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=10_000)
+    sol = least_squares(
+        lambda th: fn(th, x, level) - y,
+        x0,
+        bounds=(lower, upper),
+        x_scale="jac",
+        method="trf",
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-12,
+        max_nfev=10_000,
+    )
     jtj = sol.jac.T @ sol.jac
     if not sol.success or np.linalg.matrix_rank(jtj) < len(parameters):
-        raise ConfigError(f"{', '.join(curves.sources)}: the readings do not determine "
-                          f"{', '.join(parameters)} (least squares: {sol.message})")
-    covariance = float(np.sum(sol.fun ** 2)) / dof * np.linalg.inv(jtj)
+        raise ConfigError(
+            f"{', '.join(curves.sources)}: the readings do not determine "
+            f"{', '.join(parameters)} (least squares: {sol.message})"
+        )
+    covariance = float(np.sum(sol.fun**2)) / dof * np.linalg.inv(jtj)
     covariance = 0.5 * (covariance + covariance.T)
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     span = upper - lower
-    near_low, near_high = (np.abs(sol.x - b) <= 1e-6 * np.where(np.isfinite(span), span,
-                                                                 np.maximum(np.abs(sol.x), 1.0))
-                           for b in (lower, upper))
+    near_low, near_high = (
+        np.abs(sol.x - b) <= 1e-6 * np.where(np.isfinite(span), span, np.maximum(np.abs(sol.x), 1.0))
+        for b in (lower, upper)
+    )
     near = near_low | near_high
-    sol.x = np.where(near_low, lower, np.where(near_high, upper, sol.x))   # on the bound exactly
-    return cls(curves=curves, parameters=tuple(parameters), log_parameters=tuple(log_parameters),
-               estimate=sol.x, covariance=covariance, used=used,
-               model=fn(sol.x, curves.x, curves.level), dof=dof, lower=lower, upper=upper,
-               at_bound=tuple(p for p, b in zip(parameters, near) if b), **extra)
+    sol.x = np.where(near_low, lower, np.where(near_high, upper, sol.x))  # on the bound exactly
+    return cls(
+        curves=curves,
+        parameters=tuple(parameters),
+        log_parameters=tuple(log_parameters),
+        estimate=sol.x,
+        covariance=covariance,
+        used=used,
+        model=fn(sol.x, curves.x, curves.level),
+        dof=dof,
+        lower=lower,
+        upper=upper,
+        at_bound=tuple(p for p, b in zip(parameters, near) if b),
+        **extra,
+    )
 
 
 SHEAR_PARAMETERS = ("cohesion_pa", "friction_angle_deg", "shear_deformation_modulus_m")
@@ -396,21 +461,38 @@ SINKAGE_PARAMETERS = ("bekker_n", "bekker_kc", "bekker_kphi")
 def fit_shear(curves: Curves) -> ShearFit:
     """Fit c [Pa] >= 0, phi [deg] in (0, 90) and K [m] in (1e-6, 1) to the rising branches of
     the shear ``curves`` (:func:`read_shear`), jointly over all of them."""
-    peak = _envelope("peak", curves.curve_level(),
-                     np.array([curves.y[curves.curve == k].max() for k in range(curves.n_curves)]))
-    residual = _envelope("residual", curves.curve_level(),
-                         np.array([curves.y[curves.curve == k][-1] for k in range(curves.n_curves)]))
+    peak = _envelope(
+        "peak",
+        curves.curve_level(),
+        np.array([curves.y[curves.curve == k].max() for k in range(curves.n_curves)]),
+    )
+    residual = _envelope(
+        "residual",
+        curves.curve_level(),
+        np.array([curves.y[curves.curve == k][-1] for k in range(curves.n_curves)]),
+    )
     # start from the peak envelope and the displacement at 63 % (1 - 1/e) of each curve's peak
-    j63 = [curves.x[curves.curve == k][np.argmax(curves.y[curves.curve == k] >= 0.632 * tau)]
-           for k, tau in enumerate(peak.shear_stress_pa)]
+    j63 = [
+        curves.x[curves.curve == k][np.argmax(curves.y[curves.curve == k] >= 0.632 * tau)]
+        for k, tau in enumerate(peak.shear_stress_pa)
+    ]
     x0 = [max(peak.cohesion_pa, 0.0), peak.friction_angle_deg, math.log(max(np.median(j63), 1e-5))]
 
     def model(theta, j, sigma):
         return shear_stress(j, sigma, theta[0], theta[1], math.exp(theta[2]))
 
-    return _least_squares(model, curves, x0, [0.0, 1e-3, math.log(1e-6)], [1e6, 89.999, 0.0],
-                          SHEAR_PARAMETERS, ("shear_deformation_modulus_m",), ShearFit,
-                          peak_envelope=peak, residual_envelope=residual)
+    return _least_squares(
+        model,
+        curves,
+        x0,
+        [0.0, 1e-3, math.log(1e-6)],
+        [1e6, 89.999, 0.0],
+        SHEAR_PARAMETERS,
+        ("shear_deformation_modulus_m",),
+        ShearFit,
+        peak_envelope=peak,
+        residual_envelope=residual,
+    )
 
 
 def fit_sinkage(curves: Curves) -> SinkageFit:
@@ -418,20 +500,30 @@ def fit_sinkage(curves: Curves) -> SinkageFit:
     plate ``curves`` (:func:`read_sinkage`), jointly over all plate sizes."""
     used = curves.rising_branch() & (curves.x > 0) & (curves.y > 0)
     if used.sum() < 3:
-        raise ConfigError(f"{', '.join(curves.sources)}: fewer than 3 readings with sinkage > 0 "
-                          "and pressure > 0")
+        raise ConfigError(
+            f"{', '.join(curves.sources)}: fewer than 3 readings with sinkage > 0 and pressure > 0"
+        )
     # start: n from a log-log line through all readings, then k_c, k_phi linear in 1/b
     slope, _ = np.polyfit(np.log(curves.x[used]), np.log(curves.y[used]), 1)
     n0 = float(np.clip(slope, 0.05, 4.9))
     kb = curves.y[used] / curves.x[used] ** n0
-    (kc0, kphi0), *_ = np.linalg.lstsq(np.column_stack([1 / curves.level[used],
-                                                        np.ones(used.sum())]), kb, rcond=None)
+    (kc0, kphi0), *_ = np.linalg.lstsq(
+        np.column_stack([1 / curves.level[used], np.ones(used.sum())]), kb, rcond=None
+    )
 
     def model(theta, z, b):
         return plate_pressure(z, b, theta[0], theta[1], theta[2])
 
-    return _least_squares(model, curves, [n0, kc0, kphi0], [1e-3, -np.inf, -np.inf],
-                          [5.0 - 1e-9, np.inf, np.inf], SINKAGE_PARAMETERS, (), SinkageFit)
+    return _least_squares(
+        model,
+        curves,
+        [n0, kc0, kphi0],
+        [1e-3, -np.inf, -np.inf],
+        [5.0 - 1e-9, np.inf, np.inf],
+        SINKAGE_PARAMETERS,
+        (),
+        SinkageFit,
+    )
 
 
 @dataclass(frozen=True)
@@ -463,17 +555,21 @@ class SoilFit:
         k = 0
         for f in self.fits:
             p = len(f.parameters)
-            cov[k:k + p, k:k + p] = f.covariance
+            cov[k : k + p, k : k + p] = f.covariance
             k += p
-        return {"multivariate_normal": {
-            "parameters": names,
-            "log_parameters": [p for f in self.fits for p in f.log_parameters],
-            "mean": [float(v) for f in self.fits for v in f.estimate],
-            "covariance": [[float(v) for v in row] for row in cov]}}
+        return {
+            "multivariate_normal": {
+                "parameters": names,
+                "log_parameters": [p for f in self.fits for p in f.log_parameters],
+                "mean": [float(v) for f in self.fits for v in f.estimate],
+                "covariance": [[float(v) for v in row] for row in cov],
+            }
+        }
 
 
-def fit_soil(shear, sinkage=None, cone_index_pa: float | None = None, base=None,
-             name: str = "fitted-soil") -> SoilFit:
+def fit_soil(
+    shear, sinkage=None, cone_index_pa: float | None = None, base=None, name: str = "fitted-soil"
+) -> SoilFit:
     """A Soil from measured tests: c, phi and K from the shear-test CSV files ``shear``, n, k_c
     and k_phi from the plate-sinkage files ``sinkage`` (optional), the cone index
     ``cone_index_pa`` [Pa] (optional, e.g. from a cone penetrometer), the rest from ``base`` (a
@@ -484,9 +580,12 @@ def fit_soil(shear, sinkage=None, cone_index_pa: float | None = None, base=None,
 
     shear_fit = fit_shear(read_shear(shear))
     sinkage_fit = fit_sinkage(read_sinkage(sinkage)) if sinkage else None
-    values = {"name": name, "motion_resistance": "auto",
-              "description": "fitted by tracked-env fit-soil to " + ", ".join(
-                  Path(s).name for f in (shear_fit, sinkage_fit) if f for s in f.curves.sources)}
+    values = {
+        "name": name,
+        "motion_resistance": "auto",
+        "description": "fitted by tracked-env fit-soil to "
+        + ", ".join(Path(s).name for f in (shear_fit, sinkage_fit) if f for s in f.curves.sources),
+    }
     base_name = None
     if base is not None:
         base_soil = load_soil(base)
@@ -498,9 +597,11 @@ def fit_soil(shear, sinkage=None, cone_index_pa: float | None = None, base=None,
     if cone_index_pa is not None:
         values["cone_index_pa"] = cone_index_pa
     if not any(values.get(k) is not None for k in ("bekker_n", "cone_index_pa")):
-        raise ConfigError("fit-soil: the soil needs a motion resistance model: give sinkage tests "
-                          "(--sinkage), a cone index (--cone-index PA) or a base soil that has one "
-                          "(--base)")
+        raise ConfigError(
+            "fit-soil: the soil needs a motion resistance model: give sinkage tests "
+            "(--sinkage), a cone index (--cone-index PA) or a base soil that has one "
+            "(--base)"
+        )
     try:
         soil = Soil(**values)
     except ValueError as exc:

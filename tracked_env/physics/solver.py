@@ -71,7 +71,7 @@ def _graded(n: int):
     """Gauss-Legendre on [0, 1] mapped by t -> t^GRADING: (nodes, weights)."""
     x, w = np.polynomial.legendre.leggauss(n)
     t = 0.5 * (x + 1.0)
-    return t ** GRADING, 0.5 * w * GRADING * t ** (GRADING - 1)
+    return t**GRADING, 0.5 * w * GRADING * t ** (GRADING - 1)
 
 
 def _nodes(n_y: int, n_x: int):
@@ -196,8 +196,26 @@ OUTPUT_KEYS = _FIELD_NAMES[:20]
 """Keys of ``TurnResult.to_dict()`` and of ``tracked-env predict --json``."""
 
 # output slot of each float field (the first 20 fields minus traversable/reason)
-_SLOTS = (K.O_MU_T, K.O_MU_R, K.O_S0, K.O_FO, K.O_FI, K.O_FMAX_O, K.O_FMAX_I, K.O_U_O, K.O_U_I,
-          K.O_MARGIN, K.O_I_O, K.O_I_I, K.O_W_O, K.O_W_I, K.O_T_O, K.O_T_I, K.O_N_O, K.O_N_I)
+_SLOTS = (
+    K.O_MU_T,
+    K.O_MU_R,
+    K.O_S0,
+    K.O_FO,
+    K.O_FI,
+    K.O_FMAX_O,
+    K.O_FMAX_I,
+    K.O_U_O,
+    K.O_U_I,
+    K.O_MARGIN,
+    K.O_I_O,
+    K.O_I_I,
+    K.O_W_O,
+    K.O_W_I,
+    K.O_T_O,
+    K.O_T_I,
+    K.O_N_O,
+    K.O_N_I,
+)
 _FLOAT_KEYS = OUTPUT_KEYS[2:]
 _SLOT_INDEX = np.array(_SLOTS)
 
@@ -222,10 +240,20 @@ def turn_result(out, speed, radius, turn, grade, side_slope, acceleration) -> Tu
     # in the field order of TurnResult (traversable, reason, the _FLOAT_KEYS, the inputs,
     # evaluations, residual); NaN (no value) becomes None
     return TurnResult._from_fields(
-        (code == K.TRAVERSABLE, _REASON_OF_CODE[code],
-         *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
-         speed, radius, turn, grade, side_slope, acceleration,
-         int(values[K.O_EVALS]), abs(values[K.O_RESIDUAL])))
+        (
+            code == K.TRAVERSABLE,
+            _REASON_OF_CODE[code],
+            *[None if v != v else v for v in map(values.__getitem__, _SLOTS)],
+            speed,
+            radius,
+            turn,
+            grade,
+            side_slope,
+            acceleration,
+            int(values[K.O_EVALS]),
+            abs(values[K.O_RESIDUAL]),
+        )
+    )
 
 
 @lru_cache(maxsize=4096)
@@ -241,10 +269,13 @@ def _model(vehicle: Vehicle, soil: Soil, lateral: LateralModel) -> tuple[int, fl
     if isinstance(lateral, WongEmpirical):
         mu_max = lateral.mu_max
         if mu_max is None:
-            mu_max = soil.tan_phi + (2 * vehicle.track_width_m * vehicle.track_length_m
-                                     * soil.cohesion_pa / vehicle.weight_n)
+            mu_max = soil.tan_phi + (
+                2 * vehicle.track_width_m * vehicle.track_length_m * soil.cohesion_pa / vehicle.weight_n
+            )
         return K.WONG, mu_max
-    raise ValueError(f"lateral must be GeneralTheory(), ConstantMuT(mu_t) or WongEmpirical(), got {lateral!r}")
+    raise ValueError(
+        f"lateral must be GeneralTheory(), ConstantMuT(mu_t) or WongEmpirical(), got {lateral!r}"
+    )
 
 
 def _check_common(vehicle, soil, turn, quadrature) -> None:
@@ -266,17 +297,22 @@ def plain_arguments(speed, grade, side_slope, acceleration, mu_guess) -> bool:
     ``mu_guess`` need neither conversion nor checks: floats inside their ranges (mu_guess
     None or a float > 0). The common case, tested first; also for callers that run
     ``kernel.solve_into`` themselves (``tracked_env.terrain.drive.SolverJudge``)."""
-    return (speed.__class__ is float and 0.0 < speed <= MAX_SPEED_M_S
-            and grade.__class__ is float and -_HALF_PI < grade < _HALF_PI
-            and side_slope.__class__ is float and -_HALF_PI < side_slope < _HALF_PI
-            and acceleration.__class__ is float and -math.inf < acceleration < math.inf
-            and (mu_guess is None or mu_guess.__class__ is float and 0.0 < mu_guess < math.inf))
+    return (
+        speed.__class__ is float
+        and 0.0 < speed <= MAX_SPEED_M_S
+        and grade.__class__ is float
+        and -_HALF_PI < grade < _HALF_PI
+        and side_slope.__class__ is float
+        and -_HALF_PI < side_slope < _HALF_PI
+        and acceleration.__class__ is float
+        and -math.inf < acceleration < math.inf
+        and (mu_guess is None or mu_guess.__class__ is float and 0.0 < mu_guess < math.inf)
+    )
 
 
 def _angle(name: str, value) -> float:
     """``value`` [rad] as a float if finite and inside (-pi/2, pi/2), else ``ValueError``."""
-    if (isinstance(value, bool) or not isinstance(value, (int, float))
-            or not abs(float(value)) < math.pi / 2):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(float(value)) < math.pi / 2:
         raise ValueError(f"{name} [rad] must be finite and in (-pi/2, pi/2), got {value!r}")
     return float(value)
 
@@ -291,16 +327,25 @@ def _mu_guess(value) -> float:
     """``mu_guess`` as the kernel takes it (NaN: none), else ``ValueError``."""
     if value is None:
         return math.nan
-    if (isinstance(value, bool) or not isinstance(value, (int, float))
-            or not 0.0 < value < math.inf):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value < math.inf:
         raise ValueError(f"mu_guess [-] must be None or a finite number > 0, got {value!r}")
     return float(value)
 
 
-def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, turn: str = "left",
-               grade: float = 0.0, side_slope: float = 0.0, acceleration: float = 0.0,
-               lateral: LateralModel = GeneralTheory(),
-               quadrature: Quadrature = DEFAULT_QUADRATURE, mu_guess: float | None = None) -> TurnResult:
+def solve_turn(
+    vehicle: Vehicle,
+    soil: Soil,
+    speed: float,
+    radius: float,
+    *,
+    turn: str = "left",
+    grade: float = 0.0,
+    side_slope: float = 0.0,
+    acceleration: float = 0.0,
+    lateral: LateralModel = GeneralTheory(),
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    mu_guess: float | None = None,
+) -> TurnResult:
     """Steady-state turn of ``vehicle`` on ``soil`` at CG speed ``speed`` [m/s], in (0, 1000],
     and CG turning radius ``radius`` [m], in (0, inf] (inf = straight running).
 
@@ -331,8 +376,23 @@ def solve_turn(vehicle: Vehicle, soil: Soil, speed: float, radius: float, *, tur
     model, param = _model(vehicle, soil, lateral)
     out = np.empty(K.N_OUT)
     yn, yw, xn, xw = quadrature.nodes()
-    K.solve_into(_params(vehicle, soil, turn), speed, radius, grade, side_slope, acceleration,
-                 model, param, yn, yw, xn, xw, quadrature.tol, guess, out)
+    K.solve_into(
+        _params(vehicle, soil, turn),
+        speed,
+        radius,
+        grade,
+        side_slope,
+        acceleration,
+        model,
+        param,
+        yn,
+        yw,
+        xn,
+        xw,
+        quadrature.tol,
+        guess,
+        out,
+    )
     return turn_result(out, speed, radius, turn, grade, side_slope, acceleration)
 
 
@@ -373,10 +433,20 @@ class TurnBatch:
         return self.traversable.shape
 
 
-def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "left",
-                grade=0.0, side_slope=0.0, acceleration=0.0,
-                lateral: LateralModel = GeneralTheory(),
-                quadrature: Quadrature = DEFAULT_QUADRATURE, mu_guess=None) -> TurnBatch:
+def solve_turns(
+    vehicle: Vehicle,
+    soil: Soil,
+    speeds,
+    radii,
+    *,
+    turn: str = "left",
+    grade=0.0,
+    side_slope=0.0,
+    acceleration=0.0,
+    lateral: LateralModel = GeneralTheory(),
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    mu_guess=None,
+) -> TurnBatch:
     """``solve_turn`` over broadcast arrays of speeds [m/s], radii [m] (inf = straight) and,
     optionally, grades [rad], side slopes [rad] and longitudinal accelerations [m/s^2]
     (keywords ``grade``, ``side_slope``, ``acceleration``, as in ``solve_turn``).
@@ -384,13 +454,14 @@ def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "lef
     each finite and > 0 or NaN (no guess for that case)."""
     _check_common(vehicle, soil, turn, quadrature)
     guesses = math.nan if mu_guess is None else mu_guess
-    speeds, radii, grades, sides, accels, guesses = np.broadcast_arrays(*(
-        np.asarray(x, dtype=float)
-        for x in (speeds, radii, grade, side_slope, acceleration, guesses)))
+    speeds, radii, grades, sides, accels, guesses = np.broadcast_arrays(
+        *(np.asarray(x, dtype=float) for x in (speeds, radii, grade, side_slope, acceleration, guesses))
+    )
     bad = ~(np.isnan(guesses) | ((guesses > 0) & (guesses < math.inf)))
     if bad.any():
-        raise ValueError(f"mu_guess [-] must be NaN (no guess) or finite and > 0, "
-                         f"got {guesses[bad].flat[0]!r}")
+        raise ValueError(
+            f"mu_guess [-] must be NaN (no guess) or finite and > 0, got {guesses[bad].flat[0]!r}"
+        )
     bad = ~((speeds > 0) & (speeds <= MAX_SPEED_M_S))
     if bad.any():
         raise ValueError(f"speeds [m/s] must be in (0, {MAX_SPEED_M_S:g}], got {speeds[bad].flat[0]!r}")
@@ -408,12 +479,33 @@ def solve_turns(vehicle: Vehicle, soil: Soil, speeds, radii, *, turn: str = "lef
     flat = [np.ascontiguousarray(x.ravel()) for x in (speeds, radii, grades, sides, accels)]
     out = np.empty((flat[0].size, K.N_OUT))
     yn, yw, xn, xw = quadrature.nodes()
-    K.solve_many(_params(vehicle, soil, turn), *flat, model, param, yn, yw, xn, xw, quadrature.tol,
-                 np.ascontiguousarray(guesses.ravel()), out)
+    K.solve_many(
+        _params(vehicle, soil, turn),
+        *flat,
+        model,
+        param,
+        yn,
+        yw,
+        xn,
+        xw,
+        quadrature.tol,
+        np.ascontiguousarray(guesses.ravel()),
+        out,
+    )
     codes = out[:, K.O_REASON].astype(int).reshape(speeds.shape)
     reasons = np.array(_REASON_OF_CODE, dtype=object)[codes]
-    values = {key: np.ma.masked_invalid(out[:, slot].reshape(speeds.shape))
-              for key, slot in zip(_FLOAT_KEYS, _SLOTS)}
-    return TurnBatch(speed_m_s=speeds, radius_m=radii, grade_rad=grades, side_slope_rad=sides,
-                     acceleration_m_s2=accels, traversable=codes == K.TRAVERSABLE,
-                     reason=reasons, values=values, turn=turn)
+    values = {
+        key: np.ma.masked_invalid(out[:, slot].reshape(speeds.shape))
+        for key, slot in zip(_FLOAT_KEYS, _SLOTS)
+    }
+    return TurnBatch(
+        speed_m_s=speeds,
+        radius_m=radii,
+        grade_rad=grades,
+        side_slope_rad=sides,
+        acceleration_m_s2=accels,
+        traversable=codes == K.TRAVERSABLE,
+        reason=reasons,
+        values=values,
+        turn=turn,
+    )

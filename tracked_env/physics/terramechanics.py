@@ -81,8 +81,9 @@ def slip_from_thrust(thrust: float, fmax: float, length: float, k: float, sense:
 
 
 @nb.njit(cache=True)
-def motion_resistance_at(track_load: float, width: float, length: float, bekker: bool,
-                         n: float, k_eq: float, cone_index: float) -> float:
+def motion_resistance_at(
+    track_load: float, width: float, length: float, bekker: bool, n: float, k_eq: float, cone_index: float
+) -> float:
     """Motion resistance coefficient mu_r [-] of one track carrying ``track_load`` [N].
 
     Bekker (eqs 1, 9): p = load/(b l), sinkage z0 = (p / k_eq)^(1/n) with
@@ -124,14 +125,17 @@ def motion_resistance_coefficient(vehicle: Vehicle, soil: Soil, track_load_n: fl
         load = vehicle.weight_n / 2.0
     else:
         load = check_range("track_load_n", track_load_n, "N", 0.0, math.inf)
-    return motion_resistance_at(load, vehicle.track_width_m, vehicle.track_length_m,
-                                *motion_resistance_params(vehicle, soil))
+    return motion_resistance_at(
+        load, vehicle.track_width_m, vehicle.track_length_m, *motion_resistance_params(vehicle, soil)
+    )
 
 
 def shear_strength(vehicle: Vehicle, soil: Soil, normal_load_n: float) -> float:
     """Maximum thrust F_max = b l c + N tan(phi) [N] of a track carrying N [N] (eq 2)."""
-    return (vehicle.track_width_m * vehicle.track_length_m * soil.cohesion_pa
-            + max(normal_load_n, 0.0) * soil.tan_phi)
+    return (
+        vehicle.track_width_m * vehicle.track_length_m * soil.cohesion_pa
+        + max(normal_load_n, 0.0) * soil.tan_phi
+    )
 
 
 def thrust_at_full_slip(fmax: float, vehicle: Vehicle, soil: Soil) -> float:

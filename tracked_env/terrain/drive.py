@@ -31,8 +31,14 @@ import numpy as np
 from tracked_env.physics import kernel as K
 from tracked_env.physics.kinematics import COMPILED, hypot
 from tracked_env.physics.params import Soil, Vehicle
-from tracked_env.physics.solver import (DEFAULT_QUADRATURE, MAX_SPEED_M_S, REASONS,
-                                        plain_arguments, solve_turn, turn_result)
+from tracked_env.physics.solver import (
+    DEFAULT_QUADRATURE,
+    MAX_SPEED_M_S,
+    REASONS,
+    plain_arguments,
+    solve_turn,
+    turn_result,
+)
 from tracked_env.terrain.surface import under_compiled
 
 MAX_STEP_M = 1.0
@@ -115,10 +121,10 @@ class SubStepTable(Sequence):
 
     def __init__(self, rows, table, acceleration_m_s2, duration_s, radius, turn):
         self.rows, self.table = rows, table
-        self.acceleration_m_s2 = acceleration_m_s2   # a_x of every sub-step [m/s^2]
-        self.duration_s = duration_s                 # duration of every sub-step [s]
+        self.acceleration_m_s2 = acceleration_m_s2  # a_x of every sub-step [m/s^2]
+        self.duration_s = duration_s  # duration of every sub-step [s]
         self._turn = (radius, turn)
-        self._made = None   # the SubStep records made so far (a list, once one is read)
+        self._made = None  # the SubStep records made so far (a list, once one is read)
 
     def __len__(self) -> int:
         return len(self.table)
@@ -133,9 +139,17 @@ class SubStepTable(Sequence):
             accel, h, (radius, turn) = self.acceleration_m_s2, self.duration_s, self._turn
             x, y, psi, speed, grade, side, soil, ox, oy, angle = self.table[k].tolist()
             made = self._made[k] = SubStep(
-                (x, y, psi), speed, accel, grade, side, int(soil),
-                turn_result(self.rows[k], speed, radius, turn, grade, side, accel), h,
-                (ox, oy), angle)
+                (x, y, psi),
+                speed,
+                accel,
+                grade,
+                side,
+                int(soil),
+                turn_result(self.rows[k], speed, radius, turn, grade, side, accel),
+                h,
+                (ox, oy),
+                angle,
+            )
         return made
 
     def __eq__(self, other) -> bool:
@@ -154,8 +168,9 @@ def _check_positive(name, value, unit):
     return value
 
 
-def substep_count(speed_from, speed_to, curvature, dt_s, max_step_m=MAX_STEP_M,
-                  max_turn_rad=MAX_TURN_RAD) -> int:
+def substep_count(
+    speed_from, speed_to, curvature, dt_s, max_step_m=MAX_STEP_M, max_turn_rad=MAX_TURN_RAD
+) -> int:
     """Number of equal-time sub-steps of a segment ramping from ``speed_from`` to
     ``speed_to`` [m/s] over ``dt_s`` [s] at ``curvature`` [1/m] (0: straight): the fewest,
     at least 1, for which a sub-step at the faster of the two speeds runs at most
@@ -165,8 +180,9 @@ def substep_count(speed_from, speed_to, curvature, dt_s, max_step_m=MAX_STEP_M,
     max_turn_rad = _check_positive("max_turn_rad", max_turn_rad, "rad")
     reach = max(speed_from, speed_to) * dt_s
     if not (reach >= 0.0 and math.isfinite(reach)):
-        raise ValueError(f"the segment's reach max(speed_from, speed_to) * dt_s [m] must be "
-                         f"finite and >= 0, got {reach!r}")
+        raise ValueError(
+            f"the segment's reach max(speed_from, speed_to) * dt_s [m] must be finite and >= 0, got {reach!r}"
+        )
     return count_substeps(reach, curvature, max_step_m, max_turn_rad)
 
 
@@ -207,28 +223,48 @@ class SolverJudge:
     vehicle: object
     _packed: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """(id(soil), turn) -> (soil, its packed parameters)."""
-    _out: np.ndarray = field(default_factory=lambda: np.empty(K.N_OUT), init=False, repr=False,
-                             compare=False)
+    _out: np.ndarray = field(default_factory=lambda: np.empty(K.N_OUT), init=False, repr=False, compare=False)
     _stacks: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """id(palette) -> (palette, its packed parameters (len(palette), 2, N_PARAM))."""
 
-    def __call__(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration,
-                 mu_guess=None):
+    def __call__(self, soil, soil_index, speed, curvature, grade, side_slope, acceleration, mu_guess=None):
         """``mu_guess``: None, or a warm start of the mu_t fixed point (``solve_turn``)."""
         if curvature == 0.0:
-            radius, turn, mu_guess = math.inf, "left", None   # straight running: no fixed point
+            radius, turn, mu_guess = math.inf, "left", None  # straight running: no fixed point
         else:
             radius, turn = 1.0 / abs(curvature), "left" if curvature > 0.0 else "right"
         params = self._params(soil, turn)
         if params is None or not plain_arguments(speed, grade, side_slope, acceleration, mu_guess):
-            return solve_turn(self.vehicle, soil, speed, radius, turn=turn, grade=grade,
-                              side_slope=side_slope, acceleration=acceleration,
-                              mu_guess=mu_guess)   # its checks and errors
+            return solve_turn(
+                self.vehicle,
+                soil,
+                speed,
+                radius,
+                turn=turn,
+                grade=grade,
+                side_slope=side_slope,
+                acceleration=acceleration,
+                mu_guess=mu_guess,
+            )  # its checks and errors
         q = DEFAULT_QUADRATURE
         yn, yw, xn, xw = q.nodes()
-        K.solve_into(params, speed, radius, grade, side_slope, acceleration, K.GENERAL, 0.0,
-                     yn, yw, xn, xw, q.tol, math.nan if mu_guess is None else mu_guess,
-                     self._out)
+        K.solve_into(
+            params,
+            speed,
+            radius,
+            grade,
+            side_slope,
+            acceleration,
+            K.GENERAL,
+            0.0,
+            yn,
+            yw,
+            xn,
+            xw,
+            q.tol,
+            math.nan if mu_guess is None else mu_guess,
+            self._out,
+        )
         return turn_result(self._out, speed, radius, turn, grade, side_slope, acceleration)
 
     def _params(self, soil, turn):
@@ -253,15 +289,41 @@ class SolverJudge:
                 return None
             if len(self._stacks) >= MAX_PACKED:
                 self._stacks.clear()
-            stack = np.array([[self._params(soil, turn) for turn in ("left", "right")]
-                              for soil in palette])
+            stack = np.array([[self._params(soil, turn) for turn in ("left", "right")] for soil in palette])
             entry = self._stacks[id(palette)] = (palette, stack)
         return entry[1]
 
 
 @nb.njit(cache=True)
-def _drive_loop(fields, soil_index, x0, y0, cell, params, x, y, psi, speed_from, accel, n, h,
-                radius, sigma, turn, gx, gy, warm, guess, yn, yw, xn, xw, tol, rows, table):
+def _drive_loop(
+    fields,
+    soil_index,
+    x0,
+    y0,
+    cell,
+    params,
+    x,
+    y,
+    psi,
+    speed_from,
+    accel,
+    n,
+    h,
+    radius,
+    sigma,
+    turn,
+    gx,
+    gy,
+    warm,
+    guess,
+    yn,
+    yw,
+    xn,
+    xw,
+    tol,
+    rows,
+    table,
+):
     """``drive_segment``'s sub-step loop with ``SolverJudge``'s verdicts, compiled: the same
     arithmetic in the same order, so the same bits. ``params``: ``palette_params``;
     ``turn``: 0 left (and straight), 1 right; ``warm``: warm-start each sub-step's fixed
@@ -285,20 +347,35 @@ def _drive_loop(fields, soil_index, x0, y0, cell, params, x, y, psi, speed_from,
         row[T_GRADE], row[T_SIDE], row[T_SOIL] = grade, side, index
         if index < 0:
             return OFF_MAP, k, x, y, psi, closest
-        if not (0.0 < speed <= MAX_SPEED_M_S and -half_pi < grade < half_pi
-                and -half_pi < side < half_pi):
+        if not (0.0 < speed <= MAX_SPEED_M_S and -half_pi < grade < half_pi and -half_pi < side < half_pi):
             return UNCHECKED, k, x, y, psi, closest
         mu = guess if warm and not straight and guess > 0.0 else math.nan
         out = rows[k]
-        K.solve_into(params[index, turn], speed, radius, grade, side, accel, K.GENERAL, 0.0,
-                     yn, yw, xn, xw, tol, mu, out)
+        K.solve_into(
+            params[index, turn],
+            speed,
+            radius,
+            grade,
+            side,
+            accel,
+            K.GENERAL,
+            0.0,
+            yn,
+            yw,
+            xn,
+            xw,
+            tol,
+            mu,
+            out,
+        )
         if warm and out[K.O_MU_T] == out[K.O_MU_T] and out[K.O_MU_T] != 0.0:
             guess = out[K.O_MU_T]
         if out[K.O_REASON] != K.TRAVERSABLE:
             row[T_OX], row[T_OY], row[T_ANGLE] = x, y, 0.0
             return FAILED, k + 1, x, y, psi, closest
-        nx_, ny_, npsi, ox, oy, angle, near = COMPILED.segment(x, y, psi, speed, radius,
-                                                               out[K.O_S0], sigma, h, gx, gy)
+        nx_, ny_, npsi, ox, oy, angle, near = COMPILED.segment(
+            x, y, psi, speed, radius, out[K.O_S0], sigma, h, gx, gy
+        )
         row[T_OX], row[T_OY], row[T_ANGLE] = ox, oy, angle
         if near < closest:
             closest = near
@@ -308,8 +385,26 @@ def _drive_loop(fields, soil_index, x0, y0, cell, params, x, y, psi, speed_from,
     return DRIVEN, n, x, y, psi, closest
 
 
-def _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h, curvature,
-                  radius, sigma, gx, gy, has_goal, warm, guess):
+def _drive_solver(
+    judge,
+    terrain,
+    x,
+    y,
+    psi,
+    speed_from,
+    speed_to,
+    accel,
+    n,
+    h,
+    curvature,
+    radius,
+    sigma,
+    gx,
+    gy,
+    has_goal,
+    warm,
+    guess,
+):
     """``drive_segment`` for a ``SolverJudge``, through ``_drive_loop``: the ``Segment``
     (its sub-steps a ``SubStepTable``), or None for the Python loop (a vehicle that is not
     a ``Vehicle``; a speed or inclination that ``solve_turn`` must refuse)."""
@@ -319,18 +414,48 @@ def _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h, 
     q = DEFAULT_QUADRATURE
     rows, table = np.empty((n, K.N_OUT)), np.empty((n, N_TABLE))
     status, count, fx, fy, fpsi, closest = _drive_loop(
-        *terrain.grid, params, x, y, psi, speed_from, accel, n, h, radius, sigma,
-        0 if curvature >= 0.0 else 1, gx, gy, warm, guess, *q.nodes(), q.tol, rows, table)
+        *terrain.grid,
+        params,
+        x,
+        y,
+        psi,
+        speed_from,
+        accel,
+        n,
+        h,
+        radius,
+        sigma,
+        0 if curvature >= 0.0 else 1,
+        gx,
+        gy,
+        warm,
+        guess,
+        *q.nodes(),
+        q.tol,
+        rows,
+        table,
+    )
     if status == OFF_MAP:
         raise terrain._outside_error(fx, fy)
     if status == UNCHECKED:
         return None
-    return loop_segment(status, rows[:count], table[:count], accel, h, curvature, speed_from,
-                        speed_to, (fx, fy, fpsi), closest if has_goal else None)
+    return loop_segment(
+        status,
+        rows[:count],
+        table[:count],
+        accel,
+        h,
+        curvature,
+        speed_from,
+        speed_to,
+        (fx, fy, fpsi),
+        closest if has_goal else None,
+    )
 
 
-def loop_segment(status, rows, table, accel, h, curvature, speed_from, speed_to, final_pose,
-                 closest) -> Segment:
+def loop_segment(
+    status, rows, table, accel, h, curvature, speed_from, speed_to, final_pose, closest
+) -> Segment:
     """The ``Segment`` of a ``_drive_loop`` that ended ``DRIVEN``, ``FAILED`` or ``LEFT_MAP``
     with the kernel ``rows`` and ``table`` of the sub-steps it judged (a_x ``accel``
     [m/s^2], sub-steps of ``h`` [s], ``curvature`` [1/m] as driven, 0: straight), at
@@ -339,15 +464,35 @@ def loop_segment(status, rows, table, accel, h, curvature, speed_from, speed_to,
     subs = SubStepTable(rows, table, accel, h, radius, "left" if curvature >= 0.0 else "right")
     if status == DRIVEN:
         return Segment(subs, False, None, final_pose, speed_to, closest)
-    k = len(table) - 1   # the failing (or map-leaving) sub-step
+    k = len(table) - 1  # the failing (or map-leaving) sub-step
     failed = status == FAILED
-    return Segment(subs, failed, REASONS[int(rows[k, K.O_REASON]) - 1] if failed else None,
-                   final_pose, speed_from + accel * k * h, closest, left_map=not failed)
+    return Segment(
+        subs,
+        failed,
+        REASONS[int(rows[k, K.O_REASON]) - 1] if failed else None,
+        final_pose,
+        speed_from + accel * k * h,
+        closest,
+        left_map=not failed,
+    )
 
 
-def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s, *,
-                  straight_curvature, judge=None, goal=None, max_step_m=MAX_STEP_M,
-                  max_turn_rad=MAX_TURN_RAD, mu_guess=None) -> Segment:
+def drive_segment(
+    vehicle,
+    terrain,
+    pose,
+    speed_from,
+    speed_to,
+    curvature,
+    dt_s,
+    *,
+    straight_curvature,
+    judge=None,
+    goal=None,
+    max_step_m=MAX_STEP_M,
+    max_turn_rad=MAX_TURN_RAD,
+    mu_guess=None,
+) -> Segment:
     """Drive one segment over ``terrain`` from ``pose`` (x [m], y [m], heading [rad]).
 
     Args:
@@ -390,8 +535,26 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
     warm = mu_guess is not None
     guess = float(mu_guess) if warm else math.nan
     if judge.__class__ is SolverJudge and math.isfinite(accel):
-        seg = _drive_solver(judge, terrain, x, y, psi, speed_from, speed_to, accel, n, h,
-                            curvature, radius, sigma, gx, gy, goal is not None, warm, guess)
+        seg = _drive_solver(
+            judge,
+            terrain,
+            x,
+            y,
+            psi,
+            speed_from,
+            speed_to,
+            accel,
+            n,
+            h,
+            curvature,
+            radius,
+            sigma,
+            gx,
+            gy,
+            goal is not None,
+            warm,
+            guess,
+        )
         if seg is not None:
             return seg
     closest = None if goal is None else math.hypot(gx - x, gy - y)
@@ -400,26 +563,33 @@ def drive_segment(vehicle, terrain, pose, speed_from, speed_to, curvature, dt_s,
         speed = speed_from + accel * (k + 0.5) * h
         _, grade, side, soil_index, soil = terrain.under(x, y, psi)
         if warm:
-            verdict = judge(soil, soil_index, speed, curvature, grade, side, accel,
-                            mu_guess=guess if guess > 0.0 else None)
+            verdict = judge(
+                soil,
+                soil_index,
+                speed,
+                curvature,
+                grade,
+                side,
+                accel,
+                mu_guess=guess if guess > 0.0 else None,
+            )
             if verdict.mu_t:  # a turn's fixed point (straight running reports 0)
                 guess = verdict.mu_t
         else:
             verdict = judge(soil, soil_index, speed, curvature, grade, side, accel)
         start = (x, y, psi)
         if not verdict.traversable:
-            subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h,
-                                (x, y), 0.0))
-            return Segment(tuple(subs), True, verdict.reason, start,
-                           speed_from + accel * k * h, closest)
-        nx, ny, npsi, ox, oy, angle, near = _move(x, y, psi, speed, radius,
-                                                  verdict.turn_centre_shift_m, sigma, h, gx, gy)
-        subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h, (ox, oy),
-                            angle))
+            subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h, (x, y), 0.0))
+            return Segment(tuple(subs), True, verdict.reason, start, speed_from + accel * k * h, closest)
+        nx, ny, npsi, ox, oy, angle, near = _move(
+            x, y, psi, speed, radius, verdict.turn_centre_shift_m, sigma, h, gx, gy
+        )
+        subs.append(SubStep(start, speed, accel, grade, side, soil_index, verdict, h, (ox, oy), angle))
         if closest is not None and near < closest:
             closest = near
         if not terrain.inside(nx, ny):
-            return Segment(tuple(subs), False, None, start, speed_from + accel * k * h,
-                           closest, left_map=True)
+            return Segment(
+                tuple(subs), False, None, start, speed_from + accel * k * h, closest, left_map=True
+            )
         x, y, psi = nx, ny, npsi
     return Segment(tuple(subs), False, None, (x, y, psi), speed_to, closest)

@@ -39,9 +39,19 @@ from tracked_env.physics.params import Soil, check_range
 from tracked_env.terrain.mapfile import soil_from_spec
 from tracked_env.terrain.surface import Terrain, slope_magnitude
 
-__all__ = ["TerrainConfig", "Feature", "generate_terrain", "default_palette", "soft_kar_sand",
-           "CONFIG_SCHEMA", "FEATURE_SCHEMA", "FEATURE_KINDS", "FEATURE_DEFAULTS",
-           "EDGE_ROUNDING_M", "PAD_SIGMAS"]
+__all__ = [
+    "TerrainConfig",
+    "Feature",
+    "generate_terrain",
+    "default_palette",
+    "soft_kar_sand",
+    "CONFIG_SCHEMA",
+    "FEATURE_SCHEMA",
+    "FEATURE_KINDS",
+    "FEATURE_DEFAULTS",
+    "EDGE_ROUNDING_M",
+    "PAD_SIGMAS",
+]
 
 EDGE_ROUNDING_M = 1.0
 """Standard deviation [m] of the Gaussian that rounds a feature's crest and foot."""
@@ -60,9 +70,19 @@ def default_palette() -> tuple:
     140 kPa (the middle of the env's soft ranges, ``tracked_env.envs.soils.DEFAULT_SOILS``).
     On Kar's vehicle they climb about 25, 21, 16 and 13 deg."""
     kar, ehlert = load_soil("kar-dry-sand"), load_soil("ehlert-sandy-loam")
-    return ((kar, 4.0), (ehlert, 2.0), (soft_kar_sand(), 1.0),
-            (ehlert.replace(name="ehlert-sandy-loam-soft", cone_index_pa=140e3,
-                            description=ehlert.description + ", soft (wet) state"), 1.0))
+    return (
+        (kar, 4.0),
+        (ehlert, 2.0),
+        (soft_kar_sand(), 1.0),
+        (
+            ehlert.replace(
+                name="ehlert-sandy-loam-soft",
+                cone_index_pa=140e3,
+                description=ehlert.description + ", soft (wet) state",
+            ),
+            1.0,
+        ),
+    )
 
 
 @lru_cache(maxsize=None)
@@ -70,8 +90,9 @@ def soft_kar_sand() -> Soil:
     """Kar's dry sand with the cone index lowered to 120 kPa (a soft, wet state): Kar's
     vehicle climbs about 16 deg on it and skids downhill beyond about 37 deg."""
     kar = load_soil("kar-dry-sand")
-    return kar.replace(name="kar-dry-sand-soft", cone_index_pa=120e3,
-                       description=kar.description + ", soft (wet) state")
+    return kar.replace(
+        name="kar-dry-sand-soft", cone_index_pa=120e3, description=kar.description + ", soft (wet) state"
+    )
 
 
 # ---- features --------------------------------------------------------------------------
@@ -89,12 +110,9 @@ FEATURE_SCHEMA = {
 catalogue name, a YAML path or a mapping of soil parameters, see ``terrain.mapfile``)."""
 
 FEATURE_DEFAULTS = {
-    "ridge": {"length_m": 50.0, "height_m": 6.0, "slope_deg": 40.0, "top_m": 2.0,
-              "soil_band_m": math.inf},
-    "hollow": {"length_m": 16.0, "height_m": 3.0, "slope_deg": 24.0, "top_m": 8.0,
-               "soil_band_m": math.inf},
-    "climb": {"length_m": 60.0, "height_m": 4.0, "slope_deg": 20.0, "top_m": 12.0,
-              "soil_band_m": 10.0},
+    "ridge": {"length_m": 50.0, "height_m": 6.0, "slope_deg": 40.0, "top_m": 2.0, "soil_band_m": math.inf},
+    "hollow": {"length_m": 16.0, "height_m": 3.0, "slope_deg": 24.0, "top_m": 8.0, "soil_band_m": math.inf},
+    "climb": {"length_m": 60.0, "height_m": 4.0, "slope_deg": 20.0, "top_m": 12.0, "soil_band_m": 10.0},
 }
 """Per-kind defaults of the keys whose schema default is None, chosen for Kar's vehicle
 (straight-running limits of docs/model.md §9; tests/terrain checks them against the
@@ -147,25 +165,27 @@ class Feature:
 
     def __post_init__(self) -> None:
         if self.kind not in FEATURE_KINDS:
-            raise ConfigError(f"feature: kind must be one of {', '.join(FEATURE_KINDS)}, "
-                              f"got {self.kind!r}")
+            raise ConfigError(f"feature: kind must be one of {', '.join(FEATURE_KINDS)}, got {self.kind!r}")
         for name, value in FEATURE_DEFAULTS[self.kind].items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
         if self.soil is _UNSET:
             object.__setattr__(self, "soil", None if self.kind == "ridge" else soft_kar_sand())
         where = f"feature {self.kind!r}"
-        values = validate({f.name: getattr(self, f.name) for f in fields(self) if f.name != "soil"},
-                          FEATURE_SCHEMA, where)
+        values = validate(
+            {f.name: getattr(self, f.name) for f in fields(self) if f.name != "soil"}, FEATURE_SCHEMA, where
+        )
         for name, value in values.items():
             object.__setattr__(self, name, value)
         if self.soil is not None and not isinstance(self.soil, Soil):
             raise ConfigError(f"{where}: soil must be a Soil or None, got {self.soil!r}")
         room = self.length_m / 2 - self.footprint_m
         if self.offset_m > max(room, 0.0):
-            raise ConfigError(f"{where}: offset_m [m] must be in [0, length_m / 2 - footprint_m] = "
-                              f"[0, {max(room, 0.0):g}] (the line must cross the straight flanks), "
-                              f"got {self.offset_m!r}")
+            raise ConfigError(
+                f"{where}: offset_m [m] must be in [0, length_m / 2 - footprint_m] = "
+                f"[0, {max(room, 0.0):g}] (the line must cross the straight flanks), "
+                f"got {self.offset_m!r}"
+            )
 
     @property
     def footprint_m(self) -> float:
@@ -224,8 +244,10 @@ class TerrainConfig:
         for name, value in values.items():
             object.__setattr__(self, name, value)
         if self.size_m / self.cell_size_m < 2 - 1e-9:
-            raise ConfigError(f"{where}: size_m [m] must be at least 2 cells of cell_size_m "
-                              f"{self.cell_size_m:g} m, got {self.size_m:g}")
+            raise ConfigError(
+                f"{where}: size_m [m] must be at least 2 cells of cell_size_m "
+                f"{self.cell_size_m:g} m, got {self.size_m:g}"
+            )
         if self.palette is None:
             if self.weights is not None:
                 raise ConfigError(f"{where}: weights [-] need a palette")
@@ -233,15 +255,18 @@ class TerrainConfig:
         else:
             palette = tuple(self.palette) if isinstance(self.palette, (list, tuple)) else ()
             if not palette or not all(isinstance(s, Soil) for s in palette):
-                raise ConfigError(f"{where}: palette must be a non-empty tuple of Soil, "
-                                  f"got {self.palette!r}")
+                raise ConfigError(f"{where}: palette must be a non-empty tuple of Soil, got {self.palette!r}")
             weights = (1.0,) * len(palette) if self.weights is None else self.weights
         if not isinstance(weights, (list, tuple)) or len(weights) != len(palette):
-            raise ConfigError(f"{where}: weights [-] must be one number per palette soil "
-                              f"({len(palette)}), got {self.weights!r}")
+            raise ConfigError(
+                f"{where}: weights [-] must be one number per palette soil "
+                f"({len(palette)}), got {self.weights!r}"
+            )
         try:
-            weights = tuple(check_range(f"weights[{k}]", w, "-", 0.0, math.inf, low_open=False)
-                            for k, w in enumerate(weights))
+            weights = tuple(
+                check_range(f"weights[{k}]", w, "-", 0.0, math.inf, low_open=False)
+                for k, w in enumerate(weights)
+            )
         except ValueError as exc:
             raise ConfigError(f"{where}: {exc}") from None
         if sum(weights) == 0:
@@ -260,12 +285,18 @@ class TerrainConfig:
         or a mapping of soil parameters), ``weights`` (a list of numbers) and ``features``
         (a list of mappings of ``FEATURE_SCHEMA`` keys and an optional ``soil`` spec, null
         for none). ConfigError naming ``where`` and the key."""
-        schema = {**CONFIG_SCHEMA, "palette": Key(list, default=None),
-                  "weights": Key(list, "-", default=None), "features": Key(list, default=[])}
+        schema = {
+            **CONFIG_SCHEMA,
+            "palette": Key(list, default=None),
+            "weights": Key(list, "-", default=None),
+            "features": Key(list, default=[]),
+        }
         values = validate(data, schema, where)
         if values["palette"] is not None:
-            values["palette"] = tuple(soil_from_spec(spec, base_dir, f"{where}: palette[{k}]")
-                                      for k, spec in enumerate(values["palette"]))
+            values["palette"] = tuple(
+                soil_from_spec(spec, base_dir, f"{where}: palette[{k}]")
+                for k, spec in enumerate(values["palette"])
+            )
         if values["weights"] is not None:
             values["weights"] = tuple(values["weights"])
         features = []
@@ -279,11 +310,12 @@ class TerrainConfig:
             allowed = set(FEATURE_SCHEMA) | {"soil"}
             unknown = sorted(set(entry) - allowed)
             if unknown:
-                raise ConfigError(f"{at}: unknown key(s) {', '.join(unknown)}; allowed keys: "
-                                  f"{', '.join(FEATURE_SCHEMA)}, soil")
+                raise ConfigError(
+                    f"{at}: unknown key(s) {', '.join(unknown)}; allowed keys: "
+                    f"{', '.join(FEATURE_SCHEMA)}, soil"
+                )
             if "kind" not in entry:
-                raise ConfigError(f"{at}: missing required key kind "
-                                  f"(one of {', '.join(FEATURE_KINDS)})")
+                raise ConfigError(f"{at}: missing required key kind (one of {', '.join(FEATURE_KINDS)})")
             try:
                 features.append(Feature(**entry))
             except ConfigError as exc:
@@ -317,7 +349,7 @@ def _smooth_noise(rng, n: int, sigma_cells: float) -> np.ndarray:
 def _gain(m: int, sigma_cells: float) -> np.ndarray:
     """The Gaussian's transfer function on the (m, m // 2 + 1) half spectrum of an (m, m)
     grid (read-only; the same few grids recur every reset)."""
-    k, k_half = scipy.fft.fftfreq(m), scipy.fft.rfftfreq(m)          # [cycles/cell]
+    k, k_half = scipy.fft.fftfreq(m), scipy.fft.rfftfreq(m)  # [cycles/cell]
     gain = np.exp(-2.0 * (math.pi * sigma_cells) ** 2 * (k[:, None] ** 2 + k_half[None, :] ** 2))
     gain.setflags(write=False)
     return gain
@@ -338,12 +370,12 @@ def _hills(rng, cfg: TerrainConfig) -> np.ndarray:
 def _patches(rng, cfg: TerrainConfig, xs: np.ndarray) -> np.ndarray:
     n = cfg.nodes
     span = xs[-1]
-    count = max(1, int(round(span * span / cfg.patch_size_m ** 2)))
+    count = max(1, int(round(span * span / cfg.patch_size_m**2)))
     seeds = rng.uniform(0.0, span, size=(count, 2))
     p = np.asarray(cfg.weights) / sum(cfg.weights)
     labels = rng.choice(len(cfg.palette), size=count, p=p)
     nearest = np.empty((n, n), np.int64)
-    if _nearest_seed(xs, seeds, nearest):   # a (near) tie: the k-d tree decides, as it always did
+    if _nearest_seed(xs, seeds, nearest):  # a (near) tie: the k-d tree decides, as it always did
         gx, gy = np.meshgrid(xs, xs)
         nearest = cKDTree(seeds).query(np.column_stack([gx.ravel(), gy.ravel()]))[1]
     return labels[nearest].reshape(n, n)
@@ -367,7 +399,7 @@ def _nearest_seed(xs, seeds, nearest):
             dx, dy = xs[i] - seeds[k, 0], xs[i] - seeds[k, 1]
             dx2[k, i], dy2[k, i] = dx * dx, dy * dy
     best, second = np.empty(n), np.empty(n)
-    for j in range(n):               # a row at a time, the seeds in turn (vectorised over it)
+    for j in range(n):  # a row at a time, the seeds in turn (vectorised over it)
         best[:] = np.inf
         second[:] = np.inf
         row = nearest[j]
@@ -421,11 +453,17 @@ def _surface(feat: Feature, d, level):
 
 
 def _check_point(name, point, span):
-    if (not isinstance(point, (list, tuple, np.ndarray)) or len(point) != 2
-            or not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
-                       and 0.0 <= v <= span for v in point)):
-        raise ValueError(f"{name} [m] must be a point (x, y) on the map, each in [0, {span:g}], "
-                         f"got {point!r}")
+    if (
+        not isinstance(point, (list, tuple, np.ndarray))
+        or len(point) != 2
+        or not all(
+            isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and 0.0 <= v <= span
+            for v in point
+        )
+    ):
+        raise ValueError(
+            f"{name} [m] must be a point (x, y) on the map, each in [0, {span:g}], got {point!r}"
+        )
     return np.asarray(point, dtype=float)
 
 
@@ -462,8 +500,9 @@ def _add_feature(rng, feat: Feature, heights, soil, palette, gx, gy, start, goal
         soil[(shows > 0) & (np.abs(across) <= feat.soil_band_m)] = palette.index(feat.soil)
 
 
-def generate_terrain(rng: np.random.Generator, config: TerrainConfig | None = None,
-                     start_m=None, goal_m=None) -> Terrain:
+def generate_terrain(
+    rng: np.random.Generator, config: TerrainConfig | None = None, start_m=None, goal_m=None
+) -> Terrain:
     """A procedural terrain (see the module doc) on [0, size] x [0, size] m (origin (0, 0)).
 
     ``rng``: a numpy Generator (its state advances); ``config``: a ``TerrainConfig`` (None:

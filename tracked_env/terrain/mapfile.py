@@ -65,8 +65,10 @@ def soil_from_spec(spec, base_dir=".", where: str = "palette") -> Soil:
     if isinstance(spec, dict):
         return soil_from_dict(spec, where)
     if not isinstance(spec, str) or not spec:
-        raise ConfigError(f"{where}: a palette entry must be a catalogue soil name, a soil YAML "
-                          f"path or a mapping of soil parameters, got {spec!r}")
+        raise ConfigError(
+            f"{where}: a palette entry must be a catalogue soil name, a soil YAML "
+            f"path or a mapping of soil parameters, got {spec!r}"
+        )
     seps = {"/", os.sep} | ({os.altsep} if os.altsep else set())
     if spec.endswith((".yaml", ".yml")) or any(s in spec for s in seps):
         spec = Path(base_dir) / spec
@@ -94,19 +96,21 @@ def _read_npz(path: Path) -> tuple[dict, dict]:
     the file if it is no zip archive (truncated, or another format under the .npz name), a
     corrupt one, or one holding other files than .npy arrays."""
     if not zipfile.is_zipfile(path):
-        raise ConfigError(f"{path}: cannot read the .npz map file: it is not a zip archive "
-                          f"(an .npz is one, as save_terrain writes it); the file is truncated, "
-                          f"corrupt or of another format")
+        raise ConfigError(
+            f"{path}: cannot read the .npz map file: it is not a zip archive "
+            f"(an .npz is one, as save_terrain writes it); the file is truncated, "
+            f"corrupt or of another format"
+        )
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
-        raise ConfigError(f"{path}: cannot read the .npz map file (a corrupt archive?): "
-                          f"{type(exc).__name__}: {exc}") from None
+        raise ConfigError(
+            f"{path}: cannot read the .npz map file (a corrupt archive?): {type(exc).__name__}: {exc}"
+        ) from None
     other = sorted(k for k, v in arrays.items() if not isinstance(v, np.ndarray))
     if other:
-        raise ConfigError(f"{path}: cannot read the .npz map file: its member(s) {other} are "
-                          f"not .npy arrays")
+        raise ConfigError(f"{path}: cannot read the .npz map file: its member(s) {other} are not .npy arrays")
     grids = {k: arrays.pop(k) for k in _GRIDS if k in arrays}
     meta = {}
     for key, value in arrays.items():
@@ -134,14 +138,15 @@ def load_terrain(path) -> Terrain:
         values = validate(meta, schema, where)
     elif path.suffix in (".yaml", ".yml"):
         values = validate(load_yaml(path), MAP_SCHEMA, where)
-        grids = {k: _read_grid(path.parent / values[k], k, where)
-                 for k in _GRIDS if values[k] is not None}
+        grids = {k: _read_grid(path.parent / values[k], k, where) for k in _GRIDS if values[k] is not None}
     else:
         raise ConfigError(f"{where}: a map file must end in .npz, .yaml or .yml")
     if isinstance(values["palette"], str):
         values["palette"] = [values["palette"]]
-    palette = tuple(soil_from_spec(spec, path.parent, f"{where}: palette[{k}]")
-                    for k, spec in enumerate(values["palette"]))
+    palette = tuple(
+        soil_from_spec(spec, path.parent, f"{where}: palette[{k}]")
+        for k, spec in enumerate(values["palette"])
+    )
     heights = grids["heights_m"]
     soil = grids.get("soil_index")
     if soil is None:
@@ -165,7 +170,12 @@ def save_terrain(terrain: Terrain, path) -> Path:
     if path.suffix != ".npz":
         raise ValueError(f"path must end in .npz, got {path.name}")
     palette = np.array([json.dumps(soil.as_dict()) for soil in terrain.palette])
-    np.savez_compressed(path, heights_m=terrain.heights_m, soil_index=terrain.soil_index,
-                        cell_size_m=np.float64(terrain.cell_size_m),
-                        origin_m=np.array(terrain.origin_m, dtype=np.float64), palette=palette)
+    np.savez_compressed(
+        path,
+        heights_m=terrain.heights_m,
+        soil_index=terrain.soil_index,
+        cell_size_m=np.float64(terrain.cell_size_m),
+        origin_m=np.array(terrain.origin_m, dtype=np.float64),
+        palette=palette,
+    )
     return path

@@ -34,13 +34,12 @@ import numpy as np
 from tracked_env.physics.kinematics import ARRAY, SCALAR
 from tracked_env.physics.params import Soil, check_range
 
-__all__ = ["Terrain", "Contact", "EgocentricGrid", "inclination_from_gradient",
-           "MAX_CELL_SIZE_M"]
+__all__ = ["Terrain", "Contact", "EgocentricGrid", "inclination_from_gradient", "MAX_CELL_SIZE_M"]
 
 MAX_CELL_SIZE_M = 1e4
 """Largest accepted cell size [m]."""
 
-_SCALARS = (int, float)   # numpy float64 is a float; other numpy scalars take the array path
+_SCALARS = (int, float)  # numpy float64 is a float; other numpy scalars take the array path
 
 
 def _inclination_formulas(xp):
@@ -50,8 +49,8 @@ def _inclination_formulas(xp):
 
     def inclination(gx, gy, heading):
         c, s = xp.cos(heading), xp.sin(heading)
-        along = gx * c + gy * s                   # g.e, dh per metre along the heading
-        left = gy * c - gx * s                    # g.n, dh per metre to the vehicle's left
+        along = gx * c + gy * s  # g.e, dh per metre along the heading
+        left = gy * c - gx * s  # g.n, dh per metre to the vehicle's left
         return xp.atan2(along, 1.0), xp.atan2(left, xp.sqrt(1.0 + along * along))
 
     return inclination
@@ -98,7 +97,7 @@ def _blend(field, i, j, tx, ty):
     return _bilerp(field[j, i], field[j, i + 1], field[j + 1, i], field[j + 1, i + 1], tx, ty)
 
 
-@nb.njit(cache=True, inline="always")   # inlined: no call (nor array reference counting) per point
+@nb.njit(cache=True, inline="always")  # inlined: no call (nor array reference counting) per point
 def _sample(fields, soil_index, x0, y0, cell, x, y):
     """(height [m], dh/dx [-], dh/dy [-], palette index [-]) at (x, y) [m]: ``fields`` (3, ny, nx)
     holds the heights and the node gradients, each blended bilinearly in the cell; the soil
@@ -106,8 +105,12 @@ def _sample(fields, soil_index, x0, y0, cell, x, y):
     i, j, tx, ty, k = _cell(soil_index, x0, y0, cell, x, y)
     if k < 0:
         return 0.0, 0.0, 0.0, -1
-    return (_blend(fields[0], i, j, tx, ty), _blend(fields[1], i, j, tx, ty),
-            _blend(fields[2], i, j, tx, ty), k)
+    return (
+        _blend(fields[0], i, j, tx, ty),
+        _blend(fields[1], i, j, tx, ty),
+        _blend(fields[2], i, j, tx, ty),
+        k,
+    )
 
 
 @nb.njit(cache=True, nogil=True)
@@ -125,7 +128,8 @@ def _sample_all(fields, soil_index, x0, y0, cell, xs, ys, values, index):
     """``_sample`` at every (xs[k], ys[k]) into values[:, k] (height, dh/dx, dh/dy) and index[k]."""
     for k in range(xs.size):
         values[0, k], values[1, k], values[2, k], index[k] = _sample(
-            fields, soil_index, x0, y0, cell, xs[k], ys[k])
+            fields, soil_index, x0, y0, cell, xs[k], ys[k]
+        )
 
 
 @nb.njit(cache=True, nogil=True)
@@ -163,8 +167,15 @@ def _view(fields, soil_index, x0, y0, cell, x, y, heading, offsets, rel, soil, i
                 fy = min(max((py - y0) / cell, 0.0), ny - 1)
                 i, j = min(int(fx), nx - 2), min(int(fy), ny - 2)
                 tx, ty = fx - i, fy - j
-                _put(rel, soil, inside, a, b, _blend(heights, i, j, tx, ty) - centre,
-                     soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)])
+                _put(
+                    rel,
+                    soil,
+                    inside,
+                    a,
+                    b,
+                    _blend(heights, i, j, tx, ty) - centre,
+                    soil_index[j + (1 if ty >= 0.5 else 0), i + (1 if tx >= 0.5 else 0)],
+                )
             else:
                 _put(rel, soil, inside, a, b, 0.0, -1)
     return k0
@@ -274,8 +285,9 @@ def _check_grid(name, values, unit, dtype_kind, shape=None):
     if arr.ndim != 2:
         raise ValueError(f"{name} [{unit}] must be a 2-D grid (ny, nx), got shape {arr.shape}")
     if shape is not None and arr.shape != shape:
-        raise ValueError(f"{name} [{unit}] must have the shape of heights_m (ny, nx) = {shape}, "
-                         f"got {arr.shape}")
+        raise ValueError(
+            f"{name} [{unit}] must have the shape of heights_m (ny, nx) = {shape}, got {arr.shape}"
+        )
     if arr.dtype.kind not in dtype_kind:
         what = "integers" if dtype_kind == "iu" else "numbers"
         raise ValueError(f"{name} [{unit}] must hold {what}, got dtype {arr.dtype}")
@@ -308,8 +320,8 @@ class Terrain:
     palette: tuple
     cell_size_m: float = 1.0
     origin_m: tuple = (0.0, 0.0)
-    _fields: np.ndarray = field(init=False, repr=False)   # (3, ny, nx): heights, dh/dx, dh/dy
-    _extent: tuple = field(init=False, repr=False)        # extent_m, reckoned once
+    _fields: np.ndarray = field(init=False, repr=False)  # (3, ny, nx): heights, dh/dx, dh/dy
+    _extent: tuple = field(init=False, repr=False)  # extent_m, reckoned once
 
     def __post_init__(self) -> None:
         heights = _check_grid("heights_m", self.heights_m, "m", "iuf")
@@ -317,23 +329,30 @@ class Terrain:
             raise ValueError(f"heights_m [m] needs at least 2 x 2 nodes, got shape {heights.shape}")
         heights = heights.astype(np.float64)
         if not np.isfinite(heights).all():
-            raise ValueError(f"heights_m [m] must be finite, got NaN or inf at "
-                             f"{_first_bad(~np.isfinite(heights))}")
+            raise ValueError(
+                f"heights_m [m] must be finite, got NaN or inf at {_first_bad(~np.isfinite(heights))}"
+            )
         palette = tuple(self.palette) if isinstance(self.palette, (list, tuple)) else None
         if not palette or not all(isinstance(s, Soil) for s in palette):
             raise ValueError(f"palette must be a non-empty tuple of Soil, got {self.palette!r}")
         soil = _check_grid("soil_index", self.soil_index, "-", "iu", heights.shape).astype(np.int64)
         bad = (soil < 0) | (soil >= len(palette))
         if bad.any():
-            raise ValueError(f"soil_index [-] must be in [0, {len(palette) - 1}] (the palette has "
-                             f"{len(palette)} entries), got {int(soil[bad][0])} at {_first_bad(bad)}")
+            raise ValueError(
+                f"soil_index [-] must be in [0, {len(palette) - 1}] (the palette has "
+                f"{len(palette)} entries), got {int(soil[bad][0])} at {_first_bad(bad)}"
+            )
         cell = check_range("cell_size_m", self.cell_size_m, "m", 0.0, MAX_CELL_SIZE_M)
         origin = self.origin_m
-        if (not isinstance(origin, (list, tuple, np.ndarray)) or len(origin) != 2
-                or not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
-                           and math.isfinite(v) for v in origin)):
-            raise ValueError(f"origin_m [m] must be a pair (x0, y0) of finite numbers, "
-                             f"got {origin!r}")
+        if (
+            not isinstance(origin, (list, tuple, np.ndarray))
+            or len(origin) != 2
+            or not all(
+                isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and math.isfinite(v)
+                for v in origin
+            )
+        ):
+            raise ValueError(f"origin_m [m] must be a pair (x0, y0) of finite numbers, got {origin!r}")
         if min(heights.shape) > 2:
             fields = np.empty((3, *heights.shape))
             fields[0] = heights
@@ -378,14 +397,15 @@ class Terrain:
 
     def _outside_error(self, x, y) -> ValueError:
         x_min, x_max, y_min, y_max = self.extent_m
-        return ValueError(f"point (x, y) = ({x!r}, {y!r}) [m] lies outside the map: x must be in "
-                          f"[{x_min:g}, {x_max:g}] and y in [{y_min:g}, {y_max:g}]")
+        return ValueError(
+            f"point (x, y) = ({x!r}, {y!r}) [m] lies outside the map: x must be in "
+            f"[{x_min:g}, {x_max:g}] and y in [{y_min:g}, {y_max:g}]"
+        )
 
     def _sample(self, x, y):
         """Scalar (height, dh/dx, dh/dy, palette index) at (x, y) [m]; raises off the map."""
         x0, y0 = self.origin_m
-        h, gx, gy, k = _sample(self._fields, self.soil_index, x0, y0, self.cell_size_m,
-                               float(x), float(y))
+        h, gx, gy, k = _sample(self._fields, self.soil_index, x0, y0, self.cell_size_m, float(x), float(y))
         if k < 0:
             raise self._outside_error(x, y)
         return h, gx, gy, k
@@ -395,8 +415,7 @@ class Terrain:
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         xs, ys = np.ascontiguousarray(x.ravel()), np.ascontiguousarray(y.ravel())
         values, index = np.empty((3, xs.size)), np.empty(xs.size, dtype=np.int64)
-        _sample_all(self._fields, self.soil_index, *self.origin_m, self.cell_size_m, xs, ys,
-                    values, index)
+        _sample_all(self._fields, self.soil_index, *self.origin_m, self.cell_size_m, xs, ys, values, index)
         if (index < 0).any():
             k = int(np.flatnonzero(index < 0)[0])
             raise self._outside_error(float(xs[k]), float(ys[k]))
@@ -434,14 +453,16 @@ class Terrain:
         """The terrain under a vehicle whose CG is at (x, y) [m], heading ``heading`` [rad]:
         height, grade and side slope (docs/model.md §9) and soil. Scalars only."""
         x0, y0 = self.origin_m
-        h, grade, side, k = under_compiled(self._fields, self.soil_index, x0, y0,
-                                           self.cell_size_m, float(x), float(y), float(heading))
+        h, grade, side, k = under_compiled(
+            self._fields, self.soil_index, x0, y0, self.cell_size_m, float(x), float(y), float(heading)
+        )
         if k < 0:
             raise self._outside_error(x, y)
         return Contact(h, grade, side, k, self.palette[k])
 
-    def egocentric_grid(self, x: float, y: float, heading: float, radius_m: float,
-                        resolution_m: float) -> EgocentricGrid:
+    def egocentric_grid(
+        self, x: float, y: float, heading: float, radius_m: float, resolution_m: float
+    ) -> EgocentricGrid:
         """The terrain around a vehicle at (x, y) [m] heading ``heading`` [rad], on a square
         vehicle-frame grid of offsets k * resolution_m, |k| <= floor(radius_m / resolution_m),
         forward and left (radius_m [m] in (0, 1e4), resolution_m [m] in (0, radius_m]).
@@ -456,13 +477,36 @@ class Terrain:
         self.egocentric_into(x, y, heading, offsets, rel, soil, inside)
         return EgocentricGrid(offsets, offsets.copy(), rel, soil, inside)
 
-    def egocentric_into(self, x: float, y: float, heading: float, offsets: np.ndarray,
-                        rel: np.ndarray, soil: np.ndarray, inside: np.ndarray) -> None:
+    def egocentric_into(
+        self,
+        x: float,
+        y: float,
+        heading: float,
+        offsets: np.ndarray,
+        rel: np.ndarray,
+        soil: np.ndarray,
+        inside: np.ndarray,
+    ) -> None:
         """:meth:`egocentric_grid` at the forward and left ``offsets`` [m] (a float array,
         e.g. an earlier grid's ``forward_m``) into the caller's (n, n) arrays ``rel``
         (float64, relative heights [m]), ``soil`` (int64) and ``inside`` (bool): for a
         caller that views the same grid every step (the env). (x, y) must lie on the map."""
         x0, y0 = self.origin_m
-        if _view(self._fields, self.soil_index, x0, y0, self.cell_size_m, float(x), float(y),
-                 float(heading), offsets, rel, soil, inside) < 0:
+        if (
+            _view(
+                self._fields,
+                self.soil_index,
+                x0,
+                y0,
+                self.cell_size_m,
+                float(x),
+                float(y),
+                float(heading),
+                offsets,
+                rel,
+                soil,
+                inside,
+            )
+            < 0
+        ):
             raise self._outside_error(x, y)
