@@ -5,9 +5,10 @@ steady-state turn solver (docs/model.md §§2-5, slopes and acceleration §9), a
 design tools on it: the straight-running slope limits (``slope_limits``) and the go
 probability under soil uncertainty (``go_probability``); and soils fitted to measured shear and
 plate-sinkage tests (``fit_soil``, docs/soil_fitting.md). Importing the package registers the
-Gymnasium environments of ``tracked_env.registration.ENVS`` (``TrackedSoftSoil-v0``,
-``TrackedSoftSoil-v1``, ``TrackedTerrain-v0``) when Gymnasium is installed; the physics
-itself never imports Gymnasium.
+Gymnasium environments of ``tracked_env.registration.ENVS`` (``TrackedSoftSoil-v0`` and
+``-v1``, ``TrackedTerrain-v0``, and TrackedTerrain-v1's levels ``TrackedTerrainEasy-v1``,
+``TrackedTerrainMedium-v1`` and ``TrackedTerrainHard-v1``) when Gymnasium is installed; the
+physics itself never imports Gymnasium.
 """
 
 from tracked_env.design.limits import SlopeLimits, slope_limits

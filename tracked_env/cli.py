@@ -61,7 +61,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="tracked-env",
         description="Skid-steered tracked vehicles on soft soil: turn solver, "
-        "Gymnasium environment and agents (SI units).",
+        "Gymnasium environments and agents (SI units).",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in commands().items():

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-HELP = "the paper's Figs 2, 6, 7, 8 and 12 as PNGs"
+HELP = "the paper's Figs 2, 6, 7, 8 and 12 and the slope limits per soil as PNGs"
 
 
 def add_arguments(parser) -> None:

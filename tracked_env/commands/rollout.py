@@ -1,11 +1,11 @@
-"""``tracked-env rollout``: one episode of either env with a baseline policy, as PNG or GIF."""
+"""``tracked-env rollout``: one episode of a registered env with a baseline policy, as PNG or GIF."""
 
 from __future__ import annotations
 
 from tracked_env.registration import ENV_IDS as ENVS
 from tracked_env.registration import env_family
 
-HELP = "one episode of an env with a baseline policy (last frame PNG, or GIF)"
+HELP = "one episode of a registered env with a baseline policy (PNG or GIF)"
 
 
 def add_arguments(parser) -> None:

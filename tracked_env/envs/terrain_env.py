@@ -124,7 +124,7 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     slope under the vehicle; the first failing one ends the segment where it starts.
 
     The v1 levels differ only in their keywords (``registration.LEVELS``): Easy, hills whose
-    steepest node is at 20 deg, no obstacle feature, goals 20-40 m away; Medium, 30 deg, one
+    steepest node is at 25 deg, no obstacle feature, goals 20-40 m away; Medium, 30 deg, one
     feature, 35-65 m; Hard, v0's 40 deg, one feature, 50-90 m; all on v0's palette with its
     clays.
 
