@@ -6,13 +6,15 @@ them marks ``<!-- not-runnable: reason -->`` (never run) or ``<!-- slow: reason 
 in the page's second run, with ``-m slow``). Every line of a
 ```bash or ```console block that runs ``tracked-env`` (also after ``&&``, or as
 ``.venv/bin/tracked-env``) is parsed by the CLI's parser, without running it
-(docs/contributing.md).
+(docs/contributing.md). README.md's two commands are the ones ``.ci/run`` reads and the
+getting-started page shows.
 """
 
 from __future__ import annotations
 
 import re
 import shlex
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -121,3 +123,20 @@ def test_command_parses(argv):
         build_parser(command).parse_args(argv)
     except SystemExit as exc:
         pytest.fail(f"tracked-env {shlex.join(argv)}: the parser refused it (exit {exc.code})")
+
+
+@pytest.mark.parametrize("marker", ["main-command", "test-command"])
+def test_readme_commands_are_the_ones_ci_runs_and_getting_started_shows(marker):
+    """The command after README.md's marker, read as .ci/run reads the test command (its own
+    awk line, the marker swapped), installs torch first and is shown on the getting-started
+    page as it is."""
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    awk = next(line for line in ci.splitlines() if line.startswith("cmd=$(awk "))
+    script = awk.removeprefix("cmd=$(").removesuffix(")").replace("test-command", marker)
+    command = subprocess.run(
+        ["bash", "-c", script], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert command.startswith("python3 -m venv ")
+    assert command.split(" && ")[1].endswith("/bin/pip install -q torch==2.13.0")
+    page = (DOCS / "getting_started.md").read_text(encoding="utf-8")
+    assert command in page.splitlines()
