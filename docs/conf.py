@@ -44,6 +44,7 @@ exclude_patterns = ["_build", "_scripts", "_ext", "node_modules", "**/*.csv", "*
 html_theme = "furo"
 html_title = f"tracked-env {release}"
 html_static_path = ["_static"]
+html_css_files = ["tables.css"]  # docs/_static/tables.css
 
 # MathJax 3 from the npm package of docs/package.json (npm ci --prefix docs), copied into the
 # site: its TeX-to-HTML bundle, the fonts it loads and the TeX extensions it may autoload
