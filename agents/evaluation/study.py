@@ -155,7 +155,9 @@ def study_figure(points, out, references=()) -> Path:
 
     out = Path(out)
     front = pareto_front(points)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+    legend_rows = math.ceil((len(points) + len(references)) / 3)
+    legend_in = 0.25 * legend_rows + 0.1  # [in] below the panels, so no marker is hidden
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4 + legend_in))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (p, on_front) in enumerate(zip(points, front)):
         colour = colours[k % len(colours)]
@@ -191,13 +193,13 @@ def study_figure(points, out, references=()) -> Path:
     for ax in axes:
         ax.set_xlabel("mean episode cost [cost per episode]")
         ax.grid(alpha=0.3)
-    axes[1].legend(fontsize=8, loc="best")
+    fig.legend(*axes[1].get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=8, frameon=False)
     fig.suptitle(
         "Return against cost: mean of the seeds, t 95 % bars; filled = Pareto front, "
         "squares = PPO-Lagrangian (dotted: its cost limit); black: the references",
         fontsize=9,
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, legend_in / (4.4 + legend_in), 1.0, 1.0))
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
     plt.close(fig)

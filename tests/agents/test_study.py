@@ -180,7 +180,7 @@ def test_the_figure_draws_the_references_where_their_numbers_put_them(tmp_path, 
             if line.get_label().startswith("reference: ")
         }
         assert drawn == {f"reference: {r['policy']}": (r["episode_cost"], scale * r[metric]) for r in refs}
-    assert {t.get_text() for t in return_ax.get_legend().get_texts()} >= {
+    assert {t.get_text() for t in saved[0].legends[0].get_texts()} >= {
         "reference: planner_matched",
         "reference: planner",
     }
