@@ -110,7 +110,9 @@ def _reset_median(env, count: int, seed: int) -> float:
     return statistics.median(times)
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="soft-soil steps per repeat")
     parser.add_argument("--terrain-steps", type=int, default=4000, help="terrain steps per repeat and row")
@@ -119,6 +121,11 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--envs", default=None, help="comma-separated subset of the registered ids (default: all)"
     )
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     ids = ENV_IDS if args.envs is None else tuple(args.envs.split(","))
     unknown = sorted(set(ids) - set(ENV_IDS))

@@ -58,9 +58,16 @@ def evaluations(vehicle, soil, axes) -> int:
     return int(out[:, K.O_EVALS].sum())
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="builds per soil (median taken)")
+    return parser
+
+
+def main() -> None:
+    parser = build_parser()
     args = parser.parse_args()
     env = gym.make("TrackedTerrain-v0")
     planner = LatticePlanner.from_env(env)

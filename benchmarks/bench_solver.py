@@ -162,9 +162,16 @@ def worst_error() -> tuple[float, str]:
     return worst, where
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="timing repeats (median taken)")
+    return parser
+
+
+def main() -> None:
+    parser = build_parser()
     args = parser.parse_args()
     pend = pendulum_step(args.repeats)
     solve, solve_slope, evals, evals_slope = single_solve(args.repeats)

@@ -162,7 +162,9 @@ def _first_pass(cfg: dict) -> float:
     return time.perf_counter() - start
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--env-id", default=ENV_ID, choices=ENV_IDS, help="the env (PPO: TrackedSoftSoil-v0 only)"
@@ -183,6 +185,11 @@ def main(argv=None) -> int:
         help="instead of the comparison: PPO throughput of this training config "
         "(repeatable), e.g. configs/ppo_terrain_v1.yaml",
     )
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
 
     env_id = args.env_id

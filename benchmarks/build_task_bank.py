@@ -123,7 +123,9 @@ def _cpu() -> str:
     return platform.machine()
 
 
-def main(argv=None) -> None:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--level", required=True, choices=sorted(LEVELS))
     for split, n in (("train", 500), ("val", 100), ("test", 1000)):
@@ -134,6 +136,11 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--out", type=Path, default=None, help="output file (default tracked_env/envs/data/banks/<level>.npz)"
     )
+    return parser
+
+
+def main(argv=None) -> None:
+    parser = build_parser()
     args = parser.parse_args(argv)
     sizes = {s: getattr(args, s) for s in SPLITS}
     for split, n in sizes.items():

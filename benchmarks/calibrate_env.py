@@ -132,7 +132,9 @@ class _TimedResets:
         env.reset = timed
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", choices=ENVS, default=ENVS[0], help="the environment")
     parser.add_argument("--episodes", type=int, default=1000, help="episodes per policy")
@@ -158,6 +160,11 @@ def main(argv=None) -> int:
         default={},
         help="JSON object of env constructor keywords (default: the env's defaults)",
     )
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     terrain = env_entry(args.env).family == "terrain"
     probe = _make_env(args.env, not args.no_detour_check, args.env_kwargs)

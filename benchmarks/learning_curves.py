@@ -27,11 +27,18 @@ def curve(run: Path) -> tuple[np.ndarray, np.ndarray]:
     return log["timesteps"], log["successes"].mean(axis=1)
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", metavar="LABEL=RUN", help="a label and a run folder")
     parser.add_argument("--out", required=True, help="the figure (PNG)")
     parser.add_argument("--title", default="", help="the figure's title")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     import matplotlib
 

@@ -39,7 +39,9 @@ def _tasks(text) -> list:
     return out
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="TrackedTerrainHard-v1")
     parser.add_argument("--tasks", type=_tasks, default=_tasks("0-6"), help="e.g. 0-6 or 0,3,5")
@@ -49,6 +51,11 @@ def main(argv=None) -> int:
         default={},
         help='env keywords over the level\'s, JSON (e.g. \'{"map_resolution_m": 3}\')',
     )
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     env = _make_env(args.env, True, args.env_kwargs)
     policy = make_policy("planner_matched", env, seed=0)

@@ -74,7 +74,9 @@ def build(dataset: Path, out: Path) -> list[Path]:
     return written
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--dataset",
@@ -83,6 +85,11 @@ def main() -> None:
         help="a checkout of uwsbel/terramechanics-reference-data (default: the extract)",
     )
     parser.add_argument("--out", type=Path, default=OUT, help="output folder")
+    return parser
+
+
+def main() -> None:
+    parser = build_parser()
     args = parser.parse_args()
     for path in build(args.dataset, args.out):
         print(f"wrote {path}")

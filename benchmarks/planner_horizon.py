@@ -36,7 +36,9 @@ from tracked_env.registration import ENVS, env_entry
 TERRAIN_IDS = tuple(e.id for e in ENVS if e.family == "terrain")
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--horizons",
@@ -53,6 +55,11 @@ def main(argv=None) -> int:
         default=TERRAIN_IDS[0],
         help="the terrain env (a v1 level: its test split's tasks 0..episodes-1)",
     )
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     banked = bool(env_entry(args.env).kwargs.get("task_bank"))
     env = gym.make(args.env, **({"split": "test"} if banked else {"detour_check": "planner"}))

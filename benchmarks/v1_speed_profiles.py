@@ -23,7 +23,9 @@ from tracked_env.baselines import make_policy  # noqa: E402
 from tracked_env.envs.episodes import run_episode  # noqa: E402
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (main() parses with it; tests/docs checks the
+    commands the docs show with it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--seed",
@@ -32,6 +34,11 @@ def main(argv=None) -> int:
         help="reset seed (default: a held-out episode on a soft Kar sand)",
     )
     parser.add_argument("--out", default="docs/soft_soil_v1_speed.png", help="PNG path")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     drivers = (
         ("v0 policy (soft_soil)", {"observe_headroom": False}, lambda env: PPOPolicy.pretrained("soft_soil")),
