@@ -217,15 +217,14 @@ class TrackedTerrainEnv(TrackedSoftSoilEnv):
     bad or unknown one raises ``tracked_env.config.ConfigError`` naming it, its unit and
     range. A level's id sets its row's keywords; keywords given to ``gymnasium.make``
     override them (a bank's ``BANK_KEYS`` must keep the bank's values, or set
-    ``task_bank=None``).
+    ``task_bank=None``). For example:
 
-    ```python
-    env = gymnasium.make("TrackedTerrainEasy-v1")                 # the train split's maps
-    env = gymnasium.make("TrackedTerrainHard-v1", split="test")   # unseen maps
-    env = gymnasium.make("TrackedTerrainEasy-v1", num_maps=50)    # 50 training maps
-    obs, info = env.reset(seed=0, options={"task": 3})
-    env = gymnasium.make("TrackedTerrain-v0", terrain="maps/valley.yaml", perception="noisy")
-    ```
+        env = gymnasium.make("TrackedTerrainEasy-v1")                 # the train split's maps
+        env = gymnasium.make("TrackedTerrainHard-v1", split="test")   # unseen maps
+        env = gymnasium.make("TrackedTerrainEasy-v1", num_maps=50)    # 50 training maps
+        obs, info = env.reset(seed=0, options={"task": 3})
+        save_terrain(env.unwrapped.terrain, "map.npz")                # tracked_env.terrain
+        env = gymnasium.make("TrackedTerrain-v0", terrain="map.npz", perception="noisy")
 
     ## Version History
 
