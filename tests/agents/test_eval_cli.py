@@ -12,8 +12,13 @@ import yaml
 from scipy import stats
 
 from tracked_env.agents import policy as policy_module
-from tracked_env.agents.evaluation import (EVAL_SEED_BASE, HELD_OUT_SOILS, TERRAIN_ENV, evaluation_episodes,
-                                           run_policies)
+from tracked_env.agents.evaluation import (
+    EVAL_SEED_BASE,
+    HELD_OUT_SOILS,
+    TERRAIN_ENV,
+    evaluation_episodes,
+    run_policies,
+)
 from tracked_env.agents.evaluation.metrics import cost_against_limit, mean_interval
 from tracked_env.agents.policy import DEFAULT_PRETRAINED, PRETRAINED_DIR, PPOPolicy, policy_config
 from tracked_env.baselines import make_policy
@@ -72,13 +77,19 @@ def _evaluate(capsys, *argv):
 
 
 # --------------------------------------------------------------------------- flags
-@pytest.mark.parametrize("argv, words", [
-    (["--seed-base", "-1"], "argument --seed-base: the first reset seed [-] must be an integer >= 0, got '-1'"),
-    (["--seed-base", "1.5"], "argument --seed-base"),
-    (["--env", "CartPole-v1"], "argument --env: invalid choice: 'CartPole-v1'"),
-    (["--env-kwargs", "[1]"], "argument --env-kwargs: must be a JSON object of env keywords, got '[1]'"),
-    (["--env-kwargs", "{bad"], "argument --env-kwargs: must be a JSON object of env keywords"),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (
+            ["--seed-base", "-1"],
+            "argument --seed-base: the first reset seed [-] must be an integer >= 0, got '-1'",
+        ),
+        (["--seed-base", "1.5"], "argument --seed-base"),
+        (["--env", "CartPole-v1"], "argument --env: invalid choice: 'CartPole-v1'"),
+        (["--env-kwargs", "[1]"], "argument --env-kwargs: must be a JSON object of env keywords, got '[1]'"),
+        (["--env-kwargs", "{bad"], "argument --env-kwargs: must be a JSON object of env keywords"),
+    ],
+)
 def test_bad_flags_are_named(argv, words, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["evaluate", "--pretrained", *argv])
@@ -91,7 +102,8 @@ def test_flag_defaults_and_values():
     args = build_parser("evaluate").parse_args(["evaluate", "--pretrained"])
     assert (args.pretrained, args.seed_base, args.env) == (DEFAULT_PRETRAINED, None, None)  # EVAL_SEED_BASE
     args = build_parser("evaluate").parse_args(
-        ["evaluate", "--pretrained", "terrain", "--seed-base", "0", "--env", TERRAIN_ENV])
+        ["evaluate", "--pretrained", "terrain", "--seed-base", "0", "--env", TERRAIN_ENV]
+    )
     assert (args.pretrained, args.seed_base, args.env) == ("terrain", 0, TERRAIN_ENV)
 
 
@@ -99,9 +111,13 @@ def test_evaluation_episodes_start_at_seed_base_and_check_it():
     assert [e.seed for e in evaluation_episodes(3, seed_base=7)] == [7, 8, 9]
     assert evaluation_episodes(8, seed_base=EVAL_SEED_BASE) == evaluation_episodes(8)  # the default
     for bad in (-1, 1.0, True, "7"):  # None: the default
-        with pytest.raises(ValueError, match=r"seed_base \[-\] \(the first reset seed\) must be an integer >= 0"):
+        with pytest.raises(
+            ValueError, match=r"seed_base \[-\] \(the first reset seed\) must be an integer >= 0"
+        ):
             evaluation_episodes(3, seed_base=bad)
-    with pytest.raises(ValueError, match="env_id must be one of TrackedSoftSoil-v0, TrackedSoftSoil-v1, TrackedTerrain-v0"):
+    with pytest.raises(
+        ValueError, match="env_id must be one of TrackedSoftSoil-v0, TrackedSoftSoil-v1, TrackedTerrain-v0"
+    ):
         evaluation_episodes(3, env_id="Pendulum-v1")
 
 
@@ -112,7 +128,9 @@ def test_unknown_pretrained_name_lists_the_shipped_ones(capsys):
 
 def test_env_other_than_the_policy_s_is_an_error_naming_both(capsys, lagrangian_run):
     code, _, err = _evaluate(capsys, "--pretrained", "--env", TERRAIN_ENV, "--episodes", "1")
-    assert code == 2 and f"--env {TERRAIN_ENV}: --pretrained soft_soil was trained on TrackedSoftSoil-v0" in err
+    assert (
+        code == 2 and f"--env {TERRAIN_ENV}: --pretrained soft_soil was trained on TrackedSoftSoil-v0" in err
+    )
     code, _, err = _evaluate(capsys, "--run", str(lagrangian_run), "--env", TERRAIN_ENV, "--episodes", "1")
     assert code == 2 and f"--run {lagrangian_run} was trained on TrackedSoftSoil-v0, not {TERRAIN_ENV}" in err
 
@@ -120,11 +138,22 @@ def test_env_other_than_the_policy_s_is_an_error_naming_both(capsys, lagrangian_
 def test_another_version_of_the_policy_s_env_is_a_cross_evaluation(capsys, tmp_path):
     """A v0 policy on v1: its own observation needs --env-kwargs (v1 adds the headroom entry);
     with it, the report names v1 and the keywords, and the physics is v1's (the ramp)."""
-    code, _, err = _evaluate(capsys, "--pretrained", "--env", "TrackedSoftSoil-v1", "--episodes", "1",
-                             "--out", str(tmp_path / "a"))
+    code, _, err = _evaluate(
+        capsys, "--pretrained", "--env", "TrackedSoftSoil-v1", "--episodes", "1", "--out", str(tmp_path / "a")
+    )
     assert code == 2 and "--env-kwargs" in err and "(12,)" in err and "(13,)" in err
-    code, printed, _ = _evaluate(capsys, "--pretrained", "--env", "TrackedSoftSoil-v1", "--episodes", "2",
-                                 "--env-kwargs", '{"observe_headroom": false}', "--out", str(tmp_path / "b"))
+    code, printed, _ = _evaluate(
+        capsys,
+        "--pretrained",
+        "--env",
+        "TrackedSoftSoil-v1",
+        "--episodes",
+        "2",
+        "--env-kwargs",
+        '{"observe_headroom": false}',
+        "--out",
+        str(tmp_path / "b"),
+    )
     assert code == 0, printed
     text = (tmp_path / "b" / "report.md").read_text()
     assert "environment: `TrackedSoftSoil-v1`" in text and '"observe_headroom": false' in text
@@ -136,8 +165,13 @@ def test_the_shipped_soft_soil_policy_folder():
     files = sorted(p.name for p in folder.iterdir() if not p.name.startswith("."))
     assert files == ["config.yaml", "model.zip", "vecnormalize.pkl"]
     assert sum((folder / f).stat().st_size for f in files) < 500_000
-    assert policy_config(folder) == {"env_id": "TrackedSoftSoil-v0", "env_kwargs": {}, "algo": "ppo",
-                                     "cost_limit": None, "action_space": "continuous"}
+    assert policy_config(folder) == {
+        "env_id": "TrackedSoftSoil-v0",
+        "env_kwargs": {},
+        "algo": "ppo",
+        "cost_limit": None,
+        "action_space": "continuous",
+    }
     assert PPOPolicy.pretrained().cost_limit is None
 
 
@@ -146,8 +180,13 @@ def test_the_shipped_soft_soil_v1_policy_folder():
     files = sorted(p.name for p in folder.iterdir() if not p.name.startswith("."))
     assert files == ["config.yaml", "model.zip", "vecnormalize.pkl"]
     assert sum((folder / f).stat().st_size for f in files) < 500_000
-    assert policy_config(folder) == {"env_id": "TrackedSoftSoil-v1", "env_kwargs": {}, "algo": "ppo",
-                                     "cost_limit": None, "action_space": "continuous"}
+    assert policy_config(folder) == {
+        "env_id": "TrackedSoftSoil-v1",
+        "env_kwargs": {},
+        "algo": "ppo",
+        "cost_limit": None,
+        "action_space": "continuous",
+    }
     assert PPOPolicy.from_dir(folder).model.observation_space.shape == (13,)  # v1's, headroom last
 
 
@@ -162,15 +201,20 @@ def test_the_shipped_v1_policy_reproduces_its_published_row(tmp_path, capsys):
     ppo, oracle = rows["ppo-pretrained"], rows["oracle"]
     assert float(ppo["success_rate"]) == 0.99 and float(oracle["success_rate"]) == 1.0
     assert float(ppo["physical_failure_rate"]) == 0.01 and float(oracle["physical_failure_rate"]) == 0.0
-    failed = [r for r in _rows(tmp_path / "episodes.csv")
-              if r["policy"] == "ppo-pretrained" and r["outcome"] != "success"]
+    failed = [
+        r
+        for r in _rows(tmp_path / "episodes.csv")
+        if r["policy"] == "ppo-pretrained" and r["outcome"] != "success"
+    ]
     assert [(r["soil"], r["outcome"]) for r in failed] == [("sandy-loam-22", "immobilised")] * 2
 
 
 SHIPPED_TERRAIN = {
-    # name: (env id, test split's success, physical failures) of docs/results.md,
-    # "Learned policies on TrackedTerrain-v1" (200 test tasks, the policy alone)
-    "terrain_easy": ("TrackedTerrainEasy-v1", 0.70, 0.295),
+    # name: (env id, test tasks, their success, physical failures) of docs/results.md,
+    # "The shipped terrain policies" (the policy alone, the test split's first tasks)
+    "terrain_easy": ("TrackedTerrainEasy-v1", 200, 0.70, 0.295),
+    "terrain_medium": ("TrackedTerrainMedium-v1", 200, 0.08, 0.875),
+    "terrain_hard": ("TrackedTerrainHard-v1", 100, 0.07, 0.90),
 }
 
 
@@ -182,24 +226,30 @@ def test_the_shipped_terrain_policy_folders(name):
     assert policy_config(folder)["env_id"] == SHIPPED_TERRAIN[name][0]
     meta = yaml.safe_load((folder / "meta.json").read_text())
     assert meta["status"] == "completed" and meta["timesteps"] > 0
-    assert 0 < meta["wall_time_s"] <= 3 * 3600   # the recipe's budget: 3 h on 2 cores
+    assert 0 < meta["wall_time_s"] <= 3 * 3600  # the recipe's budget: 3 h on 2 cores
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED_TERRAIN)
 def test_a_shipped_terrain_policy_reproduces_its_published_row(name, tmp_path, capsys):
-    code, printed, _ = _evaluate(capsys, "--pretrained", name, "--baselines", "--out", str(tmp_path))
+    _, episodes, success, failures = SHIPPED_TERRAIN[name]
+    code, printed, _ = _evaluate(
+        capsys, "--pretrained", name, "--baselines", "--episodes", str(episodes), "--out", str(tmp_path)
+    )
     assert code == 0, printed
     (row,) = _rows(tmp_path / "summary.csv")
-    assert int(row["episodes"]) == 200 and row["policy"] == "ppo-pretrained"
-    assert float(row["success_rate"]) == SHIPPED_TERRAIN[name][1]
-    assert float(row["physical_failure_rate"]) == SHIPPED_TERRAIN[name][2]
+    assert int(row["episodes"]) == episodes and row["policy"] == "ppo-pretrained"
+    assert float(row["success_rate"]) == success
+    assert float(row["physical_failure_rate"]) == failures
 
 
 def test_pretrained_default_is_soft_soil_and_seed_base_moves_the_episodes(tmp_path, capsys):
     outs = {}
-    for name, argv in (("default", ["--pretrained"]), ("named", ["--pretrained", "soft_soil"]),
-                       ("moved", ["--pretrained", "--seed-base", "123", "--episodes", "2"])):
+    for name, argv in (
+        ("default", ["--pretrained"]),
+        ("named", ["--pretrained", "soft_soil"]),
+        ("moved", ["--pretrained", "--seed-base", "123", "--episodes", "2"]),
+    ):
         outs[name] = tmp_path / name
         code, printed, _ = _evaluate(capsys, "--episodes", "4", *argv, "--out", str(outs[name]))
         assert code == 0 and "ppo-pretrained: success" in printed and "oracle: success" in printed
@@ -208,19 +258,26 @@ def test_pretrained_default_is_soft_soil_and_seed_base_moves_the_episodes(tmp_pa
     assert list(default[0])[-2:] == ["cost_limit", "success_vs_planner_matched"]  # new columns last
     assert [r["success_vs_planner_matched"] for r in default] == ["", "", "", ""]  # no matched planner
     assert float(default[0]["success_rate"]) >= 0.75  # 3 of 4 at least
-    seeds = {k: [int(r["seed"]) for r in _rows(outs[k] / "episodes.csv") if r["policy"] == "oracle"]
-             for k in outs}
+    seeds = {
+        k: [int(r["seed"]) for r in _rows(outs[k] / "episodes.csv") if r["policy"] == "oracle"] for k in outs
+    }
     assert seeds["default"] == [EVAL_SEED_BASE + k for k in range(4)]
     assert seeds["moved"] == [123, 124]
     report = (outs["moved"] / "report.md").read_text()
     assert "reset seeds 123..124 (below EVAL_SEED_BASE 2000000: may overlap training" in report
     # other seeds, other goals
-    goals = {k: [(r["goal_x_m"], r["goal_y_m"]) for r in _rows(outs[k] / "episodes.csv")
-                 if r["policy"] == "oracle"][:2] for k in ("default", "moved")}
+    goals = {
+        k: [
+            (r["goal_x_m"], r["goal_y_m"]) for r in _rows(outs[k] / "episodes.csv") if r["policy"] == "oracle"
+        ][:2]
+        for k in ("default", "moved")
+    }
     assert goals["default"][0] != goals["moved"][0] and goals["default"][1] != goals["moved"][1]
 
 
-def test_a_shipped_terrain_policy_is_found_and_evaluated_on_its_env(tmp_path, monkeypatch, terrain_run, capsys):
+def test_a_shipped_terrain_policy_is_found_and_evaluated_on_its_env(
+    tmp_path, monkeypatch, terrain_run, capsys
+):
     """agents/pretrained/terrain/ (here a tiny run copied into a stand-in folder) is picked up
     by name, with its own env and cost_limit."""
     root = tmp_path / "pretrained"
@@ -228,13 +285,22 @@ def test_a_shipped_terrain_policy_is_found_and_evaluated_on_its_env(tmp_path, mo
     (root / "terrain").mkdir()
     for f in ("model.zip", "vecnormalize.pkl"):
         shutil.copy(terrain_run / f, root / "terrain" / f)
-    (root / "terrain" / "config.yaml").write_text(yaml.safe_dump(
-        {"env_id": TERRAIN_ENV, "env_kwargs": {"max_steps": 10}, "algo": "ppo_lagrangian", "cost_limit": 2.0}))
+    (root / "terrain" / "config.yaml").write_text(
+        yaml.safe_dump(
+            {
+                "env_id": TERRAIN_ENV,
+                "env_kwargs": {"max_steps": 10},
+                "algo": "ppo_lagrangian",
+                "cost_limit": 2.0,
+            }
+        )
+    )
     monkeypatch.setattr(policy_module, "PRETRAINED_DIR", root)
     assert policy_module.pretrained_names() == ["soft_soil", "terrain"]
     out = tmp_path / "out"
-    code, printed, _ = _evaluate(capsys, "--pretrained", "terrain", "--episodes", "2", "--out", str(out),
-                                 "--soils", "kar-dry-sand")
+    code, printed, _ = _evaluate(
+        capsys, "--pretrained", "terrain", "--episodes", "2", "--out", str(out), "--soils", "kar-dry-sand"
+    )
     assert code == 0 and "planner: success" in printed and "(limit 2)" in printed
     rows = {r["policy"]: r for r in _rows(out / "summary.csv")}
     assert list(rows) == ["ppo-pretrained", "random", "naive", "oracle", "planner"]
@@ -244,8 +310,11 @@ def test_a_shipped_terrain_policy_is_found_and_evaluated_on_its_env(tmp_path, mo
 
 def test_a_bad_policy_config_is_named(tmp_path):
     (tmp_path / "config.yaml").write_text("env_id: TrackedSoftSoil-v0\nalgo: ppo_lagrangian\n")
-    with pytest.raises(ConfigError, match=r"cost_limit \[cost per episode\] is set exactly when algo is "
-                                          r"ppo_lagrangian"):
+    with pytest.raises(
+        ConfigError,
+        match=r"cost_limit \[cost per episode\] is set exactly when algo is "
+        r"ppo_lagrangian",
+    ):
         policy_config(tmp_path)
     (tmp_path / "config.yaml").write_text("env_id: TrackedSoftSoil-v0\ncost_limt: 1.0\n")
     with pytest.raises(ConfigError, match="unknown key"):
@@ -283,25 +352,35 @@ def test_a_constrained_run_reports_its_cost_limit(lagrangian_run, tmp_path, caps
     code, printed, _ = _evaluate(capsys, "--run", str(lagrangian_run), "--episodes", "3", "--out", str(out))
     assert code == 0 and "ppo: success" in printed and "(limit 2)" in printed
     rows = {r["policy"]: r for r in _rows(out / "summary.csv")}
-    assert rows["ppo"]["cost_limit"] == "2" and all(rows[b]["cost_limit"] == "" for b in ("random", "naive", "oracle"))
+    assert rows["ppo"]["cost_limit"] == "2" and all(
+        rows[b]["cost_limit"] == "" for b in ("random", "naive", "oracle")
+    )
     cost = float(rows["ppo"]["episode_cost"])
     episodes = [float(r["cost"]) for r in _rows(out / "episodes.csv") if r["policy"] == "ppo"]
     assert cost == pytest.approx(sum(episodes) / 3, abs=1e-5)
     report = (out / "report.md").read_text()
     verdict = "met" if cost <= 2.0 else "violated"
-    assert "## Cost against the limit" in report and f"cost_limit 2 [cost per episode]: budget **{verdict}**" in report
+    assert (
+        "## Cost against the limit" in report
+        and f"cost_limit 2 [cost per episode]: budget **{verdict}**" in report
+    )
 
 
 def test_a_multi_seed_folder_carries_the_cost_limit_into_seeds_csv(lagrangian_run, tmp_path, capsys):
     for k in (0, 1):
         shutil.copytree(lagrangian_run, tmp_path / "multi" / f"seed_{k}")
     out = tmp_path / "out"
-    code, _, _ = _evaluate(capsys, "--run", str(tmp_path / "multi"), "--episodes", "2", "--out", str(out),
-                           "--seed-base", "5")
+    code, _, _ = _evaluate(
+        capsys, "--run", str(tmp_path / "multi"), "--episodes", "2", "--out", str(out), "--seed-base", "5"
+    )
     assert code == 0
     rows = _rows(out / "seeds.csv")
     assert [(r["seed"], r["policy"], r["cost_limit"]) for r in rows if r["policy"] in ("ppo", "oracle")] == [
-        ("0", "ppo", "2"), ("0", "oracle", ""), ("1", "ppo", "2"), ("1", "oracle", "")]
+        ("0", "ppo", "2"),
+        ("0", "oracle", ""),
+        ("1", "ppo", "2"),
+        ("1", "oracle", ""),
+    ]
     assert {int(r["seed"]) for r in _rows(out / "seed_0" / "episodes.csv")} == {5, 6}
     assert [r["policy"] for r in _rows(out / "aggregate.csv")] == ["ppo", "random", "naive", "oracle"]
 
@@ -310,11 +389,19 @@ def test_a_multi_seed_folder_carries_the_cost_limit_into_seeds_csv(lagrangian_ru
 def test_terrain_splits_force_patch_palettes():
     eps = evaluation_episodes(4, env_id=TERRAIN_ENV)
     assert [(e.split, e.soil, e.palette) for e in eps] == [("drawn", None, None)] * 3 + [
-        ("held-out", None, HELD_OUT_SOILS)]
+        ("held-out", None, HELD_OUT_SOILS)
+    ]
     given = evaluation_episodes(2, soils=["kar-dry-sand", "lean-clay-22"], env_id=TERRAIN_ENV)
-    assert {(e.split, e.soil, e.palette) for e in given} == {("given", None, ("kar-dry-sand", "lean-clay-22"))}
-    runs = run_policies({"random": lambda env: make_policy("random", env, seed=0)}, {"max_steps": 5}, eps,
-                        env_id=TERRAIN_ENV, progress=False)
+    assert {(e.split, e.soil, e.palette) for e in given} == {
+        ("given", None, ("kar-dry-sand", "lean-clay-22"))
+    }
+    runs = run_policies(
+        {"random": lambda env: make_policy("random", env, seed=0)},
+        {"max_steps": 5},
+        eps,
+        env_id=TERRAIN_ENV,
+        progress=False,
+    )
     from tracked_env.envs.soils import soil_entry_names
     from tracked_env.envs.terrain_config import default_soils
 
@@ -327,8 +414,18 @@ def test_baselines_chooses_the_baselines_and_none_leaves_the_policy_alone(terrai
     rows = {}
     for name, flags in (("one", ["--baselines", "oracle"]), ("none", ["--baselines"])):
         out = tmp_path / name
-        code, printed, _ = _evaluate(capsys, "--run", str(terrain_run), "--episodes", "1", "--out", str(out),
-                                     "--soils", "kar-dry-sand", *flags)
+        code, printed, _ = _evaluate(
+            capsys,
+            "--run",
+            str(terrain_run),
+            "--episodes",
+            "1",
+            "--out",
+            str(out),
+            "--soils",
+            "kar-dry-sand",
+            *flags,
+        )
         assert code == 0 and "ppo: success" in printed
         rows[name] = [r["policy"] for r in _rows(out / "summary.csv")]
     assert rows == {"one": ["ppo", "oracle"], "none": ["ppo"]}
@@ -339,8 +436,20 @@ def test_baselines_chooses_the_baselines_and_none_leaves_the_policy_alone(terrai
 
 def test_terrain_evaluation_with_a_palette_runs_the_planner(terrain_run, tmp_path, capsys):
     out = tmp_path / "out"
-    code, printed, _ = _evaluate(capsys, "--run", str(terrain_run), "--env", TERRAIN_ENV, "--episodes", "2",
-                                 "--soils", "kar-dry-sand", "ehlert-sandy-loam", "--out", str(out))
+    code, printed, _ = _evaluate(
+        capsys,
+        "--run",
+        str(terrain_run),
+        "--env",
+        TERRAIN_ENV,
+        "--episodes",
+        "2",
+        "--soils",
+        "kar-dry-sand",
+        "ehlert-sandy-loam",
+        "--out",
+        str(out),
+    )
     assert code == 0 and "planner: success" in printed
     episodes = _rows(out / "episodes.csv")
     assert {r["policy"] for r in episodes} == {"ppo", "random", "naive", "oracle", "planner"}
