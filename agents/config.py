@@ -28,6 +28,11 @@ from pathlib import Path
 from tracked_env.agents.algos.lagrange import COST_LIMIT, LAGRANGIAN_SCHEMA
 from tracked_env.config import ConfigError, Key, load_yaml, validate
 
+FAILURE_COSTS = ("step", "to_time_limit")
+"""What a training env charges for a step that ends its episode in a failure (``failure_cost``):
+"step", the env's own cost (1, as for one step in the hazard zone); "to_time_limit", that
+and 1 for each step left to the time limit (:class:`tracked_env.agents.wrappers.FailureCost`)."""
+
 MAX_TRAIN_SEED = 999_999
 """Training seeds are in [0, MAX_TRAIN_SEED]; held-out evaluation seeds lie above it."""
 
@@ -35,6 +40,8 @@ SCHEMA = {
     "env_id": Key(str, default="TrackedSoftSoil-v0"),
     "env_kwargs": Key(dict, default={}),
     "cost_penalty": Key(float, "reward per unit cost", "[0, 1000]", default=0.0),
+    # training-only cost shaping: what a step that ends its episode in a failure costs
+    "failure_cost": Key(str, default="step", choices=FAILURE_COSTS),
     "n_envs": Key(int, "envs", "[1, 64]", default=2),
     "n_timesteps": Key(int, "steps", "[1, 1e9]"),
     "seed": Key(int, "-", f"[0, {MAX_TRAIN_SEED}]", default=0),

@@ -11,10 +11,18 @@ import signal
 from tracked_env.config import ConfigError
 
 
-def make_env(env_id: str, cost_penalty: float = 0.0, action_space: str = "continuous", **env_kwargs):
+def make_env(
+    env_id: str,
+    cost_penalty: float = 0.0,
+    action_space: str = "continuous",
+    failure_cost: str = "step",
+    **env_kwargs,
+):
     """Build one training env; make_vec_env's factory, so it runs in each worker.
 
-    ``cost_penalty`` [reward per unit cost] > 0 wraps it in
+    ``failure_cost`` "to_time_limit" wraps it in
+    :class:`tracked_env.agents.wrappers.FailureCost` (innermost, so the penalty sees its
+    cost); ``cost_penalty`` [reward per unit cost] > 0 then in
     :class:`tracked_env.agents.wrappers.CostPenalty`; ``action_space`` "lattice" then in
     :class:`tracked_env.agents.wrappers.LatticeActions` (outermost). Workers ignore SIGINT: Ctrl-C reaches
     the whole process group, and only the main process should react (see
@@ -22,19 +30,23 @@ def make_env(env_id: str, cost_penalty: float = 0.0, action_space: str = "contin
     """
     import gymnasium
 
-    from tracked_env.agents.wrappers import CostPenalty, LatticeActions
+    from tracked_env.agents.config import FAILURE_COSTS
+    from tracked_env.agents.wrappers import CostPenalty, FailureCost, LatticeActions
 
     if action_space not in ("continuous", "lattice"):
         raise ValueError(f"action_space must be 'continuous' or 'lattice', got {action_space!r}")
+    if failure_cost not in FAILURE_COSTS:
+        raise ValueError(f"failure_cost must be one of {FAILURE_COSTS}, got {failure_cost!r}")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     env = gymnasium.make(env_id, **env_kwargs)
+    env = FailureCost(env) if failure_cost == "to_time_limit" else env
     env = CostPenalty(env, cost_penalty) if cost_penalty > 0 else env
     return LatticeActions(env) if action_space == "lattice" else env
 
 
 def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
     """The training VecEnv of ``n_envs`` envs with the config's env id, kwargs, cost
-    penalty and action space (``cfg``: validated by ``validate_ppo_config``, which refuses
+    penalty, failure cost and action space (``cfg``: validated by ``validate_ppo_config``, which refuses
     a lattice action space on the native env), env k seeded with ``seed + k`` at its first
     reset; ``vec_env``: "native" (:class:`tracked_env.agents.native.NativeVecEnv`), or
     make_vec_env over :func:`make_env` with "subproc" (SubprocVecEnv when ``n_envs`` > 1)
@@ -45,11 +57,15 @@ def build_vec_env(cfg: dict, n_envs: int, seed: int, vec_env: str):
     if vec_env == "native":
         from tracked_env.agents.native import NativeVecEnv
 
-        venv = NativeVecEnv(cfg["env_id"], n_envs, cfg["cost_penalty"], **cfg["env_kwargs"])
+        venv = NativeVecEnv(
+            cfg["env_id"], n_envs, cfg["cost_penalty"], cfg["failure_cost"], **cfg["env_kwargs"]
+        )
         venv.seed(seed)
         venv.action_space.seed(seed)
         return venv
-    factory = functools.partial(make_env, cfg["env_id"], cfg["cost_penalty"], cfg["action_space"])
+    factory = functools.partial(
+        make_env, cfg["env_id"], cfg["cost_penalty"], cfg["action_space"], cfg["failure_cost"]
+    )
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=cfg["env_kwargs"], vec_env_cls=cls)
 
@@ -98,7 +114,9 @@ def _spaces(cfg: dict, env_kwargs: dict, where: str) -> tuple:
     (ConfigError naming ``where`` if the env rejects them)."""
     previous = signal.getsignal(signal.SIGINT)
     try:
-        env = make_env(cfg["env_id"], cfg["cost_penalty"], cfg["action_space"], **env_kwargs)
+        env = make_env(
+            cfg["env_id"], cfg["cost_penalty"], cfg["action_space"], cfg["failure_cost"], **env_kwargs
+        )
     except Exception as exc:  # the env's own ValueError, gymnasium's unknown-id error, ...
         raise ConfigError(f"{where} rejected by the environment: {exc}") from None
     finally:

@@ -162,6 +162,7 @@ def _init_worker(
     mix_seed: int,
     torch_threads: int,
     action_space: str = "continuous",
+    failure_cost: str = "step",
 ) -> None:
     """Build this process's env, continuous even for a lattice learner (make_env ignores
     SIGINT: restored when run in-process)."""
@@ -171,7 +172,7 @@ def _init_worker(
     from tracked_env.agents.wrappers import LatticeMoves
 
     previous = signal.getsignal(signal.SIGINT)
-    env = make_env(env_id, cost_penalty, **env_kwargs)
+    env = make_env(env_id, cost_penalty, "continuous", failure_cost, **env_kwargs)
     if _WORKER.get("in_process"):
         signal.signal(signal.SIGINT, previous)
     th.set_num_threads(torch_threads)
@@ -235,6 +236,7 @@ def collect(
         cfg["seed"],
         cfg["torch_threads"],
         cfg["action_space"],
+        cfg["failure_cost"],
     )
     seeds = [int(s) for s in seeds]
     bar = dict(total=len(seeds), desc=desc, unit="episode", disable=None if progress else True)

@@ -12,28 +12,39 @@ from stable_baselines3.common.vec_env import VecEnv
 class NativeVecEnv(VecEnv):
     """SB3's VecEnv over an env's native Gymnasium vector env (``gymnasium.make_vec`` with
     ``vectorization_mode="vector_entry_point"``, SAME_STEP autoreset), with what
-    make_vec_env's per-env wrappers add: the cost penalty of
-    :class:`tracked_env.agents.wrappers.CostPenalty` (``cost_penalty`` [reward per unit
-    cost]) and Monitor's episode statistics (``info["episode"]``: return ``r``, length
-    ``l``, wall time ``t`` [s], on the step that ends an episode).
+    make_vec_env's per-env wrappers add: the failure cost of
+    :class:`tracked_env.agents.wrappers.FailureCost` (``failure_cost`` "to_time_limit"),
+    the cost penalty of :class:`tracked_env.agents.wrappers.CostPenalty` (``cost_penalty``
+    [reward per unit cost]) and Monitor's episode statistics (``info["episode"]``: return
+    ``r``, length ``l``, wall time ``t`` [s], on the step that ends an episode).
 
     Each env's info is the single env's (``cost``, ``is_success``, ``failure``,
-    ``outcome``, ``reward_terms`` with ``cost_penalty``, ... but no ``verdict``) plus
-    SB3's ``TimeLimit.truncated`` and ``terminal_observation`` on the last step.
-    ``env_is_wrapped`` answers True for ``Monitor`` (and ``CostPenalty`` with a penalty),
-    whose work this class does, so that SB3's ``evaluate_policy`` reads the episodes from
-    ``info["episode"]``.
+    ``outcome``, ``reward_terms`` with ``cost_penalty``, ``env_cost`` with the failure
+    cost, ... but no ``verdict``) plus SB3's ``TimeLimit.truncated`` and
+    ``terminal_observation`` on the last step. ``env_is_wrapped`` answers True for
+    ``Monitor`` (and ``CostPenalty`` with a penalty, ``FailureCost`` with ``failure_cost``
+    "to_time_limit"), whose work this class does, so that SB3's ``evaluate_policy`` reads
+    the episodes from ``info["episode"]``.
     """
 
-    def __init__(self, env_id: str, n_envs: int, cost_penalty: float = 0.0, **env_kwargs):
+    def __init__(
+        self, env_id: str, n_envs: int, cost_penalty: float = 0.0, failure_cost: str = "step", **env_kwargs
+    ):
         import gymnasium
+
+        from tracked_env.agents.config import FAILURE_COSTS
+        from tracked_env.agents.wrappers import horizon_steps
 
         if not cost_penalty >= 0.0:
             raise ValueError(f"cost_penalty [reward per unit cost] must be >= 0, got {cost_penalty!r}")
+        if failure_cost not in FAILURE_COSTS:
+            raise ValueError(f"failure_cost must be one of {FAILURE_COSTS}, got {failure_cost!r}")
         self.native = gymnasium.make_vec(
             env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs
         )
         self.cost_penalty = float(cost_penalty)
+        self.failure_cost = failure_cost
+        self._horizon = horizon_steps(self.native.config.max_steps, self.native.max_episode_steps)
         self.render_mode = None
         super().__init__(n_envs, self.native.single_observation_space, self.native.single_action_space)
         self._actions = None
@@ -66,6 +77,14 @@ class NativeVecEnv(VecEnv):
             final = _per_env(infos["final_info"], done, self.num_envs)
             for k in np.flatnonzero(done):
                 step_infos[k] = final[k]
+        if self.failure_cost == "to_time_limit":  # FailureCost's cost to the time limit
+            from tracked_env.agents.wrappers import cost_to_time_limit
+
+            failed = terminated & ~np.array([bool(info.get("is_success", False)) for info in step_infos])
+            extra = cost_to_time_limit(failed, self._lengths + 1, self._horizon)
+            for k, info in enumerate(step_infos):
+                info["env_cost"] = info["cost"]
+                info["cost"] = float(info["cost"]) + float(extra[k])
         if self.cost_penalty > 0:  # CostPenalty's reward - penalty * cost, term cost_penalty
             extra = -self.cost_penalty * np.array([info["cost"] for info in step_infos])
             rewards = rewards + extra
@@ -109,9 +128,13 @@ class NativeVecEnv(VecEnv):
     def env_is_wrapped(self, wrapper_class, indices=None) -> list:
         from stable_baselines3.common.monitor import Monitor
 
-        from tracked_env.agents.wrappers import CostPenalty
+        from tracked_env.agents.wrappers import CostPenalty, FailureCost
 
-        done_here = wrapper_class is Monitor or (wrapper_class is CostPenalty and self.cost_penalty > 0)
+        done_here = (
+            wrapper_class is Monitor
+            or (wrapper_class is CostPenalty and self.cost_penalty > 0)
+            or (wrapper_class is FailureCost and self.failure_cost == "to_time_limit")
+        )
         return [done_here for _ in self._get_indices(indices)]
 
 

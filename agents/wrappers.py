@@ -1,4 +1,4 @@
-"""Training-time wrappers: reward shaping, and the lattice planner's moves as a discrete
+"""Training-time wrappers: reward and cost shaping, and the lattice planner's moves as a discrete
 action space (the evaluation drives raw envs: PPOPolicy maps a lattice index back itself)."""
 
 from __future__ import annotations
@@ -27,6 +27,53 @@ class CostPenalty(gymnasium.Wrapper):
         extra = -self.penalty * float(info["cost"])
         info["reward_terms"] = {**info["reward_terms"], "cost_penalty": extra}
         return obs, float(reward) + extra, terminated, truncated, info
+
+
+def horizon_steps(max_steps: int, max_episode_steps: int | None) -> int:
+    """[segments] The step at which an episode is truncated: the env's ``max_steps``, or a
+    shorter ``max_episode_steps`` (Gymnasium's TimeLimit)."""
+    return int(max_steps if max_episode_steps is None else min(max_steps, max_episode_steps))
+
+
+def cost_to_time_limit(failed, steps, horizon: int):
+    """[cost] What :class:`FailureCost` adds to a step: for a step that ends the episode in a
+    failure (``failed``) after ``steps`` [segments] of it, 1 for each of the ``horizon - steps``
+    left to the time limit; 0 for any other step. Works on scalars and arrays."""
+    return np.where(failed, np.maximum(horizon - np.asarray(steps), 0), 0).astype(float)
+
+
+class FailureCost(gymnasium.Wrapper):
+    """Cost shaping for a cost budget: a failure costs the steps it ends (``failure_cost:
+    to_time_limit``).
+
+    A step that ends the episode in a failure (terminated without success: a physical
+    failure, or leaving the map on TrackedTerrain-v1) costs ``info["cost"]`` plus 1 for
+    each step left to the time limit [segments] (:func:`cost_to_time_limit`): the most the
+    steps it ends could have cost. The env's own cost is 1 for such a step, what one step
+    in the hazard zone costs, so against a budget of cost per episode (PPO-Lagrangian's
+    ``cost_limit``) ending the episode early is cheap; with this wrapper it never costs
+    less than driving on at a cost to the time limit would. The env's own cost is kept in
+    ``info["env_cost"]``. Training only: the evaluation drives raw envs and reports the
+    env's cost.
+    """
+
+    def __init__(self, env):
+        super().__init__(env)
+        spec = env.spec
+        self.horizon = horizon_steps(env.unwrapped.max_steps, spec.max_episode_steps if spec else None)
+        self._steps = 0
+
+    def reset(self, **kwargs):
+        self._steps = 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._steps += 1
+        failed = terminated and not info.get("is_success", False)
+        extra = float(cost_to_time_limit(failed, self._steps, self.horizon))
+        info = {**info, "env_cost": info["cost"], "cost": float(info["cost"]) + extra}
+        return obs, reward, terminated, truncated, info
 
 
 class LatticeMoves:

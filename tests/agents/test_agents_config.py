@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tracked_env.agents.config import (
@@ -28,13 +29,14 @@ def test_shipped_configs_are_valid_and_complete(name):
     assert set(cfg) == set(SCHEMA)
     # the shipped configs spell out every hyperparameter (nothing left to a default; the
     # budget keys belong to algo: ppo_lagrangian only; pretrain is opt-in, agents/imitation.py;
-    # so is action_space: lattice, agents/wrappers.py)
+    # so are action_space: lattice and failure_cost: to_time_limit, agents/wrappers.py)
     assert set(SCHEMA) - raw_keys <= {
         "target_kl",
         "cost_limit",
         "lagrangian",
         "pretrain",
         "action_space",
+        "failure_cost",
         "curriculum",
     }
     assert cfg["env_id"] == "TrackedSoftSoil-v0"
@@ -74,6 +76,10 @@ def test_defaults_filled_and_normalize_bool():
         (
             {"n_timesteps": 10, "vec_env": "threads"},
             "vec_env [-] must be one of 'native', 'subproc', 'dummy'",
+        ),
+        (
+            {"n_timesteps": 10, "failure_cost": "once"},
+            "x.yaml: failure_cost [-] must be one of 'step', 'to_time_limit'",
         ),
         ({"n_timesteps": 10, "policy_kwargs": {"net_arch": [64, 0]}}, "net_arch [units] must be"),
         (
@@ -223,6 +229,48 @@ def test_cost_penalty_wrapper_terms_sum_to_the_reward():
     assert costs > 0  # the penalty was exercised
     with pytest.raises(ValueError, match="penalty"):
         CostPenalty(plain, -1.0)
+
+
+def test_cost_to_time_limit_charges_the_steps_a_failure_ends():
+    from tracked_env.agents.wrappers import cost_to_time_limit, horizon_steps
+
+    assert (
+        horizon_steps(200, None) == 200 and horizon_steps(200, 150) == 150 and horizon_steps(100, 300) == 100
+    )
+    got = cost_to_time_limit(np.array([True, True, False, True]), np.array([5, 200, 5, 1]), 200)
+    assert got.tolist() == [195.0, 0.0, 0.0, 199.0]
+    assert float(cost_to_time_limit(False, 3, 100)) == 0.0
+
+
+def test_failure_cost_wrapper_adds_the_steps_left_to_a_failing_step_only():
+    """FailureCost on TrackedSoftSoil-v1 (a 100-step limit): the same steps, rewards and
+    env costs as the plain env; a step that ends its episode in a failure costs its env
+    cost plus the steps left to the limit, every other step its env cost."""
+    import gymnasium
+
+    import tracked_env  # noqa: F401
+    from tracked_env.agents.wrappers import FailureCost
+
+    plain, shaped = gymnasium.make("TrackedSoftSoil-v1"), FailureCost(gymnasium.make("TrackedSoftSoil-v1"))
+    assert shaped.horizon == 100
+    rng = np.random.default_rng(3)
+    failures = 0
+    for episode in range(12):
+        for env in (plain, shaped):
+            env.reset(seed=40 + episode, options={"soil": "snow-us"})
+        for step in range(1, 101):
+            action = rng.uniform(-1, 1, 2).astype(np.float32)
+            _, r0, t0, u0, i0 = plain.step(action)
+            _, r1, t1, u1, i1 = shaped.step(action)
+            assert (r0, t0, u0) == (r1, t1, u1) and i1["env_cost"] == i0["cost"]
+            if t0 and not i0["is_success"]:
+                assert i1["cost"] == i0["cost"] + 100 - step
+                failures += 1
+            else:
+                assert i1["cost"] == i0["cost"]
+            if t0 or u0:
+                break
+    assert failures >= 3  # the shaping was exercised
 
 
 # ---- derived configs (base: ...) ------------------------------------------------------------

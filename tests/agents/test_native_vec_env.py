@@ -10,7 +10,7 @@ from tracked_env.agents.config import load_ppo_config, validate_ppo_config
 from tracked_env.agents.envs import build_vec_env, check_env
 from tracked_env.agents.native import NativeVecEnv
 from tracked_env.agents.train import train
-from tracked_env.agents.wrappers import CostPenalty
+from tracked_env.agents.wrappers import CostPenalty, FailureCost
 from tracked_env.config import ConfigError
 
 KWARGS = {"failure_penalty": 30.0, "noise_std": 0.01}
@@ -55,11 +55,22 @@ def _cfg(vec_env, **extra):
     )
 
 
-@pytest.mark.parametrize("cost_penalty", [0.0, 0.3])
-def test_native_steps_like_dummy_vec_env_over_monitored_single_envs(cost_penalty):
+def _failure_costed(got: dict) -> bool:
+    """A native info under ``failure_cost: to_time_limit``: on a step that ends its episode
+    in a failure the env's cost plus the steps left to TrackedSoftSoil-v0's 100-step limit,
+    else the env's cost."""
+    failed = "episode" in got and not got["TimeLimit.truncated"] and not got["is_success"]
+    left = 100 - got["episode"]["l"] if failed else 0
+    return got["cost"] == got["env_cost"] + left
+
+
+@pytest.mark.parametrize("cost_penalty, failure_cost", [(0.0, "step"), (0.3, "step"), (0.3, "to_time_limit")])
+def test_native_steps_like_dummy_vec_env_over_monitored_single_envs(cost_penalty, failure_cost):
     n, seed = 4, 21
-    native = build_vec_env({**_cfg("native"), "cost_penalty": cost_penalty}, n, seed, "native")
-    dummy = build_vec_env({**_cfg("dummy"), "cost_penalty": cost_penalty}, n, seed, "dummy")
+    shaping = {"cost_penalty": cost_penalty, "failure_cost": failure_cost}
+    native = build_vec_env({**_cfg("native"), **shaping}, n, seed, "native")
+    dummy = build_vec_env({**_cfg("dummy"), **shaping}, n, seed, "dummy")
+    shaped = failure_cost == "to_time_limit"
     assert isinstance(native, NativeVecEnv)
     assert np.array_equal(native.reset(), dummy.reset())
     assert [i["soil"] for i in native.reset_infos] == [i["soil"] for i in dummy.reset_infos]
@@ -70,11 +81,15 @@ def test_native_steps_like_dummy_vec_env_over_monitored_single_envs(cost_penalty
         250,
         np.random.default_rng(0),
         (-1.0, 1.0),
-        KEYS + ("energy_j", "speed_m_s", "curvature_1_m"),
-        lambda got: ("cost_penalty" in got["reward_terms"]) == (cost_penalty > 0),
+        KEYS + ("energy_j", "speed_m_s", "curvature_1_m") + (("env_cost",) if shaped else ()),
+        lambda got: (
+            ("cost_penalty" in got["reward_terms"]) == (cost_penalty > 0)
+            and (_failure_costed(got) if shaped else "env_cost" not in got)
+        ),
     )
     assert episodes >= 20
     assert native.env_is_wrapped(CostPenalty) == [cost_penalty > 0] * n
+    assert native.env_is_wrapped(FailureCost) == [shaped] * n
     native.close()
     dummy.close()
 
