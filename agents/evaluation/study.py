@@ -40,7 +40,9 @@ def study_points(runs: dict) -> list[dict]:
     metric of ``METRICS``, its mean over the seeds and ``<metric>_low``/``_high`` (t 95 %
     across seeds, NaN with one seed), ``cost_limit`` (None for an unconstrained run),
     ``success_vs_planner_matched`` (the mean over the seeds of the success over the
-    information-matched planner's; NaN where it did not run), and the seeds' mean
+    information-matched planner's; for a run evaluated without it, such as with
+    ``--baselines`` alone, its mean success over the first run's matched planner
+    (:func:`study_references`, on the same episodes); NaN where neither ran), and the seeds' mean
     ``timesteps`` [steps] and ``wall_time_s`` [s] (PPO's and the pretraining's, from each
     ``seed_<k>/meta.json``; NaN without one). ValueError naming the folder if it has no
     evaluated seeds."""
@@ -71,6 +73,10 @@ def study_points(runs: dict) -> list[dict]:
         for key in ("timesteps", "wall_time_s"):
             point[key] = sum(m[key] for m in metas) / len(metas)
         points.append(point)
+    matched = [r["success_rate"] for r in study_references(runs) if r["policy"] == "planner_matched"]
+    for point in points:
+        if math.isnan(point["success_vs_planner_matched"]) and matched and matched[0] > 0:
+            point["success_vs_planner_matched"] = point["success_rate"] / matched[0]
     return points
 
 

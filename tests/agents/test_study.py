@@ -114,8 +114,11 @@ def test_points_carry_the_seeds_training_budget_the_ratio_to_the_matched_planner
         (run / f"seed_{k}" / "meta.json").write_text(
             json.dumps({"timesteps": steps, "wall_time_s": wall, **({"pretrain": pre} if pre else {})})
         )
-    (point,) = study_points({"V1": run})
+    alone = _run(tmp_path, "alone", [(0.4, 5.0, 4.0, 0.3), (0.6, 6.0, 5.0, 0.2)])  # --baselines alone
+    point, other = study_points({"V1": run, "alone": alone})
     assert point["success_vs_planner_matched"] == pytest.approx((1.0 + 1.125) / 2)
+    assert other["success_vs_planner_matched"] == pytest.approx(0.5 / 0.8)  # over V1's matched planner
+    assert math.isnan(study_points({"alone": alone})[0]["success_vs_planner_matched"])
     assert point["timesteps"] == 2000 and point["wall_time_s"] == pytest.approx((60.0 + 180.0) / 2)
     refs = study_references({"V1": run})
     assert refs == [
