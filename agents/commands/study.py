@@ -17,6 +17,12 @@ def add_arguments(parser) -> None:
         help="a label and a run folder trained with --seeds and evaluated "
         "(tracked-env evaluate --run RUN), e.g. 'penalty 0.3=runs/ppo_cp03'",
     )
+    parser.add_argument(
+        "--rows",
+        metavar="CSV",
+        help="earlier runs' points, from a CSV this command wrote with --csv (their run folders "
+        "need not exist); the runs given are added after them, and the references are the first run's",
+    )
     parser.add_argument("--out", default="return_cost.png", help="the figure (PNG; default return_cost.png)")
     parser.add_argument("--csv", help="also write the table's numbers here (one row per run)")
 
@@ -27,6 +33,7 @@ def run(args) -> int:
 
     matplotlib.use("Agg")
     from tracked_env.agents.evaluation.study import (
+        read_points,
         study_figure,
         study_points,
         study_references,
@@ -42,7 +49,11 @@ def run(args) -> int:
         if label in runs:
             raise ValueError(f"runs: the label {label!r} is given twice")
         runs[label] = run
-    points = study_points(runs)
+    earlier = read_points(args.rows) if args.rows else []
+    clash = sorted({p["label"] for p in earlier} & set(runs))
+    if clash:
+        raise ValueError(f"runs: the label {clash[0]!r} is already a row of {args.rows}")
+    points = earlier + study_points(runs)
     references = study_references(runs)
     print(study_table(points, references))
     print(f"figure: {study_figure(points, args.out, references)}")

@@ -13,9 +13,11 @@ Markdown table of docs/results.md, with the training steps and wall time of each
 seeds' ``meta.json``: PPO's and the pretraining's), its success over the information-matched
 planner's where that ran (the TrackedTerrain*-v1 levels), and below it the reference
 baselines the runs were evaluated beside (:func:`study_references`); :func:`write_points`
-writes the points as CSV.
+writes the points as CSV and :func:`read_points` reads them back, so that a study grows by
+new runs over an earlier CSV without the earlier run folders (``--rows``).
 
     tracked-env study --out docs/return_cost.png --csv docs/study.csv "PPO, penalty 0=runs/ppo_cp0" ...
+    tracked-env study --rows docs/study.csv "PPO, penalty 1=runs/ppo_cp1" --csv docs/study.csv
 """
 
 from __future__ import annotations
@@ -129,6 +131,37 @@ def write_points(points, path) -> Path:
                 }
             )
     return path
+
+
+POINT_TEXT = {"label": str, "seeds": int}
+"""The columns of a point that are not floats (:func:`read_points`)."""
+
+
+def read_points(path) -> list[dict]:
+    """The points a study wrote with :func:`write_points` (its ``--csv``), in order: empty
+    cells back to NaN, an empty ``cost_limit`` to None. ValueError naming the file if it is
+    missing, lacks one of the columns a point needs or holds a cell that is not a number."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"rows: no file {path} (a CSV written by tracked-env study --csv)")
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    needed = ["label", "seeds", "cost_limit"] + [f"{m}{s}" for m in METRICS for s in ("", "_low", "_high")]
+    missing = [k for k in needed if rows and k not in rows[0]]
+    if not rows or missing:
+        raise ValueError(
+            f"rows: {path} is not a study CSV (tracked-env study --csv): "
+            + (f"no column {', '.join(missing)}" if rows else "no rows")
+        )
+    points = []
+    for line, row in enumerate(rows, start=2):
+        try:
+            point = {k: POINT_TEXT[k](v) if k in POINT_TEXT else float(v or "nan") for k, v in row.items()}
+        except ValueError as err:
+            raise ValueError(f"rows: {path}, line {line}: {err}") from None
+        point["cost_limit"] = None if math.isnan(point["cost_limit"]) else point["cost_limit"]
+        points.append(point)
+    return points
 
 
 def pareto_front(points) -> list[bool]:

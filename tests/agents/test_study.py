@@ -221,3 +221,37 @@ def test_figure_and_command(tmp_path, capsys):
     assert main(["study", f"x={tmp_path / 'missing'}"]) == 2
     err = capsys.readouterr().err
     assert "missing: no " in err and "seeds.csv (train with --seeds" in err
+
+
+def test_a_study_grows_over_its_csv_without_the_earlier_run_folders(tmp_path, capsys):
+    import shutil
+
+    from tracked_env.agents.evaluation.study import read_points, write_points
+    from tracked_env.cli import main
+
+    a = _run(tmp_path, "a", [(0.9, 10.0, 2.0, 0.05), (0.96, 12.0, 3.0, 0.01)])
+    b = _run(tmp_path, "b", [(0.95, 11.5, 0.8, 0.02)], limit="1")
+    both = study_points({"A": a, "B": b})
+    back = read_points(write_points(both, tmp_path / "ab.csv"))
+    assert back[1]["cost_limit"] == 1.0 and back[0]["cost_limit"] is None and back[0]["seeds"] == 2
+    assert math.isnan(back[1]["success_rate_low"]) and math.isnan(back[0]["timesteps"])
+    assert back[0]["episode_cost_low"] == pytest.approx(both[0]["episode_cost_low"])
+    assert study_table(back) == study_table(both)
+    shutil.rmtree(a)  # the earlier run folders are gone; their rows stay
+    c = _run(tmp_path, "c", [(0.5, 4.0, 6.0, 0.4)])
+    csv_path = tmp_path / "abc.csv"
+    argv = ["study", f"C={c}", "--rows", str(tmp_path / "ab.csv"), "--out", str(tmp_path / "abc.png")]
+    assert main(argv + ["--csv", str(csv_path)]) == 0
+    assert [p["label"] for p in read_points(csv_path)] == ["A", "B", "C"]
+    assert "| A | 2 |  | 93.0 [" in capsys.readouterr().out and (tmp_path / "abc.png").is_file()
+    assert main(["study", f"B={c}", "--rows", str(tmp_path / "ab.csv")]) == 2
+    assert "'B' is already a row of" in capsys.readouterr().err
+    (tmp_path / "bad.csv").write_text("label,seeds\nx,1\n")
+    assert main(["study", f"C={c}", "--rows", str(tmp_path / "bad.csv")]) == 2
+    assert "bad.csv is not a study CSV" in capsys.readouterr().err
+    text = (tmp_path / "ab.csv").read_text().splitlines()
+    (tmp_path / "bad.csv").write_text("\n".join([text[0], text[1].replace(",2,", ",two,", 1)]) + "\n")
+    assert main(["study", f"C={c}", "--rows", str(tmp_path / "bad.csv")]) == 2
+    assert "bad.csv, line 2: invalid literal for int()" in capsys.readouterr().err
+    assert main(["study", f"C={c}", "--rows", str(tmp_path / "none.csv")]) == 2
+    assert "rows: no file" in capsys.readouterr().err
