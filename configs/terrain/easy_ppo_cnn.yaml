@@ -9,4 +9,4 @@
 base: ../ppo_terrain_v1_cnn.yaml
 env_id: TrackedTerrainEasy-v1
 cost_penalty: 0.3           # [reward per unit cost] easy_ppo.yaml's
-n_timesteps: 7000000        # [steps] about 3 hours at the 666 steps/s measured on Hard
+n_timesteps: 7000000        # [steps] 6536 s alone on Easy (1,072 steps/s); 666 steps/s on Hard
