@@ -41,6 +41,7 @@ def run(args) -> int:
         write_points,
     )
 
+    earlier = read_points(args.rows) if args.rows else []
     runs = {}
     for item in args.runs:
         label, sep, run = item.rpartition("=")
@@ -48,11 +49,9 @@ def run(args) -> int:
             raise ValueError(f"runs: expected LABEL=RUN, got {item!r}")
         if label in runs:
             raise ValueError(f"runs: the label {label!r} is given twice")
+        if any(p["label"] == label for p in earlier):
+            raise ValueError(f"runs: the label {label!r} is already a row of {args.rows}")
         runs[label] = run
-    earlier = read_points(args.rows) if args.rows else []
-    clash = sorted({p["label"] for p in earlier} & set(runs))
-    if clash:
-        raise ValueError(f"runs: the label {clash[0]!r} is already a row of {args.rows}")
     points = earlier + study_points(runs)
     references = study_references(runs)
     print(study_table(points, references))

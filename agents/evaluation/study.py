@@ -145,13 +145,14 @@ def read_points(path) -> list[dict]:
     if not path.is_file():
         raise ValueError(f"rows: no file {path} (a CSV written by tracked-env study --csv)")
     with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
+        reader = csv.DictReader(fh)
+        columns, rows = reader.fieldnames or [], list(reader)
     needed = ["label", "seeds", "cost_limit"] + [f"{m}{s}" for m in METRICS for s in ("", "_low", "_high")]
-    missing = [k for k in needed if rows and k not in rows[0]]
-    if not rows or missing:
+    missing = [k for k in needed if k not in columns]
+    if missing or not rows:
         raise ValueError(
             f"rows: {path} is not a study CSV (tracked-env study --csv): "
-            + (f"no column {', '.join(missing)}" if rows else "no rows")
+            + (f"no column {', '.join(missing)}" if missing else "no rows")
         )
     points = []
     for line, row in enumerate(rows, start=2):

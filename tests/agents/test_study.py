@@ -249,6 +249,11 @@ def test_a_study_grows_over_its_csv_without_the_earlier_run_folders(tmp_path, ca
     (tmp_path / "bad.csv").write_text("label,seeds\nx,1\n")
     assert main(["study", f"C={c}", "--rows", str(tmp_path / "bad.csv")]) == 2
     assert "bad.csv is not a study CSV" in capsys.readouterr().err
+    (tmp_path / "empty.csv").write_text("")
+    assert main(["study", f"C={c}", "--rows", str(tmp_path / "empty.csv")]) == 2
+    assert "empty.csv is not a study CSV (tracked-env study --csv): no column label" in (
+        capsys.readouterr().err
+    )
     text = (tmp_path / "ab.csv").read_text().splitlines()
     (tmp_path / "bad.csv").write_text("\n".join([text[0], text[1].replace(",2,", ",two,", 1)]) + "\n")
     assert main(["study", f"C={c}", "--rows", str(tmp_path / "bad.csv")]) == 2
